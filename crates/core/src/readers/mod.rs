@@ -1,0 +1,323 @@
+//! Mocap readers: Human3.6M / CMU exp-map text (plain or gzip) and BVH, into one [`Motion`].
+//!
+//! Readers stream: [`MotionReader::next_frame`] parses one frame at a time into a reused
+//! [`Frame`], so memory does not grow with the length of a file. [`Motion::read`] collects a
+//! whole file. Every error names the file, the line (1-based) and what was expected.
+
+mod bvh;
+mod expmap;
+pub mod number;
+
+pub use bvh::BvhReader;
+pub use expmap::ExpmapReader;
+
+use crate::skeleton::Skeleton;
+use glam::{Quat, Vec3};
+use std::fmt;
+use std::fs::File;
+use std::io::{self, BufRead, BufReader, Read};
+use std::path::{Path, PathBuf};
+
+/// A mocap file format.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Format {
+    /// Human3.6M exp-map text: 99 comma-separated floats a line, 50 Hz, 32 joints.
+    H36mExpmap,
+    /// CMU exp-map text (`data/cmu/expmap`): 117 floats a line, 38 joints.
+    CmuExpmap,
+    /// Biovision hierarchy: `HIERARCHY` then `MOTION`.
+    Bvh,
+}
+
+impl Format {
+    /// Every format, in the order `--format` lists them.
+    pub const ALL: [Self; 3] = [Self::H36mExpmap, Self::CmuExpmap, Self::Bvh];
+
+    /// The name used by `--format`.
+    #[must_use]
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::H36mExpmap => "h36m",
+            Self::CmuExpmap => "cmu-expmap",
+            Self::Bvh => "bvh",
+        }
+    }
+
+    /// The format called `name` (see [`Self::name`]).
+    #[must_use]
+    pub fn from_name(name: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|f| f.name() == name)
+    }
+
+    /// The exp-map format whose lines hold `columns` values, if any.
+    #[must_use]
+    pub fn from_expmap_columns(columns: usize) -> Option<Self> {
+        match columns {
+            99 => Some(Self::H36mExpmap),
+            117 => Some(Self::CmuExpmap),
+            _ => None,
+        }
+    }
+}
+
+impl fmt::Display for Format {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl std::str::FromStr for Format {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        Self::from_name(s).ok_or_else(|| {
+            let names: Vec<_> = Self::ALL.iter().map(|f| f.name()).collect();
+            format!("unknown format '{s}'; expected one of: {}", names.join(", "))
+        })
+    }
+}
+
+/// What went wrong while reading a mocap file.
+#[derive(Debug)]
+pub enum ReadErrorKind {
+    /// The operating system or the decompressor failed (a truncated `.gz` shows here).
+    Io(io::Error),
+    /// The input does not match the format; the text says what was expected.
+    Syntax(String),
+    /// The file ended before the data it announced.
+    Truncated(String),
+    /// Neither the name nor the content tells the format.
+    UnknownFormat(String),
+}
+
+/// A reading error with the file and the line (1-based; 0 when no line applies).
+#[derive(Debug)]
+pub struct ReadError {
+    /// The file being read.
+    pub path: PathBuf,
+    /// The 1-based line, or 0.
+    pub line: usize,
+    /// What went wrong.
+    pub kind: ReadErrorKind,
+}
+
+impl ReadError {
+    pub(crate) fn syntax(path: &Path, line: usize, msg: impl Into<String>) -> Self {
+        Self { path: path.to_owned(), line, kind: ReadErrorKind::Syntax(msg.into()) }
+    }
+
+    pub(crate) fn truncated(path: &Path, line: usize, msg: impl Into<String>) -> Self {
+        Self { path: path.to_owned(), line, kind: ReadErrorKind::Truncated(msg.into()) }
+    }
+
+    pub(crate) fn io(path: &Path, line: usize, e: io::Error) -> Self {
+        Self { path: path.to_owned(), line, kind: ReadErrorKind::Io(e) }
+    }
+}
+
+impl fmt::Display for ReadError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}", self.path.display())?;
+        if self.line > 0 {
+            write!(f, ":{}", self.line)?;
+        }
+        match &self.kind {
+            ReadErrorKind::Io(e) => write!(f, ": {e}"),
+            ReadErrorKind::Syntax(m) => write!(f, ": {m}"),
+            ReadErrorKind::Truncated(m) => write!(f, ": truncated file: {m}"),
+            ReadErrorKind::UnknownFormat(m) => write!(f, ": {m}"),
+        }
+    }
+}
+
+impl std::error::Error for ReadError {
+    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+        match &self.kind {
+            ReadErrorKind::Io(e) => Some(e),
+            _ => None,
+        }
+    }
+}
+
+/// One frame of motion: the root position and each joint's local rotation.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Frame {
+    /// Root position in the data's units. Zero for exp-map text, whose first columns hold
+    /// per-frame *changes* of root position and orientation, not a pose.
+    pub root_position: Vec3,
+    /// Local column-vector rotation of each joint relative to its parent (DESIGN.md §3).
+    pub rotations: Vec<Quat>,
+}
+
+/// A whole motion in memory: skeleton, frame rate and frames.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Motion {
+    /// The skeleton the frames animate.
+    pub skeleton: Skeleton,
+    /// Frames per second.
+    pub frame_rate: f32,
+    /// The frames, in time order.
+    pub frames: Vec<Frame>,
+}
+
+impl Motion {
+    /// Reads a whole file; the format is detected unless `format` is given.
+    ///
+    /// # Errors
+    /// [`ReadError`] naming the file, the line and what was expected.
+    pub fn read(path: &Path, format: Option<Format>) -> Result<Self, ReadError> {
+        let mut reader = MotionReader::open(path, format)?;
+        let mut frames = Vec::new();
+        let mut frame = Frame::default();
+        while reader.next_frame(&mut frame)? {
+            frames.push(frame.clone());
+        }
+        Ok(Self { skeleton: reader.skeleton().clone(), frame_rate: reader.frame_rate(), frames })
+    }
+}
+
+/// A streaming reader of any supported format.
+pub enum MotionReader {
+    /// Exp-map text.
+    Expmap(ExpmapReader<Box<dyn BufRead + Send>>),
+    /// BVH.
+    Bvh(BvhReader<Box<dyn BufRead + Send>>),
+}
+
+/// Read buffer size: large enough that system calls and gzip blocks are not the bottleneck.
+const BUFFER: usize = 1 << 18;
+
+impl MotionReader {
+    /// Opens `path` (`.gz` is decompressed on the fly) and detects its format from the name and
+    /// content, unless `format` is given.
+    ///
+    /// # Errors
+    /// [`ReadError`] if the file cannot be opened, the format cannot be told, or its header
+    /// (the BVH hierarchy, the first exp-map line) is malformed.
+    pub fn open(path: &Path, format: Option<Format>) -> Result<Self, ReadError> {
+        let file = File::open(path).map_err(|e| ReadError::io(path, 0, e))?;
+        let raw: Box<dyn Read + Send> = if is_gzip(path) {
+            Box::new(flate2::read::MultiGzDecoder::new(BufReader::with_capacity(BUFFER, file)))
+        } else {
+            Box::new(file)
+        };
+        let mut input: Box<dyn BufRead + Send> = Box::new(BufReader::with_capacity(BUFFER, raw));
+        let format = match format {
+            Some(f) => f,
+            None => detect(path, &mut input)?,
+        };
+        Self::from_reader(path, input, format)
+    }
+
+    /// A reader over already-open input; `path` names it in errors.
+    ///
+    /// # Errors
+    /// As [`Self::open`].
+    pub fn from_reader(
+        path: &Path,
+        input: Box<dyn BufRead + Send>,
+        format: Format,
+    ) -> Result<Self, ReadError> {
+        Ok(match format {
+            Format::H36mExpmap => Self::Expmap(ExpmapReader::new(path, input, Skeleton::h36m())),
+            Format::CmuExpmap => Self::Expmap(ExpmapReader::new(path, input, Skeleton::cmu_expmap())),
+            Format::Bvh => Self::Bvh(BvhReader::new(path, input)?),
+        })
+    }
+
+    /// The skeleton the frames animate.
+    #[must_use]
+    pub fn skeleton(&self) -> &Skeleton {
+        match self {
+            Self::Expmap(r) => r.skeleton(),
+            Self::Bvh(r) => r.skeleton(),
+        }
+    }
+
+    /// Frames per second.
+    #[must_use]
+    pub fn frame_rate(&self) -> f32 {
+        match self {
+            Self::Expmap(r) => r.frame_rate(),
+            Self::Bvh(r) => r.frame_rate(),
+        }
+    }
+
+    /// Reads the next frame into `frame`; `Ok(false)` at the end of the data.
+    ///
+    /// # Errors
+    /// [`ReadError`] naming the file, the line and what was expected.
+    pub fn next_frame(&mut self, frame: &mut Frame) -> Result<bool, ReadError> {
+        match self {
+            Self::Expmap(r) => r.next_frame(frame),
+            Self::Bvh(r) => r.next_frame(frame),
+        }
+    }
+}
+
+fn is_gzip(path: &Path) -> bool {
+    path.extension().is_some_and(|e| e.eq_ignore_ascii_case("gz"))
+}
+
+/// The name of `path` without a trailing `.gz`, lower-cased.
+fn inner_name(path: &Path) -> String {
+    let name = path.file_name().map(|n| n.to_string_lossy().to_lowercase()).unwrap_or_default();
+    name.strip_suffix(".gz").map(str::to_owned).unwrap_or(name)
+}
+
+/// Tells the format from the name (`.bvh`; `.txt`/`.csv`) and the content (`HIERARCHY`; the
+/// column count of the first exp-map line), without consuming input.
+fn detect(path: &Path, input: &mut Box<dyn BufRead + Send>) -> Result<Format, ReadError> {
+    let name = inner_name(path);
+    let head = input.fill_buf().map_err(|e| ReadError::io(path, 1, e))?;
+    let text = String::from_utf8_lossy(&head[..head.len().min(1 << 16)]);
+    let trimmed = text.trim_start();
+    if name.ends_with(".bvh") || trimmed.starts_with("HIERARCHY") {
+        return Ok(Format::Bvh);
+    }
+    let first = trimmed.lines().next().unwrap_or("");
+    let columns = first.split(',').count();
+    if let Some(f) = Format::from_expmap_columns(columns) {
+        return Ok(f);
+    }
+    let what = if name.ends_with(".txt") || name.ends_with(".csv") {
+        format!(
+            "exp-map text with {columns} columns on its first line; expected 99 (Human3.6M) or 117 (CMU); pass --format to override"
+        )
+    } else {
+        "cannot tell the format: expected a .bvh file or exp-map text (.txt, .txt.gz) with 99 or 117 columns; pass --format to override".to_owned()
+    };
+    Err(ReadError { path: path.to_owned(), line: 1, kind: ReadErrorKind::UnknownFormat(what) })
+}
+
+/// Whether `path` is named like a mocap file this crate reads.
+#[must_use]
+pub fn is_motion_file(path: &Path) -> bool {
+    let name = inner_name(path);
+    [".bvh", ".txt", ".csv"].iter().any(|e| name.ends_with(e))
+}
+
+/// The mocap files under `path`: `path` itself if it is a file, else every file named like
+/// mocap ([`is_motion_file`]) below it, recursively, in sorted order.
+///
+/// # Errors
+/// The I/O error of a directory that cannot be listed, with its path.
+pub fn motion_files(path: &Path) -> Result<Vec<PathBuf>, ReadError> {
+    if path.is_file() {
+        return Ok(vec![path.to_owned()]);
+    }
+    let mut out = Vec::new();
+    let mut stack = vec![path.to_owned()];
+    while let Some(dir) = stack.pop() {
+        let entries = std::fs::read_dir(&dir).map_err(|e| ReadError::io(&dir, 0, e))?;
+        for entry in entries {
+            let p = entry.map_err(|e| ReadError::io(&dir, 0, e))?.path();
+            if p.is_dir() {
+                stack.push(p);
+            } else if is_motion_file(&p) {
+                out.push(p);
+            }
+        }
+    }
+    out.sort();
+    Ok(out)
+}

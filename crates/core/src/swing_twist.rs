@@ -1,0 +1,443 @@
+//! Swing-twist exponential maps `(s1, s2, tau)` (paper §3.1, Eqs. 1–2).
+//!
+//! Conventions (DESIGN.md §3):
+//! - Quaternions are Hamilton, as in glam: `q1 * q2` applies `q2` first; vectors are columns.
+//! - The twist axis is local **+y**; the swing axis lies in the local x–z plane. A joint whose
+//!   child limb points elsewhere is decomposed in its [`JointFrame`].
+//! - All angles are in **radians**. `tau ∈ [−π, π]` is the twist angle about y;
+//!   `(s1, 0, s2)` is the swing's exponential map (rotation vector) with `|(s1, s2)| ∈ [0, π]`.
+//! - Two compositions are provided (see [`Composition`]); the default is
+//!   [`Composition::Intrinsic`], `q = q_swing * q_twist`.
+
+use glam::{Quat, Vec3};
+use std::fmt;
+
+/// How a rotation is split into swing and twist.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
+pub enum Composition {
+    /// `q = q_swing * q_twist`: the twist is applied first, about the bone in its own frame, so
+    /// the swing alone decides where the bone (+y) points. The paper's text; the default.
+    #[default]
+    Intrinsic,
+    /// `q = q_twist * q_swing`: Eq. (1) read literally in glam's Hamilton convention.
+    PaperLiteral,
+}
+
+impl Composition {
+    /// Lower-case name used on the command line and in model files.
+    #[must_use]
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Intrinsic => "intrinsic",
+            Self::PaperLiteral => "paper-literal",
+        }
+    }
+}
+
+/// Why a quaternion could not be decomposed.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum DecomposeError {
+    /// A component is NaN or infinite.
+    NotFinite(Quat),
+    /// The quaternion has (near) zero length and names no rotation.
+    ZeroLength(Quat),
+}
+
+impl fmt::Display for DecomposeError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Self::NotFinite(q) => write!(f, "quaternion {q} has a NaN or infinite component"),
+            Self::ZeroLength(q) => write!(f, "quaternion {q} has zero length and names no rotation"),
+        }
+    }
+}
+
+impl std::error::Error for DecomposeError {}
+
+/// A joint rotation as swing-twist exponential maps (paper Eq. 2), in radians.
+///
+/// `s1` and `s2` are the x and z components of the swing's rotation vector `(s1, 0, s2)`;
+/// `tau` is the twist angle about +y.
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct SwingTwist {
+    /// Swing rotation-vector component along x, radians.
+    pub s1: f32,
+    /// Swing rotation-vector component along z, radians.
+    pub s2: f32,
+    /// Twist angle about y, radians, in `[−π, π]`.
+    pub tau: f32,
+}
+
+/// Below this norm of the swing's vector part the swing is taken as zero (`s1 = s2 = 0`).
+const ZERO_SWING: f32 = 1e-7;
+/// Below this `c = sqrt(qs² + qy²)` the swing is π and the twist undefined (`tau = 0`).
+const SWING_PI: f32 = 1e-7;
+
+impl SwingTwist {
+    /// The identity rotation.
+    pub const IDENTITY: Self = Self { s1: 0.0, s2: 0.0, tau: 0.0 };
+
+    /// Creates `(s1, s2, tau)` from radians.
+    #[must_use]
+    pub const fn new(s1: f32, s2: f32, tau: f32) -> Self {
+        Self { s1, s2, tau }
+    }
+
+    /// Creates `(s1, s2, tau)` from degrees.
+    #[must_use]
+    pub fn from_degrees(s1: f32, s2: f32, tau: f32) -> Self {
+        Self::new(s1.to_radians(), s2.to_radians(), tau.to_radians())
+    }
+
+    /// `[s1, s2, tau]` in degrees.
+    #[must_use]
+    pub fn to_degrees(self) -> [f32; 3] {
+        [self.s1.to_degrees(), self.s2.to_degrees(), self.tau.to_degrees()]
+    }
+
+    /// `[s1, s2, tau]` in radians.
+    #[must_use]
+    pub const fn to_array(self) -> [f32; 3] {
+        [self.s1, self.s2, self.tau]
+    }
+
+    /// The swing angle `θ = |(s1, s2)|`, radians in `[0, π]`.
+    #[must_use]
+    pub fn swing_angle(self) -> f32 {
+        self.s1.hypot(self.s2)
+    }
+
+    /// Decomposes `q` (twist about local +y) with the given composition (Eqs. 1–2).
+    ///
+    /// `q` is normalised first and canonicalised to `qs ≥ 0` (`q` and `−q` are one rotation).
+    /// Singular cases: zero swing gives `s1 = s2 = 0`; a swing of π (`qs² + qy² ≈ 0`) leaves the
+    /// twist undefined and gives `tau = 0`, with the whole rotation in the swing.
+    ///
+    /// # Errors
+    /// [`DecomposeError`] if `q` has a NaN or infinite component or zero length.
+    pub fn from_quat(q: Quat, composition: Composition) -> Result<Self, DecomposeError> {
+        if !q.is_finite() {
+            return Err(DecomposeError::NotFinite(q));
+        }
+        let len2 = q.length_squared();
+        if len2 < 1e-20 {
+            return Err(DecomposeError::ZeroLength(q));
+        }
+        let q = if (len2 - 1.0).abs() > 1e-6 { q * len2.sqrt().recip() } else { q };
+        Ok(Self::from_unit_quat(q, composition))
+    }
+
+    /// [`Self::from_quat`] for a quaternion already known to be finite and of unit length;
+    /// the hot path of inference (no checks, no normalisation).
+    #[must_use]
+    #[inline]
+    pub fn from_unit_quat(q: Quat, composition: Composition) -> Self {
+        let (mut w, mut x, mut y, mut z) = (q.w, q.x, q.y, q.z);
+        if w < 0.0 {
+            (w, x, y, z) = (-w, -x, -y, -z);
+        }
+        let c = w.hypot(y);
+        if c < SWING_PI {
+            // Swing of π: the twist is undefined; the rotation is all swing (0, x, 0, z).
+            let n = x.hypot(z);
+            let k = std::f32::consts::PI / n;
+            return Self::new(k * x, k * z, 0.0);
+        }
+        let (cy, sy) = (w / c, y / c);
+        // Eq. (1): the swing's vector part is (qx, qz) rotated by the twist; the sign of the
+        // cross term is what tells the two compositions apart.
+        let (sx, sz) = match composition {
+            Composition::PaperLiteral => (cy * x - sy * z, cy * z + sy * x),
+            Composition::Intrinsic => (cy * x + sy * z, cy * z - sy * x),
+        };
+        // |(sx, sz)| = |(qx, qz)|: the rotation above preserves length, so take it from q.
+        let n = x.hypot(z);
+        // Eq. (2): s = 2·atan2(n, c)·(sx, sz)/n, with its limit 2/c as n → 0.
+        let k = if n < ZERO_SWING { 2.0 / c } else { 2.0 * n.atan2(c) / n };
+        Self::new(k * sx, k * sz, 2.0 * y.atan2(w))
+    }
+
+    /// Decomposes `q` in a joint's frame (twist about the joint's own bone axis).
+    ///
+    /// # Errors
+    /// As [`Self::from_quat`].
+    pub fn from_quat_in_frame(
+        q: Quat,
+        frame: JointFrame,
+        composition: Composition,
+    ) -> Result<Self, DecomposeError> {
+        Self::from_quat(frame.to_joint(q), composition)
+    }
+
+    /// The unit quaternion (canonical, `qs ≥ 0` for swing < π and `|tau| < π`) of these maps.
+    #[must_use]
+    pub fn to_quat(self, composition: Composition) -> Quat {
+        let swing = Quat::from_scaled_axis(Vec3::new(self.s1, 0.0, self.s2));
+        let twist = Quat::from_rotation_y(self.tau);
+        match composition {
+            Composition::Intrinsic => swing * twist,
+            Composition::PaperLiteral => twist * swing,
+        }
+    }
+
+    /// The rotation in the parent's frame of these maps given in a joint's frame.
+    #[must_use]
+    pub fn to_quat_in_frame(self, frame: JointFrame, composition: Composition) -> Quat {
+        frame.from_joint(self.to_quat(composition))
+    }
+
+    /// All three parameters negated.
+    #[must_use]
+    pub fn negated(self) -> Self {
+        Self::new(-self.s1, -self.s2, -self.tau)
+    }
+}
+
+/// The frame in which a joint is decomposed: its local +y is the joint's twist axis `d`
+/// (the direction of the child's rest offset, DESIGN.md §3).
+///
+/// With `a` the shortest-arc rotation from +y to `d` (π about z when `d = −y`), a joint-local
+/// rotation `q` reads `q' = a⁻¹ * q * a` in the joint frame.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct JointFrame {
+    /// Rotation from the twist frame (y = bone) to the joint's local frame.
+    pub align: Quat,
+}
+
+impl Default for JointFrame {
+    fn default() -> Self {
+        Self::IDENTITY
+    }
+}
+
+impl JointFrame {
+    /// The frame whose twist axis is local +y.
+    pub const IDENTITY: Self = Self { align: Quat::IDENTITY };
+
+    /// The frame whose +y is the direction `d` (need not be unit length).
+    ///
+    /// A zero or non-finite `d` gives [`Self::IDENTITY`].
+    #[must_use]
+    pub fn from_twist_axis(d: Vec3) -> Self {
+        let Some(d) = d.try_normalize() else { return Self::IDENTITY };
+        let align = if d.dot(Vec3::Y) < -1.0 + 1e-6 {
+            Quat::from_rotation_z(std::f32::consts::PI)
+        } else {
+            Quat::from_rotation_arc(Vec3::Y, d)
+        };
+        Self { align }
+    }
+
+    /// The twist axis `d` in the joint's local frame (unit length).
+    #[must_use]
+    pub fn twist_axis(self) -> Vec3 {
+        self.align * Vec3::Y
+    }
+
+    /// A joint-local rotation expressed in this frame: `a⁻¹ * q * a`.
+    #[must_use]
+    #[inline]
+    pub fn to_joint(self, q: Quat) -> Quat {
+        self.align.conjugate() * q * self.align
+    }
+
+    /// The inverse of [`Self::to_joint`]: `a * q' * a⁻¹`.
+    #[must_use]
+    #[inline]
+    pub fn from_joint(self, q: Quat) -> Quat {
+        self.align * q * self.align.conjugate()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+    use std::f32::consts::{FRAC_PI_2, PI};
+
+    const EPS: f32 = 1e-5;
+
+    fn assert_close(a: SwingTwist, b: SwingTwist, eps: f32) {
+        let d = (a.s1 - b.s1).abs().max((a.s2 - b.s2).abs()).max((a.tau - b.tau).abs());
+        assert!(d <= eps, "{a:?} != {b:?} (max diff {d})");
+    }
+
+    /// Eq. (1)–(2) exactly as printed, for the paper-literal composition.
+    fn paper_formula(q: Quat) -> [f32; 3] {
+        let q = if q.w < 0.0 { -q } else { q };
+        let (qs, qx, qy, qz) = (q.w as f64, q.x as f64, q.y as f64, q.z as f64);
+        let c = (qs * qs + qy * qy).sqrt();
+        let (cy, sy) = (qs / c, qy / c);
+        let czx = (qs * qs + qy * qy) / c;
+        let sx = (qs * qx - qy * qz) / c;
+        let sz = (qs * qz + qx * qy) / c;
+        let n = (sx * sx + sz * sz).sqrt();
+        let theta = 2.0 * (n / czx).atan();
+        [(theta * sx / n) as f32, (theta * sz / n) as f32, (2.0 * (sy / cy).atan()) as f32]
+    }
+
+    #[test]
+    fn hand_computed_cases() {
+        // 90° about x: all swing, no twist.
+        let q = Quat::from_rotation_x(FRAC_PI_2);
+        for c in [Composition::Intrinsic, Composition::PaperLiteral] {
+            assert_close(SwingTwist::from_quat(q, c).unwrap(), SwingTwist::new(FRAC_PI_2, 0.0, 0.0), EPS);
+        }
+        // 60° about y: all twist.
+        let q = Quat::from_rotation_y(PI / 3.0);
+        assert_close(
+            SwingTwist::from_quat(q, Composition::Intrinsic).unwrap(),
+            SwingTwist::new(0.0, 0.0, PI / 3.0),
+            EPS,
+        );
+        // q = (qs, qx, qy, qz) = (0.5, 0.5, 0.5, 0.5), 120° about (1,1,1)/√3. By hand:
+        // c = √0.5, cy = sy = √0.5; paper-literal sx = (0.25 − 0.25)/c = 0, sz = 0.5/c = √0.5;
+        // tau = 2·atan(1) = π/2; θ = 2·atan(√0.5/√0.5) = π/2 about +z.
+        let q = Quat::from_xyzw(0.5, 0.5, 0.5, 0.5);
+        let st = SwingTwist::from_quat(q, Composition::PaperLiteral).unwrap();
+        assert_close(st, SwingTwist::new(0.0, FRAC_PI_2, FRAC_PI_2), EPS);
+        // Intrinsic: sx = (0.25 + 0.25)/c = √0.5, sz = 0: θ = π/2 about +x.
+        let st = SwingTwist::from_quat(q, Composition::Intrinsic).unwrap();
+        assert_close(st, SwingTwist::new(FRAC_PI_2, 0.0, FRAC_PI_2), EPS);
+        assert_eq!(paper_formula(q), [0.0, FRAC_PI_2, FRAC_PI_2]);
+    }
+
+    #[test]
+    fn paper_formula_matches_literally_on_grid() {
+        for i in 0..2000 {
+            let t = i as f32 * 0.618;
+            let axis = Vec3::new(t.sin(), (1.7 * t).cos(), (0.3 * t).sin() + 0.2).normalize();
+            let q = Quat::from_axis_angle(axis, (i as f32 * 0.37) % 3.1);
+            let [s1, s2, tau] = paper_formula(q);
+            let st = SwingTwist::from_quat(q, Composition::PaperLiteral).unwrap();
+            assert_close(st, SwingTwist::new(s1, s2, tau), 2e-5);
+        }
+    }
+
+    #[test]
+    fn singular_cases() {
+        let st = SwingTwist::from_quat(Quat::IDENTITY, Composition::Intrinsic).unwrap();
+        assert_eq!(st, SwingTwist::IDENTITY);
+        // Swing of exactly π about z: twist undefined, taken as 0.
+        let q = Quat::from_xyzw(0.0, 0.0, 1.0, 0.0);
+        let st = SwingTwist::from_quat(q, Composition::Intrinsic).unwrap();
+        assert_close(st, SwingTwist::new(0.0, PI, 0.0), EPS);
+        // Any q with qs = qy = 0 is a swing of π about (qx, 0, qz).
+        let st = SwingTwist::from_quat(Quat::from_xyzw(0.6, 0.0, 0.8, 0.0), Composition::Intrinsic).unwrap();
+        assert_close(st, SwingTwist::new(0.6 * PI, 0.8 * PI, 0.0), EPS);
+        // Non-unit input is normalised; −q is the same rotation.
+        let q = Quat::from_rotation_x(0.4) * Quat::from_rotation_y(0.3);
+        let a = SwingTwist::from_quat(q, Composition::Intrinsic).unwrap();
+        let b = SwingTwist::from_quat(-q * 3.0, Composition::Intrinsic).unwrap();
+        assert_close(a, b, EPS);
+        assert_close(a, SwingTwist::new(0.4, 0.0, 0.3), EPS);
+    }
+
+    #[test]
+    fn rejects_nan_inf_and_zero() {
+        let c = Composition::Intrinsic;
+        assert!(matches!(
+            SwingTwist::from_quat(Quat::from_xyzw(f32::NAN, 0.0, 0.0, 1.0), c),
+            Err(DecomposeError::NotFinite(_))
+        ));
+        assert!(matches!(
+            SwingTwist::from_quat(Quat::from_xyzw(0.0, f32::INFINITY, 0.0, 1.0), c),
+            Err(DecomposeError::NotFinite(_))
+        ));
+        assert!(matches!(
+            SwingTwist::from_quat(Quat::from_xyzw(0.0, 0.0, 0.0, 0.0), c),
+            Err(DecomposeError::ZeroLength(_))
+        ));
+    }
+
+    #[test]
+    fn pure_twist_and_pure_swing_recovered_exactly() {
+        for i in -179..=179 {
+            let a = (i as f32).to_radians();
+            for c in [Composition::Intrinsic, Composition::PaperLiteral] {
+                let st = SwingTwist::from_quat(Quat::from_rotation_y(a), c).unwrap();
+                assert_eq!((st.s1, st.s2), (0.0, 0.0));
+                assert!((st.tau - a).abs() <= 1e-6, "twist {a}: {st:?}");
+                let dir = Vec3::new(a.cos(), 0.0, a.sin());
+                let swing = Quat::from_axis_angle(dir, 1.2);
+                let st = SwingTwist::from_quat(swing, c).unwrap();
+                assert_eq!(st.tau, 0.0);
+                assert!((st.s1 - 1.2 * dir.x).abs() <= 1e-6 && (st.s2 - 1.2 * dir.z).abs() <= 1e-6);
+            }
+        }
+    }
+
+    #[test]
+    fn joint_frame_axes() {
+        let down = JointFrame::from_twist_axis(Vec3::new(0.0, -442.9, 0.0));
+        assert!(down.align.abs_diff_eq(Quat::from_rotation_z(PI), 1e-6));
+        assert!(down.twist_axis().abs_diff_eq(-Vec3::Y, 1e-6));
+        let fwd = JointFrame::from_twist_axis(Vec3::new(0.0, 0.0, 162.8));
+        assert!(fwd.twist_axis().abs_diff_eq(Vec3::Z, 1e-6));
+        // A twist about the bone in the joint frame is a rotation about d in the parent frame.
+        let q = SwingTwist::new(0.0, 0.0, 0.7).to_quat_in_frame(fwd, Composition::Intrinsic);
+        assert!(q.abs_diff_eq(Quat::from_rotation_z(0.7), 1e-6));
+        let back = SwingTwist::from_quat_in_frame(q, fwd, Composition::Intrinsic).unwrap();
+        assert_close(back, SwingTwist::new(0.0, 0.0, 0.7), EPS);
+        assert_eq!(JointFrame::from_twist_axis(Vec3::ZERO), JointFrame::IDENTITY);
+    }
+
+    /// A rotation uniform on SO(3) from three uniforms (Shoemake).
+    fn shoemake(u1: f32, u2: f32, u3: f32) -> Quat {
+        let (a, b) = ((1.0 - u1).sqrt(), u1.sqrt());
+        let (t2, t3) = (std::f32::consts::TAU * u2, std::f32::consts::TAU * u3);
+        Quat::from_xyzw(a * t2.sin(), a * t2.cos(), b * t3.sin(), b * t3.cos())
+    }
+
+    /// The angle of the rotation `a⁻¹ b`, accurate near zero (no `acos`).
+    fn quat_angle_between(a: Quat, b: Quat) -> f32 {
+        let d = a.conjugate() * b;
+        2.0 * d.xyz().length().atan2(d.w.abs())
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig { cases: 100_000, failure_persistence: None, ..ProptestConfig::default() })]
+
+        #[test]
+        fn round_trip_quat(u1 in 0.0f32..1.0, u2 in 0.0f32..1.0, u3 in 0.0f32..1.0, literal: bool) {
+            let c = if literal { Composition::PaperLiteral } else { Composition::Intrinsic };
+            let q = shoemake(u1, u2, u3);
+            let st = SwingTwist::from_quat(q, c).unwrap();
+            prop_assume!(st.swing_angle() < PI - 1e-2);
+            let back = st.to_quat(c);
+            prop_assert!(quat_angle_between(q, back) <= 1e-5, "{q} -> {st:?} -> {back}");
+            let again = SwingTwist::from_quat(back, c).unwrap();
+            let d = (again.s1 - st.s1).abs().max((again.s2 - st.s2).abs()).max((again.tau - st.tau).abs());
+            prop_assert!(d <= 1e-5, "{st:?} -> {again:?}");
+        }
+
+        #[test]
+        fn round_trip_params(theta in 0.0f32..PI - 1e-2, phi in -PI..PI, tau in -3.14f32..3.14, literal: bool) {
+            let (s1, s2) = (theta * phi.cos(), theta * phi.sin());
+            let c = if literal { Composition::PaperLiteral } else { Composition::Intrinsic };
+            let st = SwingTwist::new(s1, s2, tau);
+            let back = SwingTwist::from_quat(st.to_quat(c), c).unwrap();
+            let d = (back.s1 - s1).abs().max((back.s2 - s2).abs()).max((back.tau - tau).abs());
+            prop_assert!(d <= 1e-5, "{st:?} -> {back:?} ({d})");
+        }
+
+        #[test]
+        fn literal_of_inverse_is_negated_intrinsic(u1 in 0.0f32..1.0, u2 in 0.0f32..1.0, u3 in 0.0f32..1.0) {
+            let q = shoemake(u1, u2, u3);
+            let lit = SwingTwist::from_quat(q.inverse(), Composition::PaperLiteral).unwrap();
+            let intr = SwingTwist::from_quat(q, Composition::Intrinsic).unwrap().negated();
+            prop_assume!(intr.swing_angle() < PI - 1e-3);
+            let d = (lit.s1 - intr.s1).abs().max((lit.s2 - intr.s2).abs()).max((lit.tau - intr.tau).abs());
+            prop_assert!(d <= 1e-5, "{lit:?} vs {intr:?}");
+        }
+
+        #[test]
+        fn swing_alone_places_the_bone(u1 in 0.0f32..1.0, u2 in 0.0f32..1.0, u3 in 0.0f32..1.0) {
+            // Intrinsic: the bone direction q·y depends on the swing only.
+            let q = shoemake(u1, u2, u3);
+            let st = SwingTwist::from_quat(q, Composition::Intrinsic).unwrap();
+            let swing_only = SwingTwist::new(st.s1, st.s2, 0.0).to_quat(Composition::Intrinsic);
+            prop_assert!((q * Vec3::Y).abs_diff_eq(swing_only * Vec3::Y, 1e-4));
+        }
+    }
+}
