@@ -1,0 +1,434 @@
+//! Look-up maps over swing space (paper §4.1, Eqs. 3–6; DESIGN.md §4).
+//!
+//! A square grid over `s1, s2 ∈ [−180°, 180°]` (1° bins by default, Eq. 3) records which swing
+//! bins real data occupies (Eq. 4) and the twist interval `[inf τ, sup τ]` of each occupied bin
+//! (Eq. 5). The interval surfaces are smoothed by a 3×3 Gaussian masked to occupied bins, and
+//! [`LookupMap::is_valid`] is Eq. (6).
+//!
+//! Building streams: a [`LookupMapBuilder`] keeps per-bin counts and bounds (constant memory in
+//! the number of frames), and two builders [`merge`](LookupMapBuilder::merge) into the builder
+//! of the union of their samples, so files can be read in parallel.
+
+use crate::swing_twist::SwingTwist;
+use std::f32::consts::PI;
+
+/// The binning of swing space: `bins × bins` square bins of `bin_deg` degrees over
+/// `[−180°, 180°]²`.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Grid {
+    /// Bin edge length in degrees.
+    pub bin_deg: f32,
+    /// Bins along each axis (`ceil(360 / bin_deg)`).
+    pub bins: u32,
+}
+
+impl Grid {
+    /// The grid with bins of `bin_deg` degrees (the last bin of an axis may be narrower when
+    /// `bin_deg` does not divide 360).
+    ///
+    /// # Panics
+    /// If `bin_deg` is not in `(0, 360]`.
+    #[must_use]
+    pub fn new(bin_deg: f32) -> Self {
+        assert!(bin_deg > 0.0 && bin_deg <= 360.0, "bin size {bin_deg}° must be in (0, 360]");
+        Self { bin_deg, bins: (360.0 / bin_deg).ceil() as u32 }
+    }
+
+    /// Number of bins in the grid.
+    #[must_use]
+    pub fn len(self) -> usize {
+        (self.bins * self.bins) as usize
+    }
+
+    /// Always false.
+    #[must_use]
+    pub fn is_empty(self) -> bool {
+        self.bins == 0
+    }
+
+    /// The bin index along one axis of an angle in radians (Eq. 3), clamped to the grid.
+    #[must_use]
+    #[inline]
+    pub fn axis_bin(self, s: f32) -> u32 {
+        let k = ((s.to_degrees() + 180.0) / self.bin_deg).floor();
+        // NaN maps to 0 through the saturating cast; the clamp keeps s = +180° in the last bin.
+        (k.max(0.0) as u32).min(self.bins - 1)
+    }
+
+    /// The flat index (`i2 · bins + i1`) of the bin of a swing `(s1, s2)` in radians.
+    #[must_use]
+    #[inline]
+    pub fn bin(self, s1: f32, s2: f32) -> usize {
+        (self.axis_bin(s2) * self.bins + self.axis_bin(s1)) as usize
+    }
+
+    /// The lower-left corner `(s1, s2)` in degrees of bin `(i1, i2)`.
+    #[must_use]
+    pub fn corner_deg(self, i1: u32, i2: u32) -> (f32, f32) {
+        (-180.0 + i1 as f32 * self.bin_deg, -180.0 + i2 as f32 * self.bin_deg)
+    }
+}
+
+impl Default for Grid {
+    fn default() -> Self {
+        Self::new(1.0)
+    }
+}
+
+/// Accumulates samples into per-bin counts and twist bounds; mergeable.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LookupMapBuilder {
+    grid: Grid,
+    count: Vec<u32>,
+    tau_min: Vec<f32>,
+    tau_max: Vec<f32>,
+    samples: u64,
+}
+
+impl LookupMapBuilder {
+    /// An empty builder over `grid`.
+    #[must_use]
+    pub fn new(grid: Grid) -> Self {
+        let n = grid.len();
+        Self {
+            grid,
+            count: vec![0; n],
+            tau_min: vec![f32::INFINITY; n],
+            tau_max: vec![f32::NEG_INFINITY; n],
+            samples: 0,
+        }
+    }
+
+    /// The grid.
+    #[must_use]
+    pub fn grid(&self) -> Grid {
+        self.grid
+    }
+
+    /// Samples added so far.
+    #[must_use]
+    pub fn samples(&self) -> u64 {
+        self.samples
+    }
+
+    /// Adds one sample (Eqs. 4–5). Non-finite samples are ignored.
+    #[inline]
+    pub fn add(&mut self, st: SwingTwist) {
+        if !(st.s1.is_finite() && st.s2.is_finite() && st.tau.is_finite()) {
+            return;
+        }
+        let b = self.grid.bin(st.s1, st.s2);
+        self.count[b] = self.count[b].saturating_add(1);
+        self.tau_min[b] = self.tau_min[b].min(st.tau);
+        self.tau_max[b] = self.tau_max[b].max(st.tau);
+        self.samples += 1;
+    }
+
+    /// Adds every sample of `other`: the result is the builder of the union.
+    ///
+    /// # Panics
+    /// If the grids differ.
+    pub fn merge(&mut self, other: &Self) {
+        assert_eq!(self.grid, other.grid, "cannot merge maps over different grids");
+        for b in 0..self.count.len() {
+            self.count[b] = self.count[b].saturating_add(other.count[b]);
+            self.tau_min[b] = self.tau_min[b].min(other.tau_min[b]);
+            self.tau_max[b] = self.tau_max[b].max(other.tau_max[b]);
+        }
+        self.samples += other.samples;
+    }
+
+    /// The look-up map of the samples added, with masked 3×3 Gaussian smoothing.
+    #[must_use]
+    pub fn build(&self) -> LookupMap {
+        let bins = self
+            .count
+            .iter()
+            .enumerate()
+            .filter(|&(_, &c)| c > 0)
+            .map(|(b, &count)| RawBin { index: b as u32, count, tau_min: self.tau_min[b], tau_max: self.tau_max[b] })
+            .collect();
+        LookupMap::from_raw(self.grid, bins, self.samples)
+    }
+}
+
+/// One occupied bin as observed, before smoothing.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct RawBin {
+    /// Flat bin index (`i2 · bins + i1`).
+    pub index: u32,
+    /// Samples in the bin.
+    pub count: u32,
+    /// Smallest twist seen, radians (Eq. 5's inf).
+    pub tau_min: f32,
+    /// Largest twist seen, radians (Eq. 5's sup).
+    pub tau_max: f32,
+}
+
+/// A look-up map: occupancy and smoothed twist bounds per swing bin (Eqs. 3–6).
+///
+/// Stored sparsely (occupied bins only) in model files; queried through a dense table.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LookupMap {
+    grid: Grid,
+    raw: Vec<RawBin>,
+    samples: u64,
+    /// Dense `[lo, hi]` per bin; `lo > hi` for an unoccupied bin.
+    bounds: Vec<[f32; 2]>,
+}
+
+/// The 3×3 Gaussian kernel (σ ≈ 0.85 bins): centre 4, edges 2, corners 1 (sum 16).
+const KERNEL: [[f32; 3]; 3] = [[1.0, 2.0, 1.0], [2.0, 4.0, 2.0], [1.0, 2.0, 1.0]];
+
+impl LookupMap {
+    /// The map of raw occupied bins (sorted by index, unique), smoothing the twist bounds with
+    /// the 3×3 Gaussian masked to occupied bins: unoccupied bins neither contribute nor receive.
+    ///
+    /// # Panics
+    /// If a bin index is outside the grid.
+    #[must_use]
+    pub fn from_raw(grid: Grid, mut raw: Vec<RawBin>, samples: u64) -> Self {
+        raw.sort_by_key(|b| b.index);
+        raw.dedup_by_key(|b| b.index);
+        let n = grid.bins as i64;
+        let mut lo = vec![f32::NAN; grid.len()];
+        let mut hi = vec![f32::NAN; grid.len()];
+        for b in &raw {
+            lo[b.index as usize] = b.tau_min;
+            hi[b.index as usize] = b.tau_max;
+        }
+        let mut bounds = vec![[f32::INFINITY, f32::NEG_INFINITY]; grid.len()];
+        for b in &raw {
+            let (i1, i2) = (i64::from(b.index) % n, i64::from(b.index) / n);
+            let (mut wl, mut sl, mut sh) = (0.0f32, 0.0f32, 0.0f32);
+            for (d2, row) in KERNEL.iter().enumerate() {
+                for (d1, &w) in row.iter().enumerate() {
+                    let (j1, j2) = (i1 + d1 as i64 - 1, i2 + d2 as i64 - 1);
+                    if j1 < 0 || j2 < 0 || j1 >= n || j2 >= n {
+                        continue;
+                    }
+                    let k = (j2 * n + j1) as usize;
+                    if lo[k].is_nan() {
+                        continue;
+                    }
+                    wl += w;
+                    sl += w * lo[k];
+                    sh += w * hi[k];
+                }
+            }
+            bounds[b.index as usize] = [sl / wl, sh / wl];
+        }
+        Self { grid, raw, samples, bounds }
+    }
+
+    /// The grid.
+    #[must_use]
+    pub fn grid(&self) -> Grid {
+        self.grid
+    }
+
+    /// The occupied bins as observed (sorted by index).
+    #[must_use]
+    pub fn raw_bins(&self) -> &[RawBin] {
+        &self.raw
+    }
+
+    /// Samples the map was built from.
+    #[must_use]
+    pub fn samples(&self) -> u64 {
+        self.samples
+    }
+
+    /// Number of occupied bins.
+    #[must_use]
+    pub fn occupied_bins(&self) -> usize {
+        self.raw.len()
+    }
+
+    /// The fraction of the grid's bins that are occupied.
+    #[must_use]
+    pub fn occupied_fraction(&self) -> f64 {
+        self.raw.len() as f64 / self.grid.len() as f64
+    }
+
+    /// Whether the swing bin of `(s1, s2)` (radians) is occupied (Eq. 4).
+    #[must_use]
+    #[inline]
+    pub fn is_occupied(&self, s1: f32, s2: f32) -> bool {
+        let [lo, hi] = self.bounds[self.grid.bin(s1, s2)];
+        lo <= hi
+    }
+
+    /// The smoothed twist interval `[tau_min, tau_max]` (radians) at swing `(s1, s2)`, or `None`
+    /// for an unoccupied bin (Eq. 5 after smoothing).
+    #[must_use]
+    #[inline]
+    pub fn twist_bounds(&self, s1: f32, s2: f32) -> Option<(f32, f32)> {
+        let [lo, hi] = self.bounds[self.grid.bin(s1, s2)];
+        (lo <= hi).then_some((lo, hi))
+    }
+
+    /// The smoothed bounds of bin `index`, `lo > hi` if unoccupied.
+    #[must_use]
+    pub fn bin_bounds(&self, index: usize) -> [f32; 2] {
+        self.bounds[index]
+    }
+
+    /// Eq. (6): the swing bin is occupied and `tau` lies in its smoothed twist interval.
+    #[must_use]
+    #[inline]
+    pub fn is_valid(&self, st: SwingTwist) -> bool {
+        let [lo, hi] = self.bounds[self.grid.bin(st.s1, st.s2)];
+        st.tau >= lo && st.tau <= hi
+    }
+
+    /// The smallest and largest smoothed twist over all occupied bins, radians.
+    #[must_use]
+    pub fn twist_range(&self) -> Option<(f32, f32)> {
+        self.raw.iter().map(|b| self.bounds[b.index as usize]).fold(None, |acc, [lo, hi]| {
+            Some(acc.map_or((lo, hi), |(a, b): (f32, f32)| (a.min(lo), b.max(hi))))
+        })
+    }
+
+    /// The twist-range volume of the map as a fraction of the `[−π, π]³` cube: the chance
+    /// that a cube-uniform sample is valid.
+    #[must_use]
+    pub fn cube_fraction(&self) -> f64 {
+        let bin = f64::from(self.grid.bin_deg).to_radians();
+        let total: f64 = self
+            .raw
+            .iter()
+            .map(|b| {
+                let [lo, hi] = self.bounds[b.index as usize];
+                let (i1, i2) = (b.index % self.grid.bins, b.index / self.grid.bins);
+                let w1 = (f64::from(PI) - (-f64::from(PI) + f64::from(i1) * bin)).min(bin);
+                let w2 = (f64::from(PI) - (-f64::from(PI) + f64::from(i2) * bin)).min(bin);
+                w1 * w2 * f64::from(hi - lo).max(0.0)
+            })
+            .sum();
+        total / (2.0 * f64::from(PI)).powi(3)
+    }
+}
+
+impl serde::Serialize for LookupMap {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        use serde::ser::SerializeStruct;
+        let mut st = s.serialize_struct("LookupMap", 3)?;
+        st.serialize_field("grid", &self.grid)?;
+        st.serialize_field("samples", &self.samples)?;
+        st.serialize_field("bins", &self.raw)?;
+        st.end()
+    }
+}
+
+impl<'de> serde::Deserialize<'de> for LookupMap {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        #[derive(serde::Deserialize)]
+        #[serde(rename = "LookupMap")]
+        struct Sparse {
+            grid: Grid,
+            samples: u64,
+            bins: Vec<RawBin>,
+        }
+        let m = Sparse::deserialize(d)?;
+        if !(m.grid.bin_deg > 0.0 && m.grid.bin_deg <= 360.0) || m.grid.bins != Grid::new(m.grid.bin_deg).bins {
+            return Err(serde::de::Error::custom(format!("invalid grid {:?}", m.grid)));
+        }
+        if let Some(b) = m.bins.iter().find(|b| b.index as usize >= m.grid.len() || !(b.tau_min <= b.tau_max)) {
+            return Err(serde::de::Error::custom(format!("invalid bin {b:?}")));
+        }
+        Ok(Self::from_raw(m.grid, m.bins, m.samples))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn deg(s1: f32, s2: f32, tau: f32) -> SwingTwist {
+        SwingTwist::from_degrees(s1, s2, tau)
+    }
+
+    #[test]
+    fn binning_follows_eq_3() {
+        let g = Grid::new(1.0);
+        assert_eq!(g.bins, 360);
+        assert_eq!(g.axis_bin((-180f32).to_radians()), 0);
+        assert_eq!(g.axis_bin((-179.5f32).to_radians()), 0);
+        assert_eq!(g.axis_bin(0.0), 180);
+        assert_eq!(g.axis_bin(0.5f32.to_radians()), 180);
+        assert_eq!(g.axis_bin((-0.5f32).to_radians()), 179);
+        assert_eq!(g.axis_bin(PI), 359);
+        assert_eq!(g.axis_bin(f32::NAN), 0);
+        assert_eq!(Grid::new(7.0).bins, 52);
+    }
+
+    #[test]
+    fn single_bin_interval_and_validity() {
+        let mut b = LookupMapBuilder::new(Grid::default());
+        b.add(deg(10.2, 20.7, -30.0));
+        b.add(deg(10.9, 20.1, 40.0));
+        b.add(deg(10.5, 20.5, 5.0));
+        let m = b.build();
+        assert_eq!(m.occupied_bins(), 1);
+        let (lo, hi) = m.twist_bounds(10.5f32.to_radians(), 20.5f32.to_radians()).unwrap();
+        assert!((lo.to_degrees() + 30.0).abs() < 1e-4 && (hi.to_degrees() - 40.0).abs() < 1e-4);
+        assert!(m.is_valid(deg(10.1, 20.9, 39.0)));
+        assert!(!m.is_valid(deg(10.1, 20.9, 41.0)));
+        assert!(!m.is_valid(deg(11.1, 20.9, 0.0)));
+        assert_eq!(m.raw_bins()[0].count, 3);
+    }
+
+    #[test]
+    fn smoothing_is_masked_gaussian() {
+        let mut b = LookupMapBuilder::new(Grid::default());
+        // Two horizontally adjacent bins: tau_max 10° and 40°, both tau_min 0°.
+        b.add(deg(0.5, 0.5, 0.0));
+        b.add(deg(0.5, 0.5, 10.0));
+        b.add(deg(1.5, 0.5, 0.0));
+        b.add(deg(1.5, 0.5, 40.0));
+        let m = b.build();
+        // Left bin: (4·10 + 2·40) / 6 = 20°; right bin: (4·40 + 2·10) / 6 = 30°.
+        let (_, hi) = m.twist_bounds(0.5f32.to_radians(), 0.5f32.to_radians()).unwrap();
+        assert!((hi.to_degrees() - 20.0).abs() < 1e-3, "{}", hi.to_degrees());
+        let (_, hi) = m.twist_bounds(1.5f32.to_radians(), 0.5f32.to_radians()).unwrap();
+        assert!((hi.to_degrees() - 30.0).abs() < 1e-3);
+        // Unoccupied neighbours receive nothing.
+        assert!(m.twist_bounds(2.5f32.to_radians(), 0.5f32.to_radians()).is_none());
+    }
+
+    #[test]
+    fn merge_is_the_map_of_the_union() {
+        let samples: Vec<SwingTwist> = (0..5000)
+            .map(|i| {
+                let t = i as f32;
+                deg((t * 0.37).sin() * 60.0, (t * 0.11).cos() * 40.0, (t * 0.07).sin() * 90.0)
+            })
+            .collect();
+        let mut all = LookupMapBuilder::new(Grid::new(2.0));
+        let mut a = LookupMapBuilder::new(Grid::new(2.0));
+        let mut b = LookupMapBuilder::new(Grid::new(2.0));
+        for (i, &s) in samples.iter().enumerate() {
+            all.add(s);
+            if i % 3 == 0 { a.add(s) } else { b.add(s) }
+        }
+        a.merge(&b);
+        assert_eq!(a, all);
+        assert_eq!(a.build(), all.build());
+        assert!(all.build().occupied_bins() > 100);
+    }
+
+    #[test]
+    fn every_sample_of_an_unsmoothed_bin_is_valid() {
+        // A lone bin is smoothed only with itself: its own samples stay valid.
+        let mut b = LookupMapBuilder::new(Grid::default());
+        for t in [-50.0, 10.0, 80.0] {
+            b.add(deg(-100.5, 45.5, t));
+        }
+        let m = b.build();
+        for t in [-50.0, 10.0, 80.0] {
+            assert!(m.is_valid(deg(-100.5, 45.5, t)));
+        }
+        assert!((m.cube_fraction() - (1.0 / 360.0f64).powi(2) * 130.0 / 360.0).abs() < 1e-9);
+    }
+}

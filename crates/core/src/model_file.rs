@@ -1,0 +1,156 @@
+//! Versioned, checksummed, atomically written model files.
+//!
+//! Layout (little-endian): the 8-byte magic `b"JLIMITS\0"`, the format version (`u32`), the
+//! payload length (`u64`), the payload's CRC-32 (`u32`), then the payload: the value encoded
+//! with postcard (compact varint serde). A truncated or corrupted file fails the length or the
+//! checksum; a file of another version is refused with both versions named.
+//!
+//! Writes go to a temporary file beside the target, are synced, then renamed over it, so an
+//! interrupted run never leaves a half-written file.
+
+use serde::{Serialize, de::DeserializeOwned};
+use std::fmt;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+/// The first bytes of every model file.
+pub const MAGIC: [u8; 8] = *b"JLIMITS\0";
+/// The version of the layout and payload this crate writes and reads.
+pub const FORMAT_VERSION: u32 = 1;
+const HEADER: usize = 8 + 4 + 8 + 4;
+
+/// Why a model file could not be read or written.
+#[derive(Debug)]
+pub struct ModelFileError {
+    /// The file.
+    pub path: PathBuf,
+    /// What went wrong and what to do.
+    pub message: String,
+}
+
+impl fmt::Display for ModelFileError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}: {}", self.path.display(), self.message)
+    }
+}
+
+impl std::error::Error for ModelFileError {}
+
+fn err(path: &Path, message: impl Into<String>) -> ModelFileError {
+    ModelFileError { path: path.to_owned(), message: message.into() }
+}
+
+/// Encodes `value` into the model-file layout.
+///
+/// # Errors
+/// If serialisation fails.
+pub fn to_bytes<T: Serialize>(value: &T) -> Result<Vec<u8>, postcard::Error> {
+    let payload = postcard::to_stdvec(value)?;
+    let mut out = Vec::with_capacity(HEADER + payload.len());
+    out.extend_from_slice(&MAGIC);
+    out.extend_from_slice(&FORMAT_VERSION.to_le_bytes());
+    out.extend_from_slice(&(payload.len() as u64).to_le_bytes());
+    out.extend_from_slice(&crc32fast::hash(&payload).to_le_bytes());
+    out.extend_from_slice(&payload);
+    Ok(out)
+}
+
+/// Decodes a value from the model-file layout; `path` names the source in errors.
+///
+/// # Errors
+/// [`ModelFileError`] for a wrong magic, another version, a truncated or corrupted payload.
+pub fn from_bytes<T: DeserializeOwned>(path: &Path, bytes: &[u8]) -> Result<T, ModelFileError> {
+    if bytes.len() < HEADER || bytes[..8] != MAGIC {
+        return Err(err(path, "not a joint-limits model file (bad magic); expected a file written by `train`"));
+    }
+    let version = u32::from_le_bytes(bytes[8..12].try_into().expect("4 bytes"));
+    if version != FORMAT_VERSION {
+        return Err(err(
+            path,
+            format!("model file format version {version}; this build reads version {FORMAT_VERSION}: rebuild the file with this version of `train`"),
+        ));
+    }
+    let len = u64::from_le_bytes(bytes[12..20].try_into().expect("8 bytes"));
+    let crc = u32::from_le_bytes(bytes[20..24].try_into().expect("4 bytes"));
+    let payload = &bytes[HEADER..];
+    if payload.len() as u64 != len {
+        return Err(err(path, format!("truncated or padded: the header announces {len} payload bytes, the file holds {}", payload.len())));
+    }
+    if crc32fast::hash(payload) != crc {
+        return Err(err(path, "corrupted: the payload checksum does not match"));
+    }
+    postcard::from_bytes(payload).map_err(|e| err(path, format!("corrupted payload: {e}")))
+}
+
+/// Reads a model file.
+///
+/// # Errors
+/// [`ModelFileError`] if the file cannot be read or decoded.
+pub fn load<T: DeserializeOwned>(path: &Path) -> Result<T, ModelFileError> {
+    let bytes = std::fs::read(path).map_err(|e| err(path, e.to_string()))?;
+    from_bytes(path, &bytes)
+}
+
+/// Writes a model file atomically (temporary file, sync, rename).
+///
+/// # Errors
+/// [`ModelFileError`] if encoding or any file operation fails; the target is then untouched.
+pub fn save<T: Serialize>(path: &Path, value: &T) -> Result<(), ModelFileError> {
+    let bytes = to_bytes(value).map_err(|e| err(path, format!("cannot encode: {e}")))?;
+    write_atomic(path, &bytes)
+}
+
+/// Writes `bytes` to `path` atomically: a temporary file in the same directory, synced, then
+/// renamed over `path`. Creates missing parent directories.
+///
+/// # Errors
+/// [`ModelFileError`] if a file operation fails; `path` is then untouched.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), ModelFileError> {
+    let dir = path.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    std::fs::create_dir_all(dir).map_err(|e| err(dir, format!("cannot create directory: {e}")))?;
+    let name = path.file_name().ok_or_else(|| err(path, "not a file name"))?;
+    let tmp = dir.join(format!(".{}.{}.tmp", name.to_string_lossy(), std::process::id()));
+    let result = (|| {
+        let mut f = std::fs::File::create(&tmp)?;
+        f.write_all(bytes)?;
+        f.sync_all()?;
+        std::fs::rename(&tmp, path)
+    })();
+    result.map_err(|e| {
+        let _ = std::fs::remove_file(&tmp);
+        err(path, format!("cannot write: {e}"))
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[derive(Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+    struct Thing {
+        name: String,
+        values: Vec<f32>,
+    }
+
+    #[test]
+    fn round_trip_and_damage_detection() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("sub/thing.jlim");
+        let t = Thing { name: "x".into(), values: vec![1.0, 2.5, -3.0] };
+        save(&path, &t).unwrap();
+        assert_eq!(load::<Thing>(&path).unwrap(), t);
+        assert_eq!(std::fs::read_dir(path.parent().unwrap()).unwrap().count(), 1, "no temp file left");
+
+        let bytes = std::fs::read(&path).unwrap();
+        let e = from_bytes::<Thing>(&path, &bytes[..bytes.len() - 1]).unwrap_err();
+        assert!(e.message.contains("truncated"), "{e}");
+        let mut bad = bytes.clone();
+        *bad.last_mut().unwrap() ^= 0x40;
+        assert!(from_bytes::<Thing>(&path, &bad).unwrap_err().message.contains("checksum"));
+        let mut v2 = bytes.clone();
+        v2[8] = 2;
+        assert!(from_bytes::<Thing>(&path, &v2).unwrap_err().message.contains("version 2"));
+        assert!(from_bytes::<Thing>(&path, b"hello").unwrap_err().message.contains("bad magic"));
+        assert!(load::<Thing>(&dir.path().join("missing")).is_err());
+    }
+}
