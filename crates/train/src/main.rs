@@ -1,1 +1,54 @@
-fn main(){}
+//! `train`: build look-up maps and train joint-limit discriminators from mocap.
+//!
+//! A thin binary over the `train` library: parse arguments, run, print errors with context.
+
+use clap::{Parser, Subcommand};
+use train::{audit, bench, eval, maps, pipeline};
+
+/// Learn 3D human joint limits from motion capture (Murthy, Butt et al. 2019).
+///
+/// Without a subcommand, runs the whole pipeline for one joint: look-up map → synthetic
+/// labelled samples → an ensemble of MLP discriminators → the paper's Table 1 row.
+///
+/// Results go to stdout; progress bars and logs go to stderr.
+#[derive(Parser)]
+#[command(name = "train", version, args_conflicts_with_subcommands = true, subcommand_negates_reqs = true)]
+struct Cli {
+    #[command(subcommand)]
+    command: Option<Command>,
+    #[command(flatten)]
+    pipeline: pipeline::PipelineArgs,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Build look-up maps (paper Eqs. 3–6) for every three-DoF joint of a data set.
+    Maps(maps::MapsArgs),
+    /// Reproduce the paper's Table 1 for all 14 joints: ours beside the paper's.
+    Table(pipeline::TableArgs),
+    /// Measure training and inference speed with a fixed configuration.
+    Bench(bench::BenchArgs),
+    /// How well limits accept real frames of a data set, and how loose they are.
+    Eval(eval::EvalArgs),
+    /// List the frames and joints of a data set that lie outside the limits.
+    Audit(audit::AuditArgs),
+}
+
+fn main() -> std::process::ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Some(Command::Maps(a)) => maps::run(&a),
+        Some(Command::Table(a)) => pipeline::run_table(&a),
+        Some(Command::Bench(a)) => bench::run(&a),
+        Some(Command::Eval(a)) => eval::run(&a),
+        Some(Command::Audit(a)) => audit::run(&a),
+        None => pipeline::run_joint(&cli.pipeline),
+    };
+    match result {
+        Ok(()) => std::process::ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            std::process::ExitCode::FAILURE
+        }
+    }
+}
