@@ -9,17 +9,20 @@
 //! glam (`q1 * q2` applies `q2` first).
 
 pub mod discriminator;
+pub mod limit_set;
 pub mod limits;
 pub mod lookup_map;
 pub mod model_file;
 pub mod readers;
+pub mod robust;
 pub mod sampling;
 pub mod skeleton;
 pub mod swing_twist;
 
-pub use discriminator::{Activation, Discriminator};
+pub use discriminator::{Activation, Discriminator, DiscriminatorError, DiscriminatorWeights};
 pub use limits::{JointModel, LimitsMode, Metrics, Provenance};
-pub use lookup_map::{Grid, LookupMap, LookupMapBuilder};
+pub use lookup_map::{Grid, LookupMap, LookupMapBuilder, Smoothing};
+pub use robust::RobustParams;
 pub use readers::{Format, Frame, Motion, MotionReader, ReadError};
 pub use skeleton::{H36M_LIMITED_JOINTS, Joint, Skeleton};
 pub use swing_twist::{Composition, DecomposeError, JointFrame, SwingTwist};
