@@ -75,6 +75,10 @@ impl Default for Grid {
     }
 }
 
+/// The resolution of the twist moments a builder sums: 2⁻¹⁶ rad. Squares of twists up to π
+/// in this unit fit 4·10⁸ samples a bin in a `u64`.
+pub const MOMENT_UNIT: f32 = 1.0 / 65536.0;
+
 /// Accumulates samples into per-bin counts and twist bounds; mergeable.
 #[derive(Clone, Debug, PartialEq)]
 pub struct LookupMapBuilder {
@@ -82,6 +86,10 @@ pub struct LookupMapBuilder {
     count: Vec<u32>,
     tau_min: Vec<f32>,
     tau_max: Vec<f32>,
+    /// Σ tau and Σ tau² per bin in units of [`MOMENT_UNIT`] rad, for the robust mode's pooled
+    /// twist moments. Integers, so that merging in any order gives the same bits.
+    tau_sum: Vec<i64>,
+    tau_sumsq: Vec<u64>,
     samples: u64,
 }
 
@@ -95,6 +103,8 @@ impl LookupMapBuilder {
             count: vec![0; n],
             tau_min: vec![f32::INFINITY; n],
             tau_max: vec![f32::NEG_INFINITY; n],
+            tau_sum: vec![0; n],
+            tau_sumsq: vec![0; n],
             samples: 0,
         }
     }
@@ -121,6 +131,9 @@ impl LookupMapBuilder {
         self.count[b] = self.count[b].saturating_add(1);
         self.tau_min[b] = self.tau_min[b].min(st.tau);
         self.tau_max[b] = self.tau_max[b].max(st.tau);
+        let t = (st.tau / MOMENT_UNIT).round() as i64;
+        self.tau_sum[b] += t;
+        self.tau_sumsq[b] = self.tau_sumsq[b].saturating_add(t.unsigned_abs() * t.unsigned_abs());
         self.samples += 1;
     }
 
@@ -134,21 +147,46 @@ impl LookupMapBuilder {
             self.count[b] = self.count[b].saturating_add(other.count[b]);
             self.tau_min[b] = self.tau_min[b].min(other.tau_min[b]);
             self.tau_max[b] = self.tau_max[b].max(other.tau_max[b]);
+            self.tau_sum[b] += other.tau_sum[b];
+            self.tau_sumsq[b] = self.tau_sumsq[b].saturating_add(other.tau_sumsq[b]);
         }
         self.samples += other.samples;
     }
 
-    /// The look-up map of the samples added, with masked 3×3 Gaussian smoothing.
+    /// The look-up map of the samples added, with the paper's masked 3×3 Gaussian smoothing.
     #[must_use]
     pub fn build(&self) -> LookupMap {
-        let bins = self
-            .count
+        self.build_with(Smoothing::Gaussian3x3)
+    }
+
+    /// The look-up map of the samples added, with the given smoothing.
+    #[must_use]
+    pub fn build_with(&self, smoothing: Smoothing) -> LookupMap {
+        LookupMap::from_raw(self.grid, self.raw_bins(), self.samples, smoothing)
+    }
+
+    /// The occupied bins as observed, sorted by index.
+    #[must_use]
+    pub fn raw_bins(&self) -> Vec<RawBin> {
+        self.count
             .iter()
             .enumerate()
             .filter(|&(_, &c)| c > 0)
-            .map(|(b, &count)| RawBin { index: b as u32, count, tau_min: self.tau_min[b], tau_max: self.tau_max[b] })
-            .collect();
-        LookupMap::from_raw(self.grid, bins, self.samples)
+            .map(|(b, &count)| {
+                let n = f64::from(count);
+                let unit = f64::from(MOMENT_UNIT);
+                let mean = self.tau_sum[b] as f64 * unit / n;
+                let var = (self.tau_sumsq[b] as f64 * unit * unit / n - mean * mean).max(0.0);
+                RawBin {
+                    index: b as u32,
+                    count,
+                    tau_min: self.tau_min[b],
+                    tau_max: self.tau_max[b],
+                    tau_mean: mean as f32,
+                    tau_sd: var.sqrt() as f32,
+                }
+            })
+            .collect()
     }
 }
 
@@ -163,17 +201,34 @@ pub struct RawBin {
     pub tau_min: f32,
     /// Largest twist seen, radians (Eq. 5's sup).
     pub tau_max: f32,
+    /// Mean twist, radians.
+    pub tau_mean: f32,
+    /// Standard deviation of the twist, radians.
+    pub tau_sd: f32,
+}
+
+/// How a map turns observed twist intervals into the bounds [`LookupMap::is_valid`] uses.
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+pub enum Smoothing {
+    /// The paper's method (§4.1): a 3×3 Gaussian over the `tau_min` and `tau_max` surfaces,
+    /// masked to occupied bins.
+    #[default]
+    Gaussian3x3,
+    /// The robust mode: twist moments pooled over neighbouring bins ([`crate::robust`]).
+    Pooled(crate::robust::RobustParams),
 }
 
 /// A look-up map: occupancy and smoothed twist bounds per swing bin (Eqs. 3–6).
 ///
-/// Stored sparsely (occupied bins only) in model files; queried through a dense table.
+/// Stored sparsely (occupied bins and the smoothing) in model files, the bounds derived again on
+/// load; queried through a dense table.
 #[derive(Clone, Debug, PartialEq)]
 pub struct LookupMap {
     grid: Grid,
     raw: Vec<RawBin>,
     samples: u64,
-    /// Dense `[lo, hi]` per bin; `lo > hi` for an unoccupied bin.
+    smoothing: Smoothing,
+    /// Dense `[lo, hi]` per bin; `lo > hi` for a bin without a twist interval.
     bounds: Vec<[f32; 2]>,
 }
 
@@ -181,44 +236,68 @@ pub struct LookupMap {
 const KERNEL: [[f32; 3]; 3] = [[1.0, 2.0, 1.0], [2.0, 4.0, 2.0], [1.0, 2.0, 1.0]];
 
 impl LookupMap {
-    /// The map of raw occupied bins (sorted by index, unique), smoothing the twist bounds with
-    /// the 3×3 Gaussian masked to occupied bins: unoccupied bins neither contribute nor receive.
+    /// The map of raw occupied bins (sorted by index and deduplicated here) with the twist
+    /// bounds that `smoothing` derives from them.
     ///
     /// # Panics
     /// If a bin index is outside the grid.
     #[must_use]
-    pub fn from_raw(grid: Grid, mut raw: Vec<RawBin>, samples: u64) -> Self {
+    pub fn from_raw(grid: Grid, mut raw: Vec<RawBin>, samples: u64, smoothing: Smoothing) -> Self {
         raw.sort_by_key(|b| b.index);
         raw.dedup_by_key(|b| b.index);
-        let n = grid.bins as i64;
-        let mut lo = vec![f32::NAN; grid.len()];
-        let mut hi = vec![f32::NAN; grid.len()];
-        for b in &raw {
-            lo[b.index as usize] = b.tau_min;
-            hi[b.index as usize] = b.tau_max;
-        }
-        let mut bounds = vec![[f32::INFINITY, f32::NEG_INFINITY]; grid.len()];
-        for b in &raw {
-            let (i1, i2) = (i64::from(b.index) % n, i64::from(b.index) / n);
-            let (mut wl, mut sl, mut sh) = (0.0f32, 0.0f32, 0.0f32);
-            for (d2, row) in KERNEL.iter().enumerate() {
-                for (d1, &w) in row.iter().enumerate() {
-                    let (j1, j2) = (i1 + d1 as i64 - 1, i2 + d2 as i64 - 1);
-                    if j1 < 0 || j2 < 0 || j1 >= n || j2 >= n {
-                        continue;
-                    }
-                    let k = (j2 * n + j1) as usize;
-                    if lo[k].is_nan() {
-                        continue;
-                    }
-                    wl += w;
-                    sl += w * lo[k];
-                    sh += w * hi[k];
+        let bounds = match smoothing {
+            Smoothing::Gaussian3x3 => gaussian_3x3(grid, &raw),
+            Smoothing::Pooled(params) => crate::robust::pooled_bounds(grid, &raw, params),
+        };
+        Self { grid, raw, samples, smoothing, bounds }
+    }
+
+    /// How the bounds were derived from the raw bins.
+    #[must_use]
+    pub fn smoothing(&self) -> Smoothing {
+        self.smoothing
+    }
+
+    /// Number of bins with a twist interval: the occupied bins for the paper's smoothing, more
+    /// for the robust mode, which also fills voids.
+    #[must_use]
+    pub fn valid_bins(&self) -> usize {
+        self.bounds.iter().filter(|[lo, hi]| lo <= hi).count()
+    }
+
+    /// The fraction of SO(3) (Haar measure) this map accepts, computed from the bounds.
+    ///
+    /// In intrinsic swing-twist coordinates the Haar measure factorises into the swing
+    /// direction's area on the sphere, `sin θ / θ · ds1 ds2` with `θ = |(s1, s2)|` (zero beyond
+    /// `θ = π`, where no rotation lies), times `dτ / 2π`; the total is `4π`. Each bin's swing
+    /// measure is integrated at 4×4 points.
+    #[must_use]
+    pub fn so3_volume(&self) -> f64 {
+        let bin = f64::from(self.grid.bin_deg).to_radians();
+        let n = self.grid.bins;
+        let mut total = 0.0;
+        for (b, &[lo, hi]) in self.bounds.iter().enumerate() {
+            if lo > hi {
+                continue;
+            }
+            let (i1, i2) = (b as u32 % n, b as u32 / n);
+            let (c1, c2) = self.grid.corner_deg(i1, i2);
+            let (c1, c2) = (f64::from(c1).to_radians(), f64::from(c2).to_radians());
+            let w1 = (std::f64::consts::PI - c1).min(bin);
+            let w2 = (std::f64::consts::PI - c2).min(bin);
+            let mut area = 0.0;
+            for a in 0..4 {
+                for c in 0..4 {
+                    let s1 = c1 + (f64::from(a) + 0.5) * w1 / 4.0;
+                    let s2 = c2 + (f64::from(c) + 0.5) * w2 / 4.0;
+                    let theta = s1.hypot(s2);
+                    area += if theta < 1e-12 { 1.0 } else if theta < std::f64::consts::PI { theta.sin() / theta } else { 0.0 };
                 }
             }
-            bounds[b.index as usize] = [sl / wl, sh / wl];
+            let twist = (f64::from(hi.min(PI)) - f64::from(lo.max(-PI))).max(0.0);
+            total += area / 16.0 * w1 * w2 * twist;
         }
-        Self { grid, raw, samples, bounds }
+        total / (4.0 * std::f64::consts::PI * 2.0 * std::f64::consts::PI)
     }
 
     /// The grid.
@@ -310,12 +389,48 @@ impl LookupMap {
     }
 }
 
+/// The paper's smoothing (§4.1): each occupied bin's `tau_min` and `tau_max` become the
+/// 3×3-Gaussian-weighted means over the occupied bins around it; unoccupied bins neither
+/// contribute nor receive.
+fn gaussian_3x3(grid: Grid, raw: &[RawBin]) -> Vec<[f32; 2]> {
+    let n = grid.bins as i64;
+    let mut lo = vec![f32::NAN; grid.len()];
+    let mut hi = vec![f32::NAN; grid.len()];
+    for b in raw {
+        lo[b.index as usize] = b.tau_min;
+        hi[b.index as usize] = b.tau_max;
+    }
+    let mut bounds = vec![[f32::INFINITY, f32::NEG_INFINITY]; grid.len()];
+    for b in raw {
+        let (i1, i2) = (i64::from(b.index) % n, i64::from(b.index) / n);
+        let (mut wl, mut sl, mut sh) = (0.0f32, 0.0f32, 0.0f32);
+        for (d2, row) in KERNEL.iter().enumerate() {
+            for (d1, &w) in row.iter().enumerate() {
+                let (j1, j2) = (i1 + d1 as i64 - 1, i2 + d2 as i64 - 1);
+                if j1 < 0 || j2 < 0 || j1 >= n || j2 >= n {
+                    continue;
+                }
+                let k = (j2 * n + j1) as usize;
+                if lo[k].is_nan() {
+                    continue;
+                }
+                wl += w;
+                sl += w * lo[k];
+                sh += w * hi[k];
+            }
+        }
+        bounds[b.index as usize] = [sl / wl, sh / wl];
+    }
+    bounds
+}
+
 impl serde::Serialize for LookupMap {
     fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
         use serde::ser::SerializeStruct;
-        let mut st = s.serialize_struct("LookupMap", 3)?;
+        let mut st = s.serialize_struct("LookupMap", 4)?;
         st.serialize_field("grid", &self.grid)?;
         st.serialize_field("samples", &self.samples)?;
+        st.serialize_field("smoothing", &self.smoothing)?;
         st.serialize_field("bins", &self.raw)?;
         st.end()
     }
@@ -328,16 +443,22 @@ impl<'de> serde::Deserialize<'de> for LookupMap {
         struct Sparse {
             grid: Grid,
             samples: u64,
+            smoothing: Smoothing,
             bins: Vec<RawBin>,
         }
         let m = Sparse::deserialize(d)?;
         if !(m.grid.bin_deg > 0.0 && m.grid.bin_deg <= 360.0) || m.grid.bins != Grid::new(m.grid.bin_deg).bins {
             return Err(serde::de::Error::custom(format!("invalid grid {:?}", m.grid)));
         }
+        if let Smoothing::Pooled(p) = m.smoothing
+            && !p.is_usable()
+        {
+            return Err(serde::de::Error::custom(format!("invalid robust parameters {p:?}")));
+        }
         if let Some(b) = m.bins.iter().find(|b| b.index as usize >= m.grid.len() || !(b.tau_min <= b.tau_max)) {
             return Err(serde::de::Error::custom(format!("invalid bin {b:?}")));
         }
-        Ok(Self::from_raw(m.grid, m.bins, m.samples))
+        Ok(Self::from_raw(m.grid, m.bins, m.samples, m.smoothing))
     }
 }
 

@@ -1,0 +1,164 @@
+//! The robust limits mode: twist bounds that generalise to people the map has not seen.
+//!
+//! The paper's map (§4.1) takes each 1° swing bin's twist interval from the few samples that
+//! fall in it, so on an unseen subject its narrow intervals and voids reject many ordinary
+//! frames (the paper notes the voids and sparse data, §5). The robust mode pools the twist
+//! *moments* of neighbouring bins with a Gaussian of `sigma_bins` bins:
+//!
+//! - pooled count `W = G * n`, mean `μ = G * Στ / W`, spread `σ_τ = sqrt(G * Στ² / W − μ²)`;
+//! - a bin (occupied or a void near occupied ones) gets the interval `μ ± k·σ_τ` where the
+//!   pooled count `W ≥ min_density` samples;
+//! - every occupied bin also keeps its own observed `[inf τ, sup τ]`, so every frame the map
+//!   was built from stays valid (the paper's smoothing does not guarantee that).
+//!
+//! The moments are sums, so a robust map is as mergeable as the paper's; the bounds are
+//! recomputed from the stored bins when a model file is loaded.
+
+use crate::lookup_map::{Grid, RawBin};
+
+/// Parameters of the robust mode's pooling.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct RobustParams {
+    /// Standard deviation of the pooling Gaussian, in bins (truncated at 3σ).
+    pub sigma_bins: f32,
+    /// Pooled sample count a bin needs to get the pooled interval.
+    pub min_density: f32,
+    /// Half-width of the pooled interval in pooled standard deviations.
+    pub k: f32,
+}
+
+impl RobustParams {
+    /// Whether the parameters can be used: all finite, `sigma_bins` in `(0, 60]`, the others
+    /// non-negative.
+    #[must_use]
+    pub fn is_usable(self) -> bool {
+        self.sigma_bins > 0.0 && self.sigma_bins <= 60.0 && self.min_density >= 0.0 && self.k >= 0.0 && self.k.is_finite()
+            && self.min_density.is_finite()
+    }
+}
+
+/// Dense `[lo, hi]` bounds per bin of `grid` (`lo > hi` where a bin has none).
+pub(crate) fn pooled_bounds(grid: Grid, raw: &[RawBin], p: RobustParams) -> Vec<[f32; 2]> {
+    let n = grid.bins as usize;
+    let mut bounds = vec![[f32::INFINITY, f32::NEG_INFINITY]; grid.len()];
+    if raw.is_empty() {
+        return bounds;
+    }
+    let r = (3.0 * f64::from(p.sigma_bins)).ceil() as usize;
+    // Work in the bounding box of the occupied bins grown by the kernel's reach.
+    let (mut a1, mut b1, mut a2, mut b2) = (n, 0, n, 0);
+    for b in raw {
+        let (i1, i2) = (b.index as usize % n, b.index as usize / n);
+        (a1, b1, a2, b2) = (a1.min(i1), b1.max(i1), a2.min(i2), b2.max(i2));
+    }
+    let (x0, x1) = (a1.saturating_sub(r), (b1 + r).min(n - 1));
+    let (y0, y1) = (a2.saturating_sub(r), (b2 + r).min(n - 1));
+    let (w, h) = (x1 - x0 + 1, y1 - y0 + 1);
+    let mut c = vec![0f64; w * h];
+    let mut s1 = vec![0f64; w * h];
+    let mut s2 = vec![0f64; w * h];
+    for b in raw {
+        let k = (b.index as usize / n - y0) * w + (b.index as usize % n - x0);
+        let (cnt, m, sd) = (f64::from(b.count), f64::from(b.tau_mean), f64::from(b.tau_sd));
+        c[k] = cnt;
+        s1[k] = cnt * m;
+        s2[k] = cnt * (sd * sd + m * m);
+    }
+    let kernel: Vec<f64> = (0..=2 * r)
+        .map(|i| {
+            let d = i as f64 - r as f64;
+            (-d * d / (2.0 * f64::from(p.sigma_bins).powi(2))).exp()
+        })
+        .collect();
+    let (c, s1, s2) = (blur(&c, w, h, &kernel), blur(&s1, w, h, &kernel), blur(&s2, w, h, &kernel));
+    for y in 0..h {
+        for x in 0..w {
+            let k = y * w + x;
+            if c[k] >= f64::from(p.min_density) && c[k] > 0.0 {
+                let mean = s1[k] / c[k];
+                let sd = (s2[k] / c[k] - mean * mean).max(0.0).sqrt();
+                let half = f64::from(p.k) * sd;
+                bounds[(y0 + y) * n + x0 + x] = [(mean - half) as f32, (mean + half) as f32];
+            }
+        }
+    }
+    for b in raw {
+        let e = &mut bounds[b.index as usize];
+        *e = [e[0].min(b.tau_min), e[1].max(b.tau_max)];
+    }
+    bounds
+}
+
+/// Separable convolution of a `w × h` grid with `kernel` (odd length), zero outside.
+fn blur(v: &[f64], w: usize, h: usize, kernel: &[f64]) -> Vec<f64> {
+    let r = kernel.len() / 2;
+    let mut tmp = vec![0f64; v.len()];
+    for y in 0..h {
+        let row = &v[y * w..(y + 1) * w];
+        for x in 0..w {
+            let lo = x.saturating_sub(r);
+            let hi = (x + r).min(w - 1);
+            tmp[y * w + x] = (lo..=hi).map(|j| kernel[j + r - x] * row[j]).sum();
+        }
+    }
+    let mut out = vec![0f64; v.len()];
+    for y in 0..h {
+        let lo = y.saturating_sub(r);
+        let hi = (y + r).min(h - 1);
+        for j in lo..=hi {
+            let k = kernel[j + r - y];
+            for x in 0..w {
+                out[y * w + x] += k * tmp[j * w + x];
+            }
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::lookup_map::{LookupMapBuilder, Smoothing};
+    use crate::swing_twist::SwingTwist;
+
+    const P: RobustParams = RobustParams { sigma_bins: 2.0, min_density: 1.0, k: 2.0 };
+
+    #[test]
+    fn keeps_every_sample_and_fills_voids() {
+        let mut b = LookupMapBuilder::new(Grid::default());
+        // A ring of bins with a void at (0°, 0°); twist uniform in [−20°, 20°].
+        for i in 0..4000 {
+            let t = i as f32 * 0.01;
+            let r = if i % 2 == 0 { 2.5f32 } else { 3.5 };
+            b.add(SwingTwist::from_degrees(r * t.cos(), r * t.sin(), 40.0 * ((i * 7919) % 1000) as f32 / 1000.0 - 20.0));
+        }
+        let paper = b.build();
+        let robust = b.build_with(Smoothing::Pooled(P));
+        assert!(!paper.is_occupied(0.0, 0.0));
+        assert!(robust.is_occupied(0.0, 0.0), "the void inside the ring is filled");
+        assert!(robust.valid_bins() > paper.valid_bins());
+        for raw in paper.raw_bins() {
+            let [lo, hi] = robust.bin_bounds(raw.index as usize);
+            assert!(lo <= raw.tau_min && hi >= raw.tau_max, "own interval kept");
+        }
+        // Far from the data nothing is valid.
+        assert!(!robust.is_occupied(0.5, 0.5));
+        assert!(robust.so3_volume() > paper.so3_volume());
+    }
+
+    #[test]
+    fn pooled_interval_is_mean_plus_minus_k_sd() {
+        let mut b = LookupMapBuilder::new(Grid::default());
+        // One bin holding twists −10° and +10°: mean 0, sd 10°.
+        b.add(SwingTwist::from_degrees(0.5, 0.5, -10.0));
+        b.add(SwingTwist::from_degrees(0.5, 0.5, 10.0));
+        let m = b.build_with(Smoothing::Pooled(RobustParams { sigma_bins: 1.0, min_density: 0.1, k: 3.0 }));
+        let (lo, hi) = m.twist_bounds(0.5f32.to_radians(), 0.5f32.to_radians()).unwrap();
+        assert!((lo.to_degrees() + 30.0).abs() < 1e-3 && (hi.to_degrees() - 30.0).abs() < 1e-3, "{lo} {hi}");
+        // A neighbour one bin away has weight e^{−1/2}·2 = 1.21 ≥ 0.1 samples: same interval.
+        let (lo, _) = m.twist_bounds(1.5f32.to_radians(), 0.5f32.to_radians()).unwrap();
+        assert!((lo.to_degrees() + 30.0).abs() < 1e-3);
+        // Four bins away the pooled count 2·e^{−8} is below 0.1: no interval.
+        assert!(m.twist_bounds(4.5f32.to_radians(), 0.5f32.to_radians()).is_none());
+    }
+}
