@@ -252,6 +252,11 @@ impl LookupMap {
         Self { grid, raw, samples, smoothing, bounds }
     }
 
+    /// A map whose bounds were derived elsewhere from `raw` (sorted, unique) with `smoothing`.
+    pub(crate) fn from_parts(grid: Grid, raw: Vec<RawBin>, samples: u64, smoothing: Smoothing, bounds: Vec<[f32; 2]>) -> Self {
+        Self { grid, raw, samples, smoothing, bounds }
+    }
+
     /// How the bounds were derived from the raw bins.
     #[must_use]
     pub fn smoothing(&self) -> Smoothing {

@@ -14,7 +14,7 @@
 //! The moments are sums, so a robust map is as mergeable as the paper's; the bounds are
 //! recomputed from the stored bins when a model file is loaded.
 
-use crate::lookup_map::{Grid, RawBin};
+use crate::lookup_map::{Grid, LookupMap, LookupMapBuilder, RawBin, Smoothing};
 
 /// Parameters of the robust mode's pooling.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -37,56 +37,110 @@ impl RobustParams {
     }
 }
 
-/// Dense `[lo, hi]` bounds per bin of `grid` (`lo > hi` where a bin has none).
-pub(crate) fn pooled_bounds(grid: Grid, raw: &[RawBin], p: RobustParams) -> Vec<[f32; 2]> {
-    let n = grid.bins as usize;
-    let mut bounds = vec![[f32::INFINITY, f32::NEG_INFINITY]; grid.len()];
-    if raw.is_empty() {
-        return bounds;
+/// Twist moments of a map's bins pooled with a Gaussian over neighbouring bins: the part of
+/// the robust mode that depends on `sigma_bins` only, so that many `(min_density, k)` can be
+/// tried on one pooling.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PooledMoments {
+    grid: Grid,
+    /// The box of bins `[x0, x0 + w) × [y0, y0 + h)` that the pooling reaches.
+    x0: usize,
+    y0: usize,
+    w: usize,
+    /// Pooled count, mean and standard deviation per bin of the box.
+    count: Vec<f64>,
+    mean: Vec<f64>,
+    sd: Vec<f64>,
+}
+
+impl PooledMoments {
+    /// Pools the moments of `raw` (a map's occupied bins) with a Gaussian of `sigma_bins` bins
+    /// truncated at 3σ.
+    #[must_use]
+    pub fn new(grid: Grid, raw: &[RawBin], sigma_bins: f32) -> Self {
+        let n = grid.bins as usize;
+        let r = (3.0 * f64::from(sigma_bins)).ceil() as usize;
+        // Work in the bounding box of the occupied bins grown by the kernel's reach.
+        let (mut a1, mut b1, mut a2, mut b2) = (n, 0, n, 0);
+        for b in raw {
+            let (i1, i2) = (b.index as usize % n, b.index as usize / n);
+            (a1, b1, a2, b2) = (a1.min(i1), b1.max(i1), a2.min(i2), b2.max(i2));
+        }
+        if raw.is_empty() {
+            return Self { grid, x0: 0, y0: 0, w: 0, count: Vec::new(), mean: Vec::new(), sd: Vec::new() };
+        }
+        let (x0, x1) = (a1.saturating_sub(r), (b1 + r).min(n - 1));
+        let (y0, y1) = (a2.saturating_sub(r), (b2 + r).min(n - 1));
+        let (w, h) = (x1 - x0 + 1, y1 - y0 + 1);
+        let mut c = vec![0f64; w * h];
+        let mut s1 = vec![0f64; w * h];
+        let mut s2 = vec![0f64; w * h];
+        for b in raw {
+            let k = (b.index as usize / n - y0) * w + (b.index as usize % n - x0);
+            let (cnt, m, sd) = (f64::from(b.count), f64::from(b.tau_mean), f64::from(b.tau_sd));
+            c[k] = cnt;
+            s1[k] = cnt * m;
+            s2[k] = cnt * (sd * sd + m * m);
+        }
+        let kernel: Vec<f64> = (0..=2 * r)
+            .map(|i| {
+                let d = i as f64 - r as f64;
+                (-d * d / (2.0 * f64::from(sigma_bins).powi(2))).exp()
+            })
+            .collect();
+        let (count, s1, s2) = (blur(&c, w, h, &kernel), blur(&s1, w, h, &kernel), blur(&s2, w, h, &kernel));
+        let mean: Vec<f64> = count.iter().zip(&s1).map(|(&c, &s)| if c > 0.0 { s / c } else { 0.0 }).collect();
+        let sd = count
+            .iter()
+            .zip(&s2)
+            .zip(&mean)
+            .map(|((&c, &s), &m)| if c > 0.0 { (s / c - m * m).max(0.0).sqrt() } else { 0.0 })
+            .collect();
+        Self { grid, x0, y0, w, count, mean, sd }
     }
-    let r = (3.0 * f64::from(p.sigma_bins)).ceil() as usize;
-    // Work in the bounding box of the occupied bins grown by the kernel's reach.
-    let (mut a1, mut b1, mut a2, mut b2) = (n, 0, n, 0);
-    for b in raw {
-        let (i1, i2) = (b.index as usize % n, b.index as usize / n);
-        (a1, b1, a2, b2) = (a1.min(i1), b1.max(i1), a2.min(i2), b2.max(i2));
-    }
-    let (x0, x1) = (a1.saturating_sub(r), (b1 + r).min(n - 1));
-    let (y0, y1) = (a2.saturating_sub(r), (b2 + r).min(n - 1));
-    let (w, h) = (x1 - x0 + 1, y1 - y0 + 1);
-    let mut c = vec![0f64; w * h];
-    let mut s1 = vec![0f64; w * h];
-    let mut s2 = vec![0f64; w * h];
-    for b in raw {
-        let k = (b.index as usize / n - y0) * w + (b.index as usize % n - x0);
-        let (cnt, m, sd) = (f64::from(b.count), f64::from(b.tau_mean), f64::from(b.tau_sd));
-        c[k] = cnt;
-        s1[k] = cnt * m;
-        s2[k] = cnt * (sd * sd + m * m);
-    }
-    let kernel: Vec<f64> = (0..=2 * r)
-        .map(|i| {
-            let d = i as f64 - r as f64;
-            (-d * d / (2.0 * f64::from(p.sigma_bins).powi(2))).exp()
-        })
-        .collect();
-    let (c, s1, s2) = (blur(&c, w, h, &kernel), blur(&s1, w, h, &kernel), blur(&s2, w, h, &kernel));
-    for y in 0..h {
-        for x in 0..w {
-            let k = y * w + x;
-            if c[k] >= f64::from(p.min_density) && c[k] > 0.0 {
-                let mean = s1[k] / c[k];
-                let sd = (s2[k] / c[k] - mean * mean).max(0.0).sqrt();
-                let half = f64::from(p.k) * sd;
-                bounds[(y0 + y) * n + x0 + x] = [(mean - half) as f32, (mean + half) as f32];
+
+    /// Dense `[lo, hi]` bounds per bin of the grid (`lo > hi` where a bin has none): `μ ± k·σ`
+    /// where the pooled count is at least `min_density` (and positive), widened to each
+    /// occupied bin's observed interval.
+    #[must_use]
+    pub fn bounds(&self, raw: &[RawBin], min_density: f32, k: f32) -> Vec<[f32; 2]> {
+        let n = self.grid.bins as usize;
+        let mut bounds = vec![[f32::INFINITY, f32::NEG_INFINITY]; self.grid.len()];
+        for (i, &c) in self.count.iter().enumerate() {
+            if c >= f64::from(min_density) && c > 0.0 {
+                let half = f64::from(k) * self.sd[i];
+                let (x, y) = (i % self.w, i / self.w);
+                bounds[(self.y0 + y) * n + self.x0 + x] = [(self.mean[i] - half) as f32, (self.mean[i] + half) as f32];
             }
         }
+        for b in raw {
+            let e = &mut bounds[b.index as usize];
+            *e = [e[0].min(b.tau_min), e[1].max(b.tau_max)];
+        }
+        bounds
     }
-    for b in raw {
-        let e = &mut bounds[b.index as usize];
-        *e = [e[0].min(b.tau_min), e[1].max(b.tau_max)];
+}
+
+impl PooledMoments {
+    /// The robust map of a builder's bins for `min_density` and `k` on this pooling: the same
+    /// map as `builder.build_with(Smoothing::Pooled(..))` with this pooling's `sigma_bins`,
+    /// without pooling again.
+    ///
+    /// # Panics
+    /// If the builder's grid is not this pooling's.
+    #[must_use]
+    pub fn map(&self, builder: &LookupMapBuilder, sigma_bins: f32, min_density: f32, k: f32) -> LookupMap {
+        assert_eq!(builder.grid(), self.grid, "the pooling was made on another grid");
+        let raw = builder.raw_bins();
+        let bounds = self.bounds(&raw, min_density, k);
+        let params = RobustParams { sigma_bins, min_density, k };
+        LookupMap::from_parts(self.grid, raw, builder.samples(), Smoothing::Pooled(params), bounds)
     }
-    bounds
+}
+
+/// Dense `[lo, hi]` bounds per bin of `grid` (`lo > hi` where a bin has none).
+pub(crate) fn pooled_bounds(grid: Grid, raw: &[RawBin], p: RobustParams) -> Vec<[f32; 2]> {
+    PooledMoments::new(grid, raw, p.sigma_bins).bounds(raw, p.min_density, p.k)
 }
 
 /// Separable convolution of a `w × h` grid with `kernel` (odd length), zero outside.
@@ -118,7 +172,6 @@ fn blur(v: &[f64], w: usize, h: usize, kernel: &[f64]) -> Vec<f64> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::lookup_map::{LookupMapBuilder, Smoothing};
     use crate::swing_twist::SwingTwist;
 
     const P: RobustParams = RobustParams { sigma_bins: 2.0, min_density: 1.0, k: 2.0 };
@@ -141,9 +194,29 @@ mod tests {
             let [lo, hi] = robust.bin_bounds(raw.index as usize);
             assert!(lo <= raw.tau_min && hi >= raw.tau_max, "own interval kept");
         }
+        // Pooling once and choosing the rest later gives the same map.
+        let pooled = PooledMoments::new(Grid::default(), &b.raw_bins(), P.sigma_bins);
+        assert_eq!(pooled.map(&b, P.sigma_bins, P.min_density, P.k), robust);
         // Far from the data nothing is valid.
         assert!(!robust.is_occupied(0.5, 0.5));
         assert!(robust.so3_volume() > paper.so3_volume());
+    }
+
+    #[test]
+    fn so3_volume_matches_uniform_sampling() {
+        use crate::sampling::{Rng, uniform_so3};
+        let mut rng = Rng::new(11);
+        let mut b = LookupMapBuilder::new(Grid::new(2.0));
+        for _ in 0..400_000 {
+            b.add(SwingTwist::new(rng.range(-1.5, 2.0), rng.range(-0.5, 2.5), rng.range(-2.0, 1.0)));
+        }
+        for map in [b.build(), b.build_with(Smoothing::Pooled(P))] {
+            let n = 400_000;
+            let hits = (0..n).filter(|_| map.is_valid(uniform_so3(&mut rng))).count();
+            let sampled = hits as f64 / f64::from(n);
+            assert!((map.so3_volume() - sampled).abs() < 0.003, "{} vs {sampled}", map.so3_volume());
+            assert!(sampled > 0.05);
+        }
     }
 
     #[test]
