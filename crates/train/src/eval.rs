@@ -1,13 +1,149 @@
-//! `train eval` (in progress).
+//! `train eval`: how well learned limits accept the real frames of a data set, and how loose
+//! they are.
+//!
+//! For every limited joint: the fraction of the data's frames the look-up map and the
+//! discriminator accept; the accepted volume, the fraction of rotations sampled uniformly on
+//! SO(3) that each accepts; and the discriminator's accuracy against the map's labels on
+//! SO(3)-uniform and near-boundary samples, beside its accuracy on the paper's cube test split
+//! (Table 1). Evaluate on subjects the limits were not built from to see how they generalise.
+
+use crate::data::find_files;
+use crate::progress;
+use crate::scan::{joint_names, load_limits, scan};
+use anyhow::Result;
+use joint_limits::sampling::{Rng, near_boundary, uniform_so3};
+use joint_limits::{Format, JointModel, SwingTwist};
+use rayon::prelude::*;
+use std::path::PathBuf;
 
 /// Arguments of `train eval`.
 #[derive(clap::Args, Debug)]
-pub struct EvalArgs {}
+pub struct EvalArgs {
+    /// Mocap data to evaluate on: a file, or a directory read recursively.
+    #[arg(long)]
+    pub data: PathBuf,
+    /// The limits: a folder of .jlim files, or `paper` / `robust` for the shipped H36M limits.
+    #[arg(long, default_value = "robust")]
+    pub limits: String,
+    /// Force the format of every file (h36m, cmu-expmap, bvh) instead of detecting it.
+    #[arg(long)]
+    pub format: Option<Format>,
+    /// Rotations sampled per joint for the volumes and the SO(3) and near-boundary accuracies.
+    #[arg(long, default_value_t = 200_000)]
+    pub samples: usize,
+    /// Seed of the samples.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Print one JSON object instead of a table.
+    #[arg(long)]
+    pub json: bool,
+}
 
-/// Runs `train eval`.
+/// The figures of one joint; fractions 0–1, `None` where the joint has no discriminator.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct JointEval {
+    /// The joint.
+    pub joint: String,
+    /// Frames evaluated.
+    pub frames: u64,
+    /// Fraction of frames the look-up map accepts.
+    pub map_accept: f64,
+    /// Fraction of frames the discriminator accepts.
+    pub net_accept: Option<f64>,
+    /// Fraction of SO(3)-uniform rotations the map accepts.
+    pub map_volume: f64,
+    /// Fraction of SO(3)-uniform rotations the discriminator accepts.
+    pub net_volume: Option<f64>,
+    /// Discriminator agreement with the map on SO(3)-uniform rotations.
+    pub so3_accuracy: Option<f64>,
+    /// Discriminator agreement with the map near the map's boundary.
+    pub boundary_accuracy: Option<f64>,
+    /// Accuracy on the paper's cube test split (Table 1), as trained.
+    pub cube_accuracy: Option<f64>,
+}
+
+/// The volumes and sampled accuracies of one model.
+fn sampled(model: &JointModel, n: usize, seed: u64) -> (f64, Option<f64>, Option<f64>, Option<f64>) {
+    let mut rng = Rng::new(seed);
+    let so3: Vec<SwingTwist> = (0..n).map(|_| uniform_so3(&mut rng)).collect();
+    let labels: Vec<bool> = so3.iter().map(|&st| model.map.is_valid(st)).collect();
+    let frac = |v: &[bool]| v.iter().filter(|&&b| b).count() as f64 / v.len().max(1) as f64;
+    let map_volume = frac(&labels);
+    let Some(d) = &model.discriminator else { return (map_volume, None, None, None) };
+    let mut net = vec![false; n];
+    d.classify(&so3, &mut net);
+    let agree = |a: &[bool], b: &[bool]| a.iter().zip(b).filter(|(x, y)| x == y).count() as f64 / a.len().max(1) as f64;
+    let boundary: Vec<SwingTwist> = (0..n).filter_map(|_| near_boundary(&model.map, &mut rng)).collect();
+    let boundary_labels: Vec<bool> = boundary.iter().map(|&st| model.map.is_valid(st)).collect();
+    let mut boundary_net = vec![false; boundary.len()];
+    d.classify(&boundary, &mut boundary_net);
+    (map_volume, Some(frac(&net)), Some(agree(&net, &labels)), Some(agree(&boundary_net, &boundary_labels)))
+}
+
+/// Evaluates the limits `args.limits` on `args.data`.
 ///
 /// # Errors
-/// Always, until this job is built.
-pub fn run(_args: &EvalArgs) -> anyhow::Result<()> {
-    anyhow::bail!("`train eval` is not built yet")
+/// If the data or the limits cannot be read, or do not fit each other.
+pub fn evaluate(args: &EvalArgs) -> Result<Vec<JointEval>> {
+    let set = load_limits(&args.limits)?;
+    let files = find_files(&args.data)?;
+    let bytes = files.iter().map(|f| std::fs::metadata(f).map_or(0, |m| m.len())).sum();
+    let bar = progress::bar(bytes, "bytes", "judging frames");
+    let (skeleton, scans) = scan(&files, args.format, &set, &bar)?;
+    bar.finish_and_clear();
+    let names = joint_names(&skeleton);
+    let frames: u64 = scans.iter().map(|s| s.frames.len() as u64).sum();
+    Ok(names
+        .par_iter()
+        .enumerate()
+        .map(|(k, name)| {
+            let model = set.get(name).expect("paired by scan");
+            let bit = 1u64 << k;
+            let count = |f: fn(&crate::scan::FrameVerdict) -> u64| {
+                scans.iter().flat_map(|s| &s.frames).filter(|v| f(v) & bit == 0).count() as f64 / frames.max(1) as f64
+            };
+            let (map_volume, net_volume, so3_accuracy, boundary_accuracy) = sampled(model, args.samples, args.seed.wrapping_add(k as u64));
+            JointEval {
+                joint: name.clone(),
+                frames,
+                map_accept: count(|v| v.map_invalid),
+                net_accept: model.discriminator.is_some().then(|| count(|v| v.net_invalid)),
+                map_volume,
+                net_volume,
+                so3_accuracy,
+                boundary_accuracy,
+                cube_accuracy: model.metrics.as_ref().map(|m| f64::from(m.accuracy) / 100.0),
+            }
+        })
+        .collect())
+}
+
+/// Runs `train eval`: a markdown table, or JSON with `--json`, on stdout.
+///
+/// # Errors
+/// As [`evaluate`].
+pub fn run(args: &EvalArgs) -> Result<()> {
+    let joints = evaluate(args)?;
+    if args.json {
+        println!("{}", serde_json::json!({ "limits": args.limits, "data": args.data, "joints": joints }));
+        return Ok(());
+    }
+    let pct = |v: Option<f64>| v.map_or("–".to_owned(), |v| format!("{:.2}", 100.0 * v));
+    println!("Limits `{}` on `{}` ({} frames); percentages.\n", args.limits, args.data.display(), joints.first().map_or(0, |j| j.frames));
+    println!("| joint | map accept | net accept | map volume | net volume | net acc. SO(3) | net acc. boundary | net acc. cube |");
+    println!("|---|---:|---:|---:|---:|---:|---:|---:|");
+    for j in &joints {
+        println!(
+            "| {} | {} | {} | {} | {} | {} | {} | {} |",
+            j.joint,
+            pct(Some(j.map_accept)),
+            pct(j.net_accept),
+            pct(Some(j.map_volume)),
+            pct(j.net_volume),
+            pct(j.so3_accuracy),
+            pct(j.boundary_accuracy),
+            pct(j.cube_accuracy)
+        );
+    }
+    Ok(())
 }

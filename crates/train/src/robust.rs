@@ -1,0 +1,201 @@
+//! Choosing the robust mode's parameters by leave-one-subject-out (LOSO) cross-validation.
+//!
+//! For each limited joint and each candidate [`RobustParams`] of [`CANDIDATES`], maps are built
+//! from all subjects but one and scored on the frames of the one left out: the fraction of its
+//! frames accepted, and the map's SO(3) volume relative to the paper's map of the same
+//! subjects. The chosen parameters are the candidate of smallest mean volume ratio whose mean
+//! acceptance reaches the target; where none does, the candidate of highest mean acceptance.
+//! Only the data the maps are built from takes part, so a subject held out for evaluation
+//! (S8 in the README's protocol) stays unseen.
+
+use crate::data::{COMPOSITION, LimitedJoint};
+use anyhow::{Result, bail};
+use indicatif::ProgressBar;
+use joint_limits::robust::PooledMoments;
+use joint_limits::{Format, Frame, Grid, LookupMapBuilder, MotionReader, RobustParams, SwingTwist};
+use rayon::prelude::*;
+use std::path::PathBuf;
+
+/// Pooling widths tried, in bins.
+pub const SIGMAS: [f32; 4] = [2.0, 3.0, 4.0, 6.0];
+/// Pooled-count thresholds tried, in samples.
+pub const DENSITIES: [f32; 4] = [1.0, 4.0, 16.0, 64.0];
+/// Interval half-widths tried, in pooled standard deviations.
+pub const KS: [f32; 6] = [2.0, 2.5, 3.0, 3.5, 4.0, 5.0];
+
+/// Every candidate, pooling width slowest.
+#[must_use]
+pub fn candidates() -> Vec<RobustParams> {
+    SIGMAS
+        .iter()
+        .flat_map(|&sigma_bins| {
+            DENSITIES.iter().flat_map(move |&min_density| KS.iter().map(move |&k| RobustParams { sigma_bins, min_density, k }))
+        })
+        .collect()
+}
+
+/// Parameters used when there are too few subjects to cross-validate: the choice most joints
+/// made in the README's H36M measurement.
+pub const DEFAULT_PARAMS: RobustParams = RobustParams { sigma_bins: 6.0, min_density: 1.0, k: 4.0 };
+
+/// The rotations of one subject's frames, per limited joint.
+#[derive(Clone, Debug)]
+pub struct SubjectSamples {
+    /// The subject (folder name).
+    pub name: String,
+    /// One list of samples per limited joint.
+    pub joints: Vec<Vec<SwingTwist>>,
+}
+
+/// Reads the frames of `files` (one subject) into per-joint samples, files in parallel and
+/// concatenated in file order.
+///
+/// # Errors
+/// The first failing file's error, naming the file and the line.
+pub fn read_samples(
+    name: &str,
+    files: &[PathBuf],
+    format: Option<Format>,
+    joints: &[LimitedJoint],
+    progress: &ProgressBar,
+) -> Result<SubjectSamples> {
+    let per_file: Vec<Result<Vec<Vec<SwingTwist>>>> = files
+        .par_iter()
+        .map(|path| {
+            let mut reader = MotionReader::open(path, format)?;
+            let mut frame = Frame::default();
+            let mut out = vec![Vec::new(); joints.len()];
+            while reader.next_frame(&mut frame)? {
+                for (j, samples) in joints.iter().zip(out.iter_mut()) {
+                    if let Ok(st) = SwingTwist::from_quat_in_frame(frame.rotations[j.index], j.frame, COMPOSITION) {
+                        samples.push(st);
+                    }
+                }
+            }
+            progress.inc(std::fs::metadata(path).map_or(0, |m| m.len()));
+            Ok(out)
+        })
+        .collect();
+    let mut all = vec![Vec::new(); joints.len()];
+    for file in per_file {
+        for (a, b) in all.iter_mut().zip(file?) {
+            a.extend(b);
+        }
+    }
+    Ok(SubjectSamples { name: name.to_owned(), joints: all })
+}
+
+/// The chosen parameters of one joint and their cross-validated figures.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct Choice {
+    /// The joint.
+    pub joint: String,
+    /// The parameters chosen.
+    pub params: RobustParams,
+    /// Mean fraction of the held-out subject's frames accepted.
+    pub loso_accept: f64,
+    /// Mean SO(3) volume relative to the paper's map of the same subjects.
+    pub loso_volume_ratio: f64,
+    /// Whether the mean acceptance reached the target.
+    pub met_target: bool,
+}
+
+/// The fraction of `samples` a map accepts.
+fn accepted(map: &joint_limits::LookupMap, samples: &[SwingTwist]) -> f64 {
+    if samples.is_empty() {
+        return 1.0;
+    }
+    samples.iter().filter(|&&st| map.is_valid(st)).count() as f64 / samples.len() as f64
+}
+
+/// Chooses each joint's parameters by LOSO over `subjects` (at least two), aiming at a mean
+/// acceptance of `target` (0–1). Joints in parallel; the result does not depend on the thread
+/// count.
+///
+/// # Errors
+/// If fewer than two subjects are given.
+pub fn choose(subjects: &[SubjectSamples], joints: &[LimitedJoint], grid: Grid, target: f64) -> Result<Vec<Choice>> {
+    if subjects.len() < 2 {
+        bail!("choosing robust parameters needs at least two subjects to leave one out; found {}", subjects.len());
+    }
+    let cands = candidates();
+    Ok(joints
+        .par_iter()
+        .enumerate()
+        .map(|(j, joint)| {
+            // (accept, volume ratio) summed over folds, per candidate.
+            let mut sums = vec![(0.0f64, 0.0f64); cands.len()];
+            for held in 0..subjects.len() {
+                let mut builder = LookupMapBuilder::new(grid);
+                for (s, subject) in subjects.iter().enumerate() {
+                    if s != held {
+                        subject.joints[j].iter().for_each(|&st| builder.add(st));
+                    }
+                }
+                let paper_volume = builder.build().so3_volume().max(1e-12);
+                let raw = builder.raw_bins();
+                let test = &subjects[held].joints[j];
+                for (c, chunk) in cands.chunks(DENSITIES.len() * KS.len()).enumerate() {
+                    let pooled = PooledMoments::new(grid, &raw, SIGMAS[c]);
+                    for (i, p) in chunk.iter().enumerate() {
+                        let map = pooled.map(&builder, p.sigma_bins, p.min_density, p.k);
+                        let e = &mut sums[c * chunk.len() + i];
+                        e.0 += accepted(&map, test);
+                        e.1 += map.so3_volume() / paper_volume;
+                    }
+                }
+            }
+            let folds = subjects.len() as f64;
+            let mean: Vec<(f64, f64)> = sums.iter().map(|&(a, v)| (a / folds, v / folds)).collect();
+            let met = (0..cands.len()).filter(|&i| mean[i].0 >= target).min_by(|&a, &b| mean[a].1.total_cmp(&mean[b].1));
+            let best = met.unwrap_or_else(|| {
+                (0..cands.len()).max_by(|&a, &b| mean[a].0.total_cmp(&mean[b].0).then(mean[b].1.total_cmp(&mean[a].1))).expect("candidates")
+            });
+            Choice {
+                joint: joint.name.clone(),
+                params: cands[best],
+                loso_accept: mean[best].0,
+                loso_volume_ratio: mean[best].1,
+                met_target: met.is_some(),
+            }
+        })
+        .collect())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::data::limited_joints;
+    use joint_limits::Skeleton;
+    use joint_limits::sampling::Rng;
+
+    /// Subjects whose twist ranges are offset from one another, as real people's are.
+    fn subjects() -> Vec<SubjectSamples> {
+        (0..3)
+            .map(|s| {
+                let mut rng = Rng::new(s);
+                let offset = 0.15 * s as f32;
+                let samples = (0..20_000)
+                    .map(|_| SwingTwist::new(rng.range(-0.5, 0.5) + offset, rng.range(-0.4, 0.4), rng.range(-0.3, 0.3) - offset))
+                    .collect();
+                SubjectSamples { name: format!("S{s}"), joints: vec![samples] }
+            })
+            .collect()
+    }
+
+    #[test]
+    fn choice_generalises_better_than_the_paper_map() {
+        let subjects = subjects();
+        let joints = limited_joints(&Skeleton::h36m())[..1].to_vec();
+        let choice = &choose(&subjects, &joints, Grid::default(), 0.99).unwrap()[0];
+        // Paper map of S0 and S1 on S2, against the chosen robust map.
+        let mut b = LookupMapBuilder::new(Grid::default());
+        subjects[..2].iter().flat_map(|s| &s.joints[0]).for_each(|&st| b.add(st));
+        let paper = accepted(&b.build(), &subjects[2].joints[0]);
+        let robust = accepted(&b.build_with(joint_limits::Smoothing::Pooled(choice.params)), &subjects[2].joints[0]);
+        assert!(robust > paper + 0.1, "robust {robust} vs paper {paper}");
+        assert!(choice.loso_volume_ratio > 1.0);
+        assert_eq!(choose(&subjects, &joints, Grid::default(), 0.99).unwrap()[0], *choice, "deterministic");
+        assert!(choose(&subjects[..1], &joints, Grid::default(), 0.99).is_err());
+    }
+}
