@@ -162,6 +162,78 @@ pub fn choose(subjects: &[SubjectSamples], joints: &[LimitedJoint], grid: Grid, 
         .collect())
 }
 
+/// Robust maps of a data set: the chosen parameters per joint and the maps built with them.
+pub struct RobustBuild {
+    /// The skeleton of the data.
+    pub skeleton: joint_limits::Skeleton,
+    /// The limited joints, one per map.
+    pub joints: Vec<LimitedJoint>,
+    /// One builder per joint, over every frame of every subject.
+    pub builders: Vec<LookupMapBuilder>,
+    /// The parameters and cross-validated figures per joint.
+    pub choices: Vec<Choice>,
+    /// The subjects, in the order read.
+    pub subjects: Vec<String>,
+    /// Frames read.
+    pub frames: u64,
+}
+
+impl RobustBuild {
+    /// The robust map of joint `j`.
+    #[must_use]
+    pub fn map(&self, j: usize) -> joint_limits::LookupMap {
+        self.builders[j].build_with(joint_limits::Smoothing::Pooled(self.choices[j].params))
+    }
+}
+
+/// Reads `files`, groups them by subject (the folder holding each file), chooses each
+/// joint's parameters by LOSO over the subjects aiming at `target` acceptance, and returns
+/// the builders over all subjects with the choices. With a single subject the
+/// [`DEFAULT_PARAMS`] are used and no cross-validation is done.
+///
+/// Holds every frame's rotations of the limited joints in memory (12 bytes per joint and
+/// frame: about 52 MB for the whole shared H36M set), since LOSO scores individual frames.
+///
+/// # Errors
+/// If a file cannot be read (naming the file and the line) or the files' skeletons differ.
+pub fn build_robust(files: &[PathBuf], format: Option<Format>, grid: Grid, target: f64, progress: &ProgressBar) -> Result<RobustBuild> {
+    let Some(first) = files.first() else { bail!("no mocap files to read") };
+    let skeleton = MotionReader::open(first, format)?.skeleton().clone();
+    let joints = crate::data::limited_joints(&skeleton);
+    let names = crate::data::subjects(files);
+    let mut subjects = Vec::with_capacity(names.len());
+    for name in &names {
+        let group: Vec<PathBuf> = files
+            .iter()
+            .filter(|f| f.parent().and_then(|p| p.file_name()).is_some_and(|n| n.to_string_lossy() == *name))
+            .cloned()
+            .collect();
+        for f in &group {
+            if MotionReader::open(f, format)?.skeleton() != &skeleton {
+                bail!("{}: its skeleton differs from that of {}; build maps from one data set at a time", f.display(), first.display());
+            }
+        }
+        subjects.push(read_samples(name, &group, format, &joints, progress)?);
+    }
+    let choices = if subjects.len() >= 2 {
+        choose(&subjects, &joints, grid, target)?
+    } else {
+        joints
+            .iter()
+            .map(|j| Choice { joint: j.name.clone(), params: DEFAULT_PARAMS, loso_accept: f64::NAN, loso_volume_ratio: f64::NAN, met_target: false })
+            .collect()
+    };
+    let builders = (0..joints.len())
+        .map(|j| {
+            let mut b = LookupMapBuilder::new(grid);
+            subjects.iter().flat_map(|s| &s.joints[j]).for_each(|&st| b.add(st));
+            b
+        })
+        .collect();
+    let frames = subjects.iter().map(|s| s.joints.first().map_or(0, Vec::len) as u64).sum();
+    Ok(RobustBuild { skeleton, joints, builders, choices, subjects: names, frames })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
