@@ -1,0 +1,163 @@
+//! The viewer as an egui application: the panels laid out around the figure, the playback
+//! clock, and the optional start-up and frame-time measurement.
+
+use crate::figure::{PaintedDisc, figure_ui};
+use crate::state::AppState;
+use crate::ui::{self, JointSpaceTextures};
+use std::time::{Duration, Instant};
+
+/// The viewer: its state, the cached textures, and what the figure painted last.
+pub struct ViewerApp {
+    /// Everything the viewer shows.
+    pub state: AppState,
+    /// The joint-space textures.
+    pub textures: JointSpaceTextures,
+    /// The limited-joint discs of the last frame, far to near.
+    pub painted: Vec<PaintedDisc>,
+    measure: Option<Measure>,
+}
+
+impl ViewerApp {
+    /// The application over `state`.
+    #[must_use]
+    pub fn new(state: AppState) -> Self {
+        Self { state, textures: JointSpaceTextures::default(), painted: Vec::new(), measure: None }
+    }
+
+    /// Measures start-up (from `start`) and, for `seconds`, the frame times while the selected
+    /// joint's sliders sweep as if dragged; prints both to stderr and closes the window.
+    #[must_use]
+    pub fn with_measure(mut self, start: Instant, seconds: f32) -> Self {
+        self.measure = Some(Measure::new(start, seconds));
+        self
+    }
+
+    /// One frame of the whole viewer into `ui`.
+    pub fn ui(&mut self, ui: &mut egui::Ui) {
+        let dt = ui.input(|i| i.stable_dt);
+        if self.state.advance(dt) || self.state.playback.as_ref().is_some_and(|p| p.playing) {
+            ui.ctx().request_repaint();
+        }
+        egui::Panel::top("top").show(ui, |ui| {
+            ui::top_bar(ui, &mut self.state);
+            ui::error_banner(ui, &mut self.state);
+        });
+        egui::Panel::bottom("playback").resizable(false).show(ui, |ui| {
+            ui::playback_bar(ui, &mut self.state);
+            if self.state.playback.is_some() {
+                ui.allocate_ui(egui::vec2(ui.available_width(), 110.0), |ui| ui::anomalies(ui, &mut self.state));
+            }
+        });
+        egui::Panel::left("joints").resizable(false).exact_size(250.0).show(ui, |ui| {
+            egui::ScrollArea::vertical().show(ui, |ui| {
+                ui::joint_list(ui, &mut self.state);
+                ui.separator();
+                ui::joint_sliders(ui, &mut self.state);
+                ui.separator();
+                ui::random_poses(ui, &mut self.state);
+            });
+        });
+        egui::Panel::right("space").resizable(false).exact_size(236.0).show(ui, |ui| {
+            egui::ScrollArea::vertical().show(ui, |ui| ui::joint_space(ui, &mut self.state, &mut self.textures));
+        });
+        egui::CentralPanel::default().frame(egui::Frame::NONE).show(ui, |ui| {
+            self.painted = figure_ui(ui, &mut self.state);
+        });
+    }
+}
+
+impl eframe::App for ViewerApp {
+    fn ui(&mut self, ui: &mut egui::Ui, _frame: &mut eframe::Frame) {
+        let began = Instant::now();
+        if let Some(m) = &mut self.measure {
+            m.begin_frame(began, &mut self.state);
+            ui.ctx().request_repaint();
+        }
+        ViewerApp::ui(self, ui);
+        if let Some(m) = &mut self.measure
+            && m.end_frame(began)
+        {
+            ui.ctx().send_viewport_cmd(egui::ViewportCommand::Close);
+        }
+    }
+}
+
+/// Start-up and frame-time measurement (`viewer --measure SECONDS`).
+struct Measure {
+    start: Instant,
+    seconds: f32,
+    sweep_start: Option<Instant>,
+    last_begin: Option<Instant>,
+    /// Per frame: (time since the previous frame began, time in the viewer's ui code).
+    frames: Vec<(Duration, Duration)>,
+    done: bool,
+}
+
+impl Measure {
+    fn new(start: Instant, seconds: f32) -> Self {
+        Self { start, seconds, sweep_start: None, last_begin: None, frames: Vec::new(), done: false }
+    }
+
+    /// Sweeps the selected joint's sliders through most of their range, changing the twist
+    /// every frame so the discriminator slice is rebuilt every frame too (the worst case of a
+    /// drag).
+    fn begin_frame(&mut self, now: Instant, state: &mut AppState) {
+        match self.last_begin {
+            None => {}
+            Some(prev) if self.sweep_start.is_none() => {
+                eprintln!(
+                    "viewer: measure: first frame presented {:.0} ms after start (its ui pass began at {:.0} ms)",
+                    ms(now - self.start),
+                    ms(prev - self.start)
+                );
+                self.sweep_start = Some(now);
+            }
+            Some(prev) => {
+                let t = (now - self.sweep_start.expect("set")).as_secs_f32();
+                if let Some(j) = state.selected {
+                    let w = std::f32::consts::TAU;
+                    state.set_slider(j, [150.0 * (w * t / 3.0).sin(), 90.0 * (w * t / 4.0).cos(), 170.0 * (w * t / 2.0).sin()]);
+                }
+                self.frames.push((now - prev, Duration::ZERO));
+            }
+        }
+        self.last_begin = Some(now);
+    }
+
+    /// Records the ui time; returns true once, when the sweep is over and reported.
+    fn end_frame(&mut self, began: Instant) -> bool {
+        if let Some(last) = self.frames.last_mut() {
+            last.1 = began.elapsed();
+        }
+        let over = self.sweep_start.is_some_and(|s| s.elapsed().as_secs_f32() >= self.seconds);
+        if !over || self.done {
+            return false;
+        }
+        self.done = true;
+        let elapsed = self.sweep_start.expect("over").elapsed().as_secs_f32();
+        let mut interval: Vec<f64> = self.frames.iter().map(|f| ms(f.0)).collect();
+        let mut work: Vec<f64> = self.frames.iter().map(|f| ms(f.1)).collect();
+        eprintln!(
+            "viewer: measure: {} frames in {elapsed:.1} s of slider sweep ({:.1} fps); frame interval {}; ui time {}",
+            self.frames.len(),
+            self.frames.len() as f32 / elapsed,
+            stats(&mut interval),
+            stats(&mut work)
+        );
+        true
+    }
+}
+
+fn ms(d: Duration) -> f64 {
+    d.as_secs_f64() * 1e3
+}
+
+/// "median 16.6 ms, p95 17.0 ms, max 21.3 ms".
+fn stats(v: &mut [f64]) -> String {
+    if v.is_empty() {
+        return "no frames".to_owned();
+    }
+    v.sort_by(f64::total_cmp);
+    let q = |f: f64| v[((v.len() - 1) as f64 * f).round() as usize];
+    format!("median {:.2} ms, p95 {:.2} ms, max {:.2} ms", q(0.5), q(0.95), v[v.len() - 1])
+}

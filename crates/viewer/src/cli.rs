@@ -1,0 +1,120 @@
+//! The command line of `viewer`.
+
+use crate::judge::Judge;
+use crate::state::StartOptions;
+use clap::Parser;
+use std::path::PathBuf;
+
+/// Interactive joint-limit validator (paper §4.2, Fig. 8).
+///
+/// A Human3.6M stick figure whose 14 limited joints turn green (valid) or red (invalid) as you
+/// drag their swing-twist sliders, judged by the learned discriminators or the look-up maps
+/// (Eq. 6); pictures of each joint's rotation space; random poses; and a mocap player that
+/// lists the frames with invalid joints.
+#[derive(Parser, Debug, Clone, PartialEq)]
+#[command(
+    name = "viewer",
+    version,
+    after_help = "Controls: drag the figure to orbit, scroll to zoom, click a joint disc to select it and hover \
+it for its probability. Drag the s1, s2, τ sliders (degrees, joint frame) of the selected joint; click or drag \
+on the occupancy map to set the swing. Green: valid, red: invalid, amber: map and discriminator disagree, grey: \
+no model.\n\nExamples:\n  viewer\n  viewer ../shared/data/h36m/S1/walking_1.txt.gz\n  viewer --select LeftArm \
+--pose LeftArm=150,0,0\n  viewer --limits assets/h36m/paper --judge map"
+)]
+pub struct Args {
+    /// A motion to play: Human3.6M exp-map text (.txt, .txt.gz) or BVH.
+    pub motion: Option<PathBuf>,
+
+    /// Folder of limits, one .jlim file per joint [default: robust/, else paper/, under the
+    /// assets/h36m/ folder of this build].
+    #[arg(long, value_name = "DIR")]
+    pub limits: Option<PathBuf>,
+
+    /// Who judges: discriminator (the look-up map where a joint has none), map (Eq. 6), or
+    /// disagreement (amber where they differ).
+    #[arg(long, default_value = "discriminator", value_name = "JUDGE")]
+    pub judge: Judge,
+
+    /// The joint to select at start, e.g. LeftArm.
+    #[arg(long, value_name = "JOINT")]
+    pub select: Option<String>,
+
+    /// Sets a joint's rotation at start, as swing-twist degrees in its joint frame; repeatable.
+    #[arg(long, value_name = "JOINT=S1,S2,TAU", value_parser = parse_pose)]
+    pub pose: Vec<(String, [f32; 3])>,
+
+    /// Prints the start-up time, sweeps the selected joint's sliders for SECONDS while timing
+    /// every frame, prints the frame times to stderr and exits.
+    #[arg(long, value_name = "SECONDS")]
+    pub measure: Option<f32>,
+
+    /// Window size in points.
+    #[arg(long, default_value = "1280x800", value_name = "WxH", value_parser = parse_size)]
+    pub size: [f32; 2],
+}
+
+impl Args {
+    /// What the viewer shows at start.
+    #[must_use]
+    pub fn start_options(&self) -> StartOptions {
+        StartOptions {
+            limits: self.limits.clone(),
+            motion: self.motion.clone(),
+            judge: self.judge,
+            select: self.select.clone(),
+            poses: self.pose.clone(),
+            assets_root: None,
+        }
+    }
+}
+
+/// Parses `JOINT=S1,S2,TAU` (degrees).
+///
+/// # Errors
+/// A message saying what was expected.
+pub fn parse_pose(s: &str) -> Result<(String, [f32; 3]), String> {
+    let expected = || format!("'{s}': expected JOINT=S1,S2,TAU in degrees, e.g. LeftArm=150,0,0");
+    let (joint, values) = s.split_once('=').ok_or_else(expected)?;
+    let v: Vec<f32> = values.split(',').map(|x| x.trim().parse::<f32>()).collect::<Result<_, _>>().map_err(|_| expected())?;
+    match v[..] {
+        [s1, s2, tau] if joint.trim().len() > 0 && v.iter().all(|x| x.is_finite()) => Ok((joint.trim().to_owned(), [s1, s2, tau])),
+        _ => Err(expected()),
+    }
+}
+
+/// Parses `WIDTHxHEIGHT` (points).
+///
+/// # Errors
+/// A message saying what was expected.
+pub fn parse_size(s: &str) -> Result<[f32; 2], String> {
+    let expected = || format!("'{s}': expected WIDTHxHEIGHT in points, e.g. 1280x800");
+    let (w, h) = s.split_once('x').ok_or_else(expected)?;
+    let (w, h) = (w.parse::<f32>().map_err(|_| expected())?, h.parse::<f32>().map_err(|_| expected())?);
+    if w >= 200.0 && h >= 200.0 && w.is_finite() && h.is_finite() { Ok([w, h]) } else { Err(expected()) }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn parses_poses_and_sizes() {
+        assert_eq!(parse_pose("LeftArm=150,0,-20.5").unwrap(), ("LeftArm".to_owned(), [150.0, 0.0, -20.5]));
+        for bad in ["LeftArm", "LeftArm=1,2", "=1,2,3", "LeftArm=1,x,3", "LeftArm=1,2,3,4", "LeftArm=nan,0,0"] {
+            assert!(parse_pose(bad).unwrap_err().contains("JOINT=S1,S2,TAU"), "{bad}");
+        }
+        assert_eq!(parse_size("1280x800").unwrap(), [1280.0, 800.0]);
+        assert!(parse_size("12x800").is_err() && parse_size("1280").is_err());
+    }
+
+    #[test]
+    fn command_line_maps_to_start_options() {
+        let a = Args::try_parse_from(["viewer", "m.bvh", "--limits", "L", "--judge", "map", "--pose", "Head=0,0,90", "--select", "Head"]).unwrap();
+        let o = a.start_options();
+        assert_eq!(o.motion, Some(PathBuf::from("m.bvh")));
+        assert_eq!(o.limits, Some(PathBuf::from("L")));
+        assert_eq!(o.judge, Judge::LookupMap);
+        assert_eq!(o.poses, [("Head".to_owned(), [0.0, 0.0, 90.0])]);
+        assert!(Args::try_parse_from(["viewer", "--judge", "coin"]).is_err());
+    }
+}

@@ -1,0 +1,371 @@
+//! The panels of the viewer, as small functions of the [`AppState`]: the top bar (limits,
+//! judge, resets), the error banner, the joint list and sliders, random poses, the joint-space
+//! pictures and the playback bar with its list of anomalous frames.
+
+use crate::figure::verdict_line;
+use crate::joint_space::{SwingView, occupancy_image, slice_image};
+use crate::judge::{JointState, Judge, Verdict};
+use crate::playback::Run;
+use crate::state::{AppState, Sampler};
+use egui::{Color32, Rect, RichText, Sense, Stroke, TextureHandle, TextureOptions, Ui, Vec2};
+use std::f32::consts::PI;
+use std::path::PathBuf;
+
+/// The labels of the three sliders of the selected joint (the test suite finds them by these).
+pub const SLIDER_LABELS: [&str; 3] = ["s1", "s2", "τ"];
+
+/// The top bar: limits folder, judge, view and pose resets.
+pub fn top_bar(ui: &mut Ui, state: &mut AppState) {
+    ui.horizontal_wrapped(|ui| {
+        ui.strong("joint-limits");
+        ui.separator();
+        limits_picker(ui, state);
+        ui.separator();
+        ui.label("Judge:");
+        for judge in Judge::ALL {
+            let enabled = judge != Judge::Disagreement || state.has_discriminators();
+            ui.add_enabled_ui(enabled, |ui| ui.radio_value(&mut state.judge, judge, judge.label()))
+                .inner
+                .on_disabled_hover_text("The limits in use hold no discriminator to compare with the map.");
+        }
+        ui.separator();
+        if ui.button("Reset view").clicked() {
+            state.camera = crate::camera::OrbitCamera::framing(&state.skeleton);
+        }
+        if ui.button("Reset pose").clicked() {
+            state.reset_pose();
+        }
+        ui.label("Help").on_hover_text(
+            "Drag the figure to orbit, scroll to zoom, click a joint disc to select it, hover it for its verdict.\n\
+             Green: valid, red: invalid, amber: map and network disagree, grey: no model.\n\
+             Click or drag on the occupancy map to set the swing.",
+        );
+    });
+}
+
+fn folder_name(dir: &std::path::Path) -> String {
+    dir.file_name().map_or_else(|| dir.display().to_string(), |n| n.to_string_lossy().into_owned())
+}
+
+fn limits_picker(ui: &mut Ui, state: &mut AppState) {
+    let current = state.limits_dir().map_or_else(|| "none".to_owned(), folder_name);
+    let mut chosen: Option<PathBuf> = None;
+    egui::ComboBox::from_label("limits").selected_text(current).show_ui(ui, |ui| {
+        for dir in &state.folders {
+            let selected = state.limits_dir() == Some(dir.as_path());
+            if ui.selectable_label(selected, folder_name(dir)).on_hover_text(dir.display().to_string()).clicked() {
+                chosen = Some(dir.clone());
+            }
+        }
+        if state.folders.is_empty() {
+            ui.label(format!("no limit folders under {}", state.assets_root.display()));
+        }
+    });
+    if let Some(dir) = chosen {
+        state.load_limits(&dir);
+    }
+}
+
+/// Errors, each until dismissed.
+pub fn error_banner(ui: &mut Ui, state: &mut AppState) {
+    let mut dismissed = None;
+    for (i, e) in state.errors.iter().enumerate() {
+        egui::Frame::new().fill(Color32::from_rgb(90, 20, 20)).inner_margin(6.0).corner_radius(4.0).show(ui, |ui| {
+            ui.horizontal(|ui| {
+                if ui.small_button("Dismiss").clicked() {
+                    dismissed = Some(i);
+                }
+                ui.add(egui::Label::new(RichText::new(e).color(Color32::WHITE)).wrap());
+            });
+        });
+    }
+    if let Some(i) = dismissed {
+        state.errors.remove(i);
+    }
+}
+
+/// The limited joints with their states; clicking one selects it.
+pub fn joint_list(ui: &mut Ui, state: &mut AppState) {
+    ui.heading("Joints");
+    let verdicts = state.verdicts();
+    egui::Grid::new("joint-list").num_columns(2).spacing([6.0, 2.0]).show(ui, |ui| {
+        for &j in &state.binding.joints.clone() {
+            let v = verdicts[j];
+            let js = v.map_or(JointState::Unjudged, |v| v.state(state.judge));
+            ui.horizontal(|ui| {
+                let (rect, _) = ui.allocate_exact_size(Vec2::splat(12.0), Sense::hover());
+                ui.painter().circle(rect.center(), 5.5, js.color(), Stroke::new(1.0, Color32::BLACK));
+                let name = &state.skeleton.joints()[j].name;
+                if ui.selectable_label(state.selected == Some(j), name).clicked() {
+                    state.selected = Some(j);
+                }
+            });
+            ui.label(match v.and_then(|v| v.probability) {
+                Some(p) => format!("p = {p:.2}"),
+                None => js.word().to_owned(),
+            });
+            ui.end_row();
+        }
+    });
+    limits_notes(ui, state);
+}
+
+fn limits_notes(ui: &mut Ui, state: &AppState) {
+    if state.limits.is_some() && !state.has_discriminators() {
+        ui.small("These limits hold no discriminator yet: the look-up map (Eq. 6) judges.");
+    }
+    let judged = state.binding.joints.len() - state.binding.missing.len();
+    if state.limits.is_some() && !state.binding.missing.is_empty() {
+        ui.small(format!(
+            "{judged} of {} joints have a model; none for: {}",
+            state.binding.joints.len(),
+            state.binding.missing.join(", ")
+        ));
+    }
+}
+
+/// The selected joint's sliders, verdict and reset buttons.
+pub fn joint_sliders(ui: &mut Ui, state: &mut AppState) {
+    let Some(j) = state.selected.filter(|j| state.binding.joints.contains(j)) else {
+        ui.label("Select a joint in the list or on the figure.");
+        return;
+    };
+    ui.heading(format!("Selected: {}", state.skeleton.joints()[j].name));
+    ui.small("Swing (s1, s2) and twist τ, degrees, in the joint frame (twist about the bone).");
+    let mut deg = state.sliders[j];
+    let mut changed = false;
+    for (value, label) in deg.iter_mut().zip(SLIDER_LABELS) {
+        let slider = egui::Slider::new(value, -180.0..=180.0).text(label).suffix("°").fixed_decimals(1);
+        changed |= ui.add(slider).changed();
+    }
+    if changed {
+        state.set_slider(j, deg);
+    }
+    let v = state.binding.model(state.limits.as_ref(), j).and_then(|m| Verdict::of(m, state.locals[j]));
+    match v {
+        Some(v) => {
+            let js = v.state(state.judge);
+            let name = &state.skeleton.joints()[j].name;
+            ui.label(RichText::new(format!("{name}: {}", js.word())).color(js.color()).strong().size(16.0));
+            ui.label(verdict_line(&v));
+            let [s1, s2, tau] = v.st.to_degrees();
+            let d = [s1 - deg[0], s2 - deg[1], tau - deg[2]];
+            if d.iter().any(|x| x.abs() > 0.05) {
+                ui.small(format!(
+                    "The sliders' swing passes 180°: as a rotation this is (s1, s2, τ) = ({s1:.1}°, {s2:.1}°, {tau:.1}°)."
+                ));
+            }
+        }
+        None => {
+            ui.label(RichText::new("no model").color(JointState::Unjudged.color()));
+        }
+    }
+    ui.horizontal(|ui| {
+        if ui.button("Reset joint").clicked() {
+            state.reset_joint(j);
+        }
+        if ui.button("Random joint").on_hover_text("A random rotation of this joint").clicked() {
+            state.randomize(Some(j));
+        }
+    });
+}
+
+/// Random poses (Fig. 8): the sampler and the buttons.
+pub fn random_poses(ui: &mut Ui, state: &mut AppState) {
+    ui.heading("Random poses");
+    egui::ComboBox::from_label("sampler").selected_text(state.sampler.label()).show_ui(ui, |ui| {
+        for s in [Sampler::NearLimit, Sampler::UniformSo3] {
+            ui.selectable_value(&mut state.sampler, s, s.label());
+        }
+    });
+    if ui.button("Random pose").on_hover_text("A random rotation of every limited joint").clicked() {
+        state.randomize(None);
+    }
+    if let Some(s) = &state.random_summary {
+        ui.small(s);
+    }
+}
+
+/// Textures of the joint-space pictures, rebuilt only when what they show changes.
+#[derive(Default)]
+pub struct JointSpaceTextures {
+    occupancy: Option<((u64, usize), TextureHandle, SwingView)>,
+    slice: Option<((u64, usize, u32, u32), TextureHandle)>,
+    /// Whether the pictures show all of `[−180°, 180°]²` rather than the data's extent.
+    pub full_range: bool,
+    /// How many times the slice was computed (the test suite checks it is cached).
+    pub slice_builds: u64,
+}
+
+/// Side of the joint-space pictures, points.
+const PICTURE: f32 = 220.0;
+
+/// The selected joint's space: occupancy with the current swing, the twist interval at that
+/// swing with the current twist, and the discriminator slice at the current twist.
+pub fn joint_space(ui: &mut Ui, state: &mut AppState, textures: &mut JointSpaceTextures) {
+    ui.heading("Joint space");
+    let Some(j) = state.selected else { return };
+    let Some(model) = state.binding.model(state.limits.as_ref(), j) else {
+        ui.label("No model for this joint.");
+        return;
+    };
+    let Some(v) = Verdict::of(model, state.locals[j]) else { return };
+    ui.checkbox(&mut textures.full_range, "Full ±180° (else zoomed to the data)");
+    let key = (state.generation, j);
+    if textures.occupancy.as_ref().is_none_or(|(k, ..)| *k != key) {
+        let tex = ui.ctx().load_texture("occupancy", occupancy_image(&model.map), TextureOptions::NEAREST);
+        textures.occupancy = Some((key, tex, SwingView::fit(&model.map)));
+    }
+    let (_, occupancy, fitted) = textures.occupancy.as_ref().expect("built above");
+    let (occupancy, view) = (occupancy.id(), if textures.full_range { SwingView::FULL } else { *fitted });
+    let slice_key = (state.generation, j, v.st.tau.to_bits(), view.half.to_bits());
+    if textures.slice.as_ref().is_none_or(|(k, _)| *k != slice_key) {
+        let tex = ui.ctx().load_texture("slice", slice_image(model, v.st.tau, view), TextureOptions::LINEAR);
+        textures.slice = Some((slice_key, tex));
+        textures.slice_builds += 1;
+    }
+    let slice = textures.slice.as_ref().map(|(_, t)| t.id()).expect("built above");
+    let (frame, comp) = (model.frame, model.composition);
+    let bins = model.map.occupied_bins();
+    let has_net = model.discriminator.is_some();
+    let twist = model.map.twist_bounds(v.st.s1, v.st.s2);
+
+    ui.label(format!("Swing occupancy (Eq. 4): {bins} bins"));
+    let response = swing_picture(ui, occupancy, view.uv(), view, &v, state.judge);
+    if let Some(pos) = response.interact_pointer_pos().filter(|_| response.dragged() || response.clicked()) {
+        let (s1, s2) = view.to_swing(pos, response.rect);
+        let q = joint_limits::SwingTwist::new(s1, s2, v.st.tau).to_quat_in_frame(frame, comp);
+        state.set_local(j, q);
+    }
+    twist_bar(ui, twist, v.st.tau);
+    let [_, _, tau] = v.st.to_degrees();
+    ui.label(if has_net {
+        format!("Discriminator p(valid) at τ = {tau:.1}°")
+    } else {
+        format!("Eq. (6) at τ = {tau:.1}° (no discriminator)")
+    });
+    let full_uv = Rect::from_min_max(egui::pos2(0.0, 0.0), egui::pos2(1.0, 1.0));
+    swing_picture(ui, slice, full_uv, view, &v, state.judge);
+}
+
+/// A swing picture of `view` with circles at 90° and 180° of swing and the current swing
+/// marked.
+fn swing_picture(ui: &mut Ui, texture: egui::TextureId, uv: Rect, view: SwingView, v: &Verdict, judge: Judge) -> egui::Response {
+    let (rect, response) = ui.allocate_exact_size(Vec2::splat(PICTURE), Sense::click_and_drag());
+    let painter = ui.painter_at(rect);
+    painter.image(texture, rect, uv, Color32::WHITE);
+    let centre = view.to_pos(0.0, 0.0, rect);
+    let grey = Stroke::new(1.0, Color32::from_gray(110));
+    for swing in [PI / 2.0, PI] {
+        painter.circle_stroke(centre, 0.5 * rect.width() * swing / view.half, grey);
+    }
+    painter.line_segment([rect.center_top(), rect.center_bottom()], Stroke::new(0.5, Color32::from_gray(80)));
+    painter.line_segment([rect.left_center(), rect.right_center()], Stroke::new(0.5, Color32::from_gray(80)));
+    let p = view.to_pos(v.st.s1, v.st.s2, rect);
+    painter.circle(p, 5.0, v.state(judge).color(), Stroke::new(2.0, Color32::WHITE));
+    let font = egui::FontId::monospace(10.0);
+    let half = view.half.to_degrees();
+    painter.text(rect.right_bottom() - Vec2::new(3.0, 3.0), egui::Align2::RIGHT_BOTTOM, format!("s1 → {half:.0}°"), font.clone(), Color32::GRAY);
+    painter.text(rect.left_top() + Vec2::new(3.0, 3.0), egui::Align2::LEFT_TOP, format!("↑ s2 {half:.0}°"), font, Color32::GRAY);
+    response.on_hover_text("s1 right, s2 up; circles at 90° and 180° of swing")
+}
+
+/// The twist axis `[−180°, 180°]` with the allowed interval at the current swing (Eq. 5,
+/// smoothed) and the current twist.
+fn twist_bar(ui: &mut Ui, twist: Option<(f32, f32)>, tau: f32) {
+    let (rect, _) = ui.allocate_exact_size(Vec2::new(PICTURE, 18.0), Sense::hover());
+    let painter = ui.painter_at(rect);
+    painter.rect_filled(rect, 2.0, Color32::from_gray(40));
+    let x = |t: f32| rect.left() + (t + PI) / (2.0 * PI) * rect.width();
+    if let Some((lo, hi)) = twist {
+        let band = Rect::from_x_y_ranges(x(lo)..=x(hi).max(x(lo) + 1.0), rect.y_range());
+        painter.rect_filled(band, 2.0, Color32::from_rgb(40, 140, 70));
+    }
+    let inside = twist.is_some_and(|(lo, hi)| tau >= lo && tau <= hi);
+    let marker = if inside { crate::judge::VALID } else { crate::judge::INVALID };
+    painter.line_segment([egui::pos2(x(tau), rect.top()), egui::pos2(x(tau), rect.bottom())], Stroke::new(3.0, marker));
+    ui.small(match twist {
+        Some((lo, hi)) => format!("Allowed twist here (Eq. 5): [{:.1}°, {:.1}°]", lo.to_degrees(), hi.to_degrees()),
+        None => "Unoccupied swing: no twist is allowed here".to_owned(),
+    });
+}
+
+/// The motion path field and, with a motion loaded, the transport and the scrub bar.
+pub fn playback_bar(ui: &mut Ui, state: &mut AppState) {
+    ui.horizontal(|ui| {
+        let label = ui.label("Motion:");
+        let field = egui::TextEdit::singleline(&mut state.motion_path)
+            .hint_text("H36M exp map (.txt, .txt.gz) or BVH file")
+            .desired_width(420.0);
+        let enter = ui.add(field).labelled_by(label.id).lost_focus() && ui.input(|i| i.key_pressed(egui::Key::Enter));
+        if ui.button("Open").clicked() || enter {
+            let path = PathBuf::from(state.motion_path.trim());
+            state.open_motion(&path);
+        }
+        if state.playback.is_some() && ui.button("Close").clicked() {
+            state.close_motion();
+        }
+    });
+    let judge = state.judge;
+    let Some(p) = &mut state.playback else { return };
+    let (n, rate) = (p.len(), p.motion.frame_rate);
+    let mut seek = None;
+    let mut step = 0;
+    ui.horizontal(|ui| {
+        if ui.button("Prev").on_hover_text("Previous frame").clicked() {
+            step = -1;
+        }
+        if ui.button(if p.playing { "Pause" } else { "Play" }).clicked() {
+            p.playing = !p.playing;
+        }
+        if ui.button("Next").on_hover_text("Next frame").clicked() {
+            step = 1;
+        }
+        let mut f = p.frame;
+        let scrub = egui::Slider::new(&mut f, 0..=n - 1).text("frame");
+        if ui.add(scrub).changed() {
+            seek = Some(f);
+        }
+        ui.label(format!("{:.2} s of {:.2} s at {rate:.0} fps", p.time(), n as f32 / rate));
+        let flagged = p.verdicts.flagged_frames(judge);
+        ui.label(format!("{flagged} of {n} frames flagged"));
+    });
+    if step != 0 {
+        state.step(step);
+    }
+    if let Some(f) = seek {
+        state.seek(f);
+    }
+}
+
+/// Runs of frames with flagged joints; clicking one jumps to its first frame.
+pub fn anomalies(ui: &mut Ui, state: &mut AppState) {
+    let Some(p) = &state.playback else { return };
+    let runs = p.verdicts.runs(state.judge);
+    let what = if state.judge == Judge::Disagreement { "where map and network disagree" } else { "with invalid joints" };
+    ui.label(format!("Frames {what}: {} runs", runs.len()));
+    let names: Vec<String> = runs.iter().map(|r| run_text(state, r)).collect();
+    let mut jump = None;
+    let row = ui.text_style_height(&egui::TextStyle::Button) + 4.0;
+    egui::ScrollArea::vertical().id_salt("anomalies").auto_shrink([false, false]).show_rows(ui, row, runs.len(), |ui, range| {
+        for k in range {
+            let current = (runs[k].start..=runs[k].end).contains(&p.frame);
+            if ui.selectable_label(current, &names[k]).clicked() {
+                jump = Some(runs[k].start);
+            }
+        }
+    });
+    if let Some(f) = jump {
+        if let Some(p) = &mut state.playback {
+            p.playing = false;
+        }
+        state.seek(f);
+    }
+}
+
+fn run_text(state: &AppState, r: &Run) -> String {
+    let Some(p) = &state.playback else { return String::new() };
+    let joints: Vec<&str> = p.verdicts.joints_of(r.joints).map(|j| state.skeleton.joints()[j].name.as_str()).collect();
+    let frames = if r.start == r.end { format!("frame {}", r.start) } else { format!("frames {}–{}", r.start, r.end) };
+    format!("{frames}: {}", joints.join(", "))
+}

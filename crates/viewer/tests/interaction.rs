@@ -1,0 +1,282 @@
+//! The viewer driven headless through egui_kittest: sliders turn joints red and back, the
+//! judges and random poses, playback, and bad input shown in the window.
+
+mod common;
+
+use common::{Fixture, circle_fills_at, disc, harness, write_expmap};
+use egui::accesskit::Role;
+use egui_kittest::kittest::Queryable;
+use viewer::judge::{DISAGREE, INVALID, JointState, VALID};
+
+/// Slider values are read from the state; the accessibility value is the formatted number.
+fn slider_s1(h: &egui_kittest::Harness<'_, viewer::ViewerApp>, joint: usize) -> f32 {
+    h.state().state.sliders[joint][0]
+}
+
+/// The slider labelled `label` (its text label is a node of its own).
+fn slider<'h>(h: &'h egui_kittest::Harness<'_, viewer::ViewerApp>, label: &'h str) -> egui_kittest::Node<'h> {
+    h.get_by_role_and_label(Role::Slider, label)
+}
+
+/// Types into the motion path field.
+fn type_path(h: &mut egui_kittest::Harness<'_, viewer::ViewerApp>, text: &str) {
+    h.get_by_label("Motion:").focus();
+    h.run();
+    h.get_by_label("Motion:").type_text(text);
+    h.run();
+}
+
+#[test]
+fn dragging_a_slider_past_the_limit_turns_the_joint_red_and_back() {
+    let fx = Fixture::new(false);
+    let mut h = harness(&fx.options());
+    let arm = h.state().state.skeleton.index_of("LeftArm").unwrap();
+    h.get_by_label("LeftArm").click();
+    h.run();
+    assert_eq!(h.state().state.selected, Some(arm));
+    assert!(h.query_by_label("Selected: LeftArm").is_some());
+
+    // Reset puts the joint at the densest bin of its map: valid, painted green.
+    let (pos, color) = disc(&h, "LeftArm");
+    assert_eq!(color, VALID);
+    assert!(circle_fills_at(&h, pos).contains(&VALID), "green disc painted at {pos:?}");
+    let start = slider_s1(&h, arm);
+
+    // 120° of swing is far outside the fixture's 40° disc of occupied swings.
+    slider(&h, "s1").set_value_accesskit(120.0);
+    h.run();
+    assert_eq!(slider_s1(&h, arm), 120.0);
+    assert_eq!(h.state().state.joint_state(arm), JointState::Invalid);
+    let (pos, color) = disc(&h, "LeftArm");
+    assert_eq!(color, INVALID);
+    let fills = circle_fills_at(&h, pos);
+    assert!(fills.contains(&INVALID) && !fills.contains(&VALID), "red disc painted at {pos:?}: {fills:?}");
+    assert!(h.query_by_label("LeftArm: invalid").is_some(), "the panel says invalid");
+    // Only that joint turned red.
+    let red = h.state().painted.iter().filter(|d| d.color == INVALID).count();
+    assert_eq!(red, 1);
+
+    // Back to where it was: green again.
+    slider(&h, "s1").set_value_accesskit(f64::from(start));
+    h.run();
+    assert_eq!(disc(&h, "LeftArm").1, VALID);
+    assert!(circle_fills_at(&h, disc(&h, "LeftArm").0).contains(&VALID));
+
+    // Twist alone past its interval [−30°, 30°] is invalid too; "Reset joint" restores it.
+    slider(&h, "τ").set_value_accesskit(90.0);
+    h.run();
+    assert_eq!(disc(&h, "LeftArm").1, INVALID);
+    assert!(h.query_by_label("Unoccupied swing: no twist is allowed here").is_none());
+    h.get_by_label("Reset joint").click();
+    h.run();
+    assert_eq!(disc(&h, "LeftArm").1, VALID);
+}
+
+#[test]
+fn the_map_and_the_network_can_disagree() {
+    let fx = Fixture::new(true);
+    let mut h = harness(&fx.options());
+    let arm = h.state().state.skeleton.index_of("LeftArm").unwrap();
+    h.get_by_label("LeftArm").click();
+    h.run();
+    // s1 = −100°: outside the map's disc, but the network only rejects s1 ≥ 54°.
+    slider(&h, "s1").set_value_accesskit(-100.0);
+    h.run();
+    assert_eq!(disc(&h, "LeftArm").1, VALID, "the discriminator judges by default");
+    h.get_by_label("Look-up map (Eq. 6)").click();
+    h.run();
+    assert_eq!(disc(&h, "LeftArm").1, INVALID);
+    h.get_by_label("Where they disagree").click();
+    h.run();
+    assert_eq!(h.state().state.joint_state(arm), JointState::Disagree);
+    assert_eq!(disc(&h, "LeftArm").1, DISAGREE);
+    assert!(circle_fills_at(&h, disc(&h, "LeftArm").0).contains(&DISAGREE));
+    // s1 = 120°: both reject it; agreeing joints keep their colour.
+    slider(&h, "s1").set_value_accesskit(120.0);
+    h.run();
+    assert_eq!(disc(&h, "LeftArm").1, INVALID);
+}
+
+#[test]
+fn random_poses_report_the_invalid_joints() {
+    let fx = Fixture::new(false);
+    let mut h = harness(&fx.options());
+    h.get_by_label("Random pose").click();
+    h.run();
+    let state = &h.state().state;
+    let red: Vec<&str> = h
+        .state()
+        .painted
+        .iter()
+        .filter(|d| d.color == INVALID)
+        .map(|d| state.skeleton.joints()[d.joint].name.as_str())
+        .collect();
+    // Near-limit samples straddle the boundary: some joints are red, some green.
+    assert!(!red.is_empty() && red.len() < 14, "{red:?}");
+    let summary = state.random_summary.clone().unwrap();
+    assert!(summary.contains(&format!("{} of 14 judged joints flagged", red.len())), "{summary}");
+    for name in &red {
+        assert!(summary.contains(name), "{summary} lacks {name}");
+    }
+    assert!(h.query_by_label(&summary).is_some(), "the summary is shown");
+    // The same draw number gives the same pose.
+    let again = {
+        let mut h2 = harness(&fx.options());
+        h2.get_by_label("Random pose").click();
+        h2.run();
+        h2.state().state.locals.clone()
+    };
+    assert_eq!(again, h.state().state.locals);
+}
+
+#[test]
+fn playback_steps_frames_and_lists_the_anomalies() {
+    let fx = Fixture::new(false);
+    let motion = fx.path("take.txt");
+    // exp(−r) is the local rotation: r = (−2.1, 0, 0) swings LeftArm 120° about x, frames 2–3.
+    write_expmap(&motion, 6, &[(2, "LeftArm", [-2.1, 0.0, 0.0]), (3, "LeftArm", [-2.1, 0.0, 0.0])]);
+    let mut h = harness(&viewer::StartOptions { motion: Some(motion.clone()), ..fx.options() });
+    assert!(h.state().state.errors.is_empty(), "{:?}", h.state().state.errors);
+    assert_eq!(h.state().state.playback.as_ref().unwrap().len(), 6);
+    assert!(h.query_by_label("1 of 6 frames flagged").is_none());
+    assert!(h.query_by_label("2 of 6 frames flagged").is_some());
+    assert_eq!(disc(&h, "LeftArm").1, VALID, "frame 0");
+    for expected in [VALID, INVALID, INVALID, VALID] {
+        h.get_by_label("Next").click();
+        h.run();
+        assert_eq!(disc(&h, "LeftArm").1, expected, "frame {}", h.state().state.playback.as_ref().unwrap().frame);
+    }
+    assert_eq!(h.state().state.playback.as_ref().unwrap().frame, 4);
+    assert_eq!(disc(&h, "LeftArm").1, VALID);
+    // The list holds one run; clicking it jumps to its first frame, where LeftArm is red.
+    h.get_by_label("frames 2–3: LeftArm").click();
+    h.run();
+    assert_eq!(h.state().state.playback.as_ref().unwrap().frame, 2);
+    assert_eq!(disc(&h, "LeftArm").1, INVALID);
+    assert!(circle_fills_at(&h, disc(&h, "LeftArm").0).contains(&INVALID));
+    h.get_by_label("Next").click();
+    h.run();
+    assert_eq!(disc(&h, "LeftArm").1, INVALID, "frame 3");
+    h.get_by_label("Next").click();
+    h.run();
+    assert_eq!(disc(&h, "LeftArm").1, VALID, "frame 4");
+    // Playing advances at the file's 50 fps: 30 steps of 1/60 s are 25 frames (26 if the
+    // step of the click counts), from frame 4 to (4 + 25) mod 6 = 5 or 0.
+    h.get_by_label("Play").click();
+    h.run_steps(30);
+    let p = h.state().state.playback.as_ref().unwrap();
+    assert!(p.playing && [5, 0].contains(&p.frame), "frame {}", p.frame);
+}
+
+#[test]
+fn opening_a_file_from_the_path_field() {
+    let fx = Fixture::new(false);
+    let motion = fx.path("typed.txt");
+    write_expmap(&motion, 3, &[(1, "Head", [0.0, -1.2, 0.0])]);
+    let mut h = harness(&fx.options());
+    type_path(&mut h, &motion.display().to_string());
+    h.get_by_label("Open").click();
+    h.run();
+    let p = h.state().state.playback.as_ref().expect("opened");
+    assert_eq!(p.len(), 3);
+    // 1.2 rad of twist about the head's bone is outside [−30°, 30°].
+    assert!(h.query_by_label("frame 1: Head").is_some());
+    h.get_by_label("Close").click();
+    h.run();
+    assert!(h.state().state.playback.is_none());
+}
+
+#[test]
+fn bad_input_shows_an_error_in_the_window_and_the_viewer_keeps_running() {
+    let fx = Fixture::new(false);
+    let bad = fx.path("bad.txt");
+    let mut good_line = vec!["0"; 99].join(",");
+    good_line.push('\n');
+    std::fs::write(&bad, format!("{good_line}0,1,oops\n")).unwrap();
+    let mut h = harness(&fx.options());
+    type_path(&mut h, &bad.display().to_string());
+    h.get_by_label("Open").click();
+    h.run();
+    assert!(h.query_by_label_contains("bad.txt:2: column 3: 'oops' is not a number").is_some());
+    assert!(h.state().state.playback.is_none());
+    // A missing file names itself too; dismissing clears the banner.
+    type_path(&mut h, "2");
+    h.get_by_label("Open").click();
+    h.run();
+    assert_eq!(h.state().state.errors.len(), 2);
+    assert!(h.query_by_label_contains("bad.txt2").is_some());
+    for _ in 0..2 {
+        h.get_all_by_label("Dismiss").next().unwrap().click();
+        h.run();
+    }
+    assert!(h.state().state.errors.is_empty());
+    // The figure still works.
+    h.get_by_label("LeftArm").click();
+    h.run();
+    slider(&h, "s1").set_value_accesskit(120.0);
+    h.run();
+    assert_eq!(disc(&h, "LeftArm").1, INVALID);
+}
+
+#[test]
+fn missing_limits_are_reported_and_joints_are_grey() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut h = harness(&viewer::StartOptions { limits: Some(dir.path().join("absent")), ..Default::default() });
+    assert!(h.query_by_label_contains("absent").is_some(), "the error names the folder");
+    assert!(h.state().painted.iter().all(|d| d.color == viewer::judge::UNJUDGED));
+    assert_eq!(h.state().painted.len(), 14);
+    // Sliders still move the figure.
+    slider(&h, "s1").set_value_accesskit(45.0);
+    h.run();
+    assert_eq!(h.state().state.sliders[h.state().state.selected.unwrap()][0], 45.0);
+    // A malformed model file is reported with its name.
+    std::fs::create_dir(dir.path().join("broken")).unwrap();
+    std::fs::write(dir.path().join("broken").join("Head.jlim"), b"not a model").unwrap();
+    let h = harness(&viewer::StartOptions { limits: Some(dir.path().join("broken")), ..Default::default() });
+    assert!(h.query_by_label_contains("Head.jlim").is_some());
+}
+
+#[test]
+fn the_discriminator_slice_is_rebuilt_only_when_the_twist_changes() {
+    let fx = Fixture::new(true);
+    let mut h = harness(&fx.options());
+    let built = h.state().textures.slice_builds;
+    assert!(built >= 1);
+    h.run_steps(5);
+    slider(&h, "s1").set_value_accesskit(10.0);
+    h.run();
+    assert_eq!(h.state().textures.slice_builds, built, "a swing change keeps the slice");
+    slider(&h, "τ").set_value_accesskit(12.0);
+    h.run();
+    assert_eq!(h.state().textures.slice_builds, built + 1);
+    assert!(h.query_by_label_contains("Discriminator p(valid) at τ = 12.0°").is_some());
+}
+
+#[test]
+fn orbit_and_zoom_move_the_camera_and_reset_view_restores_it() {
+    let fx = Fixture::new(false);
+    let mut h = harness(&fx.options());
+    let home = h.state().state.camera;
+    let centre = egui::pos2(640.0, 400.0);
+    h.drag_at(centre);
+    h.step();
+    h.hover_at(centre + egui::vec2(80.0, 30.0));
+    h.step();
+    h.drop_at(centre + egui::vec2(80.0, 30.0));
+    h.run();
+    let cam = h.state().state.camera;
+    assert!(cam.yaw != home.yaw && cam.pitch > home.pitch, "{cam:?}");
+    h.hover_at(centre);
+    h.event(egui::Event::MouseWheel {
+        unit: egui::MouseWheelUnit::Point,
+        delta: egui::vec2(0.0, 200.0),
+        phase: egui::TouchPhase::Move,
+        modifiers: egui::Modifiers::NONE,
+        source: egui::MouseWheelSource::Wheel,
+    });
+    h.run();
+    assert!(h.state().state.camera.distance < home.distance);
+    h.get_by_label("Reset view").click();
+    h.run();
+    assert_eq!(h.state().state.camera, home);
+}
