@@ -50,9 +50,10 @@ impl Grid {
     #[must_use]
     #[inline]
     pub fn axis_bin(self, s: f32) -> u32 {
-        let k = ((s.to_degrees() + 180.0) / self.bin_deg).floor();
-        // NaN maps to 0 through the saturating cast; the clamp keeps s = +180° in the last bin.
-        (k.max(0.0) as u32).min(self.bins - 1)
+        // The saturating cast floors non-negative values and sends negatives and NaN to 0
+        // (no libm call, as `floor` would be on baseline x86-64); the clamp keeps s = +180°
+        // in the last bin.
+        (((s.to_degrees() + 180.0) / self.bin_deg) as u32).min(self.bins - 1)
     }
 
     /// The flat index (`i2 · bins + i1`) of the bin of a swing `(s1, s2)` in radians.
@@ -78,6 +79,21 @@ impl Default for Grid {
 /// The resolution of the twist moments a builder sums: 2⁻¹⁶ rad. Squares of twists up to π
 /// in this unit fit 4·10⁸ samples a bin in a `u64`.
 pub const MOMENT_UNIT: f32 = 1.0 / 65536.0;
+
+/// `x.round() as i64` (halves away from zero, saturating) without the libm call that
+/// `round` is on baseline x86-64: the truncation's remainder `x − trunc(x)` is exact.
+#[inline]
+fn round_to_i64(x: f32) -> i64 {
+    let t = x as i64;
+    let rest = x - t as f32;
+    if rest >= 0.5 {
+        t.saturating_add(1)
+    } else if rest <= -0.5 {
+        t.saturating_sub(1)
+    } else {
+        t
+    }
+}
 
 /// Accumulates samples into per-bin counts and twist bounds; mergeable.
 #[derive(Clone, Debug, PartialEq)]
@@ -131,7 +147,7 @@ impl LookupMapBuilder {
         self.count[b] = self.count[b].saturating_add(1);
         self.tau_min[b] = self.tau_min[b].min(st.tau);
         self.tau_max[b] = self.tau_max[b].max(st.tau);
-        let t = (st.tau / MOMENT_UNIT).round() as i64;
+        let t = round_to_i64(st.tau / MOMENT_UNIT);
         self.tau_sum[b] += t;
         self.tau_sumsq[b] = self.tau_sumsq[b].saturating_add(t.unsigned_abs() * t.unsigned_abs());
         self.samples += 1;
@@ -521,6 +537,24 @@ mod tests {
         assert!((hi.to_degrees() - 30.0).abs() < 1e-3);
         // Unoccupied neighbours receive nothing.
         assert!(m.twist_bounds(2.5f32.to_radians(), 0.5f32.to_radians()).is_none());
+    }
+
+    #[test]
+    fn fast_binning_and_rounding_match_floor_and_round() {
+        let g = Grid::new(1.0);
+        let g7 = Grid::new(7.0);
+        let mut x = 0x1234_5678u32;
+        for i in 0..200_000u32 {
+            // Every kind of f32: a scan of bit patterns and of the swing range.
+            x = x.wrapping_mul(1_664_525).wrapping_add(1_013_904_223);
+            for v in [f32::from_bits(x), (i as f32 / 200_000.0 - 0.5) * 7.0, (i as f32 - 100_000.0) * 0.5] {
+                assert_eq!(round_to_i64(v), v.round() as i64, "{v:e}");
+                for grid in [g, g7] {
+                    let k = ((v.to_degrees() + 180.0) / grid.bin_deg).floor();
+                    assert_eq!(grid.axis_bin(v), (k.max(0.0) as u32).min(grid.bins - 1), "{v:e}");
+                }
+            }
+        }
     }
 
     #[test]

@@ -5,6 +5,10 @@
 
 pub mod audit;
 pub mod bench;
+pub mod data;
 pub mod eval;
 pub mod maps;
 pub mod pipeline;
+pub mod progress;
+pub mod robust;
+pub mod scan;

@@ -5,7 +5,7 @@
 //! columns `3 + 3j .. 5 + 3j`. The files come from row-vector forward kinematics, so the
 //! column-vector local rotation is `exp(−r)` (DESIGN.md §3).
 
-use super::number::parse_f32;
+use super::number::parse_f32_prefix;
 use super::{Frame, ReadError};
 use crate::skeleton::Skeleton;
 use glam::{Quat, Vec3};
@@ -58,39 +58,27 @@ impl<R: BufRead> ExpmapReader<R> {
     pub fn next_frame(&mut self, frame: &mut Frame) -> Result<bool, ReadError> {
         let columns = 3 + 3 * self.skeleton.len();
         loop {
-            self.line.clear();
             self.line_no += 1;
-            let n = self
-                .input
-                .read_until(b'\n', &mut self.line)
-                .map_err(|e| ReadError::io(&self.path, self.line_no, e))?;
-            if n == 0 {
+            // Fast path: a well-formed line wholly inside the input's buffer is parsed in
+            // place, without copying it.
+            let buf = self.input.fill_buf().map_err(|e| ReadError::io(&self.path, self.line_no, e))?;
+            if buf.is_empty() {
                 return Ok(false);
             }
-            if !self.line.trim_ascii().is_empty() {
+            if let Some(used) = parse_line_in_place(buf, columns, &mut self.values) {
+                self.input.consume(used);
                 break;
             }
-        }
-        self.values.clear();
-        for (col, field) in self.line.trim_ascii().split(|&b| b == b',').enumerate() {
-            if col >= columns {
-                return Err(self.column_count_error());
+            // Anything else (a line across the buffer's end, blanks, a bad field) is read
+            // into `line` and parsed with full error reporting.
+            self.line.clear();
+            self.input
+                .read_until(b'\n', &mut self.line)
+                .map_err(|e| ReadError::io(&self.path, self.line_no, e))?;
+            if !self.line.trim_ascii().is_empty() {
+                self.parse_line_checked(columns)?;
+                break;
             }
-            let Some(v) = parse_f32(field) else {
-                return Err(ReadError::syntax(
-                    &self.path,
-                    self.line_no,
-                    format!(
-                        "column {}: '{}' is not a number; expected a finite decimal number",
-                        col + 1,
-                        String::from_utf8_lossy(field).trim()
-                    ),
-                ));
-            };
-            self.values.push(v);
-        }
-        if self.values.len() != columns {
-            return Err(self.column_count_error());
         }
         frame.root_position = Vec3::ZERO;
         frame.rotations.clear();
@@ -99,6 +87,55 @@ impl<R: BufRead> ExpmapReader<R> {
             self.values[6..].chunks_exact(3).map(|r| Quat::from_scaled_axis(-Vec3::new(r[0], r[1], r[2]))),
         );
         Ok(true)
+    }
+
+    /// Parses `self.line` (not blank) into `self.values`, with an error naming the line and
+    /// the column for anything malformed.
+    fn parse_line_checked(&mut self, columns: usize) -> Result<(), ReadError> {
+        self.values.clear();
+        // One pass over the line: a number, blanks, then a comma or the end.
+        let line = self.line.trim_ascii();
+        let mut p = 0;
+        loop {
+            p += blanks(&line[p..]);
+            let Some((v, n)) = parse_f32_prefix(&line[p..]) else {
+                return Err(self.field_error(p));
+            };
+            p += n;
+            p += blanks(&line[p..]);
+            match line.get(p) {
+                None => {
+                    self.values.push(v);
+                    break;
+                }
+                Some(b',') if self.values.len() + 1 < columns => {
+                    self.values.push(v);
+                    p += 1;
+                }
+                Some(b',') => return Err(self.column_count_error()),
+                Some(_) => return Err(self.field_error(p)),
+            }
+        }
+        if self.values.len() != columns {
+            return Err(self.column_count_error());
+        }
+        Ok(())
+    }
+
+    /// The error for the field of the trimmed line that holds byte `at`.
+    fn field_error(&self, at: usize) -> ReadError {
+        let line = self.line.trim_ascii();
+        let start = line[..at].iter().rposition(|&b| b == b',').map_or(0, |c| c + 1);
+        let end = line[at..].iter().position(|&b| b == b',').map_or(line.len(), |c| at + c);
+        let col = line[..start].iter().filter(|&&b| b == b',').count() + 1;
+        ReadError::syntax(
+            &self.path,
+            self.line_no,
+            format!(
+                "column {col}: '{}' is not a number; expected a finite decimal number",
+                String::from_utf8_lossy(&line[start..end]).trim()
+            ),
+        )
     }
 
     fn column_count_error(&self) -> ReadError {
@@ -112,6 +149,35 @@ impl<R: BufRead> ExpmapReader<R> {
                 self.skeleton.len()
             ),
         )
+    }
+}
+
+/// The number of spaces and tabs at the start of `s`.
+#[inline]
+fn blanks(s: &[u8]) -> usize {
+    s.iter().take_while(|&&b| b == b' ' || b == b'\t').count()
+}
+
+/// Parses one line of exactly `columns` comma-separated numbers at the start of `text` into
+/// `values` and returns its length including the `\n` (a `\r` before it is allowed). `None`
+/// unless the whole line is inside `text` and well-formed: the caller then reads it again
+/// with full checks.
+#[inline]
+fn parse_line_in_place(text: &[u8], columns: usize, values: &mut Vec<f32>) -> Option<usize> {
+    values.clear();
+    let mut p = 0;
+    loop {
+        p += blanks(text.get(p..)?);
+        let (v, n) = parse_f32_prefix(&text[p..])?;
+        p += n;
+        p += blanks(&text[p..]);
+        values.push(v);
+        match *text.get(p)? {
+            b',' if values.len() < columns => p += 1,
+            b'\n' if values.len() == columns => return Some(p + 1),
+            b'\r' if values.len() == columns && text.get(p + 1) == Some(&b'\n') => return Some(p + 2),
+            _ => return None,
+        }
     }
 }
 
@@ -149,6 +215,45 @@ mod tests {
         assert!(frames[0].rotations[1].abs_diff_eq(Quat::from_rotation_x(-0.5), 1e-6));
         assert_eq!(frames[0].rotations.len(), 32);
         assert_eq!(frames[0].rotations[0], Quat::IDENTITY);
+    }
+
+    #[test]
+    fn lines_across_buffer_ends_blanks_and_crlf_read_alike() {
+        let rows: Vec<Vec<f32>> =
+            (0..40).map(|f| (0..99).map(|c| ((f * 99 + c) as f32 * 0.37).sin() * 2.5).collect()).collect();
+        let mut text = String::new();
+        for (i, r) in rows.iter().enumerate() {
+            text += &line(r);
+            text += match i % 4 {
+                0 => "\n",
+                1 => "\r\n",
+                2 => " \t\n\n",
+                _ => "\n  \n",
+            };
+        }
+        text.pop(); // no newline after the last line
+        let want = read(&text).unwrap();
+        assert_eq!(want.len(), 40);
+        for (f, r) in want.iter().zip(&rows) {
+            let q = Quat::from_scaled_axis(-Vec3::new(r[6], r[7], r[8]));
+            assert!(f.rotations[1].abs_diff_eq(q, 1e-6));
+        }
+        // Buffers of every small size put line ends, numbers and CRLFs across their edges.
+        for capacity in [1, 2, 3, 7, 10, 64, 999, 1000, 1001] {
+            let input = std::io::BufReader::with_capacity(capacity, Cursor::new(text.as_bytes().to_vec()));
+            let mut r = MotionReader::from_reader(Path::new("mem.txt"), Box::new(input), Format::H36mExpmap).unwrap();
+            let mut f = Frame::default();
+            for w in &want {
+                assert!(r.next_frame(&mut f).unwrap());
+                assert_eq!(&f, w, "capacity {capacity}");
+            }
+            assert!(!r.next_frame(&mut f).unwrap());
+        }
+        // Errors still name the right line when earlier lines took the fast path.
+        let bad = format!("{}\n{}\n{},x\n", line(&rows[0]), line(&rows[1]), line(&rows[2][..98]));
+        let e = read(&bad).unwrap_err();
+        assert_eq!(e.line, 3);
+        assert!(e.to_string().contains("column 99: 'x' is not a number"), "{e}");
     }
 
     #[test]

@@ -1,0 +1,310 @@
+//! Mocap files → per-joint look-up map builders, in parallel over files (paper §4.1).
+//!
+//! Each file is read by a streaming [`MotionReader`]; each frame's rotation of every limited
+//! joint is decomposed in that joint's [`JointFrame`] with [`COMPOSITION`] (DESIGN.md §3) and
+//! added to the joint's [`LookupMapBuilder`]. Files are read in parallel with rayon. Partial
+//! builders merge exactly (sums, minima and maxima), so the result is the same whatever the
+//! thread count or the order in which files finish; memory is a few builders per thread,
+//! whatever the number of frames.
+
+use anyhow::{Context, Result, bail};
+use indicatif::ProgressBar;
+use joint_limits::readers::motion_files;
+use joint_limits::{Composition, Format, Frame, Grid, JointFrame, LookupMapBuilder, MotionReader, Skeleton, SwingTwist};
+use rayon::prelude::*;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+/// The swing-twist composition every map of this crate is learned in (DESIGN.md §3 default).
+pub const COMPOSITION: Composition = Composition::Intrinsic;
+
+/// A joint whose limits are learned: a three-DoF, non-root joint with a twist axis.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LimitedJoint {
+    /// Index in the skeleton.
+    pub index: usize,
+    /// Name in the skeleton.
+    pub name: String,
+    /// The frame whose +y is the joint's twist axis.
+    pub frame: JointFrame,
+}
+
+/// The limited joints of `skeleton` in skeleton order (the 14 of Table 1 for Human3.6M).
+#[must_use]
+pub fn limited_joints(skeleton: &Skeleton) -> Vec<LimitedJoint> {
+    skeleton
+        .limited_joints()
+        .into_iter()
+        .map(|j| LimitedJoint { index: j, name: skeleton.joints()[j].name.clone(), frame: skeleton.joint_frame(j) })
+        .collect()
+}
+
+/// The mocap files of `data` (a file, or a directory searched recursively), sorted.
+///
+/// # Errors
+/// If `data` does not exist, cannot be listed, or holds no mocap file.
+pub fn find_files(data: &Path) -> Result<Vec<PathBuf>> {
+    if !data.exists() {
+        bail!("{}: no such file or directory; expected mocap data (a directory or a file)", data.display());
+    }
+    let files = motion_files(data)?;
+    if files.is_empty() {
+        bail!("{}: no mocap files found (expected .txt, .txt.gz, .csv or .bvh files, searched recursively)", data.display());
+    }
+    Ok(files)
+}
+
+/// The name of the data set a skeleton comes from, for provenance.
+#[must_use]
+pub fn dataset_name(skeleton: &Skeleton) -> &'static str {
+    if *skeleton == Skeleton::h36m() {
+        "Human3.6M exp maps"
+    } else if *skeleton == Skeleton::cmu_expmap() {
+        "CMU exp maps"
+    } else {
+        "BVH motion capture"
+    }
+}
+
+/// The subjects of a set of files: the sorted, distinct names of the folders that hold them
+/// (`S1`, `S5`, … for Human3.6M).
+#[must_use]
+pub fn subjects(files: &[PathBuf]) -> Vec<String> {
+    let mut names: Vec<String> = files
+        .iter()
+        .filter_map(|f| f.parent()?.file_name().map(|n| n.to_string_lossy().into_owned()))
+        .collect();
+    names.sort();
+    names.dedup();
+    names
+}
+
+/// Per-joint builders over a data set and what was read.
+#[derive(Clone, Debug)]
+pub struct MapBuild {
+    /// The skeleton shared by every file.
+    pub skeleton: Skeleton,
+    /// The limited joints, one per builder.
+    pub joints: Vec<LimitedJoint>,
+    /// One builder per joint of [`Self::joints`].
+    pub builders: Vec<LookupMapBuilder>,
+    /// Frames read.
+    pub frames: u64,
+    /// Files read.
+    pub files: usize,
+    /// Bytes of the files on disk (compressed size for `.gz`).
+    pub bytes: u64,
+}
+
+/// Adds every frame of `reader` to `builders` (one per joint of `joints`, same order) and
+/// returns the number of frames.
+///
+/// # Errors
+/// The reader's error, which names the file and the line.
+pub fn add_frames(reader: &mut MotionReader, joints: &[LimitedJoint], builders: &mut [LookupMapBuilder]) -> Result<u64> {
+    assert_eq!(joints.len(), builders.len(), "one builder per joint");
+    let mut frame = Frame::default();
+    let mut frames = 0u64;
+    while reader.next_frame(&mut frame)? {
+        for (joint, builder) in joints.iter().zip(builders.iter_mut()) {
+            // Readers give finite rotations; a degenerate one would be skipped, not binned.
+            if let Ok(st) = SwingTwist::from_quat_in_frame(frame.rotations[joint.index], joint.frame, COMPOSITION) {
+                builder.add(st);
+            }
+        }
+        frames += 1;
+    }
+    Ok(frames)
+}
+
+/// Accumulated builders of some files, and the first failure among them.
+struct Partial {
+    builders: Vec<LookupMapBuilder>,
+    frames: u64,
+    error: Option<(usize, anyhow::Error)>,
+}
+
+impl Partial {
+    fn new(grid: Grid, joints: usize) -> Self {
+        Self { builders: vec![LookupMapBuilder::new(grid); joints], frames: 0, error: None }
+    }
+
+    fn fail(&mut self, index: usize, e: anyhow::Error) {
+        if self.error.as_ref().is_none_or(|(i, _)| index < *i) {
+            self.error = Some((index, e));
+        }
+    }
+
+    fn merge(mut self, other: Self) -> Self {
+        for (a, b) in self.builders.iter_mut().zip(&other.builders) {
+            a.merge(b);
+        }
+        self.frames += other.frames;
+        if let Some((i, e)) = other.error {
+            self.fail(i, e);
+        }
+        self
+    }
+}
+
+/// Checks that `skeleton` (of `path`) matches the reference: same joints, parents and joint
+/// frames, so its rotations mean the same as the first file's.
+fn check_skeleton(path: &Path, skeleton: &Skeleton, first: &Path, reference: &Skeleton, joints: &[LimitedJoint]) -> Result<()> {
+    let same_tree = skeleton.len() == reference.len()
+        && skeleton.joints().iter().zip(reference.joints()).all(|(a, b)| a.name == b.name && a.parent == b.parent);
+    let same_frames = same_tree
+        && joints.iter().all(|j| skeleton.joint_frame(j.index).align.abs_diff_eq(j.frame.align, 1e-3));
+    if !same_frames {
+        bail!(
+            "{}: its skeleton differs from that of {} (joints, parents or bone directions); build maps from one data set at a time",
+            path.display(),
+            first.display()
+        );
+    }
+    Ok(())
+}
+
+/// Reads `files` in parallel into one look-up map builder per limited joint of their
+/// skeleton, on the current rayon pool. `format` forces the format of every file (else each
+/// is detected); every file must share the first file's skeleton. `progress` advances by
+/// each file's size on disk as it completes.
+///
+/// The result does not depend on the thread count. On failure, the error is that of the
+/// first failing file in the order of `files`.
+///
+/// # Errors
+/// If `files` is empty, a file cannot be read (naming the file and the line), or its
+/// skeleton differs from the first file's.
+pub fn build_maps(files: &[PathBuf], format: Option<Format>, grid: Grid, progress: &ProgressBar) -> Result<MapBuild> {
+    let Some(first) = files.first() else { bail!("no mocap files to read") };
+    let skeleton = MotionReader::open(first, format)?.skeleton().clone();
+    let joints = limited_joints(&skeleton);
+    if joints.is_empty() {
+        bail!("{}: its skeleton has no three-DoF joint with a child to learn limits for", first.display());
+    }
+    let sizes: Vec<u64> = files
+        .iter()
+        .map(|f| std::fs::metadata(f).map(|m| m.len()).with_context(|| format!("{}: cannot read", f.display())))
+        .collect::<Result<_>>()?;
+    // Files after a known failure are skipped; files before it still run, so the error
+    // reported is always that of the first failing file.
+    let failed = AtomicUsize::new(usize::MAX);
+    let total = files
+        .par_iter()
+        .zip(&sizes)
+        .enumerate()
+        .fold(
+            || Partial::new(grid, joints.len()),
+            |mut acc, (i, (path, &size))| {
+                if i < failed.load(Ordering::Relaxed) {
+                    let result = MotionReader::open(path, format).map_err(anyhow::Error::from).and_then(|mut reader| {
+                        check_skeleton(path, reader.skeleton(), first, &skeleton, &joints)?;
+                        add_frames(&mut reader, &joints, &mut acc.builders)
+                    });
+                    match result {
+                        Ok(frames) => acc.frames += frames,
+                        Err(e) => {
+                            failed.fetch_min(i, Ordering::Relaxed);
+                            acc.fail(i, e);
+                        }
+                    }
+                }
+                progress.inc(size);
+                acc
+            },
+        )
+        .reduce_with(Partial::merge)
+        .expect("at least one file");
+    if let Some((_, e)) = total.error {
+        return Err(e);
+    }
+    Ok(MapBuild {
+        skeleton,
+        joints,
+        builders: total.builders,
+        frames: total.frames,
+        files: files.len(),
+        bytes: sizes.iter().sum(),
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::fmt::Write as _;
+
+    /// Exp-map text of `frames` frames whose joints swing and twist with the frame number.
+    fn h36m_text(frames: usize, phase: f32) -> String {
+        let mut s = String::new();
+        for f in 0..frames {
+            let t = f as f32 * 0.05 + phase;
+            let values: Vec<String> = (0..99)
+                .map(|c| if c < 6 { "0.0000000".into() } else { format!("{:.7}", 0.6 * (t * (1.0 + c as f32 * 0.013)).sin()) })
+                .collect();
+            writeln!(s, "{}", values.join(",")).unwrap();
+        }
+        s
+    }
+
+    #[test]
+    fn parallel_build_equals_serial_and_is_thread_independent() {
+        let dir = tempfile::tempdir().unwrap();
+        let mut files = Vec::new();
+        for (k, subject) in ["S1", "S5", "S5"].iter().enumerate() {
+            let path = dir.path().join(subject).join(format!("walk_{k}.txt"));
+            std::fs::create_dir_all(path.parent().unwrap()).unwrap();
+            std::fs::write(&path, h36m_text(400 + 100 * k, k as f32)).unwrap();
+            files.push(path);
+        }
+        let grid = Grid::new(2.0);
+        let run = |threads| {
+            let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+            pool.install(|| build_maps(&files, None, grid, &ProgressBar::hidden())).unwrap()
+        };
+        let (one, two) = (run(1), run(2));
+        assert_eq!(one.frames, 400 + 500 + 600);
+        assert_eq!(one.joints.len(), 14);
+        assert_eq!(one.builders, two.builders);
+        // Serial: one reader after another into one set of builders.
+        let mut serial = vec![LookupMapBuilder::new(grid); 14];
+        for f in &files {
+            add_frames(&mut MotionReader::open(f, None).unwrap(), &one.joints, &mut serial).unwrap();
+        }
+        assert_eq!(serial, one.builders);
+        assert!(one.builders.iter().all(|b| b.samples() == 1500 && b.build().occupied_bins() > 10));
+        assert_eq!(subjects(&files), ["S1", "S5"]);
+        assert_eq!(dataset_name(&one.skeleton), "Human3.6M exp maps");
+    }
+
+    #[test]
+    fn first_failing_file_is_reported() {
+        let dir = tempfile::tempdir().unwrap();
+        let good = h36m_text(50, 0.0);
+        let mut files = Vec::new();
+        for k in 0..6 {
+            let path = dir.path().join(format!("f{k}.txt"));
+            let text = if k == 2 || k == 4 { good.replacen("0.0000000", "x", 1) } else { good.clone() };
+            std::fs::write(&path, text).unwrap();
+            files.push(path);
+        }
+        for threads in [1, 2] {
+            let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+            let e = pool.install(|| build_maps(&files, None, Grid::default(), &ProgressBar::hidden())).unwrap_err();
+            assert!(format!("{e:#}").contains("f2.txt:1: column 1: 'x' is not a number"), "{e:#}");
+        }
+    }
+
+    #[test]
+    fn mixed_skeletons_are_refused() {
+        let dir = tempfile::tempdir().unwrap();
+        let a = dir.path().join("a.txt");
+        std::fs::write(&a, h36m_text(5, 0.0)).unwrap();
+        let b = dir.path().join("b.txt");
+        std::fs::write(&b, vec!["0.1"; 117].join(",") + "\n").unwrap();
+        let e = build_maps(&[a, b], None, Grid::default(), &ProgressBar::hidden()).unwrap_err();
+        assert!(format!("{e:#}").contains("b.txt: its skeleton differs"), "{e:#}");
+        assert!(find_files(&dir.path().join("nothing")).is_err());
+        let empty = tempfile::tempdir().unwrap();
+        assert!(format!("{:#}", find_files(empty.path()).unwrap_err()).contains("no mocap files"));
+    }
+}
