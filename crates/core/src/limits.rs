@@ -98,7 +98,162 @@ impl JointModel {
     /// The swing-twist maps of a joint-local rotation in this joint's frame, or `None` for a
     /// non-finite or zero quaternion.
     #[must_use]
+    #[inline]
     pub fn swing_twist(&self, local: Quat) -> Option<SwingTwist> {
         SwingTwist::from_quat_in_frame(local, self.frame, self.composition).ok()
+    }
+
+    /// The probability in `[0, 1]` that `local` is a valid rotation of this joint.
+    ///
+    /// `local` is the joint's column-vector rotation relative to its parent (as the readers
+    /// give it; any length, `q` and `−q` alike). It is decomposed in the joint's frame and
+    /// composition, then judged by the discriminator, or, for a model without one, by the
+    /// look-up map (Eq. 6), which gives exactly 0 or 1. A non-finite or zero quaternion gives 0.
+    #[must_use]
+    #[inline]
+    pub fn probability(&self, local: Quat) -> f32 {
+        self.swing_twist(local).map_or(0.0, |st| match &self.discriminator {
+            Some(d) => d.probability(st),
+            None => f32::from(u8::from(self.map.is_valid(st))),
+        })
+    }
+
+    /// Whether `local` is a valid rotation of this joint: [`Self::probability`] ≥ 0.5
+    /// (computed without the sigmoid).
+    #[must_use]
+    #[inline]
+    pub fn is_valid(&self, local: Quat) -> bool {
+        self.swing_twist(local).is_some_and(|st| match &self.discriminator {
+            Some(d) => d.is_valid(st),
+            None => self.map.is_valid(st),
+        })
+    }
+
+    /// [`Self::probability`] of each rotation of a batch, into `out`, without allocating; with
+    /// a discriminator, through its batched SIMD kernels.
+    ///
+    /// # Panics
+    /// If `out.len() != local.len()`.
+    pub fn probabilities(&self, local: &[Quat], out: &mut [f32]) {
+        assert_eq!(local.len(), out.len(), "probabilities: {} rotations but {} outputs", local.len(), out.len());
+        self.batch(local, |d, st, out: &mut [f32]| d.probabilities(st, out), |v| f32::from(u8::from(v)), 0.0, out);
+    }
+
+    /// [`Self::is_valid`] of each rotation of a batch, into `out`, without allocating.
+    ///
+    /// # Panics
+    /// If `out.len() != local.len()`.
+    pub fn classify(&self, local: &[Quat], out: &mut [bool]) {
+        assert_eq!(local.len(), out.len(), "classify: {} rotations but {} outputs", local.len(), out.len());
+        self.batch(local, |d, st, out: &mut [bool]| d.classify(st, out), |v| v, false, out);
+    }
+
+    /// Decomposes `local` in stack-sized chunks and judges each chunk at once; `bad` is the
+    /// answer for a rotation that cannot be decomposed.
+    fn batch<T: Copy>(
+        &self,
+        local: &[Quat],
+        judge: impl Fn(&Discriminator, &[SwingTwist], &mut [T]),
+        from_map: impl Fn(bool) -> T,
+        bad: T,
+        out: &mut [T],
+    ) {
+        const CHUNK: usize = 256;
+        let mut st = [SwingTwist::IDENTITY; CHUNK];
+        let mut ok = [false; CHUNK];
+        for (q, out) in local.chunks(CHUNK).zip(out.chunks_mut(CHUNK)) {
+            let n = q.len();
+            for i in 0..n {
+                let s = self.swing_twist(q[i]);
+                ok[i] = s.is_some();
+                st[i] = s.unwrap_or(SwingTwist::IDENTITY);
+            }
+            match &self.discriminator {
+                Some(d) => judge(d, &st[..n], out),
+                None => out.iter_mut().zip(&st[..n]).for_each(|(o, &s)| *o = from_map(self.map.is_valid(s))),
+            }
+            out.iter_mut().zip(&ok[..n]).filter(|(_, ok)| !**ok).for_each(|(o, _)| *o = bad);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::discriminator::{Activation, DiscriminatorWeights};
+    use crate::lookup_map::{Grid, LookupMapBuilder};
+    use glam::Vec3;
+
+    /// A right hip (twist axis −y) whose map holds swings around (0.3, 0.2) rad and twists in
+    /// [−0.5, 0.5]; with `net`, a discriminator of "twist below 0.2 rad".
+    fn model(net: bool) -> JointModel {
+        let mut b = LookupMapBuilder::new(Grid::default());
+        for i in 0..40 {
+            for j in 0..40 {
+                for t in [-0.5, 0.5] {
+                    b.add(SwingTwist::new(0.2 + 0.005 * i as f32, 0.1 + 0.005 * j as f32, t));
+                }
+            }
+        }
+        let d = DiscriminatorWeights { activation: Activation::Tanh, w1: vec![0.0, 0.0, -30.0], b1: vec![6.0 / std::f32::consts::PI], w2: vec![4.0], b2: 0.0 };
+        JointModel {
+            joint: "RightUpLeg".into(),
+            frame: JointFrame::from_twist_axis(-Vec3::Y),
+            composition: Composition::Intrinsic,
+            mode: LimitsMode::Paper,
+            map: b.build(),
+            discriminator: net.then(|| Discriminator::new(d).unwrap()),
+            metrics: None,
+            provenance: Provenance::default(),
+        }
+    }
+
+    #[test]
+    fn queries_decompose_in_the_joint_frame() {
+        for net in [false, true] {
+            let m = model(net);
+            let q = |s1, s2, tau| SwingTwist::new(s1, s2, tau).to_quat_in_frame(m.frame, m.composition);
+            let inside = q(0.3, 0.2, 0.0);
+            assert!(m.is_valid(inside) && m.probability(inside) > 0.9, "net {net}: {}", m.probability(inside));
+            assert!(m.is_valid(-inside * 2.0), "any length and sign");
+            // Twist 0.4: inside the map's interval, beyond the network's 0.2.
+            let twisted = q(0.3, 0.2, 0.4);
+            assert_eq!(m.is_valid(twisted), !net);
+            // The same rotation read in the identity frame is a different (invalid) one.
+            assert!(!m.map.is_valid(SwingTwist::from_quat(inside, Composition::Intrinsic).unwrap()));
+            let outside = if net { q(0.3, 0.2, 0.5) } else { q(-1.0, 0.2, 0.0) };
+            assert!(!m.is_valid(outside) && m.probability(outside) < 0.1, "net {net}");
+            for bad in [Quat::from_xyzw(f32::NAN, 0.0, 0.0, 1.0), Quat::from_xyzw(0.0, 0.0, 0.0, 0.0)] {
+                assert_eq!(m.probability(bad), 0.0);
+                assert!(!m.is_valid(bad));
+            }
+        }
+        let m = model(false);
+        assert_eq!(m.probability(q_of(&m, 0.3, 0.2, 0.0)), 1.0, "the map answers exactly 0 or 1");
+    }
+
+    fn q_of(m: &JointModel, s1: f32, s2: f32, tau: f32) -> Quat {
+        SwingTwist::new(s1, s2, tau).to_quat_in_frame(m.frame, m.composition)
+    }
+
+    #[test]
+    fn batches_equal_single_queries() {
+        let mut rng = crate::sampling::Rng::new(4);
+        for net in [false, true] {
+            let m = model(net);
+            let mut qs: Vec<Quat> = (0..700).map(|_| q_of(&m, rng.range(0.0, 0.6), rng.range(0.0, 0.4), rng.range(-0.6, 0.6))).collect();
+            qs[17] = Quat::from_xyzw(f32::NAN, 0.0, 0.0, 1.0);
+            qs[300] = Quat::from_xyzw(0.0, 0.0, 0.0, 0.0);
+            let (mut p, mut v) = (vec![0.5; qs.len()], vec![true; qs.len()]);
+            m.probabilities(&qs, &mut p);
+            m.classify(&qs, &mut v);
+            for (i, &q) in qs.iter().enumerate() {
+                assert!((p[i] - m.probability(q)).abs() < 1e-5, "{i}: {} vs {}", p[i], m.probability(q));
+                assert_eq!(v[i], m.is_valid(q), "{i}");
+            }
+            assert_eq!((p[17], v[17], p[300], v[300]), (0.0, false, 0.0, false));
+            let valid = v.iter().filter(|&&v| v).count();
+            assert!(valid > 50 && valid < 600, "{valid}");
+        }
     }
 }

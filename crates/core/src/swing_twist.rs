@@ -9,6 +9,7 @@
 //! - Two compositions are provided (see [`Composition`]); the default is
 //!   [`Composition::Intrinsic`], `q = q_swing * q_twist`.
 
+use crate::fast_math;
 use glam::{Quat, Vec3};
 use std::fmt;
 
@@ -109,12 +110,14 @@ impl SwingTwist {
 
     /// Decomposes `q` (twist about local +y) with the given composition (Eqs. 1–2).
     ///
-    /// `q` is normalised first and canonicalised to `qs ≥ 0` (`q` and `−q` are one rotation).
+    /// `q` may have any non-zero length (the maps do not depend on it) and is canonicalised to
+    /// `qs ≥ 0` (`q` and `−q` are one rotation).
     /// Singular cases: zero swing gives `s1 = s2 = 0`; a swing of π (`qs² + qy² ≈ 0`) leaves the
     /// twist undefined and gives `tau = 0`, with the whole rotation in the swing.
     ///
     /// # Errors
     /// [`DecomposeError`] if `q` has a NaN or infinite component or zero length.
+    #[inline]
     pub fn from_quat(q: Quat, composition: Composition) -> Result<Self, DecomposeError> {
         if !q.is_finite() {
             return Err(DecomposeError::NotFinite(q));
@@ -123,44 +126,57 @@ impl SwingTwist {
         if len2 < 1e-20 {
             return Err(DecomposeError::ZeroLength(q));
         }
-        let q = if (len2 - 1.0).abs() > 1e-6 { q * len2.sqrt().recip() } else { q };
-        Ok(Self::from_unit_quat(q, composition))
+        Ok(Self::decompose(q, len2.sqrt(), composition))
     }
 
     /// [`Self::from_quat`] for a quaternion already known to be finite and of unit length;
-    /// the hot path of inference (no checks, no normalisation).
+    /// the hot path of inference (no checks).
     #[must_use]
     #[inline]
     pub fn from_unit_quat(q: Quat, composition: Composition) -> Self {
-        let (mut w, mut x, mut y, mut z) = (q.w, q.x, q.y, q.z);
-        if w < 0.0 {
-            (w, x, y, z) = (-w, -x, -y, -z);
-        }
-        let c = w.hypot(y);
-        if c < SWING_PI {
+        Self::decompose(q, 1.0, composition)
+    }
+
+    /// Eqs. (1)–(2) for a quaternion of length `len`.
+    ///
+    /// Every result is a ratio of terms of equal degree in `q`, so `q` need not be normalised:
+    /// only the singular-case thresholds scale with `len`. Written for the inference hot path
+    /// (the dependency chain is what a single query waits for): one division besides those of
+    /// `fast_math::atan2` (within 3·10⁻⁷ rad of libm's, 2–3× faster), square roots instead of
+    /// `hypot` (a unit-scale q cannot overflow), no data-dependent branch on random rotations.
+    #[inline(always)]
+    fn decompose(q: Quat, len: f32, composition: Composition) -> Self {
+        // q and −q are one rotation: canonicalise to qs ≥ 0. Products of two components are
+        // unchanged by the flip, so only the twist's atan2 and the swing-π case need it.
+        let flip = q.w < 0.0;
+        let (w, x, y, z) = (q.w, q.x, q.y, q.z);
+        let c = (w * w + y * y).sqrt();
+        if c < SWING_PI * len {
             // Swing of π: the twist is undefined; the rotation is all swing (0, x, 0, z).
             let n = x.hypot(z);
-            let k = std::f32::consts::PI / n;
+            let k = if flip { -std::f32::consts::PI } else { std::f32::consts::PI } / n;
             return Self::new(k * x, k * z, 0.0);
         }
-        let (cy, sy) = (w / c, y / c);
-        // Eq. (1): the swing's vector part is (qx, qz) rotated by the twist; the sign of the
-        // cross term is what tells the two compositions apart.
+        // Eq. (1) times c: the swing's vector part is (qx, qz) rotated by the twist; the sign of
+        // the cross term is what tells the two compositions apart.
         let (sx, sz) = match composition {
-            Composition::PaperLiteral => (cy * x - sy * z, cy * z + sy * x),
-            Composition::Intrinsic => (cy * x + sy * z, cy * z - sy * x),
+            Composition::PaperLiteral => (w * x - y * z, w * z + y * x),
+            Composition::Intrinsic => (w * x + y * z, w * z - y * x),
         };
-        // |(sx, sz)| = |(qx, qz)|: the rotation above preserves length, so take it from q.
-        let n = x.hypot(z);
-        // Eq. (2): s = 2·atan2(n, c)·(sx, sz)/n, with its limit 2/c as n → 0.
-        let k = if n < ZERO_SWING { 2.0 / c } else { 2.0 * n.atan2(c) / n };
-        Self::new(k * sx, k * sz, 2.0 * y.atan2(w))
+        // |(sx, sz)| = c·|(qx, qz)|: the twist rotation preserves length, so take n from q.
+        let n = (x * x + z * z).sqrt();
+        // Eq. (2): s = 2·atan2(n, c)·(sx, sz)/(n·c), with its limit 2/c² as n → 0. The division
+        // runs beside atan2 rather than after it.
+        let k = if n < ZERO_SWING * len { 2.0 / (c * c) } else { fast_math::atan2(n, c) * (2.0 / (n * c)) };
+        let tau = 2.0 * fast_math::atan2(if flip { -y } else { y }, w.abs());
+        Self::new(k * sx, k * sz, tau)
     }
 
     /// Decomposes `q` in a joint's frame (twist about the joint's own bone axis).
     ///
     /// # Errors
     /// As [`Self::from_quat`].
+    #[inline]
     pub fn from_quat_in_frame(
         q: Quat,
         frame: JointFrame,
@@ -238,7 +254,10 @@ impl JointFrame {
     #[must_use]
     #[inline]
     pub fn to_joint(self, q: Quat) -> Quat {
-        self.align.conjugate() * q * self.align
+        // Conjugating by the unit `a` keeps qs and rotates (qx, qy, qz) by a⁻¹: one vector
+        // rotation is half the dependent work of two quaternion products (inference hot path).
+        let v = self.align.conjugate() * Vec3::new(q.x, q.y, q.z);
+        Quat::from_xyzw(v.x, v.y, v.z, q.w)
     }
 
     /// The inverse of [`Self::to_joint`]: `a * q' * a⁻¹`.
