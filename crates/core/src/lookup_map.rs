@@ -95,17 +95,57 @@ fn round_to_i64(x: f32) -> i64 {
     }
 }
 
+/// Bins per side of a builder's storage tile: 16° tiles at the default 1° bins.
+const TILE: u32 = 16;
+
+/// What a builder keeps per bin.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct BinAcc {
+    count: u32,
+    tau_min: f32,
+    tau_max: f32,
+    /// Σ tau and Σ tau² in units of [`MOMENT_UNIT`] rad, for the robust mode's pooled twist
+    /// moments. Integers, so that merging in any order gives the same bits.
+    tau_sum: i64,
+    tau_sumsq: u64,
+}
+
+impl BinAcc {
+    const EMPTY: Self = Self { count: 0, tau_min: f32::INFINITY, tau_max: f32::NEG_INFINITY, tau_sum: 0, tau_sumsq: 0 };
+
+    #[inline]
+    fn add(&mut self, tau: f32) {
+        self.count = self.count.saturating_add(1);
+        self.tau_min = self.tau_min.min(tau);
+        self.tau_max = self.tau_max.max(tau);
+        let t = round_to_i64(tau / MOMENT_UNIT);
+        self.tau_sum += t;
+        self.tau_sumsq = self.tau_sumsq.saturating_add(t.unsigned_abs() * t.unsigned_abs());
+    }
+
+    fn merge(&mut self, other: &Self) {
+        self.count = self.count.saturating_add(other.count);
+        self.tau_min = self.tau_min.min(other.tau_min);
+        self.tau_max = self.tau_max.max(other.tau_max);
+        self.tau_sum += other.tau_sum;
+        self.tau_sumsq = self.tau_sumsq.saturating_add(other.tau_sumsq);
+    }
+}
+
+/// A `TILE × TILE` block of bins, row-major.
+type Tile = [BinAcc; (TILE * TILE) as usize];
+
 /// Accumulates samples into per-bin counts and twist bounds; mergeable.
+///
+/// Bins are stored in 16 × 16 tiles allocated on first use: a joint's data covers a small
+/// part of swing space, so memory stays small and neighbouring swings share cache lines.
 #[derive(Clone, Debug, PartialEq)]
 pub struct LookupMapBuilder {
     grid: Grid,
-    count: Vec<u32>,
-    tau_min: Vec<f32>,
-    tau_max: Vec<f32>,
-    /// Σ tau and Σ tau² per bin in units of [`MOMENT_UNIT`] rad, for the robust mode's pooled
-    /// twist moments. Integers, so that merging in any order gives the same bits.
-    tau_sum: Vec<i64>,
-    tau_sumsq: Vec<u64>,
+    /// Tiles per grid side.
+    tiles_per_side: u32,
+    /// Row-major tiles; `None` until a sample falls in one.
+    tiles: Vec<Option<Box<Tile>>>,
     samples: u64,
 }
 
@@ -113,16 +153,8 @@ impl LookupMapBuilder {
     /// An empty builder over `grid`.
     #[must_use]
     pub fn new(grid: Grid) -> Self {
-        let n = grid.len();
-        Self {
-            grid,
-            count: vec![0; n],
-            tau_min: vec![f32::INFINITY; n],
-            tau_max: vec![f32::NEG_INFINITY; n],
-            tau_sum: vec![0; n],
-            tau_sumsq: vec![0; n],
-            samples: 0,
-        }
+        let tiles_per_side = grid.bins.div_ceil(TILE);
+        Self { grid, tiles_per_side, tiles: vec![None; (tiles_per_side * tiles_per_side) as usize], samples: 0 }
     }
 
     /// The grid.
@@ -143,13 +175,10 @@ impl LookupMapBuilder {
         if !(st.s1.is_finite() && st.s2.is_finite() && st.tau.is_finite()) {
             return;
         }
-        let b = self.grid.bin(st.s1, st.s2);
-        self.count[b] = self.count[b].saturating_add(1);
-        self.tau_min[b] = self.tau_min[b].min(st.tau);
-        self.tau_max[b] = self.tau_max[b].max(st.tau);
-        let t = round_to_i64(st.tau / MOMENT_UNIT);
-        self.tau_sum[b] += t;
-        self.tau_sumsq[b] = self.tau_sumsq[b].saturating_add(t.unsigned_abs() * t.unsigned_abs());
+        let (i1, i2) = (self.grid.axis_bin(st.s1), self.grid.axis_bin(st.s2));
+        let tile = ((i2 / TILE) * self.tiles_per_side + i1 / TILE) as usize;
+        let tile = self.tiles[tile].get_or_insert_with(|| Box::new([BinAcc::EMPTY; (TILE * TILE) as usize]));
+        tile[((i2 % TILE) * TILE + i1 % TILE) as usize].add(st.tau);
         self.samples += 1;
     }
 
@@ -159,12 +188,12 @@ impl LookupMapBuilder {
     /// If the grids differ.
     pub fn merge(&mut self, other: &Self) {
         assert_eq!(self.grid, other.grid, "cannot merge maps over different grids");
-        for b in 0..self.count.len() {
-            self.count[b] = self.count[b].saturating_add(other.count[b]);
-            self.tau_min[b] = self.tau_min[b].min(other.tau_min[b]);
-            self.tau_max[b] = self.tau_max[b].max(other.tau_max[b]);
-            self.tau_sum[b] += other.tau_sum[b];
-            self.tau_sumsq[b] = self.tau_sumsq[b].saturating_add(other.tau_sumsq[b]);
+        for (mine, theirs) in self.tiles.iter_mut().zip(&other.tiles) {
+            let Some(theirs) = theirs else { continue };
+            match mine {
+                Some(mine) => mine.iter_mut().zip(theirs.iter()).for_each(|(a, b)| a.merge(b)),
+                None => *mine = Some(theirs.clone()),
+            }
         }
         self.samples += other.samples;
     }
@@ -184,25 +213,28 @@ impl LookupMapBuilder {
     /// The occupied bins as observed, sorted by index.
     #[must_use]
     pub fn raw_bins(&self) -> Vec<RawBin> {
-        self.count
-            .iter()
-            .enumerate()
-            .filter(|&(_, &c)| c > 0)
-            .map(|(b, &count)| {
-                let n = f64::from(count);
-                let unit = f64::from(MOMENT_UNIT);
-                let mean = self.tau_sum[b] as f64 * unit / n;
-                let var = (self.tau_sumsq[b] as f64 * unit * unit / n - mean * mean).max(0.0);
-                RawBin {
-                    index: b as u32,
-                    count,
-                    tau_min: self.tau_min[b],
-                    tau_max: self.tau_max[b],
+        let unit = f64::from(MOMENT_UNIT);
+        let mut bins = Vec::new();
+        for (t, tile) in self.tiles.iter().enumerate() {
+            let Some(tile) = tile else { continue };
+            let (t1, t2) = (t as u32 % self.tiles_per_side, t as u32 / self.tiles_per_side);
+            for (k, acc) in tile.iter().enumerate().filter(|(_, a)| a.count > 0) {
+                let (i1, i2) = (t1 * TILE + k as u32 % TILE, t2 * TILE + k as u32 / TILE);
+                let n = f64::from(acc.count);
+                let mean = acc.tau_sum as f64 * unit / n;
+                let var = (acc.tau_sumsq as f64 * unit * unit / n - mean * mean).max(0.0);
+                bins.push(RawBin {
+                    index: i2 * self.grid.bins + i1,
+                    count: acc.count,
+                    tau_min: acc.tau_min,
+                    tau_max: acc.tau_max,
                     tau_mean: mean as f32,
                     tau_sd: var.sqrt() as f32,
-                }
-            })
-            .collect()
+                });
+            }
+        }
+        bins.sort_unstable_by_key(|b| b.index);
+        bins
     }
 }
 
@@ -351,6 +383,22 @@ impl LookupMap {
         self.raw.len() as f64 / self.grid.len() as f64
     }
 
+    /// The fraction of the swing disk `|(s1, s2)| ≤ π`, where every swing lies, that the
+    /// occupied bins cover (by area; bins straddling the rim count whole).
+    #[must_use]
+    pub fn swing_disk_fraction(&self) -> f64 {
+        let bin = f64::from(self.grid.bin_deg);
+        let area: f64 = self
+            .raw
+            .iter()
+            .map(|b| {
+                let (c1, c2) = self.grid.corner_deg(b.index % self.grid.bins, b.index / self.grid.bins);
+                (180.0 - f64::from(c1)).min(bin) * (180.0 - f64::from(c2)).min(bin)
+            })
+            .sum();
+        area / (std::f64::consts::PI * 180.0 * 180.0)
+    }
+
     /// Whether the swing bin of `(s1, s2)` (radians) is occupied (Eq. 4).
     #[must_use]
     #[inline]
@@ -476,8 +524,21 @@ impl<'de> serde::Deserialize<'de> for LookupMap {
         {
             return Err(serde::de::Error::custom(format!("invalid robust parameters {p:?}")));
         }
-        if let Some(b) = m.bins.iter().find(|b| b.index as usize >= m.grid.len() || !(b.tau_min <= b.tau_max)) {
+        let bad_bin = |b: &RawBin| {
+            b.index as usize >= m.grid.len()
+                || b.count == 0
+                || !(b.tau_min.is_finite() && b.tau_max.is_finite() && b.tau_min <= b.tau_max)
+        };
+        if let Some(b) = m.bins.iter().find(|b| bad_bin(b)) {
             return Err(serde::de::Error::custom(format!("invalid bin {b:?}")));
+        }
+        // Written sorted and unique: anything else is not a file this crate wrote.
+        if let Some(w) = m.bins.windows(2).find(|w| w[0].index >= w[1].index) {
+            return Err(serde::de::Error::custom(format!("bins out of order: {} then {}", w[0].index, w[1].index)));
+        }
+        let counted: u64 = m.bins.iter().map(|b| u64::from(b.count)).sum();
+        if counted > m.samples {
+            return Err(serde::de::Error::custom(format!("bins count {counted} samples, the map says {}", m.samples)));
         }
         Ok(Self::from_raw(m.grid, m.bins, m.samples, m.smoothing))
     }
@@ -558,6 +619,23 @@ mod tests {
     }
 
     #[test]
+    fn swing_disk_fraction_is_the_occupied_area() {
+        let mut b = LookupMapBuilder::new(Grid::new(2.0));
+        // A 10 × 10-bin square of 2° bins: 400 deg² of the disk's π · 180² deg².
+        for i in 0..10 {
+            for j in 0..10 {
+                b.add(deg(2.0 * i as f32 + 1.0, 2.0 * j as f32 + 1.0, 0.0));
+            }
+        }
+        let want = 400.0 / (std::f64::consts::PI * 180.0 * 180.0);
+        assert!((b.build().swing_disk_fraction() - want).abs() < 1e-12);
+        // The last bin of 7° bins is narrower (360 = 51 · 7 + 3).
+        let mut b = LookupMapBuilder::new(Grid::new(7.0));
+        b.add(deg(179.0, 179.0, 0.0));
+        assert!((b.build().swing_disk_fraction() - 9.0 / (std::f64::consts::PI * 180.0 * 180.0)).abs() < 1e-12);
+    }
+
+    #[test]
     fn merge_is_the_map_of_the_union() {
         let samples: Vec<SwingTwist> = (0..5000)
             .map(|i| {
@@ -576,6 +654,72 @@ mod tests {
         assert_eq!(a, all);
         assert_eq!(a.build(), all.build());
         assert!(all.build().occupied_bins() > 100);
+    }
+
+    #[test]
+    fn model_file_round_trip_and_invalid_bins() {
+        let mut b = LookupMapBuilder::new(Grid::new(3.0));
+        for i in 0..3000 {
+            let t = i as f32;
+            b.add(deg((t * 0.31).sin() * 70.0, (t * 0.17).cos() * 50.0, (t * 0.05).sin() * 120.0));
+        }
+        let map = b.build();
+        let path = std::path::Path::new("map.jlim");
+        let bytes = crate::model_file::to_bytes(&map).unwrap();
+        assert_eq!(crate::model_file::from_bytes::<LookupMap>(path, &bytes).unwrap(), map);
+        // Sparse: a few bytes per occupied bin, not per grid bin.
+        assert!(bytes.len() < 32 * map.occupied_bins() + 64, "{} bytes", bytes.len());
+        let with_bins = |bins: Vec<RawBin>| {
+            let m = LookupMap { raw: bins, ..map.clone() };
+            crate::model_file::from_bytes::<LookupMap>(path, &crate::model_file::to_bytes(&m).unwrap())
+        };
+        let mut swapped = map.raw_bins().to_vec();
+        swapped.swap(0, 1);
+        // postcard drops custom messages: the file is reported as corrupted.
+        assert!(with_bins(swapped).unwrap_err().message.contains("corrupted payload"));
+        let mut empty = map.raw_bins().to_vec();
+        empty[3].count = 0;
+        assert!(with_bins(empty).is_err());
+        let mut nan = map.raw_bins().to_vec();
+        nan[4].tau_max = f32::NAN;
+        assert!(with_bins(nan).is_err());
+        assert!(with_bins(map.raw_bins().to_vec()).is_ok());
+    }
+
+    proptest::proptest! {
+        #![proptest_config(proptest::prelude::ProptestConfig { cases: 64, failure_persistence: None, ..Default::default() })]
+
+        /// Builders of any partition of the samples merge, in any order, into the builder of
+        /// all of them (the streaming, parallel build relies on it).
+        #[test]
+        fn merges_of_any_partition_are_the_whole(
+            samples in proptest::collection::vec((-3.2f32..3.2, -3.2f32..3.2, -3.2f32..3.2, 0usize..4), 1..400),
+            bin in proptest::sample::select(vec![1.0f32, 2.5, 7.0, 45.0]),
+        ) {
+            let grid = Grid::new(bin);
+            let mut whole = LookupMapBuilder::new(grid);
+            let mut parts = vec![LookupMapBuilder::new(grid); 4];
+            for &(s1, s2, tau, part) in &samples {
+                let st = SwingTwist::new(s1, s2, tau);
+                whole.add(st);
+                parts[part].add(st);
+            }
+            let mut forward = LookupMapBuilder::new(grid);
+            parts.iter().for_each(|p| forward.merge(p));
+            let mut backward = LookupMapBuilder::new(grid);
+            parts.iter().rev().for_each(|p| backward.merge(p));
+            proptest::prop_assert_eq!(&forward, &whole);
+            proptest::prop_assert_eq!(&backward, &whole);
+            let map = whole.build();
+            proptest::prop_assert_eq!(map.samples(), samples.len() as u64);
+            proptest::prop_assert_eq!(map.raw_bins().iter().map(|b| u64::from(b.count)).sum::<u64>(), samples.len() as u64);
+            // Every sample's bin is occupied, and its raw interval holds the sample.
+            for &(s1, s2, tau, _) in &samples {
+                proptest::prop_assert!(map.is_occupied(s1, s2));
+                let raw = map.raw_bins().iter().find(|b| b.index as usize == grid.bin(s1, s2)).unwrap();
+                proptest::prop_assert!(raw.tau_min <= tau && tau <= raw.tau_max);
+            }
+        }
     }
 
     #[test]

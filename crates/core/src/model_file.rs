@@ -60,8 +60,12 @@ pub fn to_bytes<T: Serialize>(value: &T) -> Result<Vec<u8>, postcard::Error> {
 /// # Errors
 /// [`ModelFileError`] for a wrong magic, another version, a truncated or corrupted payload.
 pub fn from_bytes<T: DeserializeOwned>(path: &Path, bytes: &[u8]) -> Result<T, ModelFileError> {
-    if bytes.len() < HEADER || bytes[..8] != MAGIC {
+    let magic = &bytes[..bytes.len().min(MAGIC.len())];
+    if magic != &MAGIC[..magic.len()] || bytes.is_empty() {
         return Err(err(path, "not a joint-limits model file (bad magic); expected a file written by `train`"));
+    }
+    if bytes.len() < HEADER {
+        return Err(err(path, format!("truncated: {} bytes, shorter than the {HEADER}-byte header", bytes.len())));
     }
     let version = u32::from_le_bytes(bytes[8..12].try_into().expect("4 bytes"));
     if version != FORMAT_VERSION {
@@ -109,7 +113,10 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), ModelFileError> {
     let dir = path.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
     std::fs::create_dir_all(dir).map_err(|e| err(dir, format!("cannot create directory: {e}")))?;
     let name = path.file_name().ok_or_else(|| err(path, "not a file name"))?;
-    let tmp = dir.join(format!(".{}.{}.tmp", name.to_string_lossy(), std::process::id()));
+    // Unique per process and call, so concurrent writers never share a temporary file.
+    static NEXT: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
+    let n = NEXT.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    let tmp = dir.join(format!(".{}.{}.{n}.tmp", name.to_string_lossy(), std::process::id()));
     let result = (|| {
         let mut f = std::fs::File::create(&tmp)?;
         f.write_all(bytes)?;
@@ -151,6 +158,14 @@ mod tests {
         v2[8] = 2;
         assert!(from_bytes::<Thing>(&path, &v2).unwrap_err().message.contains("version 2"));
         assert!(from_bytes::<Thing>(&path, b"hello").unwrap_err().message.contains("bad magic"));
+        assert!(from_bytes::<Thing>(&path, b"").unwrap_err().message.contains("bad magic"));
+        for cut in [3, 8, 12, 23] {
+            let e = from_bytes::<Thing>(&path, &bytes[..cut]).unwrap_err();
+            assert!(e.message.contains("truncated"), "{cut}: {e}");
+        }
+        // A payload that passes the checksum but is not the type asked for.
+        let other = to_bytes(&(1u8, 2u8)).unwrap();
+        assert!(from_bytes::<Thing>(&path, &other).unwrap_err().message.contains("corrupted payload"));
         assert!(load::<Thing>(&dir.path().join("missing")).is_err());
     }
 }

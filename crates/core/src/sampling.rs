@@ -147,23 +147,29 @@ pub struct SyntheticDataset {
     pub test: Vec<Labelled>,
 }
 
-impl SyntheticDataset {
-    /// Draws cube-uniform samples labelled by `map` until it holds a 25 % valid / 75 % invalid
-    /// set of `total` samples, takes the balanced subset (all `total/4` valid samples and as
-    /// many invalid ones drawn at random), shuffles it and splits it 70/15/15.
-    ///
-    /// The balanced subset has `2 · ⌊total/4⌋` samples. Stops drawing after `400 · total`
-    /// tries, so a map with almost no valid volume yields a smaller set instead of hanging.
+/// The paper's sampled sets before balancing (§4.2): cube-uniform samples labelled by
+/// `isValid`, a quarter valid and three quarters invalid (Fig. 4 shows such a set).
+#[derive(Clone, Debug, PartialEq)]
+pub struct SampledSets {
+    /// Valid samples, in the order drawn.
+    pub valid: Vec<Labelled>,
+    /// Invalid samples, in the order drawn.
+    pub invalid: Vec<Labelled>,
+}
+
+impl SampledSets {
+    /// Draws cube-uniform samples labelled by `map` until it holds `⌊total/4⌋` valid and
+    /// `total − ⌊total/4⌋` invalid ones. Stops after `400 · total` tries, so a map with almost
+    /// no valid volume yields fewer valid samples instead of hanging.
     #[must_use]
-    pub fn generate(map: &LookupMap, total: usize, seed: u64) -> Self {
-        let mut rng = Rng::new(seed);
+    pub fn draw(map: &LookupMap, total: usize, rng: &mut Rng) -> Self {
         let want_valid = total / 4;
         let want_invalid = total - want_valid;
         let (mut valid, mut invalid) = (Vec::with_capacity(want_valid), Vec::with_capacity(want_invalid));
         let mut tries = 0usize;
         while (valid.len() < want_valid || invalid.len() < want_invalid) && tries < 400 * total.max(1) {
             tries += 1;
-            let st = uniform_cube(&mut rng);
+            let st = uniform_cube(rng);
             if map.is_valid(st) {
                 if valid.len() < want_valid {
                     valid.push(Labelled { st, valid: true });
@@ -172,6 +178,21 @@ impl SyntheticDataset {
                 invalid.push(Labelled { st, valid: false });
             }
         }
+        Self { valid, invalid }
+    }
+}
+
+impl SyntheticDataset {
+    /// Draws the 25 % valid / 75 % invalid [`SampledSets`] of `total` samples, takes the
+    /// balanced subset (all `total/4` valid samples and as many invalid ones drawn at random),
+    /// shuffles it and splits it 70/15/15.
+    ///
+    /// The balanced subset has `2 · ⌊total/4⌋` samples (fewer for a map with almost no valid
+    /// volume, see [`SampledSets::draw`]).
+    #[must_use]
+    pub fn generate(map: &LookupMap, total: usize, seed: u64) -> Self {
+        let mut rng = Rng::new(seed);
+        let SampledSets { valid, mut invalid } = SampledSets::draw(map, total, &mut rng);
         // Balanced subset: every valid sample and as many invalid ones chosen at random.
         rng.shuffle(&mut invalid);
         let n = valid.len().min(invalid.len());
@@ -236,6 +257,21 @@ mod tests {
         assert!((frac - 0.5).abs() < 0.05);
         assert_eq!(d, SyntheticDataset::generate(&map, 40_000, 3));
         assert_ne!(d, SyntheticDataset::generate(&map, 40_000, 4));
+    }
+
+    #[test]
+    fn sampled_sets_are_a_quarter_valid_and_labelled() {
+        let map = blob_map();
+        let sets = SampledSets::draw(&map, 10_001, &mut Rng::new(11));
+        assert_eq!((sets.valid.len(), sets.invalid.len()), (2500, 7501));
+        assert!(sets.valid.iter().all(|l| l.valid && map.is_valid(l.st)));
+        assert!(sets.invalid.iter().all(|l| !l.valid && !map.is_valid(l.st)));
+        let in_cube = |l: &&Labelled| l.st.to_array().iter().all(|v| (-PI..PI).contains(v));
+        assert!(sets.valid.iter().chain(&sets.invalid).all(|l| in_cube(&l)));
+        // An empty map has no valid volume: the draw stops instead of hanging.
+        let empty = LookupMapBuilder::new(Grid::default()).build();
+        let none = SampledSets::draw(&empty, 100, &mut Rng::new(1));
+        assert_eq!((none.valid.len(), none.invalid.len()), (0, 75));
     }
 
     #[test]

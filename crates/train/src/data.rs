@@ -105,11 +105,15 @@ pub fn add_frames(reader: &mut MotionReader, joints: &[LimitedJoint], builders: 
     assert_eq!(joints.len(), builders.len(), "one builder per joint");
     let mut frame = Frame::default();
     let mut frames = 0u64;
+    let mut decomposed = Vec::with_capacity(joints.len());
     while reader.next_frame(&mut frame)? {
-        for (joint, builder) in joints.iter().zip(builders.iter_mut()) {
+        // Decompose every joint, then bin: the decompositions are independent and overlap.
+        decomposed.clear();
+        decomposed.extend(joints.iter().map(|j| SwingTwist::from_quat_in_frame(frame.rotations[j.index], j.frame, COMPOSITION)));
+        for (st, builder) in decomposed.iter().zip(builders.iter_mut()) {
             // Readers give finite rotations; a degenerate one would be skipped, not binned.
-            if let Ok(st) = SwingTwist::from_quat_in_frame(frame.rotations[joint.index], joint.frame, COMPOSITION) {
-                builder.add(st);
+            if let Ok(st) = st {
+                builder.add(*st);
             }
         }
         frames += 1;

@@ -9,6 +9,7 @@ pub mod data;
 pub mod eval;
 pub mod maps;
 pub mod pipeline;
+pub mod plot;
 pub mod progress;
 pub mod robust;
 pub mod scan;

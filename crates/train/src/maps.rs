@@ -1,13 +1,281 @@
-//! `train maps` (in progress).
+//! `train maps`: look-up maps (paper §4.1, Eqs. 3–6) for every three-DoF joint of a data set.
+//!
+//! Reads every mocap file of `--data` in parallel ([`crate::data::build_maps`]), builds each
+//! limited joint's map with the paper's masked 3×3 Gaussian smoothing, writes one model file
+//! `<Joint>.jlim` per joint (mode `paper`, no discriminator, provenance inside) and prints a
+//! table per joint. `--plot` adds the pictures of [`crate::plot`].
+
+use crate::data::{self, COMPOSITION, MapBuild};
+use crate::{plot, progress};
+use anyhow::{Context, Result, bail};
+use joint_limits::{Format, Grid, JointModel, LimitsMode, Provenance};
+use rayon::prelude::*;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
 
 /// Arguments of `train maps`.
-#[derive(clap::Args, Debug)]
-pub struct MapsArgs {}
+#[derive(clap::Args, Debug, Clone)]
+#[command(after_help = "Example (the shipped maps):\n  \
+    cargo run --release -p train -- maps --data ../shared/data/h36m --out assets/h36m/paper\n\n\
+    Output: one <Joint>.jlim per joint in --out; the per-joint table on stdout; progress and \
+    timing on stderr.")]
+pub struct MapsArgs {
+    /// Mocap data: a directory (searched recursively for .txt, .txt.gz, .csv and .bvh files)
+    /// or a single file. Every file must share one skeleton.
+    #[arg(long, value_name = "DIR")]
+    pub data: PathBuf,
+    /// Folder for the model files <Joint>.jlim (created if missing; files are replaced
+    /// atomically). Use assets/h36m/paper only to update the shipped maps.
+    #[arg(long, value_name = "DIR", default_value = "target/joint-limits/maps")]
+    pub out: PathBuf,
+    /// Swing bin edge in degrees (the paper: 1°), from 0.5 to 90. The grid covers s1, s2 in
+    /// [−180°, 180°].
+    #[arg(long, value_name = "DEG", default_value_t = 1.0, value_parser = parse_bin_deg)]
+    pub bin_deg: f32,
+    /// Format of every file: h36m, cmu-expmap or bvh. Default: detected per file from its
+    /// name and first line.
+    #[arg(long, value_name = "FORMAT")]
+    pub format: Option<Format>,
+    /// Also write two PNG pictures per joint: <Joint>_swing.png (occupied swing bins coloured
+    /// by the twist bounds, as the paper's Fig. 2) and <Joint>_samples.png (synthetic valid and
+    /// invalid samples and slices of isValid, as Fig. 4). Into DIR if given, else <out>/plots.
+    #[arg(long, value_name = "DIR", num_args = 0..=1)]
+    pub plot: Option<Option<PathBuf>>,
+    /// Synthetic samples drawn per joint for the --plot pictures (a quarter valid).
+    #[arg(long, value_name = "N", default_value_t = 4000)]
+    pub plot_samples: usize,
+    /// Seed of the --plot samples.
+    #[arg(long, value_name = "SEED", default_value_t = 1)]
+    pub seed: u64,
+    /// Worker threads. Default: one per core. The maps do not depend on it.
+    #[arg(long, value_name = "N")]
+    pub threads: Option<usize>,
+}
 
-/// Runs `train maps`.
+fn parse_bin_deg(s: &str) -> Result<f32, String> {
+    let v: f32 = s.parse().map_err(|_| format!("'{s}' is not a number of degrees"))?;
+    if (0.5..=90.0).contains(&v) { Ok(v) } else { Err(format!("{v}° is outside 0.5° to 90°")) }
+}
+
+/// One joint's line of the table.
+#[derive(Clone, Debug, PartialEq)]
+pub struct JointSummary {
+    /// Joint name.
+    pub joint: String,
+    /// Samples (frames) the map was built from.
+    pub frames: u64,
+    /// Occupied swing bins (Eq. 4).
+    pub occupied_bins: usize,
+    /// Fraction of the swing disk the occupied bins cover.
+    pub swing_fraction: f64,
+    /// Fraction of the `[−180°, 180°]³` cube that is valid (Eq. 6): the chance that one of the
+    /// paper's synthetic samples is valid.
+    pub cube_fraction: f64,
+    /// Smallest and largest smoothed twist bound, degrees.
+    pub twist_range_deg: (f32, f32),
+}
+
+/// What `train maps` made.
+#[derive(Clone, Debug)]
+pub struct MapsOutput {
+    /// One model per limited joint, in skeleton order.
+    pub models: Vec<JointModel>,
+    /// The files written.
+    pub written: Vec<PathBuf>,
+    /// What was read.
+    pub frames: u64,
+    /// Files read.
+    pub files: usize,
+    /// Bytes read from disk.
+    pub bytes: u64,
+}
+
+/// The command line that rebuilds these maps, for provenance.
+fn command_line(args: &MapsArgs) -> String {
+    let mut c = format!("train maps --data {} --out {}", args.data.display(), args.out.display());
+    if args.bin_deg != 1.0 {
+        write!(c, " --bin-deg {}", args.bin_deg).expect("writing to a String");
+    }
+    if let Some(f) = args.format {
+        write!(c, " --format {f}").expect("writing to a String");
+    }
+    c
+}
+
+/// The models of a build: the paper's map per joint with its provenance.
+#[must_use]
+pub fn models(build: &MapBuild, provenance: &Provenance) -> Vec<JointModel> {
+    build
+        .joints
+        .par_iter()
+        .zip(&build.builders)
+        .map(|(joint, builder)| JointModel {
+            joint: joint.name.clone(),
+            frame: joint.frame,
+            composition: COMPOSITION,
+            mode: LimitsMode::Paper,
+            map: builder.build(),
+            discriminator: None,
+            metrics: None,
+            provenance: provenance.clone(),
+        })
+        .collect()
+}
+
+/// The table line of a model.
+#[must_use]
+pub fn summary(model: &JointModel) -> JointSummary {
+    let map = &model.map;
+    let (lo, hi) = map.twist_range().unwrap_or((0.0, 0.0));
+    JointSummary {
+        joint: model.joint.clone(),
+        frames: map.samples(),
+        occupied_bins: map.occupied_bins(),
+        swing_fraction: map.swing_disk_fraction(),
+        cube_fraction: map.cube_fraction(),
+        twist_range_deg: (lo.to_degrees(), hi.to_degrees()),
+    }
+}
+
+/// The per-joint table as printed.
+#[must_use]
+pub fn table(models: &[JointModel]) -> String {
+    let mut t = format!(
+        "{:<14} {:>8} {:>9} {:>8} {:>8} {:>16}\n",
+        "joint", "frames", "occupied", "swing %", "cube %", "twist range (°)"
+    );
+    for m in models {
+        let s = summary(m);
+        writeln!(
+            t,
+            "{:<14} {:>8} {:>9} {:>8.2} {:>8.3} {:>7.1} … {:>5.1}",
+            s.joint,
+            s.frames,
+            s.occupied_bins,
+            100.0 * s.swing_fraction,
+            100.0 * s.cube_fraction,
+            s.twist_range_deg.0,
+            s.twist_range_deg.1
+        )
+        .expect("writing to a String");
+    }
+    t.push_str(
+        "occupied: swing bins with data (Eq. 4); swing %: share of the swing disk |s| <= 180° they cover;\n\
+         cube %: valid share of the [-180°, 180°]³ cube (Eq. 6); twist range: smoothed bounds over all bins\n",
+    );
+    t
+}
+
+/// Builds the maps of `args` and writes their model files (and pictures with `--plot`),
+/// without printing.
 ///
 /// # Errors
-/// Always, until this job is built.
-pub fn run(_args: &MapsArgs) -> anyhow::Result<()> {
-    anyhow::bail!("`train maps` is not built yet")
+/// If the data cannot be read, or a file cannot be written; the message names the file.
+pub fn build(args: &MapsArgs) -> Result<MapsOutput> {
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(args.threads.unwrap_or(0)).build()?;
+    pool.install(|| build_in_pool(args))
+}
+
+fn build_in_pool(args: &MapsArgs) -> Result<MapsOutput> {
+    let files = data::find_files(&args.data)?;
+    let bytes: u64 = files.iter().map(|f| std::fs::metadata(f).map_or(0, |m| m.len())).sum();
+    let bar = progress::bar(bytes, "bytes", "reading mocap");
+    let start = Instant::now();
+    let build = data::build_maps(&files, args.format, Grid::new(args.bin_deg), &bar)?;
+    bar.finish_and_clear();
+    let read = start.elapsed().as_secs_f64();
+    let provenance = Provenance {
+        dataset: data::dataset_name(&build.skeleton).to_owned(),
+        subjects: data::subjects(&files),
+        command: command_line(args),
+        version: env!("CARGO_PKG_VERSION").to_owned(),
+        seed: None,
+    };
+    let models = models(&build, &provenance);
+    let written: Vec<PathBuf> = models
+        .par_iter()
+        .map(|m| {
+            let path = args.out.join(format!("{}.jlim", m.joint));
+            m.save(&path).map(|()| path).map_err(anyhow::Error::from)
+        })
+        .collect::<Result<_>>()?;
+    eprintln!(
+        "read {} files, {} frames, {:.1} MB on disk in {read:.2} s; wrote {} maps to {}",
+        build.files,
+        build.frames,
+        bytes as f64 / 1e6,
+        written.len(),
+        args.out.display()
+    );
+    if let Some(plot_dir) = &args.plot {
+        let dir = plot_dir.clone().unwrap_or_else(|| args.out.join("plots"));
+        write_plots(&models, &dir, args.plot_samples, args.seed)?;
+    }
+    Ok(MapsOutput { models, written, frames: build.frames, files: build.files, bytes })
+}
+
+/// Writes both pictures of every model into `dir`.
+fn write_plots(models: &[JointModel], dir: &Path, samples: usize, seed: u64) -> Result<()> {
+    let bar = progress::bar(models.len() as u64, "joints", "drawing");
+    models.par_iter().enumerate().try_for_each(|(k, m)| {
+        plot::swing_occupancy(m, &dir.join(format!("{}_swing.png", m.joint)))?;
+        plot::synthetic_samples(m, samples, seed.wrapping_add(k as u64), &dir.join(format!("{}_samples.png", m.joint)))?;
+        bar.inc(1);
+        Ok::<_, anyhow::Error>(())
+    })?;
+    bar.finish_and_clear();
+    eprintln!("wrote {} pictures to {}", 2 * models.len(), dir.display());
+    Ok(())
+}
+
+/// Runs `train maps`: builds, writes, and prints the per-joint table to stdout.
+///
+/// # Errors
+/// As [`build`].
+pub fn run(args: &MapsArgs) -> Result<()> {
+    if args.plot_samples == 0 && args.plot.is_some() {
+        bail!("--plot-samples must be at least 1");
+    }
+    let out = build(args).with_context(|| format!("train maps --data {}", args.data.display()))?;
+    let first = out.models.first().map(|m| &m.provenance);
+    if let Some(p) = first {
+        println!(
+            "Look-up maps of {} ({}), {} files, {} frames, {}° bins:",
+            p.dataset,
+            p.subjects.join(", "),
+            out.files,
+            out.frames,
+            args.bin_deg
+        );
+    }
+    print!("{}", table(&out.models));
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clap::Parser;
+
+    #[derive(Parser)]
+    struct Cli {
+        #[command(flatten)]
+        maps: MapsArgs,
+    }
+
+    #[test]
+    fn options_parse_with_units_and_defaults() {
+        let a = Cli::try_parse_from(["maps", "--data", "d"]).unwrap().maps;
+        assert_eq!((a.out.as_path(), a.bin_deg, a.plot.clone(), a.format), (Path::new("target/joint-limits/maps"), 1.0, None, None));
+        let a = Cli::try_parse_from(["maps", "--data", "d", "--plot", "--bin-deg", "2.5", "--format", "bvh"]).unwrap().maps;
+        assert_eq!((a.plot.clone(), a.bin_deg, a.format), (Some(None), 2.5, Some(Format::Bvh)));
+        assert_eq!(command_line(&a), "train maps --data d --out target/joint-limits/maps --bin-deg 2.5 --format bvh");
+        let a = Cli::try_parse_from(["maps", "--data", "d", "--plot", "pics"]).unwrap().maps;
+        assert_eq!(a.plot, Some(Some(PathBuf::from("pics"))));
+        for bad in ["0.1", "91", "x"] {
+            assert!(Cli::try_parse_from(["maps", "--data", "d", "--bin-deg", bad]).is_err(), "{bad}");
+        }
+        assert!(Cli::try_parse_from(["maps", "--data", "d", "--format", "csv"]).is_err());
+    }
 }

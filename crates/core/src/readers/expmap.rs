@@ -33,7 +33,7 @@ impl<R: BufRead> ExpmapReader<R> {
             input,
             skeleton,
             line: Vec::with_capacity(4096),
-            values: Vec::with_capacity(columns),
+            values: vec![0.0; columns],
             line_no: 0,
         }
     }
@@ -65,7 +65,7 @@ impl<R: BufRead> ExpmapReader<R> {
             if buf.is_empty() {
                 return Ok(false);
             }
-            if let Some(used) = parse_line_in_place(buf, columns, &mut self.values) {
+            if let Some(used) = parse_line_in_place(buf, &mut self.values) {
                 self.input.consume(used);
                 break;
             }
@@ -92,34 +92,26 @@ impl<R: BufRead> ExpmapReader<R> {
     /// Parses `self.line` (not blank) into `self.values`, with an error naming the line and
     /// the column for anything malformed.
     fn parse_line_checked(&mut self, columns: usize) -> Result<(), ReadError> {
-        self.values.clear();
         // One pass over the line: a number, blanks, then a comma or the end.
         let line = self.line.trim_ascii();
         let mut p = 0;
+        let mut col = 0;
         loop {
             p += blanks(&line[p..]);
             let Some((v, n)) = parse_f32_prefix(&line[p..]) else {
                 return Err(self.field_error(p));
             };
+            self.values[col] = v;
+            col += 1;
             p += n;
             p += blanks(&line[p..]);
             match line.get(p) {
-                None => {
-                    self.values.push(v);
-                    break;
-                }
-                Some(b',') if self.values.len() + 1 < columns => {
-                    self.values.push(v);
-                    p += 1;
-                }
-                Some(b',') => return Err(self.column_count_error()),
+                None if col == columns => return Ok(()),
+                Some(b',') if col < columns => p += 1,
+                None | Some(b',') => return Err(self.column_count_error()),
                 Some(_) => return Err(self.field_error(p)),
             }
         }
-        if self.values.len() != columns {
-            return Err(self.column_count_error());
-        }
-        Ok(())
     }
 
     /// The error for the field of the trimmed line that holds byte `at`.
@@ -158,26 +150,33 @@ fn blanks(s: &[u8]) -> usize {
     s.iter().take_while(|&&b| b == b' ' || b == b'\t').count()
 }
 
-/// Parses one line of exactly `columns` comma-separated numbers at the start of `text` into
-/// `values` and returns its length including the `\n` (a `\r` before it is allowed). `None`
-/// unless the whole line is inside `text` and well-formed: the caller then reads it again
-/// with full checks.
+/// Parses one line of exactly `values.len()` comma-separated numbers, without blanks, at the
+/// start of `text` into `values` and returns its length including the `\n` (a `\r` before
+/// it is allowed). `None` unless the whole line is inside `text` and has this shape: the
+/// caller then reads it again with full checks.
+///
+/// The next field's position depends only on the current field's length, and the separator
+/// checks are branches the processor predicts, so consecutive fields parse in parallel.
 #[inline]
-fn parse_line_in_place(text: &[u8], columns: usize, values: &mut Vec<f32>) -> Option<usize> {
-    values.clear();
+fn parse_line_in_place(text: &[u8], values: &mut [f32]) -> Option<usize> {
+    let (last, init) = values.split_last_mut()?;
     let mut p = 0;
-    loop {
-        p += blanks(text.get(p..)?);
-        let (v, n) = parse_f32_prefix(&text[p..])?;
+    for slot in init {
+        let (v, n) = parse_f32_prefix(text.get(p..)?)?;
+        *slot = v;
         p += n;
-        p += blanks(&text[p..]);
-        values.push(v);
-        match *text.get(p)? {
-            b',' if values.len() < columns => p += 1,
-            b'\n' if values.len() == columns => return Some(p + 1),
-            b'\r' if values.len() == columns && text.get(p + 1) == Some(&b'\n') => return Some(p + 2),
-            _ => return None,
+        if *text.get(p)? != b',' {
+            return None;
         }
+        p += 1;
+    }
+    let (v, n) = parse_f32_prefix(text.get(p..)?)?;
+    *last = v;
+    p += n;
+    match text.get(p..)? {
+        [b'\n', ..] => Some(p + 1),
+        [b'\r', b'\n', ..] => Some(p + 2),
+        _ => None,
     }
 }
 

@@ -51,9 +51,16 @@ pub fn parse_f32(field: &[u8]) -> Option<f32> {
 #[must_use]
 #[inline(always)]
 pub fn parse_f32_prefix(s: &[u8]) -> Option<(f32, usize)> {
-    if let Some(r) = fixed_1_7(s) {
-        return Some(r);
+    match fixed_1_7(s) {
+        Some(r) => Some(r),
+        None => general(s),
     }
+}
+
+/// [`parse_f32_prefix`] for any shape; out of line so that the fast path stays small where
+/// it is inlined.
+#[inline(never)]
+fn general(s: &[u8]) -> Option<(f32, usize)> {
     let neg = s.first() == Some(&b'-');
     let mut i = usize::from(neg || s.first() == Some(&b'+'));
     let mut mantissa = 0u64;

@@ -1,0 +1,398 @@
+//! PNG pictures of look-up maps in the manner of the paper's figures.
+//!
+//! - [`swing_occupancy`] (Fig. 2): the occupied swing bins over `(s1, s2)` in degrees, coloured
+//!   by the smoothed `tau_min`, `tau_max` and the interval width `tau_max − tau_min`.
+//! - [`synthetic_samples`] (Fig. 4): the paper's 25 % valid / 75 % invalid synthetic samples in
+//!   the `(s1, s2, tau)` cube, valid green and invalid red, beside `(s1, s2)` slices of
+//!   `isValid` (Eq. 6) at three twists.
+//!
+//! Drawn with plotters into an RGB buffer and encoded with the `png` crate: pure Rust, no
+//! system libraries; text uses the Ubuntu Light face embedded by `epaint_default_fonts`.
+//! Files are written atomically.
+
+use anyhow::{Context, Result, anyhow};
+use joint_limits::sampling::{Rng, SampledSets};
+use joint_limits::{JointModel, LookupMap, SwingTwist};
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use std::path::Path;
+use std::sync::Once;
+
+/// The font family every picture uses.
+const FONT: &str = "sans-serif";
+
+fn register_font() {
+    static ONCE: Once = Once::new();
+    ONCE.call_once(|| {
+        plotters::style::register_font(FONT, FontStyle::Normal, epaint_default_fonts::UBUNTU_LIGHT)
+            .unwrap_or_else(|_| panic!("the embedded Ubuntu Light font is a valid font"));
+    });
+}
+
+/// Viridis, sampled at nine points, for a value in `[0, 1]`.
+fn viridis(t: f64) -> RGBColor {
+    const STOPS: [(u8, u8, u8); 9] = [
+        (68, 1, 84),
+        (71, 45, 123),
+        (59, 82, 139),
+        (44, 114, 142),
+        (33, 145, 140),
+        (40, 174, 128),
+        (94, 201, 98),
+        (173, 220, 48),
+        (253, 231, 37),
+    ];
+    let x = t.clamp(0.0, 1.0) * (STOPS.len() - 1) as f64;
+    let (i, f) = ((x.floor() as usize).min(STOPS.len() - 2), x - x.floor().min((STOPS.len() - 2) as f64));
+    let lerp = |a: u8, b: u8| (f64::from(a) + (f64::from(b) - f64::from(a)) * f).round() as u8;
+    let (a, b) = (STOPS[i], STOPS[i + 1]);
+    RGBColor(lerp(a.0, b.0), lerp(a.1, b.1), lerp(a.2, b.2))
+}
+
+/// The square `(s1, s2)` window in degrees that shows every occupied bin with a margin,
+/// rounded out to multiples of 10° and kept inside `[−180°, 180°]`.
+fn swing_window(map: &LookupMap) -> (f32, f32, f32, f32) {
+    let grid = map.grid();
+    let (mut lo1, mut hi1, mut lo2, mut hi2) = (f32::MAX, f32::MIN, f32::MAX, f32::MIN);
+    for b in map.raw_bins() {
+        let (c1, c2) = grid.corner_deg(b.index % grid.bins, b.index / grid.bins);
+        (lo1, hi1, lo2, hi2) = (lo1.min(c1), hi1.max(c1 + grid.bin_deg), lo2.min(c2), hi2.max(c2 + grid.bin_deg));
+    }
+    if lo1 > hi1 {
+        return (-180.0, 180.0, -180.0, 180.0);
+    }
+    let half = ((hi1 - lo1).max(hi2 - lo2) / 2.0 + 10.0).min(180.0);
+    let centre = |lo: f32, hi: f32| ((lo + hi) / 2.0).clamp(-180.0 + half, 180.0 - half);
+    let (m1, m2) = (centre(lo1, hi1), centre(lo2, hi2));
+    let r = |v: f32, up: bool| if up { ((v / 10.0).ceil() * 10.0).min(180.0) } else { ((v / 10.0).floor() * 10.0).max(-180.0) };
+    (r(m1 - half, false), r(m1 + half, true), r(m2 - half, false), r(m2 + half, true))
+}
+
+/// One coloured swing map: a value per occupied bin, with a colour bar in degrees.
+fn draw_bins_panel(
+    area: &DrawingArea<BitMapBackend<'_>, Shift>,
+    map: &LookupMap,
+    window: (f32, f32, f32, f32),
+    title: &str,
+    value: impl Fn([f32; 2]) -> f32,
+) -> Result<()> {
+    let grid = map.grid();
+    let values: Vec<(u32, f32)> =
+        map.raw_bins().iter().map(|b| (b.index, value(map.bin_bounds(b.index as usize)).to_degrees())).collect();
+    let (vmin, vmax) = values.iter().fold((f32::MAX, f32::MIN), |(a, b), &(_, v)| (a.min(v), b.max(v)));
+    let span = (vmax - vmin).max(1e-3);
+    let (plot, bar) = area.split_horizontally(area.dim_in_pixel().0 - 90);
+    let (x0, x1, y0, y1) = window;
+    let mut chart = ChartBuilder::on(&plot)
+        .caption(title, (FONT, 20))
+        .margin(8)
+        .x_label_area_size(40)
+        .y_label_area_size(50)
+        .build_cartesian_2d(x0..x1, y0..y1)?;
+    chart
+        .configure_mesh()
+        .x_desc("s1 (°)")
+        .y_desc("s2 (°)")
+        .x_label_formatter(&|v| format!("{v:.0}"))
+        .y_label_formatter(&|v| format!("{v:.0}"))
+        .label_style((FONT, 14))
+        .axis_desc_style((FONT, 16))
+        .bold_line_style(RGBColor(225, 225, 225))
+        .light_line_style(TRANSPARENT)
+        .draw()?;
+    chart.draw_series(values.iter().map(|&(index, v)| {
+        let (c1, c2) = grid.corner_deg(index % grid.bins, index / grid.bins);
+        Rectangle::new([(c1, c2), (c1 + grid.bin_deg, c2 + grid.bin_deg)], viridis(f64::from((v - vmin) / span)).filled())
+    }))?;
+    draw_swing_limit(&mut chart, window)?;
+    // Colour bar: the value range of this panel, in degrees.
+    let mut cb = ChartBuilder::on(&bar)
+        .margin_top(36)
+        .margin_bottom(48)
+        .margin_right(8)
+        .y_label_area_size(52)
+        .build_cartesian_2d(0f32..1f32, vmin..vmin + span)?;
+    cb.configure_mesh()
+        .disable_x_mesh()
+        .disable_x_axis()
+        .disable_y_mesh()
+        .y_label_formatter(&|v| format!("{v:.0}"))
+        .y_desc("degrees")
+        .label_style((FONT, 13))
+        .axis_desc_style((FONT, 14))
+        .draw()?;
+    let steps = 64;
+    cb.draw_series((0..steps).map(|k| {
+        let (a, b) = (vmin + span * k as f32 / steps as f32, vmin + span * (k + 1) as f32 / steps as f32);
+        Rectangle::new([(0.0, a), (1.0, b)], viridis(f64::from(k) / f64::from(steps - 1)).filled())
+    }))?;
+    Ok(())
+}
+
+/// The circle `|s| = 180°` beyond which no swing lies, where it is inside `window` (plotters
+/// would pin points outside onto the frame).
+fn draw_swing_limit<DB: DrawingBackend>(
+    chart: &mut ChartContext<'_, DB, Cartesian2d<plotters::coord::types::RangedCoordf32, plotters::coord::types::RangedCoordf32>>,
+    (x0, x1, y0, y1): (f32, f32, f32, f32),
+) -> Result<()>
+where
+    DB::ErrorType: 'static,
+{
+    let circle: Vec<(f32, f32)> = (0..=720)
+        .map(|d| {
+            let a = (d as f32 / 2.0).to_radians();
+            (180.0 * a.cos(), 180.0 * a.sin())
+        })
+        .collect();
+    let inside = |&(x, y): &(f32, f32)| (x0..=x1).contains(&x) && (y0..=y1).contains(&y);
+    for run in circle.chunk_by(|a, b| inside(a) == inside(b)).filter(|r| inside(&r[0])) {
+        chart.draw_series(LineSeries::new(run.iter().copied(), RGBColor(120, 120, 120)))?;
+    }
+    Ok(())
+}
+
+/// Renders `draw` into a `width × height` RGB picture and writes it to `path` as PNG,
+/// atomically.
+fn write_png(
+    path: &Path,
+    (width, height): (u32, u32),
+    draw: impl FnOnce(&DrawingArea<BitMapBackend<'_>, Shift>) -> Result<()>,
+) -> Result<()> {
+    register_font();
+    let mut rgb = vec![255u8; (width * height * 3) as usize];
+    {
+        let root = BitMapBackend::with_buffer(&mut rgb, (width, height)).into_drawing_area();
+        root.fill(&WHITE)?;
+        draw(&root)?;
+        root.present()?;
+    }
+    let mut bytes = Vec::new();
+    {
+        let mut encoder = png::Encoder::new(&mut bytes, width, height);
+        encoder.set_color(png::ColorType::Rgb);
+        encoder.set_depth(png::BitDepth::Eight);
+        let mut writer = encoder.write_header()?;
+        writer.write_image_data(&rgb)?;
+    }
+    joint_limits::model_file::write_atomic(path, &bytes).map_err(|e| anyhow!("{e}"))
+}
+
+/// Fig. 2 of the paper for one joint: its occupied swing bins over `(s1, s2)` in degrees, in
+/// three panels coloured by the smoothed `tau_min`, `tau_max` and `tau_max − tau_min`; the
+/// grey circle is `|s| = 180°`.
+///
+/// # Errors
+/// If drawing or writing `path` fails.
+pub fn swing_occupancy(model: &JointModel, path: &Path) -> Result<()> {
+    let map = &model.map;
+    let window = swing_window(map);
+    let title = format!(
+        "{}: {} occupied swing bins of {}° ({:.1} % of the swing disk), from {} frames",
+        model.joint,
+        map.occupied_bins(),
+        map.grid().bin_deg,
+        100.0 * map.swing_disk_fraction(),
+        map.samples()
+    );
+    write_png(path, (1560, 560), |root| {
+        let (head, body) = root.split_vertically(44);
+        head.titled(&title, (FONT, 24))?;
+        let panels = body.split_evenly((1, 3));
+        draw_bins_panel(&panels[0], map, window, "τ min (smoothed)", |[lo, _]| lo)?;
+        draw_bins_panel(&panels[1], map, window, "τ max (smoothed)", |[_, hi]| hi)?;
+        draw_bins_panel(&panels[2], map, window, "τ max − τ min", |[lo, hi]| hi - lo)?;
+        Ok(())
+    })
+    .with_context(|| format!("{}: cannot draw the swing occupancy picture", path.display()))
+}
+
+/// Green for valid, red for invalid, as in the paper's Fig. 4.
+const VALID: RGBColor = RGBColor(30, 160, 60);
+const INVALID: RGBColor = RGBColor(215, 40, 40);
+
+/// Fig. 4 of the paper for one joint: `samples` synthetic samples drawn as the paper does
+/// (cube-uniform, labelled by Eq. 6, a quarter valid), in the `(s1, s2, tau)` cube in
+/// degrees, valid green and invalid red; and `(s1, s2)` slices of `isValid` at three twists
+/// across the joint's twist range (green valid; red an occupied swing with the twist outside
+/// its interval; pale red an unoccupied swing).
+///
+/// # Errors
+/// If drawing or writing `path` fails.
+pub fn synthetic_samples(model: &JointModel, samples: usize, seed: u64, path: &Path) -> Result<()> {
+    let map = &model.map;
+    let sets = SampledSets::draw(map, samples, &mut Rng::new(seed));
+    let taus = slice_twists(map);
+    let title = format!(
+        "{}: {} valid (green) and {} invalid (red) synthetic samples; (s1, s2) slices of isValid",
+        model.joint,
+        sets.valid.len(),
+        sets.invalid.len()
+    );
+    write_png(path, (1200, 1270), |root| {
+        let (head, body) = root.split_vertically(74);
+        let (line1, line2) = head.split_vertically(40);
+        line1.titled(&title, (FONT, 22))?;
+        line2.titled("slices: green valid; red: occupied swing, twist outside its interval; pink: unoccupied swing", (FONT, 17))?;
+        let panels = body.split_evenly((2, 2));
+        draw_cube(&panels[0], &sets)?;
+        for (panel, &tau) in panels[1..].iter().zip(&taus) {
+            draw_slice(panel, map, tau)?;
+        }
+        Ok(())
+    })
+    .with_context(|| format!("{}: cannot draw the synthetic samples picture", path.display()))
+}
+
+/// Three twists, degrees, at which slices of `isValid` show the map: the 10th, 50th and 90th
+/// percentiles of the occupied bins' interval midpoints, so each slice cuts through data.
+fn slice_twists(map: &LookupMap) -> Vec<f32> {
+    let mut mids: Vec<f32> = map.raw_bins().iter().map(|b| {
+        let [lo, hi] = map.bin_bounds(b.index as usize);
+        (lo + hi) / 2.0
+    }).collect();
+    if mids.is_empty() {
+        return vec![-90.0, 0.0, 90.0];
+    }
+    mids.sort_by(f32::total_cmp);
+    [0.1, 0.5, 0.9].iter().map(|q| mids[((mids.len() - 1) as f32 * q) as usize].to_degrees().round()).collect()
+}
+
+/// The sampled sets as a 3D scatter over the cube `[−180°, 180°]³`: s1 and s2 across, tau up.
+fn draw_cube(area: &DrawingArea<BitMapBackend<'_>, Shift>, sets: &SampledSets) -> Result<()> {
+    let r = -180f32..180f32;
+    let mut chart = ChartBuilder::on(area)
+        .caption("the samples in the (s1, s2, τ) cube, degrees", (FONT, 18))
+        .margin(16)
+        .build_cartesian_3d(r.clone(), r.clone(), r)?;
+    chart.with_projection(|mut p| {
+        p.yaw = 0.6;
+        p.pitch = 0.35;
+        p.scale = 0.85;
+        p.into_matrix()
+    });
+    let deg = |v: &f32| format!("{v:.0}°");
+    chart
+        .configure_axes()
+        .label_style((FONT, 13))
+        .x_labels(5)
+        .y_labels(5)
+        .z_labels(5)
+        .x_formatter(&deg)
+        .y_formatter(&deg)
+        .z_formatter(&deg)
+        .light_grid_style(RGBColor(230, 230, 230))
+        .max_light_lines(1)
+        .draw()?;
+    let point = |l: &joint_limits::sampling::Labelled| {
+        let [s1, s2, tau] = l.st.to_degrees();
+        (s1, tau, s2)
+    };
+    let name = (FONT, 18).into_font().color(&BLACK);
+    chart.draw_series([
+        Text::new("s1", (0.0, -180.0, 260.0), name.clone()),
+        Text::new("s2", (260.0, -180.0, 0.0), name.clone()),
+        Text::new("τ", (-180.0, 215.0, 180.0), name),
+    ])?;
+    chart.draw_series(sets.invalid.iter().map(|l| Circle::new(point(l), 2, INVALID.mix(0.35).filled())))?;
+    chart.draw_series(sets.valid.iter().map(|l| Circle::new(point(l), 2, VALID.filled())))?;
+    Ok(())
+}
+
+/// `isValid` over the occupied region's window at twist `tau_deg`.
+fn draw_slice(area: &DrawingArea<BitMapBackend<'_>, Shift>, map: &LookupMap, tau_deg: f32) -> Result<()> {
+    let grid = map.grid();
+    let window = swing_window(map);
+    let (x0, x1, y0, y1) = window;
+    let mut chart = ChartBuilder::on(area)
+        .caption(format!("isValid(s1, s2, τ = {tau_deg:.0}°)"), (FONT, 18))
+        .margin(12)
+        .x_label_area_size(40)
+        .y_label_area_size(50)
+        .build_cartesian_2d(x0..x1, y0..y1)?;
+    chart
+        .configure_mesh()
+        .x_desc("s1 (°)")
+        .y_desc("s2 (°)")
+        .x_label_formatter(&|v| format!("{v:.0}"))
+        .y_label_formatter(&|v| format!("{v:.0}"))
+        .label_style((FONT, 14))
+        .axis_desc_style((FONT, 16))
+        .disable_mesh()
+        .draw()?;
+    chart.draw_series(std::iter::once(Rectangle::new([(x0, y0), (x1, y1)], RGBColor(250, 205, 205).filled())))?;
+    chart.draw_series(map.raw_bins().iter().map(|b| {
+        let (c1, c2) = grid.corner_deg(b.index % grid.bins, b.index / grid.bins);
+        let centre = SwingTwist::from_degrees(c1 + grid.bin_deg / 2.0, c2 + grid.bin_deg / 2.0, tau_deg);
+        let colour = if map.is_valid(centre) { VALID } else { INVALID };
+        Rectangle::new([(c1, c2), (c1 + grid.bin_deg, c2 + grid.bin_deg)], colour.filled())
+    }))?;
+    draw_swing_limit(&mut chart, window)?;
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use joint_limits::{Grid, JointFrame, LimitsMode, LookupMapBuilder, Provenance};
+
+    fn model() -> JointModel {
+        let mut b = LookupMapBuilder::new(Grid::default());
+        let mut rng = Rng::new(3);
+        for _ in 0..20_000 {
+            let (s1, s2) = (rng.range(-0.6, 0.9), rng.range(-0.4, 0.5));
+            b.add(SwingTwist::new(s1, s2, rng.range(-0.8, 0.3 + s1)));
+        }
+        JointModel {
+            joint: "Test".into(),
+            frame: JointFrame::IDENTITY,
+            composition: crate::data::COMPOSITION,
+            mode: LimitsMode::Paper,
+            map: b.build(),
+            discriminator: None,
+            metrics: None,
+            provenance: Provenance::default(),
+        }
+    }
+
+    /// The decoded PNG's size and the share of its pixels close to `colour`.
+    fn png_share(path: &Path, colour: RGBColor) -> ((u32, u32), f64) {
+        let decoder = png::Decoder::new(std::io::BufReader::new(std::fs::File::open(path).unwrap()));
+        let mut reader = decoder.read_info().unwrap();
+        let mut buf = vec![0; reader.output_buffer_size().unwrap()];
+        let info = reader.next_frame(&mut buf).unwrap();
+        let px = &buf[..info.buffer_size()];
+        let near = px.chunks_exact(3).filter(|p| {
+            (i32::from(p[0]) - i32::from(colour.0)).abs() + (i32::from(p[1]) - i32::from(colour.1)).abs() + (i32::from(p[2]) - i32::from(colour.2)).abs() < 30
+        });
+        ((info.width, info.height), near.count() as f64 / (px.len() / 3) as f64)
+    }
+
+    #[test]
+    fn pictures_are_written_and_show_the_map() {
+        let dir = tempfile::tempdir().unwrap();
+        let m = model();
+        let a = dir.path().join("swing.png");
+        swing_occupancy(&m, &a).unwrap();
+        // Viridis' dark end marks the smallest tau_min: some bins are drawn in it.
+        let (size, dark) = png_share(&a, viridis(0.0));
+        assert_eq!(size, (1560, 560));
+        assert!(dark > 0.0005, "{dark}");
+        let b = dir.path().join("samples.png");
+        synthetic_samples(&m, 4000, 1, &b).unwrap();
+        let (size, green) = png_share(&b, VALID);
+        assert_eq!(size, (1200, 1270));
+        assert!(green > 0.01, "{green}");
+        assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 2, "no temporary files left");
+    }
+
+    #[test]
+    fn window_covers_the_occupied_bins() {
+        let m = model();
+        let (x0, x1, y0, y1) = swing_window(&m.map);
+        // Samples span s1 ∈ [−34°, 52°], s2 ∈ [−23°, 29°]: the square window holds them.
+        assert!(x0 <= -34.0 && x1 >= 52.0 && y0 <= -23.0 && y1 >= 29.0, "{x0} {x1} {y0} {y1}");
+        assert!((x1 - x0 - (y1 - y0)).abs() <= 20.0);
+        let f = m.map.swing_disk_fraction();
+        assert!(f > 0.01 && f < 0.06, "{f}");
+    }
+}
