@@ -36,13 +36,14 @@ fn text() -> (String, Vec<u8>) {
     ("generated".into(), out.into_bytes())
 }
 
-fn reader(bytes: &[u8]) -> MotionReader {
-    MotionReader::from_reader(Path::new("bench.txt"), Box::new(Cursor::new(bytes.to_vec())), Format::H36mExpmap)
-        .expect("exp-map text")
+/// A reader straight over `bytes` (no copy, as a file's read buffer).
+fn reader(bytes: &'static [u8]) -> MotionReader {
+    MotionReader::from_reader(Path::new("bench.txt"), Box::new(Cursor::new(bytes)), Format::H36mExpmap).expect("exp-map text")
 }
 
 fn throughput(c: &mut Criterion) {
     let (source, bytes) = text();
+    let bytes: &'static [u8] = Box::leak(bytes.into_boxed_slice());
     eprintln!("input: {source}, {:.2} MB uncompressed", bytes.len() as f64 / 1e6);
     let joints = limited_joints(&Skeleton::h36m());
     let mut g = c.benchmark_group("h36m_text");
@@ -50,7 +51,7 @@ fn throughput(c: &mut Criterion) {
     g.sample_size(20);
     g.bench_function("read", |b| {
         b.iter(|| {
-            let mut r = reader(&bytes);
+            let mut r = reader(bytes);
             let mut frame = Frame::default();
             let mut n = 0;
             while r.next_frame(&mut frame).unwrap() {
@@ -61,7 +62,7 @@ fn throughput(c: &mut Criterion) {
     });
     let mut builders = vec![LookupMapBuilder::new(Grid::default()); joints.len()];
     g.bench_function("read_decompose_bin", |b| {
-        b.iter(|| add_frames(&mut reader(&bytes), &joints, &mut builders).unwrap());
+        b.iter(|| add_frames(&mut reader(bytes), &joints, &mut builders).unwrap());
     });
     g.finish();
 
@@ -84,11 +85,11 @@ fn model_load(c: &mut Criterion) {
     // A shipped map if present (the largest is about as big as they get), else a generated one.
     let shipped = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../assets/h36m/paper/RightArm.jlim");
     let bytes = std::fs::read(&shipped).unwrap_or_else(|_| {
-        let (_, text) = text();
+        let text: &'static [u8] = Box::leak(text().1.into_boxed_slice());
         let skeleton = Skeleton::h36m();
         let joints = limited_joints(&skeleton);
         let mut builders = vec![LookupMapBuilder::new(Grid::default()); joints.len()];
-        add_frames(&mut reader(&text), &joints, &mut builders).unwrap();
+        add_frames(&mut reader(text), &joints, &mut builders).unwrap();
         let model = JointModel {
             joint: joints[9].name.clone(),
             frame: joints[9].frame,
