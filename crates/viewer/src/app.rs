@@ -32,23 +32,32 @@ impl ViewerApp {
         self
     }
 
-    /// One frame of the whole viewer into `ui`.
+    /// One frame of the whole viewer into `ui`, painting every background.
     pub fn ui(&mut self, ui: &mut egui::Ui) {
+        self.frame_ui(ui, false);
+    }
+
+    /// One frame; with `cleared`, the window is already cleared to the panel colour (see
+    /// [`eframe::App::clear_color`]) and panels paint no background: a full-window fill per
+    /// frame is most of the cost of a frame on software OpenGL.
+    fn frame_ui(&mut self, ui: &mut egui::Ui, cleared: bool) {
         let dt = ui.input(|i| i.stable_dt);
         if self.state.advance(dt) || self.state.playback.as_ref().is_some_and(|p| p.playing) {
             ui.ctx().request_repaint();
         }
-        egui::Panel::top("top").show(ui, |ui| {
+        let panel = egui::Frame::side_top_panel(ui.style());
+        let panel = if cleared { panel.fill(egui::Color32::TRANSPARENT) } else { panel };
+        egui::Panel::top("top").frame(panel).show(ui, |ui| {
             ui::top_bar(ui, &mut self.state);
             ui::error_banner(ui, &mut self.state);
         });
-        egui::Panel::bottom("playback").resizable(false).show(ui, |ui| {
+        egui::Panel::bottom("playback").frame(panel).resizable(false).show(ui, |ui| {
             ui::playback_bar(ui, &mut self.state);
             if self.state.playback.is_some() {
                 ui.allocate_ui(egui::vec2(ui.available_width(), 110.0), |ui| ui::anomalies(ui, &mut self.state));
             }
         });
-        egui::Panel::left("joints").resizable(false).exact_size(250.0).show(ui, |ui| {
+        egui::Panel::left("joints").frame(panel).resizable(false).exact_size(250.0).show(ui, |ui| {
             egui::ScrollArea::vertical().show(ui, |ui| {
                 ui::joint_list(ui, &mut self.state);
                 ui.separator();
@@ -57,23 +66,28 @@ impl ViewerApp {
                 ui::random_poses(ui, &mut self.state);
             });
         });
-        egui::Panel::right("space").resizable(false).exact_size(236.0).show(ui, |ui| {
+        egui::Panel::right("space").frame(panel).resizable(false).exact_size(236.0).show(ui, |ui| {
             egui::ScrollArea::vertical().show(ui, |ui| ui::joint_space(ui, &mut self.state, &mut self.textures));
         });
-        egui::CentralPanel::default().frame(egui::Frame::NONE).show(ui, |ui| {
+        let background = if cleared { egui::Frame::NONE } else { egui::Frame::NONE.fill(ui.visuals().panel_fill) };
+        egui::CentralPanel::default().frame(background).show(ui, |ui| {
             self.painted = figure_ui(ui, &mut self.state);
         });
     }
 }
 
 impl eframe::App for ViewerApp {
-    fn ui(&mut self, ui: &mut egui::Ui, _frame: &mut eframe::Frame) {
+    fn clear_color(&self, visuals: &egui::Visuals) -> [f32; 4] {
+        visuals.panel_fill.to_normalized_gamma_f32()
+    }
+
+    fn ui(&mut self, ui: &mut egui::Ui, frame: &mut eframe::Frame) {
         let began = Instant::now();
         if let Some(m) = &mut self.measure {
-            m.begin_frame(began, &mut self.state);
+            m.begin_frame(began, frame.info().cpu_usage, &mut self.state);
             ui.ctx().request_repaint();
         }
-        ViewerApp::ui(self, ui);
+        self.frame_ui(ui, true);
         if let Some(m) = &mut self.measure
             && m.end_frame(began)
         {
@@ -90,18 +104,21 @@ struct Measure {
     last_begin: Option<Instant>,
     /// Per frame: (time since the previous frame began, time in the viewer's ui code).
     frames: Vec<(Duration, Duration)>,
+    /// Per frame, eframe's time for the previous frame without the buffer swap: ui, layout,
+    /// tessellation and GL calls (a software GL rasterises mostly during the swap).
+    eframe: Vec<f64>,
     done: bool,
 }
 
 impl Measure {
     fn new(start: Instant, seconds: f32) -> Self {
-        Self { start, seconds, sweep_start: None, last_begin: None, frames: Vec::new(), done: false }
+        Self { start, seconds, sweep_start: None, last_begin: None, frames: Vec::new(), eframe: Vec::new(), done: false }
     }
 
     /// Sweeps the selected joint's sliders through most of their range, changing the twist
     /// every frame so the discriminator slice is rebuilt every frame too (the worst case of a
     /// drag).
-    fn begin_frame(&mut self, now: Instant, state: &mut AppState) {
+    fn begin_frame(&mut self, now: Instant, eframe_seconds: Option<f32>, state: &mut AppState) {
         match self.last_begin {
             None => {}
             Some(prev) if self.sweep_start.is_none() => {
@@ -119,6 +136,7 @@ impl Measure {
                     state.set_slider(j, [150.0 * (w * t / 3.0).sin(), 90.0 * (w * t / 4.0).cos(), 170.0 * (w * t / 2.0).sin()]);
                 }
                 self.frames.push((now - prev, Duration::ZERO));
+                self.eframe.extend(eframe_seconds.map(|s| f64::from(s) * 1e3));
             }
         }
         self.last_begin = Some(now);
@@ -138,11 +156,15 @@ impl Measure {
         let mut interval: Vec<f64> = self.frames.iter().map(|f| ms(f.0)).collect();
         let mut work: Vec<f64> = self.frames.iter().map(|f| ms(f.1)).collect();
         eprintln!(
-            "viewer: measure: {} frames in {elapsed:.1} s of slider sweep ({:.1} fps); frame interval {}; ui time {}",
+            "viewer: measure: {} frames in {elapsed:.1} s of slider sweep ({:.1} fps)\n\
+             viewer: measure: frame interval {}\n\
+             viewer: measure: viewer ui code {}\n\
+             viewer: measure: eframe frame without swap {}",
             self.frames.len(),
             self.frames.len() as f32 / elapsed,
             stats(&mut interval),
-            stats(&mut work)
+            stats(&mut work),
+            stats(&mut self.eframe)
         );
         true
     }

@@ -47,7 +47,7 @@ impl OrbitCamera {
     const ZOOM_SPEED: f32 = 0.002;
 
     /// The default view of `skeleton`, whatever its length unit: looking at the root from a
-    /// distance that shows the whole figure in any pose (3.2 times its reach, the longest
+    /// distance that shows the whole figure in any pose (3.6 times its reach, the longest
     /// chain of bones from the root).
     #[must_use]
     pub fn framing(skeleton: &Skeleton) -> Self {
@@ -56,7 +56,7 @@ impl OrbitCamera {
             reach[j] = joint.parent.map_or(0.0, |p| reach[p] + joint.offset.length());
         }
         let size = reach.iter().copied().fold(0.0, f32::max).max(1e-3);
-        Self { yaw: 0.45, pitch: 0.12, distance: 3.2 * size, target: skeleton.joints()[0].offset, fov_y: 0.6, size }
+        Self { yaw: 0.45, pitch: 0.12, distance: 3.6 * size, target: skeleton.joints()[0].offset, fov_y: 0.6, size }
     }
 
     /// The eye position, mm.

@@ -75,7 +75,6 @@ pub struct PaintedDisc {
 pub fn figure_ui(ui: &mut Ui, state: &mut AppState) -> Vec<PaintedDisc> {
     let (response, painter) = ui.allocate_painter(ui.available_size(), Sense::click_and_drag());
     let rect = response.rect;
-    painter.rect_filled(rect, 0.0, Color32::from_gray(18));
     if response.dragged() {
         state.camera.orbit(response.drag_delta());
     }

@@ -172,10 +172,17 @@ pub struct Binding {
     pub model_of: Vec<Option<usize>>,
     /// Limited joints of the skeleton without a model.
     pub missing: Vec<String>,
+    /// Joints with a model of their name whose bone points elsewhere than in the skeleton the
+    /// model was learned on: their rotations mean something else, so they are not judged.
+    pub mismatched: Vec<String>,
 }
 
+/// Largest angle between a joint's bone axis and its model's twist axis for the model to apply.
+pub const MAX_AXIS_MISMATCH_DEG: f32 = 15.0;
+
 impl Binding {
-    /// Binds `set` (or no limits) to `skeleton` by joint name.
+    /// Binds `set` (or no limits) to `skeleton` by joint name, where the joint's bone axis
+    /// agrees with its model's twist axis within [`MAX_AXIS_MISMATCH_DEG`].
     #[must_use]
     pub fn new(skeleton: &Skeleton, set: Option<&LimitSet>) -> Self {
         let mut joints = skeleton.limited_joints();
@@ -184,17 +191,22 @@ impl Binding {
             joint_limits::H36M_LIMITED_JOINTS.iter().position(|n| *n == name).unwrap_or(usize::MAX)
         };
         joints.sort_by_key(|j| (table_1(j), *j));
-        let model_of: Vec<Option<usize>> = skeleton
+        let by_name: Vec<Option<usize>> = skeleton
             .joints()
             .iter()
             .map(|joint| set.and_then(|s| s.models().iter().position(|m| m.joint == joint.name)))
             .collect();
-        let missing = joints
-            .iter()
-            .filter(|&&j| model_of[j].is_none())
-            .map(|&j| skeleton.joints()[j].name.clone())
-            .collect();
-        Self { joints, model_of, missing }
+        let agrees = |j: usize, i: usize| {
+            let model = set.map(|s| s.models()[i].frame.twist_axis());
+            let bone = skeleton.joint_frame(j).twist_axis();
+            model.is_some_and(|m| m.angle_between(bone).to_degrees() <= MAX_AXIS_MISMATCH_DEG)
+        };
+        let model_of: Vec<Option<usize>> =
+            by_name.iter().enumerate().map(|(j, i)| i.filter(|&i| agrees(j, i))).collect();
+        let name = |j: &usize| skeleton.joints()[*j].name.clone();
+        let missing = joints.iter().filter(|&&j| by_name[j].is_none()).map(name).collect();
+        let mismatched = joints.iter().filter(|&&j| by_name[j].is_some() && model_of[j].is_none()).map(name).collect();
+        Self { joints, model_of, missing, mismatched }
     }
 
     /// The model of skeleton joint `j`.
@@ -289,5 +301,29 @@ mod tests {
         assert!(!v[head].unwrap().map_valid);
         assert_eq!(v.iter().filter(|v| v.is_some()).count(), 2);
         assert!(Binding::new(&skeleton, None).judge_pose(None, &locals).iter().all(Option::is_none));
+    }
+
+    #[test]
+    fn a_joint_whose_bone_points_elsewhere_is_not_judged() {
+        let dir = tempfile::tempdir().unwrap();
+        model("LeftArm").save(&dir.path().join("LeftArm.jlim")).unwrap();
+        let set = LimitSet::load(dir.path()).unwrap();
+        // A T-pose skeleton: the upper arm's child lies along +x, not +y as in Human3.6M.
+        let j = |name: &str, parent: Option<usize>, offset: [f32; 3]| joint_limits::Joint {
+            name: name.into(),
+            parent,
+            offset: glam::Vec3::from_array(offset),
+            dof: 3,
+            end_site: None,
+        };
+        let t_pose = Skeleton::new(vec![
+            j("Hips", None, [0.0; 3]),
+            j("LeftArm", Some(0), [0.0, 50.0, 0.0]),
+            j("LeftForeArm", Some(1), [30.0, 0.0, 0.0]),
+        ])
+        .unwrap();
+        let b = Binding::new(&t_pose, Some(&set));
+        assert_eq!(b.mismatched, ["LeftArm"]);
+        assert!(b.model_of.iter().all(Option::is_none) && b.missing.is_empty());
     }
 }

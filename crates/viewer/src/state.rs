@@ -359,7 +359,7 @@ impl AppState {
         let verdicts = FrameVerdicts::compute(&motion, &self.binding, self.limits.as_ref());
         self.playback = Some(Playback::new(path.to_owned(), motion, verdicts));
         if !same_skeleton {
-            self.camera = OrbitCamera::framing(&self.skeleton);
+            self.camera = self.home_camera();
             self.selected = self.binding.joints.first().copied();
         }
         self.generation += 1;
@@ -371,8 +371,8 @@ impl AppState {
         self.playback = None;
         let skeleton = Skeleton::h36m();
         if skeleton != self.skeleton {
-            self.camera = OrbitCamera::framing(&skeleton);
             self.skeleton = skeleton;
+            self.camera = self.home_camera();
             self.selected = None;
         }
         let n = self.skeleton.len();
@@ -381,6 +381,15 @@ impl AppState {
         self.rebind();
         self.reset_pose();
         self.selected = self.selected.or_else(|| self.binding.joints.first().copied());
+    }
+
+    /// The default view of the figure: [`OrbitCamera::framing`] of the skeleton, raised to the
+    /// root's height in the motion's first frame (the figure is drawn over its root).
+    #[must_use]
+    pub fn home_camera(&self) -> OrbitCamera {
+        let mut camera = OrbitCamera::framing(&self.skeleton);
+        camera.target.y += self.playback.as_ref().map_or(0.0, |p| p.motion.frames[0].root_position.y);
+        camera
     }
 
     /// Poses the figure as the playback's current frame.

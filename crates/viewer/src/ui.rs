@@ -30,7 +30,7 @@ pub fn top_bar(ui: &mut Ui, state: &mut AppState) {
         }
         ui.separator();
         if ui.button("Reset view").clicked() {
-            state.camera = crate::camera::OrbitCamera::framing(&state.skeleton);
+            state.camera = state.home_camera();
         }
         if ui.button("Reset pose").clicked() {
             state.reset_pose();
@@ -114,12 +114,18 @@ fn limits_notes(ui: &mut Ui, state: &AppState) {
     if state.limits.is_some() && !state.has_discriminators() {
         ui.small("These limits hold no discriminator yet: the look-up map (Eq. 6) judges.");
     }
-    let judged = state.binding.joints.len() - state.binding.missing.len();
+    let judged = state.binding.joints.iter().filter(|&&j| state.binding.model_of[j].is_some()).count();
     if state.limits.is_some() && !state.binding.missing.is_empty() {
         ui.small(format!(
             "{judged} of {} joints have a model; none for: {}",
             state.binding.joints.len(),
             state.binding.missing.join(", ")
+        ));
+    }
+    if !state.binding.mismatched.is_empty() {
+        ui.small(format!(
+            "Not judged, as their bones point elsewhere than in the skeleton the limits were learned on: {}",
+            state.binding.mismatched.join(", ")
         ));
     }
 }
@@ -261,7 +267,8 @@ fn swing_picture(ui: &mut Ui, texture: egui::TextureId, uv: Rect, view: SwingVie
     }
     painter.line_segment([rect.center_top(), rect.center_bottom()], Stroke::new(0.5, Color32::from_gray(80)));
     painter.line_segment([rect.left_center(), rect.right_center()], Stroke::new(0.5, Color32::from_gray(80)));
-    let p = view.to_pos(v.st.s1, v.st.s2, rect);
+    // A swing outside the view is marked at the edge, in its direction.
+    let p = view.to_pos(v.st.s1, v.st.s2, rect).clamp(rect.min, rect.max);
     painter.circle(p, 5.0, v.state(judge).color(), Stroke::new(2.0, Color32::WHITE));
     let font = egui::FontId::monospace(10.0);
     let half = view.half.to_degrees();

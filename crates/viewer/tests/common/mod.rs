@@ -11,7 +11,8 @@ use std::path::{Path, PathBuf};
 use viewer::{AppState, StartOptions, ViewerApp};
 
 /// Writes limits for every limited Human3.6M joint into `dir`: valid swings are those within
-/// 40° of zero (1° bins), valid twists `[−30°, 30°]`. With `network`, each model also has a
+/// 40° of zero (1° bins), valid twists `[−30°, 30°]`, the densest bin at zero swing (so the
+/// typical pose is the rest pose). With `network`, each model also has a
 /// one-unit discriminator that calls a rotation valid iff `s1 < 54°` (logit
 /// `10·tanh(3 − 10·s1/π)`), so the two judges disagree for `s1` below −40°.
 pub fn write_limits(dir: &Path, network: bool) {
@@ -25,6 +26,9 @@ pub fn write_limits(dir: &Path, network: bool) {
                 }
             }
         }
+    }
+    for _ in 0..10 {
+        b.add(SwingTwist::from_degrees(0.5, 0.5, 0.0));
     }
     let map = b.build();
     for j in skeleton.limited_joints() {
