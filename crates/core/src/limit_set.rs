@@ -39,7 +39,11 @@ impl fmt::Display for LimitSetError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
             Self::Folder { dir, error } => {
-                write!(f, "{}: cannot open the limits folder: {error}; build it with `train maps` or pass another folder", dir.display())
+                write!(
+                    f,
+                    "{}: cannot open the limits folder: {error}; build it with `train maps` or pass another folder",
+                    dir.display()
+                )
             }
             Self::Empty(dir) => write!(
                 f,
@@ -119,9 +123,8 @@ impl LimitSet {
 pub fn limit_folders(root: &Path) -> Vec<PathBuf> {
     let Ok(entries) = std::fs::read_dir(root) else { return Vec::new() };
     let has_model = |dir: &Path| {
-        std::fs::read_dir(dir).is_ok_and(|mut it| {
-            it.any(|e| e.is_ok_and(|e| e.path().extension().is_some_and(|x| x == MODEL_EXTENSION)))
-        })
+        std::fs::read_dir(dir)
+            .is_ok_and(|mut it| it.any(|e| e.is_ok_and(|e| e.path().extension().is_some_and(|x| x == MODEL_EXTENSION))))
     };
     let mut dirs: Vec<PathBuf> =
         entries.filter_map(Result::ok).map(|e| e.path()).filter(|p| p.is_dir() && has_model(p)).collect();

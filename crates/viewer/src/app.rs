@@ -112,7 +112,15 @@ struct Measure {
 
 impl Measure {
     fn new(start: Instant, seconds: f32) -> Self {
-        Self { start, seconds, sweep_start: None, last_begin: None, frames: Vec::new(), eframe: Vec::new(), done: false }
+        Self {
+            start,
+            seconds,
+            sweep_start: None,
+            last_begin: None,
+            frames: Vec::new(),
+            eframe: Vec::new(),
+            done: false,
+        }
     }
 
     /// Sweeps the selected joint's sliders through most of their range, changing the twist
@@ -133,7 +141,10 @@ impl Measure {
                 let t = (now - self.sweep_start.expect("set")).as_secs_f32();
                 if let Some(j) = state.selected {
                     let w = std::f32::consts::TAU;
-                    state.set_slider(j, [150.0 * (w * t / 3.0).sin(), 90.0 * (w * t / 4.0).cos(), 170.0 * (w * t / 2.0).sin()]);
+                    state.set_slider(
+                        j,
+                        [150.0 * (w * t / 3.0).sin(), 90.0 * (w * t / 4.0).cos(), 170.0 * (w * t / 2.0).sin()],
+                    );
                 }
                 self.frames.push((now - prev, Duration::ZERO));
                 self.eframe.extend(eframe_seconds.map(|s| f64::from(s) * 1e3));

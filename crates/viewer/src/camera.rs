@@ -71,7 +71,8 @@ impl OrbitCamera {
     #[must_use]
     pub fn view_projection(&self, aspect: f32) -> Mat4 {
         let view = Mat4::look_at_rh(self.eye(), self.target, Vec3::Y);
-        Mat4::perspective_rh_gl(self.fov_y, aspect.max(1e-3), self.near(), 100.0 * Self::ZOOM_RANGE.1 * self.size) * view
+        Mat4::perspective_rh_gl(self.fov_y, aspect.max(1e-3), self.near(), 100.0 * Self::ZOOM_RANGE.1 * self.size)
+            * view
     }
 
     /// Orbits by a mouse drag of `delta` points: right drags turn the figure right (yaw

@@ -18,12 +18,16 @@ use std::path::PathBuf;
     after_help = "Controls: drag the figure to orbit, scroll to zoom, click a joint disc to select it and hover \
 it for its probability. Drag the s1, s2, τ sliders (degrees, joint frame) of the selected joint; click or drag \
 on the occupancy map to set the swing. Green: valid, red: invalid, amber: map and discriminator disagree, grey: \
-no model.\n\nExamples:\n  viewer\n  viewer ../shared/data/h36m/S1/walking_1.txt.gz\n  viewer --select LeftArm \
---pose LeftArm=150,0,0\n  viewer --limits assets/h36m/paper --judge map"
+no model.\n\nExamples:\n  viewer\n  viewer ../shared/data/h36m/S8/walking_1.txt.gz --frame 1200\n  viewer --select \
+LeftArm --pose LeftArm=0,-120,0\n  viewer --limits assets/h36m/paper --judge map"
 )]
 pub struct Args {
     /// A motion to play: Human3.6M exp-map text (.txt, .txt.gz) or BVH.
     pub motion: Option<PathBuf>,
+
+    /// The frame of MOTION to show first (0-based), e.g. one that `train audit` reports.
+    #[arg(long, value_name = "N", requires = "motion")]
+    pub frame: Option<usize>,
 
     /// Folder of limits, one .jlim file per joint [default: robust/, else paper/, under the
     /// assets/h36m/ folder of this build].
@@ -60,6 +64,7 @@ impl Args {
         StartOptions {
             limits: self.limits.clone(),
             motion: self.motion.clone(),
+            frame: self.frame,
             judge: self.judge,
             select: self.select.clone(),
             poses: self.pose.clone(),
@@ -75,9 +80,12 @@ impl Args {
 pub fn parse_pose(s: &str) -> Result<(String, [f32; 3]), String> {
     let expected = || format!("'{s}': expected JOINT=S1,S2,TAU in degrees, e.g. LeftArm=150,0,0");
     let (joint, values) = s.split_once('=').ok_or_else(expected)?;
-    let v: Vec<f32> = values.split(',').map(|x| x.trim().parse::<f32>()).collect::<Result<_, _>>().map_err(|_| expected())?;
+    let v: Vec<f32> =
+        values.split(',').map(|x| x.trim().parse::<f32>()).collect::<Result<_, _>>().map_err(|_| expected())?;
     match v[..] {
-        [s1, s2, tau] if joint.trim().len() > 0 && v.iter().all(|x| x.is_finite()) => Ok((joint.trim().to_owned(), [s1, s2, tau])),
+        [s1, s2, tau] if !joint.trim().is_empty() && v.iter().all(|x| x.is_finite()) => {
+            Ok((joint.trim().to_owned(), [s1, s2, tau]))
+        }
         _ => Err(expected()),
     }
 }
@@ -109,9 +117,25 @@ mod tests {
 
     #[test]
     fn command_line_maps_to_start_options() {
-        let a = Args::try_parse_from(["viewer", "m.bvh", "--limits", "L", "--judge", "map", "--pose", "Head=0,0,90", "--select", "Head"]).unwrap();
+        let a = Args::try_parse_from([
+            "viewer",
+            "m.bvh",
+            "--frame",
+            "7",
+            "--limits",
+            "L",
+            "--judge",
+            "map",
+            "--pose",
+            "Head=0,0,90",
+            "--select",
+            "Head",
+        ])
+        .unwrap();
         let o = a.start_options();
         assert_eq!(o.motion, Some(PathBuf::from("m.bvh")));
+        assert_eq!(o.frame, Some(7));
+        assert!(Args::try_parse_from(["viewer", "--frame", "7"]).is_err(), "--frame needs a motion");
         assert_eq!(o.limits, Some(PathBuf::from("L")));
         assert_eq!(o.judge, Judge::LookupMap);
         assert_eq!(o.poses, [("Head".to_owned(), [0.0, 0.0, 90.0])]);

@@ -201,7 +201,10 @@ mod tests {
         assert_eq!(at(75.0, -5.0), 1.0);
         assert_eq!(at(-65.0, 5.0), 0.0);
         assert_eq!(p.iter().filter(|&&v| v == 1.0).count(), 4);
-        assert!(slice_probabilities(&m, 50f32.to_radians(), SwingView::FULL, res).iter().all(|&v| v == 0.0), "twist out of range");
+        assert!(
+            slice_probabilities(&m, 50f32.to_radians(), SwingView::FULL, res).iter().all(|&v| v == 0.0),
+            "twist out of range"
+        );
         // Zoomed to [−90°, 90°]², 10° pixels are 5°: the occupied block covers 4 × 4 of them.
         let zoomed = slice_probabilities(&m, 0.0, SwingView { half: PI / 2.0 }, res);
         assert_eq!(zoomed.iter().filter(|&&v| v == 1.0).count(), 16);

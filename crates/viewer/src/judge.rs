@@ -50,9 +50,10 @@ impl Judge {
 impl std::str::FromStr for Judge {
     type Err = String;
     fn from_str(s: &str) -> Result<Self, String> {
-        Self::ALL.into_iter().find(|j| j.name() == s).ok_or_else(|| {
-            format!("unknown judge '{s}'; expected one of: discriminator, map, disagreement")
-        })
+        Self::ALL
+            .into_iter()
+            .find(|j| j.name() == s)
+            .ok_or_else(|| format!("unknown judge '{s}'; expected one of: discriminator, map, disagreement"))
     }
 }
 
@@ -119,7 +120,11 @@ impl Verdict {
     #[must_use]
     pub fn of(model: &JointModel, local: Quat) -> Option<Self> {
         let st = model.swing_twist(local)?;
-        Some(Self { st, map_valid: model.map.is_valid(st), probability: model.discriminator.as_ref().map(|d| d.probability(st)) })
+        Some(Self {
+            st,
+            map_valid: model.map.is_valid(st),
+            probability: model.discriminator.as_ref().map(|d| d.probability(st)),
+        })
     }
 
     /// The discriminator's answer, if there is one.

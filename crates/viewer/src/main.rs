@@ -24,7 +24,9 @@ fn main() -> std::process::ExitCode {
     match eframe::run_native("joint-limits viewer", options, Box::new(|_| Ok(Box::new(app)))) {
         Ok(()) => std::process::ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("viewer: cannot open a window: {e}; a display is needed (on a headless machine: xvfb-run -a viewer)");
+            eprintln!(
+                "viewer: cannot open a window: {e}; a display is needed (on a headless machine: xvfb-run -a viewer)"
+            );
             std::process::ExitCode::FAILURE
         }
     }

@@ -154,7 +154,8 @@ impl Playback {
     /// Advances the clock by `dt` seconds at the file's frame rate, looping at the end;
     /// returns whether the frame changed.
     pub fn advance(&mut self, dt: f32) -> bool {
-        if !self.playing || self.len() < 2 || !(self.motion.frame_rate > 0.0) {
+        let rate_ok = self.motion.frame_rate.is_finite() && self.motion.frame_rate > 0.0;
+        if !self.playing || self.len() < 2 || !rate_ok {
             return false;
         }
         self.clock += dt.max(0.0);

@@ -5,7 +5,7 @@
 //! [`AppState::errors`] and leaves the rest of the state usable; nothing here panics on input.
 
 use crate::camera::OrbitCamera;
-use crate::judge::{Binding, Judge, JointState, Verdict};
+use crate::judge::{Binding, JointState, Judge, Verdict};
 use crate::playback::{FrameVerdicts, Playback};
 use glam::{Quat, Vec3};
 use joint_limits::limit_set::{LimitSet, limit_folders};
@@ -78,6 +78,8 @@ pub struct StartOptions {
     pub limits: Option<PathBuf>,
     /// A motion to open.
     pub motion: Option<PathBuf>,
+    /// The frame of the motion to show (0-based).
+    pub frame: Option<usize>,
     /// The judge.
     pub judge: Judge,
     /// The joint to select, by name.
@@ -167,6 +169,13 @@ impl AppState {
         if let Some(path) = &options.motion {
             state.motion_path = path.display().to_string();
             state.open_motion(path);
+        }
+        if let Some(f) = options.frame {
+            match state.playback.as_ref().map(Playback::len) {
+                Some(n) if f < n => state.seek(f),
+                Some(n) => state.errors.push(format!("--frame {f}: the motion has {n} frames (0 to {})", n - 1)),
+                None => state.errors.push(format!("--frame {f}: no motion is open")),
+            }
         }
         state.selected = state.binding.joints.first().copied();
         if let Some(name) = &options.select {
@@ -313,8 +322,9 @@ impl AppState {
         for &j in &joints {
             let model = self.binding.model(self.limits.as_ref(), j);
             let q = match (self.sampler, model) {
-                (Sampler::NearLimit, Some(m)) => near_boundary(&m.map, &mut rng)
-                    .map(|st| st.to_quat_in_frame(m.frame, m.composition)),
+                (Sampler::NearLimit, Some(m)) => {
+                    near_boundary(&m.map, &mut rng).map(|st| st.to_quat_in_frame(m.frame, m.composition))
+                }
                 _ => None,
             }
             // SO(3)-uniform rotations are uniform in any frame, so no frame change is needed.
@@ -460,7 +470,8 @@ mod tests {
     #[test]
     fn sliders_set_the_local_rotation_in_the_joint_frame() {
         let dir = tempfile::tempdir().unwrap();
-        let mut s = AppState::new(&StartOptions { assets_root: Some(dir.path().to_owned()), ..StartOptions::default() });
+        let mut s =
+            AppState::new(&StartOptions { assets_root: Some(dir.path().to_owned()), ..StartOptions::default() });
         let leg = s.skeleton.index_of("RightUpLeg").unwrap();
         // The leg's twist axis is −y: a pure twist of 30° in the joint frame is −30° about +y.
         s.set_slider(leg, [0.0, 0.0, 30.0]);

@@ -256,7 +256,14 @@ pub fn joint_space(ui: &mut Ui, state: &mut AppState, textures: &mut JointSpaceT
 
 /// A swing picture of `view` with circles at 90° and 180° of swing and the current swing
 /// marked.
-fn swing_picture(ui: &mut Ui, texture: egui::TextureId, uv: Rect, view: SwingView, v: &Verdict, judge: Judge) -> egui::Response {
+fn swing_picture(
+    ui: &mut Ui,
+    texture: egui::TextureId,
+    uv: Rect,
+    view: SwingView,
+    v: &Verdict,
+    judge: Judge,
+) -> egui::Response {
     let (rect, response) = ui.allocate_exact_size(Vec2::splat(PICTURE), Sense::click_and_drag());
     let painter = ui.painter_at(rect);
     painter.image(texture, rect, uv, Color32::WHITE);
@@ -272,8 +279,20 @@ fn swing_picture(ui: &mut Ui, texture: egui::TextureId, uv: Rect, view: SwingVie
     painter.circle(p, 5.0, v.state(judge).color(), Stroke::new(2.0, Color32::WHITE));
     let font = egui::FontId::monospace(10.0);
     let half = view.half.to_degrees();
-    painter.text(rect.right_bottom() - Vec2::new(3.0, 3.0), egui::Align2::RIGHT_BOTTOM, format!("s1 → {half:.0}°"), font.clone(), Color32::GRAY);
-    painter.text(rect.left_top() + Vec2::new(3.0, 3.0), egui::Align2::LEFT_TOP, format!("↑ s2 {half:.0}°"), font, Color32::GRAY);
+    painter.text(
+        rect.right_bottom() - Vec2::new(3.0, 3.0),
+        egui::Align2::RIGHT_BOTTOM,
+        format!("s1 → {half:.0}°"),
+        font.clone(),
+        Color32::GRAY,
+    );
+    painter.text(
+        rect.left_top() + Vec2::new(3.0, 3.0),
+        egui::Align2::LEFT_TOP,
+        format!("↑ s2 {half:.0}°"),
+        font,
+        Color32::GRAY,
+    );
     response.on_hover_text("s1 right, s2 up; circles at 90° and 180° of swing")
 }
 
@@ -349,19 +368,25 @@ pub fn playback_bar(ui: &mut Ui, state: &mut AppState) {
 pub fn anomalies(ui: &mut Ui, state: &mut AppState) {
     let Some(p) = &state.playback else { return };
     let runs = p.verdicts.runs(state.judge);
-    let what = if state.judge == Judge::Disagreement { "where map and network disagree" } else { "with invalid joints" };
+    let what =
+        if state.judge == Judge::Disagreement { "where map and network disagree" } else { "with invalid joints" };
     ui.label(format!("Frames {what}: {} runs", runs.len()));
     let names: Vec<String> = runs.iter().map(|r| run_text(state, r)).collect();
     let mut jump = None;
     let row = ui.text_style_height(&egui::TextStyle::Button) + 4.0;
-    egui::ScrollArea::vertical().id_salt("anomalies").auto_shrink([false, false]).show_rows(ui, row, runs.len(), |ui, range| {
-        for k in range {
-            let current = (runs[k].start..=runs[k].end).contains(&p.frame);
-            if ui.selectable_label(current, &names[k]).clicked() {
-                jump = Some(runs[k].start);
+    egui::ScrollArea::vertical().id_salt("anomalies").auto_shrink([false, false]).show_rows(
+        ui,
+        row,
+        runs.len(),
+        |ui, range| {
+            for k in range {
+                let current = (runs[k].start..=runs[k].end).contains(&p.frame);
+                if ui.selectable_label(current, &names[k]).clicked() {
+                    jump = Some(runs[k].start);
+                }
             }
-        }
-    });
+        },
+    );
     if let Some(f) = jump {
         if let Some(p) = &mut state.playback {
             p.playing = false;
@@ -373,6 +398,7 @@ pub fn anomalies(ui: &mut Ui, state: &mut AppState) {
 fn run_text(state: &AppState, r: &Run) -> String {
     let Some(p) = &state.playback else { return String::new() };
     let joints: Vec<&str> = p.verdicts.joints_of(r.joints).map(|j| state.skeleton.joints()[j].name.as_str()).collect();
-    let frames = if r.start == r.end { format!("frame {}", r.start) } else { format!("frames {}–{}", r.start, r.end) };
+    let frames =
+        if r.start == r.end { format!("frame {}", r.start) } else { format!("frames {}–{}", r.start, r.end) };
     format!("{frames}: {}", joints.join(", "))
 }

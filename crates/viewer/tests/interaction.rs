@@ -169,6 +169,18 @@ fn playback_steps_frames_and_lists_the_anomalies() {
 }
 
 #[test]
+fn a_motion_can_open_at_a_frame() {
+    let fx = Fixture::new(false);
+    let motion = fx.path("take.txt");
+    write_expmap(&motion, 4, &[(3, "RightHand", [0.0, 0.0, 1.5])]);
+    let h = harness(&viewer::StartOptions { motion: Some(motion.clone()), frame: Some(3), ..fx.options() });
+    assert_eq!(h.state().state.playback.as_ref().unwrap().frame, 3);
+    assert_eq!(disc(&h, "RightHand").1, INVALID);
+    let h = harness(&viewer::StartOptions { motion: Some(motion), frame: Some(4), ..fx.options() });
+    assert!(h.query_by_label_contains("--frame 4: the motion has 4 frames (0 to 3)").is_some());
+}
+
+#[test]
 fn opening_a_file_from_the_path_field() {
     let fx = Fixture::new(false);
     let motion = fx.path("typed.txt");

@@ -1,5 +1,7 @@
 //! Fixtures the tests make for themselves (no shared data, no shipped assets needed): limits
 //! for the 14 Human3.6M joints and small exp-map files.
+// Each test binary uses a part of these helpers.
+#![allow(dead_code)]
 
 use egui_kittest::Harness;
 use joint_limits::discriminator::DiscriminatorWeights;
