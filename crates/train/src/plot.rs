@@ -68,18 +68,19 @@ fn swing_window(map: &LookupMap) -> (f32, f32, f32, f32) {
     (r(m1 - half, false), r(m1 + half, true), r(m2 - half, false), r(m2 + half, true))
 }
 
-/// One coloured swing map: a value per occupied bin, with a colour bar in degrees.
+/// One coloured swing map: a value per occupied bin (degrees), on a colour bar from `vmin`
+/// to `vmax` degrees.
 fn draw_bins_panel(
     area: &DrawingArea<BitMapBackend<'_>, Shift>,
     map: &LookupMap,
     window: (f32, f32, f32, f32),
     title: &str,
+    (vmin, vmax): (f32, f32),
     value: impl Fn([f32; 2]) -> f32,
 ) -> Result<()> {
     let grid = map.grid();
     let values: Vec<(u32, f32)> =
         map.raw_bins().iter().map(|b| (b.index, value(map.bin_bounds(b.index as usize)).to_degrees())).collect();
-    let (vmin, vmax) = values.iter().fold((f32::MAX, f32::MIN), |(a, b), &(_, v)| (a.min(v), b.max(v)));
     let span = (vmax - vmin).max(1e-3);
     let (plot, bar) = area.split_horizontally(area.dim_in_pixel().0 - 90);
     let (x0, x1, y0, y1) = window;
@@ -198,9 +199,17 @@ pub fn swing_occupancy(model: &JointModel, path: &Path) -> Result<()> {
         let (head, body) = root.split_vertically(44);
         head.titled(&title, (FONT, 24))?;
         let panels = body.split_evenly((1, 3));
-        draw_bins_panel(&panels[0], map, window, "τ min (smoothed)", |[lo, _]| lo)?;
-        draw_bins_panel(&panels[1], map, window, "τ max (smoothed)", |[_, hi]| hi)?;
-        draw_bins_panel(&panels[2], map, window, "τ max − τ min", |[lo, hi]| hi - lo)?;
+        // One colour scale for both bounds, so a colour is the same twist in either panel.
+        let (lo, hi) = map.twist_range().unwrap_or((0.0, 0.0));
+        let bounds = (lo.to_degrees(), hi.to_degrees());
+        let widest = map.raw_bins().iter().map(|b| {
+            let [lo, hi] = map.bin_bounds(b.index as usize);
+            (hi - lo).to_degrees()
+        });
+        let width = (0.0, widest.fold(0.0, f32::max));
+        draw_bins_panel(&panels[0], map, window, "τ min (smoothed)", bounds, |[lo, _]| lo)?;
+        draw_bins_panel(&panels[1], map, window, "τ max (smoothed)", bounds, |[_, hi]| hi)?;
+        draw_bins_panel(&panels[2], map, window, "τ max − τ min", width, |[lo, hi]| hi - lo)?;
         Ok(())
     })
     .with_context(|| format!("{}: cannot draw the swing occupancy picture", path.display()))
