@@ -1,13 +1,257 @@
-//! `train bench` (in progress).
+//! `train bench`: training and inference speed with one fixed configuration, on one thread.
+//!
+//! The configuration is the one issue 4 measured PyTorch with: 8 tanh hidden units, binary
+//! cross-entropy, Adam at a constant 1e-2, the 70 000 training samples of a 200 000-sample
+//! synthetic set, 20 epochs, batches of 256, one thread. The map is the shipped RightUpLeg
+//! map unless `--maps` names another folder. Timings are the best of `--rounds` rounds (the
+//! least disturbed by other processes), except training, which is the median over
+//! `--rounds` networks.
+
+use crate::mlp::{self, TrainConfig, TrainingSet};
+use crate::{data, pipeline};
+use anyhow::{Context, Result};
+use joint_limits::sampling::{Rng, SyntheticDataset, uniform_cube};
+use joint_limits::{Activation, Grid, JointModel, SwingTwist};
+use std::hint::black_box;
+use std::io::Read;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
 
 /// Arguments of `train bench`.
-#[derive(clap::Args, Debug)]
-pub struct BenchArgs {}
+#[derive(clap::Args, Debug, Clone)]
+#[command(after_help = "Example:\n  cargo run --release -p train -- bench --json\n\n\
+    Reference (issue 4, PyTorch 2.15, same configuration, one CPU thread): 1.94 s per network, \
+    21 M queries/s batched (h=8), 15.8 µs per single query.")]
+pub struct BenchArgs {
+    /// Print one JSON object instead of text.
+    #[arg(long)]
+    pub json: bool,
+    /// Folder holding the RightUpLeg.jlim map to train on. Default: the shipped maps.
+    #[arg(long, value_name = "DIR")]
+    pub maps: Option<PathBuf>,
+    /// Human3.6M exp-map files for the map-building figure (a directory or a file). Default:
+    /// the S1 folder of $JOINT_LIMITS_DATA/h36m (../shared/data beside the repository).
+    #[arg(long, value_name = "DIR")]
+    pub data: Option<PathBuf>,
+    /// Rounds per measurement (training: networks).
+    #[arg(long, value_name = "N", default_value_t = 5)]
+    pub rounds: usize,
+}
+
+/// The fixed configuration, as reported.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct BenchConfig {
+    /// Joint whose map the samples come from.
+    pub joint: String,
+    /// Hidden units.
+    pub hidden: usize,
+    /// Hidden activation.
+    pub activation: &'static str,
+    /// Loss.
+    pub loss: &'static str,
+    /// Optimiser and its constant step size.
+    pub optimizer: &'static str,
+    /// Step size.
+    pub learning_rate: f32,
+    /// Training samples (balanced).
+    pub train_samples: usize,
+    /// Epochs (no early stopping).
+    pub epochs: usize,
+    /// Mini-batch size (half valid, half invalid).
+    pub batch: usize,
+    /// Threads.
+    pub threads: usize,
+    /// Queries per batched call.
+    pub batch_queries: usize,
+    /// What the map-building figure read, and in which unit.
+    pub map_build_input: String,
+    /// How timings were taken.
+    pub timing: String,
+}
+
+/// The figures of `train bench --json`.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct BenchReport {
+    /// Seconds to train one network (median).
+    pub train_s_per_net: f64,
+    /// Its test accuracy, %.
+    pub train_accuracy: f32,
+    /// Batched probabilities per second, one thread.
+    pub batch_queries_per_s: f64,
+    /// Nanoseconds for one probability from a quaternion (decomposition included).
+    pub single_query_ns: f64,
+    /// Megabytes of uncompressed exp-map text per second through gzip decoding, parsing,
+    /// decomposition and binning, one thread; `None` without the data.
+    pub map_build_mb_per_s: Option<f64>,
+    /// The configuration.
+    pub config: BenchConfig,
+}
+
+/// The bench's training configuration.
+#[must_use]
+pub fn config() -> TrainConfig {
+    TrainConfig {
+        hidden: 8,
+        activation: Activation::Tanh,
+        learning_rate: 1e-2,
+        final_lr_fraction: 1.0,
+        batch: 256,
+        max_epochs: 20,
+        patience: None,
+    }
+}
+
+const JOINT: &str = "RightUpLeg";
+const BATCH_QUERIES: usize = 1 << 16;
+
+/// The best (smallest) of `rounds` timings of `f`, in seconds.
+fn best_of(rounds: usize, mut f: impl FnMut()) -> f64 {
+    (0..rounds.max(1))
+        .map(|_| {
+            let t = Instant::now();
+            f();
+            t.elapsed().as_secs_f64()
+        })
+        .fold(f64::INFINITY, f64::min)
+}
+
+/// The H36M files for the map-building figure, if there are any.
+fn map_files(args: &BenchArgs) -> Option<Vec<PathBuf>> {
+    let dir = args.data.clone().unwrap_or_else(|| {
+        let root = std::env::var_os("JOINT_LIMITS_DATA")
+            .map_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data"), PathBuf::from);
+        root.join("h36m/S1")
+    });
+    data::find_files(&std::fs::canonicalize(&dir).unwrap_or(dir)).ok()
+}
+
+/// Uncompressed size of `files`.
+fn text_bytes(files: &[PathBuf]) -> Result<u64> {
+    let mut total = 0u64;
+    for f in files {
+        let file = std::fs::File::open(f).with_context(|| format!("{}: cannot open", f.display()))?;
+        let mut input: Box<dyn Read> =
+            if f.extension().is_some_and(|e| e == "gz") { Box::new(flate2::read::MultiGzDecoder::new(file)) } else { Box::new(file) };
+        total += std::io::copy(&mut input, &mut std::io::sink()).with_context(|| format!("{}: cannot read", f.display()))?;
+    }
+    Ok(total)
+}
+
+/// Measures everything on one thread.
+///
+/// # Errors
+/// If the map cannot be read.
+pub fn measure(args: &BenchArgs) -> Result<BenchReport> {
+    let model = pipeline::source_models(None, args.maps.as_deref(), Some(JOINT))?.into_iter().next().context("no RightUpLeg map")?;
+    let rounds = args.rounds.max(1);
+
+    // Training: the median of `rounds` networks (different seeds, same data).
+    let ds = SyntheticDataset::generate(&model.map, 200_000, 1);
+    let set = TrainingSet::new(&ds.train);
+    let cfg = config();
+    let mut runs: Vec<(f64, mlp::Trained)> = (0..rounds)
+        .map(|i| {
+            let t = Instant::now();
+            let trained = mlp::train(&cfg, &set, &ds.validation, &mut Rng::stream(1, i as u64));
+            (t.elapsed().as_secs_f64(), trained)
+        })
+        .collect();
+    runs.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let (train_s, trained) = runs.swap_remove(runs.len() / 2);
+    let accuracy = mlp::evaluate(&trained.discriminator, &ds.test).accuracy;
+    let d = trained.discriminator;
+
+    // Batched inference over cube samples.
+    let mut rng = Rng::new(2);
+    let st: Vec<SwingTwist> = (0..BATCH_QUERIES).map(|_| uniform_cube(&mut rng)).collect();
+    let mut out = vec![0.0f32; st.len()];
+    let reps = 64;
+    let batch_s = best_of(rounds, || {
+        for _ in 0..reps {
+            d.probabilities(black_box(&st), &mut out);
+        }
+    });
+    let batch_qps = (reps * st.len()) as f64 / batch_s;
+
+    // Single queries from quaternions, through the joint model (frame, decomposition, net).
+    let joint = JointModel { discriminator: Some(d), ..model };
+    let quats: Vec<glam::Quat> = st[..4096].iter().map(|s| s.to_quat_in_frame(joint.frame, joint.composition)).collect();
+    let reps = 256;
+    let single_s = best_of(rounds, || {
+        let mut sum = 0.0f32;
+        for _ in 0..reps {
+            for &q in &quats {
+                sum += joint.probability(black_box(q));
+            }
+        }
+        black_box(sum);
+    });
+    let single_ns = single_s * 1e9 / (reps * quats.len()) as f64;
+
+    // Map building on one thread.
+    let (map_mb_s, map_input) = match map_files(args) {
+        Some(files) => {
+            let bytes = text_bytes(&files)?;
+            let pool = rayon::ThreadPoolBuilder::new().num_threads(1).build()?;
+            let hidden = indicatif::ProgressBar::hidden();
+            let mut result = Ok(());
+            let s = best_of(rounds.min(3), || {
+                if let Err(e) = pool.install(|| data::build_maps(&files, None, Grid::default(), &hidden)) {
+                    result = Err(e);
+                }
+            });
+            result?;
+            let dir = files[0].parent().map_or_else(String::new, |p| p.display().to_string());
+            (Some(bytes as f64 / 1e6 / s), format!("{} files of {dir}: {:.1} MB of text (uncompressed)", files.len(), bytes as f64 / 1e6))
+        }
+        None => (None, "no Human3.6M data found (--data, JOINT_LIMITS_DATA)".to_owned()),
+    };
+
+    Ok(BenchReport {
+        train_s_per_net: train_s,
+        train_accuracy: accuracy,
+        batch_queries_per_s: batch_qps,
+        single_query_ns: single_ns,
+        map_build_mb_per_s: map_mb_s,
+        config: BenchConfig {
+            joint: JOINT.to_owned(),
+            hidden: cfg.hidden,
+            activation: cfg.activation.name(),
+            loss: "binary cross-entropy",
+            optimizer: "Adam",
+            learning_rate: cfg.learning_rate,
+            train_samples: ds.train.len(),
+            epochs: cfg.max_epochs,
+            batch: cfg.batch,
+            threads: 1,
+            batch_queries: BATCH_QUERIES,
+            map_build_input: map_input,
+            timing: format!("training: median of {rounds} networks; others: best of {rounds} rounds (map building: of {})", rounds.min(3)),
+        },
+    })
+}
 
 /// Runs `train bench`.
 ///
 /// # Errors
-/// Always, until this job is built.
-pub fn run(_args: &BenchArgs) -> anyhow::Result<()> {
-    anyhow::bail!("`train bench` is not built yet")
+/// If the map cannot be read.
+pub fn run(args: &BenchArgs) -> Result<()> {
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(1).build()?;
+    let r = pool.install(|| measure(args))?;
+    if args.json {
+        println!("{}", serde_json::to_string(&r)?);
+        return Ok(());
+    }
+    let c = &r.config;
+    println!(
+        "training ({} × h={} {}, {}, {} lr {}, {} samples, {} epochs, batch {}, 1 thread): {:.3} s per network, test accuracy {:.2} %",
+        c.joint, c.hidden, c.activation, c.loss, c.optimizer, c.learning_rate, c.train_samples, c.epochs, c.batch, r.train_s_per_net, r.train_accuracy
+    );
+    println!("batched inference (h=8, {} queries a call): {:.0} M queries/s", c.batch_queries, r.batch_queries_per_s / 1e6);
+    println!("single query from a quaternion: {:.1} ns", r.single_query_ns);
+    match r.map_build_mb_per_s {
+        Some(mb) => println!("map building ({}): {mb:.0} MB/s", c.map_build_input),
+        None => println!("map building: not measured, {}", c.map_build_input),
+    }
+    Ok(())
 }

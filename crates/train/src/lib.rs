@@ -8,6 +8,7 @@ pub mod bench;
 pub mod data;
 pub mod eval;
 pub mod maps;
+pub mod mlp;
 pub mod pipeline;
 pub mod plot;
 pub mod progress;

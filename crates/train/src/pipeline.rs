@@ -1,29 +1,623 @@
-//! The one-joint pipeline and `train table` (in progress).
+//! The one-joint pipeline and `train table`: the paper's Table 1 (§4.2, §5).
+//!
+//! Per joint: the look-up map (shipped, from a folder, or built from `--data`) → the paper's
+//! synthetic set (25 % valid / 75 % invalid cube samples, a balanced subset split 70/15/15,
+//! [`SyntheticDataset`]) → an ensemble of networks per hidden size ([`mlp::train`]) → per
+//! size the best network on validation → the *optimal hidden size*, the smallest at which
+//! validation accuracy plateaus (within [`PLATEAU_PP`] of the best size) → that network's
+//! test figures, the Table 1 row. The chosen network is saved with the map, its metrics and
+//! provenance as `<out>/<Joint>.jlim`.
+//!
+//! Networks train in parallel on a local rayon pool of `--threads`; each network is one
+//! thread's work, seeded from `(seed, joint, hidden size, index)` by [`Rng::stream`], and
+//! results are gathered in index order, so the outcome is the same whatever the thread count.
+
+use crate::mlp::{self, Confusion, TrainConfig, TrainingSet};
+use crate::{data, maps, progress};
+use anyhow::{Context, Result, bail};
+use joint_limits::sampling::{Rng, SyntheticDataset};
+use joint_limits::limit_set::LimitSet;
+use joint_limits::{Activation, Grid, H36M_LIMITED_JOINTS, JointModel, Metrics, Provenance};
+use rayon::prelude::*;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// One row of the paper's Table 1 (percentages of the test set).
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub struct PaperRow {
+    /// Joint name (Human3.6M).
+    #[serde(skip)]
+    pub joint: &'static str,
+    /// Accuracy, %.
+    pub accuracy: f32,
+    /// False positives, %.
+    pub false_positive: f32,
+    /// False negatives, %.
+    pub false_negative: f32,
+    /// "Optimal hidden layer": hidden units of the reported network.
+    pub hidden: usize,
+}
+
+const fn row(joint: &'static str, accuracy: f32, false_positive: f32, false_negative: f32, hidden: usize) -> PaperRow {
+    PaperRow { joint, accuracy, false_positive, false_negative, hidden }
+}
+
+/// The paper's Table 1, in its order (the figures we compare against, as printed).
+pub const PAPER_TABLE_1: [PaperRow; 14] = [
+    row("RightUpLeg", 98.7, 0.3, 1.0, 8),
+    row("RightFoot", 97.7, 1.0, 1.3, 8),
+    row("LeftUpLeg", 98.9, 0.3, 0.8, 8),
+    row("LeftFoot", 98.2, 0.6, 1.2, 8),
+    row("Spine", 99.4, 0.1, 0.5, 16),
+    row("Spine1", 99.4, 0.0, 0.6, 16),
+    row("Neck", 94.4, 2.3, 3.3, 8),
+    row("Head", 97.7, 0.9, 1.4, 8),
+    row("LeftShoulder", 97.9, 0.7, 1.5, 16),
+    row("LeftArm", 96.8, 0.5, 2.7, 8),
+    row("LeftHand", 94.7, 2.1, 3.3, 8),
+    row("RightShoulder", 95.1, 1.5, 3.3, 16),
+    row("RightArm", 95.5, 1.63, 2.9, 8),
+    row("RightHand", 95.0, 2.0, 3.0, 8),
+];
+
+/// The paper's row of `joint`, if it has one.
+#[must_use]
+pub fn paper_row(joint: &str) -> Option<PaperRow> {
+    PAPER_TABLE_1.iter().copied().find(|r| r.joint == joint)
+}
+
+/// A hidden size is on the plateau when its best validation accuracy is within this many
+/// percentage points of the best size's: about two standard errors of an accuracy near 98 %
+/// measured on the 15 000 validation samples.
+pub const PLATEAU_PP: f32 = 0.2;
+
+/// Where the shipped maps live, relative to the repository root.
+pub const SHIPPED_MAPS: &str = "assets/h36m/paper";
+
+/// Arguments shared by the one-joint pipeline and `train table`.
+#[derive(clap::Args, Debug, Clone)]
+pub struct LearnArgs {
+    /// Mocap data to build the look-up maps from, as `train maps --data` does (a directory
+    /// searched recursively, or a file). Default: the shipped maps (see --maps).
+    #[arg(long, value_name = "DIR", conflicts_with = "maps")]
+    pub data: Option<PathBuf>,
+    /// A folder of maps to learn from, <Joint>.jlim as written by `train maps`.
+    /// Default: the shipped maps, assets/h36m/paper.
+    #[arg(long, value_name = "DIR")]
+    pub maps: Option<PathBuf>,
+    /// Hidden sizes to try, comma-separated (the paper: 4, 8, 16, 32).
+    #[arg(long, value_name = "H,…", value_delimiter = ',', default_value = "4,8,16,32", value_parser = positive)]
+    pub hidden: Vec<usize>,
+    /// Networks trained per hidden size (the paper: 20); the best on validation is kept.
+    #[arg(long, value_name = "N", default_value_t = 20, value_parser = positive)]
+    pub ensemble: usize,
+    /// Seed of the synthetic samples and the networks.
+    #[arg(long, value_name = "S", default_value_t = 1)]
+    pub seed: u64,
+    /// Worker threads. Default: one per core. The results do not depend on it.
+    #[arg(long, value_name = "N", value_parser = positive)]
+    pub threads: Option<usize>,
+    /// Folder for the chosen discriminators, <Joint>.jlim (map, network, metrics and
+    /// provenance). Pass assets/h36m/paper only to update the shipped models.
+    #[arg(long, value_name = "DIR", default_value = "target/joint-limits/discriminators")]
+    pub out: PathBuf,
+    /// Print JSON instead of a markdown table.
+    #[arg(long)]
+    pub json: bool,
+    /// Hidden activation: tanh or relu.
+    #[arg(long, value_name = "NAME", default_value = "tanh", value_parser = parse_activation)]
+    pub activation: Activation,
+    /// Epochs at most per network (training stops earlier after PATIENCE epochs without a
+    /// better validation accuracy).
+    #[arg(long, value_name = "N", default_value_t = 60, value_parser = positive)]
+    pub epochs: usize,
+    /// Cube samples drawn per joint before balancing (a quarter valid); 200000 gives the
+    /// 70000 training, 15000 validation and 15000 test samples.
+    #[arg(long, value_name = "N", default_value_t = 200_000, value_parser = samples)]
+    pub samples: usize,
+}
+
+fn positive(s: &str) -> Result<usize, String> {
+    match s.parse::<usize>() {
+        Ok(n) if n > 0 => Ok(n),
+        _ => Err(format!("'{s}' is not a positive whole number")),
+    }
+}
+
+fn samples(s: &str) -> Result<usize, String> {
+    match s.parse::<usize>() {
+        Ok(n) if n >= 4000 => Ok(n),
+        _ => Err(format!("'{s}' is not a whole number of at least 4000 (the training set needs 128 of each class)")),
+    }
+}
+
+fn parse_activation(s: &str) -> Result<Activation, String> {
+    Activation::from_name(s).ok_or_else(|| format!("'{s}' is not an activation; expected tanh or relu"))
+}
 
 /// Arguments of the one-joint pipeline (`train --joint NAME`).
-#[derive(clap::Args, Debug)]
+#[derive(clap::Args, Debug, Clone)]
+#[command(after_help = "Example (Table 1's first row, from the shipped map):\n  \
+    cargo run --release -p train -- --joint RightUpLeg\n\n\
+    Output: our row beside the paper's on stdout (--json: one object); the chosen network in \
+    --out; progress on stderr.")]
 pub struct PipelineArgs {
     /// The joint to learn, e.g. RightUpLeg.
     #[arg(long, required = true)]
     pub joint: Option<String>,
+    #[command(flatten)]
+    pub learn: LearnArgs,
 }
 
 /// Arguments of `train table`.
-#[derive(clap::Args, Debug)]
-pub struct TableArgs {}
+#[derive(clap::Args, Debug, Clone)]
+#[command(after_help = "Example (the README's Table 1):\n  \
+    cargo run --release -p train -- table\n\n\
+    Output: the markdown table on stdout (--json: {\"joints\": [...], \"seconds\"}); the chosen \
+    networks in --out; progress on stderr.")]
+pub struct TableArgs {
+    #[command(flatten)]
+    pub learn: LearnArgs,
+}
+
+/// Early stopping: epochs without a better validation accuracy before a network stops.
+pub const PATIENCE: usize = 10;
+
+/// The training configuration of the pipeline for `hidden` units: Adam from 1e-2, decaying
+/// linearly to 1e-3, batches of 256 (128 valid, 128 invalid), at most `args.epochs` epochs,
+/// early stopping after [`PATIENCE`].
+#[must_use]
+pub fn train_config(args: &LearnArgs, hidden: usize) -> TrainConfig {
+    TrainConfig {
+        hidden,
+        activation: args.activation,
+        learning_rate: 1e-2,
+        final_lr_fraction: 0.1,
+        batch: 256,
+        max_epochs: args.epochs,
+        patience: Some(PATIENCE),
+    }
+}
+
+/// The best network of one hidden size.
+#[derive(Clone, Debug)]
+pub struct SizeResult {
+    /// Hidden units.
+    pub hidden: usize,
+    /// Index of the best network in the ensemble.
+    pub index: usize,
+    /// Its validation figures.
+    pub validation: Confusion,
+    /// Its test figures.
+    pub test: Confusion,
+    /// The network.
+    pub discriminator: joint_limits::Discriminator,
+    /// Mean epochs run over the ensemble.
+    pub mean_epochs: f32,
+}
+
+/// One joint's Table 1 row (the JSON object of the CLI contract).
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct JointResult {
+    /// Joint name.
+    pub joint: String,
+    /// Optimal hidden size (the plateau rule).
+    pub hidden: usize,
+    /// Test accuracy of the chosen network, %.
+    pub accuracy: f32,
+    /// Test false positives, % of the test set.
+    pub false_positive: f32,
+    /// Test false negatives, % of the test set.
+    pub false_negative: f32,
+    /// Wall time of this joint: samples, training, selection, saving.
+    pub seconds: f64,
+    /// The paper's row, if the joint has one.
+    pub paper: Option<PaperRow>,
+    /// Every size's best network.
+    #[serde(skip)]
+    pub sizes: Vec<SizeResult>,
+}
+
+/// The smallest size whose validation accuracy is within [`PLATEAU_PP`] of the best size's
+/// (`sizes` in any order, not empty).
+#[must_use]
+pub fn plateau(sizes: &[SizeResult]) -> &SizeResult {
+    let top = sizes.iter().map(|s| s.validation.accuracy).fold(f32::NEG_INFINITY, f32::max);
+    sizes
+        .iter()
+        .filter(|s| s.validation.accuracy >= top - PLATEAU_PP)
+        .min_by_key(|s| s.hidden)
+        .expect("at least one size reaches the top")
+}
+
+/// FNV-1a of the parts, separated: the stream index of a seeded job.
+fn stream_id(parts: &[&[u8]]) -> u64 {
+    let mut h = 0xcbf2_9ce4_8422_2325u64;
+    for p in parts {
+        for &b in p.iter().chain(&[0xff]) {
+            h = (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3);
+        }
+    }
+    h
+}
+
+/// The generator of network `index` of size `hidden` for `joint`.
+#[must_use]
+pub fn network_rng(seed: u64, joint: &str, hidden: usize, index: usize) -> Rng {
+    Rng::stream(seed, stream_id(&[b"network", joint.as_bytes(), &hidden.to_le_bytes(), &index.to_le_bytes()]))
+}
+
+/// The seed of `joint`'s synthetic set.
+#[must_use]
+pub fn dataset_seed(seed: u64, joint: &str) -> u64 {
+    Rng::stream(seed, stream_id(&[b"dataset", joint.as_bytes()])).next_u64()
+}
+
+/// Learns one joint: samples, the ensembles, the choice. `progress` advances per network.
+///
+/// # Errors
+/// If the map holds too few valid samples to fill a batch.
+pub fn learn_joint(args: &LearnArgs, model: &JointModel, progress: &indicatif::ProgressBar) -> Result<JointResult> {
+    let start = Instant::now();
+    let joint = model.joint.as_str();
+    let ds = SyntheticDataset::generate(&model.map, args.samples, dataset_seed(args.seed, joint));
+    let set = TrainingSet::new(&ds.train);
+    let valid = ds.train.iter().filter(|l| l.valid).count();
+    if valid < 128 || ds.train.len() - valid < 128 {
+        bail!(
+            "{joint}: the map's valid region is too small: {valid} valid samples among {} training samples (need 128 of each class); is the map empty?",
+            ds.train.len()
+        );
+    }
+    let mut hidden = args.hidden.clone();
+    hidden.sort_unstable();
+    hidden.dedup();
+    // Largest networks first, so that the pool does not end waiting on one of them.
+    let jobs: Vec<(usize, usize)> = hidden.iter().rev().flat_map(|&h| (0..args.ensemble).map(move |i| (h, i))).collect();
+    let trained: Vec<mlp::Trained> = jobs
+        .par_iter()
+        .map(|&(h, i)| {
+            let t = mlp::train(&train_config(args, h), &set, &ds.validation, &mut network_rng(args.seed, joint, h, i));
+            progress.inc(1);
+            t
+        })
+        .collect();
+    let sizes = hidden
+        .iter()
+        .map(|&h| {
+            let of_size: Vec<(usize, &mlp::Trained)> =
+                jobs.iter().zip(&trained).filter(|((jh, _), _)| *jh == h).map(|((_, i), t)| (*i, t)).collect();
+            // Best validation accuracy; the lowest index among equals.
+            let (index, best) = of_size
+                .iter()
+                .fold(None::<(usize, &mlp::Trained)>, |acc, &(i, t)| match acc {
+                    Some((_, b)) if b.validation.accuracy >= t.validation.accuracy => acc,
+                    _ => Some((i, t)),
+                })
+                .expect("a non-empty ensemble");
+            let mean_epochs = of_size.iter().map(|(_, t)| t.epochs as f32).sum::<f32>() / of_size.len() as f32;
+            SizeResult {
+                hidden: h,
+                index,
+                validation: best.validation,
+                test: mlp::evaluate(&best.discriminator, &ds.test),
+                discriminator: best.discriminator.clone(),
+                mean_epochs,
+            }
+        })
+        .collect::<Vec<_>>();
+    let chosen = plateau(&sizes);
+    Ok(JointResult {
+        joint: joint.to_owned(),
+        hidden: chosen.hidden,
+        accuracy: chosen.test.accuracy,
+        false_positive: chosen.test.false_positive,
+        false_negative: chosen.test.false_negative,
+        seconds: start.elapsed().as_secs_f64(),
+        paper: paper_row(joint),
+        sizes: sizes.clone(),
+    })
+}
+
+/// The map models to learn from: built from the mocap files of `data`, read from the folder
+/// `maps`, or the shipped ones; all of them, or only `joint`'s. Sorted in Table 1's order (other joints after, by name).
+///
+/// # Errors
+/// If the data or the maps cannot be read, or `joint` has none.
+pub fn source_models(data: Option<&Path>, maps: Option<&Path>, joint: Option<&str>) -> Result<Vec<JointModel>> {
+    let mut models = if let Some(dir) = data {
+        let files = data::find_files(dir)?;
+        let bar = progress::bar(0, "bytes", "reading mocap");
+        let build = data::build_maps(&files, None, Grid::default(), &bar)?;
+        bar.finish_and_clear();
+        let provenance = Provenance {
+            dataset: data::dataset_name(&build.skeleton).to_owned(),
+            subjects: data::subjects(&files),
+            command: String::new(),
+            version: env!("CARGO_PKG_VERSION").to_owned(),
+            seed: None,
+        };
+        maps::models(&build, &provenance)
+    } else {
+        let dir = maps_dir(maps);
+        match joint {
+            Some(j) => {
+                let path = dir.join(format!("{j}.jlim"));
+                if !path.exists() {
+                    bail!(
+                        "{}: no map for joint '{j}' (expected a <Joint>.jlim written by `train maps`; joints of Table 1: {})",
+                        path.display(),
+                        H36M_LIMITED_JOINTS.join(", ")
+                    );
+                }
+                vec![JointModel::load(&path)?]
+            }
+            None => LimitSet::load(&dir)?.models().to_vec(),
+        }
+    };
+    if let Some(j) = joint {
+        models.retain(|m| m.joint == j);
+        if models.is_empty() {
+            bail!("no joint named '{j}' in the data; its limited joints are the three-DoF ones (Table 1: {})", H36M_LIMITED_JOINTS.join(", "));
+        }
+    }
+    let order = |m: &JointModel| PAPER_TABLE_1.iter().position(|r| r.joint == m.joint).unwrap_or(usize::MAX);
+    models.sort_by(|a, b| order(a).cmp(&order(b)).then_with(|| a.joint.cmp(&b.joint)));
+    Ok(models)
+}
+
+/// The folder of maps: `maps`, else the shipped folder (relative to the working directory,
+/// else to this crate's repository).
+fn maps_dir(maps: Option<&Path>) -> PathBuf {
+    if let Some(dir) = maps {
+        return dir.to_owned();
+    }
+    let here = PathBuf::from(SHIPPED_MAPS);
+    if here.is_dir() { here } else { Path::new(env!("CARGO_MANIFEST_DIR")).join("../..").join(SHIPPED_MAPS) }
+}
+
+/// The command line that remakes these results, for provenance.
+#[must_use]
+pub fn command_line(args: &LearnArgs, joint: Option<&str>) -> String {
+    let mut c = String::from("train");
+    match joint {
+        Some(j) => write!(c, " --joint {j}"),
+        None => write!(c, " table"),
+    }
+    .expect("writing to a String");
+    if let Some(d) = &args.data {
+        write!(c, " --data {}", d.display()).expect("writing to a String");
+    }
+    if let Some(m) = &args.maps {
+        write!(c, " --maps {}", m.display()).expect("writing to a String");
+    }
+    let hidden: Vec<String> = args.hidden.iter().map(usize::to_string).collect();
+    write!(
+        c,
+        " --hidden {} --ensemble {} --seed {} --activation {} --epochs {} --samples {} --out {}",
+        hidden.join(","),
+        args.ensemble,
+        args.seed,
+        args.activation.name(),
+        args.epochs,
+        args.samples,
+        args.out.display()
+    )
+    .expect("writing to a String");
+    c
+}
+
+/// The model file of a learned joint: the map unchanged, the chosen network, its test figures,
+/// and provenance extended by the command that trained it.
+#[must_use]
+pub fn learned_model(map: &JointModel, result: &JointResult, command: &str, seed: u64) -> JointModel {
+    let chosen = result.sizes.iter().find(|s| s.hidden == result.hidden).expect("the chosen size is among the sizes");
+    let mut provenance = map.provenance.clone();
+    provenance.command = if provenance.command.is_empty() { command.to_owned() } else { format!("{} && {command}", provenance.command) };
+    provenance.seed = Some(seed);
+    provenance.version = env!("CARGO_PKG_VERSION").to_owned();
+    JointModel {
+        discriminator: Some(chosen.discriminator.clone()),
+        metrics: Some(Metrics {
+            hidden: result.hidden,
+            accuracy: result.accuracy,
+            false_positive: result.false_positive,
+            false_negative: result.false_negative,
+        }),
+        provenance,
+        ..map.clone()
+    }
+}
+
+/// Learns `models`, one joint after another (each joint's networks in parallel), saving each
+/// chosen network into `args.out`.
+fn learn_all(args: &LearnArgs, models: &[JointModel], command: &str) -> Result<Vec<JointResult>> {
+    let total = (models.len() * args.hidden.len() * args.ensemble) as u64;
+    let bar = progress::bar(total, "networks", "training");
+    let mut results = Vec::with_capacity(models.len());
+    for model in models {
+        bar.set_message(format!("training {}", model.joint));
+        let result = learn_joint(args, model, &bar)?;
+        let sizes: Vec<String> = result
+            .sizes
+            .iter()
+            .map(|s| format!("h={} val {:.2} test {:.2} (net {}, {:.0} epochs)", s.hidden, s.validation.accuracy, s.test.accuracy, s.index, s.mean_epochs))
+            .collect();
+        bar.suspend(|| eprintln!("{}: {}; chose h={} ({:.1} s)", model.joint, sizes.join("; "), result.hidden, result.seconds));
+        let path = args.out.join(format!("{}.jlim", model.joint));
+        learned_model(model, &result, command, args.seed).save(&path)?;
+        results.push(result);
+    }
+    bar.finish_and_clear();
+    Ok(results)
+}
+
+/// A pool of `threads` workers (default: one per core) for [`learn_joint`].
+///
+/// # Errors
+/// If the threads cannot be started.
+pub fn pool(threads: Option<usize>) -> Result<rayon::ThreadPool> {
+    let mut b = rayon::ThreadPoolBuilder::new();
+    if let Some(n) = threads {
+        b = b.num_threads(n);
+    }
+    b.build().context("cannot start the worker threads")
+}
+
+/// Formats a figure beside the paper's: `99.3 / 98.7`.
+fn pair(ours: f32, paper: Option<f32>) -> String {
+    match paper {
+        Some(p) => format!("{ours:.1} / {p}"),
+        None => format!("{ours:.1} / –"),
+    }
+}
+
+/// The markdown table of `results` beside the paper's Table 1.
+#[must_use]
+pub fn markdown(results: &[JointResult]) -> String {
+    let mut hidden: Vec<usize> = results.iter().flat_map(|r| r.sizes.iter().map(|s| s.hidden)).collect();
+    hidden.sort_unstable();
+    hidden.dedup();
+    let sizes = hidden.iter().map(usize::to_string).collect::<Vec<_>>().join(" / ");
+    let mut t = String::new();
+    writeln!(
+        t,
+        "| Joint | Accuracy % (ours / paper) | False positive % (ours / paper) | False negative % (ours / paper) | Optimal hidden (ours / paper) | Best validation accuracy % at h = {sizes} |"
+    )
+    .expect("writing to a String");
+    writeln!(t, "|---|---|---|---|---|---|").expect("writing to a String");
+    for r in results {
+        let p = r.paper;
+        let per_size: Vec<String> = hidden
+            .iter()
+            .map(|&h| r.sizes.iter().find(|s| s.hidden == h).map_or("–".to_owned(), |s| format!("{:.2}", s.validation.accuracy)))
+            .collect();
+        writeln!(
+            t,
+            "| {} | {} | {} | {} | {} / {} | {} |",
+            r.joint,
+            pair(r.accuracy, p.map(|p| p.accuracy)),
+            pair(r.false_positive, p.map(|p| p.false_positive)),
+            pair(r.false_negative, p.map(|p| p.false_negative)),
+            r.hidden,
+            p.map_or("–".to_owned(), |p| p.hidden.to_string()),
+            per_size.join(" / ")
+        )
+        .expect("writing to a String");
+    }
+    t
+}
 
 /// Runs the pipeline for one joint.
 ///
 /// # Errors
-/// Always, until this job is built.
-pub fn run_joint(_args: &PipelineArgs) -> anyhow::Result<()> {
-    anyhow::bail!("the one-joint pipeline is not built yet")
+/// If the joint has no map, the data or maps cannot be read, or the output cannot be written.
+pub fn run_joint(args: &PipelineArgs) -> Result<()> {
+    let joint = args.joint.as_deref().context("--joint is required")?;
+    let start = Instant::now();
+    let command = command_line(&args.learn, Some(joint));
+    let results = pool(args.learn.threads)?.install(|| -> Result<_> {
+        let models = source_models(args.learn.data.as_deref(), args.learn.maps.as_deref(), Some(joint))?;
+        learn_all(&args.learn, &models, &command)
+    })?;
+    let mut result = results.into_iter().next().context("no joint learned")?;
+    result.seconds = start.elapsed().as_secs_f64();
+    if args.learn.json {
+        println!("{}", serde_json::to_string(&result)?);
+    } else {
+        print!("{}", markdown(std::slice::from_ref(&result)));
+    }
+    eprintln!("saved {} ({:.1} s)", args.learn.out.join(format!("{joint}.jlim")).display(), result.seconds);
+    Ok(())
+}
+
+/// The JSON of `train table --json`.
+#[derive(serde::Serialize)]
+struct TableJson<'a> {
+    joints: &'a [JointResult],
+    seconds: f64,
 }
 
 /// Runs `train table`.
 ///
 /// # Errors
-/// Always, until this job is built.
-pub fn run_table(_args: &TableArgs) -> anyhow::Result<()> {
-    anyhow::bail!("`train table` is not built yet")
+/// If the data or maps cannot be read, or the output cannot be written.
+pub fn run_table(args: &TableArgs) -> Result<()> {
+    let start = Instant::now();
+    let command = command_line(&args.learn, None);
+    let threads = args.learn.threads;
+    let pool = pool(threads)?;
+    let results = pool.install(|| -> Result<_> {
+        let models = source_models(args.learn.data.as_deref(), args.learn.maps.as_deref(), None)?;
+        learn_all(&args.learn, &models, &command)
+    })?;
+    let seconds = start.elapsed().as_secs_f64();
+    if args.learn.json {
+        println!("{}", serde_json::to_string(&TableJson { joints: &results, seconds })?);
+    } else {
+        print!("{}", markdown(&results));
+        println!(
+            "\n{} joints × {} sizes × {} networks, seed {}, {} threads: {seconds:.0} s.",
+            results.len(),
+            args.learn.hidden.len(),
+            args.learn.ensemble,
+            args.learn.seed,
+            pool.current_num_threads()
+        );
+    }
+    eprintln!("saved {} models in {} ({seconds:.1} s)", results.len(), args.learn.out.display());
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn size(hidden: usize, accuracy: f32) -> SizeResult {
+        let d = joint_limits::Discriminator::new(joint_limits::DiscriminatorWeights {
+            activation: Activation::Tanh,
+            w1: vec![0.0; 3],
+            b1: vec![0.0],
+            w2: vec![0.0],
+            b2: 0.0,
+        })
+        .unwrap();
+        let c = Confusion { accuracy, false_positive: 0.0, false_negative: 100.0 - accuracy };
+        SizeResult { hidden, index: 0, validation: c, test: c, discriminator: d, mean_epochs: 1.0 }
+    }
+
+    #[test]
+    fn plateau_is_the_smallest_size_near_the_best() {
+        let sizes = [size(4, 97.0), size(8, 98.85), size(16, 99.0), size(32, 98.9)];
+        assert_eq!(plateau(&sizes).hidden, 8);
+        let sizes = [size(32, 99.0), size(16, 98.7), size(4, 99.1)];
+        assert_eq!(plateau(&sizes).hidden, 4);
+        let sizes = [size(4, 97.0), size(8, 98.0), size(16, 99.0)];
+        assert_eq!(plateau(&sizes).hidden, 16);
+    }
+
+    #[test]
+    fn streams_differ_by_every_part_and_not_by_thread() {
+        let a = network_rng(1, "Head", 8, 0).next_u64();
+        assert_eq!(a, network_rng(1, "Head", 8, 0).next_u64());
+        for other in [network_rng(2, "Head", 8, 0), network_rng(1, "Neck", 8, 0), network_rng(1, "Head", 16, 0), network_rng(1, "Head", 8, 1)] {
+            assert_ne!(a, other.clone().next_u64());
+        }
+        assert_ne!(dataset_seed(1, "Head"), dataset_seed(1, "Neck"));
+        // Parts are separated: ("ab", "c") is not ("a", "bc").
+        assert_ne!(stream_id(&[b"ab", b"c"]), stream_id(&[b"a", b"bc"]));
+    }
+
+    #[test]
+    fn paper_table_is_complete_and_in_order() {
+        let joints: Vec<&str> = PAPER_TABLE_1.iter().map(|r| r.joint).collect();
+        assert_eq!(joints, H36M_LIMITED_JOINTS);
+        for r in PAPER_TABLE_1 {
+            assert!(r.accuracy > 94.0 && r.accuracy < 100.0);
+            assert!([4, 8, 16, 32].contains(&r.hidden));
+        }
+        assert_eq!(paper_row("Head").unwrap().accuracy, 97.7);
+        assert!(paper_row("LeftLeg").is_none());
+    }
 }
