@@ -6,8 +6,8 @@
 //! *moments* of neighbouring bins with a Gaussian of `sigma_bins` bins:
 //!
 //! - pooled count `W = G * n`, mean `μ = G * Στ / W`, spread `σ_τ = sqrt(G * Στ² / W − μ²)`;
-//! - a bin (occupied or a void near occupied ones) gets the interval `μ ± k·σ_τ` where the
-//!   pooled count `W ≥ min_density` samples;
+//! - a bin (occupied or a void near occupied ones) gets the interval `μ ± k·σ_τ`, clamped to
+//!   `[−π, π]`, where the pooled count `W ≥ min_density` samples;
 //! - every occupied bin also keeps its own observed `[inf τ, sup τ]`, so every frame the map
 //!   was built from stays valid (the paper's smoothing does not guarantee that).
 //!
@@ -110,7 +110,10 @@ impl PooledMoments {
             if c >= f64::from(min_density) && c > 0.0 {
                 let half = f64::from(k) * self.sd[i];
                 let (x, y) = (i % self.w, i / self.w);
-                bounds[(self.y0 + y) * n + self.x0 + x] = [(self.mean[i] - half) as f32, (self.mean[i] + half) as f32];
+                // A twist lies in [−π, π]: wider intervals (wrapped twists give large spreads)
+                // are clamped to it.
+                let pi = std::f64::consts::PI;
+                bounds[(self.y0 + y) * n + self.x0 + x] = [(self.mean[i] - half).max(-pi) as f32, (self.mean[i] + half).min(pi) as f32];
             }
         }
         for b in raw {

@@ -2,13 +2,15 @@
 //!
 //! Reads every mocap file of `--data` in parallel ([`crate::data::build_maps`]), builds each
 //! limited joint's map with the paper's masked 3×3 Gaussian smoothing, writes one model file
-//! `<Joint>.jlim` per joint (mode `paper`, no discriminator, provenance inside) and prints a
-//! table per joint. `--plot` adds the pictures of [`crate::plot`].
+//! `<Joint>.jlim` per joint (no discriminator, provenance inside) and prints a table per
+//! joint. `--limits robust` builds the robust mode instead ([`crate::robust`]), its parameters
+//! chosen per joint by leave-one-subject-out over the subjects read. `--plot` adds the
+//! pictures of [`crate::plot`].
 
 use crate::data::{self, COMPOSITION, MapBuild};
-use crate::{plot, progress};
+use crate::{plot, progress, robust};
 use anyhow::{Context, Result, bail};
-use joint_limits::{Format, Grid, JointModel, LimitsMode, Provenance};
+use joint_limits::{Format, Grid, JointModel, LimitsMode, Provenance, Skeleton};
 use rayon::prelude::*;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -51,11 +53,52 @@ pub struct MapsArgs {
     /// Worker threads. Default: one per core. The maps do not depend on it.
     #[arg(long, value_name = "N")]
     pub threads: Option<usize>,
+    /// Which limits to build: `paper` (the paper's method, §4.1) or `robust` (twist moments
+    /// pooled over neighbouring bins, parameters chosen per joint by leave-one-subject-out
+    /// over the subjects read, to accept --target of an unseen subject's frames).
+    #[arg(long, value_name = "MODE", default_value = "paper", value_parser = parse_mode)]
+    pub limits: LimitsMode,
+    /// Only the subjects (folders holding the files) named here, comma-separated, e.g.
+    /// S1,S5,S6,S7 to keep S8 unseen.
+    #[arg(long, value_name = "NAMES", value_delimiter = ',')]
+    pub subjects: Vec<String>,
+    /// With --limits robust: the fraction of a held-out subject's frames to accept.
+    #[arg(long, value_name = "FRACTION", default_value_t = 0.99)]
+    pub target: f64,
+}
+
+fn parse_mode(s: &str) -> Result<LimitsMode, String> {
+    match s {
+        "paper" => Ok(LimitsMode::Paper),
+        "robust" => Ok(LimitsMode::Robust),
+        _ => Err(format!("'{s}': expected paper or robust")),
+    }
+}
+
+impl MapsArgs {
+    /// The arguments of `train maps --data DATA --out OUT` with every other option at its
+    /// command-line default: for callers of [`build`] such as tests.
+    #[must_use]
+    pub fn new(data: &Path, out: &Path) -> Self {
+        #[derive(clap::Parser)]
+        struct Cli {
+            #[command(flatten)]
+            maps: MapsArgs,
+        }
+        let mut args = <Cli as clap::Parser>::parse_from(["maps", "--data", "-"]).maps;
+        args.data = data.to_owned();
+        args.out = out.to_owned();
+        args
+    }
 }
 
 fn parse_bin_deg(s: &str) -> Result<f32, String> {
     let v: f32 = s.parse().map_err(|_| format!("'{s}' is not a number of degrees"))?;
-    if (0.5..=90.0).contains(&v) { Ok(v) } else { Err(format!("{v}° is outside 0.5° to 90°")) }
+    if (0.5..=90.0).contains(&v) {
+        Ok(v)
+    } else {
+        Err(format!("{v}° is outside 0.5° to 90°"))
+    }
 }
 
 /// One joint's line of the table.
@@ -100,7 +143,24 @@ fn command_line(args: &MapsArgs) -> String {
     if let Some(f) = args.format {
         write!(c, " --format {f}").expect("writing to a String");
     }
+    if args.limits == LimitsMode::Robust {
+        write!(c, " --limits robust --target {}", args.target).expect("writing to a String");
+    }
+    if !args.subjects.is_empty() {
+        write!(c, " --subjects {}", args.subjects.join(",")).expect("writing to a String");
+    }
     c
+}
+
+/// Where the maps of `args` come from.
+fn provenance(args: &MapsArgs, skeleton: &Skeleton, files: &[PathBuf]) -> Provenance {
+    Provenance {
+        dataset: data::dataset_name(skeleton).to_owned(),
+        subjects: data::subjects(files),
+        command: command_line(args),
+        version: env!("CARGO_PKG_VERSION").to_owned(),
+        seed: None,
+    }
 }
 
 /// The models of a build: the paper's map per joint with its provenance.
@@ -173,26 +233,57 @@ pub fn table(models: &[JointModel]) -> String {
 /// # Errors
 /// If the data cannot be read, or a file cannot be written; the message names the file.
 pub fn build(args: &MapsArgs) -> Result<MapsOutput> {
-    let pool = rayon::ThreadPoolBuilder::new().num_threads(args.threads.unwrap_or(0)).build()?;
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(args.threads.unwrap_or(0))
+        .build()?;
     pool.install(|| build_in_pool(args))
 }
 
 fn build_in_pool(args: &MapsArgs) -> Result<MapsOutput> {
-    let files = data::find_files(&args.data)?;
+    let mut files = data::find_files(&args.data)?;
+    if !args.subjects.is_empty() {
+        files.retain(|f| {
+            data::subjects(std::slice::from_ref(f))
+                .iter()
+                .all(|s| args.subjects.contains(s))
+        });
+        if files.is_empty() {
+            bail!(
+                "{}: no files of the subjects {}",
+                args.data.display(),
+                args.subjects.join(", ")
+            );
+        }
+    }
     let bytes: u64 = files.iter().map(|f| std::fs::metadata(f).map_or(0, |m| m.len())).sum();
     let bar = progress::bar(bytes, "bytes", "reading mocap");
     let start = Instant::now();
-    let build = data::build_maps(&files, args.format, Grid::new(args.bin_deg), &bar)?;
-    bar.finish_and_clear();
-    let read = start.elapsed().as_secs_f64();
-    let provenance = Provenance {
-        dataset: data::dataset_name(&build.skeleton).to_owned(),
-        subjects: data::subjects(&files),
-        command: command_line(args),
-        version: env!("CARGO_PKG_VERSION").to_owned(),
-        seed: None,
+    let grid = Grid::new(args.bin_deg);
+    let (frames, models) = if args.limits == LimitsMode::Robust {
+        let robust = robust::build_robust(&files, args.format, grid, args.target, &bar)?;
+        bar.finish_and_clear();
+        eprint!("{}", robust::choices_table(&robust.choices));
+        let provenance = provenance(args, &robust.skeleton, &files);
+        let models = (0..robust.joints.len())
+            .into_par_iter()
+            .map(|j| JointModel {
+                joint: robust.joints[j].name.clone(),
+                frame: robust.joints[j].frame,
+                composition: COMPOSITION,
+                mode: LimitsMode::Robust,
+                map: robust.map(j),
+                discriminator: None,
+                metrics: None,
+                provenance: provenance.clone(),
+            })
+            .collect();
+        (robust.frames, models)
+    } else {
+        let build = data::build_maps(&files, args.format, grid, &bar)?;
+        bar.finish_and_clear();
+        (build.frames, models(&build, &provenance(args, &build.skeleton, &files)))
     };
-    let models = models(&build, &provenance);
+    let read = start.elapsed().as_secs_f64();
     let written: Vec<PathBuf> = models
         .par_iter()
         .map(|m| {
@@ -201,9 +292,8 @@ fn build_in_pool(args: &MapsArgs) -> Result<MapsOutput> {
         })
         .collect::<Result<_>>()?;
     eprintln!(
-        "read {} files, {} frames, {:.1} MB on disk in {read:.2} s; wrote {} maps to {}",
-        build.files,
-        build.frames,
+        "read {} files, {frames} frames, {:.1} MB on disk in {read:.2} s; wrote {} maps to {}",
+        files.len(),
         bytes as f64 / 1e6,
         written.len(),
         args.out.display()
@@ -212,7 +302,13 @@ fn build_in_pool(args: &MapsArgs) -> Result<MapsOutput> {
         let dir = plot_dir.clone().unwrap_or_else(|| args.out.join("plots"));
         write_plots(&models, &dir, args.plot_samples, args.seed)?;
     }
-    Ok(MapsOutput { models, written, frames: build.frames, files: build.files, bytes })
+    Ok(MapsOutput {
+        models,
+        written,
+        frames,
+        files: files.len(),
+        bytes,
+    })
 }
 
 /// Writes both pictures of every model into `dir`.
@@ -220,7 +316,12 @@ fn write_plots(models: &[JointModel], dir: &Path, samples: usize, seed: u64) -> 
     let bar = progress::bar(models.len() as u64, "joints", "drawing");
     models.par_iter().enumerate().try_for_each(|(k, m)| {
         plot::swing_occupancy(m, &dir.join(format!("{}_swing.png", m.joint)))?;
-        plot::synthetic_samples(m, samples, seed.wrapping_add(k as u64), &dir.join(format!("{}_samples.png", m.joint)))?;
+        plot::synthetic_samples(
+            m,
+            samples,
+            seed.wrapping_add(k as u64),
+            &dir.join(format!("{}_samples.png", m.joint)),
+        )?;
         bar.inc(1);
         Ok::<_, anyhow::Error>(())
     })?;
@@ -267,15 +368,33 @@ mod tests {
     #[test]
     fn options_parse_with_units_and_defaults() {
         let a = Cli::try_parse_from(["maps", "--data", "d"]).unwrap().maps;
-        assert_eq!((a.out.as_path(), a.bin_deg, a.plot.clone(), a.format), (Path::new("target/joint-limits/maps"), 1.0, None, None));
-        let a = Cli::try_parse_from(["maps", "--data", "d", "--plot", "--bin-deg", "2.5", "--format", "bvh"]).unwrap().maps;
-        assert_eq!((a.plot.clone(), a.bin_deg, a.format), (Some(None), 2.5, Some(Format::Bvh)));
-        assert_eq!(command_line(&a), "train maps --data d --out target/joint-limits/maps --bin-deg 2.5 --format bvh");
-        let a = Cli::try_parse_from(["maps", "--data", "d", "--plot", "pics"]).unwrap().maps;
+        assert_eq!(
+            (a.out.as_path(), a.bin_deg, a.plot.clone(), a.format),
+            (Path::new("target/joint-limits/maps"), 1.0, None, None)
+        );
+        let a = Cli::try_parse_from(["maps", "--data", "d", "--plot", "--bin-deg", "2.5", "--format", "bvh"])
+            .unwrap()
+            .maps;
+        assert_eq!(
+            (a.plot.clone(), a.bin_deg, a.format),
+            (Some(None), 2.5, Some(Format::Bvh))
+        );
+        assert_eq!(
+            command_line(&a),
+            "train maps --data d --out target/joint-limits/maps --bin-deg 2.5 --format bvh"
+        );
+        let a = Cli::try_parse_from(["maps", "--data", "d", "--plot", "pics"])
+            .unwrap()
+            .maps;
         assert_eq!(a.plot, Some(Some(PathBuf::from("pics"))));
         for bad in ["0.1", "91", "x"] {
-            assert!(Cli::try_parse_from(["maps", "--data", "d", "--bin-deg", bad]).is_err(), "{bad}");
+            assert!(
+                Cli::try_parse_from(["maps", "--data", "d", "--bin-deg", bad]).is_err(),
+                "{bad}"
+            );
         }
         assert!(Cli::try_parse_from(["maps", "--data", "d", "--format", "csv"]).is_err());
+        let n = MapsArgs::new(Path::new("in"), Path::new("out"));
+        assert_eq!((n.data.as_path(), n.out.as_path(), n.bin_deg, n.plot, n.threads), (Path::new("in"), Path::new("out"), 1.0, None, None));
     }
 }

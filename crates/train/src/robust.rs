@@ -162,6 +162,26 @@ pub fn choose(subjects: &[SubjectSamples], joints: &[LimitedJoint], grid: Grid, 
         .collect())
 }
 
+/// The chosen parameters and their cross-validated figures, one line per joint.
+#[must_use]
+pub fn choices_table(choices: &[Choice]) -> String {
+    let mut t = String::from("robust parameters (leave-one-subject-out over the subjects read):\n");
+    t += &format!("{:<14} {:>7} {:>8} {:>5} {:>12} {:>13}\n", "joint", "sigma", "density", "k", "held-out %", "volume ratio");
+    for c in choices {
+        t += &format!(
+            "{:<14} {:>7} {:>8} {:>5} {:>12.2} {:>13.2}{}\n",
+            c.joint,
+            c.params.sigma_bins,
+            c.params.min_density,
+            c.params.k,
+            100.0 * c.loso_accept,
+            c.loso_volume_ratio,
+            if c.met_target { "" } else { "  (target not reached)" }
+        );
+    }
+    t
+}
+
 /// Robust maps of a data set: the chosen parameters per joint and the maps built with them.
 pub struct RobustBuild {
     /// The skeleton of the data.
