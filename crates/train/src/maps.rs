@@ -92,13 +92,26 @@ impl MapsArgs {
     }
 }
 
+impl MapsArgs {
+    /// The arguments of `train maps --data DATA --out OUT` with every other option at its
+    /// command-line default: for callers of [`build`] such as tests.
+    #[must_use]
+    pub fn new(data: &Path, out: &Path) -> Self {
+        #[derive(clap::Parser)]
+        struct Cli {
+            #[command(flatten)]
+            maps: MapsArgs,
+        }
+        let mut args = <Cli as clap::Parser>::parse_from(["maps", "--data", "-"]).maps;
+        args.data = data.to_owned();
+        args.out = out.to_owned();
+        args
+    }
+}
+
 fn parse_bin_deg(s: &str) -> Result<f32, String> {
     let v: f32 = s.parse().map_err(|_| format!("'{s}' is not a number of degrees"))?;
-    if (0.5..=90.0).contains(&v) {
-        Ok(v)
-    } else {
-        Err(format!("{v}° is outside 0.5° to 90°"))
-    }
+    if (0.5..=90.0).contains(&v) { Ok(v) } else { Err(format!("{v}° is outside 0.5° to 90°")) }
 }
 
 /// One joint's line of the table.
@@ -233,26 +246,16 @@ pub fn table(models: &[JointModel]) -> String {
 /// # Errors
 /// If the data cannot be read, or a file cannot be written; the message names the file.
 pub fn build(args: &MapsArgs) -> Result<MapsOutput> {
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(args.threads.unwrap_or(0))
-        .build()?;
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(args.threads.unwrap_or(0)).build()?;
     pool.install(|| build_in_pool(args))
 }
 
 fn build_in_pool(args: &MapsArgs) -> Result<MapsOutput> {
     let mut files = data::find_files(&args.data)?;
     if !args.subjects.is_empty() {
-        files.retain(|f| {
-            data::subjects(std::slice::from_ref(f))
-                .iter()
-                .all(|s| args.subjects.contains(s))
-        });
+        files.retain(|f| data::subjects(std::slice::from_ref(f)).iter().all(|s| args.subjects.contains(s)));
         if files.is_empty() {
-            bail!(
-                "{}: no files of the subjects {}",
-                args.data.display(),
-                args.subjects.join(", ")
-            );
+            bail!("{}: no files of the subjects {}", args.data.display(), args.subjects.join(", "));
         }
     }
     let bytes: u64 = files.iter().map(|f| std::fs::metadata(f).map_or(0, |m| m.len())).sum();
@@ -302,13 +305,7 @@ fn build_in_pool(args: &MapsArgs) -> Result<MapsOutput> {
         let dir = plot_dir.clone().unwrap_or_else(|| args.out.join("plots"));
         write_plots(&models, &dir, args.plot_samples, args.seed)?;
     }
-    Ok(MapsOutput {
-        models,
-        written,
-        frames,
-        files: files.len(),
-        bytes,
-    })
+    Ok(MapsOutput { models, written, frames, files: files.len(), bytes })
 }
 
 /// Writes both pictures of every model into `dir`.
@@ -372,29 +369,25 @@ mod tests {
             (a.out.as_path(), a.bin_deg, a.plot.clone(), a.format),
             (Path::new("target/joint-limits/maps"), 1.0, None, None)
         );
-        let a = Cli::try_parse_from(["maps", "--data", "d", "--plot", "--bin-deg", "2.5", "--format", "bvh"])
-            .unwrap()
-            .maps;
-        assert_eq!(
-            (a.plot.clone(), a.bin_deg, a.format),
-            (Some(None), 2.5, Some(Format::Bvh))
-        );
-        assert_eq!(
-            command_line(&a),
-            "train maps --data d --out target/joint-limits/maps --bin-deg 2.5 --format bvh"
-        );
-        let a = Cli::try_parse_from(["maps", "--data", "d", "--plot", "pics"])
-            .unwrap()
-            .maps;
+        let a =
+            Cli::try_parse_from(["maps", "--data", "d", "--plot", "--bin-deg", "2.5", "--format", "bvh"]).unwrap().maps;
+        assert_eq!((a.plot.clone(), a.bin_deg, a.format), (Some(None), 2.5, Some(Format::Bvh)));
+        assert_eq!(command_line(&a), "train maps --data d --out target/joint-limits/maps --bin-deg 2.5 --format bvh");
+        let a = Cli::try_parse_from(["maps", "--data", "d", "--plot", "pics"]).unwrap().maps;
         assert_eq!(a.plot, Some(Some(PathBuf::from("pics"))));
         for bad in ["0.1", "91", "x"] {
-            assert!(
-                Cli::try_parse_from(["maps", "--data", "d", "--bin-deg", bad]).is_err(),
-                "{bad}"
-            );
+            assert!(Cli::try_parse_from(["maps", "--data", "d", "--bin-deg", bad]).is_err(), "{bad}");
         }
         assert!(Cli::try_parse_from(["maps", "--data", "d", "--format", "csv"]).is_err());
         let n = MapsArgs::new(Path::new("in"), Path::new("out"));
-        assert_eq!((n.data.as_path(), n.out.as_path(), n.bin_deg, n.plot, n.threads), (Path::new("in"), Path::new("out"), 1.0, None, None));
+        assert_eq!(
+            (n.data.as_path(), n.out.as_path(), n.bin_deg, n.plot, n.threads),
+            (Path::new("in"), Path::new("out"), 1.0, None, None)
+        );
+        let n = MapsArgs::new(Path::new("in"), Path::new("out"));
+        assert_eq!(
+            (n.data.as_path(), n.out.as_path(), n.bin_deg, n.plot, n.threads),
+            (Path::new("in"), Path::new("out"), 1.0, None, None)
+        );
     }
 }

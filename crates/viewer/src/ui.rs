@@ -348,6 +348,7 @@ pub fn playback_bar(ui: &mut Ui, state: &mut AppState) {
             step = 1;
         }
         let mut f = p.frame;
+        ui.spacing_mut().slider_width = 360.0;
         let scrub = egui::Slider::new(&mut f, 0..=n - 1).text("frame");
         if ui.add(scrub).changed() {
             seek = Some(f);
