@@ -360,6 +360,15 @@ impl AppState {
                 return;
             }
         };
+        let joints = motion.skeleton.len();
+        if let Some(f) = motion.frames.iter().position(|f| f.rotations.len() != joints) {
+            self.errors.push(format!(
+                "{}: frame {f} has {} rotations for a skeleton of {joints} joints",
+                path.display(),
+                motion.frames[f].rotations.len()
+            ));
+            return;
+        }
         let same_skeleton = motion.skeleton == self.skeleton;
         self.skeleton = motion.skeleton.clone();
         let n = self.skeleton.len();

@@ -292,3 +292,41 @@ fn orbit_and_zoom_move_the_camera_and_reset_view_restores_it() {
     h.run();
     assert_eq!(h.state().state.camera, home);
 }
+
+#[test]
+fn clicking_and_hovering_joints_on_the_figure() {
+    let fx = Fixture::new(true);
+    let mut h = harness(&fx.options());
+    let head = h.state().state.skeleton.index_of("Head").unwrap();
+    assert_ne!(h.state().state.selected, Some(head));
+    let (pos, _) = disc(&h, "Head");
+    let verdict = "map: valid · network: p = 1.000";
+    assert_eq!(h.query_all_by_label(verdict).count(), 1, "the selected joint's panel");
+    assert!(h.query_by_label_contains("(s1, s2, τ) = (").is_none());
+    h.hover_at(pos);
+    h.run();
+    assert_eq!(h.query_all_by_label(verdict).count(), 2, "and the tooltip gives the probability");
+    assert!(h.query_by_label_contains("(s1, s2, τ) = (").is_some());
+    h.drag_at(pos);
+    h.step();
+    h.drop_at(pos);
+    h.run();
+    assert_eq!(h.state().state.selected, Some(head));
+    assert!(h.query_by_label("Selected: Head").is_some());
+}
+
+#[test]
+fn the_limits_folder_can_be_switched() {
+    let fx = Fixture::new(false);
+    common::write_limits(&fx.path("robust"), true);
+    let mut h = harness(&fx.options());
+    assert_eq!(h.state().state.limits_dir(), Some(fx.path("robust").as_path()), "robust is the default");
+    assert!(h.state().state.has_discriminators());
+    h.get_by_label("limits").click();
+    h.run();
+    h.get_by_label("paper").click();
+    h.run();
+    assert_eq!(h.state().state.limits_dir(), Some(fx.path("paper").as_path()));
+    assert!(!h.state().state.has_discriminators());
+    assert!(h.query_by_label_contains("no discriminator yet").is_some());
+}
