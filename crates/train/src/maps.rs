@@ -92,23 +92,6 @@ impl MapsArgs {
     }
 }
 
-impl MapsArgs {
-    /// The arguments of `train maps --data DATA --out OUT` with every other option at its
-    /// command-line default: for callers of [`build`] such as tests.
-    #[must_use]
-    pub fn new(data: &Path, out: &Path) -> Self {
-        #[derive(clap::Parser)]
-        struct Cli {
-            #[command(flatten)]
-            maps: MapsArgs,
-        }
-        let mut args = <Cli as clap::Parser>::parse_from(["maps", "--data", "-"]).maps;
-        args.data = data.to_owned();
-        args.out = out.to_owned();
-        args
-    }
-}
-
 fn parse_bin_deg(s: &str) -> Result<f32, String> {
     let v: f32 = s.parse().map_err(|_| format!("'{s}' is not a number of degrees"))?;
     if (0.5..=90.0).contains(&v) { Ok(v) } else { Err(format!("{v}° is outside 0.5° to 90°")) }
@@ -379,11 +362,6 @@ mod tests {
             assert!(Cli::try_parse_from(["maps", "--data", "d", "--bin-deg", bad]).is_err(), "{bad}");
         }
         assert!(Cli::try_parse_from(["maps", "--data", "d", "--format", "csv"]).is_err());
-        let n = MapsArgs::new(Path::new("in"), Path::new("out"));
-        assert_eq!(
-            (n.data.as_path(), n.out.as_path(), n.bin_deg, n.plot, n.threads),
-            (Path::new("in"), Path::new("out"), 1.0, None, None)
-        );
         let n = MapsArgs::new(Path::new("in"), Path::new("out"));
         assert_eq!(
             (n.data.as_path(), n.out.as_path(), n.bin_deg, n.plot, n.threads),
