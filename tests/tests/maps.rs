@@ -1,5 +1,5 @@
 //! `train maps` end to end: on generated data (always), and on the shared Human3.6M data,
-//! where it must reproduce the shipped `assets/h36m/paper` maps bin for bin.
+//! where it must reproduce the maps shipped in `assets/h36m/paper` bin for bin.
 
 use joint_limits::{Format, JointModel, LimitsMode, Skeleton};
 use joint_limits_tests::shared_data;
@@ -12,25 +12,23 @@ fn h36m_text(frames: usize, phase: f32) -> String {
     let mut s = String::new();
     for f in 0..frames {
         let t = f as f32 * 0.02 + phase;
-        let values: Vec<String> = (0..99)
-            .map(|c| if c < 6 { "0.0000000".into() } else { format!("{:.7}", 0.7 * (t * (1.0 + c as f32 * 0.011)).sin()) })
-            .collect();
+        let values: Vec<String> =
+            (0..99)
+                .map(|c| {
+                    if c < 6 {
+                        "0.0000000".into()
+                    } else {
+                        format!("{:.7}", 0.7 * (t * (1.0 + c as f32 * 0.011)).sin())
+                    }
+                })
+                .collect();
         writeln!(s, "{}", values.join(",")).unwrap();
     }
     s
 }
 
 fn args(data: &Path, out: &Path) -> MapsArgs {
-    MapsArgs {
-        data: data.to_owned(),
-        out: out.to_owned(),
-        bin_deg: 1.0,
-        format: None,
-        plot: None,
-        plot_samples: 400,
-        seed: 1,
-        threads: None,
-    }
+    MapsArgs { plot_samples: 400, ..MapsArgs::new(data, out) }
 }
 
 fn shipped() -> PathBuf {
@@ -63,7 +61,10 @@ fn maps_on_generated_data() {
         assert_eq!(loaded.map.samples(), 2550);
         assert!(loaded.map.occupied_bins() > 20, "{}: {}", m.joint, loaded.map.occupied_bins());
         let p = &loaded.provenance;
-        assert_eq!((p.dataset.as_str(), p.subjects.clone()), ("Human3.6M exp maps", vec!["S1".to_owned(), "S2".to_owned()]));
+        assert_eq!(
+            (p.dataset.as_str(), p.subjects.clone()),
+            ("Human3.6M exp maps", vec!["S1".to_owned(), "S2".to_owned()])
+        );
         assert_eq!(p.command, format!("train maps --data {} --out {}", data.display(), out.display()));
         assert_eq!(p.version, env!("CARGO_PKG_VERSION"));
         for kind in ["swing", "samples"] {
@@ -76,7 +77,9 @@ fn maps_on_generated_data() {
     let again = build(&MapsArgs { threads: Some(1), ..args(&data, &out) }).unwrap();
     let after: Vec<Vec<u8>> = again.written.iter().map(|p| std::fs::read(p).unwrap()).collect();
     assert!(before == after, "the maps depend on the thread count");
-    let forced = build(&MapsArgs { format: Some(Format::H36mExpmap), out: dir.path().join("forced"), ..args(&data, &out) }).unwrap();
+    let forced =
+        build(&MapsArgs { format: Some(Format::H36mExpmap), out: dir.path().join("forced"), ..args(&data, &out) })
+            .unwrap();
     assert!(forced.models.iter().zip(&built.models).all(|(a, b)| a.map == b.map));
 }
 
@@ -103,7 +106,10 @@ fn shipped_maps_are_reproduced_from_the_shared_data() {
     for m in &built.models {
         let path = shipped().join(format!("{}.jlim", m.joint));
         let asset = JointModel::load(&path).unwrap_or_else(|e| panic!("{e}"));
-        assert_eq!((&asset.joint, asset.frame, asset.composition, asset.mode), (&m.joint, m.frame, m.composition, m.mode));
+        assert_eq!(
+            (&asset.joint, asset.frame, asset.composition, asset.mode),
+            (&m.joint, m.frame, m.composition, m.mode)
+        );
         assert_eq!(asset.map.grid(), m.map.grid(), "{}", m.joint);
         assert_eq!(asset.map.samples(), m.map.samples(), "{}", m.joint);
         assert_eq!(asset.map.raw_bins(), m.map.raw_bins(), "{}: occupied bins or twist bounds differ", m.joint);
@@ -111,7 +117,9 @@ fn shipped_maps_are_reproduced_from_the_shared_data() {
         let p = &asset.provenance;
         assert_eq!(p.dataset, "Human3.6M exp maps");
         assert_eq!(p.subjects, ["S1", "S5", "S6", "S7", "S8"]);
-        assert_eq!(p.command, "train maps --data ../shared/data/h36m --out assets/h36m/paper");
-        assert!(!p.version.is_empty() && asset.discriminator.is_none());
+        // `train table` may have added discriminators to these files since; the map is ours.
+        let command = "train maps --data ../shared/data/h36m --out assets/h36m/paper";
+        assert!(p.command.starts_with(command), "{}: provenance '{}'", m.joint, p.command);
+        assert!(!p.version.is_empty());
     }
 }

@@ -301,7 +301,13 @@ impl LookupMap {
     }
 
     /// A map whose bounds were derived elsewhere from `raw` (sorted, unique) with `smoothing`.
-    pub(crate) fn from_parts(grid: Grid, raw: Vec<RawBin>, samples: u64, smoothing: Smoothing, bounds: Vec<[f32; 2]>) -> Self {
+    pub(crate) fn from_parts(
+        grid: Grid,
+        raw: Vec<RawBin>,
+        samples: u64,
+        smoothing: Smoothing,
+        bounds: Vec<[f32; 2]>,
+    ) -> Self {
         Self { grid, raw, samples, smoothing, bounds }
     }
 
@@ -344,7 +350,13 @@ impl LookupMap {
                     let s1 = c1 + (f64::from(a) + 0.5) * w1 / 4.0;
                     let s2 = c2 + (f64::from(c) + 0.5) * w2 / 4.0;
                     let theta = s1.hypot(s2);
-                    area += if theta < 1e-12 { 1.0 } else if theta < std::f64::consts::PI { theta.sin() / theta } else { 0.0 };
+                    area += if theta < 1e-12 {
+                        1.0
+                    } else if theta < std::f64::consts::PI {
+                        theta.sin() / theta
+                    } else {
+                        0.0
+                    };
                 }
             }
             let twist = (f64::from(hi.min(PI)) - f64::from(lo.max(-PI))).max(0.0);
@@ -433,9 +445,10 @@ impl LookupMap {
     /// The smallest and largest smoothed twist over all occupied bins, radians.
     #[must_use]
     pub fn twist_range(&self) -> Option<(f32, f32)> {
-        self.raw.iter().map(|b| self.bounds[b.index as usize]).fold(None, |acc, [lo, hi]| {
-            Some(acc.map_or((lo, hi), |(a, b): (f32, f32)| (a.min(lo), b.max(hi))))
-        })
+        self.raw
+            .iter()
+            .map(|b| self.bounds[b.index as usize])
+            .fold(None, |acc, [lo, hi]| Some(acc.map_or((lo, hi), |(a, b): (f32, f32)| (a.min(lo), b.max(hi)))))
     }
 
     /// The twist-range volume of the map as a fraction of the `[−π, π]³` cube: the chance

@@ -71,14 +71,19 @@ pub fn from_bytes<T: DeserializeOwned>(path: &Path, bytes: &[u8]) -> Result<T, M
     if version != FORMAT_VERSION {
         return Err(err(
             path,
-            format!("model file format version {version}; this build reads version {FORMAT_VERSION}: rebuild the file with this version of `train`"),
+            format!(
+                "model file format version {version}; this build reads version {FORMAT_VERSION}: rebuild the file with this version of `train`"
+            ),
         ));
     }
     let len = u64::from_le_bytes(bytes[12..20].try_into().expect("8 bytes"));
     let crc = u32::from_le_bytes(bytes[20..24].try_into().expect("4 bytes"));
     let payload = &bytes[HEADER..];
     if payload.len() as u64 != len {
-        return Err(err(path, format!("truncated or padded: the header announces {len} payload bytes, the file holds {}", payload.len())));
+        return Err(err(
+            path,
+            format!("truncated or padded: the header announces {len} payload bytes, the file holds {}", payload.len()),
+        ));
     }
     if crc32fast::hash(payload) != crc {
         return Err(err(path, "corrupted: the payload checksum does not match"));

@@ -207,7 +207,12 @@ impl SyntheticDataset {
 }
 
 /// Labels `n` samples drawn by `sample` with `map`.
-pub fn labelled(map: &LookupMap, n: usize, rng: &mut Rng, mut sample: impl FnMut(&mut Rng) -> SwingTwist) -> Vec<Labelled> {
+pub fn labelled(
+    map: &LookupMap,
+    n: usize,
+    rng: &mut Rng,
+    mut sample: impl FnMut(&mut Rng) -> SwingTwist,
+) -> Vec<Labelled> {
     (0..n)
         .map(|_| {
             let st = sample(rng);

@@ -29,7 +29,8 @@ fn text() -> (String, Vec<u8>) {
     }
     let mut out = String::new();
     for f in 0..3000 {
-        let line: Vec<String> = (0..99).map(|c| format!("{:.7}", 0.8 * ((f * 7 + c * 13) as f32 * 0.01).sin())).collect();
+        let line: Vec<String> =
+            (0..99).map(|c| format!("{:.7}", 0.8 * ((f * 7 + c * 13) as f32 * 0.01).sin())).collect();
         out.push_str(&line.join(","));
         out.push('\n');
     }
@@ -38,7 +39,8 @@ fn text() -> (String, Vec<u8>) {
 
 /// A reader straight over `bytes` (no copy, as a file's read buffer).
 fn reader(bytes: &'static [u8]) -> MotionReader {
-    MotionReader::from_reader(Path::new("bench.txt"), Box::new(Cursor::new(bytes)), Format::H36mExpmap).expect("exp-map text")
+    MotionReader::from_reader(Path::new("bench.txt"), Box::new(Cursor::new(bytes)), Format::H36mExpmap)
+        .expect("exp-map text")
 }
 
 fn throughput(c: &mut Criterion) {
@@ -75,7 +77,9 @@ fn throughput(c: &mut Criterion) {
         let pool = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
         let files = vec![path];
         g.bench_function("build_maps_1_thread", |b| {
-            b.iter(|| pool.install(|| train::data::build_maps(&files, None, Grid::default(), &ProgressBar::hidden())).unwrap());
+            b.iter(|| {
+                pool.install(|| train::data::build_maps(&files, None, Grid::default(), &ProgressBar::hidden())).unwrap()
+            });
         });
         g.finish();
     }

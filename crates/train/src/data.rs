@@ -10,7 +10,9 @@
 use anyhow::{Context, Result, bail};
 use indicatif::ProgressBar;
 use joint_limits::readers::motion_files;
-use joint_limits::{Composition, Format, Frame, Grid, JointFrame, LookupMapBuilder, MotionReader, Skeleton, SwingTwist};
+use joint_limits::{
+    Composition, Format, Frame, Grid, JointFrame, LookupMapBuilder, MotionReader, Skeleton, SwingTwist,
+};
 use rayon::prelude::*;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -49,7 +51,10 @@ pub fn find_files(data: &Path) -> Result<Vec<PathBuf>> {
     }
     let files = motion_files(data)?;
     if files.is_empty() {
-        bail!("{}: no mocap files found (expected .txt, .txt.gz, .csv or .bvh files, searched recursively)", data.display());
+        bail!(
+            "{}: no mocap files found (expected .txt, .txt.gz, .csv or .bvh files, searched recursively)",
+            data.display()
+        );
     }
     Ok(files)
 }
@@ -70,10 +75,8 @@ pub fn dataset_name(skeleton: &Skeleton) -> &'static str {
 /// (`S1`, `S5`, … for Human3.6M).
 #[must_use]
 pub fn subjects(files: &[PathBuf]) -> Vec<String> {
-    let mut names: Vec<String> = files
-        .iter()
-        .filter_map(|f| f.parent()?.file_name().map(|n| n.to_string_lossy().into_owned()))
-        .collect();
+    let mut names: Vec<String> =
+        files.iter().filter_map(|f| f.parent()?.file_name().map(|n| n.to_string_lossy().into_owned())).collect();
     names.sort();
     names.dedup();
     names
@@ -101,7 +104,11 @@ pub struct MapBuild {
 ///
 /// # Errors
 /// The reader's error, which names the file and the line.
-pub fn add_frames(reader: &mut MotionReader, joints: &[LimitedJoint], builders: &mut [LookupMapBuilder]) -> Result<u64> {
+pub fn add_frames(
+    reader: &mut MotionReader,
+    joints: &[LimitedJoint],
+    builders: &mut [LookupMapBuilder],
+) -> Result<u64> {
     assert_eq!(joints.len(), builders.len(), "one builder per joint");
     let mut frame = Frame::default();
     let mut frames = 0u64;
@@ -109,7 +116,9 @@ pub fn add_frames(reader: &mut MotionReader, joints: &[LimitedJoint], builders: 
     while reader.next_frame(&mut frame)? {
         // Decompose every joint, then bin: the decompositions are independent and overlap.
         decomposed.clear();
-        decomposed.extend(joints.iter().map(|j| SwingTwist::from_quat_in_frame(frame.rotations[j.index], j.frame, COMPOSITION)));
+        decomposed.extend(
+            joints.iter().map(|j| SwingTwist::from_quat_in_frame(frame.rotations[j.index], j.frame, COMPOSITION)),
+        );
         for (st, builder) in decomposed.iter().zip(builders.iter_mut()) {
             // Readers give finite rotations; a degenerate one would be skipped, not binned.
             if let Ok(st) = st {
@@ -153,11 +162,17 @@ impl Partial {
 
 /// Checks that `skeleton` (of `path`) matches the reference: same joints, parents and joint
 /// frames, so its rotations mean the same as the first file's.
-fn check_skeleton(path: &Path, skeleton: &Skeleton, first: &Path, reference: &Skeleton, joints: &[LimitedJoint]) -> Result<()> {
+fn check_skeleton(
+    path: &Path,
+    skeleton: &Skeleton,
+    first: &Path,
+    reference: &Skeleton,
+    joints: &[LimitedJoint],
+) -> Result<()> {
     let same_tree = skeleton.len() == reference.len()
         && skeleton.joints().iter().zip(reference.joints()).all(|(a, b)| a.name == b.name && a.parent == b.parent);
-    let same_frames = same_tree
-        && joints.iter().all(|j| skeleton.joint_frame(j.index).align.abs_diff_eq(j.frame.align, 1e-3));
+    let same_frames =
+        same_tree && joints.iter().all(|j| skeleton.joint_frame(j.index).align.abs_diff_eq(j.frame.align, 1e-3));
     if !same_frames {
         bail!(
             "{}: its skeleton differs from that of {} (joints, parents or bone directions); build maps from one data set at a time",
@@ -201,10 +216,11 @@ pub fn build_maps(files: &[PathBuf], format: Option<Format>, grid: Grid, progres
             || Partial::new(grid, joints.len()),
             |mut acc, (i, (path, &size))| {
                 if i < failed.load(Ordering::Relaxed) {
-                    let result = MotionReader::open(path, format).map_err(anyhow::Error::from).and_then(|mut reader| {
-                        check_skeleton(path, reader.skeleton(), first, &skeleton, &joints)?;
-                        add_frames(&mut reader, &joints, &mut acc.builders)
-                    });
+                    let result =
+                        MotionReader::open(path, format).map_err(anyhow::Error::from).and_then(|mut reader| {
+                            check_skeleton(path, reader.skeleton(), first, &skeleton, &joints)?;
+                            add_frames(&mut reader, &joints, &mut acc.builders)
+                        });
                     match result {
                         Ok(frames) => acc.frames += frames,
                         Err(e) => {
@@ -243,7 +259,13 @@ mod tests {
         for f in 0..frames {
             let t = f as f32 * 0.05 + phase;
             let values: Vec<String> = (0..99)
-                .map(|c| if c < 6 { "0.0000000".into() } else { format!("{:.7}", 0.6 * (t * (1.0 + c as f32 * 0.013)).sin()) })
+                .map(|c| {
+                    if c < 6 {
+                        "0.0000000".into()
+                    } else {
+                        format!("{:.7}", 0.6 * (t * (1.0 + c as f32 * 0.013)).sin())
+                    }
+                })
                 .collect();
             writeln!(s, "{}", values.join(",")).unwrap();
         }

@@ -64,7 +64,9 @@ fn swing_window(map: &LookupMap) -> (f32, f32, f32, f32) {
     let half = ((hi1 - lo1).max(hi2 - lo2) / 2.0 + 10.0).min(180.0);
     let centre = |lo: f32, hi: f32| ((lo + hi) / 2.0).clamp(-180.0 + half, 180.0 - half);
     let (m1, m2) = (centre(lo1, hi1), centre(lo2, hi2));
-    let r = |v: f32, up: bool| if up { ((v / 10.0).ceil() * 10.0).min(180.0) } else { ((v / 10.0).floor() * 10.0).max(-180.0) };
+    let r = |v: f32, up: bool| {
+        if up { ((v / 10.0).ceil() * 10.0).min(180.0) } else { ((v / 10.0).floor() * 10.0).max(-180.0) }
+    };
     (r(m1 - half, false), r(m1 + half, true), r(m2 - half, false), r(m2 + half, true))
 }
 
@@ -103,7 +105,10 @@ fn draw_bins_panel(
         .draw()?;
     chart.draw_series(values.iter().map(|&(index, v)| {
         let (c1, c2) = grid.corner_deg(index % grid.bins, index / grid.bins);
-        Rectangle::new([(c1, c2), (c1 + grid.bin_deg, c2 + grid.bin_deg)], viridis(f64::from((v - vmin) / span)).filled())
+        Rectangle::new(
+            [(c1, c2), (c1 + grid.bin_deg, c2 + grid.bin_deg)],
+            viridis(f64::from((v - vmin) / span)).filled(),
+        )
     }))?;
     draw_swing_limit(&mut chart, window)?;
     // Colour bar: the value range of this panel, in degrees.
@@ -133,7 +138,11 @@ fn draw_bins_panel(
 /// The circle `|s| = 180°` beyond which no swing lies, where it is inside `window` (plotters
 /// would pin points outside onto the frame).
 fn draw_swing_limit<DB: DrawingBackend>(
-    chart: &mut ChartContext<'_, DB, Cartesian2d<plotters::coord::types::RangedCoordf32, plotters::coord::types::RangedCoordf32>>,
+    chart: &mut ChartContext<
+        '_,
+        DB,
+        Cartesian2d<plotters::coord::types::RangedCoordf32, plotters::coord::types::RangedCoordf32>,
+    >,
     (x0, x1, y0, y1): (f32, f32, f32, f32),
 ) -> Result<()>
 where
@@ -241,7 +250,10 @@ pub fn synthetic_samples(model: &JointModel, samples: usize, seed: u64, path: &P
         let (head, body) = root.split_vertically(74);
         let (line1, line2) = head.split_vertically(40);
         line1.titled(&title, (FONT, 22))?;
-        line2.titled("slices: green valid; red: occupied swing, twist outside its interval; pink: unoccupied swing", (FONT, 17))?;
+        line2.titled(
+            "slices: green valid; red: occupied swing, twist outside its interval; pink: unoccupied swing",
+            (FONT, 17),
+        )?;
         let panels = body.split_evenly((2, 2));
         draw_cube(&panels[0], &sets)?;
         for (panel, &tau) in panels[1..].iter().zip(&taus) {
@@ -255,10 +267,14 @@ pub fn synthetic_samples(model: &JointModel, samples: usize, seed: u64, path: &P
 /// Three twists, degrees, at which slices of `isValid` show the map: the 10th, 50th and 90th
 /// percentiles of the occupied bins' interval midpoints, so each slice cuts through data.
 fn slice_twists(map: &LookupMap) -> Vec<f32> {
-    let mut mids: Vec<f32> = map.raw_bins().iter().map(|b| {
-        let [lo, hi] = map.bin_bounds(b.index as usize);
-        (lo + hi) / 2.0
-    }).collect();
+    let mut mids: Vec<f32> = map
+        .raw_bins()
+        .iter()
+        .map(|b| {
+            let [lo, hi] = map.bin_bounds(b.index as usize);
+            (lo + hi) / 2.0
+        })
+        .collect();
     if mids.is_empty() {
         return vec![-90.0, 0.0, 90.0];
     }
@@ -371,7 +387,10 @@ mod tests {
         let info = reader.next_frame(&mut buf).unwrap();
         let px = &buf[..info.buffer_size()];
         let near = px.chunks_exact(3).filter(|p| {
-            (i32::from(p[0]) - i32::from(colour.0)).abs() + (i32::from(p[1]) - i32::from(colour.1)).abs() + (i32::from(p[2]) - i32::from(colour.2)).abs() < 30
+            (i32::from(p[0]) - i32::from(colour.0)).abs()
+                + (i32::from(p[1]) - i32::from(colour.1)).abs()
+                + (i32::from(p[2]) - i32::from(colour.2)).abs()
+                < 30
         });
         ((info.width, info.height), near.count() as f64 / (px.len() / 3) as f64)
     }

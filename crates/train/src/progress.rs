@@ -16,8 +16,6 @@ pub fn bar(len: u64, unit: &str, message: &str) -> ProgressBar {
     } else {
         format!("{{msg}} [{{bar:30}}] {{pos}}/{{len}} {unit} eta {{eta}}")
     };
-    let style = ProgressStyle::with_template(&template)
-        .expect("the template is valid")
-        .progress_chars("=> ");
+    let style = ProgressStyle::with_template(&template).expect("the template is valid").progress_chars("=> ");
     ProgressBar::with_draw_target(Some(len), target).with_style(style).with_message(message.to_owned())
 }

@@ -72,9 +72,7 @@ impl<R: BufRead> ExpmapReader<R> {
             // Anything else (a line across the buffer's end, blanks, a bad field) is read
             // into `line` and parsed with full error reporting.
             self.line.clear();
-            self.input
-                .read_until(b'\n', &mut self.line)
-                .map_err(|e| ReadError::io(&self.path, self.line_no, e))?;
+            self.input.read_until(b'\n', &mut self.line).map_err(|e| ReadError::io(&self.path, self.line_no, e))?;
             if !self.line.trim_ascii().is_empty() {
                 self.parse_line_checked(columns)?;
                 break;
@@ -83,9 +81,9 @@ impl<R: BufRead> ExpmapReader<R> {
         frame.root_position = Vec3::ZERO;
         frame.rotations.clear();
         frame.rotations.push(Quat::IDENTITY);
-        frame.rotations.extend(
-            self.values[6..].chunks_exact(3).map(|r| Quat::from_scaled_axis(-Vec3::new(r[0], r[1], r[2]))),
-        );
+        frame
+            .rotations
+            .extend(self.values[6..].chunks_exact(3).map(|r| Quat::from_scaled_axis(-Vec3::new(r[0], r[1], r[2]))));
         Ok(true)
     }
 
