@@ -160,9 +160,10 @@ impl AppState {
         match options.limits.clone().or_else(|| default_limits_dir(&state.assets_root)) {
             Some(dir) => state.load_limits(&dir),
             None => state.errors.push(format!(
-                "No limits found under {}: expected folders such as paper/ or robust/ with one .jlim file per joint. \
-                 Build them with `cargo run --release -p train -- maps`, or start the viewer with --limits DIR.",
-                state.assets_root.display()
+                "No limits found under {root}: expected folders such as paper/ or robust/ with one .jlim file per joint. \
+                 Build them with `cargo run --release -p train -- maps --data ../shared/data/h36m --out {root}/paper`, \
+                 or start the viewer with --limits DIR.",
+                root = state.assets_root.display()
             )),
         }
         state.reset_pose();
