@@ -4,13 +4,16 @@
 //! `cargo bench -p train --bench maps`. Input: S1/walking_1 of the shared Human3.6M data
 //! (`JOINT_LIMITS_DATA`, default `../shared/data` beside the repository), decompressed into
 //! memory; without the data, generated text of the same layout. Throughput is in bytes of
-//! uncompressed text, on one core.
+//! uncompressed text, on one core; `h36m_text_cpu_time` times the same work in the thread's
+//! CPU time, the per-core figure on a machine shared with other jobs.
 
+use criterion::measurement::{Measurement, ValueFormatter, WallTime};
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use indicatif::ProgressBar;
 use joint_limits::{Format, Frame, Grid, JointModel, LookupMapBuilder, MotionReader, Skeleton};
 use std::io::{Cursor, Read};
 use std::path::{Path, PathBuf};
+use std::time::Duration;
 use train::data::{add_frames, limited_joints};
 
 fn data_root() -> PathBuf {
@@ -41,6 +44,57 @@ fn text() -> (String, Vec<u8>) {
 fn reader(bytes: &'static [u8]) -> MotionReader {
     MotionReader::from_reader(Path::new("bench.txt"), Box::new(Cursor::new(bytes)), Format::H36mExpmap)
         .expect("exp-map text")
+}
+
+/// The calling thread's CPU time: what a core spends, whatever else the machine runs (on a
+/// shared machine wall time also counts the time the thread waits for a core).
+struct ThreadCpuTime;
+
+fn thread_cpu_time() -> Duration {
+    let mut ts = libc::timespec { tv_sec: 0, tv_nsec: 0 };
+    // SAFETY: `ts` is a valid timespec for clock_gettime to write.
+    let rc = unsafe { libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut ts) };
+    assert_eq!(rc, 0, "clock_gettime(CLOCK_THREAD_CPUTIME_ID)");
+    Duration::new(ts.tv_sec as u64, ts.tv_nsec as u32)
+}
+
+impl Measurement for ThreadCpuTime {
+    type Intermediate = Duration;
+    type Value = Duration;
+    fn start(&self) -> Duration {
+        thread_cpu_time()
+    }
+    fn end(&self, start: Duration) -> Duration {
+        thread_cpu_time() - start
+    }
+    fn add(&self, a: &Duration, b: &Duration) -> Duration {
+        *a + *b
+    }
+    fn zero(&self) -> Duration {
+        Duration::ZERO
+    }
+    fn to_f64(&self, v: &Duration) -> f64 {
+        v.as_nanos() as f64
+    }
+    fn formatter(&self) -> &dyn ValueFormatter {
+        static WALL: WallTime = WallTime;
+        WALL.formatter()
+    }
+}
+
+/// The text → builders path again, timed in thread CPU time: MB/s per core.
+fn throughput_cpu(c: &mut Criterion<ThreadCpuTime>) {
+    let (_, bytes) = text();
+    let bytes: &'static [u8] = Box::leak(bytes.into_boxed_slice());
+    let joints = limited_joints(&Skeleton::h36m());
+    let mut builders = vec![LookupMapBuilder::new(Grid::default()); joints.len()];
+    let mut g = c.benchmark_group("h36m_text_cpu_time");
+    g.throughput(Throughput::Bytes(bytes.len() as u64));
+    g.sample_size(20);
+    g.bench_function("read_decompose_bin", |b| {
+        b.iter(|| add_frames(&mut reader(bytes), &joints, &mut builders).unwrap());
+    });
+    g.finish();
 }
 
 fn throughput(c: &mut Criterion) {
@@ -86,8 +140,8 @@ fn throughput(c: &mut Criterion) {
 }
 
 fn model_load(c: &mut Criterion) {
-    // A shipped map if present (the largest is about as big as they get), else a generated one.
-    let shipped = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../assets/h36m/paper/RightArm.jlim");
+    // The largest shipped model file if present, else a generated map.
+    let shipped = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../assets/h36m/paper/RightHand.jlim");
     let bytes = std::fs::read(&shipped).unwrap_or_else(|_| {
         let text: &'static [u8] = Box::leak(text().1.into_boxed_slice());
         let skeleton = Skeleton::h36m();
@@ -115,4 +169,9 @@ fn model_load(c: &mut Criterion) {
 }
 
 criterion_group!(benches, throughput, model_load);
-criterion_main!(benches);
+criterion_group! {
+    name = cpu_time;
+    config = Criterion::default().with_measurement(ThreadCpuTime);
+    targets = throughput_cpu
+}
+criterion_main!(benches, cpu_time);
