@@ -67,7 +67,8 @@ inner() {
     local moved
     moved=$(compare -metric AE "$out/screenshot.png" "$out/screenshot-orbited.png" null: 2>&1 || true)
     echo "viewer-screenshot: $moved pixels changed by the orbit drag"
-    if ! [ "${moved%% *}" -gt 500 ] 2>/dev/null; then
+    # compare prints large counts in scientific notation: compare as numbers with awk.
+    if ! awk -v m="${moved%% *}" 'BEGIN { exit !(m + 0 > 500) }'; then
         echo "viewer-screenshot: FAIL: dragging the figure did not orbit the view" >&2
         failed=1
     fi
