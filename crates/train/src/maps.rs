@@ -41,7 +41,8 @@ pub struct MapsArgs {
     pub format: Option<Format>,
     /// Also write two PNG pictures per joint: <Joint>_swing.png (occupied swing bins coloured
     /// by the twist bounds, as the paper's Fig. 2) and <Joint>_samples.png (synthetic valid and
-    /// invalid samples and slices of isValid, as Fig. 4). Into DIR if given, else <out>/plots.
+    /// invalid samples and slices of isValid, as Fig. 4); with --limits robust also
+    /// <Joint>_paper_vs_robust.png (isValid slices of both maps). Into DIR if given, else <out>/plots.
     #[arg(long, value_name = "DIR", num_args = 0..=1)]
     pub plot: Option<Option<PathBuf>>,
     /// Synthetic samples drawn per joint for the --plot pictures (a quarter valid).
@@ -245,12 +246,12 @@ fn build_in_pool(args: &MapsArgs) -> Result<MapsOutput> {
     let bar = progress::bar(bytes, "bytes", "reading mocap");
     let start = Instant::now();
     let grid = Grid::new(args.bin_deg);
-    let (frames, models) = if args.limits == LimitsMode::Robust {
+    let (frames, models): (u64, Vec<JointModel>) = if args.limits == LimitsMode::Robust {
         let robust = robust::build_robust(&files, args.format, grid, args.target, &bar)?;
         bar.finish_and_clear();
         eprint!("{}", robust::choices_table(&robust.choices));
         let provenance = provenance(args, &robust.skeleton, &files);
-        let models = (0..robust.joints.len())
+        let models: Vec<JointModel> = (0..robust.joints.len())
             .into_par_iter()
             .map(|j| JointModel {
                 joint: robust.joints[j].name.clone(),
@@ -263,6 +264,13 @@ fn build_in_pool(args: &MapsArgs) -> Result<MapsOutput> {
                 provenance: provenance.clone(),
             })
             .collect();
+        if let Some(plot_dir) = &args.plot {
+            let dir = plot_dir.clone().unwrap_or_else(|| args.out.join("plots"));
+            models.par_iter().enumerate().try_for_each(|(j, m)| {
+                let paper = JointModel { map: robust.builders[j].build(), mode: LimitsMode::Paper, ..m.clone() };
+                plot::paper_vs_robust(&paper, m, &dir.join(format!("{}_paper_vs_robust.png", m.joint)))
+            })?;
+        }
         (robust.frames, models)
     } else {
         let build = data::build_maps(&files, args.format, grid, &bar)?;

@@ -257,11 +257,42 @@ pub fn synthetic_samples(model: &JointModel, samples: usize, seed: u64, path: &P
         let panels = body.split_evenly((2, 2));
         draw_cube(&panels[0], &sets)?;
         for (panel, &tau) in panels[1..].iter().zip(&taus) {
-            draw_slice(panel, map, tau)?;
+            draw_slice(panel, map, swing_window(map), "", tau)?;
         }
         Ok(())
     })
     .with_context(|| format!("{}: cannot draw the synthetic samples picture", path.display()))
+}
+
+/// The paper's and the robust region of one joint side by side: `(s1, s2)` slices of
+/// `isValid` at the same three twists, the paper's map above, the robust map below, over the
+/// robust map's (larger) window.
+///
+/// # Errors
+/// If drawing or writing `path` fails.
+pub fn paper_vs_robust(paper: &JointModel, robust: &JointModel, path: &Path) -> Result<()> {
+    let taus = slice_twists(&paper.map);
+    let window = swing_window(&robust.map);
+    let volume = |m: &JointModel| 100.0 * m.map.so3_volume();
+    let title = format!(
+        "{}: paper map (top, {:.2} % of SO(3)) and robust map (bottom, {:.2} % of SO(3)), {} frames",
+        paper.joint,
+        volume(paper),
+        volume(robust),
+        paper.map.samples()
+    );
+    write_png(path, (1500, 1040), |root| {
+        let (head, body) = root.split_vertically(44);
+        head.titled(&title, (FONT, 22))?;
+        let panels = body.split_evenly((2, 3));
+        for (row, (model, name)) in [(paper, "paper: "), (robust, "robust: ")].into_iter().enumerate() {
+            for (col, &tau) in taus.iter().enumerate() {
+                draw_slice(&panels[3 * row + col], &model.map, window, name, tau)?;
+            }
+        }
+        Ok(())
+    })
+    .with_context(|| format!("{}: cannot draw the paper-vs-robust picture", path.display()))
 }
 
 /// Three twists, degrees, at which slices of `isValid` show the map: the 10th, 50th and 90th
@@ -324,12 +355,17 @@ fn draw_cube(area: &DrawingArea<BitMapBackend<'_>, Shift>, sets: &SampledSets) -
 }
 
 /// `isValid` over the occupied region's window at twist `tau_deg`.
-fn draw_slice(area: &DrawingArea<BitMapBackend<'_>, Shift>, map: &LookupMap, tau_deg: f32) -> Result<()> {
+fn draw_slice(
+    area: &DrawingArea<BitMapBackend<'_>, Shift>,
+    map: &LookupMap,
+    window: (f32, f32, f32, f32),
+    caption: &str,
+    tau_deg: f32,
+) -> Result<()> {
     let grid = map.grid();
-    let window = swing_window(map);
     let (x0, x1, y0, y1) = window;
     let mut chart = ChartBuilder::on(area)
-        .caption(format!("isValid(s1, s2, τ = {tau_deg:.0}°)"), (FONT, 18))
+        .caption(format!("{caption}isValid(s1, s2, τ = {tau_deg:.0}°)"), (FONT, 18))
         .margin(12)
         .x_label_area_size(40)
         .y_label_area_size(50)
@@ -345,8 +381,13 @@ fn draw_slice(area: &DrawingArea<BitMapBackend<'_>, Shift>, map: &LookupMap, tau
         .disable_mesh()
         .draw()?;
     chart.draw_series(std::iter::once(Rectangle::new([(x0, y0), (x1, y1)], RGBColor(250, 205, 205).filled())))?;
-    chart.draw_series(map.raw_bins().iter().map(|b| {
-        let (c1, c2) = grid.corner_deg(b.index % grid.bins, b.index / grid.bins);
+    // Every bin with a twist interval: the occupied ones, and the voids the robust mode fills.
+    let with_bounds = (0..grid.len() as u32).filter(|&b| {
+        let [lo, hi] = map.bin_bounds(b as usize);
+        lo <= hi
+    });
+    chart.draw_series(with_bounds.map(|b| {
+        let (c1, c2) = grid.corner_deg(b % grid.bins, b / grid.bins);
         let centre = SwingTwist::from_degrees(c1 + grid.bin_deg / 2.0, c2 + grid.bin_deg / 2.0, tau_deg);
         let colour = if map.is_valid(centre) { VALID } else { INVALID };
         Rectangle::new([(c1, c2), (c1 + grid.bin_deg, c2 + grid.bin_deg)], colour.filled())
