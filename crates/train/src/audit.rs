@@ -28,8 +28,9 @@ pub struct AuditArgs {
     /// Mocap data to audit: a file, or a directory read recursively.
     #[arg(long)]
     pub data: PathBuf,
-    /// The limits: a folder of .jlim files, or `paper` / `robust` for the shipped H36M limits.
-    #[arg(long, default_value = "robust")]
+    /// The limits: a folder of .jlim files, or `paper` / `robust` for the shipped H36M limits
+    /// (`paper` by default: the robust mode misses its volume target, see the README).
+    #[arg(long, default_value = "paper")]
     pub limits: String,
     /// Force the format of every file (h36m, cmu-expmap, bvh) instead of detecting it.
     #[arg(long)]
