@@ -15,8 +15,14 @@ use joint_limits::{
 fn discriminator(hidden: usize, activation: Activation) -> Discriminator {
     let mut rng = Rng::new(hidden as u64);
     let mut w = |n: usize, s: f32| (0..n).map(|_| rng.range(-s, s)).collect::<Vec<f32>>();
-    Discriminator::new(DiscriminatorWeights { activation, w1: w(3 * hidden, 4.0), b1: w(hidden, 2.0), w2: w(hidden, 3.0), b2: 0.1 })
-        .expect("valid weights")
+    Discriminator::new(DiscriminatorWeights {
+        activation,
+        w1: w(3 * hidden, 4.0),
+        b1: w(hidden, 2.0),
+        w2: w(hidden, 3.0),
+        b2: 0.1,
+    })
+    .expect("valid weights")
 }
 
 fn samples(n: usize) -> Vec<SwingTwist> {
@@ -35,7 +41,9 @@ fn batch(c: &mut Criterion) {
         for hidden in [4, 8, 16, 32] {
             let d = discriminator(hidden, activation);
             let id = format!("{}/h{hidden}", activation.name());
-            g.bench_function(BenchmarkId::new("probabilities", &id), |b| b.iter(|| d.probabilities(black_box(&st), &mut out)));
+            g.bench_function(BenchmarkId::new("probabilities", &id), |b| {
+                b.iter(|| d.probabilities(black_box(&st), &mut out))
+            });
             g.bench_function(BenchmarkId::new("classify", &id), |b| b.iter(|| d.classify(black_box(&st), &mut valid)));
         }
     }
@@ -62,7 +70,9 @@ fn single(c: &mut Criterion) {
     let mut g = c.benchmark_group("single");
     g.throughput(Throughput::Elements(N as u64));
     g.bench_function("swing_twist/h8", |b| b.iter(|| st.iter().map(|&s| d.probability(black_box(s))).sum::<f32>()));
-    g.bench_function("quaternion/h8", |b| b.iter(|| quats.iter().map(|&q| model.probability(black_box(q))).sum::<f32>()));
+    g.bench_function("quaternion/h8", |b| {
+        b.iter(|| quats.iter().map(|&q| model.probability(black_box(q))).sum::<f32>())
+    });
     g.bench_function("quaternion/decompose_only", |b| {
         b.iter(|| quats.iter().map(|&q| model.swing_twist(black_box(q)).map_or(0.0, |s| s.tau)).sum::<f32>())
     });

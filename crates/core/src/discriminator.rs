@@ -158,7 +158,8 @@ impl Discriminator {
         let mut groups = vec![Units::default(); hidden.div_ceil(GROUP)].into_boxed_slice();
         for k in 0..hidden {
             let (g, l) = (&mut groups[k / GROUP], k % GROUP);
-            (g.s1[l], g.s2[l], g.tau[l], g.bias[l], g.half_out[l]) = (w1[3 * k], w1[3 * k + 1], w1[3 * k + 2], b1[k], 0.5 * w2[k]);
+            (g.s1[l], g.s2[l], g.tau[l], g.bias[l], g.half_out[l]) =
+                (w1[3 * k], w1[3 * k + 1], w1[3 * k + 2], b1[k], 0.5 * w2[k]);
         }
         Ok(Self { activation, hidden, groups, half_b2: 0.5 * b2 })
     }
@@ -276,7 +277,11 @@ mod single {
         let load = |f: &[f32; GROUP]| unsafe { _mm256_load_ps(f.as_ptr()) };
         let mut acc = _mm256_setzero_ps();
         for g in &d.groups {
-            let a = _mm256_fmadd_ps(load(&g.tau), x2, _mm256_fmadd_ps(load(&g.s2), x1, _mm256_fmadd_ps(load(&g.s1), x0, load(&g.bias))));
+            let a = _mm256_fmadd_ps(
+                load(&g.tau),
+                x2,
+                _mm256_fmadd_ps(load(&g.s2), x1, _mm256_fmadd_ps(load(&g.s1), x0, load(&g.bias))),
+            );
             let h = match d.activation {
                 Activation::Tanh => tanh_avx2(a),
                 Activation::Relu => _mm256_max_ps(a, _mm256_setzero_ps()),
@@ -394,7 +399,11 @@ mod batch {
     }
 
     #[inline(always)]
-    fn drive_with<const L: usize, const FMA: bool, const RELU: bool>(d: &Discriminator, st: &[SwingTwist], mut out: Out) {
+    fn drive_with<const L: usize, const FMA: bool, const RELU: bool>(
+        d: &Discriminator,
+        st: &[SwingTwist],
+        mut out: Out,
+    ) {
         let mut chunks = st.chunks_exact(L);
         let mut start = 0;
         for c in &mut chunks {
@@ -467,7 +476,13 @@ mod tests {
     fn random(hidden: usize, activation: Activation, seed: u64) -> Discriminator {
         let mut rng = Rng::new(seed);
         let mut w = |n: usize, s: f32| (0..n).map(|_| rng.range(-s, s)).collect::<Vec<f32>>();
-        let weights = DiscriminatorWeights { activation, w1: w(3 * hidden, 4.0), b1: w(hidden, 2.0), w2: w(hidden, 3.0), b2: 0.3 };
+        let weights = DiscriminatorWeights {
+            activation,
+            w1: w(3 * hidden, 4.0),
+            b1: w(hidden, 2.0),
+            w2: w(hidden, 3.0),
+            b2: 0.3,
+        };
         Discriminator::new(weights).unwrap()
     }
 
@@ -494,7 +509,8 @@ mod tests {
         for act in Activation::ALL {
             for hidden in [1, 4, 8, 13, 32] {
                 let d = random(hidden, act, hidden as u64);
-                let (mut logits, mut probs, mut valid) = (vec![0.0; st.len()], vec![0.0; st.len()], vec![false; st.len()]);
+                let (mut logits, mut probs, mut valid) =
+                    (vec![0.0; st.len()], vec![0.0; st.len()], vec![false; st.len()]);
                 d.logits(&st, &mut logits);
                 d.probabilities(&st, &mut probs);
                 d.classify(&st, &mut valid);

@@ -63,7 +63,8 @@ pub fn sigmoid(z: f32) -> f32 {
 /// Eigen's `ptanh_float`: `tanh(x) ≈ x·P(x²)/Q(x²)` on `|x| ≤ TANH_CLAMP`, beyond which tanh
 /// rounds to ±1. `P` has degree 6 (coefficients from the highest), `Q` degree 3.
 const TANH_CLAMP: f32 = 7.905_311;
-const TANH_P: [f32; 7] = [-2.760_768_5e-16, 2.000_188e-13, -8.604_672e-11, 5.122_297e-8, 1.485_722_4e-5, 6.372_619_3e-4, 4.893_524_6e-3];
+const TANH_P: [f32; 7] =
+    [-2.760_768_5e-16, 2.000_188e-13, -8.604_672e-11, 5.122_297e-8, 1.485_722_4e-5, 6.372_619_3e-4, 4.893_524_6e-3];
 const TANH_Q: [f32; 4] = [1.198_258_4e-6, 1.185_347_1e-4, 2.268_434_6e-3, 4.893_525e-3];
 
 /// [`tanh`], with fused multiply-adds if `FMA`.
@@ -91,7 +92,9 @@ pub(crate) fn tanh_with<const FMA: bool>(x: f32) -> f32 {
 #[target_feature(enable = "avx2,fma")]
 #[inline]
 pub(crate) fn tanh_avx2(x: std::arch::x86_64::__m256) -> std::arch::x86_64::__m256 {
-    use std::arch::x86_64::{_mm256_div_ps, _mm256_fmadd_ps, _mm256_max_ps, _mm256_min_ps, _mm256_mul_ps, _mm256_set1_ps};
+    use std::arch::x86_64::{
+        _mm256_div_ps, _mm256_fmadd_ps, _mm256_max_ps, _mm256_min_ps, _mm256_mul_ps, _mm256_set1_ps,
+    };
     let [p0, p1, p2, p3, p4, p5, p6] = TANH_P.map(|c| _mm256_set1_ps(c));
     let [q0, q1, q2, q3] = TANH_Q.map(|c| _mm256_set1_ps(c));
     let x = _mm256_min_ps(_mm256_max_ps(x, _mm256_set1_ps(-TANH_CLAMP)), _mm256_set1_ps(TANH_CLAMP));
@@ -138,7 +141,17 @@ mod tests {
             worst = worst.max((f64::from(atan2(y, x)) - f64::from(y).atan2(f64::from(x))).abs());
         }
         assert!(worst < 3e-7, "atan2 error {worst}");
-        for (y, x) in [(0.0, 0.0), (0.0, -1.0), (-0.0, -1.0), (-0.0, 1.0), (1.0, 0.0), (-1.0, 0.0), (0.0, -0.0), (-0.0, -0.0), (1e-30, 1e-30)] {
+        for (y, x) in [
+            (0.0, 0.0),
+            (0.0, -1.0),
+            (-0.0, -1.0),
+            (-0.0, 1.0),
+            (1.0, 0.0),
+            (-1.0, 0.0),
+            (0.0, -0.0),
+            (-0.0, -0.0),
+            (1e-30, 1e-30),
+        ] {
             assert_eq!(atan2(y, x), y.atan2(x), "atan2({y}, {x})");
         }
         assert!(atan2(f32::NAN, 1.0).is_nan());
@@ -153,7 +166,9 @@ mod tests {
         for i in 0..100_000 {
             let x: [f32; 8] = std::array::from_fn(|l| -10.0 + 20.0 * (i * 8 + l) as f32 / 8e5);
             // SAFETY: AVX2 and FMA are present (checked above); [f32; 8] and __m256 have one layout.
-            let y: [f32; 8] = unsafe { std::mem::transmute(tanh_avx2(std::mem::transmute::<[f32; 8], std::arch::x86_64::__m256>(x))) };
+            let y: [f32; 8] = unsafe {
+                std::mem::transmute(tanh_avx2(std::mem::transmute::<[f32; 8], std::arch::x86_64::__m256>(x)))
+            };
             for l in 0..8 {
                 let exact = f64::from(x[l]).tanh();
                 assert!((f64::from(y[l]) - exact).abs() < 5e-7, "{}: {} vs {exact}", x[l], y[l]);

@@ -195,7 +195,13 @@ mod tests {
                 }
             }
         }
-        let d = DiscriminatorWeights { activation: Activation::Tanh, w1: vec![0.0, 0.0, -30.0], b1: vec![6.0 / std::f32::consts::PI], w2: vec![4.0], b2: 0.0 };
+        let d = DiscriminatorWeights {
+            activation: Activation::Tanh,
+            w1: vec![0.0, 0.0, -30.0],
+            b1: vec![6.0 / std::f32::consts::PI],
+            w2: vec![4.0],
+            b2: 0.0,
+        };
         JointModel {
             joint: "RightUpLeg".into(),
             frame: JointFrame::from_twist_axis(-Vec3::Y),
@@ -241,7 +247,8 @@ mod tests {
         let mut rng = crate::sampling::Rng::new(4);
         for net in [false, true] {
             let m = model(net);
-            let mut qs: Vec<Quat> = (0..700).map(|_| q_of(&m, rng.range(0.0, 0.6), rng.range(0.0, 0.4), rng.range(-0.6, 0.6))).collect();
+            let mut qs: Vec<Quat> =
+                (0..700).map(|_| q_of(&m, rng.range(0.0, 0.6), rng.range(0.0, 0.4), rng.range(-0.6, 0.6))).collect();
             qs[17] = Quat::from_xyzw(f32::NAN, 0.0, 0.0, 1.0);
             qs[300] = Quat::from_xyzw(0.0, 0.0, 0.0, 0.0);
             let (mut p, mut v) = (vec![0.5; qs.len()], vec![true; qs.len()]);

@@ -3,9 +3,12 @@
 //! The configuration is the one issue 4 measured PyTorch with: 8 tanh hidden units, binary
 //! cross-entropy, Adam at a constant 1e-2, the 70 000 training samples of a 200 000-sample
 //! synthetic set, 20 epochs, batches of 256, one thread. The map is the shipped RightUpLeg
-//! map unless `--maps` names another folder. Timings are the best of `--rounds` rounds (the
-//! least disturbed by other processes), except training, which is the median over
-//! `--rounds` networks.
+//! map unless `--maps` names another folder.
+//!
+//! Every figure is the best of many short rounds: on a shared machine the fastest round is
+//! the one least disturbed by other processes (training: the fastest of `--rounds`
+//! networks; inference: of 200 batched calls of 65 536 queries, and of 1000 loops of 4096
+//! single queries; map building: of 3 passes).
 
 use crate::mlp::{self, TrainConfig, TrainingSet};
 use crate::{data, pipeline};
@@ -33,7 +36,7 @@ pub struct BenchArgs {
     /// the S1 folder of $JOINT_LIMITS_DATA/h36m (../shared/data beside the repository).
     #[arg(long, value_name = "DIR")]
     pub data: Option<PathBuf>,
-    /// Rounds per measurement (training: networks).
+    /// Networks trained for the training figure (the fastest counts; all have the same data).
     #[arg(long, value_name = "N", default_value_t = 5)]
     pub rounds: usize,
 }
@@ -72,7 +75,7 @@ pub struct BenchConfig {
 /// The figures of `train bench --json`.
 #[derive(Clone, Debug, serde::Serialize)]
 pub struct BenchReport {
-    /// Seconds to train one network (median).
+    /// Seconds to train one network.
     pub train_s_per_net: f64,
     /// Its test accuracy, %.
     pub train_accuracy: f32,
@@ -130,9 +133,13 @@ fn text_bytes(files: &[PathBuf]) -> Result<u64> {
     let mut total = 0u64;
     for f in files {
         let file = std::fs::File::open(f).with_context(|| format!("{}: cannot open", f.display()))?;
-        let mut input: Box<dyn Read> =
-            if f.extension().is_some_and(|e| e == "gz") { Box::new(flate2::read::MultiGzDecoder::new(file)) } else { Box::new(file) };
-        total += std::io::copy(&mut input, &mut std::io::sink()).with_context(|| format!("{}: cannot read", f.display()))?;
+        let mut input: Box<dyn Read> = if f.extension().is_some_and(|e| e == "gz") {
+            Box::new(flate2::read::MultiGzDecoder::new(file))
+        } else {
+            Box::new(file)
+        };
+        total +=
+            std::io::copy(&mut input, &mut std::io::sink()).with_context(|| format!("{}: cannot read", f.display()))?;
     }
     Ok(total)
 }
@@ -142,10 +149,13 @@ fn text_bytes(files: &[PathBuf]) -> Result<u64> {
 /// # Errors
 /// If the map cannot be read.
 pub fn measure(args: &BenchArgs) -> Result<BenchReport> {
-    let model = pipeline::source_models(None, args.maps.as_deref(), Some(JOINT))?.into_iter().next().context("no RightUpLeg map")?;
+    let model = pipeline::source_models(None, args.maps.as_deref(), Some(JOINT))?
+        .into_iter()
+        .next()
+        .context("no RightUpLeg map")?;
     let rounds = args.rounds.max(1);
 
-    // Training: the median of `rounds` networks (different seeds, same data).
+    // Training: the fastest of `rounds` networks (different seeds, same data).
     let ds = SyntheticDataset::generate(&model.map, 200_000, 1);
     let set = TrainingSet::new(&ds.train);
     let cfg = config();
@@ -157,7 +167,7 @@ pub fn measure(args: &BenchArgs) -> Result<BenchReport> {
         })
         .collect();
     runs.sort_by(|a, b| a.0.total_cmp(&b.0));
-    let (train_s, trained) = runs.swap_remove(runs.len() / 2);
+    let (train_s, trained) = runs.swap_remove(0);
     let accuracy = mlp::evaluate(&trained.discriminator, &ds.test).accuracy;
     let d = trained.discriminator;
 
@@ -165,28 +175,18 @@ pub fn measure(args: &BenchArgs) -> Result<BenchReport> {
     let mut rng = Rng::new(2);
     let st: Vec<SwingTwist> = (0..BATCH_QUERIES).map(|_| uniform_cube(&mut rng)).collect();
     let mut out = vec![0.0f32; st.len()];
-    let reps = 64;
-    let batch_s = best_of(rounds, || {
-        for _ in 0..reps {
-            d.probabilities(black_box(&st), &mut out);
-        }
-    });
-    let batch_qps = (reps * st.len()) as f64 / batch_s;
+    let batch_s = best_of(200, || d.probabilities(black_box(&st), &mut out));
+    let batch_qps = st.len() as f64 / batch_s;
 
     // Single queries from quaternions, through the joint model (frame, decomposition, net).
     let joint = JointModel { discriminator: Some(d), ..model };
-    let quats: Vec<glam::Quat> = st[..4096].iter().map(|s| s.to_quat_in_frame(joint.frame, joint.composition)).collect();
-    let reps = 256;
-    let single_s = best_of(rounds, || {
-        let mut sum = 0.0f32;
-        for _ in 0..reps {
-            for &q in &quats {
-                sum += joint.probability(black_box(q));
-            }
-        }
+    let quats: Vec<glam::Quat> =
+        st[..4096].iter().map(|s| s.to_quat_in_frame(joint.frame, joint.composition)).collect();
+    let single_s = best_of(1000, || {
+        let sum: f32 = quats.iter().map(|&q| joint.probability(black_box(q))).sum();
         black_box(sum);
     });
-    let single_ns = single_s * 1e9 / (reps * quats.len()) as f64;
+    let single_ns = single_s * 1e9 / quats.len() as f64;
 
     // Map building on one thread.
     let (map_mb_s, map_input) = match map_files(args) {
@@ -195,14 +195,17 @@ pub fn measure(args: &BenchArgs) -> Result<BenchReport> {
             let pool = rayon::ThreadPoolBuilder::new().num_threads(1).build()?;
             let hidden = indicatif::ProgressBar::hidden();
             let mut result = Ok(());
-            let s = best_of(rounds.min(3), || {
+            let s = best_of(3, || {
                 if let Err(e) = pool.install(|| data::build_maps(&files, None, Grid::default(), &hidden)) {
                     result = Err(e);
                 }
             });
             result?;
             let dir = files[0].parent().map_or_else(String::new, |p| p.display().to_string());
-            (Some(bytes as f64 / 1e6 / s), format!("{} files of {dir}: {:.1} MB of text (uncompressed)", files.len(), bytes as f64 / 1e6))
+            (
+                Some(bytes as f64 / 1e6 / s),
+                format!("{} files of {dir}: {:.1} MB of text (uncompressed)", files.len(), bytes as f64 / 1e6),
+            )
         }
         None => (None, "no Human3.6M data found (--data, JOINT_LIMITS_DATA)".to_owned()),
     };
@@ -226,7 +229,9 @@ pub fn measure(args: &BenchArgs) -> Result<BenchReport> {
             threads: 1,
             batch_queries: BATCH_QUERIES,
             map_build_input: map_input,
-            timing: format!("training: median of {rounds} networks; others: best of {rounds} rounds (map building: of {})", rounds.min(3)),
+            timing: format!(
+                "best of: {rounds} networks trained; 200 batched calls; 1000 loops of 4096 single queries (distinct quaternions); 3 map builds"
+            ),
         },
     })
 }
@@ -245,9 +250,23 @@ pub fn run(args: &BenchArgs) -> Result<()> {
     let c = &r.config;
     println!(
         "training ({} × h={} {}, {}, {} lr {}, {} samples, {} epochs, batch {}, 1 thread): {:.3} s per network, test accuracy {:.2} %",
-        c.joint, c.hidden, c.activation, c.loss, c.optimizer, c.learning_rate, c.train_samples, c.epochs, c.batch, r.train_s_per_net, r.train_accuracy
+        c.joint,
+        c.hidden,
+        c.activation,
+        c.loss,
+        c.optimizer,
+        c.learning_rate,
+        c.train_samples,
+        c.epochs,
+        c.batch,
+        r.train_s_per_net,
+        r.train_accuracy
     );
-    println!("batched inference (h=8, {} queries a call): {:.0} M queries/s", c.batch_queries, r.batch_queries_per_s / 1e6);
+    println!(
+        "batched inference (h=8, {} queries a call): {:.0} M queries/s",
+        c.batch_queries,
+        r.batch_queries_per_s / 1e6
+    );
     println!("single query from a quaternion: {:.1} ns", r.single_query_ns);
     match r.map_build_mb_per_s {
         Some(mb) => println!("map building ({}): {mb:.0} MB/s", c.map_build_input),

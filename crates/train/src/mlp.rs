@@ -15,6 +15,25 @@
 //!
 //! A run is deterministic: the same configuration, data and generator give the same network
 //! on any thread count (a run is single-threaded; parallelism is over networks).
+//!
+//! # Why tanh by default
+//! Measured on the shipped Human3.6M maps with `train table` (default settings, 20 networks
+//! per size, seed 1; `--activation relu` for ReLU), and for speed on one thread of the
+//! 2-core development machine, fastest of 5 networks / 200 calls while other builds ran
+//! (`cargo bench -p train --bench train` shows the same ratio):
+//!
+//! | | tanh | ReLU |
+//! |---|---|---|
+//! | mean Table 1 accuracy over the 14 joints | 98.49 % | 98.44 % |
+//! | joints where it is the more accurate | 10 of 14 | 4 of 14 |
+//! | smallest margin over the paper's accuracy | +0.11 pp (Head) | +0.03 pp (RightArm) |
+//! | one network of `train bench` (h=8, 20 epochs) | 45 ms | 32 ms |
+//! | batched probabilities per second (h=8) | 267 M | 770 M |
+//!
+//! ReLU trains about 1.4× and infers about 3× faster (no division per hidden unit), but is
+//! slightly less accurate on most joints, and its piecewise-linear boundary is not the
+//! smooth implicit function of §5. tanh meets every speed target of issue 4, so it is the
+//! default.
 
 use joint_limits::fast_math::{self, sigmoid};
 use joint_limits::sampling::{Labelled, Rng};
@@ -100,7 +119,12 @@ impl Mlp {
     ///
     /// # Panics
     /// If the shapes disagree.
-    pub fn loss_and_gradient(&self, inputs: ndarray::ArrayView2<f32>, labels: ArrayView1<f32>, grad: ArrayViewMut1<f32>) -> f64 {
+    pub fn loss_and_gradient(
+        &self,
+        inputs: ndarray::ArrayView2<f32>,
+        labels: ArrayView1<f32>,
+        grad: ArrayViewMut1<f32>,
+    ) -> f64 {
         let mut ws = Workspace::new(self.hidden, inputs.ncols());
         for (x, row) in ws.x.iter_mut().zip(inputs.axis_iter(Axis(0))) {
             x.iter_mut().zip(row).for_each(|(x, &r)| *x = r);
@@ -290,7 +314,8 @@ impl TrainingSet {
                 inputs[[r, i]] = xi;
             }
         }
-        let index = |want: bool| samples.iter().enumerate().filter(|(_, l)| l.valid == want).map(|(i, _)| i as u32).collect();
+        let index =
+            |want: bool| samples.iter().enumerate().filter(|(_, l)| l.valid == want).map(|(i, _)| i as u32).collect();
         Self { inputs, valid: index(true), invalid: index(false) }
     }
 
@@ -457,7 +482,8 @@ mod tests {
     #[test]
     fn loss_is_binary_cross_entropy() {
         // One hidden unit, w2 = 0: the output is sigmoid(b2) for every sample.
-        let mlp = Mlp { hidden: 1, activation: Activation::Tanh, params: Array1::from(vec![0.3, -0.2, 0.1, 0.0, 0.0, 0.7]) };
+        let mlp =
+            Mlp { hidden: 1, activation: Activation::Tanh, params: Array1::from(vec![0.3, -0.2, 0.1, 0.0, 0.0, 0.7]) };
         let x = Array2::zeros((3, 4));
         let y = Array1::from(vec![1.0, 0.0, 1.0, 1.0]);
         let mut grad = Array1::zeros(6);
@@ -482,7 +508,15 @@ mod tests {
     }
 
     fn config(hidden: usize) -> TrainConfig {
-        TrainConfig { hidden, activation: Activation::Tanh, learning_rate: 1e-2, final_lr_fraction: 1.0, batch: 64, max_epochs: 8, patience: Some(3) }
+        TrainConfig {
+            hidden,
+            activation: Activation::Tanh,
+            learning_rate: 1e-2,
+            final_lr_fraction: 1.0,
+            batch: 64,
+            max_epochs: 8,
+            patience: Some(3),
+        }
     }
 
     #[test]
@@ -522,7 +556,14 @@ mod tests {
     #[test]
     fn evaluate_counts_each_kind_of_error() {
         // Valid iff s1 > 0.
-        let d = Discriminator::new(DiscriminatorWeights { activation: Activation::Relu, w1: vec![10.0, 0.0, 0.0], b1: vec![0.0], w2: vec![1.0], b2: -0.01 }).unwrap();
+        let d = Discriminator::new(DiscriminatorWeights {
+            activation: Activation::Relu,
+            w1: vec![10.0, 0.0, 0.0],
+            b1: vec![0.0],
+            w2: vec![1.0],
+            b2: -0.01,
+        })
+        .unwrap();
         let at = |s1: f32, valid| Labelled { st: SwingTwist::new(s1, 0.0, 0.0), valid };
         let c = evaluate(&d, &[at(1.0, true), at(-1.0, false), at(-1.0, true), at(1.0, false), at(2.0, true)]);
         assert_eq!(c, Confusion { accuracy: 60.0, false_positive: 20.0, false_negative: 20.0 });

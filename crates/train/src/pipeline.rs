@@ -15,8 +15,8 @@
 use crate::mlp::{self, Confusion, TrainConfig, TrainingSet};
 use crate::{data, maps, progress};
 use anyhow::{Context, Result, bail};
-use joint_limits::sampling::{Rng, SyntheticDataset};
 use joint_limits::limit_set::LimitSet;
+use joint_limits::sampling::{Rng, SyntheticDataset};
 use joint_limits::{Activation, Grid, H36M_LIMITED_JOINTS, JointModel, Metrics, Provenance};
 use rayon::prelude::*;
 use std::fmt::Write as _;
@@ -274,7 +274,8 @@ pub fn learn_joint(args: &LearnArgs, model: &JointModel, progress: &indicatif::P
     hidden.sort_unstable();
     hidden.dedup();
     // Largest networks first, so that the pool does not end waiting on one of them.
-    let jobs: Vec<(usize, usize)> = hidden.iter().rev().flat_map(|&h| (0..args.ensemble).map(move |i| (h, i))).collect();
+    let jobs: Vec<(usize, usize)> =
+        hidden.iter().rev().flat_map(|&h| (0..args.ensemble).map(move |i| (h, i))).collect();
     let trained: Vec<mlp::Trained> = jobs
         .par_iter()
         .map(|&(h, i)| {
@@ -359,7 +360,10 @@ pub fn source_models(data: Option<&Path>, maps: Option<&Path>, joint: Option<&st
     if let Some(j) = joint {
         models.retain(|m| m.joint == j);
         if models.is_empty() {
-            bail!("no joint named '{j}' in the data; its limited joints are the three-DoF ones (Table 1: {})", H36M_LIMITED_JOINTS.join(", "));
+            bail!(
+                "no joint named '{j}' in the data; its limited joints are the three-DoF ones (Table 1: {})",
+                H36M_LIMITED_JOINTS.join(", ")
+            );
         }
     }
     let order = |m: &JointModel| PAPER_TABLE_1.iter().position(|r| r.joint == m.joint).unwrap_or(usize::MAX);
@@ -408,13 +412,23 @@ pub fn command_line(args: &LearnArgs, joint: Option<&str>) -> String {
     c
 }
 
+/// Whether `command` is one of ours (it trains networks) rather than one that builds maps.
+fn is_training_command(command: &str) -> bool {
+    command.starts_with("train table") || command.starts_with("train --joint")
+}
+
 /// The model file of a learned joint: the map unchanged, the chosen network, its test figures,
 /// and provenance extended by the command that trained it.
 #[must_use]
 pub fn learned_model(map: &JointModel, result: &JointResult, command: &str, seed: u64) -> JointModel {
     let chosen = result.sizes.iter().find(|s| s.hidden == result.hidden).expect("the chosen size is among the sizes");
     let mut provenance = map.provenance.clone();
-    provenance.command = if provenance.command.is_empty() { command.to_owned() } else { format!("{} && {command}", provenance.command) };
+    // The map's own commands, then this one: a network trained before is replaced, and so is
+    // the command that trained it.
+    let mut steps: Vec<&str> =
+        provenance.command.split(" && ").filter(|c| !c.is_empty() && !is_training_command(c)).collect();
+    steps.push(command);
+    provenance.command = steps.join(" && ");
     provenance.seed = Some(seed);
     provenance.version = env!("CARGO_PKG_VERSION").to_owned();
     JointModel {
@@ -442,9 +456,16 @@ fn learn_all(args: &LearnArgs, models: &[JointModel], command: &str) -> Result<V
         let sizes: Vec<String> = result
             .sizes
             .iter()
-            .map(|s| format!("h={} val {:.2} test {:.2} (net {}, {:.0} epochs)", s.hidden, s.validation.accuracy, s.test.accuracy, s.index, s.mean_epochs))
+            .map(|s| {
+                format!(
+                    "h={} val {:.2} test {:.2} (net {}, {:.0} epochs)",
+                    s.hidden, s.validation.accuracy, s.test.accuracy, s.index, s.mean_epochs
+                )
+            })
             .collect();
-        bar.suspend(|| eprintln!("{}: {}; chose h={} ({:.1} s)", model.joint, sizes.join("; "), result.hidden, result.seconds));
+        bar.suspend(|| {
+            eprintln!("{}: {}; chose h={} ({:.1} s)", model.joint, sizes.join("; "), result.hidden, result.seconds)
+        });
         let path = args.out.join(format!("{}.jlim", model.joint));
         learned_model(model, &result, command, args.seed).save(&path)?;
         results.push(result);
@@ -465,10 +486,12 @@ pub fn pool(threads: Option<usize>) -> Result<rayon::ThreadPool> {
     b.build().context("cannot start the worker threads")
 }
 
-/// Formats a figure beside the paper's: `99.3 / 98.7`.
+/// Formats a figure beside the paper's: `99.3 / 98.7` (the paper's with its own decimals,
+/// at least one).
 fn pair(ours: f32, paper: Option<f32>) -> String {
     match paper {
-        Some(p) => format!("{ours:.1} / {p}"),
+        Some(p) if (p * 10.0).fract().abs() < 1e-3 => format!("{ours:.1} / {p:.1}"),
+        Some(p) => format!("{ours:.1} / {p:.2}"),
         None => format!("{ours:.1} / –"),
     }
 }
@@ -491,7 +514,12 @@ pub fn markdown(results: &[JointResult]) -> String {
         let p = r.paper;
         let per_size: Vec<String> = hidden
             .iter()
-            .map(|&h| r.sizes.iter().find(|s| s.hidden == h).map_or("–".to_owned(), |s| format!("{:.2}", s.validation.accuracy)))
+            .map(|&h| {
+                r.sizes
+                    .iter()
+                    .find(|s| s.hidden == h)
+                    .map_or("–".to_owned(), |s| format!("{:.2}", s.validation.accuracy))
+            })
             .collect();
         writeln!(
             t,
@@ -601,12 +629,58 @@ mod tests {
     fn streams_differ_by_every_part_and_not_by_thread() {
         let a = network_rng(1, "Head", 8, 0).next_u64();
         assert_eq!(a, network_rng(1, "Head", 8, 0).next_u64());
-        for other in [network_rng(2, "Head", 8, 0), network_rng(1, "Neck", 8, 0), network_rng(1, "Head", 16, 0), network_rng(1, "Head", 8, 1)] {
+        for other in [
+            network_rng(2, "Head", 8, 0),
+            network_rng(1, "Neck", 8, 0),
+            network_rng(1, "Head", 16, 0),
+            network_rng(1, "Head", 8, 1),
+        ] {
             assert_ne!(a, other.clone().next_u64());
         }
         assert_ne!(dataset_seed(1, "Head"), dataset_seed(1, "Neck"));
         // Parts are separated: ("ab", "c") is not ("a", "bc").
         assert_ne!(stream_id(&[b"ab", b"c"]), stream_id(&[b"a", b"bc"]));
+    }
+
+    #[test]
+    fn retraining_replaces_the_training_command() {
+        let mut map = JointModel {
+            joint: "Neck".into(),
+            frame: joint_limits::JointFrame::IDENTITY,
+            composition: joint_limits::Composition::Intrinsic,
+            mode: joint_limits::LimitsMode::Paper,
+            map: joint_limits::LookupMapBuilder::new(Grid::new(10.0)).build(),
+            discriminator: None,
+            metrics: None,
+            provenance: Provenance { command: "train maps --data d --out o".into(), ..Provenance::default() },
+        };
+        let result = JointResult {
+            joint: "Neck".into(),
+            hidden: 4,
+            accuracy: 99.0,
+            false_positive: 0.5,
+            false_negative: 0.5,
+            seconds: 1.0,
+            paper: paper_row("Neck"),
+            sizes: vec![size(4, 99.0)],
+        };
+        let once = learned_model(&map, &result, "train table --seed 1", 1);
+        assert_eq!(once.provenance.command, "train maps --data d --out o && train table --seed 1");
+        assert_eq!(once.metrics.as_ref().unwrap().accuracy, 99.0);
+        let twice = learned_model(&once, &result, "train --joint Neck --seed 2", 2);
+        assert_eq!(twice.provenance.command, "train maps --data d --out o && train --joint Neck --seed 2");
+        assert_eq!((twice.provenance.seed, &twice.map), (Some(2), &map.map));
+        map.provenance.command.clear();
+        assert_eq!(learned_model(&map, &result, "train table", 1).provenance.command, "train table");
+    }
+
+    #[test]
+    fn figures_are_printed_beside_the_paper_s() {
+        assert_eq!(pair(99.16, Some(98.7)), "99.2 / 98.7");
+        assert_eq!(pair(0.2, Some(1.0)), "0.2 / 1.0");
+        assert_eq!(pair(1.94, Some(1.63)), "1.9 / 1.63");
+        assert_eq!(pair(0.4, Some(0.0)), "0.4 / 0.0");
+        assert_eq!(pair(50.0, None), "50.0 / –");
     }
 
     #[test]
