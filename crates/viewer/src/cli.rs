@@ -29,7 +29,7 @@ pub struct Args {
     #[arg(long, value_name = "N", requires = "motion")]
     pub frame: Option<usize>,
 
-    /// Folder of limits, one .jlim file per joint [default: robust/, else paper/, under the
+    /// Folder of limits, one .jlim file per joint [default: paper/, else robust/, under the
     /// assets/h36m/ folder of this build].
     #[arg(long, value_name = "DIR")]
     pub limits: Option<PathBuf>,

@@ -20,9 +20,10 @@ pub fn shipped_limits_root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../../assets/h36m")
 }
 
-/// The method folders the viewer prefers, best first: `robust` (limits that generalise to
-/// unseen people) when present, else the paper's.
-pub const PREFERRED_MODES: [&str; 2] = ["robust", "paper"];
+/// The method folders the viewer prefers, best first: the paper's, then `robust` (limits that
+/// accept more of unseen people's frames but miss their volume target; see the README), both
+/// selectable in the window.
+pub const PREFERRED_MODES: [&str; 2] = ["paper", "robust"];
 
 /// The default limits folder under `root`: the first of [`PREFERRED_MODES`] holding model
 /// files, else the first folder holding any.
@@ -464,16 +465,16 @@ mod tests {
     }
 
     #[test]
-    fn default_folder_prefers_robust() {
+    fn default_folder_prefers_paper() {
         let root = tempfile::tempdir().unwrap();
         for m in ["paper", "robust", "other"] {
             std::fs::create_dir(root.path().join(m)).unwrap();
             std::fs::write(root.path().join(m).join("x.jlim"), b"").unwrap();
         }
-        assert_eq!(default_limits_dir(root.path()).unwrap(), root.path().join("robust"));
-        std::fs::remove_dir_all(root.path().join("robust")).unwrap();
         assert_eq!(default_limits_dir(root.path()).unwrap(), root.path().join("paper"));
         std::fs::remove_dir_all(root.path().join("paper")).unwrap();
+        assert_eq!(default_limits_dir(root.path()).unwrap(), root.path().join("robust"));
+        std::fs::remove_dir_all(root.path().join("robust")).unwrap();
         assert_eq!(default_limits_dir(root.path()).unwrap(), root.path().join("other"));
     }
 

@@ -320,13 +320,13 @@ fn the_limits_folder_can_be_switched() {
     let fx = Fixture::new(false);
     common::write_limits(&fx.path("robust"), true);
     let mut h = harness(&fx.options());
-    assert_eq!(h.state().state.limits_dir(), Some(fx.path("robust").as_path()), "robust is the default");
-    assert!(h.state().state.has_discriminators());
-    h.get_by_label("limits").click();
-    h.run();
-    h.get_by_label("paper").click();
-    h.run();
-    assert_eq!(h.state().state.limits_dir(), Some(fx.path("paper").as_path()));
+    assert_eq!(h.state().state.limits_dir(), Some(fx.path("paper").as_path()), "paper is the default");
     assert!(!h.state().state.has_discriminators());
     assert!(h.query_by_label_contains("no discriminator yet").is_some());
+    h.get_by_label("limits").click();
+    h.run();
+    h.get_by_label("robust").click();
+    h.run();
+    assert_eq!(h.state().state.limits_dir(), Some(fx.path("robust").as_path()));
+    assert!(h.state().state.has_discriminators());
 }
