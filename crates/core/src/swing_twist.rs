@@ -414,6 +414,30 @@ mod tests {
         2.0 * d.xyz().length().atan2(d.w.abs())
     }
 
+    /// The largest round-trip error over 100,000 SO(3)-uniform rotations, both compositions,
+    /// printed for the record (`cargo test -p joint-limits round_trip_max_error -- --nocapture`).
+    #[test]
+    fn round_trip_max_error() {
+        let mut rng = crate::sampling::Rng::new(2019);
+        for c in [Composition::Intrinsic, Composition::PaperLiteral] {
+            let (mut worst_q, mut worst_p, mut n) = (0.0f32, 0.0f32, 0);
+            while n < 100_000 {
+                let q = shoemake(rng.f32(), rng.f32(), rng.f32());
+                let st = SwingTwist::from_quat(q, c).unwrap();
+                if st.swing_angle() >= PI - 1e-2 {
+                    continue;
+                }
+                n += 1;
+                let back = st.to_quat(c);
+                worst_q = worst_q.max(quat_angle_between(q, back));
+                let again = SwingTwist::from_quat(back, c).unwrap();
+                worst_p = worst_p.max((again.s1 - st.s1).abs().max((again.s2 - st.s2).abs()).max((again.tau - st.tau).abs()));
+            }
+            eprintln!("{}: max round-trip error {worst_q:.2e} rad (rotation), {worst_p:.2e} rad (parameters)", c.name());
+            assert!(worst_q <= 1e-5 && worst_p <= 1e-5);
+        }
+    }
+
     proptest! {
         #![proptest_config(ProptestConfig { cases: 100_000, failure_persistence: None, ..ProptestConfig::default() })]
 
