@@ -77,7 +77,7 @@ pub struct BenchConfig {
 pub struct BenchReport {
     /// Seconds to train one network.
     pub train_s_per_net: f64,
-    /// Its test accuracy, %.
+    /// Test accuracy of the first of these networks, %.
     pub train_accuracy: f32,
     /// Batched probabilities per second, one thread.
     pub batch_queries_per_s: f64,
@@ -103,6 +103,10 @@ pub fn config() -> TrainConfig {
         patience: None,
     }
 }
+
+/// Issue 4's reference, measured with PyTorch 2.15 on one CPU thread for the same
+/// configuration: seconds per network, batched queries per second (h=8), ns per single query.
+const PYTORCH: (f64, f64, f64) = (1.94, 21e6, 15.8e3);
 
 const JOINT: &str = "RightUpLeg";
 const BATCH_QUERIES: usize = 1 << 16;
@@ -166,10 +170,10 @@ pub fn measure(args: &BenchArgs) -> Result<BenchReport> {
             (t.elapsed().as_secs_f64(), trained)
         })
         .collect();
-    runs.sort_by(|a, b| a.0.total_cmp(&b.0));
-    let (train_s, trained) = runs.swap_remove(0);
-    let accuracy = mlp::evaluate(&trained.discriminator, &ds.test).accuracy;
-    let d = trained.discriminator;
+    // The accuracy is the first network's, whichever ran fastest.
+    let train_s = runs.iter().map(|r| r.0).fold(f64::INFINITY, f64::min);
+    let d = runs.swap_remove(0).1.discriminator;
+    let accuracy = mlp::evaluate(&d, &ds.test).accuracy;
 
     // Batched inference over cube samples.
     let mut rng = Rng::new(2);
@@ -249,7 +253,7 @@ pub fn run(args: &BenchArgs) -> Result<()> {
     }
     let c = &r.config;
     println!(
-        "training ({} × h={} {}, {}, {} lr {}, {} samples, {} epochs, batch {}, 1 thread): {:.3} s per network, test accuracy {:.2} %",
+        "training ({} × h={} {}, {}, {} lr {}, {} samples, {} epochs, batch {}, 1 thread): {:.3} s per network ({:.0}× faster than PyTorch's {} s), test accuracy {:.2} %",
         c.joint,
         c.hidden,
         c.activation,
@@ -260,14 +264,17 @@ pub fn run(args: &BenchArgs) -> Result<()> {
         c.epochs,
         c.batch,
         r.train_s_per_net,
+        PYTORCH.0 / r.train_s_per_net,
+        PYTORCH.0,
         r.train_accuracy
     );
     println!(
-        "batched inference (h=8, {} queries a call): {:.0} M queries/s",
+        "batched inference (h=8, {} queries a call): {:.0} M queries/s (PyTorch: {:.0} M)",
         c.batch_queries,
-        r.batch_queries_per_s / 1e6
+        r.batch_queries_per_s / 1e6,
+        PYTORCH.1 / 1e6
     );
-    println!("single query from a quaternion: {:.1} ns", r.single_query_ns);
+    println!("single query from a quaternion: {:.1} ns (PyTorch: {} µs)", r.single_query_ns, PYTORCH.2 / 1e3);
     match r.map_build_mb_per_s {
         Some(mb) => println!("map building ({}): {mb:.0} MB/s", c.map_build_input),
         None => println!("map building: not measured, {}", c.map_build_input),
