@@ -98,7 +98,8 @@ fn fixed_1_7(s: &[u8]) -> Option<(f32, usize)> {
     let w = u64::from_le_bytes(head[2..10].try_into().expect("8 bytes"));
     // Seven digits, then a non-digit in the top byte (no borrow or carry crosses digits).
     let seven_then_end = non_digits(w) == 0x8000_0000_0000_0000;
-    if d0 >= 10 || head[1] != b'.' || !seven_then_end {
+    // An exponent after the seven digits (`4.5431937e-07`, CMU files) takes the general path.
+    if d0 >= 10 || head[1] != b'.' || !seven_then_end || matches!(head[9], b'e' | b'E') {
         return None;
     }
     let m = u32::from(d0) * 10_000_000 + eight_digits((w << 8) | 0x30) as u32;
@@ -173,6 +174,14 @@ fn slow(s: &[u8]) -> Option<(f32, usize)> {
 mod tests {
     use super::{parse_f32, parse_f32_prefix};
     use proptest::prelude::*;
+
+    #[test]
+    fn seven_decimals_with_an_exponent() {
+        for s in ["4.5431937e-07", "-4.5431937E+02", "1.0000000e0"] {
+            assert_eq!(parse_f32(s.as_bytes()), Some(s.parse::<f32>().unwrap()), "{s}");
+        }
+        assert_eq!(parse_f32_prefix(b"4.5431937e-07,1"), Some(("4.5431937e-07".parse().unwrap(), 13)));
+    }
 
     #[test]
     fn parses_like_the_standard_library() {
