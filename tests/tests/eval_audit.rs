@@ -6,7 +6,7 @@ use joint_limits_tests::shared_data;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use train::audit::{AuditArgs, Judge, audit};
-use train::data::{COMPOSITION, build_maps};
+use train::data::build_maps;
 use train::eval::{EvalArgs, evaluate};
 
 /// H36M exp-map text whose joints sway smoothly; frame `spike` (if any) turns LeftArm
@@ -31,16 +31,8 @@ fn h36m_text(frames: usize, phase: f32, spike: Option<usize>) -> String {
 fn build_limits(files: &[PathBuf], out: &Path, smoothing: Smoothing) {
     let build = build_maps(files, None, Grid::default(), &ProgressBar::hidden()).unwrap();
     for (joint, builder) in build.joints.iter().zip(&build.builders) {
-        let model = JointModel {
-            joint: joint.name.clone(),
-            frame: joint.frame,
-            composition: COMPOSITION,
-            mode: if smoothing == Smoothing::Gaussian3x3 { LimitsMode::Paper } else { LimitsMode::Robust },
-            map: builder.build_with(smoothing),
-            discriminator: None,
-            metrics: None,
-            provenance: Provenance::default(),
-        };
+        let mode = if smoothing == Smoothing::Gaussian3x3 { LimitsMode::Paper } else { LimitsMode::Robust };
+        let model = JointModel::from_map(&joint.name, joint.frame, mode, builder.build_with(smoothing), Provenance::default());
         model.save(&out.join(format!("{}.jlim", joint.name))).unwrap();
     }
 }

@@ -137,21 +137,12 @@ mod tests {
     use super::*;
     use crate::limits::{LimitsMode, Provenance};
     use crate::lookup_map::{Grid, LookupMapBuilder};
-    use crate::swing_twist::{Composition, JointFrame, SwingTwist};
+    use crate::swing_twist::{JointFrame, SwingTwist};
 
     fn model(joint: &str) -> JointModel {
         let mut b = LookupMapBuilder::new(Grid::new(10.0));
         b.add(SwingTwist::from_degrees(5.0, 5.0, 0.0));
-        JointModel {
-            joint: joint.into(),
-            frame: JointFrame::IDENTITY,
-            composition: Composition::Intrinsic,
-            mode: LimitsMode::Paper,
-            map: b.build(),
-            discriminator: None,
-            metrics: None,
-            provenance: Provenance::default(),
-        }
+        JointModel::from_map(joint, JointFrame::IDENTITY, LimitsMode::Paper, b.build(), Provenance::default())
     }
 
     #[test]

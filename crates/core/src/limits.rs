@@ -79,6 +79,22 @@ pub struct JointModel {
 }
 
 impl JointModel {
+    /// A model of `joint` holding only a look-up map, learned in `frame` with the default
+    /// (intrinsic) composition; a discriminator is added by training.
+    #[must_use]
+    pub fn from_map(joint: impl Into<String>, frame: JointFrame, mode: LimitsMode, map: LookupMap, provenance: Provenance) -> Self {
+        Self {
+            joint: joint.into(),
+            frame,
+            composition: Composition::Intrinsic,
+            mode,
+            map,
+            discriminator: None,
+            metrics: None,
+            provenance,
+        }
+    }
+
     /// Reads a model file.
     ///
     /// # Errors

@@ -7,7 +7,7 @@
 //! chosen per joint by leave-one-subject-out over the subjects read. `--plot` adds the
 //! pictures of [`crate::plot`].
 
-use crate::data::{self, COMPOSITION, MapBuild};
+use crate::data::{self, MapBuild};
 use crate::{plot, progress, robust};
 use anyhow::{Context, Result, bail};
 use joint_limits::{Format, Grid, JointModel, LimitsMode, Provenance, Skeleton};
@@ -167,15 +167,8 @@ pub fn models(build: &MapBuild, provenance: &Provenance) -> Vec<JointModel> {
         .joints
         .par_iter()
         .zip(&build.builders)
-        .map(|(joint, builder)| JointModel {
-            joint: joint.name.clone(),
-            frame: joint.frame,
-            composition: COMPOSITION,
-            mode: LimitsMode::Paper,
-            map: builder.build(),
-            discriminator: None,
-            metrics: None,
-            provenance: provenance.clone(),
+        .map(|(joint, builder)| {
+            JointModel::from_map(&joint.name, joint.frame, LimitsMode::Paper, builder.build(), provenance.clone())
         })
         .collect()
 }
@@ -253,15 +246,9 @@ fn build_in_pool(args: &MapsArgs) -> Result<MapsOutput> {
         let provenance = provenance(args, &robust.skeleton, &files);
         let models: Vec<JointModel> = (0..robust.joints.len())
             .into_par_iter()
-            .map(|j| JointModel {
-                joint: robust.joints[j].name.clone(),
-                frame: robust.joints[j].frame,
-                composition: COMPOSITION,
-                mode: LimitsMode::Robust,
-                map: robust.map(j),
-                discriminator: None,
-                metrics: None,
-                provenance: provenance.clone(),
+            .map(|j| {
+                let joint = &robust.joints[j];
+                JointModel::from_map(&joint.name, joint.frame, LimitsMode::Robust, robust.map(j), provenance.clone())
             })
             .collect();
         if let Some(plot_dir) = &args.plot {

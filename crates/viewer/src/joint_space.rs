@@ -126,7 +126,7 @@ pub fn slice_image(model: &JointModel, tau: f32, view: SwingView) -> ColorImage 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use joint_limits::{Composition, Grid, JointFrame, LimitsMode, LookupMapBuilder, Provenance};
+    use joint_limits::{Grid, JointFrame, LimitsMode, LookupMapBuilder, Provenance};
 
     fn model() -> JointModel {
         let mut b = LookupMapBuilder::new(Grid::new(2.0));
@@ -137,16 +137,7 @@ mod tests {
                 b.add(SwingTwist::from_degrees(61.0 + 2.0 * i as f32, -9.0 + 2.0 * k as f32, 30.0));
             }
         }
-        JointModel {
-            joint: "LeftArm".into(),
-            frame: JointFrame::IDENTITY,
-            composition: Composition::Intrinsic,
-            mode: LimitsMode::Paper,
-            map: b.build(),
-            discriminator: None,
-            metrics: None,
-            provenance: Provenance::default(),
-        }
+        JointModel::from_map("LeftArm", JointFrame::IDENTITY, LimitsMode::Paper, b.build(), Provenance::default())
     }
 
     #[test]

@@ -252,16 +252,8 @@ mod tests {
             }
         }
         let skeleton = Skeleton::h36m();
-        JointModel {
-            joint: name.into(),
-            frame: skeleton.joint_frame(skeleton.index_of(name).unwrap()),
-            composition: Composition::Intrinsic,
-            mode: LimitsMode::Paper,
-            map: b.build(),
-            discriminator: None,
-            metrics: None,
-            provenance: Provenance::default(),
-        }
+        let frame = skeleton.joint_frame(skeleton.index_of(name).unwrap());
+        JointModel::from_map(name, frame, LimitsMode::Paper, b.build(), Provenance::default())
     }
 
     #[test]
