@@ -8,6 +8,7 @@ use std::path::{Path, PathBuf};
 use train::audit::{AuditArgs, Judge, audit};
 use train::data::build_maps;
 use train::eval::{EvalArgs, evaluate};
+use train::scan::JudgedData;
 
 /// H36M exp-map text whose joints sway smoothly; frame `spike` (if any) turns LeftArm
 /// (joint 17, columns 54..57) by 3 rad about x.
@@ -52,7 +53,7 @@ fn eval_and_audit_on_generated_data() {
     build_limits(&[train_file.clone()], &paper, Smoothing::Gaussian3x3);
 
     let eval = |data: &Path, limits: &Path| {
-        evaluate(&EvalArgs { data: data.into(), limits: limits.to_string_lossy().into(), format: None, samples: 20_000, seed: 3, json: false }).unwrap()
+        evaluate(&EvalArgs { input: JudgedData::new(data, limits), samples: 20_000, seed: 3, json: false }).unwrap()
     };
     // The robust mode keeps every frame it was built from.
     let own = eval(&train_file, &robust);
@@ -66,7 +67,7 @@ fn eval_and_audit_on_generated_data() {
         assert!(r.net_accept.is_none());
     }
 
-    let a = audit(&AuditArgs { data: test_file.clone(), limits: robust.to_string_lossy().into(), format: None, judge: None, top: 5, json: false })
+    let a = audit(&AuditArgs { input: JudgedData::new(&test_file, &robust), judge: None, top: 5, json: false })
         .unwrap();
     assert_eq!(a.judge, Judge::Map, "no discriminators: judged by the maps");
     assert_eq!(a.frames, 500);
@@ -77,7 +78,7 @@ fn eval_and_audit_on_generated_data() {
     assert!(left_arm.outside >= 1);
     assert_eq!(a.files[0].frames, 500);
     // Asking for discriminators that are not there is an error that says what to do.
-    let e = audit(&AuditArgs { data: test_file, limits: robust.to_string_lossy().into(), format: None, judge: Some(Judge::Net), top: 5, json: false })
+    let e = audit(&AuditArgs { input: JudgedData::new(&test_file, &robust), judge: Some(Judge::Net), top: 5, json: false })
         .unwrap_err();
     assert!(format!("{e:#}").contains("--judge map"), "{e:#}");
 }
@@ -86,7 +87,7 @@ fn eval_and_audit_on_generated_data() {
 fn eval_and_audit_shipped_limits_on_s8() {
     let Some(s8) = shared_data("h36m/S8") else { return };
     let limits = train::scan::shipped_limits("robust");
-    let eval = evaluate(&EvalArgs { data: s8.clone(), limits: limits.to_string_lossy().into(), format: None, samples: 20_000, seed: 1, json: false })
+    let eval = evaluate(&EvalArgs { input: JudgedData::new(&s8, &limits), samples: 20_000, seed: 1, json: false })
         .unwrap();
     assert_eq!(eval.len(), 14);
     // S8 is among the subjects the shipped limits were built from: the robust mode keeps
@@ -95,7 +96,7 @@ fn eval_and_audit_shipped_limits_on_s8() {
         assert_eq!(j.map_accept, 1.0, "{}", j.joint);
         assert!(j.net_accept.unwrap() > 0.9, "{}: {:?}", j.joint, j.net_accept);
     }
-    let a = audit(&AuditArgs { data: s8, limits: limits.to_string_lossy().into(), format: None, judge: None, top: 10, json: false }).unwrap();
+    let a = audit(&AuditArgs { input: JudgedData::new(&s8, &limits), judge: None, top: 10, json: false }).unwrap();
     assert_eq!(a.judge, Judge::Net);
     assert_eq!(a.worst.len().min(10), a.worst.len());
     assert_eq!(a.frames, eval[0].frames);

@@ -5,11 +5,8 @@
 //! (most joints outside, then lowest discriminator probability) with their file and time, so
 //! a data set can be cleaned.
 
-use crate::data::find_files;
-use crate::progress;
-use crate::scan::{FrameVerdict, joint_names, load_limits, scan};
+use crate::scan::{FrameVerdict, JudgedData, Scan, joint_names};
 use anyhow::{Result, bail};
-use joint_limits::{Format, MotionReader};
 use std::path::PathBuf;
 
 /// Which verdict `train audit` counts.
@@ -25,16 +22,9 @@ pub enum Judge {
 /// Arguments of `train audit`.
 #[derive(clap::Args, Debug)]
 pub struct AuditArgs {
-    /// Mocap data to audit: a file, or a directory read recursively.
-    #[arg(long)]
-    pub data: PathBuf,
-    /// The limits: a folder of .jlim files, or `paper` / `robust` for the shipped H36M limits
-    /// (`paper` by default: the robust mode misses its volume target, see the README).
-    #[arg(long, default_value = "paper")]
-    pub limits: String,
-    /// Force the format of every file (h36m, cmu-expmap, bvh) instead of detecting it.
-    #[arg(long)]
-    pub format: Option<Format>,
+    /// The data to audit and the limits.
+    #[command(flatten)]
+    pub input: JudgedData,
     /// Judge by the discriminators or the maps [default: net if every joint has one, else map].
     #[arg(long, value_enum)]
     pub judge: Option<Judge>,
@@ -100,24 +90,19 @@ pub struct Audit {
     pub worst: Vec<BadFrame>,
 }
 
-/// Audits `args.data` against `args.limits`.
+/// Audits `args.input.data` against `args.input.limits`.
 ///
 /// # Errors
 /// If the data or the limits cannot be read or do not fit each other, or `--judge net` is
 /// asked of limits without discriminators.
 pub fn audit(args: &AuditArgs) -> Result<Audit> {
-    let set = load_limits(&args.limits)?;
+    let set = args.input.load_limits()?;
     let all_nets = set.models().iter().all(|m| m.discriminator.is_some());
     let judge = args.judge.unwrap_or(if all_nets { Judge::Net } else { Judge::Map });
     if judge == Judge::Net && !all_nets {
         bail!("{}: not every joint has a discriminator; train them with `train table --out` or audit with --judge map", set.dir().display());
     }
-    let files = find_files(&args.data)?;
-    let bytes = files.iter().map(|f| std::fs::metadata(f).map_or(0, |m| m.len())).sum();
-    let bar = progress::bar(bytes, "bytes", "auditing frames");
-    let (skeleton, scans) = scan(&files, args.format, &set, &bar)?;
-    bar.finish_and_clear();
-    let rate = MotionReader::open(&files[0], args.format)?.frame_rate();
+    let Scan { skeleton, frame_rate: rate, files: scans } = args.input.scan(&set, "auditing frames")?;
     let names = joint_names(&skeleton);
     let bits = |v: &FrameVerdict| if judge == Judge::Net { v.net_invalid } else { v.map_invalid };
     let frames: u64 = scans.iter().map(|s| s.frames.len() as u64).sum();
@@ -172,7 +157,7 @@ pub fn run(args: &AuditArgs) -> Result<()> {
         a.outside_frames,
         a.frames,
         pct(a.outside_frames),
-        args.limits,
+        args.input.limits,
         if a.judge == Judge::Net { "discriminators" } else { "look-up maps" }
     );
     println!("| joint | frames outside | % |\n|---|---:|---:|");

@@ -7,28 +7,18 @@
 //! SO(3)-uniform and near-boundary samples, beside its accuracy on the paper's cube test split
 //! (Table 1). Evaluate on subjects the limits were not built from to see how they generalise.
 
-use crate::data::find_files;
-use crate::progress;
-use crate::scan::{joint_names, load_limits, scan};
+use crate::scan::{JudgedData, Scan, joint_names};
 use anyhow::Result;
 use joint_limits::sampling::{Rng, near_boundary, uniform_so3};
-use joint_limits::{Format, JointModel, SwingTwist};
+use joint_limits::{JointModel, SwingTwist};
 use rayon::prelude::*;
-use std::path::PathBuf;
 
 /// Arguments of `train eval`.
 #[derive(clap::Args, Debug)]
 pub struct EvalArgs {
-    /// Mocap data to evaluate on: a file, or a directory read recursively.
-    #[arg(long)]
-    pub data: PathBuf,
-    /// The limits: a folder of .jlim files, or `paper` / `robust` for the shipped H36M limits
-    /// (`paper` by default: the robust mode misses its volume target, see the README).
-    #[arg(long, default_value = "paper")]
-    pub limits: String,
-    /// Force the format of every file (h36m, cmu-expmap, bvh) instead of detecting it.
-    #[arg(long)]
-    pub format: Option<Format>,
+    /// The data to evaluate on and the limits.
+    #[command(flatten)]
+    pub input: JudgedData,
     /// Rotations sampled per joint for the volumes and the SO(3) and near-boundary accuracies.
     #[arg(long, default_value_t = 200_000)]
     pub samples: usize,
@@ -81,17 +71,13 @@ fn sampled(model: &JointModel, n: usize, seed: u64) -> (f64, Option<f64>, Option
     (map_volume, Some(frac(&net)), Some(agree(&net, &labels)), Some(agree(&boundary_net, &boundary_labels)))
 }
 
-/// Evaluates the limits `args.limits` on `args.data`.
+/// Evaluates the limits `args.input.limits` on `args.input.data`.
 ///
 /// # Errors
 /// If the data or the limits cannot be read, or do not fit each other.
 pub fn evaluate(args: &EvalArgs) -> Result<Vec<JointEval>> {
-    let set = load_limits(&args.limits)?;
-    let files = find_files(&args.data)?;
-    let bytes = files.iter().map(|f| std::fs::metadata(f).map_or(0, |m| m.len())).sum();
-    let bar = progress::bar(bytes, "bytes", "judging frames");
-    let (skeleton, scans) = scan(&files, args.format, &set, &bar)?;
-    bar.finish_and_clear();
+    let set = args.input.load_limits()?;
+    let Scan { skeleton, files: scans, .. } = args.input.scan(&set, "judging frames")?;
     let names = joint_names(&skeleton);
     let frames: u64 = scans.iter().map(|s| s.frames.len() as u64).sum();
     Ok(names
@@ -126,11 +112,11 @@ pub fn evaluate(args: &EvalArgs) -> Result<Vec<JointEval>> {
 pub fn run(args: &EvalArgs) -> Result<()> {
     let joints = evaluate(args)?;
     if args.json {
-        println!("{}", serde_json::json!({ "limits": args.limits, "data": args.data, "joints": joints }));
+        println!("{}", serde_json::json!({ "limits": args.input.limits, "data": args.input.data, "joints": joints }));
         return Ok(());
     }
     let pct = |v: Option<f64>| v.map_or("–".to_owned(), |v| format!("{:.2}", 100.0 * v));
-    println!("Limits `{}` on `{}` ({} frames); percentages.\n", args.limits, args.data.display(), joints.first().map_or(0, |j| j.frames));
+    println!("Limits `{}` on `{}` ({} frames); percentages.\n", args.input.limits, args.input.data.display(), joints.first().map_or(0, |j| j.frames));
     println!("| joint | map accept | net accept | map volume | net volume | net acc. SO(3) | net acc. boundary | net acc. cube |");
     println!("|---|---:|---:|---:|---:|---:|---:|---:|");
     for j in &joints {

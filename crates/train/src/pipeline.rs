@@ -378,7 +378,7 @@ fn maps_dir(maps: Option<&Path>) -> PathBuf {
         return dir.to_owned();
     }
     let here = PathBuf::from(SHIPPED_MAPS);
-    if here.is_dir() { here } else { Path::new(env!("CARGO_MANIFEST_DIR")).join("../..").join(SHIPPED_MAPS) }
+    if here.is_dir() { here } else { crate::scan::shipped_limits("paper") }
 }
 
 /// The command line that remakes these results, for provenance.

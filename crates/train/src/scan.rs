@@ -9,6 +9,50 @@ use joint_limits::{Format, Frame, JointModel, MotionReader, Skeleton, SwingTwist
 use rayon::prelude::*;
 use std::path::{Path, PathBuf};
 
+/// The data and the limits that `train eval` and `train audit` judge it against.
+#[derive(clap::Args, Debug, Clone)]
+pub struct JudgedData {
+    /// Mocap data: a file, or a directory read recursively.
+    #[arg(long)]
+    pub data: PathBuf,
+    /// The limits: a folder of .jlim files, or `paper` / `robust` for the shipped H36M limits
+    /// (`paper` by default: the robust mode misses its volume target, see the README).
+    #[arg(long, default_value = "paper")]
+    pub limits: String,
+    /// Force the format of every file (h36m, cmu-expmap, bvh) instead of detecting it.
+    #[arg(long)]
+    pub format: Option<Format>,
+}
+
+impl JudgedData {
+    /// `data` and `limits` as given, detecting formats.
+    #[must_use]
+    pub fn new(data: &Path, limits: &Path) -> Self {
+        Self { data: data.to_owned(), limits: limits.to_string_lossy().into_owned(), format: None }
+    }
+
+    /// Loads the limits.
+    ///
+    /// # Errors
+    /// As [`load_limits`].
+    pub fn load_limits(&self) -> Result<LimitSet> {
+        load_limits(&self.limits)
+    }
+
+    /// Judges every frame of the data with `set`, with a progress bar of `message`.
+    ///
+    /// # Errors
+    /// As [`scan`], and if the data cannot be found.
+    pub fn scan(&self, set: &LimitSet, message: &str) -> Result<Scan> {
+        let files = crate::data::find_files(&self.data)?;
+        let bytes = files.iter().map(|f| std::fs::metadata(f).map_or(0, |m| m.len())).sum();
+        let bar = crate::progress::bar(bytes, "bytes", message);
+        let result = scan(&files, self.format, set, &bar);
+        bar.finish_and_clear();
+        result
+    }
+}
+
 /// The folder of the shipped limits of a mode (`paper`, `robust`) for Human3.6M.
 #[must_use]
 pub fn shipped_limits(mode: &str) -> PathBuf {
@@ -76,15 +120,26 @@ pub struct FileScan {
     pub frames: Vec<FrameVerdict>,
 }
 
+/// The verdicts on every frame of a data set.
+#[derive(Clone, Debug)]
+pub struct Scan {
+    /// The data's skeleton.
+    pub skeleton: Skeleton,
+    /// Frames per second of the first file.
+    pub frame_rate: f32,
+    /// One scan per file, in file order.
+    pub files: Vec<FileScan>,
+}
+
 /// Judges every frame of `files` with `set`, files in parallel, results in file order.
-/// Returns the data's skeleton and the scans.
 ///
 /// # Errors
 /// If a file cannot be read (naming the file and the line), its skeleton differs from the
 /// first file's, or the limits do not cover its joints.
-pub fn scan(files: &[PathBuf], format: Option<Format>, set: &LimitSet, progress: &ProgressBar) -> Result<(Skeleton, Vec<FileScan>)> {
+pub fn scan(files: &[PathBuf], format: Option<Format>, set: &LimitSet, progress: &ProgressBar) -> Result<Scan> {
     let Some(first) = files.first() else { bail!("no mocap files to read") };
-    let skeleton = MotionReader::open(first, format)?.skeleton().clone();
+    let reader = MotionReader::open(first, format)?;
+    let (skeleton, frame_rate) = (reader.skeleton().clone(), reader.frame_rate());
     let judged = pair(&skeleton, set)?;
     if judged.len() > 64 {
         bail!("{} limited joints; at most 64 are supported", judged.len());
@@ -124,7 +179,7 @@ pub fn scan(files: &[PathBuf], format: Option<Format>, set: &LimitSet, progress:
             Ok(FileScan { path: path.clone(), frames })
         })
         .collect::<Result<Vec<_>>>()?;
-    Ok((skeleton, scans))
+    Ok(Scan { skeleton, frame_rate, files: scans })
 }
 
 /// The names of the paired joints of `skeleton` for `set`, in bit order of [`FrameVerdict`].
