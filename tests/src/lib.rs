@@ -5,10 +5,8 @@ use std::path::PathBuf;
 /// The shared data directory: `JOINT_LIMITS_DATA`, else `../shared/data` beside the repository.
 #[must_use]
 pub fn data_root() -> PathBuf {
-    std::env::var_os("JOINT_LIMITS_DATA").map_or_else(
-        || PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../shared/data"),
-        PathBuf::from,
-    )
+    std::env::var_os("JOINT_LIMITS_DATA")
+        .map_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../shared/data"), PathBuf::from)
 }
 
 /// `sub` under the shared data directory, or `None` when it is missing outside CI, so a fresh

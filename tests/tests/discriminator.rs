@@ -2,39 +2,29 @@
 //! model files it writes, and the shipped `assets/h36m/paper` discriminators, which must
 //! reproduce their recorded test figures and match or beat the paper's Table 1.
 
-use glam::Quat;
-use joint_limits::sampling::{Rng, SyntheticDataset, uniform_cube};
-use joint_limits::{
-    Activation, Composition, Grid, JointFrame, JointModel, LimitsMode, LookupMapBuilder, Provenance, SwingTwist,
-};
-use std::path::{Path, PathBuf};
+use joint_limits::glam::Quat;
+use joint_limits::sampling::{SyntheticDataset, rng, uniform_cube};
+use joint_limits::{Activation, Grid, JointModel, JointSpec, LookupMapBuilder, Provenance, Skeleton, SwingTwist};
+use rand::RngExt;
+use std::path::Path;
 use train::mlp;
 use train::pipeline::{self, LearnArgs};
 
 /// A map whose valid swings fill an ellipse and whose twist band slides with s1.
 fn generated_model() -> JointModel {
-    let mut b = LookupMapBuilder::new(Grid::default());
-    let mut rng = Rng::new(11);
+    let mut b = LookupMapBuilder::new(Grid::PAPER);
+    let mut rng = rng(11);
     for _ in 0..300_000 {
-        let (s1, s2) = (rng.range(-1.2, 1.2), rng.range(-0.8, 0.8));
+        let (s1, s2): (f32, f32) = (rng.random_range(-1.2..1.2), rng.random_range(-0.8..0.8));
         if (s1 / 1.2).powi(2) + (s2 / 0.8).powi(2) < 1.0 {
-            b.add(SwingTwist::new(s1, s2, rng.range(-1.0 + 0.5 * s1, 0.6 + 0.5 * s1)));
+            b.add(SwingTwist::new(s1, s2, rng.random_range(-1.0 + 0.5 * s1..0.6 + 0.5 * s1)));
         }
     }
-    JointModel {
-        joint: "RightUpLeg".into(),
-        frame: JointFrame::from_twist_axis(-glam::Vec3::Y),
-        composition: Composition::Intrinsic,
-        mode: LimitsMode::Paper,
-        map: b.build(),
-        discriminator: None,
-        metrics: None,
-        provenance: Provenance {
-            dataset: "generated".into(),
-            command: "generated_model()".into(),
-            ..Provenance::default()
-        },
-    }
+    let s = Skeleton::h36m();
+    let spec = JointSpec::from_skeleton(&s, s.index_of("RightUpLeg").unwrap()).unwrap();
+    let provenance =
+        Provenance { dataset: "generated".into(), map_command: "generated_model()".into(), ..Provenance::default() };
+    JointModel::from_map(spec, b.build(), provenance)
 }
 
 fn small_args(out: &Path) -> LearnArgs {
@@ -45,7 +35,7 @@ fn small_args(out: &Path) -> LearnArgs {
         ensemble: 2,
         seed: 5,
         threads: None,
-        out: out.to_owned(),
+        out: Some(out.to_owned()),
         json: true,
         activation: Activation::Tanh,
         epochs: 10,
@@ -107,23 +97,22 @@ fn learned_model_files_answer_quaternions() {
     learned.save(&path).unwrap();
     let loaded = JointModel::load(&path).unwrap();
     assert_eq!(loaded, learned);
-    assert_eq!(loaded.map, model.map, "the map is unchanged");
-    let metrics = loaded.metrics.as_ref().unwrap();
+    assert_eq!(loaded.map(), model.map(), "the map is unchanged");
+    let metrics = loaded.metrics().unwrap();
     assert_eq!((metrics.hidden, metrics.accuracy), (result.hidden, result.accuracy));
-    assert_eq!(loaded.provenance.seed, Some(5));
-    assert!(
-        loaded.provenance.command.starts_with("generated_model() && train --joint RightUpLeg"),
-        "{}",
-        loaded.provenance.command
-    );
-    assert!(loaded.provenance.command.contains("--seed 5") && loaded.provenance.command.contains("--samples 80000"));
+    let p = loaded.provenance();
+    assert_eq!((p.seed, p.map_command.as_str()), (Some(5), "generated_model()"));
+    let training = p.training_command.as_deref().unwrap();
+    assert!(training.starts_with("train --joint RightUpLeg"), "{training}");
+    assert!(training.contains("--seed 5") && training.contains("--samples 80000") && !training.contains("--out"));
 
     // Queried by joint-local quaternion, the model scores on its test split what it recorded
     // (up to rotations whose decomposition round trip lands on the other side of the boundary).
-    let d = loaded.discriminator.as_ref().unwrap();
+    let d = loaded.discriminator().unwrap();
     assert_eq!(d.hidden(), result.hidden);
-    let ds = SyntheticDataset::generate(&model.map, args.samples, pipeline::dataset_seed(args.seed, "RightUpLeg"));
-    let quats: Vec<Quat> = ds.test.iter().map(|l| l.st.to_quat_in_frame(loaded.frame, loaded.composition)).collect();
+    let ds = SyntheticDataset::generate(model.map(), args.samples, pipeline::dataset_seed(args.seed, "RightUpLeg"));
+    let quats: Vec<Quat> =
+        ds.test.iter().map(|l| l.st.to_quat_in_frame(loaded.frame(), loaded.composition())).collect();
     let mut batch = vec![false; quats.len()];
     loaded.classify(&quats, &mut batch);
     let mut right = 0;
@@ -141,11 +130,11 @@ fn learned_model_files_answer_quaternions() {
 #[test]
 fn evaluation_splits_errors_by_kind() {
     let model = generated_model();
-    let ds = SyntheticDataset::generate(&model.map, 40_000, 2);
+    let ds = SyntheticDataset::generate(model.map(), 40_000, 2);
     let set = mlp::TrainingSet::new(&ds.train);
     // Few epochs keep the debug-build test fast.
     let cfg = mlp::TrainConfig { max_epochs: 4, ..train::bench::config() };
-    let t = mlp::train(&cfg, &set, &ds.validation, &mut Rng::new(9));
+    let t = mlp::train(&cfg, &set, &ds.validation, &mut rng(9));
     let c = mlp::evaluate(&t.discriminator, &ds.test);
     // Count by hand.
     let mut fp = 0;
@@ -163,13 +152,9 @@ fn evaluation_splits_errors_by_kind() {
         "{c:?} vs {fp} {fn_}"
     );
     // Cube samples far outside the blob are invalid to the network too.
-    let mut rng = Rng::new(4);
+    let mut rng = rng(4);
     let far: Vec<SwingTwist> = (0..2000).map(|_| uniform_cube(&mut rng)).filter(|s| s.s1.abs() > 2.0).collect();
     assert!(far.iter().filter(|s| t.discriminator.is_valid(**s)).count() * 50 < far.len());
-}
-
-fn shipped() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../assets/h36m/paper")
 }
 
 /// The number after `flag` in a command line.
@@ -181,24 +166,24 @@ fn flag_value(command: &str, flag: &str) -> Option<String> {
 
 #[test]
 fn shipped_discriminators_reproduce_their_figures_and_table_1() {
+    let set = joint_limits::shipped::get("h36m/paper").unwrap().load().unwrap();
     for row in pipeline::PAPER_TABLE_1 {
-        let path = shipped().join(format!("{}.jlim", row.joint));
-        let model = JointModel::load(&path).unwrap_or_else(|e| panic!("{e}"));
-        let d = model.discriminator.as_ref().unwrap_or_else(|| panic!("{}: no discriminator", path.display()));
-        let m = model.metrics.as_ref().unwrap_or_else(|| panic!("{}: no metrics", path.display()));
-        let p = &model.provenance;
+        let model = set.get(row.joint).unwrap_or_else(|| panic!("no shipped model of {}", row.joint));
+        let d = model.discriminator().unwrap_or_else(|| panic!("{}: no discriminator", row.joint));
+        let m = model.metrics().unwrap_or_else(|| panic!("{}: no metrics", row.joint));
+        let p = model.provenance();
+        let training = p.training_command.as_deref().unwrap_or_else(|| panic!("{}: no training command", row.joint));
         assert!(
-            p.command.contains("train table") || p.command.contains("train --joint"),
-            "{}: {}",
-            row.joint,
-            p.command
+            training.starts_with("train table") || training.starts_with("train --joint"),
+            "{}: {training}",
+            row.joint
         );
         let seed = p.seed.expect("a seed");
         let samples: usize =
-            flag_value(&p.command, "--samples").and_then(|s| s.parse().ok()).expect("--samples in the command");
+            flag_value(training, "--samples").and_then(|s| s.parse().ok()).expect("--samples in the command");
         assert_eq!(d.hidden(), m.hidden);
         // The recorded figures are those of this network on the test split it was chosen for.
-        let ds = SyntheticDataset::generate(&model.map, samples, pipeline::dataset_seed(seed, &model.joint));
+        let ds = SyntheticDataset::generate(model.map(), samples, pipeline::dataset_seed(seed, model.joint()));
         let c = mlp::evaluate(d, &ds.test);
         assert!((c.accuracy - m.accuracy).abs() < 1e-4, "{}: recorded {m:?}, measured {c:?}", row.joint);
         assert!(

@@ -1,11 +1,12 @@
 //! `train eval` and `train audit` on generated data, and on the shared H36M data in CI.
 
 use indicatif::ProgressBar;
-use joint_limits::{Grid, JointModel, LimitsMode, Provenance, RobustParams, Smoothing};
+use joint_limits::shipped::LimitsArg;
+use joint_limits::{Grid, JointModel, Judge, Provenance, RobustParams};
 use joint_limits_tests::shared_data;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
-use train::audit::{AuditArgs, Judge, audit};
+use train::audit::{AuditArgs, audit};
 use train::data::build_maps;
 use train::eval::{EvalArgs, evaluate};
 use train::scan::JudgedData;
@@ -28,14 +29,19 @@ fn h36m_text(frames: usize, phase: f32, spike: Option<usize>) -> String {
     s
 }
 
-/// Builds limits of `mode` from `files` into `out` as `train maps` does.
-fn build_limits(files: &[PathBuf], out: &Path, smoothing: Smoothing) {
-    let build = build_maps(files, None, Grid::default(), &ProgressBar::hidden()).unwrap();
-    for (joint, builder) in build.joints.iter().zip(&build.builders) {
-        let mode = if smoothing == Smoothing::Gaussian3x3 { LimitsMode::Paper } else { LimitsMode::Robust };
-        let model = JointModel::from_map(&joint.name, joint.frame, mode, builder.build_with(smoothing), Provenance::default());
-        model.save(&out.join(format!("{}.jlim", joint.name))).unwrap();
+/// Builds limits from `files` into `out` as `train maps` does: the paper's, or the robust
+/// mode's with `robust`.
+fn build_limits(files: &[PathBuf], out: &Path, robust: Option<RobustParams>) {
+    let build = build_maps(files, None, Grid::PAPER, &ProgressBar::hidden()).unwrap();
+    for (spec, builder) in build.specs.iter().zip(&build.builders) {
+        let map = robust.map_or_else(|| builder.build(), |p| builder.build_robust(p));
+        let model = JointModel::from_map(spec.clone(), map, Provenance::default());
+        model.save(out.join(format!("{}.jlim", spec.name()))).unwrap();
     }
+}
+
+fn folder(dir: &Path) -> Option<LimitsArg> {
+    Some(LimitsArg::Folder(dir.to_owned()))
 }
 
 #[test]
@@ -48,12 +54,18 @@ fn eval_and_audit_on_generated_data() {
         std::fs::write(p, text).unwrap();
     }
     let robust = dir.path().join("robust");
-    build_limits(&[train_file.clone()], &robust, Smoothing::Pooled(RobustParams { sigma_bins: 3.0, min_density: 1.0, k: 3.0 }));
+    build_limits(
+        std::slice::from_ref(&train_file),
+        &robust,
+        Some(RobustParams { sigma_bins: 3.0, min_density: 1.0, k: 3.0 }),
+    );
     let paper = dir.path().join("paper");
-    build_limits(&[train_file.clone()], &paper, Smoothing::Gaussian3x3);
+    build_limits(std::slice::from_ref(&train_file), &paper, None);
 
     let eval = |data: &Path, limits: &Path| {
-        evaluate(&EvalArgs { input: JudgedData::new(data, limits), samples: 20_000, seed: 3, json: false }).unwrap()
+        evaluate(&EvalArgs { input: JudgedData::new(data, folder(limits)), samples: 20_000, seed: 3, json: false })
+            .unwrap()
+            .0
     };
     // The robust mode keeps every frame it was built from.
     let own = eval(&train_file, &robust);
@@ -67,7 +79,7 @@ fn eval_and_audit_on_generated_data() {
         assert!(r.net_accept.is_none());
     }
 
-    let a = audit(&AuditArgs { input: JudgedData::new(&test_file, &robust), judge: None, top: 5, json: false })
+    let a = audit(&AuditArgs { input: JudgedData::new(&test_file, folder(&robust)), judge: None, top: 5, json: false })
         .unwrap();
     assert_eq!(a.judge, Judge::Map, "no discriminators: judged by the maps");
     assert_eq!(a.frames, 500);
@@ -78,17 +90,24 @@ fn eval_and_audit_on_generated_data() {
     assert!(left_arm.outside >= 1);
     assert_eq!(a.files[0].frames, 500);
     // Asking for discriminators that are not there is an error that says what to do.
-    let e = audit(&AuditArgs { input: JudgedData::new(&test_file, &robust), judge: Some(Judge::Net), top: 5, json: false })
-        .unwrap_err();
+    let e = audit(&AuditArgs {
+        input: JudgedData::new(&test_file, folder(&robust)),
+        judge: Some(Judge::Discriminator),
+        top: 5,
+        json: false,
+    })
+    .unwrap_err();
     assert!(format!("{e:#}").contains("--judge map"), "{e:#}");
 }
 
 #[test]
 fn eval_and_audit_shipped_limits_on_s8() {
     let Some(s8) = shared_data("h36m/S8") else { return };
-    let limits = train::scan::shipped_limits("robust");
-    let eval = evaluate(&EvalArgs { input: JudgedData::new(&s8, &limits), samples: 20_000, seed: 1, json: false })
-        .unwrap();
+    let limits = Some("h36m/robust".parse::<LimitsArg>().unwrap());
+    let (eval, label) =
+        evaluate(&EvalArgs { input: JudgedData::new(&s8, limits.clone()), samples: 20_000, seed: 1, json: false })
+            .unwrap();
+    assert_eq!(label, "shipped h36m/robust");
     assert_eq!(eval.len(), 14);
     // S8 is among the subjects the shipped limits were built from: the robust mode keeps
     // every one of its frames.
@@ -96,8 +115,8 @@ fn eval_and_audit_shipped_limits_on_s8() {
         assert_eq!(j.map_accept, 1.0, "{}", j.joint);
         assert!(j.net_accept.unwrap() > 0.9, "{}: {:?}", j.joint, j.net_accept);
     }
-    let a = audit(&AuditArgs { input: JudgedData::new(&s8, &limits), judge: None, top: 10, json: false }).unwrap();
-    assert_eq!(a.judge, Judge::Net);
+    let a = audit(&AuditArgs { input: JudgedData::new(&s8, limits), judge: None, top: 10, json: false }).unwrap();
+    assert_eq!(a.judge, Judge::Discriminator);
     assert_eq!(a.worst.len().min(10), a.worst.len());
     assert_eq!(a.frames, eval[0].frames);
 }

@@ -1,7 +1,7 @@
-//! Issue 2 on real data: every H36M file loads, forward kinematics puts limbs where they
-//! belong, and the CMU BVH loads with its joints and frames.
+//! The readers and the conventions on real data: every H36M file loads, forward kinematics
+//! puts limbs where they belong, and the CMU BVH loads with its joints and frames.
 
-use glam::Vec3;
+use joint_limits::glam::Vec3;
 use joint_limits::readers::motion_files;
 use joint_limits::{Format, Frame, Motion, MotionReader, Skeleton};
 use joint_limits_tests::shared_data;
@@ -11,7 +11,7 @@ use std::time::Instant;
 fn all_h36m_files_load() {
     let Some(dir) = shared_data("h36m") else { return };
     let files = motion_files(&dir).unwrap();
-    assert_eq!(files.len(), 134, "DESIGN.md §5: 134 files");
+    assert_eq!(files.len(), 134, "the shared Human3.6M set has 134 files");
     let start = Instant::now();
     let (mut frames, mut bytes) = (0usize, 0u64);
     for f in &files {
@@ -30,7 +30,7 @@ fn all_h36m_files_load() {
         bytes as f64 / 1e6,
         start.elapsed().as_secs_f64()
     );
-    assert_eq!(frames, 312_069, "DESIGN.md §5: 312,069 frames");
+    assert_eq!(frames, 312_069, "the shared Human3.6M set has 312,069 frames");
 }
 
 #[test]
@@ -46,8 +46,8 @@ fn forward_kinematics_of_a_walking_frame() {
         for foot in ["RightFoot", "LeftFoot", "RightToeBase", "LeftToeBase"] {
             assert!(p[idx(foot)].y < hips.y - 500.0, "{foot} below hips");
         }
-        // The right hand lies on the same side of the body as RightUpLeg (DESIGN.md §3:
-        // this holds with exp(−r), not with exp(r)).
+        // The right hand lies on the same side of the body as RightUpLeg: this holds with
+        // exp(−r), the convention of the exp-map reader, not with exp(r).
         let right = (p[idx("RightUpLeg")] - hips).normalize();
         assert!((p[idx("RightHand")] - hips).dot(right) > 0.0, "frame {frame}: right hand on the right");
         assert!((p[idx("LeftHand")] - hips).dot(right) < 0.0, "frame {frame}: left hand on the left");
@@ -60,8 +60,8 @@ fn forward_kinematics_of_a_walking_frame() {
 
 #[test]
 fn exp_of_r_would_put_the_right_hand_on_the_left() {
-    // The convention check of DESIGN.md §3, done the other way: inverting every local rotation
-    // (exp(r) instead of exp(−r)) moves the right hand to the left side in a walking frame.
+    // The same convention check the other way: inverting every local rotation (exp(r)
+    // instead of exp(−r)) moves the right hand to the left side in a walking frame.
     let Some(dir) = shared_data("h36m") else { return };
     let m = Motion::read(&dir.join("S1/walking_1.txt.gz"), None).unwrap();
     let s = &m.skeleton;

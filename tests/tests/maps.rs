@@ -35,6 +35,10 @@ fn shipped() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../assets/h36m/paper")
 }
 
+fn joint_of(m: &JointModel) -> &str {
+    m.joint()
+}
+
 #[test]
 fn maps_on_generated_data() {
     let dir = tempfile::tempdir().unwrap();
@@ -48,27 +52,27 @@ fn maps_on_generated_data() {
     let a = MapsArgs { plot: Some(None), threads: Some(2), ..args(&data, &out) };
     let built = build(&a).unwrap();
     assert_eq!((built.files, built.frames), (3, 700 + 850 + 1000));
-    let names: Vec<&str> = built.models.iter().map(|m| m.joint.as_str()).collect();
+    let names: Vec<&str> = built.models.iter().map(joint_of).collect();
     let mut want = joint_limits::H36M_LIMITED_JOINTS.to_vec();
     let skeleton = Skeleton::h36m();
     want.sort_by_key(|n| skeleton.index_of(n));
     assert_eq!(names, want, "the 14 joints of Table 1, in skeleton order");
     for m in &built.models {
-        let path = out.join(format!("{}.jlim", m.joint));
+        let path = out.join(format!("{}.jlim", m.joint()));
         let loaded = JointModel::load(&path).unwrap();
         assert_eq!(&loaded, m);
-        assert_eq!((loaded.mode, loaded.discriminator.is_none()), (LimitsMode::Paper, true));
-        assert_eq!(loaded.map.samples(), 2550);
-        assert!(loaded.map.occupied_bins() > 20, "{}: {}", m.joint, loaded.map.occupied_bins());
-        let p = &loaded.provenance;
+        assert_eq!((loaded.mode(), loaded.discriminator().is_none()), (LimitsMode::Paper, true));
+        assert_eq!(loaded.map().samples(), 2550);
+        assert!(loaded.map().occupied_bins() > 20, "{}: {}", m.joint(), loaded.map().occupied_bins());
+        let p = loaded.provenance();
         assert_eq!(
             (p.dataset.as_str(), p.subjects.clone()),
             ("Human3.6M exp maps", vec!["S1".to_owned(), "S2".to_owned()])
         );
-        assert_eq!(p.command, format!("train maps --data {} --out {}", data.display(), out.display()));
+        assert_eq!(p.map_command, format!("train maps --data {}", data.display()), "no output folder");
         assert_eq!(p.version, env!("CARGO_PKG_VERSION"));
         for kind in ["swing", "samples"] {
-            let png = out.join("plots").join(format!("{}_{kind}.png", m.joint));
+            let png = out.join("plots").join(format!("{}_{kind}.png", m.joint()));
             assert!(std::fs::read(&png).unwrap().starts_with(b"\x89PNG"), "{}", png.display());
         }
     }
@@ -77,10 +81,18 @@ fn maps_on_generated_data() {
     let again = build(&MapsArgs { threads: Some(1), ..args(&data, &out) }).unwrap();
     let after: Vec<Vec<u8>> = again.written.iter().map(|p| std::fs::read(p).unwrap()).collect();
     assert!(before == after, "the maps depend on the thread count");
-    let forced =
-        build(&MapsArgs { format: Some(Format::H36mExpmap), out: dir.path().join("forced"), ..args(&data, &out) })
-            .unwrap();
-    assert!(forced.models.iter().zip(&built.models).all(|(a, b)| a.map == b.map));
+    let forced = build(&MapsArgs {
+        format: Some(Format::H36mExpmap),
+        out: Some(dir.path().join("forced")),
+        ..args(&data, &out)
+    })
+    .unwrap();
+    assert!(forced.models.iter().zip(&built.models).all(|(a, b)| a.map() == b.map()));
+    // The same maps written to another folder are the same bytes: provenance says how to
+    // rebuild a file, not where it was written.
+    let elsewhere = build(&args(&data, &dir.path().join("elsewhere"))).unwrap();
+    let moved: Vec<Vec<u8>> = elsewhere.written.iter().map(|p| std::fs::read(p).unwrap()).collect();
+    assert!(moved == after, "the output folder changed the model files");
 }
 
 #[test]
@@ -101,25 +113,21 @@ fn shipped_maps_are_reproduced_from_the_shared_data() {
     let Some(data) = shared_data("h36m") else { return };
     let dir = tempfile::tempdir().unwrap();
     let built = build(&args(&data, dir.path())).unwrap();
-    assert_eq!((built.files, built.frames), (134, 312_069), "DESIGN.md §5");
+    assert_eq!((built.files, built.frames), (134, 312_069), "the shared Human3.6M set");
     assert_eq!(built.models.len(), 14);
     for m in &built.models {
-        let path = shipped().join(format!("{}.jlim", m.joint));
+        let path = shipped().join(format!("{}.jlim", m.joint()));
         let asset = JointModel::load(&path).unwrap_or_else(|e| panic!("{e}"));
-        assert_eq!(
-            (&asset.joint, asset.frame, asset.composition, asset.mode),
-            (&m.joint, m.frame, m.composition, m.mode)
-        );
-        assert_eq!(asset.map.grid(), m.map.grid(), "{}", m.joint);
-        assert_eq!(asset.map.samples(), m.map.samples(), "{}", m.joint);
-        assert_eq!(asset.map.raw_bins(), m.map.raw_bins(), "{}: occupied bins or twist bounds differ", m.joint);
-        assert!(asset.map == m.map, "{}: smoothed bounds differ", m.joint);
-        let p = &asset.provenance;
+        assert_eq!((asset.spec(), asset.composition(), asset.mode()), (m.spec(), m.composition(), m.mode()));
+        assert_eq!(asset.map().grid(), m.map().grid(), "{}", m.joint());
+        assert_eq!(asset.map().samples(), m.map().samples(), "{}", m.joint());
+        assert_eq!(asset.map().source(), m.map().source(), "{}: occupied bins or twist bounds differ", m.joint());
+        assert!(asset.map() == m.map(), "{}: smoothed bounds differ", m.joint());
+        let p = asset.provenance();
         assert_eq!(p.dataset, "Human3.6M exp maps");
         assert_eq!(p.subjects, ["S1", "S5", "S6", "S7", "S8"]);
         // `train table` may have added discriminators to these files since; the map is ours.
-        let command = "train maps --data ../shared/data/h36m --out assets/h36m/paper";
-        assert!(p.command.starts_with(command), "{}: provenance '{}'", m.joint, p.command);
+        assert_eq!(p.map_command, "train maps --data ../shared/data/h36m", "{}", m.joint());
         assert!(!p.version.is_empty());
     }
 }

@@ -1,24 +1,4 @@
 //! MLP discriminators `3 → h → 1` (paper §4.2): the probability that a rotation is valid.
-//!
-//! Inputs are `(s1, s2, tau) / π`, i.e. scaled from `[−π, π]` to `[−1, 1]`; one hidden layer
-//! with an [`Activation`]; a sigmoid output. Weights are trained by the `train` crate and
-//! stored in model files as [`DiscriminatorWeights`] (row-major, as trained).
-//!
-//! # Speed
-//! A loaded [`Discriminator`] keeps its hidden units in groups of 8 as a structure of arrays
-//! (per group: 8 weights from each input, 8 biases, 8 output weights; the last group padded
-//! with inert all-zero units), so that
-//! - a single query ([`Discriminator::probability`], [`logit`](Discriminator::logit))
-//!   evaluates 8 hidden units per SIMD step;
-//! - a batch ([`Discriminator::probabilities`], [`logits`](Discriminator::logits),
-//!   [`classify`](Discriminator::classify)) evaluates 8 or 16 *samples* per SIMD step.
-//!
-//! On x86-64 the widest of AVX-512, AVX2 + FMA and SSE2 is picked at run time (NEON on
-//! aarch64). Nothing allocates. `tanh` is the rational approximation
-//! [`fast_math::tanh`](crate::fast_math::tanh) (absolute error below 5·10⁻⁷), shared with the
-//! trainer, so the figures measured in training are those of this code; the sigmoid is
-//! `½ + ½·tanh(z/2)`. Results may differ between CPUs, and between single and batched
-//! queries, in the last bits, where multiply-adds are fused.
 
 use crate::fast_math::tanh;
 use crate::swing_twist::SwingTwist;
@@ -38,10 +18,12 @@ pub enum Activation {
     Relu,
 }
 
-impl Activation {
-    /// Both activations, default first.
-    pub const ALL: [Self; 2] = [Self::Tanh, Self::Relu];
+crate::named::named!(Activation, "activation" {
+    Tanh => "tanh",
+    Relu => "relu",
+});
 
+impl Activation {
     /// Applies the activation.
     #[must_use]
     #[inline]
@@ -50,21 +32,6 @@ impl Activation {
             Self::Tanh => tanh(x),
             Self::Relu => relu(x),
         }
-    }
-
-    /// The lower-case name used on the command line and in reports.
-    #[must_use]
-    pub fn name(self) -> &'static str {
-        match self {
-            Self::Tanh => "tanh",
-            Self::Relu => "relu",
-        }
-    }
-
-    /// The activation named `name` (`"tanh"` or `"relu"`).
-    #[must_use]
-    pub fn from_name(name: &str) -> Option<Self> {
-        Self::ALL.into_iter().find(|a| a.name() == name)
     }
 }
 
@@ -94,19 +61,59 @@ pub struct DiscriminatorWeights {
 
 /// Why weights do not make a discriminator.
 #[derive(Clone, Debug, PartialEq, Eq)]
-pub struct DiscriminatorError(pub String);
+pub enum DiscriminatorError {
+    /// There is no hidden unit.
+    NoHiddenUnit,
+    /// The weight arrays do not fit one number of hidden units.
+    LengthMismatch {
+        /// Hidden units, from the number of hidden biases.
+        hidden: usize,
+        /// Hidden weights found (`3 · hidden` expected).
+        w1: usize,
+        /// Output weights found (`hidden` expected).
+        w2: usize,
+    },
+    /// A weight is NaN or infinite.
+    NotFinite,
+}
 
 impl fmt::Display for DiscriminatorError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(&self.0)
+        match self {
+            Self::NoHiddenUnit => f.write_str("a discriminator needs at least one hidden unit"),
+            Self::LengthMismatch { hidden, w1, w2 } => write!(
+                f,
+                "weight lengths disagree: {hidden} hidden biases need {} hidden weights and {hidden} output weights, found {w1} and {w2}",
+                3 * hidden
+            ),
+            Self::NotFinite => f.write_str("a weight is NaN or infinite"),
+        }
     }
 }
 
 impl std::error::Error for DiscriminatorError {}
 
-/// A `3 → hidden → 1` MLP ready for fast inference (see the [module docs](self)).
+/// A `3 → hidden → 1` MLP ready for fast inference (paper §4.2).
 ///
-/// Built from [`DiscriminatorWeights`] with [`Discriminator::new`]; serialises as them.
+/// Inputs are `(s1, s2, tau) / π`, i.e. scaled from `[−π, π]` to `[−1, 1]`; one hidden layer
+/// with an [`Activation`]; a sigmoid output. Built from [`DiscriminatorWeights`] (as trained by
+/// the `train` crate, row-major) with [`Discriminator::new`]; serialises as them.
+///
+/// # Speed
+/// A loaded [`Discriminator`] keeps its hidden units in groups of 8 as a structure of arrays
+/// (per group: 8 weights from each input, 8 biases, 8 output weights; the last group padded
+/// with inert all-zero units), so that
+/// - a single query ([`Discriminator::probability`], [`logit`](Discriminator::logit))
+///   evaluates 8 hidden units per SIMD step;
+/// - a batch ([`Discriminator::probabilities`], [`logits`](Discriminator::logits),
+///   [`classify`](Discriminator::classify)) evaluates 8 or 16 *samples* per SIMD step.
+///
+/// On x86-64 the widest of AVX-512, AVX2 + FMA and SSE2 is picked at run time (NEON on
+/// aarch64). Nothing allocates. `tanh` is the rational approximation
+/// [`fast_math::tanh`](crate::fast_math::tanh) (absolute error below 5·10⁻⁷), shared with the
+/// trainer, so the figures measured in training are those of this code; the sigmoid is
+/// `½ + ½·tanh(z/2)`. Results may differ between CPUs, and between single and batched
+/// queries, in the last bits, where multiply-adds are fused.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Discriminator {
     activation: Activation,
@@ -142,18 +149,13 @@ impl Discriminator {
         let DiscriminatorWeights { activation, w1, b1, w2, b2 } = weights;
         let hidden = b1.len();
         if hidden == 0 {
-            return Err(DiscriminatorError("a discriminator needs at least one hidden unit".into()));
+            return Err(DiscriminatorError::NoHiddenUnit);
         }
         if w1.len() != 3 * hidden || w2.len() != hidden {
-            return Err(DiscriminatorError(format!(
-                "weight lengths disagree: {hidden} hidden biases need {} hidden weights and {hidden} output weights, found {} and {}",
-                3 * hidden,
-                w1.len(),
-                w2.len()
-            )));
+            return Err(DiscriminatorError::LengthMismatch { hidden, w1: w1.len(), w2: w2.len() });
         }
         if !w1.iter().chain(&b1).chain(&w2).chain([&b2]).all(|w| w.is_finite()) {
-            return Err(DiscriminatorError("a weight is NaN or infinite".into()));
+            return Err(DiscriminatorError::NotFinite);
         }
         let mut groups = vec![Units::default(); hidden.div_ceil(GROUP)].into_boxed_slice();
         for k in 0..hidden {
@@ -471,11 +473,20 @@ mod batch {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::sampling::{Rng, uniform_cube};
+    use rand::{RngExt, SeedableRng};
+    use std::f32::consts::PI;
+
+    fn rng(seed: u64) -> rand_pcg::Pcg64Mcg {
+        rand_pcg::Pcg64Mcg::seed_from_u64(seed)
+    }
+
+    fn uniform_cube(rng: &mut rand_pcg::Pcg64Mcg) -> SwingTwist {
+        SwingTwist::new(rng.random_range(-PI..PI), rng.random_range(-PI..PI), rng.random_range(-PI..PI))
+    }
 
     fn random(hidden: usize, activation: Activation, seed: u64) -> Discriminator {
-        let mut rng = Rng::new(seed);
-        let mut w = |n: usize, s: f32| (0..n).map(|_| rng.range(-s, s)).collect::<Vec<f32>>();
+        let mut rng = rng(seed);
+        let mut w = |n: usize, s: f32| (0..n).map(|_| rng.random_range(-s..s)).collect::<Vec<f32>>();
         let weights = DiscriminatorWeights {
             activation,
             w1: w(3 * hidden, 4.0),
@@ -504,9 +515,9 @@ mod tests {
 
     #[test]
     fn single_and_batch_match_the_f64_reference() {
-        let mut rng = Rng::new(11);
+        let mut rng = rng(11);
         let st: Vec<SwingTwist> = (0..1003).map(|_| uniform_cube(&mut rng)).collect();
-        for act in Activation::ALL {
+        for &act in Activation::ALL {
             for hidden in [1, 4, 8, 13, 32] {
                 let d = random(hidden, act, hidden as u64);
                 let (mut logits, mut probs, mut valid) =
@@ -541,7 +552,10 @@ mod tests {
 
         let mut w = d.weights();
         w.w1.pop();
-        assert!(Discriminator::new(w).unwrap_err().0.contains("39 hidden weights"));
+        assert_eq!(
+            Discriminator::new(w).unwrap_err(),
+            DiscriminatorError::LengthMismatch { hidden: 13, w1: 38, w2: 13 }
+        );
         let mut w = d.weights();
         w.w2[2] = f32::NAN;
         assert!(Discriminator::new(w.clone()).is_err());
@@ -558,10 +572,11 @@ mod tests {
 
     #[test]
     fn activation_names() {
-        for a in Activation::ALL {
-            assert_eq!(Activation::from_name(a.name()), Some(a));
+        for &a in Activation::ALL {
+            assert_eq!(a.name().parse::<Activation>(), Ok(a));
         }
-        assert_eq!(Activation::from_name("sigmoid"), None);
+        let e = "sigmoid".parse::<Activation>().unwrap_err();
+        assert_eq!(e.to_string(), "unknown activation 'sigmoid'; expected one of: tanh, relu");
         assert_eq!(Activation::Relu.apply(-2.0), 0.0);
         assert_eq!(Activation::Relu.apply(2.0), 2.0);
     }

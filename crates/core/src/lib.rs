@@ -1,23 +1,64 @@
 //! # joint-limits
 //!
 //! Learned 3D human joint limits after Murthy, Butt et al., "Learning 3D joint constraints
-//! from vision-based motion capture datasets" (IPSJ TCVA 11:5, 2019).
+//! from vision-based motion capture datasets" (IPSJ TCVA 11:5, 2019): every joint rotation
+//! becomes swing-twist exponential maps `(s1, s2, τ)` (§3.1, Eqs. 1–2); a per-joint look-up
+//! map records the swings and twists real people make (§4.1, Eqs. 3–6); small MLP
+//! discriminators learn the valid region from labelled samples (§4.2).
 //!
-//! Data flows one way: [`readers`] → local rotations → [`swing_twist`] maps `(s1, s2, tau)`
-//! → [`lookup_map`] (Eqs. 3–6) → [`sampling`] of labelled data (§4.1–4.2) →
-//! [`discriminator`]s. Angles are radians inside the library; quaternions are Hamilton, as in
-//! glam (`q1 * q2` applies `q2` first).
+//! ## Data flow
+//! One way, and the modules follow it: readers ([`MotionReader`]) → local rotations
+//! ([`Frame`]) → swing-twist maps ([`SwingTwist`], in each joint's [`JointFrame`]) → look-up
+//! maps ([`LookupMapBuilder`], [`LookupMap`]) → labelled samples ([`sampling`]) →
+//! [`Discriminator`]s → a [`JointModel`] per joint, a [`LimitSet`] per skeleton and method →
+//! [`BoundLimits`] (a set bound to a [`Skeleton`]) that judge whole poses ([`PoseVerdict`]).
+//!
+//! ## Conventions
+//! The tests of each module prove the convention it states.
+//! - Quaternions are Hamilton, as in glam: `q1 * q2` applies `q2` first; vectors are
+//!   columns; y is up.
+//! - A joint's *local* rotation is its column-vector rotation relative to its parent; a
+//!   joint's global rotation is `R_parent * R_local`; at rest every local rotation is the
+//!   identity and offsets are in the parent's frame ([`Skeleton`]).
+//! - Angles are radians inside the library; degrees appear only in names that say so
+//!   ([`SwingTwist::from_degrees`], [`Grid::bin_deg`]).
+//! - A joint's rotation is decomposed in its [`JointFrame`], whose +y is the joint's twist
+//!   axis: the direction of its child's rest offset. With `a` the shortest-arc rotation from +y
+//!   to that axis (π about z for −y), `q' = a⁻¹ * q * a`.
+//! - The decomposition is [`Composition::Intrinsic`], `q' = q_swing * q_twist`: the twist
+//!   about the bone in its own frame, so the swing alone places the bone, as the paper's text
+//!   says. Eq. (1) read literally in glam's convention is [`Composition::PaperLiteral`],
+//!   `q' = q_twist * q_swing`; the two are linked by `literal(Q⁻¹) = −intrinsic(Q)`.
+//! - Exponential maps (Eq. 2): `τ ∈ [−π, π]` about +y; `(s1, 0, s2)` is the swing's rotation
+//!   vector, `|(s1, s2)| ∈ [0, π]`. `q` and `−q` are one rotation. Zero swing gives
+//!   `s1 = s2 = 0`; a swing of π leaves the twist undefined and gives `τ = 0`.
+//! - Human3.6M exp-map files hold row-vector rotations: the local rotation of a column `r` is
+//!   `exp(−r)` (the right hand then lies on RightUpLeg's side). BVH `Zrotation Yrotation
+//!   Xrotation` means `R = Rz·Ry·Rx`, in degrees.
+//!
+//! ## Features
+//! - `readers` (default): the mocap readers ([`MotionReader`]: Human3.6M and CMU exp-map
+//!   text, plain or gzip, and BVH) and [`MotionSamples`].
+//! - `sampling` (default): the synthetic labelled samples of §4.1–4.2 ([`sampling`]), seeded
+//!   with `rand_pcg`.
+//! - `shipped` (off): the limits shipped with the repository, embedded in the binary
+//!   ([`shipped`]). They are learned from Human3.6M and carry its terms: research,
+//!   non-commercial.
+//!
+//! With `default-features = false` the crate is inference alone: load a [`LimitSet`], bind
+//! it, judge poses. It depends on glam, re-exported as [`glam`] (version 0.34), so that
+//! quaternions from a caller's own glam of that version are this crate's.
 //!
 //! ```
-//! use joint_limits::{Composition, Grid, LookupMapBuilder, Skeleton, SwingTwist};
-//! use glam::Quat;
+//! use joint_limits::glam::Quat;
+//! use joint_limits::{Composition, Grid, JointSpec, LookupMapBuilder, Skeleton, SwingTwist};
 //!
 //! // Per joint: decompose each frame's local rotation in the joint's frame (twist about the
 //! // child bone) and bin it (Eqs. 1–5); here a few made-up frames of RightUpLeg.
 //! let skeleton = Skeleton::h36m();
 //! let hip = skeleton.index_of("RightUpLeg").unwrap();
-//! let frame = skeleton.joint_frame(hip);
-//! let mut builder = LookupMapBuilder::new(Grid::default());
+//! let frame = JointSpec::from_skeleton(&skeleton, hip).unwrap().frame();
+//! let mut builder = LookupMapBuilder::new(Grid::PAPER);
 //! for i in 0..100 {
 //!     let q = Quat::from_rotation_x(-0.01 * i as f32) * Quat::from_rotation_y(0.005 * i as f32);
 //!     builder.add(SwingTwist::from_quat_in_frame(q, frame, Composition::Intrinsic).unwrap());
@@ -29,26 +70,44 @@
 //! assert!(map.is_occupied(seen.s1, seen.s2));
 //! assert!(!map.is_valid(wild));
 //! ```
-//!
-//! Shipped limits load with [`limit_set::LimitSet::load`] (a folder of `.jlim` files, one
-//! [`JointModel`] per joint) and answer [`JointModel::is_valid`] for a local rotation.
 
-pub mod discriminator;
+#![warn(missing_docs)]
+
+pub use glam;
+
+mod binding;
+mod bins;
+mod discriminator;
 pub mod fast_math;
-pub mod limit_set;
-pub mod limits;
-pub mod lookup_map;
-pub mod model_file;
+mod limit_set;
+mod limits;
+mod lookup_map;
+mod model_file;
+mod named;
+#[cfg(feature = "readers")]
 pub mod readers;
-pub mod robust;
+mod robust;
+#[cfg(feature = "sampling")]
 pub mod sampling;
-pub mod skeleton;
-pub mod swing_twist;
+#[cfg(feature = "shipped")]
+pub mod shipped;
+mod skeleton;
+mod swing_twist;
 
+#[cfg(feature = "readers")]
+pub use binding::MotionSamples;
+pub use binding::{BindError, BoundJoint, BoundLimits, Decomposition, JointVerdict, Judge, PoseVerdict, VerdictLog};
+pub use bins::{Grid, GridError, RawBin};
 pub use discriminator::{Activation, Discriminator, DiscriminatorError, DiscriminatorWeights};
-pub use limits::{JointModel, LimitsMode, Metrics, Provenance};
-pub use lookup_map::{Grid, LookupMap, LookupMapBuilder, Smoothing};
-pub use robust::RobustParams;
-pub use readers::{Format, Frame, Motion, MotionReader, ReadError};
-pub use skeleton::{H36M_LIMITED_JOINTS, Joint, Skeleton};
+pub use limit_set::{LimitSet, LimitSetError, LimitSource, MODEL_EXTENSION};
+pub use limits::{JointModel, Metrics, Provenance};
+pub use lookup_map::{LimitsMode, LookupMap, LookupMapBuilder, MapSource};
+pub use model_file::{FORMAT_VERSION, ModelFileError, ModelFileErrorKind, write_atomic};
+pub use named::UnknownName;
+#[cfg(feature = "readers")]
+pub use readers::{Format, Frame, Motion, MotionReader, ReadError, ReadErrorKind};
+pub use robust::{PooledMoments, RobustParams};
+pub use skeleton::{
+    H36M_LIMITED_JOINTS, Joint, JointSpec, Mismatch, Skeleton, SkeletonError, TWIST_AXIS_TOLERANCE_DEG,
+};
 pub use swing_twist::{Composition, DecomposeError, JointFrame, SwingTwist};

@@ -1,29 +1,53 @@
-//! A folder of per-joint model files: the limits of one skeleton learned by one method.
+//! A set of per-joint models: the limits of one skeleton learned by one method.
 //!
-//! `train` writes one [`JointModel`] file per limited joint, named `<Joint>.jlim`, into a folder
-//! per method (`assets/h36m/paper/`, `assets/h36m/robust/`). A [`LimitSet`] is such a folder
-//! loaded whole; [`limit_folders`] lists the folders found under a root such as `assets/h36m/`.
+//! `train` writes one [`JointModel`] file per limited joint, named `<Joint>.jlim`, into one
+//! folder per set. A [`LimitSet`] is such a folder loaded whole ([`LimitSet::load`]), or the
+//! same files held in memory ([`LimitSet::from_bytes`], e.g. embedded in a binary);
+//! [`LimitSet::bind`] pairs it with a skeleton.
 
 use crate::limits::JointModel;
 use crate::model_file::ModelFileError;
 use std::fmt;
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 
 /// The extension of model files.
 pub const MODEL_EXTENSION: &str = "jlim";
 
-/// Why a folder of model files could not be loaded.
+/// Where a [`LimitSet`] came from.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum LimitSource {
+    /// A folder of `.jlim` files.
+    Folder(PathBuf),
+    /// Model files held in memory, under a name (e.g. the limits embedded in a binary).
+    Memory(String),
+}
+
+impl fmt::Display for LimitSource {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Self::Folder(dir) => write!(f, "{}", dir.display()),
+            Self::Memory(name) => f.write_str(name),
+        }
+    }
+}
+
+/// Why a set of model files could not be loaded.
 #[derive(Debug)]
 pub enum LimitSetError {
-    /// The folder cannot be listed (missing, not a folder, no permission).
+    /// The folder does not exist.
+    Missing(PathBuf),
+    /// The path exists but is not a folder.
+    NotAFolder(PathBuf),
+    /// The folder cannot be listed (no permission, an I/O error).
     Folder {
         /// The folder.
         dir: PathBuf,
         /// The operating system's error.
         error: std::io::Error,
     },
-    /// The folder holds no `.jlim` file.
-    Empty(PathBuf),
+    /// The set holds no `.jlim` file.
+    Empty(LimitSource),
     /// A model file cannot be read or decoded.
     Model(ModelFileError),
     /// Two files hold models of the same joint.
@@ -38,128 +62,174 @@ pub enum LimitSetError {
 impl fmt::Display for LimitSetError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
-            Self::Folder { dir, error } => {
-                write!(
-                    f,
-                    "{}: cannot open the limits folder: {error}; build it with `train maps` or pass another folder",
-                    dir.display()
-                )
+            Self::Missing(dir) => write!(f, "{}: no such folder of limits", dir.display()),
+            Self::NotAFolder(dir) => {
+                write!(f, "{}: not a folder; expected a folder of .{MODEL_EXTENSION} files", dir.display())
             }
-            Self::Empty(dir) => write!(
+            Self::Folder { dir, error } => write!(f, "{}: cannot list the limits folder: {error}", dir.display()),
+            Self::Empty(source) => write!(
                 f,
-                "{}: no .{MODEL_EXTENSION} model files in this folder; expected one file per joint as written by `train maps`",
-                dir.display()
+                "{source}: no .{MODEL_EXTENSION} model files; expected one file per joint as written by `train maps`"
             ),
             Self::Model(e) => write!(f, "{e}"),
             Self::Duplicate { joint, path } => {
-                write!(f, "{}: a second model of joint '{joint}' in the same folder", path.display())
+                write!(f, "{}: a second model of joint '{joint}' in the same set", path.display())
             }
         }
     }
 }
 
-impl std::error::Error for LimitSetError {}
+impl std::error::Error for LimitSetError {
+    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+        match self {
+            Self::Folder { error, .. } => Some(error),
+            Self::Model(e) => Some(e),
+            _ => None,
+        }
+    }
+}
 
-/// The models of one folder, one per joint, sorted by joint name.
+/// The models of one set, one per joint, sorted by joint name.
 #[derive(Clone, Debug, PartialEq)]
 pub struct LimitSet {
-    dir: PathBuf,
-    models: Vec<JointModel>,
+    source: LimitSource,
+    models: Vec<Arc<JointModel>>,
 }
 
 impl LimitSet {
-    /// Loads every `.jlim` file of `dir` (not recursive).
+    /// Loads every `.jlim` file of the folder `dir` (not recursive; other files are ignored).
     ///
     /// # Errors
-    /// [`LimitSetError`] if the folder cannot be listed or holds no model file, if any model file
-    /// fails to load (the error names it), or if two files hold the same joint.
-    pub fn load(dir: &Path) -> Result<Self, LimitSetError> {
+    /// [`LimitSetError`] if the folder is missing, cannot be listed or holds no model file,
+    /// if a model file fails to load (the error names it), or if two files hold the same joint.
+    pub fn load(dir: impl AsRef<Path>) -> Result<Self, LimitSetError> {
+        let dir = dir.as_ref();
+        match std::fs::metadata(dir) {
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Err(LimitSetError::Missing(dir.to_owned())),
+            Err(error) => return Err(LimitSetError::Folder { dir: dir.to_owned(), error }),
+            Ok(m) if !m.is_dir() => return Err(LimitSetError::NotAFolder(dir.to_owned())),
+            Ok(_) => {}
+        }
         let folder_err = |error| LimitSetError::Folder { dir: dir.to_owned(), error };
         let mut paths = Vec::new();
         for entry in std::fs::read_dir(dir).map_err(folder_err)? {
-            let path = entry.map_err(folder_err)?.path();
-            if path.is_file() && path.extension().is_some_and(|e| e == MODEL_EXTENSION) {
+            let entry = entry.map_err(folder_err)?;
+            let path = entry.path();
+            let regular = entry.file_type().is_ok_and(|t| t.is_file() || t.is_symlink() && path.is_file());
+            if regular && path.extension().is_some_and(|e| e == MODEL_EXTENSION) {
                 paths.push(path);
             }
         }
-        if paths.is_empty() {
-            return Err(LimitSetError::Empty(dir.to_owned()));
-        }
         paths.sort();
-        let mut models: Vec<JointModel> = Vec::with_capacity(paths.len());
-        for path in paths {
-            let model = JointModel::load(&path).map_err(LimitSetError::Model)?;
-            if models.iter().any(|m| m.joint == model.joint) {
-                return Err(LimitSetError::Duplicate { joint: model.joint, path });
-            }
-            models.push(model);
-        }
-        models.sort_by(|a, b| a.joint.cmp(&b.joint));
-        Ok(Self { dir: dir.to_owned(), models })
+        let models = paths.into_iter().map(|p| JointModel::load(&p).map(|m| (p, m)).map_err(LimitSetError::Model));
+        Self::collect(LimitSource::Folder(dir.to_owned()), models)
     }
 
-    /// The folder the models came from.
+    /// The set of model files held in memory as `(file name, bytes)`, e.g. embedded with
+    /// `include_bytes!`; `name` names the set in errors.
+    ///
+    /// # Errors
+    /// As [`Self::load`].
+    pub fn from_bytes<'a>(
+        name: &str,
+        files: impl IntoIterator<Item = (&'a str, &'a [u8])>,
+    ) -> Result<Self, LimitSetError> {
+        let models = files.into_iter().map(|(file, bytes)| {
+            let path = Path::new(name).join(file);
+            JointModel::from_bytes(&path, bytes).map(|m| (path, m)).map_err(LimitSetError::Model)
+        });
+        Self::collect(LimitSource::Memory(name.to_owned()), models)
+    }
+
+    fn collect(
+        source: LimitSource,
+        models: impl Iterator<Item = Result<(PathBuf, JointModel), LimitSetError>>,
+    ) -> Result<Self, LimitSetError> {
+        let mut out: Vec<Arc<JointModel>> = Vec::new();
+        for item in models {
+            let (path, model) = item?;
+            if out.iter().any(|m| m.joint() == model.joint()) {
+                return Err(LimitSetError::Duplicate { joint: model.joint().to_owned(), path });
+            }
+            out.push(Arc::new(model));
+        }
+        if out.is_empty() {
+            return Err(LimitSetError::Empty(source));
+        }
+        out.sort_by(|a, b| a.joint().cmp(b.joint()));
+        Ok(Self { source, models: out })
+    }
+
+    /// Where the models came from.
     #[must_use]
-    pub fn dir(&self) -> &Path {
-        &self.dir
+    pub fn source(&self) -> &LimitSource {
+        &self.source
     }
 
     /// The models, sorted by joint name.
+    pub fn models(&self) -> impl ExactSizeIterator<Item = &JointModel> + '_ {
+        self.models.iter().map(AsRef::as_ref)
+    }
+
+    /// Number of models.
     #[must_use]
-    pub fn models(&self) -> &[JointModel] {
-        &self.models
+    pub fn len(&self) -> usize {
+        self.models.len()
+    }
+
+    /// Always false: a set holds at least one model.
+    #[must_use]
+    pub fn is_empty(&self) -> bool {
+        self.models.is_empty()
     }
 
     /// The model of the joint called `joint`.
     #[must_use]
     pub fn get(&self, joint: &str) -> Option<&JointModel> {
-        self.models.binary_search_by(|m| m.joint.as_str().cmp(joint)).ok().map(|i| &self.models[i])
+        self.models.binary_search_by(|m| m.joint().cmp(joint)).ok().map(|i| self.models[i].as_ref())
     }
-}
 
-/// The folders directly under `root` that hold at least one `.jlim` file, sorted by name.
-/// A missing or unreadable `root` gives none.
-#[must_use]
-pub fn limit_folders(root: &Path) -> Vec<PathBuf> {
-    let Ok(entries) = std::fs::read_dir(root) else { return Vec::new() };
-    let has_model = |dir: &Path| {
-        std::fs::read_dir(dir)
-            .is_ok_and(|mut it| it.any(|e| e.is_ok_and(|e| e.path().extension().is_some_and(|x| x == MODEL_EXTENSION))))
-    };
-    let mut dirs: Vec<PathBuf> =
-        entries.filter_map(Result::ok).map(|e| e.path()).filter(|p| p.is_dir() && has_model(p)).collect();
-    dirs.sort();
-    dirs
+    /// The shared models, for binding.
+    pub(crate) fn shared(&self) -> &[Arc<JointModel>] {
+        &self.models
+    }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::limits::{LimitsMode, Provenance};
-    use crate::lookup_map::{Grid, LookupMapBuilder};
-    use crate::swing_twist::{JointFrame, SwingTwist};
+    use crate::bins::Grid;
+    use crate::limits::Provenance;
+    use crate::lookup_map::LookupMapBuilder;
+    use crate::skeleton::{JointSpec, Skeleton};
+    use crate::swing_twist::SwingTwist;
 
-    fn model(joint: &str) -> JointModel {
-        let mut b = LookupMapBuilder::new(Grid::new(10.0));
+    pub(crate) fn model(joint: &str) -> JointModel {
+        let mut b = LookupMapBuilder::new(Grid::new(10.0).unwrap());
         b.add(SwingTwist::from_degrees(5.0, 5.0, 0.0));
-        JointModel::from_map(joint, JointFrame::IDENTITY, LimitsMode::Paper, b.build(), Provenance::default())
+        let s = Skeleton::h36m();
+        let spec = JointSpec::from_skeleton(&s, s.index_of(joint).unwrap()).unwrap();
+        JointModel::from_map(spec, b.build(), Provenance::default())
     }
 
     #[test]
-    fn loads_a_folder_sorted_by_joint() {
+    fn loads_a_folder_or_bytes_sorted_by_joint() {
         let root = tempfile::tempdir().unwrap();
         let dir = root.path().join("paper");
-        model("Neck").save(&dir.join("Neck.jlim")).unwrap();
-        model("Head").save(&dir.join("Head.jlim")).unwrap();
+        model("Neck").save(dir.join("Neck.jlim")).unwrap();
+        model("Head").save(dir.join("Head.jlim")).unwrap();
         std::fs::write(dir.join("notes.txt"), "not a model").unwrap();
-        std::fs::create_dir(root.path().join("empty")).unwrap();
         let set = LimitSet::load(&dir).unwrap();
-        let names: Vec<&str> = set.models().iter().map(|m| m.joint.as_str()).collect();
+        let names: Vec<&str> = set.models().map(JointModel::joint).collect();
         assert_eq!(names, ["Head", "Neck"]);
-        assert_eq!(set.get("Neck").unwrap().joint, "Neck");
+        assert_eq!(set.get("Neck").unwrap().joint(), "Neck");
         assert!(set.get("Spine").is_none());
-        assert_eq!(limit_folders(root.path()), vec![dir]);
-        assert!(limit_folders(&root.path().join("missing")).is_empty());
+        assert_eq!(set.source(), &LimitSource::Folder(dir.clone()));
+        let bytes = [model("Neck").to_bytes().unwrap(), model("Head").to_bytes().unwrap()];
+        let mem =
+            LimitSet::from_bytes("embedded", [("Neck.jlim", &bytes[0][..]), ("Head.jlim", &bytes[1][..])]).unwrap();
+        assert!(mem.models().eq(set.models()));
+        assert_eq!(mem.source().to_string(), "embedded");
     }
 
     #[test]
@@ -167,14 +237,18 @@ mod tests {
         let root = tempfile::tempdir().unwrap();
         let missing = root.path().join("missing");
         let e = LimitSet::load(&missing).unwrap_err();
-        assert!(matches!(e, LimitSetError::Folder { .. }) && e.to_string().contains("missing"), "{e}");
+        assert!(matches!(e, LimitSetError::Missing(_)), "{e}");
+        assert_eq!(e.to_string(), format!("{}: no such folder of limits", missing.display()));
+        std::fs::write(root.path().join("file"), "x").unwrap();
+        assert!(matches!(LimitSet::load(root.path().join("file")).unwrap_err(), LimitSetError::NotAFolder(_)));
+        std::fs::remove_file(root.path().join("file")).unwrap();
         assert!(matches!(LimitSet::load(root.path()).unwrap_err(), LimitSetError::Empty(_)));
-        model("Head").save(&root.path().join("A.jlim")).unwrap();
-        model("Head").save(&root.path().join("B.jlim")).unwrap();
+        model("Head").save(root.path().join("A.jlim")).unwrap();
+        model("Head").save(root.path().join("B.jlim")).unwrap();
         let e = LimitSet::load(root.path()).unwrap_err();
         assert!(e.to_string().contains("B.jlim") && e.to_string().contains("Head"), "{e}");
         std::fs::write(root.path().join("B.jlim"), b"garbage").unwrap();
         let e = LimitSet::load(root.path()).unwrap_err();
-        assert!(e.to_string().contains("B.jlim") && e.to_string().contains("bad magic"), "{e}");
+        assert!(e.to_string().contains("B.jlim") && e.to_string().contains("not a model file"), "{e}");
     }
 }

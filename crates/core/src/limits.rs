@@ -1,33 +1,13 @@
 //! Per-joint learned limits as shipped in model files: a look-up map, optionally a trained
-//! discriminator, and where they came from.
+//! discriminator, the joint they were learned on, and where they came from.
 
 use crate::discriminator::Discriminator;
-use crate::lookup_map::LookupMap;
+use crate::lookup_map::{LimitsMode, LookupMap};
 use crate::model_file::{self, ModelFileError};
+use crate::skeleton::JointSpec;
 use crate::swing_twist::{Composition, JointFrame, SwingTwist};
 use glam::Quat;
 use std::path::Path;
-
-/// Which method built the limits.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
-pub enum LimitsMode {
-    /// The paper's exact method: 1° bins, inf/sup twist, masked 3×3 smoothing (§4.1).
-    #[default]
-    Paper,
-    /// Limits that generalise to unseen people (see the `train eval` documentation).
-    Robust,
-}
-
-impl LimitsMode {
-    /// The name used on the command line and as the asset folder.
-    #[must_use]
-    pub fn name(self) -> &'static str {
-        match self {
-            Self::Paper => "paper",
-            Self::Robust => "robust",
-        }
-    }
-}
 
 /// Where a model came from: enough to rebuild it.
 #[derive(Clone, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -36,8 +16,10 @@ pub struct Provenance {
     pub dataset: String,
     /// Subjects or files the model was learned from.
     pub subjects: Vec<String>,
-    /// The command that made it.
-    pub command: String,
+    /// The command that built the look-up map (without the output folder).
+    pub map_command: String,
+    /// The command that trained the discriminator (without the output folder), if one did.
+    pub training_command: Option<String>,
     /// Version of the crate that made it.
     pub version: String,
     /// Seed of the random parts, if any.
@@ -57,58 +39,131 @@ pub struct Metrics {
     pub false_negative: f32,
 }
 
-/// Everything learned for one joint.
+/// Everything learned for one joint: the joint it was learned on ([`JointSpec`]), the
+/// swing-twist composition its rotations were decomposed with, the look-up map (Eqs. 3–6),
+/// the discriminator if one was trained (§4.2) with its test figures, and its provenance.
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct JointModel {
-    /// Joint name in its skeleton.
-    pub joint: String,
-    /// The frame whose +y is the joint's twist axis.
-    pub frame: JointFrame,
-    /// The swing-twist composition the map and network were learned in.
-    pub composition: Composition,
-    /// The method that built the map.
-    pub mode: LimitsMode,
-    /// The look-up map (Eqs. 3–6).
-    pub map: LookupMap,
-    /// The trained discriminator, if any.
-    pub discriminator: Option<Discriminator>,
-    /// Its test figures.
-    pub metrics: Option<Metrics>,
-    /// Where it came from.
-    pub provenance: Provenance,
+    spec: JointSpec,
+    composition: Composition,
+    map: LookupMap,
+    discriminator: Option<Discriminator>,
+    metrics: Option<Metrics>,
+    provenance: Provenance,
 }
 
 impl JointModel {
-    /// A model of `joint` holding only a look-up map, learned in `frame` with the default
+    /// A model of the joint `spec` holding only a look-up map, learned with the default
     /// (intrinsic) composition; a discriminator is added by training.
     #[must_use]
-    pub fn from_map(joint: impl Into<String>, frame: JointFrame, mode: LimitsMode, map: LookupMap, provenance: Provenance) -> Self {
-        Self {
-            joint: joint.into(),
-            frame,
-            composition: Composition::Intrinsic,
-            mode,
-            map,
-            discriminator: None,
-            metrics: None,
-            provenance,
-        }
+    pub fn from_map(spec: JointSpec, map: LookupMap, provenance: Provenance) -> Self {
+        Self { spec, composition: Composition::Intrinsic, map, discriminator: None, metrics: None, provenance }
+    }
+
+    /// This model with the composition its map was learned in.
+    #[must_use]
+    pub fn with_composition(self, composition: Composition) -> Self {
+        Self { composition, ..self }
+    }
+
+    /// This model with a trained discriminator, its test figures and the provenance that now
+    /// includes its training.
+    #[must_use]
+    pub fn with_discriminator(self, discriminator: Discriminator, metrics: Metrics, provenance: Provenance) -> Self {
+        Self { discriminator: Some(discriminator), metrics: Some(metrics), provenance, ..self }
+    }
+
+    /// This model with another look-up map and provenance, for the same joint (its
+    /// discriminator, trained on the old map, is dropped).
+    #[must_use]
+    pub fn with_map(self, map: LookupMap, provenance: Provenance) -> Self {
+        Self { map, provenance, discriminator: None, metrics: None, ..self }
+    }
+
+    /// The joint's name in its skeleton.
+    #[must_use]
+    pub fn joint(&self) -> &str {
+        self.spec.name()
+    }
+
+    /// The joint the limits were learned on.
+    #[must_use]
+    pub fn spec(&self) -> &JointSpec {
+        &self.spec
+    }
+
+    /// The frame whose +y is the joint's twist axis.
+    #[must_use]
+    pub fn frame(&self) -> JointFrame {
+        self.spec.frame()
+    }
+
+    /// The swing-twist composition the map and network were learned in.
+    #[must_use]
+    pub fn composition(&self) -> Composition {
+        self.composition
+    }
+
+    /// The method that built the map.
+    #[must_use]
+    pub fn mode(&self) -> LimitsMode {
+        self.map.mode()
+    }
+
+    /// The look-up map (Eqs. 3–6).
+    #[must_use]
+    pub fn map(&self) -> &LookupMap {
+        &self.map
+    }
+
+    /// The trained discriminator, if any.
+    #[must_use]
+    pub fn discriminator(&self) -> Option<&Discriminator> {
+        self.discriminator.as_ref()
+    }
+
+    /// The discriminator's test figures, if it was trained.
+    #[must_use]
+    pub fn metrics(&self) -> Option<&Metrics> {
+        self.metrics.as_ref()
+    }
+
+    /// Where the model came from.
+    #[must_use]
+    pub fn provenance(&self) -> &Provenance {
+        &self.provenance
     }
 
     /// Reads a model file.
     ///
     /// # Errors
     /// [`ModelFileError`] if the file cannot be read or decoded.
-    pub fn load(path: &Path) -> Result<Self, ModelFileError> {
-        model_file::load(path)
+    pub fn load(path: impl AsRef<Path>) -> Result<Self, ModelFileError> {
+        model_file::load(path.as_ref())
+    }
+
+    /// Decodes a model file's bytes; `name` names the source in errors.
+    ///
+    /// # Errors
+    /// [`ModelFileError`] if the bytes are not a model file of this version.
+    pub fn from_bytes(name: impl AsRef<Path>, bytes: &[u8]) -> Result<Self, ModelFileError> {
+        model_file::from_bytes(name.as_ref(), bytes)
+    }
+
+    /// The bytes of this model's file.
+    ///
+    /// # Errors
+    /// [`ModelFileError`] if the model cannot be encoded.
+    pub fn to_bytes(&self) -> Result<Vec<u8>, ModelFileError> {
+        model_file::to_bytes(self).map_err(|e| ModelFileError::encode(self.joint(), &e))
     }
 
     /// Writes a model file atomically.
     ///
     /// # Errors
     /// [`ModelFileError`] if the file cannot be written.
-    pub fn save(&self, path: &Path) -> Result<(), ModelFileError> {
-        model_file::save(path, self)
+    pub fn save(&self, path: impl AsRef<Path>) -> Result<(), ModelFileError> {
+        model_file::save(path.as_ref(), self)
     }
 
     /// The swing-twist maps of a joint-local rotation in this joint's frame, or `None` for a
@@ -116,7 +171,7 @@ impl JointModel {
     #[must_use]
     #[inline]
     pub fn swing_twist(&self, local: Quat) -> Option<SwingTwist> {
-        SwingTwist::from_quat_in_frame(local, self.frame, self.composition).ok()
+        SwingTwist::from_quat_in_frame(local, self.spec.frame(), self.composition).ok()
     }
 
     /// The probability in `[0, 1]` that `local` is a valid rotation of this joint.
@@ -196,14 +251,16 @@ impl JointModel {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::bins::Grid;
     use crate::discriminator::{Activation, DiscriminatorWeights};
-    use crate::lookup_map::{Grid, LookupMapBuilder};
-    use glam::Vec3;
+    use crate::lookup_map::LookupMapBuilder;
+    use crate::skeleton::Skeleton;
+    use rand::{RngExt, SeedableRng};
 
     /// A right hip (twist axis −y) whose map holds swings around (0.3, 0.2) rad and twists in
     /// [−0.5, 0.5]; with `net`, a discriminator of "twist below 0.2 rad".
     fn model(net: bool) -> JointModel {
-        let mut b = LookupMapBuilder::new(Grid::default());
+        let mut b = LookupMapBuilder::new(Grid::PAPER);
         for i in 0..40 {
             for j in 0..40 {
                 for t in [-0.5, 0.5] {
@@ -218,15 +275,13 @@ mod tests {
             w2: vec![4.0],
             b2: 0.0,
         };
-        JointModel {
-            joint: "RightUpLeg".into(),
-            frame: JointFrame::from_twist_axis(-Vec3::Y),
-            composition: Composition::Intrinsic,
-            mode: LimitsMode::Paper,
-            map: b.build(),
-            discriminator: net.then(|| Discriminator::new(d).unwrap()),
-            metrics: None,
-            provenance: Provenance::default(),
+        let skeleton = Skeleton::h36m();
+        let spec = JointSpec::from_skeleton(&skeleton, skeleton.index_of("RightUpLeg").unwrap()).unwrap();
+        let m = JointModel::from_map(spec, b.build(), Provenance::default());
+        if net {
+            m.with_discriminator(Discriminator::new(d).unwrap(), Metrics::default(), Provenance::default())
+        } else {
+            m
         }
     }
 
@@ -234,7 +289,7 @@ mod tests {
     fn queries_decompose_in_the_joint_frame() {
         for net in [false, true] {
             let m = model(net);
-            let q = |s1, s2, tau| SwingTwist::new(s1, s2, tau).to_quat_in_frame(m.frame, m.composition);
+            let q = |s1, s2, tau| SwingTwist::new(s1, s2, tau).to_quat_in_frame(m.frame(), m.composition());
             let inside = q(0.3, 0.2, 0.0);
             assert!(m.is_valid(inside) && m.probability(inside) > 0.9, "net {net}: {}", m.probability(inside));
             assert!(m.is_valid(-inside * 2.0), "any length and sign");
@@ -242,7 +297,7 @@ mod tests {
             let twisted = q(0.3, 0.2, 0.4);
             assert_eq!(m.is_valid(twisted), !net);
             // The same rotation read in the identity frame is a different (invalid) one.
-            assert!(!m.map.is_valid(SwingTwist::from_quat(inside, Composition::Intrinsic).unwrap()));
+            assert!(!m.map().is_valid(SwingTwist::from_quat(inside, Composition::Intrinsic).unwrap()));
             let outside = if net { q(0.3, 0.2, 0.5) } else { q(-1.0, 0.2, 0.0) };
             assert!(!m.is_valid(outside) && m.probability(outside) < 0.1, "net {net}");
             for bad in [Quat::from_xyzw(f32::NAN, 0.0, 0.0, 1.0), Quat::from_xyzw(0.0, 0.0, 0.0, 0.0)] {
@@ -255,16 +310,17 @@ mod tests {
     }
 
     fn q_of(m: &JointModel, s1: f32, s2: f32, tau: f32) -> Quat {
-        SwingTwist::new(s1, s2, tau).to_quat_in_frame(m.frame, m.composition)
+        SwingTwist::new(s1, s2, tau).to_quat_in_frame(m.frame(), m.composition())
     }
 
     #[test]
     fn batches_equal_single_queries() {
-        let mut rng = crate::sampling::Rng::new(4);
+        let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(4);
         for net in [false, true] {
             let m = model(net);
-            let mut qs: Vec<Quat> =
-                (0..700).map(|_| q_of(&m, rng.range(0.0, 0.6), rng.range(0.0, 0.4), rng.range(-0.6, 0.6))).collect();
+            let mut qs: Vec<Quat> = (0..700)
+                .map(|_| q_of(&m, rng.random_range(0.0..0.6), rng.random_range(0.0..0.4), rng.random_range(-0.6..0.6)))
+                .collect();
             qs[17] = Quat::from_xyzw(f32::NAN, 0.0, 0.0, 1.0);
             qs[300] = Quat::from_xyzw(0.0, 0.0, 0.0, 0.0);
             let (mut p, mut v) = (vec![0.5; qs.len()], vec![true; qs.len()]);

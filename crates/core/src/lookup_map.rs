@@ -1,80 +1,20 @@
-//! Look-up maps over swing space (paper §4.1, Eqs. 3–6; DESIGN.md §4).
+//! Look-up maps over swing space (paper §4.1, Eqs. 3–6).
 //!
-//! A square grid over `s1, s2 ∈ [−180°, 180°]` (1° bins by default, Eq. 3) records which swing
-//! bins real data occupies (Eq. 4) and the twist interval `[inf τ, sup τ]` of each occupied bin
-//! (Eq. 5). The interval surfaces are smoothed by a 3×3 Gaussian masked to occupied bins, and
-//! [`LookupMap::is_valid`] is Eq. (6).
+//! A [`Grid`] over `s1, s2 ∈ [−180°, 180°]` (1° bins by default, Eq. 3) records which swing
+//! bins real data occupies (Eq. 4) and, per bin, the twists it allows. The paper's map allows
+//! one interval per occupied bin, `[inf τ, sup τ]` (Eq. 5), smoothed by a 3×3 Gaussian masked
+//! to occupied bins; [`LookupMap::is_valid`] is Eq. (6). A map holds, per swing bin, a sorted
+//! list of disjoint twist intervals, so other ways of deriving them ([`MapSource`]) are
+//! judged, sampled, drawn and measured by the same code.
 //!
 //! Building streams: a [`LookupMapBuilder`] keeps per-bin counts and bounds (constant memory in
 //! the number of frames), and two builders [`merge`](LookupMapBuilder::merge) into the builder
 //! of the union of their samples, so files can be read in parallel.
 
+use crate::bins::{Grid, RawBin};
+use crate::robust::{self, PooledMoments, RobustParams};
 use crate::swing_twist::SwingTwist;
 use std::f32::consts::PI;
-
-/// The binning of swing space: `bins × bins` square bins of `bin_deg` degrees over
-/// `[−180°, 180°]²`.
-#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
-pub struct Grid {
-    /// Bin edge length in degrees.
-    pub bin_deg: f32,
-    /// Bins along each axis (`ceil(360 / bin_deg)`).
-    pub bins: u32,
-}
-
-impl Grid {
-    /// The grid with bins of `bin_deg` degrees (the last bin of an axis may be narrower when
-    /// `bin_deg` does not divide 360).
-    ///
-    /// # Panics
-    /// If `bin_deg` is not in `(0, 360]`.
-    #[must_use]
-    pub fn new(bin_deg: f32) -> Self {
-        assert!(bin_deg > 0.0 && bin_deg <= 360.0, "bin size {bin_deg}° must be in (0, 360]");
-        Self { bin_deg, bins: (360.0 / bin_deg).ceil() as u32 }
-    }
-
-    /// Number of bins in the grid.
-    #[must_use]
-    pub fn len(self) -> usize {
-        (self.bins * self.bins) as usize
-    }
-
-    /// Always false.
-    #[must_use]
-    pub fn is_empty(self) -> bool {
-        self.bins == 0
-    }
-
-    /// The bin index along one axis of an angle in radians (Eq. 3), clamped to the grid.
-    #[must_use]
-    #[inline]
-    pub fn axis_bin(self, s: f32) -> u32 {
-        // The saturating cast floors non-negative values and sends negatives and NaN to 0
-        // (no libm call, as `floor` would be on baseline x86-64); the clamp keeps s = +180°
-        // in the last bin.
-        (((s.to_degrees() + 180.0) / self.bin_deg) as u32).min(self.bins - 1)
-    }
-
-    /// The flat index (`i2 · bins + i1`) of the bin of a swing `(s1, s2)` in radians.
-    #[must_use]
-    #[inline]
-    pub fn bin(self, s1: f32, s2: f32) -> usize {
-        (self.axis_bin(s2) * self.bins + self.axis_bin(s1)) as usize
-    }
-
-    /// The lower-left corner `(s1, s2)` in degrees of bin `(i1, i2)`.
-    #[must_use]
-    pub fn corner_deg(self, i1: u32, i2: u32) -> (f32, f32) {
-        (-180.0 + i1 as f32 * self.bin_deg, -180.0 + i2 as f32 * self.bin_deg)
-    }
-}
-
-impl Default for Grid {
-    fn default() -> Self {
-        Self::new(1.0)
-    }
-}
 
 /// The resolution of the twist moments a builder sums: 2⁻¹⁶ rad. Squares of twists up to π
 /// in this unit fit 4·10⁸ samples a bin in a `u64`.
@@ -153,7 +93,7 @@ impl LookupMapBuilder {
     /// An empty builder over `grid`.
     #[must_use]
     pub fn new(grid: Grid) -> Self {
-        let tiles_per_side = grid.bins.div_ceil(TILE);
+        let tiles_per_side = grid.bins().div_ceil(TILE);
         Self { grid, tiles_per_side, tiles: vec![None; (tiles_per_side * tiles_per_side) as usize], samples: 0 }
     }
 
@@ -198,16 +138,30 @@ impl LookupMapBuilder {
         self.samples += other.samples;
     }
 
-    /// The look-up map of the samples added, with the paper's masked 3×3 Gaussian smoothing.
+    /// The paper's look-up map of the samples added: masked 3×3 Gaussian smoothing (§4.1).
     #[must_use]
     pub fn build(&self) -> LookupMap {
-        self.build_with(Smoothing::Gaussian3x3)
+        LookupMap::from_source(self.grid, MapSource::Paper { samples: self.samples, raw: self.raw_bins() })
     }
 
-    /// The look-up map of the samples added, with the given smoothing.
+    /// The robust mode's map of the samples added, with `params`.
     #[must_use]
-    pub fn build_with(&self, smoothing: Smoothing) -> LookupMap {
-        LookupMap::from_raw(self.grid, self.raw_bins(), self.samples, smoothing)
+    pub fn build_robust(&self, params: RobustParams) -> LookupMap {
+        LookupMap::from_source(self.grid, MapSource::Robust { samples: self.samples, raw: self.raw_bins(), params })
+    }
+
+    /// [`Self::build_robust`] on a pooling already made of these samples' bins, so that many
+    /// `(min_density, k)` can be tried on one pooling.
+    ///
+    /// # Panics
+    /// If the pooling was made on another grid.
+    #[must_use]
+    pub fn build_robust_pooled(&self, pooled: &PooledMoments, min_density: f32, k: f32) -> LookupMap {
+        assert_eq!(pooled.grid(), self.grid, "the pooling was made on another grid");
+        let raw = self.raw_bins();
+        let dense = pooled.bounds(&raw, min_density, k);
+        let params = RobustParams { sigma_bins: pooled.sigma_bins(), min_density, k };
+        LookupMap::from_dense(self.grid, MapSource::Robust { samples: self.samples, raw, params }, dense)
     }
 
     /// The occupied bins as observed, sorted by index.
@@ -224,7 +178,7 @@ impl LookupMapBuilder {
                 let mean = acc.tau_sum as f64 * unit / n;
                 let var = (acc.tau_sumsq as f64 * unit * unit / n - mean * mean).max(0.0);
                 bins.push(RawBin {
-                    index: i2 * self.grid.bins + i1,
+                    index: i2 * self.grid.bins() + i1,
                     count: acc.count,
                     tau_min: acc.tau_min,
                     tau_max: acc.tau_max,
@@ -238,131 +192,144 @@ impl LookupMapBuilder {
     }
 }
 
-/// One occupied bin as observed, before smoothing.
-#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
-pub struct RawBin {
-    /// Flat bin index (`i2 · bins + i1`).
-    pub index: u32,
-    /// Samples in the bin.
-    pub count: u32,
-    /// Smallest twist seen, radians (Eq. 5's inf).
-    pub tau_min: f32,
-    /// Largest twist seen, radians (Eq. 5's sup).
-    pub tau_max: f32,
-    /// Mean twist, radians.
-    pub tau_mean: f32,
-    /// Standard deviation of the twist, radians.
-    pub tau_sd: f32,
-}
-
-/// How a map turns observed twist intervals into the bounds [`LookupMap::is_valid`] uses.
-#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
-pub enum Smoothing {
-    /// The paper's method (§4.1): a 3×3 Gaussian over the `tau_min` and `tau_max` surfaces,
-    /// masked to occupied bins.
+/// Which method built a set of limits.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum LimitsMode {
+    /// The paper's exact method: 1° bins, inf/sup twist, masked 3×3 smoothing (§4.1).
     #[default]
-    Gaussian3x3,
-    /// The robust mode: twist moments pooled over neighbouring bins ([`crate::robust`]).
-    Pooled(crate::robust::RobustParams),
+    Paper,
+    /// Twist moments pooled over neighbouring bins, for people the data did not hold.
+    Robust,
 }
 
-/// A look-up map: occupancy and smoothed twist bounds per swing bin (Eqs. 3–6).
+crate::named::named!(LimitsMode, "limits mode" {
+    Paper => "paper",
+    Robust => "robust",
+});
+
+/// What a [`LookupMap`]'s twist intervals are derived from, and how. This is what a model file
+/// stores; the intervals are derived again on load.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub enum MapSource {
+    /// The paper's method (§4.1): one interval per occupied bin, the 3×3 Gaussian of the
+    /// `tau_min` and `tau_max` surfaces masked to occupied bins.
+    Paper {
+        /// Samples the map was built from.
+        samples: u64,
+        /// The occupied bins, sorted by index.
+        raw: Vec<RawBin>,
+    },
+    /// The robust mode: twist moments pooled over neighbouring bins.
+    Robust {
+        /// Samples the map was built from.
+        samples: u64,
+        /// The occupied bins, sorted by index.
+        raw: Vec<RawBin>,
+        /// The pooling.
+        params: RobustParams,
+    },
+}
+
+impl MapSource {
+    /// The method of this source.
+    #[must_use]
+    pub fn mode(&self) -> LimitsMode {
+        match self {
+            Self::Paper { .. } => LimitsMode::Paper,
+            Self::Robust { .. } => LimitsMode::Robust,
+        }
+    }
+
+    /// Samples the map was built from.
+    #[must_use]
+    pub fn samples(&self) -> u64 {
+        match self {
+            Self::Paper { samples, .. } | Self::Robust { samples, .. } => *samples,
+        }
+    }
+
+    /// The occupied bins as observed.
+    #[must_use]
+    pub fn raw_bins(&self) -> &[RawBin] {
+        match self {
+            Self::Paper { raw, .. } | Self::Robust { raw, .. } => raw,
+        }
+    }
+
+    /// Whether the source is one this crate could have written: bins inside the grid, sorted
+    /// and unique, with finite, ordered bounds and counts that add up; usable parameters.
+    fn check(&self, grid: Grid) -> Result<(), String> {
+        let raw = self.raw_bins();
+        if let Self::Robust { params, .. } = self
+            && !params.is_usable()
+        {
+            return Err(format!("invalid robust parameters {params:?}"));
+        }
+        let bad = |b: &RawBin| {
+            b.index as usize >= grid.len()
+                || b.count == 0
+                || !(b.tau_min.is_finite() && b.tau_max.is_finite() && b.tau_min <= b.tau_max)
+                || !(b.tau_mean.is_finite() && b.tau_sd.is_finite())
+        };
+        if let Some(b) = raw.iter().find(|b| bad(b)) {
+            return Err(format!("invalid bin {b:?}"));
+        }
+        if let Some(w) = raw.windows(2).find(|w| w[0].index >= w[1].index) {
+            return Err(format!("bins out of order: {} then {}", w[0].index, w[1].index));
+        }
+        let counted: u64 = raw.iter().map(|b| u64::from(b.count)).sum();
+        if counted > self.samples() {
+            return Err(format!("bins count {counted} samples, the map says {}", self.samples()));
+        }
+        Ok(())
+    }
+}
+
+/// A look-up map: per swing bin, the twist intervals allowed there (Eqs. 3–6).
 ///
-/// Stored sparsely (occupied bins and the smoothing) in model files, the bounds derived again on
-/// load; queried through a dense table.
+/// Stored sparsely (its [`MapSource`]) in model files and queried through a dense table of
+/// offsets into one array of intervals: a query is one bin index, two loads and an interval
+/// test.
 #[derive(Clone, Debug, PartialEq)]
 pub struct LookupMap {
     grid: Grid,
-    raw: Vec<RawBin>,
-    samples: u64,
-    smoothing: Smoothing,
-    /// Dense `[lo, hi]` per bin; `lo > hi` for a bin without a twist interval.
-    bounds: Vec<[f32; 2]>,
+    source: MapSource,
+    /// `grid.len() + 1` offsets: bin `b`'s intervals are `intervals[offsets[b]..offsets[b + 1]]`.
+    offsets: Vec<u32>,
+    /// Twist intervals `[lo, hi]`, radians, sorted and disjoint within a bin.
+    intervals: Vec<[f32; 2]>,
+    /// The bins that allow a twist, in index order.
+    valid: Vec<u32>,
 }
 
 /// The 3×3 Gaussian kernel (σ ≈ 0.85 bins): centre 4, edges 2, corners 1 (sum 16).
 const KERNEL: [[f32; 3]; 3] = [[1.0, 2.0, 1.0], [2.0, 4.0, 2.0], [1.0, 2.0, 1.0]];
 
 impl LookupMap {
-    /// The map of raw occupied bins (sorted by index and deduplicated here) with the twist
-    /// bounds that `smoothing` derives from them.
-    ///
-    /// # Panics
-    /// If a bin index is outside the grid.
-    #[must_use]
-    pub fn from_raw(grid: Grid, mut raw: Vec<RawBin>, samples: u64, smoothing: Smoothing) -> Self {
-        raw.sort_by_key(|b| b.index);
-        raw.dedup_by_key(|b| b.index);
-        let bounds = match smoothing {
-            Smoothing::Gaussian3x3 => gaussian_3x3(grid, &raw),
-            Smoothing::Pooled(params) => crate::robust::pooled_bounds(grid, &raw, params),
+    /// The map of `source` over `grid`: its twist intervals derived as the source's method
+    /// says.
+    fn from_source(grid: Grid, source: MapSource) -> Self {
+        let dense = match &source {
+            MapSource::Paper { raw, .. } => gaussian_3x3(grid, raw),
+            MapSource::Robust { raw, params, .. } => robust::pooled_bounds(grid, raw, *params),
         };
-        Self { grid, raw, samples, smoothing, bounds }
+        Self::from_dense(grid, source, dense)
     }
 
-    /// A map whose bounds were derived elsewhere from `raw` (sorted, unique) with `smoothing`.
-    pub(crate) fn from_parts(
-        grid: Grid,
-        raw: Vec<RawBin>,
-        samples: u64,
-        smoothing: Smoothing,
-        bounds: Vec<[f32; 2]>,
-    ) -> Self {
-        Self { grid, raw, samples, smoothing, bounds }
-    }
-
-    /// How the bounds were derived from the raw bins.
-    #[must_use]
-    pub fn smoothing(&self) -> Smoothing {
-        self.smoothing
-    }
-
-    /// Number of bins with a twist interval: the occupied bins for the paper's smoothing, more
-    /// for the robust mode, which also fills voids.
-    #[must_use]
-    pub fn valid_bins(&self) -> usize {
-        self.bounds.iter().filter(|[lo, hi]| lo <= hi).count()
-    }
-
-    /// The fraction of SO(3) (Haar measure) this map accepts, computed from the bounds.
-    ///
-    /// In intrinsic swing-twist coordinates the Haar measure factorises into the swing
-    /// direction's area on the sphere, `sin θ / θ · ds1 ds2` with `θ = |(s1, s2)|` (zero beyond
-    /// `θ = π`, where no rotation lies), times `dτ / 2π`; the total is `4π`. Each bin's swing
-    /// measure is integrated at 4×4 points.
-    #[must_use]
-    pub fn so3_volume(&self) -> f64 {
-        let bin = f64::from(self.grid.bin_deg).to_radians();
-        let n = self.grid.bins;
-        let mut total = 0.0;
-        for (b, &[lo, hi]) in self.bounds.iter().enumerate() {
-            if lo > hi {
-                continue;
+    /// The map of `source` whose dense `[lo, hi]` per bin (`lo > hi`: none) were derived.
+    fn from_dense(grid: Grid, source: MapSource, dense: Vec<[f32; 2]>) -> Self {
+        let mut offsets = Vec::with_capacity(grid.len() + 1);
+        let mut intervals = Vec::new();
+        let mut valid = Vec::new();
+        offsets.push(0);
+        for (b, [lo, hi]) in dense.into_iter().enumerate() {
+            if lo <= hi {
+                intervals.push([lo, hi]);
+                valid.push(b as u32);
             }
-            let (i1, i2) = (b as u32 % n, b as u32 / n);
-            let (c1, c2) = self.grid.corner_deg(i1, i2);
-            let (c1, c2) = (f64::from(c1).to_radians(), f64::from(c2).to_radians());
-            let w1 = (std::f64::consts::PI - c1).min(bin);
-            let w2 = (std::f64::consts::PI - c2).min(bin);
-            let mut area = 0.0;
-            for a in 0..4 {
-                for c in 0..4 {
-                    let s1 = c1 + (f64::from(a) + 0.5) * w1 / 4.0;
-                    let s2 = c2 + (f64::from(c) + 0.5) * w2 / 4.0;
-                    let theta = s1.hypot(s2);
-                    area += if theta < 1e-12 {
-                        1.0
-                    } else if theta < std::f64::consts::PI {
-                        theta.sin() / theta
-                    } else {
-                        0.0
-                    };
-                }
-            }
-            let twist = (f64::from(hi.min(PI)) - f64::from(lo.max(-PI))).max(0.0);
-            total += area / 16.0 * w1 * w2 * twist;
+            offsets.push(intervals.len() as u32);
         }
-        total / (4.0 * std::f64::consts::PI * 2.0 * std::f64::consts::PI)
+        Self { grid, source, offsets, intervals, valid }
     }
 
     /// The grid.
@@ -371,111 +338,181 @@ impl LookupMap {
         self.grid
     }
 
-    /// The occupied bins as observed (sorted by index).
+    /// What the intervals were derived from, and how.
     #[must_use]
-    pub fn raw_bins(&self) -> &[RawBin] {
-        &self.raw
+    pub fn source(&self) -> &MapSource {
+        &self.source
+    }
+
+    /// The method that built the map.
+    #[must_use]
+    pub fn mode(&self) -> LimitsMode {
+        self.source.mode()
     }
 
     /// Samples the map was built from.
     #[must_use]
     pub fn samples(&self) -> u64 {
-        self.samples
+        self.source.samples()
     }
 
-    /// Number of occupied bins.
+    /// The twist intervals of flat bin `index`, radians (empty where no twist is allowed).
+    ///
+    /// # Panics
+    /// If `index` is outside the grid.
+    #[must_use]
+    #[inline]
+    pub fn bin_intervals(&self, index: usize) -> &[[f32; 2]] {
+        &self.intervals[self.offsets[index] as usize..self.offsets[index + 1] as usize]
+    }
+
+    /// The twist intervals allowed at swing `(s1, s2)`, radians (Eq. 5 after smoothing for the
+    /// paper's map); empty for a swing outside the limits.
+    #[must_use]
+    #[inline]
+    pub fn twist_intervals(&self, s1: f32, s2: f32) -> &[[f32; 2]] {
+        self.bin_intervals(self.grid.bin(s1, s2))
+    }
+
+    /// Whether the swing bin of `(s1, s2)` (radians) allows any twist (Eq. 4 for the paper's
+    /// map).
+    #[must_use]
+    #[inline]
+    pub fn is_occupied(&self, s1: f32, s2: f32) -> bool {
+        !self.twist_intervals(s1, s2).is_empty()
+    }
+
+    /// Eq. (6): the swing bin allows a twist interval that holds `tau`.
+    #[must_use]
+    #[inline]
+    pub fn is_valid(&self, st: SwingTwist) -> bool {
+        self.twist_intervals(st.s1, st.s2).iter().any(|&[lo, hi]| st.tau >= lo && st.tau <= hi)
+    }
+
+    /// The bins that allow a twist, with their intervals, in index order.
+    pub fn valid_bins(&self) -> impl ExactSizeIterator<Item = (usize, &[[f32; 2]])> + '_ {
+        self.valid.iter().map(|&b| (b as usize, self.bin_intervals(b as usize)))
+    }
+
+    /// The flat index of the `k`-th bin (in index order) that allows a twist.
+    #[must_use]
+    pub fn valid_bin(&self, k: usize) -> Option<usize> {
+        self.valid.get(k).map(|&b| b as usize)
+    }
+
+    /// Number of bins that allow a twist: the occupied bins for the paper's map, more for the
+    /// robust mode, which also fills voids.
     #[must_use]
     pub fn occupied_bins(&self) -> usize {
-        self.raw.len()
+        self.valid.len()
     }
 
-    /// The fraction of the grid's bins that are occupied.
+    /// A representative rotation of the data: the centre of the densest observed bin with the
+    /// middle of its first twist interval (identity for an empty map).
     #[must_use]
-    pub fn occupied_fraction(&self) -> f64 {
-        self.raw.len() as f64 / self.grid.len() as f64
+    pub fn typical(&self) -> SwingTwist {
+        let raw = self.source.raw_bins();
+        let Some(b) = raw.iter().filter(|b| !self.bin_intervals(b.index as usize).is_empty()).max_by_key(|b| b.count)
+        else {
+            return SwingTwist::IDENTITY;
+        };
+        let (s1, s2) = self.grid.centre(b.index as usize);
+        let [lo, hi] = self.bin_intervals(b.index as usize)[0];
+        SwingTwist::new(s1, s2, 0.5 * (lo + hi))
     }
 
-    /// The fraction of the swing disk `|(s1, s2)| ≤ π`, where every swing lies, that the
-    /// occupied bins cover (by area; bins straddling the rim count whole).
+    /// The fraction of SO(3) (Haar measure) this map accepts, computed from the intervals.
+    ///
+    /// In intrinsic swing-twist coordinates the Haar measure factorises into the swing
+    /// direction's area on the sphere, `sin θ / θ · ds1 ds2` with `θ = |(s1, s2)|` (zero beyond
+    /// `θ = π`, where no rotation lies), times `dτ / 2π`; the total is `4π`. Each bin's swing
+    /// measure is integrated at 4×4 points.
+    #[must_use]
+    pub fn so3_volume(&self) -> f64 {
+        let total: f64 = self
+            .valid_bins()
+            .map(|(b, iv)| {
+                let twist: f64 =
+                    iv.iter().map(|&[lo, hi]| (f64::from(hi.min(PI)) - f64::from(lo.max(-PI))).max(0.0)).sum();
+                swing_area(self.grid, b) * twist
+            })
+            .sum();
+        total / (4.0 * std::f64::consts::PI * 2.0 * std::f64::consts::PI)
+    }
+
+    /// The fraction of the swing disk `|(s1, s2)| ≤ π`, where every swing lies, that the bins
+    /// allowing a twist cover (by area in `(s1, s2)`; bins straddling the rim count whole).
     #[must_use]
     pub fn swing_disk_fraction(&self) -> f64 {
-        let bin = f64::from(self.grid.bin_deg);
         let area: f64 = self
-            .raw
-            .iter()
-            .map(|b| {
-                let (c1, c2) = self.grid.corner_deg(b.index % self.grid.bins, b.index / self.grid.bins);
-                (180.0 - f64::from(c1)).min(bin) * (180.0 - f64::from(c2)).min(bin)
+            .valid_bins()
+            .map(|(b, _)| {
+                let (i1, i2) = self.grid.axes_of(b);
+                let (w1, w2) = self.grid.size_deg(i1, i2);
+                f64::from(w1) * f64::from(w2)
             })
             .sum();
         area / (std::f64::consts::PI * 180.0 * 180.0)
     }
 
-    /// Whether the swing bin of `(s1, s2)` (radians) is occupied (Eq. 4).
-    #[must_use]
-    #[inline]
-    pub fn is_occupied(&self, s1: f32, s2: f32) -> bool {
-        let [lo, hi] = self.bounds[self.grid.bin(s1, s2)];
-        lo <= hi
-    }
-
-    /// The smoothed twist interval `[tau_min, tau_max]` (radians) at swing `(s1, s2)`, or `None`
-    /// for an unoccupied bin (Eq. 5 after smoothing).
-    #[must_use]
-    #[inline]
-    pub fn twist_bounds(&self, s1: f32, s2: f32) -> Option<(f32, f32)> {
-        let [lo, hi] = self.bounds[self.grid.bin(s1, s2)];
-        (lo <= hi).then_some((lo, hi))
-    }
-
-    /// The smoothed bounds of bin `index`, `lo > hi` if unoccupied.
-    #[must_use]
-    pub fn bin_bounds(&self, index: usize) -> [f32; 2] {
-        self.bounds[index]
-    }
-
-    /// Eq. (6): the swing bin is occupied and `tau` lies in its smoothed twist interval.
-    #[must_use]
-    #[inline]
-    pub fn is_valid(&self, st: SwingTwist) -> bool {
-        let [lo, hi] = self.bounds[self.grid.bin(st.s1, st.s2)];
-        st.tau >= lo && st.tau <= hi
-    }
-
-    /// The smallest and largest smoothed twist over all occupied bins, radians.
+    /// The smallest and largest allowed twist over all bins, radians.
     #[must_use]
     pub fn twist_range(&self) -> Option<(f32, f32)> {
-        self.raw
-            .iter()
-            .map(|b| self.bounds[b.index as usize])
-            .fold(None, |acc, [lo, hi]| Some(acc.map_or((lo, hi), |(a, b): (f32, f32)| (a.min(lo), b.max(hi)))))
+        let lo = self.intervals.iter().map(|i| i[0]).reduce(f32::min)?;
+        let hi = self.intervals.iter().map(|i| i[1]).reduce(f32::max)?;
+        Some((lo, hi))
     }
 
-    /// The twist-range volume of the map as a fraction of the `[−π, π]³` cube: the chance
-    /// that a cube-uniform sample is valid.
+    /// The valid volume of the map as a fraction of the `[−π, π]³` cube: the chance that one of
+    /// the paper's cube-uniform synthetic samples is valid.
     #[must_use]
     pub fn cube_fraction(&self) -> f64 {
-        let bin = f64::from(self.grid.bin_deg).to_radians();
         let total: f64 = self
-            .raw
-            .iter()
-            .map(|b| {
-                let [lo, hi] = self.bounds[b.index as usize];
-                let (i1, i2) = (b.index % self.grid.bins, b.index / self.grid.bins);
-                let w1 = (f64::from(PI) - (-f64::from(PI) + f64::from(i1) * bin)).min(bin);
-                let w2 = (f64::from(PI) - (-f64::from(PI) + f64::from(i2) * bin)).min(bin);
-                w1 * w2 * f64::from(hi - lo).max(0.0)
+            .valid_bins()
+            .map(|(b, iv)| {
+                let (i1, i2) = self.grid.axes_of(b);
+                let (w1, w2) = self.grid.size_deg(i1, i2);
+                let twist: f64 = iv.iter().map(|&[lo, hi]| f64::from(hi - lo).max(0.0)).sum();
+                f64::from(w1).to_radians() * f64::from(w2).to_radians() * twist
             })
             .sum();
-        total / (2.0 * f64::from(PI)).powi(3)
+        total / (2.0 * std::f64::consts::PI).powi(3)
     }
+}
+
+/// The swing-direction area (steradians) of flat bin `b`: `∫ sin θ / θ ds1 ds2` over the bin,
+/// at 4×4 points.
+fn swing_area(grid: Grid, b: usize) -> f64 {
+    let (i1, i2) = grid.axes_of(b);
+    let (c1, c2) = grid.corner_deg(i1, i2);
+    let (w1, w2) = grid.size_deg(i1, i2);
+    let (c1, c2, w1, w2) = (
+        f64::from(c1).to_radians(),
+        f64::from(c2).to_radians(),
+        f64::from(w1).to_radians(),
+        f64::from(w2).to_radians(),
+    );
+    let mut area = 0.0;
+    for a in 0..4 {
+        for c in 0..4 {
+            let theta = (c1 + (f64::from(a) + 0.5) * w1 / 4.0).hypot(c2 + (f64::from(c) + 0.5) * w2 / 4.0);
+            area += if theta < 1e-12 {
+                1.0
+            } else if theta < std::f64::consts::PI {
+                theta.sin() / theta
+            } else {
+                0.0
+            };
+        }
+    }
+    area / 16.0 * w1 * w2
 }
 
 /// The paper's smoothing (§4.1): each occupied bin's `tau_min` and `tau_max` become the
 /// 3×3-Gaussian-weighted means over the occupied bins around it; unoccupied bins neither
-/// contribute nor receive.
+/// contribute nor receive. Dense `[lo, hi]` per bin, `lo > hi` where a bin has none.
 fn gaussian_3x3(grid: Grid, raw: &[RawBin]) -> Vec<[f32; 2]> {
-    let n = grid.bins as i64;
+    let n = i64::from(grid.bins());
     let mut lo = vec![f32::NAN; grid.len()];
     let mut hi = vec![f32::NAN; grid.len()];
     for b in raw {
@@ -509,11 +546,9 @@ fn gaussian_3x3(grid: Grid, raw: &[RawBin]) -> Vec<[f32; 2]> {
 impl serde::Serialize for LookupMap {
     fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
         use serde::ser::SerializeStruct;
-        let mut st = s.serialize_struct("LookupMap", 4)?;
+        let mut st = s.serialize_struct("LookupMap", 2)?;
         st.serialize_field("grid", &self.grid)?;
-        st.serialize_field("samples", &self.samples)?;
-        st.serialize_field("smoothing", &self.smoothing)?;
-        st.serialize_field("bins", &self.raw)?;
+        st.serialize_field("source", &self.source)?;
         st.end()
     }
 }
@@ -522,38 +557,13 @@ impl<'de> serde::Deserialize<'de> for LookupMap {
     fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
         #[derive(serde::Deserialize)]
         #[serde(rename = "LookupMap")]
-        struct Sparse {
+        struct Stored {
             grid: Grid,
-            samples: u64,
-            smoothing: Smoothing,
-            bins: Vec<RawBin>,
+            source: MapSource,
         }
-        let m = Sparse::deserialize(d)?;
-        if !(m.grid.bin_deg > 0.0 && m.grid.bin_deg <= 360.0) || m.grid.bins != Grid::new(m.grid.bin_deg).bins {
-            return Err(serde::de::Error::custom(format!("invalid grid {:?}", m.grid)));
-        }
-        if let Smoothing::Pooled(p) = m.smoothing
-            && !p.is_usable()
-        {
-            return Err(serde::de::Error::custom(format!("invalid robust parameters {p:?}")));
-        }
-        let bad_bin = |b: &RawBin| {
-            b.index as usize >= m.grid.len()
-                || b.count == 0
-                || !(b.tau_min.is_finite() && b.tau_max.is_finite() && b.tau_min <= b.tau_max)
-        };
-        if let Some(b) = m.bins.iter().find(|b| bad_bin(b)) {
-            return Err(serde::de::Error::custom(format!("invalid bin {b:?}")));
-        }
-        // Written sorted and unique: anything else is not a file this crate wrote.
-        if let Some(w) = m.bins.windows(2).find(|w| w[0].index >= w[1].index) {
-            return Err(serde::de::Error::custom(format!("bins out of order: {} then {}", w[0].index, w[1].index)));
-        }
-        let counted: u64 = m.bins.iter().map(|b| u64::from(b.count)).sum();
-        if counted > m.samples {
-            return Err(serde::de::Error::custom(format!("bins count {counted} samples, the map says {}", m.samples)));
-        }
-        Ok(Self::from_raw(m.grid, m.bins, m.samples, m.smoothing))
+        let m = Stored::deserialize(d)?;
+        m.source.check(m.grid).map_err(serde::de::Error::custom)?;
+        Ok(Self::from_source(m.grid, m.source))
     }
 }
 
@@ -565,39 +575,31 @@ mod tests {
         SwingTwist::from_degrees(s1, s2, tau)
     }
 
-    #[test]
-    fn binning_follows_eq_3() {
-        let g = Grid::new(1.0);
-        assert_eq!(g.bins, 360);
-        assert_eq!(g.axis_bin((-180f32).to_radians()), 0);
-        assert_eq!(g.axis_bin((-179.5f32).to_radians()), 0);
-        assert_eq!(g.axis_bin(0.0), 180);
-        assert_eq!(g.axis_bin(0.5f32.to_radians()), 180);
-        assert_eq!(g.axis_bin((-0.5f32).to_radians()), 179);
-        assert_eq!(g.axis_bin(PI), 359);
-        assert_eq!(g.axis_bin(f32::NAN), 0);
-        assert_eq!(Grid::new(7.0).bins, 52);
+    fn grid(bin_deg: f32) -> Grid {
+        Grid::new(bin_deg).unwrap()
     }
 
     #[test]
     fn single_bin_interval_and_validity() {
-        let mut b = LookupMapBuilder::new(Grid::default());
+        let mut b = LookupMapBuilder::new(Grid::PAPER);
         b.add(deg(10.2, 20.7, -30.0));
         b.add(deg(10.9, 20.1, 40.0));
         b.add(deg(10.5, 20.5, 5.0));
         let m = b.build();
-        assert_eq!(m.occupied_bins(), 1);
-        let (lo, hi) = m.twist_bounds(10.5f32.to_radians(), 20.5f32.to_radians()).unwrap();
+        assert_eq!((m.occupied_bins(), m.mode(), m.samples()), (1, LimitsMode::Paper, 3));
+        let [lo, hi] = m.twist_intervals(10.5f32.to_radians(), 20.5f32.to_radians())[0];
         assert!((lo.to_degrees() + 30.0).abs() < 1e-4 && (hi.to_degrees() - 40.0).abs() < 1e-4);
         assert!(m.is_valid(deg(10.1, 20.9, 39.0)));
         assert!(!m.is_valid(deg(10.1, 20.9, 41.0)));
         assert!(!m.is_valid(deg(11.1, 20.9, 0.0)));
-        assert_eq!(m.raw_bins()[0].count, 3);
+        assert_eq!(m.source().raw_bins()[0].count, 3);
+        let t = m.typical().to_degrees();
+        assert!((t[0] - 10.5).abs() < 1e-4 && (t[1] - 20.5).abs() < 1e-4 && (t[2] - 5.0).abs() < 1e-3, "{t:?}");
     }
 
     #[test]
     fn smoothing_is_masked_gaussian() {
-        let mut b = LookupMapBuilder::new(Grid::default());
+        let mut b = LookupMapBuilder::new(Grid::PAPER);
         // Two horizontally adjacent bins: tau_max 10° and 40°, both tau_min 0°.
         b.add(deg(0.5, 0.5, 0.0));
         b.add(deg(0.5, 0.5, 10.0));
@@ -605,35 +607,28 @@ mod tests {
         b.add(deg(1.5, 0.5, 40.0));
         let m = b.build();
         // Left bin: (4·10 + 2·40) / 6 = 20°; right bin: (4·40 + 2·10) / 6 = 30°.
-        let (_, hi) = m.twist_bounds(0.5f32.to_radians(), 0.5f32.to_radians()).unwrap();
+        let [_, hi] = m.twist_intervals(0.5f32.to_radians(), 0.5f32.to_radians())[0];
         assert!((hi.to_degrees() - 20.0).abs() < 1e-3, "{}", hi.to_degrees());
-        let (_, hi) = m.twist_bounds(1.5f32.to_radians(), 0.5f32.to_radians()).unwrap();
+        let [_, hi] = m.twist_intervals(1.5f32.to_radians(), 0.5f32.to_radians())[0];
         assert!((hi.to_degrees() - 30.0).abs() < 1e-3);
         // Unoccupied neighbours receive nothing.
-        assert!(m.twist_bounds(2.5f32.to_radians(), 0.5f32.to_radians()).is_none());
+        assert!(m.twist_intervals(2.5f32.to_radians(), 0.5f32.to_radians()).is_empty());
     }
 
     #[test]
-    fn fast_binning_and_rounding_match_floor_and_round() {
-        let g = Grid::new(1.0);
-        let g7 = Grid::new(7.0);
+    fn rounding_matches_round() {
         let mut x = 0x1234_5678u32;
         for i in 0..200_000u32 {
-            // Every kind of f32: a scan of bit patterns and of the swing range.
             x = x.wrapping_mul(1_664_525).wrapping_add(1_013_904_223);
             for v in [f32::from_bits(x), (i as f32 / 200_000.0 - 0.5) * 7.0, (i as f32 - 100_000.0) * 0.5] {
                 assert_eq!(round_to_i64(v), v.round() as i64, "{v:e}");
-                for grid in [g, g7] {
-                    let k = ((v.to_degrees() + 180.0) / grid.bin_deg).floor();
-                    assert_eq!(grid.axis_bin(v), (k.max(0.0) as u32).min(grid.bins - 1), "{v:e}");
-                }
             }
         }
     }
 
     #[test]
     fn swing_disk_fraction_is_the_occupied_area() {
-        let mut b = LookupMapBuilder::new(Grid::new(2.0));
+        let mut b = LookupMapBuilder::new(grid(2.0));
         // A 10 × 10-bin square of 2° bins: 400 deg² of the disk's π · 180² deg².
         for i in 0..10 {
             for j in 0..10 {
@@ -643,7 +638,7 @@ mod tests {
         let want = 400.0 / (std::f64::consts::PI * 180.0 * 180.0);
         assert!((b.build().swing_disk_fraction() - want).abs() < 1e-12);
         // The last bin of 7° bins is narrower (360 = 51 · 7 + 3).
-        let mut b = LookupMapBuilder::new(Grid::new(7.0));
+        let mut b = LookupMapBuilder::new(grid(7.0));
         b.add(deg(179.0, 179.0, 0.0));
         assert!((b.build().swing_disk_fraction() - 9.0 / (std::f64::consts::PI * 180.0 * 180.0)).abs() < 1e-12);
     }
@@ -656,9 +651,9 @@ mod tests {
                 deg((t * 0.37).sin() * 60.0, (t * 0.11).cos() * 40.0, (t * 0.07).sin() * 90.0)
             })
             .collect();
-        let mut all = LookupMapBuilder::new(Grid::new(2.0));
-        let mut a = LookupMapBuilder::new(Grid::new(2.0));
-        let mut b = LookupMapBuilder::new(Grid::new(2.0));
+        let mut all = LookupMapBuilder::new(grid(2.0));
+        let mut a = LookupMapBuilder::new(grid(2.0));
+        let mut b = LookupMapBuilder::new(grid(2.0));
         for (i, &s) in samples.iter().enumerate() {
             all.add(s);
             if i % 3 == 0 { a.add(s) } else { b.add(s) }
@@ -671,7 +666,7 @@ mod tests {
 
     #[test]
     fn model_file_round_trip_and_invalid_bins() {
-        let mut b = LookupMapBuilder::new(Grid::new(3.0));
+        let mut b = LookupMapBuilder::new(grid(3.0));
         for i in 0..3000 {
             let t = i as f32;
             b.add(deg((t * 0.31).sin() * 70.0, (t * 0.17).cos() * 50.0, (t * 0.05).sin() * 120.0));
@@ -682,21 +677,24 @@ mod tests {
         assert_eq!(crate::model_file::from_bytes::<LookupMap>(path, &bytes).unwrap(), map);
         // Sparse: a few bytes per occupied bin, not per grid bin.
         assert!(bytes.len() < 32 * map.occupied_bins() + 64, "{} bytes", bytes.len());
-        let with_bins = |bins: Vec<RawBin>| {
-            let m = LookupMap { raw: bins, ..map.clone() };
+        let with_bins = |raw: Vec<RawBin>| {
+            let m = LookupMap { source: MapSource::Paper { samples: map.samples(), raw }, ..map.clone() };
             crate::model_file::from_bytes::<LookupMap>(path, &crate::model_file::to_bytes(&m).unwrap())
         };
-        let mut swapped = map.raw_bins().to_vec();
+        let raw = map.source().raw_bins().to_vec();
+        let mut swapped = raw.clone();
         swapped.swap(0, 1);
-        // postcard drops custom messages: the file is reported as corrupted.
-        assert!(with_bins(swapped).unwrap_err().message.contains("corrupted payload"));
-        let mut empty = map.raw_bins().to_vec();
+        assert!(with_bins(swapped).is_err());
+        let mut empty = raw.clone();
         empty[3].count = 0;
         assert!(with_bins(empty).is_err());
-        let mut nan = map.raw_bins().to_vec();
+        let mut nan = raw.clone();
         nan[4].tau_max = f32::NAN;
         assert!(with_bins(nan).is_err());
-        assert!(with_bins(map.raw_bins().to_vec()).is_ok());
+        let mut outside = raw.clone();
+        outside.last_mut().unwrap().index = 120 * 120;
+        assert!(with_bins(outside).is_err());
+        assert!(with_bins(raw).is_ok());
     }
 
     proptest::proptest! {
@@ -709,7 +707,7 @@ mod tests {
             samples in proptest::collection::vec((-3.2f32..3.2, -3.2f32..3.2, -3.2f32..3.2, 0usize..4), 1..400),
             bin in proptest::sample::select(vec![1.0f32, 2.5, 7.0, 45.0]),
         ) {
-            let grid = Grid::new(bin);
+            let grid = grid(bin);
             let mut whole = LookupMapBuilder::new(grid);
             let mut parts = vec![LookupMapBuilder::new(grid); 4];
             for &(s1, s2, tau, part) in &samples {
@@ -725,12 +723,13 @@ mod tests {
             proptest::prop_assert_eq!(&backward, &whole);
             let map = whole.build();
             proptest::prop_assert_eq!(map.samples(), samples.len() as u64);
-            proptest::prop_assert_eq!(map.raw_bins().iter().map(|b| u64::from(b.count)).sum::<u64>(), samples.len() as u64);
+            let raw = map.source().raw_bins();
+            proptest::prop_assert_eq!(raw.iter().map(|b| u64::from(b.count)).sum::<u64>(), samples.len() as u64);
             // Every sample's bin is occupied, and its raw interval holds the sample.
             for &(s1, s2, tau, _) in &samples {
                 proptest::prop_assert!(map.is_occupied(s1, s2));
-                let raw = map.raw_bins().iter().find(|b| b.index as usize == grid.bin(s1, s2)).unwrap();
-                proptest::prop_assert!(raw.tau_min <= tau && tau <= raw.tau_max);
+                let b = raw.iter().find(|b| b.index as usize == grid.bin(s1, s2)).unwrap();
+                proptest::prop_assert!(b.tau_min <= tau && tau <= b.tau_max);
             }
         }
     }
@@ -738,7 +737,7 @@ mod tests {
     #[test]
     fn every_sample_of_an_unsmoothed_bin_is_valid() {
         // A lone bin is smoothed only with itself: its own samples stay valid.
-        let mut b = LookupMapBuilder::new(Grid::default());
+        let mut b = LookupMapBuilder::new(Grid::PAPER);
         for t in [-50.0, 10.0, 80.0] {
             b.add(deg(-100.5, 45.5, t));
         }
@@ -747,5 +746,6 @@ mod tests {
             assert!(m.is_valid(deg(-100.5, 45.5, t)));
         }
         assert!((m.cube_fraction() - (1.0 / 360.0f64).powi(2) * 130.0 / 360.0).abs() < 1e-9);
+        assert_eq!(m.twist_range().map(|(a, b)| (a.to_degrees().round(), b.to_degrees().round())), Some((-50.0, 80.0)));
     }
 }

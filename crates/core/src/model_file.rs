@@ -16,28 +16,97 @@ use std::path::{Path, PathBuf};
 /// The first bytes of every model file.
 pub const MAGIC: [u8; 8] = *b"JLIMITS\0";
 /// The version of the layout and payload this crate writes and reads.
-pub const FORMAT_VERSION: u32 = 1;
+pub const FORMAT_VERSION: u32 = 2;
 const HEADER: usize = 8 + 4 + 8 + 4;
 
 /// Why a model file could not be read or written.
 #[derive(Debug)]
 pub struct ModelFileError {
-    /// The file.
+    /// The file (or the name it was given, for bytes not read from a file).
     pub path: PathBuf,
-    /// What went wrong and what to do.
-    pub message: String,
+    /// What went wrong.
+    pub kind: ModelFileErrorKind,
+}
+
+/// What went wrong with a model file.
+#[derive(Debug)]
+pub enum ModelFileErrorKind {
+    /// The operating system failed to read or write it.
+    Io(std::io::Error),
+    /// The file is empty.
+    Empty,
+    /// It does not start with the model-file magic: not a file written by `train`.
+    NotAModelFile,
+    /// It starts like a model file but ends inside the 24-byte header.
+    Truncated {
+        /// Its length, bytes.
+        len: usize,
+    },
+    /// It was written by another version of the format.
+    Version {
+        /// The version in the file.
+        found: u32,
+    },
+    /// The payload is shorter or longer than the header announces.
+    LengthMismatch {
+        /// Payload bytes announced by the header.
+        announced: u64,
+        /// Payload bytes present.
+        found: u64,
+    },
+    /// The payload's checksum does not match: the file was damaged.
+    Checksum,
+    /// The payload passes the checksum but does not decode as what was asked for.
+    Payload(String),
+    /// The value cannot be encoded.
+    Encode(String),
 }
 
 impl fmt::Display for ModelFileError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "{}: {}", self.path.display(), self.message)
+        write!(f, "{}: ", self.path.display())?;
+        let expected = "expected a joint-limits model file (.jlim) written by `train`";
+        match &self.kind {
+            ModelFileErrorKind::Io(e) => write!(f, "{e}"),
+            ModelFileErrorKind::Empty => write!(f, "empty file (0 bytes); {expected}"),
+            ModelFileErrorKind::NotAModelFile => {
+                write!(f, "not a model file (it does not start with JLIMITS); {expected}")
+            }
+            ModelFileErrorKind::Truncated { len } => {
+                write!(f, "truncated model file: {len} bytes, shorter than the {HEADER}-byte header; {expected}")
+            }
+            ModelFileErrorKind::Version { found } => write!(
+                f,
+                "model file format version {found}; this build reads version {FORMAT_VERSION}: rebuild the file with this version of `train`"
+            ),
+            ModelFileErrorKind::LengthMismatch { announced, found } => write!(
+                f,
+                "truncated or padded model file: the header announces {announced} payload bytes, the file holds {found}"
+            ),
+            ModelFileErrorKind::Checksum => f.write_str("damaged model file: the payload checksum does not match"),
+            ModelFileErrorKind::Payload(e) => write!(f, "damaged model file: the payload does not decode ({e})"),
+            ModelFileErrorKind::Encode(e) => write!(f, "cannot encode the model: {e}"),
+        }
     }
 }
 
-impl std::error::Error for ModelFileError {}
+impl std::error::Error for ModelFileError {
+    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+        match &self.kind {
+            ModelFileErrorKind::Io(e) => Some(e),
+            _ => None,
+        }
+    }
+}
 
-fn err(path: &Path, message: impl Into<String>) -> ModelFileError {
-    ModelFileError { path: path.to_owned(), message: message.into() }
+impl ModelFileError {
+    fn new(path: &Path, kind: ModelFileErrorKind) -> Self {
+        Self { path: path.to_owned(), kind }
+    }
+
+    pub(crate) fn encode(name: impl AsRef<Path>, e: &postcard::Error) -> Self {
+        Self::new(name.as_ref(), ModelFileErrorKind::Encode(e.to_string()))
+    }
 }
 
 /// Encodes `value` into the model-file layout.
@@ -60,35 +129,32 @@ pub fn to_bytes<T: Serialize>(value: &T) -> Result<Vec<u8>, postcard::Error> {
 /// # Errors
 /// [`ModelFileError`] for a wrong magic, another version, a truncated or corrupted payload.
 pub fn from_bytes<T: DeserializeOwned>(path: &Path, bytes: &[u8]) -> Result<T, ModelFileError> {
+    use ModelFileErrorKind as K;
+    let fail = |kind| Err(ModelFileError::new(path, kind));
+    if bytes.is_empty() {
+        return fail(K::Empty);
+    }
     let magic = &bytes[..bytes.len().min(MAGIC.len())];
-    if magic != &MAGIC[..magic.len()] || bytes.is_empty() {
-        return Err(err(path, "not a joint-limits model file (bad magic); expected a file written by `train`"));
+    if magic != &MAGIC[..magic.len()] {
+        return fail(K::NotAModelFile);
     }
     if bytes.len() < HEADER {
-        return Err(err(path, format!("truncated: {} bytes, shorter than the {HEADER}-byte header", bytes.len())));
+        return fail(K::Truncated { len: bytes.len() });
     }
-    let version = u32::from_le_bytes(bytes[8..12].try_into().expect("4 bytes"));
+    let word = |at: usize| u32::from_le_bytes([bytes[at], bytes[at + 1], bytes[at + 2], bytes[at + 3]]);
+    let version = word(8);
     if version != FORMAT_VERSION {
-        return Err(err(
-            path,
-            format!(
-                "model file format version {version}; this build reads version {FORMAT_VERSION}: rebuild the file with this version of `train`"
-            ),
-        ));
+        return fail(K::Version { found: version });
     }
-    let len = u64::from_le_bytes(bytes[12..20].try_into().expect("8 bytes"));
-    let crc = u32::from_le_bytes(bytes[20..24].try_into().expect("4 bytes"));
+    let len = u64::from(word(12)) | (u64::from(word(16)) << 32);
     let payload = &bytes[HEADER..];
     if payload.len() as u64 != len {
-        return Err(err(
-            path,
-            format!("truncated or padded: the header announces {len} payload bytes, the file holds {}", payload.len()),
-        ));
+        return fail(K::LengthMismatch { announced: len, found: payload.len() as u64 });
     }
-    if crc32fast::hash(payload) != crc {
-        return Err(err(path, "corrupted: the payload checksum does not match"));
+    if crc32fast::hash(payload) != word(20) {
+        return fail(K::Checksum);
     }
-    postcard::from_bytes(payload).map_err(|e| err(path, format!("corrupted payload: {e}")))
+    postcard::from_bytes(payload).or_else(|e| fail(K::Payload(e.to_string())))
 }
 
 /// Reads a model file.
@@ -96,7 +162,7 @@ pub fn from_bytes<T: DeserializeOwned>(path: &Path, bytes: &[u8]) -> Result<T, M
 /// # Errors
 /// [`ModelFileError`] if the file cannot be read or decoded.
 pub fn load<T: DeserializeOwned>(path: &Path) -> Result<T, ModelFileError> {
-    let bytes = std::fs::read(path).map_err(|e| err(path, e.to_string()))?;
+    let bytes = std::fs::read(path).map_err(|e| ModelFileError::new(path, ModelFileErrorKind::Io(e)))?;
     from_bytes(path, &bytes)
 }
 
@@ -105,7 +171,7 @@ pub fn load<T: DeserializeOwned>(path: &Path) -> Result<T, ModelFileError> {
 /// # Errors
 /// [`ModelFileError`] if encoding or any file operation fails; the target is then untouched.
 pub fn save<T: Serialize>(path: &Path, value: &T) -> Result<(), ModelFileError> {
-    let bytes = to_bytes(value).map_err(|e| err(path, format!("cannot encode: {e}")))?;
+    let bytes = to_bytes(value).map_err(|e| ModelFileError::encode(path, &e))?;
     write_atomic(path, &bytes)
 }
 
@@ -116,8 +182,9 @@ pub fn save<T: Serialize>(path: &Path, value: &T) -> Result<(), ModelFileError> 
 /// [`ModelFileError`] if a file operation fails; `path` is then untouched.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), ModelFileError> {
     let dir = path.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
-    std::fs::create_dir_all(dir).map_err(|e| err(dir, format!("cannot create directory: {e}")))?;
-    let name = path.file_name().ok_or_else(|| err(path, "not a file name"))?;
+    let io = |p: &Path, e| ModelFileError::new(p, ModelFileErrorKind::Io(e));
+    std::fs::create_dir_all(dir).map_err(|e| io(dir, e))?;
+    let name = path.file_name().ok_or_else(|| io(path, std::io::Error::other("not a file name")))?;
     // Unique per process and call, so concurrent writers never share a temporary file.
     static NEXT: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
     let n = NEXT.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
@@ -129,8 +196,10 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), ModelFileError> {
         std::fs::rename(&tmp, path)
     })();
     result.map_err(|e| {
+        // The temporary file is ours alone; if removing it fails too, the write error is the
+        // one to report.
         let _ = std::fs::remove_file(&tmp);
-        err(path, format!("cannot write: {e}"))
+        io(path, e)
     })
 }
 
@@ -154,23 +223,27 @@ mod tests {
         assert_eq!(std::fs::read_dir(path.parent().unwrap()).unwrap().count(), 1, "no temp file left");
 
         let bytes = std::fs::read(&path).unwrap();
-        let e = from_bytes::<Thing>(&path, &bytes[..bytes.len() - 1]).unwrap_err();
-        assert!(e.message.contains("truncated"), "{e}");
+        use ModelFileErrorKind as K;
+        let kind = |b: &[u8]| from_bytes::<Thing>(&path, b).unwrap_err().kind;
+        assert!(matches!(kind(&bytes[..bytes.len() - 1]), K::LengthMismatch { .. }));
         let mut bad = bytes.clone();
         *bad.last_mut().unwrap() ^= 0x40;
-        assert!(from_bytes::<Thing>(&path, &bad).unwrap_err().message.contains("checksum"));
-        let mut v2 = bytes.clone();
-        v2[8] = 2;
-        assert!(from_bytes::<Thing>(&path, &v2).unwrap_err().message.contains("version 2"));
-        assert!(from_bytes::<Thing>(&path, b"hello").unwrap_err().message.contains("bad magic"));
-        assert!(from_bytes::<Thing>(&path, b"").unwrap_err().message.contains("bad magic"));
-        for cut in [3, 8, 12, 23] {
-            let e = from_bytes::<Thing>(&path, &bytes[..cut]).unwrap_err();
-            assert!(e.message.contains("truncated"), "{cut}: {e}");
+        assert!(matches!(kind(&bad), K::Checksum));
+        let mut v9 = bytes.clone();
+        v9[8] = 9;
+        assert!(matches!(kind(&v9), K::Version { found: 9 }));
+        assert!(matches!(kind(b"hello"), K::NotAModelFile));
+        assert!(matches!(kind(b""), K::Empty));
+        for cut in [1, 4, 8, 12, 23] {
+            assert!(matches!(kind(&bytes[..cut]), K::Truncated { len } if len == cut), "{cut}");
         }
+        let e = from_bytes::<Thing>(&path, &bytes[..4]).unwrap_err().to_string();
+        assert!(e.contains("truncated model file: 4 bytes") && e.contains("expected a joint-limits model file"), "{e}");
+        let e = from_bytes::<Thing>(&path, b"").unwrap_err().to_string();
+        assert!(e.contains("empty file (0 bytes)") && e.contains("expected a joint-limits model file"), "{e}");
         // A payload that passes the checksum but is not the type asked for.
         let other = to_bytes(&(1u8, 2u8)).unwrap();
-        assert!(from_bytes::<Thing>(&path, &other).unwrap_err().message.contains("corrupted payload"));
-        assert!(load::<Thing>(&dir.path().join("missing")).is_err());
+        assert!(matches!(kind(&other), K::Payload(_)));
+        assert!(matches!(load::<Thing>(&dir.path().join("missing")).unwrap_err().kind, K::Io(_)));
     }
 }

@@ -14,7 +14,7 @@
 //! The moments are sums, so a robust map is as mergeable as the paper's; the bounds are
 //! recomputed from the stored bins when a model file is loaded.
 
-use crate::lookup_map::{Grid, LookupMap, LookupMapBuilder, RawBin, Smoothing};
+use crate::bins::{Grid, RawBin};
 
 /// Parameters of the robust mode's pooling.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -32,7 +32,11 @@ impl RobustParams {
     /// non-negative.
     #[must_use]
     pub fn is_usable(self) -> bool {
-        self.sigma_bins > 0.0 && self.sigma_bins <= 60.0 && self.min_density >= 0.0 && self.k >= 0.0 && self.k.is_finite()
+        self.sigma_bins > 0.0
+            && self.sigma_bins <= 60.0
+            && self.min_density >= 0.0
+            && self.k >= 0.0
+            && self.k.is_finite()
             && self.min_density.is_finite()
     }
 }
@@ -43,6 +47,7 @@ impl RobustParams {
 #[derive(Clone, Debug, PartialEq)]
 pub struct PooledMoments {
     grid: Grid,
+    sigma_bins: f32,
     /// The box of bins `[x0, x0 + w) × [y0, y0 + h)` that the pooling reaches.
     x0: usize,
     y0: usize,
@@ -58,7 +63,7 @@ impl PooledMoments {
     /// truncated at 3σ.
     #[must_use]
     pub fn new(grid: Grid, raw: &[RawBin], sigma_bins: f32) -> Self {
-        let n = grid.bins as usize;
+        let n = grid.bins() as usize;
         let r = (3.0 * f64::from(sigma_bins)).ceil() as usize;
         // Work in the bounding box of the occupied bins grown by the kernel's reach.
         let (mut a1, mut b1, mut a2, mut b2) = (n, 0, n, 0);
@@ -67,7 +72,7 @@ impl PooledMoments {
             (a1, b1, a2, b2) = (a1.min(i1), b1.max(i1), a2.min(i2), b2.max(i2));
         }
         if raw.is_empty() {
-            return Self { grid, x0: 0, y0: 0, w: 0, count: Vec::new(), mean: Vec::new(), sd: Vec::new() };
+            return Self { grid, sigma_bins, x0: 0, y0: 0, w: 0, count: Vec::new(), mean: Vec::new(), sd: Vec::new() };
         }
         let (x0, x1) = (a1.saturating_sub(r), (b1 + r).min(n - 1));
         let (y0, y1) = (a2.saturating_sub(r), (b2 + r).min(n - 1));
@@ -96,7 +101,19 @@ impl PooledMoments {
             .zip(&mean)
             .map(|((&c, &s), &m)| if c > 0.0 { (s / c - m * m).max(0.0).sqrt() } else { 0.0 })
             .collect();
-        Self { grid, x0, y0, w, count, mean, sd }
+        Self { grid, sigma_bins, x0, y0, w, count, mean, sd }
+    }
+
+    /// The grid the pooling was made on.
+    #[must_use]
+    pub fn grid(&self) -> Grid {
+        self.grid
+    }
+
+    /// The pooling width, in bins.
+    #[must_use]
+    pub fn sigma_bins(&self) -> f32 {
+        self.sigma_bins
     }
 
     /// Dense `[lo, hi]` bounds per bin of the grid (`lo > hi` where a bin has none): `μ ± k·σ`
@@ -104,7 +121,7 @@ impl PooledMoments {
     /// occupied bin's observed interval.
     #[must_use]
     pub fn bounds(&self, raw: &[RawBin], min_density: f32, k: f32) -> Vec<[f32; 2]> {
-        let n = self.grid.bins as usize;
+        let n = self.grid.bins() as usize;
         let mut bounds = vec![[f32::INFINITY, f32::NEG_INFINITY]; self.grid.len()];
         for (i, &c) in self.count.iter().enumerate() {
             if c >= f64::from(min_density) && c > 0.0 {
@@ -113,7 +130,8 @@ impl PooledMoments {
                 // A twist lies in [−π, π]: wider intervals (wrapped twists give large spreads)
                 // are clamped to it.
                 let pi = std::f64::consts::PI;
-                bounds[(self.y0 + y) * n + self.x0 + x] = [(self.mean[i] - half).max(-pi) as f32, (self.mean[i] + half).min(pi) as f32];
+                bounds[(self.y0 + y) * n + self.x0 + x] =
+                    [(self.mean[i] - half).max(-pi) as f32, (self.mean[i] + half).min(pi) as f32];
             }
         }
         for b in raw {
@@ -121,23 +139,6 @@ impl PooledMoments {
             *e = [e[0].min(b.tau_min), e[1].max(b.tau_max)];
         }
         bounds
-    }
-}
-
-impl PooledMoments {
-    /// The robust map of a builder's bins for `min_density` and `k` on this pooling: the same
-    /// map as `builder.build_with(Smoothing::Pooled(..))` with this pooling's `sigma_bins`,
-    /// without pooling again.
-    ///
-    /// # Panics
-    /// If the builder's grid is not this pooling's.
-    #[must_use]
-    pub fn map(&self, builder: &LookupMapBuilder, sigma_bins: f32, min_density: f32, k: f32) -> LookupMap {
-        assert_eq!(builder.grid(), self.grid, "the pooling was made on another grid");
-        let raw = builder.raw_bins();
-        let bounds = self.bounds(&raw, min_density, k);
-        let params = RobustParams { sigma_bins, min_density, k };
-        LookupMap::from_parts(self.grid, raw, builder.samples(), Smoothing::Pooled(params), bounds)
     }
 }
 
@@ -175,6 +176,7 @@ fn blur(v: &[f64], w: usize, h: usize, kernel: &[f64]) -> Vec<f64> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::lookup_map::LookupMapBuilder;
     use crate::swing_twist::SwingTwist;
 
     const P: RobustParams = RobustParams { sigma_bins: 2.0, min_density: 1.0, k: 2.0 };
@@ -186,20 +188,24 @@ mod tests {
         for i in 0..4000 {
             let t = i as f32 * 0.01;
             let r = if i % 2 == 0 { 2.5f32 } else { 3.5 };
-            b.add(SwingTwist::from_degrees(r * t.cos(), r * t.sin(), 40.0 * ((i * 7919) % 1000) as f32 / 1000.0 - 20.0));
+            b.add(SwingTwist::from_degrees(
+                r * t.cos(),
+                r * t.sin(),
+                40.0 * ((i * 7919) % 1000) as f32 / 1000.0 - 20.0,
+            ));
         }
         let paper = b.build();
-        let robust = b.build_with(Smoothing::Pooled(P));
+        let robust = b.build_robust(P);
         assert!(!paper.is_occupied(0.0, 0.0));
         assert!(robust.is_occupied(0.0, 0.0), "the void inside the ring is filled");
-        assert!(robust.valid_bins() > paper.valid_bins());
-        for raw in paper.raw_bins() {
-            let [lo, hi] = robust.bin_bounds(raw.index as usize);
+        assert!(robust.occupied_bins() > paper.occupied_bins());
+        for raw in paper.source().raw_bins() {
+            let [lo, hi] = robust.bin_intervals(raw.index as usize)[0];
             assert!(lo <= raw.tau_min && hi >= raw.tau_max, "own interval kept");
         }
         // Pooling once and choosing the rest later gives the same map.
         let pooled = PooledMoments::new(Grid::default(), &b.raw_bins(), P.sigma_bins);
-        assert_eq!(pooled.map(&b, P.sigma_bins, P.min_density, P.k), robust);
+        assert_eq!(b.build_robust_pooled(&pooled, P.min_density, P.k), robust);
         // Far from the data nothing is valid.
         assert!(!robust.is_occupied(0.5, 0.5));
         assert!(robust.so3_volume() > paper.so3_volume());
@@ -207,13 +213,18 @@ mod tests {
 
     #[test]
     fn so3_volume_matches_uniform_sampling() {
-        use crate::sampling::{Rng, uniform_so3};
-        let mut rng = Rng::new(11);
-        let mut b = LookupMapBuilder::new(Grid::new(2.0));
+        use crate::sampling::{rng, uniform_so3};
+        use rand::RngExt;
+        let mut rng = rng(11);
+        let mut b = LookupMapBuilder::new(Grid::new(2.0).unwrap());
         for _ in 0..400_000 {
-            b.add(SwingTwist::new(rng.range(-1.5, 2.0), rng.range(-0.5, 2.5), rng.range(-2.0, 1.0)));
+            b.add(SwingTwist::new(
+                rng.random_range(-1.5..2.0),
+                rng.random_range(-0.5..2.5),
+                rng.random_range(-2.0..1.0),
+            ));
         }
-        for map in [b.build(), b.build_with(Smoothing::Pooled(P))] {
+        for map in [b.build(), b.build_robust(P)] {
             let n = 400_000;
             let hits = (0..n).filter(|_| map.is_valid(uniform_so3(&mut rng))).count();
             let sampled = hits as f64 / f64::from(n);
@@ -228,13 +239,13 @@ mod tests {
         // One bin holding twists −10° and +10°: mean 0, sd 10°.
         b.add(SwingTwist::from_degrees(0.5, 0.5, -10.0));
         b.add(SwingTwist::from_degrees(0.5, 0.5, 10.0));
-        let m = b.build_with(Smoothing::Pooled(RobustParams { sigma_bins: 1.0, min_density: 0.1, k: 3.0 }));
-        let (lo, hi) = m.twist_bounds(0.5f32.to_radians(), 0.5f32.to_radians()).unwrap();
+        let m = b.build_robust(RobustParams { sigma_bins: 1.0, min_density: 0.1, k: 3.0 });
+        let [lo, hi] = m.twist_intervals(0.5f32.to_radians(), 0.5f32.to_radians())[0];
         assert!((lo.to_degrees() + 30.0).abs() < 1e-3 && (hi.to_degrees() - 30.0).abs() < 1e-3, "{lo} {hi}");
         // A neighbour one bin away has weight e^{−1/2}·2 = 1.21 ≥ 0.1 samples: same interval.
-        let (lo, _) = m.twist_bounds(1.5f32.to_radians(), 0.5f32.to_radians()).unwrap();
+        let [lo, _] = m.twist_intervals(1.5f32.to_radians(), 0.5f32.to_radians())[0];
         assert!((lo.to_degrees() + 30.0).abs() < 1e-3);
         // Four bins away the pooled count 2·e^{−8} is below 0.1: no interval.
-        assert!(m.twist_bounds(4.5f32.to_radians(), 0.5f32.to_radians()).is_none());
+        assert!(!m.is_occupied(4.5f32.to_radians(), 0.5f32.to_radians()));
     }
 }

@@ -1,16 +1,19 @@
-//! Kinematic skeletons: joints with names, parents and rest offsets; forward kinematics.
+//! Kinematic skeletons: joints with names, parents and rest offsets; forward kinematics; and
+//! [`JointSpec`], what a learned limit records of the joint it was learned on.
 //!
 //! Conventions: y is up; a joint's rest offset is its position relative to its parent, in the
-//! parent's local frame and the data's length unit (millimetres for Human3.6M). Local rotations
-//! are column-vector rotations (DESIGN.md §3): a joint's global rotation is
+//! parent's local frame and the data's length unit (millimetres for Human3.6M); every joint's
+//! rest rotation is the identity, so rest frames are aligned with the skeleton's axes. Local
+//! rotations are column-vector rotations: a joint's global rotation is
 //! `R_global = R_global(parent) * R_local`, and its position is
 //! `p = p(parent) + R_global(parent) * offset`.
 
 use crate::swing_twist::JointFrame;
 use glam::{Quat, Vec3};
+use std::fmt;
 
 /// One joint of a [`Skeleton`].
-#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct Joint {
     /// The joint's name (H36M metadata names for the built-in skeleton).
     pub name: String,
@@ -24,19 +27,62 @@ pub struct Joint {
     pub end_site: Option<Vec3>,
 }
 
-/// A tree of joints, parents before children.
-#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+/// A tree of joints, parents before children (checked by [`Skeleton::new`]).
+#[derive(Clone, Debug, PartialEq)]
 pub struct Skeleton {
     joints: Vec<Joint>,
 }
 
 /// Why joints cannot form a skeleton.
 #[derive(Clone, Debug, PartialEq, Eq)]
-pub struct SkeletonError(pub String);
+pub enum SkeletonError {
+    /// No joint at all.
+    Empty,
+    /// The first joint, the root, names a parent.
+    RootHasParent {
+        /// The root's name.
+        joint: String,
+    },
+    /// A joint other than the first has no parent.
+    SecondRoot {
+        /// Its index.
+        index: usize,
+        /// Its name.
+        joint: String,
+    },
+    /// A joint's parent does not precede it.
+    ParentAfterChild {
+        /// Its index.
+        index: usize,
+        /// Its name.
+        joint: String,
+        /// The parent index it names.
+        parent: usize,
+    },
+    /// A joint's offset or end site is NaN or infinite.
+    NonFiniteOffset {
+        /// Its index.
+        index: usize,
+        /// Its name.
+        joint: String,
+    },
+}
 
-impl std::fmt::Display for SkeletonError {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(&self.0)
+impl fmt::Display for SkeletonError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Self::Empty => f.write_str("a skeleton needs at least one joint"),
+            Self::RootHasParent { joint } => write!(f, "the root joint '{joint}' has a parent"),
+            Self::SecondRoot { index, joint } => {
+                write!(f, "joint {index} '{joint}' has no parent but is not the first joint (the root)")
+            }
+            Self::ParentAfterChild { index, joint, parent } => {
+                write!(f, "joint {index} '{joint}' has parent {parent}, which does not precede it")
+            }
+            Self::NonFiniteOffset { index, joint } => {
+                write!(f, "joint {index} '{joint}' has a NaN or infinite offset")
+            }
+        }
     }
 }
 
@@ -60,7 +106,9 @@ pub const H36M_LIMITED_JOINTS: [&str; 14] = [
     "RightHand",
 ];
 
-/// Human3.6M names, parents and rest offsets (mm), from `data/h36m/skeleton.json`.
+/// Human3.6M names, parents and rest offsets (mm), digit for digit as the data set's
+/// `skeleton.json` gives them.
+#[allow(clippy::excessive_precision)]
 const H36M: [(&str, i8, [f32; 3]); 32] = [
     ("Hips", -1, [0.0, 0.0, 0.0]),
     ("RightUpLeg", 0, [-132.948591, 0.0, 0.0]),
@@ -97,11 +145,11 @@ const H36M: [(&str, i8, [f32; 3]); 32] = [
 ];
 
 /// Human3.6M joints that move about one axis only (knees, elbows, toes).
-const H36M_ONE_DOF: [&str; 6] =
-    ["RightLeg", "RightToeBase", "LeftLeg", "LeftToeBase", "LeftForeArm", "RightForeArm"];
+const H36M_ONE_DOF: [&str; 6] = ["RightLeg", "RightToeBase", "LeftLeg", "LeftToeBase", "LeftForeArm", "RightForeArm"];
 
-/// CMU exp-map (38 joints) parents and rest offsets, from `data/cmu/expmap/skeleton.json`.
+/// CMU exp-map (38 joints) parents and rest offsets, as the data set's `skeleton.json` gives them.
 /// The source gives no names; joints are called `joint00` … `joint37`.
+#[allow(clippy::excessive_precision)]
 const CMU_EXPMAP: [(i8, [f32; 3]); 38] = [
     (-1, [0.0, 0.0, 0.0]),
     (0, [0.0, 0.0, 0.0]),
@@ -144,33 +192,27 @@ const CMU_EXPMAP: [(i8, [f32; 3]); 38] = [
 ];
 
 impl Skeleton {
-    /// Builds a skeleton, checking that every parent precedes its child.
+    /// Builds a skeleton, checking that the first joint is the only root, that every parent
+    /// precedes its child and that offsets are finite.
     ///
     /// # Errors
-    /// [`SkeletonError`] if there is no joint, the first joint has a parent, or a parent index
-    /// does not precede its child.
+    /// [`SkeletonError`] naming the first joint that breaks a rule.
     pub fn new(joints: Vec<Joint>) -> Result<Self, SkeletonError> {
         if joints.is_empty() {
-            return Err(SkeletonError("a skeleton needs at least one joint".into()));
+            return Err(SkeletonError::Empty);
         }
-        for (i, j) in joints.iter().enumerate() {
+        for (index, j) in joints.iter().enumerate() {
+            let joint = || j.name.clone();
             match j.parent {
-                None if i != 0 => {
-                    return Err(SkeletonError(format!("joint {i} '{}' has no parent but is not the root", j.name)));
-                }
-                Some(_) if i == 0 => {
-                    return Err(SkeletonError(format!("root joint '{}' has a parent", j.name)));
-                }
-                Some(p) if p >= i => {
-                    return Err(SkeletonError(format!(
-                        "joint {i} '{}' has parent {p}, which does not precede it",
-                        j.name
-                    )));
+                None if index != 0 => return Err(SkeletonError::SecondRoot { index, joint: joint() }),
+                Some(_) if index == 0 => return Err(SkeletonError::RootHasParent { joint: joint() }),
+                Some(parent) if parent >= index => {
+                    return Err(SkeletonError::ParentAfterChild { index, joint: joint(), parent });
                 }
                 _ => {}
             }
-            if !j.offset.is_finite() {
-                return Err(SkeletonError(format!("joint {i} '{}' has a non-finite offset", j.name)));
+            if !j.offset.is_finite() || j.end_site.is_some_and(|e| !e.is_finite()) {
+                return Err(SkeletonError::NonFiniteOffset { index, joint: joint() });
             }
         }
         Ok(Self { joints })
@@ -245,13 +287,22 @@ impl Skeleton {
         self.joints.iter().enumerate().filter(move |(_, c)| c.parent == Some(j)).map(|(i, _)| i)
     }
 
-    /// Joint `j`'s twist axis: the direction of its first child's non-zero rest offset (else
-    /// of its end site), in `j`'s local frame (DESIGN.md §3). `None` for a joint with neither.
+    /// The child whose rest offset gives joint `j`'s twist axis: its first child with a
+    /// non-zero offset. `None` when no child has one (the twist axis then comes from the
+    /// joint's end site, if any).
+    #[must_use]
+    pub fn twist_child(&self, j: usize) -> Option<usize> {
+        self.children(j).find(|&c| self.joints[c].offset.try_normalize().is_some())
+    }
+
+    /// Joint `j`'s twist axis: the direction of its [`Self::twist_child`]'s rest offset, else
+    /// of its end site, in `j`'s local frame (unit length). `None` for a joint with neither.
     #[must_use]
     pub fn twist_axis(&self, j: usize) -> Option<Vec3> {
-        self.children(j)
-            .find_map(|c| self.joints[c].offset.try_normalize())
-            .or_else(|| self.joints[j].end_site.and_then(Vec3::try_normalize))
+        match self.twist_child(j) {
+            Some(c) => self.joints[c].offset.try_normalize(),
+            None => self.joints[j].end_site.and_then(Vec3::try_normalize),
+        }
     }
 
     /// The frame in which joint `j` is decomposed into swing and twist (identity without a
@@ -265,9 +316,7 @@ impl Skeleton {
     /// Human3.6M these are the 14 of Table 1 (in skeleton order).
     #[must_use]
     pub fn limited_joints(&self) -> Vec<usize> {
-        (1..self.len())
-            .filter(|&j| self.joints[j].dof == 3 && self.twist_axis(j).is_some())
-            .collect()
+        (1..self.len()).filter(|&j| self.joints[j].dof == 3 && self.twist_axis(j).is_some()).collect()
     }
 
     /// Forward kinematics: global joint positions from the root position and local rotations.
@@ -314,6 +363,153 @@ impl Skeleton {
     }
 }
 
+/// Largest angle, in degrees, between the twist axis a limit was learned with and the twist
+/// axis of the joint it is bound to. A rotation of the twist axis by α turns every rotation
+/// the limits judge by up to α, so this matches the finest swing grid the limits use (1°).
+pub const TWIST_AXIS_TOLERANCE_DEG: f32 = 1.0;
+
+/// What learned limits record of the joint they were learned on, so that they are applied
+/// only to a joint whose rotations mean the same: its name, its parent's name, the child that
+/// gives its twist axis, and the [`JointFrame`] its rotations are decomposed in.
+///
+/// [`JointSpec::find`] is the one rule for pairing limits with a skeleton.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct JointSpec {
+    name: String,
+    parent: String,
+    child: Option<String>,
+    frame: JointFrame,
+}
+
+/// Why a [`JointSpec`] does not fit a joint of a skeleton.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Mismatch {
+    /// The skeleton has no joint of that name.
+    MissingJoint {
+        /// The joint the limits are for.
+        joint: String,
+    },
+    /// The joint exists but hangs from another parent (or is the root).
+    Parent {
+        /// The joint.
+        joint: String,
+        /// The parent in the skeleton the limits were learned on.
+        expected: String,
+        /// The parent here (`None`: the joint is the root).
+        found: Option<String>,
+    },
+    /// The joint's twist axis comes from another child (`None`: from an end site).
+    Child {
+        /// The joint.
+        joint: String,
+        /// The child in the skeleton the limits were learned on.
+        expected: Option<String>,
+        /// The child here.
+        found: Option<String>,
+    },
+    /// The joint's bone points another way at rest, so its rotations mean something else.
+    TwistAxis {
+        /// The joint.
+        joint: String,
+        /// The twist axis the limits were learned with, in the joint's local frame.
+        expected: Vec3,
+        /// The twist axis here (`None`: the joint has none).
+        found: Option<Vec3>,
+    },
+}
+
+impl fmt::Display for Mismatch {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let or_none = |n: &Option<String>, none: &str| n.clone().unwrap_or_else(|| none.to_owned());
+        match self {
+            Self::MissingJoint { joint } => write!(f, "{joint}: no joint of that name"),
+            Self::Parent { joint, expected, found } => {
+                write!(f, "{joint}: its parent is {}, the limits were learned with {expected}", or_none(found, "none"))
+            }
+            Self::Child { joint, expected, found } => write!(
+                f,
+                "{joint}: its bone runs to {}, the limits were learned with {}",
+                or_none(found, "an end site"),
+                or_none(expected, "an end site")
+            ),
+            Self::TwistAxis { joint, expected, found: Some(found) } => write!(
+                f,
+                "{joint}: its bone points along {:.3?}, the limits were learned along {:.3?} ({:.1}° apart, at most {TWIST_AXIS_TOLERANCE_DEG}°)",
+                found.to_array(),
+                expected.to_array(),
+                found.angle_between(*expected).to_degrees()
+            ),
+            Self::TwistAxis { joint, expected, found: None } => write!(
+                f,
+                "{joint}: it has no bone (no child or end site) to twist about; the limits were learned along {:.3?}",
+                expected.to_array()
+            ),
+        }
+    }
+}
+
+impl JointSpec {
+    /// The spec of joint `j` of `skeleton`: `None` for the root and for a joint without a
+    /// twist axis, which no limit can be learned for.
+    #[must_use]
+    pub fn from_skeleton(skeleton: &Skeleton, j: usize) -> Option<Self> {
+        let joint = skeleton.joints.get(j)?;
+        let parent = skeleton.joints[joint.parent?].name.clone();
+        let axis = skeleton.twist_axis(j)?;
+        let child = skeleton.twist_child(j).map(|c| skeleton.joints[c].name.clone());
+        Some(Self { name: joint.name.clone(), parent, child, frame: JointFrame::from_twist_axis(axis) })
+    }
+
+    /// The joint's name.
+    #[must_use]
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+
+    /// The name of the joint's parent.
+    #[must_use]
+    pub fn parent(&self) -> &str {
+        &self.parent
+    }
+
+    /// The name of the child whose rest offset gives the twist axis (`None`: an end site).
+    #[must_use]
+    pub fn child(&self) -> Option<&str> {
+        self.child.as_deref()
+    }
+
+    /// The frame the joint's rotations are decomposed in (its +y is the twist axis).
+    #[must_use]
+    pub fn frame(&self) -> JointFrame {
+        self.frame
+    }
+
+    /// The index of the joint of `skeleton` these limits apply to: the joint of the same name,
+    /// with a parent and a twist child of the same names, whose twist axis is within
+    /// [`TWIST_AXIS_TOLERANCE_DEG`] of the one the limits were learned with.
+    ///
+    /// # Errors
+    /// The first [`Mismatch`] found, in the order of the rules above.
+    pub fn find(&self, skeleton: &Skeleton) -> Result<usize, Mismatch> {
+        let joint = || self.name.clone();
+        let j = skeleton.index_of(&self.name).ok_or_else(|| Mismatch::MissingJoint { joint: joint() })?;
+        let parent = skeleton.joints[j].parent.map(|p| skeleton.joints[p].name.clone());
+        if parent.as_deref() != Some(self.parent.as_str()) {
+            return Err(Mismatch::Parent { joint: joint(), expected: self.parent.clone(), found: parent });
+        }
+        let child = skeleton.twist_child(j).map(|c| skeleton.joints[c].name.clone());
+        if child != self.child {
+            return Err(Mismatch::Child { joint: joint(), expected: self.child.clone(), found: child });
+        }
+        let expected = self.frame.twist_axis();
+        let found = skeleton.twist_axis(j);
+        match found {
+            Some(axis) if axis.angle_between(expected).to_degrees() <= TWIST_AXIS_TOLERANCE_DEG => Ok(j),
+            _ => Err(Mismatch::TwistAxis { joint: joint(), expected, found }),
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -354,10 +550,37 @@ mod tests {
     #[test]
     fn rejects_bad_hierarchies() {
         let j = |parent| Joint { name: "a".into(), parent, offset: Vec3::ZERO, dof: 3, end_site: None };
-        assert!(Skeleton::new(vec![]).is_err());
-        assert!(Skeleton::new(vec![j(Some(0))]).is_err());
-        assert!(Skeleton::new(vec![j(None), j(Some(1))]).is_err());
-        assert!(Skeleton::new(vec![j(None), j(None)]).is_err());
+        assert_eq!(Skeleton::new(vec![]), Err(SkeletonError::Empty));
+        assert_eq!(Skeleton::new(vec![j(Some(0))]), Err(SkeletonError::RootHasParent { joint: "a".into() }));
+        assert_eq!(
+            Skeleton::new(vec![j(None), j(Some(1))]),
+            Err(SkeletonError::ParentAfterChild { index: 1, joint: "a".into(), parent: 1 })
+        );
+        assert_eq!(
+            Skeleton::new(vec![j(None), j(None)]),
+            Err(SkeletonError::SecondRoot { index: 1, joint: "a".into() })
+        );
+        let mut nan = j(Some(0));
+        nan.end_site = Some(Vec3::NAN);
+        assert_eq!(
+            Skeleton::new(vec![j(None), nan]),
+            Err(SkeletonError::NonFiniteOffset { index: 1, joint: "a".into() })
+        );
         assert!(Skeleton::new(vec![j(None), j(Some(0))]).is_ok());
+    }
+
+    #[test]
+    fn joint_specs_name_parent_and_twist_child() {
+        let s = Skeleton::h36m();
+        let spec = |n: &str| JointSpec::from_skeleton(&s, s.index_of(n).unwrap()).unwrap();
+        let head = spec("Head");
+        assert_eq!((head.name(), head.parent(), head.child()), ("Head", "Neck", Some("Site")));
+        assert_eq!(spec("RightUpLeg").frame().twist_axis(), -Vec3::Y);
+        assert_eq!(spec("Spine1").child(), Some("Neck"), "the first child with a non-zero offset");
+        assert!(JointSpec::from_skeleton(&s, 0).is_none(), "the root has no parent");
+        assert!(JointSpec::from_skeleton(&s, 5).is_none(), "a Site has no twist axis");
+        for &j in &s.limited_joints() {
+            assert_eq!(JointSpec::from_skeleton(&s, j).unwrap().find(&s), Ok(j));
+        }
     }
 }

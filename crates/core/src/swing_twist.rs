@@ -1,6 +1,6 @@
 //! Swing-twist exponential maps `(s1, s2, tau)` (paper §3.1, Eqs. 1–2).
 //!
-//! Conventions (DESIGN.md §3):
+//! Conventions:
 //! - Quaternions are Hamilton, as in glam: `q1 * q2` applies `q2` first; vectors are columns.
 //! - The twist axis is local **+y**; the swing axis lies in the local x–z plane. A joint whose
 //!   child limb points elsewhere is decomposed in its [`JointFrame`].
@@ -24,16 +24,10 @@ pub enum Composition {
     PaperLiteral,
 }
 
-impl Composition {
-    /// Lower-case name used on the command line and in model files.
-    #[must_use]
-    pub fn name(self) -> &'static str {
-        match self {
-            Self::Intrinsic => "intrinsic",
-            Self::PaperLiteral => "paper-literal",
-        }
-    }
-}
+crate::named::named!(Composition, "composition" {
+    Intrinsic => "intrinsic",
+    PaperLiteral => "paper-literal",
+});
 
 /// Why a quaternion could not be decomposed.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -177,11 +171,7 @@ impl SwingTwist {
     /// # Errors
     /// As [`Self::from_quat`].
     #[inline]
-    pub fn from_quat_in_frame(
-        q: Quat,
-        frame: JointFrame,
-        composition: Composition,
-    ) -> Result<Self, DecomposeError> {
+    pub fn from_quat_in_frame(q: Quat, frame: JointFrame, composition: Composition) -> Result<Self, DecomposeError> {
         Self::from_quat(frame.to_joint(q), composition)
     }
 
@@ -210,14 +200,34 @@ impl SwingTwist {
 }
 
 /// The frame in which a joint is decomposed: its local +y is the joint's twist axis `d`
-/// (the direction of the child's rest offset, DESIGN.md §3).
+/// (the direction of the child's rest offset).
 ///
 /// With `a` the shortest-arc rotation from +y to `d` (π about z when `d = −y`), a joint-local
-/// rotation `q` reads `q' = a⁻¹ * q * a` in the joint frame.
-#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+/// rotation `q` reads `q' = a⁻¹ * q * a` in the joint frame. A frame is made only from its
+/// twist axis ([`JointFrame::from_twist_axis`]) and stored as that axis, so `a` is always the
+/// same unit quaternion for the same axis.
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct JointFrame {
+    /// The twist axis `d`, unit length, in the joint's local frame.
+    axis: Vec3,
     /// Rotation from the twist frame (y = bone) to the joint's local frame.
-    pub align: Quat,
+    align: Quat,
+}
+
+impl serde::Serialize for JointFrame {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        self.twist_axis().to_array().serialize(s)
+    }
+}
+
+impl<'de> serde::Deserialize<'de> for JointFrame {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        let axis = Vec3::from_array(<[f32; 3]>::deserialize(d)?);
+        if !axis.is_finite() || (axis.length() - 1.0).abs() > 1e-4 {
+            return Err(serde::de::Error::custom(format!("twist axis {axis} is not a finite unit vector")));
+        }
+        Ok(Self::from_unit_axis(axis))
+    }
 }
 
 impl Default for JointFrame {
@@ -228,26 +238,37 @@ impl Default for JointFrame {
 
 impl JointFrame {
     /// The frame whose twist axis is local +y.
-    pub const IDENTITY: Self = Self { align: Quat::IDENTITY };
+    pub const IDENTITY: Self = Self { axis: Vec3::Y, align: Quat::IDENTITY };
 
     /// The frame whose +y is the direction `d` (need not be unit length).
     ///
     /// A zero or non-finite `d` gives [`Self::IDENTITY`].
     #[must_use]
     pub fn from_twist_axis(d: Vec3) -> Self {
-        let Some(d) = d.try_normalize() else { return Self::IDENTITY };
+        d.try_normalize().map_or(Self::IDENTITY, Self::from_unit_axis)
+    }
+
+    /// [`Self::from_twist_axis`] of a unit `d`, kept bit for bit (so a frame read back from a
+    /// model file equals the one written).
+    fn from_unit_axis(d: Vec3) -> Self {
         let align = if d.dot(Vec3::Y) < -1.0 + 1e-6 {
             Quat::from_rotation_z(std::f32::consts::PI)
         } else {
             Quat::from_rotation_arc(Vec3::Y, d)
         };
-        Self { align }
+        Self { axis: d, align }
+    }
+
+    /// The rotation `a` from the twist frame (+y along the bone) to the joint's local frame.
+    #[must_use]
+    pub fn align(self) -> Quat {
+        self.align
     }
 
     /// The twist axis `d` in the joint's local frame (unit length).
     #[must_use]
     pub fn twist_axis(self) -> Vec3 {
-        self.align * Vec3::Y
+        self.axis
     }
 
     /// A joint-local rotation expressed in this frame: `a⁻¹ * q * a`.
@@ -418,11 +439,15 @@ mod tests {
     /// printed for the record (`cargo test -p joint-limits round_trip_max_error -- --nocapture`).
     #[test]
     fn round_trip_max_error() {
-        let mut rng = crate::sampling::Rng::new(2019);
+        let mut rng = <rand_pcg::Pcg64Mcg as rand::SeedableRng>::seed_from_u64(2019);
         for c in [Composition::Intrinsic, Composition::PaperLiteral] {
             let (mut worst_q, mut worst_p, mut n) = (0.0f32, 0.0f32, 0);
             while n < 100_000 {
-                let q = shoemake(rng.f32(), rng.f32(), rng.f32());
+                let q = shoemake(
+                    rand::RngExt::random(&mut rng),
+                    rand::RngExt::random(&mut rng),
+                    rand::RngExt::random(&mut rng),
+                );
                 let st = SwingTwist::from_quat(q, c).unwrap();
                 if st.swing_angle() >= PI - 1e-2 {
                     continue;
@@ -431,9 +456,13 @@ mod tests {
                 let back = st.to_quat(c);
                 worst_q = worst_q.max(quat_angle_between(q, back));
                 let again = SwingTwist::from_quat(back, c).unwrap();
-                worst_p = worst_p.max((again.s1 - st.s1).abs().max((again.s2 - st.s2).abs()).max((again.tau - st.tau).abs()));
+                worst_p =
+                    worst_p.max((again.s1 - st.s1).abs().max((again.s2 - st.s2).abs()).max((again.tau - st.tau).abs()));
             }
-            eprintln!("{}: max round-trip error {worst_q:.2e} rad (rotation), {worst_p:.2e} rad (parameters)", c.name());
+            eprintln!(
+                "{}: max round-trip error {worst_q:.2e} rad (rotation), {worst_p:.2e} rad (parameters)",
+                c.name()
+            );
             assert!(worst_q <= 1e-5 && worst_p <= 1e-5);
         }
     }
@@ -455,7 +484,7 @@ mod tests {
         }
 
         #[test]
-        fn round_trip_params(theta in 0.0f32..PI - 1e-2, phi in -PI..PI, tau in -3.14f32..3.14, literal: bool) {
+        fn round_trip_params(theta in 0.0f32..PI - 1e-2, phi in -PI..PI, tau in -(PI - 2e-3)..(PI - 2e-3), literal: bool) {
             let (s1, s2) = (theta * phi.cos(), theta * phi.sin());
             let c = if literal { Composition::PaperLiteral } else { Composition::Intrinsic };
             let st = SwingTwist::new(s1, s2, tau);

@@ -10,15 +10,28 @@
 use criterion::measurement::{Measurement, ValueFormatter, WallTime};
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use indicatif::ProgressBar;
-use joint_limits::{Format, Frame, Grid, JointModel, LookupMapBuilder, MotionReader, Skeleton};
+use joint_limits::{
+    Decomposition, Format, Frame, Grid, JointModel, LookupMapBuilder, MotionReader, MotionSamples, Skeleton,
+};
 use std::io::{Cursor, Read};
 use std::path::{Path, PathBuf};
 use std::time::Duration;
-use train::data::{add_frames, limited_joints};
+use train::data::{add_frames, limited_specs};
 
 fn data_root() -> PathBuf {
     std::env::var_os("JOINT_LIMITS_DATA")
         .map_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data"), PathBuf::from)
+}
+
+/// The decomposition of the Human3.6M limited joints.
+fn decomposition() -> Decomposition {
+    let skeleton = Skeleton::h36m();
+    Decomposition::of_specs(&skeleton, &limited_specs(&skeleton)).expect("the skeleton's own joints")
+}
+
+/// Reads every frame of `bytes` into `builders`.
+fn build(bytes: &'static [u8], d: &Decomposition, builders: &mut [LookupMapBuilder]) -> u64 {
+    add_frames(&mut MotionSamples::new(reader(bytes), d), builders).unwrap()
 }
 
 /// Uncompressed H36M exp-map text: a real file if the data is there, else 3,000 generated
@@ -86,13 +99,13 @@ impl Measurement for ThreadCpuTime {
 fn throughput_cpu(c: &mut Criterion<ThreadCpuTime>) {
     let (_, bytes) = text();
     let bytes: &'static [u8] = Box::leak(bytes.into_boxed_slice());
-    let joints = limited_joints(&Skeleton::h36m());
-    let mut builders = vec![LookupMapBuilder::new(Grid::default()); joints.len()];
+    let d = decomposition();
+    let mut builders = vec![LookupMapBuilder::new(Grid::PAPER); d.len()];
     let mut g = c.benchmark_group("h36m_text_cpu_time");
     g.throughput(Throughput::Bytes(bytes.len() as u64));
     g.sample_size(20);
     g.bench_function("read_decompose_bin", |b| {
-        b.iter(|| add_frames(&mut reader(bytes), &joints, &mut builders).unwrap());
+        b.iter(|| build(bytes, &d, &mut builders));
     });
     g.finish();
 }
@@ -101,7 +114,7 @@ fn throughput(c: &mut Criterion) {
     let (source, bytes) = text();
     let bytes: &'static [u8] = Box::leak(bytes.into_boxed_slice());
     eprintln!("input: {source}, {:.2} MB uncompressed", bytes.len() as f64 / 1e6);
-    let joints = limited_joints(&Skeleton::h36m());
+    let d = decomposition();
     let mut g = c.benchmark_group("h36m_text");
     g.throughput(Throughput::Bytes(bytes.len() as u64));
     g.sample_size(20);
@@ -116,9 +129,9 @@ fn throughput(c: &mut Criterion) {
             n
         });
     });
-    let mut builders = vec![LookupMapBuilder::new(Grid::default()); joints.len()];
+    let mut builders = vec![LookupMapBuilder::new(Grid::PAPER); d.len()];
     g.bench_function("read_decompose_bin", |b| {
-        b.iter(|| add_frames(&mut reader(bytes), &joints, &mut builders).unwrap());
+        b.iter(|| build(bytes, &d, &mut builders));
     });
     g.finish();
 
@@ -132,7 +145,7 @@ fn throughput(c: &mut Criterion) {
         let files = vec![path];
         g.bench_function("build_maps_1_thread", |b| {
             b.iter(|| {
-                pool.install(|| train::data::build_maps(&files, None, Grid::default(), &ProgressBar::hidden())).unwrap()
+                pool.install(|| train::data::build_maps(&files, None, Grid::PAPER, &ProgressBar::hidden())).unwrap()
             });
         });
         g.finish();
@@ -140,30 +153,14 @@ fn throughput(c: &mut Criterion) {
 }
 
 fn model_load(c: &mut Criterion) {
-    // The largest shipped model file if present, else a generated map.
-    let shipped = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../assets/h36m/paper/RightHand.jlim");
-    let bytes = std::fs::read(&shipped).unwrap_or_else(|_| {
-        let text: &'static [u8] = Box::leak(text().1.into_boxed_slice());
-        let skeleton = Skeleton::h36m();
-        let joints = limited_joints(&skeleton);
-        let mut builders = vec![LookupMapBuilder::new(Grid::default()); joints.len()];
-        add_frames(&mut reader(text), &joints, &mut builders).unwrap();
-        let model = JointModel {
-            joint: joints[9].name.clone(),
-            frame: joints[9].frame,
-            composition: train::data::COMPOSITION,
-            mode: joint_limits::LimitsMode::Paper,
-            map: builders[9].build(),
-            discriminator: None,
-            metrics: None,
-            provenance: joint_limits::Provenance::default(),
-        };
-        joint_limits::model_file::to_bytes(&model).unwrap()
-    });
+    // The largest shipped model file.
+    let set = joint_limits::shipped::get("h36m/paper").expect("the shipped paper limits");
+    let (name, bytes) = set.files().iter().max_by_key(|(_, b)| b.len()).expect("a model file");
+    eprintln!("model file: {name}, {} bytes", bytes.len());
     let mut g = c.benchmark_group("model_file");
     g.throughput(Throughput::Bytes(bytes.len() as u64));
     g.bench_function("decode_joint_model", |b| {
-        b.iter(|| joint_limits::model_file::from_bytes::<JointModel>(Path::new("bench.jlim"), &bytes).unwrap());
+        b.iter(|| JointModel::from_bytes("bench.jlim", bytes).unwrap());
     });
     g.finish();
 }

@@ -5,19 +5,10 @@
 //! (most joints outside, then lowest discriminator probability) with their file and time, so
 //! a data set can be cleaned.
 
-use crate::scan::{FrameVerdict, JudgedData, Scan, joint_names};
+use crate::scan::{JudgedData, Scan};
 use anyhow::{Result, bail};
+use joint_limits::Judge;
 use std::path::PathBuf;
-
-/// Which verdict `train audit` counts.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum, serde::Serialize)]
-#[serde(rename_all = "lowercase")]
-pub enum Judge {
-    /// The discriminators (the default when every joint has one).
-    Net,
-    /// The look-up maps (Eq. 6).
-    Map,
-}
 
 /// Arguments of `train audit`.
 #[derive(clap::Args, Debug)]
@@ -25,8 +16,9 @@ pub struct AuditArgs {
     /// The data to audit and the limits.
     #[command(flatten)]
     pub input: JudgedData,
-    /// Judge by the discriminators or the maps [default: net if every joint has one, else map].
-    #[arg(long, value_enum)]
+    /// Judge by the discriminators or the look-up maps: discriminator, map [default:
+    /// discriminator if every joint has one, else map].
+    #[arg(long, value_name = "JUDGE")]
     pub judge: Option<Judge>,
     /// How many of the worst frames to list.
     #[arg(long, default_value_t = 20)]
@@ -76,7 +68,10 @@ pub struct FileAudit {
 /// The result of an audit.
 #[derive(Clone, Debug, PartialEq, serde::Serialize)]
 pub struct Audit {
-    /// The verdict counted.
+    /// The limits judged against.
+    pub limits: String,
+    /// The verdict counted: `discriminator` or `map`.
+    #[serde(serialize_with = "crate::serialize_name")]
     pub judge: Judge,
     /// Frames audited.
     pub frames: u64,
@@ -89,56 +84,74 @@ pub struct Audit {
     /// The worst frames, worst first.
     pub worst: Vec<BadFrame>,
 }
-
 /// Audits `args.input.data` against `args.input.limits`.
 ///
 /// # Errors
-/// If the data or the limits cannot be read or do not fit each other, or `--judge net` is
-/// asked of limits without discriminators.
+/// If the data or the limits cannot be read or do not fit each other, or `--judge
+/// discriminator` is asked of limits without discriminators.
 pub fn audit(args: &AuditArgs) -> Result<Audit> {
-    let set = args.input.load_limits()?;
-    let all_nets = set.models().iter().all(|m| m.discriminator.is_some());
-    let judge = args.judge.unwrap_or(if all_nets { Judge::Net } else { Judge::Map });
-    if judge == Judge::Net && !all_nets {
-        bail!("{}: not every joint has a discriminator; train them with `train table --out` or audit with --judge map", set.dir().display());
+    let scan: Scan = args.input.scan("auditing frames")?;
+    let all_nets = scan.bound.joints().iter().all(|j| j.model().discriminator().is_some());
+    let judge = args.judge.unwrap_or(if all_nets { Judge::Discriminator } else { Judge::Map });
+    if judge == Judge::Discriminator && !all_nets {
+        bail!(
+            "{}: not every joint has a discriminator; train them with `train table --maps DIR --out DIR`, or audit with --judge map",
+            scan.limits.label()
+        );
     }
-    let Scan { skeleton, frame_rate: rate, files: scans } = args.input.scan(&set, "auditing frames")?;
-    let names = joint_names(&skeleton);
-    let bits = |v: &FrameVerdict| if judge == Judge::Net { v.net_invalid } else { v.map_invalid };
-    let frames: u64 = scans.iter().map(|s| s.frames.len() as u64).sum();
+    let names: Vec<String> = scan.bound.joints().iter().map(|j| j.name().to_owned()).collect();
+    let frames = scan.frames();
     let joints = names
         .iter()
         .enumerate()
         .map(|(k, name)| {
-            let outside = scans.iter().flat_map(|s| &s.frames).filter(|v| bits(v) >> k & 1 == 1).count() as u64;
+            let outside: u64 = scan
+                .files
+                .iter()
+                .map(|s| (0..s.verdicts.len()).filter(|&f| s.verdicts.is_invalid(f, k, judge)).count() as u64)
+                .sum();
             JointAudit { joint: name.clone(), outside, fraction: outside as f64 / frames.max(1) as f64 }
         })
         .collect();
-    let mut bad: Vec<(&PathBuf, usize, &FrameVerdict)> = scans
+    // (file, frame, joints outside, min probability) of every frame with a joint outside.
+    let mut bad: Vec<(usize, usize, u32, f32)> = scan
+        .files
         .iter()
-        .flat_map(|s| s.frames.iter().enumerate().filter(|(_, v)| bits(v) != 0).map(move |(i, v)| (&s.path, i, v)))
+        .enumerate()
+        .flat_map(|(i, s)| {
+            let v = &s.verdicts;
+            (0..v.len())
+                .filter(move |&f| v.count(f, judge) > 0)
+                .map(move |f| (i, f, v.count(f, judge), v.min_probability(f)))
+        })
         .collect();
     let outside_frames = bad.len() as u64;
     // Most joints outside first, then the least probable; ties in file and frame order.
-    bad.sort_by(|a, b| {
-        bits(b.2).count_ones().cmp(&bits(a.2).count_ones()).then(a.2.min_probability.total_cmp(&b.2.min_probability))
-    });
+    bad.sort_by(|a, b| b.2.cmp(&a.2).then(a.3.total_cmp(&b.3)));
     let worst = bad
         .iter()
         .take(args.top)
-        .map(|&(path, frame, v)| BadFrame {
-            file: path.clone(),
-            frame,
-            time_s: frame as f64 / f64::from(rate),
-            invalid: names.iter().enumerate().filter(|(k, _)| bits(v) >> k & 1 == 1).map(|(_, n)| n.clone()).collect(),
-            min_probability: v.min_probability,
+        .map(|&(i, frame, _, min_probability)| {
+            let s = &scan.files[i];
+            BadFrame {
+                file: s.path.clone(),
+                frame,
+                time_s: frame as f64 / f64::from(scan.frame_rate),
+                invalid: s.verdicts.invalid(frame, judge).map(|k| names[k].clone()).collect(),
+                min_probability,
+            }
         })
         .collect();
-    let files = scans
+    let files = scan
+        .files
         .iter()
-        .map(|s| FileAudit { file: s.path.clone(), frames: s.frames.len(), outside_frames: s.frames.iter().filter(|v| bits(v) != 0).count() })
+        .map(|s| FileAudit {
+            file: s.path.clone(),
+            frames: s.verdicts.len(),
+            outside_frames: (0..s.verdicts.len()).filter(|&f| s.verdicts.count(f, judge) > 0).count(),
+        })
         .collect();
-    Ok(Audit { judge, frames, outside_frames, joints, files, worst })
+    Ok(Audit { limits: scan.limits.label(), judge, frames, outside_frames, joints, files, worst })
 }
 
 /// Runs `train audit`: tables, or JSON with `--json`, on stdout.
@@ -152,13 +165,13 @@ pub fn run(args: &AuditArgs) -> Result<()> {
         return Ok(());
     }
     let pct = |x: u64| 100.0 * x as f64 / a.frames.max(1) as f64;
+    let by = if a.judge == Judge::Discriminator { "discriminators" } else { "look-up maps" };
     println!(
-        "{} of {} frames ({:.2} %) have a joint outside the limits `{}` (judged by the {}).\n",
+        "{} of {} frames ({:.2} %) have a joint outside the limits `{}` (judged by the {by}).\n",
         a.outside_frames,
         a.frames,
         pct(a.outside_frames),
-        args.input.limits,
-        if a.judge == Judge::Net { "discriminators" } else { "look-up maps" }
+        a.limits
     );
     println!("| joint | frames outside | % |\n|---|---:|---:|");
     for j in &a.joints {
@@ -167,7 +180,14 @@ pub fn run(args: &AuditArgs) -> Result<()> {
     if !a.worst.is_empty() {
         println!("\nWorst frames:\n\n| file | frame | time (s) | joints outside | min p |\n|---|---:|---:|---|---:|");
         for w in &a.worst {
-            println!("| {} | {} | {:.2} | {} | {:.3} |", w.file.display(), w.frame, w.time_s, w.invalid.join(", "), w.min_probability);
+            println!(
+                "| {} | {} | {:.2} | {} | {:.3} |",
+                w.file.display(),
+                w.frame,
+                w.time_s,
+                w.invalid.join(", "),
+                w.min_probability
+            );
         }
     }
     Ok(())

@@ -1,9 +1,9 @@
 //! `train bench`: training and inference speed with one fixed configuration, on one thread.
 //!
-//! The configuration is the one issue 4 measured PyTorch with: 8 tanh hidden units, binary
-//! cross-entropy, Adam at a constant 1e-2, the 70 000 training samples of a 200 000-sample
-//! synthetic set, 20 epochs, batches of 256, one thread. The map is the shipped RightUpLeg
-//! map unless `--maps` names another folder.
+//! The configuration is the one a PyTorch 2.15 reference was measured with (one CPU thread):
+//! 8 tanh hidden units, binary cross-entropy, Adam at a constant 1e-2, the 70 000 training
+//! samples of a 200 000-sample synthetic set, 20 epochs, batches of 256, one thread. The map is
+//! the shipped RightUpLeg map unless `--maps` names another set.
 //!
 //! Every figure is the best of many short rounds: on a shared machine the fastest round is
 //! the one least disturbed by other processes (training: the fastest of `--rounds`
@@ -11,29 +11,31 @@
 //! single queries; map building: of 3 passes).
 
 use crate::mlp::{self, TrainConfig, TrainingSet};
+use crate::scan::LimitsArg;
 use crate::{data, pipeline};
 use anyhow::{Context, Result};
-use joint_limits::sampling::{Rng, SyntheticDataset, uniform_cube};
-use joint_limits::{Activation, Grid, JointModel, SwingTwist};
+use joint_limits::sampling::{SyntheticDataset, rng, stream, uniform_cube};
+use joint_limits::{Activation, Grid, Metrics, SwingTwist};
 use std::hint::black_box;
 use std::io::Read;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::time::Instant;
 
 /// Arguments of `train bench`.
 #[derive(clap::Args, Debug, Clone)]
 #[command(after_help = "Example:\n  cargo run --release -p train -- bench --json\n\n\
-    Reference (issue 4, PyTorch 2.15, same configuration, one CPU thread): 1.94 s per network, \
+    Reference (PyTorch 2.15, same configuration, one CPU thread): 1.94 s per network, \
     21 M queries/s batched (h=8), 15.8 µs per single query.")]
 pub struct BenchArgs {
     /// Print one JSON object instead of text.
     #[arg(long)]
     pub json: bool,
-    /// Folder holding the RightUpLeg.jlim map to train on. Default: the shipped maps.
-    #[arg(long, value_name = "DIR")]
-    pub maps: Option<PathBuf>,
+    /// The maps holding RightUpLeg's to train on: a folder or a shipped set [default:
+    /// h36m/paper].
+    #[arg(long, value_name = "DIR|NAME")]
+    pub maps: Option<LimitsArg>,
     /// Human3.6M exp-map files for the map-building figure (a directory or a file). Default:
-    /// the S1 folder of $JOINT_LIMITS_DATA/h36m (../shared/data beside the repository).
+    /// $JOINT_LIMITS_DATA/h36m/S1, else ../shared/data/h36m/S1 from the current folder.
     #[arg(long, value_name = "DIR")]
     pub data: Option<PathBuf>,
     /// Networks trained for the training figure (the fastest counts; all have the same data).
@@ -104,8 +106,8 @@ pub fn config() -> TrainConfig {
     }
 }
 
-/// Issue 4's reference, measured with PyTorch 2.15 on one CPU thread for the same
-/// configuration: seconds per network, batched queries per second (h=8), ns per single query.
+/// The reference, measured with PyTorch 2.15 on one CPU thread for the same configuration:
+/// seconds per network, batched queries per second (h=8), ns per single query.
 const PYTORCH: (f64, f64, f64) = (1.94, 21e6, 15.8e3);
 
 const JOINT: &str = "RightUpLeg";
@@ -125,8 +127,7 @@ fn best_of(rounds: usize, mut f: impl FnMut()) -> f64 {
 /// The H36M files for the map-building figure, if there are any.
 fn map_files(args: &BenchArgs) -> Option<Vec<PathBuf>> {
     let dir = args.data.clone().unwrap_or_else(|| {
-        let root = std::env::var_os("JOINT_LIMITS_DATA")
-            .map_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data"), PathBuf::from);
+        let root = std::env::var_os("JOINT_LIMITS_DATA").map_or_else(|| PathBuf::from("../shared/data"), PathBuf::from);
         root.join("h36m/S1")
     });
     data::find_files(&std::fs::canonicalize(&dir).unwrap_or(dir)).ok()
@@ -153,20 +154,20 @@ fn text_bytes(files: &[PathBuf]) -> Result<u64> {
 /// # Errors
 /// If the map cannot be read.
 pub fn measure(args: &BenchArgs) -> Result<BenchReport> {
-    let model = pipeline::source_models(None, args.maps.as_deref(), Some(JOINT))?
+    let model = pipeline::source_models(None, args.maps.as_ref(), Some(JOINT))?
         .into_iter()
         .next()
         .context("no RightUpLeg map")?;
     let rounds = args.rounds.max(1);
 
     // Training: the fastest of `rounds` networks (different seeds, same data).
-    let ds = SyntheticDataset::generate(&model.map, 200_000, 1);
+    let ds = SyntheticDataset::generate(model.map(), 200_000, 1);
     let set = TrainingSet::new(&ds.train);
     let cfg = config();
     let mut runs: Vec<(f64, mlp::Trained)> = (0..rounds)
         .map(|i| {
             let t = Instant::now();
-            let trained = mlp::train(&cfg, &set, &ds.validation, &mut Rng::stream(1, i as u64));
+            let trained = mlp::train(&cfg, &set, &ds.validation, &mut stream(1, i as u64));
             (t.elapsed().as_secs_f64(), trained)
         })
         .collect();
@@ -176,16 +177,17 @@ pub fn measure(args: &BenchArgs) -> Result<BenchReport> {
     let accuracy = mlp::evaluate(&d, &ds.test).accuracy;
 
     // Batched inference over cube samples.
-    let mut rng = Rng::new(2);
+    let mut rng = rng(2);
     let st: Vec<SwingTwist> = (0..BATCH_QUERIES).map(|_| uniform_cube(&mut rng)).collect();
     let mut out = vec![0.0f32; st.len()];
     let batch_s = best_of(200, || d.probabilities(black_box(&st), &mut out));
     let batch_qps = st.len() as f64 / batch_s;
 
     // Single queries from quaternions, through the joint model (frame, decomposition, net).
-    let joint = JointModel { discriminator: Some(d), ..model };
-    let quats: Vec<glam::Quat> =
-        st[..4096].iter().map(|s| s.to_quat_in_frame(joint.frame, joint.composition)).collect();
+    let provenance = model.provenance().clone();
+    let joint = model.with_discriminator(d, Metrics::default(), provenance);
+    let quats: Vec<joint_limits::glam::Quat> =
+        st[..4096].iter().map(|s| s.to_quat_in_frame(joint.frame(), joint.composition())).collect();
     let single_s = best_of(1000, || {
         let sum: f32 = quats.iter().map(|&q| joint.probability(black_box(q))).sum();
         black_box(sum);
@@ -200,7 +202,7 @@ pub fn measure(args: &BenchArgs) -> Result<BenchReport> {
             let hidden = indicatif::ProgressBar::hidden();
             let mut result = Ok(());
             let s = best_of(3, || {
-                if let Err(e) = pool.install(|| data::build_maps(&files, None, Grid::default(), &hidden)) {
+                if let Err(e) = pool.install(|| data::build_maps(&files, None, Grid::PAPER, &hidden)) {
                     result = Err(e);
                 }
             });

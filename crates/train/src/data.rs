@@ -1,44 +1,26 @@
 //! Mocap files → per-joint look-up map builders, in parallel over files (paper §4.1).
 //!
-//! Each file is read by a streaming [`MotionReader`]; each frame's rotation of every limited
-//! joint is decomposed in that joint's [`JointFrame`] with [`COMPOSITION`] (DESIGN.md §3) and
-//! added to the joint's [`LookupMapBuilder`]. Files are read in parallel with rayon. Partial
-//! builders merge exactly (sums, minima and maxima), so the result is the same whatever the
-//! thread count or the order in which files finish; memory is a few builders per thread,
-//! whatever the number of frames.
+//! Each file is streamed by the core crate's [`MotionSamples`]: each frame's rotation of every
+//! limited joint is decomposed in that joint's frame (intrinsic composition) and added to the
+//! joint's [`LookupMapBuilder`]. Files are read in parallel with rayon. Partial builders merge
+//! exactly (sums, minima and maxima), so the result is the same whatever the thread count or
+//! the order in which files finish; memory is a few builders per thread, whatever the number
+//! of frames. Every file must fit the first file's limited joints by the same rule that binds
+//! limits to a skeleton ([`JointSpec::find`]).
 
 use anyhow::{Context, Result, bail};
 use indicatif::ProgressBar;
 use joint_limits::readers::motion_files;
-use joint_limits::{
-    Composition, Format, Frame, Grid, JointFrame, LookupMapBuilder, MotionReader, Skeleton, SwingTwist,
-};
+use joint_limits::{Decomposition, Format, Grid, JointSpec, LookupMapBuilder, MotionReader, MotionSamples, Skeleton};
 use rayon::prelude::*;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
 
-/// The swing-twist composition every map of this crate is learned in (DESIGN.md §3 default).
-pub const COMPOSITION: Composition = Composition::Intrinsic;
-
-/// A joint whose limits are learned: a three-DoF, non-root joint with a twist axis.
-#[derive(Clone, Debug, PartialEq)]
-pub struct LimitedJoint {
-    /// Index in the skeleton.
-    pub index: usize,
-    /// Name in the skeleton.
-    pub name: String,
-    /// The frame whose +y is the joint's twist axis.
-    pub frame: JointFrame,
-}
-
-/// The limited joints of `skeleton` in skeleton order (the 14 of Table 1 for Human3.6M).
+/// The limited joints of `skeleton` (three-DoF, non-root, with a twist axis) in skeleton
+/// order: the 14 of Table 1 for Human3.6M.
 #[must_use]
-pub fn limited_joints(skeleton: &Skeleton) -> Vec<LimitedJoint> {
-    skeleton
-        .limited_joints()
-        .into_iter()
-        .map(|j| LimitedJoint { index: j, name: skeleton.joints()[j].name.clone(), frame: skeleton.joint_frame(j) })
-        .collect()
+pub fn limited_specs(skeleton: &Skeleton) -> Vec<JointSpec> {
+    skeleton.limited_joints().into_iter().filter_map(|j| JointSpec::from_skeleton(skeleton, j)).collect()
 }
 
 /// The mocap files of `data` (a file, or a directory searched recursively), sorted.
@@ -85,11 +67,11 @@ pub fn subjects(files: &[PathBuf]) -> Vec<String> {
 /// Per-joint builders over a data set and what was read.
 #[derive(Clone, Debug)]
 pub struct MapBuild {
-    /// The skeleton shared by every file.
+    /// The skeleton of the first file.
     pub skeleton: Skeleton,
     /// The limited joints, one per builder.
-    pub joints: Vec<LimitedJoint>,
-    /// One builder per joint of [`Self::joints`].
+    pub specs: Vec<JointSpec>,
+    /// One builder per joint of [`Self::specs`].
     pub builders: Vec<LookupMapBuilder>,
     /// Frames read.
     pub frames: u64,
@@ -99,35 +81,43 @@ pub struct MapBuild {
     pub bytes: u64,
 }
 
-/// Adds every frame of `reader` to `builders` (one per joint of `joints`, same order) and
-/// returns the number of frames.
+/// Adds every frame of `samples` to `builders` (one per joint of its decomposition, same
+/// order) and returns the number of frames.
 ///
 /// # Errors
 /// The reader's error, which names the file and the line.
-pub fn add_frames(
-    reader: &mut MotionReader,
-    joints: &[LimitedJoint],
-    builders: &mut [LookupMapBuilder],
-) -> Result<u64> {
-    assert_eq!(joints.len(), builders.len(), "one builder per joint");
-    let mut frame = Frame::default();
-    let mut frames = 0u64;
-    let mut decomposed = Vec::with_capacity(joints.len());
-    while reader.next_frame(&mut frame)? {
-        // Decompose every joint, then bin: the decompositions are independent and overlap.
-        decomposed.clear();
-        decomposed.extend(
-            joints.iter().map(|j| SwingTwist::from_quat_in_frame(frame.rotations[j.index], j.frame, COMPOSITION)),
-        );
-        for (st, builder) in decomposed.iter().zip(builders.iter_mut()) {
+pub fn add_frames(samples: &mut MotionSamples<'_>, builders: &mut [LookupMapBuilder]) -> Result<u64> {
+    while let Some(frame) = samples.next_frame()? {
+        for (st, builder) in frame.iter().zip(builders.iter_mut()) {
             // Readers give finite rotations; a degenerate one would be skipped, not binned.
-            if let Ok(st) = st {
+            if let Some(st) = st {
                 builder.add(*st);
             }
         }
-        frames += 1;
     }
-    Ok(frames)
+    Ok(samples.frames_read())
+}
+
+/// Opens `path` and pairs its skeleton with the limited joints `specs` of the first file.
+///
+/// # Errors
+/// If the file cannot be opened, or its skeleton lacks one of `specs` or holds it
+/// differently (the message names the joint and the first file).
+pub fn open_matching(
+    path: &Path,
+    format: Option<Format>,
+    first: &Path,
+    specs: &[JointSpec],
+) -> Result<(MotionReader, Decomposition)> {
+    let reader = MotionReader::open(path, format)?;
+    let decomposition = Decomposition::of_specs(reader.skeleton(), specs).map_err(|m| {
+        anyhow::anyhow!(
+            "{}: its skeleton differs from that of {} ({m}); read one data set at a time",
+            path.display(),
+            first.display()
+        )
+    })?;
+    Ok((reader, decomposition))
 }
 
 /// Accumulated builders of some files, and the first failure among them.
@@ -160,45 +150,22 @@ impl Partial {
     }
 }
 
-/// Checks that `skeleton` (of `path`) matches the reference: same joints, parents and joint
-/// frames, so its rotations mean the same as the first file's.
-fn check_skeleton(
-    path: &Path,
-    skeleton: &Skeleton,
-    first: &Path,
-    reference: &Skeleton,
-    joints: &[LimitedJoint],
-) -> Result<()> {
-    let same_tree = skeleton.len() == reference.len()
-        && skeleton.joints().iter().zip(reference.joints()).all(|(a, b)| a.name == b.name && a.parent == b.parent);
-    let same_frames =
-        same_tree && joints.iter().all(|j| skeleton.joint_frame(j.index).align.abs_diff_eq(j.frame.align, 1e-3));
-    if !same_frames {
-        bail!(
-            "{}: its skeleton differs from that of {} (joints, parents or bone directions); build maps from one data set at a time",
-            path.display(),
-            first.display()
-        );
-    }
-    Ok(())
-}
-
 /// Reads `files` in parallel into one look-up map builder per limited joint of their
 /// skeleton, on the current rayon pool. `format` forces the format of every file (else each
-/// is detected); every file must share the first file's skeleton. `progress` advances by
-/// each file's size on disk as it completes.
+/// is detected); every file must hold the first file's limited joints. `progress` advances
+/// by each file's size on disk as it completes.
 ///
 /// The result does not depend on the thread count. On failure, the error is that of the
 /// first failing file in the order of `files`.
 ///
 /// # Errors
-/// If `files` is empty, a file cannot be read (naming the file and the line), or its
-/// skeleton differs from the first file's.
+/// If `files` is empty or holds no frame, a file cannot be read (naming the file and the
+/// line), or its skeleton differs from the first file's.
 pub fn build_maps(files: &[PathBuf], format: Option<Format>, grid: Grid, progress: &ProgressBar) -> Result<MapBuild> {
     let Some(first) = files.first() else { bail!("no mocap files to read") };
     let skeleton = MotionReader::open(first, format)?.skeleton().clone();
-    let joints = limited_joints(&skeleton);
-    if joints.is_empty() {
+    let specs = limited_specs(&skeleton);
+    if specs.is_empty() {
         bail!("{}: its skeleton has no three-DoF joint with a child to learn limits for", first.display());
     }
     let sizes: Vec<u64> = files
@@ -213,14 +180,12 @@ pub fn build_maps(files: &[PathBuf], format: Option<Format>, grid: Grid, progres
         .zip(&sizes)
         .enumerate()
         .fold(
-            || Partial::new(grid, joints.len()),
+            || Partial::new(grid, specs.len()),
             |mut acc, (i, (path, &size))| {
                 if i < failed.load(Ordering::Relaxed) {
-                    let result =
-                        MotionReader::open(path, format).map_err(anyhow::Error::from).and_then(|mut reader| {
-                            check_skeleton(path, reader.skeleton(), first, &skeleton, &joints)?;
-                            add_frames(&mut reader, &joints, &mut acc.builders)
-                        });
+                    let result = open_matching(path, format, first, &specs).and_then(|(reader, decomposition)| {
+                        add_frames(&mut MotionSamples::new(reader, &decomposition), &mut acc.builders)
+                    });
                     match result {
                         Ok(frames) => acc.frames += frames,
                         Err(e) => {
@@ -238,16 +203,22 @@ pub fn build_maps(files: &[PathBuf], format: Option<Format>, grid: Grid, progres
     if let Some((_, e)) = total.error {
         return Err(e);
     }
+    if total.frames == 0 {
+        bail!(
+            "{}: no frames in {} file(s); limits need at least one frame of motion",
+            files.first().map_or_else(String::new, |f| f.display().to_string()),
+            files.len()
+        );
+    }
     Ok(MapBuild {
         skeleton,
-        joints,
+        specs,
         builders: total.builders,
         frames: total.frames,
         files: files.len(),
         bytes: sizes.iter().sum(),
     })
 }
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -282,19 +253,20 @@ mod tests {
             std::fs::write(&path, h36m_text(400 + 100 * k, k as f32)).unwrap();
             files.push(path);
         }
-        let grid = Grid::new(2.0);
+        let grid = Grid::new(2.0).unwrap();
         let run = |threads| {
             let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
             pool.install(|| build_maps(&files, None, grid, &ProgressBar::hidden())).unwrap()
         };
         let (one, two) = (run(1), run(2));
         assert_eq!(one.frames, 400 + 500 + 600);
-        assert_eq!(one.joints.len(), 14);
+        assert_eq!(one.specs.len(), 14);
         assert_eq!(one.builders, two.builders);
         // Serial: one reader after another into one set of builders.
         let mut serial = vec![LookupMapBuilder::new(grid); 14];
         for f in &files {
-            add_frames(&mut MotionReader::open(f, None).unwrap(), &one.joints, &mut serial).unwrap();
+            let (reader, d) = open_matching(f, None, &files[0], &one.specs).unwrap();
+            add_frames(&mut MotionSamples::new(reader, &d), &mut serial).unwrap();
         }
         assert_eq!(serial, one.builders);
         assert!(one.builders.iter().all(|b| b.samples() == 1500 && b.build().occupied_bins() > 10));
@@ -315,7 +287,7 @@ mod tests {
         }
         for threads in [1, 2] {
             let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
-            let e = pool.install(|| build_maps(&files, None, Grid::default(), &ProgressBar::hidden())).unwrap_err();
+            let e = pool.install(|| build_maps(&files, None, Grid::PAPER, &ProgressBar::hidden())).unwrap_err();
             assert!(format!("{e:#}").contains("f2.txt:1: column 1: 'x' is not a number"), "{e:#}");
         }
     }
@@ -327,8 +299,13 @@ mod tests {
         std::fs::write(&a, h36m_text(5, 0.0)).unwrap();
         let b = dir.path().join("b.txt");
         std::fs::write(&b, vec!["0.1"; 117].join(",") + "\n").unwrap();
-        let e = build_maps(&[a, b], None, Grid::default(), &ProgressBar::hidden()).unwrap_err();
+        let e = build_maps(&[a, b], None, Grid::PAPER, &ProgressBar::hidden()).unwrap_err();
         assert!(format!("{e:#}").contains("b.txt: its skeleton differs"), "{e:#}");
+        // No frames at all is an error, not 14 empty maps.
+        let blank = dir.path().join("blank.txt");
+        std::fs::write(&blank, "\n\n").unwrap();
+        let e = build_maps(&[blank], Some(Format::H36mExpmap), Grid::PAPER, &ProgressBar::hidden()).unwrap_err();
+        assert!(format!("{e:#}").contains("no frames"), "{e:#}");
         assert!(find_files(&dir.path().join("nothing")).is_err());
         let empty = tempfile::tempdir().unwrap();
         assert!(format!("{:#}", find_files(empty.path()).unwrap_err()).contains("no mocap files"));

@@ -7,10 +7,10 @@
 //! SO(3)-uniform and near-boundary samples, beside its accuracy on the paper's cube test split
 //! (Table 1). Evaluate on subjects the limits were not built from to see how they generalise.
 
-use crate::scan::{JudgedData, Scan, joint_names};
+use crate::scan::{JudgedData, Scan};
 use anyhow::Result;
-use joint_limits::sampling::{Rng, near_boundary, uniform_so3};
-use joint_limits::{JointModel, SwingTwist};
+use joint_limits::sampling::{near_boundary, rng, uniform_so3};
+use joint_limits::{JointModel, Judge, SwingTwist};
 use rayon::prelude::*;
 
 /// Arguments of `train eval`.
@@ -55,54 +55,62 @@ pub struct JointEval {
 
 /// The volumes and sampled accuracies of one model.
 fn sampled(model: &JointModel, n: usize, seed: u64) -> (f64, Option<f64>, Option<f64>, Option<f64>) {
-    let mut rng = Rng::new(seed);
+    let mut rng = rng(seed);
+    let map = model.map();
     let so3: Vec<SwingTwist> = (0..n).map(|_| uniform_so3(&mut rng)).collect();
-    let labels: Vec<bool> = so3.iter().map(|&st| model.map.is_valid(st)).collect();
+    let labels: Vec<bool> = so3.iter().map(|&st| map.is_valid(st)).collect();
     let frac = |v: &[bool]| v.iter().filter(|&&b| b).count() as f64 / v.len().max(1) as f64;
     let map_volume = frac(&labels);
-    let Some(d) = &model.discriminator else { return (map_volume, None, None, None) };
+    let Some(d) = model.discriminator() else { return (map_volume, None, None, None) };
     let mut net = vec![false; n];
     d.classify(&so3, &mut net);
     let agree = |a: &[bool], b: &[bool]| a.iter().zip(b).filter(|(x, y)| x == y).count() as f64 / a.len().max(1) as f64;
-    let boundary: Vec<SwingTwist> = (0..n).filter_map(|_| near_boundary(&model.map, &mut rng)).collect();
-    let boundary_labels: Vec<bool> = boundary.iter().map(|&st| model.map.is_valid(st)).collect();
+    let boundary: Vec<SwingTwist> = (0..n).filter_map(|_| near_boundary(map, &mut rng)).collect();
+    let boundary_labels: Vec<bool> = boundary.iter().map(|&st| map.is_valid(st)).collect();
     let mut boundary_net = vec![false; boundary.len()];
     d.classify(&boundary, &mut boundary_net);
     (map_volume, Some(frac(&net)), Some(agree(&net, &labels)), Some(agree(&boundary_net, &boundary_labels)))
 }
 
-/// Evaluates the limits `args.input.limits` on `args.input.data`.
+/// Evaluates the limits `args.input.limits` on `args.input.data`; the joints in skeleton
+/// order, and the limits' label.
 ///
 /// # Errors
 /// If the data or the limits cannot be read, or do not fit each other.
-pub fn evaluate(args: &EvalArgs) -> Result<Vec<JointEval>> {
-    let set = args.input.load_limits()?;
-    let Scan { skeleton, files: scans, .. } = args.input.scan(&set, "judging frames")?;
-    let names = joint_names(&skeleton);
-    let frames: u64 = scans.iter().map(|s| s.frames.len() as u64).sum();
-    Ok(names
+pub fn evaluate(args: &EvalArgs) -> Result<(Vec<JointEval>, String)> {
+    let scan: Scan = args.input.scan("judging frames")?;
+    let frames = scan.frames();
+    let joints = scan
+        .bound
+        .joints()
         .par_iter()
         .enumerate()
-        .map(|(k, name)| {
-            let model = set.get(name).expect("paired by scan");
-            let bit = 1u64 << k;
-            let count = |f: fn(&crate::scan::FrameVerdict) -> u64| {
-                scans.iter().flat_map(|s| &s.frames).filter(|v| f(v) & bit == 0).count() as f64 / frames.max(1) as f64
+        .map(|(k, joint)| {
+            let model = joint.model();
+            let accept = |judge: Judge| {
+                let inside: usize = scan
+                    .files
+                    .iter()
+                    .map(|s| (0..s.verdicts.len()).filter(|&f| !s.verdicts.is_invalid(f, k, judge)).count())
+                    .sum();
+                inside as f64 / frames.max(1) as f64
             };
-            let (map_volume, net_volume, so3_accuracy, boundary_accuracy) = sampled(model, args.samples, args.seed.wrapping_add(k as u64));
+            let (map_volume, net_volume, so3_accuracy, boundary_accuracy) =
+                sampled(model, args.samples, args.seed.wrapping_add(joint.index() as u64));
             JointEval {
-                joint: name.clone(),
+                joint: model.joint().to_owned(),
                 frames,
-                map_accept: count(|v| v.map_invalid),
-                net_accept: model.discriminator.is_some().then(|| count(|v| v.net_invalid)),
+                map_accept: accept(Judge::Map),
+                net_accept: model.discriminator().is_some().then(|| accept(Judge::Discriminator)),
                 map_volume,
                 net_volume,
                 so3_accuracy,
                 boundary_accuracy,
-                cube_accuracy: model.metrics.as_ref().map(|m| f64::from(m.accuracy) / 100.0),
+                cube_accuracy: model.metrics().map(|m| f64::from(m.accuracy) / 100.0),
             }
         })
-        .collect())
+        .collect();
+    Ok((joints, scan.limits.label()))
 }
 
 /// Runs `train eval`: a markdown table, or JSON with `--json`, on stdout.
@@ -110,14 +118,20 @@ pub fn evaluate(args: &EvalArgs) -> Result<Vec<JointEval>> {
 /// # Errors
 /// As [`evaluate`].
 pub fn run(args: &EvalArgs) -> Result<()> {
-    let joints = evaluate(args)?;
+    let (joints, limits) = evaluate(args)?;
     if args.json {
-        println!("{}", serde_json::json!({ "limits": args.input.limits, "data": args.input.data, "joints": joints }));
+        println!("{}", serde_json::json!({ "limits": limits, "data": args.input.data, "joints": joints }));
         return Ok(());
     }
     let pct = |v: Option<f64>| v.map_or("–".to_owned(), |v| format!("{:.2}", 100.0 * v));
-    println!("Limits `{}` on `{}` ({} frames); percentages.\n", args.input.limits, args.input.data.display(), joints.first().map_or(0, |j| j.frames));
-    println!("| joint | map accept | net accept | map volume | net volume | net acc. SO(3) | net acc. boundary | net acc. cube |");
+    println!(
+        "Limits `{limits}` on `{}` ({} frames); percentages.\n",
+        args.input.data.display(),
+        joints.first().map_or(0, |j| j.frames)
+    );
+    println!(
+        "| joint | map accept | net accept | map volume | net volume | net acc. SO(3) | net acc. boundary | net acc. cube |"
+    );
     println!("|---|---:|---:|---:|---:|---:|---:|---:|");
     for j in &joints {
         println!(

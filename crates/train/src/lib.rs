@@ -14,3 +14,18 @@ pub mod plot;
 pub mod progress;
 pub mod robust;
 pub mod scan;
+
+/// The folder a command writes to without `--out`: `joint-limits/<name>` in the current
+/// folder.
+#[must_use]
+pub fn default_out(name: &str) -> std::path::PathBuf {
+    std::path::Path::new("joint-limits").join(name)
+}
+
+/// Serialises one of the core crate's named enums by its name (`"paper"`, `"map"`, …).
+///
+/// # Errors
+/// The serializer's.
+pub fn serialize_name<T: std::fmt::Display, S: serde::Serializer>(value: &T, s: S) -> Result<S::Ok, S::Error> {
+    s.collect_str(value)
+}

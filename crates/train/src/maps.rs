@@ -20,29 +20,30 @@ use std::time::Instant;
 #[derive(clap::Args, Debug, Clone)]
 #[command(after_help = "Example (the shipped maps):\n  \
     cargo run --release -p train -- maps --data ../shared/data/h36m --out assets/h36m/paper\n\n\
-    Output: one <Joint>.jlim per joint in --out; the per-joint table on stdout; progress and \
-    timing on stderr.")]
+    Output: one <Joint>.jlim per joint in --out (default joint-limits/<mode> in the current \
+    folder); the per-joint table on stdout; progress, timing and the folder written on stderr.")]
 pub struct MapsArgs {
     /// Mocap data: a directory (searched recursively for .txt, .txt.gz, .csv and .bvh files)
     /// or a single file. Every file must share one skeleton.
     #[arg(long, value_name = "DIR")]
     pub data: PathBuf,
-    /// Folder for the model files <Joint>.jlim (created if missing; files are replaced
-    /// atomically). Use assets/h36m/paper only to update the shipped maps.
-    #[arg(long, value_name = "DIR", default_value = "target/joint-limits/maps")]
-    pub out: PathBuf,
+    /// Folder for the model files JOINT.jlim (created if missing; files are replaced
+    /// atomically) [default: joint-limits/MODE in the current folder]. Use assets/h36m/paper
+    /// only to update the shipped maps.
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
     /// Swing bin edge in degrees (the paper: 1°), from 0.5 to 90. The grid covers s1, s2 in
     /// [−180°, 180°].
-    #[arg(long, value_name = "DEG", default_value_t = 1.0, value_parser = parse_bin_deg)]
-    pub bin_deg: f32,
+    #[arg(long = "bin-deg", value_name = "DEG", default_value = "1", value_parser = parse_grid, allow_negative_numbers = true)]
+    pub grid: Grid,
     /// Format of every file: h36m, cmu-expmap or bvh. Default: detected per file from its
     /// name and first line.
     #[arg(long, value_name = "FORMAT")]
     pub format: Option<Format>,
-    /// Also write two PNG pictures per joint: <Joint>_swing.png (occupied swing bins coloured
-    /// by the twist bounds, as the paper's Fig. 2) and <Joint>_samples.png (synthetic valid and
+    /// Also write two PNG pictures per joint: JOINT_swing.png (occupied swing bins coloured
+    /// by the twist bounds, as the paper's Fig. 2) and JOINT_samples.png (synthetic valid and
     /// invalid samples and slices of isValid, as Fig. 4); with --limits robust also
-    /// <Joint>_paper_vs_robust.png (isValid slices of both maps). Into DIR if given, else <out>/plots.
+    /// JOINT_paper_vs_robust.png (isValid slices of both maps). Into DIR if given, else OUT/plots.
     #[arg(long, value_name = "DIR", num_args = 0..=1)]
     pub plot: Option<Option<PathBuf>>,
     /// Synthetic samples drawn per joint for the --plot pictures (a quarter valid).
@@ -57,7 +58,7 @@ pub struct MapsArgs {
     /// Which limits to build: `paper` (the paper's method, §4.1) or `robust` (twist moments
     /// pooled over neighbouring bins, parameters chosen per joint by leave-one-subject-out
     /// over the subjects read, to accept --target of an unseen subject's frames).
-    #[arg(long, value_name = "MODE", default_value = "paper", value_parser = parse_mode)]
+    #[arg(long, value_name = "MODE", default_value = "paper")]
     pub limits: LimitsMode,
     /// Only the subjects (folders holding the files) named here, comma-separated, e.g.
     /// S1,S5,S6,S7 to keep S8 unseen.
@@ -66,14 +67,6 @@ pub struct MapsArgs {
     /// With --limits robust: the fraction of a held-out subject's frames to accept.
     #[arg(long, value_name = "FRACTION", default_value_t = 0.99)]
     pub target: f64,
-}
-
-fn parse_mode(s: &str) -> Result<LimitsMode, String> {
-    match s {
-        "paper" => Ok(LimitsMode::Paper),
-        "robust" => Ok(LimitsMode::Robust),
-        _ => Err(format!("'{s}': expected paper or robust")),
-    }
 }
 
 impl MapsArgs {
@@ -88,14 +81,20 @@ impl MapsArgs {
         }
         let mut args = <Cli as clap::Parser>::parse_from(["maps", "--data", "-"]).maps;
         args.data = data.to_owned();
-        args.out = out.to_owned();
+        args.out = Some(out.to_owned());
         args
+    }
+
+    /// The output folder: `--out`, else `joint-limits/MODE` in the current folder.
+    #[must_use]
+    pub fn out_dir(&self) -> PathBuf {
+        self.out.clone().unwrap_or_else(|| crate::default_out(self.limits.name()))
     }
 }
 
-fn parse_bin_deg(s: &str) -> Result<f32, String> {
+fn parse_grid(s: &str) -> Result<Grid, String> {
     let v: f32 = s.parse().map_err(|_| format!("'{s}' is not a number of degrees"))?;
-    if (0.5..=90.0).contains(&v) { Ok(v) } else { Err(format!("{v}° is outside 0.5° to 90°")) }
+    Grid::new(v).map_err(|e| e.to_string())
 }
 
 /// One joint's line of the table.
@@ -131,11 +130,12 @@ pub struct MapsOutput {
     pub bytes: u64,
 }
 
-/// The command line that rebuilds these maps, for provenance.
+/// The command line that rebuilds these maps, for provenance: what was read and how, not
+/// where it was written.
 fn command_line(args: &MapsArgs) -> String {
-    let mut c = format!("train maps --data {} --out {}", args.data.display(), args.out.display());
-    if args.bin_deg != 1.0 {
-        write!(c, " --bin-deg {}", args.bin_deg).expect("writing to a String");
+    let mut c = format!("train maps --data {}", args.data.display());
+    if args.grid != Grid::PAPER {
+        write!(c, " --bin-deg {}", args.grid.bin_deg()).expect("writing to a String");
     }
     if let Some(f) = args.format {
         write!(c, " --format {f}").expect("writing to a String");
@@ -154,7 +154,8 @@ fn provenance(args: &MapsArgs, skeleton: &Skeleton, files: &[PathBuf]) -> Proven
     Provenance {
         dataset: data::dataset_name(skeleton).to_owned(),
         subjects: data::subjects(files),
-        command: command_line(args),
+        map_command: command_line(args),
+        training_command: None,
         version: env!("CARGO_PKG_VERSION").to_owned(),
         seed: None,
     }
@@ -164,22 +165,20 @@ fn provenance(args: &MapsArgs, skeleton: &Skeleton, files: &[PathBuf]) -> Proven
 #[must_use]
 pub fn models(build: &MapBuild, provenance: &Provenance) -> Vec<JointModel> {
     build
-        .joints
+        .specs
         .par_iter()
         .zip(&build.builders)
-        .map(|(joint, builder)| {
-            JointModel::from_map(&joint.name, joint.frame, LimitsMode::Paper, builder.build(), provenance.clone())
-        })
+        .map(|(spec, builder)| JointModel::from_map(spec.clone(), builder.build(), provenance.clone()))
         .collect()
 }
 
 /// The table line of a model.
 #[must_use]
 pub fn summary(model: &JointModel) -> JointSummary {
-    let map = &model.map;
+    let map = model.map();
     let (lo, hi) = map.twist_range().unwrap_or((0.0, 0.0));
     JointSummary {
-        joint: model.joint.clone(),
+        joint: model.joint().to_owned(),
         frames: map.samples(),
         occupied_bins: map.occupied_bins(),
         swing_fraction: map.swing_disk_fraction(),
@@ -238,24 +237,22 @@ fn build_in_pool(args: &MapsArgs) -> Result<MapsOutput> {
     let bytes: u64 = files.iter().map(|f| std::fs::metadata(f).map_or(0, |m| m.len())).sum();
     let bar = progress::bar(bytes, "bytes", "reading mocap");
     let start = Instant::now();
-    let grid = Grid::new(args.bin_deg);
+    let grid = args.grid;
+    let out = args.out_dir();
     let (frames, models): (u64, Vec<JointModel>) = if args.limits == LimitsMode::Robust {
         let robust = robust::build_robust(&files, args.format, grid, args.target, &bar)?;
         bar.finish_and_clear();
         eprint!("{}", robust::choices_table(&robust.choices));
         let provenance = provenance(args, &robust.skeleton, &files);
-        let models: Vec<JointModel> = (0..robust.joints.len())
+        let models: Vec<JointModel> = (0..robust.specs.len())
             .into_par_iter()
-            .map(|j| {
-                let joint = &robust.joints[j];
-                JointModel::from_map(&joint.name, joint.frame, LimitsMode::Robust, robust.map(j), provenance.clone())
-            })
+            .map(|j| JointModel::from_map(robust.specs[j].clone(), robust.map(j), provenance.clone()))
             .collect();
         if let Some(plot_dir) = &args.plot {
-            let dir = plot_dir.clone().unwrap_or_else(|| args.out.join("plots"));
+            let dir = plot_dir.clone().unwrap_or_else(|| out.join("plots"));
             models.par_iter().enumerate().try_for_each(|(j, m)| {
-                let paper = JointModel { map: robust.builders[j].build(), mode: LimitsMode::Paper, ..m.clone() };
-                plot::paper_vs_robust(&paper, m, &dir.join(format!("{}_paper_vs_robust.png", m.joint)))
+                let paper = m.clone().with_map(robust.builders[j].build(), m.provenance().clone());
+                plot::paper_vs_robust(&paper, m, &dir.join(format!("{}_paper_vs_robust.png", m.joint())))
             })?;
         }
         (robust.frames, models)
@@ -268,7 +265,7 @@ fn build_in_pool(args: &MapsArgs) -> Result<MapsOutput> {
     let written: Vec<PathBuf> = models
         .par_iter()
         .map(|m| {
-            let path = args.out.join(format!("{}.jlim", m.joint));
+            let path = out.join(format!("{}.jlim", m.joint()));
             m.save(&path).map(|()| path).map_err(anyhow::Error::from)
         })
         .collect::<Result<_>>()?;
@@ -277,10 +274,10 @@ fn build_in_pool(args: &MapsArgs) -> Result<MapsOutput> {
         files.len(),
         bytes as f64 / 1e6,
         written.len(),
-        args.out.display()
+        std::path::absolute(&out).unwrap_or(out.clone()).display()
     );
     if let Some(plot_dir) = &args.plot {
-        let dir = plot_dir.clone().unwrap_or_else(|| args.out.join("plots"));
+        let dir = plot_dir.clone().unwrap_or_else(|| out.join("plots"));
         write_plots(&models, &dir, args.plot_samples, args.seed)?;
     }
     Ok(MapsOutput { models, written, frames, files: files.len(), bytes })
@@ -290,12 +287,12 @@ fn build_in_pool(args: &MapsArgs) -> Result<MapsOutput> {
 fn write_plots(models: &[JointModel], dir: &Path, samples: usize, seed: u64) -> Result<()> {
     let bar = progress::bar(models.len() as u64, "joints", "drawing");
     models.par_iter().enumerate().try_for_each(|(k, m)| {
-        plot::swing_occupancy(m, &dir.join(format!("{}_swing.png", m.joint)))?;
+        plot::swing_occupancy(m, &dir.join(format!("{}_swing.png", m.joint())))?;
         plot::synthetic_samples(
             m,
             samples,
             seed.wrapping_add(k as u64),
-            &dir.join(format!("{}_samples.png", m.joint)),
+            &dir.join(format!("{}_samples.png", m.joint())),
         )?;
         bar.inc(1);
         Ok::<_, anyhow::Error>(())
@@ -314,7 +311,7 @@ pub fn run(args: &MapsArgs) -> Result<()> {
         bail!("--plot-samples must be at least 1");
     }
     let out = build(args).with_context(|| format!("train maps --data {}", args.data.display()))?;
-    let first = out.models.first().map(|m| &m.provenance);
+    let first = out.models.first().map(JointModel::provenance);
     if let Some(p) = first {
         println!(
             "Look-up maps of {} ({}), {} files, {} frames, {}° bins:",
@@ -322,7 +319,7 @@ pub fn run(args: &MapsArgs) -> Result<()> {
             p.subjects.join(", "),
             out.files,
             out.frames,
-            args.bin_deg
+            args.grid.bin_deg()
         );
     }
     print!("{}", table(&out.models));
@@ -344,23 +341,33 @@ mod tests {
     fn options_parse_with_units_and_defaults() {
         let a = Cli::try_parse_from(["maps", "--data", "d"]).unwrap().maps;
         assert_eq!(
-            (a.out.as_path(), a.bin_deg, a.plot.clone(), a.format),
-            (Path::new("target/joint-limits/maps"), 1.0, None, None)
+            (a.out.clone(), a.grid, a.plot.clone(), a.format, a.limits),
+            (None, Grid::PAPER, None, None, LimitsMode::Paper)
         );
+        assert_eq!(a.out_dir(), Path::new("joint-limits/paper"));
         let a =
-            Cli::try_parse_from(["maps", "--data", "d", "--plot", "--bin-deg", "2.5", "--format", "bvh"]).unwrap().maps;
-        assert_eq!((a.plot.clone(), a.bin_deg, a.format), (Some(None), 2.5, Some(Format::Bvh)));
-        assert_eq!(command_line(&a), "train maps --data d --out target/joint-limits/maps --bin-deg 2.5 --format bvh");
+            Cli::try_parse_from(["maps", "--data", "d", "--plot", "--bin-deg", "2.5", "--format", "bvh", "--out", "o"])
+                .unwrap()
+                .maps;
+        assert_eq!((a.plot.clone(), a.grid.bin_deg(), a.format), (Some(None), 2.5, Some(Format::Bvh)));
+        assert_eq!(
+            command_line(&a),
+            "train maps --data d --bin-deg 2.5 --format bvh",
+            "no output folder in provenance"
+        );
         let a = Cli::try_parse_from(["maps", "--data", "d", "--plot", "pics"]).unwrap().maps;
         assert_eq!(a.plot, Some(Some(PathBuf::from("pics"))));
-        for bad in ["0.1", "91", "x"] {
-            assert!(Cli::try_parse_from(["maps", "--data", "d", "--bin-deg", bad]).is_err(), "{bad}");
+        for bad in ["0.1", "91", "x", "-1"] {
+            let e = Cli::try_parse_from(["maps", "--data", "d", "--bin-deg", bad]).err().unwrap().to_string();
+            assert!(e.contains("--bin-deg") && !e.contains("unexpected argument"), "{bad}: {e}");
         }
         assert!(Cli::try_parse_from(["maps", "--data", "d", "--format", "csv"]).is_err());
+        let e = Cli::try_parse_from(["maps", "--data", "d", "--limits", "wide"]).err().unwrap().to_string();
+        assert!(e.contains("unknown limits mode 'wide'; expected one of: paper, robust"), "{e}");
         let n = MapsArgs::new(Path::new("in"), Path::new("out"));
         assert_eq!(
-            (n.data.as_path(), n.out.as_path(), n.bin_deg, n.plot, n.threads),
-            (Path::new("in"), Path::new("out"), 1.0, None, None)
+            (n.data.as_path(), n.out_dir(), n.grid, n.plot, n.threads),
+            (Path::new("in"), PathBuf::from("out"), Grid::PAPER, None, None)
         );
     }
 }

@@ -36,9 +36,11 @@
 //! default.
 
 use joint_limits::fast_math::{self, sigmoid};
-use joint_limits::sampling::{Labelled, Rng};
+use joint_limits::sampling::{Labelled, SampleRng};
 use joint_limits::{Activation, Discriminator, DiscriminatorWeights};
 use ndarray::{Array1, Array2, ArrayView1, ArrayViewMut1, Axis, s};
+use rand::RngExt;
+use rand::seq::SliceRandom;
 
 /// Hyper-parameters of one training run.
 #[derive(Clone, Debug, PartialEq, serde::Serialize)]
@@ -83,7 +85,7 @@ pub struct Mlp {
 impl Mlp {
     /// Glorot-uniform weights for tanh, He-uniform for ReLU (`w1`, `w2`), zero biases.
     #[must_use]
-    pub fn init(hidden: usize, activation: Activation, rng: &mut Rng) -> Self {
+    pub fn init(hidden: usize, activation: Activation, rng: &mut SampleRng) -> Self {
         let gain = match activation {
             Activation::Tanh => 1.0,
             Activation::Relu => 2f32.sqrt(),
@@ -91,8 +93,8 @@ impl Mlp {
         let r1 = gain * (6.0 / (3.0 + hidden as f32)).sqrt();
         let r2 = (6.0 / (hidden as f32 + 1.0)).sqrt();
         let mut params = Array1::zeros(5 * hidden + 1);
-        params.slice_mut(s![..3 * hidden]).mapv_inplace(|_| rng.range(-r1, r1));
-        params.slice_mut(s![4 * hidden..5 * hidden]).mapv_inplace(|_| rng.range(-r2, r2));
+        params.slice_mut(s![..3 * hidden]).mapv_inplace(|_| rng.random_range(-r1..r1));
+        params.slice_mut(s![4 * hidden..5 * hidden]).mapv_inplace(|_| rng.random_range(-r2..r2));
         Self { hidden, activation, params }
     }
 
@@ -385,7 +387,7 @@ pub struct Trained {
 /// # Panics
 /// If `batch` is odd or zero, a class of `train` is smaller than `batch / 2`, or `hidden` is 0.
 #[must_use]
-pub fn train(cfg: &TrainConfig, train: &TrainingSet, validation: &[Labelled], rng: &mut Rng) -> Trained {
+pub fn train(cfg: &TrainConfig, train: &TrainingSet, validation: &[Labelled], rng: &mut SampleRng) -> Trained {
     assert!(cfg.batch >= 2 && cfg.batch.is_multiple_of(2), "the batch must be even and positive, not {}", cfg.batch);
     assert!(cfg.hidden > 0, "a network needs a hidden unit");
     let half = cfg.batch / 2;
@@ -411,8 +413,8 @@ pub fn train(cfg: &TrainConfig, train: &TrainingSet, validation: &[Labelled], rn
         epoch += 1;
         let progress = (epoch - 1) as f32 / cfg.max_epochs as f32;
         let lr = cfg.learning_rate * (1.0 - (1.0 - cfg.final_lr_fraction) * progress);
-        rng.shuffle(&mut valid);
-        rng.shuffle(&mut invalid);
+        valid.shuffle(rng);
+        invalid.shuffle(rng);
         for b in 0..batches {
             let picks = valid[b * half..(b + 1) * half].iter().chain(&invalid[b * half..(b + 1) * half]);
             for (j, &i) in picks.enumerate() {
@@ -439,24 +441,24 @@ pub fn train(cfg: &TrainConfig, train: &TrainingSet, validation: &[Labelled], rn
 mod tests {
     use super::*;
     use joint_limits::SwingTwist;
-    use joint_limits::sampling::uniform_cube;
+    use joint_limits::sampling::{rng, uniform_cube};
 
     /// A batch of random inputs in [−1, 1]³ with random labels.
-    fn batch(n: usize, rng: &mut Rng) -> (Array2<f32>, Array1<f32>) {
-        let x = Array2::from_shape_fn((3, n), |_| rng.range(-1.0, 1.0));
-        let y = Array1::from_shape_fn(n, |_| if rng.f32() < 0.5 { 1.0 } else { 0.0 });
+    fn batch(n: usize, rng: &mut SampleRng) -> (Array2<f32>, Array1<f32>) {
+        let x = Array2::from_shape_fn((3, n), |_| rng.random_range(-1.0..1.0));
+        let y = Array1::from_shape_fn(n, |_| if rng.random::<bool>() { 1.0 } else { 0.0 });
         (x, y)
     }
 
     #[test]
     fn gradient_matches_finite_differences() {
-        let mut rng = Rng::new(3);
-        for activation in Activation::ALL {
+        let mut rng = rng(3);
+        for &activation in Activation::ALL {
             // 37 samples: four lane chunks and a remainder.
             let (x, y) = batch(37, &mut rng);
             let mut mlp = Mlp::init(5, activation, &mut rng);
             // Non-zero biases so every parameter matters.
-            mlp.params.mapv_inplace(|p| p + rng.range(-0.5, 0.5));
+            mlp.params.mapv_inplace(|p| p + rng.random_range(-0.5..0.5));
             let mut grad = Array1::zeros(mlp.params.len());
             let loss = mlp.loss_and_gradient(x.view(), y.view(), grad.view_mut());
             assert!(loss > 0.1 && loss.is_finite());
@@ -497,7 +499,7 @@ mod tests {
     }
 
     /// Labelled samples of "valid inside the ball of `radius` (in scaled units)".
-    fn ball(n: usize, radius: f32, rng: &mut Rng) -> Vec<Labelled> {
+    fn ball(n: usize, radius: f32, rng: &mut SampleRng) -> Vec<Labelled> {
         (0..n)
             .map(|_| {
                 let st = uniform_cube(rng);
@@ -521,21 +523,21 @@ mod tests {
 
     #[test]
     fn learns_a_ball_and_is_deterministic() {
-        let mut rng = Rng::new(1);
+        let mut rng = rng(1);
         let samples = ball(12_000, 0.9, &mut rng);
         let (train_part, validation) = samples.split_at(9_000);
         let set = TrainingSet::new(train_part);
         assert_eq!(set.len(), 9_000);
-        let a = train(&config(8), &set, validation, &mut Rng::new(5));
+        let a = train(&config(8), &set, validation, &mut joint_limits::sampling::rng(5));
         // Always "invalid" would score 62 %.
         assert!(a.validation.accuracy > 90.0, "{:?}", a.validation);
         assert!(a.best_epoch >= 1 && a.best_epoch <= a.epochs && a.epochs <= 8);
         let again = evaluate(&a.discriminator, validation);
         assert_eq!(again, a.validation, "the kept weights are those scored");
         assert!((again.accuracy + again.false_positive + again.false_negative - 100.0).abs() < 1e-3);
-        let b = train(&config(8), &set, validation, &mut Rng::new(5));
+        let b = train(&config(8), &set, validation, &mut joint_limits::sampling::rng(5));
         assert_eq!(a.discriminator, b.discriminator);
-        let c = train(&config(8), &set, validation, &mut Rng::new(6));
+        let c = train(&config(8), &set, validation, &mut joint_limits::sampling::rng(6));
         assert_ne!(a.discriminator, c.discriminator);
     }
 
@@ -543,12 +545,12 @@ mod tests {
     fn batches_hold_both_classes_equally() {
         // 10 % valid: unbalanced batches would learn "always invalid" (90 % accuracy) first;
         // balanced ones must judge the valid samples too.
-        let mut rng = Rng::new(2);
+        let mut rng = rng(2);
         let samples: Vec<Labelled> = ball(20_000, 0.6, &mut rng);
         let frac = samples.iter().filter(|l| l.valid).count() as f32 / samples.len() as f32;
         assert!((0.08..0.15).contains(&frac), "{frac}");
         let set = TrainingSet::new(&samples[..16_000]);
-        let t = train(&config(8), &set, &samples[16_000..], &mut Rng::new(1));
+        let t = train(&config(8), &set, &samples[16_000..], &mut joint_limits::sampling::rng(1));
         let valid_only: Vec<Labelled> = samples[16_000..].iter().copied().filter(|l| l.valid).collect();
         assert!(evaluate(&t.discriminator, &valid_only).accuracy > 90.0);
     }

@@ -9,15 +9,16 @@
 //! provenance as `<out>/<Joint>.jlim`.
 //!
 //! Networks train in parallel on a local rayon pool of `--threads`; each network is one
-//! thread's work, seeded from `(seed, joint, hidden size, index)` by [`Rng::stream`], and
+//! thread's work, seeded from `(seed, joint, hidden size, index)` by [`joint_limits::sampling::stream`], and
 //! results are gathered in index order, so the outcome is the same whatever the thread count.
 
 use crate::mlp::{self, Confusion, TrainConfig, TrainingSet};
+use crate::scan::LimitsArg;
 use crate::{data, maps, progress};
 use anyhow::{Context, Result, bail};
-use joint_limits::limit_set::LimitSet;
-use joint_limits::sampling::{Rng, SyntheticDataset};
-use joint_limits::{Activation, Grid, H36M_LIMITED_JOINTS, JointModel, Metrics, Provenance};
+use joint_limits::sampling::{SampleRng, SyntheticDataset, stream};
+use joint_limits::{Activation, Grid, JointModel, LimitSet, Metrics, Provenance};
+use rand::Rng as _;
 use rayon::prelude::*;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -72,8 +73,8 @@ pub fn paper_row(joint: &str) -> Option<PaperRow> {
 /// measured on the 15 000 validation samples.
 pub const PLATEAU_PP: f32 = 0.2;
 
-/// Where the shipped maps live, relative to the repository root.
-pub const SHIPPED_MAPS: &str = "assets/h36m/paper";
+/// The shipped set the pipeline learns from without `--data` or `--maps`.
+pub const SHIPPED_MAPS: &str = "h36m/paper";
 
 /// Arguments shared by the one-joint pipeline and `train table`.
 #[derive(clap::Args, Debug, Clone)]
@@ -82,10 +83,11 @@ pub struct LearnArgs {
     /// searched recursively, or a file). Default: the shipped maps (see --maps).
     #[arg(long, value_name = "DIR", conflicts_with = "maps")]
     pub data: Option<PathBuf>,
-    /// A folder of maps to learn from, <Joint>.jlim as written by `train maps`.
-    /// Default: the shipped maps, assets/h36m/paper.
-    #[arg(long, value_name = "DIR")]
-    pub maps: Option<PathBuf>,
+    /// The maps to learn from: a folder of JOINT.jlim files as written by `train maps`, or a
+    /// set shipped in this binary (`paper`, `h36m/paper`, …) [default: h36m/paper, the paper's
+    /// maps of Human3.6M].
+    #[arg(long, value_name = "DIR|NAME")]
+    pub maps: Option<LimitsArg>,
     /// Hidden sizes to try, comma-separated (the paper: 4, 8, 16, 32).
     #[arg(long, value_name = "H,…", value_delimiter = ',', default_value = "4,8,16,32", value_parser = positive)]
     pub hidden: Vec<usize>,
@@ -98,15 +100,16 @@ pub struct LearnArgs {
     /// Worker threads. Default: one per core. The results do not depend on it.
     #[arg(long, value_name = "N", value_parser = positive)]
     pub threads: Option<usize>,
-    /// Folder for the chosen discriminators, <Joint>.jlim (map, network, metrics and
-    /// provenance). Pass assets/h36m/paper only to update the shipped models.
-    #[arg(long, value_name = "DIR", default_value = "target/joint-limits/discriminators")]
-    pub out: PathBuf,
+    /// Folder for the chosen discriminators, JOINT.jlim (map, network, metrics and
+    /// provenance) [default: joint-limits/discriminators in the current folder]. Pass
+    /// assets/h36m/paper only to update the shipped models.
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
     /// Print JSON instead of a markdown table.
     #[arg(long)]
     pub json: bool,
     /// Hidden activation: tanh or relu.
-    #[arg(long, value_name = "NAME", default_value = "tanh", value_parser = parse_activation)]
+    #[arg(long, value_name = "NAME", default_value = "tanh")]
     pub activation: Activation,
     /// Epochs at most per network (training stops earlier after PATIENCE epochs without a
     /// better validation accuracy).
@@ -132,8 +135,12 @@ fn samples(s: &str) -> Result<usize, String> {
     }
 }
 
-fn parse_activation(s: &str) -> Result<Activation, String> {
-    Activation::from_name(s).ok_or_else(|| format!("'{s}' is not an activation; expected tanh or relu"))
+impl LearnArgs {
+    /// The output folder: `--out`, else `joint-limits/discriminators` in the current folder.
+    #[must_use]
+    pub fn out_dir(&self) -> PathBuf {
+        self.out.clone().unwrap_or_else(|| crate::default_out("discriminators"))
+    }
 }
 
 /// Arguments of the one-joint pipeline (`train --joint NAME`).
@@ -244,14 +251,14 @@ fn stream_id(parts: &[&[u8]]) -> u64 {
 
 /// The generator of network `index` of size `hidden` for `joint`.
 #[must_use]
-pub fn network_rng(seed: u64, joint: &str, hidden: usize, index: usize) -> Rng {
-    Rng::stream(seed, stream_id(&[b"network", joint.as_bytes(), &hidden.to_le_bytes(), &index.to_le_bytes()]))
+pub fn network_rng(seed: u64, joint: &str, hidden: usize, index: usize) -> SampleRng {
+    stream(seed, stream_id(&[b"network", joint.as_bytes(), &hidden.to_le_bytes(), &index.to_le_bytes()]))
 }
 
 /// The seed of `joint`'s synthetic set.
 #[must_use]
 pub fn dataset_seed(seed: u64, joint: &str) -> u64 {
-    Rng::stream(seed, stream_id(&[b"dataset", joint.as_bytes()])).next_u64()
+    stream(seed, stream_id(&[b"dataset", joint.as_bytes()])).next_u64()
 }
 
 /// Learns one joint: samples, the ensembles, the choice. `progress` advances per network.
@@ -260,8 +267,8 @@ pub fn dataset_seed(seed: u64, joint: &str) -> u64 {
 /// If the map holds too few valid samples to fill a batch.
 pub fn learn_joint(args: &LearnArgs, model: &JointModel, progress: &indicatif::ProgressBar) -> Result<JointResult> {
     let start = Instant::now();
-    let joint = model.joint.as_str();
-    let ds = SyntheticDataset::generate(&model.map, args.samples, dataset_seed(args.seed, joint));
+    let joint = model.joint();
+    let ds = SyntheticDataset::generate(model.map(), args.samples, dataset_seed(args.seed, joint));
     let set = TrainingSet::new(&ds.train);
     let valid = ds.train.iter().filter(|l| l.valid).count();
     if valid < 128 || ds.train.len() - valid < 128 {
@@ -321,64 +328,45 @@ pub fn learn_joint(args: &LearnArgs, model: &JointModel, progress: &indicatif::P
     })
 }
 
-/// The map models to learn from: built from the mocap files of `data`, read from the folder
-/// `maps`, or the shipped ones; all of them, or only `joint`'s. Sorted in Table 1's order (other joints after, by name).
+/// The map models to learn from: built from the mocap files of `data`, read from `maps`, or
+/// the shipped ones; all of them, or only `joint`'s. Sorted in Table 1's order (other joints
+/// after, by name).
 ///
 /// # Errors
 /// If the data or the maps cannot be read, or `joint` has none.
-pub fn source_models(data: Option<&Path>, maps: Option<&Path>, joint: Option<&str>) -> Result<Vec<JointModel>> {
-    let mut models = if let Some(dir) = data {
+pub fn source_models(data: Option<&Path>, maps: Option<&LimitsArg>, joint: Option<&str>) -> Result<Vec<JointModel>> {
+    let (mut models, source) = if let Some(dir) = data {
         let files = data::find_files(dir)?;
         let bar = progress::bar(0, "bytes", "reading mocap");
-        let build = data::build_maps(&files, None, Grid::default(), &bar)?;
+        let build = data::build_maps(&files, None, Grid::PAPER, &bar)?;
         bar.finish_and_clear();
         let provenance = Provenance {
             dataset: data::dataset_name(&build.skeleton).to_owned(),
             subjects: data::subjects(&files),
-            command: String::new(),
+            map_command: format!("train maps --data {}", dir.display()),
+            training_command: None,
             version: env!("CARGO_PKG_VERSION").to_owned(),
             seed: None,
         };
-        maps::models(&build, &provenance)
+        (maps::models(&build, &provenance), dir.display().to_string())
     } else {
-        let dir = maps_dir(maps);
-        match joint {
-            Some(j) => {
-                let path = dir.join(format!("{j}.jlim"));
-                if !path.exists() {
-                    bail!(
-                        "{}: no map for joint '{j}' (expected a <Joint>.jlim written by `train maps`; joints of Table 1: {})",
-                        path.display(),
-                        H36M_LIMITED_JOINTS.join(", ")
-                    );
-                }
-                vec![JointModel::load(&path)?]
-            }
-            None => LimitSet::load(&dir)?.models().to_vec(),
-        }
+        let arg = match maps {
+            Some(arg) => arg.clone(),
+            None => SHIPPED_MAPS.parse::<LimitsArg>().map_err(anyhow::Error::msg)?,
+        };
+        let set: LimitSet = arg.load()?;
+        (set.models().cloned().collect(), arg.label())
     };
     if let Some(j) = joint {
-        models.retain(|m| m.joint == j);
+        let names: Vec<String> = models.iter().map(|m| m.joint().to_owned()).collect();
+        models.retain(|m| m.joint() == j);
         if models.is_empty() {
-            bail!(
-                "no joint named '{j}' in the data; its limited joints are the three-DoF ones (Table 1: {})",
-                H36M_LIMITED_JOINTS.join(", ")
-            );
+            bail!("{source}: no map of joint '{j}'; its joints are: {}", names.join(", "));
         }
     }
-    let order = |m: &JointModel| PAPER_TABLE_1.iter().position(|r| r.joint == m.joint).unwrap_or(usize::MAX);
-    models.sort_by(|a, b| order(a).cmp(&order(b)).then_with(|| a.joint.cmp(&b.joint)));
+    let order = |m: &JointModel| PAPER_TABLE_1.iter().position(|r| r.joint == m.joint()).unwrap_or(usize::MAX);
+    models.sort_by(|a, b| order(a).cmp(&order(b)).then_with(|| a.joint().cmp(b.joint())));
     Ok(models)
-}
-
-/// The folder of maps: `maps`, else the shipped folder (relative to the working directory,
-/// else to this crate's repository).
-fn maps_dir(maps: Option<&Path>) -> PathBuf {
-    if let Some(dir) = maps {
-        return dir.to_owned();
-    }
-    let here = PathBuf::from(SHIPPED_MAPS);
-    if here.is_dir() { here } else { crate::scan::shipped_limits("paper") }
 }
 
 /// The command line that remakes these results, for provenance.
@@ -394,54 +382,46 @@ pub fn command_line(args: &LearnArgs, joint: Option<&str>) -> String {
         write!(c, " --data {}", d.display()).expect("writing to a String");
     }
     if let Some(m) = &args.maps {
-        write!(c, " --maps {}", m.display()).expect("writing to a String");
+        let name = match m {
+            LimitsArg::Folder(dir) => dir.display().to_string(),
+            LimitsArg::Shipped(set) => set.name().to_owned(),
+        };
+        write!(c, " --maps {name}").expect("writing to a String");
     }
     let hidden: Vec<String> = args.hidden.iter().map(usize::to_string).collect();
     write!(
         c,
-        " --hidden {} --ensemble {} --seed {} --activation {} --epochs {} --samples {} --out {}",
+        " --hidden {} --ensemble {} --seed {} --activation {} --epochs {} --samples {}",
         hidden.join(","),
         args.ensemble,
         args.seed,
-        args.activation.name(),
+        args.activation,
         args.epochs,
-        args.samples,
-        args.out.display()
+        args.samples
     )
     .expect("writing to a String");
     c
 }
 
-/// Whether `command` is one of ours (it trains networks) rather than one that builds maps.
-fn is_training_command(command: &str) -> bool {
-    command.starts_with("train table") || command.starts_with("train --joint")
-}
-
 /// The model file of a learned joint: the map unchanged, the chosen network, its test figures,
-/// and provenance extended by the command that trained it.
+/// and provenance naming the command that trained it (a network trained before is replaced,
+/// and so is the command that trained it).
 #[must_use]
 pub fn learned_model(map: &JointModel, result: &JointResult, command: &str, seed: u64) -> JointModel {
     let chosen = result.sizes.iter().find(|s| s.hidden == result.hidden).expect("the chosen size is among the sizes");
-    let mut provenance = map.provenance.clone();
-    // The map's own commands, then this one: a network trained before is replaced, and so is
-    // the command that trained it.
-    let mut steps: Vec<&str> =
-        provenance.command.split(" && ").filter(|c| !c.is_empty() && !is_training_command(c)).collect();
-    steps.push(command);
-    provenance.command = steps.join(" && ");
-    provenance.seed = Some(seed);
-    provenance.version = env!("CARGO_PKG_VERSION").to_owned();
-    JointModel {
-        discriminator: Some(chosen.discriminator.clone()),
-        metrics: Some(Metrics {
-            hidden: result.hidden,
-            accuracy: result.accuracy,
-            false_positive: result.false_positive,
-            false_negative: result.false_negative,
-        }),
-        provenance,
-        ..map.clone()
-    }
+    let provenance = Provenance {
+        training_command: Some(command.to_owned()),
+        seed: Some(seed),
+        version: env!("CARGO_PKG_VERSION").to_owned(),
+        ..map.provenance().clone()
+    };
+    let metrics = Metrics {
+        hidden: result.hidden,
+        accuracy: result.accuracy,
+        false_positive: result.false_positive,
+        false_negative: result.false_negative,
+    };
+    map.clone().with_discriminator(chosen.discriminator.clone(), metrics, provenance)
 }
 
 /// Learns `models`, one joint after another (each joint's networks in parallel), saving each
@@ -450,8 +430,9 @@ fn learn_all(args: &LearnArgs, models: &[JointModel], command: &str) -> Result<V
     let total = (models.len() * args.hidden.len() * args.ensemble) as u64;
     let bar = progress::bar(total, "networks", "training");
     let mut results = Vec::with_capacity(models.len());
+    let out = args.out_dir();
     for model in models {
-        bar.set_message(format!("training {}", model.joint));
+        bar.set_message(format!("training {}", model.joint()));
         let result = learn_joint(args, model, &bar)?;
         let sizes: Vec<String> = result
             .sizes
@@ -464,9 +445,9 @@ fn learn_all(args: &LearnArgs, models: &[JointModel], command: &str) -> Result<V
             })
             .collect();
         bar.suspend(|| {
-            eprintln!("{}: {}; chose h={} ({:.1} s)", model.joint, sizes.join("; "), result.hidden, result.seconds)
+            eprintln!("{}: {}; chose h={} ({:.1} s)", model.joint(), sizes.join("; "), result.hidden, result.seconds)
         });
-        let path = args.out.join(format!("{}.jlim", model.joint));
+        let path = out.join(format!("{}.jlim", model.joint()));
         learned_model(model, &result, command, args.seed).save(&path)?;
         results.push(result);
     }
@@ -546,7 +527,7 @@ pub fn run_joint(args: &PipelineArgs) -> Result<()> {
     let start = Instant::now();
     let command = command_line(&args.learn, Some(joint));
     let results = pool(args.learn.threads)?.install(|| -> Result<_> {
-        let models = source_models(args.learn.data.as_deref(), args.learn.maps.as_deref(), Some(joint))?;
+        let models = source_models(args.learn.data.as_deref(), args.learn.maps.as_ref(), Some(joint))?;
         learn_all(&args.learn, &models, &command)
     })?;
     let mut result = results.into_iter().next().context("no joint learned")?;
@@ -556,7 +537,8 @@ pub fn run_joint(args: &PipelineArgs) -> Result<()> {
     } else {
         print!("{}", markdown(std::slice::from_ref(&result)));
     }
-    eprintln!("saved {} ({:.1} s)", args.learn.out.join(format!("{joint}.jlim")).display(), result.seconds);
+    let path = args.learn.out_dir().join(format!("{joint}.jlim"));
+    eprintln!("saved {} ({:.1} s)", std::path::absolute(&path).unwrap_or(path).display(), result.seconds);
     Ok(())
 }
 
@@ -577,7 +559,7 @@ pub fn run_table(args: &TableArgs) -> Result<()> {
     let threads = args.learn.threads;
     let pool = pool(threads)?;
     let results = pool.install(|| -> Result<_> {
-        let models = source_models(args.learn.data.as_deref(), args.learn.maps.as_deref(), None)?;
+        let models = source_models(args.learn.data.as_deref(), args.learn.maps.as_ref(), None)?;
         learn_all(&args.learn, &models, &command)
     })?;
     let seconds = start.elapsed().as_secs_f64();
@@ -594,7 +576,12 @@ pub fn run_table(args: &TableArgs) -> Result<()> {
             pool.current_num_threads()
         );
     }
-    eprintln!("saved {} models in {} ({seconds:.1} s)", results.len(), args.learn.out.display());
+    let out = args.learn.out_dir();
+    eprintln!(
+        "saved {} models in {} ({seconds:.1} s)",
+        results.len(),
+        std::path::absolute(&out).unwrap_or(out).display()
+    );
     Ok(())
 }
 
@@ -644,16 +631,14 @@ mod tests {
 
     #[test]
     fn retraining_replaces_the_training_command() {
-        let mut map = JointModel {
-            joint: "Neck".into(),
-            frame: joint_limits::JointFrame::IDENTITY,
-            composition: joint_limits::Composition::Intrinsic,
-            mode: joint_limits::LimitsMode::Paper,
-            map: joint_limits::LookupMapBuilder::new(Grid::new(10.0)).build(),
-            discriminator: None,
-            metrics: None,
-            provenance: Provenance { command: "train maps --data d --out o".into(), ..Provenance::default() },
-        };
+        let skeleton = joint_limits::Skeleton::h36m();
+        let spec = joint_limits::JointSpec::from_skeleton(&skeleton, skeleton.index_of("Neck").unwrap()).unwrap();
+        let provenance = Provenance { map_command: "train maps --data d".into(), ..Provenance::default() };
+        let map = JointModel::from_map(
+            spec,
+            joint_limits::LookupMapBuilder::new(Grid::new(10.0).unwrap()).build(),
+            provenance,
+        );
         let result = JointResult {
             joint: "Neck".into(),
             hidden: 4,
@@ -665,13 +650,15 @@ mod tests {
             sizes: vec![size(4, 99.0)],
         };
         let once = learned_model(&map, &result, "train table --seed 1", 1);
-        assert_eq!(once.provenance.command, "train maps --data d --out o && train table --seed 1");
-        assert_eq!(once.metrics.as_ref().unwrap().accuracy, 99.0);
+        let p = once.provenance();
+        assert_eq!(
+            (p.map_command.as_str(), p.training_command.as_deref()),
+            ("train maps --data d", Some("train table --seed 1"))
+        );
+        assert_eq!(once.metrics().unwrap().accuracy, 99.0);
         let twice = learned_model(&once, &result, "train --joint Neck --seed 2", 2);
-        assert_eq!(twice.provenance.command, "train maps --data d --out o && train --joint Neck --seed 2");
-        assert_eq!((twice.provenance.seed, &twice.map), (Some(2), &map.map));
-        map.provenance.command.clear();
-        assert_eq!(learned_model(&map, &result, "train table", 1).provenance.command, "train table");
+        assert_eq!(twice.provenance().training_command.as_deref(), Some("train --joint Neck --seed 2"));
+        assert_eq!((twice.provenance().seed, twice.map()), (Some(2), map.map()));
     }
 
     #[test]
@@ -686,7 +673,7 @@ mod tests {
     #[test]
     fn paper_table_is_complete_and_in_order() {
         let joints: Vec<&str> = PAPER_TABLE_1.iter().map(|r| r.joint).collect();
-        assert_eq!(joints, H36M_LIMITED_JOINTS);
+        assert_eq!(joints, joint_limits::H36M_LIMITED_JOINTS);
         for r in PAPER_TABLE_1 {
             assert!(r.accuracy > 94.0 && r.accuracy < 100.0);
             assert!([4, 8, 16, 32].contains(&r.hidden));

@@ -11,7 +11,7 @@
 //! Files are written atomically.
 
 use anyhow::{Context, Result, anyhow};
-use joint_limits::sampling::{Rng, SampledSets};
+use joint_limits::sampling::{SampledSets, rng};
 use joint_limits::{JointModel, LookupMap, SwingTwist};
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -54,9 +54,11 @@ fn viridis(t: f64) -> RGBColor {
 fn swing_window(map: &LookupMap) -> (f32, f32, f32, f32) {
     let grid = map.grid();
     let (mut lo1, mut hi1, mut lo2, mut hi2) = (f32::MAX, f32::MIN, f32::MAX, f32::MIN);
-    for b in map.raw_bins() {
-        let (c1, c2) = grid.corner_deg(b.index % grid.bins, b.index / grid.bins);
-        (lo1, hi1, lo2, hi2) = (lo1.min(c1), hi1.max(c1 + grid.bin_deg), lo2.min(c2), hi2.max(c2 + grid.bin_deg));
+    for (b, _) in map.valid_bins() {
+        let (i1, i2) = grid.axes_of(b);
+        let (c1, c2) = grid.corner_deg(i1, i2);
+        let (w1, w2) = grid.size_deg(i1, i2);
+        (lo1, hi1, lo2, hi2) = (lo1.min(c1), hi1.max(c1 + w1), lo2.min(c2), hi2.max(c2 + w2));
     }
     if lo1 > hi1 {
         return (-180.0, 180.0, -180.0, 180.0);
@@ -70,19 +72,39 @@ fn swing_window(map: &LookupMap) -> (f32, f32, f32, f32) {
     (r(m1 - half, false), r(m1 + half, true), r(m2 - half, false), r(m2 + half, true))
 }
 
-/// One coloured swing map: a value per occupied bin (degrees), on a colour bar from `vmin`
-/// to `vmax` degrees.
+/// The span `[lowest, highest]` of a bin's twist intervals and the twist they cover, radians.
+fn bin_twists(intervals: &[[f32; 2]]) -> ([f32; 2], f32) {
+    let lo = intervals.iter().map(|i| i[0]).fold(f32::INFINITY, f32::min);
+    let hi = intervals.iter().map(|i| i[1]).fold(f32::NEG_INFINITY, f32::max);
+    ([lo, hi], intervals.iter().map(|i| i[1] - i[0]).sum())
+}
+
+/// Bin `b`'s rectangle in `(s1, s2)` degrees.
+fn bin_rect(map: &LookupMap, b: usize) -> [(f32, f32); 2] {
+    let grid = map.grid();
+    let (i1, i2) = grid.axes_of(b);
+    let (c1, c2) = grid.corner_deg(i1, i2);
+    let (w1, w2) = grid.size_deg(i1, i2);
+    [(c1, c2), (c1 + w1, c2 + w2)]
+}
+
+/// One coloured swing map: a value per bin that allows a twist (degrees), on a colour bar
+/// from `vmin` to `vmax` degrees. `value` gets the bin's twist span and covered twist.
 fn draw_bins_panel(
     area: &DrawingArea<BitMapBackend<'_>, Shift>,
     map: &LookupMap,
     window: (f32, f32, f32, f32),
     title: &str,
     (vmin, vmax): (f32, f32),
-    value: impl Fn([f32; 2]) -> f32,
+    value: impl Fn([f32; 2], f32) -> f32,
 ) -> Result<()> {
-    let grid = map.grid();
-    let values: Vec<(u32, f32)> =
-        map.raw_bins().iter().map(|b| (b.index, value(map.bin_bounds(b.index as usize)).to_degrees())).collect();
+    let values: Vec<(usize, f32)> = map
+        .valid_bins()
+        .map(|(b, iv)| {
+            let (span, covered) = bin_twists(iv);
+            (b, value(span, covered).to_degrees())
+        })
+        .collect();
     let span = (vmax - vmin).max(1e-3);
     let (plot, bar) = area.split_horizontally(area.dim_in_pixel().0 - 90);
     let (x0, x1, y0, y1) = window;
@@ -103,13 +125,9 @@ fn draw_bins_panel(
         .bold_line_style(RGBColor(225, 225, 225))
         .light_line_style(TRANSPARENT)
         .draw()?;
-    chart.draw_series(values.iter().map(|&(index, v)| {
-        let (c1, c2) = grid.corner_deg(index % grid.bins, index / grid.bins);
-        Rectangle::new(
-            [(c1, c2), (c1 + grid.bin_deg, c2 + grid.bin_deg)],
-            viridis(f64::from((v - vmin) / span)).filled(),
-        )
-    }))?;
+    chart.draw_series(
+        values.iter().map(|&(b, v)| Rectangle::new(bin_rect(map, b), viridis(f64::from((v - vmin) / span)).filled())),
+    )?;
     draw_swing_limit(&mut chart, window)?;
     // Colour bar: the value range of this panel, in degrees.
     let mut cb = ChartBuilder::on(&bar)
@@ -184,7 +202,7 @@ fn write_png(
         let mut writer = encoder.write_header()?;
         writer.write_image_data(&rgb)?;
     }
-    joint_limits::model_file::write_atomic(path, &bytes).map_err(|e| anyhow!("{e}"))
+    joint_limits::write_atomic(path, &bytes).map_err(|e| anyhow!("{e}"))
 }
 
 /// Fig. 2 of the paper for one joint: its occupied swing bins over `(s1, s2)` in degrees, in
@@ -194,13 +212,13 @@ fn write_png(
 /// # Errors
 /// If drawing or writing `path` fails.
 pub fn swing_occupancy(model: &JointModel, path: &Path) -> Result<()> {
-    let map = &model.map;
+    let map = model.map();
     let window = swing_window(map);
     let title = format!(
         "{}: {} occupied swing bins of {}° ({:.1} % of the swing disk), from {} frames",
-        model.joint,
+        model.joint(),
         map.occupied_bins(),
-        map.grid().bin_deg,
+        map.grid().bin_deg(),
         100.0 * map.swing_disk_fraction(),
         map.samples()
     );
@@ -211,14 +229,11 @@ pub fn swing_occupancy(model: &JointModel, path: &Path) -> Result<()> {
         // One colour scale for both bounds, so a colour is the same twist in either panel.
         let (lo, hi) = map.twist_range().unwrap_or((0.0, 0.0));
         let bounds = (lo.to_degrees(), hi.to_degrees());
-        let widest = map.raw_bins().iter().map(|b| {
-            let [lo, hi] = map.bin_bounds(b.index as usize);
-            (hi - lo).to_degrees()
-        });
-        let width = (0.0, widest.fold(0.0, f32::max));
-        draw_bins_panel(&panels[0], map, window, "τ min (smoothed)", bounds, |[lo, _]| lo)?;
-        draw_bins_panel(&panels[1], map, window, "τ max (smoothed)", bounds, |[_, hi]| hi)?;
-        draw_bins_panel(&panels[2], map, window, "τ max − τ min", width, |[lo, hi]| hi - lo)?;
+        let widest = map.valid_bins().map(|(_, iv)| bin_twists(iv).1.to_degrees()).fold(0.0, f32::max);
+        let width = (0.0, widest);
+        draw_bins_panel(&panels[0], map, window, "τ min (smoothed)", bounds, |[lo, _], _| lo)?;
+        draw_bins_panel(&panels[1], map, window, "τ max (smoothed)", bounds, |[_, hi], _| hi)?;
+        draw_bins_panel(&panels[2], map, window, "allowed twist width", width, |_, covered| covered)?;
         Ok(())
     })
     .with_context(|| format!("{}: cannot draw the swing occupancy picture", path.display()))
@@ -237,12 +252,12 @@ const INVALID: RGBColor = RGBColor(215, 40, 40);
 /// # Errors
 /// If drawing or writing `path` fails.
 pub fn synthetic_samples(model: &JointModel, samples: usize, seed: u64, path: &Path) -> Result<()> {
-    let map = &model.map;
-    let sets = SampledSets::draw(map, samples, &mut Rng::new(seed));
+    let map = model.map();
+    let sets = SampledSets::draw(map, samples, &mut rng(seed));
     let taus = slice_twists(map);
     let title = format!(
         "{}: {} valid (green) and {} invalid (red) synthetic samples; (s1, s2) slices of isValid",
-        model.joint,
+        model.joint(),
         sets.valid.len(),
         sets.invalid.len()
     );
@@ -271,15 +286,15 @@ pub fn synthetic_samples(model: &JointModel, samples: usize, seed: u64, path: &P
 /// # Errors
 /// If drawing or writing `path` fails.
 pub fn paper_vs_robust(paper: &JointModel, robust: &JointModel, path: &Path) -> Result<()> {
-    let taus = slice_twists(&paper.map);
-    let window = swing_window(&robust.map);
-    let volume = |m: &JointModel| 100.0 * m.map.so3_volume();
+    let taus = slice_twists(paper.map());
+    let window = swing_window(robust.map());
+    let volume = |m: &JointModel| 100.0 * m.map().so3_volume();
     let title = format!(
         "{}: paper map (top, {:.2} % of SO(3)) and robust map (bottom, {:.2} % of SO(3)), {} frames",
-        paper.joint,
+        paper.joint(),
         volume(paper),
         volume(robust),
-        paper.map.samples()
+        paper.map().samples()
     );
     write_png(path, (1500, 1040), |root| {
         let (head, body) = root.split_vertically(44);
@@ -287,7 +302,7 @@ pub fn paper_vs_robust(paper: &JointModel, robust: &JointModel, path: &Path) -> 
         let panels = body.split_evenly((2, 3));
         for (row, (model, name)) in [(paper, "paper: "), (robust, "robust: ")].into_iter().enumerate() {
             for (col, &tau) in taus.iter().enumerate() {
-                draw_slice(&panels[3 * row + col], &model.map, window, name, tau)?;
+                draw_slice(&panels[3 * row + col], model.map(), window, name, tau)?;
             }
         }
         Ok(())
@@ -299,10 +314,9 @@ pub fn paper_vs_robust(paper: &JointModel, robust: &JointModel, path: &Path) -> 
 /// percentiles of the occupied bins' interval midpoints, so each slice cuts through data.
 fn slice_twists(map: &LookupMap) -> Vec<f32> {
     let mut mids: Vec<f32> = map
-        .raw_bins()
-        .iter()
-        .map(|b| {
-            let [lo, hi] = map.bin_bounds(b.index as usize);
+        .valid_bins()
+        .map(|(_, iv)| {
+            let ([lo, hi], _) = bin_twists(iv);
             (lo + hi) / 2.0
         })
         .collect();
@@ -362,7 +376,6 @@ fn draw_slice(
     caption: &str,
     tau_deg: f32,
 ) -> Result<()> {
-    let grid = map.grid();
     let (x0, x1, y0, y1) = window;
     let mut chart = ChartBuilder::on(area)
         .caption(format!("{caption}isValid(s1, s2, τ = {tau_deg:.0}°)"), (FONT, 18))
@@ -382,15 +395,10 @@ fn draw_slice(
         .draw()?;
     chart.draw_series(std::iter::once(Rectangle::new([(x0, y0), (x1, y1)], RGBColor(250, 205, 205).filled())))?;
     // Every bin with a twist interval: the occupied ones, and the voids the robust mode fills.
-    let with_bounds = (0..grid.len() as u32).filter(|&b| {
-        let [lo, hi] = map.bin_bounds(b as usize);
-        lo <= hi
-    });
-    chart.draw_series(with_bounds.map(|b| {
-        let (c1, c2) = grid.corner_deg(b % grid.bins, b / grid.bins);
-        let centre = SwingTwist::from_degrees(c1 + grid.bin_deg / 2.0, c2 + grid.bin_deg / 2.0, tau_deg);
-        let colour = if map.is_valid(centre) { VALID } else { INVALID };
-        Rectangle::new([(c1, c2), (c1 + grid.bin_deg, c2 + grid.bin_deg)], colour.filled())
+    chart.draw_series(map.valid_bins().map(|(b, _)| {
+        let (s1, s2) = map.grid().centre(b);
+        let colour = if map.is_valid(SwingTwist::new(s1, s2, tau_deg.to_radians())) { VALID } else { INVALID };
+        Rectangle::new(bin_rect(map, b), colour.filled())
     }))?;
     draw_swing_limit(&mut chart, window)?;
     Ok(())
@@ -399,25 +407,19 @@ fn draw_slice(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use joint_limits::{Grid, JointFrame, LimitsMode, LookupMapBuilder, Provenance};
+    use joint_limits::{Grid, JointSpec, LookupMapBuilder, Provenance, Skeleton};
+    use rand::RngExt;
 
     fn model() -> JointModel {
-        let mut b = LookupMapBuilder::new(Grid::default());
-        let mut rng = Rng::new(3);
+        let mut b = LookupMapBuilder::new(Grid::PAPER);
+        let mut rng = rng(3);
         for _ in 0..20_000 {
-            let (s1, s2) = (rng.range(-0.6, 0.9), rng.range(-0.4, 0.5));
-            b.add(SwingTwist::new(s1, s2, rng.range(-0.8, 0.3 + s1)));
+            let (s1, s2) = (rng.random_range(-0.6..0.9), rng.random_range(-0.4..0.5));
+            b.add(SwingTwist::new(s1, s2, rng.random_range(-0.8..0.3 + s1)));
         }
-        JointModel {
-            joint: "Test".into(),
-            frame: JointFrame::IDENTITY,
-            composition: crate::data::COMPOSITION,
-            mode: LimitsMode::Paper,
-            map: b.build(),
-            discriminator: None,
-            metrics: None,
-            provenance: Provenance::default(),
-        }
+        let s = Skeleton::h36m();
+        let spec = JointSpec::from_skeleton(&s, s.index_of("Spine").unwrap()).unwrap();
+        JointModel::from_map(spec, b.build(), Provenance::default())
     }
 
     /// The decoded PNG's size and the share of its pixels close to `colour`.
@@ -457,11 +459,11 @@ mod tests {
     #[test]
     fn window_covers_the_occupied_bins() {
         let m = model();
-        let (x0, x1, y0, y1) = swing_window(&m.map);
+        let (x0, x1, y0, y1) = swing_window(m.map());
         // Samples span s1 ∈ [−34°, 52°], s2 ∈ [−23°, 29°]: the square window holds them.
         assert!(x0 <= -34.0 && x1 >= 52.0 && y0 <= -23.0 && y1 >= 29.0, "{x0} {x1} {y0} {y1}");
         assert!((x1 - x0 - (y1 - y0)).abs() <= 20.0);
-        let f = m.map.swing_disk_fraction();
+        let f = m.map().swing_disk_fraction();
         assert!(f > 0.01 && f < 0.06, "{f}");
     }
 }

@@ -1,6 +1,6 @@
 //! Choosing the robust mode's parameters by leave-one-subject-out (LOSO) cross-validation.
 //!
-//! For each limited joint and each candidate [`RobustParams`] of [`CANDIDATES`], maps are built
+//! For each limited joint and each candidate [`RobustParams`] of [`candidates`], maps are built
 //! from all subjects but one and scored on the frames of the one left out: the fraction of its
 //! frames accepted, and the map's SO(3) volume relative to the paper's map of the same
 //! subjects. The chosen parameters are the candidate of smallest mean volume ratio whose mean
@@ -8,11 +8,13 @@
 //! Only the data the maps are built from takes part, so a subject held out for evaluation
 //! (S8 in the README's protocol) stays unseen.
 
-use crate::data::{COMPOSITION, LimitedJoint};
+use crate::data::open_matching;
 use anyhow::{Result, bail};
 use indicatif::ProgressBar;
-use joint_limits::robust::PooledMoments;
-use joint_limits::{Format, Frame, Grid, LookupMapBuilder, MotionReader, RobustParams, SwingTwist};
+use joint_limits::{
+    Format, Grid, JointSpec, LookupMap, LookupMapBuilder, MotionReader, MotionSamples, PooledMoments, RobustParams,
+    SwingTwist,
+};
 use rayon::prelude::*;
 use std::path::PathBuf;
 
@@ -29,7 +31,9 @@ pub fn candidates() -> Vec<RobustParams> {
     SIGMAS
         .iter()
         .flat_map(|&sigma_bins| {
-            DENSITIES.iter().flat_map(move |&min_density| KS.iter().map(move |&k| RobustParams { sigma_bins, min_density, k }))
+            DENSITIES
+                .iter()
+                .flat_map(move |&min_density| KS.iter().map(move |&k| RobustParams { sigma_bins, min_density, k }))
         })
         .collect()
 }
@@ -48,7 +52,7 @@ pub struct SubjectSamples {
 }
 
 /// Reads the frames of `files` (one subject) into per-joint samples, files in parallel and
-/// concatenated in file order.
+/// concatenated in file order; every file must hold the limited joints `specs` of `first`.
 ///
 /// # Errors
 /// The first failing file's error, naming the file and the line.
@@ -56,27 +60,26 @@ pub fn read_samples(
     name: &str,
     files: &[PathBuf],
     format: Option<Format>,
-    joints: &[LimitedJoint],
+    first: &std::path::Path,
+    specs: &[JointSpec],
     progress: &ProgressBar,
 ) -> Result<SubjectSamples> {
     let per_file: Vec<Result<Vec<Vec<SwingTwist>>>> = files
         .par_iter()
         .map(|path| {
-            let mut reader = MotionReader::open(path, format)?;
-            let mut frame = Frame::default();
-            let mut out = vec![Vec::new(); joints.len()];
-            while reader.next_frame(&mut frame)? {
-                for (j, samples) in joints.iter().zip(out.iter_mut()) {
-                    if let Ok(st) = SwingTwist::from_quat_in_frame(frame.rotations[j.index], j.frame, COMPOSITION) {
-                        samples.push(st);
-                    }
+            let (reader, decomposition) = open_matching(path, format, first, specs)?;
+            let mut samples = MotionSamples::new(reader, &decomposition);
+            let mut out = vec![Vec::new(); specs.len()];
+            while let Some(frame) = samples.next_frame()? {
+                for (st, joint) in frame.iter().zip(out.iter_mut()) {
+                    joint.extend(*st);
                 }
             }
             progress.inc(std::fs::metadata(path).map_or(0, |m| m.len()));
             Ok(out)
         })
         .collect();
-    let mut all = vec![Vec::new(); joints.len()];
+    let mut all = vec![Vec::new(); specs.len()];
     for file in per_file {
         for (a, b) in all.iter_mut().zip(file?) {
             a.extend(b);
@@ -101,7 +104,7 @@ pub struct Choice {
 }
 
 /// The fraction of `samples` a map accepts.
-fn accepted(map: &joint_limits::LookupMap, samples: &[SwingTwist]) -> f64 {
+fn accepted(map: &LookupMap, samples: &[SwingTwist]) -> f64 {
     if samples.is_empty() {
         return 1.0;
     }
@@ -114,7 +117,7 @@ fn accepted(map: &joint_limits::LookupMap, samples: &[SwingTwist]) -> f64 {
 ///
 /// # Errors
 /// If fewer than two subjects are given.
-pub fn choose(subjects: &[SubjectSamples], joints: &[LimitedJoint], grid: Grid, target: f64) -> Result<Vec<Choice>> {
+pub fn choose(subjects: &[SubjectSamples], joints: &[JointSpec], grid: Grid, target: f64) -> Result<Vec<Choice>> {
     if subjects.len() < 2 {
         bail!("choosing robust parameters needs at least two subjects to leave one out; found {}", subjects.len());
     }
@@ -138,7 +141,7 @@ pub fn choose(subjects: &[SubjectSamples], joints: &[LimitedJoint], grid: Grid, 
                 for (c, chunk) in cands.chunks(DENSITIES.len() * KS.len()).enumerate() {
                     let pooled = PooledMoments::new(grid, &raw, SIGMAS[c]);
                     for (i, p) in chunk.iter().enumerate() {
-                        let map = pooled.map(&builder, p.sigma_bins, p.min_density, p.k);
+                        let map = builder.build_robust_pooled(&pooled, p.min_density, p.k);
                         let e = &mut sums[c * chunk.len() + i];
                         e.0 += accepted(&map, test);
                         e.1 += map.so3_volume() / paper_volume;
@@ -147,12 +150,15 @@ pub fn choose(subjects: &[SubjectSamples], joints: &[LimitedJoint], grid: Grid, 
             }
             let folds = subjects.len() as f64;
             let mean: Vec<(f64, f64)> = sums.iter().map(|&(a, v)| (a / folds, v / folds)).collect();
-            let met = (0..cands.len()).filter(|&i| mean[i].0 >= target).min_by(|&a, &b| mean[a].1.total_cmp(&mean[b].1));
+            let met =
+                (0..cands.len()).filter(|&i| mean[i].0 >= target).min_by(|&a, &b| mean[a].1.total_cmp(&mean[b].1));
             let best = met.unwrap_or_else(|| {
-                (0..cands.len()).max_by(|&a, &b| mean[a].0.total_cmp(&mean[b].0).then(mean[b].1.total_cmp(&mean[a].1))).expect("candidates")
+                (0..cands.len())
+                    .max_by(|&a, &b| mean[a].0.total_cmp(&mean[b].0).then(mean[b].1.total_cmp(&mean[a].1)))
+                    .expect("candidates")
             });
             Choice {
-                joint: joint.name.clone(),
+                joint: joint.name().to_owned(),
                 params: cands[best],
                 loso_accept: mean[best].0,
                 loso_volume_ratio: mean[best].1,
@@ -166,7 +172,10 @@ pub fn choose(subjects: &[SubjectSamples], joints: &[LimitedJoint], grid: Grid, 
 #[must_use]
 pub fn choices_table(choices: &[Choice]) -> String {
     let mut t = String::from("robust parameters (leave-one-subject-out over the subjects read):\n");
-    t += &format!("{:<14} {:>7} {:>8} {:>5} {:>12} {:>13}\n", "joint", "sigma", "density", "k", "held-out %", "volume ratio");
+    t += &format!(
+        "{:<14} {:>7} {:>8} {:>5} {:>12} {:>13}\n",
+        "joint", "sigma", "density", "k", "held-out %", "volume ratio"
+    );
     for c in choices {
         t += &format!(
             "{:<14} {:>7} {:>8} {:>5} {:>12.2} {:>13.2}{}\n",
@@ -187,7 +196,7 @@ pub struct RobustBuild {
     /// The skeleton of the data.
     pub skeleton: joint_limits::Skeleton,
     /// The limited joints, one per map.
-    pub joints: Vec<LimitedJoint>,
+    pub specs: Vec<JointSpec>,
     /// One builder per joint, over every frame of every subject.
     pub builders: Vec<LookupMapBuilder>,
     /// The parameters and cross-validated figures per joint.
@@ -201,8 +210,8 @@ pub struct RobustBuild {
 impl RobustBuild {
     /// The robust map of joint `j`.
     #[must_use]
-    pub fn map(&self, j: usize) -> joint_limits::LookupMap {
-        self.builders[j].build_with(joint_limits::Smoothing::Pooled(self.choices[j].params))
+    pub fn map(&self, j: usize) -> LookupMap {
+        self.builders[j].build_robust(self.choices[j].params)
     }
 }
 
@@ -216,10 +225,16 @@ impl RobustBuild {
 ///
 /// # Errors
 /// If a file cannot be read (naming the file and the line) or the files' skeletons differ.
-pub fn build_robust(files: &[PathBuf], format: Option<Format>, grid: Grid, target: f64, progress: &ProgressBar) -> Result<RobustBuild> {
+pub fn build_robust(
+    files: &[PathBuf],
+    format: Option<Format>,
+    grid: Grid,
+    target: f64,
+    progress: &ProgressBar,
+) -> Result<RobustBuild> {
     let Some(first) = files.first() else { bail!("no mocap files to read") };
     let skeleton = MotionReader::open(first, format)?.skeleton().clone();
-    let joints = crate::data::limited_joints(&skeleton);
+    let specs = crate::data::limited_specs(&skeleton);
     let names = crate::data::subjects(files);
     let mut subjects = Vec::with_capacity(names.len());
     for name in &names {
@@ -228,22 +243,23 @@ pub fn build_robust(files: &[PathBuf], format: Option<Format>, grid: Grid, targe
             .filter(|f| f.parent().and_then(|p| p.file_name()).is_some_and(|n| n.to_string_lossy() == *name))
             .cloned()
             .collect();
-        for f in &group {
-            if MotionReader::open(f, format)?.skeleton() != &skeleton {
-                bail!("{}: its skeleton differs from that of {}; build maps from one data set at a time", f.display(), first.display());
-            }
-        }
-        subjects.push(read_samples(name, &group, format, &joints, progress)?);
+        subjects.push(read_samples(name, &group, format, first, &specs, progress)?);
     }
     let choices = if subjects.len() >= 2 {
-        choose(&subjects, &joints, grid, target)?
+        choose(&subjects, &specs, grid, target)?
     } else {
-        joints
+        specs
             .iter()
-            .map(|j| Choice { joint: j.name.clone(), params: DEFAULT_PARAMS, loso_accept: f64::NAN, loso_volume_ratio: f64::NAN, met_target: false })
+            .map(|j| Choice {
+                joint: j.name().to_owned(),
+                params: DEFAULT_PARAMS,
+                loso_accept: f64::NAN,
+                loso_volume_ratio: f64::NAN,
+                met_target: false,
+            })
             .collect()
     };
-    let builders = (0..joints.len())
+    let builders = (0..specs.len())
         .map(|j| {
             let mut b = LookupMapBuilder::new(grid);
             subjects.iter().flat_map(|s| &s.joints[j]).for_each(|&st| b.add(st));
@@ -251,24 +267,34 @@ pub fn build_robust(files: &[PathBuf], format: Option<Format>, grid: Grid, targe
         })
         .collect();
     let frames = subjects.iter().map(|s| s.joints.first().map_or(0, Vec::len) as u64).sum();
-    Ok(RobustBuild { skeleton, joints, builders, choices, subjects: names, frames })
+    if frames == 0 {
+        bail!("{}: no frames in {} file(s); limits need at least one frame of motion", first.display(), files.len());
+    }
+    Ok(RobustBuild { skeleton, specs, builders, choices, subjects: names, frames })
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::data::limited_joints;
+    use crate::data::limited_specs;
     use joint_limits::Skeleton;
-    use joint_limits::sampling::Rng;
+    use joint_limits::sampling::rng;
+    use rand::RngExt;
 
     /// Subjects whose twist ranges are offset from one another, as real people's are.
     fn subjects() -> Vec<SubjectSamples> {
         (0..3)
             .map(|s| {
-                let mut rng = Rng::new(s);
+                let mut rng = rng(s);
                 let offset = 0.15 * s as f32;
                 let samples = (0..20_000)
-                    .map(|_| SwingTwist::new(rng.range(-0.5, 0.5) + offset, rng.range(-0.4, 0.4), rng.range(-0.3, 0.3) - offset))
+                    .map(|_| {
+                        SwingTwist::new(
+                            rng.random_range(-0.5..0.5) + offset,
+                            rng.random_range(-0.4..0.4),
+                            rng.random_range(-0.3..0.3) - offset,
+                        )
+                    })
                     .collect();
                 SubjectSamples { name: format!("S{s}"), joints: vec![samples] }
             })
@@ -278,16 +304,16 @@ mod tests {
     #[test]
     fn choice_generalises_better_than_the_paper_map() {
         let subjects = subjects();
-        let joints = limited_joints(&Skeleton::h36m())[..1].to_vec();
-        let choice = &choose(&subjects, &joints, Grid::default(), 0.99).unwrap()[0];
+        let joints = limited_specs(&Skeleton::h36m())[..1].to_vec();
+        let choice = &choose(&subjects, &joints, Grid::PAPER, 0.99).unwrap()[0];
         // Paper map of S0 and S1 on S2, against the chosen robust map.
-        let mut b = LookupMapBuilder::new(Grid::default());
+        let mut b = LookupMapBuilder::new(Grid::PAPER);
         subjects[..2].iter().flat_map(|s| &s.joints[0]).for_each(|&st| b.add(st));
         let paper = accepted(&b.build(), &subjects[2].joints[0]);
-        let robust = accepted(&b.build_with(joint_limits::Smoothing::Pooled(choice.params)), &subjects[2].joints[0]);
+        let robust = accepted(&b.build_robust(choice.params), &subjects[2].joints[0]);
         assert!(robust > paper + 0.1, "robust {robust} vs paper {paper}");
         assert!(choice.loso_volume_ratio > 1.0);
-        assert_eq!(choose(&subjects, &joints, Grid::default(), 0.99).unwrap()[0], *choice, "deterministic");
-        assert!(choose(&subjects[..1], &joints, Grid::default(), 0.99).is_err());
+        assert_eq!(choose(&subjects, &joints, Grid::PAPER, 0.99).unwrap()[0], *choice, "deterministic");
+        assert!(choose(&subjects[..1], &joints, Grid::PAPER, 0.99).is_err());
     }
 }

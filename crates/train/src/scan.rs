@@ -1,11 +1,12 @@
 //! Judging every frame of a data set against a set of learned limits, for `train eval` and
-//! `train audit`.
+//! `train audit`: the limits are bound to the data's skeleton by the core crate's
+//! [`joint_limits::LimitSet::bind`] and every frame is judged by
+//! [`BoundLimits::judge_into`] into a [`VerdictLog`].
 
-use crate::data::{COMPOSITION, limited_joints};
 use anyhow::{Context, Result, bail};
 use indicatif::ProgressBar;
-use joint_limits::limit_set::LimitSet;
-use joint_limits::{Format, Frame, JointModel, MotionReader, Skeleton, SwingTwist};
+pub use joint_limits::shipped::LimitsArg;
+use joint_limits::{BoundLimits, Format, Frame, Judge, LimitSet, MotionReader, PoseVerdict, VerdictLog};
 use rayon::prelude::*;
 use std::path::{Path, PathBuf};
 
@@ -13,177 +14,120 @@ use std::path::{Path, PathBuf};
 #[derive(clap::Args, Debug, Clone)]
 pub struct JudgedData {
     /// Mocap data: a file, or a directory read recursively.
-    #[arg(long)]
+    #[arg(long, value_name = "PATH")]
     pub data: PathBuf,
-    /// The limits: a folder of .jlim files, or `paper` / `robust` for the shipped H36M limits
-    /// (`paper` by default: the robust mode misses its volume target, see the README).
-    #[arg(long, default_value = "paper")]
-    pub limits: String,
+    /// The limits: a folder of .jlim files, or a set shipped in this binary (`paper`,
+    /// `robust`, or `h36m/paper`, …) [default: the shipped set that fits the data's skeleton,
+    /// paper first].
+    #[arg(long, value_name = "DIR|NAME")]
+    pub limits: Option<LimitsArg>,
     /// Force the format of every file (h36m, cmu-expmap, bvh) instead of detecting it.
     #[arg(long)]
     pub format: Option<Format>,
 }
 
 impl JudgedData {
-    /// `data` and `limits` as given, detecting formats.
+    /// `data` judged against `limits` (the default for `None`), formats detected.
     #[must_use]
-    pub fn new(data: &Path, limits: &Path) -> Self {
-        Self { data: data.to_owned(), limits: limits.to_string_lossy().into_owned(), format: None }
+    pub fn new(data: &Path, limits: Option<LimitsArg>) -> Self {
+        Self { data: data.to_owned(), limits, format: None }
     }
 
-    /// Loads the limits.
+    /// Reads the data's files, binds the limits to their skeleton and judges every frame,
+    /// with a progress bar of `message`.
     ///
     /// # Errors
-    /// As [`load_limits`].
-    pub fn load_limits(&self) -> Result<LimitSet> {
-        load_limits(&self.limits)
-    }
-
-    /// Judges every frame of the data with `set`, with a progress bar of `message`.
-    ///
-    /// # Errors
-    /// As [`scan`], and if the data cannot be found.
-    pub fn scan(&self, set: &LimitSet, message: &str) -> Result<Scan> {
+    /// If the data or the limits cannot be read, or the limits do not fit the data.
+    pub fn scan(&self, message: &str) -> Result<Scan> {
         let files = crate::data::find_files(&self.data)?;
+        let first = MotionReader::open(&files[0], self.format)?;
+        let skeleton = first.skeleton().clone();
+        let (limits, set, bound) = match &self.limits {
+            Some(arg) => {
+                let set = arg.load()?;
+                let bound = set
+                    .bind(&skeleton)
+                    .with_context(|| format!("--limits {} cannot judge {}", arg.label(), files[0].display()))?;
+                (arg.clone(), set, bound)
+            }
+            None => joint_limits::shipped::default_for(&skeleton)?,
+        };
         let bytes = files.iter().map(|f| std::fs::metadata(f).map_or(0, |m| m.len())).sum();
         let bar = crate::progress::bar(bytes, "bytes", message);
-        let result = scan(&files, self.format, set, &bar);
+        let result = scan(&files, self.format, &bound, &bar);
         bar.finish_and_clear();
-        result
+        let files = result?;
+        if files.iter().all(|f| f.verdicts.is_empty()) {
+            bail!("{}: no frames to judge in {} file(s)", self.data.display(), files.len());
+        }
+        Ok(Scan { limits, set, bound, frame_rate: first.frame_rate(), files })
     }
 }
 
-/// The folder of the shipped limits of a mode (`paper`, `robust`) for Human3.6M.
-#[must_use]
-pub fn shipped_limits(mode: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../assets/h36m").join(mode)
-}
-
-/// Loads `--limits`: a folder of `.jlim` files, or the name of a shipped mode.
-///
-/// # Errors
-/// If the folder cannot be loaded; the message names it and what to do.
-pub fn load_limits(limits: &str) -> Result<LimitSet> {
-    let dir = if Path::new(limits).is_dir() { PathBuf::from(limits) } else { shipped_limits(limits) };
-    if !dir.is_dir() {
-        bail!("--limits {limits}: neither a folder of .jlim files nor a shipped mode (paper, robust) under {}", shipped_limits("").display());
-    }
-    LimitSet::load(&dir).map_err(anyhow::Error::msg)
-}
-
-/// A limited joint of the data paired with its learned model.
-pub struct Judged<'a> {
-    /// Index in the data's skeleton.
-    pub index: usize,
-    /// The model learned for it.
-    pub model: &'a JointModel,
-}
-
-/// Pairs the data skeleton's limited joints with the models of `set`, by name, checking that
-/// each model was learned in the same joint frame.
-///
-/// # Errors
-/// If a limited joint has no model or its model's frame differs from the data's.
-pub fn pair<'a>(skeleton: &Skeleton, set: &'a LimitSet) -> Result<Vec<Judged<'a>>> {
-    let joints = limited_joints(skeleton);
-    joints
-        .iter()
-        .map(|j| {
-            let model = set.get(&j.name).with_context(|| {
-                format!("{}: no model of joint '{}' in this limits folder; the data and the limits come from different skeletons", set.dir().display(), j.name)
-            })?;
-            if !model.frame.align.abs_diff_eq(j.frame.align, 1e-3) || model.composition != COMPOSITION {
-                bail!("{}: the model of '{}' was learned in another joint frame than this data's skeleton uses", set.dir().display(), j.name);
-            }
-            Ok(Judged { index: j.index, model })
-        })
-        .collect()
-}
-
-/// The verdicts on one frame: bit `k` set where joint `k` of the pairing is outside.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct FrameVerdict {
-    /// Joints outside the look-up map (Eq. 6).
-    pub map_invalid: u64,
-    /// Joints the discriminator judges invalid (0 without discriminators).
-    pub net_invalid: u64,
-    /// The smallest discriminator probability over the joints (1 without discriminators).
-    pub min_probability: f32,
-}
-
-/// The verdicts on every frame of one file.
+/// The verdicts on every frame of one file, per bound joint.
 #[derive(Clone, Debug)]
 pub struct FileScan {
     /// The file.
     pub path: PathBuf,
-    /// One verdict per frame, in order.
-    pub frames: Vec<FrameVerdict>,
+    /// One entry per frame.
+    pub verdicts: VerdictLog,
 }
 
 /// The verdicts on every frame of a data set.
-#[derive(Clone, Debug)]
 pub struct Scan {
-    /// The data's skeleton.
-    pub skeleton: Skeleton,
+    /// The limits judged against.
+    pub limits: LimitsArg,
+    /// The limits.
+    pub set: LimitSet,
+    /// The limits bound to the data's skeleton.
+    pub bound: BoundLimits,
     /// Frames per second of the first file.
     pub frame_rate: f32,
     /// One scan per file, in file order.
     pub files: Vec<FileScan>,
 }
 
-/// Judges every frame of `files` with `set`, files in parallel, results in file order.
-///
-/// # Errors
-/// If a file cannot be read (naming the file and the line), its skeleton differs from the
-/// first file's, or the limits do not cover its joints.
-pub fn scan(files: &[PathBuf], format: Option<Format>, set: &LimitSet, progress: &ProgressBar) -> Result<Scan> {
-    let Some(first) = files.first() else { bail!("no mocap files to read") };
-    let reader = MotionReader::open(first, format)?;
-    let (skeleton, frame_rate) = (reader.skeleton().clone(), reader.frame_rate());
-    let judged = pair(&skeleton, set)?;
-    if judged.len() > 64 {
-        bail!("{} limited joints; at most 64 are supported", judged.len());
+impl Scan {
+    /// Frames judged.
+    #[must_use]
+    pub fn frames(&self) -> u64 {
+        self.files.iter().map(|f| f.verdicts.len() as u64).sum()
     }
-    let scans = files
-        .par_iter()
-        .map(|path| {
-            let mut reader = MotionReader::open(path, format)?;
-            if *reader.skeleton() != skeleton {
-                bail!("{}: its skeleton differs from that of {}; scan one data set at a time", path.display(), first.display());
-            }
-            let mut frame = Frame::default();
-            let mut frames = Vec::new();
-            while reader.next_frame(&mut frame)? {
-                let mut v = FrameVerdict { min_probability: 1.0, ..FrameVerdict::default() };
-                for (k, j) in judged.iter().enumerate() {
-                    let Ok(st) = SwingTwist::from_quat_in_frame(frame.rotations[j.index], j.model.frame, j.model.composition) else {
-                        v.map_invalid |= 1 << k;
-                        v.net_invalid |= 1 << k;
-                        v.min_probability = 0.0;
-                        continue;
-                    };
-                    if !j.model.map.is_valid(st) {
-                        v.map_invalid |= 1 << k;
-                    }
-                    if let Some(d) = &j.model.discriminator {
-                        let p = d.probability(st);
-                        if p < 0.5 {
-                            v.net_invalid |= 1 << k;
-                        }
-                        v.min_probability = v.min_probability.min(p);
-                    }
-                }
-                frames.push(v);
-            }
-            progress.inc(std::fs::metadata(path).map_or(0, |m| m.len()));
-            Ok(FileScan { path: path.clone(), frames })
-        })
-        .collect::<Result<Vec<_>>>()?;
-    Ok(Scan { skeleton, frame_rate, files: scans })
 }
 
-/// The names of the paired joints of `skeleton` for `set`, in bit order of [`FrameVerdict`].
-#[must_use]
-pub fn joint_names(skeleton: &Skeleton) -> Vec<String> {
-    limited_joints(skeleton).into_iter().map(|j| j.name).collect()
+/// Judges every frame of `files` with `bound`, files in parallel, results in file order.
+///
+/// # Errors
+/// If a file cannot be read (naming the file and the line) or its skeleton is not the one
+/// the limits are bound to.
+pub fn scan(
+    files: &[PathBuf],
+    format: Option<Format>,
+    bound: &BoundLimits,
+    progress: &ProgressBar,
+) -> Result<Vec<FileScan>> {
+    let specs: Vec<_> = bound.joints().iter().map(|j| j.model().spec().clone()).collect();
+    files
+        .par_iter()
+        .map(|path| {
+            let (mut reader, decomposition) = crate::data::open_matching(path, format, &files[0], &specs)?;
+            if reader.skeleton().len() != bound.skeleton_len()
+                || decomposition.joints().iter().map(|j| j.0).ne(bound.joints().iter().map(|j| j.index()))
+            {
+                bail!(
+                    "{}: its skeleton differs from that of {}; scan one data set at a time",
+                    path.display(),
+                    files[0].display()
+                );
+            }
+            let (mut frame, mut verdict) = (Frame::default(), PoseVerdict::default());
+            let mut verdicts = VerdictLog::new(bound.len());
+            while reader.next_frame(&mut frame)? {
+                bound.judge_into(&frame.rotations, Judge::Discriminator, &mut verdict);
+                verdicts.push(&verdict);
+            }
+            progress.inc(std::fs::metadata(path).map_or(0, |m| m.len()));
+            Ok(FileScan { path: path.clone(), verdicts })
+        })
+        .collect()
 }

@@ -5,8 +5,8 @@
 //! sphere: `yaw` about world y (0 = looking from +z), `pitch` above the horizon.
 
 use egui::{Pos2, Rect, Vec2};
-use glam::{Mat4, Vec3, Vec4};
 use joint_limits::Skeleton;
+use joint_limits::glam::{Mat4, Vec3, Vec4};
 
 /// An orbiting perspective camera.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -70,9 +70,13 @@ impl OrbitCamera {
     /// World → clip transform for a viewport of `aspect` = width / height.
     #[must_use]
     pub fn view_projection(&self, aspect: f32) -> Mat4 {
-        let view = Mat4::look_at_rh(self.eye(), self.target, Vec3::Y);
-        Mat4::perspective_rh_gl(self.fov_y, aspect.max(1e-3), self.near(), 100.0 * Self::ZOOM_RANGE.1 * self.size)
-            * view
+        let view = joint_limits::glam::camera::rh::view::look_at_mat4(self.eye(), self.target, Vec3::Y);
+        joint_limits::glam::camera::rh::proj::opengl::perspective(
+            self.fov_y,
+            aspect.max(1e-3),
+            self.near(),
+            100.0 * Self::ZOOM_RANGE.1 * self.size,
+        ) * view
     }
 
     /// Orbits by a mouse drag of `delta` points: right drags turn the figure right (yaw

@@ -1,8 +1,9 @@
 //! The command line of `viewer`.
 
-use crate::judge::Judge;
 use crate::state::StartOptions;
 use clap::Parser;
+use joint_limits::Judge;
+use joint_limits::shipped::LimitsArg;
 use std::path::PathBuf;
 
 /// Interactive joint-limit validator (paper §4.2, Fig. 8).
@@ -18,8 +19,8 @@ use std::path::PathBuf;
     after_help = "Controls: drag the figure to orbit, scroll to zoom, click a joint disc to select it and hover \
 it for its probability. Drag the s1, s2, τ sliders (degrees, joint frame) of the selected joint; click or drag \
 on the occupancy map to set the swing. Green: valid, red: invalid, amber: map and discriminator disagree, grey: \
-no model.\n\nExamples:\n  viewer\n  viewer ../shared/data/h36m/S8/walking_1.txt.gz --frame 1200\n  viewer --select \
-LeftArm --pose LeftArm=0,-120,0\n  viewer --limits assets/h36m/paper --judge map"
+not judged.\n\nExamples:\n  viewer\n  viewer ../shared/data/h36m/S8/walking_1.txt.gz --frame 1200\n  viewer --select \
+LeftArm --pose LeftArm=0,-120,0\n  viewer --limits h36m/robust --judge map\n  viewer --limits joint-limits/paper"
 )]
 pub struct Args {
     /// A motion to play: Human3.6M exp-map text (.txt, .txt.gz) or BVH.
@@ -29,15 +30,19 @@ pub struct Args {
     #[arg(long, value_name = "N", requires = "motion")]
     pub frame: Option<usize>,
 
-    /// Folder of limits, one .jlim file per joint [default: paper/, else robust/, under the
-    /// assets/h36m/ folder of this build].
-    #[arg(long, value_name = "DIR")]
-    pub limits: Option<PathBuf>,
+    /// The limits: a folder of .jlim files (one per joint, as `train` writes them), or a set
+    /// shipped in this binary (`h36m/paper`, `h36m/robust`, or the method alone) [default: the
+    /// shipped set that fits the skeleton shown, paper first].
+    #[arg(long, value_name = "DIR|NAME")]
+    pub limits: Option<LimitsArg>,
 
-    /// Who judges: discriminator (the look-up map where a joint has none), map (Eq. 6), or
-    /// disagreement (amber where they differ).
+    /// Who judges: discriminator (the look-up map where a joint has none) or map (Eq. 6).
     #[arg(long, default_value = "discriminator", value_name = "JUDGE")]
     pub judge: Judge,
+
+    /// Colours amber the joints where the map and the discriminator disagree.
+    #[arg(long)]
+    pub disagreement: bool,
 
     /// The joint to select at start, e.g. LeftArm.
     #[arg(long, value_name = "JOINT")]
@@ -63,12 +68,12 @@ impl Args {
     pub fn start_options(&self) -> StartOptions {
         StartOptions {
             limits: self.limits.clone(),
+            disagreement: self.disagreement,
             motion: self.motion.clone(),
             frame: self.frame,
             judge: self.judge,
             select: self.select.clone(),
             poses: self.pose.clone(),
-            assets_root: None,
         }
     }
 }
@@ -123,9 +128,10 @@ mod tests {
             "--frame",
             "7",
             "--limits",
-            "L",
+            "robust",
             "--judge",
             "map",
+            "--disagreement",
             "--pose",
             "Head=0,0,90",
             "--select",
@@ -136,9 +142,14 @@ mod tests {
         assert_eq!(o.motion, Some(PathBuf::from("m.bvh")));
         assert_eq!(o.frame, Some(7));
         assert!(Args::try_parse_from(["viewer", "--frame", "7"]).is_err(), "--frame needs a motion");
-        assert_eq!(o.limits, Some(PathBuf::from("L")));
-        assert_eq!(o.judge, Judge::LookupMap);
+        assert_eq!(o.limits, Some(LimitsArg::Shipped(joint_limits::shipped::get("h36m/robust").unwrap())));
+        assert_eq!((o.judge, o.disagreement), (Judge::Map, true));
         assert_eq!(o.poses, [("Head".to_owned(), [0.0, 0.0, 90.0])]);
         assert!(Args::try_parse_from(["viewer", "--judge", "coin"]).is_err());
+        let dir = tempfile::tempdir().unwrap();
+        let folder = Args::try_parse_from(["viewer", "--limits", dir.path().to_str().unwrap()]).unwrap();
+        assert_eq!(folder.start_options().limits, Some(LimitsArg::Folder(dir.path().to_owned())));
+        let e = Args::try_parse_from(["viewer", "--limits", "/no/such/limits"]).unwrap_err().to_string();
+        assert!(e.contains("is no such folder, nor a shipped set") && e.contains("h36m/paper"), "{e}");
     }
 }

@@ -6,11 +6,12 @@
 //! point (Human3.6M's neck and both shoulders start at the top of Spine1) stay apart.
 
 use crate::camera::{OrbitCamera, Projector};
-use crate::judge::{JointState, Judge, Verdict};
+use crate::judge::JointState;
 use crate::state::AppState;
 use egui::{Color32, Pos2, Sense, Stroke, Ui};
-use glam::{Quat, Vec3};
+use joint_limits::JointVerdict;
 use joint_limits::Skeleton;
+use joint_limits::glam::{Quat, Vec3};
 
 /// Radius of a limited joint's disc, points.
 pub const DISC_RADIUS: f32 = 7.0;
@@ -89,9 +90,8 @@ pub fn figure_ui(ui: &mut Ui, state: &mut AppState) -> Vec<PaintedDisc> {
     ground_grid(&painter, &proj, &state.camera, g.ground);
 
     let verdicts = state.verdicts();
-    let judge = state.judge;
     let color_of = |j: usize| -> Option<Color32> {
-        state.binding.joints.contains(&j).then(|| verdicts[j].map_or(JointState::Unjudged, |v| v.state(judge)).color())
+        state.binding.joints.contains(&j).then(|| state.state_of(verdicts[j].as_ref()).color())
     };
     let skeleton = &state.skeleton;
     for (j, joint) in skeleton.joints().iter().enumerate() {
@@ -150,28 +150,30 @@ pub fn figure_ui(ui: &mut Ui, state: &mut AppState) -> Vec<PaintedDisc> {
     if let Some(j) = hovered {
         let name = skeleton.joints()[j].name.clone();
         let v = verdicts[j];
-        response.on_hover_ui_at_pointer(|ui| verdict_tooltip(ui, &name, v, judge));
+        let js = state.state_of(v.as_ref());
+        response.on_hover_ui_at_pointer(|ui| verdict_tooltip(ui, &name, v, js));
     }
     discs.into_iter().map(|(_, d)| d).collect()
 }
 
 /// The tooltip of a hovered joint: its state, both judges and its swing-twist maps.
-fn verdict_tooltip(ui: &mut Ui, name: &str, v: Option<Verdict>, judge: Judge) {
+fn verdict_tooltip(ui: &mut Ui, name: &str, v: Option<JointVerdict>, state: JointState) {
     ui.strong(name);
     let Some(v) = v else {
-        ui.label("No model for this joint in the limits in use.");
+        ui.label("Not judged: no model for this joint in the limits in use, or limits of another skeleton.");
         return;
     };
-    let state = v.state(judge);
     ui.colored_label(state.color(), state.word());
     ui.label(verdict_line(&v));
-    let [s1, s2, tau] = v.st.to_degrees();
-    ui.label(format!("(s1, s2, τ) = ({s1:.1}°, {s2:.1}°, {tau:.1}°)"));
+    if let Some(st) = v.st {
+        let [s1, s2, tau] = st.to_degrees();
+        ui.label(format!("(s1, s2, τ) = ({s1:.1}°, {s2:.1}°, {tau:.1}°)"));
+    }
 }
 
 /// "map: valid · network: p = 0.93" for a verdict.
 #[must_use]
-pub fn verdict_line(v: &Verdict) -> String {
+pub fn verdict_line(v: &JointVerdict) -> String {
     let map = if v.map_valid { "valid" } else { "invalid" };
     match v.probability {
         Some(p) => format!("map: {map} · network: p = {p:.3}"),
@@ -200,7 +202,7 @@ fn ground_grid(painter: &egui::Painter, proj: &Projector, camera: &OrbitCamera, 
 /// World axes in the lower-left corner (x red, y green, z blue).
 fn axes_gizmo(painter: &egui::Painter, camera: &OrbitCamera, rect: egui::Rect) {
     let origin = rect.left_bottom() + egui::vec2(36.0, -36.0);
-    let view = glam::Mat4::look_at_rh(camera.eye(), camera.target, Vec3::Y);
+    let view = joint_limits::glam::camera::rh::view::look_at_mat4(camera.eye(), camera.target, Vec3::Y);
     for (axis, color, label) in [
         (Vec3::X, Color32::from_rgb(220, 80, 80), "x"),
         (Vec3::Y, Color32::from_rgb(80, 200, 80), "y"),

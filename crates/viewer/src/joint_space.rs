@@ -30,14 +30,15 @@ impl SwingView {
     pub fn fit(map: &LookupMap) -> Self {
         let grid = map.grid();
         let extent = map
-            .raw_bins()
-            .iter()
-            .map(|b| {
-                let (c1, c2) = grid.corner_deg(b.index % grid.bins, b.index / grid.bins);
-                c1.abs().max(c2.abs()).max((c1 + grid.bin_deg).abs()).max((c2 + grid.bin_deg).abs())
+            .valid_bins()
+            .map(|(b, _)| {
+                let (i1, i2) = grid.axes_of(b);
+                let (c1, c2) = grid.corner_deg(i1, i2);
+                let (w1, w2) = grid.size_deg(i1, i2);
+                c1.abs().max(c2.abs()).max((c1 + w1).abs()).max((c2 + w2).abs())
             })
             .fold(0.0f32, f32::max);
-        if map.raw_bins().is_empty() {
+        if map.occupied_bins() == 0 {
             return Self::FULL;
         }
         Self { half: ((1.25 * extent / 30.0).ceil() * 30.0).clamp(30.0, 180.0).to_radians() }
@@ -69,17 +70,20 @@ impl SwingView {
     }
 }
 
-/// The occupancy map as an image, one pixel per bin: empty bins dark, occupied bins green,
-/// brighter with more samples (log scale), so sparse borders show.
+/// The occupancy map as an image, one pixel per bin: bins that allow no twist dark, the
+/// others green, brighter with more samples (log scale) where the data fell, so sparse
+/// borders show.
 #[must_use]
 pub fn occupancy_image(map: &LookupMap) -> ColorImage {
-    let n = map.grid().bins as usize;
+    let n = map.grid().bins() as usize;
     let mut pixels = vec![Color32::from_gray(28); n * n];
-    let max = map.raw_bins().iter().map(|b| b.count).max().unwrap_or(1).max(2);
+    let raw = map.source().raw_bins();
+    let max = raw.iter().map(|b| b.count).max().unwrap_or(1).max(2);
     let scale = 1.0 / (max as f32).ln();
-    for b in map.raw_bins() {
-        let (i1, i2) = (b.index as usize % n, b.index as usize / n);
-        let t = ((b.count as f32).ln() * scale).clamp(0.0, 1.0);
+    let count = |b: usize| raw.binary_search_by_key(&(b as u32), |r| r.index).map_or(1, |k| raw[k].count);
+    for (b, _) in map.valid_bins() {
+        let (i1, i2) = (b % n, b / n);
+        let t = ((count(b) as f32).ln() * scale).clamp(0.0, 1.0);
         let lerp = |a: f32, b: f32| (a + (b - a) * t) as u8;
         pixels[(n - 1 - i2) * n + i1] = Color32::from_rgb(lerp(30.0, 170.0), lerp(110.0, 255.0), lerp(50.0, 150.0));
     }
@@ -97,9 +101,9 @@ pub fn slice_probabilities(model: &JointModel, tau: f32, view: SwingView, res: u
         let s2 = view.half - (row as f32 + 0.5) * step;
         for col in 0..res {
             let st = SwingTwist::new(-view.half + (col as f32 + 0.5) * step, s2, tau);
-            out.push(match &model.discriminator {
+            out.push(match model.discriminator() {
                 Some(d) => d.probability(st),
-                None => f32::from(u8::from(model.map.is_valid(st))),
+                None => f32::from(u8::from(model.map().is_valid(st))),
             });
         }
     }
@@ -126,10 +130,10 @@ pub fn slice_image(model: &JointModel, tau: f32, view: SwingView) -> ColorImage 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use joint_limits::{Grid, JointFrame, LimitsMode, LookupMapBuilder, Provenance};
+    use joint_limits::{Grid, JointSpec, LookupMapBuilder, Provenance, Skeleton};
 
     fn model() -> JointModel {
-        let mut b = LookupMapBuilder::new(Grid::new(2.0));
+        let mut b = LookupMapBuilder::new(Grid::new(2.0).unwrap());
         // Occupied: s1 ∈ [60°, 80°), s2 ∈ [−10°, 10°), twist ∈ [−30°, 30°].
         for i in 0..10 {
             for k in 0..10 {
@@ -137,7 +141,9 @@ mod tests {
                 b.add(SwingTwist::from_degrees(61.0 + 2.0 * i as f32, -9.0 + 2.0 * k as f32, 30.0));
             }
         }
-        JointModel::from_map("LeftArm", JointFrame::IDENTITY, LimitsMode::Paper, b.build(), Provenance::default())
+        let s = Skeleton::h36m();
+        let spec = JointSpec::from_skeleton(&s, s.index_of("LeftArm").unwrap()).unwrap();
+        JointModel::from_map(spec, b.build(), Provenance::default())
     }
 
     #[test]
@@ -160,14 +166,14 @@ mod tests {
     #[test]
     fn fit_shows_the_occupied_bins_with_room() {
         // Occupied up to 80° in s1: 1.25 × 80° = 100°, rounded up to 120°.
-        assert!((SwingView::fit(&model().map).half - 120f32.to_radians()).abs() < 1e-6);
-        assert_eq!(SwingView::fit(&LookupMapBuilder::new(Grid::default()).build()), SwingView::FULL);
+        assert!((SwingView::fit(model().map()).half - 120f32.to_radians()).abs() < 1e-6);
+        assert_eq!(SwingView::fit(&LookupMapBuilder::new(Grid::PAPER).build()), SwingView::FULL);
     }
 
     #[test]
     fn occupancy_image_marks_occupied_bins_with_s2_up() {
         let m = model();
-        let img = occupancy_image(&m.map);
+        let img = occupancy_image(m.map());
         assert_eq!(img.size, [180, 180]);
         let dark = Color32::from_gray(28);
         let at = |s1: f32, s2: f32| {
@@ -179,7 +185,7 @@ mod tests {
         assert_eq!(at(-70.0, 5.0), dark, "mirror in s1 is empty");
         assert_eq!(at(70.0, 40.0), dark);
         let lit = img.pixels.iter().filter(|&&p| p != dark).count();
-        assert_eq!(lit, m.map.occupied_bins());
+        assert_eq!(lit, m.map().occupied_bins());
     }
 
     #[test]

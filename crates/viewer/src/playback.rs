@@ -1,104 +1,85 @@
 //! Motion playback: a loaded mocap file, the current frame and clock, and the per-frame
 //! verdicts computed once on load, so the list of anomalous frames costs nothing to show.
 
-use crate::judge::{Binding, Judge, Verdict};
-use joint_limits::Motion;
-use joint_limits::limit_set::LimitSet;
+use crate::judge::Binding;
+use joint_limits::{Judge, Motion, PoseVerdict, VerdictLog};
 use std::path::PathBuf;
 
-/// The most joints whose per-frame verdicts are kept (one bit each).
-pub const MAX_JUDGED: usize = 64;
-
-/// Per-frame verdicts of the judged joints of a motion, as bit masks.
-#[derive(Clone, Debug, Default, PartialEq, Eq)]
+/// The per-frame verdicts of a motion's judged joints, computed once when it is opened.
+#[derive(Clone, Debug, Default, PartialEq)]
 pub struct FrameVerdicts {
-    /// Skeleton indices of the judged joints; bit `k` of a mask is `joints[k]`.
+    /// Skeleton indices of the judged joints; position `k` of the log is `joints[k]`.
     pub joints: Vec<usize>,
-    /// Per frame, the joints invalid by the look-up map.
-    pub map_invalid: Vec<u64>,
-    /// Per frame, the joints invalid by the discriminator (the map where a joint has none).
-    pub net_invalid: Vec<u64>,
+    /// One entry per frame.
+    pub log: VerdictLog,
 }
 
 impl FrameVerdicts {
     /// Judges every frame of `motion` (whose skeleton `binding` was made for).
     #[must_use]
-    pub fn compute(motion: &Motion, binding: &Binding, set: Option<&LimitSet>) -> Self {
-        let joints: Vec<usize> =
-            binding.joints.iter().copied().filter(|&j| binding.model(set, j).is_some()).take(MAX_JUDGED).collect();
-        let mut map_invalid = Vec::with_capacity(motion.frames.len());
-        let mut net_invalid = Vec::with_capacity(motion.frames.len());
+    pub fn compute(motion: &Motion, binding: &Binding) -> Self {
+        let Some(bound) = &binding.bound else { return Self::default() };
+        let mut log = VerdictLog::new(bound.len());
+        let mut v = PoseVerdict::default();
         for frame in &motion.frames {
-            let (mut map, mut net) = (0u64, 0u64);
-            for (k, &j) in joints.iter().enumerate() {
-                let model = binding.model(set, j).expect("judged joints have models");
-                let v = frame.rotations.get(j).and_then(|&q| Verdict::of(model, q));
-                // A rotation that cannot be decomposed (NaN in the file) is invalid for both.
-                if !v.is_some_and(|v| v.map_valid) {
-                    map |= 1 << k;
-                }
-                if !v.is_some_and(|v| v.is_valid(Judge::Discriminator)) {
-                    net |= 1 << k;
-                }
-            }
-            map_invalid.push(map);
-            net_invalid.push(net);
+            bound.judge_into(&frame.rotations, Judge::Discriminator, &mut v);
+            log.push(&v);
         }
-        Self { joints, map_invalid, net_invalid }
+        Self { joints: bound.joints().iter().map(|j| j.index()).collect(), log }
     }
 
-    /// The mask of joints flagged in frame `f` under `judge` (invalid, or where the judges
-    /// differ for [`Judge::Disagreement`]).
+    /// The skeleton joints flagged in frame `f`: those `judge` calls invalid, or, with
+    /// `disagreement`, those where the map and the discriminator differ.
     #[must_use]
-    pub fn flagged(&self, f: usize, judge: Judge) -> u64 {
-        match judge {
-            Judge::LookupMap => self.map_invalid[f],
-            Judge::Discriminator => self.net_invalid[f],
-            Judge::Disagreement => self.map_invalid[f] ^ self.net_invalid[f],
+    pub fn flagged(&self, f: usize, judge: Judge, disagreement: bool) -> Vec<usize> {
+        if self.log.is_empty() {
+            return Vec::new();
         }
+        let ks: Vec<usize> =
+            if disagreement { self.log.disagreements(f).collect() } else { self.log.invalid(f, judge).collect() };
+        ks.into_iter().map(|k| self.joints[k]).collect()
     }
 
-    /// Runs of consecutive frames with at least one flagged joint under `judge`.
+    /// Runs of consecutive frames with at least one flagged joint.
     #[must_use]
-    pub fn runs(&self, judge: Judge) -> Vec<Run> {
+    pub fn runs(&self, judge: Judge, disagreement: bool) -> Vec<Run> {
         let mut runs: Vec<Run> = Vec::new();
-        for f in 0..self.map_invalid.len() {
-            let mask = self.flagged(f, judge);
-            if mask == 0 {
+        for f in 0..self.log.len() {
+            let flagged = self.flagged(f, judge, disagreement);
+            if flagged.is_empty() {
                 continue;
             }
             match runs.last_mut() {
                 Some(r) if r.end + 1 == f => {
                     r.end = f;
-                    r.joints |= mask;
+                    for j in flagged {
+                        if !r.joints.contains(&j) {
+                            r.joints.push(j);
+                        }
+                    }
                 }
-                _ => runs.push(Run { start: f, end: f, joints: mask }),
+                _ => runs.push(Run { start: f, end: f, joints: flagged }),
             }
         }
         runs
     }
 
-    /// Frames with at least one flagged joint under `judge`.
+    /// Frames with at least one flagged joint.
     #[must_use]
-    pub fn flagged_frames(&self, judge: Judge) -> usize {
-        (0..self.map_invalid.len()).filter(|&f| self.flagged(f, judge) != 0).count()
-    }
-
-    /// The skeleton indices of the joints of a mask.
-    pub fn joints_of(&self, mask: u64) -> impl Iterator<Item = usize> + '_ {
-        self.joints.iter().enumerate().filter(move |(k, _)| mask & (1 << k) != 0).map(|(_, &j)| j)
+    pub fn flagged_frames(&self, judge: Judge, disagreement: bool) -> usize {
+        (0..self.log.len()).filter(|&f| !self.flagged(f, judge, disagreement).is_empty()).count()
     }
 }
 
 /// Consecutive frames `start..=end` with flagged joints (the union of them in `joints`).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Debug, PartialEq, Eq)]
 pub struct Run {
     /// First frame (0-based).
     pub start: usize,
     /// Last frame, inclusive.
     pub end: usize,
-    /// Mask over [`FrameVerdicts::joints`].
-    pub joints: u64,
+    /// Skeleton indices of the joints flagged in the run, in the order first flagged.
+    pub joints: Vec<usize>,
 }
 
 /// A motion being played.
@@ -183,7 +164,10 @@ mod tests {
 
     fn motion(n: usize) -> Motion {
         let s = Skeleton::h36m();
-        let frame = Frame { root_position: glam::Vec3::ZERO, rotations: vec![glam::Quat::IDENTITY; s.len()] };
+        let frame = Frame {
+            root_position: joint_limits::glam::Vec3::ZERO,
+            rotations: vec![joint_limits::glam::Quat::IDENTITY; s.len()],
+        };
         Motion { skeleton: s, frame_rate: 50.0, frames: vec![frame; n] }
     }
 
@@ -208,21 +192,32 @@ mod tests {
 
     #[test]
     fn runs_merge_consecutive_flagged_frames() {
-        let v = FrameVerdicts {
-            joints: vec![3, 7],
-            map_invalid: vec![0, 1, 1, 0, 2, 0, 0],
-            net_invalid: vec![0, 1, 2, 0, 2, 0, 1],
-        };
-        assert_eq!(
-            v.runs(Judge::LookupMap),
-            [Run { start: 1, end: 2, joints: 1 }, Run { start: 4, end: 4, joints: 2 }]
-        );
-        assert_eq!(v.runs(Judge::Discriminator).len(), 3);
-        assert_eq!(
-            v.runs(Judge::Disagreement),
-            [Run { start: 2, end: 2, joints: 3 }, Run { start: 6, end: 6, joints: 1 }]
-        );
-        assert_eq!(v.flagged_frames(Judge::Discriminator), 4);
-        assert_eq!(v.joints_of(3).collect::<Vec<_>>(), [3, 7]);
+        // Joints 3 and 7; per frame (map valid, network valid) of each.
+        let frames = [
+            [(true, true), (true, true)],
+            [(false, false), (true, true)],
+            [(false, true), (true, false)],
+            [(true, true), (true, true)],
+            [(true, true), (false, false)],
+            [(true, true), (true, true)],
+            [(true, false), (true, true)],
+        ];
+        let mut log = VerdictLog::new(2);
+        for f in frames {
+            let v = |joint: usize, (map_valid, net): (bool, bool)| joint_limits::JointVerdict {
+                joint,
+                st: None,
+                map_valid,
+                probability: Some(if net { 0.9 } else { 0.1 }),
+            };
+            log.push(&PoseVerdict::from_joints(vec![v(3, f[0]), v(7, f[1])]));
+        }
+        let v = FrameVerdicts { joints: vec![3, 7], log };
+        let run = |start, end, joints: &[usize]| Run { start, end, joints: joints.to_vec() };
+        assert_eq!(v.runs(Judge::Map, false), [run(1, 2, &[3]), run(4, 4, &[7])]);
+        assert_eq!(v.runs(Judge::Discriminator, false).len(), 3);
+        assert_eq!(v.runs(Judge::Discriminator, true), [run(2, 2, &[3, 7]), run(6, 6, &[3])]);
+        assert_eq!(v.flagged_frames(Judge::Discriminator, false), 4);
+        assert_eq!(v.flagged(2, Judge::Discriminator, false), [7]);
     }
 }

@@ -5,50 +5,19 @@
 //! [`AppState::errors`] and leaves the rest of the state usable; nothing here panics on input.
 
 use crate::camera::OrbitCamera;
-use crate::judge::{Binding, JointState, Judge, Verdict};
+use crate::judge::{Binding, JointState};
 use crate::playback::{FrameVerdicts, Playback};
-use glam::{Quat, Vec3};
-use joint_limits::limit_set::{LimitSet, limit_folders};
-use joint_limits::sampling::{Rng, near_boundary, uniform_so3};
-use joint_limits::{Composition, JointModel, Motion, Skeleton, SwingTwist};
-use std::path::{Path, PathBuf};
+use joint_limits::glam::{Quat, Vec3};
+use joint_limits::sampling::{near_boundary, rng, uniform_so3};
+use joint_limits::shipped::{self, LimitsArg};
+use joint_limits::{Composition, JointModel, JointVerdict, Judge, LimitSet, Motion, Skeleton, SwingTwist};
+use std::path::Path;
 
-/// The folder of the shipped Human3.6M limits: `assets/h36m/` of the workspace this binary
-/// was built from.
-#[must_use]
-pub fn shipped_limits_root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../assets/h36m")
-}
-
-/// The method folders the viewer prefers, best first: the paper's, then `robust` (limits that
-/// accept more of unseen people's frames but miss their volume target; see the README), both
-/// selectable in the window.
-pub const PREFERRED_MODES: [&str; 2] = ["paper", "robust"];
-
-/// The default limits folder under `root`: the first of [`PREFERRED_MODES`] holding model
-/// files, else the first folder holding any.
-#[must_use]
-pub fn default_limits_dir(root: &Path) -> Option<PathBuf> {
-    let folders = limit_folders(root);
-    PREFERRED_MODES
-        .iter()
-        .find_map(|m| folders.iter().find(|f| f.file_name().is_some_and(|n| n == *m)).cloned())
-        .or_else(|| folders.first().cloned())
-}
-
-/// A joint's most frequent rotation in the data its limits were learned from: the centre of
-/// the look-up map's densest swing bin, with the middle of that bin's twist interval. Valid by
-/// Eq. (6) by construction; identity for an empty map.
+/// A joint's most frequent rotation in the data its limits were learned from
+/// ([`joint_limits::LookupMap::typical`]), as a local rotation.
 #[must_use]
 pub fn typical_rotation(model: &JointModel) -> Quat {
-    let map = &model.map;
-    let grid = map.grid();
-    let Some(b) = map.raw_bins().iter().max_by_key(|b| b.count) else { return Quat::IDENTITY };
-    let (c1, c2) = grid.corner_deg(b.index % grid.bins, b.index / grid.bins);
-    let [lo, hi] = map.bin_bounds(b.index as usize);
-    let half = 0.5 * grid.bin_deg;
-    SwingTwist::new((c1 + half).to_radians(), (c2 + half).to_radians(), 0.5 * (lo + hi))
-        .to_quat_in_frame(model.frame, model.composition)
+    model.map().typical().to_quat_in_frame(model.frame(), model.composition())
 }
 
 /// How random poses are drawn (paper Fig. 8).
@@ -75,30 +44,31 @@ impl Sampler {
 /// What the viewer is asked to show at start.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct StartOptions {
-    /// A limits folder; `None` for the default under [`shipped_limits_root`].
-    pub limits: Option<PathBuf>,
+    /// The limits; `None` for the shipped set that fits the skeleton shown.
+    pub limits: Option<LimitsArg>,
     /// A motion to open.
-    pub motion: Option<PathBuf>,
+    pub motion: Option<std::path::PathBuf>,
     /// The frame of the motion to show (0-based).
     pub frame: Option<usize>,
     /// The judge.
     pub judge: Judge,
+    /// Whether joints where the map and the discriminator disagree are shown amber.
+    pub disagreement: bool,
     /// The joint to select, by name.
     pub select: Option<String>,
     /// Joint rotations to set, by name, as `[s1, s2, tau]` in degrees in the joint frame.
     pub poses: Vec<(String, [f32; 3])>,
-    /// Where to look for limit folders; `None` for [`shipped_limits_root`].
-    pub assets_root: Option<PathBuf>,
 }
 
 /// The whole state of the viewer.
 pub struct AppState {
-    /// Where limit folders are looked for (`assets/h36m/`).
-    pub assets_root: PathBuf,
-    /// Limit folders to choose from.
-    pub folders: Vec<PathBuf>,
-    /// The limits in use.
-    pub limits: Option<LimitSet>,
+    /// Limit sets to choose from: the shipped ones, and a folder given by the user.
+    pub choices: Vec<LimitsArg>,
+    /// The limits in use and where they came from.
+    pub limits: Option<(LimitsArg, LimitSet)>,
+    /// Whether the user chose the limits (else the viewer picks the shipped set that fits the
+    /// skeleton shown).
+    pub limits_chosen: bool,
     /// Bumped whenever the limits or the skeleton change (caches key on it).
     pub generation: u64,
     /// The skeleton shown: Human3.6M, or the loaded motion's.
@@ -115,6 +85,8 @@ pub struct AppState {
     pub selected: Option<usize>,
     /// Who judges.
     pub judge: Judge,
+    /// Whether joints where the map and the discriminator disagree are shown amber.
+    pub disagreement: bool,
     /// The motion being played.
     pub playback: Option<Playback>,
     /// The motion path typed in the UI.
@@ -134,12 +106,12 @@ impl AppState {
     /// The state for `options`; failures are recorded in [`Self::errors`].
     #[must_use]
     pub fn new(options: &StartOptions) -> Self {
-        let assets_root = options.assets_root.clone().unwrap_or_else(shipped_limits_root);
         let skeleton = Skeleton::h36m();
         let n = skeleton.len();
         let mut state = Self {
-            folders: Vec::new(),
+            choices: shipped::all().iter().map(LimitsArg::Shipped).collect(),
             limits: None,
+            limits_chosen: options.limits.is_some(),
             generation: 0,
             binding: Binding::new(&skeleton, None),
             camera: OrbitCamera::framing(&skeleton),
@@ -149,23 +121,17 @@ impl AppState {
             sliders: vec![[0.0; 3]; n],
             selected: None,
             judge: options.judge,
+            disagreement: options.disagreement,
             playback: None,
             motion_path: String::new(),
             errors: Vec::new(),
             sampler: Sampler::default(),
             random_summary: None,
             random_draws: 0,
-            assets_root,
         };
-        state.rescan_folders();
-        match options.limits.clone().or_else(|| default_limits_dir(&state.assets_root)) {
-            Some(dir) => state.load_limits(&dir),
-            None => state.errors.push(format!(
-                "No limits found under {root}: expected folders such as paper/ or robust/ with one .jlim file per joint. \
-                 Build them with `cargo run --release -p train -- maps --data ../shared/data/h36m --out {root}/paper`, \
-                 or start the viewer with --limits DIR.",
-                root = state.assets_root.display()
-            )),
+        match &options.limits {
+            Some(arg) => state.load_limits(arg.clone()),
+            None => state.pick_shipped_limits(),
         }
         state.reset_pose();
         if let Some(path) = &options.motion {
@@ -179,7 +145,7 @@ impl AppState {
                 None => state.errors.push(format!("--frame {f}: no motion is open")),
             }
         }
-        state.selected = state.binding.joints.first().copied();
+        state.selected = state.selected.or_else(|| state.binding.joints.first().copied());
         if let Some(name) = &options.select {
             match state.skeleton.index_of(name) {
                 Some(j) => state.selected = Some(j),
@@ -195,40 +161,53 @@ impl AppState {
         state
     }
 
-    /// Looks again for limit folders under [`Self::assets_root`] (plus the one in use).
-    pub fn rescan_folders(&mut self) {
-        self.folders = limit_folders(&self.assets_root);
-        if let Some(dir) = self.limits.as_ref().map(LimitSet::dir)
-            && !self.folders.iter().any(|f| f == dir)
-        {
-            self.folders.push(dir.to_owned());
+    /// Loads the limits `arg` as the user's choice; on failure, records the error and judges
+    /// nothing.
+    pub fn load_limits(&mut self, arg: LimitsArg) {
+        self.limits_chosen = true;
+        if !self.choices.contains(&arg) {
+            self.choices.push(arg.clone());
         }
-    }
-
-    /// Loads the limits of `dir`; on failure, records the error and judges nothing.
-    pub fn load_limits(&mut self, dir: &Path) {
-        match LimitSet::load(dir) {
-            Ok(set) => self.limits = Some(set),
+        match arg.load() {
+            Ok(set) => self.limits = Some((arg, set)),
             Err(e) => {
                 self.errors.push(format!("Cannot load limits: {e}"));
                 self.limits = None;
             }
         }
-        self.rescan_folders();
         self.rebind();
     }
 
-    /// The folder of the limits in use.
+    /// Takes the shipped set that fits the skeleton shown (the paper's limits for Human3.6M);
+    /// with none, judges nothing and says why.
+    fn pick_shipped_limits(&mut self) {
+        match shipped::default_for(&self.skeleton) {
+            Ok((arg, set, _)) => self.limits = Some((arg, set)),
+            Err(e) => {
+                self.errors.push(e.to_string());
+                self.limits = None;
+            }
+        }
+        self.rebind();
+    }
+
+    /// The limits in use.
     #[must_use]
-    pub fn limits_dir(&self) -> Option<&Path> {
-        self.limits.as_ref().map(LimitSet::dir)
+    pub fn limit_set(&self) -> Option<&LimitSet> {
+        self.limits.as_ref().map(|(_, s)| s)
+    }
+
+    /// The label of the limits in use.
+    #[must_use]
+    pub fn limits_label(&self) -> String {
+        self.limits.as_ref().map_or_else(|| "none".to_owned(), |(a, _)| a.label())
     }
 
     /// Binds the limits to the skeleton again and re-judges the motion.
     fn rebind(&mut self) {
-        self.binding = Binding::new(&self.skeleton, self.limits.as_ref());
+        self.binding = Binding::new(&self.skeleton, self.limit_set());
         if let Some(p) = &mut self.playback {
-            p.verdicts = FrameVerdicts::compute(&p.motion, &self.binding, self.limits.as_ref());
+            p.verdicts = FrameVerdicts::compute(&p.motion, &self.binding);
         }
         self.generation += 1;
         self.sync_sliders();
@@ -237,13 +216,13 @@ impl AppState {
     /// Whether any model in use has a discriminator.
     #[must_use]
     pub fn has_discriminators(&self) -> bool {
-        self.limits.as_ref().is_some_and(|s| s.models().iter().any(|m| m.discriminator.is_some()))
+        self.binding.has_discriminators()
     }
 
     /// Sets joint `j`'s rotation from slider values `[s1, s2, tau]` in degrees (joint frame,
     /// the model's composition).
     pub fn set_slider(&mut self, j: usize, deg: [f32; 3]) {
-        let (frame, comp) = self.binding.slider_frame(self.limits.as_ref(), &self.skeleton, j);
+        let (frame, comp) = self.binding.slider_frame(&self.skeleton, j);
         self.sliders[j] = deg;
         self.locals[j] = SwingTwist::from_degrees(deg[0], deg[1], deg[2]).to_quat_in_frame(frame, comp);
     }
@@ -255,7 +234,7 @@ impl AppState {
     }
 
     fn sync_slider(&mut self, j: usize) {
-        let (frame, comp) = self.binding.slider_frame(self.limits.as_ref(), &self.skeleton, j);
+        let (frame, comp) = self.binding.slider_frame(&self.skeleton, j);
         self.sliders[j] =
             SwingTwist::from_quat_in_frame(self.locals[j], frame, comp).map_or([0.0; 3], SwingTwist::to_degrees);
     }
@@ -272,7 +251,7 @@ impl AppState {
     pub fn home_rotation(&self, j: usize) -> Quat {
         match &self.playback {
             Some(p) => p.motion.frames[p.frame].rotations[j],
-            None => self.binding.model(self.limits.as_ref(), j).map_or(Quat::IDENTITY, typical_rotation),
+            None => self.binding.model(j).map_or(Quat::IDENTITY, typical_rotation),
         }
     }
 
@@ -298,17 +277,20 @@ impl AppState {
 
     /// Both judges' answers for every joint of the pose (`None` where unjudged).
     #[must_use]
-    pub fn verdicts(&self) -> Vec<Option<Verdict>> {
-        self.binding.judge_pose(self.limits.as_ref(), &self.locals)
+    pub fn verdicts(&self) -> Vec<Option<JointVerdict>> {
+        self.binding.judge_pose(&self.locals)
+    }
+
+    /// The colour class of a verdict under the current judge.
+    #[must_use]
+    pub fn state_of(&self, v: Option<&JointVerdict>) -> JointState {
+        v.map_or(JointState::Unjudged, |v| JointState::of(v, self.judge, self.disagreement))
     }
 
     /// The colour class of joint `j` under the current judge.
     #[must_use]
     pub fn joint_state(&self, j: usize) -> JointState {
-        self.binding
-            .model(self.limits.as_ref(), j)
-            .and_then(|m| Verdict::of(m, self.locals[j]))
-            .map_or(JointState::Unjudged, |v| v.state(self.judge))
+        self.state_of(self.verdicts()[j].as_ref())
     }
 
     /// Draws a random rotation for joint `only`, or for every limited joint, with
@@ -319,13 +301,13 @@ impl AppState {
         }
         self.random_draws += 1;
         let seed = self.random_draws;
-        let mut rng = Rng::new(seed);
+        let mut rng = rng(seed);
         let joints: Vec<usize> = only.map_or_else(|| self.binding.joints.clone(), |j| vec![j]);
         for &j in &joints {
-            let model = self.binding.model(self.limits.as_ref(), j);
+            let model = self.binding.model(j);
             let q = match (self.sampler, model) {
                 (Sampler::NearLimit, Some(m)) => {
-                    near_boundary(&m.map, &mut rng).map(|st| st.to_quat_in_frame(m.frame, m.composition))
+                    near_boundary(m.map(), &mut rng).map(|st| st.to_quat_in_frame(m.frame(), m.composition()))
                 }
                 _ => None,
             }
@@ -376,8 +358,15 @@ impl AppState {
         let n = self.skeleton.len();
         self.locals = vec![Quat::IDENTITY; n];
         self.sliders = vec![[0.0; 3]; n];
-        self.binding = Binding::new(&self.skeleton, self.limits.as_ref());
-        let verdicts = FrameVerdicts::compute(&motion, &self.binding, self.limits.as_ref());
+        self.binding = Binding::new(&self.skeleton, self.limit_set());
+        if self.binding.bound.is_none() && !self.limits_chosen {
+            // The viewer's own pick: take the shipped set that fits this skeleton, if any.
+            if let Ok((arg, set, _)) = shipped::default_for(&self.skeleton) {
+                self.limits = Some((arg, set));
+                self.binding = Binding::new(&self.skeleton, self.limit_set());
+            }
+        }
+        let verdicts = FrameVerdicts::compute(&motion, &self.binding);
         self.playback = Some(Playback::new(path.to_owned(), motion, verdicts));
         if !same_skeleton {
             self.camera = self.home_camera();
@@ -399,6 +388,9 @@ impl AppState {
         let n = self.skeleton.len();
         self.locals = vec![Quat::IDENTITY; n];
         self.sliders = vec![[0.0; 3]; n];
+        if !self.limits_chosen {
+            self.pick_shipped_limits();
+        }
         self.rebind();
         self.reset_pose();
         self.selected = self.selected.or_else(|| self.binding.joints.first().copied());
@@ -455,34 +447,30 @@ mod tests {
     #[test]
     fn missing_limits_are_an_error_not_a_crash() {
         let dir = tempfile::tempdir().unwrap();
-        let s = AppState::new(&StartOptions { assets_root: Some(dir.path().to_owned()), ..StartOptions::default() });
+        let missing = LimitsArg::Folder(dir.path().join("nope"));
+        let s = AppState::new(&StartOptions { limits: Some(missing), ..StartOptions::default() });
         assert!(s.limits.is_none());
-        assert!(s.errors[0].contains("No limits found"), "{:?}", s.errors);
-        assert_eq!(s.binding.missing.len(), 14);
-        let s = AppState::new(&StartOptions { limits: Some(dir.path().join("nope")), ..StartOptions::default() });
-        assert!(s.errors[0].contains("nope"), "{:?}", s.errors);
-        assert!(s.joint_state(s.selected.unwrap()) == JointState::Unjudged);
+        assert!(s.errors[0].contains("nope") && s.errors[0].contains("no such folder"), "{:?}", s.errors);
+        assert_eq!(s.joint_state(s.selected.unwrap()), JointState::Unjudged);
+        assert_eq!(s.binding.joints.len(), 14);
     }
 
     #[test]
-    fn default_folder_prefers_paper() {
-        let root = tempfile::tempdir().unwrap();
-        for m in ["paper", "robust", "other"] {
-            std::fs::create_dir(root.path().join(m)).unwrap();
-            std::fs::write(root.path().join(m).join("x.jlim"), b"").unwrap();
-        }
-        assert_eq!(default_limits_dir(root.path()).unwrap(), root.path().join("paper"));
-        std::fs::remove_dir_all(root.path().join("paper")).unwrap();
-        assert_eq!(default_limits_dir(root.path()).unwrap(), root.path().join("robust"));
-        std::fs::remove_dir_all(root.path().join("robust")).unwrap();
-        assert_eq!(default_limits_dir(root.path()).unwrap(), root.path().join("other"));
+    fn the_default_limits_are_the_shipped_paper_set() {
+        let s = AppState::new(&StartOptions::default());
+        assert!(s.errors.is_empty(), "{:?}", s.errors);
+        assert_eq!(s.limits_label(), "shipped h36m/paper");
+        assert!(s.binding.bound.as_ref().is_some_and(|b| b.len() == 14));
+        assert!(s.choices.len() >= 2);
     }
 
     #[test]
     fn sliders_set_the_local_rotation_in_the_joint_frame() {
         let dir = tempfile::tempdir().unwrap();
-        let mut s =
-            AppState::new(&StartOptions { assets_root: Some(dir.path().to_owned()), ..StartOptions::default() });
+        let mut s = AppState::new(&StartOptions {
+            limits: Some(LimitsArg::Folder(dir.path().join("none"))),
+            ..StartOptions::default()
+        });
         let leg = s.skeleton.index_of("RightUpLeg").unwrap();
         // The leg's twist axis is −y: a pure twist of 30° in the joint frame is −30° about +y.
         s.set_slider(leg, [0.0, 0.0, 30.0]);

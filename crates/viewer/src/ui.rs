@@ -4,10 +4,12 @@
 
 use crate::figure::verdict_line;
 use crate::joint_space::{SwingView, occupancy_image, slice_image};
-use crate::judge::{JointState, Judge, Verdict};
+use crate::judge::{JointState, judge_label};
 use crate::playback::Run;
 use crate::state::{AppState, Sampler};
 use egui::{Color32, Rect, RichText, Sense, Stroke, TextureHandle, TextureOptions, Ui, Vec2};
+use joint_limits::Judge;
+use joint_limits::shipped::LimitsArg;
 use std::f32::consts::PI;
 use std::path::PathBuf;
 
@@ -22,12 +24,14 @@ pub fn top_bar(ui: &mut Ui, state: &mut AppState) {
         limits_picker(ui, state);
         ui.separator();
         ui.label("Judge:");
-        for judge in Judge::ALL {
-            let enabled = judge != Judge::Disagreement || state.has_discriminators();
-            ui.add_enabled_ui(enabled, |ui| ui.radio_value(&mut state.judge, judge, judge.label()))
-                .inner
-                .on_disabled_hover_text("The limits in use hold no discriminator to compare with the map.");
+        for &judge in Judge::ALL {
+            ui.radio_value(&mut state.judge, judge, judge_label(judge));
         }
+        let nets = state.has_discriminators();
+        ui.add_enabled_ui(nets, |ui| ui.checkbox(&mut state.disagreement, "Where they disagree"))
+            .inner
+            .on_hover_text("Amber where the look-up map and the discriminator disagree")
+            .on_disabled_hover_text("The limits in use hold no discriminator to compare with the map.");
         ui.separator();
         if ui.button("Reset view").clicked() {
             state.camera = state.home_camera();
@@ -43,26 +47,34 @@ pub fn top_bar(ui: &mut Ui, state: &mut AppState) {
     });
 }
 
-fn folder_name(dir: &std::path::Path) -> String {
-    dir.file_name().map_or_else(|| dir.display().to_string(), |n| n.to_string_lossy().into_owned())
+/// The short name of a set of limits in the picker.
+#[must_use]
+pub fn choice_name(arg: &LimitsArg) -> String {
+    match arg {
+        LimitsArg::Shipped(set) => set.name().to_owned(),
+        LimitsArg::Folder(dir) => {
+            dir.file_name().map_or_else(|| dir.display().to_string(), |n| n.to_string_lossy().into_owned())
+        }
+    }
 }
 
 fn limits_picker(ui: &mut Ui, state: &mut AppState) {
-    let current = state.limits_dir().map_or_else(|| "none".to_owned(), folder_name);
-    let mut chosen: Option<PathBuf> = None;
-    egui::ComboBox::from_label("limits").selected_text(current).show_ui(ui, |ui| {
-        for dir in &state.folders {
-            let selected = state.limits_dir() == Some(dir.as_path());
-            if ui.selectable_label(selected, folder_name(dir)).on_hover_text(dir.display().to_string()).clicked() {
-                chosen = Some(dir.clone());
+    let current = state.limits.as_ref().map(|(a, _)| a.clone());
+    let mut chosen: Option<LimitsArg> = None;
+    let text = current.as_ref().map_or_else(|| "none".to_owned(), choice_name);
+    egui::ComboBox::from_label("limits").selected_text(text).show_ui(ui, |ui| {
+        for arg in &state.choices {
+            let hover = match arg {
+                LimitsArg::Shipped(set) => set.terms().to_owned(),
+                LimitsArg::Folder(dir) => dir.display().to_string(),
+            };
+            if ui.selectable_label(current.as_ref() == Some(arg), choice_name(arg)).on_hover_text(hover).clicked() {
+                chosen = Some(arg.clone());
             }
         }
-        if state.folders.is_empty() {
-            ui.label(format!("no limit folders under {}", state.assets_root.display()));
-        }
     });
-    if let Some(dir) = chosen {
-        state.load_limits(&dir);
+    if let Some(arg) = chosen {
+        state.load_limits(arg);
     }
 }
 
@@ -91,7 +103,7 @@ pub fn joint_list(ui: &mut Ui, state: &mut AppState) {
     egui::Grid::new("joint-list").num_columns(2).spacing([6.0, 2.0]).show(ui, |ui| {
         for &j in &state.binding.joints.clone() {
             let v = verdicts[j];
-            let js = v.map_or(JointState::Unjudged, |v| v.state(state.judge));
+            let js = state.state_of(v.as_ref());
             ui.horizontal(|ui| {
                 let (rect, _) = ui.allocate_exact_size(Vec2::splat(12.0), Sense::hover());
                 ui.painter().circle(rect.center(), 5.5, js.color(), Stroke::new(1.0, Color32::BLACK));
@@ -111,22 +123,26 @@ pub fn joint_list(ui: &mut Ui, state: &mut AppState) {
 }
 
 fn limits_notes(ui: &mut Ui, state: &AppState) {
-    if state.limits.is_some() && !state.has_discriminators() {
+    let b = &state.binding;
+    if b.bound.is_some() && !state.has_discriminators() {
         ui.small("These limits hold no discriminator yet: the look-up map (Eq. 6) judges.");
     }
-    let judged = state.binding.joints.iter().filter(|&&j| state.binding.model_of[j].is_some()).count();
-    if state.limits.is_some() && !state.binding.missing.is_empty() {
-        ui.small(format!(
-            "{judged} of {} joints have a model; none for: {}",
-            state.binding.joints.len(),
-            state.binding.missing.join(", ")
-        ));
+    if b.bound.is_some() && !b.missing.is_empty() {
+        let judged = b.joints.len() - b.missing.len();
+        ui.small(format!("{judged} of {} joints have a model; none for: {}", b.joints.len(), b.missing.join(", ")));
     }
-    if !state.binding.mismatched.is_empty() {
-        ui.small(format!(
-            "Not judged, as their bones point elsewhere than in the skeleton the limits were learned on: {}",
-            state.binding.mismatched.join(", ")
-        ));
+    if !b.unbound.is_empty() {
+        ui.colored_label(
+            Color32::from_rgb(230, 180, 60),
+            format!(
+                "Not judged: the limits {} were learned on another skeleton ({} of their joints differ):",
+                state.limits_label(),
+                b.unbound.len()
+            ),
+        );
+        for line in &b.unbound {
+            ui.small(line);
+        }
     }
 }
 
@@ -147,14 +163,14 @@ pub fn joint_sliders(ui: &mut Ui, state: &mut AppState) {
     if changed {
         state.set_slider(j, deg);
     }
-    let v = state.binding.model(state.limits.as_ref(), j).and_then(|m| Verdict::of(m, state.locals[j]));
+    let v = state.verdicts()[j].filter(|v| v.st.is_some());
     match v {
         Some(v) => {
-            let js = v.state(state.judge);
+            let js = state.state_of(Some(&v));
             let name = &state.skeleton.joints()[j].name;
             ui.label(RichText::new(format!("{name}: {}", js.word())).color(js.color()).strong().size(16.0));
             ui.label(verdict_line(&v));
-            let [s1, s2, tau] = v.st.to_degrees();
+            let [s1, s2, tau] = v.st.map_or([0.0; 3], joint_limits::SwingTwist::to_degrees);
             let d = [s1 - deg[0], s2 - deg[1], tau - deg[2]];
             if d.iter().any(|x| x.abs() > 0.05) {
                 ui.small(format!(
@@ -211,47 +227,49 @@ const PICTURE: f32 = 220.0;
 pub fn joint_space(ui: &mut Ui, state: &mut AppState, textures: &mut JointSpaceTextures) {
     ui.heading("Joint space");
     let Some(j) = state.selected else { return };
-    let Some(model) = state.binding.model(state.limits.as_ref(), j) else {
+    let Some(model) = state.binding.model(j) else {
         ui.label("No model for this joint.");
         return;
     };
-    let Some(v) = Verdict::of(model, state.locals[j]) else { return };
+    let Some(v) = state.verdicts()[j] else { return };
+    let Some(st) = v.st else { return };
     ui.checkbox(&mut textures.full_range, "Full ±180° (else zoomed to the data)");
     let key = (state.generation, j);
     if textures.occupancy.as_ref().is_none_or(|(k, ..)| *k != key) {
-        let tex = ui.ctx().load_texture("occupancy", occupancy_image(&model.map), TextureOptions::NEAREST);
-        textures.occupancy = Some((key, tex, SwingView::fit(&model.map)));
+        let tex = ui.ctx().load_texture("occupancy", occupancy_image(model.map()), TextureOptions::NEAREST);
+        textures.occupancy = Some((key, tex, SwingView::fit(model.map())));
     }
     let (_, occupancy, fitted) = textures.occupancy.as_ref().expect("built above");
     let (occupancy, view) = (occupancy.id(), if textures.full_range { SwingView::FULL } else { *fitted });
-    let slice_key = (state.generation, j, v.st.tau.to_bits(), view.half.to_bits());
+    let slice_key = (state.generation, j, st.tau.to_bits(), view.half.to_bits());
     if textures.slice.as_ref().is_none_or(|(k, _)| *k != slice_key) {
-        let tex = ui.ctx().load_texture("slice", slice_image(model, v.st.tau, view), TextureOptions::LINEAR);
+        let tex = ui.ctx().load_texture("slice", slice_image(model, st.tau, view), TextureOptions::LINEAR);
         textures.slice = Some((slice_key, tex));
         textures.slice_builds += 1;
     }
     let slice = textures.slice.as_ref().map(|(_, t)| t.id()).expect("built above");
-    let (frame, comp) = (model.frame, model.composition);
-    let bins = model.map.occupied_bins();
-    let has_net = model.discriminator.is_some();
-    let twist = model.map.twist_bounds(v.st.s1, v.st.s2);
+    let (frame, comp) = (model.frame(), model.composition());
+    let bins = model.map().occupied_bins();
+    let has_net = model.discriminator().is_some();
+    let twist = model.map().twist_intervals(st.s1, st.s2).to_vec();
+    let colour = state.state_of(Some(&v)).color();
 
     ui.label(format!("Swing occupancy (Eq. 4): {bins} bins"));
-    let response = swing_picture(ui, occupancy, view.uv(), view, &v, state.judge);
+    let response = swing_picture(ui, occupancy, view.uv(), view, st, colour);
     if let Some(pos) = response.interact_pointer_pos().filter(|_| response.dragged() || response.clicked()) {
         let (s1, s2) = view.to_swing(pos, response.rect);
-        let q = joint_limits::SwingTwist::new(s1, s2, v.st.tau).to_quat_in_frame(frame, comp);
+        let q = joint_limits::SwingTwist::new(s1, s2, st.tau).to_quat_in_frame(frame, comp);
         state.set_local(j, q);
     }
-    twist_bar(ui, twist, v.st.tau);
-    let [_, _, tau] = v.st.to_degrees();
+    twist_bar(ui, &twist, st.tau);
+    let [_, _, tau] = st.to_degrees();
     ui.label(if has_net {
         format!("Discriminator p(valid) at τ = {tau:.1}°")
     } else {
         format!("Eq. (6) at τ = {tau:.1}° (no discriminator)")
     });
     let full_uv = Rect::from_min_max(egui::pos2(0.0, 0.0), egui::pos2(1.0, 1.0));
-    swing_picture(ui, slice, full_uv, view, &v, state.judge);
+    swing_picture(ui, slice, full_uv, view, st, colour);
 }
 
 /// A swing picture of `view` with circles at 90° and 180° of swing and the current swing
@@ -261,8 +279,8 @@ fn swing_picture(
     texture: egui::TextureId,
     uv: Rect,
     view: SwingView,
-    v: &Verdict,
-    judge: Judge,
+    st: joint_limits::SwingTwist,
+    colour: Color32,
 ) -> egui::Response {
     let (rect, response) = ui.allocate_exact_size(Vec2::splat(PICTURE), Sense::click_and_drag());
     let painter = ui.painter_at(rect);
@@ -275,8 +293,8 @@ fn swing_picture(
     painter.line_segment([rect.center_top(), rect.center_bottom()], Stroke::new(0.5, Color32::from_gray(80)));
     painter.line_segment([rect.left_center(), rect.right_center()], Stroke::new(0.5, Color32::from_gray(80)));
     // A swing outside the view is marked at the edge, in its direction.
-    let p = view.to_pos(v.st.s1, v.st.s2, rect).clamp(rect.min, rect.max);
-    painter.circle(p, 5.0, v.state(judge).color(), Stroke::new(2.0, Color32::WHITE));
+    let p = view.to_pos(st.s1, st.s2, rect).clamp(rect.min, rect.max);
+    painter.circle(p, 5.0, colour, Stroke::new(2.0, Color32::WHITE));
     let font = egui::FontId::monospace(10.0);
     let half = view.half.to_degrees();
     painter.text(
@@ -296,23 +314,26 @@ fn swing_picture(
     response.on_hover_text("s1 right, s2 up; circles at 90° and 180° of swing")
 }
 
-/// The twist axis `[−180°, 180°]` with the allowed interval at the current swing (Eq. 5,
-/// smoothed) and the current twist.
-fn twist_bar(ui: &mut Ui, twist: Option<(f32, f32)>, tau: f32) {
+/// The twist axis `[−180°, 180°]` with the intervals allowed at the current swing (Eq. 5,
+/// smoothed, for the paper's map) and the current twist.
+fn twist_bar(ui: &mut Ui, twist: &[[f32; 2]], tau: f32) {
     let (rect, _) = ui.allocate_exact_size(Vec2::new(PICTURE, 18.0), Sense::hover());
     let painter = ui.painter_at(rect);
     painter.rect_filled(rect, 2.0, Color32::from_gray(40));
     let x = |t: f32| rect.left() + (t + PI) / (2.0 * PI) * rect.width();
-    if let Some((lo, hi)) = twist {
+    for &[lo, hi] in twist {
         let band = Rect::from_x_y_ranges(x(lo)..=x(hi).max(x(lo) + 1.0), rect.y_range());
         painter.rect_filled(band, 2.0, Color32::from_rgb(40, 140, 70));
     }
-    let inside = twist.is_some_and(|(lo, hi)| tau >= lo && tau <= hi);
+    let inside = twist.iter().any(|&[lo, hi]| tau >= lo && tau <= hi);
     let marker = if inside { crate::judge::VALID } else { crate::judge::INVALID };
     painter.line_segment([egui::pos2(x(tau), rect.top()), egui::pos2(x(tau), rect.bottom())], Stroke::new(3.0, marker));
-    ui.small(match twist {
-        Some((lo, hi)) => format!("Allowed twist here (Eq. 5): [{:.1}°, {:.1}°]", lo.to_degrees(), hi.to_degrees()),
-        None => "Unoccupied swing: no twist is allowed here".to_owned(),
+    let text: Vec<String> =
+        twist.iter().map(|[lo, hi]| format!("[{:.1}°, {:.1}°]", lo.to_degrees(), hi.to_degrees())).collect();
+    ui.small(if text.is_empty() {
+        "Unoccupied swing: no twist is allowed here".to_owned()
+    } else {
+        format!("Allowed twist here (Eq. 5): {}", text.join(", "))
     });
 }
 
@@ -332,7 +353,7 @@ pub fn playback_bar(ui: &mut Ui, state: &mut AppState) {
             state.close_motion();
         }
     });
-    let judge = state.judge;
+    let (judge, disagreement) = (state.judge, state.disagreement);
     let Some(p) = &mut state.playback else { return };
     let (n, rate) = (p.len(), p.motion.frame_rate);
     let mut seek = None;
@@ -354,7 +375,7 @@ pub fn playback_bar(ui: &mut Ui, state: &mut AppState) {
             seek = Some(f);
         }
         ui.label(format!("{:.2} s of {:.2} s at {rate:.0} fps", p.time(), n as f32 / rate));
-        let flagged = p.verdicts.flagged_frames(judge);
+        let flagged = p.verdicts.flagged_frames(judge, disagreement);
         ui.label(format!("{flagged} of {n} frames flagged"));
     });
     if step != 0 {
@@ -368,9 +389,8 @@ pub fn playback_bar(ui: &mut Ui, state: &mut AppState) {
 /// Runs of frames with flagged joints; clicking one jumps to its first frame.
 pub fn anomalies(ui: &mut Ui, state: &mut AppState) {
     let Some(p) = &state.playback else { return };
-    let runs = p.verdicts.runs(state.judge);
-    let what =
-        if state.judge == Judge::Disagreement { "where map and network disagree" } else { "with invalid joints" };
+    let runs = p.verdicts.runs(state.judge, state.disagreement);
+    let what = if state.disagreement { "where map and network disagree" } else { "with invalid joints" };
     ui.label(format!("Frames {what}: {} runs", runs.len()));
     let names: Vec<String> = runs.iter().map(|r| run_text(state, r)).collect();
     let mut jump = None;
@@ -397,8 +417,7 @@ pub fn anomalies(ui: &mut Ui, state: &mut AppState) {
 }
 
 fn run_text(state: &AppState, r: &Run) -> String {
-    let Some(p) = &state.playback else { return String::new() };
-    let joints: Vec<&str> = p.verdicts.joints_of(r.joints).map(|j| state.skeleton.joints()[j].name.as_str()).collect();
+    let joints: Vec<&str> = r.joints.iter().map(|&j| state.skeleton.joints()[j].name.as_str()).collect();
     let frames =
         if r.start == r.end { format!("frame {}", r.start) } else { format!("frames {}–{}", r.start, r.end) };
     format!("{frames}: {}", joints.join(", "))

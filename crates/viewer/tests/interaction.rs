@@ -6,6 +6,7 @@ mod common;
 use common::{Fixture, circle_fills_at, disc, harness, write_expmap};
 use egui::accesskit::Role;
 use egui_kittest::kittest::Queryable;
+use joint_limits::shipped::LimitsArg;
 use viewer::judge::{DISAGREE, INVALID, JointState, VALID};
 
 /// Slider values are read from the state; the accessibility value is the formatted number.
@@ -233,8 +234,9 @@ fn bad_input_shows_an_error_in_the_window_and_the_viewer_keeps_running() {
 #[test]
 fn missing_limits_are_reported_and_joints_are_grey() {
     let dir = tempfile::tempdir().unwrap();
-    let mut h = harness(&viewer::StartOptions { limits: Some(dir.path().join("absent")), ..Default::default() });
-    assert!(h.query_by_label_contains("absent").is_some(), "the error names the folder");
+    let absent = LimitsArg::Folder(dir.path().join("absent"));
+    let mut h = harness(&viewer::StartOptions { limits: Some(absent), ..Default::default() });
+    assert!(h.query_by_label_contains("absent: no such folder of limits").is_some(), "the error names the folder");
     assert!(h.state().painted.iter().all(|d| d.color == viewer::judge::UNJUDGED));
     assert_eq!(h.state().painted.len(), 14);
     // Sliders still move the figure.
@@ -244,7 +246,8 @@ fn missing_limits_are_reported_and_joints_are_grey() {
     // A malformed model file is reported with its name.
     std::fs::create_dir(dir.path().join("broken")).unwrap();
     std::fs::write(dir.path().join("broken").join("Head.jlim"), b"not a model").unwrap();
-    let h = harness(&viewer::StartOptions { limits: Some(dir.path().join("broken")), ..Default::default() });
+    let broken = LimitsArg::Folder(dir.path().join("broken"));
+    let h = harness(&viewer::StartOptions { limits: Some(broken), ..Default::default() });
     assert!(h.query_by_label_contains("Head.jlim").is_some());
 }
 
@@ -316,17 +319,21 @@ fn clicking_and_hovering_joints_on_the_figure() {
 }
 
 #[test]
-fn the_limits_folder_can_be_switched() {
+fn the_limits_can_be_switched_between_a_folder_and_the_shipped_sets() {
     let fx = Fixture::new(false);
-    common::write_limits(&fx.path("robust"), true);
     let mut h = harness(&fx.options());
-    assert_eq!(h.state().state.limits_dir(), Some(fx.path("paper").as_path()), "paper is the default");
+    assert_eq!(h.state().state.limits_label(), fx.path("paper").display().to_string());
     assert!(!h.state().state.has_discriminators());
     assert!(h.query_by_label_contains("no discriminator yet").is_some());
     h.get_by_label("limits").click();
     h.run();
-    h.get_by_label("robust").click();
+    h.get_by_label("h36m/robust").click();
     h.run();
-    assert_eq!(h.state().state.limits_dir(), Some(fx.path("robust").as_path()));
+    assert_eq!(h.state().state.limits_label(), "shipped h36m/robust");
     assert!(h.state().state.has_discriminators());
+    h.get_by_label("limits").click();
+    h.run();
+    h.get_by_label("paper").click();
+    h.run();
+    assert_eq!(h.state().state.limits_label(), fx.path("paper").display().to_string(), "the folder stays a choice");
 }

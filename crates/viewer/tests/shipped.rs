@@ -1,22 +1,22 @@
-//! The viewer as a newcomer starts it: on the limits shipped in `assets/h36m/` (committed, so
-//! present on a fresh clone), with no option.
+//! The viewer as a newcomer starts it: on the limits shipped inside the binary, with no
+//! option.
 
 mod common;
 
 use common::{disc, harness};
 use egui::accesskit::Role;
 use egui_kittest::kittest::Queryable;
+use joint_limits::Judge;
 use viewer::StartOptions;
-use viewer::judge::{INVALID, JointState, Judge, VALID};
+use viewer::judge::{INVALID, JointState, VALID};
 
 #[test]
 fn shipped_limits_load_and_an_arm_through_the_body_turns_red() {
-    let mut h = harness(&StartOptions { judge: Judge::LookupMap, ..StartOptions::default() });
+    let mut h = harness(&StartOptions { judge: Judge::Map, ..StartOptions::default() });
     let state = &h.state().state;
     assert!(state.errors.is_empty(), "{:?}", state.errors);
-    let dir = state.limits_dir().expect("shipped limits loaded").to_owned();
-    assert!(dir.starts_with(viewer::state::shipped_limits_root()), "{}", dir.display());
-    assert!(state.binding.missing.is_empty() && state.binding.mismatched.is_empty(), "all 14 joints judged");
+    assert_eq!(state.limits_label(), "shipped h36m/paper");
+    assert!(state.binding.missing.is_empty() && state.binding.unbound.is_empty(), "all 14 joints judged");
     // The start pose is each joint's most frequent rotation: valid by Eq. (6) by construction.
     assert_eq!(h.state().painted.len(), 14);
     assert!(h.state().painted.iter().all(|d| d.color == VALID), "{:?}", h.state().painted);
@@ -34,4 +34,82 @@ fn shipped_limits_load_and_an_arm_through_the_body_turns_red() {
     h.get_by_label("Reset joint").click();
     h.run();
     assert_eq!(disc(&h, "LeftArm").1, VALID);
+}
+
+/// A BVH of CMU's naming: joints called Neck, Head and LeftShoulder as in Human3.6M, but hung
+/// from other parents (lowerneck, LeftCollar) and ending in other children.
+const CMU_LIKE_BVH: &str = "HIERARCHY
+ROOT Hips
+{
+  OFFSET 0 0 0
+  CHANNELS 6 Xposition Yposition Zposition Zrotation Yrotation Xrotation
+  JOINT LowerBack
+  {
+    OFFSET 0 2 0
+    CHANNELS 3 Zrotation Yrotation Xrotation
+    JOINT lowerneck
+    {
+      OFFSET 0 2 0
+      CHANNELS 3 Zrotation Yrotation Xrotation
+      JOINT Neck
+      {
+        OFFSET 0 1.6 0.1
+        CHANNELS 3 Zrotation Yrotation Xrotation
+        JOINT Head
+        {
+          OFFSET 0 1.6 0
+          CHANNELS 3 Zrotation Yrotation Xrotation
+          End Site
+          {
+            OFFSET 0 1 0
+          }
+        }
+      }
+    }
+    JOINT LeftCollar
+    {
+      OFFSET 0 2 0
+      CHANNELS 3 Zrotation Yrotation Xrotation
+      JOINT LeftShoulder
+      {
+        OFFSET 3 0 0
+        CHANNELS 3 Zrotation Yrotation Xrotation
+        End Site
+        {
+          OFFSET 2 0 0
+        }
+      }
+    }
+  }
+}
+MOTION
+Frames: 3
+Frame Time: 0.0083333
+0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0
+0 0 0 0 0 0 0 0 0 0 0 0 0 0 60 0 0 0 0 0 0 0 0 0
+0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 90 0 0 0 0 0 0 0 0
+";
+
+#[test]
+fn a_motion_of_another_skeleton_is_not_judged_by_limits_of_shared_names() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("cmu_like.bvh");
+    std::fs::write(&path, CMU_LIKE_BVH).unwrap();
+    let h = harness(&StartOptions { motion: Some(path), ..StartOptions::default() });
+    let state = &h.state().state;
+    assert!(state.playback.as_ref().is_some_and(|p| p.len() == 3), "{:?}", state.errors);
+    // The shipped limits name Neck, Head and LeftShoulder, but their joints differ here.
+    assert!(state.binding.bound.is_none());
+    let reasons = state.binding.unbound.join("\n");
+    for why in [
+        "Neck: its parent is lowerneck",
+        "Head: its bone runs to an end site",
+        "LeftShoulder: its parent is LeftCollar",
+    ] {
+        assert!(reasons.contains(why), "{reasons}");
+    }
+    assert!(h.state().painted.iter().all(|d| d.color == viewer::judge::UNJUDGED), "every joint grey");
+    assert!(h.query_by_label_contains("were learned on another skeleton").is_some(), "the window says why");
+    let p = state.playback.as_ref().unwrap();
+    assert_eq!(p.verdicts.flagged_frames(Judge::Discriminator, false), 0, "no frame is flagged by foreign limits");
 }

@@ -2,7 +2,7 @@
 //! `CHANNELS` in any order, then `MOTION`, `Frames:`, `Frame Time:` and one frame a line.
 //!
 //! Rotation channels are degrees and compose in the order listed: `Zrotation Yrotation
-//! Xrotation` means `R = Rz·Ry·Rx` (DESIGN.md §3). Position channels of the root give the root
+//! Xrotation` means `R = Rz·Ry·Rx`. Position channels of the root give the root
 //! position; those of other joints are read and ignored. An `End Site` is not a joint: its
 //! offset is kept on its joint ([`Joint::end_site`]) and gives that joint's twist axis.
 
@@ -121,15 +121,14 @@ impl<R: BufRead> BvhReader<R> {
         t.expect("ROOT")?;
         // Stack of open blocks: Some(joint) for a joint, None for an End Site.
         let mut stack: Vec<Option<usize>> = Vec::new();
-        let mut pending: Option<(String, Option<usize>)> =
-            Some((t.expect_any("the root's name")?, None));
+        let mut pending: Option<(String, Option<usize>)> = Some((t.expect_any("the root's name")?, None));
         loop {
             if let Some((name, parent)) = pending.take() {
                 t.expect("{")?;
                 let offset = t.offset()?;
                 t.expect("CHANNELS")?;
                 let n = t.number("the channel count")?;
-                if !(n >= 0.0 && n <= 6.0 && n.fract() == 0.0) {
+                if !((0.0..=6.0).contains(&n) && n.fract() == 0.0) {
                     return Err(t.error(format!("channel count {n}; expected a whole number from 0 to 6")));
                 }
                 let mut list = Vec::with_capacity(n as usize);
@@ -175,7 +174,9 @@ impl<R: BufRead> BvhReader<R> {
                 }
                 "MOTION" => {
                     if !stack.is_empty() {
-                        return Err(t.error(format!("'MOTION' with {} unclosed brace(s) in the hierarchy", stack.len())));
+                        return Err(
+                            t.error(format!("'MOTION' with {} unclosed brace(s) in the hierarchy", stack.len()))
+                        );
                     }
                     break;
                 }
@@ -198,10 +199,10 @@ impl<R: BufRead> BvhReader<R> {
         }
         // The rest of the "Frame Time:" line must be empty: frames start on the next line.
         let line_no = t.line_no;
-        if t.line[t.pos..].trim().len() > 0 {
+        if !t.line[t.pos..].trim().is_empty() {
             return Err(t.error("unexpected text after the frame time".into()));
         }
-        let skeleton = Skeleton::new(joints).map_err(|e| ReadError::syntax(path, line_no, e.0))?;
+        let skeleton = Skeleton::new(joints).map_err(|e| ReadError::syntax(path, line_no, e.to_string()))?;
         Ok(Self {
             path: path.to_owned(),
             input,
@@ -246,7 +247,8 @@ impl<R: BufRead> BvhReader<R> {
         loop {
             self.line.clear();
             self.line_no += 1;
-            let n = self.input.read_until(b'\n', &mut self.line).map_err(|e| ReadError::io(&self.path, self.line_no, e))?;
+            let n =
+                self.input.read_until(b'\n', &mut self.line).map_err(|e| ReadError::io(&self.path, self.line_no, e))?;
             if n == 0 {
                 return Err(ReadError::truncated(
                     &self.path,
@@ -331,7 +333,11 @@ Frame Time: 0.02
 ";
 
     fn open(text: &str) -> Result<Motion, ReadError> {
-        let mut r = MotionReader::from_reader(Path::new("t.bvh"), Box::new(Cursor::new(text.as_bytes().to_vec())), Format::Bvh)?;
+        let mut r = MotionReader::from_reader(
+            Path::new("t.bvh"),
+            Box::new(Cursor::new(text.as_bytes().to_vec())),
+            Format::Bvh,
+        )?;
         let mut frames = Vec::new();
         let mut f = Frame::default();
         while r.next_frame(&mut f)? {

@@ -3,7 +3,7 @@
 //! One frame a line, comma-separated floats. Columns 0–2 hold the change of root position and
 //! 3–5 the change of root orientation since the previous frame; joint `j ≥ 1`'s exp map `r` is
 //! columns `3 + 3j .. 5 + 3j`. The files come from row-vector forward kinematics, so the
-//! column-vector local rotation is `exp(−r)` (DESIGN.md §3).
+//! column-vector local rotation is `exp(−r)`.
 
 use super::number::parse_f32_prefix;
 use super::{Frame, ReadError};

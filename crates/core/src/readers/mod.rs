@@ -144,7 +144,7 @@ pub struct Frame {
     /// Root position in the data's units. Zero for exp-map text, whose first columns hold
     /// per-frame *changes* of root position and orientation, not a pose.
     pub root_position: Vec3,
-    /// Local column-vector rotation of each joint relative to its parent (DESIGN.md §3).
+    /// Local column-vector rotation of each joint relative to its parent.
     pub rotations: Vec<Quat>,
 }
 
@@ -212,11 +212,7 @@ impl MotionReader {
     ///
     /// # Errors
     /// As [`Self::open`].
-    pub fn from_reader(
-        path: &Path,
-        input: Box<dyn BufRead + Send>,
-        format: Format,
-    ) -> Result<Self, ReadError> {
+    pub fn from_reader(path: &Path, input: Box<dyn BufRead + Send>, format: Format) -> Result<Self, ReadError> {
         Ok(match format {
             Format::H36mExpmap => Self::Expmap(ExpmapReader::new(path, input, Skeleton::h36m())),
             Format::CmuExpmap => Self::Expmap(ExpmapReader::new(path, input, Skeleton::cmu_expmap())),

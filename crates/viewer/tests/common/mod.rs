@@ -4,10 +4,10 @@
 #![allow(dead_code)]
 
 use egui_kittest::Harness;
-use joint_limits::discriminator::DiscriminatorWeights;
+use joint_limits::shipped::LimitsArg;
 use joint_limits::{
-    Activation, Composition, Discriminator, Grid, JointModel, LimitsMode, LookupMapBuilder, Provenance, Skeleton,
-    SwingTwist,
+    Activation, Discriminator, DiscriminatorWeights, Grid, JointModel, JointSpec, LookupMapBuilder, Metrics,
+    Provenance, Skeleton, SwingTwist,
 };
 use std::path::{Path, PathBuf};
 use viewer::{AppState, StartOptions, ViewerApp};
@@ -19,7 +19,7 @@ use viewer::{AppState, StartOptions, ViewerApp};
 /// `10·tanh(3 − 10·s1/π)`), so the two judges disagree for `s1` below −40°.
 pub fn write_limits(dir: &Path, network: bool) {
     let skeleton = Skeleton::h36m();
-    let mut b = LookupMapBuilder::new(Grid::default());
+    let mut b = LookupMapBuilder::new(Grid::PAPER);
     for i in -40..=40 {
         for k in -40..=40 {
             if i * i + k * k <= 40 * 40 {
@@ -35,27 +35,21 @@ pub fn write_limits(dir: &Path, network: bool) {
     let map = b.build();
     for j in skeleton.limited_joints() {
         let name = skeleton.joints()[j].name.clone();
-        let discriminator = network.then(|| {
-            Discriminator::new(DiscriminatorWeights {
+        let provenance = Provenance { dataset: "test fixture".into(), ..Provenance::default() };
+        let spec = JointSpec::from_skeleton(&skeleton, j).expect("a limited joint");
+        let mut model = JointModel::from_map(spec, map.clone(), provenance.clone());
+        if network {
+            let d = Discriminator::new(DiscriminatorWeights {
                 activation: Activation::Tanh,
                 w1: vec![-10.0, 0.0, 0.0],
                 b1: vec![3.0],
                 w2: vec![10.0],
                 b2: 0.0,
             })
-            .expect("valid weights")
-        });
-        let model = JointModel {
-            joint: name.clone(),
-            frame: skeleton.joint_frame(j),
-            composition: Composition::Intrinsic,
-            mode: LimitsMode::Paper,
-            map: map.clone(),
-            discriminator,
-            metrics: None,
-            provenance: Provenance { dataset: "test fixture".into(), ..Provenance::default() },
-        };
-        model.save(&dir.join(format!("{name}.jlim"))).expect("write fixture");
+            .expect("valid weights");
+            model = model.with_discriminator(d, Metrics::default(), provenance);
+        }
+        model.save(dir.join(format!("{name}.jlim"))).expect("write fixture");
     }
 }
 
@@ -95,9 +89,9 @@ impl Fixture {
         self.dir.path().join(name)
     }
 
-    /// Start options with these limits as the assets root.
+    /// Start options with the limits of `paper/`.
     pub fn options(&self) -> StartOptions {
-        StartOptions { assets_root: Some(self.dir.path().to_owned()), ..StartOptions::default() }
+        StartOptions { limits: Some(LimitsArg::Folder(self.path("paper"))), ..StartOptions::default() }
     }
 }
 
