@@ -29,26 +29,13 @@ pub enum Format {
     Bvh,
 }
 
+crate::named::named!(Format, "format" {
+    H36mExpmap => "h36m",
+    CmuExpmap => "cmu-expmap",
+    Bvh => "bvh",
+});
+
 impl Format {
-    /// Every format, in the order `--format` lists them.
-    pub const ALL: [Self; 3] = [Self::H36mExpmap, Self::CmuExpmap, Self::Bvh];
-
-    /// The name used by `--format`.
-    #[must_use]
-    pub fn name(self) -> &'static str {
-        match self {
-            Self::H36mExpmap => "h36m",
-            Self::CmuExpmap => "cmu-expmap",
-            Self::Bvh => "bvh",
-        }
-    }
-
-    /// The format called `name` (see [`Self::name`]).
-    #[must_use]
-    pub fn from_name(name: &str) -> Option<Self> {
-        Self::ALL.into_iter().find(|f| f.name() == name)
-    }
-
     /// The exp-map format whose lines hold `columns` values, if any.
     #[must_use]
     pub fn from_expmap_columns(columns: usize) -> Option<Self> {
@@ -57,22 +44,6 @@ impl Format {
             117 => Some(Self::CmuExpmap),
             _ => None,
         }
-    }
-}
-
-impl fmt::Display for Format {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(self.name())
-    }
-}
-
-impl std::str::FromStr for Format {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
-        Self::from_name(s).ok_or_else(|| {
-            let names: Vec<_> = Self::ALL.iter().map(|f| f.name()).collect();
-            format!("unknown format '{s}'; expected one of: {}", names.join(", "))
-        })
     }
 }
 
