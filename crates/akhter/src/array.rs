@@ -1,0 +1,227 @@
+//! MATLAB arrays as the release's JSON stores them: `{"shape": [..], "order": "column-major
+//! (MATLAB)", "data": [..]}`, the data in column-major order (the first index fastest).
+
+use crate::error::AkhterError;
+use crate::json::{JsonReader, Next};
+use std::io::Read;
+
+/// The only array order the release uses.
+pub(crate) const COLUMN_MAJOR: &str = "column-major (MATLAB)";
+/// Most dimensions accepted in a shape (the release's largest array has four).
+const MAX_DIMS: usize = 8;
+
+/// A MATLAB numeric or logical array: its shape and, when kept, its values.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub(crate) struct MatArray {
+    /// The field it was read from, for errors (`sepPlane{2}`).
+    pub(crate) field: String,
+    /// The MATLAB shape.
+    pub(crate) shape: Vec<usize>,
+    /// The values in column-major order; empty when the reader was told not to keep them.
+    pub(crate) data: Vec<f64>,
+}
+
+/// Reads one array object. With `keep == false` the values are checked and counted but not
+/// stored (for cells the method never reads).
+pub(crate) fn read_array<R: Read>(r: &mut JsonReader<R>, field: &str, keep: bool) -> Result<MatArray, AkhterError> {
+    let mut shape: Option<Vec<usize>> = None;
+    let mut order: Option<String> = None;
+    let mut data: Vec<f64> = Vec::new();
+    let mut count: Option<usize> = None;
+    r.object(|r, key| {
+        let duplicate = || AkhterError::DuplicateField { file: r.file().to_owned(), field: format!("{field}.{key}") };
+        match key.as_str() {
+            "shape" => {
+                if shape.is_some() {
+                    return Err(duplicate());
+                }
+                shape = Some(read_shape(r, field)?);
+            }
+            "order" => {
+                if order.is_some() {
+                    return Err(duplicate());
+                }
+                order = Some(r.string()?);
+            }
+            "data" => {
+                if count.is_some() {
+                    return Err(duplicate());
+                }
+                r.begin_array()?;
+                let mut n = 0;
+                let mut first = true;
+                while let Next::Element = r.next(first)? {
+                    first = false;
+                    if keep {
+                        data.push(r.number()?);
+                    } else {
+                        r.skip_number()?;
+                    }
+                    n += 1;
+                }
+                count = Some(n);
+            }
+            _ => r.skip_value()?,
+        }
+        Ok(())
+    })?;
+    let file = r.file();
+    let missing = |what: &str| AkhterError::MissingField { file: file.to_owned(), field: format!("{field}.{what}") };
+    let shape = shape.ok_or_else(|| missing("shape"))?;
+    let order = order.ok_or_else(|| missing("order"))?;
+    let count = count.ok_or_else(|| missing("data"))?;
+    if order != COLUMN_MAJOR {
+        return Err(AkhterError::Value {
+            file: file.to_owned(),
+            field: format!("{field}.order"),
+            expected: "\"column-major (MATLAB)\"",
+            found: format!("{order:?}"),
+        });
+    }
+    let expected = shape.iter().try_fold(1usize, |acc, &d| acc.checked_mul(d));
+    if expected != Some(count) {
+        return Err(AkhterError::DataLength { file: file.to_owned(), field: field.to_owned(), expected, found: count });
+    }
+    Ok(MatArray { field: field.to_owned(), shape, data })
+}
+
+fn read_shape<R: Read>(r: &mut JsonReader<R>, field: &str) -> Result<Vec<usize>, AkhterError> {
+    let mut shape = Vec::new();
+    r.begin_array()?;
+    let mut first = true;
+    while let Next::Element = r.next(first)? {
+        first = false;
+        let d = r.number()?;
+        // Dimensions are whole and far below 2^32 in any real file.
+        let whole = d.is_finite() && d >= 0.0 && d.fract() == 0.0 && d < 4_294_967_296.0;
+        if !whole || shape.len() == MAX_DIMS {
+            return Err(AkhterError::Value {
+                file: r.file().to_owned(),
+                field: format!("{field}.shape[{}]", shape.len()),
+                expected: "at most 8 whole, non-negative dimensions",
+                found: format!("{d}"),
+            });
+        }
+        #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
+        shape.push(d as usize);
+    }
+    Ok(shape)
+}
+
+/// Reads a list of array cells (a MATLAB cell array). `keep(i)` says whether cell `i`
+/// (0-based) is stored; `name` is the MATLAB name, and cells are named `name{i+1}`.
+pub(crate) fn read_cells<R: Read>(
+    r: &mut JsonReader<R>,
+    name: &str,
+    keep: impl Fn(usize) -> bool,
+) -> Result<Vec<MatArray>, AkhterError> {
+    let mut cells = Vec::new();
+    r.begin_array()?;
+    let mut first = true;
+    while let Next::Element = r.next(first)? {
+        first = false;
+        let i = cells.len();
+        cells.push(read_array(r, &format!("{name}{{{}}}", i + 1), keep(i))?);
+    }
+    Ok(cells)
+}
+
+impl MatArray {
+    /// An error about this array's shape.
+    pub(crate) fn shape_error(&self, file: &str, expected: String) -> AkhterError {
+        AkhterError::Shape { file: file.to_owned(), field: self.field.clone(), expected, found: self.shape.clone() }
+    }
+
+    /// Checks the shape is exactly `want`.
+    pub(crate) fn expect_shape(&self, file: &str, want: &[usize]) -> Result<(), AkhterError> {
+        if self.shape == want { Ok(()) } else { Err(self.shape_error(file, format!("{want:?}"))) }
+    }
+
+    /// Checks every value is finite (no NaN, no infinity).
+    pub(crate) fn expect_finite(&self, file: &str) -> Result<(), AkhterError> {
+        match self.data.iter().position(|x| !x.is_finite()) {
+            None => Ok(()),
+            Some(i) => Err(AkhterError::Value {
+                file: file.to_owned(),
+                field: format!("{}.data[{i}]", self.field),
+                expected: "a finite number",
+                found: format!("{}", self.data[i]),
+            }),
+        }
+    }
+
+    /// Checks no value is infinite (NaN marks an empty bin and is allowed).
+    pub(crate) fn expect_no_infinity(&self, file: &str) -> Result<(), AkhterError> {
+        match self.data.iter().position(|x| x.is_infinite()) {
+            None => Ok(()),
+            Some(i) => Err(AkhterError::Value {
+                file: file.to_owned(),
+                field: format!("{}.data[{i}]", self.field),
+                expected: "a finite number or NaN (an empty bin)",
+                found: format!("{}", self.data[i]),
+            }),
+        }
+    }
+
+    /// The values as whole numbers, for index arrays (`edges`, `chlds`, `prnts`).
+    pub(crate) fn to_indices(&self, file: &str) -> Result<Vec<i64>, AkhterError> {
+        self.data
+            .iter()
+            .enumerate()
+            .map(|(i, &x)| {
+                if x.is_finite() && x.fract() == 0.0 && x.abs() < 1e9 {
+                    #[allow(clippy::cast_possible_truncation)]
+                    Ok(x as i64)
+                } else {
+                    Err(AkhterError::Value {
+                        file: file.to_owned(),
+                        field: format!("{}.data[{i}]", self.field),
+                        expected: "a whole number",
+                        found: format!("{x}"),
+                    })
+                }
+            })
+            .collect()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn parse(s: &str, keep: bool) -> Result<MatArray, AkhterError> {
+        let mut r = JsonReader::new(s.as_bytes(), "t.json");
+        read_array(&mut r, "x", keep)
+    }
+
+    #[test]
+    fn reads_shape_order_and_data_in_any_order() {
+        let a = parse(r#"{"data": [1, 2, NaN, 4, 5, 6], "order": "column-major (MATLAB)", "shape": [2, 3]}"#, true)
+            .unwrap();
+        assert_eq!(a.shape, [2, 3]);
+        assert_eq!(a.data.len(), 6);
+        assert!(a.data[2].is_nan());
+        let skipped = parse(r#"{"shape": [2, 3], "order": "column-major (MATLAB)", "data": [1, 2, 3, 4, 5, 6]}"#, false)
+            .unwrap();
+        assert!(skipped.data.is_empty());
+    }
+
+    #[test]
+    fn rejects_inconsistent_arrays() {
+        let wrong_len = parse(r#"{"shape": [2, 3], "order": "column-major (MATLAB)", "data": [1, 2]}"#, false);
+        assert!(matches!(wrong_len, Err(AkhterError::DataLength { expected: Some(6), found: 2, .. })));
+        let overflow = parse(
+            r#"{"shape": [4294967295, 4294967295, 4294967295], "order": "column-major (MATLAB)", "data": []}"#,
+            true,
+        );
+        assert!(matches!(overflow, Err(AkhterError::DataLength { expected: None, .. })));
+        let row_major = parse(r#"{"shape": [1], "order": "row-major", "data": [1]}"#, true);
+        assert!(matches!(row_major, Err(AkhterError::Value { .. })));
+        let no_data = parse(r#"{"shape": [1], "order": "column-major (MATLAB)"}"#, true);
+        assert!(matches!(no_data, Err(AkhterError::MissingField { field, .. }) if field == "x.data"));
+        let fractional = parse(r#"{"shape": [1.5], "order": "column-major (MATLAB)", "data": [1]}"#, true);
+        assert!(matches!(fractional, Err(AkhterError::Value { .. })));
+        let twice = parse(r#"{"shape": [1], "shape": [1], "order": "column-major (MATLAB)", "data": [1]}"#, true);
+        assert!(matches!(twice, Err(AkhterError::DuplicateField { .. })));
+    }
+}

@@ -1,0 +1,161 @@
+//! Errors of the model, static-pose and testing-set readers.
+
+use std::fmt;
+
+/// Why a file of the Akhter & Black release cannot be read.
+///
+/// Every variant names the file (`file`: the path, or the name given to a `from_json` reader)
+/// and, where the problem is inside a field, the field in MATLAB notation: `sepPlane{2}` is
+/// the second cell of `sepPlane`, `sepPlane{2}.data[17]` its 18th number (counting from 0).
+#[derive(Debug)]
+#[non_exhaustive]
+pub enum AkhterError {
+    /// The file could not be opened or read, or its gzip stream is damaged or truncated.
+    Io {
+        /// The file.
+        file: String,
+        /// Line of the JSON text reached when the error happened (1-based; 0 before any byte).
+        line: usize,
+        /// The underlying error.
+        source: std::io::Error,
+    },
+    /// The text is not the JSON this reader accepts (JSON plus the `NaN`, `Infinity` and
+    /// `-Infinity` tokens Python writes).
+    Syntax {
+        /// The file.
+        file: String,
+        /// Line (1-based).
+        line: usize,
+        /// Column in bytes (1-based).
+        column: usize,
+        /// What was expected there.
+        expected: &'static str,
+    },
+    /// A required field is absent.
+    MissingField {
+        /// The file.
+        file: String,
+        /// The field.
+        field: String,
+    },
+    /// A field occurs twice in one object.
+    DuplicateField {
+        /// The file.
+        file: String,
+        /// The field.
+        field: String,
+    },
+    /// An array's `shape` is not the one the method needs.
+    Shape {
+        /// The file.
+        file: String,
+        /// The field.
+        field: String,
+        /// The shape expected, e.g. `[121, 61, 4]`.
+        expected: String,
+        /// The shape found.
+        found: Vec<usize>,
+    },
+    /// An array's `data` does not hold as many numbers as its `shape` says.
+    DataLength {
+        /// The file.
+        file: String,
+        /// The field.
+        field: String,
+        /// The product of the shape (`None` when it overflows).
+        expected: Option<usize>,
+        /// The number of values found.
+        found: usize,
+    },
+    /// A value is not what the field needs (a NaN or infinity where a finite number is needed,
+    /// a non-integer shape, a logical map entry that is not 0 or 1, an unknown array order).
+    Value {
+        /// The file.
+        file: String,
+        /// The field, with the index of the value when there is one.
+        field: String,
+        /// What was expected.
+        expected: &'static str,
+        /// The value found, as text.
+        found: String,
+    },
+    /// The skeleton description (`edges`, `chlds`, `prnts`) differs from the release's
+    /// 17-point, 16-bone skeleton, whose torso the method hard-codes.
+    Topology {
+        /// The file.
+        file: String,
+        /// The field.
+        field: String,
+        /// The values expected.
+        expected: String,
+        /// The values found.
+        found: String,
+    },
+    /// A list of cells has the wrong number of cells.
+    CellCount {
+        /// The file.
+        file: String,
+        /// The field.
+        field: String,
+        /// The number of cells expected.
+        expected: usize,
+        /// The number found.
+        found: usize,
+    },
+}
+
+impl AkhterError {
+    /// The file the error is about.
+    #[must_use]
+    pub fn file(&self) -> &str {
+        match self {
+            Self::Io { file, .. }
+            | Self::Syntax { file, .. }
+            | Self::MissingField { file, .. }
+            | Self::DuplicateField { file, .. }
+            | Self::Shape { file, .. }
+            | Self::DataLength { file, .. }
+            | Self::Value { file, .. }
+            | Self::Topology { file, .. }
+            | Self::CellCount { file, .. } => file,
+        }
+    }
+}
+
+impl fmt::Display for AkhterError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Self::Io { file, line, source } => write!(f, "{file}: line {line}: cannot read: {source}"),
+            Self::Syntax { file, line, column, expected } => {
+                write!(f, "{file}: line {line}, column {column}: expected {expected}")
+            }
+            Self::MissingField { file, field } => write!(f, "{file}: field {field} is missing"),
+            Self::DuplicateField { file, field } => write!(f, "{file}: field {field} is given twice"),
+            Self::Shape { file, field, expected, found } => {
+                write!(f, "{file}: {field} has shape {found:?}, expected {expected}")
+            }
+            Self::DataLength { file, field, expected, found } => match expected {
+                Some(n) => write!(f, "{file}: {field}.data holds {found} values, its shape says {n}"),
+                None => write!(f, "{file}: {field}.shape overflows (data holds {found} values)"),
+            },
+            Self::Value { file, field, expected, found } => {
+                write!(f, "{file}: {field} is {found}, expected {expected}")
+            }
+            Self::Topology { file, field, expected, found } => {
+                write!(f, "{file}: {field} is {found}, expected the release's skeleton {expected}")
+            }
+            Self::CellCount { file, field, expected, found } => {
+                write!(f, "{file}: {field} has {found} cells, expected {expected}")
+            }
+        }
+    }
+}
+
+impl std::error::Error for AkhterError {
+    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+        match self {
+            Self::Io { source, .. } => Some(source),
+            _ => None,
+        }
+    }
+}

@@ -1,0 +1,272 @@
+//! The reader and `isValid` on small synthetic release files (no shared data needed): bin
+//! layout, the verdict reasons, degenerate poses, and typed errors for damaged files.
+
+mod common;
+
+use common::{AZ, EL, array, static_points, static_pose_json, synthetic_model_json};
+use glam::DVec3;
+use joint_limits_akhter::{
+    AkhterError, AkhterModel, Bin, Bone, BoneVerdict, InvalidReason, NotJudgedReason, PoseVerdict, StaticPose,
+    TestingSet,
+};
+
+fn static_pose() -> StaticPose {
+    StaticPose::from_json(static_pose_json().as_bytes(), "staticPose.json").unwrap()
+}
+
+fn model_from(text: &str) -> Result<AkhterModel, AkhterError> {
+    AkhterModel::from_json(text.as_bytes(), "model.json", static_pose())
+}
+
+fn model() -> AkhterModel {
+    model_from(&synthetic_model_json()).unwrap()
+}
+
+fn pose() -> [DVec3; 17] {
+    static_points().map(DVec3::from_array)
+}
+
+#[test]
+fn bins_follow_the_release_formula() {
+    let m = model();
+    assert_eq!((m.azimuth_bins(), m.elevation_bins(), m.bin_deg()), (AZ, EL, 90.0));
+    let bin = |x: f64, y: f64, z: f64| m.bin(DVec3::new(x, y, z));
+    // Azimuth 174°, elevation 5.7°: the fourth azimuth bin, the second elevation bin.
+    assert_eq!(bin(-1.0, 0.1, 0.1), Some(Bin { azimuth: 3, elevation: 1 }));
+    // Exactly 180° and exactly 90° fall in the last bins, which hold nothing else.
+    assert_eq!(bin(-1.0, 0.0, 0.0), Some(Bin { azimuth: 4, elevation: 1 }));
+    assert_eq!(bin(0.0, 0.0, 1.0).map(|b| b.elevation), Some(2));
+    assert_eq!(bin(0.5, -0.5, -0.5), Some(Bin { azimuth: 1, elevation: 0 }));
+    assert_eq!(bin(0.0, 0.0, 0.0), None);
+    assert_eq!(bin(f64::NAN, 0.0, 1.0), None);
+    // Length does not matter.
+    assert_eq!(bin(-10.0, 1.0, 1.0), bin(-1.0, 0.1, 0.1));
+}
+
+#[test]
+fn occupancy_maps_are_read_column_major() {
+    let m = model();
+    let occ = m.occupancy(Bone::LeftUpperArm).unwrap();
+    for t in 0..AZ {
+        for p in 0..EL {
+            assert_eq!(occ(Bin { azimuth: t, elevation: p }), (t, p) != (0, 0), "bin ({t}, {p})");
+        }
+    }
+    assert!(m.occupancy(Bone::LeftForearm).is_none());
+    assert!(m.occupancy(Bone::Spine).is_none());
+    // The unset bin is a quarter of the azimuth range over the lower hemisphere: 1/8 of the
+    // sphere.
+    let f = m.occupied_sphere_fraction(Bone::RightThigh).unwrap();
+    assert!((f - 7.0 / 8.0).abs() < 1e-12, "{f}");
+}
+
+#[test]
+fn verdict_reasons_follow_the_bins() {
+    let m = model();
+    let d = DVec3::new;
+    assert_eq!(m.direction_verdict(Bone::LeftUpperArm, None, d(-1.0, -1.0, -0.5)), BoneVerdict::Invalid(InvalidReason::OutsideOccupancy));
+    assert_eq!(m.direction_verdict(Bone::LeftUpperArm, None, d(1.0, 1.0, 0.5)), BoneVerdict::Valid);
+    assert_eq!(m.direction_verdict(Bone::Head, Some(d(9.0, 9.0, 9.0)), d(1.0, 1.0, 0.5)), BoneVerdict::Valid);
+    assert_eq!(m.direction_verdict(Bone::Spine, None, d(1.0, 0.0, 0.0)), BoneVerdict::NotJudged(NotJudgedReason::Torso));
+    // Parent in bin (2, 1): the plane keeps z <= 0.
+    let parent = Some(d(1.0, 1.0, 0.5));
+    assert_eq!(m.direction_verdict(Bone::LeftForearm, parent, d(0.3, 0.3, -0.5)), BoneVerdict::Valid);
+    assert_eq!(m.direction_verdict(Bone::LeftForearm, parent, d(0.3, 0.3, 0.5)), BoneVerdict::Invalid(InvalidReason::BeyondPlane));
+    // Parent in bin (1, 0): no rule.
+    let never_seen = Some(d(1.0, -1.0, -0.5));
+    assert_eq!(m.direction_verdict(Bone::RightFoot, never_seen, d(0.0, 1.0, 0.0)), BoneVerdict::Invalid(InvalidReason::EmptyParentBin));
+    // Parent in bin (0, 0): the box keeps x >= 0.
+    let boxed = Some(d(-1.0, -0.5, -0.5));
+    assert_eq!(m.direction_verdict(Bone::LeftShin, boxed, d(-0.5, 0.2, 0.1)), BoneVerdict::Invalid(InvalidReason::OutsideBox));
+    assert_eq!(m.direction_verdict(Bone::LeftShin, boxed, d(0.5, 0.2, 0.1)), BoneVerdict::Valid);
+    // Any other parent bin accepts everything.
+    assert_eq!(m.direction_verdict(Bone::LeftShin, Some(d(-1.0, 0.5, 0.5)), d(-0.5, 0.2, 0.9)), BoneVerdict::Valid);
+    assert_eq!(m.direction_verdict(Bone::LeftShin, None, d(0.5, 0.2, 0.1)), BoneVerdict::NotJudged(NotJudgedReason::ParentNotJudged));
+    assert_eq!(m.direction_verdict(Bone::LeftShin, boxed, DVec3::ZERO), BoneVerdict::NotJudged(NotJudgedReason::Degenerate));
+}
+
+#[test]
+fn static_pose_is_valid_and_frames_point_left_down_back() {
+    let m = model();
+    let v = m.is_valid_f64(&pose());
+    assert_eq!(v.overall(), PoseVerdict::Valid);
+    assert_eq!(v.valid_count(), 11);
+    assert_eq!(v.release_flags(), Some([true; 16]));
+    for bone in [Bone::Spine, Bone::LeftCollarBone, Bone::RightPelvis] {
+        assert_eq!(v.verdict(bone), BoneVerdict::NotJudged(NotJudgedReason::Torso));
+        assert_eq!(v.direction(bone), None);
+    }
+    // The left upper arm hangs straight down: its bone vector points up, which in the
+    // shoulder frame (left, down, back) is -v: azimuth -90°, elevation 0°.
+    let up_arm = v.direction(Bone::LeftUpperArm).unwrap();
+    assert!((up_arm - DVec3::new(0.0, -1.0, 0.0)).length() < 1e-12, "{up_arm}");
+    let f = v.frame(Bone::LeftUpperArm).unwrap();
+    assert!((f.x_axis - DVec3::Z).length() < 1e-12 && (f.y_axis + DVec3::Y).length() < 1e-12);
+    assert!((f.z_axis - DVec3::X).length() < 1e-12, "w points backwards (+x: the subject faces -x)");
+}
+
+#[test]
+fn a_pose_is_judged_by_its_parent_bins() {
+    let m = model();
+    // Swing the left upper arm so its bone vector lies in the shoulder frame's bin (1, 0)
+    // (azimuth -90°..0°, elevation below 0°): the forearm then has no rule and is invalid.
+    let mut p = pose();
+    let shoulder = p[2];
+    // Local (0.5, -0.5, -0.5) in the frame (u, v, w) = (+z, -y, +x): global (-0.5, 0.5, 0.5).
+    let elbow = shoulder - DVec3::new(-0.5, 0.5, 0.5).normalize() * 4.5;
+    p[4] += elbow - p[3];
+    p[3] = elbow;
+    let v = m.is_valid_f64(&p);
+    assert_eq!(v.bin(Bone::LeftUpperArm), Some(Bin { azimuth: 1, elevation: 0 }));
+    assert_eq!(v.verdict(Bone::LeftUpperArm), BoneVerdict::Valid);
+    assert_eq!(v.verdict(Bone::LeftForearm), BoneVerdict::Invalid(InvalidReason::EmptyParentBin));
+    assert_eq!(v.overall(), PoseVerdict::Invalid);
+    assert_eq!(v.release_flags().map(|f| f.iter().filter(|&&x| !x).count()), Some(1));
+}
+
+#[test]
+fn degenerate_poses_are_not_judged_and_do_not_panic() {
+    let m = model();
+    for bad in [[DVec3::ZERO; 17], [DVec3::NAN; 17], [DVec3::INFINITY; 17]] {
+        let v = m.is_valid_f64(&bad);
+        assert_eq!(v.overall(), PoseVerdict::Undetermined);
+        assert_eq!(v.release_flags(), None);
+        for bone in Bone::JUDGED {
+            assert!(matches!(v.verdict(bone), BoneVerdict::NotJudged(NotJudgedReason::Degenerate | NotJudgedReason::ParentNotJudged)), "{}", bone.name());
+        }
+    }
+    // A wrist on its elbow: only the forearm cannot be judged.
+    let mut p = pose();
+    p[4] = p[3];
+    let v = m.is_valid_f64(&p);
+    assert_eq!(v.verdict(Bone::LeftForearm), BoneVerdict::NotJudged(NotJudgedReason::Degenerate));
+    assert_eq!(v.valid_count(), 10);
+    assert_eq!(v.overall(), PoseVerdict::Undetermined);
+    // A knee on its hip: the thigh is degenerate, so the shin has no parent bin and the foot
+    // no frame.
+    let mut p = pose();
+    p[10] = p[9];
+    let v = m.is_valid_f64(&p);
+    assert_eq!(v.verdict(Bone::LeftThigh), BoneVerdict::NotJudged(NotJudgedReason::Degenerate));
+    assert_eq!(v.verdict(Bone::LeftShin), BoneVerdict::NotJudged(NotJudgedReason::ParentNotJudged));
+    assert_eq!(v.verdict(Bone::LeftFoot), BoneVerdict::NotJudged(NotJudgedReason::ParentNotJudged));
+    // Single precision gives the same verdicts on an ordinary pose.
+    let single = pose().map(|x| x.as_vec3());
+    assert_eq!(m.is_valid(&single).overall(), PoseVerdict::Valid);
+}
+
+/// Replaces the first occurrence of `from` after `after` in the synthetic model.
+fn damaged(after: &str, from: &str, to: &str) -> String {
+    let text = synthetic_model_json();
+    let start = text.find(after).expect("anchor present");
+    let at = start + text[start..].find(from).expect("text present");
+    format!("{}{to}{}", &text[..at], &text[at + from.len()..])
+}
+
+#[test]
+fn damaged_models_give_typed_errors() {
+    let cases: Vec<(String, &str)> = vec![
+        (damaged("\"jmp\"", "[90.0]", "[NaN]"), "jmp NaN"),
+        (damaged("\"jmp\"", "[90.0]", "[7.0]"), "jmp not dividing 180"),
+        (damaged("\"angleSprd\"", "\"data\": [0.0", "\"data\": [2.0"), "logical map value 2"),
+        (damaged("\"sepPlane\"", "\"sepPlane\"", "\"sepPlaneX\""), "sepPlane missing"),
+        (damaged("\"edges\"", "[1.0, 2.0, 3.0", "[1.0, 2.0, 2.0"), "edges changed"),
+        (damaged("\"chlds\"", "[3.0, 4.0", "[3.5, 4.0"), "chlds fractional"),
+        (damaged("\"E2\"", "[5, 3, 3]", "[5, 3, 3, 1]"), "E2 shape"),
+        (damaged("\"E2\"", "\"data\": [1.0", "\"data\": [Infinity"), "E2 infinite"),
+        (damaged("\"bounds\"", "[5, 3, 4]", "[5, 3, 5]"), "bounds data length"),
+        (damaged("\"sepPlane\"", "[{\"shape\": [1, 0]", "[{\"shape\": [1, 0], \"order\": \"column-major (MATLAB)\", \"data\": []}, {\"shape\": [1, 0]"), "12 cells"),
+        (damaged("\"chlds\"", "\"chlds\"", "\"jmp\": {\"shape\": [1, 1], \"order\": \"column-major (MATLAB)\", \"data\": [90]}, \"chlds\""), "jmp twice"),
+        (damaged("\"jmp\"", "\"column-major (MATLAB)\"", "\"row-major\""), "row-major order"),
+    ];
+    let mut kinds = Vec::new();
+    for (text, what) in &cases {
+        let err = model_from(text).expect_err(what);
+        assert_eq!(err.file(), "model.json", "{what}");
+        assert!(!err.to_string().is_empty());
+        kinds.push(match err {
+            AkhterError::Value { field, .. } => format!("Value {field}"),
+            AkhterError::MissingField { field, .. } => format!("MissingField {field}"),
+            AkhterError::Topology { field, .. } => format!("Topology {field}"),
+            AkhterError::Shape { field, .. } => format!("Shape {field}"),
+            AkhterError::DataLength { field, .. } => format!("DataLength {field}"),
+            AkhterError::CellCount { field, found, .. } => format!("CellCount {field} {found}"),
+            AkhterError::DuplicateField { field, .. } => format!("DuplicateField {field}"),
+            other => format!("{other:?}"),
+        });
+    }
+    assert_eq!(
+        kinds,
+        [
+            "Value jmp.data[0]",
+            "Value jmp",
+            "Value angleSprd{1}.data[0]",
+            "MissingField sepPlane",
+            "Topology edges",
+            "Value chlds.data[0]",
+            "Shape E2{2}",
+            "Value E2{2}.data[0]",
+            "DataLength bounds{2}",
+            "CellCount sepPlane 12",
+            "DuplicateField jmp",
+            "Value jmp.order",
+        ]
+    );
+}
+
+#[test]
+fn truncated_or_corrupted_text_never_panics() {
+    let text = synthetic_model_json();
+    let bytes = text.as_bytes();
+    let sp = static_pose();
+    // Every prefix is an error (the top-level object is not closed).
+    for cut in (0..bytes.len()).step_by(7) {
+        let r = AkhterModel::from_json(&bytes[..cut], "cut.json", sp.clone());
+        assert!(r.is_err(), "prefix of {cut} bytes accepted");
+    }
+    // Overwriting bytes may or may not keep the file valid, but never panics, and every
+    // error names the file.
+    for at in (0..bytes.len()).step_by(3) {
+        for b in [b'x', b'9', b',', b']', b'}', b'"', b'{', b'-', b'.', b'N'] {
+            let mut copy = bytes.to_vec();
+            copy[at] = b;
+            if let Err(e) = AkhterModel::from_json(copy.as_slice(), "flip.json", sp.clone()) {
+                assert_eq!(e.file(), "flip.json");
+            }
+        }
+    }
+}
+
+#[test]
+fn damaged_static_poses_and_testing_sets_give_typed_errors() {
+    let good = static_pose_json();
+    assert!(StaticPose::from_json(good.as_bytes(), "sp.json").is_ok());
+    let a = array(&[3, 1], &[0.997478132770155, 0.0023234903366547, 0.0709364225065005]);
+    let cases = [
+        (good.replace(&a, &array(&[3, 1], &[0.0, 0.0, 0.0])), "a"),
+        (good.replace(&a, &array(&[3, 1], &[f64::NAN, 0.0, 0.0])), "a.data[0]"),
+        (good.replace(&a, &array(&[1, 3], &[1.0, 0.0, 0.0])), "a"),
+        (good.replace("\"di\"", "\"dj\""), "di"),
+    ];
+    for (text, field) in cases {
+        let err = StaticPose::from_json(text.as_bytes(), "sp.json").expect_err(field);
+        let found = match &err {
+            AkhterError::Value { field, .. } | AkhterError::Shape { field, .. } | AkhterError::MissingField { field, .. } => field.clone(),
+            other => format!("{other:?}"),
+        };
+        assert_eq!(found, field);
+    }
+    // One testing pose: point k of the 18 at (k, 10k, 100k); point 9 is dropped.
+    let s: Vec<f64> = (1..=18).flat_map(|k| [f64::from(k), f64::from(10 * k), f64::from(100 * k)]).collect();
+    let text = format!(r#"{{"W": {}, "S": {}}}"#, array(&[1, 1], &[0.0]), array(&[3, 18], &s));
+    let ts = TestingSet::from_json(text.as_bytes(), "ts.json").unwrap();
+    assert_eq!(ts.poses().len(), 1);
+    let numbers: Vec<f64> = ts.poses()[0].iter().map(|p| p.x).collect();
+    let want: Vec<f64> = (1..=8).chain(10..=18).map(f64::from).collect();
+    assert_eq!(numbers, want);
+    assert_eq!(ts.poses()[0][8], DVec3::new(10.0, 100.0, 1000.0));
+    let bad = format!(r#"{{"S": {}}}"#, array(&[2, 18], &s[..36]));
+    assert!(matches!(TestingSet::from_json(bad.as_bytes(), "ts.json"), Err(AkhterError::Shape { .. })));
+    assert!(matches!(TestingSet::from_json(&b"{}"[..], "ts.json"), Err(AkhterError::MissingField { .. })));
+    assert!(matches!(TestingSet::from_json(&b"[1]"[..], "ts.json"), Err(AkhterError::Syntax { line: 1, column: 1, .. })));
+}
