@@ -201,8 +201,8 @@ mod tests {
         assert_eq!(a.shape, [2, 3]);
         assert_eq!(a.data.len(), 6);
         assert!(a.data[2].is_nan());
-        let skipped = parse(r#"{"shape": [2, 3], "order": "column-major (MATLAB)", "data": [1, 2, 3, 4, 5, 6]}"#, false)
-            .unwrap();
+        let skipped =
+            parse(r#"{"shape": [2, 3], "order": "column-major (MATLAB)", "data": [1, 2, 3, 4, 5, 6]}"#, false).unwrap();
         assert!(skipped.data.is_empty());
     }
 

@@ -226,10 +226,7 @@ mod tests {
         seen.sort_unstable();
         seen.dedup();
         assert_eq!(seen.len(), 17, "17 distinct joints");
-        assert_eq!(
-            m.pose(&[Vec3::ZERO; 3]),
-            Err(MappingError::PositionCount { expected: 32, found: 3 })
-        );
+        assert_eq!(m.pose(&[Vec3::ZERO; 3]), Err(MappingError::PositionCount { expected: 32, found: 3 }));
     }
 
     #[test]

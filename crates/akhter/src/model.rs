@@ -23,8 +23,7 @@ pub(crate) fn open_json(path: &Path) -> Result<JsonReader<Box<dyn Read>>, Akhter
     let io = |source| AkhterError::Io { file: file.clone(), line: 0, source };
     let mut input = BufReader::with_capacity(1 << 16, File::open(path).map_err(io)?);
     let gzip = input.fill_buf().map_err(io)?.starts_with(&[0x1f, 0x8b]);
-    let raw: Box<dyn Read> =
-        if gzip { Box::new(flate2::read::MultiGzDecoder::new(input)) } else { Box::new(input) };
+    let raw: Box<dyn Read> = if gzip { Box::new(flate2::read::MultiGzDecoder::new(input)) } else { Box::new(input) };
     Ok(JsonReader::new(raw, &file))
 }
 
@@ -189,7 +188,7 @@ impl AkhterModel {
             if cells[c].is_some() {
                 return Err(AkhterError::DuplicateField { file: r.file().to_owned(), field: key });
             }
-            cells[c] = Some(if c == 0 { read_cells(r, &key, &occupancy)? } else { read_cells(r, &key, &conditioned)? });
+            cells[c] = Some(if c == 0 { read_cells(r, &key, occupancy)? } else { read_cells(r, &key, conditioned)? });
             Ok(())
         })?;
         r.finish()?;

@@ -58,9 +58,7 @@ impl TestingSet {
         };
         s.expect_finite(file)?;
         let point = |k: usize, j: usize| DVec3::from_array(std::array::from_fn(|c| s.data[3 * k + c + rows * j]));
-        let poses = (0..rows / 3)
-            .map(|k| std::array::from_fn(|p| point(k, if p < 8 { p } else { p + 1 })))
-            .collect();
+        let poses = (0..rows / 3).map(|k| std::array::from_fn(|p| point(k, if p < 8 { p } else { p + 1 }))).collect();
         Ok(Self { poses })
     }
 

@@ -249,12 +249,10 @@ impl AkhterModel {
     #[must_use]
     pub fn occupancy(&self, bone: Bone) -> Option<impl Fn(Bin) -> bool + '_> {
         match &self.parts[bone.judged_index()?] {
-            Part::Occupancy(map) => {
-                Some(move |b: Bin| {
-                    b.azimuth < self.azimuth_bins
-                        && map.get(b.azimuth + self.azimuth_bins * b.elevation).copied().unwrap_or(false)
-                })
-            }
+            Part::Occupancy(map) => Some(move |b: Bin| {
+                b.azimuth < self.azimuth_bins
+                    && map.get(b.azimuth + self.azimuth_bins * b.elevation).copied().unwrap_or(false)
+            }),
             Part::Rules(_) => None,
         }
     }
@@ -268,7 +266,8 @@ impl AkhterModel {
         let mut area = 0.0;
         // The last bin of each axis holds only the edge value (180°, 90°): no area.
         for p in 0..self.elevation_bins - 1 {
-            let band = (-90.0f64.to_radians() + step * (p + 1) as f64).sin() - (-90.0f64.to_radians() + step * p as f64).sin();
+            let band =
+                (-90.0f64.to_radians() + step * (p + 1) as f64).sin() - (-90.0f64.to_radians() + step * p as f64).sin();
             let set = (0..self.azimuth_bins - 1).filter(|&t| map[t + self.azimuth_bins * p]).count();
             area += band * step * set as f64;
         }
@@ -424,7 +423,8 @@ mod tests {
 
     #[test]
     fn gram_schmidt_orthonormalises_in_column_order() {
-        let [e1, e2, e3] = gram_schmidt([DVec3::new(2.0, 0.0, 0.0), DVec3::new(1.0, 1.0, 0.0), DVec3::new(1.0, 1.0, 1.0)]);
+        let [e1, e2, e3] =
+            gram_schmidt([DVec3::new(2.0, 0.0, 0.0), DVec3::new(1.0, 1.0, 0.0), DVec3::new(1.0, 1.0, 1.0)]);
         assert_eq!(e1, DVec3::X);
         assert!((e2 - DVec3::Y).length() < 1e-15);
         assert!((e3 - DVec3::Z).length() < 1e-15);

@@ -64,25 +64,46 @@ fn occupancy_maps_are_read_column_major() {
 fn verdict_reasons_follow_the_bins() {
     let m = model();
     let d = DVec3::new;
-    assert_eq!(m.direction_verdict(Bone::LeftUpperArm, None, d(-1.0, -1.0, -0.5)), BoneVerdict::Invalid(InvalidReason::OutsideOccupancy));
+    assert_eq!(
+        m.direction_verdict(Bone::LeftUpperArm, None, d(-1.0, -1.0, -0.5)),
+        BoneVerdict::Invalid(InvalidReason::OutsideOccupancy)
+    );
     assert_eq!(m.direction_verdict(Bone::LeftUpperArm, None, d(1.0, 1.0, 0.5)), BoneVerdict::Valid);
     assert_eq!(m.direction_verdict(Bone::Head, Some(d(9.0, 9.0, 9.0)), d(1.0, 1.0, 0.5)), BoneVerdict::Valid);
-    assert_eq!(m.direction_verdict(Bone::Spine, None, d(1.0, 0.0, 0.0)), BoneVerdict::NotJudged(NotJudgedReason::Torso));
+    assert_eq!(
+        m.direction_verdict(Bone::Spine, None, d(1.0, 0.0, 0.0)),
+        BoneVerdict::NotJudged(NotJudgedReason::Torso)
+    );
     // Parent in bin (2, 1): the plane keeps z <= 0.
     let parent = Some(d(1.0, 1.0, 0.5));
     assert_eq!(m.direction_verdict(Bone::LeftForearm, parent, d(0.3, 0.3, -0.5)), BoneVerdict::Valid);
-    assert_eq!(m.direction_verdict(Bone::LeftForearm, parent, d(0.3, 0.3, 0.5)), BoneVerdict::Invalid(InvalidReason::BeyondPlane));
+    assert_eq!(
+        m.direction_verdict(Bone::LeftForearm, parent, d(0.3, 0.3, 0.5)),
+        BoneVerdict::Invalid(InvalidReason::BeyondPlane)
+    );
     // Parent in bin (1, 0): no rule.
     let never_seen = Some(d(1.0, -1.0, -0.5));
-    assert_eq!(m.direction_verdict(Bone::RightFoot, never_seen, d(0.0, 1.0, 0.0)), BoneVerdict::Invalid(InvalidReason::EmptyParentBin));
+    assert_eq!(
+        m.direction_verdict(Bone::RightFoot, never_seen, d(0.0, 1.0, 0.0)),
+        BoneVerdict::Invalid(InvalidReason::EmptyParentBin)
+    );
     // Parent in bin (0, 0): the box keeps x >= 0.
     let boxed = Some(d(-1.0, -0.5, -0.5));
-    assert_eq!(m.direction_verdict(Bone::LeftShin, boxed, d(-0.5, 0.2, 0.1)), BoneVerdict::Invalid(InvalidReason::OutsideBox));
+    assert_eq!(
+        m.direction_verdict(Bone::LeftShin, boxed, d(-0.5, 0.2, 0.1)),
+        BoneVerdict::Invalid(InvalidReason::OutsideBox)
+    );
     assert_eq!(m.direction_verdict(Bone::LeftShin, boxed, d(0.5, 0.2, 0.1)), BoneVerdict::Valid);
     // Any other parent bin accepts everything.
     assert_eq!(m.direction_verdict(Bone::LeftShin, Some(d(-1.0, 0.5, 0.5)), d(-0.5, 0.2, 0.9)), BoneVerdict::Valid);
-    assert_eq!(m.direction_verdict(Bone::LeftShin, None, d(0.5, 0.2, 0.1)), BoneVerdict::NotJudged(NotJudgedReason::ParentNotJudged));
-    assert_eq!(m.direction_verdict(Bone::LeftShin, boxed, DVec3::ZERO), BoneVerdict::NotJudged(NotJudgedReason::Degenerate));
+    assert_eq!(
+        m.direction_verdict(Bone::LeftShin, None, d(0.5, 0.2, 0.1)),
+        BoneVerdict::NotJudged(NotJudgedReason::ParentNotJudged)
+    );
+    assert_eq!(
+        m.direction_verdict(Bone::LeftShin, boxed, DVec3::ZERO),
+        BoneVerdict::NotJudged(NotJudgedReason::Degenerate)
+    );
 }
 
 #[test]
@@ -132,7 +153,14 @@ fn degenerate_poses_are_not_judged_and_do_not_panic() {
         assert_eq!(v.overall(), PoseVerdict::Undetermined);
         assert_eq!(v.release_flags(), None);
         for bone in Bone::JUDGED {
-            assert!(matches!(v.verdict(bone), BoneVerdict::NotJudged(NotJudgedReason::Degenerate | NotJudgedReason::ParentNotJudged)), "{}", bone.name());
+            assert!(
+                matches!(
+                    v.verdict(bone),
+                    BoneVerdict::NotJudged(NotJudgedReason::Degenerate | NotJudgedReason::ParentNotJudged)
+                ),
+                "{}",
+                bone.name()
+            );
         }
     }
     // A wrist on its elbow: only the forearm cannot be judged.
@@ -175,8 +203,22 @@ fn damaged_models_give_typed_errors() {
         (damaged("\"E2\"", "[5, 3, 3]", "[5, 3, 3, 1]"), "E2 shape"),
         (damaged("\"E2\"", "\"data\": [1.0", "\"data\": [Infinity"), "E2 infinite"),
         (damaged("\"bounds\"", "[5, 3, 4]", "[5, 3, 5]"), "bounds data length"),
-        (damaged("\"sepPlane\"", "[{\"shape\": [1, 0]", "[{\"shape\": [1, 0], \"order\": \"column-major (MATLAB)\", \"data\": []}, {\"shape\": [1, 0]"), "12 cells"),
-        (damaged("\"chlds\"", "\"chlds\"", "\"jmp\": {\"shape\": [1, 1], \"order\": \"column-major (MATLAB)\", \"data\": [90]}, \"chlds\""), "jmp twice"),
+        (
+            damaged(
+                "\"sepPlane\"",
+                "[{\"shape\": [1, 0]",
+                "[{\"shape\": [1, 0], \"order\": \"column-major (MATLAB)\", \"data\": []}, {\"shape\": [1, 0]",
+            ),
+            "12 cells",
+        ),
+        (
+            damaged(
+                "\"chlds\"",
+                "\"chlds\"",
+                "\"jmp\": {\"shape\": [1, 1], \"order\": \"column-major (MATLAB)\", \"data\": [90]}, \"chlds\"",
+            ),
+            "jmp twice",
+        ),
         (damaged("\"jmp\"", "\"column-major (MATLAB)\"", "\"row-major\""), "row-major order"),
     ];
     let mut kinds = Vec::new();
@@ -251,7 +293,9 @@ fn damaged_static_poses_and_testing_sets_give_typed_errors() {
     for (text, field) in cases {
         let err = StaticPose::from_json(text.as_bytes(), "sp.json").expect_err(field);
         let found = match &err {
-            AkhterError::Value { field, .. } | AkhterError::Shape { field, .. } | AkhterError::MissingField { field, .. } => field.clone(),
+            AkhterError::Value { field, .. }
+            | AkhterError::Shape { field, .. }
+            | AkhterError::MissingField { field, .. } => field.clone(),
             other => format!("{other:?}"),
         };
         assert_eq!(found, field);
@@ -268,5 +312,8 @@ fn damaged_static_poses_and_testing_sets_give_typed_errors() {
     let bad = format!(r#"{{"S": {}}}"#, array(&[2, 18], &s[..36]));
     assert!(matches!(TestingSet::from_json(bad.as_bytes(), "ts.json"), Err(AkhterError::Shape { .. })));
     assert!(matches!(TestingSet::from_json(&b"{}"[..], "ts.json"), Err(AkhterError::MissingField { .. })));
-    assert!(matches!(TestingSet::from_json(&b"[1]"[..], "ts.json"), Err(AkhterError::Syntax { line: 1, column: 1, .. })));
+    assert!(matches!(
+        TestingSet::from_json(&b"[1]"[..], "ts.json"),
+        Err(AkhterError::Syntax { line: 1, column: 1, .. })
+    ));
 }

@@ -9,10 +9,8 @@ use std::sync::OnceLock;
 
 /// The shared data directory: `JOINT_LIMITS_DATA`, else `../shared/data` beside the repository.
 pub fn data_root() -> PathBuf {
-    std::env::var_os("JOINT_LIMITS_DATA").map_or_else(
-        || PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data"),
-        PathBuf::from,
-    )
+    std::env::var_os("JOINT_LIMITS_DATA")
+        .map_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data"), PathBuf::from)
 }
 
 /// `sub` under the shared data directory, or `None` when it is missing outside CI.
@@ -131,7 +129,17 @@ pub fn synthetic_model_json() -> String {
     }
     let e2: Vec<f64> = (0..3).flat_map(|k| (0..n).map(move |_| if k == 0 { 1.0 } else { 0.0 })).collect();
     let bounds: Vec<f64> = (0..4)
-        .flat_map(|k| (0..n).map(move |i| if k == 0 && i == 0 { 0.0 } else if k % 2 == 0 { -2.0 } else { 2.0 }))
+        .flat_map(|k| {
+            (0..n).map(move |i| {
+                if k == 0 && i == 0 {
+                    0.0
+                } else if k % 2 == 0 {
+                    -2.0
+                } else {
+                    2.0
+                }
+            })
+        })
         .collect();
     let empty = array(&[1, 0], &[]);
     let cells = |occ: &str, rule: &str| {
