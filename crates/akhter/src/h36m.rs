@@ -11,7 +11,7 @@
 //!
 //! | point | H36M joint | why |
 //! |---|---|---|
-//! | 1 pelvis | `Spine1` | the release's root sits on the lower back, 29 % of the way from the hips to the thorax; `Spine1` is at 48 %, `Hips` at 0 %; a point on the spine above the hips keeps the spine vector (thorax → point 1) of a bent-over subject close to the release's |
+//! | 1 pelvis | `Spine1` | the release's root sits on the lower back, 29 % of the way from the hip joints to the thorax; `Spine1` is at 48 % and `Hips` (level with the hip joints) at 0 %, so `Spine1` is the nearer in proportion (`Hips` is the nearer in millimetres, the release's torso being shorter); only the spine direction (point 2 → point 1) depends on it |
 //! | 2 thorax | `Neck` | base of the neck, where both H36M collar bones (`LeftShoulder`, `RightShoulder`) start, as the release's collar bones start at point 2 |
 //! | 3, 4, 5 left shoulder, elbow, wrist | `LeftArm`, `LeftForeArm`, `LeftHand` | the joints at the far end of each H36M bone: `LeftArm` is the glenohumeral joint at the end of the collar bone |
 //! | 6, 7, 8 right shoulder, elbow, wrist | `RightArm`, `RightForeArm`, `RightHand` | as the left |

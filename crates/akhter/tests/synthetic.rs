@@ -317,3 +317,25 @@ fn damaged_static_poses_and_testing_sets_give_typed_errors() {
         Err(AkhterError::Syntax { line: 1, column: 1, .. })
     ));
 }
+
+#[test]
+fn a_right_hip_swing_reads_as_the_documented_direction() {
+    use joint_limits::{Composition, Skeleton, SwingTwist};
+    // The H36M rest skeleton has a degenerate shoulder line (its arms point up from one
+    // point) but a sound pelvis, spine and legs: enough for the hip frame.
+    let m = model();
+    let skeleton = Skeleton::h36m();
+    let mapping = joint_limits_akhter::H36mMapping::new(&skeleton).unwrap();
+    let hip = skeleton.index_of("RightUpLeg").unwrap();
+    for (s1, s2) in [(0.0f32, 0.0f32), (0.6, 0.0), (0.0, -0.8), (1.2, 0.4), (-0.3, 0.5)] {
+        let mut local = vec![glam::Quat::IDENTITY; skeleton.len()];
+        local[hip] = SwingTwist::new(s1, s2, 0.0).to_quat_in_frame(skeleton.joint_frame(hip), Composition::Intrinsic);
+        let positions = skeleton.forward_kinematics(glam::Vec3::ZERO, &local);
+        let v = m.is_valid_f64(&mapping.pose(&positions).unwrap());
+        let theta = f64::from(s1).hypot(f64::from(s2));
+        let sinc = if theta > 0.0 { theta.sin() / theta } else { 1.0 };
+        let want = DVec3::new(-f64::from(s2) * sinc, -theta.cos(), f64::from(s1) * sinc);
+        let got = v.direction(Bone::RightThigh).unwrap();
+        assert!((got - want).length() < 1e-5, "swing ({s1}, {s2}): {got} vs {want}");
+    }
+}
