@@ -76,8 +76,8 @@
 //! [`crate::AkhterModel::direction_verdict`].
 
 use crate::skeleton::{Bone, Point};
-use glam::{DVec3, Vec3};
 use joint_limits::Skeleton;
+use joint_limits::glam::{DVec3, Vec3};
 use std::fmt;
 
 /// Where a point's position comes from in the H36M skeleton.

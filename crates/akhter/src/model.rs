@@ -4,7 +4,7 @@ use crate::array::{MatArray, read_array, read_cells};
 use crate::error::AkhterError;
 use crate::json::JsonReader;
 use crate::skeleton::{Bone, BoneKind, CHILDREN, EDGES, PARENTS};
-use glam::DVec3;
+use joint_limits::glam::DVec3;
 use std::fs::File;
 use std::io::{BufRead, BufReader, Read};
 use std::path::{Path, PathBuf};

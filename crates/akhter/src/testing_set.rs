@@ -4,7 +4,7 @@ use crate::array::read_array;
 use crate::error::AkhterError;
 use crate::json::JsonReader;
 use crate::model::open_json;
-use glam::DVec3;
+use joint_limits::glam::DVec3;
 use std::io::Read;
 use std::path::Path;
 

@@ -3,7 +3,7 @@
 
 use crate::model::{AkhterModel, BinRule, Part};
 use crate::skeleton::{Bone, BoneKind, EDGES, TorsoFrame};
-use glam::{DMat3, DVec3, Vec3};
+use joint_limits::glam::{DMat3, DVec3, Vec3};
 
 /// Threshold of the release's `getNormal`: a parent bone closer than this to `±a` (both unit)
 /// takes its child frame's second axis from `di` instead of `a`.

@@ -3,7 +3,7 @@
 
 mod common;
 
-use glam::{DQuat, DVec3, Vec3};
+use joint_limits::glam::{DQuat, DVec3, Vec3};
 use joint_limits::{Motion, Skeleton};
 use joint_limits_akhter::{
     AkhterModel, Bone, BoneVerdict, H36mMapping, InvalidReason, Point, PoseVerdict, TorsoFrame, torso_frame,

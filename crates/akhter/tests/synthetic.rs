@@ -4,7 +4,7 @@
 mod common;
 
 use common::{AZ, EL, array, static_points, static_pose_json, synthetic_model_json};
-use glam::DVec3;
+use joint_limits::glam::DVec3;
 use joint_limits_akhter::{
     AkhterError, AkhterModel, Bin, Bone, BoneVerdict, InvalidReason, NotJudgedReason, PoseVerdict, StaticPose,
     TestingSet,
@@ -328,9 +328,9 @@ fn a_right_hip_swing_reads_as_the_documented_direction() {
     let mapping = joint_limits_akhter::H36mMapping::new(&skeleton).unwrap();
     let hip = skeleton.index_of("RightUpLeg").unwrap();
     for (s1, s2) in [(0.0f32, 0.0f32), (0.6, 0.0), (0.0, -0.8), (1.2, 0.4), (-0.3, 0.5)] {
-        let mut local = vec![glam::Quat::IDENTITY; skeleton.len()];
+        let mut local = vec![joint_limits::glam::Quat::IDENTITY; skeleton.len()];
         local[hip] = SwingTwist::new(s1, s2, 0.0).to_quat_in_frame(skeleton.joint_frame(hip), Composition::Intrinsic);
-        let positions = skeleton.forward_kinematics(glam::Vec3::ZERO, &local);
+        let positions = skeleton.forward_kinematics(joint_limits::glam::Vec3::ZERO, &local);
         let v = m.is_valid_f64(&mapping.pose(&positions).unwrap());
         let theta = f64::from(s1).hypot(f64::from(s2));
         let sinc = if theta > 0.0 { theta.sin() / theta } else { 1.0 };
