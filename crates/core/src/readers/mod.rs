@@ -1,13 +1,16 @@
-//! Mocap readers: Human3.6M / CMU exp-map text (plain or gzip) and BVH, into one [`Motion`].
+//! Mocap readers: Human3.6M / CMU exp-map text (plain or gzip), BVH and ASF/AMC, into one
+//! [`Motion`].
 //!
 //! Readers stream: [`MotionReader::next_frame`] parses one frame at a time into a reused
 //! [`Frame`], so memory does not grow with the length of a file. [`Motion::read`] collects a
 //! whole file. Every error names the file, the line (1-based) and what was expected.
 
+pub mod asf;
 mod bvh;
 mod expmap;
 pub mod number;
 
+pub use asf::{AmcReader, AsfSkeleton};
 pub use bvh::BvhReader;
 pub use expmap::ExpmapReader;
 
@@ -27,11 +30,13 @@ pub enum Format {
     CmuExpmap,
     /// Biovision hierarchy: `HIERARCHY` then `MOTION`.
     Bvh,
+    /// Acclaim AMC motion with its ASF skeleton ([`asf`]; the `.asf` is found beside the `.amc`).
+    AsfAmc,
 }
 
 impl Format {
     /// Every format, in the order `--format` lists them.
-    pub const ALL: [Self; 3] = [Self::H36mExpmap, Self::CmuExpmap, Self::Bvh];
+    pub const ALL: [Self; 4] = [Self::H36mExpmap, Self::CmuExpmap, Self::Bvh, Self::AsfAmc];
 
     /// The name used by `--format`.
     #[must_use]
@@ -40,6 +45,7 @@ impl Format {
             Self::H36mExpmap => "h36m",
             Self::CmuExpmap => "cmu-expmap",
             Self::Bvh => "bvh",
+            Self::AsfAmc => "asf-amc",
         }
     }
 
@@ -181,6 +187,8 @@ pub enum MotionReader {
     Expmap(ExpmapReader<Box<dyn BufRead + Send>>),
     /// BVH.
     Bvh(BvhReader<Box<dyn BufRead + Send>>),
+    /// AMC with its ASF (build one with [`AmcReader::new`] to name the ASF yourself).
+    Amc(AmcReader<Box<dyn BufRead + Send>>),
 }
 
 /// Read buffer size: large enough that system calls and gzip blocks are not the bottleneck.
@@ -221,6 +229,7 @@ impl MotionReader {
             Format::H36mExpmap => Self::Expmap(ExpmapReader::new(path, input, Skeleton::h36m())),
             Format::CmuExpmap => Self::Expmap(ExpmapReader::new(path, input, Skeleton::cmu_expmap())),
             Format::Bvh => Self::Bvh(BvhReader::new(path, input)?),
+            Format::AsfAmc => Self::Amc(asf::open_amc(path, input)?),
         })
     }
 
@@ -230,6 +239,7 @@ impl MotionReader {
         match self {
             Self::Expmap(r) => r.skeleton(),
             Self::Bvh(r) => r.skeleton(),
+            Self::Amc(r) => r.skeleton(),
         }
     }
 
@@ -239,6 +249,7 @@ impl MotionReader {
         match self {
             Self::Expmap(r) => r.frame_rate(),
             Self::Bvh(r) => r.frame_rate(),
+            Self::Amc(r) => r.frame_rate(),
         }
     }
 
@@ -250,6 +261,7 @@ impl MotionReader {
         match self {
             Self::Expmap(r) => r.next_frame(frame),
             Self::Bvh(r) => r.next_frame(frame),
+            Self::Amc(r) => r.next_frame(frame),
         }
     }
 }
@@ -264,8 +276,8 @@ fn inner_name(path: &Path) -> String {
     name.strip_suffix(".gz").map(str::to_owned).unwrap_or(name)
 }
 
-/// Tells the format from the name (`.bvh`; `.txt`/`.csv`) and the content (`HIERARCHY`; the
-/// column count of the first exp-map line), without consuming input.
+/// Tells the format from the name (`.bvh`; `.amc`; `.txt`/`.csv`) and the content (`HIERARCHY`;
+/// an AMC header; the column count of the first exp-map line), without consuming input.
 fn detect(path: &Path, input: &mut Box<dyn BufRead + Send>) -> Result<Format, ReadError> {
     let name = inner_name(path);
     let head = input.fill_buf().map_err(|e| ReadError::io(path, 1, e))?;
@@ -273,6 +285,9 @@ fn detect(path: &Path, input: &mut Box<dyn BufRead + Send>) -> Result<Format, Re
     let trimmed = text.trim_start();
     if name.ends_with(".bvh") || trimmed.starts_with("HIERARCHY") {
         return Ok(Format::Bvh);
+    }
+    if name.ends_with(".amc") || asf::looks_like_amc(trimmed) {
+        return Ok(Format::AsfAmc);
     }
     let first = trimmed.lines().next().unwrap_or("");
     let columns = first.split(',').count();
@@ -284,16 +299,17 @@ fn detect(path: &Path, input: &mut Box<dyn BufRead + Send>) -> Result<Format, Re
             "exp-map text with {columns} columns on its first line; expected 99 (Human3.6M) or 117 (CMU); pass --format to override"
         )
     } else {
-        "cannot tell the format: expected a .bvh file or exp-map text (.txt, .txt.gz) with 99 or 117 columns; pass --format to override".to_owned()
+        "cannot tell the format: expected a .bvh file, an .amc file or exp-map text (.txt, .txt.gz) with 99 or 117 columns; pass --format to override".to_owned()
     };
     Err(ReadError { path: path.to_owned(), line: 1, kind: ReadErrorKind::UnknownFormat(what) })
 }
 
-/// Whether `path` is named like a mocap file this crate reads.
+/// Whether `path` is named like a mocap file this crate reads (an `.amc` motion counts, its
+/// `.asf` skeleton does not).
 #[must_use]
 pub fn is_motion_file(path: &Path) -> bool {
     let name = inner_name(path);
-    [".bvh", ".txt", ".csv"].iter().any(|e| name.ends_with(e))
+    [".bvh", ".amc", ".txt", ".csv"].iter().any(|e| name.ends_with(e))
 }
 
 /// The mocap files under `path`: `path` itself if it is a file, else every file named like
