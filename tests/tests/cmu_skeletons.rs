@@ -220,3 +220,46 @@ fn exp_map_joints_move_with_the_asf_dof() {
         ["LeftUpLeg", "RightUpLeg", "LowerBack", "Spine", "Spine1", "Neck", "Neck1", "Head", "LeftArm", "RightArm"]
     );
 }
+
+#[test]
+fn bvh_legs_and_spine_move_in_the_asf_axes_and_its_arms_do_not() {
+    let (Some(asf_dir), Some(bvh_dir)) = (shared_data("cmu/asf_amc"), shared_data("cmu/bvh")) else { return };
+    let asf = AsfSkeleton::from_file(&asf_dir.join("zombie.asf")).unwrap();
+    let mut r = MotionReader::open(&bvh_dir.join("131_01.bvh"), None).unwrap();
+    let s = r.skeleton().clone();
+    // Per BVH joint (same index as the ASF joint), in the ASF bone's axes: the largest Euler
+    // angle about x, y, z and, for one-channel ASF bones, the largest turn off the channel's axis.
+    let mut max_euler = vec![[0f32; 3]; s.len()];
+    let mut off_axis = vec![0f32; s.len()];
+    let mut f = Frame::default();
+    while r.next_frame(&mut f).unwrap() {
+        for j in 1..s.len() {
+            let a = &asf.joints()[j];
+            let m = a.axis.inverse() * f.rotations[j] * a.axis;
+            let (x, y, z) = m.to_euler(EulerRot::XYZEx);
+            for (e, v) in max_euler[j].iter_mut().zip([x, y, z]) {
+                *e = e.max(v.abs().to_degrees());
+            }
+            if let [c] = a.channels.as_slice() {
+                off_axis[j] = off_axis[j].max(m.xyz().cross(c.rotation_axis().unwrap()).length());
+            }
+        }
+    }
+    let j = |n: &str| s.index_of(n).unwrap();
+    for n in ["LeftKnee", "RightKnee", "LeftToe", "RightToe"] {
+        assert!(off_axis[j(n)] < 1e-4, "{n} turns about the ASF's knee or toe axis only");
+    }
+    for n in ["LeftAnkle", "RightAnkle"] {
+        assert!(max_euler[j(n)][1] < 0.01, "{n}: no turn about the ASF foot's y");
+    }
+    for n in ["LeftElbow", "RightElbow"] {
+        assert!(off_axis[j(n)] > 0.5, "{n}: the BVH's arms hang down, so its arm rotations are in other axes");
+    }
+    eprintln!(
+        "BVH 131_01 off the ASF's one axis: knees {:.1e}, {:.1e}; elbows {:.2}, {:.2}",
+        off_axis[j("LeftKnee")],
+        off_axis[j("RightKnee")],
+        off_axis[j("LeftElbow")],
+        off_axis[j("RightElbow")]
+    );
+}

@@ -18,7 +18,7 @@ pub struct Joint {
     pub parent: Option<usize>,
     /// Rest offset from the parent, in the parent's local frame.
     pub offset: Vec3,
-    /// Rotational degrees of freedom the data uses for this joint (0, 1 or 3).
+    /// Rotational degrees of freedom the data uses for this joint (0 to 3).
     pub dof: u8,
     /// Offset of an end point that is not a joint of its own (a BVH `End Site`).
     pub end_site: Option<Vec3>,

@@ -35,7 +35,7 @@ pub struct MapsArgs {
     /// [−180°, 180°].
     #[arg(long, value_name = "DEG", default_value_t = 1.0, value_parser = parse_bin_deg)]
     pub bin_deg: f32,
-    /// Format of every file: h36m, cmu-expmap or bvh. Default: detected per file from its
+    /// Format of every file: h36m, cmu-expmap, bvh or asf-amc. Default: detected per file from its
     /// name and first line.
     #[arg(long, value_name = "FORMAT")]
     pub format: Option<Format>,

@@ -19,7 +19,7 @@ pub struct JudgedData {
     /// (`paper` by default: the robust mode misses its volume target, see the README).
     #[arg(long, default_value = "paper")]
     pub limits: String,
-    /// Force the format of every file (h36m, cmu-expmap, bvh) instead of detecting it.
+    /// Force the format of every file (h36m, cmu-expmap, bvh, asf-amc) instead of detecting it.
     #[arg(long)]
     pub format: Option<Format>,
 }
