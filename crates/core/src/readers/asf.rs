@@ -817,9 +817,10 @@ impl<'a> AsfParser<'a> {
             return Err(missing("axis"));
         }
         if !(bone.length >= 0.0 && bone.length.is_finite()) {
-            return Err(
-                self.err(bone.line, format!("bone '{}' has length {}; expected a length ≥ 0", bone.name, bone.length))
-            );
+            return Err(self.err(
+                bone.line,
+                format!("bone '{}' has length {}; expected a length ≥ 0", quote(bone.name), bone.length),
+            ));
         }
         bone.direction = match direction.try_normalize() {
             Some(d) => d,
