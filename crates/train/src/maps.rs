@@ -36,7 +36,7 @@ pub struct MapsArgs {
     /// [−180°, 180°].
     #[arg(long = "bin-deg", value_name = "DEG", default_value = "1", value_parser = parse_grid, allow_negative_numbers = true)]
     pub grid: Grid,
-    /// Format of every file: h36m, cmu-expmap or bvh. Default: detected per file from its
+    /// Format of every file: h36m, cmu-expmap, bvh or asf-amc. Default: detected per file from its
     /// name and first line.
     #[arg(long, value_name = "FORMAT")]
     pub format: Option<Format>,

@@ -21,7 +21,7 @@ pub struct JudgedData {
     /// paper first].
     #[arg(long, value_name = "DIR|NAME")]
     pub limits: Option<LimitsArg>,
-    /// Force the format of every file (h36m, cmu-expmap, bvh) instead of detecting it.
+    /// Force the format of every file (h36m, cmu-expmap, bvh, asf-amc) instead of detecting it.
     #[arg(long)]
     pub format: Option<Format>,
 }
