@@ -10,6 +10,7 @@
 
 use crate::limit_set::LimitSet;
 use crate::limits::JointModel;
+use crate::pose::PoseKernel;
 use crate::skeleton::{JointSpec, Mismatch, Skeleton};
 use crate::swing_twist::{Composition, JointFrame, SwingTwist};
 use glam::Quat;
@@ -94,6 +95,7 @@ pub struct BoundLimits {
     /// In skeleton order.
     joints: Vec<BoundJoint>,
     decomposition: Decomposition,
+    kernel: PoseKernel,
     skeleton_len: usize,
 }
 
@@ -118,7 +120,8 @@ impl LimitSet {
         joints.sort_by_key(|j| j.index);
         let decomposition =
             Decomposition::new(joints.iter().map(|j| (j.index, j.model.frame(), j.model.composition())));
-        Ok(BoundLimits { joints, decomposition, skeleton_len: skeleton.len() })
+        let kernel = PoseKernel::new(&joints);
+        Ok(BoundLimits { joints, decomposition, kernel, skeleton_len: skeleton.len() })
     }
 }
 
@@ -194,16 +197,7 @@ impl BoundLimits {
             locals.len(),
             self.skeleton_len
         );
-        out.joints.clear();
-        out.joints.extend(self.joints.iter().map(|j| {
-            let model = j.model();
-            let st = model.swing_twist(locals[j.index]);
-            let probability = match (judge, model.discriminator()) {
-                (Judge::Discriminator, Some(d)) => Some(st.map_or(0.0, |st| d.probability(st))),
-                _ => None,
-            };
-            JointVerdict { joint: j.index, st, map_valid: st.is_some_and(|st| model.map().is_valid(st)), probability }
-        }));
+        self.kernel.judge(&self.joints, locals, judge, &mut out.joints);
     }
 }
 
@@ -582,6 +576,24 @@ mod tests {
         for j in v.joints() {
             let m = bound.model_of(j.joint).unwrap();
             assert_eq!(j.is_valid(), m.is_valid(pose[j.joint]), "{}", m.joint());
+        }
+        // The whole-pose kernel decomposes as single queries do, bit for bit, on any rotation.
+        let mut rng = <rand_pcg::Pcg64Mcg as rand::SeedableRng>::seed_from_u64(3);
+        for _ in 0..2000 {
+            let mut random = pose.clone();
+            for q in &mut random {
+                let c: [f32; 4] = std::array::from_fn(|_| rand::RngExt::random_range(&mut rng, -1.0..1.0));
+                *q = Quat::from_array(c) * rand::RngExt::random_range(&mut rng, 0.1..3.0);
+            }
+            let v = bound.judge(&random);
+            for j in v.joints() {
+                let m = bound.model_of(j.joint).unwrap();
+                let single = m.swing_twist(random[j.joint]);
+                assert_eq!(j.st.map(SwingTwist::to_array), single.map(SwingTwist::to_array), "{}", m.joint());
+                assert_eq!(j.map_valid, single.is_some_and(|s| m.map().is_valid(s)));
+                let p = m.discriminator().map(|_| m.probability(random[j.joint]));
+                assert_eq!(j.probability, p, "{}", m.joint());
+            }
         }
         // By the maps alone the arm is valid; the buffer is reused.
         let mut out = PoseVerdict::default();

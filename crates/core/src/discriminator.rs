@@ -213,6 +213,14 @@ impl Discriminator {
         single::run(self, st, true)
     }
 
+    /// [`Self::probability`] inlined into its caller: for the whole-pose kernel, whose joints'
+    /// networks then overlap.
+    #[must_use]
+    #[inline(always)]
+    pub(crate) fn probability_inline(&self, st: SwingTwist) -> f32 {
+        single::run(self, st, true)
+    }
+
     /// Whether the rotation is valid (probability ≥ 0.5, i.e. logit ≥ 0).
     #[must_use]
     #[inline]
@@ -255,7 +263,7 @@ mod single {
     use crate::swing_twist::SwingTwist;
 
     /// The logit, or the probability if `prob`, with AVX2 + FMA where the CPU has them.
-    #[inline]
+    #[inline(always)]
     pub(super) fn run(d: &Discriminator, st: SwingTwist, prob: bool) -> f32 {
         #[cfg(target_arch = "x86_64")]
         if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma") {
@@ -269,6 +277,7 @@ mod single {
     /// 2-lane pieces.
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2,fma")]
+    #[inline]
     fn avx2(d: &Discriminator, st: SwingTwist, prob: bool) -> f32 {
         use crate::fast_math::tanh_avx2;
         use std::arch::x86_64::*;

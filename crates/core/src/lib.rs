@@ -84,6 +84,7 @@ mod limits;
 mod lookup_map;
 mod model_file;
 mod named;
+mod pose;
 #[cfg(feature = "readers")]
 pub mod readers;
 mod robust;

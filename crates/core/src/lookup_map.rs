@@ -287,20 +287,33 @@ impl MapSource {
 
 /// A look-up map: per swing bin, the twist intervals allowed there (Eqs. 3–6).
 ///
-/// Stored sparsely (its [`MapSource`]) in model files and queried through a dense table of
-/// offsets into one array of intervals: a query is one bin index, two loads and an interval
-/// test.
+/// Stored sparsely (its [`MapSource`]) in model files. In memory, the bins of the bounding box
+/// of those that allow a twist are held densely: each bin's first interval for the query (one
+/// load), and every bin's list of intervals. Real joints use a small part of swing space, so
+/// the table stays small enough for the caches of a whole skeleton's maps.
 #[derive(Clone, Debug, PartialEq)]
 pub struct LookupMap {
     grid: Grid,
     source: MapSource,
-    /// `grid.len() + 1` offsets: bin `b`'s intervals are `intervals[offsets[b]..offsets[b + 1]]`.
+    /// The box of bins `[x0, x0 + w) × [y0, y0 + h)` holding every bin with an interval.
+    x0: u32,
+    y0: u32,
+    w: u32,
+    h: u32,
+    /// `w · h` first intervals; `[∞, −∞]` for a bin without one.
+    first: Vec<[f32; 2]>,
+    /// `w · h + 1` offsets: box bin `k`'s intervals are `intervals[offsets[k]..offsets[k + 1]]`.
     offsets: Vec<u32>,
     /// Twist intervals `[lo, hi]`, radians, sorted and disjoint within a bin.
     intervals: Vec<[f32; 2]>,
-    /// The bins that allow a twist, in index order.
+    /// Whether some bin allows more than one interval.
+    multi: bool,
+    /// The bins that allow a twist (flat grid indices), in index order.
     valid: Vec<u32>,
 }
+
+/// The interval of a bin without any.
+const EMPTY: [f32; 2] = [f32::INFINITY, f32::NEG_INFINITY];
 
 /// The 3×3 Gaussian kernel (σ ≈ 0.85 bins): centre 4, edges 2, corners 1 (sum 16).
 const KERNEL: [[f32; 3]; 3] = [[1.0, 2.0, 1.0], [2.0, 4.0, 2.0], [1.0, 2.0, 1.0]];
@@ -318,18 +331,66 @@ impl LookupMap {
 
     /// The map of `source` whose dense `[lo, hi]` per bin (`lo > hi`: none) were derived.
     fn from_dense(grid: Grid, source: MapSource, dense: Vec<[f32; 2]>) -> Self {
-        let mut offsets = Vec::with_capacity(grid.len() + 1);
+        let lists: Vec<(u32, Vec<[f32; 2]>)> = dense
+            .into_iter()
+            .enumerate()
+            .filter(|(_, [lo, hi])| lo <= hi)
+            .map(|(b, iv)| (b as u32, vec![iv]))
+            .collect();
+        Self::from_lists(grid, source, &lists)
+    }
+
+    /// The map of `source` whose bins `(flat index, sorted disjoint intervals)` were derived,
+    /// in index order.
+    fn from_lists(grid: Grid, source: MapSource, lists: &[(u32, Vec<[f32; 2]>)]) -> Self {
+        let n = grid.bins();
+        let (mut a1, mut b1, mut a2, mut b2) = (n, 0, n, 0);
+        for &(b, _) in lists {
+            let (i1, i2) = (b % n, b / n);
+            (a1, b1, a2, b2) = (a1.min(i1), b1.max(i1), a2.min(i2), b2.max(i2));
+        }
+        let (x0, y0, w, h) = if lists.is_empty() { (0, 0, 0, 0) } else { (a1, a2, b1 - a1 + 1, b2 - a2 + 1) };
+        let cells = (w * h) as usize;
+        let mut first = vec![EMPTY; cells];
+        let mut offsets = Vec::with_capacity(cells + 1);
         let mut intervals = Vec::new();
-        let mut valid = Vec::new();
+        let mut next = lists.iter().peekable();
         offsets.push(0);
-        for (b, [lo, hi]) in dense.into_iter().enumerate() {
-            if lo <= hi {
-                intervals.push([lo, hi]);
-                valid.push(b as u32);
+        for k in 0..cells as u32 {
+            let flat = (y0 + k / w.max(1)) * n + x0 + k % w.max(1);
+            if let Some((_, iv)) = next.next_if(|(b, _)| *b == flat) {
+                first[k as usize] = iv[0];
+                intervals.extend_from_slice(iv);
             }
             offsets.push(intervals.len() as u32);
         }
-        Self { grid, source, offsets, intervals, valid }
+        let multi = lists.iter().any(|(_, iv)| iv.len() > 1);
+        let valid = lists.iter().map(|(b, _)| *b).collect();
+        Self { grid, source, x0, y0, w, h, first, offsets, intervals, multi, valid }
+    }
+
+    /// The position in the box of flat bin `(i1, i2)`, if it lies in the box.
+    #[inline(always)]
+    fn cell(&self, i1: u32, i2: u32) -> Option<usize> {
+        let (x, y) = (i1.wrapping_sub(self.x0), i2.wrapping_sub(self.y0));
+        (x < self.w && y < self.h).then(|| (y * self.w + x) as usize)
+    }
+
+    /// The box `(x0, y0, w, h)` of the bins with intervals, for the whole-pose kernel.
+    pub(crate) fn bounds_box(&self) -> (u32, u32, u32, u32) {
+        (self.x0, self.y0, self.w, self.h)
+    }
+
+    /// Eq. (6) for box cell `k` (a position given by [`Self::cell`]).
+    #[inline(always)]
+    pub(crate) fn is_valid_in_cell(&self, k: usize, tau: f32) -> bool {
+        let inside = |[lo, hi]: [f32; 2]| tau >= lo && tau <= hi;
+        inside(self.first[k])
+            || self.multi
+                && self.intervals[self.offsets[k] as usize..self.offsets[k + 1] as usize]
+                    .iter()
+                    .skip(1)
+                    .any(|&i| inside(i))
     }
 
     /// The grid.
@@ -363,7 +424,9 @@ impl LookupMap {
     #[must_use]
     #[inline]
     pub fn bin_intervals(&self, index: usize) -> &[[f32; 2]] {
-        &self.intervals[self.offsets[index] as usize..self.offsets[index + 1] as usize]
+        assert!(index < self.grid.len(), "bin {index} is outside the grid of {} bins", self.grid.len());
+        let (i1, i2) = self.grid.axes_of(index);
+        self.cell(i1, i2).map_or(&[], |k| &self.intervals[self.offsets[k] as usize..self.offsets[k + 1] as usize])
     }
 
     /// The twist intervals allowed at swing `(s1, s2)`, radians (Eq. 5 after smoothing for the
@@ -386,12 +449,19 @@ impl LookupMap {
     #[must_use]
     #[inline]
     pub fn is_valid(&self, st: SwingTwist) -> bool {
-        self.twist_intervals(st.s1, st.s2).iter().any(|&[lo, hi]| st.tau >= lo && st.tau <= hi)
+        self.cell(self.grid.axis_bin(st.s1), self.grid.axis_bin(st.s2))
+            .is_some_and(|k| self.is_valid_in_cell(k, st.tau))
     }
 
     /// The bins that allow a twist, with their intervals, in index order.
     pub fn valid_bins(&self) -> impl ExactSizeIterator<Item = (usize, &[[f32; 2]])> + '_ {
         self.valid.iter().map(|&b| (b as usize, self.bin_intervals(b as usize)))
+    }
+
+    /// The bytes the map's tables take in memory (its source not counted).
+    #[must_use]
+    pub fn table_bytes(&self) -> usize {
+        self.first.len() * 8 + self.offsets.len() * 4 + self.intervals.len() * 8 + self.valid.len() * 4
     }
 
     /// The flat index of the `k`-th bin (in index order) that allows a twist.

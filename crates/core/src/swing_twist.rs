@@ -29,6 +29,18 @@ crate::named::named!(Composition, "composition" {
     PaperLiteral => "paper-literal",
 });
 
+impl Composition {
+    /// The sign of the cross terms of Eq. (1) in glam's convention: `+1` for the intrinsic
+    /// composition, `−1` for the literal one.
+    #[inline]
+    pub(crate) fn sign(self) -> f32 {
+        match self {
+            Self::Intrinsic => 1.0,
+            Self::PaperLiteral => -1.0,
+        }
+    }
+}
+
 /// Why a quaternion could not be decomposed.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum DecomposeError {
@@ -67,6 +79,56 @@ pub struct SwingTwist {
 const ZERO_SWING: f32 = 1e-7;
 /// Below this `c = sqrt(qs² + qy²)` the swing is π and the twist undefined (`tau = 0`).
 const SWING_PI: f32 = 1e-7;
+
+/// `x² + y² + z² + w²`, in the order every decomposition sums it.
+#[inline(always)]
+pub(crate) fn length_squared(x: f32, y: f32, z: f32, w: f32) -> f32 {
+    x * x + y * y + z * z + w * w
+}
+
+/// Eqs. (1)–(2) of the quaternion `(x, y, z, w)` of length `len`, `[s1, s2, tau]`; `sign` is
+/// [`Composition::sign`].
+///
+/// Every result is a ratio of terms of equal degree in `q`, so `q` need not be normalised:
+/// only the singular-case thresholds scale with `len`. Written for the inference hot path:
+/// branch-free (both sides of each case are computed and one is selected), so that a single
+/// query does not wait on a misprediction and a loop over many rotations vectorises, with
+/// the same bits either way; one division besides those of `fast_math::atan2` (within
+/// 3·10⁻⁷ rad of libm's, 2–3× faster); square roots instead of `hypot` (a unit-scale `q`
+/// cannot overflow).
+#[inline(always)]
+pub(crate) fn decompose(x: f32, y: f32, z: f32, w: f32, len: f32, sign: f32) -> [f32; 3] {
+    // q and −q are one rotation: canonicalise to qs ≥ 0. Products of two components are
+    // unchanged by the flip, so only the twist's atan2 and the swing-π case need it.
+    let flip = w < 0.0;
+    let c = (w * w + y * y).sqrt();
+    // |(sx, sz)| = c·|(qx, qz)|: the twist rotation preserves length, so take n from q.
+    let n = (x * x + z * z).sqrt();
+    // Swing of π (c ≈ 0): the twist is undefined; the rotation is all swing (0, x, 0, z).
+    let singular = c < SWING_PI * len;
+    let pi_over_n = if flip { -std::f32::consts::PI } else { std::f32::consts::PI } / n;
+    // Eq. (1) times c: the swing's vector part is (qx, qz) rotated by the twist; the sign of
+    // the cross term is what tells the two compositions apart.
+    let (sx, sz) = (w * x + sign * (y * z), w * z - sign * (y * x));
+    // Eq. (2): s = 2·atan2(n, c)·(sx, sz)/(n·c), with its limit 2/c² as n → 0. The division
+    // runs beside atan2 rather than after it.
+    let k = if n < ZERO_SWING * len { 2.0 / (c * c) } else { fast_math::atan2(n, c) * (2.0 / (n * c)) };
+    let tau = 2.0 * fast_math::atan2(if flip { -y } else { y }, w.abs());
+    if singular { [pi_over_n * x, pi_over_n * z, 0.0] } else { [k * sx, k * sz, tau] }
+}
+
+/// `v` rotated by the unit quaternion `r = (x, y, z, w)`: `v + w·t + r⃗ × t` with
+/// `t = 2 r⃗ × v`, one formula for single queries and for the whole-pose kernel.
+#[inline(always)]
+pub(crate) fn rotate(r: [f32; 4], v: [f32; 3]) -> [f32; 3] {
+    let [rx, ry, rz, rw] = r;
+    let t = [2.0 * (ry * v[2] - rz * v[1]), 2.0 * (rz * v[0] - rx * v[2]), 2.0 * (rx * v[1] - ry * v[0])];
+    [
+        v[0] + rw * t[0] + (ry * t[2] - rz * t[1]),
+        v[1] + rw * t[1] + (rz * t[0] - rx * t[2]),
+        v[2] + rw * t[2] + (rx * t[1] - ry * t[0]),
+    ]
+}
 
 impl SwingTwist {
     /// The identity rotation.
@@ -116,11 +178,12 @@ impl SwingTwist {
         if !q.is_finite() {
             return Err(DecomposeError::NotFinite(q));
         }
-        let len2 = q.length_squared();
+        let len2 = length_squared(q.x, q.y, q.z, q.w);
         if len2 < 1e-20 {
             return Err(DecomposeError::ZeroLength(q));
         }
-        Ok(Self::decompose(q, len2.sqrt(), composition))
+        let [s1, s2, tau] = decompose(q.x, q.y, q.z, q.w, len2.sqrt(), composition.sign());
+        Ok(Self::new(s1, s2, tau))
     }
 
     /// [`Self::from_quat`] for a quaternion already known to be finite and of unit length;
@@ -128,42 +191,8 @@ impl SwingTwist {
     #[must_use]
     #[inline]
     pub fn from_unit_quat(q: Quat, composition: Composition) -> Self {
-        Self::decompose(q, 1.0, composition)
-    }
-
-    /// Eqs. (1)–(2) for a quaternion of length `len`.
-    ///
-    /// Every result is a ratio of terms of equal degree in `q`, so `q` need not be normalised:
-    /// only the singular-case thresholds scale with `len`. Written for the inference hot path
-    /// (the dependency chain is what a single query waits for): one division besides those of
-    /// `fast_math::atan2` (within 3·10⁻⁷ rad of libm's, 2–3× faster), square roots instead of
-    /// `hypot` (a unit-scale q cannot overflow), no data-dependent branch on random rotations.
-    #[inline(always)]
-    fn decompose(q: Quat, len: f32, composition: Composition) -> Self {
-        // q and −q are one rotation: canonicalise to qs ≥ 0. Products of two components are
-        // unchanged by the flip, so only the twist's atan2 and the swing-π case need it.
-        let flip = q.w < 0.0;
-        let (w, x, y, z) = (q.w, q.x, q.y, q.z);
-        let c = (w * w + y * y).sqrt();
-        if c < SWING_PI * len {
-            // Swing of π: the twist is undefined; the rotation is all swing (0, x, 0, z).
-            let n = x.hypot(z);
-            let k = if flip { -std::f32::consts::PI } else { std::f32::consts::PI } / n;
-            return Self::new(k * x, k * z, 0.0);
-        }
-        // Eq. (1) times c: the swing's vector part is (qx, qz) rotated by the twist; the sign of
-        // the cross term is what tells the two compositions apart.
-        let (sx, sz) = match composition {
-            Composition::PaperLiteral => (w * x - y * z, w * z + y * x),
-            Composition::Intrinsic => (w * x + y * z, w * z - y * x),
-        };
-        // |(sx, sz)| = c·|(qx, qz)|: the twist rotation preserves length, so take n from q.
-        let n = (x * x + z * z).sqrt();
-        // Eq. (2): s = 2·atan2(n, c)·(sx, sz)/(n·c), with its limit 2/c² as n → 0. The division
-        // runs beside atan2 rather than after it.
-        let k = if n < ZERO_SWING * len { 2.0 / (c * c) } else { fast_math::atan2(n, c) * (2.0 / (n * c)) };
-        let tau = 2.0 * fast_math::atan2(if flip { -y } else { y }, w.abs());
-        Self::new(k * sx, k * sz, tau)
+        let [s1, s2, tau] = decompose(q.x, q.y, q.z, q.w, 1.0, composition.sign());
+        Self::new(s1, s2, tau)
     }
 
     /// Decomposes `q` in a joint's frame (twist about the joint's own bone axis).
@@ -277,8 +306,9 @@ impl JointFrame {
     pub fn to_joint(self, q: Quat) -> Quat {
         // Conjugating by the unit `a` keeps qs and rotates (qx, qy, qz) by a⁻¹: one vector
         // rotation is half the dependent work of two quaternion products (inference hot path).
-        let v = self.align.conjugate() * Vec3::new(q.x, q.y, q.z);
-        Quat::from_xyzw(v.x, v.y, v.z, q.w)
+        let a = self.align;
+        let [x, y, z] = rotate([-a.x, -a.y, -a.z, a.w], [q.x, q.y, q.z]);
+        Quat::from_xyzw(x, y, z, q.w)
     }
 
     /// The inverse of [`Self::to_joint`]: `a * q' * a⁻¹`.
