@@ -3,8 +3,8 @@
 //! ASF's hand-made limits are parsed for every joint with dof.
 
 use joint_limits::glam::{Quat, Vec3};
-use joint_limits::readers::asf::{AmcReader, AsfSkeleton, Channel, find_asf};
-use joint_limits::readers::motion_files;
+use joint_limits::motion_files;
+use joint_limits::{AmcReader, AsfChannel, AsfSkeleton, find_asf};
 use joint_limits::{Frame, Motion, MotionReader};
 use joint_limits_tests::shared_data;
 use std::collections::HashMap;
@@ -150,10 +150,10 @@ fn rest_pose_follows_the_asf_directions() {
 fn asf_limits_are_parsed_and_checked_against_the_data() {
     let Some(dir) = shared_data("cmu/asf_amc") else { return };
     let asf = AsfSkeleton::from_file(&dir.join("charleston.asf")).unwrap();
-    let femur = asf.limit("lfemur", Channel::Rx).unwrap();
+    let femur = asf.limit("lfemur", AsfChannel::Rx).unwrap();
     assert!((femur.min.to_degrees() + 160.0).abs() < 1e-3 && (femur.max.to_degrees() - 20.0).abs() < 1e-3);
-    assert!((asf.limit("rclavicle", Channel::Rz).unwrap().min.to_degrees() + 20.0).abs() < 1e-3);
-    assert_eq!(asf.limit("lhipjoint", Channel::Rx), None);
+    assert!((asf.limit("rclavicle", AsfChannel::Rz).unwrap().min.to_degrees() + 20.0).abs() < 1e-3);
+    assert_eq!(asf.limit("lhipjoint", AsfChannel::Rx), None);
     // Every channel of every bone has a limit, and the root has none.
     let channels: usize = asf.joints().iter().skip(1).map(|j| j.channels.len()).sum();
     assert_eq!(asf.limits().count(), channels);
@@ -164,7 +164,7 @@ fn asf_limits_are_parsed_and_checked_against_the_data() {
         let mut r = AmcReader::new(&path, input, asf).unwrap();
         let mut f = Frame::default();
         let (mut values, mut outside, mut frames_outside) = (0usize, 0usize, 0usize);
-        let mut by_channel: HashMap<(String, Channel), usize> = HashMap::new();
+        let mut by_channel: HashMap<(String, AsfChannel), usize> = HashMap::new();
         while r.next_frame(&mut f).unwrap() {
             let v = r.asf().limit_violations(r.channel_values());
             values += r.channel_values().len() - 6;

@@ -4,10 +4,10 @@
 //! once end sites count as joints, the same rest directions as the ASF except where the
 //! exp-map skeleton has zero-length segments, and which joints move in the exp-map data.
 
+use joint_limits::AsfChannel;
+use joint_limits::AsfSkeleton;
 use joint_limits::glam::{EulerRot, Vec3};
-use joint_limits::readers::asf::AsfSkeleton;
-use joint_limits::readers::asf::Channel;
-use joint_limits::readers::motion_files;
+use joint_limits::motion_files;
 use joint_limits::{Frame, Motion, MotionReader, Skeleton};
 use joint_limits_tests::shared_data;
 
@@ -179,7 +179,7 @@ fn exp_map_joints_move_with_the_asf_dof() {
     let mut three = Vec::new();
     for i in 1..n {
         let (name, bone, _) = CMU_EXPMAP_NAMES[i];
-        let channels: Vec<Channel> =
+        let channels: Vec<AsfChannel> =
             asf.skeleton().index_of(bone).map(|j| asf.joints()[j].channels.clone()).unwrap_or_default();
         let e = max_euler[i].map(f32::to_degrees);
         eprintln!(
@@ -204,7 +204,8 @@ fn exp_map_joints_move_with_the_asf_dof() {
                 assert_eq!(varies[i] == 0, name.ends_with("HandIndex1"), "{name}");
             }
             [a, b] => {
-                let missing = [Channel::Rx, Channel::Ry, Channel::Rz].iter().position(|c| c != a && c != b).unwrap();
+                let missing =
+                    [AsfChannel::Rx, AsfChannel::Ry, AsfChannel::Rz].iter().position(|c| c != a && c != b).unwrap();
                 assert!(e[missing] < 0.01, "{name}: no turn about the axis its ASF bone lacks");
                 assert!(e.iter().enumerate().all(|(k, &v)| k == missing || v > 5.0), "{name} uses both dof");
             }

@@ -2,7 +2,7 @@
 //! puts limbs where they belong, and the CMU BVH loads with its joints and frames.
 
 use joint_limits::glam::Vec3;
-use joint_limits::readers::motion_files;
+use joint_limits::motion_files;
 use joint_limits::{Format, Frame, Motion, MotionReader, Skeleton};
 use joint_limits_tests::shared_data;
 use std::time::Instant;

@@ -38,7 +38,7 @@
 //!
 //! ## Features
 //! - `readers` (default): the mocap readers ([`MotionReader`]: Human3.6M and CMU exp-map
-//!   text, plain or gzip, and BVH) and [`MotionSamples`].
+//!   text, plain or gzip, BVH, and CMU ASF/AMC) and [`MotionSamples`].
 //! - `sampling` (default): the synthetic labelled samples of §4.1–4.2 ([`sampling`]), seeded
 //!   with `rand_pcg`.
 //! - `shipped` (off): the limits shipped with the repository, embedded in the binary
@@ -86,7 +86,7 @@ mod model_file;
 mod named;
 mod pose;
 #[cfg(feature = "readers")]
-pub mod readers;
+mod readers;
 mod robust;
 #[cfg(feature = "sampling")]
 pub mod sampling;
@@ -106,7 +106,11 @@ pub use lookup_map::{LimitsMode, LookupMap, LookupMapBuilder, MapSource};
 pub use model_file::{FORMAT_VERSION, ModelFileError, ModelFileErrorKind, write_atomic};
 pub use named::UnknownName;
 #[cfg(feature = "readers")]
-pub use readers::{Format, Frame, Motion, MotionReader, ReadError, ReadErrorKind};
+pub use readers::{
+    AMC_FRAME_RATE, AmcReader, AngleUnit, AsfChannel, AsfJoint, AsfLimit, AsfLimitViolation, AsfSkeleton, AsfUnits,
+    BvhReader, ExpmapReader, Format, Frame, Motion, MotionReader, ReadError, ReadErrorKind, find_asf, is_motion_file,
+    motion_files,
+};
 pub use robust::{PooledMoments, RobustParams};
 pub use skeleton::{
     H36M_LIMITED_JOINTS, Joint, JointSpec, Mismatch, Skeleton, SkeletonError, TWIST_AXIS_TOLERANCE_DEG,

@@ -10,7 +10,7 @@
 
 use anyhow::{Context, Result, bail};
 use indicatif::ProgressBar;
-use joint_limits::readers::motion_files;
+use joint_limits::motion_files;
 use joint_limits::{Decomposition, Format, Grid, JointSpec, LookupMapBuilder, MotionReader, MotionSamples, Skeleton};
 use rayon::prelude::*;
 use std::path::{Path, PathBuf};

@@ -62,7 +62,7 @@ const QUOTE: usize = 40;
 
 /// One channel (degree of freedom) of an ASF bone or of the root.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub enum Channel {
+pub enum AsfChannel {
     /// Rotation about the bone's x axis.
     Rx,
     /// Rotation about the bone's y axis.
@@ -79,7 +79,7 @@ pub enum Channel {
     L,
 }
 
-impl Channel {
+impl AsfChannel {
     /// The channel named `token` (`rx`, `TX`, `l`, …; any case).
     #[must_use]
     pub fn from_name(token: &str) -> Option<Self> {
@@ -159,9 +159,9 @@ impl Default for AsfUnits {
 
 /// The ASF's hand-made range for one channel of one joint.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct ChannelLimit {
+pub struct AsfLimit {
     /// The channel limited.
-    pub channel: Channel,
+    pub channel: AsfChannel,
     /// Smallest allowed value: radians for rotations, local length units for translations;
     /// `-inf` for an open end.
     pub min: f32,
@@ -169,7 +169,7 @@ pub struct ChannelLimit {
     pub max: f32,
 }
 
-impl ChannelLimit {
+impl AsfLimit {
     /// Whether `value` (in the unit of the limits) lies in `[min, max]`.
     #[must_use]
     pub fn contains(&self, value: f32) -> bool {
@@ -179,11 +179,11 @@ impl ChannelLimit {
 
 /// A channel value of a frame outside its ASF limit (see [`AsfSkeleton::limit_violations`]).
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct LimitViolation {
+pub struct AsfLimitViolation {
     /// The joint (index into the skeleton).
     pub joint: usize,
     /// The limit broken (its channel says which value).
-    pub limit: ChannelLimit,
+    pub limit: AsfLimit,
     /// The value, in the limit's unit.
     pub value: f32,
 }
@@ -192,9 +192,9 @@ pub struct LimitViolation {
 #[derive(Clone, Debug, PartialEq)]
 pub struct AsfJoint {
     /// Channels in AMC value order (the root's from `order`).
-    pub channels: Vec<Channel>,
+    pub channels: Vec<AsfChannel>,
     /// One limit per channel, in the same order; empty when the ASF gives none.
-    pub limits: Vec<ChannelLimit>,
+    pub limits: Vec<AsfLimit>,
     /// `C`: the column-vector rotation from world axes to the bone's axes (`axis`; for the root,
     /// `orientation`).
     pub axis: Quat,
@@ -284,13 +284,13 @@ impl AsfSkeleton {
 
     /// The ASF limit of `channel` of the joint called `joint`, if the ASF gives one.
     #[must_use]
-    pub fn limit(&self, joint: &str, channel: Channel) -> Option<ChannelLimit> {
+    pub fn limit(&self, joint: &str, channel: AsfChannel) -> Option<AsfLimit> {
         let j = self.skeleton.index_of(joint)?;
         self.joints[j].limits.iter().find(|l| l.channel == channel).copied()
     }
 
     /// Every ASF limit, with its joint's name, in joint then channel order.
-    pub fn limits(&self) -> impl Iterator<Item = (&str, ChannelLimit)> + '_ {
+    pub fn limits(&self) -> impl Iterator<Item = (&str, AsfLimit)> + '_ {
         self.skeleton
             .joints()
             .iter()
@@ -301,13 +301,13 @@ impl AsfSkeleton {
     /// The values of a frame (laid out as [`AmcReader::channel_values`]) outside their ASF
     /// limits. Values are compared as stored: radians and local length units.
     #[must_use]
-    pub fn limit_violations(&self, values: &[f32]) -> Vec<LimitViolation> {
+    pub fn limit_violations(&self, values: &[f32]) -> Vec<AsfLimitViolation> {
         let mut out = Vec::new();
         for (j, a) in self.joints.iter().enumerate() {
             let Some(v) = values.get(self.channel_range(j)) else { continue };
             for (limit, &value) in a.limits.iter().zip(v) {
                 if !limit.contains(value) {
-                    out.push(LimitViolation { joint: j, limit: *limit, value });
+                    out.push(AsfLimitViolation { joint: j, limit: *limit, value });
                 }
             }
         }
@@ -337,14 +337,14 @@ impl AsfSkeleton {
     #[must_use]
     pub fn rotation_to_angles(&self, j: usize, local: Quat) -> Option<[f32; 3]> {
         let a = &self.joints[j];
-        let axes: Vec<Channel> = a.channels.iter().copied().filter(|c| c.rotation_axis().is_some()).collect();
+        let axes: Vec<AsfChannel> = a.channels.iter().copied().filter(|c| c.rotation_axis().is_some()).collect();
         let order = match axes.as_slice() {
-            [Channel::Rx, Channel::Ry, Channel::Rz] => EulerRot::XYZEx,
-            [Channel::Rx, Channel::Rz, Channel::Ry] => EulerRot::XZYEx,
-            [Channel::Ry, Channel::Rx, Channel::Rz] => EulerRot::YXZEx,
-            [Channel::Ry, Channel::Rz, Channel::Rx] => EulerRot::YZXEx,
-            [Channel::Rz, Channel::Rx, Channel::Ry] => EulerRot::ZXYEx,
-            [Channel::Rz, Channel::Ry, Channel::Rx] => EulerRot::ZYXEx,
+            [AsfChannel::Rx, AsfChannel::Ry, AsfChannel::Rz] => EulerRot::XYZEx,
+            [AsfChannel::Rx, AsfChannel::Rz, AsfChannel::Ry] => EulerRot::XZYEx,
+            [AsfChannel::Ry, AsfChannel::Rx, AsfChannel::Rz] => EulerRot::YXZEx,
+            [AsfChannel::Ry, AsfChannel::Rz, AsfChannel::Rx] => EulerRot::YZXEx,
+            [AsfChannel::Rz, AsfChannel::Rx, AsfChannel::Ry] => EulerRot::ZXYEx,
+            [AsfChannel::Rz, AsfChannel::Ry, AsfChannel::Rx] => EulerRot::ZYXEx,
             _ => return None,
         };
         let m = if j == 0 { a.axis.inverse() * local } else { a.axis.inverse() * local * a.axis };
@@ -420,7 +420,7 @@ struct Line<'a> {
 
 /// The `:root` section as written.
 struct RawRoot {
-    channels: Vec<Channel>,
+    channels: Vec<AsfChannel>,
     axis: [Vec3; 3],
     position: [f32; 3],
     orientation: [f32; 3],
@@ -436,7 +436,7 @@ struct RawBone<'a> {
     direction: Vec3,
     length: f32,
     axis: Option<([f32; 3], [Vec3; 3])>,
-    channels: Vec<Channel>,
+    channels: Vec<AsfChannel>,
     limits: Vec<(f32, f32)>,
     body_mass: Option<f32>,
     centre_of_mass: Option<f32>,
@@ -648,7 +648,7 @@ impl<'a> AsfParser<'a> {
                 "order" => {
                     let mut channels = Vec::new();
                     for t in &l.tokens[1..] {
-                        let c = Channel::from_name(t).filter(|c| *c != Channel::L).ok_or_else(|| {
+                        let c = AsfChannel::from_name(t).filter(|c| *c != AsfChannel::L).ok_or_else(|| {
                             self.err(l.no, format!("root channel '{}'; expected TX, TY, TZ, RX, RY or RZ", quote(t)))
                         })?;
                         if channels.contains(&c) {
@@ -748,7 +748,7 @@ impl<'a> AsfParser<'a> {
                 }
                 "dof" => {
                     for t in &l.tokens[1..] {
-                        let c = Channel::from_name(t).ok_or_else(|| {
+                        let c = AsfChannel::from_name(t).ok_or_else(|| {
                             self.err(l.no, format!("unknown dof '{}'; expected rx, ry, rz, tx, ty, tz or l", quote(t)))
                         })?;
                         if bone.channels.contains(&c) {
@@ -915,7 +915,7 @@ impl<'a> AsfParser<'a> {
         let euler = |v: [f32; 3], axes: [Vec3; 3]| fixed_axes(axes.into_iter().zip(angle(v)));
         let segment =
             |n: usize| if n == 0 { Vec3::ZERO } else { bones[n - 1].direction * bones[n - 1].length * to_local };
-        let convert = |channels: &[Channel], raw: &[(f32, f32)]| -> Vec<ChannelLimit> {
+        let convert = |channels: &[AsfChannel], raw: &[(f32, f32)]| -> Vec<AsfLimit> {
             channels
                 .iter()
                 .zip(raw)
@@ -923,14 +923,14 @@ impl<'a> AsfParser<'a> {
                     let f = |v: f32| {
                         if channel.rotation_axis().is_some() { units.angle.to_radians(v) } else { v * to_local }
                     };
-                    ChannelLimit { channel, min: f(min), max: f(max) }
+                    AsfLimit { channel, min: f(min), max: f(max) }
                 })
                 .collect()
         };
         let mut joints = Vec::with_capacity(order.len());
         let mut asf_joints = Vec::with_capacity(order.len());
         for &n in &order {
-            let rotations = |c: &[Channel]| c.iter().filter(|c| c.rotation_axis().is_some()).count() as u8;
+            let rotations = |c: &[AsfChannel]| c.iter().filter(|c| c.rotation_axis().is_some()).count() as u8;
             if n == 0 {
                 joints.push(Joint {
                     name: "root".into(),
@@ -1206,9 +1206,9 @@ impl<R: BufRead> AmcReader<R> {
         let mut t = Vec3::ZERO;
         for (c, &v) in root.channels.iter().zip(&self.values[self.asf.channel_range(0)]) {
             match c {
-                Channel::Tx => t.x = v,
-                Channel::Ty => t.y = v,
-                Channel::Tz => t.z = v,
+                AsfChannel::Tx => t.x = v,
+                AsfChannel::Ty => t.y = v,
+                AsfChannel::Tz => t.z = v,
                 _ => {}
             }
         }
@@ -1432,20 +1432,20 @@ a 0
         let asf_rad = ASF.replace("angle deg", "angle rad").replace("axis 0 0 90 XYZ", "axis 0 0 1.5707964 XYZ");
         let f = frames(&asf_rad, &rad.replace(":RADIANS\n", "")).unwrap();
         assert!(f[0].rotations[1].abs_diff_eq(d[0].rotations[1], 1e-6));
-        let l = asf(&asf_rad).unwrap().limit("a", Channel::Rx).unwrap();
+        let l = asf(&asf_rad).unwrap().limit("a", AsfChannel::Rx).unwrap();
         assert_eq!((l.min, l.max), (-45.0, 90.0));
     }
 
     #[test]
     fn limits_are_typed_by_joint_and_channel() {
         let a = asf(ASF).unwrap();
-        let l = a.limit("a", Channel::Rx).unwrap();
+        let l = a.limit("a", AsfChannel::Rx).unwrap();
         assert!((l.min - deg(-45.0)).abs() < 1e-6 && (l.max - deg(90.0)).abs() < 1e-6);
-        let open = a.limit("b", Channel::Rx).unwrap();
+        let open = a.limit("b", AsfChannel::Rx).unwrap();
         assert_eq!((open.min, open.max), (f32::NEG_INFINITY, f32::INFINITY));
-        assert!((a.limit("b", Channel::Rz).unwrap().max - deg(10.0)).abs() < 1e-6);
-        assert_eq!(a.limit("a", Channel::Ry), None);
-        assert_eq!(a.limit("c", Channel::Rx), None);
+        assert!((a.limit("b", AsfChannel::Rz).unwrap().max - deg(10.0)).abs() < 1e-6);
+        assert_eq!(a.limit("a", AsfChannel::Ry), None);
+        assert_eq!(a.limit("c", AsfChannel::Rx), None);
         assert_eq!(a.limits().count(), 3);
         // Frame 1: a = 90° is inside [−45°, 90°] (within rounding), b's rz = 90° is outside [0°, 10°].
         let mut r = reader(ASF, &AMC.replace("a 90", "a 89.99")).unwrap();
@@ -1453,7 +1453,7 @@ a 0
         assert!(r.next_frame(&mut f).unwrap());
         let v = a.limit_violations(r.channel_values());
         assert_eq!(v.len(), 1, "{v:?}");
-        assert_eq!((v[0].joint, v[0].limit.channel), (2, Channel::Rz));
+        assert_eq!((v[0].joint, v[0].limit.channel), (2, AsfChannel::Rz));
         assert!((v[0].value - FRAC_PI_2).abs() < 1e-6);
         assert_eq!(r.frame_number(), Some(1));
         let mut r = reader(ASF, &AMC.replace("a 90", "a 91")).unwrap();

@@ -5,12 +5,15 @@
 //! [`Frame`], so memory does not grow with the length of a file. [`Motion::read`] collects a
 //! whole file. Every error names the file, the line (1-based) and what was expected.
 
-pub mod asf;
+mod asf;
 mod bvh;
 mod expmap;
-pub mod number;
+mod number;
 
-pub use asf::{AmcReader, AsfSkeleton};
+pub use asf::{
+    AMC_FRAME_RATE, AmcReader, AngleUnit, AsfChannel, AsfJoint, AsfLimit, AsfLimitViolation, AsfSkeleton, AsfUnits,
+    find_asf,
+};
 pub use bvh::BvhReader;
 pub use expmap::ExpmapReader;
 
@@ -30,7 +33,8 @@ pub enum Format {
     CmuExpmap,
     /// Biovision hierarchy: `HIERARCHY` then `MOTION`.
     Bvh,
-    /// Acclaim AMC motion with its ASF skeleton ([`asf`]; the `.asf` is found beside the `.amc`).
+    /// Acclaim AMC motion with its ASF skeleton ([`AsfSkeleton`]; the `.asf` is found beside the
+    /// `.amc` by [`find_asf`]).
     AsfAmc,
 }
 
