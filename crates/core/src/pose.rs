@@ -104,6 +104,7 @@ fn run<const L: usize>(
     out: &mut Vec<JointVerdict>,
 ) {
     out.clear();
+    out.reserve(joints.len());
     for (c, chunk) in joints.chunks(L).enumerate() {
         let base = c * L;
         let mut q = [[0.0f32; L]; 4];
@@ -154,7 +155,12 @@ fn decompose<const L: usize>(q: [[f32; L]; 4], a: [[f32; L]; 4], sign: [f32; L])
 fn cells<const L: usize>(st: &[[f32; L]; 3], per_deg: [f32; L], last: [u32; L], b: [[u32; L]; 4]) -> [u32; L] {
     let mut out = [u32::MAX; L];
     for l in 0..L {
-        let bin = |s: f32| ((s.to_degrees() + 180.0) * per_deg[l]).max(0.0).min(last[l] as f32) as i32 as u32;
+        let bin = |s: f32| {
+            let f = ((s.to_degrees() + 180.0) * per_deg[l]).max(0.0).min(last[l] as f32);
+            // SAFETY: `max` sends NaN to 0 and the clamp keeps `f` in `[0, last]`, so it is
+            // finite and fits an i32 (`as` would add saturation checks that do not vectorise).
+            unsafe { f.to_int_unchecked::<i32>() as u32 }
+        };
         let (x, y) = (bin(st[0][l]).wrapping_sub(b[0][l]), bin(st[1][l]).wrapping_sub(b[1][l]));
         out[l] = if x < b[2][l] && y < b[3][l] { y * b[2][l] + x } else { u32::MAX };
     }
