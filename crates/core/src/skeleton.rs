@@ -147,8 +147,54 @@ const H36M: [(&str, i8, [f32; 3]); 32] = [
 /// Human3.6M joints that move about one axis only (knees, elbows, toes).
 const H36M_ONE_DOF: [&str; 6] = ["RightLeg", "RightToeBase", "LeftLeg", "LeftToeBase", "LeftForeArm", "RightForeArm"];
 
-/// CMU exp-map (38 joints) parents and rest offsets, as the data set's `skeleton.json` gives them.
-/// The source gives no names; joints are called `joint00` … `joint37`.
+/// The CMU exp-map joints' names and rotational degrees of freedom. The names are those of
+/// the CMU motion-capture BVH conversions (cgspeed), matched to the CMU ASF skeleton's bones by
+/// parent and rest direction; the degrees of freedom are the axes each joint turns about in the
+/// data (the knees, elbows, toes and wrists one; the ankles, hands and thumbs two; the hip
+/// joints, clavicles, fingers and end points none).
+const CMU_EXPMAP_JOINTS: [(&str, u8); 38] = [
+    ("Hips", 3),
+    ("LHipJoint", 0),
+    ("LeftUpLeg", 3),
+    ("LeftLeg", 1),
+    ("LeftFoot", 2),
+    ("LeftToeBase", 1),
+    ("LeftToeBase_End", 0),
+    ("RHipJoint", 0),
+    ("RightUpLeg", 3),
+    ("RightLeg", 1),
+    ("RightFoot", 2),
+    ("RightToeBase", 1),
+    ("RightToeBase_End", 0),
+    ("LowerBack", 3),
+    ("Spine", 3),
+    ("Spine1", 3),
+    ("Neck", 3),
+    ("Neck1", 3),
+    ("Head", 3),
+    ("Head_End", 0),
+    ("LeftShoulder", 0),
+    ("LeftArm", 3),
+    ("LeftForeArm", 1),
+    ("LeftHand", 1),
+    ("LeftFingerBase", 2),
+    ("LeftHandIndex1", 0),
+    ("LeftHandIndex1_End", 0),
+    ("LThumb", 2),
+    ("LThumb_End", 0),
+    ("RightShoulder", 0),
+    ("RightArm", 3),
+    ("RightForeArm", 1),
+    ("RightHand", 1),
+    ("RightFingerBase", 2),
+    ("RightHandIndex1", 0),
+    ("RightHandIndex1_End", 0),
+    ("RThumb", 2),
+    ("RThumb_End", 0),
+];
+
+/// CMU exp-map (38 joints) parents and rest offsets, as the data set's `skeleton.json` gives them
+/// (it gives no names: see [`CMU_EXPMAP_JOINTS`]).
 #[allow(clippy::excessive_precision)]
 const CMU_EXPMAP: [(i8, [f32; 3]); 38] = [
     (-1, [0.0, 0.0, 0.0]),
@@ -241,17 +287,19 @@ impl Skeleton {
         Self { joints }
     }
 
-    /// The CMU 38-joint skeleton of the exp-map files in `data/cmu/expmap` (all joints 3-DoF).
+    /// The CMU 38-joint skeleton of the CMU exp-map files, with CMU's joint names; ten joints
+    /// move with three degrees of freedom (the hips, the spine and neck, the head, the upper
+    /// arms).
     #[must_use]
     pub fn cmu_expmap() -> Self {
         let joints = CMU_EXPMAP
             .iter()
-            .enumerate()
-            .map(|(i, &(parent, o))| Joint {
-                name: format!("joint{i:02}"),
+            .zip(CMU_EXPMAP_JOINTS)
+            .map(|(&(parent, o), (name, dof))| Joint {
+                name: name.to_owned(),
                 parent: usize::try_from(parent).ok(),
                 offset: Vec3::from_array(o),
-                dof: 3,
+                dof,
                 end_site: None,
             })
             .collect();
@@ -287,16 +335,32 @@ impl Skeleton {
         self.joints.iter().enumerate().filter(move |(_, c)| c.parent == Some(j)).map(|(i, _)| i)
     }
 
-    /// The child whose rest offset gives joint `j`'s twist axis: its first child with a
-    /// non-zero offset. `None` when no child has one (the twist axis then comes from the
-    /// joint's end site, if any).
+    /// The joint whose rest offset gives joint `j`'s twist axis: its first child with a
+    /// non-zero offset, else the first such joint below a child of zero length (a skeleton may
+    /// put several joints at one point, as CMU's thorax, neck and clavicles are). `None` when
+    /// there is none (the twist axis then comes from the joint's end site, if any).
     #[must_use]
     pub fn twist_child(&self, j: usize) -> Option<usize> {
-        self.children(j).find(|&c| self.joints[c].offset.try_normalize().is_some())
+        let moves = |c: usize| self.joints[c].offset.try_normalize().is_some();
+        self.children(j).find(|&c| moves(c)).or_else(|| {
+            // Depth first through zero-length children, in skeleton order.
+            let mut stack: Vec<usize> = self.children(j).collect();
+            stack.reverse();
+            while let Some(c) = stack.pop() {
+                if moves(c) {
+                    return Some(c);
+                }
+                let mut next: Vec<usize> = self.children(c).collect();
+                next.reverse();
+                stack.extend(next);
+            }
+            None
+        })
     }
 
-    /// Joint `j`'s twist axis: the direction of its [`Self::twist_child`]'s rest offset, else
-    /// of its end site, in `j`'s local frame (unit length). `None` for a joint with neither.
+    /// Joint `j`'s twist axis: the direction of its [`Self::twist_child`]'s rest offset (from
+    /// `j`, as the joints between are of zero length), else of its end site, in `j`'s local
+    /// frame (unit length). `None` for a joint with neither.
     #[must_use]
     pub fn twist_axis(&self, j: usize) -> Option<Vec3> {
         match self.twist_child(j) {
@@ -535,6 +599,21 @@ mod tests {
             assert_eq!(axis(n), Vec3::Y, "{n}");
         }
         assert_eq!(s.twist_axis(5), None);
+    }
+
+    #[test]
+    fn cmu_expmap_joints_have_names_and_their_degrees_of_freedom() {
+        let s = Skeleton::cmu_expmap();
+        let names: Vec<&str> = s.limited_joints().iter().map(|&j| s.joints()[j].name.as_str()).collect();
+        assert_eq!(
+            names,
+            ["LeftUpLeg", "RightUpLeg", "LowerBack", "Spine", "Spine1", "Neck", "Neck1", "Head", "LeftArm", "RightArm"]
+        );
+        // The thorax's children (neck and clavicles) are of zero length: its twist axis runs to
+        // the upper neck, past the lower neck at the same point.
+        let spine1 = s.index_of("Spine1").unwrap();
+        assert_eq!(s.twist_child(spine1), s.index_of("Neck1"));
+        assert!(s.twist_axis(spine1).unwrap().y > 0.99);
     }
 
     #[test]
