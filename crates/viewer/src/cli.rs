@@ -20,7 +20,7 @@ use std::path::PathBuf;
 it for its probability. Drag the s1, s2, τ sliders (degrees, joint frame) of the selected joint; click or drag \
 on the occupancy map to set the swing. Green: valid, red: invalid, amber: map and discriminator disagree, grey: \
 not judged.\n\nExamples:\n  viewer\n  viewer ../shared/data/h36m/S8/walking_1.txt.gz --frame 1200\n  viewer --select \
-LeftArm --pose LeftArm=0,-120,0\n  viewer --limits h36m/robust --judge map\n  viewer --limits joint-limits/paper"
+LeftArm --pose LeftArm=0,-120,0\n  viewer --limits h36m/calibrated --judge map\n  viewer --limits joint-limits/paper"
 )]
 pub struct Args {
     /// A motion to play: Human3.6M exp-map text (.txt, .txt.gz) or BVH.
@@ -31,7 +31,7 @@ pub struct Args {
     pub frame: Option<usize>,
 
     /// The limits: a folder of .jlim files (one per joint, as `train` writes them), or a set
-    /// shipped in this binary (`h36m/paper`, `h36m/robust`, or the method alone) [default: the
+    /// shipped in this binary (`h36m/paper`, `h36m/calibrated`, or the method alone) [default: the
     /// shipped set that fits the skeleton shown, paper first].
     #[arg(long, value_name = "DIR|NAME")]
     pub limits: Option<LimitsArg>,
@@ -128,7 +128,7 @@ mod tests {
             "--frame",
             "7",
             "--limits",
-            "robust",
+            "calibrated",
             "--judge",
             "map",
             "--disagreement",
@@ -142,7 +142,7 @@ mod tests {
         assert_eq!(o.motion, Some(PathBuf::from("m.bvh")));
         assert_eq!(o.frame, Some(7));
         assert!(Args::try_parse_from(["viewer", "--frame", "7"]).is_err(), "--frame needs a motion");
-        assert_eq!(o.limits, Some(LimitsArg::Shipped(joint_limits::shipped::get("h36m/robust").unwrap())));
+        assert_eq!(o.limits, Some(LimitsArg::Shipped(joint_limits::shipped::get("h36m/calibrated").unwrap())));
         assert_eq!((o.judge, o.disagreement), (Judge::Map, true));
         assert_eq!(o.poses, [("Head".to_owned(), [0.0, 0.0, 90.0])]);
         assert!(Args::try_parse_from(["viewer", "--judge", "coin"]).is_err());

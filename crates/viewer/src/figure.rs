@@ -122,7 +122,12 @@ pub fn figure_ui(ui: &mut Ui, state: &mut AppState) -> Vec<PaintedDisc> {
             Some((p.depth, PaintedDisc { joint: j, pos: p.pos, color: color_of(j)? }))
         })
         .collect();
-    discs.sort_by(|a, b| b.0.total_cmp(&a.0));
+    // Far to near, so nearer discs cover farther ones; but the flagged ones last, so that a red
+    // joint stays in sight when the body is in front of it.
+    let flagged = |d: &PaintedDisc| {
+        matches!(state.state_of(verdicts[d.joint].as_ref()), JointState::Invalid | JointState::Disagree)
+    };
+    discs.sort_by(|a, b| flagged(&a.1).cmp(&flagged(&b.1)).then(b.0.total_cmp(&a.0)));
     for (_, d) in &discs {
         let selected = state.selected == Some(d.joint);
         let ring = if selected { Stroke::new(2.5, Color32::WHITE) } else { Stroke::new(1.0, Color32::BLACK) };

@@ -140,7 +140,7 @@ impl AppState {
         }
         if let Some(f) = options.frame {
             match state.playback.as_ref().map(Playback::len) {
-                Some(n) if f < n => state.seek(f),
+                Some(n) if f < n => state.go_to_flagged(f),
                 Some(n) => state.errors.push(format!("--frame {f}: the motion has {n} frames (0 to {})", n - 1)),
                 None => state.errors.push(format!("--frame {f}: no motion is open")),
             }
@@ -428,6 +428,16 @@ impl AppState {
         if let Some(p) = &mut self.playback {
             p.seek(f);
             self.show_frame();
+        }
+    }
+
+    /// Shows frame `f` of the motion, as [`Self::seek`], and selects the first joint flagged
+    /// in it (if any), so that a frame `train audit` reports opens on what is wrong.
+    pub fn go_to_flagged(&mut self, f: usize) {
+        self.seek(f);
+        let Some(p) = &self.playback else { return };
+        if let Some(&j) = p.verdicts.flagged(p.frame, self.judge, self.disagreement).first() {
+            self.selected = Some(j);
         }
     }
 

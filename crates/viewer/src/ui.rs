@@ -386,7 +386,8 @@ pub fn playback_bar(ui: &mut Ui, state: &mut AppState) {
     }
 }
 
-/// Runs of frames with flagged joints; clicking one jumps to its first frame.
+/// Runs of frames with flagged joints; clicking one jumps to its first frame and selects its
+/// first flagged joint.
 pub fn anomalies(ui: &mut Ui, state: &mut AppState) {
     let Some(p) = &state.playback else { return };
     let runs = p.verdicts.runs(state.judge, state.disagreement);
@@ -412,7 +413,7 @@ pub fn anomalies(ui: &mut Ui, state: &mut AppState) {
         if let Some(p) = &mut state.playback {
             p.playing = false;
         }
-        state.seek(f);
+        state.go_to_flagged(f);
     }
 }
 

@@ -154,6 +154,7 @@ fn playback_steps_frames_and_lists_the_anomalies() {
     h.run();
     assert_eq!(h.state().state.playback.as_ref().unwrap().frame, 2);
     assert_eq!(disc(&h, "LeftArm").1, INVALID);
+    assert_eq!(h.state().state.selected, h.state().state.skeleton.index_of("LeftArm"));
     assert!(circle_fills_at(&h, disc(&h, "LeftArm").0).contains(&INVALID));
     h.get_by_label("Next").click();
     h.run();
@@ -177,6 +178,11 @@ fn a_motion_can_open_at_a_frame() {
     let h = harness(&viewer::StartOptions { motion: Some(motion.clone()), frame: Some(3), ..fx.options() });
     assert_eq!(h.state().state.playback.as_ref().unwrap().frame, 3);
     assert_eq!(disc(&h, "RightHand").1, INVALID);
+    // It opens on what is wrong: the flagged joint is selected, and drawn over every other
+    // disc so that the body cannot hide it.
+    let right_hand = h.state().state.skeleton.index_of("RightHand");
+    assert_eq!(h.state().state.selected, right_hand);
+    assert_eq!(h.state().painted.last().map(|d| d.joint), right_hand);
     let h = harness(&viewer::StartOptions { motion: Some(motion), frame: Some(4), ..fx.options() });
     assert!(h.query_by_label_contains("--frame 4: the motion has 4 frames (0 to 3)").is_some());
 }
@@ -327,9 +333,9 @@ fn the_limits_can_be_switched_between_a_folder_and_the_shipped_sets() {
     assert!(h.query_by_label_contains("no discriminator yet").is_some());
     h.get_by_label("limits").click();
     h.run();
-    h.get_by_label("h36m/robust").click();
+    h.get_by_label("h36m/calibrated").click();
     h.run();
-    assert_eq!(h.state().state.limits_label(), "shipped h36m/robust");
+    assert_eq!(h.state().state.limits_label(), "shipped h36m/calibrated");
     assert!(h.state().state.has_discriminators());
     h.get_by_label("limits").click();
     h.run();
