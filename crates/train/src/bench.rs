@@ -15,7 +15,7 @@ use crate::scan::LimitsArg;
 use crate::{data, pipeline};
 use anyhow::{Context, Result};
 use joint_limits::sampling::{SyntheticDataset, rng, stream, uniform_cube};
-use joint_limits::{Activation, Grid, Metrics, SwingTwist};
+use joint_limits::{Activation, Grid, Judge, Metrics, SwingTwist};
 use std::hint::black_box;
 use std::io::Read;
 use std::path::PathBuf;
@@ -70,6 +70,8 @@ pub struct BenchConfig {
     pub batch_queries: usize,
     /// What the map-building figure read, and in which unit.
     pub map_build_input: String,
+    /// What the pose figures judged.
+    pub pose_input: String,
     /// How timings were taken.
     pub timing: String,
 }
@@ -88,6 +90,11 @@ pub struct BenchReport {
     /// Megabytes of uncompressed exp-map text per second through gzip decoding, parsing,
     /// decomposition and binning, one thread; `None` without the data.
     pub map_build_mb_per_s: Option<f64>,
+    /// Nanoseconds to judge one whole 14-joint pose from its local quaternions with the
+    /// discriminators ([`joint_limits::BoundLimits::judge_into`]); `None` without the data.
+    pub pose_judge_ns: Option<f64>,
+    /// The same with the look-up maps alone.
+    pub pose_judge_map_ns: Option<f64>,
     /// The configuration.
     pub config: BenchConfig,
 }
@@ -216,12 +223,47 @@ pub fn measure(args: &BenchArgs) -> Result<BenchReport> {
         None => (None, "no Human3.6M data found (--data, JOINT_LIMITS_DATA)".to_owned()),
     };
 
+    // Whole poses of real motion (every 10th frame of the first file), judged by the set the
+    // map came from.
+    let (pose_ns, pose_map_ns, pose_input) = match map_files(args).as_deref().and_then(<[PathBuf]>::first) {
+        Some(file) => {
+            let motion = joint_limits::Motion::read(file, None)?;
+            let arg = match &args.maps {
+                Some(arg) => arg.clone(),
+                None => pipeline::SHIPPED_MAPS.parse::<LimitsArg>().map_err(anyhow::Error::msg)?,
+            };
+            let bound =
+                arg.load()?.bind(&motion.skeleton).with_context(|| format!("{}: pose figures", file.display()))?;
+            let poses: Vec<&[joint_limits::glam::Quat]> =
+                motion.frames.iter().step_by(10).map(|f| f.rotations.as_slice()).collect();
+            let mut verdict = joint_limits::PoseVerdict::default();
+            let mut per_pose = |judge: Judge| {
+                let s = best_of(200, || {
+                    for p in &poses {
+                        bound.judge_into(black_box(p), judge, &mut verdict);
+                        black_box(&verdict);
+                    }
+                });
+                s * 1e9 / poses.len().max(1) as f64
+            };
+            let (net, map) = (per_pose(Judge::Discriminator), per_pose(Judge::Map));
+            (
+                Some(net),
+                Some(map),
+                format!("{} poses of {} ({} joints judged)", poses.len(), file.display(), bound.len()),
+            )
+        }
+        None => (None, None, "no Human3.6M data found (--data, JOINT_LIMITS_DATA)".to_owned()),
+    };
+
     Ok(BenchReport {
         train_s_per_net: train_s,
         train_accuracy: accuracy,
         batch_queries_per_s: batch_qps,
         single_query_ns: single_ns,
         map_build_mb_per_s: map_mb_s,
+        pose_judge_ns: pose_ns,
+        pose_judge_map_ns: pose_map_ns,
         config: BenchConfig {
             joint: JOINT.to_owned(),
             hidden: cfg.hidden,
@@ -235,8 +277,9 @@ pub fn measure(args: &BenchArgs) -> Result<BenchReport> {
             threads: 1,
             batch_queries: BATCH_QUERIES,
             map_build_input: map_input,
+            pose_input,
             timing: format!(
-                "best of: {rounds} networks trained; 200 batched calls; 1000 loops of 4096 single queries (distinct quaternions); 3 map builds"
+                "best of: {rounds} networks trained; 200 batched calls; 1000 loops of 4096 single queries (distinct quaternions); 200 passes over the poses; 3 map builds"
             ),
         },
     })
@@ -277,6 +320,12 @@ pub fn run(args: &BenchArgs) -> Result<()> {
         PYTORCH.1 / 1e6
     );
     println!("single query from a quaternion: {:.1} ns (PyTorch: {} µs)", r.single_query_ns, PYTORCH.2 / 1e3);
+    match r.pose_judge_ns.zip(r.pose_judge_map_ns) {
+        Some((net, map)) => {
+            println!("whole pose ({}): {net:.0} ns by the discriminators, {map:.0} ns by the maps", c.pose_input);
+        }
+        None => println!("whole pose: not measured, {}", c.pose_input),
+    }
     match r.map_build_mb_per_s {
         Some(mb) => println!("map building ({}): {mb:.0} MB/s", c.map_build_input),
         None => println!("map building: not measured, {}", c.map_build_input),
