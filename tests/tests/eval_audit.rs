@@ -2,13 +2,14 @@
 
 use indicatif::ProgressBar;
 use joint_limits::shipped::LimitsArg;
-use joint_limits::{Grid, JointModel, Judge, Provenance, RobustParams};
+use joint_limits::{Grid, JointModel, Judge, LimitsMode, Provenance};
 use joint_limits_tests::shared_data;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use train::audit::{AuditArgs, audit};
 use train::data::build_maps;
-use train::eval::{EvalArgs, evaluate};
+use train::eval::evaluate;
+use train::maps::MapsArgs;
 use train::scan::JudgedData;
 
 /// H36M exp-map text whose joints sway smoothly; frame `spike` (if any) turns LeftArm
@@ -29,13 +30,11 @@ fn h36m_text(frames: usize, phase: f32, spike: Option<usize>) -> String {
     s
 }
 
-/// Builds limits from `files` into `out` as `train maps` does: the paper's, or the robust
-/// mode's with `robust`.
-fn build_limits(files: &[PathBuf], out: &Path, robust: Option<RobustParams>) {
+/// Builds the paper's maps of `files` into `out` as `train maps` does.
+fn build_paper(files: &[PathBuf], out: &Path) {
     let build = build_maps(files, None, Grid::PAPER, &ProgressBar::hidden()).unwrap();
     for (spec, builder) in build.specs.iter().zip(&build.builders) {
-        let map = robust.map_or_else(|| builder.build(), |p| builder.build_robust(p));
-        let model = JointModel::from_map(spec.clone(), map, Provenance::default());
+        let model = JointModel::from_map(spec.clone(), builder.build(), Provenance::default());
         model.save(out.join(format!("{}.jlim", spec.name()))).unwrap();
     }
 }
@@ -47,51 +46,81 @@ fn folder(dir: &Path) -> Option<LimitsArg> {
 #[test]
 fn eval_and_audit_on_generated_data() {
     let dir = tempfile::tempdir().unwrap();
-    let train_file = dir.path().join("S1/walk.txt");
-    let test_file = dir.path().join("S2/walk.txt");
-    for (p, text) in [(&train_file, h36m_text(3000, 0.0, None)), (&test_file, h36m_text(500, 0.7, Some(123)))] {
+    let train = dir.path().join("train");
+    let train_files = [train.join("S1/walk.txt"), train.join("S3/walk.txt")];
+    let test_file = dir.path().join("test/S2/walk.txt");
+    for (p, text) in [
+        (&train_files[0], h36m_text(3000, 0.0, None)),
+        (&train_files[1], h36m_text(3000, 0.35, None)),
+        (&test_file, h36m_text(500, 0.7, Some(123))),
+    ] {
         std::fs::create_dir_all(p.parent().unwrap()).unwrap();
         std::fs::write(p, text).unwrap();
     }
-    let robust = dir.path().join("robust");
-    build_limits(
-        std::slice::from_ref(&train_file),
-        &robust,
-        Some(RobustParams { sigma_bins: 3.0, min_density: 1.0, k: 3.0 }),
-    );
+    let calibrated = dir.path().join("calibrated");
+    let mut args = MapsArgs::new(&train, &calibrated);
+    args.limits = LimitsMode::Calibrated;
+    train::maps::build(&args).unwrap();
     let paper = dir.path().join("paper");
-    build_limits(std::slice::from_ref(&train_file), &paper, None);
+    build_paper(&train_files, &paper);
 
-    let eval = |data: &Path, limits: &Path| {
-        evaluate(&EvalArgs { input: JudgedData::new(data, folder(limits)), samples: 20_000, seed: 3, json: false })
-            .unwrap()
-            .0
-    };
-    // The robust mode keeps every frame it was built from.
-    let own = eval(&train_file, &robust);
+    let eval = |data: &Path, limits: &Path| evaluate(&JudgedData::new(data, folder(limits)), 20_000, 3).unwrap().joints;
+    // Calibrated limits keep about the coverage asked of the frames they were built from.
+    let own = eval(&train, &calibrated);
     assert_eq!(own.len(), 14);
-    assert!(own.iter().all(|j| j.frames == 3000 && j.map_accept == 1.0), "{own:?}");
-    // On other frames the robust map accepts at least as much as the paper's, and is looser.
-    let (r, p) = (eval(&test_file, &robust), eval(&test_file, &paper));
-    for (r, p) in r.iter().zip(&p) {
-        assert!(r.map_accept >= p.map_accept, "{}: {} < {}", r.joint, r.map_accept, p.map_accept);
-        assert!(r.map_volume >= p.map_volume && r.map_volume < 0.5, "{}", r.joint);
-        assert!(r.net_accept.is_none());
+    assert!(own.iter().all(|j| j.frames == 6000 && j.map_accept >= 0.98), "{own:?}");
+    // On another person's frames they accept at least as much as the paper's map, and are looser.
+    let (c, p) = (eval(&test_file, &calibrated), eval(&test_file, &paper));
+    for (c, p) in c.iter().zip(&p) {
+        assert!(c.map_accept >= p.map_accept, "{}: {} < {}", c.joint, c.map_accept, p.map_accept);
+        assert!(c.map_volume >= p.map_volume && c.map_volume < 0.5, "{}", c.joint);
+        assert!(c.net_accept.is_none());
+        // The calibrated curve: acceptance and volume grow with the coverage, and the level in
+        // use gives the map's own figures.
+        assert!(p.curve.is_empty());
+        assert!(c.curve.len() >= 7, "{:?}", c.curve);
+        assert!(c.curve.windows(2).all(|w| w[0].coverage < w[1].coverage && w[0].accept <= w[1].accept));
+        assert!(c.curve.windows(2).all(|w| w[0].volume <= w[1].volume));
+        let used: Vec<_> = c.curve.iter().filter(|p| p.chosen).collect();
+        assert_eq!(used.len(), 1);
+        assert_eq!(
+            (used[0].coverage, used[0].accept, used[0].volume),
+            (0.99, c.map_accept, c.map_volume),
+            "{}",
+            c.joint
+        );
     }
 
-    let a = audit(&AuditArgs { input: JudgedData::new(&test_file, folder(&robust)), judge: None, top: 5, json: false })
-        .unwrap();
+    // The trade-off pictures: one per joint, the calibrated curve with the paper's map beside it.
+    let evaluations: Vec<_> = [&calibrated, &paper]
+        .iter()
+        .map(|l| evaluate(&JudgedData::new(&test_file, folder(l)), 20_000, 3).unwrap())
+        .collect();
+    let plots = dir.path().join("plots");
+    train::plot::tradeoffs(&evaluations, &plots).unwrap();
+    let png = std::fs::read(plots.join("LeftArm_tradeoff.png")).unwrap();
+    assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
+    assert_eq!((&png[16..20], &png[20..24]), (&1000u32.to_be_bytes()[..], &720u32.to_be_bytes()[..]));
+    assert_eq!(std::fs::read_dir(&plots).unwrap().count(), 14);
+
+    let a = audit(&AuditArgs {
+        input: JudgedData::new(&test_file, folder(&calibrated)),
+        judge: None,
+        top: 500,
+        json: false,
+    })
+    .unwrap();
     assert_eq!(a.judge, Judge::Map, "no discriminators: judged by the maps");
     assert_eq!(a.frames, 500);
-    assert_eq!(a.worst[0].frame, 123, "{:?}", a.worst);
-    assert!(a.worst[0].invalid.contains(&"LeftArm".to_owned()));
-    assert!((a.worst[0].time_s - 123.0 / 50.0).abs() < 1e-9);
+    let spike = a.worst.iter().find(|f| f.frame == 123).expect("the spiked frame is flagged");
+    assert!(spike.invalid.contains(&"LeftArm".to_owned()), "{spike:?}");
+    assert!((spike.time_s - 123.0 / 50.0).abs() < 1e-9);
     let left_arm = a.joints.iter().find(|j| j.joint == "LeftArm").unwrap();
     assert!(left_arm.outside >= 1);
     assert_eq!(a.files[0].frames, 500);
     // Asking for discriminators that are not there is an error that says what to do.
     let e = audit(&AuditArgs {
-        input: JudgedData::new(&test_file, folder(&robust)),
+        input: JudgedData::new(&test_file, folder(&calibrated)),
         judge: Some(Judge::Discriminator),
         top: 5,
         json: false,
@@ -103,16 +132,15 @@ fn eval_and_audit_on_generated_data() {
 #[test]
 fn eval_and_audit_shipped_limits_on_s8() {
     let Some(s8) = shared_data("h36m/S8") else { return };
-    let limits = Some("h36m/robust".parse::<LimitsArg>().unwrap());
-    let (eval, label) =
-        evaluate(&EvalArgs { input: JudgedData::new(&s8, limits.clone()), samples: 20_000, seed: 1, json: false })
-            .unwrap();
-    assert_eq!(label, "shipped h36m/robust");
+    let limits = Some("h36m/calibrated".parse::<LimitsArg>().unwrap());
+    let e = evaluate(&JudgedData::new(&s8, limits.clone()), 20_000, 1).unwrap();
+    assert_eq!(e.limits, "shipped h36m/calibrated");
+    let eval = e.joints;
     assert_eq!(eval.len(), 14);
-    // S8 is among the subjects the shipped limits were built from: the robust mode keeps
-    // every one of its frames.
+    // S8 is among the subjects the shipped limits were built from, calibrated to accept 99 %
+    // of an unseen subject's frames: they keep more of its own.
     for j in &eval {
-        assert_eq!(j.map_accept, 1.0, "{}", j.joint);
+        assert!(j.map_accept >= 0.99, "{}: {}", j.joint, j.map_accept);
         assert!(j.net_accept.unwrap() > 0.9, "{}: {:?}", j.joint, j.net_accept);
     }
     let a = audit(&AuditArgs { input: JudgedData::new(&s8, limits), judge: None, top: 10, json: false }).unwrap();

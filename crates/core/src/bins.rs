@@ -146,8 +146,7 @@ impl<'de> serde::Deserialize<'de> for Grid {
     }
 }
 
-/// One occupied swing bin as observed, before smoothing: what Eqs. (4)–(5) need, plus the
-/// twist moments the robust mode pools.
+/// One occupied swing bin as observed, before smoothing: what Eqs. (4)–(5) need.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct RawBin {
     /// Flat bin index (`i2 · bins + i1`).
@@ -158,10 +157,6 @@ pub struct RawBin {
     pub tau_min: f32,
     /// Largest twist seen, radians (Eq. 5's sup).
     pub tau_max: f32,
-    /// Mean twist, radians.
-    pub tau_mean: f32,
-    /// Standard deviation of the twist, radians.
-    pub tau_sd: f32,
 }
 
 #[cfg(test)]

@@ -9,7 +9,8 @@
 //! ## Data flow
 //! One way, and the modules follow it: readers ([`MotionReader`]) → local rotations
 //! ([`Frame`]) → swing-twist maps ([`SwingTwist`], in each joint's [`JointFrame`]) → look-up
-//! maps ([`LookupMapBuilder`], [`LookupMap`]) → labelled samples ([`sampling`]) →
+//! maps ([`LookupMapBuilder`], [`LookupMap`]; or calibrated limits, [`calibrate`], which
+//! accept a chosen share of an unseen person's frames) → labelled samples ([`sampling`]) →
 //! [`Discriminator`]s → a [`JointModel`] per joint, a [`LimitSet`] per skeleton and method →
 //! [`BoundLimits`] (a set bound to a [`Skeleton`]) that judge whole poses ([`PoseVerdict`]).
 //!
@@ -77,6 +78,7 @@ pub use glam;
 
 mod binding;
 mod bins;
+mod calibrated;
 mod discriminator;
 pub mod fast_math;
 mod limit_set;
@@ -87,7 +89,6 @@ mod named;
 mod pose;
 #[cfg(feature = "readers")]
 mod readers;
-mod robust;
 #[cfg(feature = "sampling")]
 pub mod sampling;
 #[cfg(feature = "shipped")]
@@ -99,6 +100,10 @@ mod swing_twist;
 pub use binding::MotionSamples;
 pub use binding::{BindError, BoundJoint, BoundLimits, Decomposition, JointVerdict, Judge, PoseVerdict, VerdictLog};
 pub use bins::{Grid, GridError, RawBin};
+pub use calibrated::{
+    CalibratedParams, CalibratedRegion, Calibration, CalibrationError, CalibrationOptions, CandidateFigures,
+    FoldFigures, LevelFigures, RegionDataError, SubjectCounts, VoxelCounts, calibrate,
+};
 pub use discriminator::{Activation, Discriminator, DiscriminatorError, DiscriminatorWeights};
 pub use limit_set::{LimitSet, LimitSetError, LimitSource, MODEL_EXTENSION};
 pub use limits::{JointModel, Metrics, Provenance};
@@ -111,7 +116,6 @@ pub use readers::{
     BvhReader, ExpmapReader, Format, Frame, Motion, MotionReader, ReadError, ReadErrorKind, find_asf, is_motion_file,
     motion_files,
 };
-pub use robust::{PooledMoments, RobustParams};
 pub use skeleton::{
     H36M_LIMITED_JOINTS, Joint, JointSpec, Mismatch, Skeleton, SkeletonError, TWIST_AXIS_TOLERANCE_DEG,
 };

@@ -12,28 +12,9 @@
 //! of the union of their samples, so files can be read in parallel.
 
 use crate::bins::{Grid, RawBin};
-use crate::robust::{self, PooledMoments, RobustParams};
+use crate::calibrated::{self, Calibration};
 use crate::swing_twist::SwingTwist;
 use std::f32::consts::PI;
-
-/// The resolution of the twist moments a builder sums: 2⁻¹⁶ rad. Squares of twists up to π
-/// in this unit fit 4·10⁸ samples a bin in a `u64`.
-pub const MOMENT_UNIT: f32 = 1.0 / 65536.0;
-
-/// `x.round() as i64` (halves away from zero, saturating) without the libm call that
-/// `round` is on baseline x86-64: the truncation's remainder `x − trunc(x)` is exact.
-#[inline]
-fn round_to_i64(x: f32) -> i64 {
-    let t = x as i64;
-    let rest = x - t as f32;
-    if rest >= 0.5 {
-        t.saturating_add(1)
-    } else if rest <= -0.5 {
-        t.saturating_sub(1)
-    } else {
-        t
-    }
-}
 
 /// Bins per side of a builder's storage tile: 16° tiles at the default 1° bins.
 const TILE: u32 = 16;
@@ -44,31 +25,22 @@ struct BinAcc {
     count: u32,
     tau_min: f32,
     tau_max: f32,
-    /// Σ tau and Σ tau² in units of [`MOMENT_UNIT`] rad, for the robust mode's pooled twist
-    /// moments. Integers, so that merging in any order gives the same bits.
-    tau_sum: i64,
-    tau_sumsq: u64,
 }
 
 impl BinAcc {
-    const EMPTY: Self = Self { count: 0, tau_min: f32::INFINITY, tau_max: f32::NEG_INFINITY, tau_sum: 0, tau_sumsq: 0 };
+    const EMPTY: Self = Self { count: 0, tau_min: f32::INFINITY, tau_max: f32::NEG_INFINITY };
 
     #[inline]
     fn add(&mut self, tau: f32) {
         self.count = self.count.saturating_add(1);
         self.tau_min = self.tau_min.min(tau);
         self.tau_max = self.tau_max.max(tau);
-        let t = round_to_i64(tau / MOMENT_UNIT);
-        self.tau_sum += t;
-        self.tau_sumsq = self.tau_sumsq.saturating_add(t.unsigned_abs() * t.unsigned_abs());
     }
 
     fn merge(&mut self, other: &Self) {
         self.count = self.count.saturating_add(other.count);
         self.tau_min = self.tau_min.min(other.tau_min);
         self.tau_max = self.tau_max.max(other.tau_max);
-        self.tau_sum += other.tau_sum;
-        self.tau_sumsq = self.tau_sumsq.saturating_add(other.tau_sumsq);
     }
 }
 
@@ -144,46 +116,20 @@ impl LookupMapBuilder {
         LookupMap::from_source(self.grid, MapSource::Paper { samples: self.samples, raw: self.raw_bins() })
     }
 
-    /// The robust mode's map of the samples added, with `params`.
-    #[must_use]
-    pub fn build_robust(&self, params: RobustParams) -> LookupMap {
-        LookupMap::from_source(self.grid, MapSource::Robust { samples: self.samples, raw: self.raw_bins(), params })
-    }
-
-    /// [`Self::build_robust`] on a pooling already made of these samples' bins, so that many
-    /// `(min_density, k)` can be tried on one pooling.
-    ///
-    /// # Panics
-    /// If the pooling was made on another grid.
-    #[must_use]
-    pub fn build_robust_pooled(&self, pooled: &PooledMoments, min_density: f32, k: f32) -> LookupMap {
-        assert_eq!(pooled.grid(), self.grid, "the pooling was made on another grid");
-        let raw = self.raw_bins();
-        let dense = pooled.bounds(&raw, min_density, k);
-        let params = RobustParams { sigma_bins: pooled.sigma_bins(), min_density, k };
-        LookupMap::from_dense(self.grid, MapSource::Robust { samples: self.samples, raw, params }, dense)
-    }
-
     /// The occupied bins as observed, sorted by index.
     #[must_use]
     pub fn raw_bins(&self) -> Vec<RawBin> {
-        let unit = f64::from(MOMENT_UNIT);
         let mut bins = Vec::new();
         for (t, tile) in self.tiles.iter().enumerate() {
             let Some(tile) = tile else { continue };
             let (t1, t2) = (t as u32 % self.tiles_per_side, t as u32 / self.tiles_per_side);
             for (k, acc) in tile.iter().enumerate().filter(|(_, a)| a.count > 0) {
                 let (i1, i2) = (t1 * TILE + k as u32 % TILE, t2 * TILE + k as u32 / TILE);
-                let n = f64::from(acc.count);
-                let mean = acc.tau_sum as f64 * unit / n;
-                let var = (acc.tau_sumsq as f64 * unit * unit / n - mean * mean).max(0.0);
                 bins.push(RawBin {
                     index: i2 * self.grid.bins() + i1,
                     count: acc.count,
                     tau_min: acc.tau_min,
                     tau_max: acc.tau_max,
-                    tau_mean: mean as f32,
-                    tau_sd: var.sqrt() as f32,
                 });
             }
         }
@@ -198,13 +144,14 @@ pub enum LimitsMode {
     /// The paper's exact method: 1° bins, inf/sup twist, masked 3×3 smoothing (§4.1).
     #[default]
     Paper,
-    /// Twist moments pooled over neighbouring bins, for people the data did not hold.
-    Robust,
+    /// The smallest region expected to accept a chosen coverage of an unseen person's frames,
+    /// calibrated by leave-one-subject-out cross-validation ([`calibrate`](crate::calibrate)).
+    Calibrated,
 }
 
 crate::named::named!(LimitsMode, "limits mode" {
     Paper => "paper",
-    Robust => "robust",
+    Calibrated => "calibrated",
 });
 
 /// What a [`LookupMap`]'s twist intervals are derived from, and how. This is what a model file
@@ -219,14 +166,13 @@ pub enum MapSource {
         /// The occupied bins, sorted by index.
         raw: Vec<RawBin>,
     },
-    /// The robust mode: twist moments pooled over neighbouring bins.
-    Robust {
-        /// Samples the map was built from.
+    /// Calibrated limits ([`crate::calibrate`]): the region of the chosen coverage, from a
+    /// calibration that keeps its nested levels and how it was chosen.
+    Calibrated {
+        /// Samples the counts were made of.
         samples: u64,
-        /// The occupied bins, sorted by index.
-        raw: Vec<RawBin>,
-        /// The pooling.
-        params: RobustParams,
+        /// The calibration: region, levels, parameters, per-fold figures.
+        calibration: Box<Calibration>,
     },
 }
 
@@ -236,7 +182,7 @@ impl MapSource {
     pub fn mode(&self) -> LimitsMode {
         match self {
             Self::Paper { .. } => LimitsMode::Paper,
-            Self::Robust { .. } => LimitsMode::Robust,
+            Self::Calibrated { .. } => LimitsMode::Calibrated,
         }
     }
 
@@ -244,32 +190,56 @@ impl MapSource {
     #[must_use]
     pub fn samples(&self) -> u64 {
         match self {
-            Self::Paper { samples, .. } | Self::Robust { samples, .. } => *samples,
+            Self::Paper { samples, .. } | Self::Calibrated { samples, .. } => *samples,
         }
     }
 
-    /// The occupied bins as observed.
+    /// The occupied bins as observed (the paper's map); empty for calibrated limits, which
+    /// keep voxel densities instead.
     #[must_use]
     pub fn raw_bins(&self) -> &[RawBin] {
         match self {
-            Self::Paper { raw, .. } | Self::Robust { raw, .. } => raw,
+            Self::Paper { raw, .. } => raw,
+            Self::Calibrated { .. } => &[],
+        }
+    }
+
+    /// The calibration, for calibrated limits.
+    #[must_use]
+    pub fn calibration(&self) -> Option<&Calibration> {
+        match self {
+            Self::Calibrated { calibration, .. } => Some(calibration),
+            Self::Paper { .. } => None,
         }
     }
 
     /// Whether the source is one this crate could have written: bins inside the grid, sorted
     /// and unique, with finite, ordered bounds and counts that add up; usable parameters.
     fn check(&self, grid: Grid) -> Result<(), String> {
-        let raw = self.raw_bins();
-        if let Self::Robust { params, .. } = self
-            && !params.is_usable()
-        {
-            return Err(format!("invalid robust parameters {params:?}"));
+        if let Self::Calibrated { calibration: c, .. } = self {
+            if grid.bin_deg() != calibrated::BIN_DEG {
+                return Err(format!(
+                    "calibrated limits on {}° bins; they are made on {}°",
+                    grid.bin_deg(),
+                    calibrated::BIN_DEG
+                ));
+            }
+            let sorted =
+                c.levels.windows(2).all(|w| w[0].coverage < w[1].coverage && w[0].mass_fraction <= w[1].mass_fraction);
+            if c.region.levels() != c.levels.len() || c.chosen >= c.levels.len() || !sorted {
+                return Err(format!(
+                    "calibrated levels do not fit the region: {} levels, chosen {}",
+                    c.levels.len(),
+                    c.chosen
+                ));
+            }
+            return Ok(());
         }
+        let raw = self.raw_bins();
         let bad = |b: &RawBin| {
             b.index as usize >= grid.len()
                 || b.count == 0
                 || !(b.tau_min.is_finite() && b.tau_max.is_finite() && b.tau_min <= b.tau_max)
-                || !(b.tau_mean.is_finite() && b.tau_sd.is_finite())
         };
         if let Some(b) = raw.iter().find(|b| bad(b)) {
             return Err(format!("invalid bin {b:?}"));
@@ -322,11 +292,34 @@ impl LookupMap {
     /// The map of `source` over `grid`: its twist intervals derived as the source's method
     /// says.
     fn from_source(grid: Grid, source: MapSource) -> Self {
-        let dense = match &source {
-            MapSource::Paper { raw, .. } => gaussian_3x3(grid, raw),
-            MapSource::Robust { raw, params, .. } => robust::pooled_bounds(grid, raw, *params),
-        };
-        Self::from_dense(grid, source, dense)
+        match &source {
+            MapSource::Paper { raw, .. } => {
+                let dense = gaussian_3x3(grid, raw);
+                Self::from_dense(grid, source, dense)
+            }
+            MapSource::Calibrated { calibration, .. } => {
+                let lists = calibration.region.intervals(calibration.chosen);
+                Self::from_lists(grid, source, &lists)
+            }
+        }
+    }
+
+    /// The calibrated limits of `calibration` (made of `samples` frames), at its chosen level.
+    #[must_use]
+    pub fn from_calibration(calibration: Calibration, samples: u64) -> Self {
+        let grid = Grid::new(calibrated::BIN_DEG).expect("the calibration's bins are a valid grid");
+        Self::from_source(grid, MapSource::Calibrated { samples, calibration: Box::new(calibration) })
+    }
+
+    /// These calibrated limits at level `k` of their calibration (a coverage it kept), or
+    /// `None` for the paper's map or a level it does not have.
+    #[must_use]
+    pub fn at_level(&self, k: usize) -> Option<Self> {
+        let c = self.source.calibration()?;
+        (k < c.levels.len()).then(|| {
+            let calibration = Calibration { chosen: k, ..c.clone() };
+            Self::from_calibration(calibration, self.samples())
+        })
     }
 
     /// The map of `source` whose dense `[lo, hi]` per bin (`lo > hi`: none) were derived.
@@ -470,17 +463,20 @@ impl LookupMap {
         self.valid.get(k).map(|&b| b as usize)
     }
 
-    /// Number of bins that allow a twist: the occupied bins for the paper's map, more for the
-    /// robust mode, which also fills voids.
+    /// Number of bins that allow a twist (the occupied bins, for the paper's map).
     #[must_use]
     pub fn occupied_bins(&self) -> usize {
         self.valid.len()
     }
 
-    /// A representative rotation of the data: the centre of the densest observed bin with the
-    /// middle of its first twist interval (identity for an empty map).
+    /// A representative rotation of the data: for the paper's map, the centre of the densest
+    /// observed bin with the middle of its first twist interval; for calibrated limits, the
+    /// centre of the densest voxel (identity for an empty map).
     #[must_use]
     pub fn typical(&self) -> SwingTwist {
+        if let Some(c) = self.source.calibration() {
+            return c.mode;
+        }
         let raw = self.source.raw_bins();
         let Some(b) = raw.iter().filter(|b| !self.bin_intervals(b.index as usize).is_empty()).max_by_key(|b| b.count)
         else {
@@ -683,17 +679,6 @@ mod tests {
         assert!((hi.to_degrees() - 30.0).abs() < 1e-3);
         // Unoccupied neighbours receive nothing.
         assert!(m.twist_intervals(2.5f32.to_radians(), 0.5f32.to_radians()).is_empty());
-    }
-
-    #[test]
-    fn rounding_matches_round() {
-        let mut x = 0x1234_5678u32;
-        for i in 0..200_000u32 {
-            x = x.wrapping_mul(1_664_525).wrapping_add(1_013_904_223);
-            for v in [f32::from_bits(x), (i as f32 / 200_000.0 - 0.5) * 7.0, (i as f32 - 100_000.0) * 0.5] {
-                assert_eq!(round_to_i64(v), v.round() as i64, "{v:e}");
-            }
-        }
     }
 
     #[test]

@@ -3,12 +3,13 @@
 //! The paper samples `(s1, s2, tau)` uniformly in the cube `[−180°, 180°]³` and labels each
 //! sample with `isValid` (Eq. 6); it keeps 25 % valid / 75 % invalid sets, takes a balanced
 //! 50/50 subset and splits it 70/15/15 into train, validation and test. The cube is not uniform
-//! on SO(3) (swings beyond π alias), so [`uniform_so3`] and [`near_boundary`] serve evaluation.
+//! on SO(3) (swings beyond π alias), so [`uniform_so3`] and [`near_boundary`] serve evaluation,
+//! and draw the training samples of calibrated limits ([`Sampling::Region`]).
 //!
 //! Everything is seeded and deterministic: the same seed gives the same samples on every
 //! machine and thread count ([`rng`], [`stream`]).
 
-use crate::lookup_map::LookupMap;
+use crate::lookup_map::{LimitsMode, LookupMap};
 use crate::swing_twist::{Composition, SwingTwist};
 use glam::Quat;
 use rand::seq::SliceRandom;
@@ -54,6 +55,38 @@ pub fn uniform_so3<R: Rng + ?Sized>(rng: &mut R) -> SwingTwist {
     SwingTwist::from_unit_quat(q.normalize(), Composition::Intrinsic)
 }
 
+/// A standard normal deviate (Box–Muller).
+#[must_use]
+pub fn normal<R: Rng + ?Sized>(rng: &mut R) -> f32 {
+    let (u1, u2): (f32, f32) = (1.0 - rng.random::<f32>(), rng.random());
+    (-2.0 * u1.ln()).sqrt() * (TAU * u2).cos()
+}
+
+/// Spread of [`near_region`]'s samples around the region, degrees: swing, twist.
+pub const NEAR_REGION_SD_DEG: [f32; 2] = [12.0, 24.0];
+
+/// A sample in and around `map`'s valid region: a point uniform in a random bin that allows a
+/// twist and one of its intervals, moved by a normal deviate of [`NEAR_REGION_SD_DEG`] (swings
+/// clamped to `[−π, π]`, the twist wrapped). About half such samples are valid for a compact
+/// region; they cover its surroundings at the scale of a joint's spread between people.
+/// Returns `None` for an empty map.
+#[must_use]
+pub fn near_region<R: Rng + ?Sized>(map: &LookupMap, rng: &mut R) -> Option<SwingTwist> {
+    let b = map.valid_bin(rng.random_range(0..map.occupied_bins().max(1)))?;
+    let grid = map.grid();
+    let intervals = map.bin_intervals(b);
+    let &[lo, hi] = intervals.get(rng.random_range(0..intervals.len().max(1)))?;
+    let (i1, i2) = grid.axes_of(b);
+    let (c1, c2) = grid.corner_deg(i1, i2);
+    let (w1, w2) = grid.size_deg(i1, i2);
+    let [swing_sd, twist_sd] = NEAR_REGION_SD_DEG;
+    let mut swing =
+        |c: f32, w: f32| (c + w * rng.random::<f32>() + swing_sd * normal(rng)).clamp(-180.0, 180.0).to_radians();
+    let (s1, s2) = (swing(c1, w1), swing(c2, w2));
+    let tau = lo + (hi - lo) * rng.random::<f32>() + twist_sd.to_radians() * normal(rng);
+    Some(SwingTwist::new(s1, s2, (tau + PI).rem_euclid(TAU) - PI))
+}
+
 /// A sample near the boundary of `map`'s valid region: a random bin that allows a twist, its
 /// swing jittered by up to two bins and its twist drawn within 15° of an end of one of the
 /// bin's intervals. About half such samples are valid. Returns `None` for an empty map.
@@ -71,6 +104,45 @@ pub fn near_boundary<R: Rng + ?Sized>(map: &LookupMap, rng: &mut R) -> Option<Sw
     let margin = 15f32.to_radians();
     let end = if rng.random::<bool>() { lo } else { hi };
     Some(SwingTwist::new(s1, s2, (end + rng.random_range(-margin..margin)).clamp(-PI, PI)))
+}
+
+/// Where the synthetic samples that train a discriminator are drawn.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Sampling {
+    /// Uniform in the cube `[−π, π]³`, as the paper (§4.2): for the paper's maps.
+    Cube,
+    /// Half uniform on SO(3), half [`near_region`]: for calibrated limits, whose regions the
+    /// cube's samples teach a discriminator too coarsely (the cube oversamples large swings
+    /// and seldom lands near a small region).
+    Region,
+}
+
+crate::named::named!(Sampling, "sampling" {
+    Cube => "cube",
+    Region => "region",
+});
+
+impl Sampling {
+    /// The sampling of the training samples of limits made by `mode`.
+    #[must_use]
+    pub fn of(mode: LimitsMode) -> Self {
+        match mode {
+            LimitsMode::Paper => Self::Cube,
+            LimitsMode::Calibrated => Self::Region,
+        }
+    }
+
+    /// One sample for `map`.
+    #[must_use]
+    pub fn sample<R: Rng + ?Sized>(self, map: &LookupMap, rng: &mut R) -> SwingTwist {
+        match self {
+            Self::Cube => uniform_cube(rng),
+            Self::Region => {
+                let near = if rng.random::<bool>() { near_region(map, rng) } else { None };
+                near.unwrap_or_else(|| uniform_so3(rng))
+            }
+        }
+    }
 }
 
 /// A labelled sample: the rotation and whether it is valid.
@@ -93,8 +165,8 @@ pub struct SyntheticDataset {
     pub test: Vec<Labelled>,
 }
 
-/// The paper's sampled sets before balancing (§4.2): cube-uniform samples labelled by
-/// `isValid`, a quarter valid and three quarters invalid (Fig. 4 shows such a set).
+/// The paper's sampled sets before balancing (§4.2): samples labelled by `isValid`, a quarter
+/// valid and three quarters invalid (Fig. 4 shows such a set).
 #[derive(Clone, Debug, PartialEq)]
 pub struct SampledSets {
     /// Valid samples, in the order drawn.
@@ -104,18 +176,18 @@ pub struct SampledSets {
 }
 
 impl SampledSets {
-    /// Draws cube-uniform samples labelled by `map` until it holds `⌊total/4⌋` valid and
+    /// Draws samples of `sampling` labelled by `map` until it holds `⌊total/4⌋` valid and
     /// `total − ⌊total/4⌋` invalid ones. Stops after `400 · total` tries, so a map with almost
     /// no valid volume yields fewer valid samples instead of hanging.
     #[must_use]
-    pub fn draw<R: Rng + ?Sized>(map: &LookupMap, total: usize, rng: &mut R) -> Self {
+    pub fn draw<R: Rng + ?Sized>(map: &LookupMap, total: usize, sampling: Sampling, rng: &mut R) -> Self {
         let want_valid = total / 4;
         let want_invalid = total - want_valid;
         let (mut valid, mut invalid) = (Vec::with_capacity(want_valid), Vec::with_capacity(want_invalid));
         let mut tries = 0usize;
         while (valid.len() < want_valid || invalid.len() < want_invalid) && tries < 400 * total.max(1) {
             tries += 1;
-            let st = uniform_cube(rng);
+            let st = sampling.sample(map, rng);
             if map.is_valid(st) {
                 if valid.len() < want_valid {
                     valid.push(Labelled { st, valid: true });
@@ -129,7 +201,8 @@ impl SampledSets {
 }
 
 impl SyntheticDataset {
-    /// Draws the 25 % valid / 75 % invalid [`SampledSets`] of `total` samples, takes the
+    /// Draws the 25 % valid / 75 % invalid [`SampledSets`] of `total` samples of the sampling
+    /// of `map`'s mode ([`Sampling::of`]), takes the
     /// balanced subset (all `total/4` valid samples and as many invalid ones drawn at random),
     /// shuffles it and splits it 70/15/15.
     ///
@@ -138,7 +211,8 @@ impl SyntheticDataset {
     #[must_use]
     pub fn generate(map: &LookupMap, total: usize, seed: u64) -> Self {
         let mut rng = rng(seed);
-        let SampledSets { valid, mut invalid } = SampledSets::draw(map, total, &mut rng);
+        let sampling = Sampling::of(map.mode());
+        let SampledSets { valid, mut invalid } = SampledSets::draw(map, total, sampling, &mut rng);
         // Balanced subset: every valid sample and as many invalid ones chosen at random.
         invalid.shuffle(&mut rng);
         let n = valid.len().min(invalid.len());
@@ -214,7 +288,7 @@ mod tests {
     #[test]
     fn sampled_sets_are_a_quarter_valid_and_labelled() {
         let map = blob_map();
-        let sets = SampledSets::draw(&map, 10_001, &mut rng(11));
+        let sets = SampledSets::draw(&map, 10_001, Sampling::Cube, &mut rng(11));
         assert_eq!((sets.valid.len(), sets.invalid.len()), (2500, 7501));
         assert!(sets.valid.iter().all(|l| l.valid && map.is_valid(l.st)));
         assert!(sets.invalid.iter().all(|l| !l.valid && !map.is_valid(l.st)));
@@ -222,7 +296,7 @@ mod tests {
         assert!(sets.valid.iter().chain(&sets.invalid).all(|l| in_cube(&l)));
         // An empty map has no valid volume: the draw stops instead of hanging.
         let empty = LookupMapBuilder::new(Grid::PAPER).build();
-        let none = SampledSets::draw(&empty, 100, &mut rng(1));
+        let none = SampledSets::draw(&empty, 100, Sampling::Cube, &mut rng(1));
         assert_eq!((none.valid.len(), none.invalid.len()), (0, 75));
     }
 
@@ -247,5 +321,28 @@ mod tests {
         let frac = s.iter().filter(|l| l.valid).count() as f32 / s.len() as f32;
         assert!((0.25..0.75).contains(&frac), "{frac}");
         assert!(near_boundary(&LookupMapBuilder::new(Grid::PAPER).build(), &mut rng).is_none());
+    }
+
+    #[test]
+    fn region_sampling_is_half_so3_half_near_the_region() {
+        assert_eq!(
+            (Sampling::of(LimitsMode::Paper), Sampling::of(LimitsMode::Calibrated)),
+            (Sampling::Cube, Sampling::Region)
+        );
+        let map = blob_map();
+        let mut rng = rng(13);
+        let s = labelled(&map, 40_000, &mut rng, |r| Sampling::Region.sample(&map, r));
+        // The blob holds under 2 % of the cube: near-region samples (about half valid) give
+        // nearly all the valid ones, so about a quarter of the whole.
+        let frac = s.iter().filter(|l| l.valid).count() as f32 / s.len() as f32;
+        assert!((0.15..0.4).contains(&frac), "{frac}");
+        let cube = labelled(&map, 40_000, &mut rng, |r| Sampling::Cube.sample(&map, r));
+        assert!(
+            cube.iter().filter(|l| l.valid).count() * 10 < s.iter().filter(|l| l.valid).count(),
+            "cube samples rarely hit the blob"
+        );
+        // An empty map falls back to SO(3) samples.
+        let empty = LookupMapBuilder::new(Grid::PAPER).build();
+        assert!(Sampling::Region.sample(&empty, &mut rng).to_array().iter().all(|v| v.abs() <= PI));
     }
 }

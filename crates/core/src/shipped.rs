@@ -84,7 +84,7 @@ pub fn get(name: &str) -> Option<&'static ShippedLimits> {
 
 /// The methods preferred among the shipped sets, best first: a command without `--limits`
 /// takes the first set of these methods that fits its skeleton.
-pub const PREFERRED: [&str; 2] = ["paper", "robust"];
+pub const PREFERRED: [&str; 2] = ["paper", "calibrated"];
 
 /// Limits named on a command line: a folder of model files, or a set shipped in the binary.
 #[derive(Clone, Debug, PartialEq)]

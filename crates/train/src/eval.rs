@@ -5,20 +5,57 @@
 //! discriminator accept; the accepted volume, the fraction of rotations sampled uniformly on
 //! SO(3) that each accepts; and the discriminator's accuracy against the map's labels on
 //! SO(3)-uniform and near-boundary samples, beside its accuracy on the paper's cube test split
-//! (Table 1). Evaluate on subjects the limits were not built from to see how they generalise.
+//! (Table 1). For calibrated limits, the same acceptance and volume at every coverage their
+//! calibration kept: the acceptance–volume curve, with `--compare` limits as points beside it
+//! and a picture per joint with `--plot`. Evaluate on subjects the limits were not built from to
+//! see how they generalise.
 
-use crate::scan::{JudgedData, Scan};
-use anyhow::Result;
+use crate::scan::{JudgedData, LimitsArg, Scan};
+use anyhow::{Context, Result};
 use joint_limits::sampling::{near_boundary, rng, uniform_so3};
 use joint_limits::{JointModel, Judge, SwingTwist};
 use rayon::prelude::*;
+use std::path::PathBuf;
+
+/// What every column of `train eval` means, and what a good value is.
+pub const COLUMNS: &str = "\
+Columns (percentages):
+  map accept      share of the data's frames the look-up map accepts. On people the limits were
+                  built from it is near 100; on unseen people it is the share of ordinary poses
+                  that pass. Good: at least the coverage the limits promise (99 for calibrated).
+  net accept      the same for the discriminator (the network trained on the map's labels).
+  map volume      share of all rotations (uniform on SO(3)) the map accepts: how tight it is.
+                  Lower is tighter at the same acceptance; a joint that accepts half of all
+                  rotations hardly limits anything.
+  net volume      the same for the discriminator. Good: close to the map volume (within 15 %
+                  of it), or the network has learned a different region.
+  net acc. SO(3)  agreement of discriminator and map on rotations uniform on SO(3). Most are
+                  far from the region and easy: expect 95 or more.
+  net acc. bound. agreement on rotations near the map's boundary (half of them valid): the hard
+                  cases. 50 is chance, 100 a network that follows the boundary exactly; the
+                  paper's small networks blur it, so 75-90 is usual.
+  net acc. cube   accuracy on the paper's synthetic test split, as trained (Table 1 of the paper
+                  reports 93-99).
+Calibrated limits add their curve: at every coverage their calibration kept (the cross-validated
+share of an unseen person's frames), the map's acceptance / volume on this data. The coverage in
+[brackets] is the one the limits use. Pick the lowest coverage whose acceptance on people like
+yours is high enough for your use: each step up costs volume.";
 
 /// Arguments of `train eval`.
 #[derive(clap::Args, Debug)]
+#[command(after_long_help = COLUMNS)]
 pub struct EvalArgs {
     /// The data to evaluate on and the limits.
     #[command(flatten)]
     pub input: JudgedData,
+    /// Other limits (a folder or a shipped name) judged on the same data and shown beside the
+    /// first: a table each, points on the --plot pictures. Repeatable.
+    #[arg(long, value_name = "DIR|NAME")]
+    pub compare: Vec<LimitsArg>,
+    /// Write a picture per joint, JOINT_tradeoff.png, into DIR: acceptance against volume, the
+    /// calibrated curve and every map and discriminator as a point.
+    #[arg(long, value_name = "DIR")]
+    pub plot: Option<PathBuf>,
     /// Rotations sampled per joint for the volumes and the SO(3) and near-boundary accuracies.
     #[arg(long, default_value_t = 200_000)]
     pub samples: usize,
@@ -51,17 +88,66 @@ pub struct JointEval {
     pub boundary_accuracy: Option<f64>,
     /// Accuracy on the paper's cube test split (Table 1), as trained.
     pub cube_accuracy: Option<f64>,
+    /// For calibrated limits, the map at every coverage its calibration kept; else empty.
+    pub curve: Vec<CurvePoint>,
 }
 
-/// The volumes and sampled accuracies of one model.
-fn sampled(model: &JointModel, n: usize, seed: u64) -> (f64, Option<f64>, Option<f64>, Option<f64>) {
+/// Calibrated limits at one coverage of their calibration.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct CurvePoint {
+    /// The cross-validated share of an unseen fold's frames the level was chosen to accept.
+    pub coverage: f64,
+    /// Whether the limits use this level.
+    pub chosen: bool,
+    /// Fraction of the data's frames accepted at this level.
+    pub accept: f64,
+    /// Fraction of SO(3)-uniform rotations accepted at this level.
+    pub volume: f64,
+}
+
+/// The figures of one set of limits on one data set.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct Evaluation {
+    /// The limits' label (`shipped h36m/paper`, a folder).
+    pub limits: String,
+    /// One entry per joint, in skeleton order.
+    pub joints: Vec<JointEval>,
+}
+
+/// Per level of a calibrated model's calibration, the fraction of `rotations` it accepts; empty
+/// for the paper's maps.
+fn level_volumes(model: &JointModel, rotations: &[SwingTwist]) -> Vec<f64> {
+    let Some(c) = model.map().source().calibration() else { return Vec::new() };
+    let mut lowest = vec![0u64; c.levels.len() + 1];
+    for &st in rotations {
+        lowest[c.region.level_of(st).unwrap_or(c.levels.len())] += 1;
+    }
+    cumulative(&lowest)
+}
+
+/// From counts by lowest accepting level (the last: none), the fraction accepted at each level.
+fn cumulative(lowest: &[u64]) -> Vec<f64> {
+    let total = lowest.iter().sum::<u64>().max(1) as f64;
+    let mut running = 0;
+    lowest[..lowest.len().saturating_sub(1)]
+        .iter()
+        .map(|&n| {
+            running += n;
+            running as f64 / total
+        })
+        .collect()
+}
+
+/// The volumes and sampled accuracies of one model, and its calibrated levels' volumes.
+fn sampled(model: &JointModel, n: usize, seed: u64) -> (f64, Option<f64>, Option<f64>, Option<f64>, Vec<f64>) {
     let mut rng = rng(seed);
     let map = model.map();
     let so3: Vec<SwingTwist> = (0..n).map(|_| uniform_so3(&mut rng)).collect();
+    let levels = level_volumes(model, &so3);
     let labels: Vec<bool> = so3.iter().map(|&st| map.is_valid(st)).collect();
     let frac = |v: &[bool]| v.iter().filter(|&&b| b).count() as f64 / v.len().max(1) as f64;
     let map_volume = frac(&labels);
-    let Some(d) = model.discriminator() else { return (map_volume, None, None, None) };
+    let Some(d) = model.discriminator() else { return (map_volume, None, None, None, levels) };
     let mut net = vec![false; n];
     d.classify(&so3, &mut net);
     let agree = |a: &[bool], b: &[bool]| a.iter().zip(b).filter(|(x, y)| x == y).count() as f64 / a.len().max(1) as f64;
@@ -69,16 +155,16 @@ fn sampled(model: &JointModel, n: usize, seed: u64) -> (f64, Option<f64>, Option
     let boundary_labels: Vec<bool> = boundary.iter().map(|&st| map.is_valid(st)).collect();
     let mut boundary_net = vec![false; boundary.len()];
     d.classify(&boundary, &mut boundary_net);
-    (map_volume, Some(frac(&net)), Some(agree(&net, &labels)), Some(agree(&boundary_net, &boundary_labels)))
+    (map_volume, Some(frac(&net)), Some(agree(&net, &labels)), Some(agree(&boundary_net, &boundary_labels)), levels)
 }
 
-/// Evaluates the limits `args.input.limits` on `args.input.data`; the joints in skeleton
-/// order, and the limits' label.
+/// Evaluates the limits `input.limits` on `input.data` with `samples` rotations per joint
+/// drawn from `seed`.
 ///
 /// # Errors
 /// If the data or the limits cannot be read, or do not fit each other.
-pub fn evaluate(args: &EvalArgs) -> Result<(Vec<JointEval>, String)> {
-    let scan: Scan = args.input.scan("judging frames")?;
+pub fn evaluate(input: &JudgedData, samples: usize, seed: u64) -> Result<Evaluation> {
+    let scan: Scan = input.scan("judging frames")?;
     let frames = scan.frames();
     let joints = scan
         .bound
@@ -95,8 +181,26 @@ pub fn evaluate(args: &EvalArgs) -> Result<(Vec<JointEval>, String)> {
                     .sum();
                 inside as f64 / frames.max(1) as f64
             };
-            let (map_volume, net_volume, so3_accuracy, boundary_accuracy) =
-                sampled(model, args.samples, args.seed.wrapping_add(joint.index() as u64));
+            let (map_volume, net_volume, so3_accuracy, boundary_accuracy, volumes) =
+                sampled(model, samples, seed.wrapping_add(joint.index() as u64));
+            let curve = model.map().source().calibration().map_or_else(Vec::new, |c| {
+                let mut lowest = vec![0u64; c.levels.len() + 1];
+                for f in &scan.files {
+                    lowest.iter_mut().zip(&f.levels[k]).for_each(|(a, b)| *a += b);
+                }
+                c.levels
+                    .iter()
+                    .zip(cumulative(&lowest))
+                    .zip(volumes)
+                    .enumerate()
+                    .map(|(l, ((level, accept), volume))| CurvePoint {
+                        coverage: level.coverage,
+                        chosen: l == c.chosen,
+                        accept,
+                        volume,
+                    })
+                    .collect()
+            });
             JointEval {
                 joint: model.joint().to_owned(),
                 frames,
@@ -107,34 +211,60 @@ pub fn evaluate(args: &EvalArgs) -> Result<(Vec<JointEval>, String)> {
                 so3_accuracy,
                 boundary_accuracy,
                 cube_accuracy: model.metrics().map(|m| f64::from(m.accuracy) / 100.0),
+                curve,
             }
         })
         .collect();
-    Ok((joints, scan.limits.label()))
+    Ok(Evaluation { limits: scan.limits.label(), joints })
 }
 
-/// Runs `train eval`: a markdown table, or JSON with `--json`, on stdout.
+/// Runs `train eval`: a markdown table per set of limits (and the calibrated curve), or JSON
+/// with `--json`, on stdout; pictures with `--plot`.
 ///
 /// # Errors
-/// As [`evaluate`].
+/// As [`evaluate`], or if a picture cannot be written.
 pub fn run(args: &EvalArgs) -> Result<()> {
-    let (joints, limits) = evaluate(args)?;
+    let mut all = vec![evaluate(&args.input, args.samples, args.seed)?];
+    for other in &args.compare {
+        let input = JudgedData { limits: Some(other.clone()), ..args.input.clone() };
+        all.push(evaluate(&input, args.samples, args.seed).with_context(|| format!("--compare {}", other.label()))?);
+    }
+    if let Some(dir) = &args.plot {
+        crate::plot::tradeoffs(&all, dir)?;
+        eprintln!("wrote {} pictures to {}", all[0].joints.len(), dir.display());
+    }
     if args.json {
-        println!("{}", serde_json::json!({ "limits": limits, "data": args.input.data, "joints": joints }));
+        println!("{}", serde_json::json!({ "data": args.input.data, "evaluations": all }));
         return Ok(());
     }
-    let pct = |v: Option<f64>| v.map_or("–".to_owned(), |v| format!("{:.2}", 100.0 * v));
-    println!(
-        "Limits `{limits}` on `{}` ({} frames); percentages.\n",
-        args.input.data.display(),
-        joints.first().map_or(0, |j| j.frames)
+    for e in &all {
+        print!("{}", table(e, &args.input.data));
+    }
+    Ok(())
+}
+
+/// A percentage with two decimals, `–` for none.
+fn pct(v: Option<f64>) -> String {
+    v.map_or("–".to_owned(), |v| format!("{:.2}", 100.0 * v))
+}
+
+/// The markdown tables of one evaluation: the figures per joint, then the calibrated curve.
+#[must_use]
+pub fn table(e: &Evaluation, data: &std::path::Path) -> String {
+    use std::fmt::Write as _;
+    let mut t = format!(
+        "Limits `{}` on `{}` ({} frames); percentages (`train eval --help` explains each column).\n\n",
+        e.limits,
+        data.display(),
+        e.joints.first().map_or(0, |j| j.frames)
     );
-    println!(
-        "| joint | map accept | net accept | map volume | net volume | net acc. SO(3) | net acc. boundary | net acc. cube |"
+    t.push_str(
+        "| joint | map accept | net accept | map volume | net volume | net acc. SO(3) | net acc. boundary | net acc. cube |\n\
+         |---|---:|---:|---:|---:|---:|---:|---:|\n",
     );
-    println!("|---|---:|---:|---:|---:|---:|---:|---:|");
-    for j in &joints {
-        println!(
+    for j in &e.joints {
+        writeln!(
+            t,
             "| {} | {} | {} | {} | {} | {} | {} | {} |",
             j.joint,
             pct(Some(j.map_accept)),
@@ -144,7 +274,32 @@ pub fn run(args: &EvalArgs) -> Result<()> {
             pct(j.so3_accuracy),
             pct(j.boundary_accuracy),
             pct(j.cube_accuracy)
-        );
+        )
+        .expect("writing to a String");
     }
-    Ok(())
+    t.push('\n');
+    let Some(first) = e.joints.iter().find(|j| !j.curve.is_empty()) else { return t };
+    t.push_str("Acceptance / volume of the calibrated map at each coverage (in brackets: the one used):\n\n| joint |");
+    for p in &first.curve {
+        write!(t, " {} |", coverage_label(p)).expect("writing to a String");
+    }
+    t.push_str("\n|---|");
+    t.push_str(&"---:|".repeat(first.curve.len()));
+    t.push('\n');
+    for j in e.joints.iter().filter(|j| !j.curve.is_empty()) {
+        write!(t, "| {} |", j.joint).expect("writing to a String");
+        for p in &j.curve {
+            write!(t, " {:.2} / {:.2} |", 100.0 * p.accept, 100.0 * p.volume).expect("writing to a String");
+        }
+        t.push('\n');
+    }
+    t.push('\n');
+    t
+}
+
+/// A coverage as a column label: `0.99`, `[0.99]` for the level in use.
+#[must_use]
+pub fn coverage_label(p: &CurvePoint) -> String {
+    let c = format!("{}", (p.coverage * 1000.0).round() / 1000.0);
+    if p.chosen { format!("[{c}]") } else { c }
 }

@@ -5,6 +5,7 @@
 
 pub mod audit;
 pub mod bench;
+pub mod calibrate;
 pub mod data;
 pub mod eval;
 pub mod maps;
@@ -12,7 +13,6 @@ pub mod mlp;
 pub mod pipeline;
 pub mod plot;
 pub mod progress;
-pub mod robust;
 pub mod scan;
 
 /// The folder a command writes to without `--out`: `joint-limits/<name>` in the current

@@ -3,14 +3,15 @@
 //! Reads every mocap file of `--data` in parallel ([`crate::data::build_maps`]), builds each
 //! limited joint's map with the paper's masked 3×3 Gaussian smoothing, writes one model file
 //! `<Joint>.jlim` per joint (no discriminator, provenance inside) and prints a table per
-//! joint. `--limits robust` builds the robust mode instead ([`crate::robust`]), its parameters
-//! chosen per joint by leave-one-subject-out over the subjects read. `--plot` adds the
+//! joint. `--limits calibrated` builds calibrated limits instead ([`crate::calibrate`]), their
+//! blur and level chosen per joint by leave-one-fold-out over the data read. `--plot` adds the
 //! pictures of [`crate::plot`].
 
+use crate::calibrate::{self, Folds};
 use crate::data::{self, MapBuild};
-use crate::{plot, progress, robust};
+use crate::{plot, progress};
 use anyhow::{Context, Result, bail};
-use joint_limits::{Format, Grid, JointModel, LimitsMode, Provenance, Skeleton};
+use joint_limits::{CalibrationOptions, Format, Grid, JointModel, LimitsMode, LookupMap, Provenance, Skeleton};
 use rayon::prelude::*;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -42,8 +43,8 @@ pub struct MapsArgs {
     pub format: Option<Format>,
     /// Also write two PNG pictures per joint: JOINT_swing.png (occupied swing bins coloured
     /// by the twist bounds, as the paper's Fig. 2) and JOINT_samples.png (synthetic valid and
-    /// invalid samples and slices of isValid, as Fig. 4); with --limits robust also
-    /// JOINT_paper_vs_robust.png (isValid slices of both maps). Into DIR if given, else OUT/plots.
+    /// invalid samples and slices of isValid, as Fig. 4); with --limits calibrated also
+    /// JOINT_paper_vs_calibrated.png (isValid slices of both). Into DIR if given, else OUT/plots.
     #[arg(long, value_name = "DIR", num_args = 0..=1)]
     pub plot: Option<Option<PathBuf>>,
     /// Synthetic samples drawn per joint for the --plot pictures (a quarter valid).
@@ -55,18 +56,23 @@ pub struct MapsArgs {
     /// Worker threads. Default: one per core. The maps do not depend on it.
     #[arg(long, value_name = "N")]
     pub threads: Option<usize>,
-    /// Which limits to build: `paper` (the paper's method, §4.1) or `robust` (twist moments
-    /// pooled over neighbouring bins, parameters chosen per joint by leave-one-subject-out
-    /// over the subjects read, to accept --target of an unseen subject's frames).
+    /// Which limits to build: `paper` (the paper's method, §4.1) or `calibrated` (a blurred
+    /// density of the frames cut at the level that accepts --coverage of an unseen fold's
+    /// frames at the smallest volume, blur and level chosen per joint by leave-one-fold-out).
     #[arg(long, value_name = "MODE", default_value = "paper")]
     pub limits: LimitsMode,
     /// Only the subjects (folders holding the files) named here, comma-separated, e.g.
     /// S1,S5,S6,S7 to keep S8 unseen.
     #[arg(long, value_name = "NAMES", value_delimiter = ',')]
     pub subjects: Vec<String>,
-    /// With --limits robust: the fraction of a held-out subject's frames to accept.
-    #[arg(long, value_name = "FRACTION", default_value_t = 0.99)]
-    pub target: f64,
+    /// With --limits calibrated: the mean share of a held-out fold's frames to accept, above 0
+    /// and below 1.
+    #[arg(long, value_name = "FRACTION", default_value_t = 0.99, value_parser = parse_coverage)]
+    pub coverage: f64,
+    /// With --limits calibrated: what a fold holds out, `subjects` (the folders holding the
+    /// files) or `takes` (files dealt into five folds, for data not filed by subject).
+    #[arg(long, value_name = "FOLDS", default_value = "subjects")]
+    pub folds: Folds,
 }
 
 impl MapsArgs {
@@ -89,6 +95,13 @@ impl MapsArgs {
     #[must_use]
     pub fn out_dir(&self) -> PathBuf {
         self.out.clone().unwrap_or_else(|| crate::default_out(self.limits.name()))
+    }
+}
+
+fn parse_coverage(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(v) if v > 0.0 && v < 1.0 => Ok(v),
+        _ => Err(format!("'{s}' is not a fraction above 0 and below 1, such as 0.99")),
     }
 }
 
@@ -140,8 +153,9 @@ fn command_line(args: &MapsArgs) -> String {
     if let Some(f) = args.format {
         write!(c, " --format {f}").expect("writing to a String");
     }
-    if args.limits == LimitsMode::Robust {
-        write!(c, " --limits robust --target {}", args.target).expect("writing to a String");
+    if args.limits == LimitsMode::Calibrated {
+        write!(c, " --limits calibrated --coverage {} --folds {}", args.coverage, args.folds)
+            .expect("writing to a String");
     }
     if !args.subjects.is_empty() {
         write!(c, " --subjects {}", args.subjects.join(",")).expect("writing to a String");
@@ -239,23 +253,28 @@ fn build_in_pool(args: &MapsArgs) -> Result<MapsOutput> {
     let start = Instant::now();
     let grid = args.grid;
     let out = args.out_dir();
-    let (frames, models): (u64, Vec<JointModel>) = if args.limits == LimitsMode::Robust {
-        let robust = robust::build_robust(&files, args.format, grid, args.target, &bar)?;
+    let (frames, models): (u64, Vec<JointModel>) = if args.limits == LimitsMode::Calibrated {
+        let options = CalibrationOptions { coverage: args.coverage, ..CalibrationOptions::default() };
+        let built = calibrate::build_calibrated(&files, args.format, args.folds, &options, &bar)?;
         bar.finish_and_clear();
-        eprint!("{}", robust::choices_table(&robust.choices));
-        let provenance = provenance(args, &robust.skeleton, &files);
-        let models: Vec<JointModel> = (0..robust.specs.len())
+        eprint!("{}", calibrate::table(&built));
+        let provenance = provenance(args, &built.skeleton, &files);
+        let frames = built.frames;
+        let models: Vec<JointModel> = built
+            .specs
             .into_par_iter()
-            .map(|j| JointModel::from_map(robust.specs[j].clone(), robust.map(j), provenance.clone()))
+            .zip(built.calibrations)
+            .map(|(spec, c)| JointModel::from_map(spec, LookupMap::from_calibration(c, frames), provenance.clone()))
             .collect();
         if let Some(plot_dir) = &args.plot {
             let dir = plot_dir.clone().unwrap_or_else(|| out.join("plots"));
-            models.par_iter().enumerate().try_for_each(|(j, m)| {
-                let paper = m.clone().with_map(robust.builders[j].build(), m.provenance().clone());
-                plot::paper_vs_robust(&paper, m, &dir.join(format!("{}_paper_vs_robust.png", m.joint())))
+            let paper = data::build_maps(&files, args.format, grid, &progress::bar(bytes, "bytes", "paper maps"))?;
+            models.par_iter().zip(&paper.builders).try_for_each(|(m, builder)| {
+                let p = m.clone().with_map(builder.build(), m.provenance().clone());
+                plot::paper_vs_calibrated(&p, m, &dir.join(format!("{}_paper_vs_calibrated.png", m.joint())))
             })?;
         }
-        (robust.frames, models)
+        (frames, models)
     } else {
         let build = data::build_maps(&files, args.format, grid, &bar)?;
         bar.finish_and_clear();
@@ -363,7 +382,7 @@ mod tests {
         }
         assert!(Cli::try_parse_from(["maps", "--data", "d", "--format", "csv"]).is_err());
         let e = Cli::try_parse_from(["maps", "--data", "d", "--limits", "wide"]).err().unwrap().to_string();
-        assert!(e.contains("unknown limits mode 'wide'; expected one of: paper, robust"), "{e}");
+        assert!(e.contains("unknown limits mode 'wide'; expected one of: paper, calibrated"), "{e}");
         let n = MapsArgs::new(Path::new("in"), Path::new("out"));
         assert_eq!(
             (n.data.as_path(), n.out_dir(), n.grid, n.plot, n.threads),

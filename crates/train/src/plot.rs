@@ -11,10 +11,11 @@
 //! Files are written atomically.
 
 use anyhow::{Context, Result, anyhow};
-use joint_limits::sampling::{SampledSets, rng};
+use joint_limits::sampling::{SampledSets, Sampling, rng};
 use joint_limits::{JointModel, LookupMap, SwingTwist};
 use plotters::coord::Shift;
 use plotters::prelude::*;
+use rayon::prelude::*;
 use std::path::Path;
 use std::sync::Once;
 
@@ -253,7 +254,7 @@ const INVALID: RGBColor = RGBColor(215, 40, 40);
 /// If drawing or writing `path` fails.
 pub fn synthetic_samples(model: &JointModel, samples: usize, seed: u64, path: &Path) -> Result<()> {
     let map = model.map();
-    let sets = SampledSets::draw(map, samples, &mut rng(seed));
+    let sets = SampledSets::draw(map, samples, Sampling::of(map.mode()), &mut rng(seed));
     let taus = slice_twists(map);
     let title = format!(
         "{}: {} valid (green) and {} invalid (red) synthetic samples; (s1, s2) slices of isValid",
@@ -279,35 +280,128 @@ pub fn synthetic_samples(model: &JointModel, samples: usize, seed: u64, path: &P
     .with_context(|| format!("{}: cannot draw the synthetic samples picture", path.display()))
 }
 
-/// The paper's and the robust region of one joint side by side: `(s1, s2)` slices of
-/// `isValid` at the same three twists, the paper's map above, the robust map below, over the
-/// robust map's (larger) window.
+/// The paper's and the calibrated region of one joint side by side: `(s1, s2)` slices of
+/// `isValid` at the same three twists, the paper's map above, the calibrated limits below,
+/// over the window of both.
 ///
 /// # Errors
 /// If drawing or writing `path` fails.
-pub fn paper_vs_robust(paper: &JointModel, robust: &JointModel, path: &Path) -> Result<()> {
+pub fn paper_vs_calibrated(paper: &JointModel, calibrated: &JointModel, path: &Path) -> Result<()> {
     let taus = slice_twists(paper.map());
-    let window = swing_window(robust.map());
+    let window = swing_window(calibrated.map());
     let volume = |m: &JointModel| 100.0 * m.map().so3_volume();
     let title = format!(
-        "{}: paper map (top, {:.2} % of SO(3)) and robust map (bottom, {:.2} % of SO(3)), {} frames",
+        "{}: paper map (top, {:.2} % of SO(3)) and calibrated limits (bottom, {:.2} % of SO(3)), {} frames",
         paper.joint(),
         volume(paper),
-        volume(robust),
+        volume(calibrated),
         paper.map().samples()
     );
     write_png(path, (1500, 1040), |root| {
         let (head, body) = root.split_vertically(44);
         head.titled(&title, (FONT, 22))?;
         let panels = body.split_evenly((2, 3));
-        for (row, (model, name)) in [(paper, "paper: "), (robust, "robust: ")].into_iter().enumerate() {
+        for (row, (model, name)) in [(paper, "paper: "), (calibrated, "calibrated: ")].into_iter().enumerate() {
             for (col, &tau) in taus.iter().enumerate() {
                 draw_slice(&panels[3 * row + col], model.map(), window, name, tau)?;
             }
         }
         Ok(())
     })
-    .with_context(|| format!("{}: cannot draw the paper-vs-robust picture", path.display()))
+    .with_context(|| format!("{}: cannot draw the paper-vs-calibrated picture", path.display()))
+}
+
+/// Colours of the limits on a trade-off picture, in the order given.
+const SERIES: [RGBColor; 5] =
+    [RGBColor(0, 114, 178), RGBColor(213, 94, 0), RGBColor(0, 158, 115), RGBColor(204, 121, 167), RGBColor(86, 86, 86)];
+
+/// One picture per joint of `evaluations[0]`, `dir/JOINT_tradeoff.png`: the share of the data's
+/// frames accepted against the share of SO(3) accepted, for every set of limits: calibrated
+/// limits as their curve over the coverages kept (the level used ringed), every map as a dot and
+/// every discriminator as a triangle. Up and to the left is better.
+///
+/// # Errors
+/// If drawing or writing a picture fails.
+pub fn tradeoffs(evaluations: &[crate::eval::Evaluation], dir: &Path) -> Result<()> {
+    let Some(main) = evaluations.first() else { return Ok(()) };
+    main.joints.par_iter().try_for_each(|joint| {
+        let series: Vec<(&str, &crate::eval::JointEval)> = evaluations
+            .iter()
+            .filter_map(|e| e.joints.iter().find(|j| j.joint == joint.joint).map(|j| (e.limits.as_str(), j)))
+            .collect();
+        tradeoff(&joint.joint, &series, &dir.join(format!("{}_tradeoff.png", joint.joint)))
+    })
+}
+
+fn tradeoff(joint: &str, series: &[(&str, &crate::eval::JointEval)], path: &Path) -> Result<()> {
+    let pct = |v: f64| 100.0 * v;
+    let points: Vec<(f64, f64)> = series
+        .iter()
+        .flat_map(|(_, j)| {
+            let net = j.net_volume.zip(j.net_accept);
+            j.curve.iter().map(|p| (p.volume, p.accept)).chain([(j.map_volume, j.map_accept)]).chain(net)
+        })
+        .map(|(v, a)| (pct(v), pct(a)))
+        .collect();
+    let x1 = points.iter().map(|p| p.0).fold(1.0, f64::max) * 1.1;
+    let y0 = (points.iter().map(|p| p.1).fold(100.0, f64::min) - 0.5).floor().max(0.0);
+    let frames = series.first().map_or(0, |s| s.1.frames);
+    write_png(path, (1000, 720), |root| {
+        let mut chart = ChartBuilder::on(root)
+            .caption(format!("{joint}: frames accepted against rotations accepted ({frames} frames)"), (FONT, 22))
+            .margin(16)
+            .x_label_area_size(50)
+            .y_label_area_size(64)
+            .build_cartesian_2d(0.0..x1, y0..100.2)?;
+        chart
+            .configure_mesh()
+            .x_desc("volume: % of SO(3) accepted (lower is tighter)")
+            .y_desc("% of the data's frames accepted")
+            .label_style((FONT, 15))
+            .axis_desc_style((FONT, 17))
+            .draw()?;
+        for (k, (label, j)) in series.iter().enumerate() {
+            let colour = SERIES[k % SERIES.len()];
+            let style = ShapeStyle::from(colour).filled();
+            if j.curve.is_empty() {
+                let map = (pct(j.map_volume), pct(j.map_accept));
+                chart
+                    .draw_series(std::iter::once(Circle::new(map, 7, style)))?
+                    .label(format!("{label}: map"))
+                    .legend(move |(x, y)| Circle::new((x + 10, y), 6, style));
+            } else {
+                let curve: Vec<(f64, f64)> = j.curve.iter().map(|p| (pct(p.volume), pct(p.accept))).collect();
+                chart
+                    .draw_series(LineSeries::new(curve.clone(), colour.stroke_width(2)))?
+                    .label(format!("{label}: map at each coverage"))
+                    .legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], colour.stroke_width(2)));
+                chart.draw_series(curve.iter().map(|&c| Circle::new(c, 4, style)))?;
+                for (p, &c) in j.curve.iter().zip(&curve) {
+                    let text = crate::eval::coverage_label(p);
+                    chart.draw_series(std::iter::once(Text::new(text, (c.0, c.1), (FONT, 14).into_font())))?;
+                    if p.chosen {
+                        chart.draw_series(std::iter::once(Circle::new(c, 9, colour.stroke_width(2))))?;
+                    }
+                }
+            }
+            if let Some(net) = j.net_volume.zip(j.net_accept) {
+                let net = (pct(net.0), pct(net.1));
+                chart
+                    .draw_series(std::iter::once(TriangleMarker::new(net, 9, style)))?
+                    .label(format!("{label}: discriminator"))
+                    .legend(move |(x, y)| TriangleMarker::new((x + 10, y), 7, style));
+            }
+        }
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::LowerRight)
+            .label_font((FONT, 15))
+            .background_style(WHITE.mix(0.9))
+            .border_style(BLACK)
+            .draw()?;
+        Ok(())
+    })
+    .with_context(|| format!("{}: cannot draw the trade-off picture", path.display()))
 }
 
 /// Three twists, degrees, at which slices of `isValid` show the map: the 10th, 50th and 90th
@@ -394,7 +488,7 @@ fn draw_slice(
         .disable_mesh()
         .draw()?;
     chart.draw_series(std::iter::once(Rectangle::new([(x0, y0), (x1, y1)], RGBColor(250, 205, 205).filled())))?;
-    // Every bin with a twist interval: the occupied ones, and the voids the robust mode fills.
+    // Every bin with a twist interval: for the paper's map the occupied ones.
     chart.draw_series(map.valid_bins().map(|(b, _)| {
         let (s1, s2) = map.grid().centre(b);
         let colour = if map.is_valid(SwingTwist::new(s1, s2, tau_deg.to_radians())) { VALID } else { INVALID };

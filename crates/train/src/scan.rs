@@ -17,7 +17,7 @@ pub struct JudgedData {
     #[arg(long, value_name = "PATH")]
     pub data: PathBuf,
     /// The limits: a folder of .jlim files, or a set shipped in this binary (`paper`,
-    /// `robust`, or `h36m/paper`, …) [default: the shipped set that fits the data's skeleton,
+    /// `calibrated`, or `h36m/paper`, …) [default: the shipped set that fits the data's skeleton,
     /// paper first].
     #[arg(long, value_name = "DIR|NAME")]
     pub limits: Option<LimitsArg>,
@@ -71,6 +71,10 @@ pub struct FileScan {
     pub path: PathBuf,
     /// One entry per frame.
     pub verdicts: VerdictLog,
+    /// Per bound joint with calibrated limits, the frames by the lowest level of the
+    /// calibration that accepts them (the last entry: none); empty for the paper's maps.
+    /// Frames where the joint is not judged count as accepted at the lowest level.
+    pub levels: Vec<Vec<u64>>,
 }
 
 /// The verdicts on every frame of a data set.
@@ -107,6 +111,7 @@ pub fn scan(
     progress: &ProgressBar,
 ) -> Result<Vec<FileScan>> {
     let specs: Vec<_> = bound.joints().iter().map(|j| j.model().spec().clone()).collect();
+    let calibrations: Vec<_> = bound.joints().iter().map(|j| j.model().map().source().calibration()).collect();
     files
         .par_iter()
         .map(|path| {
@@ -122,12 +127,20 @@ pub fn scan(
             }
             let (mut frame, mut verdict) = (Frame::default(), PoseVerdict::default());
             let mut verdicts = VerdictLog::new(bound.len());
+            let mut levels: Vec<Vec<u64>> =
+                calibrations.iter().map(|c| c.map_or(Vec::new(), |c| vec![0; c.levels.len() + 1])).collect();
             while reader.next_frame(&mut frame)? {
                 bound.judge_into(&frame.rotations, Judge::Discriminator, &mut verdict);
                 verdicts.push(&verdict);
+                for ((c, counts), v) in calibrations.iter().zip(&mut levels).zip(verdict.joints()) {
+                    if let Some(c) = c {
+                        let lowest = v.st.map_or(Some(0), |st| c.region.level_of(st));
+                        counts[lowest.unwrap_or(c.levels.len())] += 1;
+                    }
+                }
             }
             progress.inc(std::fs::metadata(path).map_or(0, |m| m.len()));
-            Ok(FileScan { path: path.clone(), verdicts })
+            Ok(FileScan { path: path.clone(), verdicts, levels })
         })
         .collect()
 }

@@ -1,0 +1,219 @@
+//! `train maps --limits calibrated`: calibrated limits of every limited joint of a data set.
+//!
+//! The files are grouped into folds — by subject (the folder holding each file) or by take
+//! (each file; five folds, files dealt round-robin in path order) — and each fold's frames
+//! enter, per joint, only as voxel counts ([`VoxelCounts`]), read in parallel and merged
+//! exactly, so memory does not grow with the frames. Each joint is then calibrated by
+//! leave-one-fold-out cross-validation ([`joint_limits::calibrate`]): the blur and the level
+//! that accept the coverage asked of an unseen fold at the smallest volume. Only the data read
+//! takes part, so a subject kept out of `--subjects` stays unseen.
+
+use crate::data::{limited_specs, open_matching};
+use anyhow::{Context, Result, bail};
+use indicatif::ProgressBar;
+use joint_limits::{
+    Calibration, CalibrationOptions, Format, JointSpec, MotionReader, MotionSamples, Skeleton, SubjectCounts,
+    VoxelCounts, calibrate,
+};
+use rayon::prelude::*;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+/// What a fold of the cross-validation holds out.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Folds {
+    /// One subject: the folder that holds the files (`S1`, `S5`, … for Human3.6M).
+    #[default]
+    Subjects,
+    /// Takes (files), dealt into [`TAKE_FOLDS`] folds: for data sets not filed by subject.
+    Takes,
+}
+
+impl std::fmt::Display for Folds {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Self::Subjects => "subjects",
+            Self::Takes => "takes",
+        })
+    }
+}
+
+impl std::str::FromStr for Folds {
+    type Err = String;
+
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "subjects" => Ok(Self::Subjects),
+            "takes" => Ok(Self::Takes),
+            _ => Err(format!("'{s}': expected subjects or takes")),
+        }
+    }
+}
+
+/// Folds of takes: files are dealt into this many, round-robin in path order.
+pub const TAKE_FOLDS: usize = 5;
+
+/// The folds of `files`: `(name, files)` in name order.
+#[must_use]
+pub fn folds(files: &[PathBuf], by: Folds) -> Vec<(String, Vec<PathBuf>)> {
+    match by {
+        Folds::Subjects => crate::data::subjects(files)
+            .into_iter()
+            .map(|s| {
+                let group = files
+                    .iter()
+                    .filter(|f| f.parent().and_then(Path::file_name).is_some_and(|n| n.to_string_lossy() == s))
+                    .cloned()
+                    .collect();
+                (s, group)
+            })
+            .collect(),
+        Folds::Takes => (0..TAKE_FOLDS.min(files.len()))
+            .map(|k| (format!("takes{}", k + 1), files.iter().skip(k).step_by(TAKE_FOLDS).cloned().collect()))
+            .collect(),
+    }
+}
+
+/// Calibrated limits of a data set: per joint the calibration, with what was read.
+pub struct CalibratedBuild {
+    /// The skeleton of the first file.
+    pub skeleton: Skeleton,
+    /// The limited joints, one per calibration.
+    pub specs: Vec<JointSpec>,
+    /// One calibration per joint of [`Self::specs`].
+    pub calibrations: Vec<Calibration>,
+    /// The folds, in the order calibrated.
+    pub folds: Vec<String>,
+    /// Frames read.
+    pub frames: u64,
+}
+
+/// Per joint of `specs`, the voxel counts of `files` (one fold), read in parallel.
+fn fold_counts(
+    files: &[PathBuf],
+    format: Option<Format>,
+    first: &Path,
+    specs: &[JointSpec],
+    progress: &ProgressBar,
+) -> Result<Vec<VoxelCounts>> {
+    let empty = || vec![VoxelCounts::new(); specs.len()];
+    files
+        .par_iter()
+        .map(|path| -> Result<Vec<VoxelCounts>> {
+            let (reader, decomposition) = open_matching(path, format, first, specs)?;
+            let mut samples = MotionSamples::new(reader, &decomposition);
+            let mut counts = empty();
+            while let Some(frame) = samples.next_frame()? {
+                for (st, c) in frame.iter().zip(counts.iter_mut()) {
+                    if let Some(st) = st {
+                        c.add(*st);
+                    }
+                }
+            }
+            progress.inc(std::fs::metadata(path).map_or(0, |m| m.len()));
+            Ok(counts)
+        })
+        .try_reduce(empty, |mut a, b| {
+            a.iter_mut().zip(&b).for_each(|(x, y)| x.merge(y));
+            Ok(a)
+        })
+}
+
+/// Reads `files`, groups them into folds `by`, and calibrates every limited joint for
+/// `options` by leave-one-fold-out, joints in parallel on the current pool. The result does
+/// not depend on the thread count.
+///
+/// # Errors
+/// If a file cannot be read (naming the file and the line), the skeletons differ, there are
+/// fewer than two folds, or a fold holds no frame.
+pub fn build_calibrated(
+    files: &[PathBuf],
+    format: Option<Format>,
+    by: Folds,
+    options: &CalibrationOptions,
+    progress: &ProgressBar,
+) -> Result<CalibratedBuild> {
+    let Some(first) = files.first() else { bail!("no mocap files to read") };
+    let skeleton = MotionReader::open(first, format)?.skeleton().clone();
+    let specs = limited_specs(&skeleton);
+    if specs.is_empty() {
+        bail!("{}: its skeleton has no three-DoF joint with a child to learn limits for", first.display());
+    }
+    let groups = folds(files, by);
+    if groups.len() < 2 {
+        bail!(
+            "{}: calibrated limits are cross-validated over folds of {by}, and the data holds {} ({}); \
+             pass more data, or --folds takes to hold out takes instead",
+            first.display(),
+            groups.len(),
+            groups.iter().map(|g| g.0.as_str()).collect::<Vec<_>>().join(", ")
+        );
+    }
+    let mut per_fold = Vec::with_capacity(groups.len());
+    for (name, group) in &groups {
+        let counts = fold_counts(group, format, first, &specs, progress)?;
+        if counts.first().is_none_or(|c| c.samples() == 0) {
+            bail!("fold {name}: no frames in its {} file(s); every fold needs frames to be held out", group.len());
+        }
+        per_fold.push(counts);
+    }
+    let frames = per_fold.iter().map(|c| c[0].samples()).sum();
+    let calibrations = (0..specs.len())
+        .into_par_iter()
+        .map(|j| {
+            let subjects: Vec<SubjectCounts> = groups
+                .iter()
+                .zip(&per_fold)
+                .map(|((name, _), c)| SubjectCounts { name: name.clone(), counts: c[j].clone() })
+                .collect();
+            calibrate(&subjects, options).with_context(|| format!("{}: calibration", specs[j].name()))
+        })
+        .collect::<Result<Vec<_>>>()?;
+    Ok(CalibratedBuild { skeleton, specs, calibrations, folds: groups.into_iter().map(|g| g.0).collect(), frames })
+}
+
+/// The calibration of each joint, one line each: the chosen blur and level, the
+/// cross-validated acceptance and volume, the final volume.
+#[must_use]
+pub fn table(build: &CalibratedBuild) -> String {
+    let mut t = format!(
+        "calibrated limits (leave one of {} out: {}):\n{:<14} {:>8} {:>8} {:>9} {:>10} {:>10} {:>9} {:>9}\n",
+        build.folds.len(),
+        build.folds.join(", "),
+        "joint",
+        "swing σ°",
+        "twist σ°",
+        "mass p",
+        "CV accept",
+        "CV min",
+        "CV vol %",
+        "volume %"
+    );
+    for (spec, c) in build.specs.iter().zip(&build.calibrations) {
+        let chosen = c
+            .candidates
+            .iter()
+            .find(|k| k.swing_sigma_deg == c.params.swing_sigma_deg && k.twist_sigma_deg == c.params.twist_sigma_deg);
+        let (mean, min, vol) =
+            chosen.map_or((f64::NAN, f64::NAN, f64::NAN), |k| (k.mean_acceptance, k.min_acceptance, k.mean_so3_volume));
+        writeln!(
+            t,
+            "{:<14} {:>8} {:>8} {:>9.6} {:>9.2}% {:>9.2}% {:>9.2} {:>9.2}{}",
+            spec.name(),
+            c.params.swing_sigma_deg,
+            c.params.twist_sigma_deg,
+            c.params.mass_fraction,
+            100.0 * mean,
+            100.0 * min,
+            100.0 * vol,
+            100.0 * c.region.so3_volume(c.chosen),
+            if c.coverage_reached { "" } else { "  (coverage not reached)" }
+        )
+        .expect("writing to a String");
+    }
+    t.push_str(
+        "CV accept / CV min: mean and lowest share of a held-out fold's frames its fold's limits accept;\n\
+         CV vol: those limits' share of SO(3); volume: the final limits' (from every fold)\n",
+    );
+    t
+}
