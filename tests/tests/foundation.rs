@@ -10,7 +10,7 @@ use std::time::Instant;
 #[test]
 fn all_h36m_files_load() {
     let Some(dir) = shared_data("h36m") else { return };
-    let files = motion_files(&dir).unwrap();
+    let files = motion_files(&dir).unwrap().files;
     assert_eq!(files.len(), 134, "DESIGN.md §5: 134 files");
     let start = Instant::now();
     let (mut frames, mut bytes) = (0usize, 0u64);
@@ -92,7 +92,7 @@ fn cmu_bvh_loads() {
 #[test]
 fn cmu_expmap_detected_by_column_count() {
     let Some(dir) = shared_data("cmu/expmap/test/walking") else { return };
-    let files = motion_files(&dir).unwrap();
+    let files = motion_files(&dir).unwrap().files;
     assert!(!files.is_empty());
     let m = Motion::read(&files[0], None).unwrap();
     assert_eq!(m.skeleton, Skeleton::cmu_expmap());

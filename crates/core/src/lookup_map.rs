@@ -518,6 +518,12 @@ impl serde::Serialize for LookupMap {
     }
 }
 
+/// The most bins per axis a map read from a model file may have: 720 (0.5° bins, the finest
+/// `train maps` builds). The file stores occupied bins only, but loading builds a dense table
+/// of `bins²` twist bounds, so a grid read from a file is a size cap, not an allocation: 0.05°
+/// would ask for 415 MB from a file of a few bytes.
+pub const MAX_LOADED_BINS: u32 = 720;
+
 impl<'de> serde::Deserialize<'de> for LookupMap {
     fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
         #[derive(serde::Deserialize)]
@@ -531,6 +537,12 @@ impl<'de> serde::Deserialize<'de> for LookupMap {
         let m = Sparse::deserialize(d)?;
         if !(m.grid.bin_deg > 0.0 && m.grid.bin_deg <= 360.0) || m.grid.bins != Grid::new(m.grid.bin_deg).bins {
             return Err(serde::de::Error::custom(format!("invalid grid {:?}", m.grid)));
+        }
+        if m.grid.bins > MAX_LOADED_BINS {
+            return Err(serde::de::Error::custom(format!(
+                "a grid of {0} × {0} bins ({1}°); expected at most {MAX_LOADED_BINS} × {MAX_LOADED_BINS} (bins of 0.5° or more)",
+                m.grid.bins, m.grid.bin_deg
+            )));
         }
         if let Smoothing::Pooled(p) = m.smoothing
             && !p.is_usable()

@@ -49,7 +49,7 @@ pub fn find_files(data: &Path) -> Result<Vec<PathBuf>> {
     if !data.exists() {
         bail!("{}: no such file or directory; expected mocap data (a directory or a file)", data.display());
     }
-    let files = motion_files(data)?;
+    let files = motion_files(data)?.files;
     if files.is_empty() {
         bail!(
             "{}: no mocap files found (expected .txt, .txt.gz, .csv or .bvh files, searched recursively)",

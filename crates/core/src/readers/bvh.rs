@@ -5,7 +5,15 @@
 //! Xrotation` means `R = Rz·Ry·Rx` (DESIGN.md §3). Position channels of the root give the root
 //! position; those of other joints are read and ignored. An `End Site` is not a joint: its
 //! offset is kept on its joint ([`Joint::end_site`]) and gives that joint's twist axis.
+//!
+//! Counts are whole numbers, parsed as integers. The per-file caps of [`super::input`] hold:
+//! at most [`MAX_JOINTS`] joints, [`MAX_CHANNELS_PER_JOINT`] channels a joint (each axis of
+//! position and of rotation at most once), [`MAX_CHANNELS`] in all, [`MAX_FRAMES`] declared
+//! frames and lines of [`MAX_LINE_BYTES`](super::input::MAX_LINE_BYTES). `Frames:` is checked
+//! against the data both ways: fewer frame lines is a truncated file, and a frame line after
+//! the announced count is an error naming that line. `Frames: 0` reads no frame.
 
+use super::input::{self, MAX_CHANNELS, MAX_CHANNELS_PER_JOINT, MAX_FRAMES, MAX_JOINTS, echo};
 use super::number::parse_f32;
 use super::{Frame, ReadError};
 use crate::skeleton::{Joint, Skeleton};
@@ -20,18 +28,29 @@ enum Channel {
 }
 
 impl Channel {
-    fn parse(name: &str) -> Option<Self> {
-        let axis = match name.as_bytes().first()?.to_ascii_lowercase() {
+    fn parse(name: &[u8]) -> Option<Self> {
+        let (first, rest) = name.split_first()?;
+        let axis = match first.to_ascii_lowercase() {
             b'x' => 0,
             b'y' => 1,
             b'z' => 2,
             _ => return None,
         };
-        match name[1..].to_ascii_lowercase().as_str() {
-            "position" => Some(Self::Position(axis)),
-            "rotation" => Some(Self::Rotation(axis)),
-            _ => None,
+        if rest.eq_ignore_ascii_case(b"position") {
+            Some(Self::Position(axis))
+        } else if rest.eq_ignore_ascii_case(b"rotation") {
+            Some(Self::Rotation(axis))
+        } else {
+            None
         }
+    }
+
+    fn name(self) -> String {
+        let (axis, what) = match self {
+            Self::Position(a) => (a, "position"),
+            Self::Rotation(a) => (a, "rotation"),
+        };
+        format!("{}{what}", ["X", "Y", "Z"][axis])
     }
 }
 
@@ -41,60 +60,82 @@ pub struct BvhReader<R> {
     input: R,
     skeleton: Skeleton,
     channels: Vec<Vec<Channel>>,
-    frames: usize,
+    frames: u64,
     frame_time: f32,
-    read: usize,
+    read: u64,
+    /// Whether the input after the last announced frame has been checked to be blank.
+    ended: bool,
     line: Vec<u8>,
     values: Vec<f32>,
     line_no: usize,
 }
 
-/// Whitespace tokens of the hierarchy, with their line numbers.
+/// Tokens of the hierarchy (bytes between ASCII blanks), with their line numbers.
 struct Tokens<'a, R> {
     path: &'a Path,
     input: &'a mut R,
-    line: String,
+    line: Vec<u8>,
     pos: usize,
     line_no: usize,
 }
 
 impl<R: BufRead> Tokens<'_, R> {
-    fn next(&mut self) -> Result<Option<String>, ReadError> {
+    fn next(&mut self) -> Result<Option<Vec<u8>>, ReadError> {
         loop {
             let rest = &self.line[self.pos..];
-            let start = rest.len() - rest.trim_start().len();
-            let rest = &rest[start..];
-            if !rest.is_empty() {
-                let len = rest.find(char::is_whitespace).unwrap_or(rest.len());
-                let tok = rest[..len].to_owned();
+            if let Some(start) = rest.iter().position(|b| !b.is_ascii_whitespace()) {
+                let rest = &rest[start..];
+                let len = rest.iter().position(u8::is_ascii_whitespace).unwrap_or(rest.len());
+                let tok = rest[..len].to_vec();
                 self.pos += start + len;
                 return Ok(Some(tok));
             }
-            self.line.clear();
             self.pos = 0;
             self.line_no += 1;
-            let mut bytes = Vec::new();
-            let n = self.input.read_until(b'\n', &mut bytes).map_err(|e| ReadError::io(self.path, self.line_no, e))?;
+            let n = input::read_line(self.input, &mut self.line)
+                .map_err(|e| ReadError::line(self.path, self.line_no, e))?;
             if n == 0 {
                 self.line_no -= 1;
                 return Ok(None);
             }
-            self.line = String::from_utf8_lossy(&bytes).into_owned();
         }
     }
 
-    fn expect_any(&mut self, what: &str) -> Result<String, ReadError> {
+    fn expect_any(&mut self, what: &str) -> Result<Vec<u8>, ReadError> {
         self.next()?.ok_or_else(|| ReadError::truncated(self.path, self.line_no, format!("expected {what}")))
     }
 
     fn expect(&mut self, word: &str) -> Result<(), ReadError> {
         let t = self.expect_any(&format!("'{word}'"))?;
-        if t == word { Ok(()) } else { Err(self.error(format!("found '{t}'; expected '{word}'"))) }
+        if t == word.as_bytes() { Ok(()) } else { Err(self.error(format!("found {}; expected '{word}'", echo(&t)))) }
     }
 
     fn number(&mut self, what: &str) -> Result<f32, ReadError> {
         let t = self.expect_any(what)?;
-        parse_f32(t.as_bytes()).ok_or_else(|| self.error(format!("'{t}' is not a number; expected {what}")))
+        parse_f32(&t).ok_or_else(|| self.error(format!("{} is not a number; expected {what}", echo(&t))))
+    }
+
+    /// A count: decimal digits only (no sign, point or exponent), at most `max`.
+    fn count(&mut self, what: &str, max: u64) -> Result<u64, ReadError> {
+        let t = self.expect_any(what)?;
+        if !t.iter().all(u8::is_ascii_digit) {
+            return Err(self.error(format!("{} is not a whole number; expected {what} (0 to {max})", echo(&t))));
+        }
+        // Digits only: the value exceeds u64 only where it exceeds every cap too.
+        let n = t.iter().try_fold(0u64, |n, &d| n.checked_mul(10)?.checked_add(u64::from(d - b'0')));
+        match n {
+            Some(n) if n <= max => Ok(n),
+            _ => Err(ReadError::too_large(
+                self.path,
+                self.line_no,
+                format!("{what} {}; expected at most {max}", echo(&t)),
+            )),
+        }
+    }
+
+    /// A name: the token as text (bytes that are not UTF-8 replaced).
+    fn name(&mut self, what: &str) -> Result<String, ReadError> {
+        Ok(String::from_utf8_lossy(&self.expect_any(what)?).into_owned())
     }
 
     fn offset(&mut self) -> Result<Vec3, ReadError> {
@@ -116,30 +157,52 @@ impl<R: BufRead> BvhReader<R> {
     pub fn new(path: &Path, mut input: R) -> Result<Self, ReadError> {
         let mut joints: Vec<Joint> = Vec::new();
         let mut channels: Vec<Vec<Channel>> = Vec::new();
-        let mut t = Tokens { path, input: &mut input, line: String::new(), pos: 0, line_no: 0 };
+        let mut t = Tokens { path, input: &mut input, line: Vec::new(), pos: 0, line_no: 0 };
+        let mut total_channels = 0;
         t.expect("HIERARCHY")?;
         t.expect("ROOT")?;
         // Stack of open blocks: Some(joint) for a joint, None for an End Site.
         let mut stack: Vec<Option<usize>> = Vec::new();
-        let mut pending: Option<(String, Option<usize>)> =
-            Some((t.expect_any("the root's name")?, None));
+        let mut pending: Option<(String, Option<usize>)> = Some((t.name("the root's name")?, None));
         loop {
             if let Some((name, parent)) = pending.take() {
+                if joints.len() == MAX_JOINTS {
+                    return Err(ReadError::too_large(
+                        path,
+                        t.line_no,
+                        format!("more than {MAX_JOINTS} joints; expected at most {MAX_JOINTS} (ROOT and JOINT blocks)"),
+                    ));
+                }
                 t.expect("{")?;
                 let offset = t.offset()?;
                 t.expect("CHANNELS")?;
-                let n = t.number("the channel count")?;
-                if !(n >= 0.0 && n <= 6.0 && n.fract() == 0.0) {
-                    return Err(t.error(format!("channel count {n}; expected a whole number from 0 to 6")));
-                }
-                let mut list = Vec::with_capacity(n as usize);
-                for _ in 0..n as usize {
+                // The count bounds the loop; the list grows only with names actually read.
+                let n = t.count("the channel count", MAX_CHANNELS_PER_JOINT as u64)?;
+                let mut list = Vec::new();
+                for _ in 0..n {
                     let c = t.expect_any("a channel name")?;
-                    list.push(Channel::parse(&c).ok_or_else(|| {
+                    let channel = Channel::parse(&c).ok_or_else(|| {
                         t.error(format!(
-                            "unknown channel '{c}'; expected Xposition, Yposition, Zposition, Xrotation, Yrotation or Zrotation"
+                            "unknown channel {}; expected Xposition, Yposition, Zposition, Xrotation, Yrotation or Zrotation",
+                            echo(&c)
                         ))
-                    })?);
+                    })?;
+                    if list.contains(&channel) {
+                        return Err(t.error(format!(
+                            "channel {} listed twice for joint {}; expected each axis at most once",
+                            channel.name(),
+                            echo(name.as_bytes())
+                        )));
+                    }
+                    list.push(channel);
+                }
+                total_channels += list.len();
+                if total_channels > MAX_CHANNELS {
+                    return Err(ReadError::too_large(
+                        path,
+                        t.line_no,
+                        format!("more than {MAX_CHANNELS} channels in the hierarchy; expected at most {MAX_CHANNELS}"),
+                    ));
                 }
                 let dof = list.iter().filter(|c| matches!(c, Channel::Rotation(_))).count() as u8;
                 joints.push(Joint { name, parent, offset, dof, end_site: None });
@@ -151,14 +214,14 @@ impl<R: BufRead> BvhReader<R> {
                 return Err(ReadError::truncated(path, t.line_no, "the hierarchy ends before 'MOTION'"));
             };
             let parent = stack.last().copied().flatten();
-            match tok.as_str() {
-                "JOINT" => {
+            match tok.as_slice() {
+                b"JOINT" => {
                     if stack.last().is_some_and(Option::is_none) || stack.is_empty() {
                         return Err(t.error("'JOINT' outside a joint's braces".into()));
                     }
-                    pending = Some((t.expect_any("a joint name")?, parent));
+                    pending = Some((t.name("a joint name")?, parent));
                 }
-                "End" => {
+                b"End" => {
                     t.expect("Site")?;
                     t.expect("{")?;
                     let offset = t.offset()?;
@@ -168,28 +231,29 @@ impl<R: BufRead> BvhReader<R> {
                     joints[p].end_site = Some(offset);
                     stack.push(None);
                 }
-                "}" => {
+                b"}" => {
                     if stack.pop().is_none() {
                         return Err(t.error("'}' closes nothing".into()));
                     }
                 }
-                "MOTION" => {
+                b"MOTION" => {
                     if !stack.is_empty() {
-                        return Err(t.error(format!("'MOTION' with {} unclosed brace(s) in the hierarchy", stack.len())));
+                        return Err(
+                            t.error(format!("'MOTION' with {} unclosed brace(s) in the hierarchy", stack.len()))
+                        );
                     }
                     break;
                 }
-                "ROOT" => return Err(t.error("a second 'ROOT'; expected one skeleton".into())),
+                b"ROOT" => return Err(t.error("a second 'ROOT'; expected one skeleton".into())),
                 other => {
-                    return Err(t.error(format!("found '{other}'; expected 'JOINT', 'End Site', '}}' or 'MOTION'")));
+                    return Err(
+                        t.error(format!("found {}; expected 'JOINT', 'End Site', '}}' or 'MOTION'", echo(other)))
+                    );
                 }
             }
         }
         t.expect("Frames:")?;
-        let frames = t.number("the frame count")?;
-        if !(frames >= 0.0 && frames.fract() == 0.0) {
-            return Err(t.error(format!("frame count {frames}; expected a whole number")));
-        }
+        let frames = t.count("the frame count", MAX_FRAMES)?;
         t.expect("Frame")?;
         t.expect("Time:")?;
         let frame_time = t.number("the frame time in seconds")?;
@@ -198,7 +262,7 @@ impl<R: BufRead> BvhReader<R> {
         }
         // The rest of the "Frame Time:" line must be empty: frames start on the next line.
         let line_no = t.line_no;
-        if t.line[t.pos..].trim().len() > 0 {
+        if !t.line[t.pos..].trim_ascii().is_empty() {
             return Err(t.error("unexpected text after the frame time".into()));
         }
         let skeleton = Skeleton::new(joints).map_err(|e| ReadError::syntax(path, line_no, e.0))?;
@@ -207,9 +271,10 @@ impl<R: BufRead> BvhReader<R> {
             input,
             skeleton,
             channels,
-            frames: frames as usize,
+            frames,
             frame_time,
             read: 0,
+            ended: false,
             line: Vec::new(),
             values: Vec::new(),
             line_no,
@@ -228,25 +293,28 @@ impl<R: BufRead> BvhReader<R> {
         1.0 / self.frame_time
     }
 
-    /// The frame count announced by `Frames:`.
+    /// The frame count announced by `Frames:` (at most [`MAX_FRAMES`]); may be 0.
     #[must_use]
-    pub fn frame_count(&self) -> usize {
+    pub fn frame_count(&self) -> u64 {
         self.frames
     }
 
-    /// Reads the next frame line; `Ok(false)` after the announced number of frames.
+    /// Reads the next frame line; `Ok(false)` after the announced number of frames, once the
+    /// rest of the input has been checked to be blank.
     ///
     /// # Errors
-    /// [`ReadError`] for a wrong value count, a non-number, or fewer frames than announced.
+    /// [`ReadError`] for a wrong value count, a non-number, fewer frames than announced, a
+    /// frame line after them, or a line longer than the cap.
     pub fn next_frame(&mut self, frame: &mut Frame) -> Result<bool, ReadError> {
         if self.read == self.frames {
+            self.check_end()?;
             return Ok(false);
         }
         let expected: usize = self.channels.iter().map(Vec::len).sum();
         loop {
-            self.line.clear();
             self.line_no += 1;
-            let n = self.input.read_until(b'\n', &mut self.line).map_err(|e| ReadError::io(&self.path, self.line_no, e))?;
+            let n = input::read_line(&mut self.input, &mut self.line)
+                .map_err(|e| ReadError::line(&self.path, self.line_no, e))?;
             if n == 0 {
                 return Err(ReadError::truncated(
                     &self.path,
@@ -265,9 +333,9 @@ impl<R: BufRead> BvhReader<R> {
                     &self.path,
                     self.line_no,
                     format!(
-                        "value {}: '{}' is not a number; expected a finite decimal number",
+                        "value {}: {} is not a number; expected a finite decimal number",
                         self.values.len() + 1,
-                        String::from_utf8_lossy(field)
+                        echo(field)
                     ),
                 ));
             };
@@ -300,6 +368,28 @@ impl<R: BufRead> BvhReader<R> {
         self.read += 1;
         Ok(true)
     }
+
+    /// After the announced frames, the input may hold only blank lines.
+    fn check_end(&mut self) -> Result<(), ReadError> {
+        while !self.ended {
+            self.line_no += 1;
+            let n = input::read_line(&mut self.input, &mut self.line)
+                .map_err(|e| ReadError::line(&self.path, self.line_no, e))?;
+            if n == 0 {
+                self.ended = true;
+            } else if !self.line.trim_ascii().is_empty() {
+                return Err(ReadError::syntax(
+                    &self.path,
+                    self.line_no,
+                    format!(
+                        "a frame line after the {} frame(s) that 'Frames:' announces; expected 'Frames:' to count every frame line",
+                        self.frames
+                    ),
+                ));
+            }
+        }
+        Ok(())
+    }
 }
 
 #[cfg(test)]
@@ -331,7 +421,11 @@ Frame Time: 0.02
 ";
 
     fn open(text: &str) -> Result<Motion, ReadError> {
-        let mut r = MotionReader::from_reader(Path::new("t.bvh"), Box::new(Cursor::new(text.as_bytes().to_vec())), Format::Bvh)?;
+        let mut r = MotionReader::from_reader(
+            Path::new("t.bvh"),
+            Box::new(Cursor::new(text.as_bytes().to_vec())),
+            Format::Bvh,
+        )?;
         let mut frames = Vec::new();
         let mut f = Frame::default();
         while r.next_frame(&mut f)? {
@@ -374,5 +468,114 @@ Frame Time: 0.02
             assert!(e.to_string().contains(msg), "{e} should contain {msg}");
         }
         assert!(matches!(open("").unwrap_err().kind, ReadErrorKind::Truncated(_)));
+    }
+
+    /// A hierarchy of `n` joints, nested (`J1` inside `J0` …) or siblings under the root, each
+    /// with `channels` rotation channels (`Z`, `Y`, `X`, then positions), and `frames` zero rows.
+    fn hierarchy(n: usize, nested: bool, channels: usize, frames: usize) -> String {
+        let names = ["Zrotation", "Yrotation", "Xrotation", "Xposition", "Yposition", "Zposition"];
+        let list = format!("CHANNELS {channels} {}\n", names[..channels].join(" "));
+        let mut s = format!("HIERARCHY\nROOT J0\n{{\nOFFSET 0 0 0\n{list}");
+        for i in 1..n {
+            s += &format!("JOINT J{i}\n{{\nOFFSET 0 1 0\n{list}");
+            if !nested {
+                s += "End Site\n{\nOFFSET 0 1 0\n}\n}\n";
+            }
+        }
+        s += "End Site\n{\nOFFSET 0 1 0\n}\n";
+        s += &"}\n".repeat(if nested { n } else { 1 });
+        s += &format!("MOTION\nFrames: {frames}\nFrame Time: 0.01\n");
+        s += &(vec!["0"; n * channels].join(" ") + "\n").repeat(frames);
+        s
+    }
+
+    #[test]
+    fn joints_past_the_cap_are_refused() {
+        for nested in [true, false] {
+            let m = open(&hierarchy(MAX_JOINTS, nested, 3, 2)).unwrap();
+            assert_eq!((m.skeleton.len(), m.frames.len()), (MAX_JOINTS, 2));
+            // 1,000 nested joints (the 81 KB file that cost 1 GB downstream) and 3,000 siblings.
+            for n in [MAX_JOINTS + 1, if nested { 1000 } else { 3000 }] {
+                let e = open(&hierarchy(n, nested, 3, 2)).unwrap_err();
+                assert!(matches!(e.kind, ReadErrorKind::TooLarge(_)), "{e}");
+                // The first joint past the cap starts on its JOINT line.
+                assert_eq!(e.line, 6 + 4 * MAX_JOINTS - 4 + if nested { 0 } else { 5 * (MAX_JOINTS - 1) }, "{e}");
+                assert!(e.to_string().contains(&format!("more than {MAX_JOINTS} joints")), "{e}");
+            }
+        }
+    }
+
+    #[test]
+    fn channels_past_the_caps_are_refused() {
+        let e = open(&hierarchy(MAX_CHANNELS / 6 + 1, false, 6, 1)).unwrap_err();
+        assert!(matches!(e.kind, ReadErrorKind::TooLarge(_)) && e.to_string().contains("channels"), "{e}");
+        assert!(open(&hierarchy(MAX_CHANNELS / 6, false, 6, 1)).is_ok());
+        let e = open(&SMALL.replace("CHANNELS 3", "CHANNELS 7")).unwrap_err();
+        assert_eq!(e.line, 9);
+        assert!(e.to_string().contains("the channel count '7'; expected at most 6"), "{e}");
+    }
+
+    #[test]
+    fn a_duplicated_axis_is_refused() {
+        let e = open(&SMALL.replace("Xrotation Zrotation Yrotation", "Zrotation Zrotation Xrotation")).unwrap_err();
+        assert_eq!(e.line, 9);
+        assert!(
+            e.to_string().ends_with("channel Zrotation listed twice for joint 'Leg'; expected each axis at most once"),
+            "{e}"
+        );
+        let e = open(&SMALL.replace("Xposition Yposition", "Xposition xPOSITION")).unwrap_err();
+        assert!(e.to_string().contains("channel Xposition listed twice for joint 'Hips'"), "{e}");
+    }
+
+    #[test]
+    fn counts_are_whole_numbers_read_exactly() {
+        let header = |frames: &str| {
+            BvhReader::new(Path::new("t.bvh"), Cursor::new(SMALL.replace("Frames: 2", frames).into_bytes()))
+        };
+        // Through f32, 16777217 was 16777216.
+        assert_eq!(header("Frames: 16777217").unwrap().frame_count(), 16_777_217);
+        assert_eq!(header(&format!("Frames: {MAX_FRAMES}")).unwrap().frame_count(), MAX_FRAMES);
+        for (frames, msg) in [
+            ("Frames: 1e9", "'1e9' is not a whole number; expected the frame count"),
+            ("Frames: 2.0", "'2.0' is not a whole number"),
+            ("Frames: -1", "'-1' is not a whole number"),
+            ("Frames: 100000001", "the frame count '100000001'; expected at most 100000000"),
+            ("Frames: 99999999999999999999999", "expected at most 100000000"),
+        ] {
+            let Err(e) = header(frames) else { panic!("{frames} accepted") };
+            assert_eq!(e.line, 17, "{e}");
+            assert!(e.to_string().contains(msg), "{frames}: {e}");
+        }
+        let e = open(&SMALL.replace("CHANNELS 3", "CHANNELS 3.0")).unwrap_err();
+        assert!(e.to_string().contains("'3.0' is not a whole number; expected the channel count (0 to 6)"), "{e}");
+    }
+
+    #[test]
+    fn frame_lines_must_match_the_announced_count() {
+        // More rows than announced: an error at the first extra row, not rows dropped.
+        let e = open(&SMALL.replace("Frames: 2", "Frames: 1")).unwrap_err();
+        assert_eq!(e.line, 20);
+        assert!(e.to_string().contains("a frame line after the 1 frame(s) that 'Frames:' announces"), "{e}");
+        // Frames: 0 with no row reads as zero frames (the caller sees an empty motion).
+        let none = SMALL.split("0.02\n").next().unwrap().replace("Frames: 2", "Frames: 0") + "0.02\n";
+        let m = open(&none).unwrap();
+        assert_eq!((m.frames.len(), m.skeleton.len()), (0, 2));
+        let e = open(&SMALL.replace("Frames: 2", "Frames: 0")).unwrap_err();
+        assert_eq!(e.line, 19);
+        // Blank lines after the frames are fine.
+        assert_eq!(open(&format!("{SMALL}\n  \n\r\n")).unwrap().frames.len(), 2);
+    }
+
+    #[test]
+    fn long_lines_are_refused_before_they_are_read_whole() {
+        let huge = format!("HIERARCHY\nROOT {}", "J".repeat(2 << 20));
+        let e = open(&huge).unwrap_err();
+        assert!(matches!(e.kind, ReadErrorKind::TooLarge(_)), "{e}");
+        assert_eq!(e.line, 2);
+        let mut frames = SMALL.to_owned();
+        frames.push_str(&"0 ".repeat(1 << 20));
+        let e = open(&frames.replace("Frames: 2", "Frames: 3")).unwrap_err();
+        assert!(matches!(e.kind, ReadErrorKind::TooLarge(_)), "{e}");
+        assert_eq!(e.line, 21);
     }
 }

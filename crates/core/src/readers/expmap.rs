@@ -4,7 +4,12 @@
 //! 3–5 the change of root orientation since the previous frame; joint `j ≥ 1`'s exp map `r` is
 //! columns `3 + 3j .. 5 + 3j`. The files come from row-vector forward kinematics, so the
 //! column-vector local rotation is `exp(−r)` (DESIGN.md §3).
+//!
+//! Every rotation vector (columns 3 on) is at most [`MAX_ROTATION_RAD`] long, so each frame
+//! gives finite rotations for every joint; a longer one is refused with its line and column,
+//! never dropped. Lines are at most [`MAX_LINE_BYTES`](super::input::MAX_LINE_BYTES).
 
+use super::input::{self, MAX_ROTATION_RAD, echo};
 use super::number::parse_f32_prefix;
 use super::{Frame, ReadError};
 use crate::skeleton::Skeleton;
@@ -53,8 +58,9 @@ impl<R: BufRead> ExpmapReader<R> {
     /// Reads the next non-blank line into `frame`; `Ok(false)` at the end.
     ///
     /// # Errors
-    /// [`ReadError`] with the line for a wrong column count or a field that is not a finite
-    /// number, or the I/O error of the input (a truncated `.gz`).
+    /// [`ReadError`] with the line for a wrong column count, a field that is not a finite
+    /// number, a rotation vector longer than [`MAX_ROTATION_RAD`], a line longer than the cap,
+    /// or the I/O error of the input (a truncated `.gz`).
     pub fn next_frame(&mut self, frame: &mut Frame) -> Result<bool, ReadError> {
         let columns = 3 + 3 * self.skeleton.len();
         loop {
@@ -71,13 +77,14 @@ impl<R: BufRead> ExpmapReader<R> {
             }
             // Anything else (a line across the buffer's end, blanks, a bad field) is read
             // into `line` and parsed with full error reporting.
-            self.line.clear();
-            self.input.read_until(b'\n', &mut self.line).map_err(|e| ReadError::io(&self.path, self.line_no, e))?;
+            input::read_line(&mut self.input, &mut self.line)
+                .map_err(|e| ReadError::line(&self.path, self.line_no, e))?;
             if !self.line.trim_ascii().is_empty() {
                 self.parse_line_checked(columns)?;
                 break;
             }
         }
+        self.check_rotations()?;
         frame.root_position = Vec3::ZERO;
         frame.rotations.clear();
         frame.rotations.push(Quat::IDENTITY);
@@ -112,6 +119,31 @@ impl<R: BufRead> ExpmapReader<R> {
         }
     }
 
+    /// Refuses a rotation vector (columns 3 on) longer than [`MAX_ROTATION_RAD`].
+    #[inline]
+    fn check_rotations(&self) -> Result<(), ReadError> {
+        const MAX_SQUARED: f32 = MAX_ROTATION_RAD * MAX_ROTATION_RAD;
+        // One comparison per joint in the common case; the squares of finite fields are
+        // finite or +inf, both compared correctly.
+        let too_long = |r: &[f32]| r[0] * r[0] + r[1] * r[1] + r[2] * r[2] > MAX_SQUARED;
+        match self.values[3..].chunks_exact(3).position(too_long) {
+            None => Ok(()),
+            Some(k) => {
+                let length =
+                    self.values[3 + 3 * k..6 + 3 * k].iter().map(|&v| f64::from(v).powi(2)).sum::<f64>().sqrt();
+                Err(ReadError::syntax(
+                    &self.path,
+                    self.line_no,
+                    format!(
+                        "columns {}-{}: a rotation vector {length:.3e} rad long; expected an exp map of at most {MAX_ROTATION_RAD} rad",
+                        4 + 3 * k,
+                        6 + 3 * k
+                    ),
+                ))
+            }
+        }
+    }
+
     /// The error for the field of the trimmed line that holds byte `at`.
     fn field_error(&self, at: usize) -> ReadError {
         let line = self.line.trim_ascii();
@@ -122,8 +154,8 @@ impl<R: BufRead> ExpmapReader<R> {
             &self.path,
             self.line_no,
             format!(
-                "column {col}: '{}' is not a number; expected a finite decimal number",
-                String::from_utf8_lossy(&line[start..end]).trim()
+                "column {col}: {} is not a number; expected a finite decimal number",
+                echo(line[start..end].trim_ascii())
             ),
         )
     }
@@ -269,6 +301,39 @@ mod tests {
         // A line cut short by truncation.
         let e = read(&format!("{good}\n{}", &good[..100])).unwrap_err();
         assert_eq!(e.line, 2);
+    }
+
+    #[test]
+    fn rotation_vectors_past_the_cap_are_refused_not_dropped() {
+        let good = [0.0f32; 99];
+        let mut big = good;
+        // RightUpLeg's exp map (columns 7-9): 1e20 squared overflows f32 and gave NaNs.
+        big[7] = 1e20;
+        let e = read(&format!("{}\n{}\n", line(&good), line(&big))).unwrap_err();
+        assert_eq!(e.line, 2);
+        assert!(
+            e.to_string()
+                .ends_with("columns 7-9: a rotation vector 1.000e20 rad long; expected an exp map of at most 1000 rad"),
+            "{e}"
+        );
+        // The cap is on the length, not on each component.
+        let mut long = good;
+        long[96..99].copy_from_slice(&[600.0, 600.0, 600.0]);
+        assert!(read(&line(&long)).unwrap_err().to_string().contains("columns 97-99"));
+        let mut within = good;
+        within[6..9].copy_from_slice(&[577.0, 577.0, 577.0]);
+        within[0] = 1e30; // root translation: not a rotation, not capped
+        let frames = read(&line(&within)).unwrap();
+        assert!(frames[0].rotations.iter().all(|q| q.is_finite() && q.is_normalized()));
+    }
+
+    #[test]
+    fn a_long_line_is_refused_at_the_cap() {
+        let good = line(&[0.0; 99]);
+        let text = format!("{good}\n{}", "1,".repeat(1 << 20));
+        let e = read(&text).unwrap_err();
+        assert_eq!(e.line, 2);
+        assert!(e.to_string().contains("the line is longer than 1048576 bytes"), "{e}");
     }
 
     #[test]

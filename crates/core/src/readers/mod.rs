@@ -6,10 +6,17 @@
 
 mod bvh;
 mod expmap;
+mod files;
+pub mod input;
 pub mod number;
+
+#[cfg(test)]
+mod bad_input_tests;
 
 pub use bvh::BvhReader;
 pub use expmap::ExpmapReader;
+pub use files::{FileKind, MotionFiles, SkipReason, Skipped, motion_files};
+pub use input::{MAX_CHANNELS, MAX_CHANNELS_PER_JOINT, MAX_FRAMES, MAX_JOINTS, MAX_LINE_BYTES, MAX_ROTATION_RAD, echo};
 
 use crate::skeleton::Skeleton;
 use glam::{Quat, Vec3};
@@ -71,15 +78,20 @@ impl std::str::FromStr for Format {
     fn from_str(s: &str) -> Result<Self, String> {
         Self::from_name(s).ok_or_else(|| {
             let names: Vec<_> = Self::ALL.iter().map(|f| f.name()).collect();
-            format!("unknown format '{s}'; expected one of: {}", names.join(", "))
+            format!("unknown format {}; expected one of: {}", echo(s.as_bytes()), names.join(", "))
         })
     }
 }
 
 /// What went wrong while reading a mocap file.
+///
+/// Every message quotes input through [`echo`]: at most [`input::ECHO_CHARS`] characters,
+/// control characters and bytes that are not UTF-8 escaped.
 #[derive(Debug)]
 pub enum ReadErrorKind {
-    /// The operating system or the decompressor failed (a truncated `.gz` shows here).
+    /// The operating system or the decompressor failed (a truncated `.gz` shows here). Its
+    /// text is part of the [`ReadError`]'s message, so it is not repeated as the error's
+    /// [`source`](std::error::Error::source).
     Io(io::Error),
     /// The input does not match the format; the text says what was expected.
     Syntax(String),
@@ -87,6 +99,14 @@ pub enum ReadErrorKind {
     Truncated(String),
     /// Neither the name nor the content tells the format.
     UnknownFormat(String),
+    /// The file holds no data: zero bytes, or blank space only.
+    Empty,
+    /// A named pipe, socket or device where a mocap file or a folder was expected: reading
+    /// it could block forever, so it is not opened.
+    NotRegular(FileKind),
+    /// The input passes a per-file cap of [`input`] (line length, joints, channels, frames,
+    /// rotation size); the text names the cap.
+    TooLarge(String),
 }
 
 /// A reading error with the file and the line (1-based; 0 when no line applies).
@@ -112,6 +132,24 @@ impl ReadError {
     pub(crate) fn io(path: &Path, line: usize, e: io::Error) -> Self {
         Self { path: path.to_owned(), line, kind: ReadErrorKind::Io(e) }
     }
+
+    pub(crate) fn too_large(path: &Path, line: usize, msg: impl Into<String>) -> Self {
+        Self { path: path.to_owned(), line, kind: ReadErrorKind::TooLarge(msg.into()) }
+    }
+
+    /// The error of [`input::read_line`] at `line`.
+    pub(crate) fn line(path: &Path, line: usize, e: input::LineError) -> Self {
+        match e {
+            input::LineError::Io(e) => Self::io(path, line, e),
+            input::LineError::TooLong => Self::too_large(
+                path,
+                line,
+                format!(
+                    "the line is longer than {MAX_LINE_BYTES} bytes; expected mocap text, whose lines are a few kilobytes"
+                ),
+            ),
+        }
+    }
 }
 
 impl fmt::Display for ReadError {
@@ -125,18 +163,21 @@ impl fmt::Display for ReadError {
             ReadErrorKind::Syntax(m) => write!(f, ": {m}"),
             ReadErrorKind::Truncated(m) => write!(f, ": truncated file: {m}"),
             ReadErrorKind::UnknownFormat(m) => write!(f, ": {m}"),
+            ReadErrorKind::Empty => write!(
+                f,
+                ": the file is empty (no data, or blank space only); expected a BVH hierarchy or exp-map text with 99 or 117 columns a line"
+            ),
+            ReadErrorKind::NotRegular(kind) => {
+                write!(f, ": {kind}, not a regular file; expected a mocap file or a folder of mocap files")
+            }
+            ReadErrorKind::TooLarge(m) => write!(f, ": {m}"),
         }
     }
 }
 
-impl std::error::Error for ReadError {
-    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
-        match &self.kind {
-            ReadErrorKind::Io(e) => Some(e),
-            _ => None,
-        }
-    }
-}
+/// The message already holds the text of an I/O error, so no error is given as the source:
+/// a caller printing the chain (`{:#}` in `anyhow`) shows each cause once.
+impl std::error::Error for ReadError {}
 
 /// One frame of motion: the root position and each joint's local rotation.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -192,8 +233,19 @@ impl MotionReader {
     ///
     /// # Errors
     /// [`ReadError`] if the file cannot be opened, the format cannot be told, or its header
-    /// (the BVH hierarchy, the first exp-map line) is malformed.
+    /// (the BVH hierarchy, the first exp-map line) is malformed; [`ReadErrorKind::Empty`] for
+    /// an empty file when the format is detected; [`ReadErrorKind::NotRegular`] for a named
+    /// pipe, socket or device, which is not opened.
     pub fn open(path: &Path, format: Option<Format>) -> Result<Self, ReadError> {
+        // Opening a named pipe blocks until a writer comes: tell the kind of file first.
+        let meta = std::fs::metadata(path).map_err(|e| ReadError::io(path, 0, e))?;
+        if let Some(kind) = FileKind::of_special(&meta.file_type()) {
+            return Err(ReadError { path: path.to_owned(), line: 0, kind: ReadErrorKind::NotRegular(kind) });
+        }
+        // Zero bytes is no data whatever the name (an empty `.gz` is not even a gzip stream).
+        if meta.len() == 0 && format.is_none() {
+            return Err(ReadError { path: path.to_owned(), line: 0, kind: ReadErrorKind::Empty });
+        }
         let file = File::open(path).map_err(|e| ReadError::io(path, 0, e))?;
         let raw: Box<dyn Read + Send> = if is_gzip(path) {
             Box::new(flate2::read::MultiGzDecoder::new(BufReader::with_capacity(BUFFER, file)))
@@ -269,6 +321,10 @@ fn inner_name(path: &Path) -> String {
 fn detect(path: &Path, input: &mut Box<dyn BufRead + Send>) -> Result<Format, ReadError> {
     let name = inner_name(path);
     let head = input.fill_buf().map_err(|e| ReadError::io(path, 1, e))?;
+    // Blank space only in the whole first buffer (all of a small file): nothing to detect.
+    if head.trim_ascii().is_empty() {
+        return Err(ReadError { path: path.to_owned(), line: 0, kind: ReadErrorKind::Empty });
+    }
     let text = String::from_utf8_lossy(&head[..head.len().min(1 << 16)]);
     let trimmed = text.trim_start();
     if name.ends_with(".bvh") || trimmed.starts_with("HIERARCHY") {
@@ -294,30 +350,4 @@ fn detect(path: &Path, input: &mut Box<dyn BufRead + Send>) -> Result<Format, Re
 pub fn is_motion_file(path: &Path) -> bool {
     let name = inner_name(path);
     [".bvh", ".txt", ".csv"].iter().any(|e| name.ends_with(e))
-}
-
-/// The mocap files under `path`: `path` itself if it is a file, else every file named like
-/// mocap ([`is_motion_file`]) below it, recursively, in sorted order.
-///
-/// # Errors
-/// The I/O error of a directory that cannot be listed, with its path.
-pub fn motion_files(path: &Path) -> Result<Vec<PathBuf>, ReadError> {
-    if path.is_file() {
-        return Ok(vec![path.to_owned()]);
-    }
-    let mut out = Vec::new();
-    let mut stack = vec![path.to_owned()];
-    while let Some(dir) = stack.pop() {
-        let entries = std::fs::read_dir(&dir).map_err(|e| ReadError::io(&dir, 0, e))?;
-        for entry in entries {
-            let p = entry.map_err(|e| ReadError::io(&dir, 0, e))?.path();
-            if p.is_dir() {
-                stack.push(p);
-            } else if is_motion_file(&p) {
-                out.push(p);
-            }
-        }
-    }
-    out.sort();
-    Ok(out)
 }

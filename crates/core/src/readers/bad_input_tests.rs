@@ -1,0 +1,228 @@
+//! Hostile data folders and files: what a caller gets for each (the rows of
+//! `docs/bad-input.md` name these tests).
+
+use super::*;
+use std::error::Error;
+use std::io::Cursor;
+use std::time::Duration;
+
+/// Runs `f` on a thread and fails the test if it has not returned within `secs` seconds
+/// (a hang would otherwise stop the whole test run).
+fn within<T: Send + 'static>(secs: u64, f: impl FnOnce() -> T + Send + 'static) -> T {
+    let (tx, rx) = std::sync::mpsc::channel();
+    std::thread::spawn(move || {
+        let _ = tx.send(f());
+    });
+    rx.recv_timeout(Duration::from_secs(secs)).unwrap_or_else(|_| panic!("no answer within {secs} s"))
+}
+
+/// The message and its source chain, as `anyhow` prints it with `{:#}`.
+fn chain(e: &(dyn Error + 'static)) -> String {
+    let mut text = e.to_string();
+    let mut cause = e.source();
+    while let Some(c) = cause {
+        text += ": ";
+        text += &c.to_string();
+        cause = c.source();
+    }
+    text
+}
+
+fn h36m_text(frames: usize) -> String {
+    (0..frames).map(|_| vec!["0.1000000"; 99].join(",") + "\n").collect()
+}
+
+fn read_text(text: &[u8], format: Format) -> Result<Vec<Frame>, ReadError> {
+    let mut r = MotionReader::from_reader(Path::new("mem.txt"), Box::new(Cursor::new(text.to_vec())), format)?;
+    let mut frames = Vec::new();
+    let mut f = Frame::default();
+    while r.next_frame(&mut f)? {
+        frames.push(f.clone());
+    }
+    Ok(frames)
+}
+
+#[cfg(unix)]
+fn mkfifo(path: &Path) {
+    let status = std::process::Command::new("mkfifo").arg(path).status().expect("mkfifo runs");
+    assert!(status.success(), "mkfifo {}", path.display());
+}
+
+#[cfg(unix)]
+#[test]
+fn symlink_loop_ends_and_is_reported() {
+    use std::os::unix::fs::symlink;
+    let root = tempfile::tempdir().unwrap();
+    let data = root.path().join("L");
+    std::fs::create_dir_all(data.join("S1")).unwrap();
+    std::fs::write(data.join("S1/walking.txt"), h36m_text(3)).unwrap();
+    symlink("..", data.join("S1/up")).unwrap();
+    symlink(&data, data.join("S1/abs")).unwrap();
+    let found = {
+        let data = data.clone();
+        within(20, move || motion_files(&data)).unwrap()
+    };
+    assert_eq!(found.files, [data.join("S1/walking.txt")]);
+    assert_eq!(
+        found.skipped,
+        [
+            Skipped { path: data.join("S1/abs"), reason: SkipReason::Duplicate(data.clone()) },
+            Skipped { path: data.join("S1/up"), reason: SkipReason::Duplicate(data.clone()) },
+        ]
+    );
+    let shown = found.skipped[1].to_string();
+    assert!(shown.ends_with(&format!("S1/up: skipped: the same file or folder as {}", data.display())), "{shown}");
+}
+
+#[cfg(unix)]
+#[test]
+fn linked_file_and_folder_are_read_once() {
+    use std::os::unix::fs::symlink;
+    let root = tempfile::tempdir().unwrap();
+    let data = root.path();
+    std::fs::create_dir(data.join("S1")).unwrap();
+    std::fs::write(data.join("S1/a.txt"), h36m_text(2)).unwrap();
+    std::fs::write(data.join("S1/c.txt"), h36m_text(2)).unwrap();
+    symlink("a.txt", data.join("S1/b.txt")).unwrap();
+    symlink("S1", data.join("S2")).unwrap();
+    // A link that reaches a file not yet met is taken, once, under its own name.
+    std::fs::create_dir(data.join("T")).unwrap();
+    std::fs::write(data.join("T/z.txt"), h36m_text(2)).unwrap();
+    symlink("T/z.txt", data.join("A.txt")).unwrap();
+    let found = motion_files(data).unwrap();
+    assert_eq!(found.files, [data.join("A.txt"), data.join("S1/a.txt"), data.join("S1/c.txt")]);
+    assert_eq!(
+        found.skipped,
+        [
+            Skipped { path: data.join("S1/b.txt"), reason: SkipReason::Duplicate(data.join("S1/a.txt")) },
+            Skipped { path: data.join("S2"), reason: SkipReason::Duplicate(data.join("S1")) },
+            Skipped { path: data.join("T/z.txt"), reason: SkipReason::Duplicate(data.join("A.txt")) },
+        ]
+    );
+}
+
+#[cfg(unix)]
+#[test]
+fn fifo_in_the_data_folder_is_skipped_and_never_opened() {
+    let root = tempfile::tempdir().unwrap();
+    std::fs::write(root.path().join("a.txt"), h36m_text(2)).unwrap();
+    let pipe = root.path().join("pipe.txt");
+    mkfifo(&pipe);
+    // A FIFO not named like mocap is none of the data's business.
+    mkfifo(&root.path().join("notes"));
+    let found = {
+        let dir = root.path().to_owned();
+        within(20, move || motion_files(&dir)).unwrap()
+    };
+    assert_eq!(found.files, [root.path().join("a.txt")]);
+    assert_eq!(found.skipped, [Skipped { path: pipe.clone(), reason: SkipReason::NotRegular(FileKind::Fifo) }]);
+    // Opened directly, it is refused before `open` could block waiting for a writer.
+    let e = within(20, move || MotionReader::open(&pipe, None).err()).expect("an error");
+    assert!(matches!(e.kind, ReadErrorKind::NotRegular(FileKind::Fifo)), "{e}");
+}
+
+#[cfg(unix)]
+#[test]
+fn fifo_as_the_data_path_is_a_clear_error() {
+    let root = tempfile::tempdir().unwrap();
+    let pipe = root.path().join("pipe");
+    mkfifo(&pipe);
+    let e = within(20, move || motion_files(&pipe).err()).expect("an error");
+    assert!(matches!(e.kind, ReadErrorKind::NotRegular(FileKind::Fifo)), "{e}");
+    assert_eq!(
+        chain(&e),
+        format!(
+            "{}: a named pipe (FIFO), not a regular file; expected a mocap file or a folder of mocap files",
+            root.path().join("pipe").display()
+        )
+    );
+}
+
+#[test]
+fn io_error_text_appears_once_in_the_chain() {
+    use std::io::Write;
+    let dir = tempfile::tempdir().unwrap();
+    let mut gz = flate2::write::GzEncoder::new(Vec::new(), flate2::Compression::default());
+    gz.write_all(h36m_text(300).as_bytes()).unwrap();
+    let bytes = gz.finish().unwrap();
+    let path = dir.path().join("cut.txt.gz");
+    std::fs::write(&path, &bytes[..bytes.len() / 2]).unwrap();
+    let e = Motion::read(&path, None).unwrap_err();
+    let ReadErrorKind::Io(io) = &e.kind else { panic!("{e}") };
+    let cause = io.to_string();
+    assert_eq!(chain(&e).matches(&cause).count(), 1, "{}", chain(&e));
+    assert!(chain(&e).starts_with(&format!("{}:", path.display())), "{e}");
+    // A missing file: the operating system's text once, after the path.
+    let missing = dir.path().join("missing.txt");
+    let e = MotionReader::open(&missing, None).err().unwrap();
+    let os = std::fs::File::open(&missing).unwrap_err();
+    assert_eq!(chain(&e), format!("{}: {os}", missing.display()));
+}
+
+#[test]
+fn empty_file_is_reported_as_empty() {
+    let dir = tempfile::tempdir().unwrap();
+    for (name, text) in [("walking.txt", ""), ("blank.txt", "\n \r\n\t\n"), ("a.bvh", ""), ("b.txt.gz", "")] {
+        let path = dir.path().join(name);
+        std::fs::write(&path, text).unwrap();
+        let e = Motion::read(&path, None).unwrap_err();
+        assert!(matches!(e.kind, ReadErrorKind::Empty), "{e}");
+        if !name.ends_with(".gz") {
+            assert_eq!(
+                e.to_string(),
+                format!(
+                    "{}: the file is empty (no data, or blank space only); expected a BVH hierarchy or exp-map text with 99 or 117 columns a line",
+                    path.display()
+                )
+            );
+        }
+    }
+    // With the format given, an empty exp-map file reads as zero frames, for the caller to
+    // refuse as it sees fit; BVH needs its hierarchy.
+    let path = dir.path().join("walking.txt");
+    assert_eq!(Motion::read(&path, Some(Format::H36mExpmap)).unwrap().frames.len(), 0);
+    assert!(matches!(Motion::read(&path, Some(Format::Bvh)).unwrap_err().kind, ReadErrorKind::Truncated(_)));
+}
+
+#[test]
+fn a_long_line_is_refused_with_a_short_message() {
+    // Ten megabytes of digits: the line cap stops the reader, and the message stays short.
+    let digits = vec![b'1'; 10 << 20];
+    for format in [Format::H36mExpmap, Format::CmuExpmap, Format::Bvh] {
+        let e = read_text(&digits, format).unwrap_err();
+        assert!(e.to_string().len() < 200, "{format}: {} bytes: {e}", e.to_string().len());
+        if format != Format::Bvh {
+            assert!(matches!(e.kind, ReadErrorKind::TooLarge(_)), "{e}");
+            assert_eq!(e.line, 1);
+        }
+    }
+    // Under the cap, a long field is quoted in part, with its length.
+    let mut line = vec![b'9'; 500_000];
+    line.extend_from_slice(format!(",{}\n", vec!["0"; 98].join(",")).as_bytes());
+    let e = read_text(&line, Format::H36mExpmap).unwrap_err();
+    assert_eq!(
+        e.to_string(),
+        format!(
+            "mem.txt:1: column 1: '{}…' (500000 bytes) is not a number; expected a finite decimal number",
+            "9".repeat(input::ECHO_CHARS)
+        )
+    );
+    let e = "x".repeat(100_000).parse::<Format>().unwrap_err();
+    assert!(e.len() < 200, "{e}");
+}
+
+#[test]
+fn binary_input_is_escaped_in_messages() {
+    let mut line = h36m_text(1).into_bytes();
+    line[..3].copy_from_slice(b"\x1b\xff\x00");
+    let e = read_text(&line, Format::H36mExpmap).unwrap_err().to_string();
+    assert_eq!(e, "mem.txt:1: column 1: '\\u{1b}\\xff\\u{0}000000' is not a number; expected a finite decimal number");
+    let e = read_text(b"\x00\x01\x02\xff\xfe HIERARCHY", Format::Bvh).unwrap_err().to_string();
+    assert_eq!(e, "mem.txt:1: found '\\u{0}\\u{1}\\u{2}\\xff\\xfe'; expected 'HIERARCHY'");
+    let random: Vec<u8> = (0..4096u32).map(|i| (i.wrapping_mul(2_654_435_761) >> 13) as u8).collect();
+    for format in Format::ALL {
+        let e = read_text(&random, format).unwrap_err().to_string();
+        assert!(!e.chars().any(char::is_control), "{format}: {e:?}");
+        assert!(e.len() < 300, "{format}: {e}");
+    }
+}

@@ -1,0 +1,157 @@
+//! Per-file caps, bounded line reading and bounded quoting of input in error messages.
+//!
+//! Declared sizes are caps, not allocations: no count read from a file (a BVH `Frames:` or
+//! `CHANNELS` count, a line's length) reserves memory before the data it describes has been
+//! read. What a reader keeps grows with the data actually read and stops at these caps, each
+//! refused with [`ReadErrorKind::TooLarge`](super::ReadErrorKind::TooLarge) naming the file,
+//! the line and the cap.
+
+use std::io::{self, BufRead};
+
+/// The longest line a reader accepts, in bytes, its newline included: 1 MiB. A Human3.6M
+/// exp-map line is about 1 KB and a BVH frame line at the channel cap under 60 KB; a longer
+/// line is refused before it is read whole, so a file without newlines cannot fill memory.
+pub const MAX_LINE_BYTES: usize = 1 << 20;
+
+/// The most joints a BVH hierarchy may declare (`ROOT` and `JOINT`; End Sites are not joints):
+/// 512. Motion-capture rigs with fingers have under 100. A trainer keeps a dense look-up map
+/// of about 1 MB (360 × 360 bins) for each limited joint, so the cap also bounds that.
+pub const MAX_JOINTS: usize = 512;
+
+/// The most channels one BVH joint may declare: three positions and three rotations, each
+/// axis at most once.
+pub const MAX_CHANNELS_PER_JOINT: usize = 6;
+
+/// The most channels a whole BVH hierarchy may declare, which is the number of values on each
+/// frame line: 1,536 (three per joint at the joint cap, or six on each of 256 joints).
+pub const MAX_CHANNELS: usize = 1536;
+
+/// The largest frame count a BVH `Frames:` line may declare: 10⁸ (231 hours at 120 Hz). The
+/// count is a promise checked against the data, never an allocation. Exp-map text declares no
+/// count: its frames are its lines.
+pub const MAX_FRAMES: u64 = 100_000_000;
+
+/// The longest rotation vector an exp-map field may hold, in radians: 1000 (159 turns). Real
+/// captures stay within a few π; a longer vector is not a measurement, and one long enough
+/// that its squared length overflows `f32` would give a rotation of NaNs.
+pub const MAX_ROTATION_RAD: f32 = 1000.0;
+
+/// The most characters of input an error message quotes; longer fragments are cut with an
+/// ellipsis and their length in bytes.
+pub const ECHO_CHARS: usize = 40;
+
+/// Why a line could not be read.
+#[derive(Debug)]
+pub(crate) enum LineError {
+    /// The input failed.
+    Io(io::Error),
+    /// The line is longer than [`MAX_LINE_BYTES`]; nothing past the cap was read.
+    TooLong,
+}
+
+/// Reads one line, through its `\n` or the end of the input, into `buf` (cleared first) and
+/// returns its length in bytes, 0 at the end of the input. Stops with [`LineError::TooLong`]
+/// before `buf` would exceed [`MAX_LINE_BYTES`].
+pub(crate) fn read_line<R: BufRead + ?Sized>(input: &mut R, buf: &mut Vec<u8>) -> Result<usize, LineError> {
+    buf.clear();
+    loop {
+        let available = match input.fill_buf() {
+            Ok(b) => b,
+            Err(e) if e.kind() == io::ErrorKind::Interrupted => continue,
+            Err(e) => return Err(LineError::Io(e)),
+        };
+        if available.is_empty() {
+            return Ok(buf.len());
+        }
+        let (end, used) = match available.iter().position(|&b| b == b'\n') {
+            Some(i) => (true, i + 1),
+            None => (false, available.len()),
+        };
+        if buf.len() + used > MAX_LINE_BYTES {
+            return Err(LineError::TooLong);
+        }
+        buf.extend_from_slice(&available[..used]);
+        input.consume(used);
+        if end {
+            return Ok(buf.len());
+        }
+    }
+}
+
+/// `bytes` quoted for an error message: between single quotes, at most [`ECHO_CHARS`]
+/// characters, control characters and bytes that are not UTF-8 escaped (`\n`, `\u{7f}`,
+/// `\xff`), and when cut, an ellipsis and the whole length (`'0123…' (10485760 bytes)`).
+#[must_use]
+pub fn echo(bytes: &[u8]) -> String {
+    let mut out = String::with_capacity(ECHO_CHARS + 24);
+    out.push('\'');
+    let mut shown = 0;
+    let mut cut = false;
+    'chunks: for chunk in bytes.utf8_chunks() {
+        for c in chunk.valid().chars() {
+            if shown == ECHO_CHARS {
+                cut = true;
+                break 'chunks;
+            }
+            if c.is_control() {
+                out.extend(c.escape_default());
+            } else {
+                out.push(c);
+            }
+            shown += 1;
+        }
+        for b in chunk.invalid() {
+            if shown == ECHO_CHARS {
+                cut = true;
+                break 'chunks;
+            }
+            out.push_str(&format!("\\x{b:02x}"));
+            shown += 1;
+        }
+    }
+    if cut {
+        out.push_str(&format!("…' ({} bytes)", bytes.len()));
+    } else {
+        out.push('\'');
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::io::{BufReader, Cursor};
+
+    #[test]
+    fn echo_cuts_long_input_and_escapes_control_and_invalid_bytes() {
+        assert_eq!(echo(b"x1"), "'x1'");
+        assert_eq!(echo(b""), "''");
+        assert_eq!(echo(b"a\x00b\n\x1b\xff\xfe"), "'a\\u{0}b\\n\\u{1b}\\xff\\xfe'");
+        let long = vec![b'7'; 10 << 20];
+        let e = echo(&long);
+        assert_eq!(e, format!("'{}…' ({} bytes)", "7".repeat(ECHO_CHARS), 10 << 20));
+        // Exactly the cap is shown whole; multi-byte characters count as one.
+        assert_eq!(echo("é".repeat(ECHO_CHARS).as_bytes()), format!("'{}'", "é".repeat(ECHO_CHARS)));
+        assert!(echo("é".repeat(ECHO_CHARS + 1).as_bytes()).ends_with(&format!("…' ({} bytes)", 2 * (ECHO_CHARS + 1))));
+    }
+
+    #[test]
+    fn lines_are_read_whole_up_to_the_cap_and_refused_past_it() {
+        let mut buf = Vec::new();
+        let mut input = BufReader::with_capacity(3, Cursor::new(b"ab\ncdefg\n\nh".to_vec()));
+        let lines: Vec<Vec<u8>> = std::iter::from_fn(|| match read_line(&mut input, &mut buf).unwrap() {
+            0 => None,
+            _ => Some(buf.clone()),
+        })
+        .collect();
+        assert_eq!(lines, [&b"ab\n"[..], b"cdefg\n", b"\n", b"h"]);
+
+        let mut text = vec![b'1'; MAX_LINE_BYTES - 1];
+        text.push(b'\n');
+        text.extend_from_slice(&vec![b'2'; MAX_LINE_BYTES + 1]);
+        let mut input = BufReader::with_capacity(4096, Cursor::new(text));
+        assert_eq!(read_line(&mut input, &mut buf).unwrap(), MAX_LINE_BYTES);
+        assert!(matches!(read_line(&mut input, &mut buf), Err(LineError::TooLong)));
+        assert!(buf.len() <= MAX_LINE_BYTES, "the buffer stops at the cap");
+    }
+}
