@@ -274,6 +274,26 @@ mod tests {
         out
     }
 
+    /// Found by fuzzing (target `model`): a frame quaternion of length 3.6e16 loaded, then
+    /// decomposed rotations into NaN swing angles, on which the single and batched
+    /// discriminator kernels disagreed.
+    #[test]
+    fn a_joint_frame_that_is_not_a_unit_quaternion_is_refused() {
+        use crate::lookup_map::{Grid, LookupMapBuilder};
+        use crate::{JointFrame, JointModel, LimitsMode, Provenance};
+        use glam::Quat;
+        let map = LookupMapBuilder::new(Grid::new(45.0)).build();
+        let mut model = JointModel::from_map("Neck", JointFrame::IDENTITY, LimitsMode::Paper, map, Provenance::default());
+        let path = Path::new("m.jlim");
+        for align in [Quat::from_xyzw(0.0, 0.0, -3.6e16, 1.0), Quat::from_xyzw(0.0, 0.0, 0.0, 0.5), Quat::NAN] {
+            model.frame = JointFrame { align };
+            let Err(e) = from_bytes::<JointModel>(path, &to_bytes(&model).unwrap()) else { panic!("{align} accepted") };
+            assert!(e.message.starts_with("corrupted payload"), "{e}");
+        }
+        model.frame = JointFrame::from_twist_axis(glam::Vec3::new(0.3, -1.0, 0.2));
+        assert_eq!(from_bytes::<JointModel>(path, &to_bytes(&model).unwrap()).unwrap(), model);
+    }
+
     #[test]
     fn a_grid_finer_than_the_cap_is_refused_before_it_is_allocated() {
         use crate::lookup_map::{Grid, LookupMapBuilder};

@@ -214,10 +214,28 @@ impl SwingTwist {
 ///
 /// With `a` the shortest-arc rotation from +y to `d` (π about z when `d = −y`), a joint-local
 /// rotation `q` reads `q' = a⁻¹ * q * a` in the joint frame.
-#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+///
+/// Deserialising refuses an `align` that is not a finite unit quaternion (a damaged model
+/// file), which would decompose every rotation into NaNs.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
 pub struct JointFrame {
     /// Rotation from the twist frame (y = bone) to the joint's local frame.
     pub align: Quat,
+}
+
+impl<'de> serde::Deserialize<'de> for JointFrame {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        #[derive(serde::Deserialize)]
+        #[serde(rename = "JointFrame")]
+        struct Fields {
+            align: Quat,
+        }
+        let Fields { align } = Fields::deserialize(d)?;
+        if !(align.is_finite() && align.is_normalized()) {
+            return Err(serde::de::Error::custom(format!("joint frame {align} is not a unit quaternion")));
+        }
+        Ok(Self { align })
+    }
 }
 
 impl Default for JointFrame {
