@@ -226,3 +226,53 @@ fn binary_input_is_escaped_in_messages() {
         assert!(e.len() < 300, "{format}: {e}");
     }
 }
+
+#[test]
+fn undetectable_files_say_what_was_expected() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = dir.path().join("walking.txt");
+    std::fs::write(&text, vec!["0.1"; 98].join(",") + "\n").unwrap();
+    assert_eq!(
+        Motion::read(&text, None).unwrap_err().to_string(),
+        format!(
+            "{}:1: exp-map text with 98 columns on its first line; expected 99 (Human3.6M) or 117 (CMU); pass --format to override",
+            text.display()
+        )
+    );
+    let other = dir.path().join("notes.dat");
+    std::fs::write(&other, "hello\n").unwrap();
+    let e = Motion::read(&other, None).unwrap_err();
+    assert!(matches!(e.kind, ReadErrorKind::UnknownFormat(_)), "{e}");
+    assert!(e.to_string().ends_with("cannot tell the format: expected a .bvh file or exp-map text (.txt, .txt.gz) with 99 or 117 columns; pass --format to override"), "{e}");
+}
+
+/// Every test that `docs/bad-input.md` names exists in this crate, so the table cannot point
+/// at a test that was renamed or removed.
+#[test]
+fn the_bad_input_table_names_tests_that_exist() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let table = std::fs::read_to_string(root.join("../../docs/bad-input.md")).unwrap();
+    let mut sources = String::new();
+    let mut dirs = vec![root.join("src")];
+    while let Some(dir) = dirs.pop() {
+        for entry in std::fs::read_dir(dir).unwrap() {
+            let p = entry.unwrap().path();
+            if p.is_dir() {
+                dirs.push(p);
+            } else if p.extension().is_some_and(|e| e == "rs") {
+                sources += &std::fs::read_to_string(p).unwrap();
+            }
+        }
+    }
+    let mut named = 0;
+    for row in table.lines().filter(|l| l.starts_with("| ") && !l.starts_with("| Input") && !l.starts_with("| Cap")) {
+        let Some(tests) = row.trim_end_matches('|').rsplit('|').next() else { continue };
+        for name in tests.split('`').skip(1).step_by(2) {
+            if name.chars().all(|c| c.is_ascii_lowercase() || c.is_ascii_digit() || c == '_') && name.contains('_') {
+                assert!(sources.contains(&format!("fn {name}(")), "docs/bad-input.md names a missing test {name}");
+                named += 1;
+            }
+        }
+    }
+    assert!(named >= 40, "only {named} tests named: is the table's layout still | input | answer | test |?");
+}
