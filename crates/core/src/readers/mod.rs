@@ -99,7 +99,8 @@ pub enum ReadErrorKind {
     Truncated(String),
     /// Neither the name nor the content tells the format.
     UnknownFormat(String),
-    /// The file holds no data: zero bytes, or blank space only.
+    /// The file holds no data: zero bytes, or blank space only (as far as the first buffer
+    /// of input, up to 256 KiB, reaches; detection reads no further).
     Empty,
     /// A named pipe, socket or device where a mocap file or a folder was expected: reading
     /// it could block forever, so it is not opened.
