@@ -470,12 +470,13 @@ Frame Time: 0.02
         assert!(matches!(open("").unwrap_err().kind, ReadErrorKind::Truncated(_)));
     }
 
-    /// A hierarchy of `n` joints, nested (`J1` inside `J0` …) or siblings under the root, each
-    /// with `channels` rotation channels (`Z`, `Y`, `X`, then positions), and `frames` zero rows.
+    /// A hierarchy of `n` joints, nested (`J1` inside `J0` …) or siblings under the root: a
+    /// root of six channels, `channels` rotation channels (`Z`, `Y`, `X`, then positions) on
+    /// every other joint, and `frames` rows of zeros.
     fn hierarchy(n: usize, nested: bool, channels: usize, frames: usize) -> String {
         let names = ["Zrotation", "Yrotation", "Xrotation", "Xposition", "Yposition", "Zposition"];
         let list = format!("CHANNELS {channels} {}\n", names[..channels].join(" "));
-        let mut s = format!("HIERARCHY\nROOT J0\n{{\nOFFSET 0 0 0\n{list}");
+        let mut s = format!("HIERARCHY\nROOT J0\n{{\nOFFSET 0 0 0\nCHANNELS 6 {}\n", names.join(" "));
         for i in 1..n {
             s += &format!("JOINT J{i}\n{{\nOFFSET 0 1 0\n{list}");
             if !nested {
@@ -485,7 +486,7 @@ Frame Time: 0.02
         s += "End Site\n{\nOFFSET 0 1 0\n}\n";
         s += &"}\n".repeat(if nested { n } else { 1 });
         s += &format!("MOTION\nFrames: {frames}\nFrame Time: 0.01\n");
-        s += &(vec!["0"; n * channels].join(" ") + "\n").repeat(frames);
+        s += &(vec!["0"; 6 + (n - 1) * channels].join(" ") + "\n").repeat(frames);
         s
     }
 

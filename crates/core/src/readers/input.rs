@@ -23,8 +23,9 @@ pub const MAX_JOINTS: usize = 512;
 pub const MAX_CHANNELS_PER_JOINT: usize = 6;
 
 /// The most channels a whole BVH hierarchy may declare, which is the number of values on each
-/// frame line: 1,536 (three per joint at the joint cap, or six on each of 256 joints).
-pub const MAX_CHANNELS: usize = 1536;
+/// frame line: 2,048 (three per joint and six on the root at the joint cap, or six on each of
+/// 341 joints).
+pub const MAX_CHANNELS: usize = 2048;
 
 /// The largest frame count a BVH `Frames:` line may declare: 10⁸ (231 hours at 120 Hz). The
 /// count is a promise checked against the data, never an allocation. Exp-map text declares no
