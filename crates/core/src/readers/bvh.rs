@@ -514,6 +514,14 @@ Frame Time: 0.02
         let e = open(&SMALL.replace("CHANNELS 3", "CHANNELS 7")).unwrap_err();
         assert_eq!(e.line, 9);
         assert!(e.to_string().contains("the channel count '7'; expected at most 6"), "{e}");
+        // A second CHANNELS line in a joint adds nothing: it is refused where it stands.
+        let twice = SMALL.replace(
+            "Yrotation\n    End",
+            "Yrotation\n    CHANNELS 6 Xposition Yposition Zposition Zrotation Yrotation Xrotation\n    End",
+        );
+        let e = open(&twice).unwrap_err();
+        assert_eq!(e.line, 10);
+        assert!(e.to_string().ends_with("found 'CHANNELS'; expected 'JOINT', 'End Site', '}' or 'MOTION'"), "{e}");
     }
 
     #[test]
