@@ -4,11 +4,9 @@
 //! `cargo run --release --example seeds [-- FOLDER]` writes `FOLDER/corpus/<target>/seed-*` (default: this crate's folder);
 //! the same files every run.
 
-use joint_limits::lookup_map::Smoothing;
-use joint_limits::model_file::to_bytes;
 use joint_limits::{
-    Activation, Discriminator, DiscriminatorWeights, Grid, JointFrame, JointModel, LimitsMode, LookupMapBuilder,
-    Metrics, Provenance, RobustParams, SwingTwist,
+    Activation, Discriminator, DiscriminatorWeights, Grid, JointModel, JointSpec, LookupMapBuilder, Metrics,
+    Provenance, RobustParams, Skeleton, SwingTwist,
 };
 use joint_limits::{Format, Frame, MotionReader};
 use joint_limits_fuzz::{TARGETS, file_of_payload};
@@ -116,7 +114,7 @@ fn bvh_seeds() -> Vec<(&'static str, Vec<u8>)> {
 
 /// Models on coarse grids (small files) of each kind: paper, robust, with a discriminator.
 fn models() -> Vec<(&'static str, JointModel)> {
-    let mut builder = LookupMapBuilder::new(Grid::new(10.0));
+    let mut builder = LookupMapBuilder::new(Grid::new(10.0).expect("a valid grid"));
     for i in 0..40 {
         let t = i as f32;
         builder.add(SwingTwist::from_degrees(30.0 * (t * 0.3).sin(), 20.0 * (t * 0.2).cos(), 15.0 * (t * 0.7).sin()));
@@ -124,20 +122,19 @@ fn models() -> Vec<(&'static str, JointModel)> {
     let provenance = Provenance {
         dataset: "seed".into(),
         subjects: vec!["S1".into()],
-        command: "seeds".into(),
+        map_command: "seeds".into(),
+        training_command: None,
         version: "0".into(),
         seed: Some(1),
     };
-    let frame = JointFrame::IDENTITY;
-    let paper = JointModel::from_map("Neck", frame, LimitsMode::Paper, builder.build(), provenance.clone());
+    let skeleton = Skeleton::h36m();
+    let spec = |name: &str| {
+        let j = skeleton.index_of(name).expect("an H36M joint");
+        JointSpec::from_skeleton(&skeleton, j).expect("a limited joint")
+    };
+    let paper = JointModel::from_map(spec("Neck"), builder.build(), provenance.clone());
     let params = RobustParams { sigma_bins: 1.5, min_density: 1.0, k: 2.0 };
-    let robust = JointModel::from_map(
-        "Neck",
-        frame,
-        LimitsMode::Robust,
-        builder.build_with(Smoothing::Pooled(params)),
-        provenance,
-    );
+    let robust = JointModel::from_map(spec("LeftArm"), builder.build_robust(params), provenance.clone());
     let weights = DiscriminatorWeights {
         activation: Activation::Tanh,
         w1: vec![1.0, -0.5, 0.25, 0.5, 2.0, -1.0],
@@ -145,19 +142,21 @@ fn models() -> Vec<(&'static str, JointModel)> {
         w2: vec![1.5, -2.0],
         b2: 0.3,
     };
-    let mut trained = paper.clone();
-    trained.discriminator = Some(Discriminator::new(weights).expect("valid weights"));
-    trained.metrics = Some(Metrics { hidden: 2, accuracy: 90.0, false_positive: 4.0, false_negative: 6.0 });
-    let mut coarse = LookupMapBuilder::new(Grid::new(45.0));
+    let trained = paper.clone().with_discriminator(
+        Discriminator::new(weights).expect("valid weights"),
+        Metrics { hidden: 2, accuracy: 90.0, false_positive: 4.0, false_negative: 6.0 },
+        Provenance { training_command: Some("seeds".into()), ..provenance },
+    );
+    let mut coarse = LookupMapBuilder::new(Grid::new(45.0).expect("a valid grid"));
     coarse.add(SwingTwist::IDENTITY);
-    let tiny = JointModel::from_map("J", frame, LimitsMode::Paper, coarse.build(), Provenance::default());
+    let tiny = JointModel::from_map(spec("Head"), coarse.build(), Provenance::default());
     vec![("paper", paper), ("robust", robust), ("trained", trained), ("tiny", tiny)]
 }
 
 fn model_seeds() -> Vec<(String, Vec<u8>)> {
     let mut out = Vec::new();
     for (name, m) in models() {
-        let file = to_bytes(&m).expect("a model encodes");
+        let file = m.to_bytes().expect("a model encodes");
         // The payload alone: the target also reads its input as a payload behind a valid header.
         let payload = file[24..].to_vec();
         assert_eq!(file_of_payload(&payload), file, "the fuzz crate's layout matches the loader's");
@@ -165,32 +164,6 @@ fn model_seeds() -> Vec<(String, Vec<u8>)> {
         out.push((format!("{name}.payload"), payload));
     }
     out
-}
-
-fn number_seeds() -> Vec<(String, Vec<u8>)> {
-    [
-        "0.3230213",
-        "-0.4831149",
-        "4.5431937e-07",
-        "-2.5E+2",
-        "123456789012345678901234",
-        "1e-45",
-        "3.4028235e38",
-        "3.4028236e38",
-        ".5",
-        "5.",
-        "+3",
-        " 7.25 ",
-        "nan",
-        "-0",
-        "0.0000001",
-        "16777217",
-        "9007199254740993",
-    ]
-    .iter()
-    .enumerate()
-    .map(|(i, s)| (format!("{i:02}"), s.as_bytes().to_vec()))
-    .collect()
 }
 
 /// Whether `bytes` read as `format` without error, and how many frames.
@@ -222,7 +195,6 @@ fn main() -> std::io::Result<()> {
             "cmu_expmap" => expmap_seeds(117).into_iter().map(|(n, b)| (n.to_owned(), b)).collect(),
             "bvh" => bvh_seeds().into_iter().map(|(n, b)| (n.to_owned(), b)).collect(),
             "model" => model_seeds(),
-            "number" => number_seeds(),
             other => panic!("no seeds for target {other}: add them to seeds.rs"),
         };
         let format = match target.name {

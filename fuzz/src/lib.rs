@@ -10,11 +10,8 @@
 //! Adding a target takes a function here, a row of [`TARGETS`], a three-line file in
 //! `fuzz_targets/` and its `[[bin]]` in `Cargo.toml`; `seeds` then writes its seed corpus.
 
-use glam::Quat;
-use joint_limits::model_file::{FORMAT_VERSION, MAGIC, from_bytes, to_bytes};
-use joint_limits::readers::MAX_JOINTS;
-use joint_limits::readers::number::{parse_f32, parse_f32_prefix};
-use joint_limits::{Format, Frame, JointModel, MotionReader, ReadError};
+use joint_limits::glam::{Quat, Vec3};
+use joint_limits::{FORMAT_VERSION, Format, Frame, JointModel, MAX_JOINTS, MotionReader, ReadError};
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::io::{BufRead, Cursor};
 use std::path::Path;
@@ -35,7 +32,6 @@ pub const TARGETS: &[Target] = &[
     Target { name: "cmu_expmap", run: cmu_expmap },
     Target { name: "bvh", run: bvh },
     Target { name: "model", run: model },
-    Target { name: "number", run: number },
 ];
 
 /// The largest single allocation a target may make: 64 MiB. The readers' largest buffers are
@@ -197,23 +193,24 @@ fn check_error(e: &ReadError, data: &[u8]) {
 /// queries and survive a round trip.
 pub fn model(data: &[u8]) {
     let path = Path::new("fuzz.jlim");
-    match from_bytes::<JointModel>(path, data) {
+    match JointModel::from_bytes(path, data) {
         Ok(m) => exercise(&m),
         Err(e) => {
             let text = e.to_string();
             assert!(text.len() <= MAX_MESSAGE && !text.chars().any(char::is_control), "{text:?}");
         }
     }
-    match from_bytes::<JointModel>(path, &file_of_payload(data)) {
+    match JointModel::from_bytes(path, &file_of_payload(data)) {
         Ok(m) => exercise(&m),
-        Err(e) => assert!(e.message.starts_with("corrupted payload"), "{e}"),
+        Err(e) => assert!(matches!(e.kind, joint_limits::ModelFileErrorKind::Payload(_)), "{e}"),
     }
 }
 
 /// The model-file layout around `payload` (magic, version, length, CRC-32).
 #[must_use]
 pub fn file_of_payload(payload: &[u8]) -> Vec<u8> {
-    let mut out = MAGIC.to_vec();
+    // The layout of model files: magic, version, payload length, payload CRC-32, payload.
+    let mut out = b"JLIMITS\0".to_vec();
     out.extend_from_slice(&FORMAT_VERSION.to_le_bytes());
     out.extend_from_slice(&(payload.len() as u64).to_le_bytes());
     out.extend_from_slice(&crc32(payload).to_le_bytes());
@@ -237,8 +234,7 @@ fn crc32(bytes: &[u8]) -> u32 {
 /// and a few oblique ones.
 fn probes() -> Vec<Quat> {
     let mut q = vec![Quat::IDENTITY, Quat::from_xyzw(0.0, 0.0, 0.0, -1.0)];
-    for (i, axis) in [glam::Vec3::X, glam::Vec3::Y, glam::Vec3::Z, glam::Vec3::ONE.normalize()].into_iter().enumerate()
-    {
+    for (i, axis) in [Vec3::X, Vec3::Y, Vec3::Z, Vec3::ONE.normalize()].into_iter().enumerate() {
         for angle in [0.5, std::f32::consts::FRAC_PI_2, 3.0, std::f32::consts::PI] {
             q.push(Quat::from_axis_angle(axis, angle + i as f32 * 0.1));
         }
@@ -256,27 +252,10 @@ fn exercise(m: &JointModel) {
         assert!(!m.probability(q).is_nan(), "probability of {q}");
         assert_eq!(m.is_valid(q), valid[i], "is_valid and classify agree on {q}");
     }
-    let volume = m.map.so3_volume();
+    let volume = m.map().so3_volume();
     // A 4×4-point quadrature of each bin: a map of every bin comes to 1 within 1e-5.
     assert!((0.0..=1.0 + 1e-3).contains(&volume), "SO(3) volume {volume}");
-    let bytes = to_bytes(m).expect("a loaded model encodes");
-    let again: JointModel = from_bytes(Path::new("again.jlim"), &bytes).expect("a written model loads");
-    assert_eq!(to_bytes(&again).expect("encodes"), bytes, "the round trip is exact");
-}
-
-/// The fast number parser against the standard library's, on the bytes as one field.
-pub fn number(data: &[u8]) {
-    let want =
-        std::str::from_utf8(data.trim_ascii()).ok().and_then(|s| s.parse::<f32>().ok()).filter(|v| v.is_finite());
-    let got = parse_f32(data);
-    assert_eq!(
-        got.map(f32::to_bits),
-        want.map(f32::to_bits),
-        "{:?}: {got:?} vs {want:?}",
-        String::from_utf8_lossy(data)
-    );
-    if let Some((v, n)) = parse_f32_prefix(data) {
-        assert!(n > 0 && n <= data.len());
-        assert_eq!(parse_f32(&data[..n]).map(f32::to_bits), Some(v.to_bits()), "prefix {n} of {data:?}");
-    }
+    let bytes = m.to_bytes().expect("a loaded model encodes");
+    let again = JointModel::from_bytes(Path::new("again.jlim"), &bytes).expect("a written model loads");
+    assert_eq!(again.to_bytes().expect("encodes"), bytes, "the round trip is exact");
 }

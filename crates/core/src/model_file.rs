@@ -3,9 +3,7 @@
 //! Layout (little-endian): the 8-byte magic `b"JLIMITS\0"`, the format version (`u32`), the
 //! payload length (`u64`), the payload's CRC-32 (`u32`), then the payload: the value encoded
 //! with postcard (compact varint serde). A truncated or corrupted file fails the length or the
-//! checksum; a file of another version is refused with both versions named. Every refusal
-//! says what the file is and what was expected; a file is at most [`MAX_MODEL_BYTES`] and must
-//! be a regular file (a named pipe is never opened).
+//! checksum; a file of another version is refused with both versions named.
 //!
 //! Writes go to a temporary file beside the target, are synced, then renamed over it, so an
 //! interrupted run never leaves a half-written file.
@@ -18,33 +16,108 @@ use std::path::{Path, PathBuf};
 /// The first bytes of every model file.
 pub const MAGIC: [u8; 8] = *b"JLIMITS\0";
 /// The version of the layout and payload this crate writes and reads.
-pub const FORMAT_VERSION: u32 = 1;
+pub const FORMAT_VERSION: u32 = 2;
 const HEADER: usize = 8 + 4 + 8 + 4;
-/// The largest model file [`load`] reads: 64 MiB. A map at the finest grid `train` builds
+/// The largest model file [`JointModel::load`](crate::JointModel::load) reads: 64 MiB. A map at the finest grid `train` builds
 /// (0.5°, every bin occupied) with a discriminator is about 10 MB.
 pub const MAX_MODEL_BYTES: u64 = 64 << 20;
-/// What every model file is, for the end of error messages.
-const EXPECTED: &str = "expected a joint-limits model file written by `train` (a 24-byte header starting with \"JLIMITS\\0\", then the payload)";
 
 /// Why a model file could not be read or written.
 #[derive(Debug)]
 pub struct ModelFileError {
-    /// The file.
+    /// The file (or the name it was given, for bytes not read from a file).
     pub path: PathBuf,
-    /// What went wrong and what to do.
-    pub message: String,
+    /// What went wrong.
+    pub kind: ModelFileErrorKind,
+}
+
+/// What went wrong with a model file.
+#[derive(Debug)]
+pub enum ModelFileErrorKind {
+    /// The operating system failed to read or write it. Its text is part of the message, so
+    /// it is not repeated as the error's `source()`.
+    Io(std::io::Error),
+    /// Not a regular file (a folder, a named pipe, a device): not read, since reading a named
+    /// pipe can block forever.
+    NotRegular,
+    /// Larger than [`MAX_MODEL_BYTES`]: not read.
+    TooLarge {
+        /// Its length, bytes.
+        len: u64,
+    },
+    /// The file is empty.
+    Empty,
+    /// It does not start with the model-file magic: not a file written by `train`.
+    NotAModelFile,
+    /// It starts like a model file but ends inside the 24-byte header.
+    Truncated {
+        /// Its length, bytes.
+        len: usize,
+    },
+    /// It was written by another version of the format.
+    Version {
+        /// The version in the file.
+        found: u32,
+    },
+    /// The payload is shorter or longer than the header announces.
+    LengthMismatch {
+        /// Payload bytes announced by the header.
+        announced: u64,
+        /// Payload bytes present.
+        found: u64,
+    },
+    /// The payload's checksum does not match: the file was damaged.
+    Checksum,
+    /// The payload passes the checksum but does not decode as what was asked for.
+    Payload(String),
+    /// The value cannot be encoded.
+    Encode(String),
 }
 
 impl fmt::Display for ModelFileError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "{}: {}", self.path.display(), self.message)
+        write!(f, "{}: ", self.path.display())?;
+        let expected = "expected a joint-limits model file (.jlim) written by `train`";
+        match &self.kind {
+            ModelFileErrorKind::Io(e) => write!(f, "{e}"),
+            ModelFileErrorKind::NotRegular => write!(f, "not a regular file; {expected}"),
+            ModelFileErrorKind::TooLarge { len } => {
+                write!(f, "{len} bytes, more than the {MAX_MODEL_BYTES} a model file may hold; {expected}")
+            }
+            ModelFileErrorKind::Empty => write!(f, "empty file (0 bytes); {expected}"),
+            ModelFileErrorKind::NotAModelFile => {
+                write!(f, "not a model file (it does not start with JLIMITS); {expected}")
+            }
+            ModelFileErrorKind::Truncated { len } => {
+                write!(f, "truncated model file: {len} bytes, shorter than the {HEADER}-byte header; {expected}")
+            }
+            ModelFileErrorKind::Version { found } => write!(
+                f,
+                "model file format version {found}; this build reads version {FORMAT_VERSION}: rebuild the file with this version of `train`"
+            ),
+            ModelFileErrorKind::LengthMismatch { announced, found } => write!(
+                f,
+                "truncated or padded model file: the header announces {announced} payload bytes, the file holds {found}"
+            ),
+            ModelFileErrorKind::Checksum => f.write_str("damaged model file: the payload checksum does not match"),
+            ModelFileErrorKind::Payload(e) => write!(f, "damaged model file: the payload does not decode ({e})"),
+            ModelFileErrorKind::Encode(e) => write!(f, "cannot encode the model: {e}"),
+        }
     }
 }
 
+/// The message already holds the text of an I/O error, so no error is given as the source:
+/// a caller printing the chain (`{:#}` in `anyhow`) shows each cause once.
 impl std::error::Error for ModelFileError {}
 
-fn err(path: &Path, message: impl Into<String>) -> ModelFileError {
-    ModelFileError { path: path.to_owned(), message: message.into() }
+impl ModelFileError {
+    fn new(path: &Path, kind: ModelFileErrorKind) -> Self {
+        Self { path: path.to_owned(), kind }
+    }
+
+    pub(crate) fn encode(name: impl AsRef<Path>, e: &postcard::Error) -> Self {
+        Self::new(name.as_ref(), ModelFileErrorKind::Encode(e.to_string()))
+    }
 }
 
 /// Encodes `value` into the model-file layout.
@@ -67,61 +140,32 @@ pub fn to_bytes<T: Serialize>(value: &T) -> Result<Vec<u8>, postcard::Error> {
 /// # Errors
 /// [`ModelFileError`] for a wrong magic, another version, a truncated or corrupted payload.
 pub fn from_bytes<T: DeserializeOwned>(path: &Path, bytes: &[u8]) -> Result<T, ModelFileError> {
+    use ModelFileErrorKind as K;
+    let fail = |kind| Err(ModelFileError::new(path, kind));
     if bytes.is_empty() {
-        return Err(err(path, format!("empty file (0 bytes); {EXPECTED}")));
+        return fail(K::Empty);
     }
     let magic = &bytes[..bytes.len().min(MAGIC.len())];
     if magic != &MAGIC[..magic.len()] {
-        return Err(err(
-            path,
-            format!(
-                "not a joint-limits model file (bad magic: it starts with {}); {EXPECTED}",
-                crate::readers::echo(magic)
-            ),
-        ));
+        return fail(K::NotAModelFile);
     }
     if bytes.len() < HEADER {
-        return Err(err(
-            path,
-            format!(
-                "truncated joint-limits model file: {} bytes, shorter than its {HEADER}-byte header; {EXPECTED}",
-                bytes.len()
-            ),
-        ));
+        return fail(K::Truncated { len: bytes.len() });
     }
-    let version = u32::from_le_bytes(bytes[8..12].try_into().expect("4 bytes"));
+    let word = |at: usize| u32::from_le_bytes([bytes[at], bytes[at + 1], bytes[at + 2], bytes[at + 3]]);
+    let version = word(8);
     if version != FORMAT_VERSION {
-        return Err(err(
-            path,
-            format!(
-                "model file format version {version}; this build reads version {FORMAT_VERSION}: rebuild the file with this version of `train`"
-            ),
-        ));
+        return fail(K::Version { found: version });
     }
-    let len = u64::from_le_bytes(bytes[12..20].try_into().expect("8 bytes"));
-    let crc = u32::from_le_bytes(bytes[20..24].try_into().expect("4 bytes"));
+    let len = u64::from(word(12)) | (u64::from(word(16)) << 32);
     let payload = &bytes[HEADER..];
     if payload.len() as u64 != len {
-        return Err(err(
-            path,
-            format!(
-                "truncated or padded joint-limits model file: the header announces {len} payload bytes, the file holds {}; {EXPECTED}",
-                payload.len()
-            ),
-        ));
+        return fail(K::LengthMismatch { announced: len, found: payload.len() as u64 });
     }
-    if crc32fast::hash(payload) != crc {
-        return Err(err(
-            path,
-            format!("corrupted joint-limits model file: the payload checksum does not match; {EXPECTED}"),
-        ));
+    if crc32fast::hash(payload) != word(20) {
+        return fail(K::Checksum);
     }
-    postcard::from_bytes(payload).map_err(|e| {
-        err(
-            path,
-            format!("corrupted payload of a joint-limits model file: {e}; {EXPECTED}, holding the model asked for"),
-        )
-    })
+    postcard::from_bytes(payload).or_else(|e| fail(K::Payload(e.to_string())))
 }
 
 /// Reads a model file.
@@ -130,17 +174,14 @@ pub fn from_bytes<T: DeserializeOwned>(path: &Path, bytes: &[u8]) -> Result<T, M
 /// [`ModelFileError`] if the file cannot be read or decoded, is not a regular file, or is
 /// larger than [`MAX_MODEL_BYTES`].
 pub fn load<T: DeserializeOwned>(path: &Path) -> Result<T, ModelFileError> {
-    let meta = std::fs::metadata(path).map_err(|e| err(path, format!("cannot read: {e}")))?;
-    if let Some(kind) = crate::readers::FileKind::of_special(&meta.file_type()) {
-        return Err(err(path, format!("{kind}, not a regular file; {EXPECTED}")));
+    let meta = std::fs::metadata(path).map_err(|e| ModelFileError::new(path, ModelFileErrorKind::Io(e)))?;
+    if !meta.is_file() {
+        return Err(ModelFileError::new(path, ModelFileErrorKind::NotRegular));
     }
     if meta.len() > MAX_MODEL_BYTES {
-        return Err(err(
-            path,
-            format!("{} bytes, more than the {MAX_MODEL_BYTES} a model file may hold; {EXPECTED}", meta.len()),
-        ));
+        return Err(ModelFileError::new(path, ModelFileErrorKind::TooLarge { len: meta.len() }));
     }
-    let bytes = std::fs::read(path).map_err(|e| err(path, format!("cannot read: {e}")))?;
+    let bytes = std::fs::read(path).map_err(|e| ModelFileError::new(path, ModelFileErrorKind::Io(e)))?;
     from_bytes(path, &bytes)
 }
 
@@ -149,7 +190,7 @@ pub fn load<T: DeserializeOwned>(path: &Path) -> Result<T, ModelFileError> {
 /// # Errors
 /// [`ModelFileError`] if encoding or any file operation fails; the target is then untouched.
 pub fn save<T: Serialize>(path: &Path, value: &T) -> Result<(), ModelFileError> {
-    let bytes = to_bytes(value).map_err(|e| err(path, format!("cannot encode: {e}")))?;
+    let bytes = to_bytes(value).map_err(|e| ModelFileError::encode(path, &e))?;
     write_atomic(path, &bytes)
 }
 
@@ -160,8 +201,9 @@ pub fn save<T: Serialize>(path: &Path, value: &T) -> Result<(), ModelFileError> 
 /// [`ModelFileError`] if a file operation fails; `path` is then untouched.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), ModelFileError> {
     let dir = path.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
-    std::fs::create_dir_all(dir).map_err(|e| err(dir, format!("cannot create directory: {e}")))?;
-    let name = path.file_name().ok_or_else(|| err(path, "not a file name"))?;
+    let io = |p: &Path, e| ModelFileError::new(p, ModelFileErrorKind::Io(e));
+    std::fs::create_dir_all(dir).map_err(|e| io(dir, e))?;
+    let name = path.file_name().ok_or_else(|| io(path, std::io::Error::other("not a file name")))?;
     // Unique per process and call, so concurrent writers never share a temporary file.
     static NEXT: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
     let n = NEXT.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
@@ -173,8 +215,10 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), ModelFileError> {
         std::fs::rename(&tmp, path)
     })();
     result.map_err(|e| {
+        // The temporary file is ours alone; if removing it fails too, the write error is the
+        // one to report.
         let _ = std::fs::remove_file(&tmp);
-        err(path, format!("cannot write: {e}"))
+        io(path, e)
     })
 }
 
@@ -198,50 +242,28 @@ mod tests {
         assert_eq!(std::fs::read_dir(path.parent().unwrap()).unwrap().count(), 1, "no temp file left");
 
         let bytes = std::fs::read(&path).unwrap();
-        let e = from_bytes::<Thing>(&path, &bytes[..bytes.len() - 1]).unwrap_err();
-        assert!(e.message.contains("truncated"), "{e}");
+        use ModelFileErrorKind as K;
+        let kind = |b: &[u8]| from_bytes::<Thing>(&path, b).unwrap_err().kind;
+        assert!(matches!(kind(&bytes[..bytes.len() - 1]), K::LengthMismatch { .. }));
         let mut bad = bytes.clone();
         *bad.last_mut().unwrap() ^= 0x40;
-        assert!(from_bytes::<Thing>(&path, &bad).unwrap_err().message.contains("checksum"));
-        let mut v2 = bytes.clone();
-        v2[8] = 2;
-        assert!(from_bytes::<Thing>(&path, &v2).unwrap_err().message.contains("version 2"));
-        assert!(from_bytes::<Thing>(&path, b"hello").unwrap_err().message.contains("bad magic"));
-        assert!(from_bytes::<Thing>(&path, b"").unwrap_err().message.contains("empty file"));
-        for cut in [3, 8, 12, 23] {
-            let e = from_bytes::<Thing>(&path, &bytes[..cut]).unwrap_err();
-            assert!(e.message.contains("truncated"), "{cut}: {e}");
+        assert!(matches!(kind(&bad), K::Checksum));
+        let mut v9 = bytes.clone();
+        v9[8] = 9;
+        assert!(matches!(kind(&v9), K::Version { found: 9 }));
+        assert!(matches!(kind(b"hello"), K::NotAModelFile));
+        assert!(matches!(kind(b""), K::Empty));
+        for cut in [1, 4, 8, 12, 23] {
+            assert!(matches!(kind(&bytes[..cut]), K::Truncated { len } if len == cut), "{cut}");
         }
+        let e = from_bytes::<Thing>(&path, &bytes[..4]).unwrap_err().to_string();
+        assert!(e.contains("truncated model file: 4 bytes") && e.contains("expected a joint-limits model file"), "{e}");
+        let e = from_bytes::<Thing>(&path, b"").unwrap_err().to_string();
+        assert!(e.contains("empty file (0 bytes)") && e.contains("expected a joint-limits model file"), "{e}");
         // A payload that passes the checksum but is not the type asked for.
         let other = to_bytes(&(1u8, 2u8)).unwrap();
-        assert!(from_bytes::<Thing>(&path, &other).unwrap_err().message.contains("corrupted payload"));
-        assert!(load::<Thing>(&dir.path().join("missing")).is_err());
-    }
-
-    #[test]
-    fn short_and_foreign_files_say_what_they_are_and_what_was_expected() {
-        let path = Path::new("m.jlim");
-        let full = to_bytes(&Thing { name: "x".into(), values: vec![1.0] }).unwrap();
-        let message = |bytes: &[u8]| from_bytes::<Thing>(path, bytes).unwrap_err().to_string();
-        let tail = "; expected a joint-limits model file written by `train` (a 24-byte header starting with \"JLIMITS\\0\", then the payload)";
-        assert_eq!(message(b""), format!("m.jlim: empty file (0 bytes){tail}"));
-        assert_eq!(
-            message(&full[..4]),
-            format!("m.jlim: truncated joint-limits model file: 4 bytes, shorter than its 24-byte header{tail}")
-        );
-        assert_eq!(
-            message(&full[..23]),
-            format!("m.jlim: truncated joint-limits model file: 23 bytes, shorter than its 24-byte header{tail}")
-        );
-        assert_eq!(
-            message(b"\x7fELF\x02\x01\x01\x00rest"),
-            format!(
-                "m.jlim: not a joint-limits model file (bad magic: it starts with '\\u{{7f}}ELF\\u{{2}}\\u{{1}}\\u{{1}}\\u{{0}}'){tail}"
-            )
-        );
-        for cut in [0, 1, 4, 8, 12, 20, 23, full.len() - 1] {
-            assert!(message(&full[..cut]).ends_with(tail), "{cut}: {}", message(&full[..cut]));
-        }
+        assert!(matches!(kind(&other), K::Payload(_)));
+        assert!(matches!(load::<Thing>(&dir.path().join("missing")).unwrap_err().kind, K::Io(_)));
     }
 
     #[cfg(unix)]
@@ -251,72 +273,53 @@ mod tests {
         let pipe = dir.path().join("pipe.jlim");
         assert!(std::process::Command::new("mkfifo").arg(&pipe).status().unwrap().success());
         let e = load::<Thing>(&pipe).unwrap_err();
+        assert!(matches!(e.kind, ModelFileErrorKind::NotRegular), "{e}");
         assert!(
-            e.message.starts_with("a named pipe (FIFO), not a regular file; expected a joint-limits model file"),
+            e.to_string().ends_with(
+                "pipe.jlim: not a regular file; expected a joint-limits model file (.jlim) written by `train`"
+            ),
             "{e}"
         );
         let big = dir.path().join("big.jlim");
         std::fs::File::create(&big).unwrap().set_len(MAX_MODEL_BYTES + 1).unwrap();
         let e = load::<Thing>(&big).unwrap_err();
-        assert!(
-            e.message.starts_with(&format!("{} bytes, more than the {MAX_MODEL_BYTES}", MAX_MODEL_BYTES + 1)),
-            "{e}"
-        );
-    }
-
-    /// The model-file layout around `payload`, whatever it holds.
-    fn wrap(payload: &[u8]) -> Vec<u8> {
-        let mut out = MAGIC.to_vec();
-        out.extend_from_slice(&FORMAT_VERSION.to_le_bytes());
-        out.extend_from_slice(&(payload.len() as u64).to_le_bytes());
-        out.extend_from_slice(&crc32fast::hash(payload).to_le_bytes());
-        out.extend_from_slice(payload);
-        out
-    }
-
-    /// Found by fuzzing (target `model`): a frame quaternion of length 3.6e16 loaded, then
-    /// decomposed rotations into NaN swing angles, on which the single and batched
-    /// discriminator kernels disagreed.
-    #[test]
-    fn a_joint_frame_that_is_not_a_unit_quaternion_is_refused() {
-        use crate::lookup_map::{Grid, LookupMapBuilder};
-        use crate::{JointFrame, JointModel, LimitsMode, Provenance};
-        use glam::Quat;
-        let map = LookupMapBuilder::new(Grid::new(45.0)).build();
-        let mut model = JointModel::from_map("Neck", JointFrame::IDENTITY, LimitsMode::Paper, map, Provenance::default());
-        let path = Path::new("m.jlim");
-        for align in [Quat::from_xyzw(0.0, 0.0, -3.6e16, 1.0), Quat::from_xyzw(0.0, 0.0, 0.0, 0.5), Quat::NAN] {
-            model.frame = JointFrame { align };
-            let Err(e) = from_bytes::<JointModel>(path, &to_bytes(&model).unwrap()) else { panic!("{align} accepted") };
-            assert!(e.message.starts_with("corrupted payload"), "{e}");
-        }
-        model.frame = JointFrame::from_twist_axis(glam::Vec3::new(0.3, -1.0, 0.2));
-        assert_eq!(from_bytes::<JointModel>(path, &to_bytes(&model).unwrap()).unwrap(), model);
+        assert!(matches!(e.kind, ModelFileErrorKind::TooLarge { len } if len == MAX_MODEL_BYTES + 1), "{e}");
     }
 
     #[test]
-    fn a_grid_finer_than_the_cap_is_refused_before_it_is_allocated() {
-        use crate::lookup_map::{Grid, LookupMapBuilder};
-        use crate::{JointFrame, JointModel, LimitsMode, Provenance, SwingTwist};
-        let mut b = LookupMapBuilder::new(Grid::new(1.0));
-        b.add(SwingTwist::from_degrees(5.0, 5.0, 0.0));
-        let model =
-            JointModel::from_map("Neck", JointFrame::IDENTITY, LimitsMode::Paper, b.build(), Provenance::default());
+    fn an_io_error_appears_once_in_the_chain() {
+        let dir = tempfile::tempdir().unwrap();
+        let e = load::<Thing>(&dir.path().join("missing.jlim")).unwrap_err();
+        assert!(std::error::Error::source(&e).is_none());
+        assert_eq!(e.to_string().matches("(os error 2)").count(), 1, "{e}");
+    }
+
+    /// Found by fuzzing (target `model`): a frame of length 3.6e16 loaded, then decomposed
+    /// rotations into NaN swing angles, on which the single and batched discriminator kernels
+    /// disagreed. Frames are stored as their twist axis, which must be a finite unit vector.
+    #[test]
+    fn a_joint_frame_that_is_not_unit_is_refused() {
+        use crate::{Grid, JointModel, JointSpec, LookupMapBuilder, Provenance, Skeleton};
+        let map = LookupMapBuilder::new(Grid::new(45.0).unwrap()).build();
+        let skeleton = Skeleton::h36m();
+        let j = skeleton.index_of("LeftArm").unwrap();
+        let spec = JointSpec::from_skeleton(&skeleton, j).unwrap();
+        let model = JointModel::from_map(spec, map, Provenance::default());
         let payload = postcard::to_stdvec(&model).unwrap();
-        assert_eq!(from_bytes::<JointModel>(Path::new("m.jlim"), &wrap(&payload)).unwrap(), model);
-        // The grid is the bin size (f32) then the bins per axis (varint): 1°, 360 bins.
-        let grid = [0x00, 0x00, 0x80, 0x3f, 0xe8, 0x02];
-        let at = payload.windows(6).position(|w| w == grid).expect("the grid in the payload");
-        for (bin_deg, bins) in [(0.05f32, 7200u16), (0.25, 1440)] {
-            let mut fine = payload.clone();
-            fine[at..at + 4].copy_from_slice(&bin_deg.to_le_bytes());
-            fine[at + 4..at + 6].copy_from_slice(&[(bins & 0x7f) as u8 | 0x80, (bins >> 7) as u8]);
-            // 0.05° would be a dense table of 7200² bins (415 MB) for a file of a few bytes.
-            let Err(e) = from_bytes::<JointModel>(Path::new("m.jlim"), &wrap(&fine)) else {
-                panic!("{bin_deg}° accepted")
-            };
-            // postcard keeps no text of a custom decoding error: the message says where it failed.
-            assert!(e.message.starts_with("corrupted payload of a joint-limits model file"), "{bins}: {e}");
+        let axis: Vec<u8> =
+            skeleton.joint_frame(j).twist_axis().to_array().iter().flat_map(|v| v.to_le_bytes()).collect();
+        let at = payload.windows(12).position(|w| w == axis).expect("the axis in the payload");
+        let path = Path::new("m.jlim");
+        for bad in [[0.0, 0.0, -3.6e16], [0.0, 0.5, 0.0], [f32::NAN, 1.0, 0.0]] {
+            let mut p = payload.clone();
+            let bytes: Vec<u8> = bad.iter().flat_map(|v: &f32| v.to_le_bytes()).collect();
+            p[at..at + 12].copy_from_slice(&bytes);
+            let mut file = to_bytes(&()).unwrap()[..HEADER].to_vec();
+            file[12..20].copy_from_slice(&(p.len() as u64).to_le_bytes());
+            file[20..24].copy_from_slice(&crc32fast::hash(&p).to_le_bytes());
+            file.extend_from_slice(&p);
+            let Err(e) = from_bytes::<JointModel>(path, &file) else { panic!("{bad:?} accepted") };
+            assert!(matches!(e.kind, ModelFileErrorKind::Payload(_)), "{e}");
         }
     }
 }

@@ -1,6 +1,6 @@
 //! Swing-twist exponential maps `(s1, s2, tau)` (paper §3.1, Eqs. 1–2).
 //!
-//! Conventions (DESIGN.md §3):
+//! Conventions:
 //! - Quaternions are Hamilton, as in glam: `q1 * q2` applies `q2` first; vectors are columns.
 //! - The twist axis is local **+y**; the swing axis lies in the local x–z plane. A joint whose
 //!   child limb points elsewhere is decomposed in its [`JointFrame`].
@@ -24,13 +24,19 @@ pub enum Composition {
     PaperLiteral,
 }
 
+crate::named::named!(Composition, "composition" {
+    Intrinsic => "intrinsic",
+    PaperLiteral => "paper-literal",
+});
+
 impl Composition {
-    /// Lower-case name used on the command line and in model files.
-    #[must_use]
-    pub fn name(self) -> &'static str {
+    /// The sign of the cross terms of Eq. (1) in glam's convention: `+1` for the intrinsic
+    /// composition, `−1` for the literal one.
+    #[inline]
+    pub(crate) fn sign(self) -> f32 {
         match self {
-            Self::Intrinsic => "intrinsic",
-            Self::PaperLiteral => "paper-literal",
+            Self::Intrinsic => 1.0,
+            Self::PaperLiteral => -1.0,
         }
     }
 }
@@ -73,6 +79,56 @@ pub struct SwingTwist {
 const ZERO_SWING: f32 = 1e-7;
 /// Below this `c = sqrt(qs² + qy²)` the swing is π and the twist undefined (`tau = 0`).
 const SWING_PI: f32 = 1e-7;
+
+/// `x² + y² + z² + w²`, in the order every decomposition sums it.
+#[inline(always)]
+pub(crate) fn length_squared(x: f32, y: f32, z: f32, w: f32) -> f32 {
+    x * x + y * y + z * z + w * w
+}
+
+/// Eqs. (1)–(2) of the quaternion `(x, y, z, w)` of length `len`, `[s1, s2, tau]`; `sign` is
+/// [`Composition::sign`].
+///
+/// Every result is a ratio of terms of equal degree in `q`, so `q` need not be normalised:
+/// only the singular-case thresholds scale with `len`. Written for the inference hot path:
+/// branch-free (both sides of each case are computed and one is selected), so that a single
+/// query does not wait on a misprediction and a loop over many rotations vectorises, with
+/// the same bits either way; one division besides those of `fast_math::atan2` (within
+/// 3·10⁻⁷ rad of libm's, 2–3× faster); square roots instead of `hypot` (a unit-scale `q`
+/// cannot overflow).
+#[inline(always)]
+pub(crate) fn decompose(x: f32, y: f32, z: f32, w: f32, len: f32, sign: f32) -> [f32; 3] {
+    // q and −q are one rotation: canonicalise to qs ≥ 0. Products of two components are
+    // unchanged by the flip, so only the twist's atan2 and the swing-π case need it.
+    let flip = w < 0.0;
+    let c = (w * w + y * y).sqrt();
+    // |(sx, sz)| = c·|(qx, qz)|: the twist rotation preserves length, so take n from q.
+    let n = (x * x + z * z).sqrt();
+    // Swing of π (c ≈ 0): the twist is undefined; the rotation is all swing (0, x, 0, z).
+    let singular = c < SWING_PI * len;
+    let pi_over_n = if flip { -std::f32::consts::PI } else { std::f32::consts::PI } / n;
+    // Eq. (1) times c: the swing's vector part is (qx, qz) rotated by the twist; the sign of
+    // the cross term is what tells the two compositions apart.
+    let (sx, sz) = (w * x + sign * (y * z), w * z - sign * (y * x));
+    // Eq. (2): s = 2·atan2(n, c)·(sx, sz)/(n·c), with its limit 2/c² as n → 0. The division
+    // runs beside atan2 rather than after it.
+    let k = if n < ZERO_SWING * len { 2.0 / (c * c) } else { fast_math::atan2(n, c) * (2.0 / (n * c)) };
+    let tau = 2.0 * fast_math::atan2(if flip { -y } else { y }, w.abs());
+    if singular { [pi_over_n * x, pi_over_n * z, 0.0] } else { [k * sx, k * sz, tau] }
+}
+
+/// `v` rotated by the unit quaternion `r = (x, y, z, w)`: `v + w·t + r⃗ × t` with
+/// `t = 2 r⃗ × v`, one formula for single queries and for the whole-pose kernel.
+#[inline(always)]
+pub(crate) fn rotate(r: [f32; 4], v: [f32; 3]) -> [f32; 3] {
+    let [rx, ry, rz, rw] = r;
+    let t = [2.0 * (ry * v[2] - rz * v[1]), 2.0 * (rz * v[0] - rx * v[2]), 2.0 * (rx * v[1] - ry * v[0])];
+    [
+        v[0] + rw * t[0] + (ry * t[2] - rz * t[1]),
+        v[1] + rw * t[1] + (rz * t[0] - rx * t[2]),
+        v[2] + rw * t[2] + (rx * t[1] - ry * t[0]),
+    ]
+}
 
 impl SwingTwist {
     /// The identity rotation.
@@ -122,11 +178,12 @@ impl SwingTwist {
         if !q.is_finite() {
             return Err(DecomposeError::NotFinite(q));
         }
-        let len2 = q.length_squared();
+        let len2 = length_squared(q.x, q.y, q.z, q.w);
         if len2 < 1e-20 {
             return Err(DecomposeError::ZeroLength(q));
         }
-        Ok(Self::decompose(q, len2.sqrt(), composition))
+        let [s1, s2, tau] = decompose(q.x, q.y, q.z, q.w, len2.sqrt(), composition.sign());
+        Ok(Self::new(s1, s2, tau))
     }
 
     /// [`Self::from_quat`] for a quaternion already known to be finite and of unit length;
@@ -134,42 +191,8 @@ impl SwingTwist {
     #[must_use]
     #[inline]
     pub fn from_unit_quat(q: Quat, composition: Composition) -> Self {
-        Self::decompose(q, 1.0, composition)
-    }
-
-    /// Eqs. (1)–(2) for a quaternion of length `len`.
-    ///
-    /// Every result is a ratio of terms of equal degree in `q`, so `q` need not be normalised:
-    /// only the singular-case thresholds scale with `len`. Written for the inference hot path
-    /// (the dependency chain is what a single query waits for): one division besides those of
-    /// `fast_math::atan2` (within 3·10⁻⁷ rad of libm's, 2–3× faster), square roots instead of
-    /// `hypot` (a unit-scale q cannot overflow), no data-dependent branch on random rotations.
-    #[inline(always)]
-    fn decompose(q: Quat, len: f32, composition: Composition) -> Self {
-        // q and −q are one rotation: canonicalise to qs ≥ 0. Products of two components are
-        // unchanged by the flip, so only the twist's atan2 and the swing-π case need it.
-        let flip = q.w < 0.0;
-        let (w, x, y, z) = (q.w, q.x, q.y, q.z);
-        let c = (w * w + y * y).sqrt();
-        if c < SWING_PI * len {
-            // Swing of π: the twist is undefined; the rotation is all swing (0, x, 0, z).
-            let n = x.hypot(z);
-            let k = if flip { -std::f32::consts::PI } else { std::f32::consts::PI } / n;
-            return Self::new(k * x, k * z, 0.0);
-        }
-        // Eq. (1) times c: the swing's vector part is (qx, qz) rotated by the twist; the sign of
-        // the cross term is what tells the two compositions apart.
-        let (sx, sz) = match composition {
-            Composition::PaperLiteral => (w * x - y * z, w * z + y * x),
-            Composition::Intrinsic => (w * x + y * z, w * z - y * x),
-        };
-        // |(sx, sz)| = c·|(qx, qz)|: the twist rotation preserves length, so take n from q.
-        let n = (x * x + z * z).sqrt();
-        // Eq. (2): s = 2·atan2(n, c)·(sx, sz)/(n·c), with its limit 2/c² as n → 0. The division
-        // runs beside atan2 rather than after it.
-        let k = if n < ZERO_SWING * len { 2.0 / (c * c) } else { fast_math::atan2(n, c) * (2.0 / (n * c)) };
-        let tau = 2.0 * fast_math::atan2(if flip { -y } else { y }, w.abs());
-        Self::new(k * sx, k * sz, tau)
+        let [s1, s2, tau] = decompose(q.x, q.y, q.z, q.w, 1.0, composition.sign());
+        Self::new(s1, s2, tau)
     }
 
     /// Decomposes `q` in a joint's frame (twist about the joint's own bone axis).
@@ -177,11 +200,7 @@ impl SwingTwist {
     /// # Errors
     /// As [`Self::from_quat`].
     #[inline]
-    pub fn from_quat_in_frame(
-        q: Quat,
-        frame: JointFrame,
-        composition: Composition,
-    ) -> Result<Self, DecomposeError> {
+    pub fn from_quat_in_frame(q: Quat, frame: JointFrame, composition: Composition) -> Result<Self, DecomposeError> {
         Self::from_quat(frame.to_joint(q), composition)
     }
 
@@ -210,31 +229,33 @@ impl SwingTwist {
 }
 
 /// The frame in which a joint is decomposed: its local +y is the joint's twist axis `d`
-/// (the direction of the child's rest offset, DESIGN.md §3).
+/// (the direction of the child's rest offset).
 ///
 /// With `a` the shortest-arc rotation from +y to `d` (π about z when `d = −y`), a joint-local
-/// rotation `q` reads `q' = a⁻¹ * q * a` in the joint frame.
-///
-/// Deserialising refuses an `align` that is not a finite unit quaternion (a damaged model
-/// file), which would decompose every rotation into NaNs.
-#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+/// rotation `q` reads `q' = a⁻¹ * q * a` in the joint frame. A frame is made only from its
+/// twist axis ([`JointFrame::from_twist_axis`]) and stored as that axis, so `a` is always the
+/// same unit quaternion for the same axis.
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct JointFrame {
+    /// The twist axis `d`, unit length, in the joint's local frame.
+    axis: Vec3,
     /// Rotation from the twist frame (y = bone) to the joint's local frame.
-    pub align: Quat,
+    align: Quat,
+}
+
+impl serde::Serialize for JointFrame {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        self.twist_axis().to_array().serialize(s)
+    }
 }
 
 impl<'de> serde::Deserialize<'de> for JointFrame {
     fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
-        #[derive(serde::Deserialize)]
-        #[serde(rename = "JointFrame")]
-        struct Fields {
-            align: Quat,
+        let axis = Vec3::from_array(<[f32; 3]>::deserialize(d)?);
+        if !axis.is_finite() || (axis.length() - 1.0).abs() > 1e-4 {
+            return Err(serde::de::Error::custom(format!("twist axis {axis} is not a finite unit vector")));
         }
-        let Fields { align } = Fields::deserialize(d)?;
-        if !(align.is_finite() && align.is_normalized()) {
-            return Err(serde::de::Error::custom(format!("joint frame {align} is not a unit quaternion")));
-        }
-        Ok(Self { align })
+        Ok(Self::from_unit_axis(axis))
     }
 }
 
@@ -246,26 +267,37 @@ impl Default for JointFrame {
 
 impl JointFrame {
     /// The frame whose twist axis is local +y.
-    pub const IDENTITY: Self = Self { align: Quat::IDENTITY };
+    pub const IDENTITY: Self = Self { axis: Vec3::Y, align: Quat::IDENTITY };
 
     /// The frame whose +y is the direction `d` (need not be unit length).
     ///
     /// A zero or non-finite `d` gives [`Self::IDENTITY`].
     #[must_use]
     pub fn from_twist_axis(d: Vec3) -> Self {
-        let Some(d) = d.try_normalize() else { return Self::IDENTITY };
+        d.try_normalize().map_or(Self::IDENTITY, Self::from_unit_axis)
+    }
+
+    /// [`Self::from_twist_axis`] of a unit `d`, kept bit for bit (so a frame read back from a
+    /// model file equals the one written).
+    fn from_unit_axis(d: Vec3) -> Self {
         let align = if d.dot(Vec3::Y) < -1.0 + 1e-6 {
             Quat::from_rotation_z(std::f32::consts::PI)
         } else {
             Quat::from_rotation_arc(Vec3::Y, d)
         };
-        Self { align }
+        Self { axis: d, align }
+    }
+
+    /// The rotation `a` from the twist frame (+y along the bone) to the joint's local frame.
+    #[must_use]
+    pub fn align(self) -> Quat {
+        self.align
     }
 
     /// The twist axis `d` in the joint's local frame (unit length).
     #[must_use]
     pub fn twist_axis(self) -> Vec3 {
-        self.align * Vec3::Y
+        self.axis
     }
 
     /// A joint-local rotation expressed in this frame: `a⁻¹ * q * a`.
@@ -274,8 +306,9 @@ impl JointFrame {
     pub fn to_joint(self, q: Quat) -> Quat {
         // Conjugating by the unit `a` keeps qs and rotates (qx, qy, qz) by a⁻¹: one vector
         // rotation is half the dependent work of two quaternion products (inference hot path).
-        let v = self.align.conjugate() * Vec3::new(q.x, q.y, q.z);
-        Quat::from_xyzw(v.x, v.y, v.z, q.w)
+        let a = self.align;
+        let [x, y, z] = rotate([-a.x, -a.y, -a.z, a.w], [q.x, q.y, q.z]);
+        Quat::from_xyzw(x, y, z, q.w)
     }
 
     /// The inverse of [`Self::to_joint`]: `a * q' * a⁻¹`.
@@ -436,11 +469,15 @@ mod tests {
     /// printed for the record (`cargo test -p joint-limits round_trip_max_error -- --nocapture`).
     #[test]
     fn round_trip_max_error() {
-        let mut rng = crate::sampling::Rng::new(2019);
+        let mut rng = <rand_pcg::Pcg64Mcg as rand::SeedableRng>::seed_from_u64(2019);
         for c in [Composition::Intrinsic, Composition::PaperLiteral] {
             let (mut worst_q, mut worst_p, mut n) = (0.0f32, 0.0f32, 0);
             while n < 100_000 {
-                let q = shoemake(rng.f32(), rng.f32(), rng.f32());
+                let q = shoemake(
+                    rand::RngExt::random(&mut rng),
+                    rand::RngExt::random(&mut rng),
+                    rand::RngExt::random(&mut rng),
+                );
                 let st = SwingTwist::from_quat(q, c).unwrap();
                 if st.swing_angle() >= PI - 1e-2 {
                     continue;
@@ -449,9 +486,13 @@ mod tests {
                 let back = st.to_quat(c);
                 worst_q = worst_q.max(quat_angle_between(q, back));
                 let again = SwingTwist::from_quat(back, c).unwrap();
-                worst_p = worst_p.max((again.s1 - st.s1).abs().max((again.s2 - st.s2).abs()).max((again.tau - st.tau).abs()));
+                worst_p =
+                    worst_p.max((again.s1 - st.s1).abs().max((again.s2 - st.s2).abs()).max((again.tau - st.tau).abs()));
             }
-            eprintln!("{}: max round-trip error {worst_q:.2e} rad (rotation), {worst_p:.2e} rad (parameters)", c.name());
+            eprintln!(
+                "{}: max round-trip error {worst_q:.2e} rad (rotation), {worst_p:.2e} rad (parameters)",
+                c.name()
+            );
             assert!(worst_q <= 1e-5 && worst_p <= 1e-5);
         }
     }
@@ -473,7 +514,7 @@ mod tests {
         }
 
         #[test]
-        fn round_trip_params(theta in 0.0f32..PI - 1e-2, phi in -PI..PI, tau in -3.14f32..3.14, literal: bool) {
+        fn round_trip_params(theta in 0.0f32..PI - 1e-2, phi in -PI..PI, tau in -(PI - 2e-3)..(PI - 2e-3), literal: bool) {
             let (s1, s2) = (theta * phi.cos(), theta * phi.sin());
             let c = if literal { Composition::PaperLiteral } else { Composition::Intrinsic };
             let st = SwingTwist::new(s1, s2, tau);

@@ -208,7 +208,7 @@ fn a_long_line_is_refused_with_a_short_message() {
         )
     );
     let e = "x".repeat(100_000).parse::<Format>().unwrap_err();
-    assert!(e.len() < 200, "{e}");
+    assert!(e.to_string().len() < 200, "{e}");
 }
 
 #[test]
@@ -220,7 +220,7 @@ fn binary_input_is_escaped_in_messages() {
     let e = read_text(b"\x00\x01\x02\xff\xfe HIERARCHY", Format::Bvh).unwrap_err().to_string();
     assert_eq!(e, "mem.txt:1: found '\\u{0}\\u{1}\\u{2}\\xff\\xfe'; expected 'HIERARCHY'");
     let random: Vec<u8> = (0..4096u32).map(|i| (i.wrapping_mul(2_654_435_761) >> 13) as u8).collect();
-    for format in Format::ALL {
+    for &format in Format::ALL {
         let e = read_text(&random, format).unwrap_err().to_string();
         assert!(!e.chars().any(char::is_control), "{format}: {e:?}");
         assert!(e.len() < 300, "{format}: {e}");
@@ -243,7 +243,7 @@ fn undetectable_files_say_what_was_expected() {
     std::fs::write(&other, "hello\n").unwrap();
     let e = Motion::read(&other, None).unwrap_err();
     assert!(matches!(e.kind, ReadErrorKind::UnknownFormat(_)), "{e}");
-    assert!(e.to_string().ends_with("cannot tell the format: expected a .bvh file or exp-map text (.txt, .txt.gz) with 99 or 117 columns; pass --format to override"), "{e}");
+    assert!(e.to_string().ends_with("cannot tell the format: expected a .bvh file, an .amc file or exp-map text (.txt, .txt.gz) with 99 or 117 columns; pass --format to override"), "{e}");
 }
 
 /// Every test that `docs/bad-input.md` names exists in this crate, so the table cannot point

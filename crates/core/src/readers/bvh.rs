@@ -2,7 +2,7 @@
 //! `CHANNELS` in any order, then `MOTION`, `Frames:`, `Frame Time:` and one frame a line.
 //!
 //! Rotation channels are degrees and compose in the order listed: `Zrotation Yrotation
-//! Xrotation` means `R = Rz·Ry·Rx` (DESIGN.md §3). Position channels of the root give the root
+//! Xrotation` means `R = Rz·Ry·Rx`. Position channels of the root give the root
 //! position; those of other joints are read and ignored. An `End Site` is not a joint: its
 //! offset is kept on its joint ([`Joint::end_site`]) and gives that joint's twist axis.
 //!
@@ -265,7 +265,7 @@ impl<R: BufRead> BvhReader<R> {
         if !t.line[t.pos..].trim_ascii().is_empty() {
             return Err(t.error("unexpected text after the frame time".into()));
         }
-        let skeleton = Skeleton::new(joints).map_err(|e| ReadError::syntax(path, line_no, e.0))?;
+        let skeleton = Skeleton::new(joints).map_err(|e| ReadError::syntax(path, line_no, e.to_string()))?;
         Ok(Self {
             path: path.to_owned(),
             input,

@@ -1,22 +1,30 @@
-//! Mocap readers: Human3.6M / CMU exp-map text (plain or gzip) and BVH, into one [`Motion`].
+//! Mocap readers: Human3.6M / CMU exp-map text (plain or gzip), BVH and ASF/AMC, into one
+//! [`Motion`].
 //!
 //! Readers stream: [`MotionReader::next_frame`] parses one frame at a time into a reused
 //! [`Frame`], so memory does not grow with the length of a file. [`Motion::read`] collects a
 //! whole file. Every error names the file, the line (1-based) and what was expected.
 
+mod asf;
 mod bvh;
 mod expmap;
 mod files;
-pub mod input;
-pub mod number;
+mod input;
+mod number;
 
 #[cfg(test)]
 mod bad_input_tests;
 
+pub use asf::{
+    AMC_FRAME_RATE, AmcReader, AngleUnit, AsfChannel, AsfJoint, AsfLimit, AsfLimitViolation, AsfSkeleton, AsfUnits,
+    find_asf,
+};
 pub use bvh::BvhReader;
 pub use expmap::ExpmapReader;
 pub use files::{FileKind, MotionFiles, SkipReason, Skipped, motion_files};
-pub use input::{MAX_CHANNELS, MAX_CHANNELS_PER_JOINT, MAX_FRAMES, MAX_JOINTS, MAX_LINE_BYTES, MAX_ROTATION_RAD, echo};
+pub use input::{
+    ECHO_CHARS, MAX_CHANNELS, MAX_CHANNELS_PER_JOINT, MAX_FRAMES, MAX_JOINTS, MAX_LINE_BYTES, MAX_ROTATION_RAD, echo,
+};
 
 use crate::skeleton::Skeleton;
 use glam::{Quat, Vec3};
@@ -34,28 +42,19 @@ pub enum Format {
     CmuExpmap,
     /// Biovision hierarchy: `HIERARCHY` then `MOTION`.
     Bvh,
+    /// Acclaim AMC motion with its ASF skeleton ([`AsfSkeleton`]; the `.asf` is found beside the
+    /// `.amc` by [`find_asf`]).
+    AsfAmc,
 }
 
+crate::named::named!(Format, "format" {
+    H36mExpmap => "h36m",
+    CmuExpmap => "cmu-expmap",
+    Bvh => "bvh",
+    AsfAmc => "asf-amc",
+});
+
 impl Format {
-    /// Every format, in the order `--format` lists them.
-    pub const ALL: [Self; 3] = [Self::H36mExpmap, Self::CmuExpmap, Self::Bvh];
-
-    /// The name used by `--format`.
-    #[must_use]
-    pub fn name(self) -> &'static str {
-        match self {
-            Self::H36mExpmap => "h36m",
-            Self::CmuExpmap => "cmu-expmap",
-            Self::Bvh => "bvh",
-        }
-    }
-
-    /// The format called `name` (see [`Self::name`]).
-    #[must_use]
-    pub fn from_name(name: &str) -> Option<Self> {
-        Self::ALL.into_iter().find(|f| f.name() == name)
-    }
-
     /// The exp-map format whose lines hold `columns` values, if any.
     #[must_use]
     pub fn from_expmap_columns(columns: usize) -> Option<Self> {
@@ -67,25 +66,9 @@ impl Format {
     }
 }
 
-impl fmt::Display for Format {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(self.name())
-    }
-}
-
-impl std::str::FromStr for Format {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
-        Self::from_name(s).ok_or_else(|| {
-            let names: Vec<_> = Self::ALL.iter().map(|f| f.name()).collect();
-            format!("unknown format {}; expected one of: {}", echo(s.as_bytes()), names.join(", "))
-        })
-    }
-}
-
 /// What went wrong while reading a mocap file.
 ///
-/// Every message quotes input through [`echo`]: at most [`input::ECHO_CHARS`] characters,
+/// Every message quotes input through [`echo`]: at most [`ECHO_CHARS`] characters,
 /// control characters and bytes that are not UTF-8 escaped.
 #[derive(Debug)]
 pub enum ReadErrorKind {
@@ -105,8 +88,8 @@ pub enum ReadErrorKind {
     /// A named pipe, socket or device where a mocap file or a folder was expected: reading
     /// it could block forever, so it is not opened.
     NotRegular(FileKind),
-    /// The input passes a per-file cap of [`input`] (line length, joints, channels, frames,
-    /// rotation size); the text names the cap.
+    /// The input passes a per-file cap ([`MAX_LINE_BYTES`], [`MAX_JOINTS`], [`MAX_CHANNELS`],
+    /// [`MAX_FRAMES`], [`MAX_ROTATION_RAD`]); the text names the cap.
     TooLarge(String),
 }
 
@@ -186,7 +169,7 @@ pub struct Frame {
     /// Root position in the data's units. Zero for exp-map text, whose first columns hold
     /// per-frame *changes* of root position and orientation, not a pose.
     pub root_position: Vec3,
-    /// Local column-vector rotation of each joint relative to its parent (DESIGN.md §3).
+    /// Local column-vector rotation of each joint relative to its parent.
     pub rotations: Vec<Quat>,
 }
 
@@ -223,6 +206,8 @@ pub enum MotionReader {
     Expmap(ExpmapReader<Box<dyn BufRead + Send>>),
     /// BVH.
     Bvh(BvhReader<Box<dyn BufRead + Send>>),
+    /// AMC with its ASF (build one with [`AmcReader::new`] to name the ASF yourself).
+    Amc(AmcReader<Box<dyn BufRead + Send>>),
 }
 
 /// Read buffer size: large enough that system calls and gzip blocks are not the bottleneck.
@@ -265,15 +250,12 @@ impl MotionReader {
     ///
     /// # Errors
     /// As [`Self::open`].
-    pub fn from_reader(
-        path: &Path,
-        input: Box<dyn BufRead + Send>,
-        format: Format,
-    ) -> Result<Self, ReadError> {
+    pub fn from_reader(path: &Path, input: Box<dyn BufRead + Send>, format: Format) -> Result<Self, ReadError> {
         Ok(match format {
             Format::H36mExpmap => Self::Expmap(ExpmapReader::new(path, input, Skeleton::h36m())),
             Format::CmuExpmap => Self::Expmap(ExpmapReader::new(path, input, Skeleton::cmu_expmap())),
             Format::Bvh => Self::Bvh(BvhReader::new(path, input)?),
+            Format::AsfAmc => Self::Amc(asf::open_amc(path, input)?),
         })
     }
 
@@ -283,6 +265,7 @@ impl MotionReader {
         match self {
             Self::Expmap(r) => r.skeleton(),
             Self::Bvh(r) => r.skeleton(),
+            Self::Amc(r) => r.skeleton(),
         }
     }
 
@@ -292,6 +275,7 @@ impl MotionReader {
         match self {
             Self::Expmap(r) => r.frame_rate(),
             Self::Bvh(r) => r.frame_rate(),
+            Self::Amc(r) => r.frame_rate(),
         }
     }
 
@@ -303,6 +287,7 @@ impl MotionReader {
         match self {
             Self::Expmap(r) => r.next_frame(frame),
             Self::Bvh(r) => r.next_frame(frame),
+            Self::Amc(r) => r.next_frame(frame),
         }
     }
 }
@@ -317,8 +302,8 @@ fn inner_name(path: &Path) -> String {
     name.strip_suffix(".gz").map(str::to_owned).unwrap_or(name)
 }
 
-/// Tells the format from the name (`.bvh`; `.txt`/`.csv`) and the content (`HIERARCHY`; the
-/// column count of the first exp-map line), without consuming input.
+/// Tells the format from the name (`.bvh`; `.amc`; `.txt`/`.csv`) and the content (`HIERARCHY`;
+/// an AMC header; the column count of the first exp-map line), without consuming input.
 fn detect(path: &Path, input: &mut Box<dyn BufRead + Send>) -> Result<Format, ReadError> {
     let name = inner_name(path);
     let head = input.fill_buf().map_err(|e| ReadError::io(path, 1, e))?;
@@ -331,6 +316,9 @@ fn detect(path: &Path, input: &mut Box<dyn BufRead + Send>) -> Result<Format, Re
     if name.ends_with(".bvh") || trimmed.starts_with("HIERARCHY") {
         return Ok(Format::Bvh);
     }
+    if name.ends_with(".amc") || asf::looks_like_amc(trimmed) {
+        return Ok(Format::AsfAmc);
+    }
     let first = trimmed.lines().next().unwrap_or("");
     let columns = first.split(',').count();
     if let Some(f) = Format::from_expmap_columns(columns) {
@@ -341,14 +329,15 @@ fn detect(path: &Path, input: &mut Box<dyn BufRead + Send>) -> Result<Format, Re
             "exp-map text with {columns} columns on its first line; expected 99 (Human3.6M) or 117 (CMU); pass --format to override"
         )
     } else {
-        "cannot tell the format: expected a .bvh file or exp-map text (.txt, .txt.gz) with 99 or 117 columns; pass --format to override".to_owned()
+        "cannot tell the format: expected a .bvh file, an .amc file or exp-map text (.txt, .txt.gz) with 99 or 117 columns; pass --format to override".to_owned()
     };
     Err(ReadError { path: path.to_owned(), line: 1, kind: ReadErrorKind::UnknownFormat(what) })
 }
 
-/// Whether `path` is named like a mocap file this crate reads.
+/// Whether `path` is named like a mocap file this crate reads (an `.amc` motion counts, its
+/// `.asf` skeleton does not).
 #[must_use]
 pub fn is_motion_file(path: &Path) -> bool {
     let name = inner_name(path);
-    [".bvh", ".txt", ".csv"].iter().any(|e| name.ends_with(e))
+    [".bvh", ".amc", ".txt", ".csv"].iter().any(|e| name.ends_with(e))
 }
