@@ -44,7 +44,7 @@ fn bones_by_hand(asf: &Path) -> HashMap<String, (Vec3, f32)> {
 #[test]
 fn all_six_motions_load_with_their_frames() {
     let Some(dir) = shared_data("cmu/asf_amc") else { return };
-    let files = motion_files(&dir).unwrap();
+    let files = motion_files(&dir).unwrap().files;
     let names: Vec<String> = files.iter().map(|f| f.file_stem().unwrap().to_string_lossy().into_owned()).collect();
     assert_eq!(names, MOTIONS.map(|m| m.0), "motion_files lists the .amc and not the .asf");
     for (name, count) in MOTIONS {

@@ -148,7 +148,7 @@ fn exp_map_joints_move_with_the_asf_dof() {
     let mut off_axis = vec![0f32; n];
     let (mut frames, mut files) = (0usize, 0usize);
     let mut f = Frame::default();
-    for path in motion_files(&train).unwrap() {
+    for path in motion_files(&train).unwrap().files {
         files += 1;
         let mut r = MotionReader::open(&path, None).unwrap();
         while r.next_frame(&mut f).unwrap() {

@@ -108,13 +108,14 @@ pub use discriminator::{Activation, Discriminator, DiscriminatorError, Discrimin
 pub use limit_set::{LimitSet, LimitSetError, LimitSource, MODEL_EXTENSION};
 pub use limits::{JointModel, Metrics, Provenance};
 pub use lookup_map::{LimitsMode, LookupMap, LookupMapBuilder, MapSource};
-pub use model_file::{FORMAT_VERSION, ModelFileError, ModelFileErrorKind, write_atomic};
+pub use model_file::{FORMAT_VERSION, MAX_MODEL_BYTES, ModelFileError, ModelFileErrorKind, write_atomic};
 pub use named::UnknownName;
 #[cfg(feature = "readers")]
 pub use readers::{
     AMC_FRAME_RATE, AmcReader, AngleUnit, AsfChannel, AsfJoint, AsfLimit, AsfLimitViolation, AsfSkeleton, AsfUnits,
-    BvhReader, ExpmapReader, Format, Frame, Motion, MotionReader, ReadError, ReadErrorKind, find_asf, is_motion_file,
-    motion_files,
+    BvhReader, ECHO_CHARS, ExpmapReader, FileKind, Format, Frame, MAX_CHANNELS, MAX_CHANNELS_PER_JOINT, MAX_FRAMES,
+    MAX_JOINTS, MAX_LINE_BYTES, MAX_ROTATION_RAD, Motion, MotionFiles, MotionReader, ReadError, ReadErrorKind,
+    SkipReason, Skipped, echo, find_asf, is_motion_file, motion_files,
 };
 pub use skeleton::{
     H36M_LIMITED_JOINTS, Joint, JointSpec, Mismatch, Skeleton, SkeletonError, TWIST_AXIS_TOLERANCE_DEG,

@@ -18,6 +18,9 @@ pub const MAGIC: [u8; 8] = *b"JLIMITS\0";
 /// The version of the layout and payload this crate writes and reads.
 pub const FORMAT_VERSION: u32 = 2;
 const HEADER: usize = 8 + 4 + 8 + 4;
+/// The largest model file [`JointModel::load`](crate::JointModel::load) reads: 64 MiB. A map at the finest grid `train` builds
+/// (0.5°, every bin occupied) with a discriminator is about 10 MB.
+pub const MAX_MODEL_BYTES: u64 = 64 << 20;
 
 /// Why a model file could not be read or written.
 #[derive(Debug)]
@@ -31,8 +34,17 @@ pub struct ModelFileError {
 /// What went wrong with a model file.
 #[derive(Debug)]
 pub enum ModelFileErrorKind {
-    /// The operating system failed to read or write it.
+    /// The operating system failed to read or write it. Its text is part of the message, so
+    /// it is not repeated as the error's `source()`.
     Io(std::io::Error),
+    /// Not a regular file (a folder, a named pipe, a device): not read, since reading a named
+    /// pipe can block forever.
+    NotRegular,
+    /// Larger than [`MAX_MODEL_BYTES`]: not read.
+    TooLarge {
+        /// Its length, bytes.
+        len: u64,
+    },
     /// The file is empty.
     Empty,
     /// It does not start with the model-file magic: not a file written by `train`.
@@ -68,6 +80,10 @@ impl fmt::Display for ModelFileError {
         let expected = "expected a joint-limits model file (.jlim) written by `train`";
         match &self.kind {
             ModelFileErrorKind::Io(e) => write!(f, "{e}"),
+            ModelFileErrorKind::NotRegular => write!(f, "not a regular file; {expected}"),
+            ModelFileErrorKind::TooLarge { len } => {
+                write!(f, "{len} bytes, more than the {MAX_MODEL_BYTES} a model file may hold; {expected}")
+            }
             ModelFileErrorKind::Empty => write!(f, "empty file (0 bytes); {expected}"),
             ModelFileErrorKind::NotAModelFile => {
                 write!(f, "not a model file (it does not start with JLIMITS); {expected}")
@@ -90,14 +106,9 @@ impl fmt::Display for ModelFileError {
     }
 }
 
-impl std::error::Error for ModelFileError {
-    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
-        match &self.kind {
-            ModelFileErrorKind::Io(e) => Some(e),
-            _ => None,
-        }
-    }
-}
+/// The message already holds the text of an I/O error, so no error is given as the source:
+/// a caller printing the chain (`{:#}` in `anyhow`) shows each cause once.
+impl std::error::Error for ModelFileError {}
 
 impl ModelFileError {
     fn new(path: &Path, kind: ModelFileErrorKind) -> Self {
@@ -160,8 +171,16 @@ pub fn from_bytes<T: DeserializeOwned>(path: &Path, bytes: &[u8]) -> Result<T, M
 /// Reads a model file.
 ///
 /// # Errors
-/// [`ModelFileError`] if the file cannot be read or decoded.
+/// [`ModelFileError`] if the file cannot be read or decoded, is not a regular file, or is
+/// larger than [`MAX_MODEL_BYTES`].
 pub fn load<T: DeserializeOwned>(path: &Path) -> Result<T, ModelFileError> {
+    let meta = std::fs::metadata(path).map_err(|e| ModelFileError::new(path, ModelFileErrorKind::Io(e)))?;
+    if !meta.is_file() {
+        return Err(ModelFileError::new(path, ModelFileErrorKind::NotRegular));
+    }
+    if meta.len() > MAX_MODEL_BYTES {
+        return Err(ModelFileError::new(path, ModelFileErrorKind::TooLarge { len: meta.len() }));
+    }
     let bytes = std::fs::read(path).map_err(|e| ModelFileError::new(path, ModelFileErrorKind::Io(e)))?;
     from_bytes(path, &bytes)
 }
@@ -245,5 +264,62 @@ mod tests {
         let other = to_bytes(&(1u8, 2u8)).unwrap();
         assert!(matches!(kind(&other), K::Payload(_)));
         assert!(matches!(load::<Thing>(&dir.path().join("missing")).unwrap_err().kind, K::Io(_)));
+    }
+
+    #[cfg(unix)]
+    #[test]
+    fn a_named_pipe_or_an_oversized_file_is_not_read() {
+        let dir = tempfile::tempdir().unwrap();
+        let pipe = dir.path().join("pipe.jlim");
+        assert!(std::process::Command::new("mkfifo").arg(&pipe).status().unwrap().success());
+        let e = load::<Thing>(&pipe).unwrap_err();
+        assert!(matches!(e.kind, ModelFileErrorKind::NotRegular), "{e}");
+        assert!(
+            e.to_string().ends_with(
+                "pipe.jlim: not a regular file; expected a joint-limits model file (.jlim) written by `train`"
+            ),
+            "{e}"
+        );
+        let big = dir.path().join("big.jlim");
+        std::fs::File::create(&big).unwrap().set_len(MAX_MODEL_BYTES + 1).unwrap();
+        let e = load::<Thing>(&big).unwrap_err();
+        assert!(matches!(e.kind, ModelFileErrorKind::TooLarge { len } if len == MAX_MODEL_BYTES + 1), "{e}");
+    }
+
+    #[test]
+    fn an_io_error_appears_once_in_the_chain() {
+        let dir = tempfile::tempdir().unwrap();
+        let e = load::<Thing>(&dir.path().join("missing.jlim")).unwrap_err();
+        assert!(std::error::Error::source(&e).is_none());
+        assert_eq!(e.to_string().matches("(os error 2)").count(), 1, "{e}");
+    }
+
+    /// Found by fuzzing (target `model`): a frame of length 3.6e16 loaded, then decomposed
+    /// rotations into NaN swing angles, on which the single and batched discriminator kernels
+    /// disagreed. Frames are stored as their twist axis, which must be a finite unit vector.
+    #[test]
+    fn a_joint_frame_that_is_not_unit_is_refused() {
+        use crate::{Grid, JointModel, JointSpec, LookupMapBuilder, Provenance, Skeleton};
+        let map = LookupMapBuilder::new(Grid::new(45.0).unwrap()).build();
+        let skeleton = Skeleton::h36m();
+        let j = skeleton.index_of("LeftArm").unwrap();
+        let spec = JointSpec::from_skeleton(&skeleton, j).unwrap();
+        let model = JointModel::from_map(spec, map, Provenance::default());
+        let payload = postcard::to_stdvec(&model).unwrap();
+        let axis: Vec<u8> =
+            skeleton.joint_frame(j).twist_axis().to_array().iter().flat_map(|v| v.to_le_bytes()).collect();
+        let at = payload.windows(12).position(|w| w == axis).expect("the axis in the payload");
+        let path = Path::new("m.jlim");
+        for bad in [[0.0, 0.0, -3.6e16], [0.0, 0.5, 0.0], [f32::NAN, 1.0, 0.0]] {
+            let mut p = payload.clone();
+            let bytes: Vec<u8> = bad.iter().flat_map(|v: &f32| v.to_le_bytes()).collect();
+            p[at..at + 12].copy_from_slice(&bytes);
+            let mut file = to_bytes(&()).unwrap()[..HEADER].to_vec();
+            file[12..20].copy_from_slice(&(p.len() as u64).to_le_bytes());
+            file[20..24].copy_from_slice(&crc32fast::hash(&p).to_le_bytes());
+            file.extend_from_slice(&p);
+            let Err(e) = from_bytes::<JointModel>(path, &file) else { panic!("{bad:?} accepted") };
+            assert!(matches!(e.kind, ModelFileErrorKind::Payload(_)), "{e}");
+        }
     }
 }

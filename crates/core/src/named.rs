@@ -16,7 +16,11 @@ pub struct UnknownName {
 
 impl fmt::Display for UnknownName {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "unknown {} '{}'; expected one of: {}", self.what, self.found, self.expected.join(", "))
+        // The name comes from the user: quoted in part (40 characters), escaped.
+        let shown: String = self.found.chars().take(40).flat_map(char::escape_debug).collect();
+        let cut =
+            if self.found.chars().count() > 40 { format!("…' ({} bytes)", self.found.len()) } else { "'".into() };
+        write!(f, "unknown {} '{shown}{cut}; expected one of: {}", self.what, self.expected.join(", "))
     }
 }
 
