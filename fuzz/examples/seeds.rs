@@ -5,8 +5,8 @@
 //! the same files every run.
 
 use joint_limits::{
-    Activation, Discriminator, DiscriminatorWeights, Grid, JointModel, JointSpec, LookupMapBuilder, Metrics,
-    Provenance, RobustParams, Skeleton, SwingTwist,
+    Activation, CalibrationOptions, Discriminator, DiscriminatorWeights, Grid, JointModel, JointSpec, LookupMap,
+    LookupMapBuilder, Metrics, Provenance, Skeleton, SubjectCounts, SwingTwist, VoxelCounts, calibrate,
 };
 use joint_limits::{Format, Frame, MotionReader};
 use joint_limits_fuzz::{TARGETS, file_of_payload};
@@ -112,7 +112,7 @@ fn bvh_seeds() -> Vec<(&'static str, Vec<u8>)> {
     ]
 }
 
-/// Models on coarse grids (small files) of each kind: paper, robust, with a discriminator.
+/// Models of each kind, small: paper (coarse grid), calibrated, with a discriminator.
 fn models() -> Vec<(&'static str, JointModel)> {
     let mut builder = LookupMapBuilder::new(Grid::new(10.0).expect("a valid grid"));
     for i in 0..40 {
@@ -133,8 +133,22 @@ fn models() -> Vec<(&'static str, JointModel)> {
         JointSpec::from_skeleton(&skeleton, j).expect("a limited joint")
     };
     let paper = JointModel::from_map(spec("Neck"), builder.build(), provenance.clone());
-    let params = RobustParams { sigma_bins: 1.5, min_density: 1.0, k: 2.0 };
-    let robust = JointModel::from_map(spec("LeftArm"), builder.build_robust(params), provenance.clone());
+    let subject = |phase: f32| SubjectCounts {
+        name: format!("S{phase}"),
+        counts: VoxelCounts::from_samples((0..400).map(|i| {
+            let t = i as f32 * 0.05 + phase;
+            SwingTwist::from_degrees(30.0 * t.sin(), 20.0 * (0.7 * t).cos(), 15.0 * (1.3 * t).sin())
+        })),
+    };
+    let options = CalibrationOptions {
+        coverage: 0.9,
+        levels: vec![0.8, 0.95],
+        swing_sigmas_deg: vec![4.0],
+        twist_sigmas_deg: vec![4.0],
+    };
+    let calibration = calibrate(&[subject(0.0), subject(1.0)], &options).expect("two subjects calibrate");
+    let calibrated =
+        JointModel::from_map(spec("LeftArm"), LookupMap::from_calibration(calibration, 800), provenance.clone());
     let weights = DiscriminatorWeights {
         activation: Activation::Tanh,
         w1: vec![1.0, -0.5, 0.25, 0.5, 2.0, -1.0],
@@ -150,7 +164,7 @@ fn models() -> Vec<(&'static str, JointModel)> {
     let mut coarse = LookupMapBuilder::new(Grid::new(45.0).expect("a valid grid"));
     coarse.add(SwingTwist::IDENTITY);
     let tiny = JointModel::from_map(spec("Head"), coarse.build(), Provenance::default());
-    vec![("paper", paper), ("robust", robust), ("trained", trained), ("tiny", tiny)]
+    vec![("paper", paper), ("calibrated", calibrated), ("trained", trained), ("tiny", tiny)]
 }
 
 fn model_seeds() -> Vec<(String, Vec<u8>)> {
