@@ -5,6 +5,7 @@
 
 pub mod audit;
 pub mod bench;
+pub mod compare;
 pub mod data;
 pub mod eval;
 pub mod maps;

@@ -3,7 +3,7 @@
 //! A thin binary over the `train` library: parse arguments, run, print errors with context.
 
 use clap::{Parser, Subcommand};
-use train::{audit, bench, eval, maps, pipeline};
+use train::{audit, bench, compare, eval, maps, pipeline};
 
 /// Learn 3D human joint limits from motion capture (Murthy, Butt et al. 2019).
 ///
@@ -32,6 +32,9 @@ enum Command {
     Eval(eval::EvalArgs),
     /// List the frames and joints of a data set that lie outside the limits.
     Audit(audit::AuditArgs),
+    /// Compare with Akhter & Black's pose-conditioned limits: their testing set, the paper's
+    /// Table 2 on the synthetic set, the same on an unseen subject's frames, swing regions.
+    CompareAkhter(compare::CompareArgs),
 }
 
 fn main() -> std::process::ExitCode {
@@ -42,6 +45,7 @@ fn main() -> std::process::ExitCode {
         Some(Command::Bench(a)) => bench::run(&a),
         Some(Command::Eval(a)) => eval::run(&a),
         Some(Command::Audit(a)) => audit::run(&a),
+        Some(Command::CompareAkhter(a)) => compare::run(&a),
         None => pipeline::run_joint(&cli.pipeline),
     };
     match result {

@@ -19,7 +19,7 @@ use std::path::Path;
 use std::sync::Once;
 
 /// The font family every picture uses.
-const FONT: &str = "sans-serif";
+pub(crate) const FONT: &str = "sans-serif";
 
 fn register_font() {
     static ONCE: Once = Once::new();
@@ -155,7 +155,7 @@ fn draw_bins_panel(
 
 /// The circle `|s| = 180°` beyond which no swing lies, where it is inside `window` (plotters
 /// would pin points outside onto the frame).
-fn draw_swing_limit<DB: DrawingBackend>(
+pub(crate) fn draw_swing_limit<DB: DrawingBackend>(
     chart: &mut ChartContext<
         '_,
         DB,
@@ -181,7 +181,7 @@ where
 
 /// Renders `draw` into a `width × height` RGB picture and writes it to `path` as PNG,
 /// atomically.
-fn write_png(
+pub(crate) fn write_png(
     path: &Path,
     (width, height): (u32, u32),
     draw: impl FnOnce(&DrawingArea<BitMapBackend<'_>, Shift>) -> Result<()>,

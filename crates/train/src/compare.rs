@@ -1,0 +1,948 @@
+//! `train compare-akhter`: our limits beside Akhter & Black's pose-conditioned limits (CVPR
+//! 2015), the baseline of the paper's Table 2 and Figs. 2 and 9.
+//!
+//! Three figures:
+//!
+//! 1. **Their testing set**: the share of the 11 judged bones of the release's 1000 testing
+//!    poses that their model marks valid (the release's check of an implementation).
+//! 2. **Table 2**: the test split of the paper's synthetic set of a joint (cube-uniform
+//!    `(s1, s2, τ)` samples labelled by our look-up map, balanced, §4.1–4.2), each sample judged
+//!    by our discriminator (rows) and by theirs (columns). Their method sees 17 points, not a
+//!    joint rotation: the sample becomes the joint's local rotation in a *base pose* (every
+//!    other joint at the per-joint mean rotation of the frames the limits were built from, see
+//!    [`mean_pose`]), the pose is mapped to their points ([`H36mMapping`]) and their verdict is
+//!    read for the bone that joint moves.
+//! 3. **Held out**: the same matrix on the real frames of a subject the limits never saw (S8,
+//!    limits from S1, S5, S6, S7), every frame judged as it is.
+//!
+//! Rows are ours valid / ours invalid, columns theirs valid / theirs invalid, each row in %
+//! summing to 100. Bones their method cannot judge (a degenerate frame) are counted apart.
+//!
+//! # Which joint is the paper's "left shoulder"
+//!
+//! The paper names joints after Human3.6M (its Table 1 lists "Left shoulder" and "Left arm"
+//! apart), so its Table 2 "left shoulder" is, by name, `LeftShoulder`: the collar joint at the
+//! base of the neck. Its own bone (neck → shoulder) is their bone 2, part of their rigid torso,
+//! which they never judge. The bone their method judges at the shoulder is bone 3, the upper
+//! arm, the own bone of `LeftArm` (the glenohumeral joint). [`TABLE2_JOINT`] is therefore
+//! `LeftArm`; `LeftShoulder` is compared too, by its effect on bone 3 (a collar rotation
+//! carries the whole arm, and its twist turns the upper arm about the collar), and `RightUpLeg`
+//! (bone 14, the paper's Fig. 2) beside them.
+//!
+//! # Limits
+//!
+//! By default the command builds the paper's look-up maps from the training subjects and
+//! trains the three joints' discriminators as `train table` does (the same seeds and
+//! settings), so S8 is never judged by limits that saw it. `--limits` takes a folder (or a
+//! shipped set) instead; its provenance must name the subjects it was built from, and the
+//! held-out subject must not be among them.
+
+mod figures;
+
+use crate::pipeline::{self, LearnArgs};
+use crate::{data, progress};
+use anyhow::{Context, Result, bail};
+use joint_limits::glam::{Quat, Vec3};
+use joint_limits::sampling::SyntheticDataset;
+use joint_limits::shipped::LimitsArg;
+use joint_limits::{Grid, JointModel, MotionReader, Provenance, Skeleton};
+use joint_limits_akhter::{
+    AkhterModel, Bone, BoneVerdict, H36mMapping, MODEL_FILE, STATIC_POSE_FILE, TESTING_SET_FILE,
+};
+use joint_limits_akhter::{TestingSet, akhter_bone};
+use rayon::prelude::*;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+pub use figures::{Region, SwingFractions, SwingRegions, SwingShares};
+
+/// The paper's Table 2 (left shoulder, rows ours valid / invalid, columns Akhter & Black valid
+/// / invalid, %), as printed.
+pub const PAPER_TABLE_2: [[f64; 2]; 2] = [[99.92, 0.08], [36.65, 63.35]];
+
+/// The joint whose matrices are the JSON's `table2` and `heldout_table`: the one whose own
+/// bone is the release's left upper arm (see the module documentation).
+pub const TABLE2_JOINT: &str = "LeftArm";
+
+/// The joints compared, with the release's bone read for each, in output order.
+pub const COMPARED: [(&str, Bone); 3] =
+    [("LeftArm", Bone::LeftUpperArm), ("LeftShoulder", Bone::LeftUpperArm), ("RightUpLeg", Bone::RightThigh)];
+
+/// The subjects the limits are built from by default (Human3.6M's, less the held-out one).
+pub const TRAINING_SUBJECTS: [&str; 4] = ["S1", "S5", "S6", "S7"];
+
+/// The subject held out by default.
+pub const HELDOUT_SUBJECT: &str = "S8";
+
+/// Arguments of `train compare-akhter`.
+#[derive(clap::Args, Debug, Clone)]
+#[command(after_help = "Figures (rows: ours valid / ours invalid; columns: theirs valid / theirs invalid; \
+    each row in % summing to 100):\n  \
+    testing set   their model on their 1000 testing poses: the share of the 11 judged bones it marks valid \
+    (the release's check of an implementation; about 98 %).\n  \
+    Table 2       the test split of the paper's synthetic set of the joint (cube-uniform (s1, s2, τ) samples \
+    labelled by our map, balanced), judged by our discriminator and, with the sample as the joint's rotation in the \
+    base pose (every other joint at its mean rotation over the training frames), by theirs on the bone the joint \
+    moves; beside the paper's [[99.92, 0.08], [36.65, 63.35]].\n  \
+    held out      the same matrix on every real frame of the held-out subject (S8), which the limits never saw.\n  \
+    swing regions the share of the joint's swing disk |(s1, s2)| <= 180° (and of bone directions on the sphere) \
+    where each method accepts some twist: theirs, our map (Eq. 4), our discriminator.\n\n\
+    The paper's \"left shoulder\" is the H36M LeftShoulder (collar) joint, whose own bone their rigid torso never \
+    judges; the table is made on LeftArm, whose own bone is their bone 3 (left upper arm), and repeated for \
+    LeftShoulder (its effect on bone 3) and RightUpLeg (bone 14).\n\n\
+    Example:\n  cargo run --release -p train -- compare-akhter --plot docs/akhter\n\n\
+    Output: the tables on stdout (--json: one object with testing_set_valid_fraction, table2, paper_table2, \
+    heldout_table and the details); progress on stderr.")]
+pub struct CompareArgs {
+    /// Print one JSON object instead of tables.
+    #[arg(long)]
+    pub json: bool,
+    /// Limits to compare: a folder of JOINT.jlim files with discriminators for LeftArm,
+    /// LeftShoulder and RightUpLeg, or a shipped set; their provenance must name the subjects
+    /// they were built from, without the held-out one [default: built here from --subjects
+    /// with the paper's method, discriminators trained as `train table` does].
+    #[arg(long, value_name = "DIR|NAME")]
+    pub limits: Option<LimitsArg>,
+    /// Akhter & Black's release: the folder holding jointAngleModel_v2.json.gz,
+    /// staticPose.json.gz and testingSet.json.gz [default: $JOINT_LIMITS_DATA/akhter, else
+    /// ../shared/data/akhter].
+    #[arg(long, value_name = "DIR")]
+    pub model: Option<PathBuf>,
+    /// Human3.6M exp-map data, one folder per subject [default: $JOINT_LIMITS_DATA/h36m, else
+    /// ../shared/data/h36m].
+    #[arg(long, value_name = "DIR")]
+    pub data: Option<PathBuf>,
+    /// The subjects the limits and the base pose are built from, comma-separated.
+    #[arg(long, value_name = "NAMES", value_delimiter = ',', default_values_t = TRAINING_SUBJECTS.map(String::from))]
+    pub subjects: Vec<String>,
+    /// The subject whose frames give the held-out matrix.
+    #[arg(long, value_name = "NAME", default_value = HELDOUT_SUBJECT)]
+    pub heldout: String,
+    /// Also draw the swing regions of both methods, JOINT_swing_regions.png, into DIR.
+    #[arg(long, value_name = "DIR")]
+    pub plot: Option<PathBuf>,
+    /// Save the limits built here (JOINT.jlim with map, network and provenance) into DIR, for
+    /// a later --limits DIR.
+    #[arg(long, value_name = "DIR", conflicts_with = "limits")]
+    pub out: Option<PathBuf>,
+    /// Cube samples of the synthetic set before balancing, as `train table --samples`; Table 2
+    /// is its 15 % test split.
+    #[arg(long, value_name = "N", default_value_t = 200_000)]
+    pub samples: usize,
+    /// Seed of the synthetic set and of the networks, as `train table --seed`.
+    #[arg(long, value_name = "S", default_value_t = 1)]
+    pub seed: u64,
+    /// Hidden sizes tried when training here, as `train table --hidden`.
+    #[arg(long, value_name = "H,…", value_delimiter = ',', default_value = "4,8,16,32")]
+    pub hidden: Vec<usize>,
+    /// Networks per hidden size when training here, as `train table --ensemble`.
+    #[arg(long, value_name = "N", default_value_t = 20)]
+    pub ensemble: usize,
+    /// Epochs at most per network when training here, as `train table --epochs`.
+    #[arg(long, value_name = "N", default_value_t = 60)]
+    pub epochs: usize,
+    /// Worker threads. Default: one per core. The results do not depend on it.
+    #[arg(long, value_name = "N")]
+    pub threads: Option<usize>,
+}
+
+impl CompareArgs {
+    /// The arguments of `train compare-akhter` with every option at its command-line default:
+    /// for callers such as tests.
+    #[must_use]
+    pub fn new() -> Self {
+        #[derive(clap::Parser)]
+        struct Cli {
+            #[command(flatten)]
+            compare: CompareArgs,
+        }
+        <Cli as clap::Parser>::parse_from(["compare-akhter"]).compare
+    }
+
+    /// The release's folder: `--model`, else `$JOINT_LIMITS_DATA/akhter`, else
+    /// `../shared/data/akhter`.
+    #[must_use]
+    pub fn model_dir(&self) -> PathBuf {
+        self.model.clone().unwrap_or_else(|| shared_data_dir().join("akhter"))
+    }
+
+    /// The Human3.6M data: `--data`, else `$JOINT_LIMITS_DATA/h36m`, else `../shared/data/h36m`.
+    #[must_use]
+    pub fn data_dir(&self) -> PathBuf {
+        self.data.clone().unwrap_or_else(|| shared_data_dir().join("h36m"))
+    }
+}
+
+impl Default for CompareArgs {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+/// `$JOINT_LIMITS_DATA`, else `../shared/data`.
+fn shared_data_dir() -> PathBuf {
+    std::env::var_os("JOINT_LIMITS_DATA").map_or_else(|| PathBuf::from("../shared/data"), PathBuf::from)
+}
+
+/// A 2×2 agreement matrix: counts of (ours, theirs) verdicts, rows ours valid / invalid,
+/// columns theirs valid / invalid, and the bones their method could not judge.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Agreement {
+    /// `counts[ours invalid][theirs invalid]`.
+    pub counts: [[u64; 2]; 2],
+    /// Samples whose bone their method could not judge (degenerate points), left out.
+    pub not_judged: u64,
+}
+
+impl Agreement {
+    /// Adds one sample: our verdict and theirs.
+    pub fn add(&mut self, ours_valid: bool, theirs: BoneVerdict) {
+        match theirs {
+            BoneVerdict::Valid => self.counts[usize::from(!ours_valid)][0] += 1,
+            BoneVerdict::Invalid(_) => self.counts[usize::from(!ours_valid)][1] += 1,
+            BoneVerdict::NotJudged(_) => self.not_judged += 1,
+        }
+    }
+
+    /// The matrix of both sets of samples.
+    #[must_use]
+    pub fn merged(mut self, other: &Self) -> Self {
+        for (a, b) in self.counts.iter_mut().flatten().zip(other.counts.iter().flatten()) {
+            *a += b;
+        }
+        self.not_judged += other.not_judged;
+        self
+    }
+
+    /// Samples judged by both.
+    #[must_use]
+    pub fn judged(&self) -> u64 {
+        self.counts.iter().flatten().sum()
+    }
+
+    /// Each row in % of its total (NaN for a row without samples, `null` in JSON).
+    #[must_use]
+    pub fn percent(&self) -> [[f64; 2]; 2] {
+        self.counts.map(|row| {
+            let n = (row[0] + row[1]) as f64;
+            row.map(|c| if n > 0.0 { 100.0 * c as f64 / n } else { f64::NAN })
+        })
+    }
+}
+
+impl serde::Serialize for Agreement {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        use serde::ser::SerializeStruct as _;
+        let mut st = s.serialize_struct("Agreement", 3)?;
+        st.serialize_field("percent", &self.percent())?;
+        st.serialize_field("counts", &self.counts)?;
+        st.serialize_field("not_judged", &self.not_judged)?;
+        st.end()
+    }
+}
+
+/// The release's testing set judged by the release's model.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub struct TestingSetFigure {
+    /// Poses.
+    pub poses: usize,
+    /// Judged bones (11 per pose).
+    pub judged_bones: usize,
+    /// Of those, marked valid.
+    pub valid_bones: usize,
+}
+
+impl TestingSetFigure {
+    /// Valid share of the judged bones, 0–1.
+    #[must_use]
+    pub fn fraction(&self) -> f64 {
+        self.valid_bones as f64 / self.judged_bones.max(1) as f64
+    }
+}
+
+/// One compared joint: its matrices and swing regions.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct JointComparison {
+    /// Our joint (Human3.6M name).
+    pub joint: String,
+    /// The release's bone read (its number, 1–16).
+    pub bone: usize,
+    /// The bone's name, subject's side.
+    pub bone_name: &'static str,
+    /// Whether the joint's twist moves the bone (then their verdict depends on the twist).
+    pub twist_moves_bone: bool,
+    /// Table 2 on the joint's synthetic test split.
+    pub table2: Agreement,
+    /// The same on the held-out subject's frames.
+    pub heldout: Agreement,
+    /// Shares of the swing disk each method accepts.
+    pub swing: SwingShares,
+    /// Our discriminator's hidden units.
+    pub hidden: usize,
+}
+
+/// Where the compared limits come from.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct LimitsInfo {
+    /// `built here` or the `--limits` label.
+    pub source: String,
+    /// The subjects their provenance names (shared by the compared joints).
+    pub subjects: Vec<String>,
+    /// The command that built the maps.
+    pub map_command: String,
+    /// The command that trained the discriminators.
+    pub training_command: Option<String>,
+}
+
+/// Everything `train compare-akhter` measures; its JSON is the command's `--json` output.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct Comparison {
+    /// Valid share (0–1) of the judged bones of the release's testing set.
+    pub testing_set_valid_fraction: f64,
+    /// Table 2 on [`TABLE2_JOINT`], rows in %.
+    pub table2: [[f64; 2]; 2],
+    /// [`PAPER_TABLE_2`].
+    pub paper_table2: [[f64; 2]; 2],
+    /// The held-out matrix on [`TABLE2_JOINT`], rows in %.
+    pub heldout_table: [[f64; 2]; 2],
+    /// [`TABLE2_JOINT`].
+    pub joint: String,
+    /// The testing-set counts.
+    pub testing_set: TestingSetFigure,
+    /// Every compared joint, in [`COMPARED`] order.
+    pub joints: Vec<JointComparison>,
+    /// How each synthetic sample was posed.
+    pub base_pose: String,
+    /// The limits compared.
+    pub limits: LimitsInfo,
+    /// The held-out subject.
+    pub heldout_subject: String,
+    /// Its frames judged.
+    pub heldout_frames: u64,
+    /// Frames the base pose was averaged over.
+    pub base_frames: u64,
+    /// Wall time of the command, seconds.
+    pub seconds: f64,
+}
+
+/// Poses of a skeleton judged by Akhter & Black: forward kinematics, the 17 points, their
+/// verdict on one bone.
+pub struct Poser<'a> {
+    skeleton: &'a Skeleton,
+    mapping: H36mMapping,
+    model: &'a AkhterModel,
+}
+
+impl<'a> Poser<'a> {
+    /// A poser of `skeleton` (Human3.6M's) for `model`.
+    ///
+    /// # Errors
+    /// If the skeleton lacks a joint of the 17-point mapping.
+    pub fn new(skeleton: &'a Skeleton, model: &'a AkhterModel) -> Result<Self> {
+        let mapping = H36mMapping::new(skeleton).context("the data's skeleton cannot be mapped to Akhter & Black's")?;
+        Ok(Self { skeleton, mapping, model })
+    }
+
+    /// Their verdict on `bone` of the pose of local rotations `locals` (one per joint), with
+    /// `positions` and `globals` as scratch (one entry per joint).
+    ///
+    /// # Errors
+    /// If a slice does not have one entry per joint.
+    pub fn verdict(
+        &self,
+        locals: &[Quat],
+        bone: Bone,
+        positions: &mut [Vec3],
+        globals: &mut [Quat],
+    ) -> Result<BoneVerdict> {
+        let n = self.skeleton.len();
+        if locals.len() != n || positions.len() != n || globals.len() != n {
+            bail!("a pose of {} rotations for a skeleton of {n} joints", locals.len());
+        }
+        self.skeleton.forward_kinematics_into(Vec3::ZERO, locals, positions, globals);
+        let points = self.mapping.pose(positions)?;
+        Ok(self.model.is_valid_f64(&points).verdict(bone))
+    }
+
+    /// The skeleton.
+    #[must_use]
+    pub fn skeleton(&self) -> &Skeleton {
+        self.skeleton
+    }
+
+    /// The skeleton index of `model`'s joint.
+    ///
+    /// # Errors
+    /// If the skeleton does not hold the joint the model was learned on.
+    pub fn joint_of(&self, model: &JointModel) -> Result<usize> {
+        model.spec().find(self.skeleton).map_err(|m| anyhow::anyhow!("the limits do not fit the data's skeleton: {m}"))
+    }
+}
+
+/// The base pose of a set of files: per joint, the mean of its local rotations over every
+/// frame (the principal eigenvector of `Σ q qᵀ`, which ignores the sign of `q`), the root at
+/// identity (their method ignores the pose's orientation); and the frames read.
+///
+/// Files are read in parallel and summed in file order, so the result does not depend on the
+/// thread count.
+///
+/// # Errors
+/// If a file cannot be read or its skeleton differs from the first file's.
+pub fn mean_pose(files: &[PathBuf]) -> Result<(Skeleton, Vec<Quat>, u64)> {
+    let Some(first) = files.first() else { bail!("no files to average a pose over") };
+    let skeleton = MotionReader::open(first, None)?.skeleton().clone();
+    let n = skeleton.len();
+    let sums: Vec<(Vec<[[f64; 4]; 4]>, u64)> = files
+        .par_iter()
+        .map(|path| {
+            let mut reader = MotionReader::open(path, None)?;
+            if *reader.skeleton() != skeleton {
+                bail!("{}: its skeleton differs from that of {}", path.display(), first.display());
+            }
+            let mut sum = vec![[[0.0f64; 4]; 4]; n];
+            let mut frame = joint_limits::Frame::default();
+            let mut frames = 0u64;
+            while reader.next_frame(&mut frame)? {
+                for (m, q) in sum.iter_mut().zip(&frame.rotations) {
+                    let q = q.normalize().to_array().map(f64::from);
+                    if q.iter().all(|x| x.is_finite()) {
+                        for (r, row) in m.iter_mut().enumerate() {
+                            for (c, v) in row.iter_mut().enumerate() {
+                                *v += q[r] * q[c];
+                            }
+                        }
+                    }
+                }
+                frames += 1;
+            }
+            Ok((sum, frames))
+        })
+        .collect::<Result<_>>()?;
+    let mut total = vec![[[0.0f64; 4]; 4]; n];
+    let mut frames = 0;
+    for (sum, f) in &sums {
+        for (t, s) in total.iter_mut().zip(sum) {
+            for (a, b) in t.iter_mut().flatten().zip(s.iter().flatten()) {
+                *a += b;
+            }
+        }
+        frames += f;
+    }
+    if frames == 0 {
+        bail!("{}: no frames to average a pose over in {} file(s)", first.display(), files.len());
+    }
+    let mut pose: Vec<Quat> = total.iter().map(principal_quat).collect();
+    pose[0] = Quat::IDENTITY;
+    Ok((skeleton, pose, frames))
+}
+
+/// The unit eigenvector of the largest eigenvalue of a symmetric positive semi-definite 4×4
+/// matrix, as a quaternion `(x, y, z, w)` with `w ≥ 0`: repeated squaring (the matrix to the
+/// power 2⁴⁰) then its largest column; the identity for a zero matrix.
+fn principal_quat(m: &[[f64; 4]; 4]) -> Quat {
+    let mut a = *m;
+    for _ in 0..40 {
+        let mut sq = [[0.0f64; 4]; 4];
+        for (r, row) in sq.iter_mut().enumerate() {
+            for (c, v) in row.iter_mut().enumerate() {
+                *v = (0..4).map(|k| a[r][k] * a[k][c]).sum();
+            }
+        }
+        let scale = sq.iter().flatten().fold(0.0f64, |x, v| x.max(v.abs()));
+        if !(scale > 0.0 && scale.is_finite()) {
+            break;
+        }
+        a = sq.map(|row| row.map(|v| v / scale));
+    }
+    let norm = |c: usize| (0..4).map(|r| a[r][c] * a[r][c]).sum::<f64>();
+    let best = (0..4).max_by(|&x, &y| norm(x).total_cmp(&norm(y))).unwrap_or(3);
+    let v: [f64; 4] = std::array::from_fn(|r| a[r][best]);
+    let len = v.iter().map(|x| x * x).sum::<f64>().sqrt();
+    if !(len > 0.0 && len.is_finite()) {
+        return Quat::IDENTITY;
+    }
+    #[allow(clippy::cast_possible_truncation, reason = "a unit quaternion in single precision")]
+    let q = Quat::from_array(v.map(|x| (x / len) as f32)).normalize();
+    if q.w < 0.0 { -q } else { q }
+}
+
+/// The release's testing set judged by the release's model.
+///
+/// # Errors
+/// If the testing set cannot be read.
+pub fn testing_set_figure(model: &AkhterModel, dir: &Path) -> Result<TestingSetFigure> {
+    let set = TestingSet::load(dir.join(TESTING_SET_FILE))?;
+    let valid_bones = set
+        .poses()
+        .par_iter()
+        .map(|p| {
+            let v = model.is_valid_f64(p);
+            Bone::JUDGED.iter().filter(|&&b| v.verdict(b).is_valid()).count()
+        })
+        .sum();
+    Ok(TestingSetFigure { poses: set.poses().len(), judged_bones: 11 * set.poses().len(), valid_bones })
+}
+
+/// Table 2 of one joint: the test split of its synthetic set ([`SyntheticDataset`] with
+/// `train table`'s seed), each sample judged by our discriminator and, as the joint's local
+/// rotation in `base`, by theirs on `bone`.
+///
+/// # Errors
+/// If the model has no discriminator or its joint is not in the poser's skeleton.
+pub fn synthetic_table(
+    poser: &Poser<'_>,
+    base: &[Quat],
+    model: &JointModel,
+    bone: Bone,
+    samples: usize,
+    seed: u64,
+) -> Result<Agreement> {
+    let d = model.discriminator().with_context(|| format!("{}: no discriminator to compare", model.joint()))?;
+    let j = poser.joint_of(model)?;
+    let ds = SyntheticDataset::generate(model.map(), samples, pipeline::dataset_seed(seed, model.joint()));
+    let parts = ds
+        .test
+        .par_chunks(1024)
+        .map(|chunk| {
+            let mut locals = base.to_vec();
+            let (mut positions, mut globals) = (vec![Vec3::ZERO; base.len()], vec![Quat::IDENTITY; base.len()]);
+            let mut a = Agreement::default();
+            for l in chunk {
+                locals[j] = l.st.to_quat_in_frame(model.frame(), model.composition());
+                a.add(d.is_valid(l.st), poser.verdict(&locals, bone, &mut positions, &mut globals)?);
+            }
+            Ok(a)
+        })
+        .collect::<Result<Vec<_>>>()?;
+    Ok(parts.iter().fold(Agreement::default(), |a, b| a.merged(b)))
+}
+
+/// The held-out matrices: every frame of `files`, each model's discriminator on its joint's
+/// rotation (rows) and theirs on the model's bone in that frame (columns), one matrix per
+/// model; and the frames read.
+///
+/// # Errors
+/// If a file cannot be read, or its skeleton is not the poser's.
+pub fn heldout_tables(
+    poser: &Poser<'_>,
+    files: &[PathBuf],
+    models: &[(&JointModel, Bone)],
+    bar: &indicatif::ProgressBar,
+) -> Result<(Vec<Agreement>, u64)> {
+    let joints: Vec<usize> = models.iter().map(|(m, _)| poser.joint_of(m)).collect::<Result<_>>()?;
+    let per_file = files
+        .par_iter()
+        .map(|path| {
+            let mut reader = MotionReader::open(path, None)?;
+            if reader.skeleton() != poser.skeleton() {
+                bail!("{}: its skeleton is not the one the limits are compared on", path.display());
+            }
+            let n = poser.skeleton().len();
+            let (mut positions, mut globals) = (vec![Vec3::ZERO; n], vec![Quat::IDENTITY; n]);
+            let mut frame = joint_limits::Frame::default();
+            let mut tables = vec![Agreement::default(); models.len()];
+            let mut frames = 0u64;
+            while reader.next_frame(&mut frame)? {
+                for ((table, &(model, bone)), &j) in tables.iter_mut().zip(models).zip(&joints) {
+                    let theirs = poser.verdict(&frame.rotations, bone, &mut positions, &mut globals)?;
+                    table.add(model.is_valid(frame.rotations[j]), theirs);
+                }
+                frames += 1;
+            }
+            bar.inc(std::fs::metadata(path).map_or(0, |m| m.len()));
+            Ok((tables, frames))
+        })
+        .collect::<Result<Vec<_>>>()?;
+    let mut tables = vec![Agreement::default(); models.len()];
+    let mut frames = 0;
+    for (t, f) in &per_file {
+        for (a, b) in tables.iter_mut().zip(t) {
+            *a = a.merged(b);
+        }
+        frames += f;
+    }
+    Ok((tables, frames))
+}
+
+/// The files of `subjects` (folders directly holding them) among the mocap files of `data`.
+fn subject_files(data: &Path, subjects: &[String]) -> Result<Vec<PathBuf>> {
+    let files: Vec<PathBuf> = data::find_files(data)?
+        .into_iter()
+        .filter(|f| data::subjects(std::slice::from_ref(f)).iter().all(|s| subjects.contains(s)))
+        .collect();
+    if files.is_empty() {
+        bail!(
+            "{}: no mocap files of the subject(s) {} (expected one folder per subject)",
+            data.display(),
+            subjects.join(", ")
+        );
+    }
+    Ok(files)
+}
+
+/// The arguments `train table` trains with, from ours.
+fn learn_args(args: &CompareArgs) -> LearnArgs {
+    #[derive(clap::Parser)]
+    struct Cli {
+        #[command(flatten)]
+        learn: LearnArgs,
+    }
+    let mut learn = <Cli as clap::Parser>::parse_from(["table"]).learn;
+    learn.hidden.clone_from(&args.hidden);
+    learn.ensemble = args.ensemble;
+    learn.epochs = args.epochs;
+    learn.samples = args.samples;
+    learn.seed = args.seed;
+    learn.threads = args.threads;
+    learn
+}
+
+/// The command line that remakes limits built here, for provenance (no output folder).
+fn training_command(args: &CompareArgs, data: &Path) -> String {
+    let hidden: Vec<String> = args.hidden.iter().map(usize::to_string).collect();
+    format!(
+        "train compare-akhter --data {} --subjects {} --hidden {} --ensemble {} --seed {} --epochs {} --samples {}",
+        data.display(),
+        args.subjects.join(","),
+        hidden.join(","),
+        args.ensemble,
+        args.seed,
+        args.epochs,
+        args.samples
+    )
+}
+
+/// Builds the paper's maps of the compared joints from `files` and trains their
+/// discriminators as `train table` does.
+fn build_limits(args: &CompareArgs, data: &Path, files: &[PathBuf]) -> Result<Vec<JointModel>> {
+    let learn = learn_args(args);
+    if learn.hidden.is_empty() || learn.hidden.contains(&0) || learn.ensemble == 0 || learn.epochs == 0 {
+        bail!("--hidden, --ensemble and --epochs must be positive");
+    }
+    if learn.samples < 4000 {
+        bail!("--samples must be at least 4000 (the training set needs 128 of each class)");
+    }
+    let bytes = files.iter().map(|f| std::fs::metadata(f).map_or(0, |m| m.len())).sum();
+    let bar = progress::bar(bytes, "bytes", "reading the training subjects");
+    let build = data::build_maps(files, None, Grid::PAPER, &bar)?;
+    bar.finish_and_clear();
+    let provenance = Provenance {
+        dataset: data::dataset_name(&build.skeleton).to_owned(),
+        subjects: data::subjects(files),
+        map_command: format!("train maps --data {} --subjects {}", data.display(), args.subjects.join(",")),
+        training_command: None,
+        version: env!("CARGO_PKG_VERSION").to_owned(),
+        seed: None,
+    };
+    let command = training_command(args, data);
+    let bar = progress::bar((COMPARED.len() * learn.hidden.len() * learn.ensemble) as u64, "networks", "training");
+    let mut models = Vec::new();
+    for (joint, _) in COMPARED {
+        let k = build
+            .specs
+            .iter()
+            .position(|s| s.name() == joint)
+            .with_context(|| format!("{}: the data's skeleton has no joint {joint}", data.display()))?;
+        let map = JointModel::from_map(build.specs[k].clone(), build.builders[k].build(), provenance.clone());
+        let result = pipeline::learn_joint(&learn, &map, &bar)?;
+        models.push(pipeline::learned_model(&map, &result, &command, args.seed));
+    }
+    bar.finish_and_clear();
+    Ok(models)
+}
+
+/// The compared joints' models from `--limits`, checked to have discriminators and to have
+/// been built without the held-out subject.
+fn given_limits(arg: &LimitsArg, heldout: &str) -> Result<Vec<JointModel>> {
+    let set = arg.load()?;
+    COMPARED
+        .iter()
+        .map(|(joint, _)| {
+            let m = set.get(joint).with_context(|| format!("--limits {}: no model of {joint}", arg.label()))?;
+            if m.discriminator().is_none() {
+                bail!(
+                    "--limits {}: {joint} has no discriminator; train one with `train table --maps DIR --out DIR`",
+                    arg.label()
+                );
+            }
+            let subjects = &m.provenance().subjects;
+            if subjects.is_empty() {
+                bail!(
+                    "--limits {}: {joint}'s provenance names no subjects, so it cannot be shown not to have seen {heldout}; pass limits built by `train maps --subjects`",
+                    arg.label()
+                );
+            }
+            if subjects.iter().any(|s| s == heldout) {
+                bail!(
+                    "--limits {}: {joint} was built from {} including the held-out subject {heldout}; pass limits built without it (`train maps --subjects S1,S5,S6,S7`, then `train table`), or another --heldout",
+                    arg.label(),
+                    subjects.join(", ")
+                );
+            }
+            Ok(m.clone())
+        })
+        .collect()
+}
+
+/// Runs the comparison without printing.
+///
+/// # Errors
+/// If the release, the data or the limits cannot be read, the held-out subject is among the
+/// limits' subjects, or a picture cannot be written.
+pub fn compare(args: &CompareArgs) -> Result<Comparison> {
+    let start = Instant::now();
+    if args.subjects.contains(&args.heldout) {
+        bail!("--subjects {} includes the held-out subject {}", args.subjects.join(","), args.heldout);
+    }
+    let model_dir = args.model_dir();
+    for file in [MODEL_FILE, STATIC_POSE_FILE, TESTING_SET_FILE] {
+        if !model_dir.join(file).is_file() {
+            bail!(
+                "{}: no {file}; Akhter & Black's release (jointAngleModel_v2.json.gz, staticPose.json.gz, testingSet.json.gz) is needed: pass --model DIR, the folder holding it, or set JOINT_LIMITS_DATA to the data folder holding akhter/",
+                model_dir.display()
+            );
+        }
+    }
+    let pool = pipeline::pool(args.threads)?;
+    pool.install(|| {
+        let data = args.data_dir();
+        let train_files = subject_files(&data, &args.subjects)?;
+        let heldout_files = subject_files(&data, std::slice::from_ref(&args.heldout))?;
+        eprintln!("reading Akhter & Black's model from {}", model_dir.display());
+        let akhter = AkhterModel::load(&model_dir)?;
+        let testing_set = testing_set_figure(&akhter, &model_dir)?;
+        let (models, source) = match &args.limits {
+            Some(arg) => (given_limits(arg, &args.heldout)?, arg.label()),
+            None => (build_limits(args, &data, &train_files)?, "built here".to_owned()),
+        };
+        if let Some(out) = &args.out {
+            for m in &models {
+                m.save(out.join(format!("{}.jlim", m.joint())))?;
+            }
+        }
+        let (skeleton, base, base_frames) = mean_pose(&train_files)?;
+        let poser = Poser::new(&skeleton, &akhter)?;
+        let pairs: Vec<(&JointModel, Bone)> = models.iter().zip(COMPARED).map(|(m, (_, b))| (m, b)).collect();
+        let bytes = heldout_files.iter().map(|f| std::fs::metadata(f).map_or(0, |m| m.len())).sum();
+        let bar = progress::bar(bytes, "bytes", &format!("judging {}", args.heldout));
+        let (heldout, heldout_frames) = heldout_tables(&poser, &heldout_files, &pairs, &bar)?;
+        bar.finish_and_clear();
+        let mut joints = Vec::new();
+        for ((model, bone), heldout) in pairs.iter().zip(heldout) {
+            let table2 = synthetic_table(&poser, &base, model, *bone, args.samples, args.seed)?;
+            let regions = SwingRegions::sweep(&poser, &base, model, *bone)?;
+            if let Some(dir) = &args.plot {
+                regions.draw(&dir.join(format!("{}_swing_regions.png", model.joint())), &args.subjects)?;
+            }
+            joints.push(JointComparison {
+                joint: model.joint().to_owned(),
+                bone: bone.number(),
+                bone_name: bone.name(),
+                twist_moves_bone: regions.twist_moves_bone,
+                table2,
+                heldout,
+                swing: regions.fractions(),
+                hidden: model.discriminator().map_or(0, joint_limits::Discriminator::hidden),
+            });
+        }
+        let main = joints.iter().find(|j| j.joint == TABLE2_JOINT).context("the Table 2 joint is compared")?;
+        let provenance = models[0].provenance();
+        Ok(Comparison {
+            testing_set_valid_fraction: testing_set.fraction(),
+            table2: main.table2.percent(),
+            paper_table2: PAPER_TABLE_2,
+            heldout_table: main.heldout.percent(),
+            joint: TABLE2_JOINT.to_owned(),
+            testing_set,
+            base_pose: format!(
+                "every joint other than the compared one at its mean local rotation over the {base_frames} frames of {} (root at identity)",
+                args.subjects.join(", ")
+            ),
+            limits: LimitsInfo {
+                source,
+                subjects: provenance.subjects.clone(),
+                map_command: provenance.map_command.clone(),
+                training_command: provenance.training_command.clone(),
+            },
+            heldout_subject: args.heldout.clone(),
+            heldout_frames,
+            base_frames,
+            joints,
+            seconds: start.elapsed().as_secs_f64(),
+        })
+    })
+}
+
+/// `a / b` with the paper's figure beside ours: `99.9 / 99.92`.
+fn beside(ours: f64, paper: Option<f64>) -> String {
+    match paper {
+        Some(p) => format!("{ours:.2} / {p:.2}"),
+        None => format!("{ours:.2}"),
+    }
+}
+
+/// A matrix as markdown, with the paper's figures beside ours when given.
+fn matrix_markdown(a: &Agreement, paper: Option<&[[f64; 2]; 2]>) -> String {
+    let p = a.percent();
+    let mut t = String::new();
+    let head = if paper.is_some() { " (ours / paper)" } else { "" };
+    writeln!(t, "| | theirs valid %{head} | theirs invalid %{head} | samples |").expect("writing to a String");
+    writeln!(t, "|---|---:|---:|---:|").expect("writing to a String");
+    for (r, name) in ["ours valid", "ours invalid"].iter().enumerate() {
+        writeln!(
+            t,
+            "| {name} | {} | {} | {} |",
+            beside(p[r][0], paper.map(|m| m[r][0])),
+            beside(p[r][1], paper.map(|m| m[r][1])),
+            a.counts[r][0] + a.counts[r][1]
+        )
+        .expect("writing to a String");
+    }
+    if a.not_judged > 0 {
+        writeln!(t, "\n{} samples their method could not judge are left out.", a.not_judged)
+            .expect("writing to a String");
+    }
+    t
+}
+
+/// The comparison as printed without `--json`.
+#[must_use]
+pub fn markdown(c: &Comparison) -> String {
+    let mut t = String::new();
+    let ts = &c.testing_set;
+    writeln!(
+        t,
+        "Akhter & Black's model on their testing set: {:.2} % of the judged bones valid ({} of {}, {} poses).\n",
+        100.0 * ts.fraction(),
+        ts.valid_bones,
+        ts.judged_bones,
+        ts.poses
+    )
+    .expect("writing to a String");
+    writeln!(
+        t,
+        "Limits: {} (subjects {}); held out: {}, {} frames. Base pose: {}.\n",
+        c.limits.source,
+        c.limits.subjects.join(", "),
+        c.heldout_subject,
+        c.heldout_frames,
+        c.base_pose
+    )
+    .expect("writing to a String");
+    for j in &c.joints {
+        let name = format!("{} (their bone {}, {})", j.joint, j.bone, j.bone_name);
+        let paper = (j.joint == TABLE2_JOINT).then_some(&PAPER_TABLE_2);
+        let label = if paper.is_some() { "Table 2 beside the paper's" } else { "As Table 2" };
+        writeln!(t, "### {name}\n\n{label}, on the joint's synthetic test split ({} samples):\n", j.table2.judged())
+            .expect("writing to a String");
+        t.push_str(&matrix_markdown(&j.table2, paper));
+        writeln!(t, "\nHeld out, every frame of {} ({} frames):\n", c.heldout_subject, j.heldout.judged())
+            .expect("writing to a String");
+        t.push_str(&matrix_markdown(&j.heldout, None));
+        let line = |s: &SwingFractions, when: &str| {
+            format!(
+                "| {when} | {:.1} / {:.1} | {:.1} / {:.1} | {:.1} / {:.1} |\n",
+                100.0 * s.theirs_disk,
+                100.0 * s.theirs_sphere,
+                100.0 * s.map_disk,
+                100.0 * s.map_sphere,
+                100.0 * s.net_disk,
+                100.0 * s.net_sphere
+            )
+        };
+        t.push_str("\nSwing accepted, % of the swing disk / % of bone directions:\n\n");
+        t.push_str("| twist | theirs | our map | our discriminator |\n|---|---:|---:|---:|\n");
+        t.push_str(&line(&j.swing.some_twist, "some twist"));
+        t.push_str(&line(&j.swing.at_base_twist, &format!("base pose's, {:.0}°", j.swing.base_twist_deg)));
+        t.push('\n');
+    }
+    writeln!(t, "{:.1} s.", c.seconds).expect("writing to a String");
+    t
+}
+
+/// Runs `train compare-akhter`.
+///
+/// # Errors
+/// As [`compare`].
+pub fn run(args: &CompareArgs) -> Result<()> {
+    let c = compare(args)?;
+    if args.json {
+        println!("{}", serde_json::to_string(&c)?);
+    } else {
+        print!("{}", markdown(&c));
+    }
+    if let Some(dir) = &args.plot {
+        eprintln!("wrote {} pictures to {}", c.joints.len(), dir.display());
+    }
+    Ok(())
+}
+
+/// Whether `joint`'s twist turns `bone`: when the bone is not the joint's own (the joint then
+/// sits before the bone's parent joint, and its twist swings the bone about the joint's axis).
+#[must_use]
+pub fn twist_moves_bone(joint: &str, bone: Bone) -> bool {
+    akhter_bone(joint) != Some(bone)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn rows_are_normalised_and_empty_rows_are_nan() {
+        let mut a = Agreement::default();
+        for _ in 0..3 {
+            a.add(true, BoneVerdict::Valid);
+        }
+        a.add(true, BoneVerdict::Invalid(joint_limits_akhter::InvalidReason::OutsideOccupancy));
+        a.add(false, BoneVerdict::NotJudged(joint_limits_akhter::NotJudgedReason::Degenerate));
+        assert_eq!(a.counts, [[3, 1], [0, 0]]);
+        assert_eq!((a.judged(), a.not_judged), (4, 1));
+        let p = a.percent();
+        assert_eq!(p[0], [75.0, 25.0]);
+        assert!(p[1].iter().all(|x| x.is_nan()));
+        let json = serde_json::to_value(a).unwrap();
+        assert_eq!(json["percent"][1], serde_json::json!([null, null]));
+        assert_eq!(json["counts"][0][1], 1);
+        let b = a.merged(&a);
+        assert_eq!((b.counts, b.not_judged), ([[6, 2], [0, 0]], 2));
+    }
+
+    #[test]
+    fn principal_quaternion_is_the_mean_rotation_whatever_the_signs() {
+        let q = Quat::from_rotation_z(0.7) * Quat::from_rotation_x(-0.3);
+        let mut m = [[0.0f64; 4]; 4];
+        for (k, jitter) in [-0.05f32, 0.0, 0.05].iter().enumerate() {
+            let s = q * Quat::from_rotation_y(*jitter);
+            // q and −q are one rotation: alternate the signs.
+            let v = (if k % 2 == 0 { s } else { -s }).to_array().map(f64::from);
+            for r in 0..4 {
+                for c in 0..4 {
+                    m[r][c] += v[r] * v[c];
+                }
+            }
+        }
+        let mean = principal_quat(&m);
+        assert!(mean.angle_between(q) < 1e-5, "{mean} vs {q}");
+        assert!(mean.w >= 0.0);
+        assert_eq!(principal_quat(&[[0.0; 4]; 4]), Quat::IDENTITY);
+    }
+
+    #[test]
+    fn twist_moves_only_bones_beyond_the_joint_s_own() {
+        assert!(!twist_moves_bone("LeftArm", Bone::LeftUpperArm));
+        assert!(!twist_moves_bone("RightUpLeg", Bone::RightThigh));
+        assert!(twist_moves_bone("LeftShoulder", Bone::LeftUpperArm));
+    }
+
+    #[test]
+    fn defaults_hold_the_protocol() {
+        let a = CompareArgs::new();
+        assert_eq!(a.subjects, TRAINING_SUBJECTS);
+        assert_eq!((a.heldout.as_str(), a.samples, a.seed, a.ensemble), (HELDOUT_SUBJECT, 200_000, 1, 20));
+        assert_eq!(a.hidden, [4, 8, 16, 32]);
+        let l = learn_args(&a);
+        assert_eq!((l.samples, l.seed, l.ensemble, l.epochs), (200_000, 1, 20, 60));
+    }
+}
