@@ -274,6 +274,8 @@ pub struct JointComparison {
     pub twist_moves_bone: bool,
     /// Table 2 on the joint's synthetic test split.
     pub table2: Agreement,
+    /// Why ours rejects the synthetic samples theirs accepts.
+    pub table2_disagreement: Disagreement,
     /// The same on the held-out subject's frames.
     pub heldout: Agreement,
     /// Shares of the swing disk each method accepts.
@@ -484,9 +486,34 @@ pub fn testing_set_figure(model: &AkhterModel, dir: &Path) -> Result<TestingSetF
     Ok(TestingSetFigure { poses: set.poses().len(), judged_bones: 11 * set.poses().len(), valid_bones })
 }
 
+/// Why our discriminator rejects the synthetic samples theirs accepts (Table 2's lower left
+/// cell): counts of those samples.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize)]
+pub struct Disagreement {
+    /// Samples ours rejects and theirs accepts.
+    pub samples: u64,
+    /// Of those, samples whose swing lies beyond `|(s1, s2)| = 180°`: corners of the paper's
+    /// cube, the same rotations as swings inside the disk, which our map never holds and
+    /// their method sees as the rotation they are.
+    pub beyond_pi: u64,
+    /// Of those inside the disk, samples whose swing our discriminator accepts with another
+    /// twist: rejected for their twist, which their method cannot see.
+    pub twist_only: u64,
+}
+
+impl Disagreement {
+    fn merged(self, other: &Self) -> Self {
+        Self {
+            samples: self.samples + other.samples,
+            beyond_pi: self.beyond_pi + other.beyond_pi,
+            twist_only: self.twist_only + other.twist_only,
+        }
+    }
+}
+
 /// Table 2 of one joint: the test split of its synthetic set ([`SyntheticDataset`] with
 /// `train table`'s seed), each sample judged by our discriminator and, as the joint's local
-/// rotation in `base`, by theirs on `bone`.
+/// rotation in `base`, by theirs on `bone`; and why ours rejects what theirs accepts.
 ///
 /// # Errors
 /// If the model has no discriminator or its joint is not in the poser's skeleton.
@@ -497,7 +524,7 @@ pub fn synthetic_table(
     bone: Bone,
     samples: usize,
     seed: u64,
-) -> Result<Agreement> {
+) -> Result<(Agreement, Disagreement)> {
     let d = model.discriminator().with_context(|| format!("{}: no discriminator to compare", model.joint()))?;
     let j = poser.joint_of(model)?;
     let ds = SyntheticDataset::generate(model.map(), samples, pipeline::dataset_seed(seed, model.joint()));
@@ -507,15 +534,24 @@ pub fn synthetic_table(
         .map(|chunk| {
             let mut locals = base.to_vec();
             let (mut positions, mut globals) = (vec![Vec3::ZERO; base.len()], vec![Quat::IDENTITY; base.len()]);
-            let mut a = Agreement::default();
+            let (mut a, mut why) = (Agreement::default(), Disagreement::default());
             for l in chunk {
                 locals[j] = l.st.to_quat_in_frame(model.frame(), model.composition());
-                a.add(d.is_valid(l.st), poser.verdict(&locals, bone, &mut positions, &mut globals)?);
+                let (ours, theirs) = (d.is_valid(l.st), poser.verdict(&locals, bone, &mut positions, &mut globals)?);
+                a.add(ours, theirs);
+                if !ours && theirs.is_valid() {
+                    why.samples += 1;
+                    if l.st.s1.hypot(l.st.s2) > std::f32::consts::PI {
+                        why.beyond_pi += 1;
+                    } else if figures::accepts_some_twist(d, l.st.s1, l.st.s2) {
+                        why.twist_only += 1;
+                    }
+                }
             }
-            Ok(a)
+            Ok((a, why))
         })
         .collect::<Result<Vec<_>>>()?;
-    Ok(parts.iter().fold(Agreement::default(), |a, b| a.merged(b)))
+    Ok(parts.iter().fold(Default::default(), |(a, w), (b, v)| (a.merged(b), w.merged(v))))
 }
 
 /// The held-out matrices: every frame of `files`, each model's discriminator on its joint's
@@ -730,7 +766,7 @@ pub fn compare(args: &CompareArgs) -> Result<Comparison> {
         bar.finish_and_clear();
         let mut joints = Vec::new();
         for ((model, bone), heldout) in pairs.iter().zip(heldout) {
-            let table2 = synthetic_table(&poser, &base, model, *bone, args.samples, args.seed)?;
+            let (table2, table2_disagreement) = synthetic_table(&poser, &base, model, *bone, args.samples, args.seed)?;
             let regions = SwingRegions::sweep(&poser, &base, model, *bone)?;
             if let Some(dir) = &args.plot {
                 regions.draw(&dir.join(format!("{}_swing_regions.png", model.joint())), &args.subjects)?;
@@ -741,6 +777,7 @@ pub fn compare(args: &CompareArgs) -> Result<Comparison> {
                 bone_name: bone.name(),
                 twist_moves_bone: regions.twist_moves_bone,
                 table2,
+                table2_disagreement,
                 heldout,
                 swing: regions.fractions(),
                 hidden: model.discriminator().map_or(0, joint_limits::Discriminator::hidden),
@@ -837,22 +874,36 @@ pub fn markdown(c: &Comparison) -> String {
         writeln!(t, "### {name}\n\n{label}, on the joint's synthetic test split ({} samples):\n", j.table2.judged())
             .expect("writing to a String");
         t.push_str(&matrix_markdown(&j.table2, paper));
+        let w = &j.table2_disagreement;
+        let share = |n: u64| 100.0 * n as f64 / w.samples.max(1) as f64;
+        writeln!(
+            t,
+            "\nOf the {} samples ours rejects and theirs accepts, {:.1} % swing beyond 180° (cube corners, aliases of swings inside) and {:.1} % have a swing our discriminator accepts with another twist.",
+            w.samples,
+            share(w.beyond_pi),
+            share(w.twist_only)
+        )
+        .expect("writing to a String");
         writeln!(t, "\nHeld out, every frame of {} ({} frames):\n", c.heldout_subject, j.heldout.judged())
             .expect("writing to a String");
         t.push_str(&matrix_markdown(&j.heldout, None));
         let line = |s: &SwingFractions, when: &str| {
             format!(
-                "| {when} | {:.1} / {:.1} | {:.1} / {:.1} | {:.1} / {:.1} |\n",
+                "| {when} | {:.1} / {:.1} | {:.1} / {:.1} | {:.1} / {:.1} | {:.1} / {:.1} |\n",
                 100.0 * s.theirs_disk,
                 100.0 * s.theirs_sphere,
                 100.0 * s.map_disk,
                 100.0 * s.map_sphere,
                 100.0 * s.net_disk,
-                100.0 * s.net_sphere
+                100.0 * s.net_sphere,
+                100.0 * s.map_outside_theirs,
+                100.0 * s.net_outside_theirs
             )
         };
-        t.push_str("\nSwing accepted, % of the swing disk / % of bone directions:\n\n");
-        t.push_str("| twist | theirs | our map | our discriminator |\n|---|---:|---:|---:|\n");
+        t.push_str("\nSwing accepted, % of the swing disk / % of bone directions; last column: % of our map's / discriminator's swings that theirs rejects:\n\n");
+        t.push_str(
+            "| twist | theirs | our map | our discriminator | ours outside theirs |\n|---|---:|---:|---:|---:|\n",
+        );
         t.push_str(&line(&j.swing.some_twist, "some twist"));
         t.push_str(&line(&j.swing.at_base_twist, &format!("base pose's, {:.0}°", j.swing.base_twist_deg)));
         t.push('\n');

@@ -1,10 +1,12 @@
 //! `train compare-akhter` on generated data: a small Akhter & Black release (90° bins) and
 //! generated Human3.6M exp-map text for a training and a held-out subject. No shared data.
 
+use joint_limits::glam::{Quat, Vec3};
+use joint_limits_akhter::{Bone, BoneVerdict, NotJudgedReason};
 use std::fmt::Write as _;
 use std::path::Path;
 use std::process::Command;
-use train::compare::{CompareArgs, PAPER_TABLE_2, TABLE2_JOINT, compare};
+use train::compare::{CompareArgs, PAPER_TABLE_2, Poser, TABLE2_JOINT, compare};
 
 /// A MATLAB array as the release's JSON writes it.
 fn array(shape: &[usize], data: &[f64]) -> String {
@@ -194,6 +196,9 @@ fn compare_on_generated_data() {
         assert_rows_sum_to_100(&serde_json::to_value(j.table2.percent()).unwrap(), &j.joint);
         assert_eq!(j.table2.judged() + j.table2.not_judged, 300, "{}: the 15 % test split of 2000", j.joint);
         assert_eq!(j.heldout.judged() + j.heldout.not_judged, 800, "{}", j.joint);
+        let w = j.table2_disagreement;
+        assert_eq!(w.samples, j.table2.counts[1][0], "{}", j.joint);
+        assert!(w.beyond_pi + w.twist_only <= w.samples, "{}: {w:?}", j.joint);
         let s = j.swing.some_twist;
         assert!(s.map_disk <= s.net_disk + 0.5 && s.theirs_disk > 0.0 && s.theirs_disk <= 1.0, "{}: {s:?}", j.joint);
         let png = plots.join(format!("{}_swing_regions.png", j.joint));
@@ -207,7 +212,9 @@ fn compare_on_generated_data() {
     let mut again = small_args(&release, &data);
     again.limits = Some(saved.to_str().unwrap().parse().unwrap());
     let d = compare(&again).unwrap();
-    assert_eq!(serde_json::to_value(&d.joints[0].table2).unwrap(), serde_json::to_value(&c.joints[0].table2).unwrap());
+    for (a, b) in d.joints.iter().zip(&c.joints) {
+        assert_eq!((a.table2, a.heldout), (b.table2, b.heldout), "{}", a.joint);
+    }
     assert_eq!(d.heldout_table.map(|r| r.map(f64::to_bits)), c.heldout_table.map(|r| r.map(f64::to_bits)));
     let mut seen = again.clone();
     seen.heldout = "S1".into();
@@ -221,6 +228,30 @@ fn compare_on_generated_data() {
     // A missing release says what to pass.
     let e = format!("{:#}", compare(&small_args(&dir.path().join("none"), &data)).unwrap_err());
     assert!(e.contains("pass --model DIR"), "{e}");
+}
+
+#[test]
+fn the_h36m_rest_pose_is_degenerate_for_their_shoulder_frame() {
+    // At rest both collar bones and arms of the H36M skeleton point straight up from the
+    // neck: both shoulder points coincide, so their shoulder frame (and every upper-body
+    // verdict) is undefined there; hence a mean pose, not the rest pose, as the base.
+    let dir = tempfile::tempdir().unwrap();
+    write_release(dir.path());
+    let model = joint_limits_akhter::AkhterModel::load(dir.path()).unwrap();
+    let skeleton = joint_limits::Skeleton::h36m();
+    let poser = Poser::new(&skeleton, &model).unwrap();
+    let n = skeleton.len();
+    let (mut p, mut g) = (vec![Vec3::ZERO; n], vec![Quat::IDENTITY; n]);
+    let rest = vec![Quat::IDENTITY; n];
+    let v = poser.verdict(&rest, Bone::LeftUpperArm, &mut p, &mut g).unwrap();
+    assert_eq!(v, BoneVerdict::NotJudged(NotJudgedReason::Degenerate));
+    // The collars turned out to the sides (as in real frames): judged, and the thigh is judged at rest.
+    let mut apart = rest.clone();
+    apart[skeleton.index_of("LeftShoulder").unwrap()] = Quat::from_rotation_z(-1.4);
+    apart[skeleton.index_of("RightShoulder").unwrap()] = Quat::from_rotation_z(1.4);
+    assert!(!matches!(poser.verdict(&apart, Bone::LeftUpperArm, &mut p, &mut g).unwrap(), BoneVerdict::NotJudged(_)));
+    assert!(!matches!(poser.verdict(&rest, Bone::RightThigh, &mut p, &mut g).unwrap(), BoneVerdict::NotJudged(_)));
+    assert!(poser.verdict(&rest[1..], Bone::RightThigh, &mut p, &mut g).is_err());
 }
 
 #[test]

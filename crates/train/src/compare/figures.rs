@@ -20,7 +20,7 @@ use super::{Poser, twist_moves_bone};
 use crate::plot::{FONT, draw_swing_limit, write_png};
 use anyhow::{Context, Result};
 use joint_limits::glam::{Quat, Vec3};
-use joint_limits::{JointModel, SwingTwist};
+use joint_limits::{Discriminator, JointModel, SwingTwist};
 use joint_limits_akhter::Bone;
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -50,6 +50,10 @@ pub struct SwingFractions {
     pub net_disk: f64,
     /// Our discriminator, of the sphere.
     pub net_sphere: f64,
+    /// The share of our map's swings (by disk area) that theirs rejects.
+    pub map_outside_theirs: f64,
+    /// The share of our discriminator's swings (by disk area) that theirs rejects.
+    pub net_outside_theirs: f64,
 }
 
 /// The swing shares of a joint: accepted with some twist, and at the base pose's twist.
@@ -94,6 +98,11 @@ pub struct SwingRegions {
     pub base_twist: f32,
 }
 
+/// Whether `d` accepts the swing `(s1, s2)` (radians) with one of [`NET_TWISTS`] twists.
+pub(super) fn accepts_some_twist(d: &Discriminator, s1: f32, s2: f32) -> bool {
+    (0..NET_TWISTS).any(|k| d.is_valid(SwingTwist::new(s1, s2, -PI + 2.0 * PI * k as f32 / NET_TWISTS as f32)))
+}
+
 /// The centre of cell `k` in degrees, and whether it lies in the swing disk.
 fn cell_centre(k: usize) -> ((f32, f32), bool) {
     let (i1, i2) = (k % SIDE, k / SIDE);
@@ -120,7 +129,6 @@ impl SwingRegions {
         let twist_moves_bone = twist_moves_bone(model.joint(), bone);
         let their_twists: Vec<f32> =
             (0..THEIR_TWISTS).map(|k| -PI + 2.0 * PI * k as f32 / THEIR_TWISTS as f32).collect();
-        let net_twists: Vec<f32> = (0..NET_TWISTS).map(|k| -PI + 2.0 * PI * k as f32 / NET_TWISTS as f32).collect();
         let base_st =
             SwingTwist::from_quat_in_frame(base[j], model.frame(), model.composition()).unwrap_or(SwingTwist::IDENTITY);
         let rows = (0..SIDE)
@@ -153,10 +161,7 @@ impl SwingRegions {
                     let at_base = SwingTwist::new(r1, r2, base_st.tau);
                     let (map_any, map_base) = (model.map().is_occupied(r1, r2), model.map().is_valid(at_base));
                     let (net_any, net_base) = match model.discriminator() {
-                        Some(d) => (
-                            net_twists.iter().any(|&tau| d.is_valid(SwingTwist::new(r1, r2, tau))),
-                            d.is_valid(at_base),
-                        ),
+                        Some(d) => (accepts_some_twist(d, r1, r2), d.is_valid(at_base)),
                         None => (map_any, map_base),
                     };
                     out.push([theirs_any, theirs_base, map_any, map_base, net_any, net_base]);
@@ -187,6 +192,7 @@ impl SwingRegions {
         let shares = |sets: [&[bool]; 3]| {
             let (mut disk, mut sphere) = (0usize, 0.0f64);
             let mut acc = [(0usize, 0.0f64); 3];
+            let mut outside = [0usize; 2];
             for k in 0..SIDE * SIDE {
                 let (centre, inside) = cell_centre(k);
                 if !inside {
@@ -201,6 +207,9 @@ impl SwingRegions {
                         a.1 += w;
                     }
                 }
+                for (o, set) in outside.iter_mut().zip(&sets[1..]) {
+                    *o += usize::from(set[k] && !sets[0][k]);
+                }
             }
             let d = |a: (usize, f64)| a.0 as f64 / disk.max(1) as f64;
             let s = |a: (usize, f64)| a.1 / sphere.max(f64::MIN_POSITIVE);
@@ -211,6 +220,8 @@ impl SwingRegions {
                 map_sphere: s(acc[1]),
                 net_disk: d(acc[2]),
                 net_sphere: s(acc[2]),
+                map_outside_theirs: outside[0] as f64 / acc[1].0.max(1) as f64,
+                net_outside_theirs: outside[1] as f64 / acc[2].0.max(1) as f64,
             }
         };
         SwingShares {
@@ -394,6 +405,10 @@ mod tests {
         let f = shares.some_twist;
         assert_eq!(shares.at_base_twist.map_disk, 1.0);
         assert_eq!((f.theirs_disk, f.net_disk, f.net_sphere), (1.0, 0.0, 0.0));
+        assert_eq!((f.map_outside_theirs, f.net_outside_theirs), (0.0, 0.0));
+        let mut none = r.clone();
+        none.theirs = region(&vec![false; n]);
+        assert_eq!(none.fractions().some_twist.map_outside_theirs, 1.0);
         assert!((f.theirs_sphere - 1.0).abs() < 1e-12);
         assert!((f.map_disk - 0.25).abs() < 0.005, "{}", f.map_disk);
         assert!((f.map_sphere - 0.5).abs() < 0.005, "{}", f.map_sphere);
