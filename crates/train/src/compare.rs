@@ -87,13 +87,13 @@ pub const HELDOUT_SUBJECT: &str = "S8";
     moves; beside the paper's [[99.92, 0.08], [36.65, 63.35]].\n  \
     held out      the same matrix on every real frame of the held-out subject (S8), which the limits never saw.\n  \
     swing regions the share of the joint's swing disk |(s1, s2)| <= 180° (and of bone directions on the sphere) \
-    where each method accepts some twist: theirs, our map (Eq. 4), our discriminator.\n\n\
+    where each method accepts some twist, and at the base pose's twist of the joint: theirs, our map, our discriminator (--plot draws them).\n\n\
     The paper's \"left shoulder\" is the H36M LeftShoulder (collar) joint, whose own bone their rigid torso never \
     judges; the table is made on LeftArm, whose own bone is their bone 3 (left upper arm), and repeated for \
     LeftShoulder (its effect on bone 3) and RightUpLeg (bone 14).\n\n\
     Example:\n  cargo run --release -p train -- compare-akhter --plot docs/akhter\n\n\
-    Output: the tables on stdout (--json: one object with testing_set_valid_fraction, table2, paper_table2, \
-    heldout_table and the details); progress on stderr.")]
+    Output: the tables on stdout (--json: one object with testing_set_valid_fraction (0-1), table2, \
+    paper_table2, heldout_table (rows in %) and the details); progress on stderr.")]
 pub struct CompareArgs {
     /// Print one JSON object instead of tables.
     #[arg(long)]
