@@ -6,6 +6,7 @@
 pub mod audit;
 pub mod bench;
 pub mod calibrate;
+pub mod compare;
 pub mod data;
 pub mod eval;
 pub mod maps;
