@@ -813,9 +813,11 @@ pub fn compare(args: &CompareArgs) -> Result<Comparison> {
 
 /// `a / b` with the paper's figure beside ours: `99.9 / 99.92`.
 fn beside(ours: f64, paper: Option<f64>) -> String {
+    // An empty row has no shares: a dash, not NaN.
+    let ours = if ours.is_nan() { "–".to_owned() } else { format!("{ours:.2}") };
     match paper {
-        Some(p) => format!("{ours:.2} / {p:.2}"),
-        None => format!("{ours:.2}"),
+        Some(p) => format!("{ours} / {p:.2}"),
+        None => ours,
     }
 }
 
@@ -953,6 +955,9 @@ mod tests {
         let p = a.percent();
         assert_eq!(p[0], [75.0, 25.0]);
         assert!(p[1].iter().all(|x| x.is_nan()));
+        // Printed, an empty row is a dash with its count of 0, never NaN.
+        let md = matrix_markdown(&a, None);
+        assert!(md.contains("| ours invalid | – | – | 0 |") && !md.contains("NaN"), "{md}");
         let json = serde_json::to_value(a).unwrap();
         assert_eq!(json["percent"][1], serde_json::json!([null, null]));
         assert_eq!(json["counts"][0][1], 1);

@@ -31,9 +31,12 @@ Columns (percentages):
                   of it), or the network has learned a different region.
   net acc. SO(3)  agreement of discriminator and map on rotations uniform on SO(3). Most are
                   far from the region and easy: expect 95 or more.
-  net acc. bound. agreement on rotations near the map's boundary (half of them valid): the hard
-                  cases. 50 is chance, 100 a network that follows the boundary exactly; the
-                  paper's small networks blur it, so 75-90 is usual.
+  net acc. bound. agreement on rotations near the map's boundary (about half of them valid): the
+                  hard cases; 50 is chance, 100 a network that follows the boundary exactly.
+                  Calibrated limits' networks reach about 65-90. For the paper's maps 40-50 is
+                  expected and not a fault: their boundary is full of one-bin voids that the
+                  network fills (its volume is several times the map's), so it accepts many
+                  near-boundary rotations the map rejects.
   net acc. cube   accuracy on the paper's synthetic test split, as trained (Table 1 of the paper
                   reports 93-99).
 Calibrated limits add their curve: at every coverage their calibration kept (the cross-validated

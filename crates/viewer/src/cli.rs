@@ -23,7 +23,8 @@ not judged.\n\nExamples:\n  viewer\n  viewer ../shared/data/h36m/S8/walking_1.tx
 LeftArm --pose LeftArm=0,-120,0\n  viewer --limits h36m/calibrated --judge map\n  viewer --limits joint-limits/paper"
 )]
 pub struct Args {
-    /// A motion to play: Human3.6M exp-map text (.txt, .txt.gz) or BVH.
+    /// A motion to play: Human3.6M or CMU exp-map text (.txt, .txt.gz), BVH, or CMU AMC (its ASF
+    /// beside it).
     pub motion: Option<PathBuf>,
 
     /// The frame of MOTION to show first (0-based), e.g. one that `train audit` reports.
