@@ -62,6 +62,14 @@ pub fn normal<R: Rng + ?Sized>(rng: &mut R) -> f32 {
     (-2.0 * u1.ln()).sqrt() * (TAU * u2).cos()
 }
 
+/// A bin of `map` that allows a twist, uniform over such bins, and one of its twist
+/// intervals, uniform over the bin's; `None` for an empty map.
+fn random_interval<R: Rng + ?Sized>(map: &LookupMap, rng: &mut R) -> Option<(usize, [f32; 2])> {
+    let b = map.valid_bin(rng.random_range(0..map.occupied_bins().max(1)))?;
+    let intervals = map.bin_intervals(b);
+    intervals.get(rng.random_range(0..intervals.len().max(1))).map(|&iv| (b, iv))
+}
+
 /// Spread of [`near_region`]'s samples around the region, degrees: swing, twist.
 pub const NEAR_REGION_SD_DEG: [f32; 2] = [12.0, 24.0];
 
@@ -72,13 +80,10 @@ pub const NEAR_REGION_SD_DEG: [f32; 2] = [12.0, 24.0];
 /// Returns `None` for an empty map.
 #[must_use]
 pub fn near_region<R: Rng + ?Sized>(map: &LookupMap, rng: &mut R) -> Option<SwingTwist> {
-    let b = map.valid_bin(rng.random_range(0..map.occupied_bins().max(1)))?;
-    let grid = map.grid();
-    let intervals = map.bin_intervals(b);
-    let &[lo, hi] = intervals.get(rng.random_range(0..intervals.len().max(1)))?;
-    let (i1, i2) = grid.axes_of(b);
-    let (c1, c2) = grid.corner_deg(i1, i2);
-    let (w1, w2) = grid.size_deg(i1, i2);
+    let (b, [lo, hi]) = random_interval(map, rng)?;
+    let (i1, i2) = map.grid().axes_of(b);
+    let (c1, c2) = map.grid().corner_deg(i1, i2);
+    let (w1, w2) = map.grid().size_deg(i1, i2);
     let [swing_sd, twist_sd] = NEAR_REGION_SD_DEG;
     let mut swing =
         |c: f32, w: f32| (c + w * rng.random::<f32>() + swing_sd * normal(rng)).clamp(-180.0, 180.0).to_radians();
@@ -92,10 +97,8 @@ pub fn near_region<R: Rng + ?Sized>(map: &LookupMap, rng: &mut R) -> Option<Swin
 /// bin's intervals. About half such samples are valid. Returns `None` for an empty map.
 #[must_use]
 pub fn near_boundary<R: Rng + ?Sized>(map: &LookupMap, rng: &mut R) -> Option<SwingTwist> {
-    let b = map.valid_bin(rng.random_range(0..map.occupied_bins().max(1)))?;
+    let (b, [lo, hi]) = random_interval(map, rng)?;
     let grid = map.grid();
-    let intervals = map.bin_intervals(b);
-    let &[lo, hi] = intervals.get(rng.random_range(0..intervals.len().max(1)))?;
     let (i1, i2) = grid.axes_of(b);
     let (c1, c2) = grid.corner_deg(i1, i2);
     let w = grid.bin_deg();

@@ -14,6 +14,7 @@ use anyhow::{Context, Result, anyhow};
 use joint_limits::sampling::{SampledSets, Sampling, rng};
 use joint_limits::{JointModel, LookupMap, SwingTwist};
 use plotters::coord::Shift;
+use plotters::coord::types::RangedCoordf32;
 use plotters::prelude::*;
 use rayon::prelude::*;
 use std::path::Path;
@@ -89,6 +90,37 @@ fn bin_rect(map: &LookupMap, b: usize) -> [(f32, f32); 2] {
     [(c1, c2), (c1 + w1, c2 + w2)]
 }
 
+/// A chart of the swing plane over `window` (degrees: s1 across, s2 up) with its axes drawn,
+/// light grid lines if `grid`.
+pub(crate) fn swing_chart<'a, 'b>(
+    area: &'a DrawingArea<BitMapBackend<'b>, Shift>,
+    caption: &str,
+    (caption_size, margin): (u32, u32),
+    (x0, x1, y0, y1): (f32, f32, f32, f32),
+    grid: bool,
+) -> Result<ChartContext<'a, BitMapBackend<'b>, Cartesian2d<RangedCoordf32, RangedCoordf32>>> {
+    let mut chart = ChartBuilder::on(area)
+        .caption(caption, (FONT, caption_size))
+        .margin(margin)
+        .x_label_area_size(40)
+        .y_label_area_size(50)
+        .build_cartesian_2d(x0..x1, y0..y1)?;
+    let mut mesh = chart.configure_mesh();
+    mesh.x_desc("s1 (°)")
+        .y_desc("s2 (°)")
+        .x_label_formatter(&|v| format!("{v:.0}"))
+        .y_label_formatter(&|v| format!("{v:.0}"))
+        .label_style((FONT, 14))
+        .axis_desc_style((FONT, 16));
+    if grid {
+        mesh.bold_line_style(RGBColor(225, 225, 225)).light_line_style(TRANSPARENT);
+    } else {
+        mesh.disable_mesh();
+    }
+    mesh.draw()?;
+    Ok(chart)
+}
+
 /// One coloured swing map: a value per bin that allows a twist (degrees), on a colour bar
 /// from `vmin` to `vmax` degrees. `value` gets the bin's twist span and covered twist.
 fn draw_bins_panel(
@@ -108,24 +140,7 @@ fn draw_bins_panel(
         .collect();
     let span = (vmax - vmin).max(1e-3);
     let (plot, bar) = area.split_horizontally(area.dim_in_pixel().0 - 90);
-    let (x0, x1, y0, y1) = window;
-    let mut chart = ChartBuilder::on(&plot)
-        .caption(title, (FONT, 20))
-        .margin(8)
-        .x_label_area_size(40)
-        .y_label_area_size(50)
-        .build_cartesian_2d(x0..x1, y0..y1)?;
-    chart
-        .configure_mesh()
-        .x_desc("s1 (°)")
-        .y_desc("s2 (°)")
-        .x_label_formatter(&|v| format!("{v:.0}"))
-        .y_label_formatter(&|v| format!("{v:.0}"))
-        .label_style((FONT, 14))
-        .axis_desc_style((FONT, 16))
-        .bold_line_style(RGBColor(225, 225, 225))
-        .light_line_style(TRANSPARENT)
-        .draw()?;
+    let mut chart = swing_chart(&plot, title, (20, 8), window, true)?;
     chart.draw_series(
         values.iter().map(|&(b, v)| Rectangle::new(bin_rect(map, b), viridis(f64::from((v - vmin) / span)).filled())),
     )?;
@@ -471,22 +486,8 @@ fn draw_slice(
     tau_deg: f32,
 ) -> Result<()> {
     let (x0, x1, y0, y1) = window;
-    let mut chart = ChartBuilder::on(area)
-        .caption(format!("{caption}isValid(s1, s2, τ = {tau_deg:.0}°)"), (FONT, 18))
-        .margin(12)
-        .x_label_area_size(40)
-        .y_label_area_size(50)
-        .build_cartesian_2d(x0..x1, y0..y1)?;
-    chart
-        .configure_mesh()
-        .x_desc("s1 (°)")
-        .y_desc("s2 (°)")
-        .x_label_formatter(&|v| format!("{v:.0}"))
-        .y_label_formatter(&|v| format!("{v:.0}"))
-        .label_style((FONT, 14))
-        .axis_desc_style((FONT, 16))
-        .disable_mesh()
-        .draw()?;
+    let caption = format!("{caption}isValid(s1, s2, τ = {tau_deg:.0}°)");
+    let mut chart = swing_chart(area, &caption, (18, 12), window, false)?;
     chart.draw_series(std::iter::once(Rectangle::new([(x0, y0), (x1, y1)], RGBColor(250, 205, 205).filled())))?;
     // Every bin with a twist interval: for the paper's map the occupied ones.
     chart.draw_series(map.valid_bins().map(|(b, _)| {

@@ -17,7 +17,7 @@
 //! a swing cell covers on the unit sphere).
 
 use super::{Poser, twist_moves_bone};
-use crate::plot::{FONT, draw_swing_limit, write_png};
+use crate::plot::{FONT, draw_swing_limit, swing_chart, write_png};
 use anyhow::{Context, Result};
 use joint_limits::glam::{Quat, Vec3};
 use joint_limits::{Discriminator, JointModel, SwingTwist};
@@ -318,22 +318,7 @@ impl SwingRegions {
         caption: &str,
     ) -> Result<()> {
         let window = (-180.0f32, 180.0f32, -180.0f32, 180.0f32);
-        let mut chart = ChartBuilder::on(area)
-            .caption(caption, (FONT, 15))
-            .margin(12)
-            .x_label_area_size(40)
-            .y_label_area_size(50)
-            .build_cartesian_2d(window.0..window.1, window.2..window.3)?;
-        chart
-            .configure_mesh()
-            .x_desc("s1 (°)")
-            .y_desc("s2 (°)")
-            .x_label_formatter(&|v| format!("{v:.0}"))
-            .y_label_formatter(&|v| format!("{v:.0}"))
-            .label_style((FONT, 14))
-            .axis_desc_style((FONT, 16))
-            .disable_mesh()
-            .draw()?;
+        let mut chart = swing_chart(area, caption, (15, 12), window, false)?;
         let step = 360.0 / SIDE as f32;
         chart.draw_series((0..SIDE * SIDE).filter_map(|k| {
             let ((s1, s2), inside) = cell_centre(k);
