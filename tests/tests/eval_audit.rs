@@ -141,6 +141,9 @@ fn eval_and_audit_shipped_limits_on_s8() {
     // of an unseen subject's frames: they keep more of its own.
     for j in &eval {
         assert!(j.map_accept >= 0.99, "{}: {}", j.joint, j.map_accept);
+        // Their discriminators learned their region: within 15 % of the map's volume.
+        let ratio = j.net_volume.unwrap() / j.map_volume;
+        assert!((0.85..1.15).contains(&ratio), "{}: net volume {ratio} × the map's", j.joint);
         assert!(j.net_accept.unwrap() > 0.9, "{}: {:?}", j.joint, j.net_accept);
     }
     let a = audit(&AuditArgs { input: JudgedData::new(&s8, limits), judge: None, top: 10, json: false }).unwrap();
