@@ -116,17 +116,22 @@ fn run<const L: usize>(
         let u = |v: &[u32]| -> [u32; L] { v[base..base + L].try_into().expect("padded to the lanes") };
         let (st, ok) = decompose::<L>(q, [a(&k.ax), a(&k.ay), a(&k.az), a(&k.aw)], a(&k.sign));
         let cells = cells::<L>(&st, a(&k.per_deg), u(&k.last), [u(&k.x0), u(&k.y0), u(&k.w), u(&k.h)]);
-        out.extend(chunk.iter().enumerate().map(|(l, j)| {
+        // A plain loop, not an iterator adapter: a closure would be compiled apart from this
+        // function's CPU features.
+        for (l, j) in chunk.iter().enumerate() {
             let model = j.model();
-            let st = ok[l].then(|| SwingTwist::new(st[0][l], st[1][l], st[2][l]));
-            let probability = match (judge, model.discriminator()) {
-                (Judge::Discriminator, Some(d)) => Some(st.map_or(0.0, |st| d.probability_inline(st))),
+            let st = if ok[l] { Some(SwingTwist::new(st[0][l], st[1][l], st[2][l])) } else { None };
+            let probability = match (judge, model.discriminator(), st) {
+                (Judge::Discriminator, Some(d), Some(st)) => Some(d.probability_inline(st)),
+                (Judge::Discriminator, Some(_), None) => Some(0.0),
                 _ => None,
             };
-            let map_valid =
-                st.is_some_and(|st| cells[l] != u32::MAX && model.map().is_valid_in_cell(cells[l] as usize, st.tau));
-            JointVerdict { joint: j.index(), st, map_valid, probability }
-        }));
+            let map_valid = match st {
+                Some(st) => cells[l] != u32::MAX && model.map().is_valid_in_cell(cells[l] as usize, st.tau),
+                None => false,
+            };
+            out.push(JointVerdict { joint: j.index(), st, map_valid, probability });
+        }
     }
 }
 
