@@ -54,6 +54,8 @@ fn playback_with_its_anomaly_list() {
     h.get_by_label("frame 3: RightArm").click();
     h.run();
     assert_eq!(disc(&h, "RightArm").1, INVALID);
+    // The run's flagged joint is selected, so its sliders show the invalid rotation.
+    h.get_by_label("Selected: RightArm");
     // The path field shows a temporary folder, different every run.
     let field = h.get_by_label("Motion:").rect();
     h.mask(field);
