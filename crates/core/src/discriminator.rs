@@ -5,6 +5,8 @@ use crate::swing_twist::SwingTwist;
 use std::f32::consts::FRAC_1_PI;
 use std::fmt;
 
+mod gradient;
+
 /// Hidden units are stored in groups of this many; padding units have all-zero weights.
 const GROUP: usize = 8;
 

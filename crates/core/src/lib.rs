@@ -87,6 +87,7 @@ mod lookup_map;
 mod model_file;
 mod named;
 mod pose;
+mod projection;
 #[cfg(feature = "readers")]
 mod readers;
 #[cfg(feature = "sampling")]
@@ -110,6 +111,10 @@ pub use limits::{JointModel, Metrics, Provenance};
 pub use lookup_map::{LimitsMode, LookupMap, LookupMapBuilder, MapSource};
 pub use model_file::{FORMAT_VERSION, MAX_MODEL_BYTES, ModelFileError, ModelFileErrorKind, write_atomic};
 pub use named::UnknownName;
+pub use projection::{
+    JointProjection, Outcome, PROJECTION_EDGE, PROJECTION_MIN_WIDTH, PROJECTION_RIM, PoseProjection, ProjectError,
+    Projection, Score, angle_between_rotations,
+};
 #[cfg(feature = "readers")]
 pub use readers::{
     AMC_FRAME_RATE, AmcReader, AngleUnit, AsfChannel, AsfJoint, AsfLimit, AsfLimitViolation, AsfSkeleton, AsfUnits,

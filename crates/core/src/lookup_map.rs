@@ -280,6 +280,8 @@ pub struct LookupMap {
     multi: bool,
     /// The bins that allow a twist (flat grid indices), in index order.
     valid: Vec<u32>,
+    /// The search tables of [`Self::project`], built on first use.
+    projection: crate::projection::ProjectionCache,
 }
 
 /// The interval of a bin without any.
@@ -359,7 +361,12 @@ impl LookupMap {
         }
         let multi = lists.iter().any(|(_, iv)| iv.len() > 1);
         let valid = lists.iter().map(|(b, _)| *b).collect();
-        Self { grid, source, x0, y0, w, h, first, offsets, intervals, multi, valid }
+        Self { grid, source, x0, y0, w, h, first, offsets, intervals, multi, valid, projection: Default::default() }
+    }
+
+    /// The search tables of [`Self::project`].
+    pub(crate) fn projection_cache(&self) -> &crate::projection::ProjectionCache {
+        &self.projection
     }
 
     /// The position in the box of flat bin `(i1, i2)`, if it lies in the box.

@@ -1,0 +1,679 @@
+//! The search structure behind [`LookupMap::project`](crate::LookupMap::project): a map's
+//! cells in a three-level tree (blocks of 32 × 32 bins, tiles of 8 × 8, bins), blocks and tiles
+//! bounded by the swing and twist bound of the module docs and searched best first, the bins of
+//! a tile evaluated exactly, 8 at a time.
+//!
+//! The tables are kept small because a query is bound by memory more than by arithmetic: a
+//! node is 28 bytes (its centre swing and twist hull), a bin 32 (its rectangle and first
+//! interval), both in structures of arrays of 8.
+
+use super::{PROJECTION_EDGE as EDGE, PROJECTION_MIN_WIDTH as MIN_WIDTH, PROJECTION_RIM as RIM};
+use crate::lookup_map::LookupMap;
+use crate::swing_twist::{Composition, SwingTwist};
+use glam::Quat;
+use std::f32::consts::PI;
+
+/// Bins per side of the nodes of each level of the tree, top first: blocks, tiles, quads.
+const SIDES: [u32; 3] = [32, 8, 4];
+/// Nodes and bins per chunk: one SIMD register of `f32` with AVX2.
+const LANES: usize = 8;
+/// Added to every node's radius so that `f32` rounding in the bound cannot prune the best cell.
+const SLACK: f64 = 1e-5;
+
+/// One twist interval, clipped to `[−π, π]` and shrunk by [`EDGE`].
+#[derive(Clone, Copy, Debug)]
+struct Interval {
+    lo: f32,
+    hi: f32,
+    /// `cos(lo/2), sin(lo/2), cos(hi/2), sin(hi/2)`.
+    half: [f32; 4],
+}
+
+impl Interval {
+    fn new(lo: f32, hi: f32) -> Self {
+        let (sl, cl) = (0.5 * lo).sin_cos();
+        let (sh, ch) = (0.5 * hi).sin_cos();
+        Self { lo, hi, half: [cl, sl, ch, sh] }
+    }
+}
+
+/// One bin that allows a twist.
+#[derive(Clone, Copy, Debug)]
+struct Cell {
+    /// `[lo1, hi1, lo2, hi2]`: the bin's rectangle, radians, shrunk by [`EDGE`].
+    rect: [f32; 4],
+    /// The point of the shrunk rectangle nearest the origin (within `π − RIM` of it).
+    inner: [f32; 2],
+    /// Whether part of the rectangle lies beyond `π − RIM` from the origin.
+    rim: bool,
+    /// The bin's intervals, `intervals[start..end]`.
+    start: u32,
+    end: u32,
+}
+
+/// [`LANES`] nodes as a structure of arrays: each node's centre swing `S`, the swing quaternion
+/// `(x, 0, z, w)` of the centre of the rectangle holding its bins, the half-diagonal `ρ` of that
+/// rectangle, and the hull `[lo, hi]` of its bins' twist intervals. Padding lanes have
+/// `sw = NaN`: their bound is NaN and never passes.
+#[derive(Clone, Copy, Debug)]
+#[repr(C, align(32))]
+struct NodeChunk {
+    sx: [f32; LANES],
+    sz: [f32; LANES],
+    sw: [f32; LANES],
+    /// `cos(ρ/2)`, `sin(ρ/2)`, `2·sin(ρ/4)` of the radius `ρ`.
+    cos_r: [f32; LANES],
+    sin_r: [f32; LANES],
+    chord: [f32; LANES],
+    /// `cos(lo/2), sin(lo/2), cos(hi/2), sin(hi/2)` of the twist hull.
+    cl: [f32; LANES],
+    sl: [f32; LANES],
+    ch: [f32; LANES],
+    sh: [f32; LANES],
+}
+
+impl NodeChunk {
+    const PADDING: Self = Self {
+        sx: [0.0; LANES],
+        sz: [0.0; LANES],
+        sw: [f32::NAN; LANES],
+        cos_r: [1.0; LANES],
+        sin_r: [0.0; LANES],
+        chord: [0.0; LANES],
+        cl: [1.0; LANES],
+        sl: [0.0; LANES],
+        ch: [1.0; LANES],
+        sh: [0.0; LANES],
+    };
+}
+
+/// [`LANES`] bins as a structure of arrays: the shrunk rectangle and the first interval's
+/// half-angle cosines and sines.
+#[derive(Clone, Copy, Debug)]
+#[repr(C, align(32))]
+struct BinChunk {
+    lo1: [f32; LANES],
+    hi1: [f32; LANES],
+    lo2: [f32; LANES],
+    hi2: [f32; LANES],
+    cl: [f32; LANES],
+    sl: [f32; LANES],
+    ch: [f32; LANES],
+    sh: [f32; LANES],
+}
+
+impl BinChunk {
+    const PADDING: Self = Self {
+        lo1: [0.0; LANES],
+        hi1: [0.0; LANES],
+        lo2: [0.0; LANES],
+        hi2: [0.0; LANES],
+        cl: [1.0; LANES],
+        sl: [0.0; LANES],
+        ch: [1.0; LANES],
+        sh: [0.0; LANES],
+    };
+}
+
+/// One level of the tree: nodes in chunks, and each node's children (a chunk-aligned range of
+/// the next level).
+#[derive(Debug, Default)]
+struct Level {
+    chunks: Vec<NodeChunk>,
+    children: Vec<(u32, u32)>,
+    /// Each node's rectangle and twist hull `(lo, hi)`, for the level above (while building).
+    extents: Vec<Extent>,
+}
+
+/// What a node covers: a rectangle of swing `[lo1, hi1, lo2, hi2]` and a twist hull.
+#[derive(Clone, Copy, Debug)]
+struct Extent {
+    rect: [f64; 4],
+    twist: (f32, f32),
+}
+
+impl Extent {
+    const EMPTY: Self =
+        Self { rect: [f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY], twist: (PI, -PI) };
+
+    fn union(self, o: Self) -> Self {
+        let (a, b) = (self.rect, o.rect);
+        Self {
+            rect: [a[0].min(b[0]), a[1].max(b[1]), a[2].min(b[2]), a[3].max(b[3])],
+            twist: (self.twist.0.min(o.twist.0), self.twist.1.max(o.twist.1)),
+        }
+    }
+}
+
+impl Level {
+    /// Appends nodes `(extent, children)`, padded to whole chunks; returns their range.
+    fn push_group(&mut self, nodes: &[(Extent, (u32, u32))]) -> (u32, u32) {
+        let start = self.children.len() as u32;
+        for group in nodes.chunks(LANES) {
+            let mut chunk = NodeChunk::PADDING;
+            for (l, &(e, kids)) in group.iter().enumerate() {
+                let [a1, b1, a2, b2] = e.rect;
+                let [sx, _, sz, sw] = swing_quat_exact(0.5 * (a1 + b1), 0.5 * (a2 + b2));
+                let rho = (0.5 * (b1 - a1).hypot(b2 - a2) + SLACK) as f32;
+                (chunk.sx[l], chunk.sz[l], chunk.sw[l]) = (sx, sz, sw);
+                (chunk.cos_r[l], chunk.sin_r[l], chunk.chord[l]) =
+                    ((0.5 * rho).cos(), (0.5 * rho).sin(), 2.0 * (0.25 * rho).sin());
+                [chunk.cl[l], chunk.sl[l], chunk.ch[l], chunk.sh[l]] = Interval::new(e.twist.0, e.twist.1).half;
+                self.children.push(kids);
+                self.extents.push(e);
+            }
+            self.children.resize((self.chunks.len() + 1) * LANES, (0, 0));
+            self.extents.resize((self.chunks.len() + 1) * LANES, Extent::EMPTY);
+            self.chunks.push(chunk);
+        }
+        (start, self.children.len() as u32)
+    }
+
+    /// The union of the extents of the nodes in `range`.
+    fn extent(&self, range: (u32, u32)) -> Extent {
+        self.extents[range.0 as usize..range.1 as usize].iter().fold(Extent::EMPTY, |a, &b| a.union(b))
+    }
+}
+
+/// The sort key of bin `(i1, i2)`: its block, tile and quad, then itself.
+fn key(i1: u32, i2: u32) -> [u32; 8] {
+    let [a, b, c] = SIDES;
+    [i2 / a, i1 / a, i2 / b, i1 / b, i2 / c, i1 / c, i2, i1]
+}
+
+/// The search structure of one map.
+#[derive(Debug)]
+pub(crate) struct Tables {
+    /// One level per entry of [`SIDES`].
+    levels: Vec<Level>,
+    /// The bins of every quad, chunk-aligned per quad; a quad's children are `(first lane,
+    /// end lane)` in these chunks.
+    bins: Vec<BinChunk>,
+    /// Per bin lane, its cell (padding lanes are never read).
+    bin_cell: Vec<u32>,
+    /// Per chunk, the lanes that the 8-lane pass cannot judge alone: rim bins (the candidate
+    /// must be pulled into the disk) and bins with more than one interval.
+    special: Vec<u8>,
+    cells: Vec<Cell>,
+    intervals: Vec<Interval>,
+    /// The grid, and `(flat bin index, cell)` of every cell sorted by bin: the query's own bin
+    /// is tried first.
+    grid: crate::bins::Grid,
+    by_bin: Vec<(u32, u32)>,
+}
+
+/// `S(s)` in f64, rounded: for the nodes' centres, built once.
+fn swing_quat_exact(s1: f64, s2: f64) -> [f32; 4] {
+    let theta = s1.hypot(s2);
+    let k = if theta < 1e-12 { 0.5 } else { (0.5 * theta).sin() / theta };
+    [(k * s1) as f32, 0.0, (k * s2) as f32, (0.5 * theta).cos() as f32]
+}
+
+impl Tables {
+    pub(crate) fn build(map: &LookupMap) -> Self {
+        let grid = map.grid();
+        let lim = f64::from(PI - RIM);
+        let edge = f64::from(EDGE);
+        // (sort key, cell, intervals) of every bin that can hold a candidate.
+        let mut entries: Vec<([u32; 8], Cell, Vec<Interval>)> = Vec::with_capacity(map.occupied_bins());
+        for (b, ivs) in map.valid_bins() {
+            let intervals: Vec<Interval> = ivs
+                .iter()
+                .filter_map(|&[lo, hi]| {
+                    let (lo, hi) = (lo.max(-PI), hi.min(PI));
+                    // Narrower intervals hold no rotation sure to survive an f32 round trip (a
+                    // single twist of a single sample, for example).
+                    (hi - lo >= MIN_WIDTH).then(|| Interval::new(lo + EDGE, hi - EDGE))
+                })
+                .collect();
+            if intervals.is_empty() {
+                continue;
+            }
+            let (i1, i2) = grid.axes_of(b);
+            let (c1, c2) = grid.corner_deg(i1, i2);
+            let (w1, w2) = grid.size_deg(i1, i2);
+            let (a1, a2) = (f64::from(c1).to_radians(), f64::from(c2).to_radians());
+            let (b1, b2) = (a1 + f64::from(w1).to_radians(), a2 + f64::from(w2).to_radians());
+            if b1 - a1 < f64::from(MIN_WIDTH) || b2 - a2 < f64::from(MIN_WIDTH) {
+                continue;
+            }
+            let (lo1, hi1, lo2, hi2) = (a1 + edge, b1 - edge, a2 + edge, b2 - edge);
+            let inner = [0f64.clamp(lo1, hi1), 0f64.clamp(lo2, hi2)];
+            if inner[0].hypot(inner[1]) > lim {
+                // The bin lies (almost) wholly beyond a swing of π − RIM: no candidate there.
+                continue;
+            }
+            let far = lo1.abs().max(hi1.abs()).hypot(lo2.abs().max(hi2.abs()));
+            let cell = Cell {
+                rect: [lo1 as f32, hi1 as f32, lo2 as f32, hi2 as f32],
+                inner: inner.map(|v| v as f32),
+                rim: far > lim,
+                start: 0,
+                end: 0,
+            };
+            entries.push((key(i1, i2), cell, intervals));
+        }
+        entries.sort_by_key(|e| e.0);
+        let mut t = Self {
+            levels: SIDES.iter().map(|_| Level::default()).collect(),
+            bins: Vec::new(),
+            bin_cell: Vec::new(),
+            special: Vec::new(),
+            cells: Vec::new(),
+            intervals: Vec::new(),
+            grid,
+            by_bin: Vec::new(),
+        };
+        let keys: Vec<[u32; 8]> = entries.iter().map(|e| e.0).collect();
+        let mut bins: Vec<Option<(Cell, Vec<Interval>)>> = entries.into_iter().map(|e| Some((e.1, e.2))).collect();
+        if !keys.is_empty() {
+            t.build_children(&keys, 0, &mut bins);
+        }
+        t.by_bin = keys.iter().enumerate().map(|(k, key)| (key[6] * grid.bins() + key[7], k as u32)).collect();
+        t.by_bin.sort_unstable();
+        t
+    }
+
+    /// Builds the nodes of level `depth` for the bins of `keys` (one group of the level above,
+    /// or all bins for the top level), pushes them as one chunk-aligned group and returns its
+    /// range; `bins` holds each bin's cell and intervals, taken as the bins are placed.
+    fn build_children(
+        &mut self,
+        keys: &[[u32; 8]],
+        depth: usize,
+        bins: &mut [Option<(Cell, Vec<Interval>)>],
+    ) -> (u32, u32) {
+        let mut nodes = Vec::new();
+        let mut a = 0;
+        while a < keys.len() {
+            let group = &keys[a][..2 * depth + 2];
+            let b = a + keys[a..].iter().take_while(|k| &k[..2 * depth + 2] == group).count();
+            let (children, extent) = if depth + 1 < SIDES.len() {
+                let range = self.build_children(&keys[a..b], depth + 1, &mut bins[a..b]);
+                (range, self.levels[depth + 1].extent(range))
+            } else {
+                self.place_bins(&mut bins[a..b])
+            };
+            nodes.push((extent, children));
+            a = b;
+        }
+        self.levels[depth].push_group(&nodes)
+    }
+
+    /// Places the bins of one quad in whole chunks: their lane range and extent.
+    fn place_bins(&mut self, bins: &mut [Option<(Cell, Vec<Interval>)>]) -> ((u32, u32), Extent) {
+        let first = self.bins.len() * LANES;
+        let mut extent = Extent::EMPTY;
+        for (lane, entry) in bins.iter_mut().enumerate() {
+            let (mut cell, ivs) = entry.take().expect("each bin is placed once");
+            if lane % LANES == 0 {
+                self.bins.push(BinChunk::PADDING);
+                self.special.push(0);
+                self.bin_cell.resize(self.bins.len() * LANES, u32::MAX);
+            }
+            let (c, l) = (self.bins.len() - 1, lane % LANES);
+            let chunk = &mut self.bins[c];
+            [chunk.lo1[l], chunk.hi1[l], chunk.lo2[l], chunk.hi2[l]] = cell.rect;
+            [chunk.cl[l], chunk.sl[l], chunk.ch[l], chunk.sh[l]] = ivs[0].half;
+            if cell.rim || ivs.len() > 1 {
+                self.special[c] |= 1 << l;
+            }
+            for iv in &ivs {
+                let rect = cell.rect.map(f64::from);
+                extent = extent.union(Extent { rect, twist: (iv.lo, iv.hi) });
+            }
+            cell.start = self.intervals.len() as u32;
+            self.intervals.extend(ivs);
+            cell.end = self.intervals.len() as u32;
+            self.bin_cell[c * LANES + l] = self.cells.len() as u32;
+            self.cells.push(cell);
+        }
+        ((first as u32, (first + bins.len()) as u32), extent)
+    }
+
+    /// The best cell for the query `q` (unit, in the map's frame) with swing parameters
+    /// `(s1, s2)`, or `None` for a map without cells.
+    pub(crate) fn search(&self, q: Quat, s1: f32, s2: f32, composition: Composition) -> Option<Best> {
+        let query = Query { q: [q.x, q.y, q.z, q.w], sign: composition.sign(), s1, s2 };
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma") {
+            // SAFETY: the CPU has been checked to support AVX2 and FMA.
+            return unsafe { self.search_avx2(&query) };
+        }
+        self.search_with(&query)
+    }
+
+    /// [`Self::search_with`] compiled for AVX2 + FMA: a chunk is a few 8-lane instructions.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma")]
+    fn search_avx2(&self, query: &Query) -> Option<Best> {
+        self.search_with(query)
+    }
+
+    #[inline(always)]
+    fn search_with(&self, query: &Query) -> Option<Best> {
+        let mut best = Best { dot: -1.0, cell: u32::MAX, interval: 0 };
+        let [blocks, tiles, quads] = &self.levels[..] else { unreachable!("three levels") };
+        // The query's own bin first: a twist past its interval is usually best clamped there,
+        // and a good first cell prunes most of the tree.
+        let own = self.grid.bin(query.s1, query.s2) as u32;
+        if let Ok(i) = self.by_bin.binary_search_by_key(&own, |e| e.0) {
+            self.scan_special(self.by_bin[i].1, query, &mut best);
+        }
+        // Depth first, each node's children nearest first (by the score at their centres), each
+        // subtree only while its bound beats the best cell found: the first quad reached is
+        // the nearest by that score, so the pruning soon works from a good cell. The blocks are
+        // taken in windows of 64 (all of them, for maps of up to 64 blocks).
+        let all = blocks.children.len() as u32;
+        for window in (0..all).step_by(MAX_TOP) {
+            let top = Scored::<MAX_TOP>::new(blocks, (window, (window + MAX_TOP as u32).min(all)), query);
+            for (b, u) in top.order() {
+                if u.is_nan() || u <= best.dot {
+                    continue;
+                }
+                let tr = blocks.children[(window + b) as usize];
+                let ts = Scored::<MAX_CHILDREN>::new(tiles, tr, query);
+                for (t, u) in ts.order() {
+                    if u.is_nan() || u <= best.dot {
+                        continue;
+                    }
+                    let qr = tiles.children[tr.0 as usize + t as usize];
+                    let qs = Scored::<MAX_CHILDREN>::new(quads, qr, query);
+                    for (k, u) in qs.order() {
+                        if u > best.dot {
+                            let (start, end) = quads.children[qr.0 as usize + k as usize];
+                            self.scan_bins(start as usize, end as usize, query, &mut best);
+                        }
+                    }
+                }
+            }
+        }
+        (best.cell != u32::MAX).then_some(best)
+    }
+
+    /// Evaluates every bin of lanes `start..end` (`start` chunk-aligned) exactly.
+    #[inline(always)]
+    fn scan_bins(&self, start: usize, end: usize, query: &Query, best: &mut Best) {
+        for c in start / LANES..end.div_ceil(LANES) {
+            let dots = candidates(&self.bins[c], query);
+            let lanes = (end - c * LANES).min(LANES);
+            let special = self.special[c];
+            for (l, &dot) in dots.iter().enumerate().take(lanes) {
+                if special >> l & 1 == 1 {
+                    self.scan_special(self.bin_cell[c * LANES + l], query, best);
+                } else if dot > best.dot {
+                    let k = self.bin_cell[c * LANES + l];
+                    *best = Best { dot, cell: k, interval: self.cells[k as usize].start };
+                }
+            }
+        }
+    }
+
+    /// A rim bin, or one of several intervals: the candidate pulled into the disk, every
+    /// interval tried.
+    #[cold]
+    fn scan_special(&self, k: u32, query: &Query, best: &mut Best) {
+        let cell = &self.cells[k as usize];
+        let (c1, c2) = clamp_swing(cell, query.s1, query.s2);
+        let (pw, py) = half_twist_frame(query, c1, c2);
+        for i in cell.start..cell.end {
+            let dot = interval_dot(&self.intervals[i as usize].half, pw, py);
+            if dot > best.dot {
+                *best = Best { dot, cell: k, interval: i };
+            }
+        }
+    }
+
+    /// The swing and twist of `best`'s candidate for the query, moved a fraction `t` of the way
+    /// towards the middle of its cell (`t = 0`: the candidate itself).
+    pub(crate) fn candidate(
+        &self,
+        best: &Best,
+        q: Quat,
+        s1: f32,
+        s2: f32,
+        composition: Composition,
+        t: f32,
+    ) -> SwingTwist {
+        let cell = &self.cells[best.cell as usize];
+        let iv = &self.intervals[best.interval as usize];
+        let query = Query { q: [q.x, q.y, q.z, q.w], sign: composition.sign(), s1, s2 };
+        let (c1, c2) = clamp_swing(cell, s1, s2);
+        let (pw, py) = half_twist_frame(&query, c1, c2);
+        let (pw, py) = if pw < 0.0 { (-pw, -py) } else { (pw, py) };
+        let [cl, sl, ch, sh] = iv.half;
+        let inside = py * cl - pw * sl >= 0.0 && pw * sh - py * ch >= 0.0;
+        let tau = if inside {
+            (2.0 * py.atan2(pw)).clamp(iv.lo, iv.hi)
+        } else if (pw * cl + py * sl).abs() >= (pw * ch + py * sh).abs() {
+            iv.lo
+        } else {
+            iv.hi
+        };
+        if t == 0.0 {
+            return SwingTwist::new(c1, c2, tau);
+        }
+        // The middle of the cell: the rectangle's centre pulled into the disk, the interval's.
+        let [lo1, hi1, lo2, hi2] = cell.rect;
+        let (m1, m2) = pull_into_disk(cell, 0.5 * (lo1 + hi1), 0.5 * (lo2 + hi2));
+        let mid = 0.5 * (iv.lo + iv.hi);
+        SwingTwist::new(c1 + t * (m1 - c1), c2 + t * (m2 - c2), tau + t * (mid - tau))
+    }
+}
+
+/// The query: a unit quaternion in the map's frame, its composition's sign and its swing.
+struct Query {
+    q: [f32; 4],
+    sign: f32,
+    s1: f32,
+    s2: f32,
+}
+
+/// The best candidate so far: `|q·candidate|` and where it lies.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Best {
+    pub(crate) dot: f32,
+    cell: u32,
+    interval: u32,
+}
+
+/// Blocks ordered at once (a window of the top level).
+const MAX_TOP: usize = 64;
+/// Most children of a node: (32 / 8)² tiles of a block.
+const MAX_CHILDREN: usize = 16;
+
+/// The nodes of one group with their bounds, to visit nearest first.
+struct Scored<const N: usize> {
+    /// Per node of the group (by index), its bound.
+    bound: [f32; N],
+    /// `(!score bits) << 32 | index` of the nodes with a bound, sorted: nearest first (scores
+    /// are non-negative, so their bits order as they do).
+    keys: [u64; N],
+    len: usize,
+}
+
+impl<const N: usize> Scored<N> {
+    /// The nodes of `level` in the chunk-aligned `range` (at most `N`) whose bound is a number,
+    /// sorted by their centre score, largest first.
+    #[inline(always)]
+    fn new(level: &Level, range: (u32, u32), query: &Query) -> Self {
+        let mut out = Self { bound: [f32::NAN; N], keys: [0; N], len: 0 };
+        let mut n = 0;
+        for c in (range.0 as usize / LANES)..(range.1 as usize).div_ceil(LANES) {
+            let (u, score) = bounds(&level.chunks[c], query);
+            out.bound[n..n + LANES].copy_from_slice(&u);
+            for l in 0..LANES {
+                if u[l] >= 0.0 {
+                    out.keys[out.len] = u64::from(!score[l].max(0.0).to_bits()) << 32 | (n + l) as u64;
+                    out.len += 1;
+                }
+            }
+            n += LANES;
+        }
+        if N > MAX_CHILDREN {
+            out.keys[..out.len].sort_unstable();
+            return out;
+        }
+        // Insertion sort of integer keys: a tile has 4 quads, a block 16 tiles.
+        for i in 1..out.len {
+            let key = out.keys[i];
+            let mut j = i;
+            while j > 0 && out.keys[j - 1] > key {
+                out.keys[j] = out.keys[j - 1];
+                j -= 1;
+            }
+            out.keys[j] = key;
+        }
+        out
+    }
+
+    /// The nodes `(index in the group, bound)`, nearest first.
+    #[inline(always)]
+    fn order(&self) -> impl Iterator<Item = (u32, f32)> + '_ {
+        self.keys[..self.len].iter().map(|&k| (k as u32, self.bound[k as u32 as usize]))
+    }
+}
+
+/// The upper bound on `|q·r|` over every rotation `r` of each node of a chunk (NaN for
+/// padding): `cos(max(0, β − ρ)/2)·cos(max(0, Δ − κ)/2)`, where for `p = S⁻¹·q` (`q·S⁻¹` for the
+/// literal composition) `cos(β/2) = |(p_w, p_y)|` gives the bone angle `β` between the query
+/// and the node's centre, `Δ` is the circular distance from the best twist `2·atan2(p_y, p_w)`
+/// there to the node's twist hull, and `κ = 2·asin(2·sin(ρ/4)/|(p_w, p_y)|)` bounds how far that
+/// twist moves over the node (see the module docs).
+#[inline(always)]
+fn bounds(n: &NodeChunk, query: &Query) -> ([f32; LANES], [f32; LANES]) {
+    let [qx, qy, qz, qw] = query.q;
+    let (mut u, mut score) = ([0.0f32; LANES], [0.0f32; LANES]);
+    // Branch-free, lane by lane (selects only), so that the loop is one 8-lane pass.
+    for l in 0..LANES {
+        let (sx, sz, sw) = (n.sx[l], n.sz[l], n.sw[l]);
+        let pw0 = sw * qw + sx * qx + sz * qz;
+        let py0 = sw * qy + query.sign * (sx * qz - sz * qx);
+        let (pw, py) = (pw0.abs(), if pw0 < 0.0 { -py0 } else { py0 });
+        let c2 = (pw * pw + py * py).min(1.0);
+        let c = c2.sqrt();
+        let s = (1.0 - c2).sqrt();
+        let bone = if c >= n.cos_r[l] { 1.0 } else { c * n.cos_r[l] + s * n.sin_r[l] };
+        let above = py * n.cl[l] - pw * n.sl[l] >= 0.0;
+        let below = pw * n.sh[l] - py * n.ch[l] >= 0.0;
+        let end = (pw * n.cl[l] + py * n.sl[l]).abs().max((pw * n.ch[l] + py * n.sh[l]).abs());
+        let inv_c = 1.0 / c.max(1e-12);
+        let cos_d = (end * inv_c).min(1.0);
+        let sin_d = (1.0 - cos_d * cos_d).max(0.0).sqrt();
+        let sin_k = n.chord[l] * inv_c;
+        let cos_k = (1.0 - sin_k * sin_k).max(0.0).sqrt();
+        // Inside the hull, or within κ of it, or κ undefined (the twist may be anything).
+        let free = (above & below) | (sin_k >= 1.0) | (cos_d >= cos_k);
+        let twist = if free { 1.0 } else { cos_d * cos_k + sin_d * sin_k };
+        u[l] = bone * twist;
+        score[l] = c * if above & below { 1.0 } else { cos_d };
+    }
+    (u, score)
+}
+
+/// `|q·candidate|` of each bin of a chunk with its first interval (rim bins are not pulled
+/// into the disk here): [`clamp_swing`], [`half_twist_frame`] and [`interval_dot`], lane by
+/// lane.
+#[inline(always)]
+fn candidates(b: &BinChunk, query: &Query) -> [f32; LANES] {
+    let mut out = [0.0f32; LANES];
+    for (l, out) in out.iter_mut().enumerate() {
+        let c1 = query.s1.max(b.lo1[l]).min(b.hi1[l]);
+        let c2 = query.s2.max(b.lo2[l]).min(b.hi2[l]);
+        let (pw, py) = half_twist_frame(query, c1, c2);
+        *out = interval_dot(&[b.cl[l], b.sl[l], b.ch[l], b.sh[l]], pw, py);
+    }
+    out
+}
+
+/// The query's swing clamped into `cell`'s rectangle, pulled inside the disk for a rim bin.
+#[inline(always)]
+fn clamp_swing(cell: &Cell, s1: f32, s2: f32) -> (f32, f32) {
+    let [lo1, hi1, lo2, hi2] = cell.rect;
+    let (c1, c2) = (s1.max(lo1).min(hi1), s2.max(lo2).min(hi2));
+    if cell.rim { pull_into_disk(cell, c1, c2) } else { (c1, c2) }
+}
+
+/// `(c1, c2)` if it lies within `π − RIM` of the origin, else the point where the segment from
+/// the cell's inner point to it crosses that circle (inside the rectangle, which is convex).
+#[inline]
+fn pull_into_disk(cell: &Cell, c1: f32, c2: f32) -> (f32, f32) {
+    let lim = PI - RIM;
+    if c1 * c1 + c2 * c2 <= lim * lim {
+        return (c1, c2);
+    }
+    let [p1, p2] = cell.inner;
+    let (d1, d2) = (c1 - p1, c2 - p2);
+    // |p + t·d|² = lim²: a t² + 2 b t + c = 0 with c < 0 (p is inside), one root in (0, 1].
+    let (a, b, c) = (d1 * d1 + d2 * d2, p1 * d1 + p2 * d2, p1 * p1 + p2 * p2 - lim * lim);
+    let t = if a > 0.0 { ((-b + (b * b - a * c).max(0.0).sqrt()) / a).clamp(0.0, 1.0) } else { 0.0 };
+    (p1 + t * d1, p2 + t * d2)
+}
+
+/// The swing quaternion `S(s)` of the swing `(s1, 0, s2)`: `(sin(θ/2)·s/θ, cos(θ/2))` with
+/// `θ = |s| ≤ π`, by Taylor series in `u = (θ/2)²` (no division, no square root): truncation
+/// below 10⁻⁸ up to `θ = π`.
+#[inline(always)]
+fn swing_quat(s1: f32, s2: f32) -> [f32; 4] {
+    let u = 0.25 * (s1 * s1 + s2 * s2);
+    // sin(x)/x and cos(x), x = θ/2 ∈ [0, π/2].
+    let sinc = 1.0
+        + u * (-1.0 / 6.0
+            + u * (1.0 / 120.0 + u * (-1.0 / 5040.0 + u * (1.0 / 362_880.0 + u * (-1.0 / 39_916_800.0)))));
+    let cos = 1.0
+        + u * (-0.5
+            + u * (1.0 / 24.0
+                + u * (-1.0 / 720.0 + u * (1.0 / 40320.0 + u * (-1.0 / 3_628_800.0 + u * (1.0 / 479_001_600.0))))));
+    let k = 0.5 * sinc;
+    [k * s1, 0.0, k * s2, cos]
+}
+
+/// The `w` and `y` components of `S(c)⁻¹·q` (intrinsic, `sign = 1`) or `q·S(c)⁻¹` (literal,
+/// `sign = −1`): the rotation left once the candidate swing is undone, whose twist part decides
+/// the best twist.
+#[inline(always)]
+fn half_twist_frame(query: &Query, c1: f32, c2: f32) -> (f32, f32) {
+    let [qx, qy, qz, qw] = query.q;
+    let [sx, _, sz, sw] = swing_quat(c1, c2);
+    let pw = sw * qw + sx * qx + sz * qz;
+    let py = sw * qy + query.sign * (sx * qz - sz * qx);
+    (pw, py)
+}
+
+/// `|q·candidate|` for an interval's best twist given `p` (see [`half_twist_frame`]) and the
+/// interval's `[cos(lo/2), sin(lo/2), cos(hi/2), sin(hi/2)]`: `|(p_w, p_y)|` if
+/// `τ* = 2·atan2(p_y, p_w)` lies in the interval, else the larger of the two endpoints'
+/// `|p_w·cos(τ/2) + p_y·sin(τ/2)|` (the circularly nearer endpoint). Branch-free.
+#[inline(always)]
+fn interval_dot(half: &[f32; 4], pw: f32, py: f32) -> f32 {
+    let (pw, py) = (pw.abs(), if pw < 0.0 { -py } else { py });
+    let [cl, sl, ch, sh] = *half;
+    // With p_w ≥ 0, τ*/2 ∈ [−π/2, π/2] like lo/2 and hi/2: τ* ≥ lo ⇔ sin(τ*/2 − lo/2) ≥ 0.
+    let inside = (py * cl - pw * sl >= 0.0) & (pw * sh - py * ch >= 0.0);
+    let centre = (pw * pw + py * py).sqrt();
+    let ends = (pw * cl + py * sl).abs().max((pw * ch + py * sh).abs());
+    if inside { centre } else { ends }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_swing_series_matches_libm() {
+        let mut worst = 0.0f64;
+        for i in 0..=2000 {
+            for k in 0..8 {
+                let theta = PI * i as f32 / 2000.0;
+                let phi = k as f32 * 0.7;
+                let (s1, s2) = (theta * phi.cos(), theta * phi.sin());
+                let a = swing_quat(s1, s2);
+                let b = swing_quat_exact(f64::from(s1), f64::from(s2));
+                for j in 0..4 {
+                    worst = worst.max(f64::from((a[j] - b[j]).abs()));
+                }
+            }
+        }
+        assert!(worst < 3e-7, "{worst}");
+    }
+}
