@@ -80,6 +80,7 @@ mod binding;
 mod bins;
 mod calibrated;
 mod discriminator;
+mod engine;
 pub mod fast_math;
 mod limit_set;
 mod limits;
@@ -106,6 +107,7 @@ pub use calibrated::{
     FoldFigures, LevelFigures, RegionDataError, SubjectCounts, VoxelCounts, calibrate,
 };
 pub use discriminator::{Activation, Discriminator, DiscriminatorError, DiscriminatorWeights};
+pub use engine::{EngineBindError, EngineBinding, EngineJoint, EngineProjection, EngineSkeleton};
 pub use limit_set::{LimitSet, LimitSetError, LimitSource, MODEL_EXTENSION};
 pub use limits::{JointModel, Metrics, Provenance};
 pub use lookup_map::{LimitsMode, LookupMap, LookupMapBuilder, MapSource};

@@ -6,8 +6,8 @@ use crate::limits::{Metrics, Provenance};
 use crate::lookup_map::LookupMapBuilder;
 use crate::skeleton::Skeleton;
 use glam::{DQuat, DVec3};
-use std::f32::consts::PI;
 use rand::{RngExt, SeedableRng};
+use std::f32::consts::PI;
 
 fn rng(seed: u64) -> rand_pcg::Pcg64Mcg {
     rand_pcg::Pcg64Mcg::seed_from_u64(seed)

@@ -1,0 +1,245 @@
+use super::*;
+use crate::sampling::{near_boundary, rng, uniform_so3};
+use crate::swing_twist::{Composition, SwingTwist};
+use std::f32::consts::FRAC_PI_2;
+
+fn shipped() -> LimitSet {
+    LimitSet::load(concat!(env!("CARGO_MANIFEST_DIR"), "/../../assets/h36m/paper")).expect("the shipped limits")
+}
+
+/// A re-axed copy of the Human3.6M skeleton: the engine's world is the reference's turned by
+/// `world`, every joint's engine frame is the reference's turned by a random `X_j`, and with
+/// `a_pose` the arms, legs and spine rest swung (shoulders and upper arms down by 100° and 60°).
+/// Returns the engine skeleton and the `X_j`.
+pub(crate) fn re_axed(world: Quat, a_pose: bool, seed: u64) -> (EngineSkeleton, Vec<Quat>) {
+    let s = Skeleton::h36m();
+    let mut rng = rng(seed);
+    let x: Vec<Quat> = (0..s.len()).map(|_| uniform_so3(&mut rng).to_quat(Composition::Intrinsic)).collect();
+    // The rest pose in the reference's terms: swings in each joint's frame.
+    let swing_deg = |name: &str| -> (f32, f32) {
+        if !a_pose {
+            return (0.0, 0.0);
+        }
+        match name {
+            "LeftShoulder" => (0.0, 100.0),
+            "RightShoulder" => (0.0, -100.0),
+            "LeftArm" => (20.0, 60.0),
+            "RightArm" => (20.0, -60.0),
+            "Spine" => (8.0, 0.0),
+            "LeftUpLeg" => (0.0, 6.0),
+            "RightUpLeg" => (0.0, -6.0),
+            _ => (0.0, 0.0),
+        }
+    };
+    let mut g_ref = vec![Quat::IDENTITY; s.len()];
+    for (k, joint) in s.joints().iter().enumerate() {
+        let (a, b) = swing_deg(&joint.name);
+        let rest = SwingTwist::from_degrees(a, b, 0.0).to_quat_in_frame(s.joint_frame(k), Composition::Intrinsic);
+        g_ref[k] = joint.parent.map_or(Quat::IDENTITY, |p| g_ref[p]) * rest;
+    }
+    let b: Vec<Quat> = (0..s.len()).map(|k| (world * g_ref[k] * x[k]).normalize()).collect();
+    let joints = s
+        .joints()
+        .iter()
+        .enumerate()
+        .map(|(k, joint)| match joint.parent {
+            Some(p) => EngineJoint {
+                name: joint.name.clone(),
+                parent: Some(p),
+                offset: x[p].conjugate() * joint.offset,
+                rest: b[p].conjugate() * b[k],
+                end: None,
+            },
+            None => EngineJoint { name: joint.name.clone(), parent: None, offset: Vec3::ZERO, rest: b[k], end: None },
+        })
+        .collect();
+    (EngineSkeleton::new(joints).unwrap(), x)
+}
+
+/// The reference pose `q` as the re-axed engine holds it: `e_j = X_p⁻¹·q_j·X_j`.
+pub(crate) fn engine_pose(s: &Skeleton, world: Quat, x: &[Quat], q: &[Quat]) -> Vec<Quat> {
+    s.joints()
+        .iter()
+        .enumerate()
+        .map(|(k, j)| match j.parent {
+            Some(p) => x[p].conjugate() * q[k] * x[k],
+            None => world * q[k] * x[k],
+        })
+        .collect()
+}
+
+#[test]
+fn a_re_axed_z_up_a_pose_skeleton_gets_the_verdicts_of_the_original() {
+    let set = shipped();
+    let s = Skeleton::h36m();
+    let bound = set.bind(&s).unwrap();
+    let mut rng = rng(17);
+    for (world, a_pose) in
+        [(Quat::IDENTITY, false), (Quat::from_rotation_x(FRAC_PI_2), true), (Quat::from_rotation_z(0.7), true)]
+    {
+        let (engine, x) = re_axed(world, a_pose, 5);
+        let binding = EngineBinding::new(&set, &s, &engine, world).unwrap();
+        assert_eq!(binding.engine_len(), s.len());
+        let (mut scratch, mut v_engine, mut v_ref) = (Vec::new(), PoseVerdict::default(), PoseVerdict::default());
+        let mut moved = 0;
+        for _ in 0..200 {
+            let mut q = vec![Quat::IDENTITY; s.len()];
+            for j in bound.joints() {
+                let m = j.model();
+                q[j.index()] = near_boundary(m.map(), &mut rng).unwrap().to_quat_in_frame(m.frame(), m.composition());
+            }
+            let e = engine_pose(&s, world, &x, &q);
+            for j in bound.joints() {
+                let back = binding.to_limits(j.index(), e[j.index()]).unwrap();
+                assert!(back.dot(q[j.index()]).abs() > 1.0 - 1e-6, "{}: {back} vs {}", j.name(), q[j.index()]);
+            }
+            binding.judge_into(&e, Judge::Discriminator, &mut scratch, &mut v_engine);
+            bound.judge_into(&q, Judge::Discriminator, &mut v_ref);
+            for (a, b) in v_engine.joints().iter().zip(v_ref.joints()) {
+                assert_eq!(a.joint, b.joint);
+                // Within a degree of a swing of π the maps jump (the twist is undefined there), and
+                // at a twist of ±π one rotation has two twists: rounding decides which side a
+                // rotation falls, and the map and network judge the two sides apart.
+                let st = b.st.unwrap();
+                if st.swing_angle() > std::f32::consts::PI - 0.02 || st.tau.abs() > std::f32::consts::PI - 1e-3 {
+                    continue;
+                }
+                let (pa, pb) = (a.probability.unwrap(), b.probability.unwrap());
+                assert!((pa - pb).abs() < 1e-3, "joint {}: p = {pa} vs {pb} ({:?} vs {st:?})", a.joint, a.st);
+                if (pb - 0.5).abs() > 1e-3 {
+                    assert_eq!(a.is_valid(), b.is_valid());
+                }
+            }
+            // Projections agree too, in the engine's terms.
+            let mut out = EngineProjection::default();
+            binding.project_into(&e, Judge::Map, &mut out);
+            let mut reference = PoseProjection::default();
+            bound.project_into(&q, Judge::Map, &mut reference);
+            for (jp, rp) in out.limits().joints().iter().zip(reference.joints()) {
+                if jp.moved() != rp.moved() {
+                    continue; // a rotation within rounding of a bin edge
+                }
+                // The same distance moved, to within the nudges into a cell (two cells may tie
+                // within rounding), onto the limits.
+                let got = binding.to_limits(jp.joint, out.rotations()[jp.joint]).unwrap();
+                assert!((jp.angle() - rp.angle()).abs() < 2e-3, "{} vs {}", jp.angle(), rp.angle());
+                let m = bound.model_of(jp.joint).unwrap();
+                assert!(m.map().is_valid(m.swing_twist(got).unwrap()) || jp.angle() < 1e-4);
+                assert!(out.rotations()[jp.joint].dot(e[jp.joint]) >= 0.0);
+                moved += usize::from(jp.moved());
+            }
+        }
+        assert!(moved > 100, "{moved}");
+    }
+}
+
+#[test]
+fn the_joint_axes_are_the_limits_frame_in_the_engines_parent_frame() {
+    let set = shipped();
+    let s = Skeleton::h36m();
+    // The reference itself: the axes are the joint frame's, `a·(x, y, z)`.
+    let (same, _) = {
+        let joints = s
+            .joints()
+            .iter()
+            .map(|j| EngineJoint {
+                name: j.name.clone(),
+                parent: j.parent,
+                offset: j.offset,
+                rest: Quat::IDENTITY,
+                end: None,
+            })
+            .collect();
+        (EngineSkeleton::new(joints).unwrap(), ())
+    };
+    let binding = EngineBinding::new(&set, &s, &same, Quat::IDENTITY).unwrap();
+    let leg = s.index_of("RightUpLeg").unwrap();
+    let [x, y, z] = binding.joint_axes(leg).unwrap();
+    assert!(
+        y.abs_diff_eq(-Vec3::Y, 1e-6) && x.abs_diff_eq(-Vec3::X, 1e-6) && z.abs_diff_eq(Vec3::Z, 1e-6),
+        "{x} {y} {z}"
+    );
+    let e = Quat::from_rotation_x(0.3);
+    assert_eq!(binding.to_limits(leg, e), Some(e));
+    assert!(binding.joint_axes(0).is_none() && binding.to_limits(0, e).is_none());
+    // Re-axed: swinging the engine joint about its `x` axis by θ is a swing `s1 = θ` to the limits.
+    let world = Quat::from_rotation_x(FRAC_PI_2);
+    let (engine, x_frames) = re_axed(world, true, 8);
+    let binding = EngineBinding::new(&set, &s, &engine, world).unwrap();
+    let arm = s.index_of("LeftArm").unwrap();
+    let [ax, _, _] = binding.joint_axes(arm).unwrap();
+    let zero = x_frames[s.joints()[arm].parent.unwrap()].conjugate() * x_frames[arm];
+    let e = Quat::from_axis_angle(ax, 0.4) * zero;
+    let st = set.get("LeftArm").unwrap().swing_twist(binding.to_limits(arm, e).unwrap()).unwrap();
+    assert!((st.s1 - 0.4).abs() < 1e-5 && st.s2.abs() < 1e-5 && st.tau.abs() < 1e-5, "{st:?}");
+}
+
+#[test]
+fn engine_skeletons_are_checked_and_missing_joints_named() {
+    let j = |name: &str, parent: Option<usize>| EngineJoint {
+        name: name.into(),
+        parent,
+        offset: Vec3::Y,
+        rest: Quat::IDENTITY,
+        end: None,
+    };
+    assert_eq!(EngineSkeleton::new(vec![]), Err(EngineBindError::Empty));
+    assert!(matches!(
+        EngineSkeleton::new(vec![j("a", None), j("b", Some(1))]),
+        Err(EngineBindError::Hierarchy { index: 1, .. })
+    ));
+    assert!(matches!(
+        EngineSkeleton::new(vec![j("a", None), j("b", None)]),
+        Err(EngineBindError::Hierarchy { index: 1, .. })
+    ));
+    let mut bad = j("b", Some(0));
+    bad.rest = Quat::from_xyzw(0.0, 0.0, 0.0, 0.0);
+    assert!(matches!(EngineSkeleton::new(vec![j("a", None), bad]), Err(EngineBindError::NotFinite { .. })));
+    let set = shipped();
+    let s = Skeleton::h36m();
+    let e = EngineSkeleton::new(vec![j("Hips", None), j("Spine", Some(0))]).unwrap();
+    let err = EngineBinding::new(&set, &s, &e, Quat::IDENTITY).unwrap_err();
+    assert!(
+        matches!(&err, EngineBindError::MissingJoint { joint, parent } if joint == "RightUpLeg" && parent == "Hips"),
+        "{err}"
+    );
+    // Without its end site, the head's bone can come from `end`; without either it is missing.
+    let full: Vec<EngineJoint> = s
+        .joints()
+        .iter()
+        .map(|k| EngineJoint {
+            name: k.name.clone(),
+            parent: k.parent,
+            offset: k.offset,
+            rest: Quat::IDENTITY,
+            end: None,
+        })
+        .collect();
+    let head = s.index_of("Head").unwrap();
+    let site = head + 1;
+    let mut no_site: Vec<EngineJoint> =
+        full.iter().enumerate().filter(|&(i, _)| i != site).map(|(_, j)| j.clone()).collect();
+    for j in &mut no_site {
+        j.parent = j.parent.map(|p| if p > site { p - 1 } else { p });
+    }
+    let err = EngineBinding::new(&set, &s, &EngineSkeleton::new(no_site.clone()).unwrap(), Quat::IDENTITY).unwrap_err();
+    assert!(matches!(&err, EngineBindError::MissingBone { joint } if joint == "Head"), "{err}");
+    no_site[head].end = Some(Vec3::new(0.0, 115.0, 0.0));
+    assert!(EngineBinding::new(&set, &s, &EngineSkeleton::new(no_site).unwrap(), Quat::IDENTITY).is_ok());
+    // Global rest orientations give the same skeleton as local ones.
+    let world = Quat::from_rotation_x(FRAC_PI_2);
+    let (engine, _) = re_axed(world, true, 3);
+    let globals = engine.rest_globals();
+    let mut positions = vec![Vec3::ZERO; engine.len()];
+    for (k, joint) in engine.joints().iter().enumerate() {
+        if let Some(p) = joint.parent {
+            positions[k] = positions[p] + globals[p] * joint.offset;
+        }
+    }
+    let names: Vec<&str> = engine.joints().iter().map(|j| j.name.as_str()).collect();
+    let parents: Vec<Option<usize>> = engine.joints().iter().map(|j| j.parent).collect();
+    let again = EngineSkeleton::from_globals(&names, &parents, &positions, &globals).unwrap();
+    for (a, b) in again.joints().iter().zip(engine.joints()).skip(1) {
+        assert!(a.offset.abs_diff_eq(b.offset, 1e-3) && a.rest.dot(b.rest).abs() > 1.0 - 1e-5, "{}", a.name);
+    }
+}
