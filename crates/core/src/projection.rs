@@ -211,11 +211,12 @@ impl LookupMap {
     pub fn project(&self, q: Quat, composition: Composition) -> Result<Projection, ProjectError> {
         let input = q;
         let q = unit(q)?;
-        let st = SwingTwist::from_unit_quat(q, composition);
-        if self.is_valid(st) {
+        // Valid exactly as `is_valid(SwingTwist::from_quat(input))` says, bit for bit.
+        if SwingTwist::from_quat(input, composition).is_ok_and(|st| self.is_valid(st)) {
             return Ok(Projection { rotation: input, angle: 0.0, outcome: Outcome::Unchanged });
         }
-        let accept = |r: Quat| self.is_valid(SwingTwist::from_unit_quat(r, composition));
+        let st = SwingTwist::from_unit_quat(q, composition);
+        let accept = |r: Quat| SwingTwist::from_quat(r, composition).is_ok_and(|s| self.is_valid(s));
         let r = self.project_invalid(q, st, composition, |c| c.to_quat(composition), accept)?;
         let rotation = same_hemisphere(r, q);
         Ok(Projection { rotation, angle: angle_between_rotations(q, rotation), outcome: Outcome::Projected })
@@ -367,8 +368,11 @@ impl JointModel {
             _ => None,
         };
         let valid_by_map = |r: Quat| self.swing_twist(r).is_some_and(|s| self.map().is_valid(s));
+        // Validity is judged as `is_valid(local)` judges it, bit for bit, so that a rotation
+        // it accepts comes back unchanged.
+        let as_given = self.swing_twist(local).ok_or(ProjectError::NotARotation(DecomposeError::NotFinite(local)))?;
         let Some(d) = net else {
-            if self.map().is_valid(st) {
+            if self.map().is_valid(as_given) {
                 return Ok(Projection { rotation: local, angle: 0.0, outcome: Outcome::Unchanged });
             }
             let r = self.map().project_invalid(joint, st, comp, |c| c.to_quat_in_frame(frame, comp), valid_by_map)?;
@@ -380,10 +384,10 @@ impl JointModel {
             });
         };
         let logit = |r: Quat| self.swing_twist(r).map_or(f32::NEG_INFINITY, |s| d.logit(s));
-        if d.logit(st) >= 0.0 {
+        if d.logit(as_given) >= 0.0 {
             return Ok(Projection { rotation: local, angle: 0.0, outcome: Outcome::Unchanged });
         }
-        let on_map = if self.map().is_valid(st) {
+        let on_map = if self.map().is_valid(as_given) {
             q
         } else {
             same_hemisphere(
