@@ -9,6 +9,7 @@ pub mod calibrate;
 pub mod compare;
 pub mod data;
 pub mod eval;
+pub mod export;
 pub mod maps;
 pub mod mlp;
 pub mod pipeline;

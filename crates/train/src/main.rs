@@ -3,7 +3,7 @@
 //! A thin binary over the `train` library: parse arguments, run, print errors with context.
 
 use clap::{Parser, Subcommand};
-use train::{audit, bench, compare, eval, maps, pipeline};
+use train::{audit, bench, compare, eval, export, maps, pipeline};
 
 /// Learn 3D human joint limits from motion capture (Murthy, Butt et al. 2019).
 ///
@@ -35,6 +35,8 @@ enum Command {
     /// Compare with Akhter & Black's pose-conditioned limits: their testing set, the paper's
     /// Table 2 on the synthetic set, the same on an unseen subject's frames, swing regions.
     CompareAkhter(compare::CompareArgs),
+    /// Export the limits for physics engines: per joint a fitted swing cone and twist range.
+    Export(export::ExportArgs),
 }
 
 fn main() -> std::process::ExitCode {
@@ -46,6 +48,7 @@ fn main() -> std::process::ExitCode {
         Some(Command::Eval(a)) => eval::run(&a),
         Some(Command::Audit(a)) => audit::run(&a),
         Some(Command::CompareAkhter(a)) => compare::run(&a),
+        Some(Command::Export(a)) => export::run(&a),
         None => pipeline::run_joint(&cli.pipeline),
     };
     match result {

@@ -1,0 +1,808 @@
+//! `train export --format constraints`: per joint, the swing-twist primitive physics engines
+//! offer (an elliptical swing cone about a twist axis and a twist range: Jolt's
+//! `SwingTwistConstraint`, PhysX's `PxD6Joint`, Unity's `ConfigurableJoint`) fitted to the data
+//! the learned limits accept, with its coverage and volume beside the learned limits'.
+//!
+//! # The primitive
+//! In the joint frame of the limits (+y along the bone), a primitive is a frame
+//! `C = S(c)·R_y(ψ)` (the cone axis `c = C·ŷ`, the twist axis of the parent side, and a roll ψ
+//! that orients the ellipse) with half-angles `A` (swing about `C·x̂`) and `B` (about `C·ẑ`) and
+//! a twist range `[t0, t1]`. A rotation `q` (in the joint frame) lies inside if
+//! `C⁻¹·q = S(u)·T(τ)` (intrinsic swing-twist, twist about the bone) has
+//! `(u1/A)² + (u2/B)² ≤ 1` and `τ ∈ [t0, t1]` (circularly). The ellipse is fitted in this
+//! exponential-map form; Jolt bounds the swing quaternion's components, `sin(θ/2)·axis`, by
+//! `sin(A/2)` and `sin(B/2)`, and PhysX the angles `4·atan(tan(θ/4)·axis)` by `A` and `B`: the
+//! same half-angles make slightly different cones, whose coverage and volume are reported too.
+//!
+//! # The fit
+//! The data are the frames of `--data` decomposed in each joint's frame, or, without it,
+//! rotations sampled uniformly (Haar measure) from the learned look-up map's own region. The
+//! objective: the smallest SO(3) volume whose coverage of the data is at least the learned
+//! limits' (the discriminator's; the map's for a joint without one). For a cone axis, roll and
+//! aspect ratio `B/A`, the twist range is tried at 8 × 8 pairs of lower and upper data
+//! quantiles (0 to 5 % cut from each end) and the cone scaled to the smallest that covers the
+//! required number of frames with twists in the range; the axis, roll and aspect are found by
+//! Nelder-Mead from the data's mean bone direction and principal swing axes (140 steps), on a
+//! subsample of `--fit-samples` rotations. Volumes are exact integrals over the cone's boundary
+//! (`∫ (1 − cos θ(φ)) dφ` times the twist range, over `8π²`); the learned map's is its analytic
+//! volume, the discriminator's the fraction of `--volume-samples` SO(3)-uniform rotations it
+//! accepts.
+
+use crate::data;
+use crate::scan::LimitsArg;
+use anyhow::{Context, Result, bail};
+use joint_limits::glam::{Quat, Vec3};
+use joint_limits::sampling::{rng, stream, uniform_so3};
+use joint_limits::{Composition, Format, Frame, JointModel, MotionReader, SwingTwist};
+use rand::RngExt;
+use rayon::prelude::*;
+use std::f64::consts::PI;
+use std::path::PathBuf;
+
+/// What `train export` writes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum ExportFormat {
+    /// Engine swing-twist constraints fitted to the limits.
+    Constraints,
+}
+
+/// Arguments of `train export`.
+#[derive(clap::Args, Debug, Clone)]
+#[command(
+    after_help = "Example:\n  cargo run --release -p train -- export --format constraints --data ../shared/data/h36m --json"
+)]
+pub struct ExportArgs {
+    /// What to export.
+    #[arg(long, value_enum)]
+    pub format: ExportFormat,
+    /// The limits: a folder of .jlim files, or a set shipped in this binary [default: the
+    /// shipped set that fits the data's skeleton, paper first; h36m/paper without --data].
+    #[arg(long, value_name = "DIR|NAME")]
+    pub limits: Option<LimitsArg>,
+    /// Mocap data (a file or a directory, read recursively) whose frames the primitives are
+    /// fitted to; without it, rotations sampled uniformly from the limits' own look-up maps.
+    #[arg(long, value_name = "PATH")]
+    pub data: Option<PathBuf>,
+    /// Force the format of every data file (h36m, cmu-expmap, bvh, asf-amc).
+    #[arg(long = "data-format", value_name = "FORMAT")]
+    pub data_format: Option<Format>,
+    /// Rotations per joint the fit searches on (a subsample of the data, every k-th frame).
+    #[arg(long, default_value_t = 20_000)]
+    pub fit_samples: usize,
+    /// Rotations sampled per joint without --data.
+    #[arg(long, default_value_t = 200_000)]
+    pub region_samples: usize,
+    /// SO(3)-uniform rotations per joint for the discriminator's volume.
+    #[arg(long, default_value_t = 1_000_000)]
+    pub volume_samples: usize,
+    /// Seed of the samples.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Print one JSON object instead of a table.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// A cone shape's coverage of the data and volume.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub struct Measured {
+    /// Fraction of the data inside.
+    pub data_coverage: f64,
+    /// Fraction of SO(3) (Haar measure) inside.
+    pub so3_volume: f64,
+}
+
+/// The learned limits' figures on the same data.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub struct Learned {
+    /// Fraction of the data the look-up map accepts.
+    pub map_coverage: f64,
+    /// The map's SO(3) volume (analytic).
+    pub map_so3_volume: f64,
+    /// Fraction of the data the discriminator accepts (`None` without one).
+    pub net_coverage: Option<f64>,
+    /// Fraction of SO(3)-uniform rotations the discriminator accepts.
+    pub net_so3_volume: Option<f64>,
+}
+
+/// The same half-angles read by each engine's cone.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub struct EngineShapes {
+    /// Jolt: `(q_y/sin(A/2))² + (q_z/sin(B/2))² ≤ 1` on the swing quaternion.
+    pub jolt: Measured,
+    /// PhysX (and Unity, which runs on it): `(4·atan(tan(θ/4)·a_z)/A)² + (4·atan(tan(θ/4)·a_y)/B)² ≤ 1`.
+    pub physx: Measured,
+}
+
+/// One joint's fitted primitive.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct JointConstraint {
+    /// The joint.
+    pub joint: String,
+    /// The cone (twist) axis of the parent side, in the limits' joint frame (+y is the bone at
+    /// rest).
+    pub twist_axis: [f32; 3],
+    /// The axis the first half-angle swings about (the primitive's x), in the joint frame.
+    pub plane_axis: [f32; 3],
+    /// The cone axis and plane axis in the skeleton joint's local frame (the frame its offsets
+    /// and local rotation are in; at rest the parent's).
+    pub twist_axis_local: [f32; 3],
+    /// See [`Self::twist_axis_local`].
+    pub plane_axis_local: [f32; 3],
+    /// The bone, and the child side's plane axis (the joint frame's x turned about the bone by
+    /// [`Self::bone_twist_offset_deg`]), in the joint's local frame: the child side's twist and
+    /// plane axes.
+    pub bone_axis_local: [f32; 3],
+    /// See [`Self::bone_axis_local`].
+    pub bone_plane_axis_local: [f32; 3],
+    /// How far the child side's frame is turned about the bone, degrees: the turn that centres
+    /// the twist range on 0.
+    pub bone_twist_offset_deg: f32,
+    /// The local rotation `a·C·R_y(−δ)·a⁻¹` (x, y, z, w) at the centre of the cone and of the
+    /// twist range: the pose to create a Unity joint in.
+    pub centre_local_xyzw: [f32; 4],
+    /// Half-angles `[A, B]`, degrees: swing about the plane axis, and about the third axis.
+    pub swing_half_angles_deg: [f32; 2],
+    /// Twist range, degrees (about the bone, from the child side's frame: centred on 0).
+    pub twist_min_deg: f32,
+    /// See [`Self::twist_min_deg`].
+    pub twist_max_deg: f32,
+    /// Fraction of the data inside the fitted primitive.
+    pub data_coverage: f64,
+    /// The primitive's fraction of SO(3).
+    pub so3_volume: f64,
+    /// The coverage the fit had to reach: the learned limits'.
+    pub target_coverage: f64,
+    /// The same half-angles in Jolt's and PhysX's cones.
+    pub engines: EngineShapes,
+    /// The primitive fitted to the look-up map's coverage instead, to compare with the map's
+    /// volume.
+    pub at_map_coverage: Option<Measured>,
+    /// The learned limits on the same data.
+    pub learned: Learned,
+    /// Rotations the coverage was measured on, and fitted on.
+    pub data_rotations: usize,
+    /// See [`Self::data_rotations`].
+    pub fit_rotations: usize,
+}
+
+/// The output of `train export --format constraints`.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct ConstraintsExport {
+    /// The limits.
+    pub limits: String,
+    /// What the primitives were fitted to.
+    pub data: String,
+    /// The objective, in words.
+    pub objective: &'static str,
+    /// One entry per joint.
+    pub joints: Vec<JointConstraint>,
+}
+
+const OBJECTIVE: &str = "the smallest SO(3) volume of an elliptical swing cone (exponential-map half-angles) and twist range whose coverage of the data is at least the learned limits' (the discriminator's, else the map's)";
+
+/// A primitive: frame `C`, half-angles and twist range (radians).
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Primitive {
+    frame: Quat,
+    a: f64,
+    b: f64,
+    t0: f64,
+    t1: f64,
+}
+
+/// A rotation in a primitive's frame: `(u1, u2, τ)` of `C⁻¹·q`.
+fn in_frame(c: Quat, q: Quat) -> [f64; 3] {
+    let st = SwingTwist::from_unit_quat((c.conjugate() * q).normalize(), Composition::Intrinsic);
+    [f64::from(st.s1), f64::from(st.s2), f64::from(st.tau)]
+}
+
+/// Whether `tau` lies in `[t0, t1]` taken circularly.
+fn in_range(tau: f64, t0: f64, t1: f64) -> bool {
+    (tau - t0).rem_euclid(2.0 * PI) <= t1 - t0
+}
+
+/// The cone shapes.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Shape {
+    ExpMap,
+    Jolt,
+    Physx,
+}
+
+impl Shape {
+    /// Whether the swing `(u1, u2)` lies inside the cone of half-angles `a` (about x) and `b`.
+    fn inside(self, u1: f64, u2: f64, a: f64, b: f64) -> bool {
+        let theta = u1.hypot(u2);
+        if theta < 1e-12 {
+            return true;
+        }
+        let (c, s) = (u1 / theta, u2 / theta);
+        match self {
+            Self::ExpMap => (u1 / a).powi(2) + (u2 / b).powi(2) <= 1.0,
+            Self::Jolt => {
+                let h = (0.5 * theta).sin();
+                (h * c / (0.5 * a).sin()).powi(2) + (h * s / (0.5 * b).sin()).powi(2) <= 1.0
+            }
+            Self::Physx => {
+                let t = (0.25 * theta).tan();
+                (4.0 * (t * c).atan() / a).powi(2) + (4.0 * (t * s).atan() / b).powi(2) <= 1.0
+            }
+        }
+    }
+
+    /// The swing angle of the cone's boundary in direction `phi`, capped at π.
+    fn boundary(self, phi: f64, a: f64, b: f64) -> f64 {
+        let (c, s) = (phi.cos(), phi.sin());
+        match self {
+            Self::ExpMap => (1.0 / ((c / a).powi(2) + (s / b).powi(2)).sqrt()).min(PI),
+            Self::Jolt => {
+                let k = ((c / (0.5 * a).sin()).powi(2) + (s / (0.5 * b).sin()).powi(2)).sqrt();
+                2.0 * (1.0 / k).min(1.0).asin()
+            }
+            Self::Physx => {
+                // Inside shrinks as θ grows along a direction: bisect the crossing.
+                let (mut lo, mut hi) = (0.0, PI);
+                if self.inside(PI * c, PI * s, a, b) {
+                    return PI;
+                }
+                for _ in 0..50 {
+                    let mid = 0.5 * (lo + hi);
+                    if self.inside(mid * c, mid * s, a, b) { lo = mid } else { hi = mid }
+                }
+                lo
+            }
+        }
+    }
+
+    /// The fraction of SO(3) inside the cone of half-angles `a`, `b` with a twist range of
+    /// width `w`: `∫₀^{2π} (1 − cos θ(φ)) dφ · w / (8π²)` (Haar measure in swing-twist
+    /// coordinates: `sin θ dθ dφ dτ` over `8π²`), by the midpoint rule on 2048 directions.
+    fn volume(self, a: f64, b: f64, w: f64) -> f64 {
+        const N: usize = 2048;
+        let area: f64 = (0..N)
+            .map(|i| {
+                let phi = (i as f64 + 0.5) * 2.0 * PI / N as f64;
+                1.0 - self.boundary(phi, a, b).cos()
+            })
+            .sum::<f64>()
+            * 2.0
+            * PI
+            / N as f64;
+        area * w.clamp(0.0, 2.0 * PI) / (8.0 * PI * PI)
+    }
+}
+
+/// The fraction of `rotations` inside `p` read with `shape`.
+fn coverage(p: &Primitive, shape: Shape, rotations: &[Quat]) -> f64 {
+    let inside = rotations
+        .par_iter()
+        .filter(|&&q| {
+            let [u1, u2, tau] = in_frame(p.frame, q);
+            shape.inside(u1, u2, p.a, p.b) && in_range(tau, p.t0, p.t1)
+        })
+        .count();
+    inside as f64 / rotations.len().max(1) as f64
+}
+
+/// The largest half-angle a fit may use: 175° (engines treat a cone of nearly 180° as free, and
+/// warn that wide cones jitter).
+const MAX_HALF_ANGLE: f64 = 175.0 * PI / 180.0;
+
+/// The smallest-volume primitive with frame `frame` and aspect `ratio = B/A` that covers at
+/// least `need` of `rotations` (the fit's inner problem; see the module docs), with its volume.
+fn best_scale(frame: Quat, ratio: f64, rotations: &[Quat], need: usize) -> Option<(Primitive, f64)> {
+    const CUTS: [f64; 8] = [0.0, 0.001, 0.002, 0.005, 0.01, 0.02, 0.03, 0.05];
+    let n = rotations.len();
+    if n == 0 || need == 0 || need > n {
+        return None;
+    }
+    let mut pts: Vec<(f64, f64)> = rotations
+        .iter()
+        .map(|&q| {
+            let [u1, u2, tau] = in_frame(frame, q);
+            ((u1 * u1 + (u2 / ratio).powi(2)).sqrt(), tau)
+        })
+        .collect();
+    // Unwrap the twists at their widest circular gap, so that a range never splits the data.
+    pts.sort_by(|x, y| x.1.total_cmp(&y.1));
+    let (mut gap, mut at) = (pts[0].1 + 2.0 * PI - pts[n - 1].1, 0);
+    for i in 1..n {
+        if pts[i].1 - pts[i - 1].1 > gap {
+            (gap, at) = (pts[i].1 - pts[i - 1].1, i);
+        }
+    }
+    pts.rotate_left(at);
+    for p in &mut pts[n - at..] {
+        p.1 += 2.0 * PI;
+    }
+    let mut buf = Vec::with_capacity(n);
+    let mut best: Option<(Primitive, f64)> = None;
+    for lo in CUTS {
+        for hi in CUTS {
+            let (i0, i1) = ((lo * n as f64) as usize, n - 1 - (hi * n as f64) as usize);
+            if i1 < i0 || i1 - i0 + 1 < need {
+                continue;
+            }
+            buf.clear();
+            buf.extend(pts[i0..=i1].iter().map(|p| p.0));
+            let (_, &mut scale, _) = buf.select_nth_unstable_by(need - 1, f64::total_cmp);
+            let (a, b) = ((scale * 1.000_001).max(1e-6), (scale * ratio * 1.000_001).max(1e-6));
+            if a.max(b) > MAX_HALF_ANGLE {
+                continue;
+            }
+            let (t0, t1) = (pts[i0].1, pts[i1].1);
+            let volume = Shape::ExpMap.volume(a, b, t1 - t0);
+            if best.as_ref().is_none_or(|(_, v)| volume < *v) {
+                best = Some((Primitive { frame, a, b, t0, t1 }, volume));
+            }
+        }
+    }
+    best
+}
+
+/// The frame `S(c)·R_y(ψ)` of parameters `[c1, c2, ψ, ln(B/A)]`, and the aspect.
+fn frame_of(x: [f64; 4]) -> (Quat, f64) {
+    let s = SwingTwist::new(x[0] as f32, x[1] as f32, 0.0).to_quat(Composition::Intrinsic);
+    ((s * Quat::from_rotation_y(x[2] as f32)).normalize(), x[3].exp().clamp(0.05, 20.0))
+}
+
+/// Nelder-Mead on `f` from `start` with initial steps `step`, `iterations` times.
+fn nelder_mead(f: impl Fn([f64; 4]) -> f64, start: [f64; 4], step: [f64; 4], iterations: usize) -> [f64; 4] {
+    let mut simplex: Vec<([f64; 4], f64)> = (0..5)
+        .map(|k| {
+            let mut x = start;
+            if k > 0 {
+                x[k - 1] += step[k - 1];
+            }
+            (x, f(x))
+        })
+        .collect();
+    let lerp = |a: [f64; 4], b: [f64; 4], t: f64| -> [f64; 4] { std::array::from_fn(|i| a[i] + t * (b[i] - a[i])) };
+    for _ in 0..iterations {
+        simplex.sort_by(|a, b| a.1.total_cmp(&b.1));
+        let centroid: [f64; 4] = std::array::from_fn(|i| simplex[..4].iter().map(|s| s.0[i]).sum::<f64>() / 4.0);
+        let worst = simplex[4];
+        let reflected = lerp(centroid, worst.0, -1.0);
+        let fr = f(reflected);
+        if fr < simplex[0].1 {
+            let expanded = lerp(centroid, worst.0, -2.0);
+            let fe = f(expanded);
+            simplex[4] = if fe < fr { (expanded, fe) } else { (reflected, fr) };
+        } else if fr < simplex[3].1 {
+            simplex[4] = (reflected, fr);
+        } else {
+            let contracted = lerp(centroid, worst.0, 0.5);
+            let fc = f(contracted);
+            if fc < worst.1 {
+                simplex[4] = (contracted, fc);
+            } else {
+                let best = simplex[0].0;
+                for s in &mut simplex[1..] {
+                    s.0 = lerp(best, s.0, 0.5);
+                    s.1 = f(s.0);
+                }
+            }
+        }
+    }
+    simplex.sort_by(|a, b| a.1.total_cmp(&b.1));
+    simplex[0].0
+}
+
+/// The fitted primitive for `rotations` (joint frame) at coverage `target`.
+fn fit(rotations: &[Quat], target: f64, fit_samples: usize) -> Option<Primitive> {
+    let stride = rotations.len().div_ceil(fit_samples.max(1)).max(1);
+    let sub: Vec<Quat> = rotations.iter().step_by(stride).copied().collect();
+    let need = ((target * sub.len() as f64).ceil() as usize).clamp(1, sub.len());
+    // Start: the mean bone direction, and the principal axes of the swings about it.
+    let mean = sub.iter().fold(Vec3::ZERO, |m, q| m + *q * Vec3::Y).normalize_or(Vec3::Y);
+    let arc = SwingTwist::from_quat(Quat::from_rotation_arc(Vec3::Y, mean), Composition::Intrinsic).ok()?;
+    let (c1, c2) = (f64::from(arc.s1), f64::from(arc.s2));
+    let (frame, _) = frame_of([c1, c2, 0.0, 0.0]);
+    let (mut sxx, mut szz, mut sxz) = (0.0, 0.0, 0.0);
+    for &q in &sub {
+        let [u1, u2, _] = in_frame(frame, q);
+        (sxx, szz, sxz) = (sxx + u1 * u1, szz + u2 * u2, sxz + u1 * u2);
+    }
+    // R_y(ψ) turns the frame's x towards −z: the principal axis at angle φ from x (towards
+    // +z) becomes the primitive's x for ψ = −φ.
+    let phi = 0.5 * (2.0 * sxz).atan2(sxx - szz);
+    let (l1, l2) = {
+        let (m, d) = (0.5 * (sxx + szz), (0.25 * (sxx - szz).powi(2) + sxz * sxz).sqrt());
+        ((m + d).max(1e-12), (m - d).max(1e-12))
+    };
+    let objective = |x: [f64; 4]| {
+        let (frame, ratio) = frame_of(x);
+        best_scale(frame, ratio, &sub, need).map_or(f64::INFINITY, |(_, v)| v)
+    };
+    let starts = [[c1, c2, -phi, 0.5 * (l2 / l1).ln()], [c1, c2, phi, 0.5 * (l2 / l1).ln()], [0.0, 0.0, 0.0, 0.0]];
+    let best = starts
+        .into_iter()
+        .map(|s| nelder_mead(objective, s, [0.1, 0.1, 0.3, 0.3], 140))
+        .min_by(|a, b| objective(*a).total_cmp(&objective(*b)))?;
+    let (frame, ratio) = frame_of(best);
+    best_scale(frame, ratio, &sub, need).map(|(p, _)| p)
+}
+
+/// `n` rotations (joint frame) uniform in Haar measure over `model`'s look-up map region.
+fn region_samples(model: &JointModel, n: usize, seed: u64) -> Vec<Quat> {
+    let map = model.map();
+    let grid = map.grid();
+    // Each bin's share: its swing area times its twist length.
+    let weights: Vec<(usize, f64)> = map
+        .valid_bins()
+        .map(|(b, iv)| {
+            let (i1, i2) = grid.axes_of(b);
+            let (w1, w2) = grid.size_deg(i1, i2);
+            let (s1, s2) = grid.centre(b);
+            let theta = f64::from(s1).hypot(f64::from(s2));
+            let sinc = if theta < 1e-9 {
+                1.0
+            } else if theta < PI {
+                theta.sin() / theta
+            } else {
+                0.0
+            };
+            let twist: f64 = iv
+                .iter()
+                .map(|&[lo, hi]| f64::from(hi.min(std::f32::consts::PI) - lo.max(-std::f32::consts::PI)).max(0.0))
+                .sum();
+            (b, f64::from(w1) * f64::from(w2) * sinc * twist)
+        })
+        .collect();
+    let total: f64 = weights.iter().map(|w| w.1).sum();
+    if weights.is_empty() || total <= 0.0 {
+        return Vec::new();
+    }
+    let mut cumulative = Vec::with_capacity(weights.len());
+    let mut acc = 0.0;
+    for w in &weights {
+        acc += w.1 / total;
+        cumulative.push(acc);
+    }
+    let mut rng = stream(seed, 7);
+    let mut out = Vec::with_capacity(n);
+    while out.len() < n {
+        let u: f64 = rng.random();
+        let k = cumulative.partition_point(|&c| c < u).min(weights.len() - 1);
+        let b = weights[k].0;
+        let (i1, i2) = grid.axes_of(b);
+        let (c1, c2) = grid.corner_deg(i1, i2);
+        let (w1, w2) = grid.size_deg(i1, i2);
+        let s1 = (c1 + rng.random_range(0.0..w1)).to_radians();
+        let s2 = (c2 + rng.random_range(0.0..w2)).to_radians();
+        let theta = f64::from(s1).hypot(f64::from(s2));
+        // Haar density within the bin: ∝ sin θ / θ (rejection; ≤ 1).
+        let density = if theta < 1e-9 {
+            1.0
+        } else if theta < PI {
+            theta.sin() / theta
+        } else {
+            0.0
+        };
+        if rng.random::<f64>() > density {
+            continue;
+        }
+        let iv = map.bin_intervals(b);
+        let lengths: Vec<f32> = iv
+            .iter()
+            .map(|&[lo, hi]| (hi.min(std::f32::consts::PI) - lo.max(-std::f32::consts::PI)).max(0.0))
+            .collect();
+        let total_len: f32 = lengths.iter().sum();
+        if total_len <= 0.0 {
+            continue;
+        }
+        let mut pick = rng.random_range(0.0..total_len);
+        let mut tau = 0.0;
+        for (&[lo, _], &len) in iv.iter().zip(&lengths) {
+            if pick <= len {
+                tau = lo.max(-std::f32::consts::PI) + pick;
+                break;
+            }
+            pick -= len;
+        }
+        let st = SwingTwist::new(s1, s2, tau);
+        if map.is_valid(st) {
+            out.push(st.to_quat(model.composition()));
+        }
+    }
+    out
+}
+
+/// Every frame of `files`, per bound joint of the data's skeleton: rotations in each joint's
+/// frame, files read in parallel, in file order.
+fn data_rotations(files: &[PathBuf], format: Option<Format>, models: &[(usize, JointModel)]) -> Result<Vec<Vec<Quat>>> {
+    let per_file: Vec<Vec<Vec<Quat>>> = files
+        .par_iter()
+        .map(|path| {
+            let mut reader = MotionReader::open(path, format)?;
+            let mut frame = Frame::default();
+            let mut out = vec![Vec::new(); models.len()];
+            while reader.next_frame(&mut frame)? {
+                for (k, (j, m)) in models.iter().enumerate() {
+                    let Some(&local) = frame.rotations.get(*j) else {
+                        bail!("{}: a frame without joint {}", path.display(), m.joint());
+                    };
+                    // Readers give finite rotations; a degenerate one would be skipped.
+                    let len2 = local.length_squared();
+                    if local.is_finite() && len2 > 1e-20 {
+                        out[k].push(m.frame().to_joint(local * len2.sqrt().recip()));
+                    }
+                }
+            }
+            Ok(out)
+        })
+        .collect::<Result<_>>()?;
+    let mut all = vec![Vec::new(); models.len()];
+    for file in per_file {
+        for (a, f) in all.iter_mut().zip(file) {
+            a.extend(f);
+        }
+    }
+    Ok(all)
+}
+
+/// The learned limits' coverage of `rotations` (joint frame) by the map and the discriminator.
+fn learned_coverage(model: &JointModel, rotations: &[Quat]) -> (f64, Option<f64>) {
+    let comp = model.composition();
+    let st: Vec<SwingTwist> = rotations.iter().map(|&q| SwingTwist::from_unit_quat(q, comp)).collect();
+    let n = st.len().max(1) as f64;
+    let map = st.iter().filter(|&&s| model.map().is_valid(s)).count() as f64 / n;
+    let net = model.discriminator().map(|d| {
+        let mut valid = vec![false; st.len()];
+        d.classify(&st, &mut valid);
+        valid.iter().filter(|&&v| v).count() as f64 / n
+    });
+    (map, net)
+}
+
+/// The discriminator's fraction of `n` SO(3)-uniform rotations.
+fn net_volume(model: &JointModel, n: usize, seed: u64) -> Option<f64> {
+    let d = model.discriminator()?;
+    let mut rng = rng(seed);
+    let mut accepted = 0usize;
+    let mut st = Vec::with_capacity(65_536);
+    let mut valid = vec![false; 65_536];
+    let mut left = n;
+    while left > 0 {
+        let k = left.min(65_536);
+        st.clear();
+        // SO(3)-uniform rotations are uniform in any frame: decompose them with the model's
+        // composition directly.
+        st.extend((0..k).map(|_| {
+            let q = uniform_so3(&mut rng).to_quat(Composition::Intrinsic);
+            SwingTwist::from_unit_quat(q, model.composition())
+        }));
+        d.classify(&st, &mut valid[..k]);
+        accepted += valid[..k].iter().filter(|&&v| v).count();
+        left -= k;
+    }
+    Some(accepted as f64 / n.max(1) as f64)
+}
+
+/// Fits one joint.
+fn joint_constraint(model: &JointModel, rotations: &[Quat], args: &ExportArgs, seed: u64) -> Result<JointConstraint> {
+    if rotations.is_empty() {
+        bail!("{}: no rotations to fit", model.joint());
+    }
+    let (map_coverage, net_coverage) = learned_coverage(model, rotations);
+    let target = net_coverage.unwrap_or(map_coverage);
+    let p = fit(rotations, target, args.fit_samples)
+        .with_context(|| format!("{}: the fit found no primitive", model.joint()))?;
+    let measure = |shape: Shape| Measured {
+        data_coverage: coverage(&p, shape, rotations),
+        so3_volume: shape.volume(p.a, p.b, p.t1 - p.t0),
+    };
+    let fitted = measure(Shape::ExpMap);
+    let at_map = fit(rotations, map_coverage, args.fit_samples).map(|m| Measured {
+        data_coverage: coverage(&m, Shape::ExpMap, rotations),
+        so3_volume: Shape::ExpMap.volume(m.a, m.b, m.t1 - m.t0),
+    });
+    let a = model.frame().align();
+    let (twist, plane) = (p.frame * Vec3::Y, p.frame * Vec3::X);
+    // Turn the child side's frame about the bone by δ so that the twist range is centred on 0
+    // (the twist of C⁻¹·q·R_y(δ) is τ + δ): every engine takes a range within ±180°.
+    let delta = -0.5 * (p.t0 + p.t1);
+    let centre = (a * p.frame * Quat::from_rotation_y(-delta as f32) * a.conjugate()).normalize();
+    Ok(JointConstraint {
+        joint: model.joint().to_owned(),
+        twist_axis: twist.to_array(),
+        plane_axis: plane.to_array(),
+        twist_axis_local: (a * twist).to_array(),
+        plane_axis_local: (a * plane).to_array(),
+        bone_axis_local: (a * Vec3::Y).to_array(),
+        bone_plane_axis_local: (a * (Quat::from_rotation_y(delta as f32) * Vec3::X)).to_array(),
+        bone_twist_offset_deg: delta.to_degrees() as f32,
+        centre_local_xyzw: centre.to_array(),
+        swing_half_angles_deg: [p.a.to_degrees() as f32, p.b.to_degrees() as f32],
+        twist_min_deg: (p.t0 + delta).to_degrees() as f32,
+        twist_max_deg: (p.t1 + delta).to_degrees() as f32,
+        data_coverage: fitted.data_coverage,
+        so3_volume: fitted.so3_volume,
+        target_coverage: target,
+        engines: EngineShapes { jolt: measure(Shape::Jolt), physx: measure(Shape::Physx) },
+        at_map_coverage: at_map,
+        learned: Learned {
+            map_coverage,
+            map_so3_volume: model.map().so3_volume(),
+            net_coverage,
+            net_so3_volume: net_volume(model, args.volume_samples, seed),
+        },
+        data_rotations: rotations.len(),
+        fit_rotations: rotations.len().div_ceil(rotations.len().div_ceil(args.fit_samples.max(1)).max(1)),
+    })
+}
+
+/// Fits every joint of the limits.
+///
+/// # Errors
+/// If the data or the limits cannot be read, or do not fit each other.
+pub fn export(args: &ExportArgs) -> Result<ConstraintsExport> {
+    let (label, data, models, rotations) = match &args.data {
+        Some(path) => {
+            let files = data::find_files(path)?;
+            let skeleton = MotionReader::open(&files[0], args.data_format)?.skeleton().clone();
+            let (arg, bound) = match &args.limits {
+                Some(arg) => {
+                    let set = arg.load()?;
+                    let bound = set
+                        .bind(&skeleton)
+                        .with_context(|| format!("--limits {} cannot judge {}", arg.label(), files[0].display()))?;
+                    (arg.clone(), bound)
+                }
+                None => {
+                    let (arg, _, bound) = joint_limits::shipped::default_for(&skeleton)?;
+                    (arg, bound)
+                }
+            };
+            let models: Vec<(usize, JointModel)> =
+                bound.joints().iter().map(|j| (j.index(), j.model().clone())).collect();
+            let rotations = data_rotations(&files, args.data_format, &models)?;
+            (arg.label(), format!("frames of {} ({} files)", path.display(), files.len()), models, rotations)
+        }
+        None => {
+            let arg = match &args.limits {
+                Some(arg) => arg.clone(),
+                None => "h36m/paper".parse::<LimitsArg>().map_err(anyhow::Error::msg)?,
+            };
+            let set = arg.load()?;
+            let models: Vec<(usize, JointModel)> = set.models().cloned().enumerate().collect();
+            let rotations = models
+                .par_iter()
+                .map(|(k, m)| region_samples(m, args.region_samples, args.seed.wrapping_add(*k as u64)))
+                .collect();
+            (
+                arg.label(),
+                format!(
+                    "{} rotations per joint uniform (Haar measure) over each look-up map's region",
+                    args.region_samples
+                ),
+                models,
+                rotations,
+            )
+        }
+    };
+    let joints = models
+        .par_iter()
+        .zip(&rotations)
+        .enumerate()
+        .map(|(k, ((_, m), r))| joint_constraint(m, r, args, args.seed.wrapping_add(1000 + k as u64)))
+        .collect::<Result<_>>()?;
+    Ok(ConstraintsExport { limits: label, data, objective: OBJECTIVE, joints })
+}
+
+/// Runs `train export`: a markdown table, or JSON with `--json`, on stdout.
+///
+/// # Errors
+/// As [`export`].
+pub fn run(args: &ExportArgs) -> Result<()> {
+    match args.format {
+        ExportFormat::Constraints => {}
+    }
+    let e = export(args)?;
+    if args.json {
+        println!("{}", serde_json::to_string(&e)?);
+        return Ok(());
+    }
+    println!("Engine constraints fitted to `{}` ({}); percentages.\n", e.limits, e.data);
+    println!(
+        "| joint | twist axis (joint frame) | half-angles ° | twist ° | coverage | volume | Jolt cov / vol | PhysX cov / vol | learned net cov / vol | learned map cov / vol | fit at the map's coverage: cov / vol |"
+    );
+    println!("|---|---|---|---|---:|---:|---:|---:|---:|---:|---:|");
+    let pct = |v: f64| format!("{:.2}", 100.0 * v);
+    let opt = |v: Option<f64>| v.map_or("–".to_owned(), pct);
+    for j in &e.joints {
+        let [x, y, z] = j.twist_axis;
+        println!(
+            "| {} | ({x:.3}, {y:.3}, {z:.3}) | {:.1}, {:.1} | [{:.1}, {:.1}] | {} | {} | {} / {} | {} / {} | {} / {} | {} / {} | {} / {} |",
+            j.joint,
+            j.swing_half_angles_deg[0],
+            j.swing_half_angles_deg[1],
+            j.twist_min_deg,
+            j.twist_max_deg,
+            pct(j.data_coverage),
+            pct(j.so3_volume),
+            pct(j.engines.jolt.data_coverage),
+            pct(j.engines.jolt.so3_volume),
+            pct(j.engines.physx.data_coverage),
+            pct(j.engines.physx.so3_volume),
+            opt(j.learned.net_coverage),
+            opt(j.learned.net_so3_volume),
+            pct(j.learned.map_coverage),
+            pct(j.learned.map_so3_volume),
+            opt(j.at_map_coverage.map(|m| m.data_coverage)),
+            opt(j.at_map_coverage.map(|m| m.so3_volume)),
+        );
+    }
+    println!("\nObjective: {}.", e.objective);
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn cone_volumes_are_the_integrals() {
+        // A round cone of half-angle α with a full twist range: the spherical cap's share of
+        // the sphere, (1 − cos α)/2.
+        for alpha in [0.3f64, 1.0, 2.0] {
+            for shape in [Shape::ExpMap, Shape::Jolt] {
+                let v = shape.volume(alpha, alpha, 2.0 * PI);
+                assert!((v - 0.5 * (1.0 - alpha.cos())).abs() < 1e-6, "{shape:?} {alpha}: {v}");
+            }
+        }
+        // Every shape's integral against the fraction of 400,000 SO(3)-uniform rotations inside
+        // (PhysX's cone of equal half-angles is not round: 4·atan(tan(θ/4)·cos φ) ≠ θ·cos φ).
+        let mut rng = rng(2);
+        let rotations: Vec<Quat> =
+            (0..400_000).map(|_| uniform_so3(&mut rng).to_quat(Composition::Intrinsic)).collect();
+        for shape in [Shape::ExpMap, Shape::Jolt, Shape::Physx] {
+            let p = Primitive { frame: Quat::IDENTITY, a: 0.9, b: 1.6, t0: -1.0, t1: 0.5 };
+            let (v, mc) = (shape.volume(p.a, p.b, p.t1 - p.t0), coverage(&p, shape, &rotations));
+            let sd = (v * (1.0 - v) / 400_000.0).sqrt();
+            assert!((v - mc).abs() < 4.0 * sd, "{shape:?}: integral {v}, sampled {mc}");
+        }
+        // The whole swing disk and twist range is all of SO(3).
+        assert!((Shape::ExpMap.volume(PI, PI, 2.0 * PI) - 1.0).abs() < 1e-9);
+        // The shapes agree on their principal axes and differ between them.
+        for shape in [Shape::Jolt, Shape::Physx] {
+            assert!(
+                (shape.boundary(0.0, 0.5, 1.2) - 0.5).abs() < 1e-9
+                    && (shape.boundary(0.5 * PI, 0.5, 1.2) - 1.2).abs() < 1e-9
+            );
+            assert!((shape.boundary(0.7, 0.5, 1.2) - Shape::ExpMap.boundary(0.7, 0.5, 1.2)).abs() > 1e-4);
+        }
+    }
+
+    #[test]
+    fn a_sampled_cone_is_recovered() {
+        // Rotations uniform inside a known tilted primitive: the fit covers them with a
+        // volume near the primitive's own.
+        let truth = Primitive {
+            frame: (SwingTwist::new(0.3, -0.2, 0.0).to_quat(Composition::Intrinsic) * Quat::from_rotation_y(0.4))
+                .normalize(),
+            a: 0.6,
+            b: 0.25,
+            t0: -0.5,
+            t1: 0.3,
+        };
+        let mut rng = rng(4);
+        let mut samples = Vec::new();
+        while samples.len() < 20_000 {
+            let q = uniform_so3(&mut rng).to_quat(Composition::Intrinsic);
+            let [u1, u2, tau] = in_frame(truth.frame, q);
+            if Shape::ExpMap.inside(u1, u2, truth.a, truth.b) && in_range(tau, truth.t0, truth.t1) {
+                samples.push(q);
+            }
+        }
+        let p = fit(&samples, 0.98, 20_000).unwrap();
+        let cov = coverage(&p, Shape::ExpMap, &samples);
+        let (v, v_true) =
+            (Shape::ExpMap.volume(p.a, p.b, p.t1 - p.t0), Shape::ExpMap.volume(truth.a, truth.b, truth.t1 - truth.t0));
+        assert!(cov >= 0.979, "coverage {cov}");
+        assert!(v <= 1.05 * v_true, "volume {v} vs the truth's {v_true}");
+        let axis = p.frame * Vec3::Y;
+        assert!(axis.angle_between(truth.frame * Vec3::Y) < 0.05, "{axis}");
+    }
+}
