@@ -303,29 +303,32 @@ pub(crate) fn swing_twist_jacobian(q: Quat, sign: f32) -> Option<([f32; 3], [[f3
         return None;
     }
     let n = n2.sqrt();
-    let r = n / c;
+    // One division: every other quotient multiplies by a power of 1/c.
+    let ic = 1.0 / c;
+    let (ic2, r) = (ic * ic, n * ic);
+    let ic3 = ic2 * ic;
     // h(r) = atan(r)/r and ψ(r) = h'(r)/r = (1/(1 + r²) − h)/r², by series for small r.
+    let r2 = r * r;
     let (h, psi) = if r < 1e-2 {
-        let r2 = r * r;
         (1.0 - r2 / 3.0 + r2 * r2 / 5.0, -2.0 / 3.0 + 0.8 * r2 - r2 * r2 * 6.0 / 7.0)
     } else {
-        let h = fast_math::atan2(n, c) / r;
-        (h, (1.0 / (1.0 + r * r) - h) / (r * r))
+        let ir2 = c2 / n2;
+        let h = fast_math::atan2(n, c) * c / n;
+        (h, (c2 / (c2 + n2) - h) * ir2)
     };
-    let k = 2.0 * h / c2;
+    let k = 2.0 * h * ic2;
     let sx = w * x + sign * (y * z);
     let sz = w * z - sign * (y * x);
     let st = [k * sx, k * sz, 2.0 * fast_math::atan2(y, w)];
     // Tangent directions ½·q·(0, e_j), components (x, y, z, w).
     let dirs = [[w, z, -y, -x], [-z, w, x, -y], [y, -x, w, -z]].map(|d| d.map(|v| 0.5 * v));
-    let c3 = c2 * c;
     let d = dirs.map(|[dx, dy, dz, dw]| {
-        let dc = (w * dw + y * dy) / c;
+        let dc = (w * dw + y * dy) * ic;
         let xz = x * dx + z * dz;
-        let dk = -4.0 * h * dc / c3 + 2.0 / c2 * (psi * xz / c2 - psi * n2 * dc / c3);
+        let dk = -4.0 * h * dc * ic3 + 2.0 * ic2 * (psi * xz * ic2 - psi * n2 * dc * ic3);
         let dsx = x * dw + w * dx + sign * (z * dy + y * dz);
         let dsz = z * dw + w * dz - sign * (x * dy + y * dx);
-        [dk * sx + k * dsx, dk * sz + k * dsz, 2.0 * (w * dy - y * dw) / c2]
+        [dk * sx + k * dsx, dk * sz + k * dsz, 2.0 * (w * dy - y * dw) * ic2]
     });
     Some((st, d))
 }

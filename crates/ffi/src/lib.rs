@@ -20,6 +20,16 @@ pub struct JlLimits {
     names: Vec<CString>,
 }
 
+impl JlLimits {
+    /// A handle of `set`, for Rust code that holds limits already (C calls `jl_limits_load`);
+    /// `Box::into_raw` of it is what `jl_limits_load` returns.
+    #[must_use]
+    pub fn from_set(set: LimitSet) -> Box<Self> {
+        let names = set.models().map(|m| CString::new(m.joint()).unwrap_or_default()).collect();
+        Box::new(Self { set, names })
+    }
+}
+
 thread_local! {
     /// This thread's last error message.
     static LAST_ERROR: RefCell<CString> = RefCell::new(CString::default());
@@ -99,10 +109,7 @@ pub unsafe extern "C" fn jl_limits_load(dir: *const c_char) -> *mut JlLimits {
             return ptr::null_mut();
         };
         match LimitSet::load(dir) {
-            Ok(set) => {
-                let names = set.models().map(|m| CString::new(m.joint()).unwrap_or_default()).collect();
-                Box::into_raw(Box::new(JlLimits { set, names }))
-            }
+            Ok(set) => Box::into_raw(JlLimits::from_set(set)),
             Err(e) => {
                 set_error(format!("jl_limits_load: {e}"));
                 ptr::null_mut()

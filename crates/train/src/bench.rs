@@ -14,8 +14,9 @@ use crate::mlp::{self, TrainConfig, TrainingSet};
 use crate::scan::LimitsArg;
 use crate::{data, pipeline};
 use anyhow::{Context, Result};
-use joint_limits::sampling::{SyntheticDataset, rng, stream, uniform_cube};
-use joint_limits::{Activation, Grid, Judge, Metrics, SwingTwist};
+use joint_limits::glam::Quat;
+use joint_limits::sampling::{SyntheticDataset, near_boundary, rng, stream, uniform_cube, uniform_so3};
+use joint_limits::{Activation, Composition, Grid, JointModel, Judge, LimitSet, Metrics, SwingTwist};
 use std::hint::black_box;
 use std::io::Read;
 use std::path::PathBuf;
@@ -95,6 +96,18 @@ pub struct BenchReport {
     pub pose_judge_ns: Option<f64>,
     /// The same with the look-up maps alone.
     pub pose_judge_map_ns: Option<f64>,
+    /// Nanoseconds to project one invalid rotation onto a joint's look-up map (all 14 joints
+    /// of the limits, rotations near each map's boundary).
+    pub project_map_ns: f64,
+    /// The same rotations, invalid by the discriminator, projected onto it.
+    pub project_net_ns: f64,
+    /// The same rotations far from the limits (uniform on SO(3)) projected onto the map.
+    pub project_map_far_ns: f64,
+    /// Nanoseconds for the discriminator's score with its gradients from a quaternion.
+    pub score_grad_ns: f64,
+    /// Nanoseconds `jl_is_valid` costs over `JointModel::is_valid` (the C call through a
+    /// function pointer, as C makes it).
+    pub ffi_overhead_ns: f64,
     /// The configuration.
     pub config: BenchConfig,
 }
@@ -255,6 +268,12 @@ pub fn measure(args: &BenchArgs) -> Result<BenchReport> {
         }
         None => (None, None, "no Human3.6M data found (--data, JOINT_LIMITS_DATA)".to_owned()),
     };
+    // Enforcing: projections, scores and the C call, on every joint of the limits.
+    let limits = match &args.maps {
+        Some(arg) => arg.load()?,
+        None => pipeline::SHIPPED_MAPS.parse::<LimitsArg>().map_err(anyhow::Error::msg)?.load()?,
+    };
+    let enforce = enforcing(&limits)?;
 
     Ok(BenchReport {
         train_s_per_net: train_s,
@@ -264,6 +283,11 @@ pub fn measure(args: &BenchArgs) -> Result<BenchReport> {
         map_build_mb_per_s: map_mb_s,
         pose_judge_ns: pose_ns,
         pose_judge_map_ns: pose_map_ns,
+        project_map_ns: enforce.project_map_ns,
+        project_net_ns: enforce.project_net_ns,
+        project_map_far_ns: enforce.project_map_far_ns,
+        score_grad_ns: enforce.score_grad_ns,
+        ffi_overhead_ns: enforce.ffi_overhead_ns,
         config: BenchConfig {
             joint: JOINT.to_owned(),
             hidden: cfg.hidden,
@@ -279,10 +303,96 @@ pub fn measure(args: &BenchArgs) -> Result<BenchReport> {
             map_build_input: map_input,
             pose_input,
             timing: format!(
-                "best of: {rounds} networks trained; 200 batched calls; 1000 loops of 4096 single queries (distinct quaternions); 200 passes over the poses; 3 map builds"
+                "best of: {rounds} networks trained; 200 batched calls; 1000 loops of 4096 single queries (distinct quaternions); 200 passes over the poses; 3 map builds; 30 loops of 64 projections per joint of all the limits' joints (invalid rotations near each map's boundary, or uniform on SO(3)); 300 loops of those rotations' scores; 300 loops of 4096 C and Rust validity calls"
             ),
         },
     })
+}
+
+/// The enforcing figures of [`BenchReport`].
+struct Enforcing {
+    project_map_ns: f64,
+    project_net_ns: f64,
+    project_map_far_ns: f64,
+    score_grad_ns: f64,
+    ffi_overhead_ns: f64,
+}
+
+/// `per_joint` local rotations of every model of `set` that `judge` rejects: near each map's
+/// boundary (`near`) or uniform on SO(3).
+fn invalid_rotations(set: &LimitSet, per_joint: usize, near: bool, judge: Judge) -> Vec<(&JointModel, Quat)> {
+    let mut rng = rng(7);
+    let mut out = Vec::new();
+    for m in set.models() {
+        let mut n = 0;
+        while n < per_joint {
+            let q = if near {
+                near_boundary(m.map(), &mut rng).map(|st| st.to_quat_in_frame(m.frame(), m.composition()))
+            } else {
+                Some(uniform_so3(&mut rng).to_quat(Composition::Intrinsic))
+            };
+            let Some(q) = q else { break };
+            let valid = match judge {
+                Judge::Map => m.swing_twist(q).is_some_and(|s| m.map().is_valid(s)),
+                Judge::Discriminator => m.is_valid(q),
+            };
+            if !valid {
+                out.push((m, q));
+                n += 1;
+            }
+        }
+    }
+    out
+}
+
+/// Times projections, scores and the C call on `set`.
+fn enforcing(set: &LimitSet) -> Result<Enforcing> {
+    // Every map's search tables are built before timing (once per map, on first use).
+    for m in set.models() {
+        let _ = m.project(Quat::from_xyzw(1.0, 0.0, 0.0, 0.0), Judge::Map);
+    }
+    let per_call = |queries: &[(&JointModel, Quat)], judge: Judge| {
+        let s = best_of(30, || {
+            let moved: f32 =
+                queries.iter().map(|(m, q)| m.project(black_box(*q), judge).map_or(0.0, |p| p.angle)).sum();
+            black_box(moved);
+        });
+        s * 1e9 / queries.len().max(1) as f64
+    };
+    let near_map = invalid_rotations(set, 64, true, Judge::Map);
+    let near_net = invalid_rotations(set, 64, true, Judge::Discriminator);
+    let far = invalid_rotations(set, 64, false, Judge::Map);
+    let (project_map_ns, project_net_ns, project_map_far_ns) =
+        (per_call(&near_map, Judge::Map), per_call(&near_net, Judge::Discriminator), per_call(&far, Judge::Map));
+    let score_s = best_of(300, || {
+        let sum: f32 = near_map.iter().map(|(m, q)| m.score(black_box(*q)).map_or(0.0, |s| s.logit)).sum();
+        black_box(sum);
+    });
+    let score_grad_ns = score_s * 1e9 / near_map.len().max(1) as f64;
+
+    // The C call through a function pointer, against the Rust call, on RightUpLeg (or the
+    // first joint).
+    let joint = set.models().position(|m| m.joint() == JOINT).unwrap_or(0);
+    let model = set.models().nth(joint).context("limits without a joint")?;
+    let handle = joint_limits_ffi::JlLimits::from_set(set.clone());
+    let mut rng = rng(3);
+    let quats: Vec<Quat> = (0..4096).map(|_| uniform_so3(&mut rng).to_quat(Composition::Intrinsic)).collect();
+    let arrays: Vec<[f32; 4]> = quats.iter().map(|q| q.to_array()).collect();
+    type Valid =
+        unsafe extern "C" fn(*const joint_limits_ffi::JlLimits, std::ffi::c_int, *const f32) -> std::ffi::c_int;
+    let valid: Valid = black_box(joint_limits_ffi::jl_is_valid);
+    let index = std::ffi::c_int::try_from(joint)?;
+    let rust_s = best_of(300, || {
+        black_box(quats.iter().filter(|&&q| model.is_valid(black_box(q))).count());
+    });
+    let c_s = best_of(300, || {
+        // SAFETY: `handle` is live for this function and each array holds 4 floats.
+        black_box(
+            arrays.iter().filter(|a| unsafe { valid(black_box(&raw const *handle), index, a.as_ptr()) } == 1).count(),
+        );
+    });
+    let ffi_overhead_ns = (c_s - rust_s) * 1e9 / quats.len() as f64;
+    Ok(Enforcing { project_map_ns, project_net_ns, project_map_far_ns, score_grad_ns, ffi_overhead_ns })
 }
 
 /// Runs `train bench`.
@@ -330,5 +440,13 @@ pub fn run(args: &BenchArgs) -> Result<()> {
         Some(mb) => println!("map building ({}): {mb:.0} MB/s", c.map_build_input),
         None => println!("map building: not measured, {}", c.map_build_input),
     }
+    println!(
+        "projection per joint: {:.0} ns onto the map, {:.0} ns onto the discriminator (near the boundary), {:.0} ns onto the map from SO(3)-uniform rotations",
+        r.project_map_ns, r.project_net_ns, r.project_map_far_ns
+    );
+    println!(
+        "score with its gradients: {:.1} ns; the C call over the Rust call: {:.1} ns",
+        r.score_grad_ns, r.ffi_overhead_ns
+    );
     Ok(())
 }

@@ -353,42 +353,65 @@ impl Tables {
     #[inline(always)]
     fn search_with(&self, query: &Query) -> Option<Best> {
         let mut best = Best { dot: -1.0, cell: u32::MAX, interval: 0 };
-        let [blocks, tiles, quads] = &self.levels[..] else { unreachable!("three levels") };
+        let blocks = &self.levels[0];
         // The query's own bin first: a twist past its interval is usually best clamped there,
         // and a good first cell prunes most of the tree.
         let own = self.grid.bin(query.s1, query.s2) as u32;
         if let Ok(i) = self.by_bin.binary_search_by_key(&own, |e| e.0) {
             self.scan_special(self.by_bin[i].1, query, &mut best);
         }
-        // Depth first, each node's children nearest first (by the score at their centres), each
-        // subtree only while its bound beats the best cell found: the first quad reached is
-        // the nearest by that score, so the pruning soon works from a good cell. The blocks are
-        // taken in windows of 64 (all of them, for maps of up to 64 blocks).
+        // Depth first: in each group of nodes the one nearest by the score at its centre
+        // first, so that the pruning soon works from a good cell; then the others whose bound
+        // beats the best cell found, nearest first. The blocks are taken in windows of 64 (all
+        // of them, for maps of up to 64 blocks).
         let all = blocks.children.len() as u32;
         for window in (0..all).step_by(MAX_TOP) {
-            let top = Scored::<MAX_TOP>::new(blocks, (window, (window + MAX_TOP as u32).min(all)), query);
+            let mut top = Scored::<MAX_TOP>::new(blocks, (window, (window + MAX_TOP as u32).min(all)), query);
+            if let Some((b, _)) = top.take_first() {
+                self.visit_block(blocks.children[(window + b) as usize], query, &mut best);
+            }
+            top.keep_sorted(best.dot);
             for (b, u) in top.order() {
-                if u.is_nan() || u <= best.dot {
-                    continue;
-                }
-                let tr = blocks.children[(window + b) as usize];
-                let ts = Scored::<MAX_CHILDREN>::new(tiles, tr, query);
-                for (t, u) in ts.order() {
-                    if u.is_nan() || u <= best.dot {
-                        continue;
-                    }
-                    let qr = tiles.children[tr.0 as usize + t as usize];
-                    let qs = Scored::<MAX_CHILDREN>::new(quads, qr, query);
-                    for (k, u) in qs.order() {
-                        if u > best.dot {
-                            let (start, end) = quads.children[qr.0 as usize + k as usize];
-                            self.scan_bins(start as usize, end as usize, query, &mut best);
-                        }
-                    }
+                if u > best.dot {
+                    self.visit_block(blocks.children[(window + b) as usize], query, &mut best);
                 }
             }
         }
         (best.cell != u32::MAX).then_some(best)
+    }
+
+    /// The tiles of a block (`range`), as [`Self::search_with`] takes blocks.
+    #[inline(always)]
+    fn visit_block(&self, range: (u32, u32), query: &Query, best: &mut Best) {
+        let tiles = &self.levels[1];
+        let mut ts = Scored::<MAX_CHILDREN>::new(tiles, range, query);
+        if let Some((t, _)) = ts.take_first() {
+            self.visit_tile(tiles.children[range.0 as usize + t as usize], query, best);
+        }
+        ts.keep_sorted(best.dot);
+        for (t, u) in ts.order() {
+            if u > best.dot {
+                self.visit_tile(tiles.children[range.0 as usize + t as usize], query, best);
+            }
+        }
+    }
+
+    /// The quads of a tile (`range`), each scanned bin by bin.
+    #[inline(always)]
+    fn visit_tile(&self, range: (u32, u32), query: &Query, best: &mut Best) {
+        let quads = &self.levels[2];
+        let mut qs = Scored::<MAX_CHILDREN>::new(quads, range, query);
+        if let Some((k, _)) = qs.take_first() {
+            let (start, end) = quads.children[range.0 as usize + k as usize];
+            self.scan_bins(start as usize, end as usize, query, best);
+        }
+        qs.keep_sorted(best.dot);
+        for (k, u) in qs.order() {
+            if u > best.dot {
+                let (start, end) = quads.children[range.0 as usize + k as usize];
+                self.scan_bins(start as usize, end as usize, query, best);
+            }
+        }
     }
 
     /// Evaluates every bin of lanes `start..end` (`start` chunk-aligned) exactly.
@@ -486,15 +509,14 @@ const MAX_CHILDREN: usize = 16;
 struct Scored<const N: usize> {
     /// Per node of the group (by index), its bound.
     bound: [f32; N],
-    /// `(!score bits) << 32 | index` of the nodes with a bound, sorted: nearest first (scores
-    /// are non-negative, so their bits order as they do).
+    /// `(!score bits) << 32 | index` of the nodes with a bound: smaller is nearer (scores are
+    /// non-negative, so their bits order as they do).
     keys: [u64; N],
     len: usize,
 }
 
 impl<const N: usize> Scored<N> {
-    /// The nodes of `level` in the chunk-aligned `range` (at most `N`) whose bound is a number,
-    /// sorted by their centre score, largest first.
+    /// The nodes of `level` in the chunk-aligned `range` (at most `N`) whose bound is a number.
     #[inline(always)]
     fn new(level: &Level, range: (u32, u32), query: &Query) -> Self {
         let mut out = Self { bound: [f32::NAN; N], keys: [0; N], len: 0 };
@@ -510,21 +532,40 @@ impl<const N: usize> Scored<N> {
             }
             n += LANES;
         }
-        if N > MAX_CHILDREN {
-            out.keys[..out.len].sort_unstable();
-            return out;
+        out
+    }
+
+    /// Takes the node nearest by its centre score out of the group: `(index, bound)`.
+    #[inline(always)]
+    fn take_first(&mut self) -> Option<(u32, f32)> {
+        let (i, &key) = self.keys[..self.len].iter().enumerate().min_by_key(|(_, k)| **k)?;
+        self.len -= 1;
+        self.keys[i] = self.keys[self.len];
+        Some((key as u32, self.bound[key as u32 as usize]))
+    }
+
+    /// Keeps the nodes whose bound beats `floor`, sorted nearest first.
+    #[inline(always)]
+    fn keep_sorted(&mut self, floor: f32) {
+        let mut n = 0;
+        for i in 0..self.len {
+            let key = self.keys[i];
+            if self.bound[key as u32 as usize] > floor {
+                self.keys[n] = key;
+                n += 1;
+            }
         }
-        // Insertion sort of integer keys: a tile has 4 quads, a block 16 tiles.
-        for i in 1..out.len {
-            let key = out.keys[i];
+        self.len = n;
+        // Insertion sort of the few that remain.
+        for i in 1..n {
+            let key = self.keys[i];
             let mut j = i;
-            while j > 0 && out.keys[j - 1] > key {
-                out.keys[j] = out.keys[j - 1];
+            while j > 0 && self.keys[j - 1] > key {
+                self.keys[j] = self.keys[j - 1];
                 j -= 1;
             }
-            out.keys[j] = key;
+            self.keys[j] = key;
         }
-        out
     }
 
     /// The nodes `(index in the group, bound)`, nearest first.
@@ -544,29 +585,30 @@ impl<const N: usize> Scored<N> {
 fn bounds(n: &NodeChunk, query: &Query) -> ([f32; LANES], [f32; LANES]) {
     let [qx, qy, qz, qw] = query.q;
     let (mut u, mut score) = ([0.0f32; LANES], [0.0f32; LANES]);
-    // Branch-free, lane by lane (selects only), so that the loop is one 8-lane pass.
+    // Branch-free, lane by lane (selects only), so that the loop is one 8-lane pass; the square
+    // roots and the division all depend on `c²` alone, so that they run side by side (a search
+    // waits on each chunk's result before it takes the next).
     for l in 0..LANES {
         let (sx, sz, sw) = (n.sx[l], n.sz[l], n.sw[l]);
         let pw0 = sw * qw + sx * qx + sz * qz;
         let py0 = sw * qy + query.sign * (sx * qz - sz * qx);
         let (pw, py) = (pw0.abs(), if pw0 < 0.0 { -py0 } else { py0 });
         let c2 = (pw * pw + py * py).min(1.0);
-        let c = c2.sqrt();
-        let s = (1.0 - c2).sqrt();
-        let bone = if c >= n.cos_r[l] { 1.0 } else { c * n.cos_r[l] + s * n.sin_r[l] };
         let above = py * n.cl[l] - pw * n.sl[l] >= 0.0;
         let below = pw * n.sh[l] - py * n.ch[l] >= 0.0;
-        let end = (pw * n.cl[l] + py * n.sl[l]).abs().max((pw * n.ch[l] + py * n.sh[l]).abs());
-        let inv_c = 1.0 / c.max(1e-12);
-        let cos_d = (end * inv_c).min(1.0);
-        let sin_d = (1.0 - cos_d * cos_d).max(0.0).sqrt();
-        let sin_k = n.chord[l] * inv_c;
-        let cos_k = (1.0 - sin_k * sin_k).max(0.0).sqrt();
-        // Inside the hull, or within κ of it, or κ undefined (the twist may be anything).
-        let free = (above & below) | (sin_k >= 1.0) | (cos_d >= cos_k);
-        let twist = if free { 1.0 } else { cos_d * cos_k + sin_d * sin_k };
+        // e = c·cos(Δ/2) at the nearer end of the hull; k = c·sin(κ/2).
+        let e = (pw * n.cl[l] + py * n.sl[l]).abs().max((pw * n.ch[l] + py * n.sh[l]).abs()).min(c2.sqrt());
+        let k = n.chord[l];
+        let (c, s) = (c2.sqrt(), (1.0 - c2).sqrt());
+        let (root_k, root_e) = ((c2 - k * k).max(0.0).sqrt(), (c2 - e * e).max(0.0).sqrt());
+        let inv_c2 = 1.0 / c2.max(1e-24);
+        let bone = if c >= n.cos_r[l] { 1.0 } else { c * n.cos_r[l] + s * n.sin_r[l] };
+        // cos((Δ − κ)/2) = cos(Δ/2)·cos(κ/2) + sin(Δ/2)·sin(κ/2) = (e·√(c² − k²) + k·√(c² − e²))/c².
+        // Inside the hull, within κ of it (e ≥ √(c² − k²)), or κ undefined (k ≥ c): free.
+        let free = (above & below) | (k * k >= c2) | (e * e >= c2 - k * k);
+        let twist = if free { 1.0 } else { (e * root_k + k * root_e) * inv_c2 };
         u[l] = bone * twist;
-        score[l] = c * if above & below { 1.0 } else { cos_d };
+        score[l] = if above & below { c } else { e };
     }
     (u, score)
 }
@@ -616,14 +658,13 @@ fn pull_into_disk(cell: &Cell, c1: f32, c2: f32) -> (f32, f32) {
 #[inline(always)]
 fn swing_quat(s1: f32, s2: f32) -> [f32; 4] {
     let u = 0.25 * (s1 * s1 + s2 * s2);
-    // sin(x)/x and cos(x), x = θ/2 ∈ [0, π/2].
-    let sinc = 1.0
-        + u * (-1.0 / 6.0
-            + u * (1.0 / 120.0 + u * (-1.0 / 5040.0 + u * (1.0 / 362_880.0 + u * (-1.0 / 39_916_800.0)))));
-    let cos = 1.0
-        + u * (-0.5
-            + u * (1.0 / 24.0
-                + u * (-1.0 / 720.0 + u * (1.0 / 40320.0 + u * (-1.0 / 3_628_800.0 + u * (1.0 / 479_001_600.0))))));
+    // sin(x)/x and cos(x), x = θ/2 ∈ [0, π/2], by Estrin's scheme (powers u², u⁴): half the
+    // dependent multiply-adds of Horner's.
+    let (u2, u4) = (u * u, u * u * (u * u));
+    let sinc = (1.0 - u / 6.0) + u2 * (1.0 / 120.0 - u / 5040.0) + u4 * (1.0 / 362_880.0 - u / 39_916_800.0);
+    let cos = (1.0 - 0.5 * u)
+        + u2 * (1.0 / 24.0 - u / 720.0)
+        + u4 * ((1.0 / 40320.0 - u / 3_628_800.0) + u2 * (1.0 / 479_001_600.0));
     let k = 0.5 * sinc;
     [k * s1, 0.0, k * s2, cos]
 }
