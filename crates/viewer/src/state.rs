@@ -10,7 +10,9 @@ use crate::playback::{FrameVerdicts, Playback};
 use joint_limits::glam::{Quat, Vec3};
 use joint_limits::sampling::{near_boundary, rng, uniform_so3};
 use joint_limits::shipped::{self, LimitsArg};
-use joint_limits::{Composition, JointModel, JointVerdict, Judge, LimitSet, Motion, Skeleton, SwingTwist};
+use joint_limits::{
+    Composition, JointModel, JointVerdict, Judge, LimitSet, Motion, Outcome, PoseProjection, Skeleton, SwingTwist,
+};
 use std::path::Path;
 
 /// A joint's most frequent rotation in the data its limits were learned from
@@ -18,6 +20,11 @@ use std::path::Path;
 #[must_use]
 pub fn typical_rotation(model: &JointModel) -> Quat {
     model.map().typical().to_quat_in_frame(model.frame(), model.composition())
+}
+
+/// Said when the discriminator accepted no rotation near the map's answer.
+fn map_only_note() -> &'static str {
+    " (the discriminator accepts no rotation near the look-up map's answer: the map's is shown)"
 }
 
 /// How random poses are drawn (paper Fig. 8).
@@ -99,7 +106,20 @@ pub struct AppState {
     pub sampler: Sampler,
     /// What the last random pose found.
     pub random_summary: Option<String>,
+    /// What the last "Project to valid" did: the joints it moved and by how much.
+    pub projection: Option<ProjectionSummary>,
     random_draws: u64,
+}
+
+/// What a "Project to valid" did.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ProjectionSummary {
+    /// Whether the whole pose was projected (else one joint).
+    pub pose: bool,
+    /// The joints moved (skeleton indices) and their corrections, degrees.
+    pub moved: Vec<(usize, f32)>,
+    /// The line shown in the UI.
+    pub text: String,
 }
 
 impl AppState {
@@ -127,6 +147,7 @@ impl AppState {
             errors: Vec::new(),
             sampler: Sampler::default(),
             random_summary: None,
+            projection: None,
             random_draws: 0,
         };
         match &options.limits {
@@ -273,6 +294,7 @@ impl AppState {
             self.sync_sliders();
         }
         self.random_summary = None;
+        self.projection = None;
     }
 
     /// Both judges' answers for every joint of the pose (`None` where unjudged).
@@ -328,6 +350,87 @@ impl AppState {
             if flagged.is_empty() { "" } else { ": " },
             flagged.join(", ")
         ));
+    }
+
+    /// Moves joint `j` to the nearest rotation its limits accept under the current judge
+    /// ([`JointModel::project`]) and records the correction in [`Self::projection`]; a valid
+    /// joint is left as it is.
+    pub fn project_joint(&mut self, j: usize) {
+        let name = self.skeleton.joints()[j].name.clone();
+        let Some(model) = self.binding.model(j) else {
+            self.projection = Some(ProjectionSummary {
+                pose: false,
+                moved: Vec::new(),
+                text: format!("{name} has no limits to project onto"),
+            });
+            return;
+        };
+        let text = match model.project(self.locals[j], self.judge) {
+            Ok(p) if !p.moved() => {
+                self.projection = Some(ProjectionSummary {
+                    pose: false,
+                    moved: Vec::new(),
+                    text: format!("{name} is valid: not moved"),
+                });
+                return;
+            }
+            Ok(p) => {
+                self.pause();
+                let degrees = p.angle.to_degrees();
+                self.set_local(j, p.rotation);
+                let note = if p.outcome == Outcome::MapOnly { map_only_note() } else { "" };
+                self.projection = Some(ProjectionSummary {
+                    pose: false,
+                    moved: vec![(j, degrees)],
+                    text: format!("Projected {name} to valid: moved {degrees:.1}°{note}"),
+                });
+                return;
+            }
+            Err(e) => format!("{name}: {e}"),
+        };
+        self.projection = Some(ProjectionSummary { pose: false, moved: Vec::new(), text });
+    }
+
+    /// Moves every limited joint to the nearest rotation its limits accept under the current
+    /// judge ([`BoundLimits::project_into`](joint_limits::BoundLimits::project_into)) and
+    /// records the corrections in [`Self::projection`].
+    pub fn project_pose(&mut self) {
+        let Some(bound) = &self.binding.bound else {
+            self.projection = Some(ProjectionSummary {
+                pose: true,
+                moved: Vec::new(),
+                text: "No limits fit this skeleton: nothing to project onto".to_owned(),
+            });
+            return;
+        };
+        let mut out = PoseProjection::default();
+        bound.project_into(&self.locals, self.judge, &mut out);
+        let moved: Vec<(usize, f32)> = out.moved().map(|j| (j.joint, j.angle().to_degrees())).collect();
+        let map_only = out.joints().iter().any(|j| j.result.is_ok_and(|p| p.outcome == Outcome::MapOnly));
+        if moved.is_empty() {
+            self.projection =
+                Some(ProjectionSummary { pose: true, moved, text: "The pose is valid: no joint moved".to_owned() });
+            return;
+        }
+        self.pause();
+        self.locals.copy_from_slice(out.rotations());
+        self.sync_sliders();
+        let (j, largest) = moved.iter().copied().fold((0, f32::NEG_INFINITY), |a, b| if b.1 > a.1 { b } else { a });
+        let text = format!(
+            "Projected the pose to valid: {} joint{} moved, largest {largest:.1}° ({}){}",
+            moved.len(),
+            if moved.len() == 1 { "" } else { "s" },
+            self.skeleton.joints()[j].name,
+            if map_only { map_only_note() } else { "" }
+        );
+        self.projection = Some(ProjectionSummary { pose: true, moved, text });
+    }
+
+    /// Stops playback: a projected pose is the user's, not the motion's.
+    fn pause(&mut self) {
+        if let Some(p) = &mut self.playback {
+            p.playing = false;
+        }
     }
 
     /// Opens a mocap file (Human3.6M exp map, CMU exp map or BVH) for playback; on failure,

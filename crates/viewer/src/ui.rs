@@ -160,7 +160,10 @@ pub fn joint_sliders(ui: &mut Ui, state: &mut AppState) {
         let slider = egui::Slider::new(value, -180.0..=180.0).text(label).suffix("°").fixed_decimals(1);
         changed |= ui.add(slider).changed();
     }
-    if changed {
+    // A slider rounds its value to the 0.1° it shows and reports that as a change: only a move
+    // beyond the rounding is the user's (else a projected or played rotation would be snapped
+    // to the 0.1° grid, which may lie outside the limits).
+    if changed && deg.iter().zip(state.sliders[j]).any(|(a, b)| (a - b).abs() > 0.051) {
         state.set_slider(j, deg);
     }
     let v = state.verdicts()[j].filter(|v| v.st.is_some());
@@ -189,7 +192,22 @@ pub fn joint_sliders(ui: &mut Ui, state: &mut AppState) {
         if ui.button("Random joint").on_hover_text("A random rotation of this joint").clicked() {
             state.randomize(Some(j));
         }
+        if ui
+            .button("Project to valid")
+            .on_hover_text("Move this joint to the nearest rotation the judge accepts")
+            .clicked()
+        {
+            state.project_joint(j);
+        }
     });
+    projection_summary(ui, state, false);
+}
+
+/// What the last projection of a joint (or, with `pose`, of the pose) did.
+fn projection_summary(ui: &mut Ui, state: &AppState, pose: bool) {
+    if let Some(p) = state.projection.as_ref().filter(|p| p.pose == pose) {
+        ui.small(&p.text);
+    }
 }
 
 /// Random poses (Fig. 8): the sampler and the buttons.
@@ -200,9 +218,19 @@ pub fn random_poses(ui: &mut Ui, state: &mut AppState) {
             ui.selectable_value(&mut state.sampler, s, s.label());
         }
     });
-    if ui.button("Random pose").on_hover_text("A random rotation of every limited joint").clicked() {
-        state.randomize(None);
-    }
+    ui.horizontal(|ui| {
+        if ui.button("Random pose").on_hover_text("A random rotation of every limited joint").clicked() {
+            state.randomize(None);
+        }
+        if ui
+            .button("Project pose to valid")
+            .on_hover_text("Move every limited joint to the nearest rotation the judge accepts")
+            .clicked()
+        {
+            state.project_pose();
+        }
+    });
+    projection_summary(ui, state, true);
     if let Some(s) = &state.random_summary {
         ui.small(s);
     }

@@ -343,3 +343,51 @@ fn the_limits_can_be_switched_between_a_folder_and_the_shipped_sets() {
     h.run();
     assert_eq!(h.state().state.limits_label(), fx.path("paper").display().to_string(), "the folder stays a choice");
 }
+
+#[test]
+fn project_to_valid_moves_the_joint_and_the_pose_onto_the_limits() {
+    let fx = Fixture::new(false);
+    let mut h = harness(&fx.options());
+    let arm = h.state().state.skeleton.index_of("LeftArm").unwrap();
+    h.get_by_label("LeftArm").click();
+    h.run();
+    // 70° of swing: 30° outside the fixture's 40° disc.
+    slider(&h, "s1").set_value_accesskit(70.0);
+    h.run();
+    assert_eq!(disc(&h, "LeftArm").1, INVALID);
+    let before = h.state().state.locals[arm];
+    h.get_by_label("Project to valid").click();
+    h.run();
+    let state = &h.state().state;
+    assert_eq!(state.joint_state(arm), JointState::Valid);
+    assert_eq!(disc(&h, "LeftArm").1, VALID);
+    let moved = joint_limits::angle_between_rotations(before.normalize(), state.locals[arm]).to_degrees();
+    // The nearest valid swing is the disc's edge: about 30° away.
+    assert!((moved - 30.0).abs() < 1.5, "moved {moved}°");
+    let summary = state.projection.clone().unwrap();
+    assert_eq!(summary.moved.len(), 1);
+    assert!((summary.moved[0].1 - moved).abs() < 1e-3);
+    let text = format!("Projected LeftArm to valid: moved {moved:.1}°");
+    assert_eq!(summary.text, text);
+    assert!(h.query_by_label(&text).is_some(), "the correction is shown in degrees");
+    assert!((state.sliders[arm][0] - 40.0).abs() < 1.5, "the sliders follow: {:?}", state.sliders[arm]);
+    // Again: already valid, nothing moves.
+    h.get_by_label("Project to valid").click();
+    h.run();
+    assert!(h.query_by_label("LeftArm is valid: not moved").is_some());
+
+    // A random pose near the limits, then the whole pose projected: every joint green.
+    h.get_by_label("Random pose").click();
+    h.run();
+    let red = h.state().painted.iter().filter(|d| d.color == INVALID).count();
+    assert!(red > 0);
+    h.get_by_label("Project pose to valid").click();
+    h.run();
+    assert!(h.state().painted.iter().all(|d| d.color == VALID), "every joint valid after the projection");
+    let summary = h.state().state.projection.clone().unwrap();
+    assert_eq!(summary.moved.len(), red, "the joints that were red moved");
+    let largest = summary.moved.iter().map(|m| m.1).fold(0.0f32, f32::max);
+    assert!(summary.text.starts_with(&format!("Projected the pose to valid: {red} joint")), "{}", summary.text);
+    assert!(summary.text.contains(&format!("largest {largest:.1}°")), "{}", summary.text);
+    assert!(h.query_by_label(&summary.text).is_some());
+}
