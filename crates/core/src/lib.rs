@@ -80,6 +80,7 @@ mod binding;
 mod bins;
 mod calibrated;
 mod discriminator;
+mod engine;
 pub mod fast_math;
 mod limit_set;
 mod limits;
@@ -87,6 +88,7 @@ mod lookup_map;
 mod model_file;
 mod named;
 mod pose;
+mod projection;
 #[cfg(feature = "readers")]
 mod readers;
 #[cfg(feature = "sampling")]
@@ -105,11 +107,16 @@ pub use calibrated::{
     FoldFigures, LevelFigures, RegionDataError, SubjectCounts, VoxelCounts, calibrate,
 };
 pub use discriminator::{Activation, Discriminator, DiscriminatorError, DiscriminatorWeights};
+pub use engine::{EngineBindError, EngineBinding, EngineJoint, EngineProjection, EngineSkeleton};
 pub use limit_set::{LimitSet, LimitSetError, LimitSource, MODEL_EXTENSION};
 pub use limits::{JointModel, Metrics, Provenance};
 pub use lookup_map::{LimitsMode, LookupMap, LookupMapBuilder, MapSource};
 pub use model_file::{FORMAT_VERSION, MAX_MODEL_BYTES, ModelFileError, ModelFileErrorKind, write_atomic};
 pub use named::UnknownName;
+pub use projection::{
+    JointProjection, Outcome, PROJECTION_EDGE, PROJECTION_MIN_WIDTH, PROJECTION_RIM, PoseProjection, ProjectError,
+    Projection, Score, angle_between_rotations,
+};
 #[cfg(feature = "readers")]
 pub use readers::{
     AMC_FRAME_RATE, AmcReader, AngleUnit, AsfChannel, AsfJoint, AsfLimit, AsfLimitViolation, AsfSkeleton, AsfUnits,
