@@ -1,5 +1,7 @@
 //! With the `shipped` feature: embeds every model file under the repository's `assets/`
-//! folder (`assets/<dataset>/<method>/<Joint>.jlim`) in the crate, listed by set.
+//! folder (`assets/<dataset>/<method>/<Joint>.jlim`) in the crate, listed by set, with the
+//! set's manifest (`manifest.jlset`) when it has one, so that loading checks the files
+//! against it.
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -32,7 +34,13 @@ fn main() {
                 writeln!(code, "        ({:?}, include_bytes!({:?})),", file_name(f), path.display().to_string())
                     .unwrap();
             }
-            code.push_str("    ] },\n");
+            let manifest = set.join("manifest.jlset");
+            if manifest.is_file() {
+                let path = manifest.canonicalize().expect("the manifest exists");
+                writeln!(code, "    ], manifest: Some(include_bytes!({:?})) }},", path.display().to_string()).unwrap();
+            } else {
+                code.push_str("    ], manifest: None },\n");
+            }
         }
     }
     code.push_str("];\n");

@@ -13,6 +13,9 @@
 //! accept a chosen share of an unseen person's frames) → labelled samples ([`sampling`]) →
 //! [`Discriminator`]s → a [`JointModel`] per joint, a [`LimitSet`] per skeleton and method →
 //! [`BoundLimits`] (a set bound to a [`Skeleton`]) that judge whole poses ([`PoseVerdict`]).
+//! A set's folder is written whole ([`SetWriter`]: every file, then a [`SetManifest`], then
+//! one swap for the previous set), and [`LimitSet::load`] refuses a folder that does not match
+//! its manifest.
 //!
 //! ## Conventions
 //! The tests of each module prove the convention it states.
@@ -80,10 +83,12 @@ mod binding;
 mod bins;
 mod calibrated;
 mod discriminator;
+mod echo;
 pub mod fast_math;
 mod limit_set;
 mod limits;
 mod lookup_map;
+mod manifest;
 mod model_file;
 mod named;
 mod pose;
@@ -91,6 +96,7 @@ mod pose;
 mod readers;
 #[cfg(feature = "sampling")]
 pub mod sampling;
+mod set_writer;
 #[cfg(feature = "shipped")]
 pub mod shipped;
 mod skeleton;
@@ -105,18 +111,24 @@ pub use calibrated::{
     FoldFigures, LevelFigures, RegionDataError, SubjectCounts, VoxelCounts, calibrate,
 };
 pub use discriminator::{Activation, Discriminator, DiscriminatorError, DiscriminatorWeights};
+pub use echo::{ECHO_CHARS, echo};
 pub use limit_set::{LimitSet, LimitSetError, LimitSource, MODEL_EXTENSION};
 pub use limits::{JointModel, Metrics, Provenance};
 pub use lookup_map::{LimitsMode, LookupMap, LookupMapBuilder, MapSource};
+pub use manifest::{
+    MANIFEST_FILE, MANIFEST_VERSION, MAX_MANIFEST_BYTES, ManifestEntry, ManifestError, ManifestErrorKind, SetKind,
+    SetManifest, SetProblem,
+};
 pub use model_file::{FORMAT_VERSION, MAX_MODEL_BYTES, ModelFileError, ModelFileErrorKind, write_atomic};
 pub use named::UnknownName;
 #[cfg(feature = "readers")]
 pub use readers::{
     AMC_FRAME_RATE, AmcReader, AngleUnit, AsfChannel, AsfJoint, AsfLimit, AsfLimitViolation, AsfSkeleton, AsfUnits,
-    BvhReader, ECHO_CHARS, ExpmapReader, FileKind, Format, Frame, MAX_CHANNELS, MAX_CHANNELS_PER_JOINT, MAX_FRAMES,
-    MAX_JOINTS, MAX_LINE_BYTES, MAX_ROTATION_RAD, Motion, MotionFiles, MotionReader, ReadError, ReadErrorKind,
-    SkipReason, Skipped, echo, find_asf, is_motion_file, motion_files,
+    BvhReader, ExpmapReader, FileKind, Format, Frame, MAX_CHANNELS, MAX_CHANNELS_PER_JOINT, MAX_FRAMES, MAX_JOINTS,
+    MAX_LINE_BYTES, MAX_ROTATION_RAD, Motion, MotionFiles, MotionReader, ReadError, ReadErrorKind, SkipReason, Skipped,
+    find_asf, is_motion_file, motion_files,
 };
+pub use set_writer::{SetWriteError, SetWriter, WrittenSet, abandon_pending_sets, write_set};
 pub use skeleton::{
     H36M_LIMITED_JOINTS, Joint, JointSpec, Mismatch, Skeleton, SkeletonError, TWIST_AXIS_TOLERANCE_DEG,
 };

@@ -1,11 +1,13 @@
 //! A set of per-joint models: the limits of one skeleton learned by one method.
 //!
 //! `train` writes one [`JointModel`] file per limited joint, named `<Joint>.jlim`, into one
-//! folder per set. A [`LimitSet`] is such a folder loaded whole ([`LimitSet::load`]), or the
-//! same files held in memory ([`LimitSet::from_bytes`], e.g. embedded in a binary);
-//! [`LimitSet::bind`] pairs it with a skeleton.
+//! folder per set, written whole with a manifest ([`SetWriter`](crate::SetWriter),
+//! [`MANIFEST_FILE`]). A [`LimitSet`] is such a folder loaded whole ([`LimitSet::load`]), or
+//! the same files held in memory ([`LimitSet::from_bytes`], [`LimitSet::from_bytes_checked`],
+//! e.g. embedded in a binary); [`LimitSet::bind`] pairs it with a skeleton.
 
 use crate::limits::JointModel;
+use crate::manifest::{MANIFEST_FILE, ManifestError, SetManifest, SetProblem};
 use crate::model_file::ModelFileError;
 use std::fmt;
 use std::path::{Path, PathBuf};
@@ -57,6 +59,18 @@ pub enum LimitSetError {
         /// The second file naming it.
         path: PathBuf,
     },
+    /// The set's manifest cannot be read.
+    Manifest(ManifestError),
+    /// The model files do not match the set's manifest: some come from another run, were
+    /// changed, added or removed since the set was written.
+    Mismatch {
+        /// The set.
+        source: LimitSource,
+        /// The run the manifest names.
+        run: String,
+        /// Each file that differs, sorted by name.
+        problems: Vec<SetProblem>,
+    },
 }
 
 impl fmt::Display for LimitSetError {
@@ -75,6 +89,12 @@ impl fmt::Display for LimitSetError {
             Self::Duplicate { joint, path } => {
                 write!(f, "{}: a second model of joint '{joint}' in the same set", path.display())
             }
+            Self::Manifest(e) => write!(f, "{e}"),
+            Self::Mismatch { source, run, problems } => write!(
+                f,
+                "{source}: {}; rebuild the set with `train`, or delete {MANIFEST_FILE} to load the files as they are",
+                crate::set_writer::mismatch_text(run, problems)
+            ),
         }
     }
 }
@@ -84,6 +104,7 @@ impl std::error::Error for LimitSetError {
         match self {
             Self::Folder { error, .. } => Some(error),
             Self::Model(e) => Some(e),
+            Self::Manifest(e) => Some(e),
             _ => None,
         }
     }
@@ -99,9 +120,17 @@ pub struct LimitSet {
 impl LimitSet {
     /// Loads every `.jlim` file of the folder `dir` (not recursive; other files are ignored).
     ///
+    /// A folder with a manifest ([`MANIFEST_FILE`], as `train` writes every set) is checked
+    /// against it first: every model file it lists must be there with the bytes it records,
+    /// and no other model file may be, so a folder whose files come from different runs is
+    /// refused, naming the files. A folder without one loads as it is: a set assembled by hand
+    /// (or from another set's files, after deleting that set's manifest).
+    ///
     /// # Errors
     /// [`LimitSetError`] if the folder is missing, cannot be listed or holds no model file,
-    /// if a model file fails to load (the error names it), or if two files hold the same joint.
+    /// if its manifest cannot be read ([`LimitSetError::Manifest`]) or its model files do not
+    /// match it ([`LimitSetError::Mismatch`]), if a model file fails to load (the error names
+    /// it), or if two files hold the same joint.
     pub fn load(dir: impl AsRef<Path>) -> Result<Self, LimitSetError> {
         let dir = dir.as_ref();
         match std::fs::metadata(dir) {
@@ -121,8 +150,39 @@ impl LimitSet {
             }
         }
         paths.sort();
+        let source = LimitSource::Folder(dir.to_owned());
+        let manifest_path = dir.join(MANIFEST_FILE);
+        if std::fs::symlink_metadata(&manifest_path).is_ok() {
+            let manifest = SetManifest::load(&manifest_path).map_err(LimitSetError::Manifest)?;
+            // The checksums first, one file at a time, so that a folder of many large models
+            // is not held twice in memory.
+            let mut present = Vec::with_capacity(paths.len());
+            for p in &paths {
+                let bytes = crate::model_file::read(p).map_err(LimitSetError::Model)?;
+                let name = p.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+                present.push(crate::manifest::ManifestEntry::of(&name, &bytes));
+            }
+            check(&manifest, source.clone(), present)?;
+        }
         let models = paths.into_iter().map(|p| JointModel::load(&p).map(|m| (p, m)).map_err(LimitSetError::Model));
-        Self::collect(LimitSource::Folder(dir.to_owned()), models)
+        Self::collect(source, models)
+    }
+
+    /// As [`Self::from_bytes`], for a set written with a manifest (the bytes of its
+    /// [`MANIFEST_FILE`]): the files are checked against it first, as [`Self::load`] does.
+    ///
+    /// # Errors
+    /// As [`Self::load`].
+    pub fn from_bytes_checked<'a>(
+        name: &str,
+        files: impl IntoIterator<Item = (&'a str, &'a [u8])> + Clone,
+        manifest: &[u8],
+    ) -> Result<Self, LimitSetError> {
+        let manifest =
+            SetManifest::from_bytes(&Path::new(name).join(MANIFEST_FILE), manifest).map_err(LimitSetError::Manifest)?;
+        let present = files.clone().into_iter().map(|(file, bytes)| crate::manifest::ManifestEntry::of(file, bytes));
+        check(&manifest, LimitSource::Memory(name.to_owned()), present.collect())?;
+        Self::from_bytes(name, files)
     }
 
     /// The set of model files held in memory as `(file name, bytes)`, e.g. embedded with
@@ -193,6 +253,19 @@ impl LimitSet {
     pub(crate) fn shared(&self) -> &[Arc<JointModel>] {
         &self.models
     }
+}
+
+/// The model files present, as manifest entries, against `manifest`.
+fn check(
+    manifest: &SetManifest,
+    source: LimitSource,
+    present: Vec<crate::manifest::ManifestEntry>,
+) -> Result<(), LimitSetError> {
+    let problems = manifest.check_models(&present);
+    if problems.is_empty() {
+        return Ok(());
+    }
+    Err(LimitSetError::Mismatch { source, run: manifest.run().to_owned(), problems })
 }
 
 #[cfg(test)]

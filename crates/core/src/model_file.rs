@@ -174,6 +174,15 @@ pub fn from_bytes<T: DeserializeOwned>(path: &Path, bytes: &[u8]) -> Result<T, M
 /// [`ModelFileError`] if the file cannot be read or decoded, is not a regular file, or is
 /// larger than [`MAX_MODEL_BYTES`].
 pub fn load<T: DeserializeOwned>(path: &Path) -> Result<T, ModelFileError> {
+    from_bytes(path, &read(path)?)
+}
+
+/// The bytes of a model file, read only if it is a regular file of at most
+/// [`MAX_MODEL_BYTES`].
+///
+/// # Errors
+/// [`ModelFileError`] if it cannot be read, is not a regular file or is too large.
+pub(crate) fn read(path: &Path) -> Result<Vec<u8>, ModelFileError> {
     let meta = std::fs::metadata(path).map_err(|e| ModelFileError::new(path, ModelFileErrorKind::Io(e)))?;
     if !meta.is_file() {
         return Err(ModelFileError::new(path, ModelFileErrorKind::NotRegular));
@@ -181,8 +190,7 @@ pub fn load<T: DeserializeOwned>(path: &Path) -> Result<T, ModelFileError> {
     if meta.len() > MAX_MODEL_BYTES {
         return Err(ModelFileError::new(path, ModelFileErrorKind::TooLarge { len: meta.len() }));
     }
-    let bytes = std::fs::read(path).map_err(|e| ModelFileError::new(path, ModelFileErrorKind::Io(e)))?;
-    from_bytes(path, &bytes)
+    std::fs::read(path).map_err(|e| ModelFileError::new(path, ModelFileErrorKind::Io(e)))
 }
 
 /// Writes a model file atomically (temporary file, sync, rename).
@@ -195,7 +203,8 @@ pub fn save<T: Serialize>(path: &Path, value: &T) -> Result<(), ModelFileError> 
 }
 
 /// Writes `bytes` to `path` atomically: a temporary file in the same directory, synced, then
-/// renamed over `path`. Creates missing parent directories.
+/// renamed over `path`. Creates missing parent directories. One file alone: a folder of files
+/// that belong together (a set of limits) is written whole by [`SetWriter`](crate::SetWriter).
 ///
 /// # Errors
 /// [`ModelFileError`] if a file operation fails; `path` is then untouched.

@@ -19,6 +19,7 @@ pub struct ShippedLimits {
     name: &'static str,
     dataset: &'static str,
     files: &'static [(&'static str, &'static [u8])],
+    manifest: Option<&'static [u8]>,
 }
 
 include!(concat!(env!("OUT_DIR"), "/shipped_sets.rs"));
@@ -60,12 +61,23 @@ impl ShippedLimits {
         self.files
     }
 
-    /// Decodes the set.
+    /// The embedded manifest of the set (`manifest.jlset`), if its folder had one.
+    #[must_use]
+    pub fn manifest(&self) -> Option<&'static [u8]> {
+        self.manifest
+    }
+
+    /// Decodes the set, checked against its manifest if it has one.
     ///
     /// # Errors
-    /// [`LimitSetError`] if an embedded file does not decode (a build from damaged assets).
+    /// [`LimitSetError`] if an embedded file does not decode or the files do not match the
+    /// manifest (a build from damaged or mixed assets).
     pub fn load(&self) -> Result<LimitSet, LimitSetError> {
-        LimitSet::from_bytes(&format!("shipped {}", self.name), self.files.iter().copied())
+        let name = format!("shipped {}", self.name);
+        match self.manifest {
+            Some(manifest) => LimitSet::from_bytes_checked(&name, self.files.iter().copied(), manifest),
+            None => LimitSet::from_bytes(&name, self.files.iter().copied()),
+        }
     }
 }
 
@@ -209,4 +221,24 @@ pub fn default_for(skeleton: &Skeleton) -> Result<(LimitsArg, LimitSet, BoundLim
         }
     }
     Err(NoShippedFit { failures })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The embedded sets are the folders of `assets/`, checked against their manifests where
+    /// they have one.
+    #[test]
+    fn every_shipped_set_loads_as_its_folder_does() {
+        let assets = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../assets");
+        assert!(all().iter().any(|s| s.name() == "h36m/paper"));
+        for set in all() {
+            let dir = assets.join(set.name());
+            let embedded = set.load().unwrap_or_else(|e| panic!("{e}"));
+            let folder = LimitSet::load(&dir).unwrap_or_else(|e| panic!("{e}"));
+            assert!(embedded.models().eq(folder.models()), "{}", set.name());
+            assert_eq!(set.manifest().is_some(), dir.join(crate::MANIFEST_FILE).is_file(), "{}", set.name());
+        }
+    }
 }

@@ -204,7 +204,7 @@ fn a_long_line_is_refused_with_a_short_message() {
         e.to_string(),
         format!(
             "mem.txt:1: column 1: '{}…' (500000 bytes) is not a number; expected a finite decimal number",
-            "9".repeat(input::ECHO_CHARS)
+            "9".repeat(crate::ECHO_CHARS)
         )
     );
     let e = "x".repeat(100_000).parse::<Format>().unwrap_err();

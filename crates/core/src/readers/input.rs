@@ -6,6 +6,7 @@
 //! refused with [`ReadErrorKind::TooLarge`](super::ReadErrorKind::TooLarge) naming the file,
 //! the line and the cap.
 
+pub(crate) use crate::echo::echo;
 use std::io::{self, BufRead};
 
 /// The longest line a reader accepts, in bytes, its newline included: 1 MiB. A Human3.6M
@@ -36,10 +37,6 @@ pub const MAX_FRAMES: u64 = 100_000_000;
 /// captures stay within a few π; a longer vector is not a measurement, and one long enough
 /// that its squared length overflows `f32` would give a rotation of NaNs.
 pub const MAX_ROTATION_RAD: f32 = 1000.0;
-
-/// The most characters of input an error message quotes; longer fragments are cut with an
-/// ellipsis and their length in bytes.
-pub const ECHO_CHARS: usize = 40;
 
 /// Why a line could not be read.
 #[derive(Debug)]
@@ -79,62 +76,10 @@ pub(crate) fn read_line<R: BufRead + ?Sized>(input: &mut R, buf: &mut Vec<u8>) -
     }
 }
 
-/// `bytes` quoted for an error message: between single quotes, at most [`ECHO_CHARS`]
-/// characters, control characters and bytes that are not UTF-8 escaped (`\n`, `\u{7f}`,
-/// `\xff`), and when cut, an ellipsis and the whole length (`'0123…' (10485760 bytes)`).
-#[must_use]
-pub fn echo(bytes: &[u8]) -> String {
-    let mut out = String::with_capacity(ECHO_CHARS + 24);
-    out.push('\'');
-    let mut shown = 0;
-    let mut cut = false;
-    'chunks: for chunk in bytes.utf8_chunks() {
-        for c in chunk.valid().chars() {
-            if shown == ECHO_CHARS {
-                cut = true;
-                break 'chunks;
-            }
-            if c.is_control() {
-                out.extend(c.escape_default());
-            } else {
-                out.push(c);
-            }
-            shown += 1;
-        }
-        for b in chunk.invalid() {
-            if shown == ECHO_CHARS {
-                cut = true;
-                break 'chunks;
-            }
-            out.push_str(&format!("\\x{b:02x}"));
-            shown += 1;
-        }
-    }
-    if cut {
-        out.push_str(&format!("…' ({} bytes)", bytes.len()));
-    } else {
-        out.push('\'');
-    }
-    out
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
     use std::io::{BufReader, Cursor};
-
-    #[test]
-    fn echo_cuts_long_input_and_escapes_control_and_invalid_bytes() {
-        assert_eq!(echo(b"x1"), "'x1'");
-        assert_eq!(echo(b""), "''");
-        assert_eq!(echo(b"a\x00b\n\x1b\xff\xfe"), "'a\\u{0}b\\n\\u{1b}\\xff\\xfe'");
-        let long = vec![b'7'; 10 << 20];
-        let e = echo(&long);
-        assert_eq!(e, format!("'{}…' ({} bytes)", "7".repeat(ECHO_CHARS), 10 << 20));
-        // Exactly the cap is shown whole; multi-byte characters count as one.
-        assert_eq!(echo("é".repeat(ECHO_CHARS).as_bytes()), format!("'{}'", "é".repeat(ECHO_CHARS)));
-        assert!(echo("é".repeat(ECHO_CHARS + 1).as_bytes()).ends_with(&format!("…' ({} bytes)", 2 * (ECHO_CHARS + 1))));
-    }
 
     #[test]
     fn lines_are_read_whole_up_to_the_cap_and_refused_past_it() {

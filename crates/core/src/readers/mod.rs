@@ -22,9 +22,7 @@ pub use asf::{
 pub use bvh::BvhReader;
 pub use expmap::ExpmapReader;
 pub use files::{FileKind, MotionFiles, SkipReason, Skipped, motion_files};
-pub use input::{
-    ECHO_CHARS, MAX_CHANNELS, MAX_CHANNELS_PER_JOINT, MAX_FRAMES, MAX_JOINTS, MAX_LINE_BYTES, MAX_ROTATION_RAD, echo,
-};
+pub use input::{MAX_CHANNELS, MAX_CHANNELS_PER_JOINT, MAX_FRAMES, MAX_JOINTS, MAX_LINE_BYTES, MAX_ROTATION_RAD};
 
 use crate::skeleton::Skeleton;
 use glam::{Quat, Vec3};
@@ -68,7 +66,7 @@ impl Format {
 
 /// What went wrong while reading a mocap file.
 ///
-/// Every message quotes input through [`echo`]: at most [`ECHO_CHARS`] characters,
+/// Every message quotes input through [`echo`](crate::echo): at most [`ECHO_CHARS`](crate::ECHO_CHARS) characters,
 /// control characters and bytes that are not UTF-8 escaped.
 #[derive(Debug)]
 pub enum ReadErrorKind {
