@@ -39,6 +39,23 @@ enum Command {
 
 fn main() -> std::process::ExitCode {
     let cli = Cli::parse();
+    // Stopped by Ctrl-C (or SIGTERM, SIGHUP): every folder being written keeps its previous set.
+    // The handler runs on a thread of its own, where removing files is safe.
+    let handled = ctrlc::set_handler(|| {
+        let left = joint_limits::abandon_pending_sets();
+        for dir in &left {
+            eprintln!("\ninterrupted: {} left as it was; nothing of this run was written to it", dir.display());
+        }
+        if left.is_empty() {
+            eprintln!("\ninterrupted");
+        }
+        std::process::exit(130);
+    });
+    if let Err(e) = handled {
+        eprintln!(
+            "warning: cannot handle Ctrl-C ({e}); a run stopped by it leaves a temporary folder that the next run removes"
+        );
+    }
     let result = match cli.command {
         Some(Command::Maps(a)) => maps::run(&a),
         Some(Command::Table(a)) => pipeline::run_table(&a),

@@ -11,7 +11,9 @@ use crate::calibrate::{self, Folds};
 use crate::data::{self, MapBuild};
 use crate::{plot, progress};
 use anyhow::{Context, Result, bail};
-use joint_limits::{CalibrationOptions, Format, Grid, JointModel, LimitsMode, LookupMap, Provenance, Skeleton};
+use joint_limits::{
+    CalibrationOptions, Format, Grid, JointModel, LimitsMode, LookupMap, Provenance, SetKind, SetWriter, Skeleton,
+};
 use rayon::prelude::*;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -28,9 +30,10 @@ pub struct MapsArgs {
     /// or a single file. Every file must share one skeleton.
     #[arg(long, value_name = "DIR")]
     pub data: PathBuf,
-    /// Folder for the model files JOINT.jlim (created if missing; files are replaced
-    /// atomically) [default: joint-limits/MODE in the current folder]. Use assets/h36m/paper
-    /// only to update the shipped maps.
+    /// Folder for the model files JOINT.jlim, replaced whole: the previous set entirely or not
+    /// at all, even if the run is stopped; it may only hold a set written by train [default:
+    /// joint-limits/MODE in the current folder]. Use assets/h36m/paper only to update the
+    /// shipped maps.
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
     /// Swing bin edge in degrees (the paper: 1°), from 0.5 to 90. The grid covers s1, s2 in
@@ -44,7 +47,8 @@ pub struct MapsArgs {
     /// Also write two PNG pictures per joint: JOINT_swing.png (occupied swing bins coloured
     /// by the twist bounds, as the paper's Fig. 2) and JOINT_samples.png (synthetic valid and
     /// invalid samples and slices of isValid, as Fig. 4); with --limits calibrated also
-    /// JOINT_paper_vs_calibrated.png (isValid slices of both). Into DIR if given, else OUT/plots.
+    /// JOINT_paper_vs_calibrated.png (isValid slices of both). Into DIR if given (replaced
+    /// whole, as --out), else OUT/plots.
     #[arg(long, value_name = "DIR", num_args = 0..=1)]
     pub plot: Option<Option<PathBuf>>,
     /// Synthetic samples drawn per joint for the --plot pictures (a quarter valid).
@@ -240,6 +244,54 @@ pub fn build(args: &MapsArgs) -> Result<MapsOutput> {
     pool.install(|| build_in_pool(args))
 }
 
+/// Where the `--plot` pictures go: into the set of maps under `prefix` (`plots/`), or into a
+/// set of pictures of their own.
+enum Pictures {
+    InSet(String),
+    Apart(PathBuf),
+}
+
+impl Pictures {
+    /// The pictures of `args` whose maps go to `out`, if it asks for any.
+    fn of(args: &MapsArgs, out: &Path) -> Result<Option<Self>> {
+        let Some(plot) = &args.plot else { return Ok(None) };
+        let Some(dir) = plot else { return Ok(Some(Self::InSet("plots/".to_owned()))) };
+        // Links and `..` resolved where the folders exist, so one folder is seen as one.
+        let resolve = |p: &Path| std::fs::canonicalize(p).or_else(|_| std::path::absolute(p));
+        let (abs_dir, abs_out) = (resolve(dir)?, resolve(out)?);
+        if let Ok(inside) = abs_dir.strip_prefix(&abs_out) {
+            let parts: Vec<String> = inside.iter().map(|p| p.to_string_lossy().into_owned()).collect();
+            return Ok(Some(Self::InSet(parts.iter().map(|p| format!("{p}/")).collect())));
+        }
+        if abs_out.starts_with(&abs_dir) {
+            bail!(
+                "--plot {} holds --out {}: each is replaced whole, so neither may hold the other; pass another --plot folder",
+                dir.display(),
+                out.display()
+            );
+        }
+        Ok(Some(Self::Apart(dir.clone())))
+    }
+}
+
+/// Writes pictures into a set: the maps' own (under a prefix) or one of pictures alone.
+struct PictureSink<'a> {
+    set: &'a SetWriter,
+    prefix: &'a str,
+}
+
+impl PictureSink<'_> {
+    fn write(&self, name: &str, bytes: &[u8]) -> Result<()> {
+        self.set.write(&format!("{}{name}", self.prefix), bytes)?;
+        Ok(())
+    }
+
+    /// The folder the pictures will be in.
+    fn dir(&self) -> PathBuf {
+        self.set.final_path(self.prefix.trim_end_matches('/'))
+    }
+}
+
 fn build_in_pool(args: &MapsArgs) -> Result<MapsOutput> {
     let mut files = data::find_files(&args.data)?;
     if !args.subjects.is_empty() {
@@ -248,11 +300,24 @@ fn build_in_pool(args: &MapsArgs) -> Result<MapsOutput> {
             bail!("{}: no files of the subjects {}", args.data.display(), args.subjects.join(", "));
         }
     }
+    let out = args.out_dir();
+    // The folders are taken before the work, so that one that cannot be replaced (or that
+    // another run is writing) is refused now rather than after the data is read.
+    let pictures = Pictures::of(args, &out)?;
+    let set = SetWriter::create(&out, SetKind::Limits)?;
+    let apart = match &pictures {
+        Some(Pictures::Apart(dir)) => Some(SetWriter::create(dir, SetKind::Pictures)?),
+        _ => None,
+    };
+    let sink = match (&pictures, &apart) {
+        (Some(Pictures::InSet(prefix)), _) => Some(PictureSink { set: &set, prefix }),
+        (_, Some(apart)) => Some(PictureSink { set: apart, prefix: "" }),
+        _ => None,
+    };
     let bytes: u64 = files.iter().map(|f| std::fs::metadata(f).map_or(0, |m| m.len())).sum();
     let bar = progress::bar(bytes, "bytes", "reading mocap");
     let start = Instant::now();
     let grid = args.grid;
-    let out = args.out_dir();
     let (frames, models): (u64, Vec<JointModel>) = if args.limits == LimitsMode::Calibrated {
         let options = CalibrationOptions { coverage: args.coverage, ..CalibrationOptions::default() };
         let built = calibrate::build_calibrated(&files, args.format, args.folds, &options, &bar)?;
@@ -266,12 +331,11 @@ fn build_in_pool(args: &MapsArgs) -> Result<MapsOutput> {
             .zip(built.calibrations)
             .map(|(spec, c)| JointModel::from_map(spec, LookupMap::from_calibration(c, frames), provenance.clone()))
             .collect();
-        if let Some(plot_dir) = &args.plot {
-            let dir = plot_dir.clone().unwrap_or_else(|| out.join("plots"));
+        if let Some(sink) = &sink {
             let paper = data::build_maps(&files, args.format, grid, &progress::bar(bytes, "bytes", "paper maps"))?;
             models.par_iter().zip(&paper.builders).try_for_each(|(m, builder)| {
                 let p = m.clone().with_map(builder.build(), m.provenance().clone());
-                plot::paper_vs_calibrated(&p, m, &dir.join(format!("{}_paper_vs_calibrated.png", m.joint())))
+                sink.write(&format!("{}_paper_vs_calibrated.png", m.joint()), &plot::paper_vs_calibrated(&p, m)?)
             })?;
         }
         (frames, models)
@@ -284,10 +348,19 @@ fn build_in_pool(args: &MapsArgs) -> Result<MapsOutput> {
     let written: Vec<PathBuf> = models
         .par_iter()
         .map(|m| {
-            let path = out.join(format!("{}.jlim", m.joint()));
-            m.save(&path).map(|()| path).map_err(anyhow::Error::from)
+            let name = format!("{}.jlim", m.joint());
+            set.write(&name, &m.to_bytes()?)?;
+            Ok(out.join(name))
         })
         .collect::<Result<_>>()?;
+    if let Some(sink) = &sink {
+        write_plots(&models, sink, args.plot_samples, args.seed)?;
+    }
+    let dir = sink.as_ref().map(PictureSink::dir);
+    set.commit()?;
+    if let Some(apart) = apart {
+        apart.commit()?;
+    }
     eprintln!(
         "read {} files, {frames} frames, {:.1} MB on disk in {read:.2} s; wrote {} maps to {}",
         files.len(),
@@ -295,29 +368,26 @@ fn build_in_pool(args: &MapsArgs) -> Result<MapsOutput> {
         written.len(),
         std::path::absolute(&out).unwrap_or(out.clone()).display()
     );
-    if let Some(plot_dir) = &args.plot {
-        let dir = plot_dir.clone().unwrap_or_else(|| out.join("plots"));
-        write_plots(&models, &dir, args.plot_samples, args.seed)?;
+    if let Some(dir) = dir {
+        let per_joint = if args.limits == LimitsMode::Calibrated { 3 } else { 2 };
+        eprintln!("wrote {} pictures to {}", per_joint * models.len(), dir.display());
     }
     Ok(MapsOutput { models, written, frames, files: files.len(), bytes })
 }
 
-/// Writes both pictures of every model into `dir`.
-fn write_plots(models: &[JointModel], dir: &Path, samples: usize, seed: u64) -> Result<()> {
+/// Draws both pictures of every model into `sink`.
+fn write_plots(models: &[JointModel], sink: &PictureSink<'_>, samples: usize, seed: u64) -> Result<()> {
     let bar = progress::bar(models.len() as u64, "joints", "drawing");
     models.par_iter().enumerate().try_for_each(|(k, m)| {
-        plot::swing_occupancy(m, &dir.join(format!("{}_swing.png", m.joint())))?;
-        plot::synthetic_samples(
-            m,
-            samples,
-            seed.wrapping_add(k as u64),
-            &dir.join(format!("{}_samples.png", m.joint())),
+        sink.write(&format!("{}_swing.png", m.joint()), &plot::swing_occupancy(m)?)?;
+        sink.write(
+            &format!("{}_samples.png", m.joint()),
+            &plot::synthetic_samples(m, samples, seed.wrapping_add(k as u64))?,
         )?;
         bar.inc(1);
         Ok::<_, anyhow::Error>(())
     })?;
     bar.finish_and_clear();
-    eprintln!("wrote {} pictures to {}", 2 * models.len(), dir.display());
     Ok(())
 }
 

@@ -17,7 +17,7 @@ use crate::scan::LimitsArg;
 use crate::{data, maps, progress};
 use anyhow::{Context, Result, bail};
 use joint_limits::sampling::{SampleRng, SyntheticDataset, stream};
-use joint_limits::{Activation, Grid, JointModel, LimitSet, Metrics, Provenance};
+use joint_limits::{Activation, Grid, JointModel, LimitSet, Metrics, Provenance, SetKind, SetWriter};
 use rand::Rng as _;
 use rayon::prelude::*;
 use std::fmt::Write as _;
@@ -101,7 +101,9 @@ pub struct LearnArgs {
     #[arg(long, value_name = "N", value_parser = positive)]
     pub threads: Option<usize>,
     /// Folder for the chosen discriminators, JOINT.jlim (map, network, metrics and
-    /// provenance) [default: joint-limits/discriminators in the current folder]. Pass
+    /// provenance), replaced whole when the run ends, never part-way: `table` writes a new set,
+    /// `--joint` the previous set with that joint's file replaced. It may only hold a set
+    /// written by train [default: joint-limits/discriminators in the current folder]. Pass
     /// assets/h36m/paper only to update the shipped models.
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
@@ -424,13 +426,12 @@ pub fn learned_model(map: &JointModel, result: &JointResult, command: &str, seed
     map.clone().with_discriminator(chosen.discriminator.clone(), metrics, provenance)
 }
 
-/// Learns `models`, one joint after another (each joint's networks in parallel), saving each
-/// chosen network into `args.out`.
-fn learn_all(args: &LearnArgs, models: &[JointModel], command: &str) -> Result<Vec<JointResult>> {
+/// Learns `models`, one joint after another (each joint's networks in parallel), writing each
+/// chosen network into `set` as it is chosen.
+fn learn_all(args: &LearnArgs, models: &[JointModel], command: &str, set: &SetWriter) -> Result<Vec<JointResult>> {
     let total = (models.len() * args.hidden.len() * args.ensemble) as u64;
     let bar = progress::bar(total, "networks", "training");
     let mut results = Vec::with_capacity(models.len());
-    let out = args.out_dir();
     for model in models {
         bar.set_message(format!("training {}", model.joint()));
         let result = learn_joint(args, model, &bar)?;
@@ -447,8 +448,7 @@ fn learn_all(args: &LearnArgs, models: &[JointModel], command: &str) -> Result<V
         bar.suspend(|| {
             eprintln!("{}: {}; chose h={} ({:.1} s)", model.joint(), sizes.join("; "), result.hidden, result.seconds)
         });
-        let path = out.join(format!("{}.jlim", model.joint()));
-        learned_model(model, &result, command, args.seed).save(&path)?;
+        set.write(&format!("{}.jlim", model.joint()), &learned_model(model, &result, command, args.seed).to_bytes()?)?;
         results.push(result);
     }
     bar.finish_and_clear();
@@ -526,10 +526,18 @@ pub fn run_joint(args: &PipelineArgs) -> Result<()> {
     let joint = args.joint.as_deref().context("--joint is required")?;
     let start = Instant::now();
     let command = command_line(&args.learn, Some(joint));
+    let file = format!("{joint}.jlim");
+    // The previous set with this joint's file replaced, swapped in when the joint is learned:
+    // the other files are copied now, so a folder that cannot be kept is refused before the
+    // training.
+    let set = SetWriter::create(args.learn.out_dir(), SetKind::Limits)?;
+    set.carry_existing(&[file.as_str()])?;
     let results = pool(args.learn.threads)?.install(|| -> Result<_> {
         let models = source_models(args.learn.data.as_deref(), args.learn.maps.as_ref(), Some(joint))?;
-        learn_all(&args.learn, &models, &command)
+        learn_all(&args.learn, &models, &command, &set)
     })?;
+    let path = set.final_path(&file);
+    set.commit()?;
     let mut result = results.into_iter().next().context("no joint learned")?;
     result.seconds = start.elapsed().as_secs_f64();
     if args.learn.json {
@@ -537,8 +545,7 @@ pub fn run_joint(args: &PipelineArgs) -> Result<()> {
     } else {
         print!("{}", markdown(std::slice::from_ref(&result)));
     }
-    let path = args.learn.out_dir().join(format!("{joint}.jlim"));
-    eprintln!("saved {} ({:.1} s)", std::path::absolute(&path).unwrap_or(path).display(), result.seconds);
+    eprintln!("saved {} ({:.1} s)", path.display(), result.seconds);
     Ok(())
 }
 
@@ -558,10 +565,12 @@ pub fn run_table(args: &TableArgs) -> Result<()> {
     let command = command_line(&args.learn, None);
     let threads = args.learn.threads;
     let pool = pool(threads)?;
+    let set = SetWriter::create(args.learn.out_dir(), SetKind::Limits)?;
     let results = pool.install(|| -> Result<_> {
         let models = source_models(args.learn.data.as_deref(), args.learn.maps.as_ref(), None)?;
-        learn_all(&args.learn, &models, &command)
+        learn_all(&args.learn, &models, &command, &set)
     })?;
+    let out = set.commit()?.dir;
     let seconds = start.elapsed().as_secs_f64();
     if args.learn.json {
         println!("{}", serde_json::to_string(&TableJson { joints: &results, seconds })?);
@@ -576,12 +585,7 @@ pub fn run_table(args: &TableArgs) -> Result<()> {
             pool.current_num_threads()
         );
     }
-    let out = args.learn.out_dir();
-    eprintln!(
-        "saved {} models in {} ({seconds:.1} s)",
-        results.len(),
-        std::path::absolute(&out).unwrap_or(out).display()
-    );
+    eprintln!("saved {} models in {} ({seconds:.1} s)", results.len(), out.display());
     Ok(())
 }
 

@@ -8,11 +8,12 @@
 //!
 //! Drawn with plotters into an RGB buffer and encoded with the `png` crate: pure Rust, no
 //! system libraries; text uses the Ubuntu Light face embedded by `epaint_default_fonts`.
-//! Files are written atomically.
+//! Each function returns the PNG's bytes, which callers write into a whole set
+//! ([`joint_limits::SetWriter`]) beside the models they show.
 
-use anyhow::{Context, Result, anyhow};
+use anyhow::{Context, Result};
 use joint_limits::sampling::{SampledSets, Sampling, rng};
-use joint_limits::{JointModel, LookupMap, SwingTwist};
+use joint_limits::{JointModel, LookupMap, SetKind, SetWriter, SwingTwist};
 use plotters::coord::Shift;
 use plotters::coord::types::RangedCoordf32;
 use plotters::prelude::*;
@@ -199,9 +200,18 @@ where
 /// atomically.
 pub(crate) fn write_png(
     path: &Path,
-    (width, height): (u32, u32),
+    size: (u32, u32),
     draw: impl FnOnce(&DrawingArea<BitMapBackend<'_>, Shift>) -> Result<()>,
 ) -> Result<()> {
+    let bytes = render_png(size, draw)?;
+    joint_limits::write_atomic(path, &bytes).map_err(|e| anyhow::anyhow!("{e}"))
+}
+
+/// Renders `draw` into a `width × height` RGB picture, encoded as PNG.
+fn render_png(
+    (width, height): (u32, u32),
+    draw: impl FnOnce(&DrawingArea<BitMapBackend<'_>, Shift>) -> Result<()>,
+) -> Result<Vec<u8>> {
     register_font();
     let mut rgb = vec![255u8; (width * height * 3) as usize];
     {
@@ -218,7 +228,7 @@ pub(crate) fn write_png(
         let mut writer = encoder.write_header()?;
         writer.write_image_data(&rgb)?;
     }
-    joint_limits::write_atomic(path, &bytes).map_err(|e| anyhow!("{e}"))
+    Ok(bytes)
 }
 
 /// Fig. 2 of the paper for one joint: its occupied swing bins over `(s1, s2)` in degrees, in
@@ -226,8 +236,8 @@ pub(crate) fn write_png(
 /// grey circle is `|s| = 180°`.
 ///
 /// # Errors
-/// If drawing or writing `path` fails.
-pub fn swing_occupancy(model: &JointModel, path: &Path) -> Result<()> {
+/// If drawing fails.
+pub fn swing_occupancy(model: &JointModel) -> Result<Vec<u8>> {
     let map = model.map();
     let window = swing_window(map);
     let title = format!(
@@ -238,7 +248,7 @@ pub fn swing_occupancy(model: &JointModel, path: &Path) -> Result<()> {
         100.0 * map.swing_disk_fraction(),
         map.samples()
     );
-    write_png(path, (1560, 560), |root| {
+    render_png((1560, 560), |root| {
         let (head, body) = root.split_vertically(44);
         head.titled(&title, (FONT, 24))?;
         let panels = body.split_evenly((1, 3));
@@ -252,7 +262,7 @@ pub fn swing_occupancy(model: &JointModel, path: &Path) -> Result<()> {
         draw_bins_panel(&panels[2], map, window, "allowed twist width", width, |_, covered| covered)?;
         Ok(())
     })
-    .with_context(|| format!("{}: cannot draw the swing occupancy picture", path.display()))
+    .with_context(|| format!("{}: cannot draw the swing occupancy picture", model.joint()))
 }
 
 /// Green for valid, red for invalid, as in the paper's Fig. 4.
@@ -266,8 +276,8 @@ const INVALID: RGBColor = RGBColor(215, 40, 40);
 /// its interval; pale red an unoccupied swing).
 ///
 /// # Errors
-/// If drawing or writing `path` fails.
-pub fn synthetic_samples(model: &JointModel, samples: usize, seed: u64, path: &Path) -> Result<()> {
+/// If drawing fails.
+pub fn synthetic_samples(model: &JointModel, samples: usize, seed: u64) -> Result<Vec<u8>> {
     let map = model.map();
     let sets = SampledSets::draw(map, samples, Sampling::of(map.mode()), &mut rng(seed));
     let taus = slice_twists(map);
@@ -277,7 +287,7 @@ pub fn synthetic_samples(model: &JointModel, samples: usize, seed: u64, path: &P
         sets.valid.len(),
         sets.invalid.len()
     );
-    write_png(path, (1200, 1270), |root| {
+    render_png((1200, 1270), |root| {
         let (head, body) = root.split_vertically(74);
         let (line1, line2) = head.split_vertically(40);
         line1.titled(&title, (FONT, 22))?;
@@ -292,7 +302,7 @@ pub fn synthetic_samples(model: &JointModel, samples: usize, seed: u64, path: &P
         }
         Ok(())
     })
-    .with_context(|| format!("{}: cannot draw the synthetic samples picture", path.display()))
+    .with_context(|| format!("{}: cannot draw the synthetic samples picture", model.joint()))
 }
 
 /// The paper's and the calibrated region of one joint side by side: `(s1, s2)` slices of
@@ -300,8 +310,8 @@ pub fn synthetic_samples(model: &JointModel, samples: usize, seed: u64, path: &P
 /// over the window of both.
 ///
 /// # Errors
-/// If drawing or writing `path` fails.
-pub fn paper_vs_calibrated(paper: &JointModel, calibrated: &JointModel, path: &Path) -> Result<()> {
+/// If drawing fails.
+pub fn paper_vs_calibrated(paper: &JointModel, calibrated: &JointModel) -> Result<Vec<u8>> {
     let taus = slice_twists(paper.map());
     let window = swing_window(calibrated.map());
     let volume = |m: &JointModel| 100.0 * m.map().so3_volume();
@@ -312,7 +322,7 @@ pub fn paper_vs_calibrated(paper: &JointModel, calibrated: &JointModel, path: &P
         volume(calibrated),
         paper.map().samples()
     );
-    write_png(path, (1500, 1040), |root| {
+    render_png((1500, 1040), |root| {
         let (head, body) = root.split_vertically(44);
         head.titled(&title, (FONT, 22))?;
         let panels = body.split_evenly((2, 3));
@@ -323,32 +333,38 @@ pub fn paper_vs_calibrated(paper: &JointModel, calibrated: &JointModel, path: &P
         }
         Ok(())
     })
-    .with_context(|| format!("{}: cannot draw the paper-vs-calibrated picture", path.display()))
+    .with_context(|| format!("{}: cannot draw the paper-vs-calibrated picture", paper.joint()))
 }
 
 /// Colours of the limits on a trade-off picture, in the order given.
 const SERIES: [RGBColor; 5] =
     [RGBColor(0, 114, 178), RGBColor(213, 94, 0), RGBColor(0, 158, 115), RGBColor(204, 121, 167), RGBColor(86, 86, 86)];
 
-/// One picture per joint of `evaluations[0]`, `dir/JOINT_tradeoff.png`: the share of the data's
+/// One picture per joint of `evaluations[0]`, `dir/JOINT_tradeoff.png`, written as a whole set
+/// of pictures that replaces what `dir` held ([`SetWriter`]): the share of the data's
 /// frames accepted against the share of SO(3) accepted, for every set of limits: calibrated
 /// limits as their curve over the coverages kept (the level used ringed), every map as a dot and
 /// every discriminator as a triangle. Up and to the left is better.
 ///
 /// # Errors
-/// If drawing or writing a picture fails.
+/// If `dir` cannot be replaced (it holds something else than pictures), or drawing or writing
+/// a picture fails; `dir` is then as it was.
 pub fn tradeoffs(evaluations: &[crate::eval::Evaluation], dir: &Path) -> Result<()> {
     let Some(main) = evaluations.first() else { return Ok(()) };
+    let set = SetWriter::create(dir, SetKind::Pictures)?;
     main.joints.par_iter().try_for_each(|joint| {
         let series: Vec<(&str, &crate::eval::JointEval)> = evaluations
             .iter()
             .filter_map(|e| e.joints.iter().find(|j| j.joint == joint.joint).map(|j| (e.limits.as_str(), j)))
             .collect();
-        tradeoff(&joint.joint, &series, &dir.join(format!("{}_tradeoff.png", joint.joint)))
-    })
+        set.write(&format!("{}_tradeoff.png", joint.joint), &tradeoff(&joint.joint, &series)?)?;
+        Ok::<_, anyhow::Error>(())
+    })?;
+    set.commit()?;
+    Ok(())
 }
 
-fn tradeoff(joint: &str, series: &[(&str, &crate::eval::JointEval)], path: &Path) -> Result<()> {
+fn tradeoff(joint: &str, series: &[(&str, &crate::eval::JointEval)]) -> Result<Vec<u8>> {
     let pct = |v: f64| 100.0 * v;
     let points: Vec<(f64, f64)> = series
         .iter()
@@ -361,7 +377,7 @@ fn tradeoff(joint: &str, series: &[(&str, &crate::eval::JointEval)], path: &Path
     let x1 = points.iter().map(|p| p.0).fold(1.0, f64::max) * 1.1;
     let y0 = (points.iter().map(|p| p.1).fold(100.0, f64::min) - 0.5).floor().max(0.0);
     let frames = series.first().map_or(0, |s| s.1.frames);
-    write_png(path, (1000, 720), |root| {
+    render_png((1000, 720), |root| {
         let mut chart = ChartBuilder::on(root)
             .caption(format!("{joint}: frames accepted against rotations accepted ({frames} frames)"), (FONT, 22))
             .margin(16)
@@ -416,7 +432,7 @@ fn tradeoff(joint: &str, series: &[(&str, &crate::eval::JointEval)], path: &Path
             .draw()?;
         Ok(())
     })
-    .with_context(|| format!("{}: cannot draw the trade-off picture", path.display()))
+    .with_context(|| format!("{joint}: cannot draw the trade-off picture"))
 }
 
 /// Three twists, degrees, at which slices of `isValid` show the map: the 10th, 50th and 90th
@@ -518,8 +534,8 @@ mod tests {
     }
 
     /// The decoded PNG's size and the share of its pixels close to `colour`.
-    fn png_share(path: &Path, colour: RGBColor) -> ((u32, u32), f64) {
-        let decoder = png::Decoder::new(std::io::BufReader::new(std::fs::File::open(path).unwrap()));
+    fn png_share(bytes: &[u8], colour: RGBColor) -> ((u32, u32), f64) {
+        let decoder = png::Decoder::new(std::io::Cursor::new(bytes));
         let mut reader = decoder.read_info().unwrap();
         let mut buf = vec![0; reader.output_buffer_size().unwrap()];
         let info = reader.next_frame(&mut buf).unwrap();
@@ -534,21 +550,15 @@ mod tests {
     }
 
     #[test]
-    fn pictures_are_written_and_show_the_map() {
-        let dir = tempfile::tempdir().unwrap();
+    fn pictures_show_the_map() {
         let m = model();
-        let a = dir.path().join("swing.png");
-        swing_occupancy(&m, &a).unwrap();
         // Viridis' dark end marks the smallest tau_min: some bins are drawn in it.
-        let (size, dark) = png_share(&a, viridis(0.0));
+        let (size, dark) = png_share(&swing_occupancy(&m).unwrap(), viridis(0.0));
         assert_eq!(size, (1560, 560));
         assert!(dark > 0.0005, "{dark}");
-        let b = dir.path().join("samples.png");
-        synthetic_samples(&m, 4000, 1, &b).unwrap();
-        let (size, green) = png_share(&b, VALID);
+        let (size, green) = png_share(&synthetic_samples(&m, 4000, 1).unwrap(), VALID);
         assert_eq!(size, (1200, 1270));
         assert!(green > 0.01, "{green}");
-        assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 2, "no temporary files left");
     }
 
     #[test]

@@ -1,0 +1,303 @@
+//! The real `train` binary writes every limits folder whole: stopped by SIGKILL or Ctrl-C, or
+//! failing part-way on a full disk, it leaves the previous set byte for byte, and the next run
+//! removes what a kill left; `eval` and `audit` refuse a folder whose files come from different
+//! runs.
+
+use joint_limits::{LimitSet, MANIFEST_FILE};
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Output, Stdio};
+use std::time::{Duration, Instant};
+
+/// H36M exp-map text whose joints sway with the frame number (7 decimals, as the real files).
+fn h36m_text(frames: usize, phase: f32) -> String {
+    let mut s = String::new();
+    for f in 0..frames {
+        let t = f as f32 * 0.02 + phase;
+        let values: Vec<String> =
+            (0..99)
+                .map(|c| {
+                    if c < 6 {
+                        "0.0000000".into()
+                    } else {
+                        format!("{:.7}", 0.7 * (t * (1.0 + c as f32 * 0.011)).sin())
+                    }
+                })
+                .collect();
+        writeln!(s, "{}", values.join(",")).unwrap();
+    }
+    s
+}
+
+/// A data folder of two subjects; `phase` makes data sets, and so their maps, differ.
+fn data(root: &Path, name: &str, phase: f32) -> PathBuf {
+    let dir = root.join(name);
+    for (k, subject) in ["S1", "S5"].iter().enumerate() {
+        let path = dir.join(subject).join(format!("take_{k}.txt"));
+        std::fs::create_dir_all(path.parent().unwrap()).unwrap();
+        std::fs::write(&path, h36m_text(600 + 200 * k, phase + k as f32)).unwrap();
+    }
+    dir
+}
+
+fn train() -> Command {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_train"));
+    c.stdin(Stdio::null());
+    c
+}
+
+fn run(c: &mut Command) -> Output {
+    let out = c.output().unwrap();
+    assert!(out.status.success(), "{:?}: {}", c, String::from_utf8_lossy(&out.stderr));
+    out
+}
+
+/// Every file under `dir`, `(path inside it, bytes)`, sorted.
+fn listing(dir: &Path) -> Vec<(String, Vec<u8>)> {
+    let mut out = Vec::new();
+    let mut stack = vec![(dir.to_owned(), String::new())];
+    while let Some((d, prefix)) = stack.pop() {
+        for e in std::fs::read_dir(&d).unwrap() {
+            let e = e.unwrap();
+            let name = format!("{prefix}{}", e.file_name().to_str().unwrap());
+            if e.file_type().unwrap().is_dir() {
+                stack.push((e.path(), format!("{name}/")));
+            } else {
+                out.push((name, std::fs::read(e.path()).unwrap()));
+            }
+        }
+    }
+    out.sort();
+    out
+}
+
+fn names(dir: &Path) -> Vec<String> {
+    listing(dir).into_iter().map(|(n, _)| n).collect()
+}
+
+/// What lies beside the folder `target`: its lock, temporary folders.
+fn beside(target: &Path) -> Vec<String> {
+    let prefix = format!(".{}.", target.file_name().unwrap().to_str().unwrap());
+    let mut v: Vec<String> = std::fs::read_dir(target.parent().unwrap())
+        .unwrap()
+        .map(|e| e.unwrap().file_name().into_string().unwrap())
+        .filter(|n| n.starts_with(&prefix))
+        .collect();
+    v.sort();
+    v
+}
+
+/// Whether a picture exists anywhere under `dir` (three levels down).
+fn any_picture(dir: &Path, depth: usize) -> bool {
+    std::fs::read_dir(dir).into_iter().flatten().flatten().any(|e| {
+        let p = e.path();
+        p.extension().is_some_and(|x| x == "png") || (depth > 0 && p.is_dir() && any_picture(&p, depth - 1))
+    })
+}
+
+/// Starts `train maps` of `data` into `out` with slow pictures, and waits until it is drawing
+/// them: the maps are built and the first picture is written, the run not over.
+fn start_drawing(data: &Path, out: &Path) -> Child {
+    let mut child = train()
+        .args(["maps", "--threads", "1", "--plot", "--plot-samples", "300000", "--data"])
+        .arg(data)
+        .arg("--out")
+        .arg(out)
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let start = Instant::now();
+    while !any_picture(out.parent().unwrap(), 3) {
+        if let Some(status) = child.try_wait().unwrap() {
+            panic!("train maps ended ({status}) before it drew a picture");
+        }
+        assert!(start.elapsed() < Duration::from_secs(300), "no picture after 300 s");
+        std::thread::sleep(Duration::from_millis(2));
+    }
+    assert!(child.try_wait().unwrap().is_none(), "the run is still drawing");
+    child
+}
+
+/// An old set of maps in `root/maps`, and other data whose maps differ.
+fn old_set(root: &Path) -> (PathBuf, PathBuf, Vec<(String, Vec<u8>)>) {
+    let out = root.join("maps");
+    run(train().args(["maps", "--data"]).arg(data(root, "old", 0.0)).arg("--out").arg(&out));
+    let before = listing(&out);
+    assert_eq!(before.len(), 15, "14 maps and the manifest");
+    (out, data(root, "new", 2.0), before)
+}
+
+#[test]
+fn a_run_killed_part_way_leaves_the_previous_set_and_the_next_run_cleans_up() {
+    let root = tempfile::tempdir().unwrap();
+    let (out, new_data, before) = old_set(root.path());
+    let mut child = start_drawing(&new_data, &out);
+    child.kill().unwrap();
+    child.wait().unwrap();
+    assert_eq!(listing(&out), before, "the previous set, byte for byte, after SIGKILL");
+    let left = beside(&out);
+    assert_eq!(left.len(), 2, "a kill leaves the lock and the temporary folder: {left:?}");
+    assert!(left[0].ends_with(".tmp") && left[1] == ".maps.lock", "{left:?}");
+    assert_eq!(LimitSet::load(&out).unwrap().len(), 14, "the loader ignores the temporary folder");
+
+    let again = run(train().args(["maps", "--data"]).arg(&new_data).arg("--out").arg(&out));
+    assert!(String::from_utf8_lossy(&again.stderr).contains("wrote 14 maps"));
+    assert!(beside(&out).is_empty(), "the next run removed them: {:?}", beside(&out));
+    let after = listing(&out);
+    assert_eq!(after.len(), 15);
+    assert!(after.iter().zip(&before).all(|(a, b)| a.0 == b.0), "the same names");
+    assert!(after.iter().zip(&before).filter(|(a, _)| a.0 != MANIFEST_FILE).all(|(a, b)| a.1 != b.1), "new maps");
+    assert_eq!(LimitSet::load(&out).unwrap().len(), 14);
+}
+
+#[cfg(unix)]
+#[test]
+fn ctrl_c_part_way_leaves_the_previous_set_and_nothing_beside_it() {
+    let root = tempfile::tempdir().unwrap();
+    let (out, new_data, before) = old_set(root.path());
+    let child = start_drawing(&new_data, &out);
+    let pid = i32::try_from(child.id()).unwrap();
+    // SAFETY: kill(2) on the child's pid, which has not been waited for, so is still ours.
+    assert_eq!(unsafe { libc::kill(pid, libc::SIGINT) }, 0);
+    let output = child.wait_with_output().unwrap();
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert_eq!(output.status.code(), Some(130), "{stderr}");
+    let target = std::fs::canonicalize(&out).unwrap();
+    assert!(
+        stderr.contains(&format!(
+            "interrupted: {} left as it was; nothing of this run was written to it",
+            target.display()
+        )),
+        "{stderr}"
+    );
+    assert_eq!(listing(&out), before, "the previous set, byte for byte, after Ctrl-C");
+    assert!(beside(&out).is_empty(), "{:?}", beside(&out));
+}
+
+/// A full disk, as a file-size limit makes it: writes past the limit fail (EFBIG), after the
+/// smaller maps of the new set were written.
+#[cfg(unix)]
+#[test]
+fn a_write_error_part_way_leaves_the_previous_set() {
+    use std::os::unix::process::CommandExt;
+    let root = tempfile::tempdir().unwrap();
+    let (out, new_data, before) = old_set(root.path());
+    let scratch = root.path().join("scratch");
+    run(train().args(["maps", "--data"]).arg(&new_data).arg("--out").arg(&scratch));
+    let mut sizes: Vec<u64> =
+        listing(&scratch).iter().filter(|(n, _)| n.ends_with(".jlim")).map(|(_, b)| b.len() as u64).collect();
+    sizes.sort_unstable();
+    let limit = sizes[sizes.len() / 2];
+    assert!(sizes[0] < limit && limit <= sizes[sizes.len() - 1], "{sizes:?}");
+
+    let mut cmd = train();
+    cmd.args(["maps", "--threads", "1", "--data"]).arg(&new_data).arg("--out").arg(&out);
+    // SAFETY: between fork and exec the closure calls only signal(2) and setrlimit(2), both
+    // async-signal-safe, on values it owns.
+    unsafe {
+        cmd.pre_exec(move || {
+            libc::signal(libc::SIGXFSZ, libc::SIG_IGN);
+            let rl = libc::rlimit { rlim_cur: limit, rlim_max: limit };
+            if libc::setrlimit(libc::RLIMIT_FSIZE, &rl) == 0 { Ok(()) } else { Err(std::io::Error::last_os_error()) }
+        });
+    }
+    let output = cmd.output().unwrap();
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(!output.status.success(), "{stderr}");
+    assert!(stderr.contains(".jlim: cannot write the file into the new set: File too large"), "{stderr}");
+    assert_eq!(listing(&out), before, "the previous set, byte for byte, after a write error");
+    assert!(beside(&out).is_empty(), "{:?}", beside(&out));
+}
+
+#[test]
+fn eval_and_audit_refuse_a_folder_mixing_two_runs_naming_the_file() {
+    let root = tempfile::tempdir().unwrap();
+    let (out, new_data, _) = old_set(root.path());
+    let other = root.path().join("other");
+    run(train().args(["maps", "--data"]).arg(&new_data).arg("--out").arg(&other));
+    std::fs::copy(other.join("Neck.jlim"), out.join("Neck.jlim")).unwrap();
+    for command in ["eval", "audit"] {
+        let output = train().args([command, "--data"]).arg(&new_data).arg("--limits").arg(&out).output().unwrap();
+        let stderr = String::from_utf8_lossy(&output.stderr);
+        assert!(!output.status.success(), "{command}: {stderr}");
+        assert!(stderr.contains("the files do not match the set's manifest"), "{command}: {stderr}");
+        assert!(stderr.contains("Neck.jlim is not the file the set was written with"), "{command}: {stderr}");
+        assert_eq!(stderr.matches(".jlim").count(), 1, "only the odd file is named: {stderr}");
+    }
+}
+
+#[test]
+fn one_joint_updates_its_file_in_the_set_and_table_replaces_the_set() {
+    let root = tempfile::tempdir().unwrap();
+    let out = root.path().join("discriminators");
+    let quick = ["--hidden", "4", "--ensemble", "1", "--epochs", "1", "--samples", "4000", "--maps", "h36m/paper"];
+    let joint = |name: &str| run(train().args(["--joint", name]).args(quick).arg("--out").arg(&out));
+    joint("Head");
+    let head = std::fs::read(out.join("Head.jlim")).unwrap();
+    joint("Neck");
+    assert_eq!(names(&out), ["Head.jlim", "Neck.jlim", MANIFEST_FILE]);
+    assert_eq!(std::fs::read(out.join("Head.jlim")).unwrap(), head, "kept as it was");
+    let set = LimitSet::load(&out).unwrap();
+    assert!(set.models().all(|m| m.discriminator().is_some()));
+    assert!(beside(&out).is_empty());
+
+    run(train().arg("table").args(quick).arg("--out").arg(&out));
+    assert_eq!(LimitSet::load(&out).unwrap().len(), 14);
+    assert_eq!(names(&out).len(), 15);
+    assert!(beside(&out).is_empty());
+}
+
+#[test]
+fn a_folder_holding_other_files_is_never_replaced() {
+    let root = tempfile::tempdir().unwrap();
+    let out = root.path().join("mine");
+    std::fs::create_dir(&out).unwrap();
+    std::fs::write(out.join("thesis.tex"), "mine").unwrap();
+    let output =
+        train().args(["maps", "--data"]).arg(data(root.path(), "d", 0.0)).arg("--out").arg(&out).output().unwrap();
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(!output.status.success());
+    assert!(stderr.contains("thesis.tex: not a model file (.jlim) nor a picture (.png)"), "{stderr}");
+    assert_eq!(names(&out), ["thesis.tex"]);
+    assert!(beside(&out).is_empty());
+}
+
+#[test]
+fn pictures_go_into_the_set_of_maps_or_into_a_set_of_their_own() {
+    let root = tempfile::tempdir().unwrap();
+    let d = data(root.path(), "d", 0.0);
+    let out = root.path().join("maps");
+    let maps = |plot: &Path| {
+        train()
+            .args(["maps", "--plot-samples", "400", "--data"])
+            .arg(&d)
+            .arg("--out")
+            .arg(&out)
+            .arg("--plot")
+            .arg(plot)
+            .output()
+            .unwrap()
+    };
+    let apart = root.path().join("pictures");
+    assert!(maps(&apart).status.success());
+    assert_eq!(names(&out).len(), 15, "14 maps and the manifest, no pictures");
+    let pictures = names(&apart);
+    assert_eq!(pictures.len(), 29, "{pictures:?}");
+    assert!(pictures.iter().all(|n| n.ends_with(".png") || n == MANIFEST_FILE), "{pictures:?}");
+    let manifest = joint_limits::SetManifest::load(&apart.join(MANIFEST_FILE)).unwrap();
+    assert_eq!(manifest.kind(), joint_limits::SetKind::Pictures);
+    // Into the maps' own folder: one set of 14 maps and 28 pictures.
+    assert!(maps(&out.join("pics")).status.success());
+    let files = names(&out);
+    assert_eq!((files.len(), files.iter().filter(|n| n.starts_with("pics/")).count()), (43, 28), "{files:?}");
+    // A picture folder holding the maps' folder would replace it.
+    let output = maps(root.path());
+    assert!(!output.status.success());
+    assert!(String::from_utf8_lossy(&output.stderr).contains("each is replaced whole, so neither may hold the other"));
+    assert_eq!(names(&out), files);
+    // The same folder by another path is the maps' folder: pictures beside the maps.
+    assert!(maps(&apart.join("..").join("maps")).status.success());
+    let files = names(&out);
+    assert_eq!((files.len(), files.iter().filter(|n| n.ends_with(".png") && !n.contains('/')).count()), (43, 28));
+}
