@@ -10,8 +10,8 @@
 
 use anyhow::{Context, Result, bail};
 use indicatif::ProgressBar;
-use joint_limits::motion_files;
 use joint_limits::{Decomposition, Format, Grid, JointSpec, LookupMapBuilder, MotionReader, MotionSamples, Skeleton};
+use joint_limits::{SkipReason, Skipped, motion_files};
 use rayon::prelude::*;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -23,7 +23,8 @@ pub fn limited_specs(skeleton: &Skeleton) -> Vec<JointSpec> {
     skeleton.limited_joints().into_iter().filter_map(|j| JointSpec::from_skeleton(skeleton, j)).collect()
 }
 
-/// The mocap files of `data` (a file, or a directory searched recursively), sorted.
+/// The mocap files of `data` (a file, or a directory searched recursively), sorted, each once;
+/// what the search passed over is printed on stderr ([`skipped_warnings`]).
 ///
 /// # Errors
 /// If `data` does not exist, cannot be listed, or holds no mocap file.
@@ -31,7 +32,11 @@ pub fn find_files(data: &Path) -> Result<Vec<PathBuf>> {
     if !data.exists() {
         bail!("{}: no such file or directory; expected mocap data (a directory or a file)", data.display());
     }
-    let files = motion_files(data)?.files;
+    let found = motion_files(data)?;
+    for line in skipped_warnings(&found.skipped) {
+        eprintln!("{line}");
+    }
+    let files = found.files;
     if files.is_empty() {
         bail!(
             "{}: no mocap files found (expected .txt, .txt.gz, .csv or .bvh files, searched recursively)",
@@ -39,6 +44,41 @@ pub fn find_files(data: &Path) -> Result<Vec<PathBuf>> {
         );
     }
     Ok(files)
+}
+
+/// One warning line per kind of path the search of a data folder passed over (a path reaching
+/// a file or folder already taken, a named pipe, a socket, a device): how many, and the first.
+#[must_use]
+pub fn skipped_warnings(skipped: &[Skipped]) -> Vec<String> {
+    let mut kinds: Vec<(&SkipReason, &Skipped, usize)> = Vec::new();
+    for s in skipped {
+        let same = |r: &SkipReason| match (r, &s.reason) {
+            (SkipReason::Duplicate(_), SkipReason::Duplicate(_)) => true,
+            (SkipReason::NotRegular(a), SkipReason::NotRegular(b)) => a == b,
+            _ => false,
+        };
+        match kinds.iter_mut().find(|(r, _, _)| same(r)) {
+            Some(k) => k.2 += 1,
+            None => kinds.push((&s.reason, s, 1)),
+        }
+    }
+    kinds
+        .into_iter()
+        .map(|(reason, first, n)| {
+            let paths = if n == 1 { "path" } else { "paths" };
+            match reason {
+                SkipReason::Duplicate(taken) => format!(
+                    "warning: skipped {n} {paths} reaching a file or folder already read (a symbolic link or a link loop), each read once; the first: {} (the same as {})",
+                    first.path.display(),
+                    taken.display()
+                ),
+                SkipReason::NotRegular(kind) => format!(
+                    "warning: skipped {n} {paths} named like mocap but {kind}, not a regular file, so not opened; the first: {}",
+                    first.path.display()
+                ),
+            }
+        })
+        .collect()
 }
 
 /// The name of the data set a skeleton comes from, for provenance.
@@ -290,6 +330,29 @@ mod tests {
             let e = pool.install(|| build_maps(&files, None, Grid::PAPER, &ProgressBar::hidden())).unwrap_err();
             assert!(format!("{e:#}").contains("f2.txt:1: column 1: 'x' is not a number"), "{e:#}");
         }
+    }
+
+    #[cfg(unix)]
+    #[test]
+    fn links_and_named_pipes_passed_over_are_one_warning_per_kind() {
+        let dir = tempfile::tempdir().unwrap();
+        let s1 = dir.path().join("S1");
+        std::fs::create_dir(&s1).unwrap();
+        std::fs::write(s1.join("walk.txt"), h36m_text(5, 0.0)).unwrap();
+        std::os::unix::fs::symlink(s1.join("walk.txt"), s1.join("walk_again.txt")).unwrap();
+        std::os::unix::fs::symlink("..", s1.join("up")).unwrap();
+        for pipe in ["a.txt", "b.txt"] {
+            assert!(std::process::Command::new("mkfifo").arg(s1.join(pipe)).status().unwrap().success());
+        }
+        let found = motion_files(dir.path()).unwrap();
+        assert_eq!(found.files, [s1.join("walk.txt")]);
+        let lines = skipped_warnings(&found.skipped);
+        assert_eq!(lines.len(), 2, "{lines:#?}");
+        assert!(lines[0].starts_with("warning: skipped 2 paths named like mocap but a named pipe (FIFO), not a regular file, so not opened; the first: "), "{}", lines[0]);
+        assert!(lines[0].ends_with("S1/a.txt"), "{}", lines[0]);
+        assert!(lines[1].starts_with("warning: skipped 2 paths reaching a file or folder already read (a symbolic link or a link loop), each read once; the first: "), "{}", lines[1]);
+        assert!(lines[1].contains("S1/up (the same as "), "{}", lines[1]);
+        assert!(skipped_warnings(&[]).is_empty());
     }
 
     #[test]

@@ -1,7 +1,7 @@
 //! The real `train` binary writes every limits folder whole: stopped by SIGKILL or Ctrl-C, or
 //! failing part-way on a full disk, it leaves the previous set byte for byte, and the next run
 //! removes what a kill left; `eval` and `audit` refuse a folder whose files come from different
-//! runs.
+//! runs; the paths a data search passes over are reported.
 
 use joint_limits::{LimitSet, MANIFEST_FILE};
 use std::fmt::Write as _;
@@ -261,6 +261,32 @@ fn a_folder_holding_other_files_is_never_replaced() {
     assert!(stderr.contains("thesis.tex: not a model file (.jlim) nor a picture (.png)"), "{stderr}");
     assert_eq!(names(&out), ["thesis.tex"]);
     assert!(beside(&out).is_empty());
+}
+
+#[cfg(unix)]
+#[test]
+fn paths_passed_over_in_the_data_are_reported_once_per_kind() {
+    let root = tempfile::tempdir().unwrap();
+    let d = data(root.path(), "d", 0.0);
+    std::os::unix::fs::symlink(d.join("S1/take_0.txt"), d.join("S1/take_0_again.txt")).unwrap();
+    std::os::unix::fs::symlink(d.join("S1"), d.join("S5/s1_link")).unwrap();
+    assert!(Command::new("mkfifo").arg(d.join("S5/pipe.txt")).status().unwrap().success());
+    let output = run(train().args(["maps", "--data"]).arg(&d).arg("--out").arg(root.path().join("out")));
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    let warnings: Vec<&str> = stderr.lines().filter(|l| l.starts_with("warning: ")).collect();
+    assert_eq!(warnings.len(), 2, "{stderr}");
+    let dup = format!(
+        "warning: skipped 2 paths reaching a file or folder already read (a symbolic link or a link loop), each read once; the first: {} (the same as {})",
+        d.join("S1/take_0_again.txt").display(),
+        d.join("S1/take_0.txt").display()
+    );
+    assert!(warnings.contains(&dup.as_str()), "{stderr}");
+    let fifo = format!(
+        "warning: skipped 1 path named like mocap but a named pipe (FIFO), not a regular file, so not opened; the first: {}",
+        d.join("S5/pipe.txt").display()
+    );
+    assert!(warnings.contains(&fifo.as_str()), "{stderr}");
+    assert!(stderr.contains("read 2 files"), "{stderr}");
 }
 
 #[test]
