@@ -124,9 +124,9 @@ pub use named::UnknownName;
 #[cfg(feature = "readers")]
 pub use readers::{
     AMC_FRAME_RATE, AmcReader, AngleUnit, AsfChannel, AsfJoint, AsfLimit, AsfLimitViolation, AsfSkeleton, AsfUnits,
-    BvhReader, ExpmapReader, FileKind, Format, Frame, MAX_CHANNELS, MAX_CHANNELS_PER_JOINT, MAX_FRAMES, MAX_JOINTS,
-    MAX_LINE_BYTES, MAX_ROTATION_RAD, Motion, MotionFiles, MotionReader, ReadError, ReadErrorKind, SkipReason, Skipped,
-    find_asf, is_motion_file, motion_files,
+    BvhReader, ExpmapReader, FileKind, Format, Frame, MAX_ASF_BYTES, MAX_CHANNELS, MAX_CHANNELS_PER_JOINT, MAX_FRAMES,
+    MAX_JOINTS, MAX_LINE_BYTES, MAX_ROTATION_RAD, Motion, MotionFiles, MotionReader, ReadError, ReadErrorKind,
+    SkipReason, Skipped, find_asf, is_motion_file, motion_files,
 };
 pub use set_writer::{SetWriteError, SetWriter, WrittenSet, abandon_pending_sets, write_set};
 pub use skeleton::{

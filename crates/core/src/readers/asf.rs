@@ -44,6 +44,7 @@
 //! joints). AMC files give no frame rate: CMU captured at 120 Hz, which [`AmcReader::frame_rate`]
 //! reports.
 
+use super::input::{self, MAX_JOINTS, echo};
 use super::number::parse_f32;
 use super::{Frame, ReadError};
 use crate::skeleton::{Joint, Skeleton};
@@ -57,8 +58,10 @@ use std::path::{Path, PathBuf};
 /// Frames per second of CMU's ASF/AMC captures; AMC files do not store a rate.
 pub const AMC_FRAME_RATE: f32 = 120.0;
 
-/// Longest piece of file text quoted in an error message, in characters.
-const QUOTE: usize = 40;
+/// The largest ASF file read: 4 MiB. A CMU skeleton is about 10 KB, and a skeleton at the
+/// joint cap ([`MAX_JOINTS`]) with every field and limit under 300 KB; the file is read whole,
+/// so the cap bounds what it holds.
+pub const MAX_ASF_BYTES: usize = 4 << 20;
 
 /// One channel (degree of freedom) of an ASF bone or of the root.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -218,13 +221,41 @@ pub struct AsfSkeleton {
 }
 
 impl AsfSkeleton {
-    /// Reads the ASF file at `path`.
+    /// Reads the ASF file at `path`: a regular file of at most [`MAX_ASF_BYTES`], lines of at
+    /// most [`MAX_LINE_BYTES`](super::MAX_LINE_BYTES).
     ///
     /// # Errors
-    /// [`ReadError`] with the I/O error, or naming the line and what was expected.
+    /// [`ReadError`] with the I/O error, [`ReadErrorKind::NotRegular`](super::ReadErrorKind::NotRegular)
+    /// for a named pipe or a device, [`ReadErrorKind::TooLarge`](super::ReadErrorKind::TooLarge)
+    /// past a cap, or naming the line and what was expected.
     pub fn from_file(path: &Path) -> Result<Self, ReadError> {
-        let bytes = std::fs::read(path).map_err(|e| ReadError::io(path, 0, e))?;
-        Self::from_text(path, &String::from_utf8_lossy(&bytes))
+        let meta = std::fs::metadata(path).map_err(|e| ReadError::io(path, 0, e))?;
+        if let Some(kind) = super::FileKind::of_special(&meta.file_type()) {
+            return Err(ReadError { path: path.to_owned(), line: 0, kind: super::ReadErrorKind::NotRegular(kind) });
+        }
+        let file = std::fs::File::open(path).map_err(|e| ReadError::io(path, 0, e))?;
+        let mut input = std::io::BufReader::new(file);
+        let (mut text, mut line, mut no) = (Vec::new(), Vec::new(), 0);
+        loop {
+            match input::read_line(&mut input, &mut line) {
+                Ok(0) => break,
+                Ok(n) => {
+                    no += 1;
+                    if text.len() + n > MAX_ASF_BYTES {
+                        return Err(ReadError::too_large(
+                            path,
+                            no,
+                            format!(
+                                "more than {MAX_ASF_BYTES} bytes; expected an ASF skeleton, a few tens of kilobytes"
+                            ),
+                        ));
+                    }
+                    text.extend_from_slice(&line);
+                }
+                Err(e) => return Err(ReadError::line(path, no + 1, e)),
+            }
+        }
+        Self::from_text(path, &String::from_utf8_lossy(&text))
     }
 
     /// Parses ASF `text`; `path` names it in errors.
@@ -358,12 +389,9 @@ fn fixed_axes(rotations: impl Iterator<Item = (Vec3, f32)>) -> Quat {
     rotations.fold(Quat::IDENTITY, |m, (axis, angle)| Quat::from_axis_angle(axis, angle) * m)
 }
 
-/// `text` for an error message: at most [`QUOTE`] characters.
+/// `text` quoted for an error message, as every reader quotes input ([`echo`]).
 fn quote(text: &str) -> String {
-    match text.char_indices().nth(QUOTE) {
-        Some((i, _)) => format!("{}…", &text[..i]),
-        None => text.to_owned(),
-    }
+    echo(text.as_bytes())
 }
 
 /// The ASF for the AMC at `amc`: the same stem; else the stem without trailing digits and a
@@ -480,7 +508,7 @@ impl<'a> AsfParser<'a> {
 
     fn number(&self, line: usize, token: &str, what: &str) -> Result<f32, ReadError> {
         parse_f32(token.as_bytes())
-            .ok_or_else(|| self.err(line, format!("'{}' is not a number; expected {what}", quote(token))))
+            .ok_or_else(|| self.err(line, format!("{} is not a number; expected {what}", quote(token))))
     }
 
     /// A limit end: a number, `inf` or `-inf`.
@@ -496,7 +524,7 @@ impl<'a> AsfParser<'a> {
     fn limit_values(&self, line: &Line<'_>, tokens: &[&str], values: &mut Vec<(f32, usize)>) -> Result<(), ReadError> {
         for t in tokens {
             let v = Self::limit_number(t).ok_or_else(|| {
-                self.err(line.no, format!("'{}' is not a number; expected a limit (a number, inf or -inf)", quote(t)))
+                self.err(line.no, format!("{} is not a number; expected a limit (a number, inf or -inf)", quote(t)))
             })?;
             values.push((v, line.no));
         }
@@ -507,10 +535,12 @@ impl<'a> AsfParser<'a> {
     fn numbers<const N: usize>(&self, l: &Line<'_>, what: &str) -> Result<[f32; N], ReadError> {
         let args = &l.tokens[1..];
         if args.len() < N {
-            return Err(self.err(l.no, format!("'{}' has {} values; expected {N} ({what})", l.tokens[0], args.len())));
+            return Err(
+                self.err(l.no, format!("{} has {} values; expected {N} ({what})", quote(l.tokens[0]), args.len()))
+            );
         }
         if args.len() > N {
-            return Err(self.err(l.no, format!("unexpected '{}' after {what}", quote(args[N]))));
+            return Err(self.err(l.no, format!("unexpected {} after {what}", quote(args[N]))));
         }
         let mut out = [0.0; N];
         for (o, t) in out.iter_mut().zip(args) {
@@ -532,7 +562,7 @@ impl<'a> AsfParser<'a> {
             .collect();
         match axes.as_slice() {
             &[a, b, c] if token.len() == 3 && a != b && b != c && a != c => Ok([a, b, c]),
-            _ => Err(self.err(line, format!("axis order '{}'; expected a permutation of XYZ", quote(token)))),
+            _ => Err(self.err(line, format!("axis order {}; expected a permutation of XYZ", quote(token)))),
         }
     }
 
@@ -558,7 +588,7 @@ impl<'a> AsfParser<'a> {
         while let Some(l) = self.current() {
             let (no, keyword) = (l.no, l.tokens[0]);
             if !keyword.starts_with(':') {
-                return Err(self.err(no, format!("found '{}'; expected a keyword ({ASF_KEYWORDS})", quote(keyword))));
+                return Err(self.err(no, format!("found {}; expected a keyword ({ASF_KEYWORDS})", quote(keyword))));
             }
             let lower = keyword.to_ascii_lowercase();
             let seen = match lower.as_str() {
@@ -574,7 +604,7 @@ impl<'a> AsfParser<'a> {
             let rest = l.tokens[1..].join(" ");
             let known = matches!(lower.as_str(), ":units" | ":root" | ":bonedata" | ":hierarchy");
             if known && !rest.is_empty() {
-                return Err(self.err(no, format!("unexpected '{}' after '{keyword}'", quote(&rest))));
+                return Err(self.err(no, format!("unexpected {} after '{keyword}'", quote(&rest))));
             }
             self.step();
             match lower.as_str() {
@@ -591,7 +621,7 @@ impl<'a> AsfParser<'a> {
                 ":hierarchy" => hierarchy = Some(self.hierarchy(no)?),
                 _ => {
                     return Err(
-                        self.err(no, format!("unknown keyword '{}'; expected one of {ASF_KEYWORDS}", quote(keyword)))
+                        self.err(no, format!("unknown keyword {}; expected one of {ASF_KEYWORDS}", quote(keyword)))
                     );
                 }
             }
@@ -629,7 +659,7 @@ impl<'a> AsfParser<'a> {
                 }
                 other => {
                     return Err(
-                        self.err(l.no, format!("unknown unit '{}'; expected mass, length or angle", quote(other)))
+                        self.err(l.no, format!("unknown unit {}; expected mass, length or angle", quote(other)))
                     );
                 }
             }
@@ -649,10 +679,10 @@ impl<'a> AsfParser<'a> {
                     let mut channels = Vec::new();
                     for t in &l.tokens[1..] {
                         let c = AsfChannel::from_name(t).filter(|c| *c != AsfChannel::L).ok_or_else(|| {
-                            self.err(l.no, format!("root channel '{}'; expected TX, TY, TZ, RX, RY or RZ", quote(t)))
+                            self.err(l.no, format!("root channel {}; expected TX, TY, TZ, RX, RY or RZ", quote(t)))
                         })?;
                         if channels.contains(&c) {
-                            return Err(self.err(l.no, format!("root channel '{}' listed twice", quote(t))));
+                            return Err(self.err(l.no, format!("root channel {} listed twice", quote(t))));
                         }
                         channels.push(c);
                     }
@@ -667,7 +697,7 @@ impl<'a> AsfParser<'a> {
                 other => {
                     return Err(self.err(
                         l.no,
-                        format!("unknown root field '{}'; expected order, axis, position or orientation", quote(other)),
+                        format!("unknown root field {}; expected order, axis, position or orientation", quote(other)),
                     ));
                 }
             }
@@ -687,13 +717,24 @@ impl<'a> AsfParser<'a> {
         let mut bones: Vec<RawBone<'a>> = Vec::new();
         while let Some(l) = self.field_line() {
             if !(l.tokens[0].eq_ignore_ascii_case("begin") && l.tokens.len() == 1) {
-                return Err(self.err(l.no, format!("found '{}'; expected 'begin' of a bone", quote(l.tokens[0]))));
+                return Err(self.err(l.no, format!("found {}; expected 'begin' of a bone", quote(l.tokens[0]))));
             }
             let begin = l.no;
+            // The root is a joint too.
+            if bones.len() + 1 == MAX_JOINTS {
+                return Err(ReadError::too_large(
+                    self.path,
+                    begin,
+                    format!(
+                        "more than {MAX_JOINTS} joints; expected at most {} bones besides the root",
+                        MAX_JOINTS - 1
+                    ),
+                ));
+            }
             self.step();
             let bone = self.bone(begin)?;
             if bone.name.eq_ignore_ascii_case("root") || bones.iter().any(|b| b.name == bone.name) {
-                return Err(self.err(bone.line, format!("bone name '{}' is already taken", quote(bone.name))));
+                return Err(self.err(bone.line, format!("bone name {} is already taken", quote(bone.name))));
             }
             bones.push(bone);
         }
@@ -749,10 +790,10 @@ impl<'a> AsfParser<'a> {
                 "dof" => {
                     for t in &l.tokens[1..] {
                         let c = AsfChannel::from_name(t).ok_or_else(|| {
-                            self.err(l.no, format!("unknown dof '{}'; expected rx, ry, rz, tx, ty, tz or l", quote(t)))
+                            self.err(l.no, format!("unknown dof {}; expected rx, ry, rz, tx, ty, tz or l", quote(t)))
                         })?;
                         if bone.channels.contains(&c) {
-                            return Err(self.err(l.no, format!("dof '{}' listed twice", quote(t))));
+                            return Err(self.err(l.no, format!("dof {} listed twice", quote(t))));
                         }
                         bone.channels.push(c);
                     }
@@ -802,7 +843,7 @@ impl<'a> AsfParser<'a> {
                     return Err(self.err(
                         l.no,
                         format!(
-                            "unknown bone field '{}'; expected id, name, direction, length, axis, dof, limits, bodymass, cofmass or end",
+                            "unknown bone field {}; expected id, name, direction, length, axis, dof, limits, bodymass, cofmass or end",
                             quote(other)
                         ),
                     ));
@@ -819,13 +860,13 @@ impl<'a> AsfParser<'a> {
         if !(bone.length >= 0.0 && bone.length.is_finite()) {
             return Err(self.err(
                 bone.line,
-                format!("bone '{}' has length {}; expected a length ≥ 0", quote(bone.name), bone.length),
+                format!("bone {} has length {}; expected a length ≥ 0", quote(bone.name), bone.length),
             ));
         }
         bone.direction = match direction.try_normalize() {
             Some(d) => d,
             None if bone.length == 0.0 => Vec3::ZERO,
-            None => return Err(self.err(bone.line, format!("bone '{}' has a zero direction", quote(bone.name)))),
+            None => return Err(self.err(bone.line, format!("bone {} has a zero direction", quote(bone.name)))),
         };
         Ok(bone)
     }
@@ -834,7 +875,7 @@ impl<'a> AsfParser<'a> {
         match self.current() {
             Some(l) if l.tokens.len() == 1 && l.tokens[0].eq_ignore_ascii_case("begin") => self.step(),
             Some(l) => {
-                return Err(self.err(l.no, format!("found '{}'; expected 'begin' of ':hierarchy'", quote(l.tokens[0]))));
+                return Err(self.err(l.no, format!("found {}; expected 'begin' of ':hierarchy'", quote(l.tokens[0]))));
             }
             None => return Err(ReadError::truncated(self.path, header, "':hierarchy' has no 'begin'")),
         }
@@ -848,7 +889,7 @@ impl<'a> AsfParser<'a> {
                 return Ok(out);
             }
             if l.tokens[0].starts_with(':') {
-                return Err(self.err(l.no, format!("found '{}'; expected 'end' of ':hierarchy'", quote(l.tokens[0]))));
+                return Err(self.err(l.no, format!("found {}; expected 'end' of ':hierarchy'", quote(l.tokens[0]))));
             }
             out.push((l.no, l.tokens[0], l.tokens[1..].to_vec()));
         }
@@ -873,7 +914,7 @@ impl<'a> AsfParser<'a> {
             index.get(n).copied().ok_or_else(|| {
                 self.err(
                     line,
-                    format!("unknown {role} '{}' in ':hierarchy'; expected 'root' or a bone of ':bonedata'", quote(n)),
+                    format!("unknown {role} {} in ':hierarchy'; expected 'root' or a bone of ':bonedata'", quote(n)),
                 )
             })
         };
@@ -882,7 +923,7 @@ impl<'a> AsfParser<'a> {
             for c in cs {
                 let c_node = node(c, *line, "child")?;
                 if c_node == 0 || parent[c_node].is_some() {
-                    return Err(self.err(*line, format!("'{}' already has a parent (or is the root)", quote(c))));
+                    return Err(self.err(*line, format!("{} already has a parent (or is the root)", quote(c))));
                 }
                 parent[c_node] = Some(p);
                 children[p].push(c_node);
@@ -901,7 +942,7 @@ impl<'a> AsfParser<'a> {
             return Err(self.err(
                 b.line,
                 format!(
-                    "bone '{}' is not connected to the root in ':hierarchy'; expected every bone below 'root'",
+                    "bone {} is not connected to the root in ':hierarchy'; expected every bone below 'root'",
                     quote(b.name)
                 ),
             ));
@@ -1043,7 +1084,7 @@ impl<R: BufRead> AmcReader<R> {
                         &r.path,
                         r.line_no,
                         format!(
-                            "unknown AMC keyword '{}'; expected :FULLY-SPECIFIED, :DEGREES or :RADIANS",
+                            "unknown AMC keyword {}; expected :FULLY-SPECIFIED, :DEGREES or :RADIANS",
                             quote(&text)
                         ),
                     ));
@@ -1052,7 +1093,7 @@ impl<R: BufRead> AmcReader<R> {
                     return Err(ReadError::syntax(
                         &r.path,
                         r.line_no,
-                        format!("found '{}'; expected a frame number before the bone lines", quote(&text)),
+                        format!("found {}; expected a frame number before the bone lines", quote(&text)),
                     ));
                 }
             }
@@ -1060,11 +1101,11 @@ impl<R: BufRead> AmcReader<R> {
         Ok(r)
     }
 
-    /// Reads one line into `self.line`; `false` at the end of the input.
+    /// Reads one line of at most [`MAX_LINE_BYTES`](super::MAX_LINE_BYTES) into `self.line`;
+    /// `false` at the end of the input.
     fn read_line(&mut self) -> Result<bool, ReadError> {
-        self.line.clear();
-        let n =
-            self.input.read_until(b'\n', &mut self.line).map_err(|e| ReadError::io(&self.path, self.line_no + 1, e))?;
+        let n = input::read_line(&mut self.input, &mut self.line)
+            .map_err(|e| ReadError::line(&self.path, self.line_no + 1, e))?;
         if n > 0 {
             self.line_no += 1;
         }
@@ -1130,7 +1171,7 @@ impl<R: BufRead> AmcReader<R> {
                     &self.path,
                     self.line_no,
                     format!(
-                        "unknown bone '{}' in frame {number}; expected a bone of {}",
+                        "unknown bone {} in frame {number}; expected a bone of {}",
                         quote(&name),
                         self.asf.path.display()
                     ),
@@ -1140,7 +1181,7 @@ impl<R: BufRead> AmcReader<R> {
                 return Err(ReadError::syntax(
                     &self.path,
                     self.line_no,
-                    format!("bone '{}' appears twice in frame {number}", quote(&name)),
+                    format!("bone {} appears twice in frame {number}", quote(&name)),
                 ));
             }
             let range = self.asf.channel_range(j);
@@ -1152,10 +1193,10 @@ impl<R: BufRead> AmcReader<R> {
                         &self.path,
                         self.line_no,
                         format!(
-                            "value {} of '{}': '{}' is not a number; expected a finite decimal number",
+                            "value {} of {}: {} is not a number; expected a finite decimal number",
                             count + 1,
                             quote(&name),
-                            quote(&String::from_utf8_lossy(field))
+                            echo(field)
                         ),
                     ));
                 };
@@ -1172,7 +1213,7 @@ impl<R: BufRead> AmcReader<R> {
                     &self.path,
                     self.line_no,
                     format!(
-                        "bone '{}' has {count} values; expected {want} ({})",
+                        "bone {} has {count} values; expected {want} ({})",
                         quote(&name),
                         if names.is_empty() { "it has no dof".to_owned() } else { names.join(" ") }
                     ),
@@ -1186,13 +1227,13 @@ impl<R: BufRead> AmcReader<R> {
                 None => ReadError::truncated(
                     &self.path,
                     self.line_no,
-                    format!("the file ends in frame {number} (line {header}) before bone '{}'", quote(bone)),
+                    format!("the file ends in frame {number} (line {header}) before bone {}", quote(bone)),
                 ),
                 Some((_, next)) => ReadError::syntax(
                     &self.path,
                     next,
                     format!(
-                        "frame {number} (line {header}) has {lines} bone lines but none for '{}'; expected one line per bone with dof",
+                        "frame {number} (line {header}) has {lines} bone lines but none for {}; expected one line per bone with dof",
                         quote(bone)
                     ),
                 ),
@@ -1558,6 +1599,55 @@ a 0
         for cut in 0..AMC.len() {
             let _ = frames(ASF, &AMC[..cut]);
         }
+    }
+
+    #[test]
+    fn asf_and_amc_have_the_caps_of_every_reader() {
+        let dir = tempfile::tempdir().unwrap();
+        // An AMC line past the line cap is refused before it is read whole.
+        let long = "9".repeat(crate::MAX_LINE_BYTES + 1);
+        let e = frames(ASF, &AMC.replace("b 90 90", &format!("b 90 {long}"))).unwrap_err();
+        assert!(matches!(e.kind, ReadErrorKind::TooLarge(_)), "{e}");
+        assert_eq!(e.line, 7, "{e}");
+        assert!(e.to_string().contains("the line is longer than 1048576 bytes"), "{e}");
+        // So is an ASF line, and an ASF larger than its cap.
+        let path = dir.path().join("long.asf");
+        std::fs::write(&path, format!("{ASF}# {long}\n")).unwrap();
+        let e = AsfSkeleton::from_file(&path).unwrap_err();
+        assert!(matches!(e.kind, ReadErrorKind::TooLarge(_)) && e.line == ASF.lines().count() + 1, "{e}");
+        let comment = format!("# {}\n", "c".repeat(1000));
+        std::fs::write(&path, comment.repeat(MAX_ASF_BYTES / comment.len() + 1) + ASF).unwrap();
+        let e = AsfSkeleton::from_file(&path).unwrap_err();
+        assert!(matches!(e.kind, ReadErrorKind::TooLarge(_)), "{e}");
+        assert!(e.to_string().contains("more than 4194304 bytes; expected an ASF skeleton"), "{e}");
+        std::fs::write(&path, ASF).unwrap();
+        assert_eq!(AsfSkeleton::from_file(&path).unwrap().skeleton(), asf(ASF).unwrap().skeleton());
+        // Bones past the joint cap.
+        let bone = |k: usize| {
+            format!("  begin\n     name x{k}\n     direction 1 0 0\n     length 1\n     axis 0 0 0 XYZ\n  end\n")
+        };
+        let many: String = (0..crate::MAX_JOINTS).map(bone).collect();
+        let text = ASF.replace(":bonedata\n", &format!(":bonedata\n{many}"));
+        let e = asf(&text).unwrap_err();
+        assert!(matches!(e.kind, ReadErrorKind::TooLarge(_)), "{e}");
+        let bonedata = ASF.lines().position(|l| l == ":bonedata").unwrap() + 1;
+        assert_eq!(e.line, bonedata + 1 + 6 * (crate::MAX_JOINTS - 1), "the line of the 512th bone's begin: {e}");
+        assert!(e.to_string().contains("more than 512 joints; expected at most 511 bones besides the root"), "{e}");
+        // Binary input is escaped, as every reader quotes input.
+        let e = asf(&ASF.replace(":name test", ":\u{1b}name\u{0}")).unwrap_err().to_string();
+        assert!(e.contains("unknown keyword ':\\u{1b}name\\u{0}'; expected one of"), "{e}");
+        let e = frames(ASF, &AMC.replace("a 90", "a \u{7}9")).unwrap_err().to_string();
+        assert!(e.contains("'\\u{7}9' is not a number"), "{e}");
+    }
+
+    #[cfg(unix)]
+    #[test]
+    fn a_named_pipe_as_the_asf_is_not_opened() {
+        let dir = tempfile::tempdir().unwrap();
+        let pipe = dir.path().join("walk.asf");
+        assert!(std::process::Command::new("mkfifo").arg(&pipe).status().unwrap().success());
+        let e = AsfSkeleton::from_file(&pipe).unwrap_err();
+        assert!(matches!(e.kind, ReadErrorKind::NotRegular(crate::FileKind::Fifo)), "{e}");
     }
 
     #[test]

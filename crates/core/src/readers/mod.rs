@@ -17,7 +17,7 @@ mod bad_input_tests;
 
 pub use asf::{
     AMC_FRAME_RATE, AmcReader, AngleUnit, AsfChannel, AsfJoint, AsfLimit, AsfLimitViolation, AsfSkeleton, AsfUnits,
-    find_asf,
+    MAX_ASF_BYTES, find_asf,
 };
 pub use bvh::BvhReader;
 pub use expmap::ExpmapReader;
