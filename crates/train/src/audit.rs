@@ -5,7 +5,7 @@
 //! (most joints outside, then lowest discriminator probability) with their file and time, so
 //! a data set can be cleaned.
 
-use crate::scan::{JudgedData, Scan};
+use crate::scan::{JudgedData, Scan, WorstFrame};
 use anyhow::{Result, bail};
 use joint_limits::Judge;
 use std::path::PathBuf;
@@ -90,7 +90,7 @@ pub struct Audit {
 /// If the data or the limits cannot be read or do not fit each other, or `--judge
 /// discriminator` is asked of limits without discriminators.
 pub fn audit(args: &AuditArgs) -> Result<Audit> {
-    let scan: Scan = args.input.scan("auditing frames")?;
+    let scan: Scan = args.input.scan_keeping("auditing frames", args.top)?;
     let all_nets = scan.bound.joints().iter().all(|j| j.model().discriminator().is_some());
     let judge = args.judge.unwrap_or(if all_nets { Judge::Discriminator } else { Judge::Map });
     if judge == Judge::Discriminator && !all_nets {
@@ -105,41 +105,32 @@ pub fn audit(args: &AuditArgs) -> Result<Audit> {
         .iter()
         .enumerate()
         .map(|(k, name)| {
-            let outside: u64 = scan
-                .files
-                .iter()
-                .map(|s| (0..s.verdicts.len()).filter(|&f| s.verdicts.is_invalid(f, k, judge)).count() as u64)
-                .sum();
+            let outside: u64 = scan.files.iter().map(|s| s.tally(judge).outside[k]).sum();
             JointAudit { joint: name.clone(), outside, fraction: outside as f64 / frames.max(1) as f64 }
         })
         .collect();
-    // (file, frame, joints outside, min probability) of every frame with a joint outside.
-    let mut bad: Vec<(usize, usize, u32, f32)> = scan
-        .files
-        .iter()
-        .enumerate()
-        .flat_map(|(i, s)| {
-            let v = &s.verdicts;
-            (0..v.len())
-                .filter(move |&f| v.count(f, judge) > 0)
-                .map(move |f| (i, f, v.count(f, judge), v.min_probability(f)))
-        })
-        .collect();
-    let outside_frames = bad.len() as u64;
-    // Most joints outside first, then the least probable; ties in file and frame order.
-    bad.sort_by(|a, b| b.2.cmp(&a.2).then(a.3.total_cmp(&b.3)));
+    let outside_frames = scan.files.iter().map(|s| s.tally(judge).outside_frames).sum();
+    // Each file kept its worst frames, so the worst of all are among them. Most joints outside
+    // first, then the least probable; ties in file and frame order.
+    let mut bad: Vec<(usize, &WorstFrame)> =
+        scan.files.iter().enumerate().flat_map(|(i, s)| s.tally(judge).worst.iter().map(move |w| (i, w))).collect();
+    bad.sort_by(|(fa, a), (fb, b)| {
+        b.invalid
+            .len()
+            .cmp(&a.invalid.len())
+            .then(a.min_probability.total_cmp(&b.min_probability))
+            .then(fa.cmp(fb))
+            .then(a.frame.cmp(&b.frame))
+    });
     let worst = bad
         .iter()
         .take(args.top)
-        .map(|&(i, frame, _, min_probability)| {
-            let s = &scan.files[i];
-            BadFrame {
-                file: s.path.clone(),
-                frame,
-                time_s: frame as f64 / f64::from(scan.frame_rate),
-                invalid: s.verdicts.invalid(frame, judge).map(|k| names[k].clone()).collect(),
-                min_probability,
-            }
+        .map(|&(i, w)| BadFrame {
+            file: scan.files[i].path.clone(),
+            frame: w.frame,
+            time_s: w.frame as f64 / f64::from(scan.frame_rate),
+            invalid: w.invalid.iter().map(|&k| names[k].clone()).collect(),
+            min_probability: w.min_probability,
         })
         .collect();
     let files = scan
@@ -147,8 +138,8 @@ pub fn audit(args: &AuditArgs) -> Result<Audit> {
         .iter()
         .map(|s| FileAudit {
             file: s.path.clone(),
-            frames: s.verdicts.len(),
-            outside_frames: (0..s.verdicts.len()).filter(|&f| s.verdicts.count(f, judge) > 0).count(),
+            frames: s.frames as usize,
+            outside_frames: s.tally(judge).outside_frames as usize,
         })
         .collect();
     Ok(Audit { limits: scan.limits.label(), judge, frames, outside_frames, joints, files, worst })
@@ -191,4 +182,85 @@ pub fn run(args: &AuditArgs) -> Result<()> {
         }
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use joint_limits::{Frame, MotionReader, PoseVerdict};
+    use std::fmt::Write as _;
+
+    /// Exp-map text whose joints swing far with the frame number, so that many frames of the
+    /// shipped limits' joints are outside.
+    fn h36m_text(frames: usize, phase: f32) -> String {
+        let mut s = String::new();
+        for f in 0..frames {
+            let t = f as f32 * 0.05 + phase;
+            let values: Vec<String> = (0..99)
+                .map(|c| if c < 6 { "0".into() } else { format!("{:.6}", 1.3 * (t * (1.0 + c as f32 * 0.017)).sin()) })
+                .collect();
+            writeln!(s, "{}", values.join(",")).unwrap();
+        }
+        s
+    }
+
+    /// The audit keeps only a bounded number of frames per file, and lists the same worst
+    /// frames, per-joint counts and per-file counts as judging every frame and sorting them all.
+    #[test]
+    fn the_worst_frames_kept_per_file_are_the_worst_of_all() {
+        let dir = tempfile::tempdir().unwrap();
+        for (k, n) in [300, 450, 200].into_iter().enumerate() {
+            let p = dir.path().join(format!("S{k}/take.txt"));
+            std::fs::create_dir_all(p.parent().unwrap()).unwrap();
+            std::fs::write(&p, h36m_text(n, k as f32 * 0.7)).unwrap();
+        }
+        let input = JudgedData::new(dir.path(), None);
+        let scan = input.scan("").unwrap();
+        let names: Vec<String> = scan.bound.joints().iter().map(|j| j.name().to_owned()).collect();
+        for judge in [Judge::Map, Judge::Discriminator] {
+            // Every frame judged and kept: (file, frame, joints outside, min probability).
+            let mut all = Vec::new();
+            let mut per_joint = vec![0u64; names.len()];
+            for (i, f) in scan.files.iter().enumerate() {
+                let mut reader = MotionReader::open(&f.path, None).unwrap();
+                let (mut frame, mut v) = (Frame::default(), PoseVerdict::default());
+                let mut n = 0;
+                while reader.next_frame(&mut frame).unwrap() {
+                    scan.bound.judge_into(&frame.rotations, Judge::Discriminator, &mut v);
+                    let out: Vec<usize> = (0..v.joints().len())
+                        .filter(|&k| match judge {
+                            Judge::Map => !v.joints()[k].map_valid,
+                            Judge::Discriminator => !v.joints()[k].is_valid(),
+                        })
+                        .collect();
+                    out.iter().for_each(|&k| per_joint[k] += 1);
+                    let p = v.joints().iter().filter_map(|j| j.probability).fold(1.0, f32::min);
+                    if !out.is_empty() {
+                        all.push((i, n, out, p));
+                    }
+                    n += 1;
+                }
+            }
+            all.sort_by(|a, b| b.2.len().cmp(&a.2.len()).then(a.3.total_cmp(&b.3)));
+            assert!(all.len() > 100, "{judge}: {} frames outside", all.len());
+            for top in [1, 7, 40, 100_000] {
+                let a = audit(&AuditArgs { input: input.clone(), judge: Some(judge), top, json: false }).unwrap();
+                assert_eq!(a.outside_frames, all.len() as u64);
+                assert_eq!(a.joints.iter().map(|j| j.outside).collect::<Vec<_>>(), per_joint);
+                assert_eq!(a.files.iter().map(|f| f.frames).sum::<usize>(), 950);
+                let want: Vec<(PathBuf, usize, Vec<String>)> = all
+                    .iter()
+                    .take(top)
+                    .map(|(i, n, out, _)| {
+                        (scan.files[*i].path.clone(), *n, out.iter().map(|&k| names[k].clone()).collect())
+                    })
+                    .collect();
+                let got: Vec<(PathBuf, usize, Vec<String>)> =
+                    a.worst.iter().map(|w| (w.file.clone(), w.frame, w.invalid.clone())).collect();
+                assert_eq!(got, want, "{judge}, top {top}");
+            }
+        }
+        // A scan for eval keeps no frame.
+        assert!(scan.files.iter().all(|f| f.map.worst.is_empty() && f.discriminator.worst.is_empty()));
+    }
 }

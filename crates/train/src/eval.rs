@@ -177,12 +177,8 @@ pub fn evaluate(input: &JudgedData, samples: usize, seed: u64) -> Result<Evaluat
         .map(|(k, joint)| {
             let model = joint.model();
             let accept = |judge: Judge| {
-                let inside: usize = scan
-                    .files
-                    .iter()
-                    .map(|s| (0..s.verdicts.len()).filter(|&f| !s.verdicts.is_invalid(f, k, judge)).count())
-                    .sum();
-                inside as f64 / frames.max(1) as f64
+                let outside: u64 = scan.files.iter().map(|s| s.tally(judge).outside[k]).sum();
+                (frames - outside) as f64 / frames.max(1) as f64
             };
             let (map_volume, net_volume, so3_accuracy, boundary_accuracy, volumes) =
                 sampled(model, samples, seed.wrapping_add(joint.index() as u64));
