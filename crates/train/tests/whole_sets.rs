@@ -52,8 +52,8 @@ fn run(c: &mut Command) -> Output {
     out
 }
 
-/// Every file under `dir`, `(path inside it, bytes)`, sorted.
-fn listing(dir: &Path) -> Vec<(String, Vec<u8>)> {
+/// Every file under `dir`, `(path inside it, size and CRC-32)`, sorted.
+fn listing(dir: &Path) -> Vec<(String, (u64, u32))> {
     let mut out = Vec::new();
     let mut stack = vec![(dir.to_owned(), String::new())];
     while let Some((d, prefix)) = stack.pop() {
@@ -63,7 +63,8 @@ fn listing(dir: &Path) -> Vec<(String, Vec<u8>)> {
             if e.file_type().unwrap().is_dir() {
                 stack.push((e.path(), format!("{name}/")));
             } else {
-                out.push((name, std::fs::read(e.path()).unwrap()));
+                let entry = joint_limits::ManifestEntry::of(&name, &std::fs::read(e.path()).unwrap());
+                out.push((name, (entry.len, entry.crc32)));
             }
         }
     }
@@ -120,7 +121,7 @@ fn start_drawing(data: &Path, out: &Path) -> Child {
 }
 
 /// An old set of maps in `root/maps`, and other data whose maps differ.
-fn old_set(root: &Path) -> (PathBuf, PathBuf, Vec<(String, Vec<u8>)>) {
+fn old_set(root: &Path) -> (PathBuf, PathBuf, Vec<(String, (u64, u32))>) {
     let out = root.join("maps");
     run(train().args(["maps", "--data"]).arg(data(root, "old", 0.0)).arg("--out").arg(&out));
     let before = listing(&out);
@@ -186,7 +187,7 @@ fn a_write_error_part_way_leaves_the_previous_set() {
     let scratch = root.path().join("scratch");
     run(train().args(["maps", "--data"]).arg(&new_data).arg("--out").arg(&scratch));
     let mut sizes: Vec<u64> =
-        listing(&scratch).iter().filter(|(n, _)| n.ends_with(".jlim")).map(|(_, b)| b.len() as u64).collect();
+        listing(&scratch).iter().filter(|(n, _)| n.ends_with(".jlim")).map(|(_, (len, _))| *len).collect();
     sizes.sort_unstable();
     let limit = sizes[sizes.len() / 2];
     assert!(sizes[0] < limit && limit <= sizes[sizes.len() - 1], "{sizes:?}");
