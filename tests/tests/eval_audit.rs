@@ -101,10 +101,7 @@ fn eval_and_audit_on_generated_data() {
     let png = std::fs::read(plots.join("LeftArm_tradeoff.png")).unwrap();
     assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
     assert_eq!((&png[16..20], &png[20..24]), (&1000u32.to_be_bytes()[..], &720u32.to_be_bytes()[..]));
-    let pictures =
-        std::fs::read_dir(&plots).unwrap().filter(|e| e.as_ref().unwrap().path().extension() == Some("png".as_ref()));
-    assert_eq!(pictures.count(), 14);
-    assert!(plots.join(joint_limits::MANIFEST_FILE).is_file(), "written as a whole set of pictures");
+    assert_eq!(std::fs::read_dir(&plots).unwrap().count(), 14);
 
     let a = audit(&AuditArgs {
         input: JudgedData::new(&test_file, folder(&calibrated)),

@@ -116,8 +116,8 @@ pub use limit_set::{LimitSet, LimitSetError, LimitSource, MODEL_EXTENSION};
 pub use limits::{JointModel, Metrics, Provenance};
 pub use lookup_map::{LimitsMode, LookupMap, LookupMapBuilder, MapSource};
 pub use manifest::{
-    MANIFEST_FILE, MANIFEST_VERSION, MAX_MANIFEST_BYTES, ManifestEntry, ManifestError, ManifestErrorKind, SetKind,
-    SetManifest, SetProblem,
+    MANIFEST_FILE, MANIFEST_VERSION, MAX_MANIFEST_BYTES, ManifestEntry, ManifestError, ManifestErrorKind, SetManifest,
+    SetProblem,
 };
 pub use model_file::{FORMAT_VERSION, MAX_MODEL_BYTES, ModelFileError, ModelFileErrorKind, write_atomic};
 pub use named::UnknownName;

@@ -11,15 +11,13 @@
 //! ```text
 //! joint-limits set
 //! version 1
-//! kind limits
-//! run 1765806360.123456789-4242
+//! run 1765806360-123456789-4242-0
 //! file 186868 1a2b3c4d Head.jlim
 //! file 75808 0badf00d plots/Head_swing.png
 //! end 2
 //! ```
 //!
-//! `kind` is `limits` (model files, maybe with pictures) or `pictures`; `run` names the run
-//! that wrote the set; each `file` line gives the file's length in bytes, its CRC-32 (IEEE, as
+//! `run` names the run that wrote the set; each `file` line gives the file's length in bytes, its CRC-32 (IEEE, as
 //! eight hexadecimal digits) and its path inside the folder (`/`-separated, the rest of the
 //! line); `end` gives the number of `file` lines, so a cut manifest is told from a whole one.
 
@@ -37,46 +35,6 @@ pub const MANIFEST_VERSION: u32 = 1;
 pub const MAX_MANIFEST_BYTES: u64 = 1 << 20;
 
 const HEADER: &str = "joint-limits set";
-
-/// What a set folder holds.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub enum SetKind {
-    /// Model files (`.jlim`), one per joint, maybe with pictures of them: a [`crate::LimitSet`].
-    Limits,
-    /// Pictures (`.png`) alone.
-    Pictures,
-}
-
-impl SetKind {
-    /// The kind's name in a manifest: `limits` or `pictures`.
-    #[must_use]
-    pub fn name(self) -> &'static str {
-        match self {
-            Self::Limits => "limits",
-            Self::Pictures => "pictures",
-        }
-    }
-
-    /// The extensions of the files a folder of this kind written without a manifest may hold
-    /// (by an earlier version of `train`, or by hand): such a folder may be replaced whole.
-    #[must_use]
-    pub fn extensions(self) -> &'static [&'static str] {
-        match self {
-            Self::Limits => &[crate::MODEL_EXTENSION, "png"],
-            Self::Pictures => &["png"],
-        }
-    }
-
-    fn from_name(name: &str) -> Option<Self> {
-        [Self::Limits, Self::Pictures].into_iter().find(|k| k.name() == name)
-    }
-}
-
-impl fmt::Display for SetKind {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(self.name())
-    }
-}
 
 /// One file of a set as its manifest records it.
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -112,7 +70,6 @@ pub(crate) fn is_model_name(name: &str) -> bool {
 /// The manifest of a set: the run that wrote it and its files, sorted by name.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct SetManifest {
-    kind: SetKind,
     run: String,
     entries: Vec<ManifestEntry>,
 }
@@ -176,25 +133,19 @@ impl fmt::Display for ManifestError {
 impl std::error::Error for ManifestError {}
 
 impl SetManifest {
-    /// The manifest of a set of `kind` written by run `run`, of `entries` (sorted here).
+    /// The manifest of a set written by run `run`, of `entries` (sorted here).
     ///
     /// # Panics
     /// If `run` is empty or holds white space, or an entry's name is not a plain relative
     /// path ([`Self::from_bytes`] would refuse the text).
     #[must_use]
-    pub fn new(kind: SetKind, run: &str, mut entries: Vec<ManifestEntry>) -> Self {
+    pub fn new(run: &str, mut entries: Vec<ManifestEntry>) -> Self {
         assert!(!run.is_empty() && !run.contains(char::is_whitespace), "run id {run:?}");
         for e in &entries {
             assert!(check_name(&e.name).is_ok(), "file name {:?}", e.name);
         }
         entries.sort_by(|a, b| a.name.cmp(&b.name));
-        Self { kind, run: run.to_owned(), entries }
-    }
-
-    /// What the set holds.
-    #[must_use]
-    pub fn kind(&self) -> SetKind {
-        self.kind
+        Self { run: run.to_owned(), entries }
     }
 
     /// The run that wrote the set.
@@ -218,7 +169,7 @@ impl SetManifest {
     /// The manifest's text.
     #[must_use]
     pub fn to_bytes(&self) -> Vec<u8> {
-        let mut s = format!("{HEADER}\nversion {MANIFEST_VERSION}\nkind {}\nrun {}\n", self.kind, self.run);
+        let mut s = format!("{HEADER}\nversion {MANIFEST_VERSION}\nrun {}\n", self.run);
         for e in &self.entries {
             s.push_str(&format!("file {} {:08x} {}\n", e.len, e.crc32, e.name));
         }
@@ -285,11 +236,6 @@ impl SetManifest {
             Ok(found) => return Err(err(no, ManifestErrorKind::Version { found })),
             Err(_) => return Err(syntax(no, format!("version {}; expected a whole number", echo(version.as_bytes())))),
         }
-        let (no, line) = next("'kind limits' or 'kind pictures'")?;
-        let kind_name = field(no, line, "kind")?;
-        let kind = SetKind::from_name(&kind_name).ok_or_else(|| {
-            syntax(no, format!("kind {}; expected 'limits' or 'pictures'", echo(kind_name.as_bytes())))
-        })?;
         let (no, line) = next("'run <id>'")?;
         let run = field(no, line, "run")?;
         let mut entries: Vec<ManifestEntry> = Vec::new();
@@ -344,7 +290,7 @@ impl SetManifest {
             return Err(syntax(no, format!("found {} after 'end'; expected nothing", echo(line))));
         }
         entries.sort_by(|a, b| a.name.cmp(&b.name));
-        Ok(Self { kind, run, entries })
+        Ok(Self { run, entries })
     }
 
     /// Compares the model files present at the top of a set folder (their entries, as
@@ -444,7 +390,6 @@ mod tests {
 
     fn manifest() -> SetManifest {
         SetManifest::new(
-            SetKind::Limits,
             "17.5-42",
             vec![
                 ManifestEntry::of("Neck.jlim", b"neck"),
@@ -461,7 +406,7 @@ mod tests {
         assert_eq!(
             text,
             format!(
-                "joint-limits set\nversion 1\nkind limits\nrun 17.5-42\nfile 4 {:08x} Head.jlim\nfile 4 {:08x} Neck.jlim\nfile 3 {:08x} plots/Neck_swing.png\nend 3\n",
+                "joint-limits set\nversion 1\nrun 17.5-42\nfile 4 {:08x} Head.jlim\nfile 4 {:08x} Neck.jlim\nfile 3 {:08x} plots/Neck_swing.png\nend 3\n",
                 crc32fast::hash(b"head"),
                 crc32fast::hash(b"neck"),
                 crc32fast::hash(b"png")
@@ -469,7 +414,7 @@ mod tests {
         );
         let back = SetManifest::from_bytes(Path::new("m"), text.as_bytes()).unwrap();
         assert_eq!(back, m);
-        assert_eq!((back.kind(), back.run()), (SetKind::Limits, "17.5-42"));
+        assert_eq!(back.run(), "17.5-42");
         assert_eq!(back.get("Neck.jlim").unwrap().len, 4);
         assert!(back.get("Spine.jlim").is_none());
         let models: Vec<bool> = back.entries().iter().map(ManifestEntry::is_model).collect();
@@ -481,26 +426,23 @@ mod tests {
         let good = String::from_utf8(manifest().to_bytes()).unwrap();
         let err = |text: &str| SetManifest::from_bytes(Path::new("set/manifest.jlset"), text.as_bytes()).unwrap_err();
         let cases: [(String, &str); 9] = [
+            (good.replace("version 1\n", ""), "set/manifest.jlset:2: found 'run 17.5-42'; expected 'version <value>'"),
             (String::new(), "set/manifest.jlset:1: found ''; expected 'joint-limits set'"),
             (
                 good.replace("version 1", "version 7"),
                 "set/manifest.jlset:2: set manifest version 7; this build reads version 1",
             ),
-            (
-                good.replace("kind limits", "kind maps"),
-                "set/manifest.jlset:3: kind 'maps'; expected 'limits' or 'pictures'",
-            ),
-            (good.replace("run 17.5-42", "run"), "set/manifest.jlset:4: found 'run'; expected 'run <value>'"),
-            (good.replace("file 4 ", "file x "), "set/manifest.jlset:5: found 'file x "),
-            (good.replace("Head.jlim", "../Head.jlim"), "set/manifest.jlset:5: file name '../Head.jlim': expected"),
+            (good.replace("run 17.5-42", "run"), "set/manifest.jlset:3: found 'run'; expected 'run <value>'"),
+            (good.replace("file 4 ", "file x "), "set/manifest.jlset:4: found 'file x "),
+            (good.replace("Head.jlim", "../Head.jlim"), "set/manifest.jlset:4: file name '../Head.jlim': expected"),
             (
                 good.replace("end 3", "end 2"),
-                "set/manifest.jlset:8: found 'end 2' after 3 file lines; expected 'end 3'",
+                "set/manifest.jlset:7: found 'end 2' after 3 file lines; expected 'end 3'",
             ),
-            (good.replace("end 3\n", ""), "set/manifest.jlset:7: the manifest ends after this line; expected 'file"),
+            (good.replace("end 3\n", ""), "set/manifest.jlset:6: the manifest ends after this line; expected 'file"),
             (
                 good.clone() + "file 1 00000000 x.jlim\n",
-                "set/manifest.jlset:9: found 'file 1 00000000 x.jlim' after 'end'",
+                "set/manifest.jlset:8: found 'file 1 00000000 x.jlim' after 'end'",
             ),
         ];
         for (text, want) in &cases {
@@ -510,11 +452,13 @@ mod tests {
         }
         let twice = good.replace("Neck.jlim", "Head.jlim");
         assert!(
-            err(&twice).to_string().starts_with("set/manifest.jlset:6: file 'Head.jlim' is listed twice"),
+            err(&twice).to_string().starts_with("set/manifest.jlset:5: file 'Head.jlim' is listed twice"),
             "{}",
             err(&twice)
         );
-        let long = good.replace("kind limits", &format!("kind {}", "x".repeat(10_000)));
+        let long = good.replace("run 17.5-42", &format!("run {}", "x".repeat(10_000)));
+        assert!(SetManifest::from_bytes(Path::new("m"), long.as_bytes()).is_ok(), "a long run id is no error");
+        let long = good.replace("version 1", &format!("version {}", "x".repeat(10_000)));
         assert!(err(&long).to_string().len() < 300, "input is quoted with a bound");
     }
 

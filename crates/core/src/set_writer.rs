@@ -1,6 +1,6 @@
 //! Whole-set writes: a folder of files replaced entirely or not at all ([`SetWriter`]).
 
-use crate::manifest::{ManifestEntry, ManifestError, SetKind, SetManifest, SetProblem, check_name, is_model_name};
+use crate::manifest::{ManifestEntry, ManifestError, SetManifest, SetProblem, check_name, is_model_name};
 use crate::{MANIFEST_FILE, MODEL_EXTENSION};
 use std::fmt;
 use std::fs::{self, File};
@@ -32,8 +32,8 @@ pub enum SetWriteError {
         /// What the lock file says of its holder (`pid 4242 run …`), if anything.
         holder: String,
     },
-    /// The target holds something that is not part of a set of this kind, which replacing
-    /// the folder whole would lose.
+    /// The target holds something that is not part of a set, which replacing the folder
+    /// whole would lose.
     Foreign {
         /// The target.
         target: PathBuf,
@@ -41,8 +41,6 @@ pub enum SetWriteError {
         entry: PathBuf,
         /// Why it is not part of the set.
         why: String,
-        /// The kind of set being written.
-        kind: SetKind,
     },
     /// The target's own manifest does not match its model files, so its files cannot be kept
     /// ([`SetWriter::carry_existing`]).
@@ -83,15 +81,11 @@ impl fmt::Display for SetWriteError {
                 }
                 f.write_str("); wait for it to finish, or write elsewhere")
             }
-            Self::Foreign { target, entry, why, kind } => write!(
+            Self::Foreign { target, entry, why } => write!(
                 f,
-                "{}: {why}; {} is replaced whole by the new set of {kind}, so it may only hold a set written by `train` ({}): move that away or write elsewhere",
+                "{}: {why}; {} is replaced whole by the new set of limits, so it may only hold a set written by `train` (model files .jlim and pictures .png): move that away or write elsewhere",
                 entry.display(),
                 target.display(),
-                match kind {
-                    SetKind::Limits => "model files .jlim and pictures .png",
-                    SetKind::Pictures => "pictures .png",
-                }
             ),
             Self::Mismatch { target, run, problems } => {
                 write!(f, "{}: {}", target.display(), mismatch_text(run, problems))?;
@@ -297,15 +291,13 @@ fn is_stale_temporary(name: &str) -> bool {
 ///
 /// The target is replaced whole, so a writer refuses to replace a folder holding anything it
 /// did not write ([`SetWriteError::Foreign`]): a folder may be replaced if it is empty, if it is
-/// a set of the same [`SetKind`] whose every file its manifest lists, or, without a manifest,
-/// if it holds only the files such a set holds ([`SetKind::extensions`]) in it or in
-/// subfolders. Temporary files of an interrupted [`write_atomic`](crate::write_atomic)
+/// a set whose every file its manifest lists, or, without a manifest, if it holds only model
+/// files (`.jlim`) and pictures (`.png`), in it or in subfolders. Temporary files of an interrupted [`write_atomic`](crate::write_atomic)
 /// (`.<file>.<pid>.<n>.tmp`) count as part of the set and go with it.
 #[derive(Debug)]
 pub struct SetWriter {
     target: PathBuf,
     tmp: PathBuf,
-    kind: SetKind,
     run: String,
     id: u64,
     lock: Option<LockSlot>,
@@ -324,16 +316,16 @@ impl fmt::Debug for LockSlot {
 }
 
 impl SetWriter {
-    /// Starts a set of `kind` that will replace the folder `target` (created with its parents
+    /// Starts a set that will replace the folder `target` (created with its parents
     /// if missing): takes the target's lock, removes temporary folders an earlier killed run
     /// left beside it, checks that the target may be replaced, and creates the temporary
     /// folder. A symbolic link as the target is followed: the folder it points to is replaced.
     ///
     /// # Errors
     /// [`SetWriteError`]: the target is not a folder, another run is writing it, it holds
-    /// something that is not part of a set of `kind`, a folder cannot be created, or the
+    /// something that is not part of a set, a folder cannot be created, or the
     /// process is stopping.
-    pub fn create(target: impl AsRef<Path>, kind: SetKind) -> Result<Self, SetWriteError> {
+    pub fn create(target: impl AsRef<Path>) -> Result<Self, SetWriteError> {
         let given = target.as_ref();
         let io = |path: &Path, action, error| SetWriteError::Io { path: path.to_owned(), action, error };
         let target = match fs::metadata(given) {
@@ -357,7 +349,7 @@ impl SetWriter {
             return Err(SetWriteError::Interrupted(target));
         }
         let lock = Lock::take(&parent.join(format!(".{name}.lock")), &target, &run)?;
-        let prepared = clean_stale(parent, name, &target).and_then(|()| check_replaceable(&target, kind));
+        let prepared = clean_stale(parent, name, &target).and_then(|()| check_replaceable(&target));
         if let Err(e) = prepared {
             lock.release();
             return Err(e);
@@ -373,7 +365,6 @@ impl SetWriter {
         Ok(Self {
             target,
             tmp,
-            kind,
             run,
             id,
             lock: Some(LockSlot(lock)),
@@ -452,7 +443,7 @@ impl SetWriter {
             return Ok(Vec::new());
         }
         let mut files = Vec::new();
-        collect_files(&self.target, self.kind, &self.target, "", 0, &mut files)?;
+        collect_files(&self.target, &self.target, "", 0, &mut files)?;
         let read = |path: &Path| {
             fs::read(path).map_err(|error| SetWriteError::Io { path: path.to_owned(), action: "cannot read", error })
         };
@@ -517,7 +508,7 @@ impl SetWriter {
             return Err(SetWriteError::Empty(self.target.clone()));
         }
         let io = |path: &Path, action, error| SetWriteError::Io { path: path.to_owned(), action, error };
-        let manifest = SetManifest::new(self.kind, &self.run, entries);
+        let manifest = SetManifest::new(&self.run, entries);
         let manifest_path = self.tmp.join(MANIFEST_FILE);
         File::create_new(&manifest_path)
             .and_then(|mut f| {
@@ -532,7 +523,7 @@ impl SetWriter {
         for dir in folders.iter().chain([&self.tmp]) {
             sync_dir(dir).map_err(|e| io(dir, "cannot sync the new set's folder", e))?;
         }
-        check_replaceable(&self.target, self.kind)?;
+        check_replaceable(&self.target)?;
         let parent = self.target.parent().expect("a target has a parent (checked at create)");
         let old = if self.target.exists() {
             #[cfg(test)]
@@ -591,7 +582,7 @@ impl Drop for SetWriter {
 }
 
 /// Writes `files`, `(name, bytes)`, as the whole set of limits in `dir`, replacing the set it
-/// held ([`SetWriter`] with [`SetKind::Limits`]).
+/// held ([`SetWriter`]).
 ///
 /// # Errors
 /// As [`SetWriter::create`], [`SetWriter::write`] and [`SetWriter::commit`]; `dir` is then as
@@ -600,7 +591,7 @@ pub fn write_set<'a>(
     dir: impl AsRef<Path>,
     files: impl IntoIterator<Item = (&'a str, &'a [u8])>,
 ) -> Result<WrittenSet, SetWriteError> {
-    let writer = SetWriter::create(dir, SetKind::Limits)?;
+    let writer = SetWriter::create(dir)?;
     for (name, bytes) in files {
         writer.write(name, bytes)?;
     }
@@ -695,7 +686,6 @@ const MAX_DEPTH: usize = 4;
 /// that are not plain are refused as [`SetWriteError::Foreign`].
 fn collect_files(
     target: &Path,
-    kind: SetKind,
     dir: &Path,
     prefix: &str,
     depth: usize,
@@ -707,12 +697,8 @@ fn collect_files(
     entries.sort_by_key(fs::DirEntry::file_name);
     for entry in entries {
         let path = entry.path();
-        let foreign = |why: &str| SetWriteError::Foreign {
-            target: target.to_owned(),
-            entry: path.clone(),
-            why: why.to_owned(),
-            kind,
-        };
+        let foreign =
+            |why: &str| SetWriteError::Foreign { target: target.to_owned(), entry: path.clone(), why: why.to_owned() };
         let Some(file_name) = entry.file_name().to_str().map(str::to_owned) else {
             return Err(foreign("a name that is not UTF-8, which no set has"));
         };
@@ -732,7 +718,7 @@ fn collect_files(
             if depth >= MAX_DEPTH {
                 return Err(foreign("a folder nested deeper than a set's"));
             }
-            collect_files(target, kind, &path, &name, depth + 1, out)?;
+            collect_files(target, &path, &name, depth + 1, out)?;
         } else if meta.is_file() {
             out.push((name, path));
         } else {
@@ -742,52 +728,35 @@ fn collect_files(
     Ok(())
 }
 
-/// Whether the folder `target` may be replaced whole by a set of `kind` (see [`SetWriter`]).
-fn check_replaceable(target: &Path, kind: SetKind) -> Result<(), SetWriteError> {
+/// The extensions of the files a set written without a manifest (by hand, or by an earlier
+/// version of `train`) may hold for the folder to be replaced.
+const SET_EXTENSIONS: [&str; 2] = [MODEL_EXTENSION, "png"];
+
+/// Whether the folder `target` may be replaced whole (see [`SetWriter`]).
+fn check_replaceable(target: &Path) -> Result<(), SetWriteError> {
     if !target.exists() {
         return Ok(());
     }
     let mut files = Vec::new();
-    collect_files(target, kind, target, "", 0, &mut files)?;
-    let foreign = |path: &Path, why: String| SetWriteError::Foreign {
-        target: target.to_owned(),
-        entry: path.to_owned(),
-        why,
-        kind,
-    };
+    collect_files(target, target, "", 0, &mut files)?;
+    let foreign =
+        |path: &Path, why: String| SetWriteError::Foreign { target: target.to_owned(), entry: path.to_owned(), why };
     let manifest = files
         .iter()
         .any(|(n, _)| n == MANIFEST_FILE)
         .then(|| SetManifest::load(&target.join(MANIFEST_FILE)).ok())
         .flatten();
-    match manifest {
-        Some(m) if m.kind() != kind => {
-            Err(foreign(&target.join(MANIFEST_FILE), format!("the folder holds a set of {}, not of {kind}", m.kind())))
-        }
-        Some(m) => match files.iter().find(|(n, _)| n != MANIFEST_FILE && m.get(n).is_none()) {
-            Some((_, path)) => Err(foreign(path, format!("not listed in the set's manifest (run {})", m.run()))),
-            None => Ok(()),
-        },
-        None => {
-            let allowed = kind.extensions();
-            let odd = files.iter().find(|(n, _)| {
-                n != MANIFEST_FILE
-                    && !Path::new(n).extension().and_then(|e| e.to_str()).is_some_and(|e| allowed.contains(&e))
-            });
-            match odd {
-                Some((_, path)) => Err(foreign(
-                    path,
-                    match kind {
-                        SetKind::Limits => "not a model file (.jlim) nor a picture (.png)".to_owned(),
-                        SetKind::Pictures if path.extension().is_some_and(|e| e == MODEL_EXTENSION) => {
-                            "a model file, in a folder to be replaced by pictures".to_owned()
-                        }
-                        SetKind::Pictures => "not a picture (.png)".to_owned(),
-                    },
-                )),
-                None => Ok(()),
-            }
-        }
+    let odd = match &manifest {
+        Some(m) => files.iter().find(|(n, _)| n != MANIFEST_FILE && m.get(n).is_none()),
+        None => files.iter().find(|(n, _)| {
+            n != MANIFEST_FILE
+                && !Path::new(n).extension().and_then(|e| e.to_str()).is_some_and(|e| SET_EXTENSIONS.contains(&e))
+        }),
+    };
+    match (odd, manifest) {
+        (None, _) => Ok(()),
+        (Some((_, path)), Some(m)) => Err(foreign(path, format!("not listed in the set's manifest (run {})", m.run()))),
+        (Some((_, path)), None) => Err(foreign(path, "not a model file (.jlim) nor a picture (.png)".to_owned())),
     }
 }
 
@@ -857,7 +826,6 @@ mod tests {
         assert!(beside(&target).is_empty(), "{:?}", beside(&target));
         let manifest = SetManifest::load(&target.join(MANIFEST_FILE)).unwrap();
         assert_eq!(manifest, written.manifest);
-        assert_eq!(manifest.kind(), SetKind::Limits);
         assert_eq!(manifest.get("Head.jlim"), Some(&ManifestEntry::of("Head.jlim", &head)));
         assert!(is_run_id(manifest.run()), "{}", manifest.run());
         assert_eq!(LimitSet::load(&target).unwrap().len(), 2);
@@ -884,7 +852,7 @@ mod tests {
         write_set(&target, [("Head.jlim", &head[..]), ("Neck.jlim", &neck[..])]).unwrap();
         let before = listing(&target);
 
-        let writer = SetWriter::create(&target, SetKind::Limits).unwrap();
+        let writer = SetWriter::create(&target).unwrap();
         let new_head = model("Head", 25.0);
         writer.write("Head.jlim", &new_head).unwrap();
         // The second write of one name fails in the file system (the file exists), after a
@@ -897,7 +865,7 @@ mod tests {
         assert_eq!(listing(&target), before, "the previous set, byte for byte");
         assert!(beside(&target).is_empty(), "{:?}", beside(&target));
 
-        let writer = SetWriter::create(&target, SetKind::Limits).unwrap();
+        let writer = SetWriter::create(&target).unwrap();
         for (bad, why) in
             [("../Head.jlim", "names"), ("/etc/x", "names"), (".hidden", "names"), (MANIFEST_FILE, "reserved")]
         {
@@ -919,7 +887,7 @@ mod tests {
         fs::write(target.join("Head.jlim"), model("Head", 5.0)).unwrap();
         fs::write(target.join("notes.txt"), "mine").unwrap();
         let before = listing(&target);
-        let e = SetWriter::create(&target, SetKind::Limits).unwrap_err();
+        let e = SetWriter::create(&target).unwrap_err();
         assert!(matches!(&e, SetWriteError::Foreign { entry, .. } if entry.ends_with("notes.txt")), "{e}");
         let text = e.to_string();
         assert!(text.contains("notes.txt: not a model file (.jlim) nor a picture (.png)"), "{text}");
@@ -936,28 +904,21 @@ mod tests {
         write_set(&target, [("Neck.jlim", &neck[..])]).unwrap();
         assert_eq!(names(&target), ["Neck.jlim", MANIFEST_FILE]);
 
-        // Pictures never replace limits, with a manifest or without.
-        let e = SetWriter::create(&target, SetKind::Pictures).unwrap_err();
-        assert!(e.to_string().contains("manifest.jlset: the folder holds a set of limits, not of pictures"), "{e}");
-        fs::remove_file(target.join(MANIFEST_FILE)).unwrap();
-        let e = SetWriter::create(&target, SetKind::Pictures).unwrap_err();
-        assert!(e.to_string().contains("Neck.jlim: a model file, in a folder to be replaced by pictures"), "{e}");
         // A file added by hand to a set written with a manifest is not lost either.
-        write_set(&target, [("Neck.jlim", &neck[..])]).unwrap();
         fs::write(target.join("Head.png"), b"png").unwrap();
-        let e = SetWriter::create(&target, SetKind::Limits).unwrap_err();
+        let e = SetWriter::create(&target).unwrap_err();
         assert!(e.to_string().contains("Head.png: not listed in the set's manifest (run "), "{e}");
         let file = root.path().join("file");
         fs::write(&file, "x").unwrap();
-        assert!(matches!(SetWriter::create(&file, SetKind::Limits), Err(SetWriteError::NotAFolder(_))));
+        assert!(matches!(SetWriter::create(&file), Err(SetWriteError::NotAFolder(_))));
     }
 
     #[test]
     fn a_second_writer_of_the_same_folder_is_refused_while_the_first_runs() {
         let root = tempfile::tempdir().unwrap();
         let target = root.path().join("paper");
-        let first = SetWriter::create(&target, SetKind::Limits).unwrap();
-        let e = SetWriter::create(&target, SetKind::Limits).unwrap_err();
+        let first = SetWriter::create(&target).unwrap();
+        let e = SetWriter::create(&target).unwrap_err();
         assert!(matches!(e, SetWriteError::Busy { .. }), "{e}");
         let text = e.to_string();
         assert!(text.contains("another run is writing this folder"), "{text}");
@@ -965,7 +926,7 @@ mod tests {
         drop(first);
         assert!(!target.exists(), "nothing was written");
         assert!(beside(&target).is_empty(), "{:?}", beside(&target));
-        let second = SetWriter::create(&target, SetKind::Limits).unwrap();
+        let second = SetWriter::create(&target).unwrap();
         second.write("Head.jlim", &model("Head", 5.0)).unwrap();
         second.commit().unwrap();
         assert_eq!(names(&target), ["Head.jlim", MANIFEST_FILE]);
@@ -1001,7 +962,7 @@ mod tests {
         for (name, bytes) in &before {
             fs::write(aside.join(name), bytes).unwrap();
         }
-        let writer = SetWriter::create(&target, SetKind::Limits).unwrap();
+        let writer = SetWriter::create(&target).unwrap();
         assert_eq!(listing(&target), before, "put back");
         drop(writer);
         assert_eq!(listing(&target), before);
@@ -1014,7 +975,7 @@ mod tests {
         let target = root.path().join("discriminators");
         let (head, neck) = (model("Head", 5.0), model("Neck", 5.0));
         write_set(&target, [("Head.jlim", &head[..]), ("Neck.jlim", &neck[..])]).unwrap();
-        let writer = SetWriter::create(&target, SetKind::Limits).unwrap();
+        let writer = SetWriter::create(&target).unwrap();
         assert_eq!(writer.carry_existing(&["Neck.jlim"]).unwrap(), ["Head.jlim"]);
         let new_neck = model("Neck", 30.0);
         writer.write("Neck.jlim", &new_neck).unwrap();
@@ -1025,7 +986,7 @@ mod tests {
         assert_eq!(LimitSet::load(&target).unwrap().len(), 2);
 
         fs::write(target.join("Head.jlim"), model("Head", 40.0)).unwrap();
-        let writer = SetWriter::create(&target, SetKind::Limits).unwrap();
+        let writer = SetWriter::create(&target).unwrap();
         let e = writer.carry_existing(&["Neck.jlim"]).unwrap_err();
         assert!(matches!(&e, SetWriteError::Mismatch { problems, .. } if problems.len() == 1), "{e}");
         assert!(e.to_string().contains("Head.jlim is not the file the set was written with"), "{e}");
@@ -1071,9 +1032,9 @@ mod tests {
             assert!(!root.path().join("fresh").exists());
             return;
         };
-        let a = SetWriter::create(root.join("paper"), SetKind::Limits).unwrap();
+        let a = SetWriter::create(root.join("paper")).unwrap();
         a.write("Neck.jlim", &model("Neck", 5.0)).unwrap();
-        let b = SetWriter::create(root.join("fresh"), SetKind::Pictures).unwrap();
+        let b = SetWriter::create(root.join("fresh")).unwrap();
         b.write("plots/x.png", b"png").unwrap();
         let mut left = abandon_pending_sets();
         left.sort();
@@ -1083,7 +1044,7 @@ mod tests {
         );
         assert!(matches!(a.write("Spine.jlim", b"x"), Err(SetWriteError::Interrupted(_))));
         assert!(matches!(a.commit(), Err(SetWriteError::Interrupted(_))));
-        assert!(matches!(SetWriter::create(root.join("other"), SetKind::Limits), Err(SetWriteError::Interrupted(_))));
+        assert!(matches!(SetWriter::create(root.join("other")), Err(SetWriteError::Interrupted(_))));
         drop(b);
     }
 

@@ -12,7 +12,7 @@ use crate::data::{self, MapBuild};
 use crate::{plot, progress};
 use anyhow::{Context, Result, bail};
 use joint_limits::{
-    CalibrationOptions, Format, Grid, JointModel, LimitsMode, LookupMap, Provenance, SetKind, SetWriter, Skeleton,
+    CalibrationOptions, Format, Grid, JointModel, LimitsMode, LookupMap, Provenance, SetWriter, Skeleton,
 };
 use rayon::prelude::*;
 use std::fmt::Write as _;
@@ -47,8 +47,8 @@ pub struct MapsArgs {
     /// Also write two PNG pictures per joint: JOINT_swing.png (occupied swing bins coloured
     /// by the twist bounds, as the paper's Fig. 2) and JOINT_samples.png (synthetic valid and
     /// invalid samples and slices of isValid, as Fig. 4); with --limits calibrated also
-    /// JOINT_paper_vs_calibrated.png (isValid slices of both). Into DIR if given (replaced
-    /// whole, as --out), else OUT/plots.
+    /// JOINT_paper_vs_calibrated.png (isValid slices of both). Into DIR if given (added to its
+    /// files once all are drawn and the maps written), else into OUT/plots, part of the set.
     #[arg(long, value_name = "DIR", num_args = 0..=1)]
     pub plot: Option<Option<PathBuf>>,
     /// Synthetic samples drawn per joint for the --plot pictures (a quarter valid).
@@ -244,8 +244,8 @@ pub fn build(args: &MapsArgs) -> Result<MapsOutput> {
     pool.install(|| build_in_pool(args))
 }
 
-/// Where the `--plot` pictures go: into the set of maps under `prefix` (`plots/`), or into a
-/// set of pictures of their own.
+/// Where the `--plot` pictures go: into the set of maps under a prefix (`plots/`), or into a
+/// folder of their own.
 enum Pictures {
     InSet(String),
     Apart(PathBuf),
@@ -258,37 +258,53 @@ impl Pictures {
         let Some(dir) = plot else { return Ok(Some(Self::InSet("plots/".to_owned()))) };
         // Links and `..` resolved where the folders exist, so one folder is seen as one.
         let resolve = |p: &Path| std::fs::canonicalize(p).or_else(|_| std::path::absolute(p));
-        let (abs_dir, abs_out) = (resolve(dir)?, resolve(out)?);
-        if let Ok(inside) = abs_dir.strip_prefix(&abs_out) {
+        if let Ok(inside) = resolve(dir)?.strip_prefix(resolve(out)?) {
             let parts: Vec<String> = inside.iter().map(|p| p.to_string_lossy().into_owned()).collect();
             return Ok(Some(Self::InSet(parts.iter().map(|p| format!("{p}/")).collect())));
-        }
-        if abs_out.starts_with(&abs_dir) {
-            bail!(
-                "--plot {} holds --out {}: each is replaced whole, so neither may hold the other; pass another --plot folder",
-                dir.display(),
-                out.display()
-            );
         }
         Ok(Some(Self::Apart(dir.clone())))
     }
 }
 
-/// Writes pictures into a set: the maps' own (under a prefix) or one of pictures alone.
-struct PictureSink<'a> {
-    set: &'a SetWriter,
-    prefix: &'a str,
+/// Drawn pictures, `(file name, PNG bytes)`.
+type Drawn = Vec<(String, Vec<u8>)>;
+
+/// Takes the pictures as they are drawn.
+enum PictureSink<'a> {
+    /// Into the set of maps, under a prefix.
+    Set { set: &'a SetWriter, prefix: &'a str },
+    /// Into a folder of their own, which may hold other files: kept until all are drawn and the
+    /// maps are in place, then written ([`plot::write_pictures`]).
+    Apart { dir: &'a Path, drawn: std::sync::Mutex<Drawn> },
 }
 
 impl PictureSink<'_> {
-    fn write(&self, name: &str, bytes: &[u8]) -> Result<()> {
-        self.set.write(&format!("{}{name}", self.prefix), bytes)?;
+    fn write(&self, name: &str, bytes: Vec<u8>) -> Result<()> {
+        match self {
+            Self::Set { set, prefix } => set.write(&format!("{prefix}{name}"), &bytes)?,
+            Self::Apart { drawn, .. } => {
+                drawn.lock().unwrap_or_else(std::sync::PoisonError::into_inner).push((name.to_owned(), bytes));
+            }
+        }
         Ok(())
     }
 
     /// The folder the pictures will be in.
     fn dir(&self) -> PathBuf {
-        self.set.final_path(self.prefix.trim_end_matches('/'))
+        match self {
+            Self::Set { set, prefix } => set.final_path(prefix.trim_end_matches('/')),
+            Self::Apart { dir, .. } => std::path::absolute(dir).unwrap_or_else(|_| dir.to_path_buf()),
+        }
+    }
+
+    /// The pictures kept for a folder of their own, and the folder.
+    fn into_apart(self) -> Option<(PathBuf, Drawn)> {
+        match self {
+            Self::Set { .. } => None,
+            Self::Apart { dir, drawn } => {
+                Some((dir.to_owned(), drawn.into_inner().unwrap_or_else(std::sync::PoisonError::into_inner)))
+            }
+        }
     }
 }
 
@@ -304,16 +320,11 @@ fn build_in_pool(args: &MapsArgs) -> Result<MapsOutput> {
     // The folders are taken before the work, so that one that cannot be replaced (or that
     // another run is writing) is refused now rather than after the data is read.
     let pictures = Pictures::of(args, &out)?;
-    let set = SetWriter::create(&out, SetKind::Limits)?;
-    let apart = match &pictures {
-        Some(Pictures::Apart(dir)) => Some(SetWriter::create(dir, SetKind::Pictures)?),
-        _ => None,
-    };
-    let sink = match (&pictures, &apart) {
-        (Some(Pictures::InSet(prefix)), _) => Some(PictureSink { set: &set, prefix }),
-        (_, Some(apart)) => Some(PictureSink { set: apart, prefix: "" }),
-        _ => None,
-    };
+    let set = SetWriter::create(&out)?;
+    let sink = pictures.as_ref().map(|p| match p {
+        Pictures::InSet(prefix) => PictureSink::Set { set: &set, prefix },
+        Pictures::Apart(dir) => PictureSink::Apart { dir, drawn: std::sync::Mutex::new(Vec::new()) },
+    });
     let bytes: u64 = files.iter().map(|f| std::fs::metadata(f).map_or(0, |m| m.len())).sum();
     let bar = progress::bar(bytes, "bytes", "reading mocap");
     let start = Instant::now();
@@ -335,7 +346,7 @@ fn build_in_pool(args: &MapsArgs) -> Result<MapsOutput> {
             let paper = data::build_maps(&files, args.format, grid, &progress::bar(bytes, "bytes", "paper maps"))?;
             models.par_iter().zip(&paper.builders).try_for_each(|(m, builder)| {
                 let p = m.clone().with_map(builder.build(), m.provenance().clone());
-                sink.write(&format!("{}_paper_vs_calibrated.png", m.joint()), &plot::paper_vs_calibrated(&p, m)?)
+                sink.write(&format!("{}_paper_vs_calibrated.png", m.joint()), plot::paper_vs_calibrated(&p, m)?)
             })?;
         }
         (frames, models)
@@ -357,9 +368,10 @@ fn build_in_pool(args: &MapsArgs) -> Result<MapsOutput> {
         write_plots(&models, sink, args.plot_samples, args.seed)?;
     }
     let dir = sink.as_ref().map(PictureSink::dir);
+    let apart = sink.and_then(PictureSink::into_apart);
     set.commit()?;
-    if let Some(apart) = apart {
-        apart.commit()?;
+    if let Some((plots, pictures)) = apart {
+        plot::write_pictures(&plots, &pictures)?;
     }
     eprintln!(
         "read {} files, {frames} frames, {:.1} MB on disk in {read:.2} s; wrote {} maps to {}",
@@ -379,10 +391,10 @@ fn build_in_pool(args: &MapsArgs) -> Result<MapsOutput> {
 fn write_plots(models: &[JointModel], sink: &PictureSink<'_>, samples: usize, seed: u64) -> Result<()> {
     let bar = progress::bar(models.len() as u64, "joints", "drawing");
     models.par_iter().enumerate().try_for_each(|(k, m)| {
-        sink.write(&format!("{}_swing.png", m.joint()), &plot::swing_occupancy(m)?)?;
+        sink.write(&format!("{}_swing.png", m.joint()), plot::swing_occupancy(m)?)?;
         sink.write(
             &format!("{}_samples.png", m.joint()),
-            &plot::synthetic_samples(m, samples, seed.wrapping_add(k as u64))?,
+            plot::synthetic_samples(m, samples, seed.wrapping_add(k as u64))?,
         )?;
         bar.inc(1);
         Ok::<_, anyhow::Error>(())

@@ -17,7 +17,7 @@ use crate::scan::LimitsArg;
 use crate::{data, maps, progress};
 use anyhow::{Context, Result, bail};
 use joint_limits::sampling::{SampleRng, SyntheticDataset, stream};
-use joint_limits::{Activation, Grid, JointModel, LimitSet, Metrics, Provenance, SetKind, SetWriter};
+use joint_limits::{Activation, Grid, JointModel, LimitSet, Metrics, Provenance, SetWriter};
 use rand::Rng as _;
 use rayon::prelude::*;
 use std::fmt::Write as _;
@@ -530,7 +530,7 @@ pub fn run_joint(args: &PipelineArgs) -> Result<()> {
     // The previous set with this joint's file replaced, swapped in when the joint is learned:
     // the other files are copied now, so a folder that cannot be kept is refused before the
     // training.
-    let set = SetWriter::create(args.learn.out_dir(), SetKind::Limits)?;
+    let set = SetWriter::create(args.learn.out_dir())?;
     set.carry_existing(&[file.as_str()])?;
     let results = pool(args.learn.threads)?.install(|| -> Result<_> {
         let models = source_models(args.learn.data.as_deref(), args.learn.maps.as_ref(), Some(joint))?;
@@ -565,7 +565,7 @@ pub fn run_table(args: &TableArgs) -> Result<()> {
     let command = command_line(&args.learn, None);
     let threads = args.learn.threads;
     let pool = pool(threads)?;
-    let set = SetWriter::create(args.learn.out_dir(), SetKind::Limits)?;
+    let set = SetWriter::create(args.learn.out_dir())?;
     let results = pool.install(|| -> Result<_> {
         let models = source_models(args.learn.data.as_deref(), args.learn.maps.as_ref(), None)?;
         learn_all(&args.learn, &models, &command, &set)

@@ -8,12 +8,14 @@
 //!
 //! Drawn with plotters into an RGB buffer and encoded with the `png` crate: pure Rust, no
 //! system libraries; text uses the Ubuntu Light face embedded by `epaint_default_fonts`.
-//! Each function returns the PNG's bytes, which callers write into a whole set
-//! ([`joint_limits::SetWriter`]) beside the models they show.
+//! Each function returns the PNG's bytes, which callers write into the set of the models they
+//! show ([`joint_limits::SetWriter`]) or into a folder of pictures ([`write_pictures`]).
 
 use anyhow::{Context, Result};
+#[cfg(doc)]
+use joint_limits::SetWriter;
 use joint_limits::sampling::{SampledSets, Sampling, rng};
-use joint_limits::{JointModel, LookupMap, SetKind, SetWriter, SwingTwist};
+use joint_limits::{JointModel, LookupMap, SwingTwist};
 use plotters::coord::Shift;
 use plotters::coord::types::RangedCoordf32;
 use plotters::prelude::*;
@@ -340,27 +342,38 @@ pub fn paper_vs_calibrated(paper: &JointModel, calibrated: &JointModel) -> Resul
 const SERIES: [RGBColor; 5] =
     [RGBColor(0, 114, 178), RGBColor(213, 94, 0), RGBColor(0, 158, 115), RGBColor(204, 121, 167), RGBColor(86, 86, 86)];
 
-/// One picture per joint of `evaluations[0]`, `dir/JOINT_tradeoff.png`, written as a whole set
-/// of pictures that replaces what `dir` held ([`SetWriter`]): the share of the data's
+/// One picture per joint of `evaluations[0]`, `dir/JOINT_tradeoff.png` ([`write_pictures`]): the share of the data's
 /// frames accepted against the share of SO(3) accepted, for every set of limits: calibrated
 /// limits as their curve over the coverages kept (the level used ringed), every map as a dot and
 /// every discriminator as a triangle. Up and to the left is better.
 ///
 /// # Errors
-/// If `dir` cannot be replaced (it holds something else than pictures), or drawing or writing
-/// a picture fails; `dir` is then as it was.
+/// If drawing a picture fails (`dir` is then as it was) or writing one does.
 pub fn tradeoffs(evaluations: &[crate::eval::Evaluation], dir: &Path) -> Result<()> {
     let Some(main) = evaluations.first() else { return Ok(()) };
-    let set = SetWriter::create(dir, SetKind::Pictures)?;
-    main.joints.par_iter().try_for_each(|joint| {
-        let series: Vec<(&str, &crate::eval::JointEval)> = evaluations
-            .iter()
-            .filter_map(|e| e.joints.iter().find(|j| j.joint == joint.joint).map(|j| (e.limits.as_str(), j)))
-            .collect();
-        set.write(&format!("{}_tradeoff.png", joint.joint), &tradeoff(&joint.joint, &series)?)?;
-        Ok::<_, anyhow::Error>(())
-    })?;
-    set.commit()?;
+    let pictures = main
+        .joints
+        .par_iter()
+        .map(|joint| {
+            let series: Vec<(&str, &crate::eval::JointEval)> = evaluations
+                .iter()
+                .filter_map(|e| e.joints.iter().find(|j| j.joint == joint.joint).map(|j| (e.limits.as_str(), j)))
+                .collect();
+            Ok((format!("{}_tradeoff.png", joint.joint), tradeoff(&joint.joint, &series)?))
+        })
+        .collect::<Result<Vec<_>>>()?;
+    write_pictures(dir, &pictures)
+}
+
+/// Writes `pictures`, `(file name, PNG bytes)`, into the folder `dir` (created if missing),
+/// each file atomically, once all are drawn: a folder of pictures named on a command line may
+/// hold other files (documentation beside them), so it is added to, not replaced whole as a set
+/// of limits is ([`SetWriter`]).
+///
+/// # Errors
+/// If a file cannot be written; the message names it.
+pub fn write_pictures(dir: &Path, pictures: &[(String, Vec<u8>)]) -> Result<()> {
+    pictures.par_iter().try_for_each(|(name, bytes)| joint_limits::write_atomic(&dir.join(name), bytes))?;
     Ok(())
 }
 

@@ -52,8 +52,11 @@ fn run(c: &mut Command) -> Output {
     out
 }
 
-/// Every file under `dir`, `(path inside it, size and CRC-32)`, sorted.
-fn listing(dir: &Path) -> Vec<(String, (u64, u32))> {
+/// Every file of a folder, `(path inside it, (size, CRC-32))`, sorted.
+type Listing = Vec<(String, (u64, u32))>;
+
+/// Every file under `dir`.
+fn listing(dir: &Path) -> Listing {
     let mut out = Vec::new();
     let mut stack = vec![(dir.to_owned(), String::new())];
     while let Some((d, prefix)) = stack.pop() {
@@ -121,7 +124,7 @@ fn start_drawing(data: &Path, out: &Path) -> Child {
 }
 
 /// An old set of maps in `root/maps`, and other data whose maps differ.
-fn old_set(root: &Path) -> (PathBuf, PathBuf, Vec<(String, (u64, u32))>) {
+fn old_set(root: &Path) -> (PathBuf, PathBuf, Listing) {
     let out = root.join("maps");
     run(train().args(["maps", "--data"]).arg(data(root, "old", 0.0)).arg("--out").arg(&out));
     let before = listing(&out);
@@ -291,7 +294,7 @@ fn paths_passed_over_in_the_data_are_reported_once_per_kind() {
 }
 
 #[test]
-fn pictures_go_into_the_set_of_maps_or_into_a_set_of_their_own() {
+fn pictures_go_into_the_set_of_maps_or_are_added_to_a_folder_of_their_own() {
     let root = tempfile::tempdir().unwrap();
     let d = data(root.path(), "d", 0.0);
     let out = root.path().join("maps");
@@ -306,23 +309,24 @@ fn pictures_go_into_the_set_of_maps_or_into_a_set_of_their_own() {
             .output()
             .unwrap()
     };
-    let apart = root.path().join("pictures");
+    // A folder of pictures named apart may hold other files, documentation beside them: they
+    // stay, and the pictures are added.
+    let apart = root.path().join("docs");
+    std::fs::create_dir(&apart).unwrap();
+    std::fs::write(apart.join("README.md"), "# pictures").unwrap();
+    std::fs::write(apart.join("screenshot.png"), b"png").unwrap();
     assert!(maps(&apart).status.success());
     assert_eq!(names(&out).len(), 15, "14 maps and the manifest, no pictures");
     let pictures = names(&apart);
-    assert_eq!(pictures.len(), 29, "{pictures:?}");
-    assert!(pictures.iter().all(|n| n.ends_with(".png") || n == MANIFEST_FILE), "{pictures:?}");
-    let manifest = joint_limits::SetManifest::load(&apart.join(MANIFEST_FILE)).unwrap();
-    assert_eq!(manifest.kind(), joint_limits::SetKind::Pictures);
+    assert_eq!(pictures.len(), 30, "{pictures:?}");
+    assert!(pictures.contains(&"README.md".to_owned()) && pictures.contains(&"screenshot.png".to_owned()));
+    assert!(beside(&apart).is_empty());
     // Into the maps' own folder: one set of 14 maps and 28 pictures.
     assert!(maps(&out.join("pics")).status.success());
     let files = names(&out);
     assert_eq!((files.len(), files.iter().filter(|n| n.starts_with("pics/")).count()), (43, 28), "{files:?}");
-    // A picture folder holding the maps' folder would replace it.
-    let output = maps(root.path());
-    assert!(!output.status.success());
-    assert!(String::from_utf8_lossy(&output.stderr).contains("each is replaced whole, so neither may hold the other"));
-    assert_eq!(names(&out), files);
+    let manifest = joint_limits::SetManifest::load(&out.join(MANIFEST_FILE)).unwrap();
+    assert_eq!(manifest.entries().len(), 42, "the pictures are part of the set");
     // The same folder by another path is the maps' folder: pictures beside the maps.
     assert!(maps(&apart.join("..").join("maps")).status.success());
     let files = names(&out);
