@@ -123,7 +123,7 @@ pub struct CompareArgs {
     #[arg(long, value_name = "DIR")]
     pub plot: Option<PathBuf>,
     /// Save the limits built here (JOINT.jlim with map, network and provenance) into DIR, for
-    /// a later --limits DIR.
+    /// a later --limits DIR; the folder is replaced whole, as `train maps --out` replaces it.
     #[arg(long, value_name = "DIR", conflicts_with = "limits")]
     pub out: Option<PathBuf>,
     /// Cube samples of the synthetic set before balancing, as `train table --samples`; Table 2
@@ -753,9 +753,9 @@ pub fn compare(args: &CompareArgs) -> Result<Comparison> {
             None => (build_limits(args, &data, &train_files)?, "built here".to_owned()),
         };
         if let Some(out) = &args.out {
-            for m in &models {
-                m.save(out.join(format!("{}.jlim", m.joint())))?;
-            }
+            let files: Vec<(String, Vec<u8>)> =
+                models.iter().map(|m| Ok((format!("{}.jlim", m.joint()), m.to_bytes()?))).collect::<Result<_>>()?;
+            joint_limits::write_set(out, files.iter().map(|(name, bytes)| (name.as_str(), bytes.as_slice())))?;
         }
         let (skeleton, base, base_frames) = mean_pose(&train_files)?;
         let poser = Poser::new(&skeleton, &akhter)?;
