@@ -185,7 +185,8 @@ pub fn joint_sliders(ui: &mut Ui, state: &mut AppState) {
             ui.label(RichText::new("no model").color(JointState::Unjudged.color()));
         }
     }
-    ui.horizontal(|ui| {
+    // Wrapped: the three buttons are wider than the side panel.
+    ui.horizontal_wrapped(|ui| {
         if ui.button("Reset joint").clicked() {
             state.reset_joint(j);
         }
