@@ -96,6 +96,9 @@ pub struct BenchReport {
     pub pose_judge_ns: Option<f64>,
     /// The same with the look-up maps alone.
     pub pose_judge_map_ns: Option<f64>,
+    /// Nanoseconds for one look-up map query (`LookupMap::is_valid` on a swing-twist) of the
+    /// shipped calibrated limits, on rotations near each joint's region (all 14 joints).
+    pub calibrated_map_query_ns: f64,
     /// Nanoseconds to project one invalid rotation onto a joint's look-up map (all 14 joints
     /// of the limits, rotations near each map's boundary).
     pub project_map_ns: f64,
@@ -167,6 +170,30 @@ fn text_bytes(files: &[PathBuf]) -> Result<u64> {
             std::io::copy(&mut input, &mut std::io::sink()).with_context(|| format!("{}: cannot read", f.display()))?;
     }
     Ok(total)
+}
+
+/// The shipped calibrated limits' map query: 4,096 rotations per joint drawn near its region
+/// (`sampling::near_region`, as its discriminator's training samples are), the fastest of 300
+/// passes.
+fn calibrated_map_query() -> Result<f64> {
+    let set = "h36m/calibrated".parse::<LimitsArg>().map_err(anyhow::Error::msg)?.load()?;
+    let mut rng = rng(4);
+    let queries: Vec<(&joint_limits::LookupMap, Vec<SwingTwist>)> = set
+        .models()
+        .map(|m| {
+            let map = m.map();
+            let st = (0..4096).filter_map(|_| joint_limits::sampling::near_region(map, &mut rng)).collect();
+            (map, st)
+        })
+        .collect();
+    let n: usize = queries.iter().map(|(_, st)| st.len()).sum();
+    let s = best_of(300, || {
+        for (map, st) in &queries {
+            let valid = st.iter().filter(|&&q| map.is_valid(black_box(q))).count();
+            black_box(valid);
+        }
+    });
+    Ok(s * 1e9 / n.max(1) as f64)
 }
 
 /// Measures everything on one thread.
@@ -274,6 +301,7 @@ pub fn measure(args: &BenchArgs) -> Result<BenchReport> {
         None => pipeline::SHIPPED_MAPS.parse::<LimitsArg>().map_err(anyhow::Error::msg)?.load()?,
     };
     let enforce = enforcing(&limits)?;
+    let calibrated_map_query_ns = calibrated_map_query()?;
 
     Ok(BenchReport {
         train_s_per_net: train_s,
@@ -283,6 +311,7 @@ pub fn measure(args: &BenchArgs) -> Result<BenchReport> {
         map_build_mb_per_s: map_mb_s,
         pose_judge_ns: pose_ns,
         pose_judge_map_ns: pose_map_ns,
+        calibrated_map_query_ns,
         project_map_ns: enforce.project_map_ns,
         project_net_ns: enforce.project_net_ns,
         project_map_far_ns: enforce.project_map_far_ns,
@@ -303,7 +332,7 @@ pub fn measure(args: &BenchArgs) -> Result<BenchReport> {
             map_build_input: map_input,
             pose_input,
             timing: format!(
-                "best of: {rounds} networks trained; 200 batched calls; 1000 loops of 4096 single queries (distinct quaternions); 200 passes over the poses; 3 map builds; 30 loops of 64 projections per joint of all the limits' joints (invalid rotations near each map's boundary, or uniform on SO(3)); 300 loops of those rotations' scores; 300 loops of 4096 C and Rust validity calls"
+                "best of: {rounds} networks trained; 200 batched calls; 1000 loops of 4096 single queries (distinct quaternions); 200 passes over the poses; 3 map builds; 30 loops of 64 projections per joint of all the limits' joints (invalid rotations near each map's boundary, or uniform on SO(3)); 300 loops of those rotations' scores; 300 loops of 4096 C and Rust validity calls; 300 passes over 4096 rotations near each shipped calibrated map"
             ),
         },
     })
