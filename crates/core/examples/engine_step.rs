@@ -38,7 +38,7 @@ fn run(limits: &str, motion: &str) -> Result<(), Box<dyn std::error::Error>> {
     // Once: the limits, bound to the skeleton they enforce (here, the motion file's).
     let set = LimitSet::load(limits)?;
     let motion = Motion::read(motion.as_ref(), None)?;
-    let bound = set.bind(&motion.skeleton).map_err(|e| e.to_string())?;
+    let bound = set.bind(&motion.skeleton)?;
 
     // Per frame: project every limited joint's local rotation (the discriminator judges; the
     // map where a joint has none) and take the corrected pose. The projection reuses its

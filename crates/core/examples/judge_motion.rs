@@ -9,7 +9,7 @@
 //! with the error (which names the file) if the limits or the motion cannot be read or do not
 //! fit each other.
 
-use joint_limits::{BindError, LimitSet, Motion, PoseVerdict};
+use joint_limits::{LimitSet, Motion, PoseVerdict};
 use std::process::ExitCode;
 
 fn main() -> ExitCode {
@@ -31,7 +31,7 @@ fn run(limits: &str, motion: &str) -> Result<(), Box<dyn std::error::Error>> {
     // Once: the limits, and the skeleton they judge (here, the motion file's).
     let set = LimitSet::load(limits)?;
     let motion = Motion::read(motion.as_ref(), None)?;
-    let bound = set.bind(&motion.skeleton).map_err(|e: BindError| e.to_string())?;
+    let bound = set.bind(&motion.skeleton)?;
 
     // Per frame: `rotations[j]` is joint j's local rotation (relative to its parent, column
     // vectors, as glam's Quat); the verdict reuses its buffer, so judging allocates nothing.
