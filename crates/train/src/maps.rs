@@ -77,6 +77,14 @@ pub struct MapsArgs {
     /// files) or `takes` (files dealt into five folds, for data not filed by subject).
     #[arg(long, value_name = "FOLDS", default_value = "subjects")]
     pub folds: Folds,
+    /// With --limits calibrated: the swing blurs (σ along s1 and s2) the cross-validation
+    /// chooses from, degrees, comma-separated, each from 0 to 30.
+    #[arg(long, value_name = "DEG,…", value_delimiter = ',', default_value = "2,4,6,8", value_parser = parse_sigma, allow_negative_numbers = true)]
+    pub swing_sigmas: Vec<f32>,
+    /// With --limits calibrated: the twist blurs (σ along τ) the cross-validation chooses from,
+    /// degrees, comma-separated, each from 0 to 30.
+    #[arg(long, value_name = "DEG,…", value_delimiter = ',', default_value = "4,6,8,12", value_parser = parse_sigma, allow_negative_numbers = true)]
+    pub twist_sigmas: Vec<f32>,
 }
 
 impl MapsArgs {
@@ -106,6 +114,13 @@ fn parse_coverage(s: &str) -> Result<f64, String> {
     match s.parse::<f64>() {
         Ok(v) if v > 0.0 && v < 1.0 => Ok(v),
         _ => Err(format!("'{s}' is not a fraction above 0 and below 1, such as 0.99")),
+    }
+}
+
+fn parse_sigma(s: &str) -> Result<f32, String> {
+    match s.parse::<f32>() {
+        Ok(v) if (0.0..=30.0).contains(&v) => Ok(v),
+        _ => Err(format!("'{s}' is not a blur of 0 to 30 degrees")),
     }
 }
 
@@ -160,6 +175,12 @@ fn command_line(args: &MapsArgs) -> String {
     if args.limits == LimitsMode::Calibrated {
         write!(c, " --limits calibrated --coverage {} --folds {}", args.coverage, args.folds)
             .expect("writing to a String");
+        let list = |v: &[f32]| v.iter().map(f32::to_string).collect::<Vec<_>>().join(",");
+        let defaults = CalibrationOptions::default();
+        if args.swing_sigmas != defaults.swing_sigmas_deg || args.twist_sigmas != defaults.twist_sigmas_deg {
+            write!(c, " --swing-sigmas {} --twist-sigmas {}", list(&args.swing_sigmas), list(&args.twist_sigmas))
+                .expect("writing to a String");
+        }
     }
     if !args.subjects.is_empty() {
         write!(c, " --subjects {}", args.subjects.join(",")).expect("writing to a String");
@@ -330,7 +351,12 @@ fn build_in_pool(args: &MapsArgs) -> Result<MapsOutput> {
     let start = Instant::now();
     let grid = args.grid;
     let (frames, models): (u64, Vec<JointModel>) = if args.limits == LimitsMode::Calibrated {
-        let options = CalibrationOptions { coverage: args.coverage, ..CalibrationOptions::default() };
+        let options = CalibrationOptions {
+            coverage: args.coverage,
+            swing_sigmas_deg: args.swing_sigmas.clone(),
+            twist_sigmas_deg: args.twist_sigmas.clone(),
+            ..CalibrationOptions::default()
+        };
         let built = calibrate::build_calibrated(&files, args.format, args.folds, &options, &bar)?;
         bar.finish_and_clear();
         eprint!("{}", calibrate::table(&built));
@@ -465,6 +491,32 @@ mod tests {
         assert!(Cli::try_parse_from(["maps", "--data", "d", "--format", "csv"]).is_err());
         let e = Cli::try_parse_from(["maps", "--data", "d", "--limits", "wide"]).err().unwrap().to_string();
         assert!(e.contains("unknown limits mode 'wide'; expected one of: paper, calibrated"), "{e}");
+        let a = Cli::try_parse_from(["maps", "--data", "d", "--limits", "calibrated"]).unwrap().maps;
+        let defaults = CalibrationOptions::default();
+        assert_eq!((&a.swing_sigmas, &a.twist_sigmas), (&defaults.swing_sigmas_deg, &defaults.twist_sigmas_deg));
+        assert_eq!(command_line(&a), "train maps --data d --limits calibrated --coverage 0.99 --folds subjects");
+        let a = Cli::try_parse_from([
+            "maps",
+            "--data",
+            "d",
+            "--limits",
+            "calibrated",
+            "--swing-sigmas",
+            "4,12.5",
+            "--twist-sigmas",
+            "24",
+        ])
+        .unwrap()
+        .maps;
+        assert_eq!((a.swing_sigmas.as_slice(), a.twist_sigmas.as_slice()), ([4.0, 12.5].as_slice(), [24.0].as_slice()));
+        assert_eq!(
+            command_line(&a),
+            "train maps --data d --limits calibrated --coverage 0.99 --folds subjects --swing-sigmas 4,12.5 --twist-sigmas 24"
+        );
+        for bad in ["31", "-2", "x"] {
+            let e = Cli::try_parse_from(["maps", "--data", "d", "--swing-sigmas", bad]).err().unwrap().to_string();
+            assert!(e.contains("is not a blur of 0 to 30 degrees"), "{bad}: {e}");
+        }
         let n = MapsArgs::new(Path::new("in"), Path::new("out"));
         assert_eq!(
             (n.data.as_path(), n.out_dir(), n.grid, n.plot, n.threads),
