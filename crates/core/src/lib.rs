@@ -96,6 +96,7 @@ mod pose;
 mod projection;
 #[cfg(feature = "readers")]
 mod readers;
+mod retarget;
 #[cfg(feature = "sampling")]
 pub mod sampling;
 mod set_writer;
@@ -135,6 +136,7 @@ pub use readers::{
     MAX_JOINTS, MAX_LINE_BYTES, MAX_ROTATION_RAD, Motion, MotionFiles, MotionReader, ReadError, ReadErrorKind,
     SkipReason, Skipped, find_asf, is_motion_file, motion_files,
 };
+pub use retarget::{H36M_MEAN_CLAVICLES, KnownSkeleton, Retarget, RetargetError, RetargetJoint, SHARED_JOINTS};
 pub use set_writer::{SetWriteError, SetWriter, WrittenSet, abandon_pending_sets, write_set};
 pub use skeleton::{
     H36M_LIMITED_JOINTS, Joint, JointSpec, Mismatch, Skeleton, SkeletonError, TWIST_AXIS_TOLERANCE_DEG,
