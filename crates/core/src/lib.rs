@@ -46,8 +46,9 @@
 //! - `sampling` (default): the synthetic labelled samples of §4.1–4.2 ([`sampling`]), seeded
 //!   with `rand_pcg`.
 //! - `shipped` (off): the limits shipped with the repository, embedded in the binary
-//!   ([`shipped`]). They are learned from Human3.6M and carry its terms: research,
-//!   non-commercial.
+//!   ([`shipped`]). Each set carries the terms of its data: the `h36m` sets Human3.6M's
+//!   (research, non-commercial), the `cmu` sets the CMU Graphics Lab Motion Capture Database's
+//!   (free to use, also inside products; not to be resold; credit mocap.cs.cmu.edu).
 //!
 //! With `default-features = false` the crate is inference alone: load a [`LimitSet`], bind
 //! it, judge poses. It depends on glam, re-exported as [`glam`] (version 0.34), so that

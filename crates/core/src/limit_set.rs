@@ -249,6 +249,13 @@ impl LimitSet {
         self.models.binary_search_by(|m| m.joint().cmp(joint)).ok().map(|i| self.models[i].as_ref())
     }
 
+    /// The set of the models `keep` accepts (same source), or `None` if it accepts none.
+    #[must_use]
+    pub fn filtered(&self, keep: impl Fn(&JointModel) -> bool) -> Option<Self> {
+        let models: Vec<Arc<JointModel>> = self.models.iter().filter(|m| keep(m)).cloned().collect();
+        (!models.is_empty()).then(|| Self { source: self.source.clone(), models })
+    }
+
     /// The shared models, for binding.
     pub(crate) fn shared(&self) -> &[Arc<JointModel>] {
         &self.models
@@ -303,6 +310,10 @@ mod tests {
             LimitSet::from_bytes("embedded", [("Neck.jlim", &bytes[0][..]), ("Head.jlim", &bytes[1][..])]).unwrap();
         assert!(mem.models().eq(set.models()));
         assert_eq!(mem.source().to_string(), "embedded");
+        let heads = set.filtered(|m| m.joint() == "Head").unwrap();
+        assert_eq!(heads.models().map(JointModel::joint).collect::<Vec<_>>(), ["Head"]);
+        assert_eq!(heads.source(), set.source());
+        assert!(set.filtered(|_| false).is_none(), "a set holds at least one model");
     }
 
     #[test]

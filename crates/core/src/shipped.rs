@@ -5,6 +5,19 @@
 //! from Human3.6M (research, non-commercial); sets of the `cmu` dataset from the CMU Graphics
 //! Lab Motion Capture Database (free to use, also inside products; not to be resold; credit
 //! mocap.cs.cmu.edu). See each model's [`Provenance`](crate::Provenance).
+//!
+//! ```
+//! use joint_limits::{shipped, Skeleton};
+//!
+//! // Each set fits the skeleton of its data: the CMU sets the CMU exp-map skeleton.
+//! let cmu = shipped::get("cmu/calibrated").unwrap().load().unwrap();
+//! assert!(cmu.bind(&Skeleton::cmu_expmap()).is_ok() && cmu.bind(&Skeleton::h36m()).is_err());
+//! let (arg, _, _) = shipped::default_for(&Skeleton::cmu_expmap()).unwrap();
+//! assert_eq!(arg.label(), "shipped cmu/paper");
+//! // A method named alone is Human3.6M's.
+//! assert_eq!(shipped::get("calibrated").unwrap().name(), "h36m/calibrated");
+//! assert!(shipped::get("cmu/paper").unwrap().terms().contains("mocap.cs.cmu.edu"));
+//! ```
 
 use crate::binding::{BindError, BoundLimits};
 use crate::limit_set::{LimitSet, LimitSetError};
@@ -87,11 +100,19 @@ pub fn all() -> &'static [ShippedLimits] {
     SETS
 }
 
-/// The shipped set called `name` (`h36m/paper`), or the first whose method is `name`
-/// (`paper`).
+/// The data sets of the shipped limits, in the order a method named alone picks from.
+/// Human3.6M's come first: the bare names (`paper`, `calibrated`) meant them before the CMU
+/// sets shipped. A command that knows its skeleton takes the set that fits it ([`default_for`]).
+pub const DATASETS: [&str; 2] = ["h36m", "cmu"];
+
+/// The shipped set called `name` (`h36m/paper`, `cmu/calibrated`), or for a method alone
+/// (`paper`) the set of that method of the first data set in [`DATASETS`] that ships it.
 #[must_use]
 pub fn get(name: &str) -> Option<&'static ShippedLimits> {
-    SETS.iter().find(|s| s.name == name).or_else(|| SETS.iter().find(|s| s.method() == name))
+    SETS.iter()
+        .find(|s| s.name == name)
+        .or_else(|| DATASETS.iter().find_map(|&d| SETS.iter().find(|s| s.dataset == d && s.method() == name)))
+        .or_else(|| SETS.iter().find(|s| s.method() == name))
 }
 
 /// The methods preferred among the shipped sets, best first: a command without `--limits`

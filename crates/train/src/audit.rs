@@ -96,7 +96,7 @@ pub fn audit(args: &AuditArgs) -> Result<Audit> {
     if judge == Judge::Discriminator && !all_nets {
         bail!(
             "{}: not every joint has a discriminator; train them with `train table --maps DIR --out DIR`, or audit with --judge map",
-            scan.limits.label()
+            scan.label()
         );
     }
     let names: Vec<String> = scan.bound.joints().iter().map(|j| j.name().to_owned()).collect();
@@ -142,7 +142,7 @@ pub fn audit(args: &AuditArgs) -> Result<Audit> {
             outside_frames: s.tally(judge).outside_frames as usize,
         })
         .collect();
-    Ok(Audit { limits: scan.limits.label(), judge, frames, outside_frames, joints, files, worst })
+    Ok(Audit { limits: scan.label(), judge, frames, outside_frames, joints, files, worst })
 }
 
 /// Runs `train audit`: tables, or JSON with `--json`, on stdout.

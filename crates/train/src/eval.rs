@@ -10,12 +10,13 @@
 //! and a picture per joint with `--plot`. Evaluate on subjects the limits were not built from to
 //! see how they generalise.
 
+use crate::asf_baseline::AsfBaseline;
 use crate::scan::{JudgedData, LimitsArg, Scan};
-use anyhow::{Context, Result};
+use anyhow::{Context, Result, bail};
 use joint_limits::sampling::{near_boundary, rng, uniform_so3};
 use joint_limits::{JointModel, Judge, SwingTwist};
 use rayon::prelude::*;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 /// What every column of `train eval` means, and what a good value is.
 pub const COLUMNS: &str = "\
@@ -39,6 +40,9 @@ Columns (percentages):
                   near-boundary rotations the map rejects.
   net acc. cube   accuracy on the paper's synthetic test split, as trained (Table 1 of the paper
                   reports 93-99).
+  ASF accept      with --asf: share of the frames within the ASF's hand-made per-channel limits
+                  of the joint's bone (every Euler angle of the bone's dof in its range).
+  ASF volume      with --asf: share of all rotations within those limits.
 Calibrated limits add their curve: at every coverage their calibration kept (the cross-validated
 share of an unseen person's frames), the map's acceptance / volume on this data. The coverage in
 [brackets] is the one the limits use. Pick the lowest coverage whose acceptance on people like
@@ -59,6 +63,11 @@ pub struct EvalArgs {
     /// calibrated curve and every map and discriminator as a point.
     #[arg(long, value_name = "DIR")]
     pub plot: Option<PathBuf>,
+    /// A CMU ASF file whose hand-made per-channel limits (`limits`) are judged beside the
+    /// learned ones: the ASF accept and ASF volume columns. They judge CMU exp-map and ASF/AMC
+    /// data, and Human3.6M data with --retarget cmu-expmap.
+    #[arg(long, value_name = "FILE")]
+    pub asf: Option<PathBuf>,
     /// Rotations sampled per joint for the volumes and the SO(3) and near-boundary accuracies.
     #[arg(long, default_value_t = 200_000)]
     pub samples: usize,
@@ -93,6 +102,10 @@ pub struct JointEval {
     pub cube_accuracy: Option<f64>,
     /// For calibrated limits, the map at every coverage its calibration kept; else empty.
     pub curve: Vec<CurvePoint>,
+    /// With an ASF: the fraction of frames within its limits of the joint's bone.
+    pub asf_accept: Option<f64>,
+    /// With an ASF: the fraction of the SO(3)-uniform rotations within those limits.
+    pub asf_volume: Option<f64>,
 }
 
 /// Calibrated limits at one coverage of their calibration.
@@ -141,16 +154,41 @@ fn cumulative(lowest: &[u64]) -> Vec<f64> {
         .collect()
 }
 
-/// The volumes and sampled accuracies of one model, and its calibrated levels' volumes.
-fn sampled(model: &JointModel, n: usize, seed: u64) -> (f64, Option<f64>, Option<f64>, Option<f64>, Vec<f64>) {
+/// What [`sampled`] measures: volumes and accuracies.
+struct Sampled {
+    map_volume: f64,
+    net_volume: Option<f64>,
+    so3_accuracy: Option<f64>,
+    boundary_accuracy: Option<f64>,
+    levels: Vec<f64>,
+    asf_volume: Option<f64>,
+}
+
+/// The volumes and sampled accuracies of one model, its calibrated levels' volumes, and the
+/// volume of ASF joint `asf`'s limits (on the same rotations, as local rotations of the joint).
+fn sampled(model: &JointModel, n: usize, seed: u64, asf: Option<(&AsfBaseline, usize)>) -> Sampled {
     let mut rng = rng(seed);
     let map = model.map();
     let so3: Vec<SwingTwist> = (0..n).map(|_| uniform_so3(&mut rng)).collect();
+    let asf_volume = asf.map(|(a, j)| {
+        let inside =
+            so3.iter().filter(|&&st| a.contains(j, st.to_quat_in_frame(model.frame(), model.composition()))).count();
+        inside as f64 / n.max(1) as f64
+    });
     let levels = level_volumes(model, &so3);
     let labels: Vec<bool> = so3.iter().map(|&st| map.is_valid(st)).collect();
     let frac = |v: &[bool]| v.iter().filter(|&&b| b).count() as f64 / v.len().max(1) as f64;
     let map_volume = frac(&labels);
-    let Some(d) = model.discriminator() else { return (map_volume, None, None, None, levels) };
+    let Some(d) = model.discriminator() else {
+        return Sampled {
+            map_volume,
+            net_volume: None,
+            so3_accuracy: None,
+            boundary_accuracy: None,
+            levels,
+            asf_volume,
+        };
+    };
     let mut net = vec![false; n];
     d.classify(&so3, &mut net);
     let agree = |a: &[bool], b: &[bool]| a.iter().zip(b).filter(|(x, y)| x == y).count() as f64 / a.len().max(1) as f64;
@@ -158,7 +196,14 @@ fn sampled(model: &JointModel, n: usize, seed: u64) -> (f64, Option<f64>, Option
     let boundary_labels: Vec<bool> = boundary.iter().map(|&st| map.is_valid(st)).collect();
     let mut boundary_net = vec![false; boundary.len()];
     d.classify(&boundary, &mut boundary_net);
-    (map_volume, Some(frac(&net)), Some(agree(&net, &labels)), Some(agree(&boundary_net, &boundary_labels)), levels)
+    Sampled {
+        map_volume,
+        net_volume: Some(frac(&net)),
+        so3_accuracy: Some(agree(&net, &labels)),
+        boundary_accuracy: Some(agree(&boundary_net, &boundary_labels)),
+        levels,
+        asf_volume,
+    }
 }
 
 /// Evaluates the limits `input.limits` on `input.data` with `samples` rotations per joint
@@ -167,7 +212,16 @@ fn sampled(model: &JointModel, n: usize, seed: u64) -> (f64, Option<f64>, Option
 /// # Errors
 /// If the data or the limits cannot be read, or do not fit each other.
 pub fn evaluate(input: &JudgedData, samples: usize, seed: u64) -> Result<Evaluation> {
-    let scan: Scan = input.scan("judging frames")?;
+    evaluate_with(input, samples, seed, None)
+}
+
+/// [`evaluate`], with the hand-made limits of `asf` judged beside the learned ones.
+///
+/// # Errors
+/// As [`evaluate`]. Joints without a bone of three-channel limits in `asf` (all of them, for a
+/// skeleton other than CMU's) get no ASF figures.
+pub fn evaluate_with(input: &JudgedData, samples: usize, seed: u64, asf: Option<&AsfBaseline>) -> Result<Evaluation> {
+    let scan: Scan = input.scan_with("judging frames", 0, asf)?;
     let frames = scan.frames();
     let joints = scan
         .bound
@@ -180,8 +234,12 @@ pub fn evaluate(input: &JudgedData, samples: usize, seed: u64) -> Result<Evaluat
                 let outside: u64 = scan.files.iter().map(|s| s.tally(judge).outside[k]).sum();
                 (frames - outside) as f64 / frames.max(1) as f64
             };
-            let (map_volume, net_volume, so3_accuracy, boundary_accuracy, volumes) =
-                sampled(model, samples, seed.wrapping_add(joint.index() as u64));
+            let asf_joint = scan.asf_joints.get(k).copied().flatten();
+            let s = sampled(model, samples, seed.wrapping_add(joint.index() as u64), asf.zip(asf_joint));
+            let asf_accept = asf_joint.map(|_| {
+                let inside: u64 = scan.files.iter().filter_map(|f| f.asf_inside[k]).sum();
+                inside as f64 / frames.max(1) as f64
+            });
             let curve = model.map().source().calibration().map_or_else(Vec::new, |c| {
                 let mut lowest = vec![0u64; c.levels.len() + 1];
                 for f in &scan.files {
@@ -190,7 +248,7 @@ pub fn evaluate(input: &JudgedData, samples: usize, seed: u64) -> Result<Evaluat
                 c.levels
                     .iter()
                     .zip(cumulative(&lowest))
-                    .zip(volumes)
+                    .zip(s.levels)
                     .enumerate()
                     .map(|(l, ((level, accept), volume))| CurvePoint {
                         coverage: level.coverage,
@@ -205,16 +263,18 @@ pub fn evaluate(input: &JudgedData, samples: usize, seed: u64) -> Result<Evaluat
                 frames,
                 map_accept: accept(Judge::Map),
                 net_accept: model.discriminator().is_some().then(|| accept(Judge::Discriminator)),
-                map_volume,
-                net_volume,
-                so3_accuracy,
-                boundary_accuracy,
+                map_volume: s.map_volume,
+                net_volume: s.net_volume,
+                so3_accuracy: s.so3_accuracy,
+                boundary_accuracy: s.boundary_accuracy,
                 cube_accuracy: model.metrics().map(|m| f64::from(m.accuracy) / 100.0),
                 curve,
+                asf_accept,
+                asf_volume: s.asf_volume,
             }
         })
         .collect();
-    Ok(Evaluation { limits: scan.limits.label(), joints })
+    Ok(Evaluation { limits: scan.label(), joints })
 }
 
 /// Runs `train eval`: a markdown table per set of limits (and the calibrated curve), or JSON
@@ -223,10 +283,20 @@ pub fn evaluate(input: &JudgedData, samples: usize, seed: u64) -> Result<Evaluat
 /// # Errors
 /// As [`evaluate`], or if a picture cannot be written.
 pub fn run(args: &EvalArgs) -> Result<()> {
-    let mut all = vec![evaluate(&args.input, args.samples, args.seed)?];
+    let asf = args.asf.as_deref().map(AsfBaseline::load).transpose()?;
+    let mut all = vec![evaluate_with(&args.input, args.samples, args.seed, asf.as_ref())?];
     for other in &args.compare {
         let input = JudgedData { limits: Some(other.clone()), ..args.input.clone() };
-        all.push(evaluate(&input, args.samples, args.seed).with_context(|| format!("--compare {}", other.label()))?);
+        all.push(
+            evaluate_with(&input, args.samples, args.seed, asf.as_ref())
+                .with_context(|| format!("--compare {}", other.label()))?,
+        );
+    }
+    if asf.is_some() && all.iter().all(|e| e.joints.iter().all(|j| j.asf_accept.is_none())) {
+        bail!(
+            "--asf: its limits judge the CMU exp-map skeleton's joints or an ASF/AMC data set's bones, none of \
+             the joints judged here; for Human3.6M data add --retarget cmu-expmap and CMU limits"
+        );
     }
     if let Some(dir) = &args.plot {
         crate::plot::tradeoffs(&all, dir)?;
@@ -249,7 +319,7 @@ fn pct(v: Option<f64>) -> String {
 
 /// The markdown tables of one evaluation: the figures per joint, then the calibrated curve.
 #[must_use]
-pub fn table(e: &Evaluation, data: &std::path::Path) -> String {
+pub fn table(e: &Evaluation, data: &Path) -> String {
     use std::fmt::Write as _;
     let mut t = format!(
         "Limits `{}` on `{}` ({} frames); percentages (`train eval --help` explains each column).\n\n",
@@ -257,12 +327,13 @@ pub fn table(e: &Evaluation, data: &std::path::Path) -> String {
         data.display(),
         e.joints.first().map_or(0, |j| j.frames)
     );
-    t.push_str(
-        "| joint | map accept | net accept | map volume | net volume | net acc. SO(3) | net acc. boundary | net acc. cube |\n\
-         |---|---:|---:|---:|---:|---:|---:|---:|\n",
-    );
+    let asf = e.joints.iter().any(|j| j.asf_accept.is_some());
+    t.push_str("| joint | map accept | net accept | map volume | net volume | net acc. SO(3) | net acc. boundary | net acc. cube |");
+    t.push_str(if asf { " ASF accept | ASF volume |\n" } else { "\n" });
+    t.push_str("|---|---:|---:|---:|---:|---:|---:|---:|");
+    t.push_str(if asf { "---:|---:|\n" } else { "\n" });
     for j in &e.joints {
-        writeln!(
+        write!(
             t,
             "| {} | {} | {} | {} | {} | {} | {} | {} |",
             j.joint,
@@ -275,6 +346,10 @@ pub fn table(e: &Evaluation, data: &std::path::Path) -> String {
             pct(j.cube_accuracy)
         )
         .expect("writing to a String");
+        if asf {
+            write!(t, " {} | {} |", pct(j.asf_accept), pct(j.asf_volume)).expect("writing to a String");
+        }
+        t.push('\n');
     }
     t.push('\n');
     let Some(first) = e.joints.iter().find(|j| !j.curve.is_empty()) else { return t };
@@ -301,4 +376,50 @@ pub fn table(e: &Evaluation, data: &std::path::Path) -> String {
 pub fn coverage_label(p: &CurvePoint) -> String {
     let c = format!("{}", (p.coverage * 1000.0).round() / 1000.0);
     if p.chosen { format!("[{c}]") } else { c }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clap::Parser;
+    use joint_limits::KnownSkeleton;
+
+    #[derive(Parser)]
+    struct Cli {
+        #[command(flatten)]
+        eval: EvalArgs,
+    }
+
+    #[test]
+    fn retarget_and_asf_parse() {
+        let a = Cli::try_parse_from(["eval", "--data", "d"]).unwrap().eval;
+        assert_eq!((a.input.retarget, a.asf), (None, None));
+        let a =
+            Cli::try_parse_from(["eval", "--data", "d", "--retarget", "cmu-expmap", "--asf", "x.asf"]).unwrap().eval;
+        assert_eq!((a.input.retarget, a.asf.as_deref()), (Some(KnownSkeleton::CmuExpmap), Some(Path::new("x.asf"))));
+        let e = Cli::try_parse_from(["eval", "--data", "d", "--retarget", "bvh"]).err().unwrap().to_string();
+        assert!(e.contains("unknown skeleton 'bvh'; expected one of: h36m, cmu-expmap"), "{e}");
+    }
+
+    #[test]
+    fn asf_columns_only_with_an_asf() {
+        let joint = |asf: Option<f64>| JointEval {
+            joint: "LeftUpLeg".into(),
+            frames: 10,
+            map_accept: 0.5,
+            net_accept: None,
+            map_volume: 0.1,
+            net_volume: None,
+            so3_accuracy: None,
+            boundary_accuracy: None,
+            cube_accuracy: None,
+            curve: Vec::new(),
+            asf_accept: asf,
+            asf_volume: asf,
+        };
+        let plain = table(&Evaluation { limits: "l".into(), joints: vec![joint(None)] }, Path::new("d"));
+        assert!(!plain.contains("ASF") && plain.contains("| LeftUpLeg | 50.00 | – | 10.00 |"), "{plain}");
+        let with = table(&Evaluation { limits: "l".into(), joints: vec![joint(Some(0.25))] }, Path::new("d"));
+        assert!(with.contains("ASF accept | ASF volume |\n|---|") && with.contains("| 25.00 | 25.00 |\n"), "{with}");
+    }
 }

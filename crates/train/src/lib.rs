@@ -3,6 +3,7 @@
 //! Modules compose the core crate's one-way data flow (readers → swing-twist → look-up map →
 //! samples → discriminator); this crate adds the CPU trainer and the command-line jobs.
 
+pub mod asf_baseline;
 pub mod audit;
 pub mod bench;
 pub mod calibrate;

@@ -3,11 +3,18 @@
 //! [`joint_limits::LimitSet::bind`], every frame is judged by [`BoundLimits::judge_into`] and
 //! tallied per file as it is judged ([`Tally`]): memory does not grow with the number of
 //! frames or files beyond a few numbers per file and joint, and the worst frames asked for.
+//!
+//! With `--retarget SKELETON`, limits learned on the other built-in skeleton judge the data too:
+//! a set that does not fit the data's skeleton is bound to SKELETON, and every frame is first
+//! expressed in SKELETON's joint frames ([`Retarget`]); only the joints the two skeletons share
+//! are judged, for every set, so that all tables cover the same joints.
 
+use crate::asf_baseline::AsfBaseline;
 use anyhow::{Context, Result, bail};
 use indicatif::ProgressBar;
+use joint_limits::glam::Quat;
 pub use joint_limits::shipped::LimitsArg;
-use joint_limits::{BoundLimits, Format, Frame, Judge, LimitSet, MotionReader, PoseVerdict};
+use joint_limits::{BoundLimits, Format, Frame, Judge, KnownSkeleton, LimitSet, MotionReader, PoseVerdict, Retarget};
 use rayon::prelude::*;
 use std::cmp::Ordering;
 use std::collections::BinaryHeap;
@@ -27,17 +34,25 @@ pub struct JudgedData {
     /// Force the format of every file (h36m, cmu-expmap, bvh, asf-amc) instead of detecting it.
     #[arg(long)]
     pub format: Option<Format>,
+    /// Judge the joints the data's skeleton shares with SKELETON (h36m, cmu-expmap: the hips
+    /// and shoulders), and let limits learned on SKELETON judge them: those limits see every
+    /// frame retargeted into SKELETON's joint frames (rest poses aligned by bone and knee or
+    /// elbow hinge; the crate's `Retarget` documents the assumptions). The data must be in the
+    /// other built-in skeleton.
+    #[arg(long, value_name = "SKELETON")]
+    pub retarget: Option<KnownSkeleton>,
 }
 
 impl JudgedData {
     /// `data` judged against `limits` (the default for `None`), formats detected.
     #[must_use]
     pub fn new(data: &Path, limits: Option<LimitsArg>) -> Self {
-        Self { data: data.to_owned(), limits, format: None }
+        Self { data: data.to_owned(), limits, format: None, retarget: None }
     }
 
-    /// Reads the data's files, binds the limits to their skeleton and judges every frame,
-    /// with a progress bar of `message`; keeps no worst frames.
+    /// Reads the data's files, binds the limits to their skeleton (or, with
+    /// [`Self::retarget`], to the other skeleton) and judges every frame, with a progress bar
+    /// of `message`; keeps no worst frames.
     ///
     /// # Errors
     /// If the data or the limits cannot be read, or the limits do not fit the data.
@@ -51,29 +66,120 @@ impl JudgedData {
     /// # Errors
     /// As [`Self::scan`].
     pub fn scan_keeping(&self, message: &str, worst: usize) -> Result<Scan> {
+        self.scan_with(message, worst, None)
+    }
+
+    /// As [`Self::scan_keeping`]; with `asf`, also counts per bound joint the frames within the
+    /// ASF's hand-made limits of its bone ([`FileScan::asf_inside`]).
+    ///
+    /// # Errors
+    /// As [`Self::scan`].
+    pub fn scan_with(&self, message: &str, worst: usize, asf: Option<&AsfBaseline>) -> Result<Scan> {
         let files = crate::data::find_files(&self.data)?;
         let first = MotionReader::open(&files[0], self.format)?;
         let skeleton = first.skeleton().clone();
-        let (limits, set, bound) = match &self.limits {
-            Some(arg) => {
-                let set = arg.load()?;
-                let bound = set
-                    .bind(&skeleton)
-                    .with_context(|| format!("--limits {} cannot judge {}", arg.label(), files[0].display()))?;
-                (arg.clone(), set, bound)
+        let (limits, set, bound, retarget) = match self.retarget {
+            None => {
+                let (limits, set, bound) = match &self.limits {
+                    Some(arg) => {
+                        let set = arg.load()?;
+                        let bound = set.bind(&skeleton).with_context(|| {
+                            format!(
+                                "--limits {} cannot judge {}{}",
+                                arg.label(),
+                                files[0].display(),
+                                hint(&set, &skeleton)
+                            )
+                        })?;
+                        (arg.clone(), set, bound)
+                    }
+                    None => joint_limits::shipped::default_for(&skeleton)?,
+                };
+                (limits, set, bound, None)
             }
-            None => joint_limits::shipped::default_for(&skeleton)?,
+            Some(to) => self.bind_retargeted(&files[0], &skeleton, to)?,
         };
+        let judged = retarget.as_ref().map_or(skeleton, |r| r.to().skeleton());
+        let asf_joints: Option<Vec<Option<usize>>> =
+            asf.map(|a| bound.joints().iter().map(|j| a.joint_for(&judged, j.name())).collect());
+        let asf_joints = asf_joints.unwrap_or_default();
+        let asf = asf.map(|a| (a, asf_joints.as_slice()));
         let bytes = files.iter().map(|f| std::fs::metadata(f).map_or(0, |m| m.len())).sum();
         let bar = crate::progress::bar(bytes, "bytes", message);
-        let result = scan(&files, self.format, &bound, worst, &bar);
+        let result = scan(&files, self.format, &bound, retarget.as_ref(), asf, worst, &bar);
         bar.finish_and_clear();
         let files = result?;
         if files.iter().all(|f| f.frames == 0) {
             bail!("{}: no frames to judge in {} file(s)", self.data.display(), files.len());
         }
-        Ok(Scan { limits, set, bound, frame_rate: first.frame_rate(), files })
+        Ok(Scan { limits, set, bound, retarget, asf_joints, frame_rate: first.frame_rate(), files })
     }
+
+    /// The limits for `--retarget to`, restricted to the shared joints: bound to the data's
+    /// skeleton if they fit it, else to `to`'s with the retargeting from the data's skeleton.
+    fn bind_retargeted(
+        &self,
+        first: &Path,
+        skeleton: &joint_limits::Skeleton,
+        to: KnownSkeleton,
+    ) -> Result<(LimitsArg, LimitSet, BoundLimits, Option<Retarget>)> {
+        let from = KnownSkeleton::of(skeleton).with_context(|| {
+            format!(
+                "{}: --retarget needs data in a built-in skeleton ({}), and this file's skeleton is neither",
+                first.display(),
+                KnownSkeleton::NAMES.join(", ")
+            )
+        })?;
+        let retarget =
+            Retarget::between(from, to).with_context(|| format!("--retarget {to} on {}", first.display()))?;
+        let (arg, full) = match &self.limits {
+            Some(arg) => (arg.clone(), arg.load()?),
+            None => {
+                let (arg, set, _) = joint_limits::shipped::default_for(skeleton)?;
+                (arg, set)
+            }
+        };
+        let set = full.filtered(|m| retarget.is_shared(m.joint())).with_context(|| {
+            format!("--limits {}: no model of the joints {from} and {to} share ({})", arg.label(), shared_names())
+        })?;
+        match set.bind(skeleton) {
+            Ok(bound) => Ok((arg, set, bound, None)),
+            Err(native) => {
+                let bound = set.bind(&to.skeleton()).map_err(|e| {
+                    anyhow::anyhow!(
+                        "--limits {} fit neither the data's {from} skeleton ({native}) nor the {to} skeleton ({e})",
+                        arg.label()
+                    )
+                })?;
+                Ok((arg, set, bound, Some(retarget)))
+            }
+        }
+    }
+}
+
+/// What to pass instead when `set` does not fit `skeleton`: the shipped sets that fit it, and
+/// `--retarget` if `set` was learned on the other built-in skeleton.
+fn hint(set: &LimitSet, skeleton: &joint_limits::Skeleton) -> String {
+    let fitting: Vec<&str> = joint_limits::shipped::all()
+        .iter()
+        .filter(|s| s.load().is_ok_and(|l| l.bind(skeleton).is_ok()))
+        .map(joint_limits::shipped::ShippedLimits::name)
+        .collect();
+    let mut out = String::new();
+    if !fitting.is_empty() {
+        out = format!("; shipped sets that fit it: {}", fitting.join(", "));
+    }
+    let other =
+        KnownSkeleton::of(skeleton).and_then(|_| KnownSkeleton::ALL.iter().find(|k| set.bind(&k.skeleton()).is_ok()));
+    if let Some(k) = other {
+        out.push_str(&format!("; these limits fit the {k} skeleton: --retarget {k} judges the joints both share"));
+    }
+    out
+}
+
+/// The shared joints' names, comma-separated.
+fn shared_names() -> String {
+    joint_limits::SHARED_JOINTS.iter().map(|j| j.0).collect::<Vec<_>>().join(", ")
 }
 
 /// A frame with joints outside the limits, as [`Tally::worst`] keeps it.
@@ -151,6 +257,9 @@ pub struct FileScan {
     /// calibration that accepts them (the last entry: none); empty for the paper's maps.
     /// Frames where the joint is not judged count as accepted at the lowest level.
     pub levels: Vec<Vec<u64>>,
+    /// Per bound joint, the frames within the ASF's hand-made limits of its bone (`None`: the
+    /// bone has no three-channel limits); empty without an ASF.
+    pub asf_inside: Vec<Option<u64>>,
 }
 
 impl FileScan {
@@ -215,8 +324,14 @@ pub struct Scan {
     pub limits: LimitsArg,
     /// The limits.
     pub set: LimitSet,
-    /// The limits bound to the data's skeleton.
+    /// The limits bound to the data's skeleton, or to the retargeting's target skeleton.
     pub bound: BoundLimits,
+    /// The retargeting each frame goes through first, if the limits were learned on the other
+    /// skeleton.
+    pub retarget: Option<Retarget>,
+    /// Per bound joint, the ASF joint whose hand-made limits judged it (`None`: none did);
+    /// empty without an ASF.
+    pub asf_joints: Vec<Option<usize>>,
     /// Frames per second of the first file.
     pub frame_rate: f32,
     /// One scan per file, in file order.
@@ -224,6 +339,15 @@ pub struct Scan {
 }
 
 impl Scan {
+    /// The limits' label, with the skeleton the data were retargeted into, if any.
+    #[must_use]
+    pub fn label(&self) -> String {
+        match &self.retarget {
+            Some(r) => format!("{} (data retargeted from {} to {})", self.limits.label(), r.from(), r.to()),
+            None => self.limits.label(),
+        }
+    }
+
     /// Frames judged.
     #[must_use]
     pub fn frames(&self) -> u64 {
@@ -232,40 +356,71 @@ impl Scan {
 }
 
 /// Judges every frame of `files` with `bound`, files in parallel, results in file order,
-/// keeping per file and judge the `worst` worst frames.
+/// keeping per file and judge the `worst` worst frames: each frame as read, or first through
+/// `retarget`; with `asf`, each bound joint's local rotation is also checked against the ASF's
+/// limits of the ASF joint given for it (none: not checked).
 ///
 /// # Errors
 /// If a file cannot be read (naming the file and the line) or its skeleton is not the one
-/// the limits are bound to.
+/// the limits are bound to (or the retargeting's source).
 pub fn scan(
     files: &[PathBuf],
     format: Option<Format>,
     bound: &BoundLimits,
+    retarget: Option<&Retarget>,
+    asf: Option<(&AsfBaseline, &[Option<usize>])>,
     worst: usize,
     progress: &ProgressBar,
 ) -> Result<Vec<FileScan>> {
     let specs: Vec<_> = bound.joints().iter().map(|j| j.model().spec().clone()).collect();
     let calibrations: Vec<_> = bound.joints().iter().map(|j| j.model().map().source().calibration()).collect();
+    let asf_joints: &[Option<usize>] = asf.map_or(&[], |a| a.1);
     files
         .par_iter()
         .map(|path| {
-            let (mut reader, decomposition) = crate::data::open_matching(path, format, &files[0], &specs)?;
-            if reader.skeleton().len() != bound.skeleton_len()
-                || decomposition.joints().iter().map(|j| j.0).ne(bound.joints().iter().map(|j| j.index()))
-            {
-                bail!(
-                    "{}: its skeleton differs from that of {}; scan one data set at a time",
-                    path.display(),
-                    files[0].display()
-                );
-            }
+            let mut reader = match retarget {
+                None => {
+                    let (reader, decomposition) = crate::data::open_matching(path, format, &files[0], &specs)?;
+                    if reader.skeleton().len() != bound.skeleton_len()
+                        || decomposition.joints().iter().map(|j| j.0).ne(bound.joints().iter().map(|j| j.index()))
+                    {
+                        bail!(
+                            "{}: its skeleton differs from that of {}; scan one data set at a time",
+                            path.display(),
+                            files[0].display()
+                        );
+                    }
+                    reader
+                }
+                Some(r) => {
+                    let reader = MotionReader::open(path, format)?;
+                    if KnownSkeleton::of(reader.skeleton()) != Some(r.from()) {
+                        bail!(
+                            "{}: its skeleton is not the {} skeleton of {}; scan one data set at a time",
+                            path.display(),
+                            r.from(),
+                            files[0].display()
+                        );
+                    }
+                    reader
+                }
+            };
             let (mut frame, mut verdict) = (Frame::default(), PoseVerdict::default());
+            let mut retargeted: Vec<Quat> = Vec::new();
             let (mut map, mut net) = (Counting::new(bound.len(), worst), Counting::new(bound.len(), worst));
             let mut frames = 0;
             let mut levels: Vec<Vec<u64>> =
                 calibrations.iter().map(|c| c.map_or(Vec::new(), |c| vec![0; c.levels.len() + 1])).collect();
+            let mut asf_inside: Vec<Option<u64>> = asf_joints.iter().map(|j| j.map(|_| 0)).collect();
             while reader.next_frame(&mut frame)? {
-                bound.judge_into(&frame.rotations, Judge::Discriminator, &mut verdict);
+                let locals = match retarget {
+                    Some(r) => {
+                        r.retarget_into(&frame.rotations, &mut retargeted);
+                        &retargeted
+                    }
+                    None => &frame.rotations,
+                };
+                bound.judge_into(locals, Judge::Discriminator, &mut verdict);
                 let joints = verdict.joints();
                 let min_probability = joints.iter().filter_map(|j| j.probability).fold(1.0, f32::min);
                 map.add(frames, &verdict, min_probability, |k| !joints[k].map_valid);
@@ -277,6 +432,13 @@ pub fn scan(
                         counts[lowest.unwrap_or(c.levels.len())] += 1;
                     }
                 }
+                if let Some((a, _)) = asf {
+                    for ((inside, j), b) in asf_inside.iter_mut().zip(asf_joints).zip(bound.joints()) {
+                        if let (Some(n), Some(j)) = (inside, j) {
+                            *n += u64::from(a.contains(*j, locals[b.index()]));
+                        }
+                    }
+                }
             }
             progress.inc(std::fs::metadata(path).map_or(0, |m| m.len()));
             Ok(FileScan {
@@ -285,6 +447,7 @@ pub fn scan(
                 map: map.finish(),
                 discriminator: net.finish(),
                 levels,
+                asf_inside,
             })
         })
         .collect()

@@ -11,7 +11,8 @@ use joint_limits::glam::{Quat, Vec3};
 use joint_limits::sampling::{near_boundary, rng, uniform_so3};
 use joint_limits::shipped::{self, LimitsArg};
 use joint_limits::{
-    Composition, JointModel, JointVerdict, Judge, LimitSet, Motion, Outcome, PoseProjection, Skeleton, SwingTwist,
+    Composition, JointModel, JointVerdict, Judge, KnownSkeleton, LimitSet, Motion, Outcome, PoseProjection, Skeleton,
+    SwingTwist,
 };
 use std::path::Path;
 
@@ -78,7 +79,8 @@ pub struct AppState {
     pub limits_chosen: bool,
     /// Bumped whenever the limits or the skeleton change (caches key on it).
     pub generation: u64,
-    /// The skeleton shown: Human3.6M, or the loaded motion's.
+    /// The skeleton shown: the loaded motion's; without a motion, the built-in skeleton the
+    /// chosen limits fit (CMU's for the CMU sets), else Human3.6M's.
     pub skeleton: Skeleton,
     /// The limits bound to the skeleton.
     pub binding: Binding,
@@ -183,7 +185,8 @@ impl AppState {
     }
 
     /// Loads the limits `arg` as the user's choice; on failure, records the error and judges
-    /// nothing.
+    /// nothing. Without a motion open, limits that fit another built-in skeleton than the one
+    /// shown bring that skeleton up, in its most frequent pose.
     pub fn load_limits(&mut self, arg: LimitsArg) {
         self.limits_chosen = true;
         if !self.choices.contains(&arg) {
@@ -196,7 +199,36 @@ impl AppState {
                 self.limits = None;
             }
         }
-        self.rebind();
+        let other = self.playback.is_none().then(|| self.builtin_skeleton_of_limits()).flatten();
+        match other {
+            Some(skeleton) if skeleton != self.skeleton => {
+                self.show_skeleton(skeleton);
+                self.rebind();
+                self.reset_pose();
+                self.selected = self.binding.joints.first().copied();
+            }
+            _ => self.rebind(),
+        }
+    }
+
+    /// The built-in skeleton the limits in use fit: the one shown if they fit it, else the
+    /// first of [`KnownSkeleton::ALL`] that they fit.
+    fn builtin_skeleton_of_limits(&self) -> Option<Skeleton> {
+        let set = self.limit_set()?;
+        if set.bind(&self.skeleton).is_ok() {
+            return Some(self.skeleton.clone());
+        }
+        KnownSkeleton::ALL.iter().map(|k| k.skeleton()).find(|s| set.bind(s).is_ok())
+    }
+
+    /// Shows `skeleton` at rest, framed, nothing selected (bind and pose it next).
+    fn show_skeleton(&mut self, skeleton: Skeleton) {
+        let n = skeleton.len();
+        self.skeleton = skeleton;
+        self.locals = vec![Quat::IDENTITY; n];
+        self.sliders = vec![[0.0; 3]; n];
+        self.camera = self.home_camera();
+        self.selected = None;
     }
 
     /// Takes the shipped set that fits the skeleton shown (the paper's limits for Human3.6M);
@@ -479,18 +511,19 @@ impl AppState {
         self.show_frame();
     }
 
-    /// Closes the motion and returns to the Human3.6M rest pose.
+    /// Closes the motion and returns to a built-in skeleton: the one the chosen limits fit,
+    /// else Human3.6M's.
     pub fn close_motion(&mut self) {
         self.playback = None;
-        let skeleton = Skeleton::h36m();
-        if skeleton != self.skeleton {
-            self.skeleton = skeleton;
-            self.camera = self.home_camera();
-            self.selected = None;
+        let fitting = if self.limits_chosen { self.builtin_skeleton_of_limits() } else { None };
+        let skeleton = fitting.filter(|s| KnownSkeleton::of(s).is_some()).unwrap_or_else(Skeleton::h36m);
+        if skeleton == self.skeleton {
+            let n = self.skeleton.len();
+            self.locals = vec![Quat::IDENTITY; n];
+            self.sliders = vec![[0.0; 3]; n];
+        } else {
+            self.show_skeleton(skeleton);
         }
-        let n = self.skeleton.len();
-        self.locals = vec![Quat::IDENTITY; n];
-        self.sliders = vec![[0.0; 3]; n];
         if !self.limits_chosen {
             self.pick_shipped_limits();
         }
