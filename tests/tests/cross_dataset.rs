@@ -111,7 +111,8 @@ fn train_eval_runs_across_the_two_data_sets_both_ways() {
                 100.0 * j.map_accept,
                 j.net_accept
             );
-            assert!(j.map_accept > 0.5 && j.net_accept.unwrap() > 0.5, "{limits} {}", j.joint);
+            // Measured: maps 88 % (CMU's LeftArm on this walk) to 100 %, networks 97.5 % and up.
+            assert!(j.map_accept > 0.85 && j.net_accept.unwrap() > 0.97, "{limits} {}", j.joint);
         }
     }
 }
@@ -168,4 +169,53 @@ fn retargeting_refuses_what_it_cannot_do() {
     let e = format!("{e:#}");
     assert!(e.contains("cannot judge") && e.contains("--retarget cmu-expmap judges the joints both share"), "{e}");
     assert!(e.contains("shipped sets that fit it: h36m/calibrated, h36m/paper"), "{e}");
+}
+
+/// The cross-data-set figures on all of the other data set's frames: Human3.6M's calibrated
+/// limits on every CMU exp-map take, CMU's on every Human3.6M frame.
+#[test]
+fn each_calibrated_set_accepts_most_of_the_other_data_set() {
+    let (Some(h36m), Some(cmu)) = (shared_data("h36m"), shared_data("cmu/expmap")) else { return };
+    // (data, limits, target skeleton, frames, lowest map acceptance allowed per joint)
+    for (data, limits, to, frames, bound) in [
+        (&h36m, "cmu/calibrated", KnownSkeleton::CmuExpmap, 312_069, 0.89),
+        (&cmu, "h36m/calibrated", KnownSkeleton::H36m, 40_331, 0.98),
+    ] {
+        let e = evaluate(&retargeted(data, limits, to), 2_000, 1).unwrap();
+        assert_eq!(e.joints.len(), 4);
+        for j in &e.joints {
+            assert_eq!(j.frames, frames);
+            eprintln!(
+                "{limits}: {} map {:.2} % net {:.2} %",
+                j.joint,
+                100.0 * j.map_accept,
+                100.0 * j.net_accept.unwrap()
+            );
+            assert!(j.map_accept > bound && j.net_accept.unwrap() > bound, "{limits} {}: {j:?}", j.joint);
+        }
+    }
+}
+
+/// The sets compared on the shared joints in the CMU skeleton's frames: the volumes are each
+/// set's own (retargeting keeps the Haar measure) and their overlap is smaller than either.
+#[test]
+fn the_shared_joints_compared_in_one_frame_keep_each_set_s_volume() {
+    let h36m = shipped("h36m/calibrated").unwrap().load().unwrap();
+    let cmu = shipped("cmu/calibrated").unwrap().load().unwrap();
+    let n = 100_000;
+    let compared = train::shared::compare(&h36m, &cmu, KnownSkeleton::CmuExpmap, n, 7).unwrap();
+    assert_eq!(
+        compared.iter().map(|s| s.joint.as_str()).collect::<Vec<_>>(),
+        ["LeftUpLeg", "RightUpLeg", "LeftArm", "RightArm"]
+    );
+    let close =
+        |sampled: f64, exact: f64| (sampled - exact).abs() < 4.0 * (exact * (1.0 - exact) / n as f64).sqrt() + 1e-4;
+    for s in &compared {
+        let (a, b) = (h36m.get(&s.joint).unwrap().map().so3_volume(), cmu.get(&s.joint).unwrap().map().so3_volume());
+        assert!(close(s.volume_a, a) && close(s.volume_b, b), "{}: {s:?} against {a} {b}", s.joint);
+        assert!(s.volume_both < s.volume_a.min(s.volume_b) && s.volume_both > 0.0, "{}", s.joint);
+        // Each set allows swing bins the other does not, and most bins are allowed by both.
+        let count = |k: u8| s.bins.iter().filter(|b| b.2 == k).count();
+        assert!(count(1) > 0 && count(2) > 0 && count(3) > count(1).max(count(2)), "{}", s.joint);
+    }
 }

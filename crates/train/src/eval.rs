@@ -63,6 +63,11 @@ pub struct EvalArgs {
     /// calibrated curve and every map and discriminator as a point.
     #[arg(long, value_name = "DIR")]
     pub plot: Option<PathBuf>,
+    /// With --retarget and a --compare: write a picture per joint the two built-in skeletons
+    /// share, JOINT_shared.png, into DIR: the swing bins --limits and the first --compare allow,
+    /// in the joint frames of the data's skeleton, and the share of SO(3) each and both accept.
+    #[arg(long, value_name = "DIR", requires = "retarget", requires = "compare")]
+    pub plot_shared: Option<PathBuf>,
     /// A CMU ASF file whose hand-made per-channel limits (`limits`) are judged beside the
     /// learned ones: the ASF accept and ASF volume columns. They judge CMU exp-map and ASF/AMC
     /// data, and Human3.6M data with --retarget cmu-expmap.
@@ -302,6 +307,9 @@ pub fn run(args: &EvalArgs) -> Result<()> {
         crate::plot::tradeoffs(&all, dir)?;
         eprintln!("wrote {} pictures to {}", all[0].joints.len(), dir.display());
     }
+    if let Some(dir) = &args.plot_shared {
+        plot_shared(args, dir)?;
+    }
     if args.json {
         println!("{}", serde_json::json!({ "data": args.input.data, "evaluations": all }));
         return Ok(());
@@ -309,6 +317,40 @@ pub fn run(args: &EvalArgs) -> Result<()> {
     for e in &all {
         print!("{}", table(e, &args.input.data));
     }
+    Ok(())
+}
+
+/// The `--plot-shared` pictures of `args`: its limits against its first `--compare`, viewed in
+/// the data's skeleton.
+fn plot_shared(args: &EvalArgs, dir: &Path) -> Result<()> {
+    let files = crate::data::find_files(&args.input.data)?;
+    let first = joint_limits::MotionReader::open(&files[0], args.input.format)?;
+    let view = joint_limits::KnownSkeleton::of(first.skeleton())
+        .with_context(|| format!("--plot-shared: {} is in neither built-in skeleton", files[0].display()))?;
+    let a = match &args.input.limits {
+        Some(arg) => arg.clone(),
+        None => joint_limits::shipped::default_for(first.skeleton())?.0,
+    };
+    let b = args.compare.first().context("--plot-shared needs a --compare")?;
+    let (sa, sb) = (a.load()?, b.load()?);
+    let compared = crate::shared::compare(&sa, &sb, view, args.samples, args.seed)?;
+    let (la, lb) = (a.label(), b.label());
+    let (la, lb) = (la.trim_start_matches("shipped "), lb.trim_start_matches("shipped "));
+    let pictures = compared
+        .iter()
+        .map(|s| Ok((format!("{}_shared.png", s.joint), crate::shared::picture(s, la, lb, view)?)))
+        .collect::<Result<Vec<_>>>()?;
+    crate::plot::write_pictures(dir, &pictures)?;
+    for s in &compared {
+        eprintln!(
+            "{}: {la} {:.2} %, {lb} {:.2} %, both {:.2} % of SO(3)",
+            s.joint,
+            100.0 * s.volume_a,
+            100.0 * s.volume_b,
+            100.0 * s.volume_both
+        );
+    }
+    eprintln!("wrote {} pictures to {}", pictures.len(), dir.display());
     Ok(())
 }
 
@@ -399,6 +441,22 @@ mod tests {
         assert_eq!((a.input.retarget, a.asf.as_deref()), (Some(KnownSkeleton::CmuExpmap), Some(Path::new("x.asf"))));
         let e = Cli::try_parse_from(["eval", "--data", "d", "--retarget", "bvh"]).err().unwrap().to_string();
         assert!(e.contains("unknown skeleton 'bvh'; expected one of: h36m, cmu-expmap"), "{e}");
+        let e = Cli::try_parse_from(["eval", "--data", "d", "--retarget", "h36m", "--plot-shared", "p"]).err().unwrap();
+        assert!(e.to_string().contains("--compare"), "{e}");
+        let a = Cli::try_parse_from([
+            "eval",
+            "--data",
+            "d",
+            "--retarget",
+            "h36m",
+            "--compare",
+            "paper",
+            "--plot-shared",
+            "p",
+        ])
+        .unwrap()
+        .eval;
+        assert_eq!(a.plot_shared.as_deref(), Some(Path::new("p")));
     }
 
     #[test]

@@ -17,6 +17,7 @@ pub mod pipeline;
 pub mod plot;
 pub mod progress;
 pub mod scan;
+pub mod shared;
 
 /// The folder a command writes to without `--out`: `joint-limits/<name>` in the current
 /// folder.

@@ -210,7 +210,7 @@ pub(crate) fn write_png(
 }
 
 /// Renders `draw` into a `width × height` RGB picture, encoded as PNG.
-fn render_png(
+pub(crate) fn render_png(
     (width, height): (u32, u32),
     draw: impl FnOnce(&DrawingArea<BitMapBackend<'_>, Shift>) -> Result<()>,
 ) -> Result<Vec<u8>> {
