@@ -6,7 +6,7 @@ mod common;
 use common::{disc, harness};
 use egui::accesskit::Role;
 use egui_kittest::kittest::Queryable;
-use joint_limits::Judge;
+use joint_limits::{Judge, KnownSkeleton};
 use viewer::StartOptions;
 use viewer::judge::{INVALID, JointState, VALID};
 
@@ -112,4 +112,32 @@ fn a_motion_of_another_skeleton_is_not_judged_by_limits_of_shared_names() {
     assert!(h.query_by_label_contains("were learned on another skeleton").is_some(), "the window says why");
     let p = state.playback.as_ref().unwrap();
     assert_eq!(p.verdicts.flagged_frames(Judge::Discriminator, false), 0, "no frame is flagged by foreign limits");
+}
+
+#[test]
+fn the_limits_picker_switches_to_the_cmu_set_and_shows_the_cmu_skeleton() {
+    let mut h = harness(&StartOptions { judge: Judge::Map, ..StartOptions::default() });
+    assert_eq!(KnownSkeleton::of(&h.state().state.skeleton), Some(KnownSkeleton::H36m));
+    for (name, skeleton, joints) in
+        [("cmu/calibrated", KnownSkeleton::CmuExpmap, 10), ("h36m/paper", KnownSkeleton::H36m, 14)]
+    {
+        h.get_by_label("limits").click();
+        h.run();
+        h.get_by_label(name).click();
+        h.run();
+        let state = &h.state().state;
+        assert!(state.errors.is_empty(), "{name}: {:?}", state.errors);
+        assert_eq!(state.limits_label(), format!("shipped {name}"));
+        assert_eq!(KnownSkeleton::of(&state.skeleton), Some(skeleton), "{name}");
+        assert!(state.binding.missing.is_empty() && state.binding.unbound.is_empty(), "{name}");
+        // Each joint in its most frequent rotation of the set's data: valid by construction.
+        assert_eq!(h.state().painted.len(), joints, "{name}");
+        assert!(h.state().painted.iter().all(|d| d.color == VALID), "{name}: {:?}", h.state().painted);
+    }
+    // The CMU figure's joints are named from its skeleton in the joint list.
+    h.get_by_label("limits").click();
+    h.run();
+    h.get_by_label("cmu/paper").click();
+    h.run();
+    assert!(h.query_by_label("LowerBack").is_some() && h.query_by_label("Neck1").is_some());
 }
