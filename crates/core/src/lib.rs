@@ -46,8 +46,9 @@
 //! - `sampling` (default): the synthetic labelled samples of §4.1–4.2 ([`sampling`]), seeded
 //!   with `rand_pcg`.
 //! - `shipped` (off): the limits shipped with the repository, embedded in the binary
-//!   ([`shipped`]). They are learned from Human3.6M and carry its terms: research,
-//!   non-commercial.
+//!   ([`shipped`]). Each set carries the terms of its data: the `h36m` sets Human3.6M's
+//!   (research, non-commercial), the `cmu` sets the CMU Graphics Lab Motion Capture Database's
+//!   (free to use, also inside products; not to be resold; credit mocap.cs.cmu.edu).
 //!
 //! With `default-features = false` the crate is inference alone: load a [`LimitSet`], bind
 //! it, judge poses. It depends on glam, re-exported as [`glam`] (version 0.34), so that
@@ -96,6 +97,7 @@ mod pose;
 mod projection;
 #[cfg(feature = "readers")]
 mod readers;
+mod retarget;
 #[cfg(feature = "sampling")]
 pub mod sampling;
 mod set_writer;
@@ -135,6 +137,7 @@ pub use readers::{
     MAX_JOINTS, MAX_LINE_BYTES, MAX_ROTATION_RAD, Motion, MotionFiles, MotionReader, ReadError, ReadErrorKind,
     SkipReason, Skipped, find_asf, is_motion_file, motion_files,
 };
+pub use retarget::{H36M_MEAN_CLAVICLES, KnownSkeleton, Retarget, RetargetError, RetargetJoint, SHARED_JOINTS};
 pub use set_writer::{SetWriteError, SetWriter, WrittenSet, abandon_pending_sets, write_set};
 pub use skeleton::{
     H36M_LIMITED_JOINTS, Joint, JointSpec, Mismatch, Skeleton, SkeletonError, TWIST_AXIS_TOLERANCE_DEG,

@@ -3,6 +3,7 @@
 //! Modules compose the core crate's one-way data flow (readers → swing-twist → look-up map →
 //! samples → discriminator); this crate adds the CPU trainer and the command-line jobs.
 
+pub mod asf_baseline;
 pub mod audit;
 pub mod bench;
 pub mod calibrate;
@@ -16,6 +17,7 @@ pub mod pipeline;
 pub mod plot;
 pub mod progress;
 pub mod scan;
+pub mod shared;
 
 /// The folder a command writes to without `--out`: `joint-limits/<name>` in the current
 /// folder.
