@@ -53,8 +53,10 @@ struct Cell {
 
 /// [`LANES`] nodes as a structure of arrays: each node's centre swing `S`, the swing quaternion
 /// `(x, 0, z, w)` of the centre of the rectangle holding its bins, the half-diagonal `ρ` of that
-/// rectangle, and the hull `[lo, hi]` of its bins' twist intervals. Padding lanes have
-/// `sw = NaN`: their bound is NaN and never passes.
+/// rectangle, and the hull `[lo, hi]` of its bins' twist intervals. Padding lanes have a zero
+/// centre and `sin(ρ/2) = −1`: their bound is −1, below every candidate's `|q·r| ≥ 0`, so they
+/// are never visited. (A NaN centre would not do: `f32::min` drops the NaN and the bound
+/// becomes 1.)
 #[derive(Clone, Copy, Debug)]
 #[repr(C, align(32))]
 struct NodeChunk {
@@ -76,9 +78,9 @@ impl NodeChunk {
     const PADDING: Self = Self {
         sx: [0.0; LANES],
         sz: [0.0; LANES],
-        sw: [f32::NAN; LANES],
+        sw: [0.0; LANES],
         cos_r: [1.0; LANES],
-        sin_r: [0.0; LANES],
+        sin_r: [-1.0; LANES],
         chord: [0.0; LANES],
         cl: [1.0; LANES],
         sl: [0.0; LANES],
@@ -367,7 +369,9 @@ impl Tables {
         let all = blocks.children.len() as u32;
         for window in (0..all).step_by(MAX_TOP) {
             let mut top = Scored::<MAX_TOP>::new(blocks, (window, (window + MAX_TOP as u32).min(all)), query);
-            if let Some((b, _)) = top.take_first() {
+            if let Some((b, u)) = top.take_first()
+                && u > best.dot
+            {
                 self.visit_block(blocks.children[(window + b) as usize], query, &mut best);
             }
             top.keep_sorted(best.dot);
@@ -385,7 +389,9 @@ impl Tables {
     fn visit_block(&self, range: (u32, u32), query: &Query, best: &mut Best) {
         let tiles = &self.levels[1];
         let mut ts = Scored::<MAX_CHILDREN>::new(tiles, range, query);
-        if let Some((t, _)) = ts.take_first() {
+        if let Some((t, u)) = ts.take_first()
+            && u > best.dot
+        {
             self.visit_tile(tiles.children[range.0 as usize + t as usize], query, best);
         }
         ts.keep_sorted(best.dot);
@@ -401,7 +407,9 @@ impl Tables {
     fn visit_tile(&self, range: (u32, u32), query: &Query, best: &mut Best) {
         let quads = &self.levels[2];
         let mut qs = Scored::<MAX_CHILDREN>::new(quads, range, query);
-        if let Some((k, _)) = qs.take_first() {
+        if let Some((k, u)) = qs.take_first()
+            && u > best.dot
+        {
             let (start, end) = quads.children[range.0 as usize + k as usize];
             self.scan_bins(start as usize, end as usize, query, best);
         }
