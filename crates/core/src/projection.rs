@@ -25,9 +25,9 @@
 //! `|q·r| ≤ cos(max(0, β − ρ)/2)·cos(max(0, Δ − κ)/2)`.
 //!
 //! A map's bins are grouped in a tree of blocks (32 × 32 bins), tiles (8 × 8) and quads
-//! (4 × 4), each node bounded so over its bins. A query first evaluates its own bin, then goes
-//! depth first, each node's children in the order of the same score at their centres (nearest
-//! first), into every node whose bound beats the best candidate found, and evaluates the
+//! (4 × 2), each node bounded so over its bins. A query first evaluates its own bin, then goes
+//! depth first: among a node's children first into the one nearest by the same score at its
+//! centre, then into every other whose bound beats the best candidate found; it evaluates the
 //! candidates of a quad's bins exactly, 8 at a time. The result is the brute-force answer over
 //! all cells; only the work differs.
 //!

@@ -1,11 +1,12 @@
 //! The search structure behind [`LookupMap::project`](crate::LookupMap::project): a map's
-//! cells in a three-level tree (blocks of 32 × 32 bins, tiles of 8 × 8, bins), blocks and tiles
-//! bounded by the swing and twist bound of the module docs and searched best first, the bins of
-//! a tile evaluated exactly, 8 at a time.
+//! cells in a tree of blocks (32 × 32 bins), tiles (8 × 8) and quads (4 × 2), each node bounded
+//! by the swing and twist bound of the module docs, searched depth first, the bins of a quad
+//! evaluated exactly, 8 at a time.
 //!
 //! The tables are kept small because a query is bound by memory more than by arithmetic: a
-//! node is 28 bytes (its centre swing and twist hull), a bin 32 (its rectangle and first
-//! interval), both in structures of arrays of 8.
+//! node is 40 bytes (its centre swing, radius and twist hull), a bin 32 (its rectangle and first
+//! interval), both in structures of arrays of 8; a tile's quads and a quad's bins fill one
+//! chunk of 8 each, and the children of the nodes that pass are prefetched together.
 
 use super::{PROJECTION_EDGE as EDGE, PROJECTION_MIN_WIDTH as MIN_WIDTH, PROJECTION_RIM as RIM};
 use crate::lookup_map::LookupMap;
@@ -13,8 +14,9 @@ use crate::swing_twist::{Composition, SwingTwist};
 use glam::Quat;
 use std::f32::consts::PI;
 
-/// Bins per side of the nodes of each level of the tree, top first: blocks, tiles, quads.
-const SIDES: [u32; 3] = [32, 8, 4];
+/// Bins per side `(s1, s2)` of the nodes of each level of the tree, top first: blocks, tiles,
+/// quads. A tile holds 8 quads and a quad 8 bins: one chunk each.
+const SIDES: [(u32, u32); 3] = [(32, 32), (8, 8), (4, 2)];
 /// Nodes and bins per chunk: one SIMD register of `f32` with AVX2.
 const LANES: usize = 8;
 /// Added to every node's radius so that `f32` rounding in the bound cannot prune the best cell.
@@ -179,8 +181,19 @@ impl Level {
 
 /// The sort key of bin `(i1, i2)`: its block, tile and quad, then itself.
 fn key(i1: u32, i2: u32) -> [u32; 8] {
-    let [a, b, c] = SIDES;
-    [i2 / a, i1 / a, i2 / b, i1 / b, i2 / c, i1 / c, i2, i1]
+    let [(a1, a2), (b1, b2), (c1, c2)] = SIDES;
+    [i2 / a2, i1 / a1, i2 / b2, i1 / b1, i2 / c2, i1 / c1, i2, i1]
+}
+
+/// What a bin chunk's lanes hold beyond their geometry (one 8-byte look-up per chunk).
+#[derive(Clone, Copy, Debug)]
+struct ChunkInfo {
+    /// The cell of lane 0: a chunk holds the bins of one quad, whose cells are numbered
+    /// consecutively, so lane `l` holds cell `cell + l`.
+    cell: u32,
+    /// The lanes that the 8-lane pass cannot judge alone, one bit each: rim bins (the candidate
+    /// must be pulled into the disk) and bins with more than one interval.
+    special: u32,
 }
 
 /// The search structure of one map.
@@ -191,17 +204,16 @@ pub(crate) struct Tables {
     /// The bins of every quad, chunk-aligned per quad; a quad's children are `(first lane,
     /// end lane)` in these chunks.
     bins: Vec<BinChunk>,
-    /// Per bin lane, its cell (padding lanes are never read).
-    bin_cell: Vec<u32>,
-    /// Per chunk, the lanes that the 8-lane pass cannot judge alone: rim bins (the candidate
-    /// must be pulled into the disk) and bins with more than one interval.
-    special: Vec<u8>,
+    /// Per chunk of [`Self::bins`], its first cell and its special lanes.
+    chunk_info: Vec<ChunkInfo>,
     cells: Vec<Cell>,
     intervals: Vec<Interval>,
-    /// The grid, and `(flat bin index, cell)` of every cell sorted by bin: the query's own bin
-    /// is tried first.
+    /// The grid; the box `(x0, y0, w, h)` of bins `[x0, x0 + w) × [y0, y0 + h)` that holds
+    /// every cell; and per bin of the box, row by row, its cell (`u32::MAX` for none): the
+    /// query's own bin is tried first, found with one look-up.
     grid: crate::bins::Grid,
-    by_bin: Vec<(u32, u32)>,
+    own_box: (u32, u32, u32, u32),
+    own: Vec<u32>,
 }
 
 /// `S(s)` in f64, rounded: for the nodes' centres, built once.
@@ -259,20 +271,28 @@ impl Tables {
         let mut t = Self {
             levels: SIDES.iter().map(|_| Level::default()).collect(),
             bins: Vec::new(),
-            bin_cell: Vec::new(),
-            special: Vec::new(),
+            chunk_info: Vec::new(),
             cells: Vec::new(),
             intervals: Vec::new(),
             grid,
-            by_bin: Vec::new(),
+            own_box: (0, 0, 0, 0),
+            own: Vec::new(),
         };
         let keys: Vec<[u32; 8]> = entries.iter().map(|e| e.0).collect();
         let mut bins: Vec<Option<(Cell, Vec<Interval>)>> = entries.into_iter().map(|e| Some((e.1, e.2))).collect();
         if !keys.is_empty() {
             t.build_children(&keys, 0, &mut bins);
         }
-        t.by_bin = keys.iter().enumerate().map(|(k, key)| (key[6] * grid.bins() + key[7], k as u32)).collect();
-        t.by_bin.sort_unstable();
+        // Cells are numbered in key order (the tree is built depth first over the sorted keys).
+        if let (Some(x0), Some(y0)) = (keys.iter().map(|k| k[7]).min(), keys.iter().map(|k| k[6]).min()) {
+            let w = keys.iter().map(|k| k[7]).max().unwrap_or(x0) - x0 + 1;
+            let h = keys.iter().map(|k| k[6]).max().unwrap_or(y0) - y0 + 1;
+            t.own_box = (x0, y0, w, h);
+            t.own = vec![u32::MAX; (w * h) as usize];
+            for (k, key) in keys.iter().enumerate() {
+                t.own[((key[6] - y0) * w + key[7] - x0) as usize] = k as u32;
+            }
+        }
         t
     }
 
@@ -310,15 +330,14 @@ impl Tables {
             let (mut cell, ivs) = entry.take().expect("each bin is placed once");
             if lane % LANES == 0 {
                 self.bins.push(BinChunk::PADDING);
-                self.special.push(0);
-                self.bin_cell.resize(self.bins.len() * LANES, u32::MAX);
+                self.chunk_info.push(ChunkInfo { cell: self.cells.len() as u32, special: 0 });
             }
             let (c, l) = (self.bins.len() - 1, lane % LANES);
             let chunk = &mut self.bins[c];
             [chunk.lo1[l], chunk.hi1[l], chunk.lo2[l], chunk.hi2[l]] = cell.rect;
             [chunk.cl[l], chunk.sl[l], chunk.ch[l], chunk.sh[l]] = ivs[0].half;
             if cell.rim || ivs.len() > 1 {
-                self.special[c] |= 1 << l;
+                self.chunk_info[c].special |= 1 << l;
             }
             for iv in &ivs {
                 let rect = cell.rect.map(f64::from);
@@ -327,7 +346,7 @@ impl Tables {
             cell.start = self.intervals.len() as u32;
             self.intervals.extend(ivs);
             cell.end = self.intervals.len() as u32;
-            self.bin_cell[c * LANES + l] = self.cells.len() as u32;
+            debug_assert_eq!(self.chunk_info[c].cell + l as u32, self.cells.len() as u32);
             self.cells.push(cell);
         }
         ((first as u32, (first + bins.len()) as u32), extent)
@@ -354,27 +373,36 @@ impl Tables {
 
     #[inline(always)]
     fn search_with(&self, query: &Query) -> Option<Best> {
-        let mut best = Best { dot: -1.0, cell: u32::MAX, interval: 0 };
+        let mut best = Best { dot: -1.0, cell: u32::MAX, interval: FIRST };
         let blocks = &self.levels[0];
         // The query's own bin first: a twist past its interval is usually best clamped there,
         // and a good first cell prunes most of the tree.
-        let own = self.grid.bin(query.s1, query.s2) as u32;
-        if let Ok(i) = self.by_bin.binary_search_by_key(&own, |e| e.0) {
-            self.scan_special(self.by_bin[i].1, query, &mut best);
+        let (x0, y0, w, h) = self.own_box;
+        let (x, y) = (self.grid.axis_bin(query.s1).wrapping_sub(x0), self.grid.axis_bin(query.s2).wrapping_sub(y0));
+        if x < w
+            && y < h
+            && let Some(&k) = self.own.get((y * w + x) as usize)
+            && k != u32::MAX
+        {
+            self.scan_special(k, query, &mut best);
         }
         // Depth first: in each group of nodes the one nearest by the score at its centre
         // first, so that the pruning soon works from a good cell; then the others whose bound
-        // beats the best cell found, nearest first. The blocks are taken in windows of 64 (all
-        // of them, for maps of up to 64 blocks).
+        // beats the best cell found, in table order (once the nearest has been searched the best
+        // cell is seldom improved, so sorting the rest costs more than it prunes). The blocks are
+        // taken in windows of 64 (all of them, for maps of up to 64 blocks).
         let all = blocks.children.len() as u32;
         for window in (0..all).step_by(MAX_TOP) {
             let mut top = Scored::<MAX_TOP>::new(blocks, (window, (window + MAX_TOP as u32).min(all)), query);
+            for b in top.passing(best.dot) {
+                let (start, end) = blocks.children[(window + b) as usize];
+                self.levels[1].chunks[start as usize / LANES..end as usize / LANES].iter().for_each(prefetch);
+            }
             if let Some((b, u)) = top.take_first()
                 && u > best.dot
             {
                 self.visit_block(blocks.children[(window + b) as usize], query, &mut best);
             }
-            top.keep_sorted(best.dot);
             for (b, u) in top.order() {
                 if u > best.dot {
                     self.visit_block(blocks.children[(window + b) as usize], query, &mut best);
@@ -389,12 +417,15 @@ impl Tables {
     fn visit_block(&self, range: (u32, u32), query: &Query, best: &mut Best) {
         let tiles = &self.levels[1];
         let mut ts = Scored::<MAX_CHILDREN>::new(tiles, range, query);
+        for t in ts.passing(best.dot) {
+            let (start, end) = tiles.children[range.0 as usize + t as usize];
+            self.levels[2].chunks[start as usize / LANES..end as usize / LANES].iter().for_each(prefetch);
+        }
         if let Some((t, u)) = ts.take_first()
             && u > best.dot
         {
             self.visit_tile(tiles.children[range.0 as usize + t as usize], query, best);
         }
-        ts.keep_sorted(best.dot);
         for (t, u) in ts.order() {
             if u > best.dot {
                 self.visit_tile(tiles.children[range.0 as usize + t as usize], query, best);
@@ -407,13 +438,18 @@ impl Tables {
     fn visit_tile(&self, range: (u32, u32), query: &Query, best: &mut Best) {
         let quads = &self.levels[2];
         let mut qs = Scored::<MAX_CHILDREN>::new(quads, range, query);
+        for k in qs.passing(best.dot) {
+            let (start, end) = quads.children[range.0 as usize + k as usize];
+            let chunks = start as usize / LANES..(end as usize).div_ceil(LANES);
+            self.bins[chunks.clone()].iter().for_each(prefetch);
+            self.chunk_info[chunks].iter().for_each(prefetch);
+        }
         if let Some((k, u)) = qs.take_first()
             && u > best.dot
         {
             let (start, end) = quads.children[range.0 as usize + k as usize];
             self.scan_bins(start as usize, end as usize, query, best);
         }
-        qs.keep_sorted(best.dot);
         for (k, u) in qs.order() {
             if u > best.dot {
                 let (start, end) = quads.children[range.0 as usize + k as usize];
@@ -428,13 +464,13 @@ impl Tables {
         for c in start / LANES..end.div_ceil(LANES) {
             let dots = candidates(&self.bins[c], query);
             let lanes = (end - c * LANES).min(LANES);
-            let special = self.special[c];
+            let ChunkInfo { cell, special } = self.chunk_info[c];
             for (l, &dot) in dots.iter().enumerate().take(lanes) {
                 if special >> l & 1 == 1 {
-                    self.scan_special(self.bin_cell[c * LANES + l], query, best);
+                    self.scan_special(cell + l as u32, query, best);
                 } else if dot > best.dot {
-                    let k = self.bin_cell[c * LANES + l];
-                    *best = Best { dot, cell: k, interval: self.cells[k as usize].start };
+                    // The cell's first interval, looked up only for the winner.
+                    *best = Best { dot, cell: cell + l as u32, interval: FIRST };
                 }
             }
         }
@@ -467,7 +503,7 @@ impl Tables {
         t: f32,
     ) -> SwingTwist {
         let cell = &self.cells[best.cell as usize];
-        let iv = &self.intervals[best.interval as usize];
+        let iv = &self.intervals[if best.interval == FIRST { cell.start } else { best.interval } as usize];
         let query = Query { q: [q.x, q.y, q.z, q.w], sign: composition.sign(), s1, s2 };
         let (c1, c2) = clamp_swing(cell, s1, s2);
         let (pw, py) = half_twist_frame(&query, c1, c2);
@@ -505,15 +541,19 @@ struct Query {
 pub(crate) struct Best {
     pub(crate) dot: f32,
     cell: u32,
+    /// The index of the interval in [`Tables::intervals`], or [`FIRST`].
     interval: u32,
 }
+
+/// [`Best::interval`] for the cell's first interval.
+const FIRST: u32 = u32::MAX;
 
 /// Blocks ordered at once (a window of the top level).
 const MAX_TOP: usize = 64;
 /// Most children of a node: (32 / 8)² tiles of a block.
 const MAX_CHILDREN: usize = 16;
 
-/// The nodes of one group with their bounds, to visit nearest first.
+/// The nodes of one group with their bounds: the nearest is visited first, then the rest.
 struct Scored<const N: usize> {
     /// Per node of the group (by index), its bound.
     bound: [f32; N],
@@ -543,6 +583,12 @@ impl<const N: usize> Scored<N> {
         out
     }
 
+    /// The nodes whose bound beats `floor`, in no particular order.
+    #[inline(always)]
+    fn passing(&self, floor: f32) -> impl Iterator<Item = u32> + '_ {
+        self.keys[..self.len].iter().map(|&k| k as u32).filter(move |&i| self.bound[i as usize] > floor)
+    }
+
     /// Takes the node nearest by its centre score out of the group: `(index, bound)`.
     #[inline(always)]
     fn take_first(&mut self) -> Option<(u32, f32)> {
@@ -552,35 +598,29 @@ impl<const N: usize> Scored<N> {
         Some((key as u32, self.bound[key as u32 as usize]))
     }
 
-    /// Keeps the nodes whose bound beats `floor`, sorted nearest first.
-    #[inline(always)]
-    fn keep_sorted(&mut self, floor: f32) {
-        let mut n = 0;
-        for i in 0..self.len {
-            let key = self.keys[i];
-            if self.bound[key as u32 as usize] > floor {
-                self.keys[n] = key;
-                n += 1;
-            }
-        }
-        self.len = n;
-        // Insertion sort of the few that remain.
-        for i in 1..n {
-            let key = self.keys[i];
-            let mut j = i;
-            while j > 0 && self.keys[j - 1] > key {
-                self.keys[j] = self.keys[j - 1];
-                j -= 1;
-            }
-            self.keys[j] = key;
-        }
-    }
-
-    /// The nodes `(index in the group, bound)`, nearest first.
+    /// The nodes `(index in the group, bound)` not yet taken, in table order (but for the slot
+    /// the nearest was taken from).
     #[inline(always)]
     fn order(&self) -> impl Iterator<Item = (u32, f32)> + '_ {
         self.keys[..self.len].iter().map(|&k| (k as u32, self.bound[k as u32 as usize]))
     }
+}
+
+/// Asks the CPU to fetch `value`'s cache lines: the nodes that pass are fetched together
+/// before the first is searched, rather than one after another as the search reaches them (a
+/// query waits on memory more than on arithmetic).
+#[inline(always)]
+fn prefetch<T>(value: &T) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        let p = std::ptr::from_ref(value).cast::<i8>();
+        for offset in (0..size_of::<T>()).step_by(64) {
+            // SAFETY: a prefetch is a hint that never faults; the address lies inside `value`.
+            unsafe { std::arch::x86_64::_mm_prefetch::<{ std::arch::x86_64::_MM_HINT_T0 }>(p.add(offset)) };
+        }
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = value;
 }
 
 /// The upper bound on `|q·r|` over every rotation `r` of each node of a chunk (NaN for
