@@ -293,6 +293,10 @@ impl Score {
 /// tangent directions `dq_j = ½·q·(0, e_j)` (right perturbations about the frame's axes):
 /// `d[j] = ∂(s1, s2, τ)/∂ω_j`. `None` within 10⁻³ of a swing of π (`|(q_w, q_y)| < 10⁻³`),
 /// where the twist is undefined and the maps jump.
+///
+/// Inlined into [`JointModel::score`], its one caller: left as a call (as `codegen-units`
+/// partitioning may decide), it made a score a third slower.
+#[inline(always)]
 pub(crate) fn swing_twist_jacobian(q: Quat, sign: f32) -> Option<([f32; 3], [[f32; 3]; 3])> {
     let q = if q.w < 0.0 { -q } else { q };
     let (x, y, z, w) = (q.x, q.y, q.z, q.w);
