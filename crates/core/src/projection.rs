@@ -25,9 +25,9 @@
 //! `|q·r| ≤ cos(max(0, β − ρ)/2)·cos(max(0, Δ − κ)/2)`.
 //!
 //! A map's bins are grouped in a tree of blocks (32 × 32 bins), tiles (8 × 8) and quads
-//! (4 × 4), each node bounded so over its bins. A query first evaluates its own bin, then goes
-//! depth first, each node's children in the order of the same score at their centres (nearest
-//! first), into every node whose bound beats the best candidate found, and evaluates the
+//! (4 × 2), each node bounded so over its bins. A query first evaluates its own bin, then goes
+//! depth first: among a node's children first into the one nearest by the same score at its
+//! centre, then into every other whose bound beats the best candidate found; it evaluates the
 //! candidates of a quad's bins exactly, 8 at a time. The result is the brute-force answer over
 //! all cells; only the work differs.
 //!
@@ -293,6 +293,10 @@ impl Score {
 /// tangent directions `dq_j = ½·q·(0, e_j)` (right perturbations about the frame's axes):
 /// `d[j] = ∂(s1, s2, τ)/∂ω_j`. `None` within 10⁻³ of a swing of π (`|(q_w, q_y)| < 10⁻³`),
 /// where the twist is undefined and the maps jump.
+///
+/// Inlined into [`JointModel::score`], its one caller: left as a call (as `codegen-units`
+/// partitioning may decide), it made a score a third slower.
+#[inline(always)]
 pub(crate) fn swing_twist_jacobian(q: Quat, sign: f32) -> Option<([f32; 3], [[f32; 3]; 3])> {
     let q = if q.w < 0.0 { -q } else { q };
     let (x, y, z, w) = (q.x, q.y, q.z, q.w);
