@@ -7,14 +7,26 @@
 //! one finite unit rotation per joint, error messages short and free of control characters,
 //! model files that survive a round trip), or allocates past the caps of [`CappedAlloc`].
 //!
+//! Two targets split or reuse their input: `asf_amc` reads the bytes before a line
+//! [`ASF_AMC_SEPARATOR`] as an ASF skeleton and those after it as an AMC motion of it
+//! ([`split_asf_amc`]); `akhter` reads the bytes as each of the three files of Akhter & Black's
+//! release (static pose, model, testing set), with built-in partners ([`akhter_json`]) for
+//! the files the one read needs.
+//!
 //! Adding a target takes a function here, a row of [`TARGETS`], a three-line file in
 //! `fuzz_targets/` and its `[[bin]]` in `Cargo.toml`; `seeds` then writes its seed corpus.
 
-use joint_limits::glam::{Quat, Vec3};
-use joint_limits::{FORMAT_VERSION, Format, Frame, JointModel, MAX_JOINTS, MotionReader, ReadError};
+pub mod akhter_json;
+
+use joint_limits::glam::{DVec3, Quat, Vec3};
+use joint_limits::{
+    AmcReader, AsfSkeleton, FORMAT_VERSION, Format, Frame, JointModel, MAX_JOINTS, MotionReader, ReadError, Skeleton,
+};
+use joint_limits_akhter::{AkhterError, AkhterModel, Bone, BoneVerdicts, StaticPose, TestingSet};
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::io::{BufRead, Cursor};
 use std::path::Path;
+use std::sync::OnceLock;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 /// A fuzz target: its name (the `fuzz_targets/` file and the corpus folder) and its function.
@@ -32,6 +44,8 @@ pub const TARGETS: &[Target] = &[
     Target { name: "cmu_expmap", run: cmu_expmap },
     Target { name: "bvh", run: bvh },
     Target { name: "model", run: model },
+    Target { name: "asf_amc", run: asf_amc },
+    Target { name: "akhter", run: akhter },
 ];
 
 /// The largest single allocation a target may make: 64 MiB. The readers' largest buffers are
@@ -160,16 +174,22 @@ fn read_motion(data: &[u8], format: Format) {
         frames += 1;
         // Every frame is a non-blank line: there cannot be more frames than bytes.
         assert!(frames <= data.len(), "{frames} frames from {} bytes", data.len());
-        assert_eq!(frame.rotations.len(), skeleton.len(), "one rotation per joint");
-        assert!(frame.root_position.is_finite(), "root position {}", frame.root_position);
-        for (j, q) in frame.rotations.iter().enumerate() {
-            assert!(q.is_finite() && (q.length() - 1.0).abs() < 1e-3, "frame {frames} joint {j}: {q}");
-        }
-        let positions = skeleton.forward_kinematics(frame.root_position, &frame.rotations);
-        assert_eq!(positions.len(), skeleton.len());
+        check_frame(&skeleton, &frame, frames);
     }
     // The end stays the end.
     assert!(matches!(reader.next_frame(&mut frame), Ok(false)), "a frame after the end");
+}
+
+/// Frame `number` has one finite unit rotation per joint and a finite root position, and
+/// poses the skeleton.
+fn check_frame(skeleton: &Skeleton, frame: &Frame, number: usize) {
+    assert_eq!(frame.rotations.len(), skeleton.len(), "one rotation per joint");
+    assert!(frame.root_position.is_finite(), "frame {number}: root position {}", frame.root_position);
+    for (j, q) in frame.rotations.iter().enumerate() {
+        assert!(q.is_finite() && (q.length() - 1.0).abs() < 1e-3, "frame {number} joint {j}: {q}");
+    }
+    let positions = skeleton.forward_kinematics(frame.root_position, &frame.rotations);
+    assert_eq!(positions.len(), skeleton.len());
 }
 
 /// An error names a line that exists (or the one after the last, for a truncated file) and
@@ -258,4 +278,230 @@ fn exercise(m: &JointModel) {
     let bytes = m.to_bytes().expect("a loaded model encodes");
     let again = JointModel::from_bytes(Path::new("again.jlim"), &bytes).expect("a written model loads");
     assert_eq!(again.to_bytes().expect("encodes"), bytes, "the round trip is exact");
+}
+
+/// The line that splits an `asf_amc` input: the bytes before it are the ASF, those after it
+/// the AMC (`\r\n` line ends are allowed). Not a valid ASF line, so a real skeleton never
+/// holds it.
+pub const ASF_AMC_SEPARATOR: &[u8] = b"=== AMC ===";
+
+/// `data` split at its first line [`ASF_AMC_SEPARATOR`]: the ASF (without the separator's
+/// line end) and the AMC. Without a separator line all of `data` is the ASF and the AMC is empty.
+#[must_use]
+pub fn split_asf_amc(data: &[u8]) -> (&[u8], &[u8]) {
+    let mut start = 0;
+    while start <= data.len() {
+        let end = data[start..].iter().position(|&b| b == b'\n').map_or(data.len(), |i| start + i);
+        let line = &data[start..end];
+        if line.strip_suffix(b"\r").unwrap_or(line) == ASF_AMC_SEPARATOR {
+            return (&data[..start], data.get(end + 1..).unwrap_or_default());
+        }
+        start = end + 1;
+    }
+    (data, &[])
+}
+
+/// CMU ASF/AMC: the input split by [`split_asf_amc`], the ASF read with
+/// [`AsfSkeleton::from_text`] (as `AsfSkeleton::from_file` reads a file: bytes that are not
+/// UTF-8 replaced) and the AMC with [`AmcReader::new`]. Every frame must be as the other
+/// readers' are, and its channel values must be finite, in the skeleton's layout, checkable
+/// against the ASF limits and, for joints of three rotation channels, turn back into angles
+/// that give the same rotation.
+pub fn asf_amc(data: &[u8]) {
+    let (asf_bytes, amc_bytes) = split_asf_amc(data);
+    let asf = match AsfSkeleton::from_text(Path::new(PATH), &String::from_utf8_lossy(asf_bytes)) {
+        Ok(a) => a,
+        Err(e) => return check_error(&e, data),
+    };
+    let skeleton = asf.skeleton().clone();
+    assert!((1..=MAX_JOINTS).contains(&skeleton.len()), "{} joints", skeleton.len());
+    assert_eq!(asf.joints().len(), skeleton.len(), "one ASF joint per joint");
+    let mut channels = 0;
+    for j in 0..skeleton.len() {
+        let range = asf.channel_range(j);
+        assert_eq!(range, channels..channels + asf.joints()[j].channels.len(), "joint {j}'s channels follow");
+        channels = range.end;
+    }
+    assert!(asf.root_position().is_finite(), "root position {}", asf.root_position());
+    let input: Cursor<Vec<u8>> = Cursor::new(amc_bytes.to_vec());
+    let mut reader = match AmcReader::new(Path::new(PATH), input, asf) {
+        Ok(r) => r,
+        Err(e) => return check_error(&e, data),
+    };
+    assert!(reader.frame_rate().is_finite() && reader.frame_rate() > 0.0, "frame rate {}", reader.frame_rate());
+    let mut frame = Frame::default();
+    let mut frames = 0usize;
+    loop {
+        match reader.next_frame(&mut frame) {
+            Ok(true) => {}
+            Ok(false) => break,
+            Err(e) => return check_error(&e, data),
+        }
+        frames += 1;
+        // Every frame is a frame-number line: there cannot be more frames than bytes.
+        assert!(frames <= amc_bytes.len(), "{frames} frames from {} bytes", amc_bytes.len());
+        assert!(reader.frame_number().is_some(), "a frame without its number");
+        check_frame(&skeleton, &frame, frames);
+        let values = reader.channel_values();
+        assert_eq!(values.len(), channels, "one value per channel");
+        assert!(values.iter().all(|v| v.is_finite()), "frame {frames}: values {values:?}");
+        let asf = reader.asf();
+        for v in asf.limit_violations(values) {
+            assert!(v.joint < skeleton.len() && !v.limit.contains(v.value), "a violation inside its limit: {v:?}");
+        }
+        for (j, &q) in frame.rotations.iter().enumerate() {
+            let Some(angles) = asf.rotation_to_angles(j, q) else { continue };
+            assert!(angles.iter().all(|a| a.is_finite()), "frame {frames} joint {j}: angles {angles:?}");
+            let mut again = vec![0.0; asf.channel_range(j).len()];
+            let mut rotations = angles.into_iter();
+            for (slot, c) in again.iter_mut().zip(&asf.joints()[j].channels) {
+                if c.rotation_axis().is_some() {
+                    *slot = rotations.next().unwrap_or_default();
+                }
+            }
+            let back = asf.local_rotation(j, &again);
+            assert!(back.dot(q).abs() > 1.0 - 1e-3, "frame {frames} joint {j}: {q} turns into {angles:?}, back {back}");
+        }
+    }
+    assert!(matches!(reader.next_frame(&mut frame), Ok(false)), "a frame after the end");
+}
+
+/// The name the `akhter` inputs go by in errors.
+const AKHTER_FILE: &str = "fuzz-input.json";
+
+/// Akhter & Black's release: the bytes as a static pose ([`StaticPose::from_json`]), as a
+/// model ([`AkhterModel::from_json`], with the built-in static pose) and as a testing set
+/// ([`TestingSet::from_json`]). Errors must be short and printable and name a place in the
+/// input; what loads must answer `isValid` on probe poses without panicking, with verdicts
+/// that agree with the model's grid: a static pose with the built-in model, a model on probe
+/// poses and directions, a testing set's poses with the built-in model.
+pub fn akhter(data: &[u8]) {
+    match StaticPose::from_json(data, AKHTER_FILE) {
+        Ok(pose) => {
+            let model = AkhterModel::from_json(builtin_model_json().as_bytes(), "built-in", pose.clone())
+                .expect("the built-in model loads with any static pose");
+            probe_akhter(&model, &[]);
+        }
+        Err(e) => check_akhter_error(&e, data),
+    }
+    match AkhterModel::from_json(data, AKHTER_FILE, builtin_static_pose().clone()) {
+        Ok(model) => probe_akhter(&model, &[]),
+        Err(e) => check_akhter_error(&e, data),
+    }
+    match TestingSet::from_json(data, AKHTER_FILE) {
+        Ok(set) => {
+            // Each pose takes 54 numbers, each at least one byte and a comma.
+            assert!(set.poses().len() * 108 <= data.len() + 1, "{} poses from {} bytes", set.poses().len(), data.len());
+            probe_akhter(builtin_model(), set.poses());
+        }
+        Err(e) => check_akhter_error(&e, data),
+    }
+}
+
+/// The built-in static pose's JSON: [`akhter_json::STANDING`] with the release's `a`.
+fn builtin_static_pose() -> &'static StaticPose {
+    static POSE: OnceLock<StaticPose> = OnceLock::new();
+    POSE.get_or_init(|| {
+        let json = akhter_json::static_pose_json(&akhter_json::STANDING, akhter_json::RELEASE_A);
+        StaticPose::from_json(json.as_bytes(), "built-in").expect("the built-in static pose loads")
+    })
+}
+
+/// The built-in model's JSON: [`akhter_json::model_json`] with 45° bins.
+fn builtin_model_json() -> &'static str {
+    static JSON: OnceLock<String> = OnceLock::new();
+    JSON.get_or_init(|| akhter_json::model_json(45.0))
+}
+
+/// The built-in model, with the built-in static pose.
+fn builtin_model() -> &'static AkhterModel {
+    static MODEL: OnceLock<AkhterModel> = OnceLock::new();
+    MODEL.get_or_init(|| {
+        AkhterModel::from_json(builtin_model_json().as_bytes(), "built-in", builtin_static_pose().clone())
+            .expect("the built-in model loads")
+    })
+}
+
+/// An Akhter error names the input, a line and column inside it, and is short and printable.
+fn check_akhter_error(e: &AkhterError, data: &[u8]) {
+    assert_eq!(e.file(), AKHTER_FILE, "{e}");
+    if let AkhterError::Syntax { line, column, .. } = *e {
+        let lines = data.iter().filter(|&&b| b == b'\n').count() + 1;
+        assert!((1..=lines).contains(&line), "line {line} of {lines}: {e}");
+        assert!((1..=data.len() + 1).contains(&column), "column {column} of {} bytes: {e}", data.len());
+    }
+    let text = e.to_string();
+    assert!(text.starts_with(AKHTER_FILE), "{text}");
+    assert!(
+        text.len() <= MAX_MESSAGE,
+        "a message of {} bytes: {}",
+        text.len(),
+        text.chars().take(200).collect::<String>()
+    );
+    assert!(!text.chars().any(char::is_control), "a control character in {text:?}");
+}
+
+/// Asks `model` about `poses`, the static pose, probe poses (the static pose turned, scaled,
+/// with limbs moved, and degenerate ones) and probe directions, checking each answer against
+/// the model's grid.
+fn probe_akhter(model: &AkhterModel, poses: &[[DVec3; 17]]) {
+    let (az, el) = (model.azimuth_bins(), model.elevation_bins());
+    assert!(az >= 3 && el == (az - 1) / 2 + 1, "a grid of {az} × {el}");
+    assert!(model.bin_deg() > 0.0 && (model.bin_deg() * (az - 1) as f64 - 360.0).abs() < 1e-6, "{}", model.bin_deg());
+    let check = |v: &BoneVerdicts| {
+        assert!(v.valid_count() <= Bone::JUDGED.len(), "{} valid bones", v.valid_count());
+        for (bone, _) in v.iter() {
+            if let Some(d) = v.direction(bone) {
+                assert!((d.length() - 1.0).abs() < 1e-9, "{bone:?}: direction {d}");
+            }
+            if let Some(b) = v.bin(bone) {
+                assert!(b.azimuth < az && b.elevation < el, "{bone:?}: bin {b:?} of {az} × {el}");
+            }
+        }
+        let _ = (v.overall(), v.release_flags());
+    };
+    let rest = *model.static_pose().points();
+    let mut probes: Vec<[DVec3; 17]> = poses.iter().take(64).copied().collect();
+    probes.push(rest);
+    for k in 0..12 {
+        let t = k as f64 * 0.55;
+        let turn = joint_limits::glam::DQuat::from_axis_angle(DVec3::new(t.sin(), 1.0, t.cos()).normalize(), t);
+        let mut p = rest.map(|x| turn * x * (1.0 + t));
+        // Swing one limb point about, so conditioned bones leave their rest bins.
+        p[4 + k % 12] += DVec3::new(t.cos(), t.sin(), (2.0 * t).sin()) * 3.0;
+        probes.push(p);
+    }
+    probes.push([DVec3::ZERO; 17]);
+    let mut broken = rest;
+    broken[3] = DVec3::NAN;
+    broken[11] = DVec3::INFINITY;
+    probes.push(broken);
+    probes.push(rest.map(|x| x * 1e300));
+    for pose in &probes {
+        check(&model.is_valid_f64(pose));
+    }
+    check(&model.is_valid(&rest.map(|x| x.as_vec3())));
+    let mut directions: Vec<DVec3> = (0..40)
+        .map(|i| {
+            let t = i as f64 * 0.37;
+            DVec3::new(t.cos() * (2.0 * t).sin(), (3.0 * t).cos(), t.sin())
+        })
+        .collect();
+    directions.extend([DVec3::X, -DVec3::X, DVec3::Y, -DVec3::Y, DVec3::Z, -DVec3::Z, DVec3::ZERO, DVec3::NAN]);
+    for &d in &directions {
+        if let Some(b) = model.bin(d) {
+            assert!(b.azimuth < az && b.elevation < el, "direction {d}: bin {b:?} of {az} × {el}");
+        }
+    }
+    for bone in Bone::ALL {
+        for (i, &d) in directions.iter().enumerate() {
+            let parent = directions[(i * 7 + 3) % directions.len()];
+            let _ = model.direction_verdict(bone, Some(parent), d);
+            let _ = model.child_frame_in_parent(bone, parent);
+        }
+        let _ = model.direction_verdict(bone, None, DVec3::Y);
+        if let Some(fraction) = model.occupied_sphere_fraction(bone) {
+            assert!((0.0..=1.0 + 1e-9).contains(&fraction), "{bone:?}: occupied fraction {fraction}");
+        }
+    }
 }
