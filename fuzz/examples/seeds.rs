@@ -8,8 +8,8 @@ use joint_limits::{
     Activation, CalibrationOptions, Discriminator, DiscriminatorWeights, Grid, JointModel, JointSpec, LookupMap,
     LookupMapBuilder, Metrics, Provenance, Skeleton, SubjectCounts, SwingTwist, VoxelCounts, calibrate,
 };
-use joint_limits::{Format, Frame, MotionReader};
 use joint_limits::{AmcReader, AsfSkeleton};
+use joint_limits::{Format, Frame, MotionReader};
 use joint_limits_akhter::{AkhterModel, StaticPose, TestingSet};
 use joint_limits_fuzz::akhter_json::{RELEASE_A, STANDING, model_json, static_pose_json, testing_set_json};
 use joint_limits_fuzz::{ASF_AMC_SEPARATOR, TARGETS, file_of_payload, split_asf_amc};
@@ -314,7 +314,11 @@ fn read_akhter(bytes: &[u8]) -> [bool; 3] {
     let pose = StaticPose::from_json(bytes, "seed").ok();
     let model_pose = StaticPose::from_json(static_pose_json(&STANDING, RELEASE_A).as_bytes(), "built-in")
         .expect("the built-in static pose loads");
-    [pose.is_some(), AkhterModel::from_json(bytes, "seed", model_pose).is_ok(), TestingSet::from_json(bytes, "seed").is_ok()]
+    [
+        pose.is_some(),
+        AkhterModel::from_json(bytes, "seed", model_pose).is_ok(),
+        TestingSet::from_json(bytes, "seed").is_ok(),
+    ]
 }
 
 /// Whether `bytes` read as `format` without error, and how many frames.

@@ -10,7 +10,8 @@ use joint_limits_akhter::{Bone, BoneKind};
 /// A MATLAB array of `shape` holding `data` (column-major).
 #[must_use]
 pub fn array(shape: &[usize], data: &[f64]) -> String {
-    let values: Vec<String> = data.iter().map(|x| if x.is_nan() { "NaN".to_owned() } else { format!("{x:?}") }).collect();
+    let values: Vec<String> =
+        data.iter().map(|x| if x.is_nan() { "NaN".to_owned() } else { format!("{x:?}") }).collect();
     let shape: Vec<String> = shape.iter().map(ToString::to_string).collect();
     format!(r#"{{"shape": [{}], "order": "column-major (MATLAB)", "data": [{}]}}"#, shape.join(", "), values.join(", "))
 }
@@ -93,7 +94,15 @@ pub fn model_json(jmp_deg: f64) -> String {
     let occupancy: Vec<f64> = (0..n).map(|i| f64::from(u8::from(wave(0, i) > -0.4))).collect();
     let mut plane = Vec::with_capacity(4 * n);
     for k in 0..4 {
-        plane.extend((0..n).map(|i| if i % 7 == 3 { f64::NAN } else if k == 3 { -0.5 } else { wave(k + 1, i) }));
+        plane.extend((0..n).map(|i| {
+            if i % 7 == 3 {
+                f64::NAN
+            } else if k == 3 {
+                -0.5
+            } else {
+                wave(k + 1, i)
+            }
+        }));
     }
     let e2: Vec<f64> = (0..3).flat_map(|k| (0..n).map(move |i| wave(k + 5, i))).collect();
     let bounds: Vec<f64> =
