@@ -451,6 +451,8 @@ struct RawRoot {
     channels: Vec<AsfChannel>,
     axis: [Vec3; 3],
     position: [f32; 3],
+    /// The line of `position` (the section's header line without one).
+    position_line: usize,
     orientation: [f32; 3],
 }
 
@@ -673,6 +675,7 @@ impl<'a> AsfParser<'a> {
 
     fn root(&self, header: usize) -> Result<RawRoot, ReadError> {
         let (mut order, mut axis, mut position, mut orientation) = (None, None, None, None);
+        let mut position_line = header;
         while let Some(l) = self.field_line() {
             match l.tokens[0].to_ascii_lowercase().as_str() {
                 "order" => {
@@ -692,7 +695,10 @@ impl<'a> AsfParser<'a> {
                     [_, t] => axis = Some(self.order(l.no, t)?),
                     _ => return Err(self.err(l.no, "expected 'axis' and one order token such as XYZ")),
                 },
-                "position" => position = Some(self.numbers::<3>(l, "the root position x y z")?),
+                "position" => {
+                    position = Some(self.numbers::<3>(l, "the root position x y z")?);
+                    position_line = l.no;
+                }
                 "orientation" => orientation = Some(self.numbers::<3>(l, "the root orientation x y z")?),
                 other => {
                     return Err(self.err(
@@ -709,6 +715,7 @@ impl<'a> AsfParser<'a> {
             channels: order,
             axis: axis.unwrap_or([Vec3::X, Vec3::Y, Vec3::Z]),
             position: position.unwrap_or_default(),
+            position_line,
             orientation: orientation.unwrap_or_default(),
         })
     }
@@ -899,7 +906,7 @@ impl<'a> AsfParser<'a> {
         &self,
         name: String,
         units: AsfUnits,
-        RawRoot { channels: root_channels, axis: root_axis, position, orientation }: RawRoot,
+        RawRoot { channels: root_channels, axis: root_axis, position, position_line, orientation }: RawRoot,
         bones: Vec<RawBone<'a>>,
         hierarchy: &[HierarchyLine<'a>],
     ) -> Result<AsfSkeleton, ReadError> {
@@ -952,6 +959,19 @@ impl<'a> AsfParser<'a> {
             joint_of[n] = j;
         }
         let to_local = 1.0 / units.length;
+        // A small length multiplier scales finite numbers past f32: refuse rather than place the
+        // skeleton at infinity.
+        let root_position = Vec3::from_array(position) * to_local;
+        if !root_position.is_finite() {
+            return Err(self.err(
+                position_line,
+                format!(
+                    "the root position {position:?} divided by the length multiplier {} is {root_position} in local units; expected a position within ±{:e}",
+                    units.length,
+                    f32::MAX
+                ),
+            ));
+        }
         let angle = |v: [f32; 3]| v.map(|a| units.angle.to_radians(a));
         let euler = |v: [f32; 3], axes: [Vec3; 3]| fixed_axes(axes.into_iter().zip(angle(v)));
         let segment =
@@ -1020,7 +1040,7 @@ impl<'a> AsfParser<'a> {
             skeleton,
             joints: asf_joints,
             channel_start,
-            root_position: Vec3::from_array(position) * to_local,
+            root_position,
         })
     }
 }
@@ -1153,6 +1173,7 @@ impl<R: BufRead> AmcReader<R> {
         self.seen.fill(false);
         self.values.fill(0.0);
         let mut lines = 0usize;
+        let mut root_line = header;
         while self.read_line()? {
             let trimmed = self.line.trim_ascii();
             if trimmed.is_empty() || trimmed.starts_with(b"#") {
@@ -1184,6 +1205,9 @@ impl<R: BufRead> AmcReader<R> {
                     format!("bone {} appears twice in frame {number}", quote(&name)),
                 ));
             }
+            if j == 0 {
+                root_line = self.line_no;
+            }
             let range = self.asf.channel_range(j);
             let want = range.len();
             let mut count = 0;
@@ -1202,8 +1226,24 @@ impl<R: BufRead> AmcReader<R> {
                 };
                 if count < want {
                     let c = self.asf.joints[j].channels[count];
-                    self.values[range.start + count] =
+                    let local =
                         if c.rotation_axis().is_some() { self.angle.to_radians(v) } else { v / self.asf.units.length };
+                    // A translation divided by a small length multiplier can pass f32's range.
+                    if !local.is_finite() {
+                        return Err(ReadError::syntax(
+                            &self.path,
+                            self.line_no,
+                            format!(
+                                "value {} of {}: {} divided by the length multiplier {} is {local} in local units; expected a translation within ±{:e}",
+                                count + 1,
+                                quote(&name),
+                                echo(field),
+                                self.asf.units.length,
+                                f32::MAX
+                            ),
+                        ));
+                    }
+                    self.values[range.start + count] = local;
                 }
                 count += 1;
             }
@@ -1253,7 +1293,19 @@ impl<R: BufRead> AmcReader<R> {
                 _ => {}
             }
         }
-        frame.root_position = self.asf.root_position + t;
+        let position = self.asf.root_position + t;
+        if !position.is_finite() {
+            return Err(ReadError::syntax(
+                &self.path,
+                root_line,
+                format!(
+                    "the root translation {t} plus the ASF's root position {} is {position} in local units; expected a position within ±{:e}",
+                    self.asf.root_position,
+                    f32::MAX
+                ),
+            ));
+        }
+        frame.root_position = position;
         self.frame_number = Some(number);
         Ok(true)
     }
@@ -1697,5 +1749,34 @@ a 0
         let mut f = Frame::default();
         assert!(r.next_frame(&mut f).unwrap() && r.next_frame(&mut f).unwrap() && !r.next_frame(&mut f).unwrap());
         assert_eq!(f, m.frames[1]);
+    }
+
+    /// Found by hand beside the `asf_amc` fuzz target: a small length multiplier scaled finite
+    /// positions past f32, giving a skeleton or frames at infinity.
+    #[test]
+    fn positions_past_f32_in_local_units_are_refused() {
+        let line_of =
+            |text: &str, start: &str| text.lines().position(|l| l.trim_start().starts_with(start)).unwrap() + 1;
+        let tiny_unit = ASF.replace("length 0.5", "length 1e-30");
+        let far = tiny_unit.replace("position 0 0 0", "position 0 1e10 0");
+        let e = asf(&far).unwrap_err();
+        assert_eq!(e.line, line_of(&far, "position"), "{e}");
+        assert!(e.to_string().contains("divided by the length multiplier 0.000000000000000000000000000001"), "{e}");
+        assert!(e.to_string().ends_with("expected a position within ±3.4028235e38"), "{e}");
+
+        // The skeleton is fine; a root translation of 1e10 is not.
+        assert_eq!(frames(&tiny_unit, AMC).unwrap().len(), 2);
+        let amc = AMC.replace("root 1 2 3", "root 1 1e10 3");
+        let e = frames(&tiny_unit, &amc).unwrap_err();
+        assert_eq!(e.line, line_of(&amc, "root"), "{e}");
+        assert!(e.to_string().contains("value 2 of 'root': '1e10' divided by the length multiplier"), "{e}");
+
+        // Each finite, their sum not.
+        let edge = ASF.replace("length 0.5", "length 1").replace("position 0 0 0", "position 3e38 0 0");
+        let amc = AMC.replace("root 1 2 3", "root 3e38 2 3");
+        let e = frames(&edge, &amc).unwrap_err();
+        assert_eq!(e.line, line_of(&amc, "root"), "{e}");
+        assert!(e.to_string().contains("plus the ASF's root position"), "{e}");
+        assert!(frames(&edge, AMC).unwrap().iter().all(|f| f.root_position.is_finite()));
     }
 }
