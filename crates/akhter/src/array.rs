@@ -10,6 +10,19 @@ pub(crate) const COLUMN_MAJOR: &str = "column-major (MATLAB)";
 /// Most dimensions accepted in a shape (the release's largest array has four).
 const MAX_DIMS: usize = 8;
 
+/// Characters of a string from the file quoted in an error message.
+const ECHO_CHARS: usize = 40;
+
+/// `text` from the file for an error message: quoted with control characters escaped, and cut
+/// at [`ECHO_CHARS`] characters followed by its length when longer, so that a message stays
+/// short whatever the file holds.
+fn echo(text: &str) -> String {
+    match text.char_indices().nth(ECHO_CHARS) {
+        None => format!("{text:?}"),
+        Some((cut, _)) => format!("{:?}… ({} bytes)", &text[..cut], text.len()),
+    }
+}
+
 /// A MATLAB numeric or logical array: its shape and, when kept, its values.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub(crate) struct MatArray {
@@ -75,7 +88,7 @@ pub(crate) fn read_array<R: Read>(r: &mut JsonReader<R>, field: &str, keep: bool
             file: file.to_owned(),
             field: format!("{field}.order"),
             expected: "\"column-major (MATLAB)\"",
-            found: format!("{order:?}"),
+            found: echo(&order),
         });
     }
     let expected = shape.iter().try_fold(1usize, |acc, &d| acc.checked_mul(d));
@@ -223,5 +236,19 @@ mod tests {
         assert!(matches!(fractional, Err(AkhterError::Value { .. })));
         let twice = parse(r#"{"shape": [1], "shape": [1], "order": "column-major (MATLAB)", "data": [1]}"#, true);
         assert!(matches!(twice, Err(AkhterError::DuplicateField { .. })));
+    }
+
+    /// Found by hand beside the `akhter` fuzz target: the order string was echoed whole, so a
+    /// long one made a message of any length.
+    #[test]
+    fn a_long_or_binary_order_is_quoted_short_and_escaped() {
+        let long = "row-major ".repeat(1000);
+        let e = parse(&format!(r#"{{"shape": [1], "order": "{long}", "data": [1]}}"#), true).unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            format!(r#"t.json: x.order is "{}"… (10000 bytes), expected "column-major (MATLAB)""#, &long[..ECHO_CHARS])
+        );
+        let e = parse(r#"{"shape": [1], "order": "a\u001bb\u0085", "data": [1]}"#, true).unwrap_err();
+        assert_eq!(e.to_string(), r#"t.json: x.order is "a\u{1b}b\u{85}", expected "column-major (MATLAB)""#);
     }
 }
