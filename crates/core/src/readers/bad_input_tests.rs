@@ -247,14 +247,20 @@ fn undetectable_files_say_what_was_expected() {
 }
 
 /// Every test that `docs/bad-input.md` names exists in this crate (or, for rows marked
-/// (train), in `train`'s sources or tests), so the table cannot point at a test that was
-/// renamed or removed.
+/// (train) or (akhter), in the sources or tests of `train` or `joint-limits-akhter`), so the
+/// table cannot point at a test that was renamed or removed.
 #[test]
 fn the_bad_input_table_names_tests_that_exist() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     let table = std::fs::read_to_string(root.join("../../docs/bad-input.md")).unwrap();
     let mut sources = String::new();
-    let mut dirs = vec![root.join("src"), root.join("../train/src"), root.join("../train/tests")];
+    let mut dirs = vec![
+        root.join("src"),
+        root.join("../train/src"),
+        root.join("../train/tests"),
+        root.join("../akhter/src"),
+        root.join("../akhter/tests"),
+    ];
     while let Some(dir) = dirs.pop() {
         for entry in std::fs::read_dir(dir).unwrap() {
             let p = entry.unwrap().path();
