@@ -46,7 +46,7 @@
 //! - `sampling` (default): the synthetic labelled samples of §4.1–4.2 ([`sampling`]), seeded
 //!   with `rand_pcg`.
 //! - `shipped` (off): the limits shipped with the repository, embedded in the binary
-//!   ([`shipped`]). Each set carries the terms of its data: the `h36m` sets Human3.6M's
+//!   (the `joint_limits::shipped` module). Each set carries the terms of its data: the `h36m` sets Human3.6M's
 //!   (research, non-commercial), the `cmu` sets the CMU Graphics Lab Motion Capture Database's
 //!   (free to use, also inside products; not to be resold; credit mocap.cs.cmu.edu).
 //!
