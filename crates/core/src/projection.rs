@@ -10,7 +10,9 @@
 //! the endpoint circularly nearer to it (this handles the twist wrap at ±π). Candidates are
 //! judged by the true geodesic angle `2·acos(|q·q'|)`, and the answer is the best candidate
 //! over all cells: [`LookupMap::project`] is exact over the cells' candidates, up to the inward
-//! nudges below.
+//! nudges below and to `f32`: `|q·q'|` is compared in `f32`, whose steps near 1 (6·10⁻⁸) order
+//! two candidates closer than about 10⁻³ rad to the query only to within about 2·10⁻⁴ rad of
+//! each other (an error of 0.01° in the angle moved, never in validity).
 //!
 //! ## The search and its bound
 //! Cells are not scanned one by one. For a region of swing with centre `c` and radius `ρ` (the
