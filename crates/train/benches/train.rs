@@ -2,7 +2,7 @@
 //! 70 000 samples, 20 epochs, batch 256, one thread) and the same with ReLU, and one epoch
 //! at each hidden size.
 //!
-//! `cargo bench -p train --bench train`. Target (issue 4): ≤ 0.1 s per network. Samples come
+//! `cargo bench -p train --bench train`. Target: ≤ 0.1 s per network. Samples come
 //! from the shipped RightUpLeg map.
 
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
