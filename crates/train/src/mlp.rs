@@ -32,8 +32,8 @@
 //!
 //! ReLU trains about 1.4× and infers about 3× faster (no division per hidden unit), but is
 //! slightly less accurate on most joints, and its piecewise-linear boundary is not the
-//! smooth implicit function of §5. tanh meets the speed targets (≤ 0.1 s to train a network, ≤ 100 ns a query), so it is the
-//! default.
+//! smooth implicit function of §5. tanh meets the speed targets (≤ 0.1 s to train a network,
+//! ≤ 100 ns a query), so it is the default.
 
 use joint_limits::fast_math::{self, sigmoid};
 use joint_limits::sampling::{Labelled, SampleRng};
