@@ -154,15 +154,20 @@ impl LimitSet {
         let manifest_path = dir.join(MANIFEST_FILE);
         if std::fs::symlink_metadata(&manifest_path).is_ok() {
             let manifest = SetManifest::load(&manifest_path).map_err(LimitSetError::Manifest)?;
-            // The checksums first, one file at a time, so that a folder of many large models
-            // is not held twice in memory.
+            // Each file read once, one at a time: its checksum for the manifest and its model,
+            // kept decoded (or its error) until the manifest has been checked, whose mismatch
+            // is the error to report first.
             let mut present = Vec::with_capacity(paths.len());
-            for p in &paths {
-                let bytes = crate::model_file::read(p).map_err(LimitSetError::Model)?;
+            let mut models = Vec::with_capacity(paths.len());
+            for p in paths {
+                let bytes = crate::model_file::read(&p).map_err(LimitSetError::Model)?;
                 let name = p.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
                 present.push(crate::manifest::ManifestEntry::of(&name, &bytes));
+                let model = JointModel::from_bytes(&p, &bytes).map_err(LimitSetError::Model);
+                models.push(model.map(|m| (p, m)));
             }
             check(&manifest, source.clone(), present)?;
+            return Self::collect(source, models.into_iter());
         }
         let models = paths.into_iter().map(|p| JointModel::load(&p).map(|m| (p, m)).map_err(LimitSetError::Model));
         Self::collect(source, models)

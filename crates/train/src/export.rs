@@ -594,10 +594,15 @@ fn joint_constraint(model: &JointModel, rotations: &[Quat], args: &ExportArgs, s
         so3_volume: shape.volume(p.a, p.b, p.t1 - p.t0),
     };
     let fitted = measure(Shape::ExpMap);
-    let at_map = fit(rotations, map_coverage, args.fit_samples).map(|m| Measured {
-        data_coverage: coverage(&m, Shape::ExpMap, rotations),
-        so3_volume: Shape::ExpMap.volume(m.a, m.b, m.t1 - m.t0),
-    });
+    // Without a discriminator the target was the map's coverage already: the same fit.
+    let at_map = if net_coverage.is_none() {
+        Some(fitted)
+    } else {
+        fit(rotations, map_coverage, args.fit_samples).map(|m| Measured {
+            data_coverage: coverage(&m, Shape::ExpMap, rotations),
+            so3_volume: Shape::ExpMap.volume(m.a, m.b, m.t1 - m.t0),
+        })
+    };
     let a = model.frame().align();
     let (twist, plane) = (p.frame * Vec3::Y, p.frame * Vec3::X);
     // Turn the child side's frame about the bone by δ so that the twist range is centred on 0

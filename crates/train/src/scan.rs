@@ -178,7 +178,7 @@ fn hint(set: &LimitSet, skeleton: &joint_limits::Skeleton) -> String {
 }
 
 /// The shared joints' names, comma-separated.
-fn shared_names() -> String {
+pub(crate) fn shared_names() -> String {
     joint_limits::SHARED_JOINTS.iter().map(|j| j.0).collect::<Vec<_>>().join(", ")
 }
 

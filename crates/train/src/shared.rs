@@ -40,8 +40,7 @@ impl Judged<'_> {
                 out[*target]
             }
         };
-        SwingTwist::from_quat_in_frame(local, self.model.frame(), self.model.composition())
-            .is_ok_and(|st| self.model.map().is_valid(st))
+        self.model.swing_twist(local).is_some_and(|st| self.model.map().is_valid(st))
     }
 }
 
@@ -80,7 +79,7 @@ pub fn compare(a: &LimitSet, b: &LimitSet, view: KnownSkeleton, samples: usize, 
         })
         .collect::<Result<_>>()?;
     if out.is_empty() {
-        bail!("{} and {} share none of the joints {}", a.source(), b.source(), names());
+        bail!("{} and {} share none of the joints {}", a.source(), b.source(), crate::scan::shared_names());
     }
     Ok(out)
 }
@@ -97,11 +96,6 @@ fn judged<'s>(set: &'s LimitSet, name: &str, view: KnownSkeleton, other: KnownSk
     }
     let target = other.skeleton().index_of(name).context("a shared joint is in both built-in skeletons")?;
     Ok(Judged { model, retarget: Some((Retarget::between(view, other)?, target)) })
-}
-
-/// The shared joints' names, comma-separated.
-fn names() -> String {
-    SHARED_JOINTS.iter().map(|j| j.0).collect::<Vec<_>>().join(", ")
 }
 
 #[allow(clippy::too_many_arguments)]
