@@ -27,11 +27,13 @@
 //! `|q·r| ≤ cos(max(0, β − ρ)/2)·cos(max(0, Δ − κ)/2)`.
 //!
 //! A map's bins are grouped in a tree of blocks (32 × 32 bins), tiles (8 × 8) and quads
-//! (4 × 2), each node bounded so over its bins. A query first evaluates its own bin, then goes
-//! depth first: among a node's children first into the one nearest by the same score at its
-//! centre, then into every other whose bound beats the best candidate found; it evaluates the
-//! candidates of a quad's bins exactly, 8 at a time. The result is the brute-force answer over
-//! all cells; only the work differs.
+//! (4 × 2), each node bounded so over its bins. A query first evaluates its own bin's quad (or,
+//! when its bin holds no cell, the quads of the cells in the nearest ring of bins around it, up
+//! to two bins away), so that pruning starts from a close candidate; then it goes depth first:
+//! among a node's children first into the one nearest by the same score at its centre, then
+//! into every other whose bound beats the best candidate found; it evaluates the candidates of
+//! a quad's bins exactly, 8 at a time. The result is the brute-force answer over all cells;
+//! only the work differs.
 //!
 //! The bound is loose by the node's radius and ignores how the twist hull is spread over the
 //! node's swings; it is weakest for a query whose bone direction is near a node's centre but

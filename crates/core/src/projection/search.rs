@@ -6,7 +6,10 @@
 //! The tables are kept small because a query is bound by memory more than by arithmetic: a
 //! node is 40 bytes (its centre swing, radius and twist hull), a bin 32 (its rectangle and first
 //! interval), both in structures of arrays of 8; a tile's quads and a quad's bins fill one
-//! chunk of 8 each, and the children of the nodes that pass are prefetched together.
+//! chunk of 8 each, and the children of the nodes that pass are prefetched together. A node's
+//! children are bounded only against the best candidate found so far, which only improves, so a
+//! node that fails once is dropped at once; the lanes that pass are picked from one comparison
+//! mask, not lane by lane.
 
 use super::{PROJECTION_EDGE as EDGE, PROJECTION_MIN_WIDTH as MIN_WIDTH, PROJECTION_RIM as RIM};
 use crate::lookup_map::LookupMap;
@@ -51,6 +54,8 @@ struct Cell {
     /// The bin's intervals, `intervals[start..end]`.
     start: u32,
     end: u32,
+    /// A copy of the first of them: the answer's cell is read once, not then its interval.
+    first: Interval,
 }
 
 /// [`LANES`] nodes as a structure of arrays: each node's centre swing `S`, the swing quaternion
@@ -191,9 +196,11 @@ struct ChunkInfo {
     /// The cell of lane 0: a chunk holds the bins of one quad, whose cells are numbered
     /// consecutively, so lane `l` holds cell `cell + l`.
     cell: u32,
+    /// The lanes that hold a bin, one bit each (the rest are padding).
+    used: u8,
     /// The lanes that the 8-lane pass cannot judge alone, one bit each: rim bins (the candidate
     /// must be pulled into the disk) and bins with more than one interval.
-    special: u32,
+    special: u8,
 }
 
 /// The search structure of one map.
@@ -201,16 +208,15 @@ struct ChunkInfo {
 pub(crate) struct Tables {
     /// One level per entry of [`SIDES`].
     levels: Vec<Level>,
-    /// The bins of every quad, chunk-aligned per quad; a quad's children are `(first lane,
-    /// end lane)` in these chunks.
+    /// The bins of every quad, one chunk per quad; a quad's children are `(chunk, chunk + 1)`.
     bins: Vec<BinChunk>,
     /// Per chunk of [`Self::bins`], its first cell and its special lanes.
     chunk_info: Vec<ChunkInfo>,
     cells: Vec<Cell>,
     intervals: Vec<Interval>,
     /// The grid; the box `(x0, y0, w, h)` of bins `[x0, x0 + w) × [y0, y0 + h)` that holds
-    /// every cell; and per bin of the box, row by row, its cell (`u32::MAX` for none): the
-    /// query's own bin is tried first, found with one look-up.
+    /// every cell; and per bin of the box, row by row, the chunk of its cell (`u32::MAX` for
+    /// none): the query's own quad is tried first, found with one look-up.
     grid: crate::bins::Grid,
     own_box: (u32, u32, u32, u32),
     own: Vec<u32>,
@@ -264,6 +270,7 @@ impl Tables {
                 rim: far > lim,
                 start: 0,
                 end: 0,
+                first: intervals[0],
             };
             entries.push((key(i1, i2), cell, intervals));
         }
@@ -283,15 +290,18 @@ impl Tables {
         if !keys.is_empty() {
             t.build_children(&keys, 0, &mut bins);
         }
-        // Cells are numbered in key order (the tree is built depth first over the sorted keys).
+        // Cells are numbered in key order (the tree is built depth first over the sorted keys),
+        // so cell `k` lies in the last chunk whose first cell is at most `k`.
+        let chunk_of = |k: u32| t.chunk_info.partition_point(|i| i.cell <= k) as u32 - 1;
         if let (Some(x0), Some(y0)) = (keys.iter().map(|k| k[7]).min(), keys.iter().map(|k| k[6]).min()) {
             let w = keys.iter().map(|k| k[7]).max().unwrap_or(x0) - x0 + 1;
             let h = keys.iter().map(|k| k[6]).max().unwrap_or(y0) - y0 + 1;
             t.own_box = (x0, y0, w, h);
-            t.own = vec![u32::MAX; (w * h) as usize];
+            let mut own = vec![u32::MAX; (w * h) as usize];
             for (k, key) in keys.iter().enumerate() {
-                t.own[((key[6] - y0) * w + key[7] - x0) as usize] = k as u32;
+                own[((key[6] - y0) * w + key[7] - x0) as usize] = chunk_of(k as u32);
             }
+            t.own = own;
         }
         t
     }
@@ -322,20 +332,18 @@ impl Tables {
         self.levels[depth].push_group(&nodes)
     }
 
-    /// Places the bins of one quad in whole chunks: their lane range and extent.
+    /// Places the bins of one quad (at most [`LANES`]) in one chunk: its range and extent.
     fn place_bins(&mut self, bins: &mut [Option<(Cell, Vec<Interval>)>]) -> ((u32, u32), Extent) {
-        let first = self.bins.len() * LANES;
+        let c = self.bins.len();
+        self.bins.push(BinChunk::PADDING);
+        self.chunk_info.push(ChunkInfo { cell: self.cells.len() as u32, used: 0, special: 0 });
         let mut extent = Extent::EMPTY;
-        for (lane, entry) in bins.iter_mut().enumerate() {
+        for (l, entry) in bins.iter_mut().enumerate() {
             let (mut cell, ivs) = entry.take().expect("each bin is placed once");
-            if lane % LANES == 0 {
-                self.bins.push(BinChunk::PADDING);
-                self.chunk_info.push(ChunkInfo { cell: self.cells.len() as u32, special: 0 });
-            }
-            let (c, l) = (self.bins.len() - 1, lane % LANES);
             let chunk = &mut self.bins[c];
             [chunk.lo1[l], chunk.hi1[l], chunk.lo2[l], chunk.hi2[l]] = cell.rect;
             [chunk.cl[l], chunk.sl[l], chunk.ch[l], chunk.sh[l]] = ivs[0].half;
+            self.chunk_info[c].used |= 1 << l;
             if cell.rim || ivs.len() > 1 {
                 self.chunk_info[c].special |= 1 << l;
             }
@@ -349,7 +357,7 @@ impl Tables {
             debug_assert_eq!(self.chunk_info[c].cell + l as u32, self.cells.len() as u32);
             self.cells.push(cell);
         }
-        ((first as u32, (first + bins.len()) as u32), extent)
+        ((c as u32, c as u32 + 1), extent)
     }
 
     /// The best cell for the query `q` (unit, in the map's frame) with swing parameters
@@ -379,12 +387,31 @@ impl Tables {
         // and a good first cell prunes most of the tree.
         let (x0, y0, w, h) = self.own_box;
         let (x, y) = (self.grid.axis_bin(query.s1).wrapping_sub(x0), self.grid.axis_bin(query.s2).wrapping_sub(y0));
-        if x < w
-            && y < h
-            && let Some(&k) = self.own.get((y * w + x) as usize)
-            && k != u32::MAX
-        {
-            self.scan_special(k, query, &mut best);
+        let chunk_at = |dx: i32, dy: i32| {
+            let (x, y) = (x.wrapping_add_signed(dx), y.wrapping_add_signed(dy));
+            if x < w && y < h { self.own.get((y * w + x) as usize).copied().filter(|&c| c != u32::MAX) } else { None }
+        };
+        if let Some(c) = chunk_at(0, 0) {
+            self.scan_chunk(c as usize, query, &mut best);
+        } else {
+            // Not a cell: the quads of the cells of the nearest ring of bins around it that
+            // holds any.
+            let mut last = u32::MAX;
+            for r in 1..=2i32 {
+                for d in -r..r {
+                    for (dx, dy) in [(d, -r), (r, d), (-d, r), (-r, -d)] {
+                        if let Some(c) = chunk_at(dx, dy)
+                            && c != last
+                        {
+                            self.scan_chunk(c as usize, query, &mut best);
+                            last = c;
+                        }
+                    }
+                }
+                if best.cell != u32::MAX {
+                    break;
+                }
+            }
         }
         // Depth first: in each group of nodes the one nearest by the score at its centre
         // first, so that the pruning soon works from a good cell; then the others whose bound
@@ -393,11 +420,7 @@ impl Tables {
         // taken in windows of 64 (all of them, for maps of up to 64 blocks).
         let all = blocks.children.len() as u32;
         for window in (0..all).step_by(MAX_TOP) {
-            let mut top = Scored::<MAX_TOP>::new(blocks, (window, (window + MAX_TOP as u32).min(all)), query);
-            for b in top.passing(best.dot) {
-                let (start, end) = blocks.children[(window + b) as usize];
-                self.levels[1].chunks[start as usize / LANES..end as usize / LANES].iter().for_each(prefetch);
-            }
+            let mut top = Scored::<MAX_TOP>::new(blocks, (window, (window + MAX_TOP as u32).min(all)), query, best.dot);
             if let Some((b, u)) = top.take_first()
                 && u > best.dot
             {
@@ -416,8 +439,8 @@ impl Tables {
     #[inline(always)]
     fn visit_block(&self, range: (u32, u32), query: &Query, best: &mut Best) {
         let tiles = &self.levels[1];
-        let mut ts = Scored::<MAX_CHILDREN>::new(tiles, range, query);
-        for t in ts.passing(best.dot) {
+        let mut ts = Scored::<MAX_CHILDREN>::new(tiles, range, query, best.dot);
+        for t in ts.indices() {
             let (start, end) = tiles.children[range.0 as usize + t as usize];
             self.levels[2].chunks[start as usize / LANES..end as usize / LANES].iter().for_each(prefetch);
         }
@@ -437,41 +460,39 @@ impl Tables {
     #[inline(always)]
     fn visit_tile(&self, range: (u32, u32), query: &Query, best: &mut Best) {
         let quads = &self.levels[2];
-        let mut qs = Scored::<MAX_CHILDREN>::new(quads, range, query);
-        for k in qs.passing(best.dot) {
-            let (start, end) = quads.children[range.0 as usize + k as usize];
-            let chunks = start as usize / LANES..(end as usize).div_ceil(LANES);
-            self.bins[chunks.clone()].iter().for_each(prefetch);
-            self.chunk_info[chunks].iter().for_each(prefetch);
+        let mut qs = Scored::<MAX_CHILDREN>::new(quads, range, query, best.dot);
+        let chunk = |k: u32| quads.children[range.0 as usize + k as usize].0 as usize;
+        for k in qs.indices() {
+            prefetch(&self.bins[chunk(k)]);
+            prefetch(&self.chunk_info[chunk(k)]);
         }
         if let Some((k, u)) = qs.take_first()
             && u > best.dot
         {
-            let (start, end) = quads.children[range.0 as usize + k as usize];
-            self.scan_bins(start as usize, end as usize, query, best);
+            self.scan_chunk(chunk(k), query, best);
         }
         for (k, u) in qs.order() {
             if u > best.dot {
-                let (start, end) = quads.children[range.0 as usize + k as usize];
-                self.scan_bins(start as usize, end as usize, query, best);
+                self.scan_chunk(chunk(k), query, best);
             }
         }
     }
 
-    /// Evaluates every bin of lanes `start..end` (`start` chunk-aligned) exactly.
+    /// Evaluates every bin of chunk `c` (one quad) exactly.
     #[inline(always)]
-    fn scan_bins(&self, start: usize, end: usize, query: &Query, best: &mut Best) {
-        for c in start / LANES..end.div_ceil(LANES) {
-            let dots = candidates(&self.bins[c], query);
-            let lanes = (end - c * LANES).min(LANES);
-            let ChunkInfo { cell, special } = self.chunk_info[c];
-            for (l, &dot) in dots.iter().enumerate().take(lanes) {
-                if special >> l & 1 == 1 {
-                    self.scan_special(cell + l as u32, query, best);
-                } else if dot > best.dot {
-                    // The cell's first interval, looked up only for the winner.
-                    *best = Best { dot, cell: cell + l as u32, interval: FIRST };
-                }
+    fn scan_chunk(&self, c: usize, query: &Query, best: &mut Best) {
+        let dots = candidates(&self.bins[c], query);
+        let ChunkInfo { cell, used, special } = self.chunk_info[c];
+        // The lanes that may win, in lane order: special ones, and those beating the best so
+        // far (which only rises, so no other lane can win later in the chunk).
+        let mut lanes = (above(&dots, best.dot) | u32::from(special)) & u32::from(used);
+        while lanes != 0 {
+            let l = lanes.trailing_zeros();
+            lanes &= lanes - 1;
+            if special >> l & 1 == 1 {
+                self.scan_special(cell + l, query, best);
+            } else if dots[l as usize] > best.dot {
+                *best = Best { dot: dots[l as usize], cell: cell + l, interval: FIRST };
             }
         }
     }
@@ -503,7 +524,7 @@ impl Tables {
         t: f32,
     ) -> SwingTwist {
         let cell = &self.cells[best.cell as usize];
-        let iv = &self.intervals[if best.interval == FIRST { cell.start } else { best.interval } as usize];
+        let iv = if best.interval == FIRST { &cell.first } else { &self.intervals[best.interval as usize] };
         let query = Query { q: [q.x, q.y, q.z, q.w], sign: composition.sign(), s1, s2 };
         let (c1, c2) = clamp_swing(cell, s1, s2);
         let (pw, py) = half_twist_frame(&query, c1, c2);
@@ -553,57 +574,86 @@ const MAX_TOP: usize = 64;
 /// Most children of a node: (32 / 8)² tiles of a block.
 const MAX_CHILDREN: usize = 16;
 
-/// The nodes of one group with their bounds: the nearest is visited first, then the rest.
+/// The nodes of one group whose bound beats the best candidate found when the group was
+/// bounded (the best only rises, so no other node can pass later), with their bounds: the
+/// nearest is visited first, then the rest.
 struct Scored<const N: usize> {
-    /// Per node of the group (by index), its bound.
-    bound: [f32; N],
-    /// `(!score bits) << 32 | index` of the nodes with a bound: smaller is nearer (scores are
-    /// non-negative, so their bits order as they do).
+    /// `(!score bits) << 32 | index in the group`: smaller is nearer (scores are non-negative,
+    /// so their bits order as they do).
     keys: [u64; N],
+    /// Each key's bound.
+    bounds: [f32; N],
     len: usize,
 }
 
 impl<const N: usize> Scored<N> {
-    /// The nodes of `level` in the chunk-aligned `range` (at most `N`) whose bound is a number.
+    /// The nodes of `level` in the chunk-aligned `range` (at most `N`) whose bound beats
+    /// `floor`.
     #[inline(always)]
-    fn new(level: &Level, range: (u32, u32), query: &Query) -> Self {
-        let mut out = Self { bound: [f32::NAN; N], keys: [0; N], len: 0 };
+    fn new(level: &Level, range: (u32, u32), query: &Query, floor: f32) -> Self {
+        let mut out = Self { keys: [0; N], bounds: [0.0; N], len: 0 };
         let mut n = 0;
         for c in (range.0 as usize / LANES)..(range.1 as usize).div_ceil(LANES) {
             let (u, score) = bounds(&level.chunks[c], query);
-            out.bound[n..n + LANES].copy_from_slice(&u);
-            for l in 0..LANES {
-                if u[l] >= 0.0 {
-                    out.keys[out.len] = u64::from(!score[l].max(0.0).to_bits()) << 32 | (n + l) as u64;
-                    out.len += 1;
-                }
+            // Most lanes fail: one 8-lane comparison, then only the passing lanes.
+            let mut pass = above(&u, floor);
+            while pass != 0 {
+                let l = pass.trailing_zeros() as usize;
+                pass &= pass - 1;
+                out.keys[out.len] = u64::from(!score[l].max(0.0).to_bits()) << 32 | (n + l) as u64;
+                out.bounds[out.len] = u[l];
+                out.len += 1;
             }
             n += LANES;
         }
         out
     }
 
-    /// The nodes whose bound beats `floor`, in no particular order.
+    /// The indices of the nodes kept, in no particular order.
     #[inline(always)]
-    fn passing(&self, floor: f32) -> impl Iterator<Item = u32> + '_ {
-        self.keys[..self.len].iter().map(|&k| k as u32).filter(move |&i| self.bound[i as usize] > floor)
+    fn indices(&self) -> impl Iterator<Item = u32> + '_ {
+        self.keys[..self.len].iter().map(|&k| k as u32)
     }
 
     /// Takes the node nearest by its centre score out of the group: `(index, bound)`.
     #[inline(always)]
     fn take_first(&mut self) -> Option<(u32, f32)> {
         let (i, &key) = self.keys[..self.len].iter().enumerate().min_by_key(|(_, k)| **k)?;
+        let bound = self.bounds[i];
         self.len -= 1;
         self.keys[i] = self.keys[self.len];
-        Some((key as u32, self.bound[key as u32 as usize]))
+        self.bounds[i] = self.bounds[self.len];
+        Some((key as u32, bound))
     }
 
     /// The nodes `(index in the group, bound)` not yet taken, in table order (but for the slot
     /// the nearest was taken from).
     #[inline(always)]
     fn order(&self) -> impl Iterator<Item = (u32, f32)> + '_ {
-        self.keys[..self.len].iter().map(|&k| (k as u32, self.bound[k as u32 as usize]))
+        self.keys[..self.len].iter().zip(&self.bounds[..self.len]).map(|(&k, &u)| (k as u32, u))
     }
+}
+
+/// The lanes of `v` greater than `floor`, one bit each (lane `l` in bit `l`).
+#[inline(always)]
+fn above(v: &[f32; LANES], floor: f32) -> u32 {
+    #[cfg(target_arch = "x86_64")]
+    {
+        // Two 4-lane comparisons and sign-bit masks (SSE, which every x86-64 CPU has), where
+        // the portable loop compiles lane by lane.
+        use std::arch::x86_64::{_mm_cmpgt_ps, _mm_movemask_ps, _mm_set_ps, _mm_set1_ps};
+        // SAFETY: SSE is part of the x86-64 baseline, so every x86-64 CPU runs these.
+        let (lo, hi) = unsafe {
+            let f = _mm_set1_ps(floor);
+            (
+                _mm_movemask_ps(_mm_cmpgt_ps(_mm_set_ps(v[3], v[2], v[1], v[0]), f)),
+                _mm_movemask_ps(_mm_cmpgt_ps(_mm_set_ps(v[7], v[6], v[5], v[4]), f)),
+            )
+        };
+        (lo | hi << 4) as u32
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    v.iter().enumerate().fold(0, |m, (l, &x)| m | u32::from(x > floor) << l)
 }
 
 /// Asks the CPU to fetch `value`'s cache lines: the nodes that pass are fetched together
