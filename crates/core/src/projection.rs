@@ -206,7 +206,7 @@ impl LookupMap {
     /// `composition` (any length, `q` and `−q` alike): `q` itself if the map accepts it (Eq. 6),
     /// else the best candidate over the map's cells (see the module docs), valid by the map.
     ///
-    /// The first call builds the map's search tables (about 70 bytes per bin that allows a
+    /// The first call builds the map's search tables (about 120 bytes per bin that allows a
     /// twist; a few milliseconds for the largest shipped map); clones share them.
     ///
     /// # Errors

@@ -51,11 +51,11 @@ struct Cell {
     inner: [f32; 2],
     /// Whether part of the rectangle lies beyond `π − RIM` from the origin.
     rim: bool,
-    /// The bin's intervals, `intervals[start..end]`.
+    /// The bin's first interval, kept here so that the answer's cell is read once.
+    first: Interval,
+    /// The bin's other intervals, `intervals[start..end]` (most bins have none).
     start: u32,
     end: u32,
-    /// A copy of the first of them: the answer's cell is read once, not then its interval.
-    first: Interval,
 }
 
 /// [`LANES`] nodes as a structure of arrays: each node's centre swing `S`, the swing quaternion
@@ -213,6 +213,7 @@ pub(crate) struct Tables {
     /// Per chunk of [`Self::bins`], its first cell and its special lanes.
     chunk_info: Vec<ChunkInfo>,
     cells: Vec<Cell>,
+    /// The intervals of the bins that have more than one, but for each one's first.
     intervals: Vec<Interval>,
     /// The grid; the box `(x0, y0, w, h)` of bins `[x0, x0 + w) × [y0, y0 + h)` that holds
     /// every cell; and per bin of the box, row by row, the chunk of its cell (`u32::MAX` for
@@ -352,7 +353,7 @@ impl Tables {
                 extent = extent.union(Extent { rect, twist: (iv.lo, iv.hi) });
             }
             cell.start = self.intervals.len() as u32;
-            self.intervals.extend(ivs);
+            self.intervals.extend(&ivs[1..]);
             cell.end = self.intervals.len() as u32;
             debug_assert_eq!(self.chunk_info[c].cell + l as u32, self.cells.len() as u32);
             self.cells.push(cell);
@@ -504,6 +505,10 @@ impl Tables {
         let cell = &self.cells[k as usize];
         let (c1, c2) = clamp_swing(cell, query.s1, query.s2);
         let (pw, py) = half_twist_frame(query, c1, c2);
+        let dot = interval_dot(&cell.first.half, pw, py);
+        if dot > best.dot {
+            *best = Best { dot, cell: k, interval: FIRST };
+        }
         for i in cell.start..cell.end {
             let dot = interval_dot(&self.intervals[i as usize].half, pw, py);
             if dot > best.dot {
@@ -795,8 +800,37 @@ fn interval_dot(half: &[f32; 4], pw: f32, py: f32) -> f32 {
 }
 
 #[cfg(test)]
+impl Tables {
+    /// The bytes the tables take in memory.
+    fn bytes(&self) -> usize {
+        let levels: usize =
+            self.levels.iter().map(|l| l.chunks.len() * size_of::<NodeChunk>() + l.children.len() * 8).sum();
+        levels
+            + self.bins.len() * size_of::<BinChunk>()
+            + self.chunk_info.len() * size_of::<ChunkInfo>()
+            + self.cells.len() * size_of::<Cell>()
+            + self.intervals.len() * size_of::<Interval>()
+            + self.own.len() * 4
+    }
+}
+
+#[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_shipped_maps_search_tables_take_under_128_bytes_a_bin() {
+        let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/../../assets/h36m/paper");
+        let set = crate::LimitSet::load(dir).expect("the shipped limits");
+        let (mut bytes, mut bins) = (0, 0);
+        for m in set.models() {
+            bytes += Tables::build(m.map()).bytes();
+            bins += m.map().occupied_bins();
+        }
+        let per_bin = bytes as f64 / bins as f64;
+        eprintln!("{bytes} bytes for {bins} bins: {per_bin:.1} a bin");
+        assert!(per_bin < 128.0, "{per_bin}");
+    }
 
     #[test]
     fn the_swing_series_matches_libm() {
