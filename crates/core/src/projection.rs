@@ -373,7 +373,6 @@ impl JointModel {
         let frame = self.frame();
         let comp = self.composition();
         let joint = frame.to_joint(q);
-        let st = SwingTwist::from_unit_quat(joint, comp);
         let net = match (judge, self.discriminator()) {
             (Judge::Discriminator, Some(d)) => Some(d),
             _ => None,
@@ -382,6 +381,9 @@ impl JointModel {
         // Validity is judged as `is_valid(local)` judges it, bit for bit, so that a rotation
         // it accepts comes back unchanged.
         let as_given = self.swing_twist(local).ok_or(ProjectError::NotARotation(DecomposeError::NotFinite(local)))?;
+        // The search takes the same maps (of `local` rather than of `joint`: equal up to
+        // rounding, which its answer does not depend on beyond the stated tolerance).
+        let st = as_given;
         let Some(d) = net else {
             if self.map().is_valid(as_given) {
                 return Ok(Projection { rotation: local, angle: 0.0, outcome: Outcome::Unchanged });
