@@ -29,7 +29,13 @@
 //! A map's bins are grouped in a tree of blocks (32 × 32 bins), tiles (8 × 8) and quads
 //! (4 × 2), each node bounded so over its bins. A query first evaluates its own bin's quad (or,
 //! when its bin holds no cell, the quads of the cells in the nearest ring of bins around it, up
-//! to two bins away), so that pruning starts from a close candidate; then it goes depth first:
+//! to two bins away), so that pruning starts from a close candidate. If that candidate is `δ`
+//! away and `θ + δ < 2.5` (`θ = |(s1, s2)|`), no better cell can lie farther than
+//! `δ·(θ + δ)/sin(θ + δ)` from the query's swing in the `(s1, s2)` plane: a rotation within `δ`
+//! moves the bone direction by at most `δ` (for the literal composition, the direction
+//! `q⁻¹·ŷ`, which depends on the swing alone), and the swing chart is the azimuthal equidistant
+//! projection about `ŷ`, stretched by at most `θ/sin θ`. When the tiles that disk meets are
+//! at most 3 × 3, only they are searched. Otherwise the search goes depth first from the top:
 //! among a node's children first into the one nearest by the same score at its centre, then
 //! into every other whose bound beats the best candidate found; it evaluates the candidates of
 //! a quad's bins exactly, 8 at a time. The result is the brute-force answer over all cells;

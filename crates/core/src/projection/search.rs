@@ -221,6 +221,11 @@ pub(crate) struct Tables {
     grid: crate::bins::Grid,
     own_box: (u32, u32, u32, u32),
     own: Vec<u32>,
+    /// Likewise per tile (`SIDES[1]` bins a side) of the box `(x0, y0, w, h)` of tiles that
+    /// holds every cell, its node in the tile level (`u32::MAX` for none): a query whose first
+    /// candidate is close searches only the tiles around it.
+    tile_box: (u32, u32, u32, u32),
+    tiles: Vec<u32>,
 }
 
 /// `S(s)` in f64, rounded: for the nodes' centres, built once.
@@ -285,6 +290,8 @@ impl Tables {
             grid,
             own_box: (0, 0, 0, 0),
             own: Vec::new(),
+            tile_box: (0, 0, 0, 0),
+            tiles: Vec::new(),
         };
         let keys: Vec<[u32; 8]> = entries.iter().map(|e| e.0).collect();
         let mut bins: Vec<Option<(Cell, Vec<Interval>)>> = entries.into_iter().map(|e| Some((e.1, e.2))).collect();
@@ -303,6 +310,21 @@ impl Tables {
                 own[((key[6] - y0) * w + key[7] - x0) as usize] = chunk_of(k as u32);
             }
             t.own = own;
+            let (tw, th) = SIDES[1];
+            let (tx0, ty0) = (x0 / tw, y0 / th);
+            let (tx1, ty1) = ((x0 + w - 1) / tw, (y0 + h - 1) / th);
+            let (nw, nh) = (tx1 - tx0 + 1, ty1 - ty0 + 1);
+            let mut tiles = vec![u32::MAX; (nw * nh) as usize];
+            for (n, e) in t.levels[1].extents.iter().enumerate() {
+                // A tile's extent lies inside it, so its centre names it (padding is empty).
+                if e.rect[0].is_finite() {
+                    let centre = |a: f64, b: f64| t.grid.axis_bin((0.5 * (a + b)) as f32);
+                    let (tx, ty) = (centre(e.rect[0], e.rect[1]) / tw, centre(e.rect[2], e.rect[3]) / th);
+                    tiles[((ty - ty0) * nw + tx - tx0) as usize] = n as u32;
+                }
+            }
+            t.tile_box = (tx0, ty0, nw, nh);
+            t.tiles = tiles;
         }
         t
     }
@@ -382,8 +404,19 @@ impl Tables {
 
     #[inline(always)]
     fn search_with(&self, query: &Query) -> Option<Best> {
+        let mut best = self.seed(query);
+        if !self.search_near(query, &mut best) {
+            self.search_tree(query, &mut best);
+        }
+        (best.cell != u32::MAX).then_some(best)
+    }
+
+    /// The first candidate: the best of the query's own quad, or, if its bin holds no cell, of
+    /// the quads of the nearest ring of bins around it that hold any (up to two bins away);
+    /// none if there are none.
+    #[inline(always)]
+    fn seed(&self, query: &Query) -> Best {
         let mut best = Best { dot: -1.0, cell: u32::MAX, interval: FIRST };
-        let blocks = &self.levels[0];
         // The query's own bin first: a twist past its interval is usually best clamped there,
         // and a good first cell prunes most of the tree.
         let (x0, y0, w, h) = self.own_box;
@@ -414,6 +447,13 @@ impl Tables {
                 }
             }
         }
+        best
+    }
+
+    /// The whole tree, pruned against `best` and improving it.
+    #[inline(always)]
+    fn search_tree(&self, query: &Query, best: &mut Best) {
+        let blocks = &self.levels[0];
         // Depth first: in each group of nodes the one nearest by the score at its centre
         // first, so that the pruning soon works from a good cell; then the others whose bound
         // beats the best cell found, in table order (once the nearest has been searched the best
@@ -425,15 +465,52 @@ impl Tables {
             if let Some((b, u)) = top.take_first()
                 && u > best.dot
             {
-                self.visit_block(blocks.children[(window + b) as usize], query, &mut best);
+                self.visit_block(blocks.children[(window + b) as usize], query, best);
             }
             for (b, u) in top.order() {
                 if u > best.dot {
-                    self.visit_block(blocks.children[(window + b) as usize], query, &mut best);
+                    self.visit_block(blocks.children[(window + b) as usize], query, best);
                 }
             }
         }
-        (best.cell != u32::MAX).then_some(best)
+    }
+
+    /// Searches only the tiles within reach of the best candidate so far, `δ` away: those
+    /// that meet the disk of radius `δ·(θ + δ)/sin(θ + δ)` about the query's swing, outside
+    /// which no cell can beat it (the projection module's docs say why), if they are at most
+    /// 3 × 3. Returns whether it did, and so `best` is the answer.
+    #[inline(always)]
+    fn search_near(&self, query: &Query, best: &mut Best) -> bool {
+        if best.cell == u32::MAX {
+            return false;
+        }
+        // `δ` with room for `f32` rounding in the dot products (about 10⁻³ rad near 1).
+        let delta = 2.0 * (best.dot - 4e-7).clamp(-1.0, 1.0).acos() + 2e-3;
+        let reach = query.s1.hypot(query.s2) + delta;
+        if reach >= NEAR_REACH {
+            return false;
+        }
+        let r = 1.01 * delta * reach / reach.sin() + 1e-4;
+        let (tw, th) = SIDES[1];
+        let near = |s: f32, side: u32| (self.grid.axis_bin(s - r) / side, self.grid.axis_bin(s + r) / side);
+        let ((a1, b1), (a2, b2)) = (near(query.s1, tw), near(query.s2, th));
+        if b1 - a1 > 2 || b2 - a2 > 2 {
+            return false;
+        }
+        let (x0, y0, w, h) = self.tile_box;
+        for ty in a2..=b2 {
+            for tx in a1..=b1 {
+                let (x, y) = (tx.wrapping_sub(x0), ty.wrapping_sub(y0));
+                if x < w
+                    && y < h
+                    && let Some(&n) = self.tiles.get((y * w + x) as usize)
+                    && n != u32::MAX
+                {
+                    self.visit_tile(self.levels[1].children[n as usize], query, best);
+                }
+            }
+        }
+        true
     }
 
     /// The tiles of a block (`range`), as [`Self::search_with`] takes blocks.
@@ -573,6 +650,11 @@ pub(crate) struct Best {
 
 /// [`Best::interval`] for the cell's first interval.
 const FIRST: u32 = u32::MAX;
+
+/// The largest `θ + δ` (polar angle of the query's bone direction plus the distance to its
+/// first candidate, radians) at which [`Tables::search_near`] is tried: the chart's stretch
+/// `θ / sin θ` is 4.2 there.
+const NEAR_REACH: f32 = 2.5;
 
 /// Blocks ordered at once (a window of the top level).
 const MAX_TOP: usize = 64;
@@ -830,6 +912,34 @@ mod tests {
         let per_bin = bytes as f64 / bins as f64;
         eprintln!("{bytes} bytes for {bins} bins: {per_bin:.1} a bin");
         assert!(per_bin < 128.0, "{per_bin}");
+    }
+
+    #[test]
+    fn the_tiles_near_a_close_candidate_hold_the_answer_of_the_whole_tree() {
+        use crate::sampling::{near_boundary, rng};
+        let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/../../assets/h36m/paper");
+        let set = crate::LimitSet::load(dir).expect("the shipped limits");
+        let mut rng = rng(5);
+        let (mut queries, mut near) = (0, 0);
+        for m in set.models() {
+            let t = Tables::build(m.map());
+            for comp in [Composition::Intrinsic, Composition::PaperLiteral] {
+                for _ in 0..1000 {
+                    let q = near_boundary(m.map(), &mut rng).expect("a map").to_quat(comp);
+                    let st = SwingTwist::from_unit_quat(q, comp);
+                    let query = Query { q: q.to_array(), sign: comp.sign(), s1: st.s1, s2: st.s2 };
+                    let mut whole = t.seed(&query);
+                    t.search_tree(&query, &mut whole);
+                    let mut local = t.seed(&query);
+                    queries += 1;
+                    if t.search_near(&query, &mut local) {
+                        near += 1;
+                        assert_eq!(local.dot, whole.dot, "{} {q} {comp:?}", m.joint());
+                    }
+                }
+            }
+        }
+        assert!(near * 2 > queries, "{near} of {queries} queries searched near");
     }
 
     #[test]
