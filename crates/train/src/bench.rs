@@ -332,7 +332,7 @@ pub fn measure(args: &BenchArgs) -> Result<BenchReport> {
             map_build_input: map_input,
             pose_input,
             timing: format!(
-                "best of: {rounds} networks trained; 200 batched calls; 1000 loops of 4096 single queries (distinct quaternions); 200 passes over the poses; 3 map builds; 30 loops of 64 projections per joint of all the limits' joints (invalid rotations near each map's boundary, or uniform on SO(3)); 300 loops of those rotations' scores; 300 loops of 4096 C and Rust validity calls; 300 passes over 4096 rotations near each shipped calibrated map"
+                "best of: {rounds} networks trained; 200 batched calls; 1000 loops of 4096 single queries (distinct quaternions); 200 passes over the poses; 3 map builds; 200 loops of 64 projections per joint of all the limits' joints (invalid rotations near each map's boundary, or uniform on SO(3)); 300 loops of those rotations' scores; 300 loops of 4096 C and Rust validity calls; 300 passes over 4096 rotations near each shipped calibrated map"
             ),
         },
     })
@@ -381,7 +381,7 @@ fn enforcing(set: &LimitSet) -> Result<Enforcing> {
         let _ = m.project(Quat::from_xyzw(1.0, 0.0, 0.0, 0.0), Judge::Map);
     }
     let per_call = |queries: &[(&JointModel, Quat)], judge: Judge| {
-        let s = best_of(30, || {
+        let s = best_of(200, || {
             let moved: f32 =
                 queries.iter().map(|(m, q)| m.project(black_box(*q), judge).map_or(0.0, |p| p.angle)).sum();
             black_box(moved);
