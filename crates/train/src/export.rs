@@ -425,78 +425,71 @@ fn fit(rotations: &[Quat], target: f64, fit_samples: usize) -> Option<Primitive>
 }
 
 /// `n` rotations (joint frame) uniform in Haar measure over `model`'s look-up map region.
+///
+/// The Haar density in the swing chart is `sin θ / θ` (`θ = |(s1, s2)|`), uniform in twist. A
+/// bin is drawn in proportion to its area times its twist length times the density's largest
+/// value over the bin (at its point nearest the origin), and a point uniform in the bin is kept
+/// with probability density / that largest value, else everything is drawn again: exact
+/// rejection sampling under a piecewise-constant envelope.
 fn region_samples(model: &JointModel, n: usize, seed: u64) -> Vec<Quat> {
     let map = model.map();
     let grid = map.grid();
-    // Each bin's share: its swing area times its twist length.
-    let weights: Vec<(usize, f64)> = map
-        .valid_bins()
-        .map(|(b, iv)| {
-            let (i1, i2) = grid.axes_of(b);
-            let (w1, w2) = grid.size_deg(i1, i2);
-            let (s1, s2) = grid.centre(b);
-            let theta = f64::from(s1).hypot(f64::from(s2));
-            let sinc = if theta < 1e-9 {
-                1.0
-            } else if theta < PI {
-                theta.sin() / theta
-            } else {
-                0.0
-            };
-            let twist: f64 = iv
-                .iter()
-                .map(|&[lo, hi]| f64::from(hi.min(std::f32::consts::PI) - lo.max(-std::f32::consts::PI)).max(0.0))
-                .sum();
-            (b, f64::from(w1) * f64::from(w2) * sinc * twist)
-        })
-        .collect();
-    let total: f64 = weights.iter().map(|w| w.1).sum();
-    if weights.is_empty() || total <= 0.0 {
-        return Vec::new();
-    }
-    let mut cumulative = Vec::with_capacity(weights.len());
-    let mut acc = 0.0;
-    for w in &weights {
-        acc += w.1 / total;
-        cumulative.push(acc);
-    }
-    let mut rng = stream(seed, 7);
-    let mut out = Vec::with_capacity(n);
-    while out.len() < n {
-        let u: f64 = rng.random();
-        let k = cumulative.partition_point(|&c| c < u).min(weights.len() - 1);
-        let b = weights[k].0;
-        let (i1, i2) = grid.axes_of(b);
-        let (c1, c2) = grid.corner_deg(i1, i2);
-        let (w1, w2) = grid.size_deg(i1, i2);
-        let s1 = (c1 + rng.random_range(0.0..w1)).to_radians();
-        let s2 = (c2 + rng.random_range(0.0..w2)).to_radians();
-        let theta = f64::from(s1).hypot(f64::from(s2));
-        // Haar density within the bin: ∝ sin θ / θ (rejection; ≤ 1).
-        let density = if theta < 1e-9 {
+    let haar = |theta: f64| {
+        if theta < 1e-9 {
             1.0
         } else if theta < PI {
             theta.sin() / theta
         } else {
             0.0
-        };
-        if rng.random::<f64>() > density {
+        }
+    };
+    let clipped = |[lo, hi]: [f32; 2]| (hi.min(std::f32::consts::PI) - lo.max(-std::f32::consts::PI)).max(0.0);
+    // Per valid bin: its envelope (the density's largest value over it) and weight.
+    let bins: Vec<(usize, f64, f64)> = map
+        .valid_bins()
+        .map(|(b, iv)| {
+            let (i1, i2) = grid.axes_of(b);
+            let (c1, c2) = grid.corner_deg(i1, i2);
+            let (w1, w2) = grid.size_deg(i1, i2);
+            let nearest = |c: f32, w: f32| f64::from(0f32.clamp(c, c + w)).to_radians();
+            let envelope = haar(nearest(c1, w1).hypot(nearest(c2, w2)));
+            let twist: f64 = iv.iter().map(|&i| f64::from(clipped(i))).sum();
+            (b, envelope, f64::from(w1) * f64::from(w2) * envelope * twist)
+        })
+        .filter(|&(_, _, w)| w > 0.0)
+        .collect();
+    let total: f64 = bins.iter().map(|b| b.2).sum();
+    if bins.is_empty() {
+        return Vec::new();
+    }
+    let mut acc = 0.0;
+    let cumulative: Vec<f64> = bins
+        .iter()
+        .map(|b| {
+            acc += b.2 / total;
+            acc
+        })
+        .collect();
+    let mut rng = stream(seed, 7);
+    let mut out = Vec::with_capacity(n);
+    while out.len() < n {
+        let u: f64 = rng.random();
+        let (b, envelope, _) = bins[cumulative.partition_point(|&c| c < u).min(bins.len() - 1)];
+        let (i1, i2) = grid.axes_of(b);
+        let (c1, c2) = grid.corner_deg(i1, i2);
+        let (w1, w2) = grid.size_deg(i1, i2);
+        let s1 = (c1 + rng.random_range(0.0..w1)).to_radians();
+        let s2 = (c2 + rng.random_range(0.0..w2)).to_radians();
+        if rng.random::<f64>() * envelope > haar(f64::from(s1).hypot(f64::from(s2))) {
             continue;
         }
         let iv = map.bin_intervals(b);
-        let lengths: Vec<f32> = iv
-            .iter()
-            .map(|&[lo, hi]| (hi.min(std::f32::consts::PI) - lo.max(-std::f32::consts::PI)).max(0.0))
-            .collect();
-        let total_len: f32 = lengths.iter().sum();
-        if total_len <= 0.0 {
-            continue;
-        }
-        let mut pick = rng.random_range(0.0..total_len);
+        let mut pick = rng.random_range(0.0..iv.iter().map(|&i| clipped(i)).sum::<f32>());
         let mut tau = 0.0;
-        for (&[lo, _], &len) in iv.iter().zip(&lengths) {
+        for &i in iv {
+            let len = clipped(i);
             if pick <= len {
-                tau = lo.max(-std::f32::consts::PI) + pick;
+                tau = i[0].max(-std::f32::consts::PI) + pick;
                 break;
             }
             pick -= len;
@@ -746,6 +739,36 @@ pub fn run(args: &ExportArgs) -> Result<()> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn region_samples_are_uniform_in_haar_measure() {
+        // Against an independent estimate: SO(3)-uniform rotations that the map accepts. The
+        // mean swing angle tells a Haar-weighted sample from one weighted by sin²θ/θ² (the
+        // density applied twice), which leans towards small swings.
+        let set = "h36m/paper".parse::<LimitsArg>().expect("a shipped set").load().expect("loads");
+        let model = set.models().find(|m| m.joint() == "RightArm").expect("RightArm");
+        let comp = model.composition();
+        let theta = |q: &Quat| {
+            let st = SwingTwist::from_unit_quat(*q, comp);
+            f64::from(st.s1).hypot(f64::from(st.s2))
+        };
+        let mut rng = rng(4);
+        let inside: Vec<f64> = (0..1_000_000)
+            .map(|_| uniform_so3(&mut rng))
+            .filter(|&st| model.map().is_valid(st))
+            .map(|st| f64::from(st.s1).hypot(f64::from(st.s2)))
+            .collect();
+        let sampled: Vec<f64> = region_samples(model, 40_000, 3).iter().map(theta).collect();
+        let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
+        let sd = |v: &[f64]| (v.iter().map(|x| (x - mean(v)).powi(2)).sum::<f64>() / v.len() as f64).sqrt();
+        let se = (sd(&inside).powi(2) / inside.len() as f64 + sd(&sampled).powi(2) / sampled.len() as f64).sqrt();
+        let (a, b) = (mean(&inside), mean(&sampled));
+        assert!(inside.len() > 20_000, "{} rotations inside", inside.len());
+        assert!(
+            (a - b).abs() < 4.0 * se,
+            "mean swing {a:.4} (SO(3)-uniform, accepted) against {b:.4} (sampled), se {se:.4}"
+        );
+    }
 
     #[test]
     fn cone_volumes_are_the_integrals() {
