@@ -976,6 +976,21 @@ impl<'a> AsfParser<'a> {
         let euler = |v: [f32; 3], axes: [Vec3; 3]| fixed_axes(axes.into_iter().zip(angle(v)));
         let segment =
             |n: usize| if n == 0 { Vec3::ZERO } else { bones[n - 1].direction * bones[n - 1].length * to_local };
+        // A finite direction and length can still overflow once multiplied and scaled.
+        if let Some(b) = bones.iter().find(|b| !(b.direction * b.length * to_local).is_finite()) {
+            return Err(self.err(
+                b.line,
+                format!(
+                    "bone '{}': length {} along {} divided by the length multiplier {} overflows; expected a bone \
+                     within ±{:e}",
+                    b.name,
+                    b.length,
+                    b.direction,
+                    units.length,
+                    f32::MAX
+                ),
+            ));
+        }
         let convert = |channels: &[AsfChannel], raw: &[(f32, f32)]| -> Vec<AsfLimit> {
             channels
                 .iter()
@@ -1770,6 +1785,13 @@ a 0
         let e = frames(&tiny_unit, &amc).unwrap_err();
         assert_eq!(e.line, line_of(&amc, "root"), "{e}");
         assert!(e.to_string().contains("value 2 of 'root': '1e10' divided by the length multiplier"), "{e}");
+
+        // A bone's length: its error names the bone, not line 0.
+        let long = tiny_unit.replace("length 2", "length 1e10");
+        let e = asf(&long).unwrap_err();
+        assert_eq!(e.line, line_of(&long, "name a"), "{e}");
+        assert!(e.to_string().contains("bone 'a': length 10000000000 along"), "{e}");
+        assert!(e.to_string().ends_with("expected a bone within ±3.4028235e38"), "{e}");
 
         // Each finite, their sum not.
         let edge = ASF.replace("length 0.5", "length 1").replace("position 0 0 0", "position 3e38 0 0");
