@@ -14,7 +14,7 @@
 
 use anyhow::{Context, Result};
 use joint_limits::glam::{EulerRot, Quat};
-use joint_limits::{AsfChannel, AsfSkeleton, KnownSkeleton, Skeleton};
+use joint_limits::{AsfSkeleton, KnownSkeleton, Skeleton};
 use std::f32::consts::PI;
 use std::path::Path;
 
@@ -73,23 +73,15 @@ impl AsfBaseline {
             .iter()
             .enumerate()
             .map(|(j, a)| {
-                let rotations: Vec<_> = a
+                let order = a.euler_order()?;
+                let ranges: Vec<(f32, f32)> = a
                     .channels
                     .iter()
                     .zip(&a.limits)
                     .filter(|(c, _)| c.rotation_axis().is_some())
-                    .map(|(&c, l)| (c, (l.min, l.max)))
+                    .map(|(_, l)| (l.min, l.max))
                     .collect();
-                let [(c0, r0), (c1, r1), (c2, r2)] = rotations.as_slice() else { return None };
-                let order = match (c0, c1, c2) {
-                    (AsfChannel::Rx, AsfChannel::Ry, AsfChannel::Rz) => EulerRot::XYZEx,
-                    (AsfChannel::Rx, AsfChannel::Rz, AsfChannel::Ry) => EulerRot::XZYEx,
-                    (AsfChannel::Ry, AsfChannel::Rx, AsfChannel::Rz) => EulerRot::YXZEx,
-                    (AsfChannel::Ry, AsfChannel::Rz, AsfChannel::Rx) => EulerRot::YZXEx,
-                    (AsfChannel::Rz, AsfChannel::Rx, AsfChannel::Ry) => EulerRot::ZXYEx,
-                    (AsfChannel::Rz, AsfChannel::Ry, AsfChannel::Rx) => EulerRot::ZYXEx,
-                    _ => return None,
-                };
+                let [r0, r1, r2] = ranges.as_slice() else { return None };
                 // The root's rotation is `O · M`, not a conjugation: it has no learned limits.
                 (j > 0).then_some(BoneLimits { axis: a.axis, order, ranges: [*r0, *r1, *r2] })
             })

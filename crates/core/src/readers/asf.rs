@@ -207,6 +207,29 @@ pub struct AsfJoint {
     pub centre_of_mass: Option<f32>,
 }
 
+impl AsfJoint {
+    /// The order of the joint's rotation channels as glam's extrinsic Euler order (the AMC
+    /// applies them in channel order about fixed axes: `Rx Ry Rz` is `XYZEx`), `None` unless
+    /// it has exactly three, each about a different axis.
+    #[must_use]
+    pub fn euler_order(&self) -> Option<EulerRot> {
+        let mut axes = self.channels.iter().filter(|c| c.rotation_axis().is_some());
+        let order = match [axes.next(), axes.next(), axes.next(), axes.next()] {
+            [Some(a), Some(b), Some(c), None] => [*a, *b, *c],
+            _ => return None,
+        };
+        Some(match order {
+            [AsfChannel::Rx, AsfChannel::Ry, AsfChannel::Rz] => EulerRot::XYZEx,
+            [AsfChannel::Rx, AsfChannel::Rz, AsfChannel::Ry] => EulerRot::XZYEx,
+            [AsfChannel::Ry, AsfChannel::Rx, AsfChannel::Rz] => EulerRot::YXZEx,
+            [AsfChannel::Ry, AsfChannel::Rz, AsfChannel::Rx] => EulerRot::YZXEx,
+            [AsfChannel::Rz, AsfChannel::Rx, AsfChannel::Ry] => EulerRot::ZXYEx,
+            [AsfChannel::Rz, AsfChannel::Ry, AsfChannel::Rx] => EulerRot::ZYXEx,
+            _ => return None,
+        })
+    }
+}
+
 /// A parsed ASF: the [`Skeleton`] in the project's conventions plus the ASF's channels, axes
 /// and limits per joint (see the module documentation for the mapping).
 #[derive(Clone, Debug, PartialEq)]
@@ -368,16 +391,7 @@ impl AsfSkeleton {
     #[must_use]
     pub fn rotation_to_angles(&self, j: usize, local: Quat) -> Option<[f32; 3]> {
         let a = &self.joints[j];
-        let axes: Vec<AsfChannel> = a.channels.iter().copied().filter(|c| c.rotation_axis().is_some()).collect();
-        let order = match axes.as_slice() {
-            [AsfChannel::Rx, AsfChannel::Ry, AsfChannel::Rz] => EulerRot::XYZEx,
-            [AsfChannel::Rx, AsfChannel::Rz, AsfChannel::Ry] => EulerRot::XZYEx,
-            [AsfChannel::Ry, AsfChannel::Rx, AsfChannel::Rz] => EulerRot::YXZEx,
-            [AsfChannel::Ry, AsfChannel::Rz, AsfChannel::Rx] => EulerRot::YZXEx,
-            [AsfChannel::Rz, AsfChannel::Rx, AsfChannel::Ry] => EulerRot::ZXYEx,
-            [AsfChannel::Rz, AsfChannel::Ry, AsfChannel::Rx] => EulerRot::ZYXEx,
-            _ => return None,
-        };
+        let order = a.euler_order()?;
         let m = if j == 0 { a.axis.inverse() * local } else { a.axis.inverse() * local * a.axis };
         let (x, y, z) = m.to_euler(order);
         Some([x, y, z])
@@ -1764,6 +1778,23 @@ a 0
         let mut f = Frame::default();
         assert!(r.next_frame(&mut f).unwrap() && r.next_frame(&mut f).unwrap() && !r.next_frame(&mut f).unwrap());
         assert_eq!(f, m.frames[1]);
+    }
+
+    #[test]
+    fn euler_orders_follow_the_rotation_channels() {
+        use AsfChannel::{L, Rx, Ry, Rz, Tx};
+        let joint = |channels: Vec<AsfChannel>| AsfJoint {
+            channels,
+            limits: Vec::new(),
+            axis: Quat::IDENTITY,
+            body_mass: None,
+            centre_of_mass: None,
+        };
+        assert_eq!(joint(vec![Rz, Rx, Ry]).euler_order(), Some(EulerRot::ZXYEx));
+        assert_eq!(joint(vec![Tx, Ry, L, Rz, Rx]).euler_order(), Some(EulerRot::YZXEx));
+        assert_eq!(joint(vec![Rx, Ry]).euler_order(), None);
+        assert_eq!(joint(vec![Rx, Rx, Rz]).euler_order(), None);
+        assert_eq!(joint(vec![Rx, Ry, Rz, Rx]).euler_order(), None);
     }
 
     /// Found by hand beside the `asf_amc` fuzz target: a small length multiplier scaled finite
