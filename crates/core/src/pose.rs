@@ -120,15 +120,22 @@ fn run<const L: usize>(
         // function's CPU features.
         for (l, j) in chunk.iter().enumerate() {
             let model = j.model();
-            let st = if ok[l] { Some(SwingTwist::new(st[0][l], st[1][l], st[2][l])) } else { None };
+            // Lanes the batch could not decompose go through the single query (cold: NaN, zero
+            // or overlong quaternions), which says `None` for the first two.
+            let (st, cell) = if ok[l] {
+                (Some(SwingTwist::new(st[0][l], st[1][l], st[2][l])), Some(cells[l]))
+            } else {
+                (model.swing_twist(locals[j.index()]), None)
+            };
             let probability = match (judge, model.discriminator(), st) {
                 (Judge::Discriminator, Some(d), Some(st)) => Some(d.probability_inline(st)),
                 (Judge::Discriminator, Some(_), None) => Some(0.0),
                 _ => None,
             };
-            let map_valid = match st {
-                Some(st) => cells[l] != u32::MAX && model.map().is_valid_in_cell(cells[l] as usize, st.tau),
-                None => false,
+            let map_valid = match (st, cell) {
+                (Some(st), Some(cell)) => cell != u32::MAX && model.map().is_valid_in_cell(cell as usize, st.tau),
+                (Some(st), None) => model.map().is_valid(st),
+                (None, _) => false,
             };
             out.push(JointVerdict { joint: j.index(), st, map_valid, probability });
         }
@@ -147,7 +154,9 @@ fn decompose<const L: usize>(q: [[f32; L]; 4], a: [[f32; L]; 4], sign: [f32; L])
         let [x, y, z] = rotate([a[0][l], a[1][l], a[2][l], a[3][l]], [q[0][l], q[1][l], q[2][l]]);
         let w = q[3][l];
         let len2 = length_squared(x, y, z, w);
-        ok[l] = x.is_finite() && y.is_finite() && z.is_finite() && w.is_finite() && len2 >= 1e-20;
+        // A squared length that overflows (a quaternion longer than about 1.8·10¹⁹) is left to
+        // the single query, which rescales it.
+        ok[l] = x.is_finite() && y.is_finite() && z.is_finite() && w.is_finite() && (1e-20..=f32::MAX).contains(&len2);
         let r = decompose_parts(x, y, z, w, len2.sqrt(), sign[l]);
         (st[0][l], st[1][l], st[2][l]) = (r[0], r[1], r[2]);
     }

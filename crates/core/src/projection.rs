@@ -34,8 +34,8 @@
 //! `δ·(θ + δ)/sin(θ + δ)` from the query's swing in the `(s1, s2)` plane: a rotation within `δ`
 //! moves the bone direction by at most `δ` (for the literal composition, the direction
 //! `q⁻¹·ŷ`, which depends on the swing alone), and the swing chart is the azimuthal equidistant
-//! projection about `ŷ`, stretched by at most `θ/sin θ`. When the tiles that disk meets are
-//! at most 3 × 3, only they are searched. Otherwise the search goes depth first from the top:
+//! projection about `ŷ`, stretched by at most `θ/sin θ`. When the tiles that hold the bins of
+//! that disk's bounding square are at most 3 × 3, only they are searched. Otherwise the search goes depth first from the top:
 //! among a node's children first into the one nearest by the same score at its centre, then
 //! into every other whose bound beats the best candidate found; it evaluates the candidates of
 //! a quad's bins exactly, 8 at a time. The result is the brute-force answer over all cells;
@@ -71,7 +71,7 @@ use crate::binding::{BoundLimits, Judge};
 use crate::fast_math;
 use crate::limits::JointModel;
 use crate::lookup_map::LookupMap;
-use crate::swing_twist::{Composition, DecomposeError, SwingTwist, length_squared};
+use crate::swing_twist::{Composition, DecomposeError, SwingTwist, measured};
 use glam::{Quat, Vec3};
 
 use std::fmt;
@@ -188,13 +188,7 @@ pub fn angle_between_rotations(a: Quat, b: Quat) -> f32 {
 
 /// `q` normalised, or the reason it names no rotation.
 fn unit(q: Quat) -> Result<Quat, ProjectError> {
-    if !q.is_finite() {
-        return Err(ProjectError::NotARotation(DecomposeError::NotFinite(q)));
-    }
-    let len2 = length_squared(q.x, q.y, q.z, q.w);
-    if len2 < 1e-20 {
-        return Err(ProjectError::NotARotation(DecomposeError::ZeroLength(q)));
-    }
+    let (q, len2) = measured(q).map_err(ProjectError::NotARotation)?;
     Ok(q * len2.sqrt().recip())
 }
 

@@ -86,6 +86,27 @@ pub(crate) fn length_squared(x: f32, y: f32, z: f32, w: f32) -> f32 {
     x * x + y * y + z * z + w * w
 }
 
+/// `q` with its squared length, checked: finite, not (near) zero, and scaled by 2⁻⁶⁶ (exact, the
+/// same rotation) if its squared length overflows `f32` (a finite quaternion longer than about
+/// 1.8·10¹⁹), so that every product of its components is finite.
+///
+/// # Errors
+/// [`DecomposeError`] for a NaN or infinite component, or a squared length below 10⁻²⁰.
+pub(crate) fn measured(q: Quat) -> Result<(Quat, f32), DecomposeError> {
+    if !q.is_finite() {
+        return Err(DecomposeError::NotFinite(q));
+    }
+    let len2 = length_squared(q.x, q.y, q.z, q.w);
+    if len2 < 1e-20 {
+        return Err(DecomposeError::ZeroLength(q));
+    }
+    if len2 <= f32::MAX {
+        return Ok((q, len2));
+    }
+    let s = q * 2f32.powi(-66);
+    Ok((s, length_squared(s.x, s.y, s.z, s.w)))
+}
+
 /// Eqs. (1)–(2) of the quaternion `(x, y, z, w)` of length `len`, `[s1, s2, tau]`; `sign` is
 /// [`Composition::sign`].
 ///
@@ -175,13 +196,7 @@ impl SwingTwist {
     /// [`DecomposeError`] if `q` has a NaN or infinite component or zero length.
     #[inline]
     pub fn from_quat(q: Quat, composition: Composition) -> Result<Self, DecomposeError> {
-        if !q.is_finite() {
-            return Err(DecomposeError::NotFinite(q));
-        }
-        let len2 = length_squared(q.x, q.y, q.z, q.w);
-        if len2 < 1e-20 {
-            return Err(DecomposeError::ZeroLength(q));
-        }
+        let (q, len2) = measured(q)?;
         let [s1, s2, tau] = decompose(q.x, q.y, q.z, q.w, len2.sqrt(), composition.sign());
         Ok(Self::new(s1, s2, tau))
     }

@@ -22,6 +22,7 @@ use std::f32::consts::PI;
 const SIDES: [(u32, u32); 3] = [(32, 32), (8, 8), (4, 2)];
 /// Nodes and bins per chunk: one SIMD register of `f32` with AVX2.
 const LANES: usize = 8;
+const _: () = assert!(SIDES[2].0 * SIDES[2].1 <= LANES as u32, "a quad's bins fill one chunk");
 /// Added to every node's radius so that `f32` rounding in the bound cannot prune the best cell.
 const SLACK: f64 = 1e-5;
 
@@ -130,7 +131,8 @@ impl BinChunk {
 struct Level {
     chunks: Vec<NodeChunk>,
     children: Vec<(u32, u32)>,
-    /// Each node's rectangle and twist hull `(lo, hi)`, for the level above (while building).
+    /// Each node's rectangle and twist hull `(lo, hi)`, for the level above (while building;
+    /// emptied once the tables are built).
     extents: Vec<Extent>,
 }
 
@@ -210,7 +212,7 @@ pub(crate) struct Tables {
     levels: Vec<Level>,
     /// The bins of every quad, one chunk per quad; a quad's children are `(chunk, chunk + 1)`.
     bins: Vec<BinChunk>,
-    /// Per chunk of [`Self::bins`], its first cell and its special lanes.
+    /// Per chunk of [`Self::bins`], its first cell, its used lanes and its special lanes.
     chunk_info: Vec<ChunkInfo>,
     cells: Vec<Cell>,
     /// The intervals of the bins that have more than one, but for each one's first.
@@ -326,6 +328,16 @@ impl Tables {
             t.tile_box = (tx0, ty0, nw, nh);
             t.tiles = tiles;
         }
+        // The extents served the build only; the tables are kept for the map's life.
+        for level in &mut t.levels {
+            level.extents = Vec::new();
+            level.chunks.shrink_to_fit();
+            level.children.shrink_to_fit();
+        }
+        t.bins.shrink_to_fit();
+        t.chunk_info.shrink_to_fit();
+        t.cells.shrink_to_fit();
+        t.intervals.shrink_to_fit();
         t
     }
 
@@ -476,9 +488,9 @@ impl Tables {
     }
 
     /// Searches only the tiles within reach of the best candidate so far, `δ` away: those
-    /// that meet the disk of radius `δ·(θ + δ)/sin(θ + δ)` about the query's swing, outside
-    /// which no cell can beat it (the projection module's docs say why), if they are at most
-    /// 3 × 3. Returns whether it did, and so `best` is the answer.
+    /// holding the bins of the square about the query's swing that bounds the disk of radius
+    /// `δ·(θ + δ)/sin(θ + δ)`, outside which no cell can beat it (the projection module's docs
+    /// say why), if they are at most 3 × 3. Returns whether it did, and so `best` is the answer.
     #[inline(always)]
     fn search_near(&self, query: &Query, best: &mut Best) -> bool {
         if best.cell == u32::MAX {
@@ -513,7 +525,7 @@ impl Tables {
         true
     }
 
-    /// The tiles of a block (`range`), as [`Self::search_with`] takes blocks.
+    /// The tiles of a block (`range`), as [`Self::search_tree`] takes blocks.
     #[inline(always)]
     fn visit_block(&self, range: (u32, u32), query: &Query, best: &mut Best) {
         let tiles = &self.levels[1];
@@ -760,7 +772,7 @@ fn prefetch<T>(value: &T) {
     let _ = value;
 }
 
-/// The upper bound on `|q·r|` over every rotation `r` of each node of a chunk (NaN for
+/// The upper bound on `|q·r|` over every rotation `r` of each node of a chunk (−1 for
 /// padding): `cos(max(0, β − ρ)/2)·cos(max(0, Δ − κ)/2)`, where for `p = S⁻¹·q` (`q·S⁻¹` for the
 /// literal composition) `cos(β/2) = |(p_w, p_y)|` gives the bone angle `β` between the query
 /// and the node's centre, `Δ` is the circular distance from the best twist `2·atan2(p_y, p_w)`
@@ -883,16 +895,20 @@ fn interval_dot(half: &[f32; 4], pw: f32, py: f32) -> f32 {
 
 #[cfg(test)]
 impl Tables {
-    /// The bytes the tables take in memory.
+    /// The bytes the tables hold on the heap (every allocation's capacity).
     fn bytes(&self) -> usize {
-        let levels: usize =
-            self.levels.iter().map(|l| l.chunks.len() * size_of::<NodeChunk>() + l.children.len() * 8).sum();
-        levels
-            + self.bins.len() * size_of::<BinChunk>()
-            + self.chunk_info.len() * size_of::<ChunkInfo>()
-            + self.cells.len() * size_of::<Cell>()
-            + self.intervals.len() * size_of::<Interval>()
-            + self.own.len() * 4
+        fn heap<T>(v: &Vec<T>) -> usize {
+            v.capacity() * size_of::<T>()
+        }
+        let levels: usize = self.levels.iter().map(|l| heap(&l.chunks) + heap(&l.children) + heap(&l.extents)).sum();
+        heap(&self.levels)
+            + levels
+            + heap(&self.bins)
+            + heap(&self.chunk_info)
+            + heap(&self.cells)
+            + heap(&self.intervals)
+            + heap(&self.own)
+            + heap(&self.tiles)
     }
 }
 
@@ -916,30 +932,49 @@ mod tests {
 
     #[test]
     fn the_tiles_near_a_close_candidate_hold_the_answer_of_the_whole_tree() {
-        use crate::sampling::{near_boundary, rng};
-        let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/../../assets/h36m/paper");
-        let set = crate::LimitSet::load(dir).expect("the shipped limits");
+        use crate::sampling::{near_boundary, rng, uniform_so3};
         let mut rng = rng(5);
-        let (mut queries, mut near) = (0, 0);
-        for m in set.models() {
-            let t = Tables::build(m.map());
-            for comp in [Composition::Intrinsic, Composition::PaperLiteral] {
-                for _ in 0..1000 {
-                    let q = near_boundary(m.map(), &mut rng).expect("a map").to_quat(comp);
-                    let st = SwingTwist::from_unit_quat(q, comp);
-                    let query = Query { q: q.to_array(), sign: comp.sign(), s1: st.s1, s2: st.s2 };
-                    let mut whole = t.seed(&query);
-                    t.search_tree(&query, &mut whole);
-                    let mut local = t.seed(&query);
-                    queries += 1;
-                    if t.search_near(&query, &mut local) {
-                        near += 1;
-                        assert_eq!(local.dot, whole.dot, "{} {q} {comp:?}", m.joint());
+        // The paper maps (1° bins, one interval a bin) and the calibrated ones (2° bins, bins
+        // of several intervals); rotations the maps reject, near their boundary or anywhere.
+        for set in ["paper", "calibrated"] {
+            let dir = format!("{}/../../assets/h36m/{set}", env!("CARGO_MANIFEST_DIR"));
+            let set = crate::LimitSet::load(dir).expect("the shipped limits");
+            let (mut queries, mut near) = (0, 0);
+            for m in set.models() {
+                let t = Tables::build(m.map());
+                for comp in [Composition::Intrinsic, Composition::PaperLiteral] {
+                    for k in 0..1500 {
+                        let drawn = if k % 3 == 0 {
+                            uniform_so3(&mut rng)
+                        } else {
+                            near_boundary(m.map(), &mut rng).expect("a map")
+                        };
+                        let q = drawn.to_quat(comp);
+                        let st = SwingTwist::from_unit_quat(q, comp);
+                        if m.map().is_valid(st) {
+                            continue;
+                        }
+                        let query = Query { q: q.to_array(), sign: comp.sign(), s1: st.s1, s2: st.s2 };
+                        let mut whole = t.seed(&query);
+                        t.search_tree(&query, &mut whole);
+                        let mut local = t.seed(&query);
+                        queries += usize::from(k % 3 != 0);
+                        if t.search_near(&query, &mut local) {
+                            near += usize::from(k % 3 != 0);
+                            // Equal but for ties within f32 rounding, decided by the visiting order.
+                            assert!(
+                                local.dot >= whole.dot - 2.5e-7,
+                                "{} {q} {comp:?}: {} < {}",
+                                m.joint(),
+                                local.dot,
+                                whole.dot
+                            );
+                        }
                     }
                 }
             }
+            assert!(near * 2 > queries, "{near} of {queries} rotations near the boundary searched near");
         }
-        assert!(near * 2 > queries, "{near} of {queries} queries searched near");
     }
 
     #[test]

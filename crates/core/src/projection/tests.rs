@@ -488,3 +488,41 @@ fn whole_poses_project_every_bound_joint_without_allocating() {
     assert_eq!(failed, [arm]);
     assert!(out.rotations()[arm].x.is_nan());
 }
+
+/// A finite quaternion whose squared length overflows `f32` names the same rotation: every
+/// path judges, scores and projects it as its unit copy (it used to decompose to NaN).
+#[test]
+fn overlong_quaternions_are_the_rotations_they_name() {
+    let set = shipped();
+    let skeleton = Skeleton::h36m();
+    let bound = set.bind(&skeleton).unwrap();
+    let mut rng = rng(43);
+    let mut pose = vec![Quat::IDENTITY; skeleton.len()];
+    for joint in bound.joints() {
+        let m = joint.model();
+        pose[joint.index()] =
+            crate::sampling::near_boundary(m.map(), &mut rng).unwrap().to_quat_in_frame(m.frame(), m.composition());
+    }
+    let long: Vec<Quat> = pose.iter().map(|&q| q * 3e30).collect();
+    let (a, b) = (bound.judge(&pose), bound.judge(&long));
+    for (x, y) in a.joints().iter().zip(b.joints()) {
+        let (sx, sy) = (x.st.unwrap(), y.st.expect("an overlong quaternion is decomposed"));
+        assert!((sx.s1 - sy.s1).abs() + (sx.s2 - sy.s2).abs() + (sx.tau - sy.tau).abs() < 1e-5, "{sx:?} {sy:?}");
+        assert_eq!((x.map_valid, x.probability.is_some()), (y.map_valid, y.probability.is_some()));
+    }
+    for judge in [Judge::Map, Judge::Discriminator] {
+        for joint in bound.joints() {
+            let m = joint.model();
+            let (q, l) = (pose[joint.index()], long[joint.index()]);
+            let (p, pl) = (m.project(q, judge).unwrap(), m.project(l, judge).unwrap());
+            assert_eq!(p.outcome, pl.outcome, "{}", m.joint());
+            if p.outcome == Outcome::Unchanged {
+                assert_eq!(pl.rotation, l, "returned as given");
+            } else {
+                assert!((p.angle - pl.angle).abs() < 1e-4 && angle_between_rotations(p.rotation, pl.rotation) < 1e-4);
+            }
+            let (s, sl) = (m.score(q).unwrap(), m.score(l).unwrap());
+            assert!((s.logit - sl.logit).abs() < 1e-4, "{} {} {}", m.joint(), s.logit, sl.logit);
+        }
+    }
+}
