@@ -1,0 +1,270 @@
+//! The simple voxel-density reference that the calibrated limits are measured against in the
+//! README's protocol (build from S1, S5, S6, S7; judge S8), rebuilt from its description.
+//!
+//! It shares nothing with `joint_limits::calibrate` but the readers and the swing-twist maps:
+//! its own voxel binning, blur, Haar measure, ranking and level rule.
+//!
+//! - 2° voxels in `(s1, s2, tau)`, `s1` and `s2` clamped to `[−π, π)`, `tau` periodic;
+//! - per training subject a histogram; a fold pools all subjects but one;
+//! - an isotropic Gaussian blur of σ ∈ {0.75, 1, 1.5, 2, 2.5, 3} voxels, cut at 3σ,
+//!   periodic in `tau`, then the density per unit of Haar measure
+//!   (`sin θ / θ · ds1 ds2 · dτ / 2π` over `4π`, θ the swing angle);
+//! - the region at mass fraction `p`: the densest voxels holding `p` of the blurred mass;
+//! - `p` is the *median* over the leave-one-subject-out folds of the fraction whose region
+//!   accepts 99 % of the held-out subject; σ is the one of smallest mean fold volume;
+//! - the region of all training subjects at that σ and `p` is judged on the test subject.
+//!
+//! Volumes are exact sums of the voxels' Haar measure (no sampling).
+//!
+//! ```sh
+//! cargo run --release -p train --example density_reference -- ../shared/data/h36m
+//! ```
+
+use anyhow::{Context, Result, bail};
+use joint_limits::{MotionReader, MotionSamples, SwingTwist};
+use rayon::prelude::*;
+use std::f64::consts::PI;
+use std::path::PathBuf;
+
+/// Voxels along each axis (2° each).
+const N: usize = 180;
+/// The subjects the reference is built from, and the one it is judged on.
+const TRAIN: [&str; 4] = ["S1", "S5", "S6", "S7"];
+const TEST: &str = "S8";
+/// Blurs tried, in voxels.
+const SIGMAS: [f64; 6] = [0.75, 1.0, 1.5, 2.0, 2.5, 3.0];
+/// The held-out acceptance each fold's `p` is chosen for.
+const COVERAGE: f64 = 0.99;
+
+fn bin_of(x: f32) -> i64 {
+    ((f64::from(x) + PI) / (2.0 * PI) * N as f64).floor() as i64
+}
+
+/// The voxel of a rotation: `(i2 · N + i1) · N + it`.
+fn voxel(st: SwingTwist) -> usize {
+    let swing = |x: f32| bin_of(x).clamp(0, N as i64 - 1) as usize;
+    (swing(st.s2) * N + swing(st.s1)) * N + bin_of(st.tau).rem_euclid(N as i64) as usize
+}
+
+/// Haar measure of every voxel as a fraction of SO(3), indexed by swing cell `i2 · N + i1`
+/// (every twist bin of a cell has the same): `sin θ / θ` at 8 × 8 midpoints.
+fn haar() -> Vec<f64> {
+    let bin = 2.0 * PI / N as f64;
+    (0..N * N)
+        .map(|c| {
+            let (i1, i2) = (c % N, c / N);
+            let mut sum = 0.0;
+            for a in 0..8 {
+                for b in 0..8 {
+                    let s1 = -PI + (i1 as f64 + (f64::from(a) + 0.5) / 8.0) * bin;
+                    let s2 = -PI + (i2 as f64 + (f64::from(b) + 0.5) / 8.0) * bin;
+                    let theta = s1.hypot(s2);
+                    sum += if theta < 1e-12 {
+                        1.0
+                    } else if theta < PI {
+                        theta.sin() / theta
+                    } else {
+                        0.0
+                    };
+                }
+            }
+            sum / 64.0 * bin * bin / (4.0 * PI) / N as f64
+        })
+        .collect()
+}
+
+/// A dense histogram of voxel indices, optionally of several subjects pooled.
+fn histogram<'a>(subjects: impl IntoIterator<Item = &'a [usize]>) -> Vec<f64> {
+    let mut h = vec![0.0; N * N * N];
+    for voxels in subjects {
+        for &v in voxels {
+            h[v] += 1.0;
+        }
+    }
+    h
+}
+
+/// Separable Gaussian blur of σ voxels, cut at 3σ and normalised; periodic along `tau`
+/// (stride 1), zero beyond the grid along `s1` (stride N) and `s2` (stride N²).
+fn blur(h: &[f64], sigma: f64) -> Vec<f64> {
+    let r = (3.0 * sigma).ceil() as i64;
+    let mut k: Vec<f64> = (-r..=r).map(|i| (-((i * i) as f64) / (2.0 * sigma * sigma)).exp()).collect();
+    let total: f64 = k.iter().sum();
+    k.iter_mut().for_each(|v| *v /= total);
+    let mut a = h.to_vec();
+    for (stride, periodic) in [(1, true), (N, false), (N * N, false)] {
+        let mut b = vec![0.0; a.len()];
+        for (v, &x) in a.iter().enumerate().filter(|(_, x)| **x != 0.0) {
+            let c = (v / stride) % N;
+            for (j, &kv) in k.iter().enumerate() {
+                let mut t = c as i64 + j as i64 - r;
+                if periodic {
+                    t = t.rem_euclid(N as i64);
+                } else if !(0..N as i64).contains(&t) {
+                    continue;
+                }
+                b[v - c * stride + t as usize * stride] += x * kv;
+            }
+        }
+        a = b;
+    }
+    a
+}
+
+/// Voxels by density per unit Haar measure, densest first, with the cumulated mass fraction
+/// and volume.
+struct Ranking {
+    order: Vec<usize>,
+    mass: Vec<f64>,
+    volume: Vec<f64>,
+}
+
+impl Ranking {
+    fn new(training: &[f64], sigma: f64, haar: &[f64]) -> Self {
+        let blurred = blur(training, sigma);
+        let total: f64 = blurred.iter().sum();
+        let density = |v: usize| blurred[v] / haar[v / N];
+        let mut order: Vec<usize> = (0..blurred.len()).filter(|&v| blurred[v] > 0.0 && haar[v / N] > 0.0).collect();
+        order.sort_by(|&x, &y| density(y).total_cmp(&density(x)).then(x.cmp(&y)));
+        let (mut m, mut vol) = (0.0, 0.0);
+        let (mass, volume) = order
+            .iter()
+            .map(|&v| {
+                m += blurred[v] / total;
+                vol += haar[v / N];
+                (m, vol)
+            })
+            .unzip();
+        Self { order, mass, volume }
+    }
+
+    /// The number of voxels in the region of mass fraction `p`.
+    fn len_at(&self, p: f64) -> usize {
+        (self.mass.partition_point(|&m| m < p) + 1).min(self.order.len())
+    }
+
+    fn acceptance(&self, held: &[f64], len: usize) -> f64 {
+        self.order[..len].iter().map(|&v| held[v]).sum::<f64>() / held.iter().sum::<f64>()
+    }
+
+    /// The smallest mass fraction whose region accepts `coverage` of `held` (1 if none).
+    fn mass_for(&self, held: &[f64], coverage: f64) -> f64 {
+        let (total, mut sum) = (held.iter().sum::<f64>(), 0.0);
+        for (&v, &m) in self.order.iter().zip(&self.mass) {
+            sum += held[v];
+            if sum >= coverage * total {
+                return m;
+            }
+        }
+        1.0
+    }
+}
+
+struct Figures {
+    sigma: f64,
+    p: f64,
+    fold_acceptance: Vec<f64>,
+    fold_volume: f64,
+    test_acceptance: f64,
+    test_volume: f64,
+}
+
+/// The reference of one joint from its training subjects' voxels, judged on `test`.
+fn reference(train: &[&[usize]], test: &[usize], haar: &[f64]) -> Figures {
+    let held: Vec<Vec<f64>> = train.iter().map(|&s| histogram([s])).collect();
+    let mut best: Option<Figures> = None;
+    for sigma in SIGMAS {
+        let folds: Vec<Ranking> = (0..train.len())
+            .map(|k| {
+                let others = train.iter().enumerate().filter(|(i, _)| *i != k).map(|(_, &s)| s);
+                Ranking::new(&histogram(others), sigma, haar)
+            })
+            .collect();
+        let mut ps: Vec<f64> = folds.iter().zip(&held).map(|(r, h)| r.mass_for(h, COVERAGE)).collect();
+        ps.sort_by(f64::total_cmp);
+        let n = ps.len();
+        let p = if n % 2 == 1 { ps[n / 2] } else { 0.5 * (ps[n / 2 - 1] + ps[n / 2]) };
+        let fold_volume = folds.iter().map(|r| r.volume[r.len_at(p) - 1]).sum::<f64>() / n as f64;
+        if best.as_ref().is_none_or(|b| fold_volume < b.fold_volume) {
+            let fold_acceptance = folds.iter().zip(&held).map(|(r, h)| r.acceptance(h, r.len_at(p))).collect();
+            best = Some(Figures { sigma, p, fold_acceptance, fold_volume, test_acceptance: 0.0, test_volume: 0.0 });
+        }
+    }
+    let mut f = best.expect("at least one blur");
+    let all = Ranking::new(&histogram(train.iter().copied()), f.sigma, haar);
+    let len = all.len_at(f.p);
+    f.test_acceptance = all.acceptance(&histogram([test]), len);
+    f.test_volume = all.volume[len - 1];
+    f
+}
+
+fn main() -> Result<()> {
+    let root = match std::env::args_os().nth(1) {
+        Some(dir) => PathBuf::from(dir),
+        None => std::env::var_os("JOINT_LIMITS_DATA")
+            .map_or_else(|| PathBuf::from("../shared/data"), PathBuf::from)
+            .join("h36m"),
+    };
+    let files = train::data::find_files(&root)?;
+    let Some(first) = files.first() else { bail!("{}: no mocap files", root.display()) };
+    let skeleton = MotionReader::open(first, None)?.skeleton().clone();
+    let specs = train::data::limited_specs(&skeleton);
+    // Per subject (TRAIN, then TEST), per joint, the voxel of every frame.
+    let subjects: Vec<Vec<Vec<usize>>> = TRAIN
+        .iter()
+        .chain([&TEST])
+        .map(|name| {
+            let mine: Vec<&PathBuf> =
+                files.iter().filter(|f| f.parent().and_then(|p| p.file_name()).is_some_and(|n| n == *name)).collect();
+            if mine.is_empty() {
+                bail!("{}: no files of subject {name}", root.display());
+            }
+            let per_file = mine
+                .par_iter()
+                .map(|path| -> Result<Vec<Vec<usize>>> {
+                    let (reader, decomposition) = train::data::open_matching(path, None, first, &specs)?;
+                    let mut samples = MotionSamples::new(reader, &decomposition);
+                    let mut voxels = vec![Vec::new(); specs.len()];
+                    while let Some(frame) = samples.next_frame()? {
+                        for (st, v) in frame.iter().zip(&mut voxels) {
+                            v.extend(st.map(voxel));
+                        }
+                    }
+                    Ok(voxels)
+                })
+                .collect::<Result<Vec<_>>>()?;
+            Ok((0..specs.len()).map(|j| per_file.iter().flat_map(|f| f[j].iter().copied()).collect()).collect())
+        })
+        .collect::<Result<_>>()
+        .with_context(|| format!("reading {}", root.display()))?;
+    let haar = haar();
+    let figures: Vec<Figures> = (0..specs.len())
+        .into_par_iter()
+        .map(|j| {
+            let train: Vec<&[usize]> = subjects[..TRAIN.len()].iter().map(|s| s[j].as_slice()).collect();
+            reference(&train, &subjects[TRAIN.len()][j], &haar)
+        })
+        .collect();
+    println!(
+        "Voxel-density reference: built from {}, judged on {TEST}; held-out acceptance per fold in the order {}; %",
+        TRAIN.join(", "),
+        TRAIN.join(", ")
+    );
+    println!();
+    println!("| joint | σ (voxels) | p | held-out acceptance | mean fold volume | {TEST} accepted | {TEST} volume |");
+    println!("|---|---:|---:|---|---:|---:|---:|");
+    for (spec, f) in specs.iter().zip(&figures) {
+        let folds: Vec<String> = f.fold_acceptance.iter().map(|a| format!("{:.1}", a * 100.0)).collect();
+        println!(
+            "| {} | {} | {:.5} | {} | {:.2} | {:.2} | {:.2} |",
+            spec.name(),
+            f.sigma,
+            f.p,
+            folds.join(", "),
+            f.fold_volume * 100.0,
+            f.test_acceptance * 100.0,
+            f.test_volume * 100.0
+        );
+    }
+    Ok(())
+}
