@@ -172,7 +172,8 @@ struct Figures {
 /// The reference of one joint from its training subjects' voxels, judged on `test`.
 fn reference(train: &[&[usize]], test: &[usize], haar: &[f64]) -> Figures {
     let held: Vec<Vec<f64>> = train.iter().map(|&s| histogram([s])).collect();
-    let mut best: Option<Figures> = None;
+    // (σ, p, mean fold volume, fold acceptances) of the blur of smallest mean fold volume.
+    let mut best: Option<(f64, f64, f64, Vec<f64>)> = None;
     for sigma in SIGMAS {
         let folds: Vec<Ranking> = (0..train.len())
             .map(|k| {
@@ -185,17 +186,22 @@ fn reference(train: &[&[usize]], test: &[usize], haar: &[f64]) -> Figures {
         let n = ps.len();
         let p = if n % 2 == 1 { ps[n / 2] } else { 0.5 * (ps[n / 2 - 1] + ps[n / 2]) };
         let fold_volume = folds.iter().map(|r| r.volume[r.len_at(p) - 1]).sum::<f64>() / n as f64;
-        if best.as_ref().is_none_or(|b| fold_volume < b.fold_volume) {
-            let fold_acceptance = folds.iter().zip(&held).map(|(r, h)| r.acceptance(h, r.len_at(p))).collect();
-            best = Some(Figures { sigma, p, fold_acceptance, fold_volume, test_acceptance: 0.0, test_volume: 0.0 });
+        if best.as_ref().is_none_or(|b| fold_volume < b.2) {
+            let acceptance = folds.iter().zip(&held).map(|(r, h)| r.acceptance(h, r.len_at(p))).collect();
+            best = Some((sigma, p, fold_volume, acceptance));
         }
     }
-    let mut f = best.expect("at least one blur");
-    let all = Ranking::new(&histogram(train.iter().copied()), f.sigma, haar);
-    let len = all.len_at(f.p);
-    f.test_acceptance = all.acceptance(&histogram([test]), len);
-    f.test_volume = all.volume[len - 1];
-    f
+    let (sigma, p, fold_volume, fold_acceptance) = best.expect("at least one blur");
+    let all = Ranking::new(&histogram(train.iter().copied()), sigma, haar);
+    let len = all.len_at(p);
+    Figures {
+        sigma,
+        p,
+        fold_acceptance,
+        fold_volume,
+        test_acceptance: all.acceptance(&histogram([test]), len),
+        test_volume: all.volume[len - 1],
+    }
 }
 
 fn main() -> Result<()> {
@@ -210,15 +216,14 @@ fn main() -> Result<()> {
     let skeleton = MotionReader::open(first, None)?.skeleton().clone();
     let specs = train::data::limited_specs(&skeleton);
     // Per subject (TRAIN, then TEST), per joint, the voxel of every frame.
+    let by_subject = train::calibrate::folds(&files, train::calibrate::Folds::Subjects);
     let subjects: Vec<Vec<Vec<usize>>> = TRAIN
         .iter()
         .chain([&TEST])
         .map(|name| {
-            let mine: Vec<&PathBuf> =
-                files.iter().filter(|f| f.parent().and_then(|p| p.file_name()).is_some_and(|n| n == *name)).collect();
-            if mine.is_empty() {
+            let Some((_, mine)) = by_subject.iter().find(|(s, _)| s == name) else {
                 bail!("{}: no files of subject {name}", root.display());
-            }
+            };
             let per_file = mine
                 .par_iter()
                 .map(|path| -> Result<Vec<Vec<usize>>> {
