@@ -1,62 +1,107 @@
 #!/usr/bin/env bash
-# The paper's discriminators and the calibrated limits at equal held-out coverage, on the
-# training subjects only (S8 is never read).
-#
-# 1. Leave one of S1, S5, S6, S7 out: build the paper's maps and discriminators from the other
-#    three and judge them on the one left out (`train maps`, `train table`, `train eval`).
-# 2. Per joint, the discriminators' mean held-out acceptance over the four folds becomes the
-#    coverage of a calibrated build over the same four subjects, whose own leave-one-out
-#    figures (`CV accept`, `CV vol %`) are read from `train maps --limits calibrated`.
-# Both volumes are then means over the same four folds, each from three subjects.
+# The paper's discriminators and the calibrated limits on people they never saw, with the
+# training subjects only (S8 is never read): leave one of S1, S5, S6, S7 out, build both sets
+# from the other three — the paper's maps and discriminators (`train maps`, `train table`), the
+# calibrated limits with their own leave-one-out over those three (`train maps --limits
+# calibrated`) — and judge both on the one left out (`train eval`). Then, per joint:
+# - the discriminators' mean held-out acceptance (lowest fold) and mean volume;
+# - the calibrated map's mean volume at that same mean held-out acceptance, read off its mean
+#   held-out acceptance–volume curve (the eight coverages each build keeps, linear between);
+# - the calibrated map at its default coverage 0.99: mean held-out acceptance (lowest), volume.
 #
 # Usage: scripts/held-out-comparison.sh [H36M_DIR] [OUT_DIR]
-# (defaults: $JOINT_LIMITS_DATA/h36m or ../shared/data/h36m; target/held-out). About 10 minutes
-# on 2 cores; prints a markdown table.
+# Defaults: $JOINT_LIMITS_DATA/h36m, else ../shared/data/h36m beside the repository;
+# target/held-out. Relative paths are taken from the current folder. About 6 minutes on
+# 2 cores; prints a markdown table on stdout, progress on stderr.
 set -euo pipefail
-cd "$(dirname "$0")/.."
-data=${1:-${JOINT_LIMITS_DATA:-../shared/data}/h36m}
-out=${2:-target/held-out}
+export LC_ALL=C
+here=$PWD
+root=$(cd "$(dirname "$0")/.." && pwd)
+absolute() { case $1 in /*) echo "$1" ;; *) echo "$here/$1" ;; esac; }
+if [ $# -ge 1 ]; then
+  data=$(absolute "$1")
+elif [ -n "${JOINT_LIMITS_DATA:-}" ]; then
+  data=$(absolute "$JOINT_LIMITS_DATA")/h36m
+else
+  data=$root/../shared/data/h36m
+fi
+out=$(absolute "${2:-$root/target/held-out}")
 subjects=(S1 S5 S6 S7)
+mkdir -p "$out"
+cd "$root"
 cargo build --release -q -p train
-train=target/release/train
+train=${CARGO_TARGET_DIR:-$root/target}/release/train
 
-# The value of column `name` (a header cell) of each joint row of a markdown table: "joint value".
+# Runs train with its arguments, its stderr kept in the log named first, shown if it fails.
+run() {
+  local log=$1
+  shift
+  "$train" "$@" </dev/null 2>"$log" || { cat "$log" >&2; echo "failed: train $*" >&2; exit 1; }
+}
+
+# The first markdown table whose header cell 1 is `joint` and has a cell `name`: "joint value"
+# per row. The eval output's second table (the calibrated curve) has no such cell.
 column() {
   awk -F'|' -v name="$1" '
-    NR == 1 { next }
-    /^\| joint/ { for (i = 2; i < NF; i++) { h = $i; gsub(/^ +| +$/, "", h); if (h == name) c = i }; next }
+    /^\| joint/ { c = 0; for (i = 2; i < NF; i++) { h = $i; gsub(/^ +| +$/, "", h); if (h == name) c = i }; next }
     /^\|---/ { next }
-    /^\| / && c { j = $2; v = $c; gsub(/ /, "", j); gsub(/ /, "", v); print j, v }'
+    /^\| / && c { j = $2; v = $c; gsub(/ /, "", j); gsub(/ /, "", v); print j, v; next }
+    c && !/^\|/ { exit }'
+}
+
+# The calibrated curve of an eval output: "joint curve USED a1 v1 a2 v2 …" per row, the
+# coverages in the header's order, USED the position of the one the limits use (in brackets).
+curve() {
+  awk -F'|' '
+    /^\| joint \| 0\./ { on = 1; for (i = 3; i < NF; i++) if ($i ~ /\[/) used = i - 2; next }
+    on && /^\|---/ { next }
+    on && /^\| / { j = $2; gsub(/ /, "", j); line = j " curve " used
+      for (i = 3; i < NF; i++) { split($i, p, "/"); line = line " " p[1] + 0 " " p[2] + 0 }
+      print line; next }
+    on { exit }'
 }
 
 for held in "${subjects[@]}"; do
   rest=$(printf '%s\n' "${subjects[@]}" | grep -vx "$held" | paste -sd,)
-  fold="$out/$held"
+  fold=$out/$held
   mkdir -p "$fold"
-  echo "fold $held: paper maps and discriminators from $rest" >&2
-  "$train" maps --data "$data" --subjects "$rest" --out "$fold/paper" >/dev/null 2>&1
-  "$train" table --maps "$fold/paper" --out "$fold/paper" >/dev/null 2>&1
-  "$train" eval --data "$data/$held" --limits "$fold/paper" --samples 1000000 >"$fold/eval.md" 2>/dev/null
-  column "net accept" <"$fold/eval.md" >"$fold/accept.txt"
-  column "net volume" <"$fold/eval.md" >"$fold/volume.txt"
-done
+  echo "fold $held: both sets from $rest, judged on $held" >&2
+  run "$fold/maps.log" maps --data "$data" --subjects "$rest" --out "$fold/paper" >/dev/null
+  run "$fold/table.log" table --maps "$fold/paper" --out "$fold/paper" >/dev/null
+  run "$fold/eval.log" eval --data "$data/$held" --limits "$fold/paper" --samples 1000000 >"$fold/paper.md"
+  run "$fold/calibrated.log" maps --data "$data" --subjects "$rest" --limits calibrated --coverage 0.99 --out "$fold/calibrated" >/dev/null
+  run "$fold/eval-calibrated.log" eval --data "$data/$held" --limits "$fold/calibrated" --samples 1000000 \
+    >"$fold/calibrated.md"
+  column "net accept" <"$fold/paper.md" | awk '{ print $1, "paper", $2 }'
+  column "net volume" <"$fold/paper.md" | awk '{ print $1, "paper-volume", $2 }'
+  curve <"$fold/calibrated.md"
+done >"$out/figures.txt"
 
-# Per joint: mean and lowest held-out acceptance, mean volume (percent).
-cat "$out"/S*/accept.txt | awk '{ s[$1] += $2; n[$1]++; if (!($1 in m) || $2 < m[$1]) m[$1] = $2 }
-  END { for (j in s) printf "%s %.4f %.2f\n", j, s[j] / n[j], m[j] }' >"$out/paper-accept.txt"
-cat "$out"/S*/volume.txt | awk '{ s[$1] += $2; n[$1]++ } END { for (j in s) printf "%s %.2f\n", j, s[j] / n[j] }' >"$out/paper-volume.txt"
-
-echo "| joint | paper discriminator: mean held-out accept % (lowest) | its mean volume % | calibrated at that coverage: CV accept % (lowest) | its CV volume % |"
-echo "|---|---:|---:|---:|---:|"
-# Joints in the order the evaluations list them.
-while read -r joint _; do
-  read -r _ accept lowest < <(grep "^$joint " "$out/paper-accept.txt")
-  read -r _ volume < <(grep "^$joint " "$out/paper-volume.txt")
-  coverage=$(awk -v a="$accept" 'BEGIN { printf "%.4f", a / 100 }')
-  echo "joint $joint: calibrated limits at coverage $coverage" >&2
-  row=$("$train" maps --data "$data" --subjects "$(IFS=,; echo "${subjects[*]}")" --limits calibrated \
-    --coverage "$coverage" --out "$out/calibrated-$joint" 2>&1 >/dev/null | awk -v j="$joint" '$1 == j { print $5, $6, $7 }')
-  read -r cv_accept cv_min cv_volume <<<"$row"
-  printf '| %s | %.2f (%.2f) | %.2f | %s (%s) | %s |\n' "$joint" "$accept" "$lowest" "$volume" \
-    "${cv_accept%\%}" "${cv_min%\%}" "$cv_volume"
-done <"$out/${subjects[0]}/accept.txt"
+# Rows of figures.txt, one per fold each: "joint paper A", "joint paper-volume V",
+# "joint curve USED a1 v1 … a8 v8". Every joint must have every row in every fold.
+awk -v folds=${#subjects[@]} -v coverage=0.99 '
+  { for (i = 3; i <= NF; i++) if ($i !~ /^[0-9.]+$/) { print "not a number: " $0 > "/dev/stderr"; bad = 1; exit 1 } }
+  $2 == "paper" { if (!($1 in seen)) { order[++n] = $1; seen[$1] = 1 }
+    pa[$1] += $3; pn[$1]++; if (!($1 in plow) || $3 < plow[$1]) plow[$1] = $3 }
+  $2 == "paper-volume" { pv[$1] += $3; pvn[$1]++ }
+  $2 == "curve" { cn[$1]++; used[$1] = $3; levels = (NF - 3) / 2
+    for (k = 1; k <= levels; k++) { ca[$1, k] += $(2 + 2 * k); cv[$1, k] += $(3 + 2 * k) }
+    u = $(2 + 2 * $3); if (!($1 in clow) || u < clow[$1]) clow[$1] = u }
+  END {
+    if (bad) exit 1
+    print "| joint | paper discriminator: mean held-out accept % (lowest) | its mean volume % | calibrated map at that mean acceptance: volume % | calibrated map at coverage " coverage ": mean held-out accept % (lowest) | its mean volume % |"
+    print "|---|---:|---:|---:|---:|---:|"
+    for (r = 1; r <= n; r++) {
+      j = order[r]
+      if (pn[j] != folds || pvn[j] != folds || cn[j] != folds) { print j ": not in every fold" > "/dev/stderr"; exit 1 }
+      a = pa[j] / folds
+      # The mean curve; its acceptance rises with the coverage (the regions are nested).
+      for (k = 1; k <= levels; k++) { ma[k] = ca[j, k] / folds; mv[k] = cv[j, k] / folds }
+      if (a <= ma[1]) eq = sprintf("≤ %.2f", mv[1])
+      else if (a > ma[levels]) eq = sprintf("> %.2f (reaches %.2f)", mv[levels], ma[levels])
+      else for (k = 1; k < levels; k++) if (a <= ma[k + 1]) {
+        eq = sprintf("%.2f", mv[k] + (mv[k + 1] - mv[k]) * (a - ma[k]) / (ma[k + 1] - ma[k])); break }
+      k = used[j]
+      printf "| %s | %.2f (%.2f) | %.2f | %s | %.2f (%.2f) | %.2f |\n", j, a, plow[j], pv[j] / folds, eq, ma[k], clow[j], mv[k]
+    }
+  }' "$out/figures.txt"
