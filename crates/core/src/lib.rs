@@ -112,7 +112,7 @@ pub use binding::{BindError, BoundJoint, BoundLimits, Decomposition, JointVerdic
 pub use bins::{Grid, GridError, RawBin};
 pub use calibrated::{
     CalibratedParams, CalibratedRegion, Calibration, CalibrationError, CalibrationOptions, CandidateFigures,
-    FoldFigures, LevelFigures, RegionDataError, SubjectCounts, VoxelCounts, calibrate,
+    FoldFigures, LevelFigures, RegionDataError, SubjectCounts, VoxelCounts, calibrate, swing_cell_measure,
 };
 pub use discriminator::{Activation, Discriminator, DiscriminatorError, DiscriminatorWeights};
 pub use echo::{ECHO_CHARS, echo};

@@ -1,8 +1,8 @@
 //! The simple voxel-density reference that the calibrated limits are measured against in the
 //! README's protocol (build from S1, S5, S6, S7; judge S8), rebuilt from its description.
 //!
-//! It shares nothing with `joint_limits::calibrate` but the readers and the swing-twist maps:
-//! its own voxel binning, blur, Haar measure, ranking and level rule.
+//! It shares nothing with `joint_limits::calibrate` but the readers, the swing-twist maps and
+//! the Haar measure of a swing cell: its own voxel binning, blur, ranking and level rule.
 //!
 //! - 2° voxels in `(s1, s2, tau)`, `s1` and `s2` clamped to `[−π, π)`, `tau` periodic;
 //! - per training subject a histogram; a fold pools all subjects but one;
@@ -47,30 +47,9 @@ fn voxel(st: SwingTwist) -> usize {
 }
 
 /// Haar measure of every voxel as a fraction of SO(3), indexed by swing cell `i2 · N + i1`
-/// (every twist bin of a cell has the same): `sin θ / θ` at 8 × 8 midpoints.
+/// (every twist bin of a cell has the same).
 fn haar() -> Vec<f64> {
-    let bin = 2.0 * PI / N as f64;
-    (0..N * N)
-        .map(|c| {
-            let (i1, i2) = (c % N, c / N);
-            let mut sum = 0.0;
-            for a in 0..8 {
-                for b in 0..8 {
-                    let s1 = -PI + (i1 as f64 + (f64::from(a) + 0.5) / 8.0) * bin;
-                    let s2 = -PI + (i2 as f64 + (f64::from(b) + 0.5) / 8.0) * bin;
-                    let theta = s1.hypot(s2);
-                    sum += if theta < 1e-12 {
-                        1.0
-                    } else if theta < PI {
-                        theta.sin() / theta
-                    } else {
-                        0.0
-                    };
-                }
-            }
-            sum / 64.0 * bin * bin / (4.0 * PI) / N as f64
-        })
-        .collect()
+    (0..N * N).map(|c| joint_limits::swing_cell_measure(c % N, c / N) / N as f64).collect()
 }
 
 /// A dense histogram of voxel indices, optionally of several subjects pooled.
