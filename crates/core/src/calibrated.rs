@@ -83,10 +83,10 @@ pub fn voxel_index(st: SwingTwist) -> u32 {
     ((swing_bin(st.s2) * BINS + swing_bin(st.s1)) * BINS + twist_bin(st.tau)) as u32
 }
 
-/// The Haar measure of swing cell `(i1, i2)` of the [`BIN_DEG`]° voxel grid (`s1` bin `i1`,
+/// The Haar measure of swing cell `(i1, i2)` of the calibrated limits' 2° voxel grid (`s1` bin `i1`,
 /// `s2` bin `i2`, each over `[−π, π)`) as a fraction of the whole swing disk (`4π`):
 /// `sin θ / θ` integrated at 8×8 midpoints, zero where `θ ≥ π`. A voxel of the cell holds
-/// `1 / BINS` of it: the twist is uniform.
+/// 1/180 of it: the twist is uniform.
 #[must_use]
 pub fn swing_cell_measure(i1: usize, i2: usize) -> f64 {
     let bin = f64::from(BIN_DEG).to_radians();
