@@ -142,7 +142,7 @@ impl serde::Serialize for Grid {
 
 impl<'de> serde::Deserialize<'de> for Grid {
     fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
-        Self::new(f32::deserialize(d)?).map_err(serde::de::Error::custom)
+        Self::new(f32::deserialize(d)?).map_err(crate::model_file::invalid)
     }
 }
 

@@ -16,9 +16,10 @@
 //!   unit of SO(3) volume. In intrinsic swing-twist coordinates the Haar measure is
 //!   `sin θ / θ · ds1 ds2 · dτ / 2π` over `4π` with `θ = |(s1, s2)| < π` (zero beyond).
 //! - **Region.** For a mass fraction `p`, the region is the set of voxels of highest density
-//!   holding a fraction `p` of the blurred mass: for a given mass it is the smallest-volume
-//!   set. Densities are ranked in classes of relative width 2⁻¹⁰ (about 0.1 %); voxels of one
-//!   class enter together, which keeps the ranking exact and deterministic.
+//!   holding a fraction `p` of the blurred mass: for a given mass, the smallest-volume set.
+//!   Densities are ranked in classes of relative width 2⁻¹⁰ (about 0.1 %) and the voxels of
+//!   one class enter together: the ranking is deterministic, whatever the order of summation,
+//!   and the set is the smallest to within that class width.
 //! - **Calibration.** For each candidate `(swing σ, twist σ)` and each fold (one subject held
 //!   out, the others pooled), the held-out subject's acceptance and the region's volume are
 //!   known as functions of `p`. `p` is the smallest value at which the *mean* held-out
@@ -40,6 +41,8 @@ use std::fmt;
 pub const BIN_DEG: f32 = 2.0;
 /// Voxels along each axis (360° / [`BIN_DEG`]).
 pub const BINS: usize = 180;
+/// Levels a [`CalibratedRegion`] holds at most (its level tags are bytes).
+pub const MAX_LEVELS: usize = u8::MAX as usize;
 
 /// Default swing blurs tried by [`calibrate`], degrees.
 pub const DEFAULT_SWING_SIGMAS_DEG: [f32; 4] = [2.0, 4.0, 6.0, 8.0];
@@ -276,7 +279,13 @@ pub enum CalibrationError {
     EmptySubject(String),
     /// The coverage is not in `(0, 1)`.
     Coverage(f64),
-    /// No blur to try, or one outside `[0, 30]` degrees (the value given).
+    /// A further level's coverage is not in `(0, 1)`.
+    Level(f64),
+    /// More than [`MAX_LEVELS`] distinct coverages (the aimed one and the further levels).
+    TooManyLevels(usize),
+    /// No swing or no twist blur to try.
+    NoSigmas,
+    /// A blur outside `[0, 30]` degrees (the value given).
     Sigma(f32),
 }
 
@@ -288,7 +297,10 @@ impl fmt::Display for CalibrationError {
             }
             Self::EmptySubject(s) => write!(f, "subject {s} has no frames"),
             Self::Coverage(c) => write!(f, "coverage {c} is not in (0, 1)"),
-            Self::Sigma(s) => write!(f, "blur {s}° is not in [0, 30] degrees (or none was given)"),
+            Self::Level(c) => write!(f, "level coverage {c} is not in (0, 1)"),
+            Self::TooManyLevels(n) => write!(f, "{n} coverages to keep; a region holds at most {MAX_LEVELS}"),
+            Self::NoSigmas => write!(f, "no swing or no twist blur to try: give at least one of each"),
+            Self::Sigma(s) => write!(f, "blur {s}° is not in [0, 30] degrees"),
         }
     }
 }
@@ -361,8 +373,8 @@ pub struct Calibration {
     pub levels: Vec<LevelFigures>,
     /// The index in [`Self::levels`] of the coverage aimed for.
     pub chosen: usize,
-    /// The voxel of highest density of the final density: the data's most typical rotation
-    /// (the centre of that voxel).
+    /// The centre of a voxel of highest density of the final density (the first, in voxel
+    /// index order, of its densest 2⁻¹⁰ class): the data's most typical rotation.
     pub mode: SwingTwist,
     /// The chosen parameters.
     pub params: CalibratedParams,
@@ -699,7 +711,19 @@ fn mean_calibrated(curves: &[LevelCurve], coverage: f64) -> f64 {
     hi
 }
 
-fn check_sigma(s: f32) -> Result<(), CalibrationError> {
+/// Checks a coverage for [`calibrate`]: a fraction in `(0, 1)`.
+///
+/// # Errors
+/// [`CalibrationError::Coverage`] otherwise (NaN included).
+pub fn check_coverage(c: f64) -> Result<(), CalibrationError> {
+    if c > 0.0 && c < 1.0 { Ok(()) } else { Err(CalibrationError::Coverage(c)) }
+}
+
+/// Checks a blur for [`calibrate`]: `[0, 30]` degrees.
+///
+/// # Errors
+/// [`CalibrationError::Sigma`] otherwise (NaN included).
+pub fn check_sigma(s: f32) -> Result<(), CalibrationError> {
     if (0.0..=30.0).contains(&s) { Ok(()) } else { Err(CalibrationError::Sigma(s)) }
 }
 
@@ -717,17 +741,21 @@ pub fn calibrate(subjects: &[SubjectCounts], options: &CalibrationOptions) -> Re
     if let Some(s) = subjects.iter().find(|s| s.counts.samples() == 0) {
         return Err(CalibrationError::EmptySubject(s.name.clone()));
     }
-    if !(options.coverage > 0.0 && options.coverage < 1.0) {
-        return Err(CalibrationError::Coverage(options.coverage));
-    }
+    check_coverage(options.coverage)?;
     if options.swing_sigmas_deg.is_empty() || options.twist_sigmas_deg.is_empty() {
-        return Err(CalibrationError::Sigma(f32::NAN));
+        return Err(CalibrationError::NoSigmas);
     }
     for &s in options.swing_sigmas_deg.iter().chain(&options.twist_sigmas_deg) {
         check_sigma(s)?;
     }
-    if let Some(&c) = options.levels.iter().find(|&&c| !(c > 0.0 && c < 1.0)) {
-        return Err(CalibrationError::Coverage(c));
+    if let Some(&c) = options.levels.iter().find(|&&c| check_coverage(c).is_err()) {
+        return Err(CalibrationError::Level(c));
+    }
+    let mut coverages: Vec<f64> = options.levels.iter().copied().chain([options.coverage]).collect();
+    coverages.sort_by(f64::total_cmp);
+    coverages.dedup();
+    if coverages.len() > MAX_LEVELS {
+        return Err(CalibrationError::TooManyLevels(coverages.len()));
     }
     let cells: Vec<Vec<(u32, u32)>> = subjects.iter().map(|s| s.counts.cells()).collect();
     // The training counts of each fold: all subjects but one, summed.
@@ -784,9 +812,6 @@ pub fn calibrate(subjects: &[SubjectCounts], options: &CalibrationOptions) -> Re
             curve
         })
         .collect();
-    let mut coverages: Vec<f64> = options.levels.iter().copied().chain([options.coverage]).collect();
-    coverages.sort_by(f64::total_cmp);
-    coverages.dedup();
     let levels: Vec<LevelFigures> = coverages
         .iter()
         .map(|&c| {
@@ -870,8 +895,8 @@ fn better_candidate(a: &CandidateFigures, b: &CandidateFigures, coverage: f64) -
 /// of twist bins (see the module documentation for the voxel grid), each run tagged with the
 /// lowest level it belongs to. Level `k`'s region is the runs tagged `k` or lower, so a level's
 /// region holds every lower level's.
-#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
-#[serde(try_from = "RegionData", into = "RegionData")]
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+#[serde(into = "RegionData")]
 pub struct CalibratedRegion {
     /// Number of levels.
     levels: u8,
@@ -947,6 +972,12 @@ impl fmt::Display for RegionDataError {
 
 impl std::error::Error for RegionDataError {}
 
+impl<'de> serde::Deserialize<'de> for CalibratedRegion {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        Self::try_from(RegionData::deserialize(d)?).map_err(crate::model_file::invalid)
+    }
+}
+
 impl TryFrom<RegionData> for CalibratedRegion {
     type Error = RegionDataError;
 
@@ -1003,6 +1034,9 @@ impl CalibratedRegion {
     /// The region of `counts` for given blurs (degrees) and mass fractions `p ∈ (0, 1]` of its
     /// levels (non-decreasing): per level, the voxels of highest density per unit Haar measure
     /// holding a fraction `p` of the blurred mass. Empty counts give the empty region.
+    ///
+    /// # Panics
+    /// If `fractions` has more than [`MAX_LEVELS`] entries.
     #[must_use]
     pub fn from_counts(counts: &VoxelCounts, swing_sigma_deg: f32, twist_sigma_deg: f32, fractions: &[f64]) -> Self {
         Self::from_cells(&counts.cells(), swing_sigma_deg, twist_sigma_deg, fractions, &mut Scratch::default()).0
@@ -1016,7 +1050,8 @@ impl CalibratedRegion {
         fractions: &[f64],
         scratch: &mut Scratch,
     ) -> (Self, SwingTwist) {
-        let levels = fractions.len().min(usize::from(u8::MAX)) as u8;
+        assert!(fractions.len() <= MAX_LEVELS, "{} levels; a region holds at most {MAX_LEVELS}", fractions.len());
+        let levels = fractions.len() as u8;
         let empty =
             Self { levels, x0: 0, y0: 0, w: 0, h: 0, offsets: vec![0], runs: Vec::new(), run_levels: Vec::new() };
         let density = Density::new(cells, swing_sigma_deg, twist_sigma_deg, scratch);
@@ -1393,6 +1428,18 @@ mod tests {
         assert_eq!(calibrate(&subs, &bad), Err(CalibrationError::Coverage(1.0)));
         let bad = CalibrationOptions { swing_sigmas_deg: vec![40.0], ..CalibrationOptions::default() };
         assert_eq!(calibrate(&subs, &bad), Err(CalibrationError::Sigma(40.0)));
+        let bad = CalibrationOptions { twist_sigmas_deg: vec![], ..CalibrationOptions::default() };
+        assert_eq!(calibrate(&subs, &bad), Err(CalibrationError::NoSigmas));
+        let bad = CalibrationOptions { levels: vec![0.5, 1.5], ..CalibrationOptions::default() };
+        assert_eq!(calibrate(&subs, &bad), Err(CalibrationError::Level(1.5)));
+        // Level tags are bytes: 255 coverages fit, 256 do not (the aimed one counts, repeats not).
+        let many = |n: usize| (1..=n).map(|k| k as f64 / 1000.0).collect::<Vec<_>>();
+        let bad = CalibrationOptions { levels: many(MAX_LEVELS), ..CalibrationOptions::default() };
+        assert_eq!(calibrate(&subs, &bad), Err(CalibrationError::TooManyLevels(MAX_LEVELS + 1)));
+        let mut levels = many(MAX_LEVELS - 1);
+        levels.push(0.001);
+        let fits = CalibrationOptions { levels, ..CalibrationOptions::default() };
+        assert_eq!(calibrate(&subs, &fits).map(|c| c.levels.len()), Ok(MAX_LEVELS));
         let mut empty = subs.clone();
         empty[1].counts = VoxelCounts::new();
         assert_eq!(calibrate(&empty, &CalibrationOptions::default()), Err(CalibrationError::EmptySubject("S1".into())));

@@ -353,7 +353,7 @@ impl serde::Serialize for Discriminator {
 
 impl<'de> serde::Deserialize<'de> for Discriminator {
     fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
-        Self::new(DiscriminatorWeights::deserialize(d)?).map_err(serde::de::Error::custom)
+        Self::new(DiscriminatorWeights::deserialize(d)?).map_err(crate::model_file::invalid)
     }
 }
 

@@ -127,14 +127,9 @@ impl fmt::Display for EngineBindError {
     }
 }
 
-impl std::error::Error for EngineBindError {
-    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
-        match self {
-            Self::Limits(e) => Some(e),
-            _ => None,
-        }
-    }
-}
+/// Every message already holds the text of the error it wraps, so none is given as the
+/// source: a caller printing the chain (`{:#}` in `anyhow`) shows each cause once.
+impl std::error::Error for EngineBindError {}
 
 impl EngineSkeleton {
     /// A skeleton of `joints`: the first the only root, parents before children, finite

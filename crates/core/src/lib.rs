@@ -112,7 +112,8 @@ pub use binding::{BindError, BoundJoint, BoundLimits, Decomposition, JointVerdic
 pub use bins::{Grid, GridError, RawBin};
 pub use calibrated::{
     CalibratedParams, CalibratedRegion, Calibration, CalibrationError, CalibrationOptions, CandidateFigures,
-    FoldFigures, LevelFigures, RegionDataError, SubjectCounts, VoxelCounts, calibrate, swing_cell_measure,
+    FoldFigures, LevelFigures, MAX_LEVELS, RegionDataError, SubjectCounts, VoxelCounts, calibrate, check_coverage,
+    check_sigma, swing_cell_measure,
 };
 pub use discriminator::{Activation, Discriminator, DiscriminatorError, DiscriminatorWeights};
 pub use echo::{ECHO_CHARS, echo};

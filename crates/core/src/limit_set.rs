@@ -99,16 +99,10 @@ impl fmt::Display for LimitSetError {
     }
 }
 
-impl std::error::Error for LimitSetError {
-    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
-        match self {
-            Self::Folder { error, .. } => Some(error),
-            Self::Model(e) => Some(e),
-            Self::Manifest(e) => Some(e),
-            _ => None,
-        }
-    }
-}
+/// Every message already holds the text of the error it wraps (match the variant to reach
+/// it), so none is given as the source: a caller printing the chain (`{:#}` in `anyhow`)
+/// shows each cause once.
+impl std::error::Error for LimitSetError {}
 
 /// The models of one set, one per joint, sorted by joint name.
 #[derive(Clone, Debug, PartialEq)]
@@ -339,5 +333,8 @@ mod tests {
         std::fs::write(root.path().join("B.jlim"), b"garbage").unwrap();
         let e = LimitSet::load(root.path()).unwrap_err();
         assert!(e.to_string().contains("B.jlim") && e.to_string().contains("not a model file"), "{e}");
+        // The wrapped error's text is in the message, and not repeated by a source.
+        assert!(matches!(e, LimitSetError::Model(_)) && std::error::Error::source(&e).is_none());
+        assert_eq!(e.to_string().matches("not a model file").count(), 1, "{e}");
     }
 }

@@ -635,7 +635,7 @@ impl<'de> serde::Deserialize<'de> for LookupMap {
             source: MapSource,
         }
         let m = Stored::deserialize(d)?;
-        m.source.check(m.grid).map_err(serde::de::Error::custom)?;
+        m.source.check(m.grid).map_err(crate::model_file::invalid)?;
         Ok(Self::from_source(m.grid, m.source))
     }
 }

@@ -165,7 +165,26 @@ pub fn from_bytes<T: DeserializeOwned>(path: &Path, bytes: &[u8]) -> Result<T, M
     if crc32fast::hash(payload) != word(20) {
         return fail(K::Checksum);
     }
-    postcard::from_bytes(payload).or_else(|e| fail(K::Payload(e.to_string())))
+    REJECTED.with(|r| r.borrow_mut().take());
+    postcard::from_bytes(payload).or_else(|e| {
+        let why = REJECTED.with(|r| r.borrow_mut().take());
+        fail(K::Payload(why.unwrap_or_else(|| e.to_string())))
+    })
+}
+
+std::thread_local! {
+    /// The text of the last value a `Deserialize` refused through [`invalid`] on this thread.
+    static REJECTED: std::cell::RefCell<Option<String>> = const { std::cell::RefCell::new(None) };
+}
+
+/// The error of a stored value that decodes but is not valid (a grid, a frame, a region…),
+/// for the `Deserialize` impls of model-file types. postcard reports every custom error as
+/// "Serde Deserialization Error", dropping its text, so the text is also kept for
+/// [`from_bytes`] to report.
+pub(crate) fn invalid<E: serde::de::Error>(why: impl fmt::Display) -> E {
+    let text = why.to_string();
+    REJECTED.with(|r| *r.borrow_mut() = Some(text.clone()));
+    E::custom(text)
 }
 
 /// Reads a model file.
@@ -234,6 +253,17 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), ModelFileError> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_stored_value_that_is_not_valid_says_why() {
+        // postcard alone would say only "Serde Deserialization Error".
+        let e = from_bytes::<crate::Grid>(Path::new("g.jlim"), &to_bytes(&-1.0f32).unwrap()).unwrap_err();
+        let why = crate::Grid::new(-1.0).unwrap_err().to_string();
+        assert!(matches!(&e.kind, ModelFileErrorKind::Payload(w) if *w == why), "{e}");
+        // A payload that does not decode at all keeps postcard's own text.
+        let e = from_bytes::<crate::Grid>(Path::new("g.jlim"), &to_bytes(&1u8).unwrap()).unwrap_err();
+        assert!(matches!(&e.kind, ModelFileErrorKind::Payload(w) if !w.is_empty() && *w != why), "{e}");
+    }
 
     #[derive(Debug, PartialEq, serde::Serialize, serde::Deserialize)]
     struct Thing {

@@ -140,14 +140,9 @@ impl fmt::Display for ProjectError {
     }
 }
 
-impl std::error::Error for ProjectError {
-    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
-        match self {
-            Self::NotARotation(e) => Some(e),
-            Self::EmptyLimits => None,
-        }
-    }
-}
+/// Every message already holds the text of the error it wraps, so none is given as the
+/// source: a caller printing the chain (`{:#}` in `anyhow`) shows each cause once.
+impl std::error::Error for ProjectError {}
 
 /// The search tables of a map, built on its first projection and shared by its clones.
 #[derive(Default)]

@@ -107,15 +107,9 @@ impl fmt::Display for SetWriteError {
     }
 }
 
-impl std::error::Error for SetWriteError {
-    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
-        match self {
-            Self::Io { error, .. } => Some(error),
-            Self::Manifest(e) => Some(e),
-            _ => None,
-        }
-    }
-}
+/// Every message already holds the text of the error it wraps, so none is given as the
+/// source: a caller printing the chain (`{:#}` in `anyhow`) shows each cause once.
+impl std::error::Error for SetWriteError {}
 
 /// The text of a set whose model files do not match its manifest, naming the files (the
 /// first ten; then how many more).

@@ -268,7 +268,7 @@ impl<'de> serde::Deserialize<'de> for JointFrame {
     fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
         let axis = Vec3::from_array(<[f32; 3]>::deserialize(d)?);
         if !axis.is_finite() || (axis.length() - 1.0).abs() > 1e-4 {
-            return Err(serde::de::Error::custom(format!("twist axis {axis} is not a finite unit vector")));
+            return Err(crate::model_file::invalid(format!("twist axis {axis} is not a finite unit vector")));
         }
         Ok(Self::from_unit_axis(axis))
     }

@@ -1,8 +1,9 @@
 //! The simple voxel-density reference that the calibrated limits are measured against in the
 //! README's protocol (build from S1, S5, S6, S7; judge S8), rebuilt from its description.
 //!
-//! It shares nothing with `joint_limits::calibrate` but the readers, the swing-twist maps and
-//! the Haar measure of a swing cell: its own voxel binning, blur, ranking and level rule.
+//! It shares with the calibrated limits only the reading of the data (the readers, the
+//! swing-twist maps, `train`'s joint list and its grouping of files by subject) and the Haar
+//! measure of a swing cell: its own voxel binning, blur, ranking and level rule.
 //!
 //! - 2° voxels in `(s1, s2, tau)`, `s1` and `s2` clamped to `[−π, π)`, `tau` periodic;
 //! - per training subject a histogram; a fold pools all subjects but one;
@@ -221,6 +222,11 @@ fn main() -> Result<()> {
         })
         .collect::<Result<_>>()
         .with_context(|| format!("reading {}", root.display()))?;
+    for (name, per_joint) in TRAIN.iter().chain([&TEST]).zip(&subjects) {
+        if let Some((spec, _)) = specs.iter().zip(per_joint).find(|(_, v)| v.is_empty()) {
+            bail!("{}: subject {name} has no frames of {}", root.display(), spec.name());
+        }
+    }
     let haar = haar();
     let figures: Vec<Figures> = (0..specs.len())
         .into_par_iter()

@@ -86,24 +86,29 @@ pub struct CalibratedBuild {
     pub folds: Vec<String>,
     /// Frames read.
     pub frames: u64,
+    /// Per joint of [`Self::specs`], the frames whose rotation decomposes (all of them for
+    /// finite data): the samples its calibration counted.
+    pub samples: Vec<u64>,
 }
 
-/// Per joint of `specs`, the voxel counts of `files` (one fold), read in parallel.
+/// The frames read from `files` (one fold) and, per joint of `specs`, their voxel counts, read
+/// in parallel.
 fn fold_counts(
     files: &[PathBuf],
     format: Option<Format>,
     first: &Path,
     specs: &[JointSpec],
     progress: &ProgressBar,
-) -> Result<Vec<VoxelCounts>> {
-    let empty = || vec![VoxelCounts::new(); specs.len()];
+) -> Result<(u64, Vec<VoxelCounts>)> {
+    let empty = || (0, vec![VoxelCounts::new(); specs.len()]);
     files
         .par_iter()
-        .map(|path| -> Result<Vec<VoxelCounts>> {
+        .map(|path| -> Result<(u64, Vec<VoxelCounts>)> {
             let (reader, decomposition) = open_matching(path, format, first, specs)?;
             let mut samples = MotionSamples::new(reader, &decomposition);
-            let mut counts = empty();
+            let (mut frames, mut counts) = empty();
             while let Some(frame) = samples.next_frame()? {
+                frames += 1;
                 for (st, c) in frame.iter().zip(counts.iter_mut()) {
                     if let Some(st) = st {
                         c.add(*st);
@@ -111,11 +116,11 @@ fn fold_counts(
                 }
             }
             progress.inc(std::fs::metadata(path).map_or(0, |m| m.len()));
-            Ok(counts)
+            Ok((frames, counts))
         })
-        .try_reduce(empty, |mut a, b| {
+        .try_reduce(empty, |(n, mut a), (m, b)| {
             a.iter_mut().zip(&b).for_each(|(x, y)| x.merge(y));
-            Ok(a)
+            Ok((n + m, a))
         })
 }
 
@@ -149,15 +154,16 @@ pub fn build_calibrated(
             groups.iter().map(|g| g.0.as_str()).collect::<Vec<_>>().join(", ")
         );
     }
-    let mut per_fold = Vec::with_capacity(groups.len());
+    let (mut frames, mut per_fold) = (0, Vec::with_capacity(groups.len()));
     for (name, group) in &groups {
-        let counts = fold_counts(group, format, first, &specs, progress)?;
-        if counts.first().is_none_or(|c| c.samples() == 0) {
+        let (read, counts) = fold_counts(group, format, first, &specs, progress)?;
+        if read == 0 {
             bail!("fold {name}: no frames in its {} file(s); every fold needs frames to be held out", group.len());
         }
+        frames += read;
         per_fold.push(counts);
     }
-    let frames = per_fold.iter().map(|c| c[0].samples()).sum();
+    let samples = (0..specs.len()).map(|j| per_fold.iter().map(|c| c[j].samples()).sum()).collect();
     let calibrations = (0..specs.len())
         .into_par_iter()
         .map(|j| {
@@ -169,7 +175,14 @@ pub fn build_calibrated(
             calibrate(&subjects, options).with_context(|| format!("{}: calibration", specs[j].name()))
         })
         .collect::<Result<Vec<_>>>()?;
-    Ok(CalibratedBuild { skeleton, specs, calibrations, folds: groups.into_iter().map(|g| g.0).collect(), frames })
+    Ok(CalibratedBuild {
+        skeleton,
+        specs,
+        calibrations,
+        folds: groups.into_iter().map(|g| g.0).collect(),
+        frames,
+        samples,
+    })
 }
 
 /// The calibration of each joint, one line each: the chosen blur and level, the

@@ -128,7 +128,7 @@ pub struct CompareArgs {
     pub out: Option<PathBuf>,
     /// Cube samples of the synthetic set before balancing, as `train table --samples`; Table 2
     /// is its 15 % test split.
-    #[arg(long, value_name = "N", default_value_t = 200_000)]
+    #[arg(long, value_name = "N", default_value_t = 200_000, value_parser = crate::pipeline::samples)]
     pub samples: usize,
     /// Seed of the synthetic set and of the networks, as `train table --seed`.
     #[arg(long, value_name = "S", default_value_t = 1)]

@@ -11,7 +11,7 @@
 //! see how they generalise.
 
 use crate::asf_baseline::AsfBaseline;
-use crate::scan::{JudgedData, LimitsArg, Scan};
+use crate::scan::{JudgedData, LimitsArg, Scan, level_slot};
 use anyhow::{Context, Result, bail};
 use joint_limits::sampling::{near_boundary, rng, uniform_so3};
 use joint_limits::{JointModel, Judge, SwingTwist};
@@ -22,8 +22,8 @@ use std::path::{Path, PathBuf};
 pub const COLUMNS: &str = "\
 Columns (percentages):
   map accept      share of the data's frames the look-up map accepts. On people the limits were
-                  built from it is near 100; on unseen people it is the share of ordinary poses
-                  that pass. Good: at least the coverage the limits promise (99 for calibrated).
+                  built from: near 100 for calibrated maps, 87-97 for the paper's (its smoothed
+                  bins drop some); on unseen people it is the share of ordinary poses that pass. Good: at least the coverage the limits promise (99 for calibrated).
   net accept      the same for the discriminator (the network trained on the map's labels).
   map volume      share of all rotations (uniform on SO(3)) the map accepts: how tight it is.
                   Lower is tighter at the same acceptance; a joint that accepts half of all
@@ -32,7 +32,8 @@ Columns (percentages):
                   of it), or the network has learned a different region.
   net acc. SO(3)  agreement of discriminator and map on rotations uniform on SO(3). Most are
                   far from the region and easy: expect 95 or more.
-  net acc. bound. agreement on rotations near the map's boundary (about half of them valid): the
+  net acc. boundary
+                  agreement on rotations near the map's boundary (about half of them valid): the
                   hard cases; 50 is chance, 100 a network that follows the boundary exactly.
                   Calibrated limits' networks reach about 65-90. For the paper's maps 40-50 is
                   expected and not a fault: their boundary is full of one-bin voids that the
@@ -73,8 +74,9 @@ pub struct EvalArgs {
     /// data, and Human3.6M data with --retarget cmu-expmap.
     #[arg(long, value_name = "FILE")]
     pub asf: Option<PathBuf>,
-    /// Rotations sampled per joint for the volumes and the SO(3) and near-boundary accuracies.
-    #[arg(long, default_value_t = 200_000)]
+    /// Rotations sampled per joint for the volumes and the SO(3) and near-boundary accuracies
+    /// (1000 to 10⁷; a volume's sampling error is about √(v(1−v)/N)).
+    #[arg(long, default_value_t = 200_000, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1000..=10_000_000))]
     pub samples: usize,
     /// Seed of the samples.
     #[arg(long, default_value_t = 1)]
@@ -141,7 +143,7 @@ fn level_volumes(model: &JointModel, rotations: &[SwingTwist]) -> Vec<f64> {
     let Some(c) = model.map().source().calibration() else { return Vec::new() };
     let mut lowest = vec![0u64; c.levels.len() + 1];
     for &st in rotations {
-        lowest[c.region.level_of(st).unwrap_or(c.levels.len())] += 1;
+        lowest[level_slot(c, Some(st))] += 1;
     }
     cumulative(&lowest)
 }
@@ -430,6 +432,15 @@ mod tests {
     struct Cli {
         #[command(flatten)]
         eval: EvalArgs,
+    }
+
+    #[test]
+    fn sample_counts_are_bounded_before_anything_is_allocated() {
+        let parse = |n: &str| Cli::try_parse_from(["eval", "--data", "d", "--samples", n]).map(|c| c.eval.samples);
+        assert_eq!(parse("10000000").unwrap(), 10_000_000);
+        for bad in ["1000000000000", "0", "999", "-1"] {
+            assert!(parse(bad).is_err(), "{bad}");
+        }
     }
 
     #[test]

@@ -67,13 +67,13 @@ pub struct ExportArgs {
     #[arg(long = "data-format", value_name = "FORMAT")]
     pub data_format: Option<Format>,
     /// Rotations per joint the fit searches on (a subsample of the data, every k-th frame).
-    #[arg(long, default_value_t = 20_000)]
+    #[arg(long, default_value_t = 20_000, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1000..=1_000_000))]
     pub fit_samples: usize,
     /// Rotations sampled per joint without --data.
-    #[arg(long, default_value_t = 200_000)]
+    #[arg(long, default_value_t = 200_000, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1000..=10_000_000))]
     pub region_samples: usize,
     /// SO(3)-uniform rotations per joint for the discriminator's volume.
-    #[arg(long, default_value_t = 1_000_000)]
+    #[arg(long, default_value_t = 1_000_000, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1000..=10_000_000))]
     pub volume_samples: usize,
     /// Seed of the samples.
     #[arg(long, default_value_t = 1)]

@@ -52,7 +52,7 @@ pub struct MapsArgs {
     #[arg(long, value_name = "DIR", num_args = 0..=1)]
     pub plot: Option<Option<PathBuf>>,
     /// Synthetic samples drawn per joint for the --plot pictures (a quarter valid).
-    #[arg(long, value_name = "N", default_value_t = 4000)]
+    #[arg(long, value_name = "N", default_value_t = 4000, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..=1_000_000))]
     pub plot_samples: usize,
     /// Seed of the --plot samples.
     #[arg(long, value_name = "SEED", default_value_t = 1)]
@@ -112,14 +112,14 @@ impl MapsArgs {
 
 fn parse_coverage(s: &str) -> Result<f64, String> {
     match s.parse::<f64>() {
-        Ok(v) if v > 0.0 && v < 1.0 => Ok(v),
+        Ok(v) if joint_limits::check_coverage(v).is_ok() => Ok(v),
         _ => Err(format!("'{s}' is not a fraction above 0 and below 1, such as 0.99")),
     }
 }
 
 fn parse_sigma(s: &str) -> Result<f32, String> {
     match s.parse::<f32>() {
-        Ok(v) if (0.0..=30.0).contains(&v) => Ok(v),
+        Ok(v) if joint_limits::check_sigma(v).is_ok() => Ok(v),
         _ => Err(format!("'{s}' is not a blur of 0 to 30 degrees")),
     }
 }
@@ -366,7 +366,8 @@ fn build_in_pool(args: &MapsArgs) -> Result<MapsOutput> {
             .specs
             .into_par_iter()
             .zip(built.calibrations)
-            .map(|(spec, c)| JointModel::from_map(spec, LookupMap::from_calibration(c, frames), provenance.clone()))
+            .zip(built.samples)
+            .map(|((spec, c), n)| JointModel::from_map(spec, LookupMap::from_calibration(c, n), provenance.clone()))
             .collect();
         if let Some(sink) = &sink {
             let paper = data::build_maps(&files, args.format, grid, &progress::bar(bytes, "bytes", "paper maps"))?;
@@ -434,9 +435,6 @@ fn write_plots(models: &[JointModel], sink: &PictureSink<'_>, samples: usize, se
 /// # Errors
 /// As [`build`].
 pub fn run(args: &MapsArgs) -> Result<()> {
-    if args.plot_samples == 0 && args.plot.is_some() {
-        bail!("--plot-samples must be at least 1");
-    }
     let out = build(args).with_context(|| format!("train maps --data {}", args.data.display()))?;
     let first = out.models.first().map(JointModel::provenance);
     if let Some(p) = first {
@@ -516,6 +514,9 @@ mod tests {
         for bad in ["31", "-2", "x"] {
             let e = Cli::try_parse_from(["maps", "--data", "d", "--swing-sigmas", bad]).err().unwrap().to_string();
             assert!(e.contains("is not a blur of 0 to 30 degrees"), "{bad}: {e}");
+        }
+        for bad in ["0", "1000000000000"] {
+            assert!(Cli::try_parse_from(["maps", "--data", "d", "--plot-samples", bad]).is_err(), "{bad}");
         }
         let n = MapsArgs::new(Path::new("in"), Path::new("out"));
         assert_eq!(

@@ -130,10 +130,17 @@ fn positive(s: &str) -> Result<usize, String> {
     }
 }
 
-fn samples(s: &str) -> Result<usize, String> {
+/// The largest `--samples`: 100 times the paper's, about 1 GB of samples and subsets.
+const MAX_SAMPLES: usize = 20_000_000;
+
+/// Parses `--samples`: at least 4000 (the training set needs 128 of each class), at most
+/// [`MAX_SAMPLES`].
+pub(crate) fn samples(s: &str) -> Result<usize, String> {
     match s.parse::<usize>() {
-        Ok(n) if n >= 4000 => Ok(n),
-        _ => Err(format!("'{s}' is not a whole number of at least 4000 (the training set needs 128 of each class)")),
+        Ok(n) if (4000..=MAX_SAMPLES).contains(&n) => Ok(n),
+        _ => Err(format!(
+            "'{s}' is not a whole number from 4000 (the training set needs 128 of each class) to {MAX_SAMPLES}"
+        )),
     }
 }
 
@@ -604,6 +611,15 @@ mod tests {
         .unwrap();
         let c = Confusion { accuracy, false_positive: 0.0, false_negative: 100.0 - accuracy };
         SizeResult { hidden, index: 0, validation: c, test: c, discriminator: d, mean_epochs: 1.0 }
+    }
+
+    #[test]
+    fn sample_counts_are_bounded() {
+        assert_eq!(samples("4000"), Ok(4000));
+        assert_eq!(samples("20000000"), Ok(MAX_SAMPLES));
+        for bad in ["3999", "20000001", "1000000000000", "x"] {
+            assert!(samples(bad).unwrap_err().contains("from 4000"), "{bad}");
+        }
     }
 
     #[test]

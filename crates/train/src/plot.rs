@@ -57,13 +57,20 @@ fn viridis(t: f64) -> RGBColor {
 /// The square `(s1, s2)` window in degrees that shows every occupied bin with a margin,
 /// rounded out to multiples of 10° and kept inside `[−180°, 180°]`.
 fn swing_window(map: &LookupMap) -> (f32, f32, f32, f32) {
-    let grid = map.grid();
+    swing_window_of(&[map])
+}
+
+/// [`swing_window`] of the valid bins of all `maps` together.
+fn swing_window_of(maps: &[&LookupMap]) -> (f32, f32, f32, f32) {
     let (mut lo1, mut hi1, mut lo2, mut hi2) = (f32::MAX, f32::MIN, f32::MAX, f32::MIN);
-    for (b, _) in map.valid_bins() {
-        let (i1, i2) = grid.axes_of(b);
-        let (c1, c2) = grid.corner_deg(i1, i2);
-        let (w1, w2) = grid.size_deg(i1, i2);
-        (lo1, hi1, lo2, hi2) = (lo1.min(c1), hi1.max(c1 + w1), lo2.min(c2), hi2.max(c2 + w2));
+    for map in maps {
+        let grid = map.grid();
+        for (b, _) in map.valid_bins() {
+            let (i1, i2) = grid.axes_of(b);
+            let (c1, c2) = grid.corner_deg(i1, i2);
+            let (w1, w2) = grid.size_deg(i1, i2);
+            (lo1, hi1, lo2, hi2) = (lo1.min(c1), hi1.max(c1 + w1), lo2.min(c2), hi2.max(c2 + w2));
+        }
     }
     if lo1 > hi1 {
         return (-180.0, 180.0, -180.0, 180.0);
@@ -315,7 +322,7 @@ pub fn synthetic_samples(model: &JointModel, samples: usize, seed: u64) -> Resul
 /// If drawing fails.
 pub fn paper_vs_calibrated(paper: &JointModel, calibrated: &JointModel) -> Result<Vec<u8>> {
     let taus = slice_twists(paper.map());
-    let window = swing_window(calibrated.map());
+    let window = swing_window_of(&[paper.map(), calibrated.map()]);
     let volume = |m: &JointModel| 100.0 * m.map().so3_volume();
     let title = format!(
         "{}: paper map (top, {:.2} % of SO(3)) and calibrated limits (bottom, {:.2} % of SO(3)), {} frames",
@@ -583,5 +590,12 @@ mod tests {
         assert!((x1 - x0 - (y1 - y0)).abs() <= 20.0);
         let f = m.map().swing_disk_fraction();
         assert!(f > 0.01 && f < 0.06, "{f}");
+        // Two maps' window holds both: a second map far from the first widens it.
+        let mut far = LookupMapBuilder::new(Grid::PAPER);
+        far.add(SwingTwist::new(-1.5, 1.2, 0.0));
+        let far = far.build();
+        let (a0, a1, b0, b1) = swing_window_of(&[m.map(), &far]);
+        assert!(a0 <= -86.0 && a1 >= 52.0 && b0 <= -23.0 && b1 >= 69.0, "{a0} {a1} {b0} {b1}");
+        assert_eq!(swing_window_of(&[m.map()]), (x0, x1, y0, y1));
     }
 }

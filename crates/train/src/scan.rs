@@ -14,7 +14,10 @@ use anyhow::{Context, Result, bail};
 use indicatif::ProgressBar;
 use joint_limits::glam::Quat;
 pub use joint_limits::shipped::LimitsArg;
-use joint_limits::{BoundLimits, Format, Frame, Judge, KnownSkeleton, LimitSet, MotionReader, PoseVerdict, Retarget};
+use joint_limits::{
+    BoundLimits, Calibration, Format, Frame, Judge, KnownSkeleton, LimitSet, MotionReader, PoseVerdict, Retarget,
+    SwingTwist,
+};
 use rayon::prelude::*;
 use std::cmp::Ordering;
 use std::collections::BinaryHeap;
@@ -355,6 +358,14 @@ impl Scan {
     }
 }
 
+/// Where a joint's rotation counts among calibrated limits' per-level tallies: the lowest
+/// level whose region holds it, or `c.levels.len()` (no level) outside every level or for a
+/// rotation that does not decompose, which the map rejects too.
+#[must_use]
+pub fn level_slot(c: &Calibration, st: Option<SwingTwist>) -> usize {
+    st.and_then(|st| c.region.level_of(st)).unwrap_or(c.levels.len())
+}
+
 /// Judges every frame of `files` with `bound`, files in parallel, results in file order,
 /// keeping per file and judge the `worst` worst frames: each frame as read, or first through
 /// `retarget`; with `asf`, each bound joint's local rotation is also checked against the ASF's
@@ -428,8 +439,7 @@ pub fn scan(
                 frames += 1;
                 for ((c, counts), v) in calibrations.iter().zip(&mut levels).zip(verdict.joints()) {
                     if let Some(c) = c {
-                        let lowest = v.st.map_or(Some(0), |st| c.region.level_of(st));
-                        counts[lowest.unwrap_or(c.levels.len())] += 1;
+                        counts[level_slot(c, v.st)] += 1;
                     }
                 }
                 if let Some((a, _)) = asf {
@@ -451,4 +461,27 @@ pub fn scan(
             })
         })
         .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use joint_limits::sampling::{normal, rng};
+    use joint_limits::{CalibrationOptions, SubjectCounts, VoxelCounts, calibrate};
+
+    #[test]
+    fn an_undecomposable_rotation_is_in_no_level() {
+        let mut r = rng(5);
+        let subject = |name: &str, r: &mut _| SubjectCounts {
+            name: name.to_owned(),
+            counts: VoxelCounts::from_samples(
+                (0..5000).map(|_| SwingTwist::new(0.3 * normal(r), 0.2 * normal(r), 0.4 * normal(r))),
+            ),
+        };
+        let subjects = [subject("A", &mut r), subject("B", &mut r), subject("C", &mut r)];
+        let c = calibrate(&subjects, &CalibrationOptions::default()).unwrap();
+        assert_eq!(level_slot(&c, Some(c.mode)), 0, "the mode is in the smallest level");
+        assert_eq!(level_slot(&c, Some(SwingTwist::new(3.0, 0.0, 0.0))), c.levels.len());
+        assert_eq!(level_slot(&c, None), c.levels.len());
+    }
 }
