@@ -94,7 +94,10 @@ pub fn near_region<R: Rng + ?Sized>(map: &LookupMap, rng: &mut R) -> Option<Swin
 
 /// A sample near the boundary of `map`'s valid region: a random bin that allows a twist, its
 /// swing jittered by up to two bins and its twist drawn within 15° of an end of one of the
-/// bin's intervals. About half such samples are valid. Returns `None` for an empty map.
+/// bin's intervals (wrapped to `[−π, π)`). An end at ±π where the bin's twist continues
+/// across ±π is no boundary, so the interval's other end is taken; a bin that allows every
+/// twist has none, and its twist is uniform (the swing jitter then crosses the boundary).
+/// About half such samples are valid. Returns `None` for an empty map.
 #[must_use]
 pub fn near_boundary<R: Rng + ?Sized>(map: &LookupMap, rng: &mut R) -> Option<SwingTwist> {
     let (b, [lo, hi]) = random_interval(map, rng)?;
@@ -105,8 +108,17 @@ pub fn near_boundary<R: Rng + ?Sized>(map: &LookupMap, rng: &mut R) -> Option<Sw
     let s1 = (c1 + rng.random_range(-2.0 * w..3.0 * w)).clamp(-180.0, 180.0).to_radians();
     let s2 = (c2 + rng.random_range(-2.0 * w..3.0 * w)).clamp(-180.0, 180.0).to_radians();
     let margin = 15f32.to_radians();
-    let end = if rng.random::<bool>() { lo } else { hi };
-    Some(SwingTwist::new(s1, s2, (end + rng.random_range(-margin..margin)).clamp(-PI, PI)))
+    let intervals = map.bin_intervals(b);
+    let lo_is_end = !(lo <= -PI && intervals.iter().any(|iv| iv[1] >= PI));
+    let hi_is_end = !(hi >= PI && intervals.iter().any(|iv| iv[0] <= -PI));
+    let first = rng.random::<bool>();
+    let tau = match (lo_is_end, hi_is_end) {
+        (true, true) => (if first { lo } else { hi }) + rng.random_range(-margin..margin),
+        (true, false) => lo + rng.random_range(-margin..margin),
+        (false, true) => hi + rng.random_range(-margin..margin),
+        (false, false) => rng.random_range(-PI..PI),
+    };
+    Some(SwingTwist::new(s1, s2, (tau + PI).rem_euclid(TAU) - PI))
 }
 
 /// Where the synthetic samples that train a discriminator are drawn.
@@ -324,6 +336,30 @@ mod tests {
         let frac = s.iter().filter(|l| l.valid).count() as f32 / s.len() as f32;
         assert!((0.25..0.75).contains(&frac), "{frac}");
         assert!(near_boundary(&LookupMapBuilder::new(Grid::PAPER).build(), &mut rng).is_none());
+    }
+
+    #[test]
+    fn near_boundary_skips_the_seam_at_pi() {
+        // Calibrated limits around tau = π: every bin's twist runs are split at ±π, which is
+        // no boundary. Clamping to ±π used to pile valid samples there.
+        let mut rng = rng(4);
+        let subject = |name: &str, rng: &mut SampleRng| crate::SubjectCounts {
+            name: name.to_owned(),
+            counts: crate::VoxelCounts::from_samples((0..20_000).map(|_| {
+                let tau = PI + 0.3 * normal(rng);
+                SwingTwist::new(0.2 * normal(rng), 0.2 * normal(rng), (tau + PI).rem_euclid(TAU) - PI)
+            })),
+        };
+        let subjects = [subject("A", &mut rng), subject("B", &mut rng)];
+        let c = crate::calibrate(&subjects, &crate::CalibrationOptions::default()).unwrap();
+        let map = LookupMap::from_calibration(c, 40_000);
+        let split = map.valid_bins().filter(|(_, iv)| iv.len() >= 2 && iv[0][0] <= -PI).count();
+        assert!(split > 20, "{split} bins split at ±π");
+        let taus: Vec<f32> = (0..20_000).map(|_| near_boundary(&map, &mut rng).unwrap().tau).collect();
+        assert!(taus.iter().all(|t| (-PI..PI).contains(t)));
+        // Within 15° of a real end, which lies at least a few voxels from ±π.
+        let seam = taus.iter().filter(|t| t.abs() > PI - 1f32.to_radians()).count();
+        assert!(seam < taus.len() / 100, "{seam} of {} samples at the seam", taus.len());
     }
 
     #[test]
