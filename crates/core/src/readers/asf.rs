@@ -258,6 +258,7 @@ impl AsfSkeleton {
         }
         let file = std::fs::File::open(path).map_err(|e| ReadError::io(path, 0, e))?;
         let mut input = std::io::BufReader::new(file);
+        super::skip_bom(path, &mut input)?;
         let (mut text, mut line, mut no) = (Vec::new(), Vec::new(), 0);
         loop {
             match input::read_line(&mut input, &mut line) {
@@ -1702,6 +1703,9 @@ a 0
         assert!(matches!(e.kind, ReadErrorKind::TooLarge(_)), "{e}");
         assert!(e.to_string().contains("more than 4194304 bytes; expected an ASF skeleton"), "{e}");
         std::fs::write(&path, ASF).unwrap();
+        assert_eq!(AsfSkeleton::from_file(&path).unwrap().skeleton(), asf(ASF).unwrap().skeleton());
+        // A byte-order mark is skipped.
+        std::fs::write(&path, format!("\u{feff}{ASF}")).unwrap();
         assert_eq!(AsfSkeleton::from_file(&path).unwrap().skeleton(), asf(ASF).unwrap().skeleton());
         // Bones past the joint cap.
         let bone = |k: usize| {

@@ -235,7 +235,7 @@ fn undetectable_files_say_what_was_expected() {
     assert_eq!(
         Motion::read(&text, None).unwrap_err().to_string(),
         format!(
-            "{}:1: exp-map text with 98 columns on its first line; expected 99 (Human3.6M) or 117 (CMU); pass --format to override",
+            "{}:1: exp-map text with 98 columns on its first data line; expected 99 (Human3.6M) or 117 (CMU); pass --format to override",
             text.display()
         )
     );
@@ -244,6 +244,31 @@ fn undetectable_files_say_what_was_expected() {
     let e = Motion::read(&other, None).unwrap_err();
     assert!(matches!(e.kind, ReadErrorKind::UnknownFormat(_)), "{e}");
     assert!(e.to_string().ends_with("cannot tell the format: expected a .bvh file, an .amc file or exp-map text (.txt, .txt.gz) with 99 or 117 columns; pass --format to override"), "{e}");
+}
+
+#[test]
+fn detection_reads_past_blank_lines_a_bom_and_a_long_first_line() {
+    let dir = tempfile::tempdir().unwrap();
+    let row = |digits: usize| vec![format!("0.{}", "1".repeat(digits)); 99].join(",") + "\n";
+    let frames = |name: &str, bytes: Vec<u8>| {
+        let path = dir.path().join(name);
+        std::fs::write(&path, bytes).unwrap();
+        Motion::read(&path, None).map(|m| m.frames.len())
+    };
+    // A byte-order mark, as Windows editors write, is skipped.
+    assert_eq!(frames("bom.txt", [b"\xEF\xBB\xBF".as_slice(), row(3).as_bytes()].concat()).unwrap(), 1);
+    // Blank lines before the data, more than one buffer of them.
+    assert_eq!(frames("blank.txt", ["\n".repeat(300_000), row(3), row(3)].concat().into_bytes()).unwrap(), 2);
+    // A first line longer than the reader's buffer (under the line cap) is seen whole.
+    assert_eq!(frames("long.txt", row(4000).into_bytes()).unwrap(), 1);
+    // A line over the cap is refused as too long, not miscounted.
+    let e = frames("huge.txt", row(12_000).into_bytes()).unwrap_err();
+    assert!(matches!(e.kind, ReadErrorKind::TooLarge(_)) && e.line == 1, "{e}");
+    // Blank space past the cap: no format to tell, said with the lines read.
+    let e = frames("blanks.txt", "\n".repeat(MAX_LINE_BYTES + 10).into_bytes()).unwrap_err();
+    assert!(matches!(e.kind, ReadErrorKind::UnknownFormat(_)) && e.to_string().contains("blank"), "{e}");
+    // Only blank space, within the cap: empty.
+    assert!(matches!(frames("space.txt", b"\n \n".to_vec()).unwrap_err().kind, ReadErrorKind::Empty));
 }
 
 /// Every test that `docs/bad-input.md` names exists in this crate (or, for rows marked

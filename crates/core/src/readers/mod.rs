@@ -237,9 +237,10 @@ impl MotionReader {
             Box::new(file)
         };
         let mut input: Box<dyn BufRead + Send> = Box::new(BufReader::with_capacity(BUFFER, raw));
-        let format = match format {
-            Some(f) => f,
-            None => detect(path, &mut input)?,
+        skip_bom(path, &mut input)?;
+        let (format, input) = match format {
+            Some(f) => (f, input),
+            None => detect(path, input)?,
         };
         Self::from_reader(path, input, format)
     }
@@ -300,16 +301,58 @@ fn inner_name(path: &Path) -> String {
     name.strip_suffix(".gz").map(str::to_owned).unwrap_or(name)
 }
 
-/// Tells the format from the name (`.bvh`; `.amc`; `.txt`/`.csv`) and the content (`HIERARCHY`;
-/// an AMC header; the column count of the first exp-map line), without consuming input.
-fn detect(path: &Path, input: &mut Box<dyn BufRead + Send>) -> Result<Format, ReadError> {
-    let name = inner_name(path);
-    let head = input.fill_buf().map_err(|e| ReadError::io(path, 1, e))?;
-    // Blank space only in the whole first buffer (all of a small file): nothing to detect.
-    if head.trim_ascii().is_empty() {
-        return Err(ReadError { path: path.to_owned(), line: 0, kind: ReadErrorKind::Empty });
+/// Skips a UTF-8 byte-order mark at the start of `input`, as Windows editors write one.
+pub(crate) fn skip_bom<R: BufRead + ?Sized>(path: &Path, input: &mut R) -> Result<(), ReadError> {
+    const BOM: &[u8] = b"\xEF\xBB\xBF";
+    if input.fill_buf().map_err(|e| ReadError::io(path, 1, e))?.starts_with(BOM) {
+        input.consume(BOM.len());
     }
-    let text = String::from_utf8_lossy(&head[..head.len().min(1 << 16)]);
+    Ok(())
+}
+
+/// Blank and `#` comment bytes read at most before the first line that tells the format.
+const MAX_DETECT_BYTES: usize = MAX_LINE_BYTES;
+
+/// Tells the format from the name (`.bvh`; `.amc`; `.txt`/`.csv`) and the content (`HIERARCHY`;
+/// an AMC header; the column count of the first exp-map line). It reads through the first
+/// line that is neither blank nor a `#` comment and gives the input back whole, those lines
+/// first, so the reader numbers lines from the start.
+fn detect(path: &Path, mut input: Box<dyn BufRead + Send>) -> Result<(Format, Box<dyn BufRead + Send>), ReadError> {
+    let name = inner_name(path);
+    let (mut head, mut line, mut n) = (Vec::new(), Vec::new(), 0);
+    loop {
+        n += 1;
+        let len = input::read_line(&mut input, &mut line).map_err(|e| ReadError::line(path, n, e))?;
+        head.extend_from_slice(&line);
+        if len == 0 {
+            // Only blank space (or comments): nothing to detect.
+            if head.trim_ascii().is_empty() {
+                return Err(ReadError { path: path.to_owned(), line: 0, kind: ReadErrorKind::Empty });
+            }
+            break;
+        }
+        let content = line.trim_ascii();
+        if !content.is_empty() && !content.starts_with(b"#") {
+            break;
+        }
+        if head.len() > MAX_DETECT_BYTES {
+            return Err(ReadError {
+                path: path.to_owned(),
+                line: n,
+                kind: ReadErrorKind::UnknownFormat(format!(
+                    "the first {n} lines ({} bytes) are blank or comments; expected mocap data, or pass --format",
+                    head.len()
+                )),
+            });
+        }
+    }
+    let format = detect_from(path, &name, &head, n)?;
+    Ok((format, Box::new(io::Cursor::new(head).chain(input))))
+}
+
+/// [`detect`]'s decision from the lines read, `head`, the last of them line `n`.
+fn detect_from(path: &Path, name: &str, head: &[u8], n: usize) -> Result<Format, ReadError> {
+    let text = String::from_utf8_lossy(head);
     let trimmed = text.trim_start();
     if name.ends_with(".bvh") || trimmed.starts_with("HIERARCHY") {
         return Ok(Format::Bvh);
@@ -317,19 +360,20 @@ fn detect(path: &Path, input: &mut Box<dyn BufRead + Send>) -> Result<Format, Re
     if name.ends_with(".amc") || asf::looks_like_amc(trimmed) {
         return Ok(Format::AsfAmc);
     }
-    let first = trimmed.lines().next().unwrap_or("");
+    // The line that stopped the reading: the first that is neither blank nor a comment.
+    let first = trimmed.lines().rev().find(|l| !l.trim().is_empty()).unwrap_or("");
     let columns = first.split(',').count();
     if let Some(f) = Format::from_expmap_columns(columns) {
         return Ok(f);
     }
     let what = if name.ends_with(".txt") || name.ends_with(".csv") {
         format!(
-            "exp-map text with {columns} columns on its first line; expected 99 (Human3.6M) or 117 (CMU); pass --format to override"
+            "exp-map text with {columns} columns on its first data line; expected 99 (Human3.6M) or 117 (CMU); pass --format to override"
         )
     } else {
         "cannot tell the format: expected a .bvh file, an .amc file or exp-map text (.txt, .txt.gz) with 99 or 117 columns; pass --format to override".to_owned()
     };
-    Err(ReadError { path: path.to_owned(), line: 1, kind: ReadErrorKind::UnknownFormat(what) })
+    Err(ReadError { path: path.to_owned(), line: n, kind: ReadErrorKind::UnknownFormat(what) })
 }
 
 /// Whether `path` is named like a mocap file this crate reads (an `.amc` motion counts, its
