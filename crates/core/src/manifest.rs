@@ -328,6 +328,9 @@ pub(crate) fn check_name(name: &str) -> Result<(), &'static str> {
         if part.is_empty() || part.starts_with('.') || part.trim() != part {
             return Err("expected a relative path whose parts are names, none starting with '.'");
         }
+        if part.len() > 255 {
+            return Err("expected names of at most 255 bytes, as file systems allow");
+        }
     }
     if Path::new(name).components().any(|c| !matches!(c, Component::Normal(_))) {
         return Err("expected a relative path of plain names");
@@ -456,6 +459,8 @@ mod tests {
             "{}",
             err(&twice)
         );
+        let e = err(&good.replace("Head.jlim", &format!("{}.jlim", "H".repeat(900_000)))).to_string();
+        assert!(e.len() < 300 && e.contains("at most 255 bytes"), "{e}");
         let long = good.replace("run 17.5-42", &format!("run {}", "x".repeat(10_000)));
         assert!(SetManifest::from_bytes(Path::new("m"), long.as_bytes()).is_ok(), "a long run id is no error");
         let long = good.replace("version 1", &format!("version {}", "x".repeat(10_000)));

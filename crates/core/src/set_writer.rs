@@ -120,7 +120,8 @@ pub(crate) fn mismatch_text(run: &str, problems: &[SetProblem]) -> String {
         listed.push(format!("and {} more", problems.len() - SHOWN));
     }
     format!(
-        "the files do not match the set's manifest ({MANIFEST_FILE}, run {run}), so they come from different runs or were changed: {}",
+        "the files do not match the set's manifest ({MANIFEST_FILE}, run {}), so they come from different runs or were changed: {}",
+        crate::echo::echo(run.as_bytes()),
         listed.join("; ")
     )
 }
@@ -757,6 +758,12 @@ fn check_replaceable(target: &Path) -> Result<(), SetWriteError> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_manifest_s_run_id_is_quoted_with_a_bound() {
+        let text = mismatch_text(&format!("\u{1b}[31m{}", "R".repeat(900_000)), &[]);
+        assert!(text.len() < 300 && !text.contains('\u{1b}'), "{text}");
+    }
     use crate::{
         Grid, JointModel, JointSpec, LimitSet, LimitSetError, LookupMapBuilder, Provenance, Skeleton, SwingTwist,
     };
