@@ -23,8 +23,11 @@
 //! quantiles (0 to 5 % cut from each end) and the cone scaled to the smallest that covers the
 //! required number of frames with twists in the range; the axis, roll and aspect are found by
 //! Nelder-Mead from the data's mean bone direction and principal swing axes (140 steps), on a
-//! subsample of `--fit-samples` rotations. Volumes are exact integrals over the cone's boundary
-//! (`∫ (1 − cos θ(φ)) dφ` times the twist range, over `8π²`); the learned map's is its analytic
+//! subsample of `--fit-samples` rotations (every k-th). Where the fit covers less of all the
+//! data than the target, the subsample's target is raised by the shortfall and the fit run
+//! again (a few times at most, then on all the frames), so the coverage holds on every frame.
+//! Volumes are exact integrals over the cone's boundary (`∫ (1 − cos θ(φ)) dφ` times the twist
+//! range, over `8π²`); the learned map's is its analytic
 //! volume, the discriminator's the fraction of `--volume-samples` SO(3)-uniform rotations it
 //! accepts.
 
@@ -389,7 +392,32 @@ fn nelder_mead(f: impl Fn([f64; 4]) -> f64, start: [f64; 4], step: [f64; 4], ite
     simplex[0].0
 }
 
-/// The fitted primitive for `rotations` (joint frame) at coverage `target`.
+/// Refits at most this many times when a fit on the subsample covers less of all the data than
+/// the target.
+const REFITS: usize = 6;
+
+/// The fitted primitive for `rotations` (joint frame) that covers `target` of them: fitted on a
+/// subsample, refitted with the subsample's target raised by the shortfall on all of them,
+/// and, if that still falls short, fitted on all of them.
+fn fit_covering(rotations: &[Quat], target: f64, fit_samples: usize) -> Option<Primitive> {
+    let mut aim = target;
+    let mut p = fit(rotations, aim, fit_samples)?;
+    for _ in 0..REFITS {
+        let got = coverage(&p, Shape::ExpMap, rotations);
+        if got >= target {
+            return Some(p);
+        }
+        if aim >= 1.0 {
+            break;
+        }
+        aim = (aim + (target - got)).min(1.0);
+        p = fit(rotations, aim, fit_samples)?;
+    }
+    if coverage(&p, Shape::ExpMap, rotations) >= target { Some(p) } else { fit(rotations, target, rotations.len()) }
+}
+
+/// The fitted primitive for a subsample of `rotations` (joint frame) at coverage `target` of
+/// the subsample.
 fn fit(rotations: &[Quat], target: f64, fit_samples: usize) -> Option<Primitive> {
     let stride = rotations.len().div_ceil(fit_samples.max(1)).max(1);
     let sub: Vec<Quat> = rotations.iter().step_by(stride).copied().collect();
@@ -580,7 +608,7 @@ fn joint_constraint(model: &JointModel, rotations: &[Quat], args: &ExportArgs, s
     }
     let (map_coverage, net_coverage) = learned_coverage(model, rotations);
     let target = net_coverage.unwrap_or(map_coverage);
-    let p = fit(rotations, target, args.fit_samples)
+    let p = fit_covering(rotations, target, args.fit_samples)
         .with_context(|| format!("{}: the fit found no primitive", model.joint()))?;
     let measure = |shape: Shape| Measured {
         data_coverage: coverage(&p, shape, rotations),
@@ -591,7 +619,7 @@ fn joint_constraint(model: &JointModel, rotations: &[Quat], args: &ExportArgs, s
     let at_map = if net_coverage.is_none() {
         Some(fitted)
     } else {
-        fit(rotations, map_coverage, args.fit_samples).map(|m| Measured {
+        fit_covering(rotations, map_coverage, args.fit_samples).map(|m| Measured {
             data_coverage: coverage(&m, Shape::ExpMap, rotations),
             so3_volume: Shape::ExpMap.volume(m.a, m.b, m.t1 - m.t0),
         })
@@ -832,5 +860,14 @@ mod tests {
         assert!(v <= 1.05 * v_true, "volume {v} vs the truth's {v_true}");
         let axis = p.frame * Vec3::Y;
         assert!(axis.angle_between(truth.frame * Vec3::Y) < 0.05, "{axis}");
+        // Fitted on every 20th rotation only, the coverage of all of them is short of the
+        // target; the refits make it hold on all of them, at a similar volume.
+        let (some, t) = (&samples[..5000], 0.93);
+        let alone = coverage(&fit(some, t, 500).unwrap(), Shape::ExpMap, some);
+        assert!(alone < t, "the subsample's fit covers {alone}: the refits are not exercised");
+        let p = fit_covering(some, t, 500).unwrap();
+        let covered = coverage(&p, Shape::ExpMap, some);
+        assert!(covered >= t, "{covered}");
+        assert!(Shape::ExpMap.volume(p.a, p.b, p.t1 - p.t0) <= 1.05 * v_true);
     }
 }
