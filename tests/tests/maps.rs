@@ -93,6 +93,15 @@ fn maps_on_generated_data() {
     let elsewhere = build(&args(&data, &dir.path().join("elsewhere"))).unwrap();
     let moved: Vec<Vec<u8>> = elsewhere.written.iter().map(|p| std::fs::read(p).unwrap()).collect();
     assert!(moved == after, "the output folder changed the model files");
+    // A subject asked for that the data does not hold is an error naming it, not dropped.
+    let subjects = |s: &[&str]| MapsArgs {
+        subjects: s.iter().map(|&s| s.to_owned()).collect(),
+        out: Some(dir.path().join("some")),
+        ..args(&data, &out)
+    };
+    assert_eq!(build(&subjects(&["S2"])).unwrap().files, 2);
+    let e = format!("{:#}", build(&subjects(&["S2", "S9"])).unwrap_err());
+    assert!(e.contains("no files of the subject(s) S9; its subjects are S1, S2"), "{e}");
 }
 
 #[test]

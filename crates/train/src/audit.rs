@@ -10,8 +10,26 @@ use anyhow::{Result, bail};
 use joint_limits::Judge;
 use std::path::PathBuf;
 
+/// What `train audit` prints, for its `--help`.
+const OUTPUT: &str = "\
+Output: how many frames have a joint outside the limits; per joint, its frames outside (a
+calibrated set at coverage 0.99 flags about 1 % per joint on people it has not seen, the
+paper's set several times more); then the worst frames, most joints outside first, then the
+lowest discriminator probability:
+  file, frame     the file and the frame's 0-based index in it
+  time (s)        the frame's time from the start of the file
+  joints outside  the joints the judge rejects in that frame
+  min p           the lowest discriminator probability of its joints (1 when judged by maps);
+                  ties at 0.000 are listed in file and frame order
+Open a listed frame in the viewer with the same limits (it selects the first joint outside):
+  cargo run --release -p viewer -- FILE --frame N --limits NAME
+
+Example:
+  cargo run --release -p train -- audit --data ../shared/data/h36m/S8 --limits calibrated --top 20";
+
 /// Arguments of `train audit`.
 #[derive(clap::Args, Debug)]
+#[command(after_long_help = OUTPUT)]
 pub struct AuditArgs {
     /// The data to audit and the limits.
     #[command(flatten)]

@@ -910,7 +910,6 @@ pub fn markdown(c: &Comparison) -> String {
         t.push_str(&line(&j.swing.at_base_twist, &format!("base pose's, {:.0}°", j.swing.base_twist_deg)));
         t.push('\n');
     }
-    writeln!(t, "{:.1} s.", c.seconds).expect("writing to a String");
     t
 }
 
@@ -924,6 +923,7 @@ pub fn run(args: &CompareArgs) -> Result<()> {
         println!("{}", serde_json::to_string(&c)?);
     } else {
         print!("{}", markdown(&c));
+        eprintln!("{:.1} s", c.seconds);
     }
     if let Some(dir) = &args.plot {
         eprintln!("wrote {} pictures to {}", c.joints.len(), dir.display());

@@ -39,7 +39,7 @@ pub fn find_files(data: &Path) -> Result<Vec<PathBuf>> {
     let files = found.files;
     if files.is_empty() {
         bail!(
-            "{}: no mocap files found (expected .txt, .txt.gz, .csv or .bvh files, searched recursively)",
+            "{}: no mocap files found (expected .txt, .csv, .bvh or .amc files, each optionally .gz, searched recursively)",
             data.display()
         );
     }

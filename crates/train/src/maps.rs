@@ -332,10 +332,17 @@ impl PictureSink<'_> {
 fn build_in_pool(args: &MapsArgs) -> Result<MapsOutput> {
     let mut files = data::find_files(&args.data)?;
     if !args.subjects.is_empty() {
-        files.retain(|f| data::subjects(std::slice::from_ref(f)).iter().all(|s| args.subjects.contains(s)));
-        if files.is_empty() {
-            bail!("{}: no files of the subjects {}", args.data.display(), args.subjects.join(", "));
+        let present = data::subjects(&files);
+        let missing: Vec<&str> = args.subjects.iter().filter(|s| !present.contains(s)).map(String::as_str).collect();
+        if !missing.is_empty() {
+            bail!(
+                "{}: no files of the subject(s) {}; its subjects are {}",
+                args.data.display(),
+                missing.join(", "),
+                present.join(", ")
+            );
         }
+        files.retain(|f| data::subjects(std::slice::from_ref(f)).iter().all(|s| args.subjects.contains(s)));
     }
     let out = args.out_dir();
     // The folders are taken before the work, so that one that cannot be replaced (or that

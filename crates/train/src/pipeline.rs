@@ -113,7 +113,7 @@ pub struct LearnArgs {
     /// Hidden activation: tanh or relu.
     #[arg(long, value_name = "NAME", default_value = "tanh")]
     pub activation: Activation,
-    /// Epochs at most per network (training stops earlier after PATIENCE epochs without a
+    /// Epochs at most per network (training stops earlier after 10 epochs without a
     /// better validation accuracy).
     #[arg(long, value_name = "N", default_value_t = 60, value_parser = positive)]
     pub epochs: usize,
@@ -611,6 +611,18 @@ mod tests {
         .unwrap();
         let c = Confusion { accuracy, false_positive: 0.0, false_negative: 100.0 - accuracy };
         SizeResult { hidden, index: 0, validation: c, test: c, discriminator: d, mean_epochs: 1.0 }
+    }
+
+    #[test]
+    fn help_states_the_patience() {
+        #[derive(clap::Parser)]
+        struct Cli {
+            #[command(flatten)]
+            learn: LearnArgs,
+        }
+        let help = <Cli as clap::CommandFactory>::command().render_long_help().to_string();
+        let words = help.split_whitespace().collect::<Vec<_>>().join(" ");
+        assert!(words.contains(&format!("after {PATIENCE} epochs without")), "{help}");
     }
 
     #[test]
