@@ -1035,11 +1035,18 @@ impl CalibratedRegion {
     /// levels (non-decreasing): per level, the voxels of highest density per unit Haar measure
     /// holding a fraction `p` of the blurred mass. Empty counts give the empty region.
     ///
-    /// # Panics
-    /// If `fractions` has more than [`MAX_LEVELS`] entries.
-    #[must_use]
-    pub fn from_counts(counts: &VoxelCounts, swing_sigma_deg: f32, twist_sigma_deg: f32, fractions: &[f64]) -> Self {
-        Self::from_cells(&counts.cells(), swing_sigma_deg, twist_sigma_deg, fractions, &mut Scratch::default()).0
+    /// # Errors
+    /// [`CalibrationError::TooManyLevels`] for more than [`MAX_LEVELS`] fractions.
+    pub fn from_counts(
+        counts: &VoxelCounts,
+        swing_sigma_deg: f32,
+        twist_sigma_deg: f32,
+        fractions: &[f64],
+    ) -> Result<Self, CalibrationError> {
+        if fractions.len() > MAX_LEVELS {
+            return Err(CalibrationError::TooManyLevels(fractions.len()));
+        }
+        Ok(Self::from_cells(&counts.cells(), swing_sigma_deg, twist_sigma_deg, fractions, &mut Scratch::default()).0)
     }
 
     /// The region and the centre of its densest voxel.
@@ -1050,7 +1057,7 @@ impl CalibratedRegion {
         fractions: &[f64],
         scratch: &mut Scratch,
     ) -> (Self, SwingTwist) {
-        assert!(fractions.len() <= MAX_LEVELS, "{} levels; a region holds at most {MAX_LEVELS}", fractions.len());
+        debug_assert!(fractions.len() <= MAX_LEVELS, "{} levels; a region holds at most {MAX_LEVELS}", fractions.len());
         let levels = fractions.len() as u8;
         let empty =
             Self { levels, x0: 0, y0: 0, w: 0, h: 0, offsets: vec![0], runs: Vec::new(), run_levels: Vec::new() };
@@ -1324,7 +1331,7 @@ mod tests {
         // A wide blob, its twist straddling ±π, so the runs split there.
         let counts = VoxelCounts::from_samples(blob(&mut rng, 200_000, [30.0, 20.0, 175.0], [25.0, 15.0, 30.0]));
         // Two levels: 95 % and 99.9 % of the mass.
-        let region = CalibratedRegion::from_counts(&counts, 4.0, 6.0, &[0.95, 0.999]);
+        let region = CalibratedRegion::from_counts(&counts, 4.0, 6.0, &[0.95, 0.999]).unwrap();
         // The smallest region holding 95 % of a Gaussian's mass holds about 95 % of its frames.
         let fresh = blob(&mut rng, 100_000, [30.0, 20.0, 175.0], [25.0, 15.0, 30.0]);
         let accepted = fresh.iter().filter(|&&st| region.is_valid(st, 0)).count() as f64 / fresh.len() as f64;
@@ -1343,7 +1350,7 @@ mod tests {
             assert_eq!(lowest.is_some_and(|l| l == 0), region.is_valid(st, 0), "{st:?}");
             assert_eq!(lowest.is_some(), region.is_valid(st, 1), "{st:?}");
         }
-        let alone = CalibratedRegion::from_counts(&counts, 4.0, 6.0, &[0.999]);
+        let alone = CalibratedRegion::from_counts(&counts, 4.0, 6.0, &[0.999]).unwrap();
         assert_eq!(alone.so3_volume(0), region.so3_volume(1));
         assert!(fresh.iter().all(|&st| alone.is_valid(st, 0) == region.is_valid(st, 1)));
         // The runs split at ±π: intervals on both ends of the twist range.
@@ -1359,7 +1366,7 @@ mod tests {
         // the swing centre, where voxels are largest, and hold less than half the volume.
         let mut rng = rng(9);
         let counts = VoxelCounts::from_samples((0..2_000_000).map(|_| uniform_so3(&mut rng)));
-        let region = CalibratedRegion::from_counts(&counts, 6.0, 6.0, &[0.5]);
+        let region = CalibratedRegion::from_counts(&counts, 6.0, 6.0, &[0.5]).unwrap();
         assert!((region.so3_volume(0) - 0.5).abs() < 0.03, "{}", region.so3_volume(0));
     }
 
@@ -1466,7 +1473,11 @@ mod tests {
         );
         assert_eq!(CalibratedRegion::try_from(data(vec![1], vec![5])), Err(RegionDataError::RunCount(1, 3)));
         assert!(CalibratedRegion::try_from(data(vec![2], vec![5, 9, 1, 9, 12, 0])).is_ok());
-        let empty = CalibratedRegion::from_counts(&VoxelCounts::new(), 2.0, 2.0, &[0.9]);
+        let empty = CalibratedRegion::from_counts(&VoxelCounts::new(), 2.0, 2.0, &[0.9]).unwrap();
+        assert_eq!(
+            CalibratedRegion::from_counts(&VoxelCounts::new(), 2.0, 2.0, &[0.5; MAX_LEVELS + 1]),
+            Err(CalibrationError::TooManyLevels(MAX_LEVELS + 1))
+        );
         assert!(empty.is_empty() && !empty.is_valid(SwingTwist::IDENTITY, 0) && empty.so3_volume(0) == 0.0);
     }
 }

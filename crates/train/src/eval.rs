@@ -23,7 +23,8 @@ pub const COLUMNS: &str = "\
 Columns (percentages):
   map accept      share of the data's frames the look-up map accepts. On people the limits were
                   built from: near 100 for calibrated maps, 87-97 for the paper's (its smoothed
-                  bins drop some); on unseen people it is the share of ordinary poses that pass. Good: at least the coverage the limits promise (99 for calibrated).
+                  bins drop some); on unseen people it is the share of ordinary poses that
+                  pass. Good: at least the coverage the limits promise (99 for calibrated).
   net accept      the same for the discriminator (the network trained on the map's labels).
   map volume      share of all rotations (uniform on SO(3)) the map accepts: how tight it is.
                   Lower is tighter at the same acceptance; a joint that accepts half of all

@@ -69,7 +69,8 @@ pub struct ExportArgs {
     /// Force the format of every data file (h36m, cmu-expmap, bvh, asf-amc).
     #[arg(long = "data-format", value_name = "FORMAT")]
     pub data_format: Option<Format>,
-    /// Rotations per joint the fit searches on (a subsample of the data, every k-th frame).
+    /// Rotations per joint the fit searches on (a subsample of the data, every k-th frame). A
+    /// cone that covers less than its target of all the frames is refitted, at last on all.
     #[arg(long, default_value_t = 20_000, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1000..=1_000_000))]
     pub fit_samples: usize,
     /// Rotations sampled per joint without --data.
@@ -398,22 +399,25 @@ const REFITS: usize = 6;
 
 /// The fitted primitive for `rotations` (joint frame) that covers `target` of them: fitted on a
 /// subsample, refitted with the subsample's target raised by the shortfall on all of them,
-/// and, if that still falls short, fitted on all of them.
+/// and, if that still falls short, fitted on all of them. A refit that finds no cone (one
+/// would need half-angles past [`MAX_HALF_ANGLE`]) keeps the last cone found, whose coverage
+/// the output reports.
 fn fit_covering(rotations: &[Quat], target: f64, fit_samples: usize) -> Option<Primitive> {
     let mut aim = target;
     let mut p = fit(rotations, aim, fit_samples)?;
+    let mut got = coverage(&p, Shape::ExpMap, rotations);
     for _ in 0..REFITS {
-        let got = coverage(&p, Shape::ExpMap, rotations);
-        if got >= target {
-            return Some(p);
-        }
-        if aim >= 1.0 {
+        if got >= target || aim >= 1.0 {
             break;
         }
         aim = (aim + (target - got)).min(1.0);
-        p = fit(rotations, aim, fit_samples)?;
+        let Some(q) = fit(rotations, aim, fit_samples) else { break };
+        (p, got) = (q, coverage(&q, Shape::ExpMap, rotations));
     }
-    if coverage(&p, Shape::ExpMap, rotations) >= target { Some(p) } else { fit(rotations, target, rotations.len()) }
+    if got >= target {
+        return Some(p);
+    }
+    Some(fit(rotations, target, rotations.len()).filter(|q| coverage(q, Shape::ExpMap, rotations) > got).unwrap_or(p))
 }
 
 /// The fitted primitive for a subsample of `rotations` (joint frame) at coverage `target` of
@@ -860,7 +864,7 @@ mod tests {
         assert!(v <= 1.05 * v_true, "volume {v} vs the truth's {v_true}");
         let axis = p.frame * Vec3::Y;
         assert!(axis.angle_between(truth.frame * Vec3::Y) < 0.05, "{axis}");
-        // Fitted on every 20th rotation only, the coverage of all of them is short of the
+        // Fitted on every 10th rotation only, the coverage of all of them is short of the
         // target; the refits make it hold on all of them, at a similar volume.
         let (some, t) = (&samples[..5000], 0.93);
         let alone = coverage(&fit(some, t, 500).unwrap(), Shape::ExpMap, some);

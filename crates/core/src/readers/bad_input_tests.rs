@@ -171,7 +171,7 @@ fn empty_file_is_reported_as_empty() {
             assert_eq!(
                 e.to_string(),
                 format!(
-                    "{}: the file is empty (no data, or blank space only); expected a BVH hierarchy or exp-map text with 99 or 117 columns a line",
+                    "{}: the file is empty (no data: blank space or comments only); expected a BVH hierarchy, an AMC motion or exp-map text with 99 or 117 columns a line",
                     path.display()
                 )
             );
@@ -257,8 +257,12 @@ fn detection_reads_past_blank_lines_a_bom_and_a_long_first_line() {
     };
     // A byte-order mark, as Windows editors write, is skipped.
     assert_eq!(frames("bom.txt", [b"\xEF\xBB\xBF".as_slice(), row(3).as_bytes()].concat()).unwrap(), 1);
-    // Blank lines before the data, more than one buffer of them.
+    // Blank lines before the data, more than one buffer of them; later lines keep their numbers.
     assert_eq!(frames("blank.txt", ["\n".repeat(300_000), row(3), row(3)].concat().into_bytes()).unwrap(), 2);
+    let e =
+        frames("blank_bad.txt", ["\n".repeat(300_000), row(3), row(3).replacen("0.111", "x", 1)].concat().into_bytes())
+            .unwrap_err();
+    assert_eq!(e.line, 300_002, "{e}");
     // A first line longer than the reader's buffer (under the line cap) is seen whole.
     assert_eq!(frames("long.txt", row(4000).into_bytes()).unwrap(), 1);
     // A line over the cap is refused as too long, not miscounted.
@@ -267,8 +271,9 @@ fn detection_reads_past_blank_lines_a_bom_and_a_long_first_line() {
     // Blank space past the cap: no format to tell, said with the lines read.
     let e = frames("blanks.txt", "\n".repeat(MAX_LINE_BYTES + 10).into_bytes()).unwrap_err();
     assert!(matches!(e.kind, ReadErrorKind::UnknownFormat(_)) && e.to_string().contains("blank"), "{e}");
-    // Only blank space, within the cap: empty.
+    // Only blank space and comments, within the cap: empty.
     assert!(matches!(frames("space.txt", b"\n \n".to_vec()).unwrap_err().kind, ReadErrorKind::Empty));
+    assert!(matches!(frames("notes.txt", b"# x\n\n".to_vec()).unwrap_err().kind, ReadErrorKind::Empty));
 }
 
 /// Every test that `docs/bad-input.md` names exists in this crate (or, for rows marked

@@ -80,8 +80,9 @@ pub enum ReadErrorKind {
     Truncated(String),
     /// Neither the name nor the content tells the format.
     UnknownFormat(String),
-    /// The file holds no data: zero bytes, or blank space only (as far as the first buffer
-    /// of input, up to 256 KiB, reaches; detection reads no further).
+    /// The file holds no data: zero bytes, or only blank space and `#` comment lines (when
+    /// the format is detected; past [`MAX_LINE_BYTES`] of them detection stops with
+    /// [`Self::UnknownFormat`]).
     Empty,
     /// A named pipe, socket or device where a mocap file or a folder was expected: reading
     /// it could block forever, so it is not opened.
@@ -147,7 +148,7 @@ impl fmt::Display for ReadError {
             ReadErrorKind::UnknownFormat(m) => write!(f, ": {m}"),
             ReadErrorKind::Empty => write!(
                 f,
-                ": the file is empty (no data, or blank space only); expected a BVH hierarchy or exp-map text with 99 or 117 columns a line"
+                ": the file is empty (no data: blank space or comments only); expected a BVH hierarchy, an AMC motion or exp-map text with 99 or 117 columns a line"
             ),
             ReadErrorKind::NotRegular(kind) => {
                 write!(f, ": {kind}, not a regular file; expected a mocap file or a folder of mocap files")
@@ -325,11 +326,8 @@ fn detect(path: &Path, mut input: Box<dyn BufRead + Send>) -> Result<(Format, Bo
         let len = input::read_line(&mut input, &mut line).map_err(|e| ReadError::line(path, n, e))?;
         head.extend_from_slice(&line);
         if len == 0 {
-            // Only blank space (or comments): nothing to detect.
-            if head.trim_ascii().is_empty() {
-                return Err(ReadError { path: path.to_owned(), line: 0, kind: ReadErrorKind::Empty });
-            }
-            break;
+            // Only blank space and comments: no data.
+            return Err(ReadError { path: path.to_owned(), line: 0, kind: ReadErrorKind::Empty });
         }
         let content = line.trim_ascii();
         if !content.is_empty() && !content.starts_with(b"#") {
