@@ -21,7 +21,7 @@ fn shipped_cmu_limits_are_reproduced_from_the_training_takes() {
         let dir = tempfile::tempdir().unwrap();
         let mut args = MapsArgs::new(&data, dir.path());
         args.limits = mode;
-        args.folds = Folds::Subjects;
+        args.folds = (mode == LimitsMode::Calibrated).then_some(Folds::Subjects);
         let built = build(&args).unwrap();
         assert_eq!((built.files, built.frames, built.models.len()), (32, 33_794, 10), "{method}");
         let shipped = LimitSet::load(assets(method)).unwrap_or_else(|e| panic!("{e}"));

@@ -69,22 +69,25 @@ pub struct MapsArgs {
     /// S1,S5,S6,S7 to keep S8 unseen.
     #[arg(long, value_name = "NAMES", value_delimiter = ',')]
     pub subjects: Vec<String>,
-    /// With --limits calibrated: the mean share of a held-out fold's frames to accept, above 0
-    /// and below 1.
-    #[arg(long, value_name = "FRACTION", default_value_t = 0.99, value_parser = parse_coverage)]
-    pub coverage: f64,
-    /// With --limits calibrated: what a fold holds out, `subjects` (the folders holding the
-    /// files) or `takes` (files dealt into five folds, for data not filed by subject).
-    #[arg(long, value_name = "FOLDS", default_value = "subjects")]
-    pub folds: Folds,
-    /// With --limits calibrated: the swing blurs (σ along s1 and s2) the cross-validation
-    /// chooses from, degrees, comma-separated, each from 0 to 30.
-    #[arg(long, value_name = "DEG,…", value_delimiter = ',', default_value = "2,4,6,8", value_parser = parse_sigma, allow_negative_numbers = true)]
-    pub swing_sigmas: Vec<f32>,
-    /// With --limits calibrated: the twist blurs (σ along τ) the cross-validation chooses from,
-    /// degrees, comma-separated, each from 0 to 30.
-    #[arg(long, value_name = "DEG,…", value_delimiter = ',', default_value = "4,6,8,12", value_parser = parse_sigma, allow_negative_numbers = true)]
-    pub twist_sigmas: Vec<f32>,
+    /// With --limits calibrated (an error without it): the mean share of a held-out fold's
+    /// frames to accept, above 0 and below 1 [default: 0.99].
+    #[arg(long, value_name = "FRACTION", value_parser = parse_coverage)]
+    pub coverage: Option<f64>,
+    /// With --limits calibrated (an error without it): what a fold holds out, `subjects` (the
+    /// folders holding the files) or `takes` (files dealt into five folds, for data not filed
+    /// by subject) [default: subjects].
+    #[arg(long, value_name = "FOLDS")]
+    pub folds: Option<Folds>,
+    /// With --limits calibrated (an error without it): the swing blurs (σ along s1 and s2) the
+    /// cross-validation chooses from, degrees, comma-separated, each from 0 to 30 [default:
+    /// 2,4,6,8].
+    #[arg(long, value_name = "DEG,…", value_delimiter = ',', value_parser = parse_sigma, allow_negative_numbers = true)]
+    pub swing_sigmas: Option<Vec<f32>>,
+    /// With --limits calibrated (an error without it): the twist blurs (σ along τ) the
+    /// cross-validation chooses from, degrees, comma-separated, each from 0 to 30 [default:
+    /// 4,6,8,12].
+    #[arg(long, value_name = "DEG,…", value_delimiter = ',', value_parser = parse_sigma, allow_negative_numbers = true)]
+    pub twist_sigmas: Option<Vec<f32>>,
 }
 
 impl MapsArgs {
@@ -101,6 +104,40 @@ impl MapsArgs {
         args.data = data.to_owned();
         args.out = Some(out.to_owned());
         args
+    }
+
+    /// The calibration the options ask for, defaults where they are not given.
+    #[must_use]
+    pub fn calibration_options(&self) -> CalibrationOptions {
+        let defaults = CalibrationOptions::default();
+        CalibrationOptions {
+            coverage: self.coverage.unwrap_or(defaults.coverage),
+            swing_sigmas_deg: self.swing_sigmas.clone().unwrap_or(defaults.swing_sigmas_deg),
+            twist_sigmas_deg: self.twist_sigmas.clone().unwrap_or(defaults.twist_sigmas_deg),
+            levels: defaults.levels,
+        }
+    }
+
+    /// What a calibration's fold holds out: `--folds`, else subjects.
+    #[must_use]
+    pub fn folds(&self) -> Folds {
+        self.folds.unwrap_or(Folds::Subjects)
+    }
+
+    /// The calibration options given for paper maps, which do not use them.
+    fn unused_options(&self) -> Vec<&'static str> {
+        if self.limits == LimitsMode::Calibrated {
+            return Vec::new();
+        }
+        [
+            ("--coverage", self.coverage.is_some()),
+            ("--folds", self.folds.is_some()),
+            ("--swing-sigmas", self.swing_sigmas.is_some()),
+            ("--twist-sigmas", self.twist_sigmas.is_some()),
+        ]
+        .into_iter()
+        .filter_map(|(name, given)| given.then_some(name))
+        .collect()
     }
 
     /// The output folder: `--out`, else `joint-limits/MODE` in the current folder.
@@ -173,13 +210,21 @@ fn command_line(args: &MapsArgs) -> String {
         write!(c, " --format {f}").expect("writing to a String");
     }
     if args.limits == LimitsMode::Calibrated {
-        write!(c, " --limits calibrated --coverage {} --folds {}", args.coverage, args.folds)
+        let options = args.calibration_options();
+        write!(c, " --limits calibrated --coverage {} --folds {}", options.coverage, args.folds())
             .expect("writing to a String");
         let list = |v: &[f32]| v.iter().map(f32::to_string).collect::<Vec<_>>().join(",");
         let defaults = CalibrationOptions::default();
-        if args.swing_sigmas != defaults.swing_sigmas_deg || args.twist_sigmas != defaults.twist_sigmas_deg {
-            write!(c, " --swing-sigmas {} --twist-sigmas {}", list(&args.swing_sigmas), list(&args.twist_sigmas))
-                .expect("writing to a String");
+        if options.swing_sigmas_deg != defaults.swing_sigmas_deg
+            || options.twist_sigmas_deg != defaults.twist_sigmas_deg
+        {
+            write!(
+                c,
+                " --swing-sigmas {} --twist-sigmas {}",
+                list(&options.swing_sigmas_deg),
+                list(&options.twist_sigmas_deg)
+            )
+            .expect("writing to a String");
         }
     }
     if !args.subjects.is_empty() {
@@ -330,6 +375,11 @@ impl PictureSink<'_> {
 }
 
 fn build_in_pool(args: &MapsArgs) -> Result<MapsOutput> {
+    let unused = args.unused_options();
+    if !unused.is_empty() {
+        let (verb, them) = if unused.len() == 1 { ("applies", "it") } else { ("apply", "them") };
+        bail!("{} only {verb} to calibrated limits: add --limits calibrated, or drop {them}", unused.join(", "));
+    }
     let mut files = data::find_files(&args.data)?;
     if !args.subjects.is_empty() {
         let present = data::subjects(&files);
@@ -358,13 +408,8 @@ fn build_in_pool(args: &MapsArgs) -> Result<MapsOutput> {
     let start = Instant::now();
     let grid = args.grid;
     let (frames, models): (u64, Vec<JointModel>) = if args.limits == LimitsMode::Calibrated {
-        let options = CalibrationOptions {
-            coverage: args.coverage,
-            swing_sigmas_deg: args.swing_sigmas.clone(),
-            twist_sigmas_deg: args.twist_sigmas.clone(),
-            ..CalibrationOptions::default()
-        };
-        let built = calibrate::build_calibrated(&files, args.format, args.folds, &options, &bar)?;
+        let options = args.calibration_options();
+        let built = calibrate::build_calibrated(&files, args.format, args.folds(), &options, &bar)?;
         bar.finish_and_clear();
         eprint!("{}", calibrate::table(&built));
         let provenance = provenance(args, &built.skeleton, &files);
@@ -497,8 +542,7 @@ mod tests {
         let e = Cli::try_parse_from(["maps", "--data", "d", "--limits", "wide"]).err().unwrap().to_string();
         assert!(e.contains("unknown limits mode 'wide'; expected one of: paper, calibrated"), "{e}");
         let a = Cli::try_parse_from(["maps", "--data", "d", "--limits", "calibrated"]).unwrap().maps;
-        let defaults = CalibrationOptions::default();
-        assert_eq!((&a.swing_sigmas, &a.twist_sigmas), (&defaults.swing_sigmas_deg, &defaults.twist_sigmas_deg));
+        assert_eq!(a.calibration_options(), CalibrationOptions::default());
         assert_eq!(command_line(&a), "train maps --data d --limits calibrated --coverage 0.99 --folds subjects");
         let a = Cli::try_parse_from([
             "maps",
@@ -513,7 +557,11 @@ mod tests {
         ])
         .unwrap()
         .maps;
-        assert_eq!((a.swing_sigmas.as_slice(), a.twist_sigmas.as_slice()), ([4.0, 12.5].as_slice(), [24.0].as_slice()));
+        let o = a.calibration_options();
+        assert_eq!(
+            (o.swing_sigmas_deg.as_slice(), o.twist_sigmas_deg.as_slice()),
+            ([4.0, 12.5].as_slice(), [24.0].as_slice())
+        );
         assert_eq!(
             command_line(&a),
             "train maps --data d --limits calibrated --coverage 0.99 --folds subjects --swing-sigmas 4,12.5 --twist-sigmas 24"
@@ -525,6 +573,17 @@ mod tests {
         for bad in ["0", "1000000000000"] {
             assert!(Cli::try_parse_from(["maps", "--data", "d", "--plot-samples", bad]).is_err(), "{bad}");
         }
+        // Calibration options without --limits calibrated are named, not silently ignored.
+        let a = Cli::try_parse_from(["maps", "--data", "d", "--coverage", "0.95", "--twist-sigmas", "4"]).unwrap().maps;
+        assert_eq!(a.unused_options(), ["--coverage", "--twist-sigmas"]);
+        let e = build(&a).unwrap_err().to_string();
+        assert!(
+            e.starts_with("--coverage, --twist-sigmas only apply to calibrated limits: add --limits calibrated"),
+            "{e}"
+        );
+        let a =
+            Cli::try_parse_from(["maps", "--data", "d", "--limits", "calibrated", "--coverage", "0.95"]).unwrap().maps;
+        assert!(a.unused_options().is_empty());
         let n = MapsArgs::new(Path::new("in"), Path::new("out"));
         assert_eq!(
             (n.data.as_path(), n.out_dir(), n.grid, n.plot, n.threads),
