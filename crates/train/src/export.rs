@@ -71,13 +71,13 @@ pub struct ExportArgs {
     pub data_format: Option<Format>,
     /// Rotations per joint the fit searches on (a subsample of the data, every k-th frame). A
     /// cone that covers less than its target of all the frames is refitted, at last on all.
-    #[arg(long, default_value_t = 20_000, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1000..=1_000_000))]
+    #[arg(long, default_value_t = 20_000, value_parser = crate::count_in(1000..=1_000_000))]
     pub fit_samples: usize,
     /// Rotations sampled per joint without --data.
-    #[arg(long, default_value_t = 200_000, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1000..=10_000_000))]
+    #[arg(long, default_value_t = 200_000, value_parser = crate::count_in(1000..=10_000_000))]
     pub region_samples: usize,
     /// SO(3)-uniform rotations per joint for the discriminator's volume.
-    #[arg(long, default_value_t = 1_000_000, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1000..=10_000_000))]
+    #[arg(long, default_value_t = 1_000_000, value_parser = crate::count_in(1000..=10_000_000))]
     pub volume_samples: usize,
     /// Seed of the samples.
     #[arg(long, default_value_t = 1)]
@@ -164,9 +164,10 @@ pub struct JointConstraint {
     pub at_map_coverage: Option<Measured>,
     /// The learned limits on the same data.
     pub learned: Learned,
-    /// Rotations the coverage was measured on, and fitted on.
+    /// Rotations the coverage was measured on.
     pub data_rotations: usize,
-    /// See [`Self::data_rotations`].
+    /// Rotations the primitive was fitted on: a subsample of [`Self::data_rotations`], or all
+    /// of them when no fit on the subsample reached the target.
     pub fit_rotations: usize,
 }
 
@@ -397,34 +398,59 @@ fn nelder_mead(f: impl Fn([f64; 4]) -> f64, start: [f64; 4], step: [f64; 4], ite
 /// the target.
 const REFITS: usize = 6;
 
+/// A primitive fitted by [`fit_covering`].
+#[derive(Clone, Copy, Debug)]
+struct Fit {
+    primitive: Primitive,
+    /// Its coverage of all the rotations.
+    coverage: f64,
+    /// How many rotations it was fitted on.
+    fitted_on: usize,
+}
+
 /// The fitted primitive for `rotations` (joint frame) that covers `target` of them: fitted on a
 /// subsample, refitted with the subsample's target raised by the shortfall on all of them,
 /// and, if that still falls short, fitted on all of them. A refit that finds no cone (one
 /// would need half-angles past [`MAX_HALF_ANGLE`]) keeps the last cone found, whose coverage
 /// the output reports.
-fn fit_covering(rotations: &[Quat], target: f64, fit_samples: usize) -> Option<Primitive> {
+fn fit_covering(rotations: &[Quat], target: f64, fit_samples: usize) -> Option<Fit> {
+    let measured = |primitive: Primitive, fitted_on: usize| Fit {
+        primitive,
+        coverage: coverage(&primitive, Shape::ExpMap, rotations),
+        fitted_on,
+    };
+    let sub = subsample_len(rotations.len(), fit_samples);
     let mut aim = target;
-    let mut p = fit(rotations, aim, fit_samples)?;
-    let mut got = coverage(&p, Shape::ExpMap, rotations);
+    let mut best = measured(fit(rotations, aim, fit_samples)?, sub);
     for _ in 0..REFITS {
-        if got >= target || aim >= 1.0 {
+        if best.coverage >= target || aim >= 1.0 {
             break;
         }
-        aim = (aim + (target - got)).min(1.0);
+        aim = (aim + (target - best.coverage)).min(1.0);
         let Some(q) = fit(rotations, aim, fit_samples) else { break };
-        (p, got) = (q, coverage(&q, Shape::ExpMap, rotations));
+        best = measured(q, sub);
     }
-    if got >= target {
-        return Some(p);
+    if best.coverage >= target {
+        return Some(best);
     }
-    Some(fit(rotations, target, rotations.len()).filter(|q| coverage(q, Shape::ExpMap, rotations) > got).unwrap_or(p))
+    let all = fit(rotations, target, rotations.len()).map(|q| measured(q, rotations.len()));
+    Some(all.filter(|f| f.coverage > best.coverage).unwrap_or(best))
+}
+
+/// The stride [`fit`] takes through `n` rotations to keep about `fit_samples` of them.
+fn subsample_stride(n: usize, fit_samples: usize) -> usize {
+    n.div_ceil(fit_samples.max(1)).max(1)
+}
+
+/// How many of `n` rotations [`fit`] keeps for `fit_samples`.
+fn subsample_len(n: usize, fit_samples: usize) -> usize {
+    n.div_ceil(subsample_stride(n, fit_samples))
 }
 
 /// The fitted primitive for a subsample of `rotations` (joint frame) at coverage `target` of
 /// the subsample.
 fn fit(rotations: &[Quat], target: f64, fit_samples: usize) -> Option<Primitive> {
-    let stride = rotations.len().div_ceil(fit_samples.max(1)).max(1);
-    let sub: Vec<Quat> = rotations.iter().step_by(stride).copied().collect();
+    let sub: Vec<Quat> = rotations.iter().step_by(subsample_stride(rotations.len(), fit_samples)).copied().collect();
     let need = ((target * sub.len() as f64).ceil() as usize).clamp(1, sub.len());
     // Start: the mean bone direction, and the principal axes of the swings about it.
     let mean = sub.iter().fold(Vec3::ZERO, |m, q| m + *q * Vec3::Y).normalize_or(Vec3::Y);
@@ -612,20 +638,21 @@ fn joint_constraint(model: &JointModel, rotations: &[Quat], args: &ExportArgs, s
     }
     let (map_coverage, net_coverage) = learned_coverage(model, rotations);
     let target = net_coverage.unwrap_or(map_coverage);
-    let p = fit_covering(rotations, target, args.fit_samples)
+    let fitted = fit_covering(rotations, target, args.fit_samples)
         .with_context(|| format!("{}: the fit found no primitive", model.joint()))?;
+    let p = fitted.primitive;
     let measure = |shape: Shape| Measured {
         data_coverage: coverage(&p, shape, rotations),
         so3_volume: shape.volume(p.a, p.b, p.t1 - p.t0),
     };
-    let fitted = measure(Shape::ExpMap);
+    let exp_map = Measured { data_coverage: fitted.coverage, so3_volume: Shape::ExpMap.volume(p.a, p.b, p.t1 - p.t0) };
     // Without a discriminator the target was the map's coverage already: the same fit.
     let at_map = if net_coverage.is_none() {
-        Some(fitted)
+        Some(exp_map)
     } else {
-        fit_covering(rotations, map_coverage, args.fit_samples).map(|m| Measured {
-            data_coverage: coverage(&m, Shape::ExpMap, rotations),
-            so3_volume: Shape::ExpMap.volume(m.a, m.b, m.t1 - m.t0),
+        fit_covering(rotations, map_coverage, args.fit_samples).map(|m| {
+            let q = m.primitive;
+            Measured { data_coverage: m.coverage, so3_volume: Shape::ExpMap.volume(q.a, q.b, q.t1 - q.t0) }
         })
     };
     let a = model.frame().align();
@@ -647,8 +674,8 @@ fn joint_constraint(model: &JointModel, rotations: &[Quat], args: &ExportArgs, s
         swing_half_angles_deg: [p.a.to_degrees() as f32, p.b.to_degrees() as f32],
         twist_min_deg: (p.t0 + delta).to_degrees() as f32,
         twist_max_deg: (p.t1 + delta).to_degrees() as f32,
-        data_coverage: fitted.data_coverage,
-        so3_volume: fitted.so3_volume,
+        data_coverage: exp_map.data_coverage,
+        so3_volume: exp_map.so3_volume,
         target_coverage: target,
         engines: EngineShapes { jolt: measure(Shape::Jolt), physx: measure(Shape::Physx) },
         at_map_coverage: at_map,
@@ -659,7 +686,7 @@ fn joint_constraint(model: &JointModel, rotations: &[Quat], args: &ExportArgs, s
             net_so3_volume: net_volume(model, args.volume_samples, seed),
         },
         data_rotations: rotations.len(),
-        fit_rotations: rotations.len().div_ceil(rotations.len().div_ceil(args.fit_samples.max(1)).max(1)),
+        fit_rotations: fitted.fitted_on,
     })
 }
 
@@ -869,9 +896,14 @@ mod tests {
         let (some, t) = (&samples[..5000], 0.93);
         let alone = coverage(&fit(some, t, 500).unwrap(), Shape::ExpMap, some);
         assert!(alone < t, "the subsample's fit covers {alone}: the refits are not exercised");
-        let p = fit_covering(some, t, 500).unwrap();
+        let got = fit_covering(some, t, 500).unwrap();
+        let p = got.primitive;
         let covered = coverage(&p, Shape::ExpMap, some);
         assert!(covered >= t, "{covered}");
+        assert_eq!(got.coverage, covered);
+        // What it reports it was fitted on is the subsample the refits use, or all of them.
+        assert_eq!(subsample_len(some.len(), 500), 500);
+        assert!(got.fitted_on == 500 || got.fitted_on == some.len(), "{}", got.fitted_on);
         assert!(Shape::ExpMap.volume(p.a, p.b, p.t1 - p.t0) <= 1.05 * v_true);
     }
 }

@@ -26,6 +26,13 @@ pub fn default_out(name: &str) -> std::path::PathBuf {
     std::path::Path::new("joint-limits").join(name)
 }
 
+/// The parser of a count option bounded to `range`, so that no flag allocates past its upper
+/// end; clap's error names the range.
+#[must_use]
+pub fn count_in(range: std::ops::RangeInclusive<u64>) -> clap::builder::RangedU64ValueParser<usize> {
+    clap::builder::RangedU64ValueParser::new().range(range)
+}
+
 /// Serialises one of the core crate's named enums by its name (`"paper"`, `"map"`, …).
 ///
 /// # Errors

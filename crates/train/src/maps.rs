@@ -52,7 +52,7 @@ pub struct MapsArgs {
     #[arg(long, value_name = "DIR", num_args = 0..=1)]
     pub plot: Option<Option<PathBuf>>,
     /// Synthetic samples drawn per joint for the --plot pictures (a quarter valid).
-    #[arg(long, value_name = "N", default_value_t = 4000, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..=1_000_000))]
+    #[arg(long, value_name = "N", default_value_t = 4000, value_parser = crate::count_in(1..=1_000_000))]
     pub plot_samples: usize,
     /// Seed of the --plot samples.
     #[arg(long, value_name = "SEED", default_value_t = 1)]
@@ -148,17 +148,13 @@ impl MapsArgs {
 }
 
 fn parse_coverage(s: &str) -> Result<f64, String> {
-    match s.parse::<f64>() {
-        Ok(v) if joint_limits::check_coverage(v).is_ok() => Ok(v),
-        _ => Err(format!("'{s}' is not a fraction above 0 and below 1, such as 0.99")),
-    }
+    let v: f64 = s.parse().map_err(|_| format!("'{s}' is not a number, such as 0.99"))?;
+    joint_limits::check_coverage(v).map(|()| v).map_err(|e| e.to_string())
 }
 
 fn parse_sigma(s: &str) -> Result<f32, String> {
-    match s.parse::<f32>() {
-        Ok(v) if joint_limits::check_sigma(v).is_ok() => Ok(v),
-        _ => Err(format!("'{s}' is not a blur of 0 to 30 degrees")),
-    }
+    let v: f32 = s.parse().map_err(|_| format!("'{s}' is not a number of degrees"))?;
+    joint_limits::check_sigma(v).map(|()| v).map_err(|e| e.to_string())
 }
 
 fn parse_grid(s: &str) -> Result<Grid, String> {
@@ -566,9 +562,21 @@ mod tests {
             command_line(&a),
             "train maps --data d --limits calibrated --coverage 0.99 --folds subjects --swing-sigmas 4,12.5 --twist-sigmas 24"
         );
-        for bad in ["31", "-2", "x"] {
+        for (bad, says) in [
+            ("31", "blur 31° is not in [0, 30] degrees"),
+            ("-2", "blur -2° is not in [0, 30]"),
+            ("x", "'x' is not a number of degrees"),
+        ] {
             let e = Cli::try_parse_from(["maps", "--data", "d", "--swing-sigmas", bad]).err().unwrap().to_string();
-            assert!(e.contains("is not a blur of 0 to 30 degrees"), "{bad}: {e}");
+            assert!(e.contains(says), "{bad}: {e}");
+        }
+        for (bad, says) in [
+            ("1", "coverage 1 is not in (0, 1)"),
+            ("NaN", "coverage NaN is not in (0, 1)"),
+            ("x", "'x' is not a number, such as 0.99"),
+        ] {
+            let e = Cli::try_parse_from(["maps", "--data", "d", "--coverage", bad]).err().unwrap().to_string();
+            assert!(e.contains(says), "{bad}: {e}");
         }
         for bad in ["0", "1000000000000"] {
             assert!(Cli::try_parse_from(["maps", "--data", "d", "--plot-samples", bad]).is_err(), "{bad}");

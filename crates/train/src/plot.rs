@@ -54,14 +54,9 @@ fn viridis(t: f64) -> RGBColor {
     RGBColor(lerp(a.0, b.0), lerp(a.1, b.1), lerp(a.2, b.2))
 }
 
-/// The square `(s1, s2)` window in degrees that shows every occupied bin with a margin,
-/// rounded out to multiples of 10° and kept inside `[−180°, 180°]`.
-fn swing_window(map: &LookupMap) -> (f32, f32, f32, f32) {
-    swing_window_of(&[map])
-}
-
-/// [`swing_window`] of the valid bins of all `maps` together.
-fn swing_window_of(maps: &[&LookupMap]) -> (f32, f32, f32, f32) {
+/// The square `(s1, s2)` window in degrees that shows every valid bin of all `maps` with a
+/// margin, rounded out to multiples of 10° and kept inside `[−180°, 180°]`.
+fn swing_window(maps: &[&LookupMap]) -> (f32, f32, f32, f32) {
     let (mut lo1, mut hi1, mut lo2, mut hi2) = (f32::MAX, f32::MIN, f32::MAX, f32::MIN);
     for map in maps {
         let grid = map.grid();
@@ -248,7 +243,7 @@ pub(crate) fn render_png(
 /// If drawing fails.
 pub fn swing_occupancy(model: &JointModel) -> Result<Vec<u8>> {
     let map = model.map();
-    let window = swing_window(map);
+    let window = swing_window(&[map]);
     let title = format!(
         "{}: {} occupied swing bins of {}° ({:.1} % of the swing disk), from {} frames",
         model.joint(),
@@ -307,7 +302,7 @@ pub fn synthetic_samples(model: &JointModel, samples: usize, seed: u64) -> Resul
         let panels = body.split_evenly((2, 2));
         draw_cube(&panels[0], &sets)?;
         for (panel, &tau) in panels[1..].iter().zip(&taus) {
-            draw_slice(panel, map, swing_window(map), "", tau)?;
+            draw_slice(panel, map, swing_window(&[map]), "", tau)?;
         }
         Ok(())
     })
@@ -322,7 +317,7 @@ pub fn synthetic_samples(model: &JointModel, samples: usize, seed: u64) -> Resul
 /// If drawing fails.
 pub fn paper_vs_calibrated(paper: &JointModel, calibrated: &JointModel) -> Result<Vec<u8>> {
     let taus = slice_twists(paper.map());
-    let window = swing_window_of(&[paper.map(), calibrated.map()]);
+    let window = swing_window(&[paper.map(), calibrated.map()]);
     let volume = |m: &JointModel| 100.0 * m.map().so3_volume();
     let title = format!(
         "{}: paper map (top, {:.2} % of SO(3)) and calibrated limits (bottom, {:.2} % of SO(3)), {} frames",
@@ -584,7 +579,7 @@ mod tests {
     #[test]
     fn window_covers_the_occupied_bins() {
         let m = model();
-        let (x0, x1, y0, y1) = swing_window(m.map());
+        let (x0, x1, y0, y1) = swing_window(&[m.map()]);
         // Samples span s1 ∈ [−34°, 52°], s2 ∈ [−23°, 29°]: the square window holds them.
         assert!(x0 <= -34.0 && x1 >= 52.0 && y0 <= -23.0 && y1 >= 29.0, "{x0} {x1} {y0} {y1}");
         assert!((x1 - x0 - (y1 - y0)).abs() <= 20.0);
@@ -594,8 +589,8 @@ mod tests {
         let mut far = LookupMapBuilder::new(Grid::PAPER);
         far.add(SwingTwist::new(-1.5, 1.2, 0.0));
         let far = far.build();
-        let (a0, a1, b0, b1) = swing_window_of(&[m.map(), &far]);
+        let (a0, a1, b0, b1) = swing_window(&[m.map(), &far]);
         assert!(a0 <= -86.0 && a1 >= 52.0 && b0 <= -23.0 && b1 >= 69.0, "{a0} {a1} {b0} {b1}");
-        assert_eq!(swing_window_of(&[m.map()]), (x0, x1, y0, y1));
+        assert_eq!(swing_window(&[m.map()]), (x0, x1, y0, y1));
     }
 }
