@@ -110,6 +110,8 @@ mod swing_twist;
 pub use binding::MotionSamples;
 pub use binding::{BindError, BoundJoint, BoundLimits, Decomposition, JointVerdict, Judge, PoseVerdict, VerdictLog};
 pub use bins::{Grid, GridError, RawBin};
+/// The edge of a calibrated region's voxels along `s1`, `s2` and `tau`, degrees.
+pub use calibrated::BIN_DEG as CALIBRATED_BIN_DEG;
 pub use calibrated::{
     CalibratedParams, CalibratedRegion, Calibration, CalibrationError, CalibrationOptions, CandidateFigures,
     FoldFigures, LevelFigures, MAX_LEVELS, RegionDataError, SubjectCounts, VoxelCounts, calibrate, check_coverage,

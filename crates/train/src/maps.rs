@@ -36,10 +36,10 @@ pub struct MapsArgs {
     /// shipped maps.
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
-    /// Swing bin edge in degrees (the paper: 1°), from 0.5 to 90. The grid covers s1, s2 in
-    /// [−180°, 180°].
-    #[arg(long = "bin-deg", value_name = "DEG", default_value = "1", value_parser = parse_grid, allow_negative_numbers = true)]
-    pub grid: Grid,
+    /// Swing bin edge of paper maps in degrees, from 0.5 to 90 [default: 1, the paper's]. The
+    /// grid covers s1, s2 in [−180°, 180°]. Calibrated limits have their own 2° voxels.
+    #[arg(long = "bin-deg", value_name = "DEG", value_parser = parse_grid, allow_negative_numbers = true)]
+    pub grid: Option<Grid>,
     /// Format of every file: h36m, cmu-expmap, bvh or asf-amc. Default: detected per file from its
     /// name and first line.
     #[arg(long, value_name = "FORMAT")]
@@ -124,10 +124,17 @@ impl MapsArgs {
         self.folds.unwrap_or(Folds::Subjects)
     }
 
-    /// The calibration options given for paper maps, which do not use them.
+    /// The paper maps' swing grid: `--bin-deg`, else the paper's.
+    #[must_use]
+    pub fn grid(&self) -> Grid {
+        self.grid.unwrap_or(Grid::PAPER)
+    }
+
+    /// The options given that the chosen mode does not use: the calibration's for paper maps,
+    /// `--bin-deg` for calibrated limits.
     fn unused_options(&self) -> Vec<&'static str> {
         if self.limits == LimitsMode::Calibrated {
-            return Vec::new();
+            return if self.grid.is_some() { vec!["--bin-deg"] } else { Vec::new() };
         }
         [
             ("--coverage", self.coverage.is_some()),
@@ -199,8 +206,8 @@ pub struct MapsOutput {
 /// where it was written.
 fn command_line(args: &MapsArgs) -> String {
     let mut c = format!("train maps --data {}", args.data.display());
-    if args.grid != Grid::PAPER {
-        write!(c, " --bin-deg {}", args.grid.bin_deg()).expect("writing to a String");
+    if let Some(grid) = args.grid.filter(|&g| g != Grid::PAPER) {
+        write!(c, " --bin-deg {}", grid.bin_deg()).expect("writing to a String");
     }
     if let Some(f) = args.format {
         write!(c, " --format {f}").expect("writing to a String");
@@ -373,6 +380,12 @@ impl PictureSink<'_> {
 fn build_in_pool(args: &MapsArgs) -> Result<MapsOutput> {
     let unused = args.unused_options();
     if !unused.is_empty() {
+        if args.limits == LimitsMode::Calibrated {
+            bail!(
+                "--bin-deg only applies to paper maps: calibrated limits have {}° voxels in (s1, s2, τ); drop it",
+                joint_limits::CALIBRATED_BIN_DEG
+            );
+        }
         let (verb, them) = if unused.len() == 1 { ("applies", "it") } else { ("apply", "them") };
         bail!("{} only {verb} to calibrated limits: add --limits calibrated, or drop {them}", unused.join(", "));
     }
@@ -402,7 +415,7 @@ fn build_in_pool(args: &MapsArgs) -> Result<MapsOutput> {
     let bytes: u64 = files.iter().map(|f| std::fs::metadata(f).map_or(0, |m| m.len())).sum();
     let bar = progress::bar(bytes, "bytes", "reading mocap");
     let start = Instant::now();
-    let grid = args.grid;
+    let grid = args.grid();
     let (frames, models): (u64, Vec<JointModel>) = if args.limits == LimitsMode::Calibrated {
         let options = args.calibration_options();
         let built = calibrate::build_calibrated(&files, args.format, args.folds(), &options, &bar)?;
@@ -484,15 +497,15 @@ fn write_plots(models: &[JointModel], sink: &PictureSink<'_>, samples: usize, se
 /// As [`build`].
 pub fn run(args: &MapsArgs) -> Result<()> {
     let out = build(args).with_context(|| format!("train maps --data {}", args.data.display()))?;
-    let first = out.models.first().map(JointModel::provenance);
-    if let Some(p) = first {
+    if let Some(m) = out.models.first() {
+        let p = m.provenance();
         println!(
             "Look-up maps of {} ({}), {} files, {} frames, {}° bins:",
             p.dataset,
             p.subjects.join(", "),
             out.files,
             out.frames,
-            args.grid.bin_deg()
+            m.map().grid().bin_deg()
         );
     }
     print!("{}", table(&out.models));
@@ -514,7 +527,7 @@ mod tests {
     fn options_parse_with_units_and_defaults() {
         let a = Cli::try_parse_from(["maps", "--data", "d"]).unwrap().maps;
         assert_eq!(
-            (a.out.clone(), a.grid, a.plot.clone(), a.format, a.limits),
+            (a.out.clone(), a.grid(), a.plot.clone(), a.format, a.limits),
             (None, Grid::PAPER, None, None, LimitsMode::Paper)
         );
         assert_eq!(a.out_dir(), Path::new("joint-limits/paper"));
@@ -522,7 +535,7 @@ mod tests {
             Cli::try_parse_from(["maps", "--data", "d", "--plot", "--bin-deg", "2.5", "--format", "bvh", "--out", "o"])
                 .unwrap()
                 .maps;
-        assert_eq!((a.plot.clone(), a.grid.bin_deg(), a.format), (Some(None), 2.5, Some(Format::Bvh)));
+        assert_eq!((a.plot.clone(), a.grid().bin_deg(), a.format), (Some(None), 2.5, Some(Format::Bvh)));
         assert_eq!(
             command_line(&a),
             "train maps --data d --bin-deg 2.5 --format bvh",
@@ -592,9 +605,14 @@ mod tests {
         let a =
             Cli::try_parse_from(["maps", "--data", "d", "--limits", "calibrated", "--coverage", "0.95"]).unwrap().maps;
         assert!(a.unused_options().is_empty());
+        // And the paper maps' bin edge with calibrated limits.
+        let a = Cli::try_parse_from(["maps", "--data", "d", "--limits", "calibrated", "--bin-deg", "2"]).unwrap().maps;
+        assert_eq!(a.unused_options(), ["--bin-deg"]);
+        let e = build(&a).unwrap_err().to_string();
+        assert!(e.starts_with("--bin-deg only applies to paper maps: calibrated limits have 2° voxels"), "{e}");
         let n = MapsArgs::new(Path::new("in"), Path::new("out"));
         assert_eq!(
-            (n.data.as_path(), n.out_dir(), n.grid, n.plot, n.threads),
+            (n.data.as_path(), n.out_dir(), n.grid(), n.plot, n.threads),
             (Path::new("in"), PathBuf::from("out"), Grid::PAPER, None, None)
         );
     }
