@@ -53,7 +53,7 @@ column() {
 # coverages in the header's order, USED the position of the one the limits use (in brackets).
 curve() {
   awk -F'|' '
-    /^\| joint \| 0\./ { on = 1; for (i = 3; i < NF; i++) if ($i ~ /\[/) used = i - 2; next }
+    /^\| joint \| \[?0\./ { on = 1; for (i = 3; i < NF; i++) if ($i ~ /\[/) used = i - 2; next }
     on && /^\|---/ { next }
     on && /^\| / { j = $2; gsub(/ /, "", j); line = j " curve " used
       for (i = 3; i < NF; i++) { split($i, p, "/"); line = line " " p[1] + 0 " " p[2] + 0 }

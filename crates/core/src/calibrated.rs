@@ -33,7 +33,7 @@
 //! twist intervals (runs of accepted voxels along `tau`, split at ±π), found through a dense
 //! per-bin offset table: a query is two index computations and a scan of a few intervals.
 
-use crate::swing_twist::SwingTwist;
+use crate::swing_twist::{SwingTwist, swing_haar_area};
 use std::f64::consts::PI;
 use std::fmt;
 
@@ -94,23 +94,7 @@ pub fn voxel_index(st: SwingTwist) -> u32 {
 pub fn swing_cell_measure(i1: usize, i2: usize) -> f64 {
     let bin = f64::from(BIN_DEG).to_radians();
     let (c1, c2) = (-PI + i1 as f64 * bin, -PI + i2 as f64 * bin);
-    const Q: usize = 8;
-    let mut sum = 0.0;
-    for a in 0..Q {
-        for b in 0..Q {
-            let s1 = c1 + (a as f64 + 0.5) * bin / Q as f64;
-            let s2 = c2 + (b as f64 + 0.5) * bin / Q as f64;
-            let theta = s1.hypot(s2);
-            sum += if theta < 1e-12 {
-                1.0
-            } else if theta < PI {
-                theta.sin() / theta
-            } else {
-                0.0
-            };
-        }
-    }
-    sum / (Q * Q) as f64 * bin * bin / (4.0 * PI)
+    swing_haar_area(c1, c2, bin, bin, 8) / (4.0 * PI)
 }
 
 /// [`swing_cell_measure`] of every swing cell, index `i2 · 180 + i1`, computed once.

@@ -145,4 +145,4 @@ pub use set_writer::{SetWriteError, SetWriter, WrittenSet, abandon_pending_sets,
 pub use skeleton::{
     H36M_LIMITED_JOINTS, Joint, JointSpec, Mismatch, Skeleton, SkeletonError, TWIST_AXIS_TOLERANCE_DEG,
 };
-pub use swing_twist::{Composition, DecomposeError, JointFrame, SwingTwist};
+pub use swing_twist::{Composition, DecomposeError, JointFrame, SwingTwist, swing_haar_area, swing_haar_density};

@@ -13,7 +13,7 @@
 
 use crate::bins::{Grid, RawBin};
 use crate::calibrated::{self, Calibration};
-use crate::swing_twist::SwingTwist;
+use crate::swing_twist::{SwingTwist, swing_haar_area};
 use std::f32::consts::PI;
 
 /// Bins per side of a builder's storage tile: 16° tiles at the default 1° bins.
@@ -553,32 +553,13 @@ impl LookupMap {
     }
 }
 
-/// The swing-direction area (steradians) of flat bin `b`: `∫ sin θ / θ ds1 ds2` over the bin,
-/// at 4×4 points.
+/// The swing-direction area (steradians) of flat bin `b`: [`swing_haar_area`] at 4×4 points.
 fn swing_area(grid: Grid, b: usize) -> f64 {
     let (i1, i2) = grid.axes_of(b);
     let (c1, c2) = grid.corner_deg(i1, i2);
     let (w1, w2) = grid.size_deg(i1, i2);
-    let (c1, c2, w1, w2) = (
-        f64::from(c1).to_radians(),
-        f64::from(c2).to_radians(),
-        f64::from(w1).to_radians(),
-        f64::from(w2).to_radians(),
-    );
-    let mut area = 0.0;
-    for a in 0..4 {
-        for c in 0..4 {
-            let theta = (c1 + (f64::from(a) + 0.5) * w1 / 4.0).hypot(c2 + (f64::from(c) + 0.5) * w2 / 4.0);
-            area += if theta < 1e-12 {
-                1.0
-            } else if theta < std::f64::consts::PI {
-                theta.sin() / theta
-            } else {
-                0.0
-            };
-        }
-    }
-    area / 16.0 * w1 * w2
+    let rad = |d: f32| f64::from(d).to_radians();
+    swing_haar_area(rad(c1), rad(c2), rad(w1), rad(w2), 4)
 }
 
 /// The paper's smoothing (§4.1): each occupied bin's `tau_min` and `tau_max` become the

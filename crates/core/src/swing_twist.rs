@@ -243,6 +243,37 @@ impl SwingTwist {
     }
 }
 
+/// The density of SO(3)'s Haar measure over swing exp-maps, relative to area in the `(s1, s2)`
+/// plane: `sin θ / θ` at swing angle `θ = |(s1, s2)|` radians (1 at 0), and 0 from `θ = π` on,
+/// where no new swing lies. The twist is uniform and independent of the swing, in both
+/// [`Composition`]s, so the swing disk holds `4π` of it, all of SO(3) `4π · 2π`, and a region
+/// `R` of `(s1, s2, tau)` has the share `∫_R density / 8π²`.
+#[must_use]
+pub fn swing_haar_density(theta: f64) -> f64 {
+    if theta < 1e-12 {
+        1.0
+    } else if theta < std::f64::consts::PI {
+        theta.sin() / theta
+    } else {
+        0.0
+    }
+}
+
+/// [`swing_haar_density`] integrated over the swing rectangle `[s1, s1 + w1] × [s2, s2 + w2]`
+/// (radians) by the midpoint rule at `n × n` points.
+#[must_use]
+pub fn swing_haar_area(s1: f64, s2: f64, w1: f64, w2: f64, n: usize) -> f64 {
+    let mut sum = 0.0;
+    for a in 0..n {
+        for b in 0..n {
+            let x = s1 + (a as f64 + 0.5) * w1 / n as f64;
+            let y = s2 + (b as f64 + 0.5) * w2 / n as f64;
+            sum += swing_haar_density(x.hypot(y));
+        }
+    }
+    sum / (n * n) as f64 * w1 * w2
+}
+
 /// The frame in which a joint is decomposed: its local +y is the joint's twist axis `d`
 /// (the direction of the child's rest offset).
 ///
@@ -337,6 +368,18 @@ impl JointFrame {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn swing_haar_area_of_the_disk_is_four_pi() {
+        use std::f64::consts::PI;
+        // ∫ sin θ / θ over the disk θ < π is 2π ∫ sin θ dθ = 4π; the rim's cells are cut.
+        let disk = swing_haar_area(-PI, -PI, 2.0 * PI, 2.0 * PI, 600);
+        assert!((disk / (4.0 * PI) - 1.0).abs() < 1e-4, "{disk}");
+        // Near the centre the density is 1: a small cell's measure is its area.
+        let small = swing_haar_area(-1e-4, -1e-4, 2e-4, 2e-4, 2);
+        assert!((small / 4e-8 - 1.0).abs() < 1e-8, "{small}");
+        assert_eq!((swing_haar_density(0.0), swing_haar_density(PI), swing_haar_density(4.0)), (1.0, 0.0, 0.0));
+    }
     use proptest::prelude::*;
     use std::f32::consts::{FRAC_PI_2, PI};
 

@@ -36,7 +36,7 @@ use crate::scan::LimitsArg;
 use anyhow::{Context, Result, bail};
 use joint_limits::glam::{Quat, Vec3};
 use joint_limits::sampling::{rng, stream, uniform_so3};
-use joint_limits::{Composition, Format, Frame, JointModel, MotionReader, SwingTwist};
+use joint_limits::{Composition, Format, Frame, JointModel, MotionReader, SwingTwist, swing_haar_density};
 use rand::RngExt;
 use rayon::prelude::*;
 use std::f64::consts::PI;
@@ -492,15 +492,6 @@ fn fit(rotations: &[Quat], target: f64, fit_samples: usize) -> Option<Primitive>
 fn region_samples(model: &JointModel, n: usize, seed: u64) -> Vec<Quat> {
     let map = model.map();
     let grid = map.grid();
-    let haar = |theta: f64| {
-        if theta < 1e-9 {
-            1.0
-        } else if theta < PI {
-            theta.sin() / theta
-        } else {
-            0.0
-        }
-    };
     let clipped = |[lo, hi]: [f32; 2]| (hi.min(std::f32::consts::PI) - lo.max(-std::f32::consts::PI)).max(0.0);
     // Per valid bin: its envelope (the density's largest value over it) and weight.
     let bins: Vec<(usize, f64, f64)> = map
@@ -510,7 +501,7 @@ fn region_samples(model: &JointModel, n: usize, seed: u64) -> Vec<Quat> {
             let (c1, c2) = grid.corner_deg(i1, i2);
             let (w1, w2) = grid.size_deg(i1, i2);
             let nearest = |c: f32, w: f32| f64::from(0f32.clamp(c, c + w)).to_radians();
-            let envelope = haar(nearest(c1, w1).hypot(nearest(c2, w2)));
+            let envelope = swing_haar_density(nearest(c1, w1).hypot(nearest(c2, w2)));
             let twist: f64 = iv.iter().map(|&i| f64::from(clipped(i))).sum();
             (b, envelope, f64::from(w1) * f64::from(w2) * envelope * twist)
         })
@@ -538,7 +529,7 @@ fn region_samples(model: &JointModel, n: usize, seed: u64) -> Vec<Quat> {
         let (w1, w2) = grid.size_deg(i1, i2);
         let s1 = (c1 + rng.random_range(0.0..w1)).to_radians();
         let s2 = (c2 + rng.random_range(0.0..w2)).to_radians();
-        if rng.random::<f64>() * envelope > haar(f64::from(s1).hypot(f64::from(s2))) {
+        if rng.random::<f64>() * envelope > swing_haar_density(f64::from(s1).hypot(f64::from(s2))) {
             continue;
         }
         let iv = map.bin_intervals(b);

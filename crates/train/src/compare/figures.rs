@@ -114,8 +114,7 @@ fn cell_centre(k: usize) -> ((f32, f32), bool) {
 /// The area a cell at swing `(s1, s2)` degrees covers on the sphere of directions, relative
 /// to its area in the swing plane.
 fn sphere_weight((s1, s2): (f32, f32)) -> f64 {
-    let theta = f64::from(s1.hypot(s2)).to_radians();
-    if theta < 1e-9 { 1.0 } else { theta.sin() / theta }
+    joint_limits::swing_haar_density(f64::from(s1.hypot(s2)).to_radians())
 }
 
 impl SwingRegions {
