@@ -52,7 +52,14 @@ pub enum ExportFormat {
 /// Arguments of `train export`.
 #[derive(clap::Args, Debug, Clone)]
 #[command(
-    after_help = "Example:\n  cargo run --release -p train -- export --format constraints --data ../shared/data/h36m --json"
+    after_help = "Example:\n  cargo run --release -p train -- export --format constraints --data ../shared/data/h36m --json\n\n\
+    Output: a markdown table, one row per joint, in percent: the fitted cone's twist axis (joint \
+    frame), swing half-angles and twist range; its coverage (share of the frames inside: at least \
+    the learned limits', the fit's target) and volume (share of SO(3): smaller is tighter); the \
+    same half-angles as Jolt's and PhysX's cones read them, with their coverage and volume; the \
+    learned discriminator's and look-up map's own coverage and volume; and the cone fitted to the \
+    map's coverage instead. A cone well above the learned limits' volume at their coverage is a \
+    region that is not cone-shaped. --json: one object with the same figures as fractions."
 )]
 pub struct ExportArgs {
     /// What to export.
@@ -552,7 +559,8 @@ fn region_samples(model: &JointModel, n: usize, seed: u64) -> Vec<Quat> {
 }
 
 /// Every frame of `files`, per bound joint of the data's skeleton: rotations in each joint's
-/// frame, files read in parallel, in file order.
+/// frame, not normalised (unit up to the readers' rounding), files read in parallel, in file
+/// order.
 fn data_rotations(files: &[PathBuf], format: Option<Format>, models: &[(usize, JointModel)]) -> Result<Vec<Vec<Quat>>> {
     let per_file: Vec<Vec<Vec<Quat>>> = files
         .par_iter()
@@ -565,10 +573,12 @@ fn data_rotations(files: &[PathBuf], format: Option<Format>, models: &[(usize, J
                     let Some(&local) = frame.rotations.get(*j) else {
                         bail!("{}: a frame without joint {}", path.display(), m.joint());
                     };
-                    // Readers give finite rotations; a degenerate one would be skipped.
-                    let len2 = local.length_squared();
-                    if local.is_finite() && len2 > 1e-20 {
-                        out[k].push(m.frame().to_joint(local * len2.sqrt().recip()));
+                    // Kept as the binding decomposes it, so that the learned limits' coverage
+                    // is the one `train eval` measures; readers give finite rotations, and one
+                    // that does not decompose would be skipped.
+                    let q = m.frame().to_joint(local);
+                    if SwingTwist::from_quat(q, m.composition()).is_ok() {
+                        out[k].push(q);
                     }
                 }
             }
@@ -587,8 +597,8 @@ fn data_rotations(files: &[PathBuf], format: Option<Format>, models: &[(usize, J
 /// The learned limits' coverage of `rotations` (joint frame) by the map and the discriminator.
 fn learned_coverage(model: &JointModel, rotations: &[Quat]) -> (f64, Option<f64>) {
     let comp = model.composition();
-    let st: Vec<SwingTwist> = rotations.iter().map(|&q| SwingTwist::from_unit_quat(q, comp)).collect();
-    let n = st.len().max(1) as f64;
+    let st: Vec<SwingTwist> = rotations.iter().filter_map(|&q| SwingTwist::from_quat(q, comp).ok()).collect();
+    let n = rotations.len().max(1) as f64;
     let map = st.iter().filter(|&&s| model.map().is_valid(s)).count() as f64 / n;
     let net = model.discriminator().map(|d| {
         let mut valid = vec![false; st.len()];
