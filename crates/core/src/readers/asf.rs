@@ -6,7 +6,7 @@
 //! `tx ty tz` and `l`, in value order) and hand-made `limits` per channel. `:root` gives the
 //! root's channel `order`, its pre-set `position` and `orientation` (Euler angles in the
 //! `axis` order). An AMC file gives, per frame, a frame number line and one line per bone:
-//! its name and one value per channel.
+//! its name and one value per channel. Frame numbers count up by one from the first.
 //!
 //! **Bones to joints.** An ASF bone is the segment from its joint to its tip, and its AMC
 //! rotation turns that segment about the joint. Each bone therefore becomes one [`Joint`] at the
@@ -44,7 +44,7 @@
 //! joints). AMC files give no frame rate: CMU captured at 120 Hz, which [`AmcReader::frame_rate`]
 //! reports.
 
-use super::input::{self, MAX_JOINTS, echo};
+use super::input::{self, MAX_JOINTS, MAX_ROTATION_RAD, echo};
 use super::number::parse_f32;
 use super::{Frame, ReadError};
 use crate::skeleton::{Joint, Skeleton};
@@ -1197,7 +1197,9 @@ impl<R: BufRead> AmcReader<R> {
     ///
     /// # Errors
     /// [`ReadError`] naming the line for an unknown or repeated bone, a wrong value count, a
-    /// value that is not a number, a bone missing from a frame or a file that ends inside one.
+    /// value that is not a number, an angle over [`MAX_ROTATION_RAD`], a bone missing from a
+    /// frame, a frame number that is not the previous one plus one, or a file that ends inside
+    /// a frame.
     pub fn next_frame(&mut self, frame: &mut Frame) -> Result<bool, ReadError> {
         let Some((number, header)) = self.pending.take() else { return Ok(false) };
         self.seen.fill(false);
@@ -1213,6 +1215,17 @@ impl<R: BufRead> AmcReader<R> {
             let name = fields.next().unwrap_or_default();
             let name = String::from_utf8_lossy(name);
             if let Some(n) = frame_number(&name).filter(|_| fields.clone().next().is_none()) {
+                // A number out of sequence is a lost or repeated frame, not a pose.
+                if number.checked_add(1) != Some(n) {
+                    return Err(ReadError::syntax(
+                        &self.path,
+                        self.line_no,
+                        format!(
+                            "frame number {n} after frame {number} (line {header}); expected {}: AMC frames are numbered one after another",
+                            number.saturating_add(1)
+                        ),
+                    ));
+                }
                 self.pending = Some((n, self.line_no));
                 break;
             }
@@ -1256,8 +1269,19 @@ impl<R: BufRead> AmcReader<R> {
                 };
                 if count < want {
                     let c = self.asf.joints[j].channels[count];
-                    let local =
-                        if c.rotation_axis().is_some() { self.angle.to_radians(v) } else { v / self.asf.units.length };
+                    let rotation = c.rotation_axis().is_some();
+                    let local = if rotation { self.angle.to_radians(v) } else { v / self.asf.units.length };
+                    if rotation && local.abs() > MAX_ROTATION_RAD {
+                        return Err(ReadError::syntax(
+                            &self.path,
+                            self.line_no,
+                            format!(
+                                "value {} of {}: an angle of {local:.3e} rad; expected at most {MAX_ROTATION_RAD} rad in magnitude",
+                                count + 1,
+                                quote(&name)
+                            ),
+                        ));
+                    }
                     // A translation divided by a small length multiplier can pass f32's range.
                     if !local.is_finite() {
                         return Err(ReadError::syntax(
@@ -1657,6 +1681,14 @@ a 0
             (AMC.replace("b 90 90", "b 90 90\nc 5"), 8, "bone 'c' has 1 values; expected 0 (it has no dof)"),
             (AMC.replace(":DEGREES", ":GRADIANS"), 3, "unknown AMC keyword ':GRADIANS'"),
             (AMC.replace("1\nroot", "root"), 4, "expected a frame number before the bone lines"),
+            (AMC.replace("b 90 90\n2\n", "b 90 90\n3\n"), 8, "frame number 3 after frame 1 (line 4); expected 2"),
+            (AMC.replace("b 90 90\n2\n", "b 90 90\n1\n"), 8, "frame number 1 after frame 1 (line 4); expected 2"),
+            (
+                AMC.replace("b 90 90", "b 90 6e4"),
+                7,
+                "value 2 of 'b': an angle of 1.047e3 rad; expected at most 1000 rad",
+            ),
+            (AMC.replace(":DEGREES", ":RADIANS").replace("a 90", "a -1001"), 6, "an angle of -1.001e3 rad"),
         ];
         for (text, line, msg) in cases {
             let e = frames(ASF, &text).unwrap_err();

@@ -1,8 +1,8 @@
 //! Biovision hierarchy (BVH): `HIERARCHY` with `ROOT`/`JOINT`/`End Site`, `OFFSET` and
 //! `CHANNELS` in any order, then `MOTION`, `Frames:`, `Frame Time:` and one frame a line.
 //!
-//! Rotation channels are degrees and compose in the order listed: `Zrotation Yrotation
-//! Xrotation` means `R = Rz·Ry·Rx`. Position channels of the root give the root
+//! Rotation channels are degrees, each at most [`MAX_ROTATION_RAD`] in magnitude, and compose
+//! in the order listed: `Zrotation Yrotation Xrotation` means `R = Rz·Ry·Rx`. Position channels of the root give the root
 //! position; those of other joints are read and ignored. An `End Site` is not a joint: its
 //! offset is kept on its joint ([`Joint::end_site`]) and gives that joint's twist axis.
 //!
@@ -13,7 +13,7 @@
 //! against the data both ways: fewer frame lines is a truncated file, and a frame line after
 //! the announced count is an error naming that line. `Frames: 0` reads no frame.
 
-use super::input::{self, MAX_CHANNELS, MAX_CHANNELS_PER_JOINT, MAX_FRAMES, MAX_JOINTS, echo};
+use super::input::{self, MAX_CHANNELS, MAX_CHANNELS_PER_JOINT, MAX_FRAMES, MAX_JOINTS, MAX_ROTATION_RAD, echo};
 use super::number::parse_f32;
 use super::{Frame, ReadError};
 use crate::skeleton::{Joint, Skeleton};
@@ -179,13 +179,19 @@ impl<R: BufRead> BvhReader<R> {
                 // The count bounds the loop; the list grows only with names actually read.
                 let n = t.count("the channel count", MAX_CHANNELS_PER_JOINT as u64)?;
                 let mut list = Vec::new();
-                for _ in 0..n {
+                for k in 0..n {
                     let c = t.expect_any("a channel name")?;
                     let channel = Channel::parse(&c).ok_or_else(|| {
-                        t.error(format!(
-                            "unknown channel {}; expected Xposition, Yposition, Zposition, Xrotation, Yrotation or Zrotation",
-                            echo(&c)
-                        ))
+                        // The hierarchy's next word: the count is larger than the list.
+                        let keyword = [&b"JOINT"[..], b"End", b"OFFSET", b"CHANNELS", b"}", b"MOTION"].contains(&&c[..]);
+                        t.error(if keyword {
+                            format!("CHANNELS {n} lists {k} names before {}; expected {n} channel names", echo(&c))
+                        } else {
+                            format!(
+                                "unknown channel {}; expected Xposition, Yposition, Zposition, Xrotation, Yrotation or Zrotation",
+                                echo(&c)
+                            )
+                        })
                     })?;
                     if list.contains(&channel) {
                         return Err(t.error(format!(
@@ -303,8 +309,9 @@ impl<R: BufRead> BvhReader<R> {
     /// rest of the input has been checked to be blank.
     ///
     /// # Errors
-    /// [`ReadError`] for a wrong value count, a non-number, fewer frames than announced, a
-    /// frame line after them, or a line longer than the cap.
+    /// [`ReadError`] for a wrong value count, a non-number, a rotation over
+    /// [`MAX_ROTATION_RAD`], fewer frames than announced, a frame line after them, or a line
+    /// longer than the cap.
     pub fn next_frame(&mut self, frame: &mut Frame) -> Result<bool, ReadError> {
         if self.read == self.frames {
             self.check_end()?;
@@ -346,6 +353,21 @@ impl<R: BufRead> BvhReader<R> {
                 &self.path,
                 self.line_no,
                 format!("found {} values; expected {expected}, one per channel of the hierarchy", self.values.len()),
+            ));
+        }
+        let mut channels = self.channels.iter().flatten();
+        if let Some(k) = self.values.iter().position(|&v| {
+            matches!(channels.next(), Some(Channel::Rotation(_))) && v.to_radians().abs() > MAX_ROTATION_RAD
+        }) {
+            return Err(ReadError::syntax(
+                &self.path,
+                self.line_no,
+                format!(
+                    "value {}: a rotation of {:.3e}°; expected at most {:.0}° ({MAX_ROTATION_RAD} rad) in magnitude",
+                    k + 1,
+                    self.values[k],
+                    MAX_ROTATION_RAD.to_degrees()
+                ),
             ));
         }
         frame.rotations.clear();
@@ -461,12 +483,26 @@ Frame Time: 0.02
             (SMALL.replace("  }\n}\nMOTION", "  }\nMOTION"), 15, "unclosed brace"),
             (SMALL.replace("OFFSET 1 -2 0", "OFFSET 1 -2"), 9, "'CHANNELS' is not a number"),
             (SMALL[..60].to_owned(), 5, "truncated"),
+            // A count larger than its list meets the next keyword of the hierarchy.
+            (
+                SMALL.replace("CHANNELS 3", "CHANNELS 4"),
+                10,
+                "CHANNELS 4 lists 3 names before 'End'; expected 4 channel names",
+            ),
+            // An angle no capture makes (and f32's trigonometry would not honour) is refused.
+            (
+                SMALL.replace("10 20 30", "10 6e4 30"),
+                19,
+                "value 8: a rotation of 6.000e4°; expected at most 57296° (1000 rad)",
+            ),
         ];
         for (text, line, msg) in cases {
             let e = open(&text).unwrap_err();
             assert_eq!(e.line, line, "{e}");
             assert!(e.to_string().contains(msg), "{e} should contain {msg}");
         }
+        // A position as large is a position; an angle just inside the cap is read.
+        assert!(open(&SMALL.replace("1 2 3 90", "1e30 2 3 -5e4")).is_ok());
         assert!(matches!(open("").unwrap_err().kind, ReadErrorKind::Truncated(_)));
     }
 
