@@ -26,7 +26,12 @@ use std::time::Instant;
 #[derive(clap::Args, Debug, Clone)]
 #[command(after_help = "Example:\n  cargo run --release -p train -- bench --json\n\n\
     Reference (PyTorch 2.15, same configuration, one CPU thread): 1.94 s per network, \
-    21 M queries/s batched (h=8), 15.8 µs per single query.")]
+    21 M queries/s batched (h=8), 15.8 µs per single query.\n\n\
+    Output: one line per figure, naming what it timed: seconds to train one network, batched \
+    queries per second, nanoseconds per single query, per whole pose, per projection and per \
+    score with gradients, and megabytes of mocap per second into a map. Each is the best of \
+    repeated runs on one thread (times: lower is better; rates: higher). --json: the same \
+    figures, with the configuration and how each was timed.")]
 pub struct BenchArgs {
     /// Print one JSON object instead of text.
     #[arg(long)]

@@ -17,7 +17,7 @@ use crate::scan::LimitsArg;
 use crate::{data, maps, progress};
 use anyhow::{Context, Result, bail};
 use joint_limits::sampling::{SampleRng, SyntheticDataset, stream};
-use joint_limits::{Activation, Grid, JointModel, LimitSet, Metrics, Provenance, SetWriter};
+use joint_limits::{Activation, Grid, JointModel, LimitSet, Metrics, Provenance, SetWriter, Skeleton};
 use rand::Rng as _;
 use rayon::prelude::*;
 use std::fmt::Write as _;
@@ -68,6 +68,14 @@ pub fn paper_row(joint: &str) -> Option<PaperRow> {
     PAPER_TABLE_1.iter().copied().find(|r| r.joint == joint)
 }
 
+/// The paper's row of `model`'s joint, if it has one and the model was learned, as the
+/// paper's, from Human3.6M (a CMU joint of the same name is another joint of other people).
+#[must_use]
+pub fn paper_row_of(model: &JointModel) -> Option<PaperRow> {
+    let h36m = model.provenance().dataset == data::dataset_name(&Skeleton::h36m());
+    paper_row(model.joint()).filter(|_| h36m)
+}
+
 /// A hidden size is on the plateau when its best validation accuracy is within this many
 /// percentage points of the best size's: about two standard errors of an accuracy near 98 %
 /// measured on the 15 000 validation samples.
@@ -101,8 +109,8 @@ pub struct LearnArgs {
     #[arg(long, value_name = "N", value_parser = positive)]
     pub threads: Option<usize>,
     /// Folder for the chosen discriminators, JOINT.jlim (map, network, metrics and
-    /// provenance), replaced whole when the run ends, never part-way: `table` writes a new set,
-    /// `--joint` the previous set with that joint's file replaced. It may only hold a set
+    /// provenance), replaced whole when the run ends, never part-way: `train table` writes a
+    /// new set, `train --joint NAME` the previous set with that joint's file replaced. It may only hold a set
     /// written by train [default: joint-limits/discriminators in the current folder]. Pass
     /// assets/h36m/paper only to update the shipped models.
     #[arg(long, value_name = "DIR")]
@@ -228,7 +236,7 @@ pub struct JointResult {
     pub false_negative: f32,
     /// Wall time of this joint: samples, training, selection, saving.
     pub seconds: f64,
-    /// The paper's row, if the joint has one.
+    /// The paper's row, if the joint has one and was learned from Human3.6M.
     pub paper: Option<PaperRow>,
     /// Every size's best network.
     #[serde(skip)]
@@ -332,7 +340,7 @@ pub fn learn_joint(args: &LearnArgs, model: &JointModel, progress: &indicatif::P
         false_positive: chosen.test.false_positive,
         false_negative: chosen.test.false_negative,
         seconds: start.elapsed().as_secs_f64(),
-        paper: paper_row(joint),
+        paper: paper_row_of(model),
         sizes: sizes.clone(),
     })
 }
@@ -712,5 +720,18 @@ mod tests {
         }
         assert_eq!(paper_row("Head").unwrap().accuracy, 97.7);
         assert!(paper_row("LeftLeg").is_none());
+    }
+
+    #[test]
+    fn the_paper_s_row_is_for_human36m_models_only() {
+        let load = |name: &str| name.parse::<LimitsArg>().expect("a shipped set").load().expect("loads");
+        let h36m = load("h36m/paper");
+        let leg = h36m.models().find(|m| m.joint() == "RightUpLeg").expect("RightUpLeg");
+        assert_eq!(paper_row_of(leg).map(|r| r.joint), Some("RightUpLeg"));
+        // The CMU skeleton's RightUpLeg is another joint of other people.
+        let cmu = load("cmu/paper");
+        let leg = cmu.models().find(|m| m.joint() == "RightUpLeg").expect("CMU's RightUpLeg");
+        assert!(paper_row(leg.joint()).is_some());
+        assert_eq!(paper_row_of(leg).map(|r| r.joint), None);
     }
 }
