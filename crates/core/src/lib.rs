@@ -141,7 +141,7 @@ pub use readers::{
     SkipReason, Skipped, find_asf, is_motion_file, motion_files,
 };
 pub use retarget::{H36M_MEAN_CLAVICLES, KnownSkeleton, Retarget, RetargetError, RetargetJoint, SHARED_JOINTS};
-pub use set_writer::{SetWriteError, SetWriter, WrittenSet, abandon_pending_sets, write_set};
+pub use set_writer::{AbandonedSets, SetWriteError, SetWriter, WrittenSet, abandon_pending_sets, write_set};
 pub use skeleton::{
     H36M_LIMITED_JOINTS, Joint, JointSpec, Mismatch, Skeleton, SkeletonError, TWIST_AXIS_TOLERANCE_DEG,
 };

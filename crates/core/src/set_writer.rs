@@ -135,10 +135,12 @@ pub struct WrittenSet {
     pub manifest: SetManifest,
 }
 
-/// The sets being written by this process, for [`abandon_pending_sets`].
+/// The sets being written by this process, and those it has written, for
+/// [`abandon_pending_sets`].
 struct Registry {
     abandoned: bool,
     pending: Vec<Pending>,
+    written: Vec<PathBuf>,
 }
 
 struct Pending {
@@ -150,7 +152,8 @@ struct Pending {
 
 /// Writes into temporary folders hold it shared; creating, committing, dropping and
 /// abandoning hold it exclusively, so an abandon never races a file being created.
-static REGISTRY: RwLock<Registry> = RwLock::new(Registry { abandoned: false, pending: Vec::new() });
+static REGISTRY: RwLock<Registry> =
+    RwLock::new(Registry { abandoned: false, pending: Vec::new(), written: Vec::new() });
 
 fn registry_read() -> std::sync::RwLockReadGuard<'static, Registry> {
     REGISTRY.read().unwrap_or_else(PoisonError::into_inner)
@@ -160,11 +163,22 @@ fn registry_write() -> std::sync::RwLockWriteGuard<'static, Registry> {
     REGISTRY.write().unwrap_or_else(PoisonError::into_inner)
 }
 
+/// What [`abandon_pending_sets`] did, for the message a stopping program prints.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct AbandonedSets {
+    /// The targets being written, each left as it was.
+    pub left: Vec<PathBuf>,
+    /// The targets this process had already written (committed) in full, in that order.
+    pub written: Vec<PathBuf>,
+}
+
 /// Removes the temporary folder of every set this process is writing and refuses further
-/// writes ([`SetWriteError::Interrupted`]); returns the targets, each left as it was. Meant
-/// for a program's interrupt handler, just before it exits: a file being written when it is
-/// called is finished first, none is started after.
-pub fn abandon_pending_sets() -> Vec<PathBuf> {
+/// writes ([`SetWriteError::Interrupted`]); returns those targets, each left as it was, and the
+/// ones already written. Meant for a program's interrupt handler, just before it exits: a file
+/// being written when it is called is finished first, none is started after, and a commit
+/// under way either completes (its target is then among the written, its lock released) or
+/// has not begun.
+pub fn abandon_pending_sets() -> AbandonedSets {
     let mut registry = registry_write();
     registry.abandoned = true;
     let pending = std::mem::take(&mut registry.pending);
@@ -174,7 +188,7 @@ pub fn abandon_pending_sets() -> Vec<PathBuf> {
         let _ = fs::remove_dir_all(&p.tmp);
         let _ = fs::remove_file(&p.lock);
     }
-    pending.into_iter().map(|p| p.target).collect()
+    AbandonedSets { left: pending.into_iter().map(|p| p.target).collect(), written: registry.written.clone() }
 }
 
 /// The exclusive lock on `.<name>.lock` beside a target.
@@ -477,19 +491,17 @@ impl SetWriter {
     /// fails; [`SetWriteError::Interrupted`] once the process is stopping. The target then
     /// holds the previous set and the temporary folder is removed.
     pub fn commit(mut self) -> Result<WrittenSet, SetWriteError> {
-        let written = {
-            let mut registry = registry_write();
-            let written = self.swap_in(registry.abandoned);
-            if written.is_ok() {
-                registry.pending.retain(|p| p.id != self.id);
-                self.done = true;
+        // All under the registry's lock, so that an abandon sees the set either pending or
+        // written, with its lock released.
+        let mut registry = registry_write();
+        let written = self.swap_in(registry.abandoned);
+        if written.is_ok() {
+            registry.pending.retain(|p| p.id != self.id);
+            registry.written.push(self.target.clone());
+            self.done = true;
+            if let Some(lock) = self.lock.take() {
+                lock.0.release();
             }
-            written
-        };
-        if written.is_ok()
-            && let Some(lock) = self.lock.take()
-        {
-            lock.0.release();
         }
         written
     }
@@ -1037,12 +1049,17 @@ mod tests {
         a.write("Neck.jlim", &model("Neck", 5.0)).unwrap();
         let b = SetWriter::create(root.join("fresh")).unwrap();
         b.write("plots/x.png", b"png").unwrap();
-        let mut left = abandon_pending_sets();
+        // One set written in full before the stop: it is reported as written, with no lock
+        // left beside it.
+        let c = SetWriter::create(root.join("done")).unwrap();
+        c.write("Neck.jlim", &model("Neck", 5.0)).unwrap();
+        c.commit().unwrap();
+        let AbandonedSets { mut left, written } = abandon_pending_sets();
         left.sort();
-        assert_eq!(
-            left,
-            [fs::canonicalize(&root).unwrap().join("fresh"), fs::canonicalize(&root).unwrap().join("paper")]
-        );
+        let real = fs::canonicalize(&root).unwrap();
+        assert_eq!(left, [real.join("fresh"), real.join("paper")]);
+        assert_eq!(written, [real.join("done")]);
+        assert!(beside(&root.join("done")).is_empty(), "{:?}", beside(&root.join("done")));
         assert!(matches!(a.write("Spine.jlim", b"x"), Err(SetWriteError::Interrupted(_))));
         assert!(matches!(a.commit(), Err(SetWriteError::Interrupted(_))));
         assert!(matches!(SetWriter::create(root.join("other")), Err(SetWriteError::Interrupted(_))));

@@ -44,11 +44,14 @@ fn main() -> std::process::ExitCode {
     // Stopped by Ctrl-C (or SIGTERM, SIGHUP): every folder being written keeps its previous set.
     // The handler runs on a thread of its own, where removing files is safe.
     let handled = ctrlc::set_handler(|| {
-        let left = joint_limits::abandon_pending_sets();
-        for dir in &left {
+        let sets = joint_limits::abandon_pending_sets();
+        for dir in &sets.left {
             eprintln!("\ninterrupted: {} left as it was; nothing of this run was written to it", dir.display());
         }
-        if left.is_empty() {
+        for dir in &sets.written {
+            eprintln!("\ninterrupted after {} was written: it holds this run's new set, whole", dir.display());
+        }
+        if sets.left.is_empty() && sets.written.is_empty() {
             eprintln!("\ninterrupted");
         }
         std::process::exit(130);
