@@ -370,6 +370,18 @@ pub struct Calibration {
     pub coverage_reached: bool,
 }
 
+impl Calibration {
+    /// The figures of the candidate [`Self::params`] were chosen from (their blurs are copied
+    /// from it, so they compare equal); `None` only for a calibration assembled by hand.
+    #[must_use]
+    pub fn chosen_candidate(&self) -> Option<&CandidateFigures> {
+        let p = &self.params;
+        self.candidates
+            .iter()
+            .find(|k| k.swing_sigma_deg == p.swing_sigma_deg && k.twist_sigma_deg == p.twist_sigma_deg)
+    }
+}
+
 /// Blurred, Haar-normalised density of some counts over the bounding box of their swing bins
 /// grown by the blur's reach.
 struct Density {
@@ -1370,7 +1382,7 @@ mod tests {
         let mean = c.folds.iter().map(|f| f.acceptance).sum::<f64>() / 4.0;
         assert!((0.95..0.97).contains(&mean), "{mean}");
         let best = c.candidates.iter().map(|k| k.mean_so3_volume).fold(f64::INFINITY, f64::min);
-        assert_eq!(best, c.candidates.iter().find(|k| k.swing_sigma_deg == c.params.swing_sigma_deg && k.twist_sigma_deg == c.params.twist_sigma_deg).unwrap().mean_so3_volume);
+        assert_eq!(best, c.chosen_candidate().unwrap().mean_so3_volume);
         // The same subjects drawn from the same law: an unseen one is accepted at about the
         // coverage (more, as the final region is built from one subject more than the folds).
         let fresh = blob(&mut rng(99), 50_000, [10.0, -20.0, 5.0], [8.0, 5.0, 12.0]);

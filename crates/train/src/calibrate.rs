@@ -203,12 +203,9 @@ pub fn table(build: &CalibratedBuild) -> String {
         "volume %"
     );
     for (spec, c) in build.specs.iter().zip(&build.calibrations) {
-        let chosen = c
-            .candidates
-            .iter()
-            .find(|k| k.swing_sigma_deg == c.params.swing_sigma_deg && k.twist_sigma_deg == c.params.twist_sigma_deg);
-        let (mean, min, vol) =
-            chosen.map_or((f64::NAN, f64::NAN, f64::NAN), |k| (k.mean_acceptance, k.min_acceptance, k.mean_so3_volume));
+        let (mean, min, vol) = c
+            .chosen_candidate()
+            .map_or((f64::NAN, f64::NAN, f64::NAN), |k| (k.mean_acceptance, k.min_acceptance, k.mean_so3_volume));
         writeln!(
             t,
             "{:<14} {:>8} {:>8} {:>9.6} {:>9.2}% {:>9.2}% {:>9.2} {:>9.2}{}",
