@@ -53,13 +53,14 @@ pub enum ExportFormat {
 #[derive(clap::Args, Debug, Clone)]
 #[command(
     after_help = "Example:\n  cargo run --release -p train -- export --format constraints --data ../shared/data/h36m --json\n\n\
-    Output: a markdown table, one row per joint, in percent: the fitted cone's twist axis (joint \
-    frame), swing half-angles and twist range; its coverage (share of the frames inside: at least \
-    the learned limits', the fit's target) and volume (share of SO(3): smaller is tighter); the \
-    same half-angles as Jolt's and PhysX's cones read them, with their coverage and volume; the \
-    learned discriminator's and look-up map's own coverage and volume; and the cone fitted to the \
-    map's coverage instead. A cone well above the learned limits' volume at their coverage is a \
-    region that is not cone-shaped. --json: one object with the same figures as fractions."
+    Output: a markdown table, one row per joint: the fitted cone's twist axis (joint frame), swing \
+    half-angles and twist range in degrees; then, in percent, its coverage (share of the rotations \
+    inside, the frames of --data or else samples of the learned region: at least the learned \
+    limits', the fit's target) and volume (share of SO(3): smaller is tighter); the same \
+    half-angles as Jolt's and PhysX's cones read them, with their coverage and volume; the learned \
+    discriminator's and look-up map's own coverage and volume; and the cone fitted to the map's \
+    coverage instead. A cone well above the learned limits' volume at their coverage is a region \
+    that is not cone-shaped. --json: one object with the same figures, shares as fractions."
 )]
 pub struct ExportArgs {
     /// What to export.
@@ -174,7 +175,8 @@ pub struct JointConstraint {
     /// Rotations the coverage was measured on.
     pub data_rotations: usize,
     /// Rotations the primitive was fitted on: a subsample of [`Self::data_rotations`], or all
-    /// of them when no fit on the subsample reached the target.
+    /// of them when no fit on the subsample reached the target and the fit on all of them
+    /// covered more.
     pub fit_rotations: usize,
 }
 
@@ -415,6 +417,14 @@ struct Fit {
     fitted_on: usize,
 }
 
+impl Fit {
+    /// Its coverage and its volume as the exp-map cone.
+    fn measured(&self) -> Measured {
+        let p = &self.primitive;
+        Measured { data_coverage: self.coverage, so3_volume: Shape::ExpMap.volume(p.a, p.b, p.t1 - p.t0) }
+    }
+}
+
 /// The fitted primitive for `rotations` (joint frame) that covers `target` of them: fitted on a
 /// subsample, refitted with the subsample's target raised by the shortfall on all of them,
 /// and, if that still falls short, fitted on all of them. A refit that finds no cone (one
@@ -646,15 +656,12 @@ fn joint_constraint(model: &JointModel, rotations: &[Quat], args: &ExportArgs, s
         data_coverage: coverage(&p, shape, rotations),
         so3_volume: shape.volume(p.a, p.b, p.t1 - p.t0),
     };
-    let exp_map = Measured { data_coverage: fitted.coverage, so3_volume: Shape::ExpMap.volume(p.a, p.b, p.t1 - p.t0) };
+    let exp_map = fitted.measured();
     // Without a discriminator the target was the map's coverage already: the same fit.
     let at_map = if net_coverage.is_none() {
         Some(exp_map)
     } else {
-        fit_covering(rotations, map_coverage, args.fit_samples).map(|m| {
-            let q = m.primitive;
-            Measured { data_coverage: m.coverage, so3_volume: Shape::ExpMap.volume(q.a, q.b, q.t1 - q.t0) }
-        })
+        fit_covering(rotations, map_coverage, args.fit_samples).map(|m| m.measured())
     };
     let a = model.frame().align();
     let (twist, plane) = (p.frame * Vec3::Y, p.frame * Vec3::X);
@@ -801,6 +808,35 @@ mod tests {
     use super::*;
 
     #[test]
+    fn the_learned_coverage_is_the_one_eval_measures() {
+        // The paper map's twist bounds are extremes of these very frames: a frame on a bound
+        // is accepted or not by the last bit of its decomposition, so export must decompose
+        // it as the binding does.
+        let root = std::env::var_os("JOINT_LIMITS_DATA").map(PathBuf::from);
+        let Some(s1) = root.map(|r| r.join("h36m/S1")).filter(|p| p.exists()) else {
+            assert!(std::env::var("CI").as_deref() != Ok("true"), "set JOINT_LIMITS_DATA to the shared data");
+            eprintln!("skipping: no JOINT_LIMITS_DATA/h36m/S1");
+            return;
+        };
+        let limits: LimitsArg = "h36m/paper".parse().unwrap();
+        let eval = crate::eval::evaluate(&crate::scan::JudgedData::new(&s1, Some(limits.clone())), 1000, 1).unwrap();
+        let files = data::find_files(&s1).unwrap();
+        let bound = limits.load().unwrap().bind(&joint_limits::Skeleton::h36m()).unwrap();
+        let models: Vec<(usize, JointModel)> = bound.joints().iter().map(|j| (j.index(), j.model().clone())).collect();
+        let rotations = data_rotations(&files, None, &models).unwrap();
+        assert_eq!(eval.joints.len(), models.len());
+        for ((e, (_, m)), r) in eval.joints.iter().zip(&models).zip(&rotations) {
+            let (map, net) = learned_coverage(m, r);
+            assert_eq!((m.joint(), r.len() as u64), (e.joint.as_str(), e.frames));
+            assert_eq!(map, e.map_accept, "{}", e.joint);
+            // The discriminators run through two SIMD paths (whole poses, batches): a frame at
+            // p = 0.5 to the last bit may fall apart.
+            let (a, b) = (net.unwrap(), e.net_accept.unwrap());
+            assert!((a - b).abs() * e.frames as f64 <= 1.0, "{}: {a} vs {b}", e.joint);
+        }
+    }
+
+    #[test]
     fn region_samples_are_uniform_in_haar_measure() {
         // Against an independent estimate: SO(3)-uniform rotations that the map accepts. The
         // mean swing angle tells a Haar-weighted sample from one weighted by sin²θ/θ² (the
@@ -905,6 +941,13 @@ mod tests {
         // What it reports it was fitted on is the subsample the refits use, or all of them.
         assert_eq!(subsample_len(some.len(), 500), 500);
         assert!(got.fitted_on == 500 || got.fitted_on == some.len(), "{}", got.fitted_on);
+        // A target the subsample's fit already meets on every rotation: fitted on the subsample.
+        let easy = fit_covering(some, 0.5, 500).unwrap();
+        assert!(easy.coverage >= 0.5, "{}", easy.coverage);
+        assert_eq!(easy.fitted_on, 500);
+        // Asked for every rotation, a subsample cannot promise it: the last fit is on all.
+        let all = fit_covering(some, 1.0, 500).unwrap();
+        assert_eq!((all.fitted_on, all.coverage), (some.len(), 1.0));
         assert!(Shape::ExpMap.volume(p.a, p.b, p.t1 - p.t0) <= 1.05 * v_true);
     }
 }
