@@ -168,7 +168,8 @@ fn registry_write() -> std::sync::RwLockWriteGuard<'static, Registry> {
 pub struct AbandonedSets {
     /// The targets being written, each left as it was.
     pub left: Vec<PathBuf>,
-    /// The targets this process had already written (committed) in full, in that order.
+    /// The other targets this process had written (committed) in full, each once, in the order
+    /// first written.
     pub written: Vec<PathBuf>,
 }
 
@@ -188,7 +189,15 @@ pub fn abandon_pending_sets() -> AbandonedSets {
         let _ = fs::remove_dir_all(&p.tmp);
         let _ = fs::remove_file(&p.lock);
     }
-    AbandonedSets { left: pending.into_iter().map(|p| p.target).collect(), written: registry.written.clone() }
+    let left: Vec<PathBuf> = pending.into_iter().map(|p| p.target).collect();
+    // A target written and then being written again is reported as left as it was.
+    let mut written = Vec::new();
+    for t in &registry.written {
+        if !left.contains(t) && !written.contains(t) {
+            written.push(t.clone());
+        }
+    }
+    AbandonedSets { left, written }
 }
 
 /// The exclusive lock on `.<name>.lock` beside a target.
@@ -503,6 +512,8 @@ impl SetWriter {
                 lock.0.release();
             }
         }
+        // Before `self` is dropped: its Drop takes the registry's lock again.
+        drop(registry);
         written
     }
 
@@ -1051,19 +1062,28 @@ mod tests {
         b.write("plots/x.png", b"png").unwrap();
         // One set written in full before the stop: it is reported as written, with no lock
         // left beside it.
-        let c = SetWriter::create(root.join("done")).unwrap();
-        c.write("Neck.jlim", &model("Neck", 5.0)).unwrap();
-        c.commit().unwrap();
+        let commit = |name: &str| {
+            let c = SetWriter::create(root.join(name)).unwrap();
+            c.write("Neck.jlim", &model("Neck", 5.0)).unwrap();
+            c.commit().unwrap();
+        };
+        commit("done");
+        commit("twice");
+        commit("twice");
+        // Written, then being written again when the stop comes: left as it was.
+        commit("again");
+        let again = SetWriter::create(root.join("again")).unwrap();
+        again.write("Neck.jlim", &model("Neck", 9.0)).unwrap();
         let AbandonedSets { mut left, written } = abandon_pending_sets();
         left.sort();
         let real = fs::canonicalize(&root).unwrap();
-        assert_eq!(left, [real.join("fresh"), real.join("paper")]);
-        assert_eq!(written, [real.join("done")]);
+        assert_eq!(left, [real.join("again"), real.join("fresh"), real.join("paper")]);
+        assert_eq!(written, [real.join("done"), real.join("twice")]);
         assert!(beside(&root.join("done")).is_empty(), "{:?}", beside(&root.join("done")));
         assert!(matches!(a.write("Spine.jlim", b"x"), Err(SetWriteError::Interrupted(_))));
         assert!(matches!(a.commit(), Err(SetWriteError::Interrupted(_))));
         assert!(matches!(SetWriter::create(root.join("other")), Err(SetWriteError::Interrupted(_))));
-        drop(b);
+        drop((b, again));
     }
 
     #[test]

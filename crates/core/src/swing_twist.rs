@@ -261,8 +261,12 @@ pub fn swing_haar_density(theta: f64) -> f64 {
 
 /// [`swing_haar_density`] integrated over the swing rectangle `[s1, s1 + w1] × [s2, s2 + w2]`
 /// (radians) by the midpoint rule at `n × n` points.
+///
+/// # Panics
+/// If `n` is 0.
 #[must_use]
 pub fn swing_haar_area(s1: f64, s2: f64, w1: f64, w2: f64, n: usize) -> f64 {
+    assert!(n > 0, "swing_haar_area: no points");
     let mut sum = 0.0;
     for a in 0..n {
         for b in 0..n {
@@ -369,21 +373,22 @@ impl JointFrame {
 mod tests {
     use super::*;
 
-    #[test]
-    fn swing_haar_area_of_the_disk_is_four_pi() {
-        use std::f64::consts::PI;
-        // ∫ sin θ / θ over the disk θ < π is 2π ∫ sin θ dθ = 4π; the rim's cells are cut.
-        let disk = swing_haar_area(-PI, -PI, 2.0 * PI, 2.0 * PI, 600);
-        assert!((disk / (4.0 * PI) - 1.0).abs() < 1e-4, "{disk}");
-        // Near the centre the density is 1: a small cell's measure is its area.
-        let small = swing_haar_area(-1e-4, -1e-4, 2e-4, 2e-4, 2);
-        assert!((small / 4e-8 - 1.0).abs() < 1e-8, "{small}");
-        assert_eq!((swing_haar_density(0.0), swing_haar_density(PI), swing_haar_density(4.0)), (1.0, 0.0, 0.0));
-    }
     use proptest::prelude::*;
     use std::f32::consts::{FRAC_PI_2, PI};
 
     const EPS: f32 = 1e-5;
+
+    #[test]
+    fn swing_haar_area_of_the_disk_is_four_pi() {
+        use std::f64::consts::PI as PI64;
+        // ∫ sin θ / θ over the disk θ < π is 2π ∫ sin θ dθ = 4π; the rim's cells are cut.
+        let disk = swing_haar_area(-PI64, -PI64, 2.0 * PI64, 2.0 * PI64, 600);
+        assert!((disk / (4.0 * PI64) - 1.0).abs() < 1e-4, "{disk}");
+        // Near the centre the density is 1: a small cell's measure is its area.
+        let small = swing_haar_area(-1e-4, -1e-4, 2e-4, 2e-4, 2);
+        assert!((small / 4e-8 - 1.0).abs() < 1e-8, "{small}");
+        assert_eq!((swing_haar_density(0.0), swing_haar_density(PI64), swing_haar_density(4.0)), (1.0, 0.0, 0.0));
+    }
 
     fn assert_close(a: SwingTwist, b: SwingTwist, eps: f32) {
         let d = (a.s1 - b.s1).abs().max((a.s2 - b.s2).abs()).max((a.tau - b.tau).abs());

@@ -27,11 +27,13 @@ use std::time::Instant;
 #[command(after_help = "Example:\n  cargo run --release -p train -- bench --json\n\n\
     Reference (PyTorch 2.15, same configuration, one CPU thread): 1.94 s per network, \
     21 M queries/s batched (h=8), 15.8 µs per single query.\n\n\
-    Output: one line per figure, naming what it timed: seconds to train one network, batched \
-    queries per second, nanoseconds per single query, per whole pose, per projection and per \
-    score with gradients, and megabytes of mocap per second into a map. Each is the best of \
-    repeated runs on one thread (times: lower is better; rates: higher). --json: the same \
-    figures, with the configuration and how each was timed.")]
+    Output: one line per measurement, naming what it timed: seconds to train one network (and \
+    its test accuracy), batched queries per second, nanoseconds per single query and per whole \
+    pose, megabytes of mocap per second into a map, nanoseconds per projection (onto the map and \
+    the discriminator near the boundary, onto the map from anywhere), per score with its \
+    gradient, and the C call's overhead over the Rust call. Each is the best of repeated runs on \
+    one thread (times: lower is better; rates: higher). --json: the same figures, with the \
+    configuration and how each was timed.")]
 pub struct BenchArgs {
     /// Print one JSON object instead of text.
     #[arg(long)]

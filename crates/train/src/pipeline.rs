@@ -110,9 +110,9 @@ pub struct LearnArgs {
     pub threads: Option<usize>,
     /// Folder for the chosen discriminators, JOINT.jlim (map, network, metrics and
     /// provenance), replaced whole when the run ends, never part-way: `train table` writes a
-    /// new set, `train --joint NAME` the previous set with that joint's file replaced. It may only hold a set
-    /// written by train [default: joint-limits/discriminators in the current folder]. Pass
-    /// assets/h36m/paper only to update the shipped models.
+    /// new set, `train --joint NAME` the previous set with that joint's file replaced. It may
+    /// only hold a set written by train [default: joint-limits/discriminators in the current
+    /// folder]. Pass assets/h36m/paper only to update the shipped models.
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
     /// Print JSON instead of a markdown table.

@@ -1217,12 +1217,14 @@ impl<R: BufRead> AmcReader<R> {
             if let Some(n) = frame_number(&name).filter(|_| fields.clone().next().is_none()) {
                 // A number out of sequence is a lost or repeated frame, not a pose.
                 if number.checked_add(1) != Some(n) {
+                    let expected = number
+                        .checked_add(1)
+                        .map_or_else(|| "no frame after it".to_owned(), |next| format!("expected {next}"));
                     return Err(ReadError::syntax(
                         &self.path,
                         self.line_no,
                         format!(
-                            "frame number {n} after frame {number} (line {header}); expected {}: AMC frames are numbered one after another",
-                            number.saturating_add(1)
+                            "frame number {n} after frame {number} (line {header}); {expected}: AMC frames are numbered one after another"
                         ),
                     ));
                 }
@@ -1276,9 +1278,11 @@ impl<R: BufRead> AmcReader<R> {
                             &self.path,
                             self.line_no,
                             format!(
-                                "value {} of {}: an angle of {local:.3e} rad; expected at most {MAX_ROTATION_RAD} rad in magnitude",
+                                "value {} of {}: {} is an angle of {local:.3e} rad; expected at most {MAX_ROTATION_RAD} rad ({:.0}°) in magnitude",
                                 count + 1,
-                                quote(&name)
+                                quote(&name),
+                                echo(field),
+                                MAX_ROTATION_RAD.to_degrees()
                             ),
                         ));
                     }
@@ -1686,9 +1690,14 @@ a 0
             (
                 AMC.replace("b 90 90", "b 90 6e4"),
                 7,
-                "value 2 of 'b': an angle of 1.047e3 rad; expected at most 1000 rad",
+                "value 2 of 'b': '6e4' is an angle of 1.047e3 rad; expected at most 1000 rad (57296°) in magnitude",
             ),
-            (AMC.replace(":DEGREES", ":RADIANS").replace("a 90", "a -1001"), 6, "an angle of -1.001e3 rad"),
+            (AMC.replace(":DEGREES", ":RADIANS").replace("a 90", "a -1001"), 6, "'-1001' is an angle of -1.001e3 rad"),
+            (
+                AMC.replace("1\nroot 1", "18446744073709551615\nroot 1").replace("b 90 90\n2\n", "b 90 90\n0\n"),
+                8,
+                "frame number 0 after frame 18446744073709551615 (line 4); no frame after it",
+            ),
         ];
         for (text, line, msg) in cases {
             let e = frames(ASF, &text).unwrap_err();

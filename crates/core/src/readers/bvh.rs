@@ -1,10 +1,11 @@
 //! Biovision hierarchy (BVH): `HIERARCHY` with `ROOT`/`JOINT`/`End Site`, `OFFSET` and
 //! `CHANNELS` in any order, then `MOTION`, `Frames:`, `Frame Time:` and one frame a line.
 //!
-//! Rotation channels are degrees, each at most [`MAX_ROTATION_RAD`] in magnitude, and compose
-//! in the order listed: `Zrotation Yrotation Xrotation` means `R = Rz·Ry·Rx`. Position channels of the root give the root
-//! position; those of other joints are read and ignored. An `End Site` is not a joint: its
-//! offset is kept on its joint ([`Joint::end_site`]) and gives that joint's twist axis.
+//! Rotation channels are degrees, each at most 57296° (1000 rad, [`MAX_ROTATION_RAD`]) in
+//! magnitude, and compose in the order listed: `Zrotation Yrotation Xrotation` means
+//! `R = Rz·Ry·Rx`. Position channels of the root give the root position; those of other joints
+//! are read and ignored. An `End Site` is not a joint: its offset is kept on its joint
+//! ([`Joint::end_site`]) and gives that joint's twist axis.
 //!
 //! Counts are whole numbers, parsed as integers. The per-file caps of [`super::input`] hold:
 //! at most [`MAX_JOINTS`] joints, [`MAX_CHANNELS_PER_JOINT`] channels a joint (each axis of
