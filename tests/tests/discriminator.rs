@@ -69,10 +69,13 @@ fn pipeline_learns_a_map_whatever_the_thread_count() {
     assert!(one.accuracy > 95.0, "{one:?}");
     assert!((one.accuracy + one.false_positive + one.false_negative - 100.0).abs() < 1e-3);
     assert_eq!(pipeline::plateau(&one.sizes).hidden, one.hidden);
-    assert_eq!(one.paper.unwrap().accuracy, 98.7, "RightUpLeg's row of Table 1");
+    // A generated map is not the paper's Human3.6M joint: no row of Table 1 beside it.
+    assert_eq!(one.paper, None);
 
-    // The JSON object of the CLI contract.
-    let json = serde_json::to_value(&one).unwrap();
+    // The JSON object of the CLI contract, with the paper's row a Human3.6M joint has.
+    let human = pipeline::JointResult { paper: pipeline::paper_row("RightUpLeg"), ..one.clone() };
+    assert_eq!(human.paper.unwrap().accuracy, 98.7, "RightUpLeg's row of Table 1");
+    let json = serde_json::to_value(&human).unwrap();
     let mut keys: Vec<&str> = json.as_object().unwrap().keys().map(String::as_str).collect();
     keys.sort_unstable();
     assert_eq!(keys, ["accuracy", "false_negative", "false_positive", "hidden", "joint", "paper", "seconds"]);
