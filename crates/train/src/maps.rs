@@ -575,21 +575,16 @@ mod tests {
             command_line(&a),
             "train maps --data d --limits calibrated --coverage 0.99 --folds subjects --swing-sigmas 4,12.5 --twist-sigmas 24"
         );
-        for (bad, says) in [
-            ("31", "blur 31° is not in [0, 30] degrees"),
-            ("-2", "blur -2° is not in [0, 30]"),
-            ("x", "'x' is not a number of degrees"),
+        for (option, bad, says) in [
+            ("--swing-sigmas", "31", "blur 31° is not in [0, 30] degrees"),
+            ("--twist-sigmas", "-2", "blur -2° is not in [0, 30]"),
+            ("--swing-sigmas", "x", "'x' is not a number of degrees"),
+            ("--coverage", "1", "coverage 1 is not in (0, 1)"),
+            ("--coverage", "NaN", "coverage NaN is not in (0, 1)"),
+            ("--coverage", "x", "'x' is not a number, such as 0.99"),
         ] {
-            let e = Cli::try_parse_from(["maps", "--data", "d", "--swing-sigmas", bad]).err().unwrap().to_string();
-            assert!(e.contains(says), "{bad}: {e}");
-        }
-        for (bad, says) in [
-            ("1", "coverage 1 is not in (0, 1)"),
-            ("NaN", "coverage NaN is not in (0, 1)"),
-            ("x", "'x' is not a number, such as 0.99"),
-        ] {
-            let e = Cli::try_parse_from(["maps", "--data", "d", "--coverage", bad]).err().unwrap().to_string();
-            assert!(e.contains(says), "{bad}: {e}");
+            let e = Cli::try_parse_from(["maps", "--data", "d", option, bad]).err().unwrap().to_string();
+            assert!(e.contains(says), "{option} {bad}: {e}");
         }
         for bad in ["0", "1000000000000"] {
             assert!(Cli::try_parse_from(["maps", "--data", "d", "--plot-samples", bad]).is_err(), "{bad}");
