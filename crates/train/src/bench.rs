@@ -156,10 +156,7 @@ fn best_of(rounds: usize, mut f: impl FnMut()) -> f64 {
 
 /// The H36M files for the map-building figure, if there are any.
 fn map_files(args: &BenchArgs) -> Option<Vec<PathBuf>> {
-    let dir = args.data.clone().unwrap_or_else(|| {
-        let root = std::env::var_os("JOINT_LIMITS_DATA").map_or_else(|| PathBuf::from("../shared/data"), PathBuf::from);
-        root.join("h36m/S1")
-    });
+    let dir = args.data.clone().unwrap_or_else(|| data::shared_data_dir().join("h36m/S1"));
     data::find_files(&std::fs::canonicalize(&dir).unwrap_or(dir)).ok()
 }
 

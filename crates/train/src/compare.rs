@@ -164,13 +164,13 @@ impl CompareArgs {
     /// `../shared/data/akhter`.
     #[must_use]
     pub fn model_dir(&self) -> PathBuf {
-        self.model.clone().unwrap_or_else(|| shared_data_dir().join("akhter"))
+        self.model.clone().unwrap_or_else(|| data::shared_data_dir().join("akhter"))
     }
 
     /// The Human3.6M data: `--data`, else `$JOINT_LIMITS_DATA/h36m`, else `../shared/data/h36m`.
     #[must_use]
     pub fn data_dir(&self) -> PathBuf {
-        self.data.clone().unwrap_or_else(|| shared_data_dir().join("h36m"))
+        self.data.clone().unwrap_or_else(|| data::shared_data_dir().join("h36m"))
     }
 }
 
@@ -178,11 +178,6 @@ impl Default for CompareArgs {
     fn default() -> Self {
         Self::new()
     }
-}
-
-/// `$JOINT_LIMITS_DATA`, else `../shared/data`.
-fn shared_data_dir() -> PathBuf {
-    std::env::var_os("JOINT_LIMITS_DATA").map_or_else(|| PathBuf::from("../shared/data"), PathBuf::from)
 }
 
 /// A 2×2 agreement matrix: counts of (ours, theirs) verdicts, rows ours valid / invalid,

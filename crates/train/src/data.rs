@@ -81,6 +81,13 @@ pub fn skipped_warnings(skipped: &[Skipped]) -> Vec<String> {
         .collect()
 }
 
+/// The shared data folder a command reads without its data option: `JOINT_LIMITS_DATA`, else
+/// `../shared/data` from the current folder (beside a clone of this repository).
+#[must_use]
+pub fn shared_data_dir() -> PathBuf {
+    std::env::var_os("JOINT_LIMITS_DATA").map_or_else(|| PathBuf::from("../shared/data"), PathBuf::from)
+}
+
 /// The name of the data set a skeleton comes from, for provenance.
 #[must_use]
 pub fn dataset_name(skeleton: &Skeleton) -> &'static str {

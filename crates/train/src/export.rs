@@ -812,12 +812,12 @@ mod tests {
         // The paper map's twist bounds are extremes of these very frames: a frame on a bound
         // is accepted or not by the last bit of its decomposition, so export must decompose
         // it as the binding does.
-        let root = std::env::var_os("JOINT_LIMITS_DATA").map(PathBuf::from);
-        let Some(s1) = root.map(|r| r.join("h36m/S1")).filter(|p| p.exists()) else {
-            assert!(std::env::var("CI").as_deref() != Ok("true"), "set JOINT_LIMITS_DATA to the shared data");
-            eprintln!("skipping: no JOINT_LIMITS_DATA/h36m/S1");
+        let s1 = data::shared_data_dir().join("h36m/S1");
+        if !s1.exists() {
+            assert!(std::env::var("CI").as_deref() != Ok("true"), "{} is missing: set JOINT_LIMITS_DATA", s1.display());
+            eprintln!("skipping: {} not found (set JOINT_LIMITS_DATA)", s1.display());
             return;
-        };
+        }
         let limits: LimitsArg = "h36m/paper".parse().unwrap();
         let eval = crate::eval::evaluate(&crate::scan::JudgedData::new(&s1, Some(limits.clone())), 1000, 1).unwrap();
         let files = data::find_files(&s1).unwrap();
