@@ -781,16 +781,16 @@ fn check_replaceable(target: &Path) -> Result<(), SetWriteError> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::{
+        Grid, JointModel, JointSpec, LimitSet, LimitSetError, LookupMapBuilder, Provenance, Skeleton, SwingTwist,
+    };
+    use std::sync::atomic::AtomicBool;
 
     #[test]
     fn a_manifest_s_run_id_is_quoted_with_a_bound() {
         let text = mismatch_text(&format!("\u{1b}[31m{}", "R".repeat(900_000)), &[]);
         assert!(text.len() < 300 && !text.contains('\u{1b}'), "{text}");
     }
-    use crate::{
-        Grid, JointModel, JointSpec, LimitSet, LimitSetError, LookupMapBuilder, Provenance, Skeleton, SwingTwist,
-    };
-    use std::sync::atomic::AtomicBool;
 
     /// Makes commits take the two-move fallback instead of the atomic exchange.
     pub(super) static NO_EXCHANGE: AtomicBool = AtomicBool::new(false);

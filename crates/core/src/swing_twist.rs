@@ -372,7 +372,6 @@ impl JointFrame {
 #[cfg(test)]
 mod tests {
     use super::*;
-
     use proptest::prelude::*;
     use std::f32::consts::{FRAC_PI_2, PI};
 

@@ -1216,10 +1216,10 @@ impl<R: BufRead> AmcReader<R> {
             let name = String::from_utf8_lossy(name);
             if let Some(n) = frame_number(&name).filter(|_| fields.clone().next().is_none()) {
                 // A number out of sequence is a lost or repeated frame, not a pose.
-                if number.checked_add(1) != Some(n) {
-                    let expected = number
-                        .checked_add(1)
-                        .map_or_else(|| "no frame after it".to_owned(), |next| format!("expected {next}"));
+                let next = number.checked_add(1);
+                if next != Some(n) {
+                    let expected =
+                        next.map_or_else(|| "no frame after it".to_owned(), |next| format!("expected {next}"));
                     return Err(ReadError::syntax(
                         &self.path,
                         self.line_no,

@@ -356,10 +356,10 @@ impl<R: BufRead> BvhReader<R> {
                 format!("found {} values; expected {expected}, one per channel of the hierarchy", self.values.len()),
             ));
         }
-        let mut channels = self.channels.iter().flatten();
-        if let Some(k) = self.values.iter().position(|&v| {
-            matches!(channels.next(), Some(Channel::Rotation(_))) && v.to_radians().abs() > MAX_ROTATION_RAD
-        }) {
+        // Checked before the frame is touched, as the other errors are.
+        let too_large =
+            |(c, v): (&Channel, &f32)| matches!(c, Channel::Rotation(_)) && v.to_radians().abs() > MAX_ROTATION_RAD;
+        if let Some(k) = self.channels.iter().flatten().zip(&self.values).position(too_large) {
             return Err(ReadError::syntax(
                 &self.path,
                 self.line_no,
