@@ -130,13 +130,19 @@ impl MapsArgs {
         self.grid.unwrap_or(Grid::PAPER)
     }
 
-    /// The options given that the chosen mode does not use: the calibration's for paper maps,
-    /// `--bin-deg` for calibrated limits.
-    fn unused_options(&self) -> Vec<&'static str> {
+    /// Refuses the options given that the chosen mode does not use: the calibration's for paper
+    /// maps, `--bin-deg` for calibrated limits, rather than ignoring them silently.
+    fn check_options(&self) -> Result<()> {
         if self.limits == LimitsMode::Calibrated {
-            return if self.grid.is_some() { vec!["--bin-deg"] } else { Vec::new() };
+            if self.grid.is_some() {
+                bail!(
+                    "--bin-deg only applies to paper maps: calibrated limits have {}° voxels in (s1, s2, τ); drop it",
+                    joint_limits::CALIBRATED_BIN_DEG
+                );
+            }
+            return Ok(());
         }
-        [
+        let unused: Vec<&str> = [
             ("--coverage", self.coverage.is_some()),
             ("--folds", self.folds.is_some()),
             ("--swing-sigmas", self.swing_sigmas.is_some()),
@@ -144,7 +150,12 @@ impl MapsArgs {
         ]
         .into_iter()
         .filter_map(|(name, given)| given.then_some(name))
-        .collect()
+        .collect();
+        match unused.len() {
+            0 => Ok(()),
+            1 => bail!("{} only applies to calibrated limits: add --limits calibrated, or drop it", unused[0]),
+            _ => bail!("{} only apply to calibrated limits: add --limits calibrated, or drop them", unused.join(", ")),
+        }
     }
 
     /// The output folder: `--out`, else `joint-limits/MODE` in the current folder.
@@ -378,17 +389,7 @@ impl PictureSink<'_> {
 }
 
 fn build_in_pool(args: &MapsArgs) -> Result<MapsOutput> {
-    let unused = args.unused_options();
-    if !unused.is_empty() {
-        if args.limits == LimitsMode::Calibrated {
-            bail!(
-                "--bin-deg only applies to paper maps: calibrated limits have {}° voxels in (s1, s2, τ); drop it",
-                joint_limits::CALIBRATED_BIN_DEG
-            );
-        }
-        let (verb, them) = if unused.len() == 1 { ("applies", "it") } else { ("apply", "them") };
-        bail!("{} only {verb} to calibrated limits: add --limits calibrated, or drop {them}", unused.join(", "));
-    }
+    args.check_options()?;
     let mut files = data::find_files(&args.data)?;
     if !args.subjects.is_empty() {
         let present = data::subjects(&files);
@@ -591,18 +592,19 @@ mod tests {
         }
         // Calibration options without --limits calibrated are named, not silently ignored.
         let a = Cli::try_parse_from(["maps", "--data", "d", "--coverage", "0.95", "--twist-sigmas", "4"]).unwrap().maps;
-        assert_eq!(a.unused_options(), ["--coverage", "--twist-sigmas"]);
         let e = build(&a).unwrap_err().to_string();
         assert!(
             e.starts_with("--coverage, --twist-sigmas only apply to calibrated limits: add --limits calibrated"),
             "{e}"
         );
+        let a = Cli::try_parse_from(["maps", "--data", "d", "--folds", "takes"]).unwrap().maps;
+        let e = build(&a).unwrap_err().to_string();
+        assert!(e.starts_with("--folds only applies to calibrated limits: add --limits calibrated, or drop it"), "{e}");
         let a =
             Cli::try_parse_from(["maps", "--data", "d", "--limits", "calibrated", "--coverage", "0.95"]).unwrap().maps;
-        assert!(a.unused_options().is_empty());
+        assert!(a.check_options().is_ok());
         // And the paper maps' bin edge with calibrated limits.
         let a = Cli::try_parse_from(["maps", "--data", "d", "--limits", "calibrated", "--bin-deg", "2"]).unwrap().maps;
-        assert_eq!(a.unused_options(), ["--bin-deg"]);
         let e = build(&a).unwrap_err().to_string();
         assert!(e.starts_with("--bin-deg only applies to paper maps: calibrated limits have 2° voxels"), "{e}");
         let n = MapsArgs::new(Path::new("in"), Path::new("out"));
