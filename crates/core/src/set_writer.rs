@@ -135,7 +135,7 @@ pub struct WrittenSet {
     pub manifest: SetManifest,
 }
 
-/// The sets being written by this process, and those it has written, for
+/// The sets being written by this process, and the distinct targets it has written, for
 /// [`abandon_pending_sets`].
 struct Registry {
     abandoned: bool,
@@ -191,12 +191,7 @@ pub fn abandon_pending_sets() -> AbandonedSets {
     }
     let left: Vec<PathBuf> = pending.into_iter().map(|p| p.target).collect();
     // A target written and then being written again is reported as left as it was.
-    let mut written = Vec::new();
-    for t in &registry.written {
-        if !left.contains(t) && !written.contains(t) {
-            written.push(t.clone());
-        }
-    }
+    let written = registry.written.iter().filter(|t| !left.contains(t)).cloned().collect();
     AbandonedSets { left, written }
 }
 
@@ -506,7 +501,10 @@ impl SetWriter {
         let written = self.swap_in(registry.abandoned);
         if written.is_ok() {
             registry.pending.retain(|p| p.id != self.id);
-            registry.written.push(self.target.clone());
+            // Each target once, so a process that rewrites one folder does not grow the list.
+            if !registry.written.contains(&self.target) {
+                registry.written.push(self.target.clone());
+            }
             self.done = true;
             if let Some(lock) = self.lock.take() {
                 lock.0.release();
