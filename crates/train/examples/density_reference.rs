@@ -17,8 +17,14 @@
 //!
 //! Volumes are exact sums of the voxels' Haar measure (no sampling).
 //!
+//! With `--learning-curve` it also prints, per joint at the reference's σ, how much of a
+//! held-out subject the densest region of a given volume misses when it learns from one, two
+//! or three of the training subjects (the mean over every subset and every training subject
+//! outside it), and how much of the test subject it misses learning from all four: whether
+//! the final limits' fourth subject, or the test subject itself, explains their figures there.
+//!
 //! ```sh
-//! cargo run --release -p train --example density_reference -- ../shared/data/h36m
+//! cargo run --release -p train --example density_reference -- ../shared/data/h36m [--learning-curve]
 //! ```
 
 use anyhow::{Context, Result, bail};
@@ -127,6 +133,18 @@ impl Ranking {
         self.order[..len].iter().map(|&v| held[v]).sum::<f64>() / held.iter().sum::<f64>()
     }
 
+    /// The fraction of `held` outside the densest region of each volume in `volumes` (the
+    /// whole support's miss where a volume exceeds the support).
+    fn misses_at(&self, held: &[f64], volumes: &[f64]) -> Vec<f64> {
+        volumes
+            .iter()
+            .map(|&volume| {
+                let len = (self.volume.partition_point(|&v| v < volume) + 1).min(self.order.len());
+                1.0 - self.acceptance(held, len)
+            })
+            .collect()
+    }
+
     /// The smallest mass fraction whose region accepts `coverage` of `held` (1 if none).
     fn mass_for(&self, held: &[f64], coverage: f64) -> f64 {
         let (total, mut sum) = (held.iter().sum::<f64>(), 0.0);
@@ -184,8 +202,38 @@ fn reference(train: &[&[usize]], test: &[usize], haar: &[f64]) -> Figures {
     }
 }
 
+/// Volumes (fractions of SO(3)) at which the learning curve is read.
+const CURVE_VOLUMES: [f64; 4] = [0.02, 0.05, 0.10, 0.20];
+
+/// Per number of training subjects learnt from (1 to all but one), the mean miss of a held-out
+/// training subject at each of [`CURVE_VOLUMES`]; then the miss of `test` learning from all.
+fn learning_curve(train: &[&[usize]], test: &[usize], sigma: f64, haar: &[f64]) -> Vec<Vec<f64>> {
+    let held: Vec<Vec<f64>> = train.iter().map(|&s| histogram([s])).collect();
+    let n = train.len();
+    let mut rows: Vec<Vec<f64>> = (1..n)
+        .map(|k| {
+            let mut sum = vec![0.0; CURVE_VOLUMES.len()];
+            let mut pairs = 0.0;
+            for subset in (0u32..1 << n).filter(|s| s.count_ones() as usize == k) {
+                let inside = |i: usize| subset & (1 << i) != 0;
+                let ranking = Ranking::new(&histogram((0..n).filter(|&i| inside(i)).map(|i| train[i])), sigma, haar);
+                for i in (0..n).filter(|&i| !inside(i)) {
+                    sum.iter_mut().zip(ranking.misses_at(&held[i], &CURVE_VOLUMES)).for_each(|(a, m)| *a += m);
+                    pairs += 1.0;
+                }
+            }
+            sum.iter().map(|a| a / pairs).collect()
+        })
+        .collect();
+    let all = Ranking::new(&histogram(train.iter().copied()), sigma, haar);
+    rows.push(all.misses_at(&histogram([test]), &CURVE_VOLUMES));
+    rows
+}
+
 fn main() -> Result<()> {
-    let root = match std::env::args_os().nth(1) {
+    let mut args: Vec<_> = std::env::args_os().skip(1).collect();
+    let curve = args.iter().position(|a| a == "--learning-curve").map(|i| args.remove(i)).is_some();
+    let root = match args.first() {
         Some(dir) => PathBuf::from(dir),
         None => std::env::var_os("JOINT_LIMITS_DATA")
             .map_or_else(|| PathBuf::from("../shared/data"), PathBuf::from)
@@ -255,6 +303,37 @@ fn main() -> Result<()> {
             f.test_acceptance * 100.0,
             f.test_volume * 100.0
         );
+    }
+    if !curve {
+        return Ok(());
+    }
+    let curves: Vec<Vec<Vec<f64>>> = (0..specs.len())
+        .into_par_iter()
+        .map(|j| {
+            let train: Vec<&[usize]> = subjects[..TRAIN.len()].iter().map(|s| s[j].as_slice()).collect();
+            learning_curve(&train, &subjects[TRAIN.len()][j], figures[j].sigma, &haar)
+        })
+        .collect();
+    let volumes: Vec<String> = CURVE_VOLUMES.iter().map(|v| format!("{:.0} %", v * 100.0)).collect();
+    println!();
+    println!(
+        "Learning curve at the reference's σ: % of a held-out subject outside the densest region of each volume, \
+         learning from k of {} (mean over every subset and every training subject outside it), then of {TEST} learning from all",
+        TRAIN.join(", ")
+    );
+    println!();
+    println!("| joint | judged on | {} |", volumes.join(" | "));
+    println!("|---|---|{}", "---:|".repeat(volumes.len()));
+    for (spec, rows) in specs.iter().zip(&curves) {
+        for (k, row) in rows.iter().enumerate() {
+            let judged = if k + 1 < rows.len() {
+                format!("held out, k = {}", k + 1)
+            } else {
+                format!("{TEST}, k = {}", TRAIN.len())
+            };
+            let misses: Vec<String> = row.iter().map(|m| format!("{:.2}", m * 100.0)).collect();
+            println!("| {} | {judged} | {} |", spec.name(), misses.join(" | "));
+        }
     }
     Ok(())
 }
