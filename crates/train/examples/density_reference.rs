@@ -165,10 +165,13 @@ struct Figures {
     fold_volume: f64,
     test_acceptance: f64,
     test_volume: f64,
+    /// With `--learning-curve`: see [`learning_curve`].
+    learning_curve: Option<Vec<Vec<f64>>>,
 }
 
-/// The reference of one joint from its training subjects' voxels, judged on `test`.
-fn reference(train: &[&[usize]], test: &[usize], haar: &[f64]) -> Figures {
+/// The reference of one joint from its training subjects' voxels, judged on `test`; with
+/// `curve`, its learning curve too.
+fn reference(train: &[&[usize]], test: &[usize], haar: &[f64], curve: bool) -> Figures {
     let held: Vec<Vec<f64>> = train.iter().map(|&s| histogram([s])).collect();
     // (σ, p, mean fold volume, fold acceptances) of the blur of smallest mean fold volume.
     let mut best: Option<(f64, f64, f64, Vec<f64>)> = None;
@@ -192,13 +195,15 @@ fn reference(train: &[&[usize]], test: &[usize], haar: &[f64]) -> Figures {
     let (sigma, p, fold_volume, fold_acceptance) = best.expect("at least one blur");
     let all = Ranking::new(&histogram(train.iter().copied()), sigma, haar);
     let len = all.len_at(p);
+    let test = histogram([test]);
     Figures {
         sigma,
         p,
         fold_acceptance,
         fold_volume,
-        test_acceptance: all.acceptance(&histogram([test]), len),
+        test_acceptance: all.acceptance(&test, len),
         test_volume: all.volume[len - 1],
+        learning_curve: curve.then(|| learning_curve(train, &held, &all, &test, sigma, haar)),
     }
 }
 
@@ -206,9 +211,16 @@ fn reference(train: &[&[usize]], test: &[usize], haar: &[f64]) -> Figures {
 const CURVE_VOLUMES: [f64; 4] = [0.02, 0.05, 0.10, 0.20];
 
 /// Per number of training subjects learnt from (1 to all but one), the mean miss of a held-out
-/// training subject at each of [`CURVE_VOLUMES`]; then the miss of `test` learning from all.
-fn learning_curve(train: &[&[usize]], test: &[usize], sigma: f64, haar: &[f64]) -> Vec<Vec<f64>> {
-    let held: Vec<Vec<f64>> = train.iter().map(|&s| histogram([s])).collect();
+/// training subject (`held`: their histograms) at each of [`CURVE_VOLUMES`]; then the miss of
+/// `test` by `all`, the region learnt from every training subject.
+fn learning_curve(
+    train: &[&[usize]],
+    held: &[Vec<f64>],
+    all: &Ranking,
+    test: &[f64],
+    sigma: f64,
+    haar: &[f64],
+) -> Vec<Vec<f64>> {
     let n = train.len();
     let mut rows: Vec<Vec<f64>> = (1..n)
         .map(|k| {
@@ -225,8 +237,7 @@ fn learning_curve(train: &[&[usize]], test: &[usize], sigma: f64, haar: &[f64]) 
             sum.iter().map(|a| a / pairs).collect()
         })
         .collect();
-    let all = Ranking::new(&histogram(train.iter().copied()), sigma, haar);
-    rows.push(all.misses_at(&histogram([test]), &CURVE_VOLUMES));
+    rows.push(all.misses_at(test, &CURVE_VOLUMES));
     rows
 }
 
@@ -280,7 +291,7 @@ fn main() -> Result<()> {
         .into_par_iter()
         .map(|j| {
             let train: Vec<&[usize]> = subjects[..TRAIN.len()].iter().map(|s| s[j].as_slice()).collect();
-            reference(&train, &subjects[TRAIN.len()][j], &haar)
+            reference(&train, &subjects[TRAIN.len()][j], &haar, curve)
         })
         .collect();
     println!(
@@ -307,13 +318,6 @@ fn main() -> Result<()> {
     if !curve {
         return Ok(());
     }
-    let curves: Vec<Vec<Vec<f64>>> = (0..specs.len())
-        .into_par_iter()
-        .map(|j| {
-            let train: Vec<&[usize]> = subjects[..TRAIN.len()].iter().map(|s| s[j].as_slice()).collect();
-            learning_curve(&train, &subjects[TRAIN.len()][j], figures[j].sigma, &haar)
-        })
-        .collect();
     let volumes: Vec<String> = CURVE_VOLUMES.iter().map(|v| format!("{:.0} %", v * 100.0)).collect();
     println!();
     println!(
@@ -324,7 +328,7 @@ fn main() -> Result<()> {
     println!();
     println!("| joint | judged on | {} |", volumes.join(" | "));
     println!("|---|---|{}", "---:|".repeat(volumes.len()));
-    for (spec, rows) in specs.iter().zip(&curves) {
+    for (spec, rows) in specs.iter().zip(&figures).filter_map(|(s, f)| Some((s, f.learning_curve.as_ref()?))) {
         for (k, row) in rows.iter().enumerate() {
             let judged = if k + 1 < rows.len() {
                 format!("held out, k = {}", k + 1)
