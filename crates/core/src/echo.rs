@@ -1,4 +1,8 @@
-//! Bounded quoting of input in error messages: a file's bytes never reach a message whole.
+//! Bounded quoting of input in error messages: a file's bytes never reach a message whole,
+//! and no control character of a file's bytes or name reaches one.
+
+use std::fmt;
+use std::path::Path;
 
 /// The most characters of input an error message quotes; longer fragments are cut with an
 /// ellipsis and their length in bytes.
@@ -13,36 +17,63 @@ pub const ECHO_CHARS: usize = 40;
 pub fn echo(bytes: &[u8]) -> String {
     let mut out = String::with_capacity(ECHO_CHARS + 24);
     out.push('\'');
-    let mut shown = 0;
-    let mut cut = false;
-    'chunks: for chunk in bytes.utf8_chunks() {
-        for c in chunk.valid().chars() {
-            if shown == ECHO_CHARS {
-                cut = true;
-                break 'chunks;
-            }
-            if c.is_control() || is_invisible(c) {
-                out.extend(c.escape_default());
-            } else {
-                out.push(c);
-            }
-            shown += 1;
-        }
-        for b in chunk.invalid() {
-            if shown == ECHO_CHARS {
-                cut = true;
-                break 'chunks;
-            }
-            out.push_str(&format!("\\x{b:02x}"));
-            shown += 1;
-        }
-    }
+    let cut = escape_into(&mut out, bytes, ECHO_CHARS).expect("writing to a String");
     if cut {
         out.push_str(&format!("…' ({} bytes)", bytes.len()));
     } else {
         out.push('\'');
     }
     out
+}
+
+/// `path` for an error message: whole and unquoted, unlike [`echo`], with the same characters
+/// escaped, so that a file name met in a folder cannot clear the terminal, move the cursor or
+/// start a line of its own.
+#[must_use]
+pub fn shown_path(path: &Path) -> Shown<'_> {
+    Shown(path.as_os_str().as_encoded_bytes())
+}
+
+/// `text` (a whole message, say) as [`shown_path`] shows a path: whole, escaped, unquoted.
+#[must_use]
+pub fn shown(text: &str) -> Shown<'_> {
+    Shown(text.as_bytes())
+}
+
+/// Bytes as [`shown_path`] and [`shown`] show them.
+#[derive(Clone, Copy, Debug)]
+pub struct Shown<'a>(&'a [u8]);
+
+impl fmt::Display for Shown<'_> {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        escape_into(f, self.0, usize::MAX).map(|_| ())
+    }
+}
+
+/// Writes `bytes` as [`echo`] shows them, at most `limit` characters; whether any were left.
+fn escape_into(out: &mut impl fmt::Write, bytes: &[u8], limit: usize) -> Result<bool, fmt::Error> {
+    let mut shown = 0;
+    for chunk in bytes.utf8_chunks() {
+        for c in chunk.valid().chars() {
+            if shown == limit {
+                return Ok(true);
+            }
+            if c.is_control() || is_invisible(c) {
+                write!(out, "{}", c.escape_default())?;
+            } else {
+                out.write_char(c)?;
+            }
+            shown += 1;
+        }
+        for b in chunk.invalid() {
+            if shown == limit {
+                return Ok(true);
+            }
+            write!(out, "\\x{b:02x}")?;
+            shown += 1;
+        }
+    }
+    Ok(false)
 }
 
 /// Format characters that change how text around them shows: bidi embeddings, overrides,
@@ -67,5 +98,21 @@ mod tests {
         // Exactly the cap is shown whole; multi-byte characters count as one.
         assert_eq!(echo("é".repeat(ECHO_CHARS).as_bytes()), format!("'{}'", "é".repeat(ECHO_CHARS)));
         assert!(echo("é".repeat(ECHO_CHARS + 1).as_bytes()).ends_with(&format!("…' ({} bytes)", 2 * (ECHO_CHARS + 1))));
+    }
+
+    #[test]
+    fn a_path_is_shown_whole_with_its_control_characters_escaped() {
+        let long = format!("/data/{}/S9.bvh", "x".repeat(100));
+        assert_eq!(shown_path(Path::new(&long)).to_string(), long);
+        assert_eq!(
+            shown_path(Path::new("/d/evil\x1b[2J\nS9\u{202e}.bvh")).to_string(),
+            "/d/evil\\u{1b}[2J\\nS9\\u{202e}.bvh"
+        );
+        #[cfg(unix)]
+        {
+            use std::os::unix::ffi::OsStrExt;
+            assert_eq!(shown_path(Path::new(std::ffi::OsStr::from_bytes(b"/d/\xffa"))).to_string(), "/d/\\xffa");
+        }
+        assert_eq!(shown("a: b\x1b[2J").to_string(), "a: b\\u{1b}[2J");
     }
 }

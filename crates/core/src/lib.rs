@@ -118,7 +118,7 @@ pub use calibrated::{
     check_sigma, swing_cell_measure,
 };
 pub use discriminator::{Activation, Discriminator, DiscriminatorError, DiscriminatorWeights};
-pub use echo::{ECHO_CHARS, echo};
+pub use echo::{ECHO_CHARS, Shown, echo, shown, shown_path};
 pub use engine::{EngineBindError, EngineBinding, EngineJoint, EngineProjection, EngineSkeleton};
 pub use limit_set::{LimitSet, LimitSetError, LimitSource, MODEL_EXTENSION};
 pub use limits::{JointModel, Metrics, Provenance};

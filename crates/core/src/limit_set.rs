@@ -6,6 +6,7 @@
 //! the same files held in memory ([`LimitSet::from_bytes`], [`LimitSet::from_bytes_checked`],
 //! e.g. embedded in a binary); [`LimitSet::bind`] pairs it with a skeleton.
 
+use crate::echo::shown_path;
 use crate::limits::JointModel;
 use crate::manifest::{MANIFEST_FILE, ManifestError, SetManifest, SetProblem};
 use crate::model_file::ModelFileError;
@@ -28,7 +29,7 @@ pub enum LimitSource {
 impl fmt::Display for LimitSource {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
-            Self::Folder(dir) => write!(f, "{}", dir.display()),
+            Self::Folder(dir) => write!(f, "{}", shown_path(dir)),
             Self::Memory(name) => f.write_str(name),
         }
     }
@@ -76,18 +77,18 @@ pub enum LimitSetError {
 impl fmt::Display for LimitSetError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
-            Self::Missing(dir) => write!(f, "{}: no such folder of limits", dir.display()),
+            Self::Missing(dir) => write!(f, "{}: no such folder of limits", shown_path(dir)),
             Self::NotAFolder(dir) => {
-                write!(f, "{}: not a folder; expected a folder of .{MODEL_EXTENSION} files", dir.display())
+                write!(f, "{}: not a folder; expected a folder of .{MODEL_EXTENSION} files", shown_path(dir))
             }
-            Self::Folder { dir, error } => write!(f, "{}: cannot list the limits folder: {error}", dir.display()),
+            Self::Folder { dir, error } => write!(f, "{}: cannot list the limits folder: {error}", shown_path(dir)),
             Self::Empty(source) => write!(
                 f,
                 "{source}: no .{MODEL_EXTENSION} model files; expected one file per joint as written by `train maps`"
             ),
             Self::Model(e) => write!(f, "{e}"),
             Self::Duplicate { joint, path } => {
-                write!(f, "{}: a second model of joint '{joint}' in the same set", path.display())
+                write!(f, "{}: a second model of joint '{joint}' in the same set", shown_path(path))
             }
             Self::Manifest(e) => write!(f, "{e}"),
             Self::Mismatch { source, run, problems } => write!(

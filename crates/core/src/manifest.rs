@@ -21,7 +21,7 @@
 //! eight hexadecimal digits) and its path inside the folder (`/`-separated, the rest of the
 //! line); `end` gives the number of `file` lines, so a cut manifest is told from a whole one.
 
-use crate::echo::echo;
+use crate::echo::{echo, shown_path};
 use std::fmt;
 use std::path::{Component, Path, PathBuf};
 
@@ -108,7 +108,7 @@ pub enum ManifestErrorKind {
 
 impl fmt::Display for ManifestError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "{}", self.path.display())?;
+        write!(f, "{}", shown_path(&self.path))?;
         if self.line > 0 {
             write!(f, ":{}", self.line)?;
         }

@@ -8,6 +8,7 @@
 //! Writes go to a temporary file beside the target, are synced, then renamed over it, so an
 //! interrupted run never leaves a half-written file.
 
+use crate::echo::shown_path;
 use serde::{Serialize, de::DeserializeOwned};
 use std::fmt;
 use std::io::Write;
@@ -76,7 +77,7 @@ pub enum ModelFileErrorKind {
 
 impl fmt::Display for ModelFileError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "{}: ", self.path.display())?;
+        write!(f, "{}: ", shown_path(&self.path))?;
         let expected = "expected a joint-limits model file (.jlim) written by `train`";
         match &self.kind {
             ModelFileErrorKind::Io(e) => write!(f, "{e}"),

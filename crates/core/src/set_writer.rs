@@ -1,5 +1,6 @@
 //! Whole-set writes: a folder of files replaced entirely or not at all ([`SetWriter`]).
 
+use crate::echo::shown_path;
 use crate::manifest::{ManifestEntry, ManifestError, SetManifest, SetProblem, check_name, is_model_name};
 use crate::{MANIFEST_FILE, MODEL_EXTENSION};
 use std::fmt;
@@ -70,12 +71,12 @@ pub enum SetWriteError {
 impl fmt::Display for SetWriteError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
-            Self::Io { path, action, error } => write!(f, "{}: {action}: {error}", path.display()),
+            Self::Io { path, action, error } => write!(f, "{}: {action}: {error}", shown_path(path)),
             Self::NotAFolder(p) => {
-                write!(f, "{}: not a folder; expected a folder to write a set of files into", p.display())
+                write!(f, "{}: not a folder; expected a folder to write a set of files into", shown_path(p))
             }
             Self::Busy { target, lock, holder } => {
-                write!(f, "{}: another run is writing this folder (it holds {}", target.display(), lock.display())?;
+                write!(f, "{}: another run is writing this folder (it holds {}", shown_path(target), shown_path(lock))?;
                 if !holder.is_empty() {
                     write!(f, ": {holder}")?;
                 }
@@ -84,11 +85,11 @@ impl fmt::Display for SetWriteError {
             Self::Foreign { target, entry, why } => write!(
                 f,
                 "{}: {why}; {} is replaced whole by the new set of limits, so it may only hold a set written by `train` (model files .jlim and pictures .png): move that away or write elsewhere",
-                entry.display(),
-                target.display(),
+                shown_path(entry),
+                shown_path(target),
             ),
             Self::Mismatch { target, run, problems } => {
-                write!(f, "{}: {}", target.display(), mismatch_text(run, problems))?;
+                write!(f, "{}: {}", shown_path(target), mismatch_text(run, problems))?;
                 f.write_str("; its files cannot be kept in the new set: rebuild it, or pass another folder")
             }
             Self::Manifest(e) => write!(f, "{e}"),
@@ -99,10 +100,10 @@ impl fmt::Display for SetWriteError {
                 write!(
                     f,
                     "{}: no files to write; the previous set is kept rather than replaced by nothing",
-                    target.display()
+                    shown_path(target)
                 )
             }
-            Self::Interrupted(target) => write!(f, "{}: interrupted; the folder is left as it was", target.display()),
+            Self::Interrupted(target) => write!(f, "{}: interrupted; the folder is left as it was", shown_path(target)),
         }
     }
 }

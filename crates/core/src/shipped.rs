@@ -20,6 +20,7 @@
 //! ```
 
 use crate::binding::{BindError, BoundLimits};
+use crate::echo::shown_path;
 use crate::limit_set::{LimitSet, LimitSetError};
 use crate::skeleton::Skeleton;
 use std::fmt;
@@ -187,7 +188,7 @@ impl LimitsArg {
     #[must_use]
     pub fn label(&self) -> String {
         match self {
-            Self::Folder(dir) => dir.display().to_string(),
+            Self::Folder(dir) => shown_path(dir).to_string(),
             Self::Shipped(set) => format!("shipped {}", set.name),
         }
     }

@@ -3,6 +3,7 @@
 //! A thin binary over the `train` library: parse arguments, run, print errors with context.
 
 use clap::{Parser, Subcommand};
+use joint_limits::{shown, shown_path};
 use train::{audit, bench, compare, eval, export, maps, pipeline};
 
 /// Learn 3D human joint limits from motion capture (Murthy, Butt et al. 2019).
@@ -46,10 +47,10 @@ fn main() -> std::process::ExitCode {
     let handled = ctrlc::set_handler(|| {
         let sets = joint_limits::abandon_pending_sets();
         for dir in &sets.left {
-            eprintln!("\ninterrupted: {} left as it was; nothing of this run was written to it", dir.display());
+            eprintln!("\ninterrupted: {} left as it was; nothing of this run was written to it", shown_path(dir));
         }
         for dir in &sets.written {
-            eprintln!("\ninterrupted after {} was written: it holds this run's new set, whole", dir.display());
+            eprintln!("\ninterrupted after {} was written: it holds this run's new set, whole", shown_path(dir));
         }
         if sets.left.is_empty() && sets.written.is_empty() {
             eprintln!("\ninterrupted");
@@ -74,7 +75,9 @@ fn main() -> std::process::ExitCode {
     match result {
         Ok(()) => std::process::ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("error: {e:#}");
+            // Paths named in the contexts are the user's or a folder's: no control character of
+            // theirs reaches the terminal.
+            eprintln!("error: {}", shown(&format!("{e:#}")));
             std::process::ExitCode::FAILURE
         }
     }

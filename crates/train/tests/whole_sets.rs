@@ -332,3 +332,15 @@ fn pictures_go_into_the_set_of_maps_or_are_added_to_a_folder_of_their_own() {
     let files = names(&out);
     assert_eq!((files.len(), files.iter().filter(|n| n.ends_with(".png") && !n.contains('/')).count()), (43, 28));
 }
+
+#[test]
+fn no_control_character_of_a_path_reaches_the_terminal() {
+    let root = tempfile::tempdir().unwrap();
+    let missing = root.path().join("evil\x1b[2J\nS9");
+    let out = train().args(["eval", "--data"]).arg(&missing).output().unwrap();
+    assert!(!out.status.success());
+    let err = String::from_utf8(out.stderr).unwrap();
+    let shown = root.path().join("evil\\u{1b}[2J\\nS9");
+    assert!(err.contains(&format!("error: {}: no such file or directory", shown.display())), "{err:?}");
+    assert!(!err.trim_end().chars().any(char::is_control), "{err:?}");
+}

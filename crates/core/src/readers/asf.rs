@@ -47,6 +47,7 @@
 use super::input::{self, MAX_JOINTS, MAX_ROTATION_RAD, echo};
 use super::number::parse_f32;
 use super::{Frame, ReadError};
+use crate::echo::shown_path;
 use crate::skeleton::{Joint, Skeleton};
 use glam::{EulerRot, Quat, Vec3};
 use std::cell::Cell;
@@ -449,7 +450,7 @@ pub fn find_asf(amc: &Path) -> Result<PathBuf, ReadError> {
         format!(
             "cannot find the ASF skeleton of this AMC: no {} in {}, and the folder holds {} .asf files, not one; put its .asf beside it under one of these names, or pass the skeleton explicitly (AmcReader::new with AsfSkeleton::from_file)",
             tried.join(" or "),
-            dir.display(),
+            shown_path(&dir),
             asfs.len()
         ),
     ))
@@ -1239,7 +1240,7 @@ impl<R: BufRead> AmcReader<R> {
                     format!(
                         "unknown bone {} in frame {number}; expected a bone of {}",
                         quote(&name),
-                        self.asf.path.display()
+                        shown_path(&self.asf.path)
                     ),
                 ));
             };

@@ -139,6 +139,17 @@ fn fifo_as_the_data_path_is_a_clear_error() {
 }
 
 #[test]
+fn a_file_name_s_control_characters_are_escaped_in_messages() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("evil\x1b[2J\nS9.bvh");
+    std::fs::write(&path, b"HIERARCHY\nROOT\n").unwrap();
+    let e = Motion::read(&path, None).unwrap_err().to_string();
+    let shown = format!("{}", dir.path().join("evil\\u{1b}[2J\\nS9.bvh").display());
+    assert!(e.starts_with(&format!("{shown}:2: truncated file")), "{e}");
+    assert!(!e.chars().any(char::is_control), "{e:?}");
+}
+
+#[test]
 fn io_error_text_appears_once_in_the_chain() {
     use std::io::Write;
     let dir = tempfile::tempdir().unwrap();

@@ -2,6 +2,7 @@
 //! named pipe or a device.
 
 use super::{ReadError, ReadErrorKind, is_motion_file};
+use crate::echo::shown_path;
 use std::collections::HashMap;
 use std::fmt;
 use std::fs::FileType;
@@ -85,10 +86,10 @@ impl fmt::Display for Skipped {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match &self.reason {
             SkipReason::Duplicate(first) => {
-                write!(f, "{}: skipped: the same file or folder as {}", self.path.display(), first.display())
+                write!(f, "{}: skipped: the same file or folder as {}", shown_path(&self.path), shown_path(first))
             }
             SkipReason::NotRegular(kind) => {
-                write!(f, "{}: skipped: {kind}, not a regular file", self.path.display())
+                write!(f, "{}: skipped: {kind}, not a regular file", shown_path(&self.path))
             }
         }
     }

@@ -24,6 +24,7 @@ pub use expmap::ExpmapReader;
 pub use files::{FileKind, MotionFiles, SkipReason, Skipped, motion_files};
 pub use input::{MAX_CHANNELS, MAX_CHANNELS_PER_JOINT, MAX_FRAMES, MAX_JOINTS, MAX_LINE_BYTES, MAX_ROTATION_RAD};
 
+use crate::echo::shown_path;
 use crate::skeleton::Skeleton;
 use glam::{Quat, Vec3};
 use std::fmt;
@@ -137,7 +138,7 @@ impl ReadError {
 
 impl fmt::Display for ReadError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "{}", self.path.display())?;
+        write!(f, "{}", shown_path(&self.path))?;
         if self.line > 0 {
             write!(f, ":{}", self.line)?;
         }
