@@ -684,6 +684,17 @@ impl<'a> AsfParser<'a> {
             if !(units.mass > 0.0 && units.length > 0.0) {
                 return Err(self.err(l.no, "a unit multiplier must be positive"));
             }
+            // Lengths are divided by the multiplier: its reciprocal must be a number.
+            if !(1.0 / units.length).is_finite() {
+                return Err(self.err(
+                    l.no,
+                    format!(
+                        "the length multiplier {:e} is too small to divide by; expected at least {:e}",
+                        units.length,
+                        1.0 / f32::MAX
+                    ),
+                ));
+            }
             self.step();
         }
         Ok(units)
@@ -886,7 +897,10 @@ impl<'a> AsfParser<'a> {
                 format!("bone {} has length {}; expected a length ≥ 0", quote(bone.name), bone.length),
             ));
         }
-        bone.direction = match direction.try_normalize() {
+        // Scaled to its largest component first, so that its squared length neither overflows
+        // (1e30) nor underflows (1e-30).
+        let largest = direction.abs().max_element();
+        bone.direction = match (direction / largest).try_normalize() {
             Some(d) => d,
             None if bone.length == 0.0 => Vec3::ZERO,
             None => return Err(self.err(bone.line, format!("bone {} has a zero direction", quote(bone.name)))),
@@ -1123,6 +1137,7 @@ impl<R: BufRead> AmcReader<R> {
                 continue;
             }
             if let Some(n) = frame_number(&text) {
+                let n = n.map_err(|m| ReadError::syntax(&r.path, r.line_no, m))?;
                 r.pending = Some((n, r.line_no));
                 break;
             }
@@ -1216,6 +1231,7 @@ impl<R: BufRead> AmcReader<R> {
             let name = fields.next().unwrap_or_default();
             let name = String::from_utf8_lossy(name);
             if let Some(n) = frame_number(&name).filter(|_| fields.clone().next().is_none()) {
+                let n = n.map_err(|m| ReadError::syntax(&self.path, self.line_no, m))?;
                 // A number out of sequence is a lost or repeated frame, not a pose.
                 let next = number.checked_add(1);
                 if next != Some(n) {
@@ -1370,10 +1386,12 @@ impl<R: BufRead> AmcReader<R> {
     }
 }
 
-/// The frame number a line holds alone, if it is one (a whole number).
-fn frame_number(text: &str) -> Option<u64> {
+/// The frame number a line holds alone, if it is one (digits only): its value, or the error's
+/// text if it does not fit a `u64`.
+fn frame_number(text: &str) -> Option<Result<u64, String>> {
     let t = text.trim();
-    (!t.is_empty() && t.bytes().all(|b| b.is_ascii_digit())).then(|| t.parse().ok()).flatten()
+    (!t.is_empty() && t.bytes().all(|b| b.is_ascii_digit()))
+        .then(|| t.parse().map_err(|_| format!("frame number {}; expected at most {}", echo(t.as_bytes()), u64::MAX)))
 }
 
 /// Whether the start of a file reads as AMC: after `#` comments, `:FULLY-SPECIFIED`,
@@ -1699,6 +1717,17 @@ a 0
                 8,
                 "frame number 0 after frame 18446744073709551615 (line 4); no frame after it",
             ),
+            // Digits past u64: a frame number too large, first or later, not a bone or a stray line.
+            (
+                AMC.replace("1\nroot 1", "99999999999999999999\nroot 1"),
+                4,
+                "frame number '99999999999999999999'; expected at most 18446744073709551615",
+            ),
+            (
+                AMC.replace("b 90 90\n2\n", "b 90 90\n99999999999999999999\n"),
+                8,
+                "frame number '99999999999999999999'; expected at most",
+            ),
         ];
         for (text, line, msg) in cases {
             let e = frames(ASF, &text).unwrap_err();
@@ -1845,6 +1874,30 @@ a 0
 
     /// Found by hand beside the `asf_amc` fuzz target: a small length multiplier scaled finite
     /// positions past f32, giving a skeleton or frames at infinity.
+    #[test]
+    fn a_direction_of_any_finite_size_is_normalised() {
+        let unit = asf(ASF).unwrap();
+        for d in ["1e30 0 0", "3e38 0 0", "1e-30 0 0", "1e-44 0 0"] {
+            let scaled = asf(&ASF.replace("direction 1 0 0", &format!("direction {d}"))).unwrap();
+            assert_eq!(scaled.skeleton(), unit.skeleton(), "direction {d}");
+        }
+        let zero = ASF.replace("direction 1 0 0", "direction 0 0 0");
+        let e = asf(&zero).unwrap_err();
+        assert!(e.to_string().ends_with("bone 'a' has a zero direction"), "{e}");
+    }
+
+    #[test]
+    fn a_length_multiplier_too_small_to_divide_by_is_refused() {
+        let text = ASF.replace("length 0.5", "length 1e-40");
+        let e = asf(&text).unwrap_err();
+        assert_eq!(e.line, 6, "{e}");
+        assert!(
+            e.to_string()
+                .ends_with("the length multiplier 1e-40 is too small to divide by; expected at least 2.938736e-39"),
+            "{e}"
+        );
+    }
+
     #[test]
     fn positions_past_f32_in_local_units_are_refused() {
         let line_of =

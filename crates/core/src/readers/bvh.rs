@@ -12,7 +12,8 @@
 //! position and of rotation at most once), [`MAX_CHANNELS`] in all, [`MAX_FRAMES`] declared
 //! frames and lines of [`MAX_LINE_BYTES`](super::input::MAX_LINE_BYTES). `Frames:` is checked
 //! against the data both ways: fewer frame lines is a truncated file, and a frame line after
-//! the announced count is an error naming that line. `Frames: 0` reads no frame.
+//! the announced count is an error naming that line. `Frames: 0` reads no frame. `Frame Time:`
+//! is at least [`MIN_FRAME_TIME`] seconds.
 
 use super::input::{self, MAX_CHANNELS, MAX_CHANNELS_PER_JOINT, MAX_FRAMES, MAX_JOINTS, MAX_ROTATION_RAD, echo};
 use super::number::parse_f32;
@@ -21,6 +22,10 @@ use crate::skeleton::{Joint, Skeleton};
 use glam::{Quat, Vec3};
 use std::io::BufRead;
 use std::path::{Path, PathBuf};
+
+/// The shortest `Frame Time:` read, seconds: a million frames a second, so that the frame rate
+/// `1 / Frame Time` is finite.
+const MIN_FRAME_TIME: f32 = 1e-6;
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 enum Channel {
@@ -264,8 +269,10 @@ impl<R: BufRead> BvhReader<R> {
         t.expect("Frame")?;
         t.expect("Time:")?;
         let frame_time = t.number("the frame time in seconds")?;
-        if frame_time <= 0.0 {
-            return Err(t.error(format!("frame time {frame_time}; expected a positive number of seconds")));
+        if frame_time < MIN_FRAME_TIME {
+            return Err(t.error(format!(
+                "frame time {frame_time}; expected a positive number of seconds, at least {MIN_FRAME_TIME} (a million frames a second)"
+            )));
         }
         // The rest of the "Frame Time:" line must be empty: frames start on the next line.
         let line_no = t.line_no;
@@ -594,6 +601,20 @@ Frame Time: 0.02
         }
         let e = open(&SMALL.replace("CHANNELS 3", "CHANNELS 3.0")).unwrap_err();
         assert!(e.to_string().contains("'3.0' is not a whole number; expected the channel count (0 to 6)"), "{e}");
+    }
+
+    #[test]
+    fn the_frame_time_gives_a_finite_frame_rate() {
+        let header = |time: &str| {
+            BvhReader::new(Path::new("t.bvh"), Cursor::new(SMALL.replace("Frame Time: 0.02", time).into_bytes()))
+        };
+        assert_eq!(header("Frame Time: 0.000001").unwrap().frame_rate(), 1e6);
+        // 1e-45 s is positive, but its frame rate is infinite.
+        for time in ["Frame Time: 1e-45", "Frame Time: 0", "Frame Time: -0.02"] {
+            let Err(e) = header(time) else { panic!("{time} accepted") };
+            assert_eq!(e.line, 18, "{e}");
+            assert!(e.to_string().contains("expected a positive number of seconds, at least 0.000001"), "{time}: {e}");
+        }
     }
 
     #[test]
