@@ -362,7 +362,9 @@ pub struct Calibration {
     pub mode: SwingTwist,
     /// The chosen parameters.
     pub params: CalibratedParams,
-    /// Per fold, at the chosen parameters.
+    /// Per fold, at the chosen parameters; at most [`MAX_NAMES`](crate::MAX_NAMES)
+    /// are saved.
+    #[serde(with = "crate::model_file::bounded_names")]
     pub folds: Vec<FoldFigures>,
     /// Every candidate tried, in the order tried (swing σ slowest).
     pub candidates: Vec<CandidateFigures>,
@@ -371,6 +373,59 @@ pub struct Calibration {
 }
 
 impl Calibration {
+    /// Whether the stored figures are ones [`calibrate`] could have made: the mode a rotation
+    /// of the voxel grid, parameters as [`calibrate`] takes them (the chosen level's coverage),
+    /// and every fraction a number in `[0, 1]`; the text of the first that is not.
+    pub(crate) fn check_figures(&self) -> Result<(), String> {
+        let fraction = |x: f64| (0.0..=1.0).contains(&x);
+        let mass = |x: f64| x > 0.0 && x <= 1.0;
+        let blurs = |swing: f32, twist: f32| check_sigma(swing).is_ok() && check_sigma(twist).is_ok();
+        let m = self.mode;
+        if ![m.s1, m.s2, m.tau].iter().all(|&v| (-PI..=PI).contains(&f64::from(v))) {
+            return Err(format!("calibrated mode {m:?} is not a rotation of the voxel grid (each value in [-π, π])"));
+        }
+        let p = &self.params;
+        let chosen = self.levels.get(self.chosen).map(|l| l.coverage);
+        if check_coverage(p.coverage).is_err()
+            || chosen != Some(p.coverage)
+            || !blurs(p.swing_sigma_deg, p.twist_sigma_deg)
+            || !mass(p.mass_fraction)
+        {
+            return Err(format!(
+                "calibrated parameters {p:?}: expected a coverage in (0, 1), the chosen level's, blurs in [0, 30]° and a mass fraction in (0, 1]"
+            ));
+        }
+        let level = |l: &LevelFigures| {
+            check_coverage(l.coverage).is_ok()
+                && mass(l.mass_fraction)
+                && fraction(l.mean_acceptance)
+                && fraction(l.mean_so3_volume)
+        };
+        if let Some(l) = self.levels.iter().find(|l| !level(l)) {
+            return Err(format!(
+                "calibrated level {l:?}: expected a coverage in (0, 1), a mass fraction in (0, 1] and fractions in [0, 1]"
+            ));
+        }
+        let fold =
+            |f: &FoldFigures| fraction(f.acceptance) && fraction(f.so3_volume) && mass(f.mass_fraction_for_coverage);
+        if let Some(f) = self.folds.iter().find(|f| !fold(f)) {
+            return Err(format!("calibration fold {f:?}: expected fractions in [0, 1] and a mass fraction in (0, 1]"));
+        }
+        let candidate = |k: &CandidateFigures| {
+            blurs(k.swing_sigma_deg, k.twist_sigma_deg)
+                && mass(k.mass_fraction)
+                && fraction(k.mean_acceptance)
+                && fraction(k.min_acceptance)
+                && fraction(k.mean_so3_volume)
+        };
+        if let Some(k) = self.candidates.iter().find(|k| !candidate(k)) {
+            return Err(format!(
+                "calibration candidate {k:?}: expected blurs in [0, 30]°, a mass fraction in (0, 1] and fractions in [0, 1]"
+            ));
+        }
+        Ok(())
+    }
+
     /// The figures of the candidate [`Self::params`] were chosen from (their blurs are copied
     /// from it, so they compare equal); `None` only for a calibration assembled by hand.
     #[must_use]
@@ -1401,6 +1456,38 @@ mod tests {
         let back: CalibratedRegion = postcard::from_bytes(&bytes).unwrap();
         assert_eq!(back, c.region);
         assert!(bytes.len() < 5 * c.region.runs() + 2 * usize::from(c.region.w) * usize::from(c.region.h) + 64);
+    }
+
+    #[test]
+    fn stored_figures_out_of_range_are_refused_on_load() {
+        let options = CalibrationOptions {
+            coverage: 0.95,
+            levels: vec![0.9],
+            swing_sigmas_deg: vec![4.0],
+            twist_sigmas_deg: vec![8.0],
+        };
+        let c = calibrate(&subjects(5, 3, 5_000), &options).unwrap();
+        assert_eq!(c.check_figures(), Ok(()));
+        let load = |c: &Calibration| {
+            let bytes = postcard::to_stdvec(&crate::LookupMap::from_calibration(c.clone(), 15_000)).unwrap();
+            postcard::from_bytes::<crate::LookupMap>(&bytes).map(|_| ())
+        };
+        assert!(load(&c).is_ok());
+        type Tamper = fn(&mut Calibration);
+        let tampered: [(Tamper, &str); 6] = [
+            (|c| c.mode = SwingTwist::new(f32::NAN, f32::INFINITY, 1e30), "calibrated mode"),
+            (|c| c.params.swing_sigma_deg = -1.0, "calibrated parameters"),
+            (|c| c.params.coverage = 0.9, "calibrated parameters"),
+            (|c| c.levels[0].mean_acceptance = f64::NAN, "calibrated level"),
+            (|c| c.folds[1].so3_volume = 2.0, "calibration fold"),
+            (|c| c.candidates[0].mass_fraction = 0.0, "calibration candidate"),
+        ];
+        for (tamper, why) in tampered {
+            let mut bad = c.clone();
+            tamper(&mut bad);
+            assert!(bad.check_figures().is_err_and(|e| e.starts_with(why)), "{why}: {:?}", bad.check_figures());
+            assert!(load(&bad).is_err(), "{why}");
+        }
     }
 
     #[test]

@@ -77,7 +77,15 @@ pub enum DiscriminatorError {
     },
     /// A weight is NaN or infinite.
     NotFinite,
+    /// The weights are so large that a hidden unit's input, the logit or its gradient could
+    /// pass [`MAX_DISCRIMINATOR_MAGNITUDE`] on the inputs' range `[−1, 1]³`, near where `f32` overflows.
+    TooLarge,
 }
+
+/// The largest magnitude a discriminator's hidden inputs, logit and gradient may reach on the
+/// inputs' range `[−1, 1]³`; far below `f32::MAX`, so that no partial sum of a query overflows
+/// (an overflow would make ∞ − ∞, a NaN probability).
+pub const MAX_DISCRIMINATOR_MAGNITUDE: f64 = 1e30;
 
 impl fmt::Display for DiscriminatorError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
@@ -89,6 +97,10 @@ impl fmt::Display for DiscriminatorError {
                 3 * hidden
             ),
             Self::NotFinite => f.write_str("a weight is NaN or infinite"),
+            Self::TooLarge => write!(
+                f,
+                "the weights are too large: a logit or its gradient could pass {MAX_DISCRIMINATOR_MAGNITUDE:e} on the inputs' range [-1, 1]³"
+            ),
         }
     }
 }
@@ -146,7 +158,8 @@ impl Discriminator {
     ///
     /// # Errors
     /// [`DiscriminatorError`] if there is no hidden unit, the lengths disagree
-    /// (`w1` must hold `3 · hidden` values, `b1` and `w2` `hidden`) or a weight is not finite.
+    /// (`w1` must hold `3 · hidden` values, `b1` and `w2` `hidden`), a weight is not finite or
+    /// the weights are too large for `f32` queries ([`MAX_DISCRIMINATOR_MAGNITUDE`]).
     pub fn new(weights: DiscriminatorWeights) -> Result<Self, DiscriminatorError> {
         let DiscriminatorWeights { activation, w1, b1, w2, b2 } = weights;
         let hidden = b1.len();
@@ -158,6 +171,9 @@ impl Discriminator {
         }
         if !w1.iter().chain(&b1).chain(&w2).chain([&b2]).all(|w| w.is_finite()) {
             return Err(DiscriminatorError::NotFinite);
+        }
+        if magnitude_bound(activation, &w1, &b1, &w2, b2) > MAX_DISCRIMINATOR_MAGNITUDE {
+            return Err(DiscriminatorError::TooLarge);
         }
         let mut groups = vec![Units::default(); hidden.div_ceil(GROUP)].into_boxed_slice();
         for k in 0..hidden {
@@ -355,6 +371,22 @@ impl<'de> serde::Deserialize<'de> for Discriminator {
     fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
         Self::new(DiscriminatorWeights::deserialize(d)?).map_err(crate::model_file::invalid)
     }
+}
+
+/// The largest of a network's hidden inputs `|b1 + w1·x|`, logit and gradient 1-norm over
+/// `x ∈ [−1, 1]³`, bounded above (in `f64`, which cannot overflow on finite `f32` weights):
+/// `|tanh|` and the activations' slopes are at most 1, a ReLU unit at most its input.
+fn magnitude_bound(activation: Activation, w1: &[f32], b1: &[f32], w2: &[f32], b2: f32) -> f64 {
+    let (mut largest, mut logit, mut gradient) = (0f64, f64::from(b2.abs()), 0f64);
+    for ((w_in, &b), &w_out) in w1.chunks_exact(3).zip(b1).zip(w2) {
+        let spread: f64 = w_in.iter().map(|w| f64::from(w.abs())).sum();
+        let input = f64::from(b.abs()) + spread;
+        let out = f64::from(w_out.abs());
+        largest = largest.max(input);
+        logit += out * if activation == Activation::Relu { input } else { 1.0 };
+        gradient += out * spread;
+    }
+    largest.max(logit).max(gradient)
 }
 
 /// Where a batch's results go.
@@ -575,6 +607,37 @@ mod tests {
         assert!(Discriminator::new(empty).is_err());
     }
 
+    #[test]
+    fn weights_whose_sums_overflow_are_refused() {
+        // Finite output weights of ±3.4·10³⁸ whose sum overflows to ∞ − ∞: a NaN probability.
+        let hidden = 24;
+        let w2: Vec<f32> = (0..hidden).map(|k| if k % 8 < 4 { 3.4e38 } else { -3.4e38 }).collect();
+        for activation in [Activation::Tanh, Activation::Relu] {
+            let w = DiscriminatorWeights {
+                activation,
+                w1: vec![0.0; 3 * hidden],
+                b1: vec![10.0; hidden],
+                w2: w2.clone(),
+                b2: 0.0,
+            };
+            assert_eq!(Discriminator::new(w).unwrap_err(), DiscriminatorError::TooLarge);
+        }
+        // A ReLU unit's input grows with its weights: large inputs times modest outputs too.
+        let relu = |w_in: f32, w_out: f32| DiscriminatorWeights {
+            activation: Activation::Relu,
+            w1: vec![w_in; 3],
+            b1: vec![0.0],
+            w2: vec![w_out],
+            b2: 0.0,
+        };
+        assert_eq!(Discriminator::new(relu(1e20, 1e11)).unwrap_err(), DiscriminatorError::TooLarge);
+        // The same input is fine under tanh (its output is at most 1), and large but safe
+        // weights load and give probabilities.
+        let d = Discriminator::new(DiscriminatorWeights { activation: Activation::Tanh, ..relu(1e20, 1e9) }).unwrap();
+        assert!((0.0..=1.0).contains(&d.probability(SwingTwist::new(0.3, -0.2, 1.0))));
+        let d = Discriminator::new(relu(1e14, 1e14)).unwrap();
+        assert!(d.probability(SwingTwist::new(0.3, 0.2, 1.0)) > 0.999);
+    }
     #[test]
     #[should_panic(expected = "3 rotations but 2 outputs")]
     fn batch_length_mismatch_panics() {

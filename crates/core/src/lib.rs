@@ -117,7 +117,9 @@ pub use calibrated::{
     FoldFigures, LevelFigures, MAX_LEVELS, RegionDataError, SubjectCounts, VoxelCounts, calibrate, check_coverage,
     check_sigma, swing_cell_measure,
 };
-pub use discriminator::{Activation, Discriminator, DiscriminatorError, DiscriminatorWeights};
+pub use discriminator::{
+    Activation, Discriminator, DiscriminatorError, DiscriminatorWeights, MAX_DISCRIMINATOR_MAGNITUDE,
+};
 pub use echo::{ECHO_CHARS, Shown, echo, shown, shown_path};
 pub use engine::{EngineBindError, EngineBinding, EngineJoint, EngineProjection, EngineSkeleton};
 pub use limit_set::{LimitSet, LimitSetError, LimitSource, MODEL_EXTENSION};
@@ -127,7 +129,7 @@ pub use manifest::{
     MANIFEST_FILE, MANIFEST_VERSION, MAX_MANIFEST_BYTES, ManifestEntry, ManifestError, ManifestErrorKind, SetManifest,
     SetProblem,
 };
-pub use model_file::{FORMAT_VERSION, MAX_MODEL_BYTES, ModelFileError, ModelFileErrorKind, write_atomic};
+pub use model_file::{FORMAT_VERSION, MAX_MODEL_BYTES, MAX_NAMES, ModelFileError, ModelFileErrorKind, write_atomic};
 pub use named::UnknownName;
 pub use projection::{
     JointProjection, Outcome, PROJECTION_EDGE, PROJECTION_MIN_WIDTH, PROJECTION_RIM, PoseProjection, ProjectError,

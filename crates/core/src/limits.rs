@@ -14,7 +14,9 @@ use std::path::Path;
 pub struct Provenance {
     /// Data set name, e.g. "Human3.6M exp maps".
     pub dataset: String,
-    /// Subjects or files the model was learned from.
+    /// Subjects or files the model was learned from, at most
+    /// [`MAX_NAMES`](crate::MAX_NAMES) (a longer list is not saved).
+    #[serde(with = "crate::model_file::bounded_names")]
     pub subjects: Vec<String>,
     /// The command that built the look-up map (without the output folder).
     pub map_command: String,

@@ -214,7 +214,8 @@ impl MapSource {
     }
 
     /// Whether the source is one this crate could have written: bins inside the grid, sorted
-    /// and unique, with finite, ordered bounds and counts that add up; usable parameters.
+    /// and unique, with ordered twist bounds in `[−π, π]` and counts that add up; usable
+    /// parameters and figures.
     fn check(&self, grid: Grid) -> Result<(), String> {
         if let Self::Calibrated { calibration: c, .. } = self {
             if grid.bin_deg() != calibrated::BIN_DEG {
@@ -233,13 +234,13 @@ impl MapSource {
                     c.chosen
                 ));
             }
-            return Ok(());
+            return c.check_figures();
         }
         let raw = self.raw_bins();
         let bad = |b: &RawBin| {
             b.index as usize >= grid.len()
                 || b.count == 0
-                || !(b.tau_min.is_finite() && b.tau_max.is_finite() && b.tau_min <= b.tau_max)
+                || !(-PI <= b.tau_min && b.tau_min <= b.tau_max && b.tau_max <= PI)
         };
         if let Some(b) = raw.iter().find(|b| bad(b)) {
             return Err(format!("invalid bin {b:?}"));
@@ -734,6 +735,10 @@ mod tests {
         let mut nan = raw.clone();
         nan[4].tau_max = f32::NAN;
         assert!(with_bins(nan).is_err());
+        // Finite but past ±π: a twist range no rotation has, and volumes past 1.
+        let mut wide = raw.clone();
+        (wide[5].tau_min, wide[5].tau_max) = (-3e38, 3e38);
+        assert!(with_bins(wide).is_err_and(|e| e.to_string().contains("invalid bin")));
         let mut outside = raw.clone();
         outside.last_mut().unwrap().index = 120 * 120;
         assert!(with_bins(outside).is_err());

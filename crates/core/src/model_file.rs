@@ -117,7 +117,8 @@ impl ModelFileError {
     }
 
     pub(crate) fn encode(name: impl AsRef<Path>, e: &postcard::Error) -> Self {
-        Self::new(name.as_ref(), ModelFileErrorKind::Encode(e.to_string()))
+        let why = REJECTED.with(|r| r.borrow_mut().take());
+        Self::new(name.as_ref(), ModelFileErrorKind::Encode(why.unwrap_or_else(|| e.to_string())))
     }
 }
 
@@ -174,7 +175,8 @@ pub fn from_bytes<T: DeserializeOwned>(path: &Path, bytes: &[u8]) -> Result<T, M
 }
 
 std::thread_local! {
-    /// The text of the last value a `Deserialize` refused through [`invalid`] on this thread.
+    /// The text of the last value a `Deserialize` refused through [`invalid`] on this thread,
+    /// or a `Serialize` through [`unwritable`].
     static REJECTED: std::cell::RefCell<Option<String>> = const { std::cell::RefCell::new(None) };
 }
 
@@ -183,6 +185,63 @@ std::thread_local! {
 /// "Serde Deserialization Error", dropping its text, so the text is also kept for
 /// [`from_bytes`] to report.
 pub(crate) fn invalid<E: serde::de::Error>(why: impl fmt::Display) -> E {
+    let text = why.to_string();
+    REJECTED.with(|r| *r.borrow_mut() = Some(text.clone()));
+    E::custom(text)
+}
+
+/// The most entries a list of names in a model file holds (the provenance's subjects, a
+/// calibration's folds): an empty name is one byte of the file but a `String` in memory, so
+/// this cap, not the file's size, bounds the memory such a list takes.
+pub const MAX_NAMES: usize = 65_536;
+
+/// A list of at most [`MAX_NAMES`] entries, for `#[serde(with = "bounded_names")]`: longer
+/// lists are refused both ways, so that what is written can be read back.
+pub(crate) mod bounded_names {
+    use super::{MAX_NAMES, invalid, unwritable};
+    use serde::de::{Deserialize, Deserializer, SeqAccess, Visitor};
+    use serde::ser::{Serialize, Serializer};
+    use std::{fmt, marker::PhantomData};
+
+    fn too_many(n: usize) -> String {
+        format!("a list of {n} names; a model file holds at most {MAX_NAMES}")
+    }
+
+    pub(crate) fn serialize<S: Serializer, T: Serialize>(list: &[T], s: S) -> Result<S::Ok, S::Error> {
+        if list.len() > MAX_NAMES {
+            return Err(unwritable(too_many(list.len())));
+        }
+        list.serialize(s)
+    }
+
+    pub(crate) fn deserialize<'de, D: Deserializer<'de>, T: Deserialize<'de>>(d: D) -> Result<Vec<T>, D::Error> {
+        struct Bounded<T>(PhantomData<T>);
+        impl<'de, T: Deserialize<'de>> Visitor<'de> for Bounded<T> {
+            type Value = Vec<T>;
+            fn expecting(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+                write!(f, "a list of at most {MAX_NAMES} entries")
+            }
+            fn visit_seq<A: SeqAccess<'de>>(self, mut seq: A) -> Result<Vec<T>, A::Error> {
+                if let Some(n) = seq.size_hint().filter(|&n| n > MAX_NAMES) {
+                    return Err(invalid(too_many(n)));
+                }
+                let mut list = Vec::new();
+                while let Some(x) = seq.next_element()? {
+                    if list.len() == MAX_NAMES {
+                        return Err(invalid(too_many(MAX_NAMES + 1)));
+                    }
+                    list.push(x);
+                }
+                Ok(list)
+            }
+        }
+        d.deserialize_seq(Bounded(PhantomData))
+    }
+}
+
+/// The error of a value that cannot be stored, for the `Serialize` impls of model-file types;
+/// its text is kept as [`invalid`] keeps a refused value's.
+pub(crate) fn unwritable<E: serde::ser::Error>(why: impl fmt::Display) -> E {
     let text = why.to_string();
     REJECTED.with(|r| *r.borrow_mut() = Some(text.clone()));
     E::custom(text)
@@ -324,6 +383,28 @@ mod tests {
         std::fs::File::create(&big).unwrap().set_len(MAX_MODEL_BYTES + 1).unwrap();
         let e = load::<Thing>(&big).unwrap_err();
         assert!(matches!(e.kind, ModelFileErrorKind::TooLarge { len } if len == MAX_MODEL_BYTES + 1), "{e}");
+    }
+
+    #[test]
+    fn a_list_of_names_is_bounded_both_ways() {
+        use crate::Provenance;
+        let many = vec![String::new(); MAX_NAMES + 1];
+        let p = Provenance { subjects: many.clone(), ..Provenance::default() };
+        let e = save(&tempfile::tempdir().unwrap().path().join("p.jlim"), &p).unwrap_err();
+        assert!(
+            e.to_string().ends_with("cannot encode the model: a list of 65537 names; a model file holds at most 65536"),
+            "{e}"
+        );
+        // The same fields, written without the bound: refused before the names are read.
+        let unbounded = (String::new(), many, String::new(), None::<String>, String::new(), None::<u64>);
+        let bytes = to_bytes(&unbounded).unwrap();
+        let e = from_bytes::<Provenance>(Path::new("p.jlim"), &bytes).unwrap_err();
+        assert!(
+            matches!(&e.kind, ModelFileErrorKind::Payload(w) if w == "a list of 65537 names; a model file holds at most 65536"),
+            "{e}"
+        );
+        let p = Provenance { subjects: vec!["S1".into(); MAX_NAMES], ..Provenance::default() };
+        assert_eq!(from_bytes::<Provenance>(Path::new("p.jlim"), &to_bytes(&p).unwrap()).unwrap(), p);
     }
 
     #[test]

@@ -242,6 +242,7 @@ impl SyntheticDataset {
 }
 
 /// Labels `n` samples drawn by `sample` with `map`.
+#[must_use]
 pub fn labelled<R: Rng + ?Sized>(
     map: &LookupMap,
     n: usize,
