@@ -32,6 +32,7 @@
 //! accepts.
 
 use crate::data;
+use crate::progress;
 use crate::scan::LimitsArg;
 use anyhow::{Context, Result, bail};
 use joint_limits::glam::{Quat, Vec3};
@@ -60,7 +61,9 @@ pub enum ExportFormat {
     half-angles as Jolt's and PhysX's cones read them, with their coverage and volume; the learned \
     discriminator's and look-up map's own coverage and volume; and the cone fitted to the map's \
     coverage instead. A cone well above the learned limits' volume at their coverage is a region \
-    that is not cone-shaped. --json: one object with the same figures, shares as fractions."
+    that is not cone-shaped. --json: one object with the same figures, shares as fractions.\n\n\
+    Time: a few minutes, most of it fitting (210 s on all of Human3.6M on 2 cores); progress \
+    bars on stderr show the files read and the joints fitted."
 )]
 pub struct ExportArgs {
     /// What to export.
@@ -572,6 +575,7 @@ fn region_samples(model: &JointModel, n: usize, seed: u64) -> Vec<Quat> {
 /// frame, not normalised (unit up to the readers' rounding), files read in parallel, in file
 /// order.
 fn data_rotations(files: &[PathBuf], format: Option<Format>, models: &[(usize, JointModel)]) -> Result<Vec<Vec<Quat>>> {
+    let bar = progress::bar(files.len() as u64, "files", "reading mocap");
     let per_file: Vec<Vec<Vec<Quat>>> = files
         .par_iter()
         .map(|path| {
@@ -592,9 +596,11 @@ fn data_rotations(files: &[PathBuf], format: Option<Format>, models: &[(usize, J
                     }
                 }
             }
+            bar.inc(1);
             Ok(out)
         })
         .collect::<Result<_>>()?;
+    bar.finish_and_clear();
     let mut all = vec![Vec::new(); models.len()];
     for file in per_file {
         for (a, f) in all.iter_mut().zip(file) {
@@ -747,12 +753,18 @@ pub fn export(args: &ExportArgs) -> Result<ConstraintsExport> {
             )
         }
     };
+    let bar = progress::bar(models.len() as u64, "joints", "fitting cones");
     let joints = models
         .par_iter()
         .zip(&rotations)
         .enumerate()
-        .map(|(k, ((_, m), r))| joint_constraint(m, r, args, args.seed.wrapping_add(1000 + k as u64)))
+        .map(|(k, ((_, m), r))| {
+            let fitted = joint_constraint(m, r, args, args.seed.wrapping_add(1000 + k as u64));
+            bar.inc(1);
+            fitted
+        })
         .collect::<Result<_>>()?;
+    bar.finish_and_clear();
     Ok(ConstraintsExport { limits: label, data, objective: OBJECTIVE, joints })
 }
 
