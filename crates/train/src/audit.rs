@@ -19,8 +19,9 @@ lowest discriminator probability:
   file, frame     the file and the frame's 0-based index in it
   time (s)        the frame's time from the start of the file
   joints outside  the joints the judge rejects in that frame
-  min p           the lowest discriminator probability of its joints (1 when judged by maps);
-                  ties at 0.000 are listed in file and frame order
+  min p           the lowest discriminator probability of its joints (1 when judged by maps),
+                  in scientific notation below 0.001 (2.23e-5), so that the order shows;
+                  equal values are listed in file and frame order
 Open a listed frame in the viewer with the same limits (it selects the first joint outside):
   cargo run --release -p viewer -- FILE --frame N --limits NAME
 
@@ -190,16 +191,22 @@ pub fn run(args: &AuditArgs) -> Result<()> {
         println!("\nWorst frames:\n\n| file | frame | time (s) | joints outside | min p |\n|---|---:|---:|---|---:|");
         for w in &a.worst {
             println!(
-                "| {} | {} | {:.2} | {} | {:.3} |",
+                "| {} | {} | {:.2} | {} | {} |",
                 w.file.display(),
                 w.frame,
                 w.time_s,
                 w.invalid.join(", "),
-                w.min_probability
+                probability_text(w.min_probability)
             );
         }
     }
     Ok(())
+}
+
+/// A probability as the worst-frames table shows it: three decimals, or three significant
+/// digits below 0.001, where three decimals would show distinct frames as equal.
+fn probability_text(p: f32) -> String {
+    if p > 0.0 && p < 1e-3 { format!("{p:.2e}") } else { format!("{p:.3}") }
 }
 
 #[cfg(test)]
@@ -207,6 +214,15 @@ mod tests {
     use super::*;
     use joint_limits::{Frame, MotionReader, PoseVerdict};
     use std::fmt::Write as _;
+
+    #[test]
+    fn small_probabilities_keep_their_order_in_the_table() {
+        assert_eq!(probability_text(2.226e-5), "2.23e-5");
+        assert_eq!(probability_text(2.291e-5), "2.29e-5");
+        assert_eq!(probability_text(0.0), "0.000");
+        assert_eq!(probability_text(0.0421), "0.042");
+        assert_eq!(probability_text(1.0), "1.000");
+    }
 
     /// Exp-map text whose joints swing far with the frame number, so that many frames of the
     /// shipped limits' joints are outside.
