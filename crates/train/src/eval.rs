@@ -29,10 +29,15 @@ Columns (percentages):
   map volume      share of all rotations (uniform on SO(3)) the map accepts: how tight it is.
                   Lower is tighter at the same acceptance; a joint that accepts half of all
                   rotations hardly limits anything.
-  net volume      the same for the discriminator. Good: close to the map volume (within 15 %
-                  of it), or the network has learned a different region.
+  net volume      the same for the discriminator. Good, for calibrated limits: within 15 % of
+                  the map volume, or the network has learned a different region (the shipped
+                  set: 1-13 % above). The paper's networks are 2.3-6 times their maps, which
+                  is expected: they fill the maps' one-bin voids (see net acc. boundary).
   net acc. SO(3)  agreement of discriminator and map on rotations uniform on SO(3). Most are
-                  far from the region and easy: expect 95 or more.
+                  far from the region and easy, so it is high, and lower for large regions,
+                  which put more of SO(3) near their boundary: on S8, calibrated 91-99.7
+                  (lowest LeftHand, 45 % of SO(3)), paper 88-98. Well below 90 for a small
+                  region: the network has not learned its map.
   net acc. boundary
                   agreement on rotations near the map's boundary (about half of them valid): the
                   hard cases; 50 is chance, 100 a network that follows the boundary exactly.
@@ -40,11 +45,16 @@ Columns (percentages):
                   expected and not a fault: their boundary is full of one-bin voids that the
                   network fills (its volume is several times the map's), so it accepts many
                   near-boundary rotations the map rejects.
-  net acc. cube   accuracy on the paper's synthetic test split, as trained (Table 1 of the paper
-                  reports 93-99).
+  net acc. cube   accuracy on the synthetic test split the network was trained with, as in
+                  the paper's Table 1 (which reports 94.4-99.4; the shipped paper set 96.6-99.5,
+                  the calibrated set 87.7-98.2, its samples crowding a tighter boundary).
   ASF accept      with --asf: share of the frames within the ASF's hand-made per-channel limits
                   of the joint's bone (every Euler angle of the bone's dof in its range).
-  ASF volume      with --asf: share of all rotations within those limits.
+  ASF volume      with --asf: share of all rotations within those limits. Read the two beside
+                  the learned limits': hand-made limits that accept less of real frames at
+                  a larger volume both refuse real poses and allow impossible ones.
+A '-' in the network columns: the set has no discriminators (maps only, as `train maps` writes
+them; `train table --maps DIR` trains them).
 Calibrated limits add their curve: at every coverage their calibration kept (the cross-validated
 share of an unseen person's frames), the map's acceptance / volume on this data. The coverage in
 [brackets] is the one the limits use. Pick the lowest coverage whose acceptance on people like

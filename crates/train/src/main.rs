@@ -13,7 +13,13 @@ use train::{audit, bench, compare, eval, export, maps, pipeline};
 ///
 /// Results go to stdout; progress bars and logs go to stderr.
 #[derive(Parser)]
-#[command(name = "train", version, args_conflicts_with_subcommands = true, subcommand_negates_reqs = true)]
+#[command(
+    name = "train",
+    version,
+    args_conflicts_with_subcommands = true,
+    subcommand_negates_reqs = true,
+    arg_required_else_help = true
+)]
 struct Cli {
     #[command(subcommand)]
     command: Option<Command>,

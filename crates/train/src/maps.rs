@@ -24,7 +24,21 @@ use std::time::Instant;
 #[command(after_help = "Example (the shipped maps):\n  \
     cargo run --release -p train -- maps --data ../shared/data/h36m --out assets/h36m/paper\n\n\
     Output: one <Joint>.jlim per joint in --out (default joint-limits/<mode> in the current \
-    folder); the per-joint table on stdout; progress, timing and the folder written on stderr.")]
+    folder); the tables on stdout; progress, timing and the folder written on stderr.\n\n\
+    Per joint: frames read; occupied, the swing bins holding data (Eq. 4); swing %, the share of \
+    the swing disk |s| <= 180° they cover; cube %, the valid share of the [-180°, 180°]³ cube \
+    (Eq. 6; not the share of SO(3), which `train eval` gives); twist range, the lowest and highest \
+    twist allowed in any bin. With --limits calibrated the calibration's table comes first: the \
+    blurs chosen (swing σ°, twist σ°); mass p, the share of the blurred density the region \
+    holds; CV accept and CV min, the mean and lowest share of a held-out fold's frames its \
+    fold's region accepts (the mean should equal --coverage; a low minimum marks a fold unlike \
+    the others); CV vol %, those regions' share of SO(3); volume %, the final region's, built \
+    from every fold.\n\n\
+    Choosing --coverage: 0.99 (the default) for a pose estimator that must not refuse real \
+    people; 0.95 for synthesis that must not produce odd poses, at about half the volume on \
+    the wide joints (`train eval` prints the whole curve). The blur lists need changing only \
+    for data much denser or sparser than Human3.6M: a joint whose chosen blur is the first \
+    or last of a list says to extend it.")]
 pub struct MapsArgs {
     /// Mocap data: a directory (searched recursively for .txt, .txt.gz, .csv and .bvh files)
     /// or a single file. Every file must share one skeleton.
@@ -211,6 +225,8 @@ pub struct MapsOutput {
     pub files: usize,
     /// Bytes read from disk.
     pub bytes: u64,
+    /// For calibrated limits, the calibration's table ([`calibrate::table`]).
+    pub calibration: Option<String>,
 }
 
 /// The command line that rebuilds these maps, for provenance: what was read and how, not
@@ -417,11 +433,12 @@ fn build_in_pool(args: &MapsArgs) -> Result<MapsOutput> {
     let bar = progress::bar(bytes, "bytes", "reading mocap");
     let start = Instant::now();
     let grid = args.grid();
+    let mut calibration = None;
     let (frames, models): (u64, Vec<JointModel>) = if args.limits == LimitsMode::Calibrated {
         let options = args.calibration_options();
         let built = calibrate::build_calibrated(&files, args.format, args.folds(), &options, &bar)?;
         bar.finish_and_clear();
-        eprint!("{}", calibrate::table(&built));
+        calibration = Some(calibrate::table(&built));
         let provenance = provenance(args, &built.skeleton, &files);
         let frames = built.frames;
         let models: Vec<JointModel> = built
@@ -473,7 +490,7 @@ fn build_in_pool(args: &MapsArgs) -> Result<MapsOutput> {
         let per_joint = if args.limits == LimitsMode::Calibrated { 3 } else { 2 };
         eprintln!("wrote {} pictures to {}", per_joint * models.len(), dir.display());
     }
-    Ok(MapsOutput { models, written, frames, files: files.len(), bytes })
+    Ok(MapsOutput { models, written, frames, files: files.len(), bytes, calibration })
 }
 
 /// Draws both pictures of every model into `sink`.
@@ -509,7 +526,7 @@ pub fn run(args: &MapsArgs) -> Result<()> {
             m.map().grid().bin_deg()
         );
     }
-    print!("{}", table(&out.models));
+    print!("{}{}", out.calibration.as_deref().unwrap_or_default(), table(&out.models));
     Ok(())
 }
 
