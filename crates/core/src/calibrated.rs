@@ -362,9 +362,9 @@ pub struct Calibration {
     pub mode: SwingTwist,
     /// The chosen parameters.
     pub params: CalibratedParams,
-    /// Per fold, at the chosen parameters; at most [`MAX_NAMES`](crate::MAX_NAMES)
+    /// Per fold, at the chosen parameters; at most [`MAX_LIST_ENTRIES`](crate::MAX_LIST_ENTRIES)
     /// are saved.
-    #[serde(with = "crate::model_file::bounded_names")]
+    #[serde(with = "crate::model_file::bounded_list")]
     pub folds: Vec<FoldFigures>,
     /// Every candidate tried, in the order tried (swing σ slowest).
     pub candidates: Vec<CandidateFigures>,
@@ -375,9 +375,12 @@ pub struct Calibration {
 impl Calibration {
     /// Whether the stored figures are ones [`calibrate`] could have made: the mode a rotation
     /// of the voxel grid, parameters as [`calibrate`] takes them (the chosen level's coverage),
-    /// and every fraction a number in `[0, 1]`; the text of the first that is not.
+    /// and every fraction a number in `[0, 1]` (volumes within 10⁻⁶ of it); the text of the
+    /// first that is not.
     pub(crate) fn check_figures(&self) -> Result<(), String> {
         let fraction = |x: f64| (0.0..=1.0).contains(&x);
+        // Volumes are sums of per-cell quadratures, which add up to 1 only within 10⁻⁸.
+        let volume = |x: f64| (0.0..=1.0 + 1e-6).contains(&x);
         let mass = |x: f64| x > 0.0 && x <= 1.0;
         let blurs = |swing: f32, twist: f32| check_sigma(swing).is_ok() && check_sigma(twist).is_ok();
         let m = self.mode;
@@ -399,7 +402,7 @@ impl Calibration {
             check_coverage(l.coverage).is_ok()
                 && mass(l.mass_fraction)
                 && fraction(l.mean_acceptance)
-                && fraction(l.mean_so3_volume)
+                && volume(l.mean_so3_volume)
         };
         if let Some(l) = self.levels.iter().find(|l| !level(l)) {
             return Err(format!(
@@ -407,16 +410,22 @@ impl Calibration {
             ));
         }
         let fold =
-            |f: &FoldFigures| fraction(f.acceptance) && fraction(f.so3_volume) && mass(f.mass_fraction_for_coverage);
+            |f: &FoldFigures| fraction(f.acceptance) && volume(f.so3_volume) && mass(f.mass_fraction_for_coverage);
         if let Some(f) = self.folds.iter().find(|f| !fold(f)) {
-            return Err(format!("calibration fold {f:?}: expected fractions in [0, 1] and a mass fraction in (0, 1]"));
+            return Err(format!(
+                "calibration fold {}: acceptance {}, volume {}, mass fraction {}; expected fractions in [0, 1] and a mass fraction in (0, 1]",
+                crate::echo::echo(f.held_out.as_bytes()),
+                f.acceptance,
+                f.so3_volume,
+                f.mass_fraction_for_coverage
+            ));
         }
         let candidate = |k: &CandidateFigures| {
             blurs(k.swing_sigma_deg, k.twist_sigma_deg)
                 && mass(k.mass_fraction)
                 && fraction(k.mean_acceptance)
                 && fraction(k.min_acceptance)
-                && fraction(k.mean_so3_volume)
+                && volume(k.mean_so3_volume)
         };
         if let Some(k) = self.candidates.iter().find(|k| !candidate(k)) {
             return Err(format!(
@@ -1468,6 +1477,10 @@ mod tests {
         };
         let c = calibrate(&subjects(5, 3, 5_000), &options).unwrap();
         assert_eq!(c.check_figures(), Ok(()));
+        // A region of every voxel: its cells' quadratures add up to 1 within 10⁻⁸.
+        let mut whole = c.clone();
+        whole.folds[0].so3_volume = 1.000_000_006;
+        assert_eq!(whole.check_figures(), Ok(()));
         let load = |c: &Calibration| {
             let bytes = postcard::to_stdvec(&crate::LookupMap::from_calibration(c.clone(), 15_000)).unwrap();
             postcard::from_bytes::<crate::LookupMap>(&bytes).map(|_| ())

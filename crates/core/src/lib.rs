@@ -129,7 +129,9 @@ pub use manifest::{
     MANIFEST_FILE, MANIFEST_VERSION, MAX_MANIFEST_BYTES, ManifestEntry, ManifestError, ManifestErrorKind, SetManifest,
     SetProblem,
 };
-pub use model_file::{FORMAT_VERSION, MAX_MODEL_BYTES, MAX_NAMES, ModelFileError, ModelFileErrorKind, write_atomic};
+pub use model_file::{
+    FORMAT_VERSION, MAX_LIST_ENTRIES, MAX_MODEL_BYTES, ModelFileError, ModelFileErrorKind, write_atomic,
+};
 pub use named::UnknownName;
 pub use projection::{
     JointProjection, Outcome, PROJECTION_EDGE, PROJECTION_MIN_WIDTH, PROJECTION_RIM, PoseProjection, ProjectError,

@@ -6,7 +6,7 @@
 //! the same files held in memory ([`LimitSet::from_bytes`], [`LimitSet::from_bytes_checked`],
 //! e.g. embedded in a binary); [`LimitSet::bind`] pairs it with a skeleton.
 
-use crate::echo::shown_path;
+use crate::echo::{shown, shown_path};
 use crate::limits::JointModel;
 use crate::manifest::{MANIFEST_FILE, ManifestError, SetManifest, SetProblem};
 use crate::model_file::ModelFileError;
@@ -88,7 +88,7 @@ impl fmt::Display for LimitSetError {
             ),
             Self::Model(e) => write!(f, "{e}"),
             Self::Duplicate { joint, path } => {
-                write!(f, "{}: a second model of joint '{joint}' in the same set", shown_path(path))
+                write!(f, "{}: a second model of joint '{}' in the same set", shown_path(path), shown(joint))
             }
             Self::Manifest(e) => write!(f, "{e}"),
             Self::Mismatch { source, run, problems } => write!(

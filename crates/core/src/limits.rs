@@ -15,8 +15,8 @@ pub struct Provenance {
     /// Data set name, e.g. "Human3.6M exp maps".
     pub dataset: String,
     /// Subjects or files the model was learned from, at most
-    /// [`MAX_NAMES`](crate::MAX_NAMES) (a longer list is not saved).
-    #[serde(with = "crate::model_file::bounded_names")]
+    /// [`MAX_LIST_ENTRIES`](crate::MAX_LIST_ENTRIES) (a longer list is not saved).
+    #[serde(with = "crate::model_file::bounded_list")]
     pub subjects: Vec<String>,
     /// The command that built the look-up map (without the output folder).
     pub map_command: String,

@@ -81,10 +81,12 @@ impl LookupMapBuilder {
         self.samples
     }
 
-    /// Adds one sample (Eqs. 4–5). Non-finite samples are ignored.
+    /// Adds one sample (Eqs. 4–5). Samples that are not finite, or whose twist lies outside
+    /// `[−π, π]` (no decomposition gives one), are ignored, so that every map built can be
+    /// stored and loaded.
     #[inline]
     pub fn add(&mut self, st: SwingTwist) {
-        if !(st.s1.is_finite() && st.s2.is_finite() && st.tau.is_finite()) {
+        if !(st.s1.is_finite() && st.s2.is_finite() && (-PI..=PI).contains(&st.tau)) {
             return;
         }
         let (i1, i2) = (self.grid.axis_bin(st.s1), self.grid.axis_bin(st.s2));
@@ -739,6 +741,11 @@ mod tests {
         let mut wide = raw.clone();
         (wide[5].tau_min, wide[5].tau_max) = (-3e38, 3e38);
         assert!(with_bins(wide).is_err_and(|e| e.to_string().contains("invalid bin")));
+        // So the builder never makes such a bin: a twist past ±π is not a sample.
+        let mut b = LookupMapBuilder::new(grid(2.0));
+        b.add(SwingTwist::new(0.1, 0.1, 3e38));
+        b.add(SwingTwist::new(0.1, 0.1, -3.2));
+        assert_eq!((b.samples(), b.build().occupied_bins()), (0, 0));
         let mut outside = raw.clone();
         outside.last_mut().unwrap().index = 120 * 120;
         assert!(with_bins(outside).is_err());
@@ -752,7 +759,7 @@ mod tests {
         /// all of them (the streaming, parallel build relies on it).
         #[test]
         fn merges_of_any_partition_are_the_whole(
-            samples in proptest::collection::vec((-3.2f32..3.2, -3.2f32..3.2, -3.2f32..3.2, 0usize..4), 1..400),
+            samples in proptest::collection::vec((-3.2f32..3.2, -3.2f32..3.2, -PI..PI, 0usize..4), 1..400),
             bin in proptest::sample::select(vec![1.0f32, 2.5, 7.0, 45.0]),
         ) {
             let grid = grid(bin);

@@ -21,7 +21,7 @@
 //! eight hexadecimal digits) and its path inside the folder (`/`-separated, the rest of the
 //! line); `end` gives the number of `file` lines, so a cut manifest is told from a whole one.
 
-use crate::echo::{echo, shown_path};
+use crate::echo::{echo, shown, shown_path};
 use std::fmt;
 use std::path::{Component, Path, PathBuf};
 
@@ -376,12 +376,16 @@ impl SetProblem {
 impl fmt::Display for SetProblem {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
-            Self::Missing { name } => write!(f, "{name} is missing"),
-            Self::Unlisted { name } => write!(f, "{name} is not part of the set"),
+            Self::Missing { name } => write!(f, "{} is missing", shown(name)),
+            Self::Unlisted { name } => write!(f, "{} is not part of the set", shown(name)),
             Self::Changed { listed, found } => write!(
                 f,
                 "{} is not the file the set was written with ({} bytes, CRC-32 {:08x}; the manifest lists {} bytes, CRC-32 {:08x})",
-                listed.name, found.len, found.crc32, listed.len, listed.crc32
+                shown(&listed.name),
+                found.len,
+                found.crc32,
+                listed.len,
+                listed.crc32
             ),
         }
     }

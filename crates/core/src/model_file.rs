@@ -127,6 +127,8 @@ impl ModelFileError {
 /// # Errors
 /// If serialisation fails.
 pub fn to_bytes<T: Serialize>(value: &T) -> Result<Vec<u8>, postcard::Error> {
+    // No text of an earlier value may stand for this one's failure.
+    REJECTED.with(|r| r.borrow_mut().take());
     let payload = postcard::to_stdvec(value)?;
     let mut out = Vec::with_capacity(HEADER + payload.len());
     out.extend_from_slice(&MAGIC);
@@ -185,30 +187,35 @@ std::thread_local! {
 /// "Serde Deserialization Error", dropping its text, so the text is also kept for
 /// [`from_bytes`] to report.
 pub(crate) fn invalid<E: serde::de::Error>(why: impl fmt::Display) -> E {
-    let text = why.to_string();
-    REJECTED.with(|r| *r.borrow_mut() = Some(text.clone()));
-    E::custom(text)
+    E::custom(remember(why))
 }
 
-/// The most entries a list of names in a model file holds (the provenance's subjects, a
-/// calibration's folds): an empty name is one byte of the file but a `String` in memory, so
-/// this cap, not the file's size, bounds the memory such a list takes.
-pub const MAX_NAMES: usize = 65_536;
+/// Keeps `why`'s text for [`from_bytes`] or [`ModelFileError::encode`] to report, and returns it.
+fn remember(why: impl fmt::Display) -> String {
+    let text = why.to_string();
+    REJECTED.with(|r| *r.borrow_mut() = Some(text.clone()));
+    text
+}
 
-/// A list of at most [`MAX_NAMES`] entries, for `#[serde(with = "bounded_names")]`: longer
+/// The most entries a model file's lists of subjects hold (the provenance's subjects, a
+/// calibration's folds, one per subject): an empty name is one byte of the file but a `String`
+/// (24 bytes) in memory, so this cap, not the file's size, bounds the memory such a list takes.
+pub const MAX_LIST_ENTRIES: usize = 65_536;
+
+/// A list of at most [`MAX_LIST_ENTRIES`] entries, for `#[serde(with = "bounded_list")]`: longer
 /// lists are refused both ways, so that what is written can be read back.
-pub(crate) mod bounded_names {
-    use super::{MAX_NAMES, invalid, unwritable};
+pub(crate) mod bounded_list {
+    use super::{MAX_LIST_ENTRIES, invalid, unwritable};
     use serde::de::{Deserialize, Deserializer, SeqAccess, Visitor};
     use serde::ser::{Serialize, Serializer};
     use std::{fmt, marker::PhantomData};
 
     fn too_many(n: usize) -> String {
-        format!("a list of {n} names; a model file holds at most {MAX_NAMES}")
+        format!("a list of {n} entries; a model file's lists hold at most {MAX_LIST_ENTRIES}")
     }
 
     pub(crate) fn serialize<S: Serializer, T: Serialize>(list: &[T], s: S) -> Result<S::Ok, S::Error> {
-        if list.len() > MAX_NAMES {
+        if list.len() > MAX_LIST_ENTRIES {
             return Err(unwritable(too_many(list.len())));
         }
         list.serialize(s)
@@ -219,16 +226,16 @@ pub(crate) mod bounded_names {
         impl<'de, T: Deserialize<'de>> Visitor<'de> for Bounded<T> {
             type Value = Vec<T>;
             fn expecting(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-                write!(f, "a list of at most {MAX_NAMES} entries")
+                write!(f, "a list of at most {MAX_LIST_ENTRIES} entries")
             }
             fn visit_seq<A: SeqAccess<'de>>(self, mut seq: A) -> Result<Vec<T>, A::Error> {
-                if let Some(n) = seq.size_hint().filter(|&n| n > MAX_NAMES) {
+                if let Some(n) = seq.size_hint().filter(|&n| n > MAX_LIST_ENTRIES) {
                     return Err(invalid(too_many(n)));
                 }
                 let mut list = Vec::new();
                 while let Some(x) = seq.next_element()? {
-                    if list.len() == MAX_NAMES {
-                        return Err(invalid(too_many(MAX_NAMES + 1)));
+                    if list.len() == MAX_LIST_ENTRIES {
+                        return Err(invalid(too_many(MAX_LIST_ENTRIES + 1)));
                     }
                     list.push(x);
                 }
@@ -242,9 +249,7 @@ pub(crate) mod bounded_names {
 /// The error of a value that cannot be stored, for the `Serialize` impls of model-file types;
 /// its text is kept as [`invalid`] keeps a refused value's.
 pub(crate) fn unwritable<E: serde::ser::Error>(why: impl fmt::Display) -> E {
-    let text = why.to_string();
-    REJECTED.with(|r| *r.borrow_mut() = Some(text.clone()));
-    E::custom(text)
+    E::custom(remember(why))
 }
 
 /// Reads a model file.
@@ -388,11 +393,12 @@ mod tests {
     #[test]
     fn a_list_of_names_is_bounded_both_ways() {
         use crate::Provenance;
-        let many = vec![String::new(); MAX_NAMES + 1];
+        let many = vec![String::new(); MAX_LIST_ENTRIES + 1];
         let p = Provenance { subjects: many.clone(), ..Provenance::default() };
         let e = save(&tempfile::tempdir().unwrap().path().join("p.jlim"), &p).unwrap_err();
         assert!(
-            e.to_string().ends_with("cannot encode the model: a list of 65537 names; a model file holds at most 65536"),
+            e.to_string()
+                .ends_with("cannot encode the model: a list of 65537 entries; a model file's lists hold at most 65536"),
             "{e}"
         );
         // The same fields, written without the bound: refused before the names are read.
@@ -400,10 +406,10 @@ mod tests {
         let bytes = to_bytes(&unbounded).unwrap();
         let e = from_bytes::<Provenance>(Path::new("p.jlim"), &bytes).unwrap_err();
         assert!(
-            matches!(&e.kind, ModelFileErrorKind::Payload(w) if w == "a list of 65537 names; a model file holds at most 65536"),
+            matches!(&e.kind, ModelFileErrorKind::Payload(w) if w == "a list of 65537 entries; a model file's lists hold at most 65536"),
             "{e}"
         );
-        let p = Provenance { subjects: vec!["S1".into(); MAX_NAMES], ..Provenance::default() };
+        let p = Provenance { subjects: vec!["S1".into(); MAX_LIST_ENTRIES], ..Provenance::default() };
         assert_eq!(from_bytes::<Provenance>(Path::new("p.jlim"), &to_bytes(&p).unwrap()).unwrap(), p);
     }
 

@@ -1,6 +1,6 @@
 //! Whole-set writes: a folder of files replaced entirely or not at all ([`SetWriter`]).
 
-use crate::echo::shown_path;
+use crate::echo::{shown, shown_path};
 use crate::manifest::{ManifestEntry, ManifestError, SetManifest, SetProblem, check_name, is_model_name};
 use crate::{MANIFEST_FILE, MODEL_EXTENSION};
 use std::fmt;
@@ -78,7 +78,7 @@ impl fmt::Display for SetWriteError {
             Self::Busy { target, lock, holder } => {
                 write!(f, "{}: another run is writing this folder (it holds {}", shown_path(target), shown_path(lock))?;
                 if !holder.is_empty() {
-                    write!(f, ": {holder}")?;
+                    write!(f, ": {}", shown(holder))?;
                 }
                 f.write_str("); wait for it to finish, or write elsewhere")
             }

@@ -8,6 +8,7 @@
 //! `R_global = R_global(parent) * R_local`, and its position is
 //! `p = p(parent) + R_global(parent) * offset`.
 
+use crate::echo::shown;
 use crate::swing_twist::JointFrame;
 use glam::{Quat, Vec3};
 use std::fmt;
@@ -72,15 +73,15 @@ impl fmt::Display for SkeletonError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
             Self::Empty => f.write_str("a skeleton needs at least one joint"),
-            Self::RootHasParent { joint } => write!(f, "the root joint '{joint}' has a parent"),
+            Self::RootHasParent { joint } => write!(f, "the root joint '{}' has a parent", shown(joint)),
             Self::SecondRoot { index, joint } => {
-                write!(f, "joint {index} '{joint}' has no parent but is not the first joint (the root)")
+                write!(f, "joint {index} '{}' has no parent but is not the first joint (the root)", shown(joint))
             }
             Self::ParentAfterChild { index, joint, parent } => {
-                write!(f, "joint {index} '{joint}' has parent {parent}, which does not precede it")
+                write!(f, "joint {index} '{}' has parent {parent}, which does not precede it", shown(joint))
             }
             Self::NonFiniteOffset { index, joint } => {
-                write!(f, "joint {index} '{joint}' has a NaN or infinite offset")
+                write!(f, "joint {index} '{}' has a NaN or infinite offset", shown(joint))
             }
         }
     }
@@ -484,28 +485,40 @@ pub enum Mismatch {
 
 impl fmt::Display for Mismatch {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        let or_none = |n: &Option<String>, none: &str| n.clone().unwrap_or_else(|| none.to_owned());
+        // Names come from the data and from model files: shown with their control characters
+        // escaped.
+        let or_none =
+            |n: &Option<String>, none: &str| n.as_deref().map_or_else(|| none.to_owned(), |n| shown(n).to_string());
         match self {
-            Self::MissingJoint { joint } => write!(f, "{joint}: no joint of that name"),
+            Self::MissingJoint { joint } => write!(f, "{}: no joint of that name", shown(joint)),
             Self::Parent { joint, expected, found } => {
-                write!(f, "{joint}: its parent is {}, the limits were learned with {expected}", or_none(found, "none"))
+                write!(
+                    f,
+                    "{}: its parent is {}, the limits were learned with {}",
+                    shown(joint),
+                    or_none(found, "none"),
+                    shown(expected)
+                )
             }
             Self::Child { joint, expected, found } => write!(
                 f,
-                "{joint}: its bone runs to {}, the limits were learned with {}",
+                "{}: its bone runs to {}, the limits were learned with {}",
+                shown(joint),
                 or_none(found, "an end site"),
                 or_none(expected, "an end site")
             ),
             Self::TwistAxis { joint, expected, found: Some(found) } => write!(
                 f,
-                "{joint}: its bone points along {:.3?}, the limits were learned along {:.3?} ({:.1}° apart, at most {TWIST_AXIS_TOLERANCE_DEG}°)",
+                "{}: its bone points along {:.3?}, the limits were learned along {:.3?} ({:.1}° apart, at most {TWIST_AXIS_TOLERANCE_DEG}°)",
+                shown(joint),
                 found.to_array(),
                 expected.to_array(),
                 found.angle_between(*expected).to_degrees()
             ),
             Self::TwistAxis { joint, expected, found: None } => write!(
                 f,
-                "{joint}: it has no bone (no child or end site) to twist about; the limits were learned along {:.3?}",
+                "{}: it has no bone (no child or end site) to twist about; the limits were learned along {:.3?}",
+                shown(joint),
                 expected.to_array()
             ),
         }

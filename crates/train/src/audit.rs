@@ -192,7 +192,7 @@ pub fn run(args: &AuditArgs) -> Result<()> {
         for w in &a.worst {
             println!(
                 "| {} | {} | {:.2} | {} | {} |",
-                w.file.display(),
+                joint_limits::shown_path(&w.file),
                 w.frame,
                 w.time_s,
                 w.invalid.join(", "),

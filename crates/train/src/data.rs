@@ -11,7 +11,7 @@
 use anyhow::{Context, Result, bail};
 use indicatif::ProgressBar;
 use joint_limits::{Decomposition, Format, Grid, JointSpec, LookupMapBuilder, MotionReader, MotionSamples, Skeleton};
-use joint_limits::{SkipReason, Skipped, motion_files};
+use joint_limits::{SkipReason, Skipped, motion_files, shown_path};
 use rayon::prelude::*;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -30,7 +30,7 @@ pub fn limited_specs(skeleton: &Skeleton) -> Vec<JointSpec> {
 /// If `data` does not exist, cannot be listed, or holds no mocap file.
 pub fn find_files(data: &Path) -> Result<Vec<PathBuf>> {
     if !data.exists() {
-        bail!("{}: no such file or directory; expected mocap data (a directory or a file)", data.display());
+        bail!("{}: no such file or directory; expected mocap data (a directory or a file)", shown_path(data));
     }
     let found = motion_files(data)?;
     for line in skipped_warnings(&found.skipped) {
@@ -40,7 +40,7 @@ pub fn find_files(data: &Path) -> Result<Vec<PathBuf>> {
     if files.is_empty() {
         bail!(
             "{}: no mocap files found (expected .txt, .csv, .bvh or .amc files, each optionally .gz, searched recursively)",
-            data.display()
+            shown_path(data)
         );
     }
     Ok(files)
@@ -69,12 +69,12 @@ pub fn skipped_warnings(skipped: &[Skipped]) -> Vec<String> {
             match reason {
                 SkipReason::Duplicate(taken) => format!(
                     "warning: skipped {n} {paths} reaching a file or folder already read (a symbolic link or a link loop), each read once; the first: {} (the same as {})",
-                    first.path.display(),
-                    taken.display()
+                    shown_path(&first.path),
+                    shown_path(taken)
                 ),
                 SkipReason::NotRegular(kind) => format!(
                     "warning: skipped {n} {paths} named like mocap but {kind}, not a regular file, so not opened; the first: {}",
-                    first.path.display()
+                    shown_path(&first.path)
                 ),
             }
         })
@@ -160,8 +160,8 @@ pub fn open_matching(
     let decomposition = Decomposition::of_specs(reader.skeleton(), specs).map_err(|m| {
         anyhow::anyhow!(
             "{}: its skeleton differs from that of {} ({m}); read one data set at a time",
-            path.display(),
-            first.display()
+            shown_path(path),
+            shown_path(first)
         )
     })?;
     Ok((reader, decomposition))
@@ -213,11 +213,11 @@ pub fn build_maps(files: &[PathBuf], format: Option<Format>, grid: Grid, progres
     let skeleton = MotionReader::open(first, format)?.skeleton().clone();
     let specs = limited_specs(&skeleton);
     if specs.is_empty() {
-        bail!("{}: its skeleton has no three-DoF joint with a child to learn limits for", first.display());
+        bail!("{}: its skeleton has no three-DoF joint with a child to learn limits for", shown_path(first));
     }
     let sizes: Vec<u64> = files
         .iter()
-        .map(|f| std::fs::metadata(f).map(|m| m.len()).with_context(|| format!("{}: cannot read", f.display())))
+        .map(|f| std::fs::metadata(f).map(|m| m.len()).with_context(|| format!("{}: cannot read", shown_path(f))))
         .collect::<Result<_>>()?;
     // Files after a known failure are skipped; files before it still run, so the error
     // reported is always that of the first failing file.
@@ -253,7 +253,7 @@ pub fn build_maps(files: &[PathBuf], format: Option<Format>, grid: Grid, progres
     if total.frames == 0 {
         bail!(
             "{}: no frames in {} file(s); limits need at least one frame of motion",
-            files.first().map_or_else(String::new, |f| f.display().to_string()),
+            files.first().map_or_else(String::new, |f| shown_path(f).to_string()),
             files.len()
         );
     }

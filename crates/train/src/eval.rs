@@ -53,7 +53,7 @@ Columns (percentages):
   ASF volume      with --asf: share of all rotations within those limits. Read the two beside
                   the learned limits': hand-made limits that accept less of real frames at
                   a larger volume both refuse real poses and allow impossible ones.
-A '-' in the network columns: the set has no discriminators (maps only, as `train maps` writes
+A '–' in the network columns: the set has no discriminators (maps only, as `train maps` writes
 them; `train table --maps DIR` trains them).
 Calibrated limits add their curve: at every coverage their calibration kept (the cross-validated
 share of an unseen person's frames), the map's acceptance / volume on this data. The coverage in

@@ -82,8 +82,10 @@ fn main() -> std::process::ExitCode {
         Ok(()) => std::process::ExitCode::SUCCESS,
         Err(e) => {
             // Paths named in the contexts are the user's or a folder's: no control character of
-            // theirs reaches the terminal.
-            eprintln!("error: {}", shown(&format!("{e:#}")));
+            // theirs reaches the terminal. Line by line, as some messages list causes a line each.
+            let text = format!("{e:#}");
+            let lines: Vec<String> = text.split('\n').map(|l| shown(l).to_string()).collect();
+            eprintln!("error: {}", lines.join("\n"));
             std::process::ExitCode::FAILURE
         }
     }

@@ -31,8 +31,8 @@ use std::time::Instant;
     twist allowed in any bin. With --limits calibrated the calibration's table comes first: the \
     blurs chosen (swing σ°, twist σ°); mass p, the share of the blurred density the region \
     holds; CV accept and CV min, the mean and lowest share of a held-out fold's frames its \
-    fold's region accepts (the mean should equal --coverage; a low minimum marks a fold unlike \
-    the others); CV vol %, those regions' share of SO(3); volume %, the final region's, built \
+    fold's region accepts (the mean reaches --coverage, or the row says '(coverage not \
+    reached)'; a low minimum marks a fold unlike the others); CV vol %, those regions' share of SO(3); volume %, the final region's, built \
     from every fold.\n\n\
     Choosing --coverage: 0.99 (the default) for a pose estimator that must not refuse real \
     people; 0.95 for synthesis that must not produce odd poses, at about half the volume on \

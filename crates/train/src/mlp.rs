@@ -113,7 +113,7 @@ impl Mlp {
             w2: p[4 * h..5 * h].to_vec(),
             b2: p[5 * h],
         })
-        .expect("finite parameters of matching lengths")
+        .expect("trained parameters: finite, of matching lengths, far below f32's range")
     }
 
     /// The mean binary cross-entropy over a batch and its gradient (into `grad`, same layout

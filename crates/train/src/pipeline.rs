@@ -184,8 +184,8 @@ pub struct PipelineArgs {
     accuracy %, the share classified as the map does (the paper: 94.4-99.4; higher is better); \
     false positive %, invalid samples judged valid (rotations the limits would wrongly allow), \
     and false negative %, valid samples judged invalid (poses wrongly refused), each a share of \
-    the test split, lower is better; optimal hidden, the hidden size whose best network scored \
-    highest on validation; best validation accuracy at h = 4 / 8 / 16 / 32, the best of the \
+    the test split, lower is better; optimal hidden, the smallest hidden size whose best network is \
+    within 0.2 points of the best size's on validation; best validation accuracy at h = 4 / 8 / 16 / 32, the best of the \
     --ensemble networks of each size (a plateau says a larger network buys little).")]
 pub struct TableArgs {
     #[command(flatten)]

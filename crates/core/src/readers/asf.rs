@@ -47,7 +47,7 @@
 use super::input::{self, MAX_JOINTS, MAX_ROTATION_RAD, echo};
 use super::number::parse_f32;
 use super::{Frame, ReadError};
-use crate::echo::shown_path;
+use crate::echo::{shown, shown_path};
 use crate::skeleton::{Joint, Skeleton};
 use glam::{EulerRot, Quat, Vec3};
 use std::cell::Cell;
@@ -449,7 +449,7 @@ pub fn find_asf(amc: &Path) -> Result<PathBuf, ReadError> {
         0,
         format!(
             "cannot find the ASF skeleton of this AMC: no {} in {}, and the folder holds {} .asf files, not one; put its .asf beside it under one of these names, or pass the skeleton explicitly (AmcReader::new with AsfSkeleton::from_file)",
-            tried.join(" or "),
+            shown(&tried.join(" or ")),
             shown_path(&dir),
             asfs.len()
         ),
@@ -689,7 +689,7 @@ impl<'a> AsfParser<'a> {
                 return Err(self.err(
                     l.no,
                     format!(
-                        "the length multiplier {:e} is too small to divide by; expected at least {:e}",
+                        "the length multiplier {:e} is too small to divide by; expected more than {:e}",
                         units.length,
                         1.0 / f32::MAX
                     ),
@@ -1136,8 +1136,7 @@ impl<R: BufRead> AmcReader<R> {
             if text.is_empty() || text.starts_with('#') {
                 continue;
             }
-            if let Some(n) = frame_number(&text) {
-                let n = n.map_err(|m| ReadError::syntax(&r.path, r.line_no, m))?;
+            if let Some(n) = frame_number(&text, &r.path, r.line_no)? {
                 r.pending = Some((n, r.line_no));
                 break;
             }
@@ -1230,8 +1229,8 @@ impl<R: BufRead> AmcReader<R> {
             let mut fields = trimmed.split(|b| b.is_ascii_whitespace()).filter(|f| !f.is_empty());
             let name = fields.next().unwrap_or_default();
             let name = String::from_utf8_lossy(name);
-            if let Some(n) = frame_number(&name).filter(|_| fields.clone().next().is_none()) {
-                let n = n.map_err(|m| ReadError::syntax(&self.path, self.line_no, m))?;
+            let alone = fields.clone().next().is_none();
+            if let Some(n) = if alone { frame_number(&name, &self.path, self.line_no)? } else { None } {
                 // A number out of sequence is a lost or repeated frame, not a pose.
                 let next = number.checked_add(1);
                 if next != Some(n) {
@@ -1386,12 +1385,17 @@ impl<R: BufRead> AmcReader<R> {
     }
 }
 
-/// The frame number a line holds alone, if it is one (digits only): its value, or the error's
-/// text if it does not fit a `u64`.
-fn frame_number(text: &str) -> Option<Result<u64, String>> {
+/// The frame number a line of `path` holds alone, if it is one (digits only).
+///
+/// # Errors
+/// A number past `u64`, naming the line.
+fn frame_number(text: &str, path: &Path, line: usize) -> Result<Option<u64>, ReadError> {
     let t = text.trim();
-    (!t.is_empty() && t.bytes().all(|b| b.is_ascii_digit()))
-        .then(|| t.parse().map_err(|_| format!("frame number {}; expected at most {}", echo(t.as_bytes()), u64::MAX)))
+    if t.is_empty() || !t.bytes().all(|b| b.is_ascii_digit()) {
+        return Ok(None);
+    }
+    let too_large = || format!("frame number {}; expected at most {}", echo(t.as_bytes()), u64::MAX);
+    t.parse().map(Some).map_err(|_| ReadError::syntax(path, line, too_large()))
 }
 
 /// Whether the start of a file reads as AMC: after `#` comments, `:FULLY-SPECIFIED`,
@@ -1893,7 +1897,7 @@ a 0
         assert_eq!(e.line, 6, "{e}");
         assert!(
             e.to_string()
-                .ends_with("the length multiplier 1e-40 is too small to divide by; expected at least 2.938736e-39"),
+                .ends_with("the length multiplier 1e-40 is too small to divide by; expected more than 2.938736e-39"),
             "{e}"
         );
     }
