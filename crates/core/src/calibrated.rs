@@ -372,6 +372,11 @@ pub struct Calibration {
     pub coverage_reached: bool,
 }
 
+/// `Err(why(x))` for the first `x` of `items` that is not `ok`.
+fn first_refused<T>(items: &[T], ok: impl Fn(&T) -> bool, why: impl Fn(&T) -> String) -> Result<(), String> {
+    items.iter().find(|x| !ok(x)).map_or(Ok(()), |x| Err(why(x)))
+}
+
 impl Calibration {
     /// Whether the stored figures are ones [`calibrate`] could have made: the mode a rotation
     /// of the voxel grid, parameters as [`calibrate`] takes them (the chosen level's coverage),
@@ -404,22 +409,22 @@ impl Calibration {
                 && fraction(l.mean_acceptance)
                 && volume(l.mean_so3_volume)
         };
-        if let Some(l) = self.levels.iter().find(|l| !level(l)) {
-            return Err(format!(
+        first_refused(&self.levels, level, |l| {
+            format!(
                 "calibrated level {l:?}: expected a coverage in (0, 1), a mass fraction in (0, 1] and fractions in [0, 1]"
-            ));
-        }
+            )
+        })?;
         let fold =
             |f: &FoldFigures| fraction(f.acceptance) && volume(f.so3_volume) && mass(f.mass_fraction_for_coverage);
-        if let Some(f) = self.folds.iter().find(|f| !fold(f)) {
-            return Err(format!(
+        first_refused(&self.folds, fold, |f| {
+            format!(
                 "calibration fold {}: acceptance {}, volume {}, mass fraction {}; expected fractions in [0, 1] and a mass fraction in (0, 1]",
                 crate::echo::echo(f.held_out.as_bytes()),
                 f.acceptance,
                 f.so3_volume,
                 f.mass_fraction_for_coverage
-            ));
-        }
+            )
+        })?;
         let candidate = |k: &CandidateFigures| {
             blurs(k.swing_sigma_deg, k.twist_sigma_deg)
                 && mass(k.mass_fraction)
@@ -427,12 +432,11 @@ impl Calibration {
                 && fraction(k.min_acceptance)
                 && volume(k.mean_so3_volume)
         };
-        if let Some(k) = self.candidates.iter().find(|k| !candidate(k)) {
-            return Err(format!(
+        first_refused(&self.candidates, candidate, |k| {
+            format!(
                 "calibration candidate {k:?}: expected blurs in [0, 30]°, a mass fraction in (0, 1] and fractions in [0, 1]"
-            ));
-        }
-        Ok(())
+            )
+        })
     }
 
     /// The figures of the candidate [`Self::params`] were chosen from (their blurs are copied

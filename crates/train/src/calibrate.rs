@@ -12,8 +12,8 @@ use crate::data::{limited_specs, open_matching};
 use anyhow::{Context, Result, bail};
 use indicatif::ProgressBar;
 use joint_limits::{
-    Calibration, CalibrationOptions, Format, JointSpec, MotionReader, MotionSamples, Skeleton, SubjectCounts,
-    VoxelCounts, calibrate,
+    Calibration, CalibrationOptions, Format, JointModel, JointSpec, MotionReader, MotionSamples, Skeleton,
+    SubjectCounts, VoxelCounts, calibrate,
 };
 use rayon::prelude::*;
 use std::fmt::Write as _;
@@ -82,8 +82,6 @@ pub struct CalibratedBuild {
     pub specs: Vec<JointSpec>,
     /// One calibration per joint of [`Self::specs`].
     pub calibrations: Vec<Calibration>,
-    /// The folds, in the order calibrated.
-    pub folds: Vec<String>,
     /// Frames read.
     pub frames: u64,
     /// Per joint of [`Self::specs`], the frames whose rotation decomposes (all of them for
@@ -175,24 +173,21 @@ pub fn build_calibrated(
             calibrate(&subjects, options).with_context(|| format!("{}: calibration", specs[j].name()))
         })
         .collect::<Result<Vec<_>>>()?;
-    Ok(CalibratedBuild {
-        skeleton,
-        specs,
-        calibrations,
-        folds: groups.into_iter().map(|g| g.0).collect(),
-        frames,
-        samples,
-    })
+    Ok(CalibratedBuild { skeleton, specs, calibrations, frames, samples })
 }
 
-/// The calibration of each joint, one line each: the chosen blur and level, the
-/// cross-validated acceptance and volume, the final volume.
+/// The calibration of each calibrated model, one line each: the chosen blur and level, the
+/// cross-validated acceptance and volume, the final volume; empty if no model is calibrated.
 #[must_use]
-pub fn table(build: &CalibratedBuild) -> String {
+pub fn table(models: &[JointModel]) -> String {
+    let calibrated: Vec<(&JointModel, &Calibration)> =
+        models.iter().filter_map(|m| Some((m, m.map().source().calibration()?))).collect();
+    let Some((_, first)) = calibrated.first() else { return String::new() };
+    let folds: Vec<&str> = first.folds.iter().map(|f| f.held_out.as_str()).collect();
     let mut t = format!(
         "calibrated limits (leave one of {} out: {}):\n{:<14} {:>8} {:>8} {:>9} {:>10} {:>10} {:>9} {:>9}\n",
-        build.folds.len(),
-        build.folds.join(", "),
+        folds.len(),
+        folds.join(", "),
         "joint",
         "swing σ°",
         "twist σ°",
@@ -202,14 +197,14 @@ pub fn table(build: &CalibratedBuild) -> String {
         "CV vol %",
         "volume %"
     );
-    for (spec, c) in build.specs.iter().zip(&build.calibrations) {
+    for (m, c) in calibrated {
         let (mean, min, vol) = c
             .chosen_candidate()
             .map_or((f64::NAN, f64::NAN, f64::NAN), |k| (k.mean_acceptance, k.min_acceptance, k.mean_so3_volume));
         writeln!(
             t,
             "{:<14} {:>8} {:>8} {:>9.6} {:>9.2}% {:>9.2}% {:>9.2} {:>9.2}{}",
-            spec.name(),
+            m.joint(),
             c.params.swing_sigma_deg,
             c.params.twist_sigma_deg,
             c.params.mass_fraction,

@@ -25,15 +25,15 @@ use std::time::Instant;
     cargo run --release -p train -- maps --data ../shared/data/h36m --out assets/h36m/paper\n\n\
     Output: one <Joint>.jlim per joint in --out (default joint-limits/<mode> in the current \
     folder); the tables on stdout; progress, timing and the folder written on stderr.\n\n\
-    Per joint: frames read; occupied, the swing bins holding data (Eq. 4); swing %, the share of \
-    the swing disk |s| <= 180° they cover; cube %, the valid share of the [-180°, 180°]³ cube \
-    (Eq. 6; not the share of SO(3), which `train eval` gives); twist range, the lowest and highest \
-    twist allowed in any bin. With --limits calibrated the calibration's table comes first: the \
-    blurs chosen (swing σ°, twist σ°); mass p, the share of the blurred density the region \
-    holds; CV accept and CV min, the mean and lowest share of a held-out fold's frames its \
-    fold's region accepts (the mean reaches --coverage, or the row says '(coverage not \
-    reached)'; a low minimum marks a fold unlike the others); CV vol %, those regions' share of SO(3); volume %, the final region's, built \
-    from every fold.\n\n\
+    Per joint: frames read; occupied, the swing bins holding data (Eq. 4); swing %, the \
+    share of the swing disk |s| <= 180° they cover; cube %, the valid share of the [-180°, \
+    180°]³ cube (Eq. 6; not the share of SO(3), which `train eval` gives); twist range, the \
+    lowest and highest twist allowed in any bin. With --limits calibrated the calibration's \
+    table comes first: the blurs chosen (swing σ°, twist σ°); mass p, the share of the \
+    blurred density the region holds; CV accept and CV min, the mean and lowest share of a \
+    held-out fold's frames its fold's region accepts (the mean reaches --coverage, or the \
+    row says '(coverage not reached)'; a low minimum marks a fold unlike the others); CV vol \
+    %, those regions' share of SO(3); volume %, the final region's, built from every fold.\n\n\
     Choosing --coverage: 0.99 (the default) for a pose estimator that must not refuse real \
     people; 0.95 for synthesis that must not produce odd poses, at about half the volume on \
     the wide joints (`train eval` prints the whole curve). The blur lists need changing only \
@@ -225,8 +225,6 @@ pub struct MapsOutput {
     pub files: usize,
     /// Bytes read from disk.
     pub bytes: u64,
-    /// For calibrated limits, the calibration's table ([`calibrate::table`]).
-    pub calibration: Option<String>,
 }
 
 /// The command line that rebuilds these maps, for provenance: what was read and how, not
@@ -433,12 +431,10 @@ fn build_in_pool(args: &MapsArgs) -> Result<MapsOutput> {
     let bar = progress::bar(bytes, "bytes", "reading mocap");
     let start = Instant::now();
     let grid = args.grid();
-    let mut calibration = None;
     let (frames, models): (u64, Vec<JointModel>) = if args.limits == LimitsMode::Calibrated {
         let options = args.calibration_options();
         let built = calibrate::build_calibrated(&files, args.format, args.folds(), &options, &bar)?;
         bar.finish_and_clear();
-        calibration = Some(calibrate::table(&built));
         let provenance = provenance(args, &built.skeleton, &files);
         let frames = built.frames;
         let models: Vec<JointModel> = built
@@ -490,7 +486,7 @@ fn build_in_pool(args: &MapsArgs) -> Result<MapsOutput> {
         let per_joint = if args.limits == LimitsMode::Calibrated { 3 } else { 2 };
         eprintln!("wrote {} pictures to {}", per_joint * models.len(), dir.display());
     }
-    Ok(MapsOutput { models, written, frames, files: files.len(), bytes, calibration })
+    Ok(MapsOutput { models, written, frames, files: files.len(), bytes })
 }
 
 /// Draws both pictures of every model into `sink`.
@@ -526,7 +522,7 @@ pub fn run(args: &MapsArgs) -> Result<()> {
             m.map().grid().bin_deg()
         );
     }
-    print!("{}{}", out.calibration.as_deref().unwrap_or_default(), table(&out.models));
+    print!("{}{}", calibrate::table(&out.models), table(&out.models));
     Ok(())
 }
 

@@ -180,12 +180,13 @@ pub struct PipelineArgs {
     cargo run --release -p train -- table\n\n\
     Output: the markdown table on stdout (--json: {\"joints\": [...], \"seconds\"}); the chosen \
     networks in --out; progress on stderr.\n\n\
-    Columns, on the synthetic test split of the joint's map (the first four as ours / the paper's, Table 1): \
-    accuracy %, the share classified as the map does (the paper: 94.4-99.4; higher is better); \
-    false positive %, invalid samples judged valid (rotations the limits would wrongly allow), \
-    and false negative %, valid samples judged invalid (poses wrongly refused), each a share of \
-    the test split, lower is better; optimal hidden, the smallest hidden size whose best network is \
-    within 0.2 points of the best size's on validation; best validation accuracy at h = 4 / 8 / 16 / 32, the best of the \
+    Columns, on the synthetic test split of the joint's map (the first four as ours / the \
+    paper's, Table 1): accuracy %, the share classified as the map does (the paper: \
+    94.4-99.4; higher is better); false positive %, invalid samples judged valid (rotations \
+    the limits would wrongly allow), and false negative %, valid samples judged invalid \
+    (poses wrongly refused), each a share of the test split, lower is better; optimal \
+    hidden, the smallest hidden size whose best network is within 0.2 points of the best \
+    size's on validation; best validation accuracy at h = 4 / 8 / 16 / 32, the best of the \
     --ensemble networks of each size (a plateau says a larger network buys little).")]
 pub struct TableArgs {
     #[command(flatten)]

@@ -1230,7 +1230,7 @@ impl<R: BufRead> AmcReader<R> {
             let name = fields.next().unwrap_or_default();
             let name = String::from_utf8_lossy(name);
             let alone = fields.clone().next().is_none();
-            if let Some(n) = if alone { frame_number(&name, &self.path, self.line_no)? } else { None } {
+            if alone && let Some(n) = frame_number(&name, &self.path, self.line_no)? {
                 // A number out of sequence is a lost or repeated frame, not a pose.
                 let next = number.checked_add(1);
                 if next != Some(n) {
