@@ -14,6 +14,7 @@
 
 use anyhow::{Context, Result};
 use joint_limits::glam::{EulerRot, Quat};
+use joint_limits::shown_path;
 use joint_limits::{AsfSkeleton, KnownSkeleton, Skeleton};
 use std::f32::consts::PI;
 use std::path::Path;
@@ -61,7 +62,7 @@ impl AsfBaseline {
     /// # Errors
     /// The reader's error, naming the file and the line.
     pub fn load(path: &Path) -> Result<Self> {
-        let asf = AsfSkeleton::from_file(path).with_context(|| format!("--asf {}", path.display()))?;
+        let asf = AsfSkeleton::from_file(path).with_context(|| format!("--asf {}", shown_path(path)))?;
         Ok(Self::new(asf))
     }
 

@@ -16,6 +16,7 @@ use crate::{data, pipeline};
 use anyhow::{Context, Result};
 use joint_limits::glam::Quat;
 use joint_limits::sampling::{SyntheticDataset, near_boundary, rng, stream, uniform_cube, uniform_so3};
+use joint_limits::shown_path;
 use joint_limits::{Activation, Composition, Grid, JointModel, Judge, LimitSet, Metrics, SwingTwist};
 use std::hint::black_box;
 use std::io::Read;
@@ -164,14 +165,14 @@ fn map_files(args: &BenchArgs) -> Option<Vec<PathBuf>> {
 fn text_bytes(files: &[PathBuf]) -> Result<u64> {
     let mut total = 0u64;
     for f in files {
-        let file = std::fs::File::open(f).with_context(|| format!("{}: cannot open", f.display()))?;
+        let file = std::fs::File::open(f).with_context(|| format!("{}: cannot open", shown_path(f)))?;
         let mut input: Box<dyn Read> = if f.extension().is_some_and(|e| e == "gz") {
             Box::new(flate2::read::MultiGzDecoder::new(file))
         } else {
             Box::new(file)
         };
-        total +=
-            std::io::copy(&mut input, &mut std::io::sink()).with_context(|| format!("{}: cannot read", f.display()))?;
+        total += std::io::copy(&mut input, &mut std::io::sink())
+            .with_context(|| format!("{}: cannot read", shown_path(f)))?;
     }
     Ok(total)
 }
@@ -277,7 +278,7 @@ pub fn measure(args: &BenchArgs) -> Result<BenchReport> {
                 None => pipeline::SHIPPED_MAPS.parse::<LimitsArg>().map_err(anyhow::Error::msg)?,
             };
             let bound =
-                arg.load()?.bind(&motion.skeleton).with_context(|| format!("{}: pose figures", file.display()))?;
+                arg.load()?.bind(&motion.skeleton).with_context(|| format!("{}: pose figures", shown_path(file)))?;
             let poses: Vec<&[joint_limits::glam::Quat]> =
                 motion.frames.iter().step_by(10).map(|f| f.rotations.as_slice()).collect();
             let mut verdict = joint_limits::PoseVerdict::default();
@@ -294,7 +295,7 @@ pub fn measure(args: &BenchArgs) -> Result<BenchReport> {
             (
                 Some(net),
                 Some(map),
-                format!("{} poses of {} ({} joints judged)", poses.len(), file.display(), bound.len()),
+                format!("{} poses of {} ({} joints judged)", poses.len(), shown_path(file), bound.len()),
             )
         }
         None => (None, None, "no Human3.6M data found (--data, JOINT_LIMITS_DATA)".to_owned()),

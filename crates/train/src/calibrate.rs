@@ -11,6 +11,7 @@
 use crate::data::{limited_specs, open_matching};
 use anyhow::{Context, Result, bail};
 use indicatif::ProgressBar;
+use joint_limits::shown_path;
 use joint_limits::{
     Calibration, CalibrationOptions, Format, JointModel, JointSpec, MotionReader, MotionSamples, Skeleton,
     SubjectCounts, VoxelCounts, calibrate,
@@ -140,14 +141,14 @@ pub fn build_calibrated(
     let skeleton = MotionReader::open(first, format)?.skeleton().clone();
     let specs = limited_specs(&skeleton);
     if specs.is_empty() {
-        bail!("{}: its skeleton has no three-DoF joint with a child to learn limits for", first.display());
+        bail!("{}: its skeleton has no three-DoF joint with a child to learn limits for", shown_path(first));
     }
     let groups = folds(files, by);
     if groups.len() < 2 {
         bail!(
             "{}: calibrated limits are cross-validated over folds of {by}, and the data holds {} ({}); \
              pass more data, or --folds takes to hold out takes instead",
-            first.display(),
+            shown_path(first),
             groups.len(),
             groups.iter().map(|g| g.0.as_str()).collect::<Vec<_>>().join(", ")
         );

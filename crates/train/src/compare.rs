@@ -45,6 +45,7 @@ use anyhow::{Context, Result, bail};
 use joint_limits::glam::{Quat, Vec3};
 use joint_limits::sampling::SyntheticDataset;
 use joint_limits::shipped::LimitsArg;
+use joint_limits::shown_path;
 use joint_limits::{Grid, JointModel, MotionReader, Provenance, Skeleton};
 use joint_limits_akhter::{
     AkhterModel, Bone, BoneVerdict, H36mMapping, MODEL_FILE, STATIC_POSE_FILE, TESTING_SET_FILE,
@@ -395,7 +396,7 @@ pub fn mean_pose(files: &[PathBuf]) -> Result<(Skeleton, Vec<Quat>, u64)> {
         .map(|path| {
             let mut reader = MotionReader::open(path, None)?;
             if *reader.skeleton() != skeleton {
-                bail!("{}: its skeleton differs from that of {}", path.display(), first.display());
+                bail!("{}: its skeleton differs from that of {}", shown_path(path), shown_path(first));
             }
             let mut sum = vec![[[0.0f64; 4]; 4]; n];
             let mut frame = joint_limits::Frame::default();
@@ -427,7 +428,7 @@ pub fn mean_pose(files: &[PathBuf]) -> Result<(Skeleton, Vec<Quat>, u64)> {
         frames += f;
     }
     if frames == 0 {
-        bail!("{}: no frames to average a pose over in {} file(s)", first.display(), files.len());
+        bail!("{}: no frames to average a pose over in {} file(s)", shown_path(first), files.len());
     }
     let mut pose: Vec<Quat> = total.iter().map(principal_quat).collect();
     pose[0] = Quat::IDENTITY;
@@ -567,7 +568,7 @@ pub fn heldout_tables(
         .map(|path| {
             let mut reader = MotionReader::open(path, None)?;
             if reader.skeleton() != poser.skeleton() {
-                bail!("{}: its skeleton is not the one the limits are compared on", path.display());
+                bail!("{}: its skeleton is not the one the limits are compared on", shown_path(path));
             }
             let n = poser.skeleton().len();
             let (mut positions, mut globals) = (vec![Vec3::ZERO; n], vec![Quat::IDENTITY; n]);
@@ -605,7 +606,7 @@ fn subject_files(data: &Path, subjects: &[String]) -> Result<Vec<PathBuf>> {
     if files.is_empty() {
         bail!(
             "{}: no mocap files of the subject(s) {} (expected one folder per subject)",
-            data.display(),
+            shown_path(data),
             subjects.join(", ")
         );
     }
@@ -674,7 +675,7 @@ fn build_limits(args: &CompareArgs, data: &Path, files: &[PathBuf]) -> Result<Ve
             .specs
             .iter()
             .position(|s| s.name() == joint)
-            .with_context(|| format!("{}: the data's skeleton has no joint {joint}", data.display()))?;
+            .with_context(|| format!("{}: the data's skeleton has no joint {joint}", shown_path(data)))?;
         let map = JointModel::from_map(build.specs[k].clone(), build.builders[k].build(), provenance.clone());
         let result = pipeline::learn_joint(&learn, &map, &bar)?;
         models.push(pipeline::learned_model(&map, &result, &command, args.seed));
@@ -731,7 +732,7 @@ pub fn compare(args: &CompareArgs) -> Result<Comparison> {
         if !model_dir.join(file).is_file() {
             bail!(
                 "{}: no {file}; Akhter & Black's release (jointAngleModel_v2.json.gz, staticPose.json.gz, testingSet.json.gz) is needed: pass --model DIR, the folder holding it, or set JOINT_LIMITS_DATA to the data folder holding akhter/",
-                model_dir.display()
+                shown_path(&model_dir)
             );
         }
     }
@@ -740,7 +741,7 @@ pub fn compare(args: &CompareArgs) -> Result<Comparison> {
         let data = args.data_dir();
         let train_files = subject_files(&data, &args.subjects)?;
         let heldout_files = subject_files(&data, std::slice::from_ref(&args.heldout))?;
-        eprintln!("reading Akhter & Black's model from {}", model_dir.display());
+        eprintln!("reading Akhter & Black's model from {}", shown_path(&model_dir));
         let akhter = AkhterModel::load(&model_dir)?;
         let testing_set = testing_set_figure(&akhter, &model_dir)?;
         let (models, source) = match &args.limits {
@@ -921,7 +922,7 @@ pub fn run(args: &CompareArgs) -> Result<()> {
         eprintln!("{:.1} s", c.seconds);
     }
     if let Some(dir) = &args.plot {
-        eprintln!("wrote {} pictures to {}", c.joints.len(), dir.display());
+        eprintln!("wrote {} pictures to {}", c.joints.len(), shown_path(dir));
     }
     Ok(())
 }

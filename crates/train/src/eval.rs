@@ -14,6 +14,7 @@ use crate::asf_baseline::AsfBaseline;
 use crate::scan::{JudgedData, LimitsArg, Scan, level_slot};
 use anyhow::{Context, Result, bail};
 use joint_limits::sampling::{near_boundary, rng, uniform_so3};
+use joint_limits::shown_path;
 use joint_limits::{JointModel, Judge, SwingTwist};
 use rayon::prelude::*;
 use std::path::{Path, PathBuf};
@@ -318,7 +319,7 @@ pub fn run(args: &EvalArgs) -> Result<()> {
     }
     if let Some(dir) = &args.plot {
         crate::plot::tradeoffs(&all, dir)?;
-        eprintln!("wrote {} pictures to {}", all[0].joints.len(), dir.display());
+        eprintln!("wrote {} pictures to {}", all[0].joints.len(), shown_path(dir));
     }
     if let Some(dir) = &args.plot_shared {
         plot_shared(args, dir)?;
@@ -339,7 +340,7 @@ fn plot_shared(args: &EvalArgs, dir: &Path) -> Result<()> {
     let files = crate::data::find_files(&args.input.data)?;
     let first = joint_limits::MotionReader::open(&files[0], args.input.format)?;
     let view = joint_limits::KnownSkeleton::of(first.skeleton())
-        .with_context(|| format!("--plot-shared: {} is in neither built-in skeleton", files[0].display()))?;
+        .with_context(|| format!("--plot-shared: {} is in neither built-in skeleton", shown_path(&files[0])))?;
     let a = match &args.input.limits {
         Some(arg) => arg.clone(),
         None => joint_limits::shipped::default_for(first.skeleton())?.0,
@@ -363,7 +364,7 @@ fn plot_shared(args: &EvalArgs, dir: &Path) -> Result<()> {
             100.0 * s.volume_both
         );
     }
-    eprintln!("wrote {} pictures to {}", pictures.len(), dir.display());
+    eprintln!("wrote {} pictures to {}", pictures.len(), shown_path(dir));
     Ok(())
 }
 
@@ -379,7 +380,7 @@ pub fn table(e: &Evaluation, data: &Path) -> String {
     let mut t = format!(
         "Limits `{}` on `{}` ({} frames); percentages (`train eval --help` explains each column).\n\n",
         e.limits,
-        data.display(),
+        shown_path(data),
         e.joints.first().map_or(0, |j| j.frames)
     );
     let asf = e.joints.iter().any(|j| j.asf_accept.is_some());

@@ -37,6 +37,7 @@ use crate::scan::LimitsArg;
 use anyhow::{Context, Result, bail};
 use joint_limits::glam::{Quat, Vec3};
 use joint_limits::sampling::{rng, stream, uniform_so3};
+use joint_limits::shown_path;
 use joint_limits::{Composition, Format, Frame, JointModel, MotionReader, SwingTwist, swing_haar_density};
 use rand::RngExt;
 use rayon::prelude::*;
@@ -585,7 +586,7 @@ fn data_rotations(files: &[PathBuf], format: Option<Format>, models: &[(usize, J
             while reader.next_frame(&mut frame)? {
                 for (k, (j, m)) in models.iter().enumerate() {
                     let Some(&local) = frame.rotations.get(*j) else {
-                        bail!("{}: a frame without joint {}", path.display(), m.joint());
+                        bail!("{}: a frame without joint {}", shown_path(path), m.joint());
                     };
                     // Kept as the binding decomposes it, so that the learned limits' coverage
                     // is the one `train eval` measures; readers give finite rotations, and one
@@ -718,7 +719,7 @@ pub fn export(args: &ExportArgs) -> Result<ConstraintsExport> {
                     let set = arg.load()?;
                     let bound = set
                         .bind(&skeleton)
-                        .with_context(|| format!("--limits {} cannot judge {}", arg.label(), files[0].display()))?;
+                        .with_context(|| format!("--limits {} cannot judge {}", arg.label(), shown_path(&files[0])))?;
                     (arg.clone(), bound)
                 }
                 None => {
@@ -729,7 +730,7 @@ pub fn export(args: &ExportArgs) -> Result<ConstraintsExport> {
             let models: Vec<(usize, JointModel)> =
                 bound.joints().iter().map(|j| (j.index(), j.model().clone())).collect();
             let rotations = data_rotations(&files, args.data_format, &models)?;
-            (arg.label(), format!("frames of {} ({} files)", path.display(), files.len()), models, rotations)
+            (arg.label(), format!("frames of {} ({} files)", shown_path(path), files.len()), models, rotations)
         }
         None => {
             let arg = match &args.limits {

@@ -11,6 +11,7 @@ use crate::calibrate::{self, Folds};
 use crate::data::{self, MapBuild};
 use crate::{plot, progress};
 use anyhow::{Context, Result, bail};
+use joint_limits::shown_path;
 use joint_limits::{
     CalibrationOptions, Format, Grid, JointModel, LimitsMode, LookupMap, Provenance, SetWriter, Skeleton,
 };
@@ -411,7 +412,7 @@ fn build_in_pool(args: &MapsArgs) -> Result<MapsOutput> {
         if !missing.is_empty() {
             bail!(
                 "{}: no files of the subject(s) {}; its subjects are {}",
-                args.data.display(),
+                shown_path(&args.data),
                 missing.join(", "),
                 present.join(", ")
             );
@@ -480,11 +481,11 @@ fn build_in_pool(args: &MapsArgs) -> Result<MapsOutput> {
         files.len(),
         bytes as f64 / 1e6,
         written.len(),
-        std::path::absolute(&out).unwrap_or(out.clone()).display()
+        shown_path(&std::path::absolute(&out).unwrap_or(out.clone()))
     );
     if let Some(dir) = dir {
         let per_joint = if args.limits == LimitsMode::Calibrated { 3 } else { 2 };
-        eprintln!("wrote {} pictures to {}", per_joint * models.len(), dir.display());
+        eprintln!("wrote {} pictures to {}", per_joint * models.len(), shown_path(&dir));
     }
     Ok(MapsOutput { models, written, frames, files: files.len(), bytes })
 }
@@ -510,7 +511,7 @@ fn write_plots(models: &[JointModel], sink: &PictureSink<'_>, samples: usize, se
 /// # Errors
 /// As [`build`].
 pub fn run(args: &MapsArgs) -> Result<()> {
-    let out = build(args).with_context(|| format!("train maps --data {}", args.data.display()))?;
+    let out = build(args).with_context(|| format!("train maps --data {}", shown_path(&args.data)))?;
     if let Some(m) = out.models.first() {
         let p = m.provenance();
         println!(

@@ -17,6 +17,7 @@ use crate::scan::LimitsArg;
 use crate::{data, maps, progress};
 use anyhow::{Context, Result, bail};
 use joint_limits::sampling::{SampleRng, SyntheticDataset, stream};
+use joint_limits::shown_path;
 use joint_limits::{Activation, Grid, JointModel, LimitSet, Metrics, Provenance, SetWriter, Skeleton};
 use rand::Rng as _;
 use rayon::prelude::*;
@@ -568,7 +569,7 @@ pub fn run_joint(args: &PipelineArgs) -> Result<()> {
     } else {
         print!("{}", markdown(std::slice::from_ref(&result)));
     }
-    eprintln!("saved {} ({:.1} s)", path.display(), result.seconds);
+    eprintln!("saved {} ({:.1} s)", shown_path(&path), result.seconds);
     Ok(())
 }
 
@@ -608,7 +609,7 @@ pub fn run_table(args: &TableArgs) -> Result<()> {
             pool.current_num_threads()
         );
     }
-    eprintln!("saved {} models in {} ({seconds:.1} s)", results.len(), out.display());
+    eprintln!("saved {} models in {} ({seconds:.1} s)", results.len(), shown_path(&out));
     Ok(())
 }
 

@@ -14,6 +14,7 @@ use anyhow::{Context, Result, bail};
 use indicatif::ProgressBar;
 use joint_limits::glam::Quat;
 pub use joint_limits::shipped::LimitsArg;
+use joint_limits::shown_path;
 use joint_limits::{
     BoundLimits, Calibration, Format, Frame, Judge, KnownSkeleton, LimitSet, MotionReader, PoseVerdict, Retarget,
     SwingTwist,
@@ -90,7 +91,7 @@ impl JudgedData {
                             format!(
                                 "--limits {} cannot judge {}{}",
                                 arg.label(),
-                                files[0].display(),
+                                shown_path(&files[0]),
                                 hint(&set, &skeleton)
                             )
                         })?;
@@ -113,7 +114,7 @@ impl JudgedData {
         bar.finish_and_clear();
         let files = result?;
         if files.iter().all(|f| f.frames == 0) {
-            bail!("{}: no frames to judge in {} file(s)", self.data.display(), files.len());
+            bail!("{}: no frames to judge in {} file(s)", shown_path(&self.data), files.len());
         }
         Ok(Scan { limits, set, bound, retarget, asf_joints, frame_rate: first.frame_rate(), files })
     }
@@ -129,12 +130,12 @@ impl JudgedData {
         let from = KnownSkeleton::of(skeleton).with_context(|| {
             format!(
                 "{}: --retarget needs data in a built-in skeleton ({}), and this file's skeleton is neither",
-                first.display(),
+                shown_path(first),
                 KnownSkeleton::NAMES.join(", ")
             )
         })?;
         let retarget =
-            Retarget::between(from, to).with_context(|| format!("--retarget {to} on {}", first.display()))?;
+            Retarget::between(from, to).with_context(|| format!("--retarget {to} on {}", shown_path(first)))?;
         let (arg, full) = match &self.limits {
             Some(arg) => (arg.clone(), arg.load()?),
             None => {
@@ -397,8 +398,8 @@ pub fn scan(
                     {
                         bail!(
                             "{}: its skeleton differs from that of {}; scan one data set at a time",
-                            path.display(),
-                            files[0].display()
+                            shown_path(path),
+                            shown_path(&files[0])
                         );
                     }
                     reader
@@ -408,9 +409,9 @@ pub fn scan(
                     if KnownSkeleton::of(reader.skeleton()) != Some(r.from()) {
                         bail!(
                             "{}: its skeleton is not the {} skeleton of {}; scan one data set at a time",
-                            path.display(),
+                            shown_path(path),
                             r.from(),
-                            files[0].display()
+                            shown_path(&files[0])
                         );
                     }
                     reader

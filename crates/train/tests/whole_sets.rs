@@ -344,3 +344,20 @@ fn no_control_character_of_a_path_reaches_the_terminal() {
     assert!(err.contains(&format!("error: {}: no such file or directory", shown.display())), "{err:?}");
     assert!(!err.trim_end().chars().any(char::is_control), "{err:?}");
 }
+
+#[test]
+fn a_data_folder_named_with_control_characters_is_shown_escaped_in_train_s_own_messages() {
+    // The subjects check is train's own message, not the data search's: it names the folder too.
+    let root = tempfile::tempdir().unwrap();
+    let d = data(root.path(), "evil\x1b[2J\nh36m", 0.0);
+    let out = train().args(["maps", "--subjects", "S9", "--data"]).arg(&d).output().unwrap();
+    assert!(!out.status.success());
+    let err = String::from_utf8(out.stderr).unwrap();
+    let shown = root.path().join("evil\\u{1b}[2J\\nh36m");
+    assert!(
+        err.contains(&format!("{}: no files of the subject(s) S9; its subjects are S1, S5", shown.display())),
+        "{err:?}"
+    );
+    assert!(!err.trim_end().chars().any(|c| c.is_control() && c != '\n'), "{err:?}");
+    assert!(err.lines().all(|l| !l.starts_with("h36m")), "a line of its own from the name: {err:?}");
+}

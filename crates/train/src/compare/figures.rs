@@ -20,6 +20,7 @@ use super::{Poser, twist_moves_bone};
 use crate::plot::{FONT, draw_swing_limit, swing_chart, write_png};
 use anyhow::{Context, Result};
 use joint_limits::glam::{Quat, Vec3};
+use joint_limits::shown_path;
 use joint_limits::{Discriminator, JointModel, SwingTwist};
 use joint_limits_akhter::Bone;
 use plotters::coord::Shift;
@@ -306,7 +307,7 @@ impl SwingRegions {
             }
             Ok(())
         })
-        .with_context(|| format!("{}: cannot draw the swing regions picture", path.display()))
+        .with_context(|| format!("{}: cannot draw the swing regions picture", shown_path(path)))
     }
 
     fn draw_panel(
