@@ -5,7 +5,7 @@ use crate::manifest::{ManifestEntry, ManifestError, SetManifest, SetProblem, che
 use crate::{MANIFEST_FILE, MODEL_EXTENSION};
 use std::fmt;
 use std::fs::{self, File};
-use std::io::{self, Write as _};
+use std::io::{self, Read as _, Write as _};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::{Mutex, PoisonError, RwLock};
@@ -30,7 +30,8 @@ pub enum SetWriteError {
         target: PathBuf,
         /// The lock file it holds.
         lock: PathBuf,
-        /// What the lock file says of its holder (`pid 4242 run …`), if anything.
+        /// What the lock file says of its holder (`pid 4242 run …`), if anything: at most 120
+        /// characters of its first line, bytes that are not UTF-8 replaced.
         holder: String,
     },
     /// The target holds something that is not part of a set, which replacing the folder
@@ -196,6 +197,9 @@ pub fn abandon_pending_sets() -> AbandonedSets {
     AbandonedSets { left, written }
 }
 
+/// The most characters of a busy lock file's first line that [`SetWriteError::Busy`] keeps.
+const HOLDER_CHARS: usize = 120;
+
 /// The exclusive lock on `.<name>.lock` beside a target.
 struct Lock {
     path: PathBuf,
@@ -219,8 +223,16 @@ impl Lock {
             match file.try_lock() {
                 Ok(()) => {}
                 Err(fs::TryLockError::WouldBlock) => {
-                    let holder = fs::read_to_string(path).unwrap_or_default();
-                    let holder = holder.lines().next().unwrap_or("").chars().take(120).collect();
+                    // Only the head is read: a lock file can hold anything, of any size.
+                    let mut head = Vec::new();
+                    let _ = (&file).take(4 * HOLDER_CHARS as u64).read_to_end(&mut head);
+                    let holder = String::from_utf8_lossy(&head)
+                        .lines()
+                        .next()
+                        .unwrap_or("")
+                        .chars()
+                        .take(HOLDER_CHARS)
+                        .collect();
                     return Err(SetWriteError::Busy { target: target.to_owned(), lock: path.to_owned(), holder });
                 }
                 Err(fs::TryLockError::Error(e)) => return Err(io("cannot lock", e)),
@@ -946,6 +958,17 @@ mod tests {
         let text = e.to_string();
         assert!(text.contains("another run is writing this folder"), "{text}");
         assert!(text.contains(&format!("pid {} run {}", std::process::id(), first.run())), "{text}");
+        // Whatever the lock file holds, its holder is the head of its first line, read lossily.
+        let mut odd = b"\xffpid 7 ".to_vec();
+        odd.extend(std::iter::repeat_n(b'x', 10_000));
+        fs::write(root.path().join(".paper.lock"), &odd).unwrap();
+        match SetWriter::create(&target) {
+            Err(SetWriteError::Busy { holder, .. }) => {
+                assert_eq!(holder.chars().count(), HOLDER_CHARS);
+                assert!(holder.starts_with("\u{fffd}pid 7 xxx"), "{holder:?}");
+            }
+            other => panic!("expected Busy, got {other:?}"),
+        }
         drop(first);
         assert!(!target.exists(), "nothing was written");
         assert!(beside(&target).is_empty(), "{:?}", beside(&target));
