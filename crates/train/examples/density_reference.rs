@@ -23,8 +23,20 @@
 //! outside it), and how much of the test subject it misses learning from all four: whether
 //! the final limits' fourth subject, or the test subject itself, explains their figures there.
 //!
+//! With `--mirror` it asks whether a joint's mirror partner (LeftArm for RightArm) adds to what
+//! its own frames say of a person not seen. Mirrored in the body's sagittal plane (x, in the
+//! Human3.6M rest frames, which are the world's), a local rotation `(w, x, y, z)` becomes
+//! `(w, x, −y, −z)`, and each joint frame (y along the bone, x lateral) keeps that form, so the
+//! mirror of `(s1, s2, tau)` is `(s1, −s2, −tau)`: on the voxels, `i2 → N−1−i2`, `it → N−1−it`.
+//! It prints first, for each of the eight sign patterns, how much of the partner's mirrored
+//! frames lies outside the joint's own region of 10 % of SO(3) (the mirror should miss least);
+//! then, per σ, the smallest volume at which the mean over the four leave-one-subject-out folds
+//! of the held-out subject's acceptance reaches 99 %, from the joint's own frames and from them
+//! pooled with the partner's mirrored frames, and how much of the test subject the region of all
+//! training subjects accepts at that volume.
+//!
 //! ```sh
-//! cargo run --release -p train --example density_reference -- ../shared/data/h36m [--learning-curve]
+//! cargo run --release -p train --example density_reference -- ../shared/data/h36m [--learning-curve] [--mirror]
 //! ```
 
 use anyhow::{Context, Result, bail};
@@ -241,9 +253,71 @@ fn learning_curve(
     rows
 }
 
+/// `voxels` mirrored by sign pattern `signs` (bit 0 negates `s1`, bit 1 `s2`, bit 2 `tau`).
+fn mirrored(voxels: &[usize], signs: u8) -> Vec<usize> {
+    let flip = |i: usize, bit: u8| if signs & bit != 0 { N - 1 - i } else { i };
+    voxels.iter().map(|&v| (flip(v / (N * N), 2) * N + flip(v / N % N, 1)) * N + flip(v % N, 4)).collect()
+}
+
+/// The sagittal mirror's sign pattern: `(s1, −s2, −tau)`.
+const MIRROR: u8 = 2 | 4;
+
+/// The smallest volume at which the mean held-out acceptance over `folds` (a ranking and the
+/// held-out subject's histogram) reaches `coverage`.
+fn volume_for(folds: &[(Ranking, Vec<f64>)], coverage: f64) -> f64 {
+    let mean =
+        |volume: f64| folds.iter().map(|(r, h)| 1.0 - r.misses_at(h, &[volume])[0]).sum::<f64>() / folds.len() as f64;
+    let (mut lo, mut hi) = (0.0, 1.0);
+    for _ in 0..40 {
+        let mid = 0.5 * (lo + hi);
+        if mean(mid) >= coverage { hi = mid } else { lo = mid }
+    }
+    hi
+}
+
+/// The `--mirror` tables of joint `j` and its partner `m` (`subjects[s][j]`: subject `s`'s
+/// voxels of joint `j`, the training subjects first, the test subject last).
+fn mirror_rows(name: &str, subjects: &[Vec<Vec<usize>>], j: usize, m: usize, haar: &[f64]) -> (String, String) {
+    let n = TRAIN.len();
+    let own = Ranking::new(&histogram(subjects[..n].iter().map(|s| s[j].as_slice())), 1.5, haar);
+    let misses: Vec<String> = (0..8u8)
+        .map(|signs| {
+            let partner: Vec<Vec<usize>> = subjects[..n].iter().map(|s| mirrored(&s[m], signs)).collect();
+            format!("{:.1}", own.misses_at(&histogram(partner.iter().map(Vec::as_slice)), &[0.10])[0] * 100.0)
+        })
+        .collect();
+    let check = format!("| {name} | {} |\n", misses.join(" | "));
+    let partner: Vec<Vec<usize>> = subjects[..n].iter().map(|s| mirrored(&s[m], MIRROR)).collect();
+    let pooled = |inside: &[usize], with_partner: bool| {
+        let own = inside.iter().map(|&i| subjects[i][j].as_slice());
+        let theirs = inside.iter().filter(|_| with_partner).map(|&i| partner[i].as_slice());
+        histogram(own.chain(theirs))
+    };
+    let test = histogram([subjects[n][j].as_slice()]);
+    let mut rows = String::new();
+    for sigma in SIGMAS {
+        let mut cells = Vec::new();
+        for with_partner in [false, true] {
+            let folds: Vec<(Ranking, Vec<f64>)> = (0..n)
+                .map(|k| {
+                    let others: Vec<usize> = (0..n).filter(|&i| i != k).collect();
+                    (Ranking::new(&pooled(&others, with_partner), sigma, haar), pooled(&[k], false))
+                })
+                .collect();
+            let volume = volume_for(&folds, COVERAGE);
+            let all: Vec<usize> = (0..n).collect();
+            let accepted = 1.0 - Ranking::new(&pooled(&all, with_partner), sigma, haar).misses_at(&test, &[volume])[0];
+            cells.push(format!("{:.2} | {:.2}", volume * 100.0, accepted * 100.0));
+        }
+        rows += &format!("| {name} | {sigma} | {} |\n", cells.join(" | "));
+    }
+    (check, rows)
+}
+
 fn main() -> Result<()> {
     let mut args: Vec<_> = std::env::args_os().skip(1).collect();
     let curve = args.iter().position(|a| a == "--learning-curve").map(|i| args.remove(i)).is_some();
+    let mirror = args.iter().position(|a| a == "--mirror").map(|i| args.remove(i)).is_some();
     let root = match args.first() {
         Some(dir) => PathBuf::from(dir),
         None => std::env::var_os("JOINT_LIMITS_DATA")
@@ -315,6 +389,9 @@ fn main() -> Result<()> {
             f.test_volume * 100.0
         );
     }
+    if mirror {
+        print_mirror(&specs, &subjects, &haar);
+    }
     if !curve {
         return Ok(());
     }
@@ -340,4 +417,42 @@ fn main() -> Result<()> {
         }
     }
     Ok(())
+}
+
+/// The `--mirror` tables (see the module's documentation).
+fn print_mirror(specs: &[joint_limits::JointSpec], subjects: &[Vec<Vec<usize>>], haar: &[f64]) {
+    let names: Vec<&str> = specs.iter().map(|s| s.name()).collect();
+    let partner = |name: &str| {
+        let other = match (name.strip_prefix("Left"), name.strip_prefix("Right")) {
+            (Some(rest), _) => format!("Right{rest}"),
+            (_, Some(rest)) => format!("Left{rest}"),
+            _ => return None,
+        };
+        names.iter().position(|n| *n == other)
+    };
+    let rows: Vec<(String, String)> = (0..specs.len())
+        .into_par_iter()
+        .filter_map(|j| Some(mirror_rows(names[j], subjects, j, partner(names[j])?, haar)))
+        .collect();
+    println!();
+    println!(
+        "Mirror check: % of the partner's frames ({}), mirrored by each sign pattern of (s1, s2, tau), \
+         outside the joint's own region of 10 % of SO(3) at σ 1.5",
+        TRAIN.join(", ")
+    );
+    println!();
+    println!("| joint | + + + | − + + | + − + | − − + | + + − | − + − | + − − | − − − |");
+    println!("|---|{}", "---:|".repeat(8));
+    rows.iter().for_each(|(check, _)| print!("{check}"));
+    println!();
+    println!(
+        "Pooling the mirrored partner: % of SO(3) at which the mean held-out acceptance over the folds of {} \
+         reaches {:.0} % (100.00: not within the density's support), and % of {TEST} the region of all four accepts at that volume",
+        TRAIN.join(", "),
+        COVERAGE * 100.0
+    );
+    println!();
+    println!("| joint | σ (voxels) | own: volume | own: {TEST} accepted | pooled: volume | pooled: {TEST} accepted |");
+    println!("|---|---:|---:|---:|---:|---:|");
+    rows.iter().for_each(|(_, r)| print!("{r}"));
 }
