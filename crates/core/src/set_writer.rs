@@ -223,7 +223,8 @@ impl Lock {
             match file.try_lock() {
                 Ok(()) => {}
                 Err(fs::TryLockError::WouldBlock) => {
-                    // Only the head is read: a lock file can hold anything, of any size.
+                    // Only the head is read, since a lock file can hold anything, of any size; 4 bytes a
+                    // character (UTF-8's most) always hold the characters kept.
                     let mut head = Vec::new();
                     let _ = (&file).take(4 * HOLDER_CHARS as u64).read_to_end(&mut head);
                     let holder = String::from_utf8_lossy(&head)

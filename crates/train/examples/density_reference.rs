@@ -23,17 +23,17 @@
 //! outside it), and how much of the test subject it misses learning from all four: whether
 //! the final limits' fourth subject, or the test subject itself, explains their figures there.
 //!
-//! With `--mirror` it asks whether a joint's mirror partner (LeftArm for RightArm) adds to what
-//! its own frames say of a person not seen. Mirrored in the body's sagittal plane (x, in the
+//! With `--mirror` it asks whether a joint's mirror partner (LeftArm for RightArm) adds to what its
+//! own frames say of a person not seen. Mirrored in the body's sagittal plane (normal x, in the
 //! Human3.6M rest frames, which are the world's), a local rotation `(w, x, y, z)` becomes
-//! `(w, x, −y, −z)`, and each joint frame (y along the bone, x lateral) keeps that form, so the
-//! mirror of `(s1, s2, tau)` is `(s1, −s2, −tau)`: on the voxels, `i2 → N−1−i2`, `it → N−1−it`.
-//! It prints first, for each of the eight sign patterns, how much of the partner's mirrored
-//! frames lies outside the joint's own region of 10 % of SO(3) (the mirror should miss least);
-//! then, per σ, the smallest volume at which the mean over the four leave-one-subject-out folds
-//! of the held-out subject's acceptance reaches 99 %, from the joint's own frames and from them
-//! pooled with the partner's mirrored frames, and how much of the test subject the region of all
-//! training subjects accepts at that volume.
+//! `(w, x, −y, −z)`, and each joint frame (y along the bone, x lateral) keeps that form, so the mirror of
+//! `(s1, s2, tau)` is `(s1, −s2, −tau)`: on the voxels, `i2 → N−1−i2`, `it → N−1−it`. It prints
+//! first, for each of the eight sign patterns, how much of the partner's mirrored frames lies
+//! outside the joint's own region of 10 % of SO(3) at σ 1.5 (the mirror should miss least); then,
+//! per σ, the smallest volume at which the mean over the four leave-one-subject-out folds of the
+//! held-out subject's acceptance reaches 99 %, from the joint's own frames and from them pooled
+//! with the partner's mirrored frames, and how much of the test subject the region of all training
+//! subjects accepts at that volume.
 //!
 //! ```sh
 //! cargo run --release -p train --example density_reference -- ../shared/data/h36m [--learning-curve] [--mirror]
@@ -261,6 +261,10 @@ fn mirrored(voxels: &[usize], signs: u8) -> Vec<usize> {
 
 /// The sagittal mirror's sign pattern: `(s1, −s2, −tau)`.
 const MIRROR: u8 = 2 | 4;
+/// The blur (voxels) of the joint's own region in the sign check.
+const CHECK_SIGMA: f64 = 1.5;
+/// The volume (fraction of SO(3)) of the joint's own region in the sign check.
+const CHECK_VOLUME: f64 = 0.10;
 
 /// The smallest volume at which the mean held-out acceptance over `folds` (a ranking and the
 /// held-out subject's histogram) reaches `coverage`.
@@ -279,21 +283,23 @@ fn volume_for(folds: &[(Ranking, Vec<f64>)], coverage: f64) -> f64 {
 /// voxels of joint `j`, the training subjects first, the test subject last).
 fn mirror_rows(name: &str, subjects: &[Vec<Vec<usize>>], j: usize, m: usize, haar: &[f64]) -> (String, String) {
     let n = TRAIN.len();
-    let own = Ranking::new(&histogram(subjects[..n].iter().map(|s| s[j].as_slice())), 1.5, haar);
+    let own = Ranking::new(&histogram(subjects[..n].iter().map(|s| s[j].as_slice())), CHECK_SIGMA, haar);
     let misses: Vec<String> = (0..8u8)
         .map(|signs| {
             let partner: Vec<Vec<usize>> = subjects[..n].iter().map(|s| mirrored(&s[m], signs)).collect();
-            format!("{:.1}", own.misses_at(&histogram(partner.iter().map(Vec::as_slice)), &[0.10])[0] * 100.0)
+            format!("{:.1}", own.misses_at(&histogram(partner.iter().map(Vec::as_slice)), &[CHECK_VOLUME])[0] * 100.0)
         })
         .collect();
     let check = format!("| {name} | {} |\n", misses.join(" | "));
     let partner: Vec<Vec<usize>> = subjects[..n].iter().map(|s| mirrored(&s[m], MIRROR)).collect();
     let pooled = |inside: &[usize], with_partner: bool| {
-        let own = inside.iter().map(|&i| subjects[i][j].as_slice());
-        let theirs = inside.iter().filter(|_| with_partner).map(|&i| partner[i].as_slice());
-        histogram(own.chain(theirs))
+        let theirs: &[usize] = if with_partner { inside } else { &[] };
+        histogram(
+            inside.iter().map(|&i| subjects[i][j].as_slice()).chain(theirs.iter().map(|&i| partner[i].as_slice())),
+        )
     };
     let test = histogram([subjects[n][j].as_slice()]);
+    let all: Vec<usize> = (0..n).collect();
     let mut rows = String::new();
     for sigma in SIGMAS {
         let mut cells = Vec::new();
@@ -305,7 +311,6 @@ fn mirror_rows(name: &str, subjects: &[Vec<Vec<usize>>], j: usize, m: usize, haa
                 })
                 .collect();
             let volume = volume_for(&folds, COVERAGE);
-            let all: Vec<usize> = (0..n).collect();
             let accepted = 1.0 - Ranking::new(&pooled(&all, with_partner), sigma, haar).misses_at(&test, &[volume])[0];
             cells.push(format!("{:.2} | {:.2}", volume * 100.0, accepted * 100.0));
         }
@@ -437,8 +442,9 @@ fn print_mirror(specs: &[joint_limits::JointSpec], subjects: &[Vec<Vec<usize>>],
     println!();
     println!(
         "Mirror check: % of the partner's frames ({}), mirrored by each sign pattern of (s1, s2, tau), \
-         outside the joint's own region of 10 % of SO(3) at σ 1.5",
-        TRAIN.join(", ")
+         outside the joint's own region of {:.0} % of SO(3) at σ {CHECK_SIGMA}",
+        TRAIN.join(", "),
+        CHECK_VOLUME * 100.0
     );
     println!();
     println!("| joint | + + + | − + + | + − + | − − + | + + − | − + − | + − − | − − − |");

@@ -14,8 +14,7 @@
 
 use anyhow::{Context, Result};
 use joint_limits::glam::{EulerRot, Quat};
-use joint_limits::shown_path;
-use joint_limits::{AsfSkeleton, KnownSkeleton, Skeleton};
+use joint_limits::{AsfSkeleton, KnownSkeleton, Skeleton, shown_path};
 use std::f32::consts::PI;
 use std::path::Path;
 

@@ -16,8 +16,7 @@ use crate::{data, pipeline};
 use anyhow::{Context, Result};
 use joint_limits::glam::Quat;
 use joint_limits::sampling::{SyntheticDataset, near_boundary, rng, stream, uniform_cube, uniform_so3};
-use joint_limits::shown_path;
-use joint_limits::{Activation, Composition, Grid, JointModel, Judge, LimitSet, Metrics, SwingTwist};
+use joint_limits::{Activation, Composition, Grid, JointModel, Judge, LimitSet, Metrics, SwingTwist, shown_path};
 use std::hint::black_box;
 use std::io::Read;
 use std::path::PathBuf;
@@ -295,7 +294,7 @@ pub fn measure(args: &BenchArgs) -> Result<BenchReport> {
             (
                 Some(net),
                 Some(map),
-                format!("{} poses of {} ({} joints judged)", poses.len(), shown_path(file), bound.len()),
+                format!("{} poses of {} ({} joints judged)", poses.len(), file.display(), bound.len()),
             )
         }
         None => (None, None, "no Human3.6M data found (--data, JOINT_LIMITS_DATA)".to_owned()),

@@ -11,10 +11,9 @@
 use crate::data::{limited_specs, open_matching};
 use anyhow::{Context, Result, bail};
 use indicatif::ProgressBar;
-use joint_limits::shown_path;
 use joint_limits::{
     Calibration, CalibrationOptions, Format, JointModel, JointSpec, MotionReader, MotionSamples, Skeleton,
-    SubjectCounts, VoxelCounts, calibrate,
+    SubjectCounts, VoxelCounts, calibrate, shown, shown_path,
 };
 use rayon::prelude::*;
 use std::fmt::Write as _;
@@ -150,7 +149,7 @@ pub fn build_calibrated(
              pass more data, or --folds takes to hold out takes instead",
             shown_path(first),
             groups.len(),
-            groups.iter().map(|g| g.0.as_str()).collect::<Vec<_>>().join(", ")
+            groups.iter().map(|g| shown(&g.0).to_string()).collect::<Vec<_>>().join(", ")
         );
     }
     let (mut frames, mut per_fold) = (0, Vec::with_capacity(groups.len()));

@@ -45,8 +45,7 @@ use anyhow::{Context, Result, bail};
 use joint_limits::glam::{Quat, Vec3};
 use joint_limits::sampling::SyntheticDataset;
 use joint_limits::shipped::LimitsArg;
-use joint_limits::shown_path;
-use joint_limits::{Grid, JointModel, MotionReader, Provenance, Skeleton};
+use joint_limits::{Grid, JointModel, MotionReader, Provenance, Skeleton, shown_path};
 use joint_limits_akhter::{
     AkhterModel, Bone, BoneVerdict, H36mMapping, MODEL_FILE, STATIC_POSE_FILE, TESTING_SET_FILE,
 };

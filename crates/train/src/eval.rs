@@ -14,8 +14,7 @@ use crate::asf_baseline::AsfBaseline;
 use crate::scan::{JudgedData, LimitsArg, Scan, level_slot};
 use anyhow::{Context, Result, bail};
 use joint_limits::sampling::{near_boundary, rng, uniform_so3};
-use joint_limits::shown_path;
-use joint_limits::{JointModel, Judge, SwingTwist};
+use joint_limits::{JointModel, Judge, SwingTwist, shown_path};
 use rayon::prelude::*;
 use std::path::{Path, PathBuf};
 
@@ -380,7 +379,7 @@ pub fn table(e: &Evaluation, data: &Path) -> String {
     let mut t = format!(
         "Limits `{}` on `{}` ({} frames); percentages (`train eval --help` explains each column).\n\n",
         e.limits,
-        shown_path(data),
+        data.display(),
         e.joints.first().map_or(0, |j| j.frames)
     );
     let asf = e.joints.iter().any(|j| j.asf_accept.is_some());

@@ -37,8 +37,7 @@ use crate::scan::LimitsArg;
 use anyhow::{Context, Result, bail};
 use joint_limits::glam::{Quat, Vec3};
 use joint_limits::sampling::{rng, stream, uniform_so3};
-use joint_limits::shown_path;
-use joint_limits::{Composition, Format, Frame, JointModel, MotionReader, SwingTwist, swing_haar_density};
+use joint_limits::{Composition, Format, Frame, JointModel, MotionReader, SwingTwist, shown_path, swing_haar_density};
 use rand::RngExt;
 use rayon::prelude::*;
 use std::f64::consts::PI;
@@ -730,7 +729,7 @@ pub fn export(args: &ExportArgs) -> Result<ConstraintsExport> {
             let models: Vec<(usize, JointModel)> =
                 bound.joints().iter().map(|j| (j.index(), j.model().clone())).collect();
             let rotations = data_rotations(&files, args.data_format, &models)?;
-            (arg.label(), format!("frames of {} ({} files)", shown_path(path), files.len()), models, rotations)
+            (arg.label(), format!("frames of {} ({} files)", path.display(), files.len()), models, rotations)
         }
         None => {
             let arg = match &args.limits {

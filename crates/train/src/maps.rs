@@ -11,9 +11,9 @@ use crate::calibrate::{self, Folds};
 use crate::data::{self, MapBuild};
 use crate::{plot, progress};
 use anyhow::{Context, Result, bail};
-use joint_limits::shown_path;
 use joint_limits::{
-    CalibrationOptions, Format, Grid, JointModel, LimitsMode, LookupMap, Provenance, SetWriter, Skeleton,
+    CalibrationOptions, Format, Grid, JointModel, LimitsMode, LookupMap, Provenance, SetWriter, Skeleton, shown,
+    shown_path,
 };
 use rayon::prelude::*;
 use std::fmt::Write as _;
@@ -414,7 +414,7 @@ fn build_in_pool(args: &MapsArgs) -> Result<MapsOutput> {
                 "{}: no files of the subject(s) {}; its subjects are {}",
                 shown_path(&args.data),
                 missing.join(", "),
-                present.join(", ")
+                present.iter().map(|s| shown(s).to_string()).collect::<Vec<_>>().join(", ")
             );
         }
         files.retain(|f| data::subjects(std::slice::from_ref(f)).iter().all(|s| args.subjects.contains(s)));

@@ -17,8 +17,7 @@ use crate::scan::LimitsArg;
 use crate::{data, maps, progress};
 use anyhow::{Context, Result, bail};
 use joint_limits::sampling::{SampleRng, SyntheticDataset, stream};
-use joint_limits::shown_path;
-use joint_limits::{Activation, Grid, JointModel, LimitSet, Metrics, Provenance, SetWriter, Skeleton};
+use joint_limits::{Activation, Grid, JointModel, LimitSet, Metrics, Provenance, SetWriter, Skeleton, shown_path};
 use rand::Rng as _;
 use rayon::prelude::*;
 use std::fmt::Write as _;
@@ -374,7 +373,7 @@ pub fn source_models(data: Option<&Path>, maps: Option<&LimitsArg>, joint: Optio
             version: env!("CARGO_PKG_VERSION").to_owned(),
             seed: None,
         };
-        (maps::models(&build, &provenance), dir.display().to_string())
+        (maps::models(&build, &provenance), shown_path(dir).to_string())
     } else {
         let arg = match maps {
             Some(arg) => arg.clone(),

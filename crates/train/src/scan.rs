@@ -14,10 +14,9 @@ use anyhow::{Context, Result, bail};
 use indicatif::ProgressBar;
 use joint_limits::glam::Quat;
 pub use joint_limits::shipped::LimitsArg;
-use joint_limits::shown_path;
 use joint_limits::{
     BoundLimits, Calibration, Format, Frame, Judge, KnownSkeleton, LimitSet, MotionReader, PoseVerdict, Retarget,
-    SwingTwist,
+    SwingTwist, shown_path,
 };
 use rayon::prelude::*;
 use std::cmp::Ordering;

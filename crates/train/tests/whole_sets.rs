@@ -347,17 +347,19 @@ fn no_control_character_of_a_path_reaches_the_terminal() {
 
 #[test]
 fn a_data_folder_named_with_control_characters_is_shown_escaped_in_train_s_own_messages() {
-    // The subjects check is train's own message, not the data search's: it names the folder too.
+    // The subjects check is train's own message, not the data search's: it names the folder
+    // and the subject folders found in it.
     let root = tempfile::tempdir().unwrap();
     let d = data(root.path(), "evil\x1b[2J\nh36m", 0.0);
+    let odd = d.join("S7\x1b[2J");
+    std::fs::create_dir(&odd).unwrap();
+    std::fs::copy(d.join("S1").join("take_0.txt"), odd.join("take_0.txt")).unwrap();
     let out = train().args(["maps", "--subjects", "S9", "--data"]).arg(&d).output().unwrap();
     assert!(!out.status.success());
     let err = String::from_utf8(out.stderr).unwrap();
     let shown = root.path().join("evil\\u{1b}[2J\\nh36m");
-    assert!(
-        err.contains(&format!("{}: no files of the subject(s) S9; its subjects are S1, S5", shown.display())),
-        "{err:?}"
-    );
-    assert!(!err.trim_end().chars().any(|c| c.is_control() && c != '\n'), "{err:?}");
-    assert!(err.lines().all(|l| !l.starts_with("h36m")), "a line of its own from the name: {err:?}");
+    let expected =
+        format!("{}: no files of the subject(s) S9; its subjects are S1, S5, S7\\u{{1b}}[2J", shown.display());
+    assert!(err.contains(&expected), "{err:?}");
+    assert!(!err.trim_end().chars().any(char::is_control), "{err:?}");
 }
