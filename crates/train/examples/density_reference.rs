@@ -266,11 +266,12 @@ const CHECK_SIGMA: f64 = 1.5;
 /// The volume (fraction of SO(3)) of the joint's own region in the sign check.
 const CHECK_VOLUME: f64 = 0.10;
 
-/// The smallest volume at which the mean held-out acceptance over `folds` (a ranking and the
-/// held-out subject's histogram) reaches `coverage`.
-fn volume_for(folds: &[(Ranking, Vec<f64>)], coverage: f64) -> f64 {
-    let mean =
-        |volume: f64| folds.iter().map(|(r, h)| 1.0 - r.misses_at(h, &[volume])[0]).sum::<f64>() / folds.len() as f64;
+/// The smallest volume at which the mean over `folds` of the acceptance of their held-out
+/// subjects (`held`, in the same order) reaches `coverage`.
+fn volume_for(folds: &[Ranking], held: &[Vec<f64>], coverage: f64) -> f64 {
+    let mean = |volume: f64| {
+        folds.iter().zip(held).map(|(r, h)| 1.0 - r.misses_at(h, &[volume])[0]).sum::<f64>() / folds.len() as f64
+    };
     let (mut lo, mut hi) = (0.0, 1.0);
     for _ in 0..40 {
         let mid = 0.5 * (lo + hi);
@@ -299,18 +300,19 @@ fn mirror_rows(name: &str, subjects: &[Vec<Vec<usize>>], j: usize, m: usize, haa
         )
     };
     let test = histogram([subjects[n][j].as_slice()]);
+    let held: Vec<Vec<f64>> = (0..n).map(|k| histogram([subjects[k][j].as_slice()])).collect();
     let all: Vec<usize> = (0..n).collect();
     let mut rows = String::new();
     for sigma in SIGMAS {
         let mut cells = Vec::new();
         for with_partner in [false, true] {
-            let folds: Vec<(Ranking, Vec<f64>)> = (0..n)
+            let folds: Vec<Ranking> = (0..n)
                 .map(|k| {
                     let others: Vec<usize> = (0..n).filter(|&i| i != k).collect();
-                    (Ranking::new(&pooled(&others, with_partner), sigma, haar), pooled(&[k], false))
+                    Ranking::new(&pooled(&others, with_partner), sigma, haar)
                 })
                 .collect();
-            let volume = volume_for(&folds, COVERAGE);
+            let volume = volume_for(&folds, &held, COVERAGE);
             let accepted = 1.0 - Ranking::new(&pooled(&all, with_partner), sigma, haar).misses_at(&test, &[volume])[0];
             cells.push(format!("{:.2} | {:.2}", volume * 100.0, accepted * 100.0));
         }
