@@ -103,6 +103,12 @@ fn train_eval_runs_across_the_two_data_sets_both_ways() {
         let native = if from == KnownSkeleton::H36m { "h36m/calibrated" } else { "cmu/calibrated" };
         let n = evaluate(&retargeted(data, native, to), 1_000, 1).unwrap();
         assert_eq!((n.limits, n.joints.len()), (format!("shipped {native}"), 4));
+        // A method alone takes the set learned on the skeleton judged: the target's with
+        // --retarget, else the data's own.
+        assert_eq!(evaluate(&retargeted(data, "calibrated", to), 1_000, 1).unwrap().limits, e.limits);
+        let alone = evaluate(&JudgedData::new(data, shipped("calibrated")), 1_000, 1).unwrap();
+        let joints = if from == KnownSkeleton::H36m { 14 } else { 10 };
+        assert_eq!((alone.limits, alone.joints.len()), (format!("shipped {native}"), joints));
         for j in &e.joints {
             eprintln!(
                 "{limits} on {}: {} map {:.2} net {:?}",

@@ -7,15 +7,19 @@
 //! mocap.cs.cmu.edu). See each model's [`Provenance`](crate::Provenance).
 //!
 //! ```
-//! use joint_limits::{shipped, Skeleton};
+//! use joint_limits::shipped::{self, LimitsArg};
+//! use joint_limits::Skeleton;
 //!
 //! // Each set fits the skeleton of its data: the CMU sets the CMU exp-map skeleton.
 //! let cmu = shipped::get("cmu/calibrated").unwrap().load().unwrap();
 //! assert!(cmu.bind(&Skeleton::cmu_expmap()).is_ok() && cmu.bind(&Skeleton::h36m()).is_err());
 //! let (arg, _, _) = shipped::default_for(&Skeleton::cmu_expmap()).unwrap();
 //! assert_eq!(arg.label(), "shipped cmu/paper");
-//! // A method named alone is Human3.6M's.
-//! assert_eq!(shipped::get("calibrated").unwrap().name(), "h36m/calibrated");
+//! // A method named alone takes its set that fits the skeleton judged, Human3.6M's if none is.
+//! let calibrated: LimitsArg = "calibrated".parse().unwrap();
+//! assert_eq!(calibrated.for_skeleton(&Skeleton::cmu_expmap()).label(), "shipped cmu/calibrated");
+//! assert_eq!(calibrated.for_skeleton(&Skeleton::h36m()).label(), "shipped h36m/calibrated");
+//! assert_eq!(calibrated.label(), "shipped h36m/calibrated");
 //! assert!(shipped::get("cmu/paper").unwrap().terms().contains("mocap.cs.cmu.edu"));
 //! ```
 
@@ -101,9 +105,9 @@ pub fn all() -> &'static [ShippedLimits] {
     SETS
 }
 
-/// The data sets of the shipped limits, in the order a method named alone picks from.
-/// Human3.6M's come first: the bare names (`paper`, `calibrated`) meant them before the CMU
-/// sets shipped. A command that knows its skeleton takes the set that fits it ([`default_for`]).
+/// The data sets of the shipped limits, in the order a method named alone picks from
+/// ([`LimitsArg::for_skeleton`]). Human3.6M's come first: a bare name (`paper`, `calibrated`)
+/// with no skeleton to fit means Human3.6M's set, as it did before the CMU sets shipped.
 pub const DATASETS: [&str; 2] = ["h36m", "cmu"];
 
 /// The shipped set called `name` (`h36m/paper`, `cmu/calibrated`), or for a method alone
@@ -120,13 +124,18 @@ pub fn get(name: &str) -> Option<&'static ShippedLimits> {
 /// takes the first set of these methods that fits its skeleton.
 pub const PREFERRED: [&str; 2] = ["paper", "calibrated"];
 
-/// Limits named on a command line: a folder of model files, or a set shipped in the binary.
+/// Limits named on a command line: a folder of model files, a set shipped in the binary, or a
+/// shipped method named alone.
 #[derive(Clone, Debug, PartialEq)]
 pub enum LimitsArg {
     /// A folder of `.jlim` files, as `train maps` and `train table` write them.
     Folder(PathBuf),
-    /// A set embedded in the binary.
+    /// A set embedded in the binary, named in full (`cmu/calibrated`).
     Shipped(&'static ShippedLimits),
+    /// A method named alone (`calibrated`): the shipped set of that method that fits the
+    /// skeleton judged ([`LimitsArg::for_skeleton`]). It holds the set it means where no
+    /// skeleton is known: that method's set of the first data set in [`DATASETS`].
+    Method(&'static ShippedLimits),
 }
 
 impl PartialEq for ShippedLimits {
@@ -162,13 +171,17 @@ impl std::error::Error for UnknownLimits {}
 impl FromStr for LimitsArg {
     type Err = UnknownLimits;
 
-    /// An existing folder wins; else a shipped set of that name ([`get`]).
+    /// An existing folder wins; else a shipped set of that full name, else a shipped method.
     fn from_str(s: &str) -> Result<Self, UnknownLimits> {
         let path = Path::new(s);
         if path.is_dir() {
             return Ok(Self::Folder(path.to_owned()));
         }
-        get(s).map(Self::Shipped).ok_or_else(|| UnknownLimits { given: s.to_owned(), is_file: path.exists() })
+        match get(s) {
+            Some(set) if set.name == s => Ok(Self::Shipped(set)),
+            Some(set) => Ok(Self::Method(set)),
+            None => Err(UnknownLimits { given: s.to_owned(), is_file: path.exists() }),
+        }
     }
 }
 
@@ -180,7 +193,7 @@ impl LimitsArg {
     pub fn load(&self) -> Result<LimitSet, LimitSetError> {
         match self {
             Self::Folder(dir) => LimitSet::load(dir),
-            Self::Shipped(set) => set.load(),
+            Self::Shipped(set) | Self::Method(set) => set.load(),
         }
     }
 
@@ -189,8 +202,22 @@ impl LimitsArg {
     pub fn label(&self) -> String {
         match self {
             Self::Folder(dir) => shown_path(dir).to_string(),
-            Self::Shipped(set) => format!("shipped {}", set.name),
+            Self::Shipped(set) | Self::Method(set) => format!("shipped {}", set.name),
         }
+    }
+
+    /// The limits this names for data in `skeleton`: a [`Self::Method`] becomes the shipped set
+    /// of its method that fits `skeleton`, the first in [`DATASETS`] order, or its own set if
+    /// none fits (whose binding then says why); a folder or a set named in full stays as it is.
+    #[must_use]
+    pub fn for_skeleton(&self, skeleton: &Skeleton) -> Self {
+        let Self::Method(own) = self else { return self.clone() };
+        let rank = |s: &ShippedLimits| DATASETS.iter().position(|&d| d == s.dataset).unwrap_or(DATASETS.len());
+        let fitting = SETS
+            .iter()
+            .filter(|s| s.method() == own.method() && s.load().is_ok_and(|l| l.bind(skeleton).is_ok()))
+            .min_by_key(|s| rank(s));
+        Self::Shipped(fitting.unwrap_or(own))
     }
 }
 
@@ -262,5 +289,35 @@ mod tests {
             assert!(embedded.models().eq(folder.models()), "{}", set.name());
             assert_eq!(set.manifest().is_some(), dir.join(crate::MANIFEST_FILE).is_file(), "{}", set.name());
         }
+    }
+
+    /// A set named in full is taken as named, whatever the data; a method alone follows the
+    /// skeleton.
+    #[test]
+    fn a_method_alone_follows_the_skeleton_and_a_full_name_does_not() {
+        let (h36m, cmu) = (Skeleton::h36m(), Skeleton::cmu_expmap());
+        let full: LimitsArg = "h36m/paper".parse().unwrap();
+        assert_eq!(full, LimitsArg::Shipped(get("h36m/paper").unwrap()));
+        assert_eq!(full.for_skeleton(&cmu), full);
+        for method in PREFERRED {
+            let alone: LimitsArg = method.parse().unwrap();
+            assert_eq!(alone, LimitsArg::Method(get(&format!("h36m/{method}")).unwrap()));
+            for (skeleton, dataset) in [(&h36m, "h36m"), (&cmu, "cmu")] {
+                let LimitsArg::Shipped(set) = alone.for_skeleton(skeleton) else { panic!("{method}") };
+                assert_eq!(set.name(), format!("{dataset}/{method}"));
+                assert!(set.load().unwrap().bind(skeleton).is_ok(), "{}", set.name());
+            }
+        }
+        // No set fits a skeleton of one joint: the method's own set, whose binding says why.
+        let hips = crate::skeleton::Joint {
+            name: "Hips".into(),
+            parent: None,
+            offset: glam::Vec3::ZERO,
+            dof: 3,
+            end_site: None,
+        };
+        let lone = Skeleton::new(vec![hips]).unwrap();
+        let alone: LimitsArg = "paper".parse().unwrap();
+        assert_eq!(alone.for_skeleton(&lone), LimitsArg::Shipped(get("h36m/paper").unwrap()));
     }
 }

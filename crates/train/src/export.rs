@@ -69,8 +69,10 @@ pub struct ExportArgs {
     /// What to export.
     #[arg(long, value_enum)]
     pub format: ExportFormat,
-    /// The limits: a folder of .jlim files, or a set shipped in this binary [default: the
-    /// shipped set that fits the data's skeleton, paper first; h36m/paper without --data].
+    /// The limits: a folder of .jlim files, or a set shipped in this binary (a method alone
+    /// takes that method's set learned on the data's skeleton, Human3.6M's without --data)
+    /// [default: the shipped set that fits the data's skeleton, paper first; h36m/paper without
+    /// --data].
     #[arg(long, value_name = "DIR|NAME")]
     pub limits: Option<LimitsArg>,
     /// Mocap data (a file or a directory, read recursively) whose frames the primitives are
@@ -715,11 +717,12 @@ pub fn export(args: &ExportArgs) -> Result<ConstraintsExport> {
             let skeleton = MotionReader::open(&files[0], args.data_format)?.skeleton().clone();
             let (arg, bound) = match &args.limits {
                 Some(arg) => {
+                    let arg = arg.for_skeleton(&skeleton);
                     let set = arg.load()?;
                     let bound = set
                         .bind(&skeleton)
                         .with_context(|| format!("--limits {} cannot judge {}", arg.label(), shown_path(&files[0])))?;
-                    (arg.clone(), bound)
+                    (arg, bound)
                 }
                 None => {
                     let (arg, _, bound) = joint_limits::shipped::default_for(&skeleton)?;

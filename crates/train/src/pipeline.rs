@@ -409,7 +409,7 @@ pub fn command_line(args: &LearnArgs, joint: Option<&str>) -> String {
     if let Some(m) = &args.maps {
         let name = match m {
             LimitsArg::Folder(dir) => dir.display().to_string(),
-            LimitsArg::Shipped(set) => set.name().to_owned(),
+            LimitsArg::Shipped(set) | LimitsArg::Method(set) => set.name().to_owned(),
         };
         write!(c, " --maps {name}").expect("writing to a String");
     }

@@ -29,9 +29,10 @@ pub struct JudgedData {
     /// Mocap data: a file, or a directory read recursively.
     #[arg(long, value_name = "PATH")]
     pub data: PathBuf,
-    /// The limits: a folder of .jlim files, or a set shipped in this binary (`paper`,
-    /// `calibrated`, or `h36m/paper`, …) [default: the shipped set that fits the data's skeleton,
-    /// paper first].
+    /// The limits: a folder of .jlim files, or a set shipped in this binary (`h36m/paper`,
+    /// `cmu/calibrated`, …; a method alone, `paper` or `calibrated`, takes that method's set
+    /// learned on the data's skeleton, or with --retarget on SKELETON) [default: the shipped set
+    /// that fits the data's skeleton, paper first].
     #[arg(long, value_name = "DIR|NAME")]
     pub limits: Option<LimitsArg>,
     /// Force the format of every file (h36m, cmu-expmap, bvh, asf-amc) instead of detecting it.
@@ -85,6 +86,7 @@ impl JudgedData {
             None => {
                 let (limits, set, bound) = match &self.limits {
                     Some(arg) => {
+                        let arg = arg.for_skeleton(&skeleton);
                         let set = arg.load()?;
                         let bound = set.bind(&skeleton).with_context(|| {
                             format!(
@@ -94,7 +96,7 @@ impl JudgedData {
                                 hint(&set, &skeleton)
                             )
                         })?;
-                        (arg.clone(), set, bound)
+                        (arg, set, bound)
                     }
                     None => joint_limits::shipped::default_for(&skeleton)?,
                 };
@@ -136,7 +138,12 @@ impl JudgedData {
         let retarget =
             Retarget::between(from, to).with_context(|| format!("--retarget {to} on {}", shown_path(first)))?;
         let (arg, full) = match &self.limits {
-            Some(arg) => (arg.clone(), arg.load()?),
+            Some(arg) => {
+                // A method alone means the set learned on the skeleton the data is retargeted to.
+                let arg = arg.for_skeleton(&to.skeleton());
+                let set = arg.load()?;
+                (arg, set)
+            }
             None => {
                 let (arg, set, _) = joint_limits::shipped::default_for(skeleton)?;
                 (arg, set)

@@ -32,8 +32,9 @@ pub struct Args {
     pub frame: Option<usize>,
 
     /// The limits: a folder of .jlim files (one per joint, as `train` writes them), or a set
-    /// shipped in this binary (`h36m/paper`, `h36m/calibrated`, or the method alone) [default: the
-    /// shipped set that fits the skeleton shown, paper first].
+    /// shipped in this binary (`h36m/paper`, `cmu/calibrated`, …; a method alone, `paper` or
+    /// `calibrated`, takes that method's set that fits the skeleton shown, MOTION's if given)
+    /// [default: the shipped set that fits the skeleton shown, paper first].
     #[arg(long, value_name = "DIR|NAME")]
     pub limits: Option<LimitsArg>,
 
@@ -143,7 +144,7 @@ mod tests {
         assert_eq!(o.motion, Some(PathBuf::from("m.bvh")));
         assert_eq!(o.frame, Some(7));
         assert!(Args::try_parse_from(["viewer", "--frame", "7"]).is_err(), "--frame needs a motion");
-        assert_eq!(o.limits, Some(LimitsArg::Shipped(joint_limits::shipped::get("h36m/calibrated").unwrap())));
+        assert_eq!(o.limits, Some(LimitsArg::Method(joint_limits::shipped::get("h36m/calibrated").unwrap())));
         assert_eq!((o.judge, o.disagreement), (Judge::Map, true));
         assert_eq!(o.poses, [("Head".to_owned(), [0.0, 0.0, 90.0])]);
         assert!(Args::try_parse_from(["viewer", "--judge", "coin"]).is_err());

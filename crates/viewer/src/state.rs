@@ -68,15 +68,27 @@ pub struct StartOptions {
     pub poses: Vec<(String, [f32; 3])>,
 }
 
+/// Who chose the limits in use, and so what becomes of them when a motion of another skeleton
+/// opens.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum LimitsChoice {
+    /// The viewer: the shipped set that fits the skeleton shown, paper first.
+    Viewer,
+    /// The user named a shipped method alone (`calibrated`): its set that fits the skeleton
+    /// shown ([`LimitsArg::for_skeleton`]).
+    Method(&'static shipped::ShippedLimits),
+    /// The user chose these limits: they stay, whether they fit the skeleton or not.
+    User,
+}
+
 /// The whole state of the viewer.
 pub struct AppState {
     /// Limit sets to choose from: the shipped ones, and a folder given by the user.
     pub choices: Vec<LimitsArg>,
     /// The limits in use and where they came from.
     pub limits: Option<(LimitsArg, LimitSet)>,
-    /// Whether the user chose the limits (else the viewer picks the shipped set that fits the
-    /// skeleton shown).
-    pub limits_chosen: bool,
+    /// Who chose the limits, and so whether they follow a change of skeleton.
+    pub limits_choice: LimitsChoice,
     /// Bumped whenever the limits or the skeleton change (caches key on it).
     pub generation: u64,
     /// The skeleton shown: the loaded motion's; without a motion, the built-in skeleton the
@@ -133,7 +145,7 @@ impl AppState {
         let mut state = Self {
             choices: shipped::all().iter().map(LimitsArg::Shipped).collect(),
             limits: None,
-            limits_chosen: options.limits.is_some(),
+            limits_choice: LimitsChoice::Viewer,
             generation: 0,
             binding: Binding::new(&skeleton, None),
             camera: OrbitCamera::framing(&skeleton),
@@ -188,7 +200,11 @@ impl AppState {
     /// nothing. Without a motion open, limits that fit another built-in skeleton than the one
     /// shown bring that skeleton up, in its most frequent pose.
     pub fn load_limits(&mut self, arg: LimitsArg) {
-        self.limits_chosen = true;
+        self.limits_choice = match arg {
+            LimitsArg::Method(set) => LimitsChoice::Method(set),
+            _ => LimitsChoice::User,
+        };
+        let arg = arg.for_skeleton(&self.skeleton);
         if !self.choices.contains(&arg) {
             self.choices.push(arg.clone());
         }
@@ -494,10 +510,18 @@ impl AppState {
         self.locals = vec![Quat::IDENTITY; n];
         self.sliders = vec![[0.0; 3]; n];
         self.binding = Binding::new(&self.skeleton, self.limit_set());
-        if self.binding.bound.is_none() && !self.limits_chosen {
-            // The viewer's own pick: take the shipped set that fits this skeleton, if any.
-            if let Ok((arg, set, _)) = shipped::default_for(&self.skeleton) {
-                self.limits = Some((arg, set));
+        if self.binding.bound.is_none() {
+            // The viewer's pick, or the user's method, follows the motion's skeleton.
+            let follow = match self.limits_choice {
+                LimitsChoice::Viewer => shipped::default_for(&self.skeleton).ok().map(|(arg, set, _)| (arg, set)),
+                LimitsChoice::Method(set) => {
+                    let arg = LimitsArg::Method(set).for_skeleton(&self.skeleton);
+                    arg.load().ok().map(|set| (arg, set))
+                }
+                LimitsChoice::User => None,
+            };
+            if let Some(limits) = follow {
+                self.limits = Some(limits);
                 self.binding = Binding::new(&self.skeleton, self.limit_set());
             }
         }
@@ -515,7 +539,8 @@ impl AppState {
     /// else Human3.6M's.
     pub fn close_motion(&mut self) {
         self.playback = None;
-        let fitting = if self.limits_chosen { self.builtin_skeleton_of_limits() } else { None };
+        let viewer_pick = self.limits_choice == LimitsChoice::Viewer;
+        let fitting = if viewer_pick { None } else { self.builtin_skeleton_of_limits() };
         let skeleton = fitting.filter(|s| KnownSkeleton::of(s).is_some()).unwrap_or_else(Skeleton::h36m);
         if skeleton == self.skeleton {
             let n = self.skeleton.len();
@@ -524,7 +549,7 @@ impl AppState {
         } else {
             self.show_skeleton(skeleton);
         }
-        if !self.limits_chosen {
+        if viewer_pick {
             self.pick_shipped_limits();
         }
         self.rebind();

@@ -51,7 +51,7 @@ pub fn top_bar(ui: &mut Ui, state: &mut AppState) {
 #[must_use]
 pub fn choice_name(arg: &LimitsArg) -> String {
     match arg {
-        LimitsArg::Shipped(set) => set.name().to_owned(),
+        LimitsArg::Shipped(set) | LimitsArg::Method(set) => set.name().to_owned(),
         LimitsArg::Folder(dir) => {
             dir.file_name().map_or_else(|| dir.display().to_string(), |n| n.to_string_lossy().into_owned())
         }
@@ -65,7 +65,7 @@ fn limits_picker(ui: &mut Ui, state: &mut AppState) {
     egui::ComboBox::from_label("limits").selected_text(text).show_ui(ui, |ui| {
         for arg in &state.choices {
             let hover = match arg {
-                LimitsArg::Shipped(set) => set.terms().to_owned(),
+                LimitsArg::Shipped(set) | LimitsArg::Method(set) => set.terms().to_owned(),
                 LimitsArg::Folder(dir) => dir.display().to_string(),
             };
             if ui.selectable_label(current.as_ref() == Some(arg), choice_name(arg)).on_hover_text(hover).clicked() {

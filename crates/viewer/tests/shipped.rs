@@ -141,3 +141,30 @@ fn the_limits_picker_switches_to_the_cmu_set_and_shows_the_cmu_skeleton() {
     h.run();
     assert!(h.query_by_label("LowerBack").is_some() && h.query_by_label("Neck1").is_some());
 }
+
+#[test]
+fn a_method_named_alone_follows_the_motion_s_skeleton_and_a_full_name_stays() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("cmu_rest.txt");
+    let line = vec!["0"; 117].join(",");
+    std::fs::write(&path, format!("{line}\n{line}\n")).unwrap();
+    let start = |limits: &str| StartOptions {
+        limits: Some(limits.parse().unwrap()),
+        motion: Some(path.clone()),
+        judge: Judge::Map,
+        ..StartOptions::default()
+    };
+    let h = harness(&start("calibrated"));
+    let state = &h.state().state;
+    assert!(state.errors.is_empty(), "{:?}", state.errors);
+    assert_eq!(KnownSkeleton::of(&state.skeleton), Some(KnownSkeleton::CmuExpmap));
+    assert_eq!(state.limits_label(), "shipped cmu/calibrated");
+    assert!(state.binding.missing.is_empty() && state.binding.unbound.is_empty());
+    assert_eq!(h.state().painted.len(), 10, "CMU's ten limited joints judged");
+    // Named in full, Human3.6M's set stays, and judges nothing of this skeleton.
+    let h = harness(&start("h36m/calibrated"));
+    let state = &h.state().state;
+    assert_eq!(state.limits_label(), "shipped h36m/calibrated");
+    assert!(state.binding.bound.is_none());
+    assert!(h.state().painted.iter().all(|d| d.color == viewer::judge::UNJUDGED), "every joint grey");
+}
