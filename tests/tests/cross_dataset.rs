@@ -160,6 +160,22 @@ fn asf_limits_judge_cmu_frames_and_retargeted_h36m_frames() {
     assert!(across.joints.iter().all(|j| j.asf_accept.is_some()));
 }
 
+/// `--plot-shared` compares the sets its tables judge with: a method alone is the set learned
+/// on the `--retarget` skeleton there too.
+#[test]
+fn the_shared_pictures_compare_the_sets_the_tables_judge() {
+    let Some(h36m) = shared_data("h36m/S8/walking_1.txt.gz") else { return };
+    let input = retargeted(&h36m, "h36m/calibrated", KnownSkeleton::CmuExpmap);
+    let (view, [(a, _), (b, sb)]) = train::eval::shared_sets(&input, &shipped("calibrated").unwrap()).unwrap();
+    assert_eq!(
+        (view, a.label(), b.label()),
+        (KnownSkeleton::H36m, "shipped h36m/calibrated".into(), "shipped cmu/calibrated".into())
+    );
+    assert!(sb.bind(&KnownSkeleton::CmuExpmap.skeleton()).is_ok());
+    let table = evaluate(&JudgedData { limits: shipped("calibrated"), ..input }, 1_000, 1).unwrap();
+    assert!(table.limits.starts_with("shipped cmu/calibrated"), "{}", table.limits);
+}
+
 #[test]
 fn retargeting_refuses_what_it_cannot_do() {
     let (Some(bvh), Some(h36m)) = (shared_data("cmu/bvh/131_01.bvh"), shared_data("h36m/S8/walking_1.txt.gz")) else {

@@ -17,9 +17,10 @@
 //! assert_eq!(arg.label(), "shipped cmu/paper");
 //! // A method named alone takes its set that fits the skeleton judged, Human3.6M's if none is.
 //! let calibrated: LimitsArg = "calibrated".parse().unwrap();
-//! assert_eq!(calibrated.for_skeleton(&Skeleton::cmu_expmap()).label(), "shipped cmu/calibrated");
-//! assert_eq!(calibrated.for_skeleton(&Skeleton::h36m()).label(), "shipped h36m/calibrated");
-//! assert_eq!(calibrated.label(), "shipped h36m/calibrated");
+//! let (cmu, _) = calibrated.load_for(&Skeleton::cmu_expmap()).unwrap();
+//! assert_eq!(cmu.label(), "shipped cmu/calibrated");
+//! assert_eq!(calibrated.load_for(&Skeleton::h36m()).unwrap().0.label(), "shipped h36m/calibrated");
+//! assert_eq!((calibrated.label(), calibrated.to_string()), ("shipped h36m/calibrated".into(), "calibrated".into()));
 //! assert!(shipped::get("cmu/paper").unwrap().terms().contains("mocap.cs.cmu.edu"));
 //! ```
 
@@ -32,7 +33,6 @@ use std::path::{Path, PathBuf};
 use std::str::FromStr;
 
 /// One shipped set of limits.
-#[derive(Debug)]
 pub struct ShippedLimits {
     name: &'static str,
     dataset: &'static str,
@@ -41,6 +41,13 @@ pub struct ShippedLimits {
 }
 
 include!(concat!(env!("OUT_DIR"), "/shipped_sets.rs"));
+
+/// Its name only: the embedded files are megabytes.
+impl fmt::Debug for ShippedLimits {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.debug_struct("ShippedLimits").field("name", &self.name).finish_non_exhaustive()
+    }
+}
 
 impl ShippedLimits {
     /// The set's name, `<dataset>/<method>`, e.g. `h36m/paper`.
@@ -106,18 +113,42 @@ pub fn all() -> &'static [ShippedLimits] {
 }
 
 /// The data sets of the shipped limits, in the order a method named alone picks from
-/// ([`LimitsArg::for_skeleton`]). Human3.6M's come first: a bare name (`paper`, `calibrated`)
+/// ([`LimitsArg::load_for`]). Human3.6M's come first: a bare name (`paper`, `calibrated`)
 /// with no skeleton to fit means Human3.6M's set, as it did before the CMU sets shipped.
 pub const DATASETS: [&str; 2] = ["h36m", "cmu"];
+
+/// The shipped sets of `method`: those of [`DATASETS`] in its order, then any other.
+fn of_method(method: &str) -> impl Iterator<Item = &'static ShippedLimits> {
+    let rank = |s: &&ShippedLimits| DATASETS.iter().position(|&d| d == s.dataset).unwrap_or(DATASETS.len());
+    let mut sets: Vec<&'static ShippedLimits> = SETS.iter().filter(|s| s.method() == method).collect();
+    sets.sort_by_key(rank);
+    sets.into_iter()
+}
+
+/// The first shipped set of `method` ([`of_method`]'s order) that fits `skeleton`, decoded and
+/// bound; why each set before it was not taken is pushed to `failures`.
+fn fitting(
+    method: &str,
+    skeleton: &Skeleton,
+    failures: &mut Vec<ShippedFailure>,
+) -> Option<(&'static ShippedLimits, LimitSet, BoundLimits)> {
+    for set in of_method(method) {
+        match set.load() {
+            Ok(limits) => match limits.bind(skeleton) {
+                Ok(bound) => return Some((set, limits, bound)),
+                Err(e) => failures.push(ShippedFailure::Bind(e)),
+            },
+            Err(e) => failures.push(ShippedFailure::Decode(e)),
+        }
+    }
+    None
+}
 
 /// The shipped set called `name` (`h36m/paper`, `cmu/calibrated`), or for a method alone
 /// (`paper`) the set of that method of the first data set in [`DATASETS`] that ships it.
 #[must_use]
 pub fn get(name: &str) -> Option<&'static ShippedLimits> {
-    SETS.iter()
-        .find(|s| s.name == name)
-        .or_else(|| DATASETS.iter().find_map(|&d| SETS.iter().find(|s| s.dataset == d && s.method() == name)))
-        .or_else(|| SETS.iter().find(|s| s.method() == name))
+    SETS.iter().find(|s| s.name == name).or_else(|| of_method(name).next())
 }
 
 /// The methods preferred among the shipped sets, best first: a command without `--limits`
@@ -133,7 +164,7 @@ pub enum LimitsArg {
     /// A set embedded in the binary, named in full (`cmu/calibrated`).
     Shipped(&'static ShippedLimits),
     /// A method named alone (`calibrated`): the shipped set of that method that fits the
-    /// skeleton judged ([`LimitsArg::for_skeleton`]). It holds the set it means where no
+    /// skeleton judged ([`LimitsArg::load_for`]). It holds the set it means where no
     /// skeleton is known: that method's set of the first data set in [`DATASETS`].
     Method(&'static ShippedLimits),
 }
@@ -186,7 +217,8 @@ impl FromStr for LimitsArg {
 }
 
 impl LimitsArg {
-    /// Loads the set.
+    /// Loads the set; for a [`Self::Method`], the set it holds, whatever the skeleton: a caller
+    /// that knows the skeleton it judges calls [`Self::load_for`].
     ///
     /// # Errors
     /// [`LimitSetError`] if the folder or a model file cannot be read; it names them.
@@ -197,7 +229,8 @@ impl LimitsArg {
         }
     }
 
-    /// The name to show: the folder, or `shipped h36m/paper`.
+    /// The name of the set to show: the folder, or `shipped h36m/paper` (for a [`Self::Method`],
+    /// the set it holds). Its [`Display`](fmt::Display) is the argument as given.
     #[must_use]
     pub fn label(&self) -> String {
         match self {
@@ -206,18 +239,32 @@ impl LimitsArg {
         }
     }
 
-    /// The limits this names for data in `skeleton`: a [`Self::Method`] becomes the shipped set
-    /// of its method that fits `skeleton`, the first in [`DATASETS`] order, or its own set if
-    /// none fits (whose binding then says why); a folder or a set named in full stays as it is.
-    #[must_use]
-    pub fn for_skeleton(&self, skeleton: &Skeleton) -> Self {
-        let Self::Method(own) = self else { return self.clone() };
-        let rank = |s: &ShippedLimits| DATASETS.iter().position(|&d| d == s.dataset).unwrap_or(DATASETS.len());
-        let fitting = SETS
-            .iter()
-            .filter(|s| s.method() == own.method() && s.load().is_ok_and(|l| l.bind(skeleton).is_ok()))
-            .min_by_key(|s| rank(s));
-        Self::Shipped(fitting.unwrap_or(own))
+    /// The limits this names for data in `skeleton`, loaded, with the argument that names them
+    /// in full: a [`Self::Method`] takes its method's shipped set that fits `skeleton` (the
+    /// first in [`DATASETS`] order), or the set it holds if none fits (whose binding then says
+    /// why); a folder or a set named in full is loaded as it is.
+    ///
+    /// # Errors
+    /// As [`Self::load`].
+    pub fn load_for(&self, skeleton: &Skeleton) -> Result<(Self, LimitSet), LimitSetError> {
+        match self {
+            Self::Method(own) => match fitting(own.method(), skeleton, &mut Vec::new()) {
+                Some((set, limits, _)) => Ok((Self::Shipped(set), limits)),
+                None => Ok((Self::Shipped(own), own.load()?)),
+            },
+            _ => Ok((self.clone(), self.load()?)),
+        }
+    }
+}
+
+/// The argument as given: the folder (escaped), the set's full name, or the method alone.
+impl fmt::Display for LimitsArg {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Self::Folder(dir) => write!(f, "{}", shown_path(dir)),
+            Self::Shipped(set) => f.write_str(set.name),
+            Self::Method(set) => f.write_str(set.method()),
+        }
     }
 }
 
@@ -259,14 +306,8 @@ impl std::error::Error for NoShippedFit {}
 pub fn default_for(skeleton: &Skeleton) -> Result<(LimitsArg, LimitSet, BoundLimits), NoShippedFit> {
     let mut failures = Vec::new();
     for method in PREFERRED {
-        for set in SETS.iter().filter(|s| s.method() == method) {
-            match set.load() {
-                Ok(limits) => match limits.bind(skeleton) {
-                    Ok(bound) => return Ok((LimitsArg::Shipped(set), limits, bound)),
-                    Err(e) => failures.push(ShippedFailure::Bind(e)),
-                },
-                Err(e) => failures.push(ShippedFailure::Decode(e)),
-            }
+        if let Some((set, limits, bound)) = fitting(method, skeleton, &mut failures) {
+            return Ok((LimitsArg::Shipped(set), limits, bound));
         }
     }
     Err(NoShippedFit { failures })
@@ -298,14 +339,14 @@ mod tests {
         let (h36m, cmu) = (Skeleton::h36m(), Skeleton::cmu_expmap());
         let full: LimitsArg = "h36m/paper".parse().unwrap();
         assert_eq!(full, LimitsArg::Shipped(get("h36m/paper").unwrap()));
-        assert_eq!(full.for_skeleton(&cmu), full);
+        assert_eq!(full.load_for(&cmu).unwrap().0, full);
         for method in PREFERRED {
             let alone: LimitsArg = method.parse().unwrap();
             assert_eq!(alone, LimitsArg::Method(get(&format!("h36m/{method}")).unwrap()));
             for (skeleton, dataset) in [(&h36m, "h36m"), (&cmu, "cmu")] {
-                let LimitsArg::Shipped(set) = alone.for_skeleton(skeleton) else { panic!("{method}") };
+                let (LimitsArg::Shipped(set), limits) = alone.load_for(skeleton).unwrap() else { panic!("{method}") };
                 assert_eq!(set.name(), format!("{dataset}/{method}"));
-                assert!(set.load().unwrap().bind(skeleton).is_ok(), "{}", set.name());
+                assert!(limits.bind(skeleton).is_ok(), "{}", set.name());
             }
         }
         // No set fits a skeleton of one joint: the method's own set, whose binding says why.
@@ -318,6 +359,7 @@ mod tests {
         };
         let lone = Skeleton::new(vec![hips]).unwrap();
         let alone: LimitsArg = "paper".parse().unwrap();
-        assert_eq!(alone.for_skeleton(&lone), LimitsArg::Shipped(get("h36m/paper").unwrap()));
+        assert_eq!(alone.load_for(&lone).unwrap().0, LimitsArg::Shipped(get("h36m/paper").unwrap()));
+        assert_eq!(format!("{:?}", get("h36m/paper").unwrap()), r#"ShippedLimits { name: "h36m/paper", .. }"#);
     }
 }

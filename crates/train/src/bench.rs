@@ -38,8 +38,8 @@ pub struct BenchArgs {
     /// Print one JSON object instead of text.
     #[arg(long)]
     pub json: bool,
-    /// The maps holding RightUpLeg's to train on: a folder or a shipped set [default:
-    /// h36m/paper].
+    /// The maps holding RightUpLeg's to train on: a folder or a shipped set (a method alone is
+    /// Human3.6M's here) [default: h36m/paper].
     #[arg(long, value_name = "DIR|NAME")]
     pub maps: Option<LimitsArg>,
     /// Human3.6M exp-map files for the map-building figure (a directory or a file). Default:

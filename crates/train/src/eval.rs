@@ -14,7 +14,7 @@ use crate::asf_baseline::AsfBaseline;
 use crate::scan::{JudgedData, LimitsArg, Scan, level_slot};
 use anyhow::{Context, Result, bail};
 use joint_limits::sampling::{near_boundary, rng, uniform_so3};
-use joint_limits::{JointModel, Judge, SwingTwist, shown_path};
+use joint_limits::{JointModel, Judge, KnownSkeleton, LimitSet, SwingTwist, shown_path};
 use rayon::prelude::*;
 use std::path::{Path, PathBuf};
 
@@ -67,8 +67,8 @@ pub struct EvalArgs {
     /// The data to evaluate on and the limits.
     #[command(flatten)]
     pub input: JudgedData,
-    /// Other limits (a folder or a shipped name) judged on the same data and shown beside the
-    /// first: a table each, points on the --plot pictures. Repeatable.
+    /// Other limits (a folder or a shipped name, as --limits) judged on the same data and shown
+    /// beside the first: a table each, points on the --plot pictures. Repeatable.
     #[arg(long, value_name = "DIR|NAME")]
     pub compare: Vec<LimitsArg>,
     /// Write a picture per joint, JOINT_tradeoff.png, into DIR: acceptance against volume, the
@@ -307,7 +307,7 @@ pub fn run(args: &EvalArgs) -> Result<()> {
         let input = JudgedData { limits: Some(other.clone()), ..args.input.clone() };
         all.push(
             evaluate_with(&input, args.samples, args.seed, asf.as_ref())
-                .with_context(|| format!("--compare {}", other.label()))?,
+                .with_context(|| format!("--compare {other}"))?,
         );
     }
     if asf.is_some() && all.iter().all(|e| e.joints.iter().all(|j| j.asf_accept.is_none())) {
@@ -333,19 +333,26 @@ pub fn run(args: &EvalArgs) -> Result<()> {
     Ok(())
 }
 
+/// The two sets `--plot-shared` compares, `input`'s limits and `compare`, as the tables judge
+/// with them, and the data's skeleton it views them in.
+///
+/// # Errors
+/// If the data or the limits cannot be read, or the data is in neither built-in skeleton.
+pub fn shared_sets(input: &JudgedData, compare: &LimitsArg) -> Result<(KnownSkeleton, [(LimitsArg, LimitSet); 2])> {
+    let files = crate::data::find_files(&input.data)?;
+    let first = joint_limits::MotionReader::open(&files[0], input.format)?;
+    let view = KnownSkeleton::of(first.skeleton())
+        .with_context(|| format!("--plot-shared: {} is in neither built-in skeleton", shown_path(&files[0])))?;
+    let a = input.load_limits(input.limits.as_ref(), first.skeleton())?;
+    let b = input.load_limits(Some(compare), first.skeleton())?;
+    Ok((view, [a, b]))
+}
+
 /// The `--plot-shared` pictures of `args`: its limits against its first `--compare`, viewed in
 /// the data's skeleton.
 fn plot_shared(args: &EvalArgs, dir: &Path) -> Result<()> {
-    let files = crate::data::find_files(&args.input.data)?;
-    let first = joint_limits::MotionReader::open(&files[0], args.input.format)?;
-    let view = joint_limits::KnownSkeleton::of(first.skeleton())
-        .with_context(|| format!("--plot-shared: {} is in neither built-in skeleton", shown_path(&files[0])))?;
-    let a = match &args.input.limits {
-        Some(arg) => arg.clone(),
-        None => joint_limits::shipped::default_for(first.skeleton())?.0,
-    };
     let b = args.compare.first().context("--plot-shared needs a --compare")?;
-    let (sa, sb) = (a.load()?, b.load()?);
+    let (view, [(a, sa), (b, sb)]) = shared_sets(&args.input, b)?;
     let compared = crate::shared::compare(&sa, &sb, view, args.samples, args.seed)?;
     let (la, lb) = (a.label(), b.label());
     let (la, lb) = (la.trim_start_matches("shipped "), lb.trim_start_matches("shipped "));
@@ -437,7 +444,6 @@ pub fn coverage_label(p: &CurvePoint) -> String {
 mod tests {
     use super::*;
     use clap::Parser;
-    use joint_limits::KnownSkeleton;
 
     #[derive(Parser)]
     struct Cli {

@@ -717,8 +717,7 @@ pub fn export(args: &ExportArgs) -> Result<ConstraintsExport> {
             let skeleton = MotionReader::open(&files[0], args.data_format)?.skeleton().clone();
             let (arg, bound) = match &args.limits {
                 Some(arg) => {
-                    let arg = arg.for_skeleton(&skeleton);
-                    let set = arg.load()?;
+                    let (arg, set) = arg.load_for(&skeleton)?;
                     let bound = set
                         .bind(&skeleton)
                         .with_context(|| format!("--limits {} cannot judge {}", arg.label(), shown_path(&files[0])))?;

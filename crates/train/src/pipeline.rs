@@ -92,8 +92,8 @@ pub struct LearnArgs {
     #[arg(long, value_name = "DIR", conflicts_with = "maps")]
     pub data: Option<PathBuf>,
     /// The maps to learn from: a folder of JOINT.jlim files as written by `train maps`, or a
-    /// set shipped in this binary (`paper`, `h36m/paper`, …) [default: h36m/paper, the paper's
-    /// maps of Human3.6M].
+    /// set shipped in this binary (`h36m/paper`, `cmu/calibrated`, …; a method alone is
+    /// Human3.6M's here) [default: h36m/paper, the paper's maps of Human3.6M].
     #[arg(long, value_name = "DIR|NAME")]
     pub maps: Option<LimitsArg>,
     /// Hidden sizes to try, comma-separated (the paper: 4, 8, 16, 32).
@@ -639,6 +639,9 @@ mod tests {
         let help = <Cli as clap::CommandFactory>::command().render_long_help().to_string();
         let words = help.split_whitespace().collect::<Vec<_>>().join(" ");
         assert!(words.contains(&format!("after {PATIENCE} epochs without")), "{help}");
+        // A method alone is recorded by the set it loads, so the command rebuilds the same.
+        let learn = <Cli as clap::Parser>::try_parse_from(["x", "--maps", "paper"]).unwrap().learn;
+        assert!(command_line(&learn, Some("Head")).starts_with("train --joint Head --maps h36m/paper --hidden"));
     }
 
     #[test]

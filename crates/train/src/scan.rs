@@ -84,23 +84,11 @@ impl JudgedData {
         let skeleton = first.skeleton().clone();
         let (limits, set, bound, retarget) = match self.retarget {
             None => {
-                let (limits, set, bound) = match &self.limits {
-                    Some(arg) => {
-                        let arg = arg.for_skeleton(&skeleton);
-                        let set = arg.load()?;
-                        let bound = set.bind(&skeleton).with_context(|| {
-                            format!(
-                                "--limits {} cannot judge {}{}",
-                                arg.label(),
-                                shown_path(&files[0]),
-                                hint(&set, &skeleton)
-                            )
-                        })?;
-                        (arg, set, bound)
-                    }
-                    None => joint_limits::shipped::default_for(&skeleton)?,
-                };
-                (limits, set, bound, None)
+                let (arg, set) = self.load_limits(self.limits.as_ref(), &skeleton)?;
+                let bound = set.bind(&skeleton).with_context(|| {
+                    format!("--limits {} cannot judge {}{}", arg.label(), shown_path(&files[0]), hint(&set, &skeleton))
+                })?;
+                (arg, set, bound, None)
             }
             Some(to) => self.bind_retargeted(&files[0], &skeleton, to)?,
         };
@@ -120,6 +108,28 @@ impl JudgedData {
         Ok(Scan { limits, set, bound, retarget, asf_joints, frame_rate: first.frame_rate(), files })
     }
 
+    /// `arg` loaded, or without one the shipped set that fits the data's `skeleton`: a method
+    /// alone takes its set learned on the skeleton judged, `--retarget`'s if given, else the
+    /// data's.
+    ///
+    /// # Errors
+    /// If the limits cannot be read, or no shipped set fits.
+    pub(crate) fn load_limits(
+        &self,
+        arg: Option<&LimitsArg>,
+        skeleton: &joint_limits::Skeleton,
+    ) -> Result<(LimitsArg, LimitSet)> {
+        let Some(arg) = arg else {
+            let (arg, set, _) = joint_limits::shipped::default_for(skeleton)?;
+            return Ok((arg, set));
+        };
+        let loaded = match self.retarget {
+            Some(to) => arg.load_for(&to.skeleton())?,
+            None => arg.load_for(skeleton)?,
+        };
+        Ok(loaded)
+    }
+
     /// The limits for `--retarget to`, restricted to the shared joints: bound to the data's
     /// skeleton if they fit it, else to `to`'s with the retargeting from the data's skeleton.
     fn bind_retargeted(
@@ -137,18 +147,7 @@ impl JudgedData {
         })?;
         let retarget =
             Retarget::between(from, to).with_context(|| format!("--retarget {to} on {}", shown_path(first)))?;
-        let (arg, full) = match &self.limits {
-            Some(arg) => {
-                // A method alone means the set learned on the skeleton the data is retargeted to.
-                let arg = arg.for_skeleton(&to.skeleton());
-                let set = arg.load()?;
-                (arg, set)
-            }
-            None => {
-                let (arg, set, _) = joint_limits::shipped::default_for(skeleton)?;
-                (arg, set)
-            }
-        };
+        let (arg, full) = self.load_limits(self.limits.as_ref(), skeleton)?;
         let set = full.filtered(|m| retarget.is_shared(m.joint())).with_context(|| {
             format!("--limits {}: no model of the joints {from} and {to} share ({})", arg.label(), shared_names())
         })?;

@@ -75,7 +75,7 @@ pub enum LimitsChoice {
     /// The viewer: the shipped set that fits the skeleton shown, paper first.
     Viewer,
     /// The user named a shipped method alone (`calibrated`): its set that fits the skeleton
-    /// shown ([`LimitsArg::for_skeleton`]).
+    /// shown ([`LimitsArg::load_for`]).
     Method(&'static shipped::ShippedLimits),
     /// The user chose these limits: they stay, whether they fit the skeleton or not.
     User,
@@ -196,19 +196,23 @@ impl AppState {
         state
     }
 
-    /// Loads the limits `arg` as the user's choice; on failure, records the error and judges
-    /// nothing. Without a motion open, limits that fit another built-in skeleton than the one
-    /// shown bring that skeleton up, in its most frequent pose.
+    /// Loads the limits `arg` as the user's choice (a method alone: its set that fits the
+    /// skeleton shown, and later the motion's, [`LimitsChoice::Method`]); on failure, records
+    /// the error and judges nothing. Without a motion open, limits that fit another built-in
+    /// skeleton than the one shown bring that skeleton up, in its most frequent pose.
     pub fn load_limits(&mut self, arg: LimitsArg) {
         self.limits_choice = match arg {
             LimitsArg::Method(set) => LimitsChoice::Method(set),
             _ => LimitsChoice::User,
         };
-        let arg = arg.for_skeleton(&self.skeleton);
+        let (arg, loaded) = match arg.load_for(&self.skeleton) {
+            Ok((named, set)) => (named, Ok(set)),
+            Err(e) => (arg, Err(e)),
+        };
         if !self.choices.contains(&arg) {
             self.choices.push(arg.clone());
         }
-        match arg.load() {
+        match loaded {
             Ok(set) => self.limits = Some((arg, set)),
             Err(e) => {
                 self.errors.push(format!("Cannot load limits: {e}"));
@@ -245,6 +249,18 @@ impl AppState {
         self.sliders = vec![[0.0; 3]; n];
         self.camera = self.home_camera();
         self.selected = None;
+    }
+
+    /// The limits the viewer's pick or the user's method takes for the skeleton shown, if a
+    /// shipped set fits it; `None` for the user's own limits, which stay.
+    fn following(&self) -> Option<(LimitsArg, LimitSet)> {
+        match self.limits_choice {
+            LimitsChoice::Viewer => shipped::default_for(&self.skeleton).ok().map(|(arg, set, _)| (arg, set)),
+            LimitsChoice::Method(set) => {
+                LimitsArg::Method(set).load_for(&self.skeleton).ok().filter(|(_, s)| s.bind(&self.skeleton).is_ok())
+            }
+            LimitsChoice::User => None,
+        }
     }
 
     /// Takes the shipped set that fits the skeleton shown (the paper's limits for Human3.6M);
@@ -512,15 +528,7 @@ impl AppState {
         self.binding = Binding::new(&self.skeleton, self.limit_set());
         if self.binding.bound.is_none() {
             // The viewer's pick, or the user's method, follows the motion's skeleton.
-            let follow = match self.limits_choice {
-                LimitsChoice::Viewer => shipped::default_for(&self.skeleton).ok().map(|(arg, set, _)| (arg, set)),
-                LimitsChoice::Method(set) => {
-                    let arg = LimitsArg::Method(set).for_skeleton(&self.skeleton);
-                    arg.load().ok().map(|set| (arg, set))
-                }
-                LimitsChoice::User => None,
-            };
-            if let Some(limits) = follow {
+            if let Some(limits) = self.following() {
                 self.limits = Some(limits);
                 self.binding = Binding::new(&self.skeleton, self.limit_set());
             }
@@ -535,12 +543,12 @@ impl AppState {
         self.show_frame();
     }
 
-    /// Closes the motion and returns to a built-in skeleton: the one the chosen limits fit,
-    /// else Human3.6M's.
+    /// Closes the motion and returns to a built-in skeleton: the one the user's own limits fit,
+    /// else Human3.6M's, with the viewer's pick or the user's method taking its set for it.
     pub fn close_motion(&mut self) {
         self.playback = None;
-        let viewer_pick = self.limits_choice == LimitsChoice::Viewer;
-        let fitting = if viewer_pick { None } else { self.builtin_skeleton_of_limits() };
+        let own = self.limits_choice == LimitsChoice::User;
+        let fitting = if own { self.builtin_skeleton_of_limits() } else { None };
         let skeleton = fitting.filter(|s| KnownSkeleton::of(s).is_some()).unwrap_or_else(Skeleton::h36m);
         if skeleton == self.skeleton {
             let n = self.skeleton.len();
@@ -549,8 +557,14 @@ impl AppState {
         } else {
             self.show_skeleton(skeleton);
         }
-        if viewer_pick {
-            self.pick_shipped_limits();
+        match self.limits_choice {
+            LimitsChoice::Viewer => self.pick_shipped_limits(),
+            LimitsChoice::Method(_) => {
+                if let Some(limits) = self.following() {
+                    self.limits = Some(limits);
+                }
+            }
+            LimitsChoice::User => {}
         }
         self.rebind();
         self.reset_pose();

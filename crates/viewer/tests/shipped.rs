@@ -168,3 +168,30 @@ fn a_method_named_alone_follows_the_motion_s_skeleton_and_a_full_name_stays() {
     assert!(state.binding.bound.is_none());
     assert!(h.state().painted.iter().all(|d| d.color == viewer::judge::UNJUDGED), "every joint grey");
 }
+
+#[test]
+fn a_method_keeps_following_through_motions_and_back_to_the_figure_without_one() {
+    let dir = tempfile::tempdir().unwrap();
+    let cmu = dir.path().join("cmu_rest.txt");
+    std::fs::write(&cmu, format!("{}\n", vec!["0"; 117].join(","))).unwrap();
+    let odd = dir.path().join("cmu_like.bvh");
+    std::fs::write(&odd, CMU_LIKE_BVH).unwrap();
+    let limits = Some("paper".parse().unwrap());
+    let mut state = viewer::AppState::new(&StartOptions { limits, ..StartOptions::default() });
+    let shown = |s: &viewer::AppState| (KnownSkeleton::of(&s.skeleton), s.limits_label());
+    assert_eq!(shown(&state), (Some(KnownSkeleton::H36m), "shipped h36m/paper".to_owned()));
+    state.open_motion(&cmu);
+    assert_eq!(shown(&state), (Some(KnownSkeleton::CmuExpmap), "shipped cmu/paper".to_owned()));
+    // A skeleton no set fits keeps the set in use, judging nothing.
+    state.open_motion(&odd);
+    assert_eq!(shown(&state), (None, "shipped cmu/paper".to_owned()));
+    assert!(state.binding.bound.is_none());
+    // Without a motion, the method's Human3.6M set on the Human3.6M figure, as at start.
+    state.close_motion();
+    assert_eq!(shown(&state), (Some(KnownSkeleton::H36m), "shipped h36m/paper".to_owned()));
+    assert!(state.binding.bound.is_some());
+    state.open_motion(&cmu);
+    state.close_motion();
+    assert_eq!(shown(&state), (Some(KnownSkeleton::H36m), "shipped h36m/paper".to_owned()));
+    assert!(state.errors.is_empty(), "{:?}", state.errors);
+}
