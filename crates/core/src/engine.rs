@@ -42,7 +42,7 @@ use crate::binding::{BindError, BoundLimits, Judge, PoseVerdict};
 use crate::limit_set::LimitSet;
 use crate::projection::PoseProjection;
 use crate::skeleton::Skeleton;
-use glam::{Quat, Vec3};
+use glam::{Quat, Vec3, Vec4};
 use std::fmt;
 
 /// One joint of an engine's skeleton as the engine holds it.
@@ -93,7 +93,11 @@ pub enum EngineBindError {
         joint: String,
         /// Its parent's name.
         parent: String,
+        /// The engine joint matched to that parent (the engine's first joint for the root).
+        under: String,
     },
+    /// The world rotation is NaN, infinite or zero.
+    World(Quat),
     /// Nothing gives this joint's bone direction: no child of the reference's twist child's
     /// name with a non-zero offset, and no end.
     MissingBone {
@@ -115,9 +119,11 @@ impl fmt::Display for EngineBindError {
             Self::NotFinite { joint } => {
                 write!(f, "engine joint '{joint}': its offset, end or rest rotation is NaN, infinite or zero")
             }
-            Self::MissingJoint { joint, parent } => {
-                write!(f, "the engine skeleton has no joint '{joint}' under '{parent}', which the limits need")
-            }
+            Self::MissingJoint { joint, parent, under } => write!(
+                f,
+                "the engine skeleton has no joint '{joint}' as a child of its joint '{under}' (matched to the reference's '{parent}'), which the limits need; joints the engine has between them, or above its first joint, are not skipped"
+            ),
+            Self::World(q) => write!(f, "the world rotation {q} is NaN, infinite or zero"),
             Self::MissingBone { joint } => write!(
                 f,
                 "engine joint '{joint}': no child or end gives its bone direction (the limits twist about it)"
@@ -151,11 +157,11 @@ impl EngineSkeleton {
             if !ok {
                 return Err(EngineBindError::Hierarchy { index, joint: j.name.clone() });
             }
-            let len2 = j.rest.length_squared();
-            if !(j.offset.is_finite() && j.end.is_none_or(Vec3::is_finite) && j.rest.is_finite() && len2 > 1e-20) {
+            let finite = j.offset.is_finite() && j.end.is_none_or(Vec3::is_finite);
+            let Some(unit_rest) = unit(j.rest).filter(|_| finite) else {
                 return Err(EngineBindError::NotFinite { joint: j.name.clone() });
-            }
-            rest.push(j.rest * len2.sqrt().recip());
+            };
+            rest.push(unit_rest);
         }
         Ok(Self { joints, rest })
     }
@@ -183,7 +189,8 @@ impl EngineSkeleton {
             .map(|j| {
                 let (offset, rest) = match parents[j].filter(|&p| p < j) {
                     Some(p) => {
-                        let inv = orientations[p].normalize().conjugate();
+                        // A NaN or zero parent is refused by `new`, at the parent.
+                        let inv = unit(orientations[p]).unwrap_or(Quat::NAN).conjugate();
                         (inv * (positions[j] - positions[p]), inv * orientations[j])
                     }
                     None => (positions[j], orientations[j]),
@@ -289,7 +296,7 @@ impl EngineBinding {
         world: Quat,
     ) -> Result<Self, EngineBindError> {
         let bound = set.bind(reference).map_err(EngineBindError::Limits)?;
-        let world = world.normalize();
+        let world = unit(world).ok_or(EngineBindError::World(world))?;
         let refs = reference.joints();
         // Which reference joints the conversion needs: every bound joint and its ancestors.
         let mut needed = vec![false; refs.len()];
@@ -312,9 +319,11 @@ impl EngineBinding {
                 .find(|(_, e)| e.parent == Some(p) && e.name == joint.name)
                 .map(|(i, _)| i);
             if engine_of[k].is_none() && needed[k] {
+                let parent = joint.parent.unwrap_or(0);
                 return Err(EngineBindError::MissingJoint {
                     joint: joint.name.clone(),
-                    parent: refs[joint.parent.unwrap_or(0)].name.clone(),
+                    parent: refs[parent].name.clone(),
+                    under: engine_of[parent].map_or_else(String::new, |e| engine.joints[e].name.clone()),
                 });
             }
         }
@@ -471,8 +480,16 @@ fn engine_bone(
     from_child
         .map(|c| engine.joints[c].offset)
         .or(engine.joints[e].end)
-        .and_then(Vec3::try_normalize)
+        // Scaled by its largest component first, so that no length overflows.
+        .and_then(|v| (v / v.abs().max_element()).try_normalize())
         .ok_or_else(missing)
+}
+
+/// `q` normalised, or `None` if it is NaN, infinite or zero: scaled by its largest component
+/// first, so that no finite length overflows or underflows.
+fn unit(q: Quat) -> Option<Quat> {
+    let largest = Vec4::from(q).abs().max_element();
+    (q.is_finite() && largest > 0.0).then(|| Quat::from_vec4(Vec4::from(q) / largest).normalize())
 }
 
 #[cfg(test)]

@@ -51,6 +51,8 @@ pub enum LimitSetError {
     },
     /// The set holds no `.jlim` file.
     Empty(LimitSource),
+    /// A `.jlim` entry of the folder is not a regular file: a folder, a broken link, a device.
+    NotAModelFile(PathBuf),
     /// A model file cannot be read or decoded.
     Model(ModelFileError),
     /// Two files hold models of the same joint.
@@ -85,6 +87,11 @@ impl fmt::Display for LimitSetError {
             Self::Empty(source) => write!(
                 f,
                 "{source}: no .{MODEL_EXTENSION} model files; expected one file per joint as written by `train maps`"
+            ),
+            Self::NotAModelFile(path) => write!(
+                f,
+                "{}: not a regular file (a folder, a broken link or a device); expected a model file as written by `train maps`, or remove it",
+                shown_path(path)
             ),
             Self::Model(e) => write!(f, "{e}"),
             Self::Duplicate { joint, path } => {
@@ -122,7 +129,8 @@ impl LimitSet {
     /// (or from another set's files, after deleting that set's manifest).
     ///
     /// # Errors
-    /// [`LimitSetError`] if the folder is missing, cannot be listed or holds no model file,
+    /// [`LimitSetError`] if the folder is missing, cannot be listed, holds no model file or a
+    /// `.jlim` entry that is not a regular file ([`LimitSetError::NotAModelFile`]),
     /// if its manifest cannot be read ([`LimitSetError::Manifest`]) or its model files do not
     /// match it ([`LimitSetError::Mismatch`]), if a model file fails to load (the error names
     /// it), or if two files hold the same joint.
@@ -139,8 +147,13 @@ impl LimitSet {
         for entry in std::fs::read_dir(dir).map_err(folder_err)? {
             let entry = entry.map_err(folder_err)?;
             let path = entry.path();
-            let regular = entry.file_type().is_ok_and(|t| t.is_file() || t.is_symlink() && path.is_file());
-            if regular && path.extension().is_some_and(|e| e == MODEL_EXTENSION) {
+            if path.extension().is_some_and(|e| e == MODEL_EXTENSION) {
+                // Refused rather than skipped: a set with a joint silently missing would judge
+                // fewer joints than it was written with.
+                let regular = entry.file_type().is_ok_and(|t| t.is_file() || t.is_symlink() && path.is_file());
+                if !regular {
+                    return Err(LimitSetError::NotAModelFile(path));
+                }
                 paths.push(path);
             }
         }
@@ -337,5 +350,18 @@ mod tests {
         // The wrapped error's text is in the message, and not repeated by a source.
         assert!(matches!(e, LimitSetError::Model(_)) && std::error::Error::source(&e).is_none());
         assert_eq!(e.to_string().matches("not a model file").count(), 1, "{e}");
+        // A .jlim entry that is no regular file is refused, not skipped.
+        std::fs::remove_file(root.path().join("B.jlim")).unwrap();
+        assert!(LimitSet::load(root.path()).is_ok());
+        std::fs::create_dir(root.path().join("C.jlim")).unwrap();
+        let e = LimitSet::load(root.path()).unwrap_err();
+        assert!(matches!(&e, LimitSetError::NotAModelFile(p) if p.ends_with("C.jlim")), "{e}");
+        assert!(e.to_string().contains("C.jlim: not a regular file"), "{e}");
+        std::fs::remove_dir(root.path().join("C.jlim")).unwrap();
+        #[cfg(unix)]
+        {
+            std::os::unix::fs::symlink(root.path().join("gone"), root.path().join("D.jlim")).unwrap();
+            assert!(matches!(LimitSet::load(root.path()).unwrap_err(), LimitSetError::NotAModelFile(_)));
+        }
     }
 }

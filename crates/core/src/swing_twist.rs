@@ -216,6 +216,9 @@ impl SwingTwist {
     /// As [`Self::from_quat`].
     #[inline]
     pub fn from_quat_in_frame(q: Quat, frame: JointFrame, composition: Composition) -> Result<Self, DecomposeError> {
+        // Measured before the change of frame, whose products would overflow for components
+        // past about 1.7·10³⁸.
+        let (q, _) = measured(q)?;
         Self::from_quat(frame.to_joint(q), composition)
     }
 

@@ -3,7 +3,7 @@
  *
  * Quaternions are a joint's LOCAL rotation: the column-vector rotation of the joint relative
  * to its parent (global = parent_global * local), Hamilton convention, stored x, y, z, w (as
- * glam's Quat). Any length; q and -q are one rotation.
+ * glam's Quat). Any length from 1e-10 on (shorter counts as zero); q and -q are one rotation.
  *
  * Every function is safe to call with NULL or out-of-range arguments: it returns its error
  * value and records a message, which jl_last_error() returns on the same thread. Rust panics
@@ -20,7 +20,8 @@ extern "C" {
 /* A set of learned limits: one model per joint, loaded from a folder of .jlim files. */
 typedef struct JlLimits JlLimits;
 
-/* Loads every .jlim file of the folder `dir` (UTF-8 path). NULL on error (see jl_last_error). */
+/* Loads every .jlim file of the folder `dir` (a non-empty UTF-8 path). NULL on error (see
+ * jl_last_error). */
 JlLimits *jl_limits_load(const char *dir);
 
 /* The message of the last error on this thread ("" if none): valid until the next call that
@@ -42,7 +43,8 @@ const char *jl_joint_name(const JlLimits *limits, int joint);
 
 /* The probability in [0, 1] that `q_xyzw` is a valid rotation of `joint` (the discriminator's;
  * 0 or 1 from the look-up map for a joint without one), or -1 for bad arguments: a NULL
- * handle or quaternion, an index out of range, a NaN, infinite or zero quaternion. */
+ * handle or quaternion, an index out of range, a NaN, infinite or zero quaternion (length
+ * below 1e-10). */
 float jl_probability(const JlLimits *limits, int joint, const float q_xyzw[4]);
 
 /* 1 if `q_xyzw` is a valid rotation of `joint` (probability >= 0.5), 0 if not, -1 for bad
@@ -50,9 +52,9 @@ float jl_probability(const JlLimits *limits, int joint, const float q_xyzw[4]);
 int jl_is_valid(const JlLimits *limits, int joint, const float q_xyzw[4]);
 
 /* The nearest valid rotation to `q_in` under `joint`'s limits (judged as by jl_is_valid) into
- * `q_out` (unit length, in q_in's hemisphere; q_out may equal q_in), and the geodesic angle
- * moved in radians into `*moved_rad` (if moved_rad is not NULL; 0 when q_in was valid, q_out
- * then holding q_in). Returns 0 on success; 1 if no rotation the discriminator accepts was
+ * `q_out` (unit length, in q_in's hemisphere; when q_in was valid, q_in itself, of its own
+ * length; q_out may equal q_in), and the geodesic angle moved in radians into `*moved_rad` (if
+ * moved_rad is not NULL; 0 when q_in was valid). Returns 0 on success; 1 if no rotation the discriminator accepts was
  * found near the look-up map's answer, which is returned instead (valid by the map); -1 for
  * bad arguments (as jl_probability, or a NULL q_out); -2 if the joint's limits accept no
  * rotation. */

@@ -43,13 +43,20 @@ fn set_error(message: impl Into<String>) {
         bytes.truncate(nul);
     }
     let message = CString::new(bytes).unwrap_or_default();
-    LAST_ERROR.with_borrow_mut(|e| *e = message);
+    // A call from a thread-exit destructor may come after this thread's storage is gone: the
+    // message is then lost, but the call still returns its error value.
+    let _ = LAST_ERROR.try_with(|e| *e.borrow_mut() = message);
 }
 
-/// Runs `body`, turning a panic into `on_panic` and an error message.
+/// Runs `body`, turning a panic into `on_panic` and an error message that carries the panic's.
 fn guard<T>(on_panic: T, body: impl FnOnce() -> T) -> T {
-    catch_unwind(AssertUnwindSafe(body)).unwrap_or_else(|_| {
-        set_error("internal error: a panic was caught at the C boundary");
+    catch_unwind(AssertUnwindSafe(body)).unwrap_or_else(|payload| {
+        let what = payload
+            .downcast_ref::<&str>()
+            .copied()
+            .or_else(|| payload.downcast_ref::<String>().map(String::as_str))
+            .unwrap_or("no message");
+        set_error(format!("internal error: a panic was caught at the C boundary: {what}"));
         on_panic
     })
 }
@@ -74,7 +81,8 @@ fn model<'a>(limits: *const JlLimits, joint: c_int, what: &str) -> Result<&'a jo
     limits.set.models().nth(j).ok_or(())
 }
 
-/// Reads the quaternion `(x, y, z, w)` at `q`, refusing NULL and non-finite or zero values.
+/// Reads the quaternion `(x, y, z, w)` at `q`, refusing NULL and non-finite or (nearly) zero
+/// values; any other length is the same rotation.
 fn read_quat(q: *const c_float, what: &str) -> Result<Quat, ()> {
     if q.is_null() {
         set_error(format!("{what}: the quaternion pointer is NULL"));
@@ -84,8 +92,13 @@ fn read_quat(q: *const c_float, what: &str) -> Result<Quat, ()> {
     // unaligned reads accept any float pointer C may pass.
     let v: [f32; 4] = std::array::from_fn(|i| unsafe { q.add(i).read_unaligned() });
     let quat = Quat::from_array(v);
+    // The core's own refusal (`DecomposeError`): a squared length below 10⁻²⁰. A longer one,
+    // however long, is decomposed without overflow.
     if !quat.is_finite() || quat.length_squared() < 1e-20 {
-        set_error(format!("{what}: the quaternion ({}, {}, {}, {}) is NaN, infinite or zero", v[0], v[1], v[2], v[3]));
+        set_error(format!(
+            "{what}: the quaternion ({}, {}, {}, {}) is NaN, infinite or zero (length below 1e-10)",
+            v[0], v[1], v[2], v[3]
+        ));
         return Err(());
     }
     Ok(quat)
@@ -105,9 +118,14 @@ pub unsafe extern "C" fn jl_limits_load(dir: *const c_char) -> *mut JlLimits {
         // SAFETY: `dir` is non-null and, by the caller's contract, NUL-terminated.
         let dir = unsafe { CStr::from_ptr(dir) };
         let Ok(dir) = dir.to_str() else {
-            set_error("jl_limits_load: the folder path is not UTF-8");
+            let shown = joint_limits::shown(&dir.to_string_lossy()).to_string();
+            set_error(format!("jl_limits_load: the folder path '{shown}' is not UTF-8; pass a UTF-8 path"));
             return ptr::null_mut();
         };
+        if dir.is_empty() {
+            set_error("jl_limits_load: the folder path is empty; pass the folder of .jlim files");
+            return ptr::null_mut();
+        }
         match LimitSet::load(dir) {
             Ok(set) => Box::into_raw(JlLimits::from_set(set)),
             Err(e) => {
@@ -123,8 +141,9 @@ pub unsafe extern "C" fn jl_limits_load(dir: *const c_char) -> *mut JlLimits {
 #[unsafe(no_mangle)]
 pub extern "C" fn jl_last_error() -> *const c_char {
     // The pointer stays valid after the borrow: the CString's heap buffer only changes when a
-    // later failing call on this thread replaces it.
-    LAST_ERROR.with_borrow(|e| e.as_ptr())
+    // later failing call on this thread replaces it. After the thread's storage is gone (a
+    // thread-exit destructor), a static empty string.
+    LAST_ERROR.try_with(|e| e.borrow().as_ptr()).unwrap_or(c"".as_ptr())
 }
 
 /// Frees limits returned by [`jl_limits_load`]; NULL is ignored.

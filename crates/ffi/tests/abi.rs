@@ -2,7 +2,7 @@
 //! and every error path (NULL handles and pointers, bad indices, NaN and zero quaternions,
 //! missing folders), with the thread-local error message.
 
-use joint_limits::glam::Quat;
+use joint_limits::glam::{Quat, Vec4};
 use joint_limits::{Judge, LimitSet};
 use joint_limits_ffi::*;
 use std::ffi::{CStr, CString, c_int};
@@ -101,8 +101,62 @@ fn bad_arguments_return_errors_with_messages() {
         }
         assert_eq!(jl_project(h.0, 0, good.as_ptr(), ptr::null_mut(), ptr::null_mut()), -1);
         assert!(last_error().contains("output"));
+        assert_eq!(jl_is_valid(h.0, 0, [1e-30f32, 0.0, 0.0, 1e-30].as_ptr()), -1);
+        assert!(last_error().contains("zero (length below 1e-10)"), "{}", last_error());
+        assert!(load("").is_null());
+        assert_eq!(last_error(), "jl_limits_load: the folder path is empty; pass the folder of .jlim files");
+        assert!(jl_limits_load(c"bad\xff".as_ptr()).is_null());
+        assert!(last_error().contains("is not UTF-8"), "{}", last_error());
         jl_limits_free(ptr::null_mut());
     }
+}
+
+/// However long a finite quaternion is, it is the rotation of its unit quaternion: the
+/// change into the joint frame no longer overflows past 1.7·10³⁸.
+#[test]
+fn a_long_quaternion_is_judged_as_its_unit_one() {
+    let set = LimitSet::load(DIR).unwrap();
+    let h = Handle(load(DIR));
+    for (i, m) in set.models().enumerate() {
+        let typical = m.map().typical().to_quat_in_frame(m.spec().frame(), m.composition());
+        for unit in
+            [typical, Quat::from_xyzw(1.0, 0.0, 0.0, 1.0).normalize(), Quat::from_xyzw(1.0, -1.0, 1.0, 1.0) * 0.5]
+        {
+            // Scaled so that its largest component is `largest`.
+            for largest in [1e-9f32, 1e19, 3.4e38] {
+                let long = (unit * Vec4::from(unit).abs().max_element().recip() * largest).to_array();
+                // SAFETY: a live handle and 4 floats.
+                let p = unsafe { jl_probability(h.0, i as c_int, long.as_ptr()) };
+                assert!((p - m.probability(unit)).abs() < 1e-4, "{} {unit} at {largest}: {p}", m.joint());
+            }
+        }
+    }
+}
+
+/// A call from a thread-exit destructor, after the thread's own storage may be gone, returns
+/// its error value instead of aborting the process.
+#[test]
+fn calls_from_a_thread_exit_destructor_return_errors() {
+    use std::sync::atomic::{AtomicI32, Ordering};
+    static SEEN: AtomicI32 = AtomicI32::new(0);
+    struct AtExit;
+    impl Drop for AtExit {
+        fn drop(&mut self) {
+            // SAFETY: NULL arguments are errors; the message pointer is never NULL.
+            let (v, message) = unsafe { (jl_is_valid(ptr::null(), 0, ptr::null()), jl_last_error()) };
+            SEEN.store(if message.is_null() { -2 } else { v }, Ordering::SeqCst);
+        }
+    }
+    thread_local!(static AT_EXIT: AtExit = const { AtExit });
+    std::thread::spawn(|| {
+        // Registered before the error store, so destroyed after it (reverse order).
+        AT_EXIT.with(|_| ());
+        // SAFETY: a NULL handle is an error; it creates this thread's error store.
+        unsafe { jl_is_valid(ptr::null(), 0, ptr::null()) };
+    })
+    .join()
+    .unwrap();
+    assert_eq!(SEEN.load(Ordering::SeqCst), -1);
 }
 
 #[test]

@@ -1,6 +1,7 @@
 use super::*;
 use crate::sampling::{near_boundary, rng, uniform_so3};
 use crate::swing_twist::{Composition, SwingTwist};
+use glam::Vec4;
 use std::f32::consts::FRAC_PI_2;
 
 fn shipped() -> LimitSet {
@@ -200,9 +201,39 @@ fn engine_skeletons_are_checked_and_missing_joints_named() {
     let e = EngineSkeleton::new(vec![j("Hips", None), j("Spine", Some(0))]).unwrap();
     let err = EngineBinding::new(&set, &s, &e, Quat::IDENTITY).unwrap_err();
     assert!(
-        matches!(&err, EngineBindError::MissingJoint { joint, parent } if joint == "RightUpLeg" && parent == "Hips"),
+        matches!(&err, EngineBindError::MissingJoint { joint, parent, under } if joint == "RightUpLeg" && parent == "Hips" && under == "Hips"),
         "{err}"
     );
+    // The engine's first joint stands for the reference's root, whatever its name, and the
+    // message names it.
+    let e = EngineSkeleton::new(vec![j("Armature", None), j("Hips", Some(0))]).unwrap();
+    let err = EngineBinding::new(&set, &s, &e, Quat::IDENTITY).unwrap_err().to_string();
+    assert!(err.contains("no joint 'RightUpLeg' as a child of its joint 'Armature'"), "{err}");
+    // Rest rotations of any finite length, and offsets of any finite size, are the same
+    // skeleton: nothing overflows on the way to the joint frames.
+    let (engine, _) = re_axed(Quat::IDENTITY, true, 5);
+    let huge = |q: Quat| q * Vec4::from(q).abs().max_element().recip() * 3.4e38;
+    let scaled: Vec<EngineJoint> = engine
+        .joints()
+        .iter()
+        .map(|j| EngineJoint { rest: huge(j.rest), offset: j.offset * 1e20, ..j.clone() })
+        .collect();
+    let scaled = EngineSkeleton::new(scaled).unwrap();
+    let (a, b) = (
+        EngineBinding::new(&set, &s, &engine, Quat::IDENTITY).unwrap(),
+        EngineBinding::new(&set, &s, &scaled, huge(Quat::IDENTITY)).unwrap(),
+    );
+    let q = Quat::from_rotation_x(0.4);
+    for k in 0..s.len() {
+        if let (Some(qa), Some(qb)) = (a.to_limits(k, q), b.to_limits(k, q)) {
+            assert!(qa.dot(qb).abs() > 1.0 - 1e-6, "{}: {qa} vs {qb}", s.joints()[k].name);
+        }
+    }
+    let e = EngineSkeleton::new(vec![j("Hips", None)]).unwrap();
+    for world in [Quat::from_xyzw(f32::NAN, 0.0, 0.0, 1.0), Quat::from_xyzw(0.0, 0.0, 0.0, 0.0)] {
+        let err = EngineBinding::new(&set, &s, &e, world).unwrap_err();
+        assert!(matches!(err, EngineBindError::World(_)), "{err}");
+    }
     // Without its end site, the head's bone can come from `end`; without either it is missing.
     let full: Vec<EngineJoint> = s
         .joints()

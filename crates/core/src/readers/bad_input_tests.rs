@@ -301,6 +301,7 @@ fn the_bad_input_table_names_tests_that_exist() {
         root.join("../train/tests"),
         root.join("../akhter/src"),
         root.join("../akhter/tests"),
+        root.join("../ffi/tests"),
     ];
     while let Some(dir) = dirs.pop() {
         for entry in std::fs::read_dir(dir).unwrap() {
