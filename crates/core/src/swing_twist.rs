@@ -216,10 +216,14 @@ impl SwingTwist {
     /// As [`Self::from_quat`].
     #[inline]
     pub fn from_quat_in_frame(q: Quat, frame: JointFrame, composition: Composition) -> Result<Self, DecomposeError> {
-        // Measured before the change of frame, whose products would overflow for components
-        // past about 1.7·10³⁸.
-        let (q, _) = measured(q)?;
-        Self::from_quat(frame.to_joint(q), composition)
+        match Self::from_quat(frame.to_joint(q), composition) {
+            // The change of frame overflowed (components past about 1.7·10³⁸): the same
+            // rotation scaled down, off the hot path.
+            Err(DecomposeError::NotFinite(_)) if q.is_finite() => {
+                Self::from_quat(frame.to_joint(q * 2f32.powi(-66)), composition)
+            }
+            decomposed => decomposed,
+        }
     }
 
     /// The unit quaternion (canonical, `qs ≥ 0` for swing < π and `|tau| < π`) of these maps.
