@@ -42,7 +42,8 @@ use crate::binding::{BindError, BoundLimits, Judge, PoseVerdict};
 use crate::limit_set::LimitSet;
 use crate::projection::PoseProjection;
 use crate::skeleton::Skeleton;
-use glam::{Quat, Vec3, Vec4};
+use crate::swing_twist::normalized;
+use glam::{Quat, Vec3};
 use std::fmt;
 
 /// One joint of an engine's skeleton as the engine holds it.
@@ -158,7 +159,7 @@ impl EngineSkeleton {
                 return Err(EngineBindError::Hierarchy { index, joint: j.name.clone() });
             }
             let finite = j.offset.is_finite() && j.end.is_none_or(Vec3::is_finite);
-            let Some(unit_rest) = unit(j.rest).filter(|_| finite) else {
+            let Some(unit_rest) = normalized(j.rest).ok().filter(|_| finite) else {
                 return Err(EngineBindError::NotFinite { joint: j.name.clone() });
             };
             rest.push(unit_rest);
@@ -190,7 +191,7 @@ impl EngineSkeleton {
                 let (offset, rest) = match parents[j].filter(|&p| p < j) {
                     Some(p) => {
                         // A NaN or zero parent is refused by `new`, at the parent.
-                        let inv = unit(orientations[p]).unwrap_or(Quat::NAN).conjugate();
+                        let inv = normalized(orientations[p]).unwrap_or(Quat::NAN).conjugate();
                         (inv * (positions[j] - positions[p]), inv * orientations[j])
                     }
                     None => (positions[j], orientations[j]),
@@ -296,7 +297,7 @@ impl EngineBinding {
         world: Quat,
     ) -> Result<Self, EngineBindError> {
         let bound = set.bind(reference).map_err(EngineBindError::Limits)?;
-        let world = unit(world).ok_or(EngineBindError::World(world))?;
+        let world = normalized(world).map_err(|_| EngineBindError::World(world))?;
         let refs = reference.joints();
         // Which reference joints the conversion needs: every bound joint and its ancestors.
         let mut needed = vec![false; refs.len()];
@@ -483,13 +484,6 @@ fn engine_bone(
         // Scaled by its largest component first, so that no length overflows.
         .and_then(|v| (v / v.abs().max_element()).try_normalize())
         .ok_or_else(missing)
-}
-
-/// `q` normalised, or `None` if it is NaN, infinite or zero: scaled by its largest component
-/// first, so that no finite length overflows or underflows.
-fn unit(q: Quat) -> Option<Quat> {
-    let largest = Vec4::from(q).abs().max_element();
-    (q.is_finite() && largest > 0.0).then(|| Quat::from_vec4(Vec4::from(q) / largest).normalize())
 }
 
 #[cfg(test)]

@@ -71,7 +71,7 @@ use crate::binding::{BoundLimits, Judge};
 use crate::fast_math;
 use crate::limits::JointModel;
 use crate::lookup_map::LookupMap;
-use crate::swing_twist::{Composition, DecomposeError, SwingTwist, measured};
+use crate::swing_twist::{Composition, DecomposeError, SwingTwist, normalized};
 use glam::{Quat, Vec3};
 
 use std::fmt;
@@ -183,8 +183,7 @@ pub fn angle_between_rotations(a: Quat, b: Quat) -> f32 {
 
 /// `q` normalised, or the reason it names no rotation.
 fn unit(q: Quat) -> Result<Quat, ProjectError> {
-    let (q, len2) = measured(q).map_err(ProjectError::NotARotation)?;
-    Ok(q * len2.sqrt().recip())
+    normalized(q).map_err(ProjectError::NotARotation)
 }
 
 /// `p` flipped into the hemisphere of `q`.

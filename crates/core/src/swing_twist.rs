@@ -107,6 +107,15 @@ pub(crate) fn measured(q: Quat) -> Result<(Quat, f32), DecomposeError> {
     Ok((s, length_squared(s.x, s.y, s.z, s.w)))
 }
 
+/// `q` normalised through [`measured`], so that no finite length overflows.
+///
+/// # Errors
+/// As [`measured`].
+pub(crate) fn normalized(q: Quat) -> Result<Quat, DecomposeError> {
+    let (q, len2) = measured(q)?;
+    Ok(q * len2.sqrt().recip())
+}
+
 /// Eqs. (1)–(2) of the quaternion `(x, y, z, w)` of length `len`, `[s1, s2, tau]`; `sign` is
 /// [`Composition::sign`].
 ///
@@ -220,7 +229,7 @@ impl SwingTwist {
             // The change of frame overflowed (components past about 1.7·10³⁸): the same
             // rotation scaled down, off the hot path.
             Err(DecomposeError::NotFinite(_)) if q.is_finite() => {
-                Self::from_quat(frame.to_joint(q * 2f32.powi(-66)), composition)
+                Self::from_quat(frame.to_joint(measured(q)?.0), composition)
             }
             decomposed => decomposed,
         }

@@ -123,11 +123,8 @@ impl JudgedData {
             let (arg, set, _) = joint_limits::shipped::default_for(skeleton)?;
             return Ok((arg, set));
         };
-        let loaded = match self.retarget {
-            Some(to) => arg.load_for(&to.skeleton())?,
-            None => arg.load_for(skeleton)?,
-        };
-        Ok(loaded)
+        let target = self.retarget.map(KnownSkeleton::skeleton);
+        Ok(arg.load_for(target.as_ref().unwrap_or(skeleton))?)
     }
 
     /// The limits for `--retarget to`, restricted to the shared joints: bound to the data's
