@@ -151,3 +151,44 @@ fn eval_and_audit_shipped_limits_on_s8() {
     assert_eq!(a.worst.len().min(10), a.worst.len());
     assert_eq!(a.frames, eval[0].frames);
 }
+
+/// A BVH of one three-DoF joint, `Leg`, swaying up to 20° about x, at `frame_time` seconds a
+/// frame; frame `spike` (if any) bends it 150°.
+fn bvh_text(frames: usize, frame_time: f32, spike: Option<usize>) -> String {
+    let mut s = format!(
+        "HIERARCHY\nROOT Hips\n{{\n  OFFSET 0 0 0\n  CHANNELS 6 Xposition Yposition Zposition Zrotation Yrotation Xrotation\n  \
+         JOINT Leg\n  {{\n    OFFSET 0 -2 0\n    CHANNELS 3 Xrotation Zrotation Yrotation\n    End Site\n    {{\n      \
+         OFFSET 0 -3 0\n    }}\n  }}\n}}\nMOTION\nFrames: {frames}\nFrame Time: {frame_time}\n"
+    );
+    for f in 0..frames {
+        let x = if spike == Some(f) { 150.0 } else { 20.0 * (f as f32 * 0.05).sin() };
+        writeln!(s, "0 0 0 0 0 0 {x:.4} {:.4} 0", 5.0 * (f as f32 * 0.03).cos()).unwrap();
+    }
+    s
+}
+
+#[test]
+fn audit_times_each_file_at_its_own_frame_rate() {
+    let dir = tempfile::tempdir().unwrap();
+    let data = dir.path().join("data");
+    std::fs::create_dir_all(&data).unwrap();
+    std::fs::write(data.join("a.bvh"), bvh_text(2400, 1.0 / 120.0, None)).unwrap();
+    std::fs::write(data.join("b.bvh"), bvh_text(300, 0.01, Some(156))).unwrap();
+    let maps = dir.path().join("maps");
+    train::maps::build(&MapsArgs::new(&data.join("a.bvh"), &maps)).unwrap();
+    let a = audit(&AuditArgs { input: JudgedData::new(&data, folder(&maps)), judge: None, top: 10_000, json: false })
+        .unwrap();
+    let spike = a.worst.iter().find(|w| w.file.ends_with("b.bvh") && w.frame == 156).expect("the bent frame");
+    assert_eq!(spike.invalid, ["Leg"]);
+    assert!((spike.time_s - 1.56).abs() < 1e-4, "{} s: b.bvh plays at 100 Hz", spike.time_s);
+    for w in a.worst.iter().filter(|w| w.file.ends_with("a.bvh")) {
+        assert!((w.time_s - w.frame as f64 / 120.0).abs() < 1e-4, "{w:?}");
+    }
+    // Without --limits, no shipped set fits this skeleton: the error names the file it read.
+    let e = evaluate(&JudgedData::new(&data, None), 1000, 1).err().unwrap();
+    assert!(
+        format!("{e:#}")
+            .starts_with(&format!("{}: --limits not given: no shipped limits fit", data.join("a.bvh").display())),
+        "{e:#}"
+    );
+}

@@ -44,6 +44,7 @@ use joint_limits::{MotionReader, MotionSamples, SwingTwist};
 use rayon::prelude::*;
 use std::f64::consts::PI;
 use std::path::PathBuf;
+use train::eval::accepted_percent;
 
 /// Voxels along each axis (2° each).
 const N: usize = 180;
@@ -314,7 +315,7 @@ fn mirror_rows(name: &str, subjects: &[Vec<Vec<usize>>], j: usize, m: usize, haa
                 .collect();
             let volume = volume_for(&folds, &held, COVERAGE);
             let accepted = 1.0 - Ranking::new(&pooled(&all, with_partner), sigma, haar).misses_at(&test, &[volume])[0];
-            cells.push(format!("{:.2} | {:.2}", volume * 100.0, accepted * 100.0));
+            cells.push(format!("{:.2} | {}", volume * 100.0, accepted_percent(accepted)));
         }
         rows += &format!("| {name} | {sigma} | {} |\n", cells.join(" | "));
     }
@@ -386,13 +387,13 @@ fn main() -> Result<()> {
     for (spec, f) in specs.iter().zip(&figures) {
         let folds: Vec<String> = f.fold_acceptance.iter().map(|a| format!("{:.1}", a * 100.0)).collect();
         println!(
-            "| {} | {} | {:.5} | {} | {:.2} | {:.2} | {:.2} |",
+            "| {} | {} | {:.5} | {} | {:.2} | {} | {:.2} |",
             spec.name(),
             f.sigma,
             f.p,
             folds.join(", "),
             f.fold_volume * 100.0,
-            f.test_acceptance * 100.0,
+            accepted_percent(f.test_acceptance),
             f.test_volume * 100.0
         );
     }

@@ -5,10 +5,10 @@
 //! (most joints outside, then lowest discriminator probability) with their file and time, so
 //! a data set can be cleaned.
 
-use crate::scan::{JudgedData, Scan, WorstFrame};
+use crate::scan::{JudgedData, LimitsArg, Scan, WorstFrame};
 use anyhow::{Result, bail};
 use joint_limits::Judge;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 /// What `train audit` prints, for its `--help`.
 const OUTPUT: &str = "\
@@ -19,11 +19,20 @@ lowest discriminator probability:
   file, frame     the file and the frame's 0-based index in it
   time (s)        the frame's time from the start of the file
   joints outside  the joints the judge rejects in that frame
-  min p           the lowest discriminator probability of its joints (1 when judged by maps),
-                  in scientific notation below 0.001 (2.23e-5), so that the order shows;
-                  equal values are listed in file and frame order
-Open a listed frame in the viewer with the same limits (it selects the first joint outside):
-  cargo run --release -p viewer -- FILE --frame N --limits NAME
+  min p           the lowest discriminator probability of the joints outside (1 where they
+                  have no network), in scientific notation below 0.001 (2.23e-5); frames are
+                  ranked by its exact value, so two shown alike may differ in later digits,
+                  and only exactly equal values are listed in file and frame order
+Last, the command that opens the worst frame in the viewer with the same limits and judge (it
+selects the first joint outside); for another listed frame, change FILE and N:
+  cargo run --release -p viewer -- FILE --frame N --limits NAME [--judge map]
+The viewer does not retarget: after an audit with --retarget, open the frames with limits
+learned on the data's skeleton.
+
+JSON (--json): the same figures, fractions 0-1 rather than percentages: frames,
+outside_frames, joints[] (joint, outside, fraction), files[] (file, frames, outside_frames),
+worst[] (file, frame, time_s, invalid, min_probability) and open_worst (the viewer command, or
+null).
 
 Example:
   cargo run --release -p train -- audit --data ../shared/data/h36m/S8 --limits calibrated --top 20";
@@ -102,6 +111,9 @@ pub struct Audit {
     pub files: Vec<FileAudit>,
     /// The worst frames, worst first.
     pub worst: Vec<BadFrame>,
+    /// The command that opens the worst frame in the viewer with the same limits and judge;
+    /// `None` without one, or with `--retarget` (the viewer does not retarget).
+    pub open_worst: Option<String>,
 }
 /// Audits `args.input.data` against `args.input.limits`.
 ///
@@ -141,13 +153,13 @@ pub fn audit(args: &AuditArgs) -> Result<Audit> {
             .then(fa.cmp(fb))
             .then(a.frame.cmp(&b.frame))
     });
-    let worst = bad
+    let worst: Vec<BadFrame> = bad
         .iter()
         .take(args.top)
         .map(|&(i, w)| BadFrame {
             file: scan.files[i].path.clone(),
             frame: w.frame,
-            time_s: w.frame as f64 / f64::from(scan.frame_rate),
+            time_s: w.frame as f64 / f64::from(scan.files[i].frame_rate),
             invalid: w.invalid.iter().map(|&k| names[k].clone()).collect(),
             min_probability: w.min_probability,
         })
@@ -161,46 +173,87 @@ pub fn audit(args: &AuditArgs) -> Result<Audit> {
             outside_frames: s.tally(judge).outside_frames as usize,
         })
         .collect();
-    Ok(Audit { limits: scan.label(), judge, frames, outside_frames, joints, files, worst })
+    let open_worst = match (&scan.retarget, worst.first()) {
+        (None, Some(w)) => Some(viewer_command(&w.file, w.frame, &scan.limits, judge)),
+        _ => None,
+    };
+    Ok(Audit { limits: scan.label(), judge, frames, outside_frames, joints, files, worst, open_worst })
 }
 
 /// Runs `train audit`: tables, or JSON with `--json`, on stdout.
 ///
 /// # Errors
-/// As [`audit`].
+/// As [`audit`], or if stdout cannot be written.
 pub fn run(args: &AuditArgs) -> Result<()> {
     let a = audit(args)?;
     if args.json {
-        println!("{}", serde_json::to_string(&a)?);
-        return Ok(());
+        return crate::print(format_args!("{}\n", serde_json::to_string(&a)?));
     }
+    crate::print(text(&a))
+}
+
+/// The tables `train audit` prints, and the command that opens the worst frame in the viewer.
+#[must_use]
+pub fn text(a: &Audit) -> String {
+    use std::fmt::Write as _;
     let pct = |x: u64| 100.0 * x as f64 / a.frames.max(1) as f64;
     let by = if a.judge == Judge::Discriminator { "discriminators" } else { "look-up maps" };
-    println!(
-        "{} of {} frames ({:.2} %) have a joint outside the limits `{}` (judged by the {by}).\n",
+    let mut t = format!(
+        "{} of {} {} ({:.2} %) have a joint outside the limits `{}` (judged by the {by}).\n\n",
         a.outside_frames,
         a.frames,
+        if a.frames == 1 { "frame" } else { "frames" },
         pct(a.outside_frames),
         a.limits
     );
-    println!("| joint | frames outside | % |\n|---|---:|---:|");
+    t.push_str("| joint | frames outside | % |\n|---|---:|---:|\n");
     for j in &a.joints {
-        println!("| {} | {} | {:.2} |", j.joint, j.outside, 100.0 * j.fraction);
+        writeln!(t, "| {} | {} | {:.2} |", j.joint, j.outside, 100.0 * j.fraction).expect("writing to a String");
     }
-    if !a.worst.is_empty() {
-        println!("\nWorst frames:\n\n| file | frame | time (s) | joints outside | min p |\n|---|---:|---:|---|---:|");
-        for w in &a.worst {
-            println!(
-                "| {} | {} | {:.2} | {} | {} |",
-                joint_limits::shown_path(&w.file),
-                w.frame,
-                w.time_s,
-                w.invalid.join(", "),
-                probability_text(w.min_probability)
-            );
+    if a.worst.is_empty() {
+        return t;
+    }
+    t.push_str("\nWorst frames:\n\n| file | frame | time (s) | joints outside | min p |\n|---|---:|---:|---|---:|\n");
+    for w in &a.worst {
+        writeln!(
+            t,
+            "| {} | {} | {:.2} | {} | {} |",
+            joint_limits::shown_path(&w.file),
+            w.frame,
+            w.time_s,
+            w.invalid.join(", "),
+            probability_text(w.min_probability)
+        )
+        .expect("writing to a String");
+    }
+    match &a.open_worst {
+        Some(command) => {
+            write!(t, "\nThe worst frame in the viewer (it selects the first joint outside):\n  {command}\n")
         }
+        None => write!(
+            t,
+            "\nThe viewer judges a motion with limits of its own skeleton and does not retarget: open these frames \
+             with limits learned on the data's skeleton.\n"
+        ),
     }
-    Ok(())
+    .expect("writing to a String");
+    t
+}
+
+/// The command that opens `frame` of `file` in the viewer, judged as the audit judged it.
+fn viewer_command(file: &Path, frame: usize, limits: &LimitsArg, judge: Judge) -> String {
+    let judge = if judge == Judge::Map { " --judge map" } else { "" };
+    let file = shell_word(&file.to_string_lossy());
+    let limits = shell_word(&limits.to_string());
+    joint_limits::shown(&format!("cargo run --release -p viewer -- {file} --frame {frame} --limits {limits}{judge}"))
+        .to_string()
+}
+
+/// `s` as one word of a POSIX shell command: as it is if it holds only characters no shell
+/// reads specially, else in single quotes.
+fn shell_word(s: &str) -> String {
+    let plain = !s.is_empty() && s.chars().all(|c| c.is_ascii_alphanumeric() || "_-./+,:=@%".contains(c));
+    if plain { s.to_owned() } else { format!("'{}'", s.replace('\'', "'\\''")) }
 }
 
 /// A probability as the worst-frames table shows it: three decimals, or three significant
@@ -214,6 +267,45 @@ mod tests {
     use super::*;
     use joint_limits::{Frame, MotionReader, PoseVerdict};
     use std::fmt::Write as _;
+
+    #[test]
+    fn the_viewer_command_opens_the_worst_frame_as_the_audit_judged_it() {
+        let shipped: LimitsArg = "h36m/calibrated".parse().unwrap();
+        assert_eq!(
+            viewer_command(Path::new("../data/S8/walking 1.txt"), 1884, &shipped, Judge::Map),
+            "cargo run --release -p viewer -- '../data/S8/walking 1.txt' --frame 1884 --limits h36m/calibrated --judge map"
+        );
+        let folder = LimitsArg::Folder("my limits/it's".into());
+        assert_eq!(
+            viewer_command(Path::new("a.bvh"), 0, &folder, Judge::Discriminator),
+            "cargo run --release -p viewer -- a.bvh --frame 0 --limits 'my limits/it'\\''s'"
+        );
+        let audit = |open_worst: Option<String>| Audit {
+            limits: "l".into(),
+            judge: Judge::Map,
+            frames: 1,
+            outside_frames: 1,
+            joints: vec![JointAudit { joint: "Head".into(), outside: 1, fraction: 1.0 }],
+            files: Vec::new(),
+            worst: vec![BadFrame {
+                file: "a.txt".into(),
+                frame: 0,
+                time_s: 0.0,
+                invalid: vec!["Head".into()],
+                min_probability: 1.0,
+            }],
+            open_worst,
+        };
+        let t = text(&audit(Some("cargo run --release -p viewer -- a.txt --frame 0 --limits l --judge map".into())));
+        assert!(t.starts_with("1 of 1 frame (100.00 %)"), "{t}");
+        assert!(
+            t.ends_with(
+                "first joint outside):\n  cargo run --release -p viewer -- a.txt --frame 0 --limits l --judge map\n"
+            ),
+            "{t}"
+        );
+        assert!(text(&audit(None)).contains("does not retarget"));
+    }
 
     #[test]
     fn small_probabilities_keep_their_order_in_the_table() {
@@ -268,7 +360,7 @@ mod tests {
                         })
                         .collect();
                     out.iter().for_each(|&k| per_joint[k] += 1);
-                    let p = v.joints().iter().filter_map(|j| j.probability).fold(1.0, f32::min);
+                    let p = out.iter().filter_map(|&k| v.joints()[k].probability).fold(1.0, f32::min);
                     if !out.is_empty() {
                         all.push((i, n, out, p));
                     }

@@ -436,50 +436,53 @@ pub fn run(args: &BenchArgs) -> Result<()> {
     let pool = rayon::ThreadPoolBuilder::new().num_threads(1).build()?;
     let r = pool.install(|| measure(args))?;
     if args.json {
-        println!("{}", serde_json::to_string(&r)?);
-        return Ok(());
+        return crate::print(format_args!("{}\n", serde_json::to_string(&r)?));
     }
     let c = &r.config;
-    println!(
-        "training ({} × h={} {}, {}, {} lr {}, {} samples, {} epochs, batch {}, 1 thread): {:.3} s per network ({:.0}× faster than PyTorch's {} s), test accuracy {:.2} %",
-        c.joint,
-        c.hidden,
-        c.activation,
-        c.loss,
-        c.optimizer,
-        c.learning_rate,
-        c.train_samples,
-        c.epochs,
-        c.batch,
-        r.train_s_per_net,
-        PYTORCH.0 / r.train_s_per_net,
-        PYTORCH.0,
-        r.train_accuracy
-    );
-    println!(
-        "batched inference (h=8, {} queries a call): {:.0} M queries/s (PyTorch: {:.0} M)",
-        c.batch_queries,
-        r.batch_queries_per_s / 1e6,
-        PYTORCH.1 / 1e6
-    );
-    println!("single query from a quaternion: {:.1} ns (PyTorch: {} µs)", r.single_query_ns, PYTORCH.2 / 1e3);
-    match r.pose_judge_ns.zip(r.pose_judge_map_ns) {
+    let pose = match r.pose_judge_ns.zip(r.pose_judge_map_ns) {
         Some((net, map)) => {
-            println!("whole pose ({}): {net:.0} ns by the discriminators, {map:.0} ns by the maps", c.pose_input);
+            format!("whole pose ({}): {net:.0} ns by the discriminators, {map:.0} ns by the maps", c.pose_input)
         }
-        None => println!("whole pose: not measured, {}", c.pose_input),
-    }
-    match r.map_build_mb_per_s {
-        Some(mb) => println!("map building ({}): {mb:.0} MB/s", c.map_build_input),
-        None => println!("map building: not measured, {}", c.map_build_input),
-    }
-    println!(
-        "projection per joint: {:.0} ns onto the map, {:.0} ns onto the discriminator (near the boundary), {:.0} ns onto the map from SO(3)-uniform rotations",
-        r.project_map_ns, r.project_net_ns, r.project_map_far_ns
-    );
-    println!(
-        "score with its gradients: {:.1} ns; the C call over the Rust call: {:.1} ns",
-        r.score_grad_ns, r.ffi_overhead_ns
-    );
-    Ok(())
+        None => format!("whole pose: not measured, {}", c.pose_input),
+    };
+    let map_building = match r.map_build_mb_per_s {
+        Some(mb) => format!("map building ({}): {mb:.0} MB/s", c.map_build_input),
+        None => format!("map building: not measured, {}", c.map_build_input),
+    };
+    let lines = [
+        format!(
+            "training ({} × h={} {}, {}, {} lr {}, {} samples, {} epochs, batch {}, 1 thread): {:.3} s per network ({:.0}× faster than PyTorch's {} s), test accuracy {:.2} %",
+            c.joint,
+            c.hidden,
+            c.activation,
+            c.loss,
+            c.optimizer,
+            c.learning_rate,
+            c.train_samples,
+            c.epochs,
+            c.batch,
+            r.train_s_per_net,
+            PYTORCH.0 / r.train_s_per_net,
+            PYTORCH.0,
+            r.train_accuracy
+        ),
+        format!(
+            "batched inference (h=8, {} queries a call): {:.0} M queries/s (PyTorch: {:.0} M)",
+            c.batch_queries,
+            r.batch_queries_per_s / 1e6,
+            PYTORCH.1 / 1e6
+        ),
+        format!("single query from a quaternion: {:.1} ns (PyTorch: {} µs)", r.single_query_ns, PYTORCH.2 / 1e3),
+        pose,
+        map_building,
+        format!(
+            "projection per joint: {:.0} ns onto the map, {:.0} ns onto the discriminator (near the boundary), {:.0} ns onto the map from SO(3)-uniform rotations",
+            r.project_map_ns, r.project_net_ns, r.project_map_far_ns
+        ),
+        format!(
+            "score with its gradients: {:.1} ns; the C call over the Rust call: {:.1} ns",
+            r.score_grad_ns, r.ffi_overhead_ns
+        ),
+    ];
+    crate::print(format_args!("{}\n", lines.join("\n")))
 }

@@ -915,9 +915,9 @@ pub fn markdown(c: &Comparison) -> String {
 pub fn run(args: &CompareArgs) -> Result<()> {
     let c = compare(args)?;
     if args.json {
-        println!("{}", serde_json::to_string(&c)?);
+        crate::print(format_args!("{}\n", serde_json::to_string(&c)?))?;
     } else {
-        print!("{}", markdown(&c));
+        crate::print(markdown(&c))?;
         eprintln!("{:.1} s", c.seconds);
     }
     if let Some(dir) = &args.plot {

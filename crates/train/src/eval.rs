@@ -25,6 +25,8 @@ Columns (percentages):
                   built from: near 100 for calibrated maps, 87-97 for the paper's (its smoothed
                   bins drop some); on unseen people it is the share of ordinary poses that
                   pass. Good: at least the coverage the limits promise (99 for calibrated).
+                  100.00 means every frame: a share below 100 % that would round up to it is
+                  shown as 99.99, here and in every acceptance column.
   net accept      the same for the discriminator (the network trained on the map's labels).
   map volume      share of all rotations (uniform on SO(3)) the map accepts: how tight it is.
                   Lower is tighter at the same acceptance; a joint that accepts half of all
@@ -39,12 +41,16 @@ Columns (percentages):
                   (lowest LeftHand, 45 % of SO(3)), paper 88-98. Well below 90 for a small
                   region: the network has not learned its map.
   net acc. boundary
-                  agreement on rotations near the map's boundary (about half of them valid): the
-                  hard cases; 50 is chance, 100 a network that follows the boundary exactly.
-                  Calibrated limits' networks reach about 65-90. For the paper's maps 40-50 is
-                  expected and not a fault: their boundary is full of one-bin voids that the
-                  network fills (its volume is several times the map's), so it accepts many
-                  near-boundary rotations the map rejects.
+                  agreement on rotations near the map's boundary: the hard cases; 100 is a
+                  network that follows the boundary exactly. Read it against the share of
+                  those rotations the map accepts (`boundary_valid` in --json): a network that
+                  rejects them all scores 100 minus that share. Calibrated maps accept about
+                  half (46-60 % on the shipped set), and their networks reach about 65-90. The
+                  paper's maps accept 30-40 %, so rejecting all would score 60-70, and their
+                  networks' 40-50 is below that. It is expected, not a fault of the training:
+                  the paper's boundary is full of one-bin voids that the network fills (its
+                  volume is several times the map's), so it accepts many near-boundary
+                  rotations the map rejects.
   net acc. cube   accuracy on the synthetic test split the network was trained with, as in
                   the paper's Table 1 (which reports 94.4-99.4; the shipped paper set 96.6-99.5,
                   the calibrated set 87.7-98.2, its samples crowding a tighter boundary).
@@ -58,7 +64,14 @@ them; `train table --maps DIR` trains them).
 Calibrated limits add their curve: at every coverage their calibration kept (the cross-validated
 share of an unseen person's frames), the map's acceptance / volume on this data. The coverage in
 [brackets] is the one the limits use. Pick the lowest coverage whose acceptance on people like
-yours is high enough for your use: each step up costs volume.";
+yours is high enough for your use: each step up costs volume.
+
+JSON (--json): {data, evaluations: [{limits, joints: [...]}]}, one object per joint
+with the figures as fractions 0-1 rather than percentages, null where the table shows '–':
+frames, map_accept, net_accept, map_volume, net_volume, so3_accuracy (net acc. SO(3)),
+boundary_accuracy (net acc. boundary), boundary_valid (the share of the near-boundary rotations
+the map accepts), cube_accuracy (net acc. cube), asf_accept, asf_volume, and curve[] (coverage,
+chosen, accept, volume).";
 
 /// Arguments of `train eval`.
 #[derive(clap::Args, Debug)]
@@ -116,6 +129,9 @@ pub struct JointEval {
     pub so3_accuracy: Option<f64>,
     /// Discriminator agreement with the map near the map's boundary.
     pub boundary_accuracy: Option<f64>,
+    /// Fraction of those near-boundary rotations the map accepts: a network that answers
+    /// "invalid" to all of them scores `1 − boundary_valid`.
+    pub boundary_valid: Option<f64>,
     /// Accuracy on the paper's cube test split (Table 1), as trained.
     pub cube_accuracy: Option<f64>,
     /// For calibrated limits, the map at every coverage its calibration kept; else empty.
@@ -178,6 +194,7 @@ struct Sampled {
     net_volume: Option<f64>,
     so3_accuracy: Option<f64>,
     boundary_accuracy: Option<f64>,
+    boundary_valid: Option<f64>,
     levels: Vec<f64>,
     asf_volume: Option<f64>,
 }
@@ -203,6 +220,7 @@ fn sampled(model: &JointModel, n: usize, seed: u64, asf: Option<(&AsfBaseline, u
             net_volume: None,
             so3_accuracy: None,
             boundary_accuracy: None,
+            boundary_valid: None,
             levels,
             asf_volume,
         };
@@ -219,6 +237,7 @@ fn sampled(model: &JointModel, n: usize, seed: u64, asf: Option<(&AsfBaseline, u
         net_volume: Some(frac(&net)),
         so3_accuracy: Some(agree(&net, &labels)),
         boundary_accuracy: Some(agree(&boundary_net, &boundary_labels)),
+        boundary_valid: Some(frac(&boundary_labels)),
         levels,
         asf_volume,
     }
@@ -285,7 +304,8 @@ pub fn evaluate_with(input: &JudgedData, samples: usize, seed: u64, asf: Option<
                 net_volume: s.net_volume,
                 so3_accuracy: s.so3_accuracy,
                 boundary_accuracy: s.boundary_accuracy,
-                cube_accuracy: model.metrics().map(|m| f64::from(m.accuracy) / 100.0),
+                boundary_valid: s.boundary_valid,
+                cube_accuracy: model.metrics().map(|m| decimal(m.accuracy) / 100.0),
                 curve,
                 asf_accept,
                 asf_volume: s.asf_volume,
@@ -301,6 +321,10 @@ pub fn evaluate_with(input: &JudgedData, samples: usize, seed: u64, asf: Option<
 /// # Errors
 /// As [`evaluate`], or if a picture cannot be written.
 pub fn run(args: &EvalArgs) -> Result<()> {
+    // Before the work, so that a picture folder that cannot be one fails at once.
+    for dir in [&args.plot, &args.plot_shared].into_iter().flatten() {
+        crate::plot::check_folder(dir)?;
+    }
     let asf = args.asf.as_deref().map(AsfBaseline::load).transpose()?;
     let mut all = vec![evaluate_with(&args.input, args.samples, args.seed, asf.as_ref())?];
     for other in &args.compare {
@@ -324,13 +348,9 @@ pub fn run(args: &EvalArgs) -> Result<()> {
         plot_shared(args, dir)?;
     }
     if args.json {
-        println!("{}", serde_json::json!({ "data": args.input.data, "evaluations": all }));
-        return Ok(());
+        return crate::print(format_args!("{}\n", serde_json::json!({ "data": args.input.data, "evaluations": all })));
     }
-    for e in &all {
-        print!("{}", table(e, &args.input.data));
-    }
-    Ok(())
+    crate::print(all.iter().map(|e| table(e, &args.input.data)).collect::<String>())
 }
 
 /// The two sets `--plot-shared` compares, `input`'s limits and `compare`, as the tables judge
@@ -343,8 +363,8 @@ pub fn shared_sets(input: &JudgedData, compare: &LimitsArg) -> Result<(KnownSkel
     let first = joint_limits::MotionReader::open(&files[0], input.format)?;
     let view = KnownSkeleton::of(first.skeleton())
         .with_context(|| format!("--plot-shared: {} is in neither built-in skeleton", shown_path(&files[0])))?;
-    let a = input.load_limits(input.limits.as_ref(), first.skeleton())?;
-    let b = input.load_limits(Some(compare), first.skeleton())?;
+    let a = input.load_limits(input.limits.as_ref(), first.skeleton(), &files[0])?;
+    let b = input.load_limits(Some(compare), first.skeleton(), &files[0])?;
     Ok((view, [a, b]))
 }
 
@@ -379,6 +399,25 @@ fn pct(v: Option<f64>) -> String {
     v.map_or("–".to_owned(), |v| format!("{:.2}", 100.0 * v))
 }
 
+/// An acceptance as a percentage with two decimals, `–` for none ([`accepted_percent`]).
+fn accept_pct(v: Option<f64>) -> String {
+    v.map_or("–".to_owned(), accepted_percent)
+}
+
+/// A fraction of frames accepted as a percentage with two decimals, except that one below 1
+/// shows as 99.99 rather than rounding up to 100.00, which would say that no frame was
+/// rejected.
+#[must_use]
+pub fn accepted_percent(v: f64) -> String {
+    if v < 1.0 && 100.0 * v >= 99.995 { "99.99".to_owned() } else { format!("{:.2}", 100.0 * v) }
+}
+
+/// The decimal a stored `f32` figure was written as (its shortest form), as an `f64`: a
+/// plain widening would show the binary rounding (96.34 as 96.33999633789062).
+fn decimal(x: f32) -> f64 {
+    x.to_string().parse().unwrap_or_else(|_| f64::from(x))
+}
+
 /// The markdown tables of one evaluation: the figures per joint, then the calibrated curve.
 #[must_use]
 pub fn table(e: &Evaluation, data: &Path) -> String {
@@ -399,8 +438,8 @@ pub fn table(e: &Evaluation, data: &Path) -> String {
             t,
             "| {} | {} | {} | {} | {} | {} | {} | {} |",
             j.joint,
-            pct(Some(j.map_accept)),
-            pct(j.net_accept),
+            accept_pct(Some(j.map_accept)),
+            accept_pct(j.net_accept),
             pct(Some(j.map_volume)),
             pct(j.net_volume),
             pct(j.so3_accuracy),
@@ -409,35 +448,40 @@ pub fn table(e: &Evaluation, data: &Path) -> String {
         )
         .expect("writing to a String");
         if asf {
-            write!(t, " {} | {} |", pct(j.asf_accept), pct(j.asf_volume)).expect("writing to a String");
+            write!(t, " {} | {} |", accept_pct(j.asf_accept), pct(j.asf_volume)).expect("writing to a String");
         }
         t.push('\n');
     }
     t.push('\n');
-    let Some(first) = e.joints.iter().find(|j| !j.curve.is_empty()) else { return t };
-    t.push_str("Acceptance / volume of the calibrated map at each coverage (in brackets: the one used):\n\n| joint |");
-    for p in &first.curve {
-        write!(t, " {} |", coverage_label(p)).expect("writing to a String");
-    }
-    t.push_str("\n|---|");
-    t.push_str(&"---:|".repeat(first.curve.len()));
-    t.push('\n');
+    let mut header: Option<Vec<String>> = None;
     for j in e.joints.iter().filter(|j| !j.curve.is_empty()) {
+        // Joints calibrated at other coverages (a folder of mixed runs) get a header of their own.
+        let labels: Vec<String> = j.curve.iter().map(coverage_label).collect();
+        if header.as_ref() != Some(&labels) {
+            if header.is_none() {
+                t.push_str("Acceptance / volume of the calibrated map at each coverage (in brackets: the one used):\n");
+            }
+            write!(t, "\n| joint | {} |\n|---|{}\n", labels.join(" | "), "---:|".repeat(labels.len()))
+                .expect("writing to a String");
+            header = Some(labels);
+        }
         write!(t, "| {} |", j.joint).expect("writing to a String");
         for p in &j.curve {
-            write!(t, " {:.2} / {:.2} |", 100.0 * p.accept, 100.0 * p.volume).expect("writing to a String");
+            write!(t, " {} / {} |", accept_pct(Some(p.accept)), pct(Some(p.volume))).expect("writing to a String");
         }
         t.push('\n');
     }
-    t.push('\n');
+    if header.is_some() {
+        t.push('\n');
+    }
     t
 }
 
-/// A coverage as a column label: `0.99`, `[0.99]` for the level in use.
+/// A coverage as a column label, in its shortest exact form: `0.99`, `0.9995`, `[0.99]` for the
+/// level in use.
 #[must_use]
 pub fn coverage_label(p: &CurvePoint) -> String {
-    let c = format!("{}", (p.coverage * 1000.0).round() / 1000.0);
-    if p.chosen { format!("[{c}]") } else { c }
+    if p.chosen { format!("[{}]", p.coverage) } else { p.coverage.to_string() }
 }
 
 #[cfg(test)]
@@ -487,6 +531,74 @@ mod tests {
         assert_eq!(a.plot_shared.as_deref(), Some(Path::new("p")));
     }
 
+    /// A joint with only a map and, if `curve`, a calibrated curve at `coverages`.
+    fn map_only(name: &str, map_accept: f64, coverages: &[(f64, bool)]) -> JointEval {
+        JointEval {
+            joint: name.into(),
+            frames: 10,
+            map_accept,
+            net_accept: None,
+            map_volume: 0.1,
+            net_volume: None,
+            so3_accuracy: None,
+            boundary_accuracy: None,
+            boundary_valid: None,
+            cube_accuracy: None,
+            curve: coverages
+                .iter()
+                .map(|&(coverage, chosen)| CurvePoint { coverage, chosen, accept: map_accept, volume: 0.1 })
+                .collect(),
+            asf_accept: None,
+            asf_volume: None,
+        }
+    }
+
+    #[test]
+    fn an_acceptance_shows_100_only_when_no_frame_is_rejected() {
+        assert_eq!(accept_pct(Some(1.0)), "100.00");
+        assert_eq!(accept_pct(Some(1.0 - 2.0 / 65_035.0)), "99.99");
+        assert_eq!(accept_pct(Some(0.99994)), "99.99");
+        assert_eq!(accept_pct(Some(0.99986)), "99.99");
+        assert_eq!(accept_pct(Some(0.99984)), "99.98");
+        assert_eq!(accept_pct(None), "–");
+        let t = table(
+            &Evaluation { limits: "l".into(), joints: vec![map_only("Head", 0.99997, &[(0.99, true)])] },
+            Path::new("d"),
+        );
+        assert!(t.contains("| Head | 99.99 | – | 10.00 |") && t.contains("| Head | 99.99 / 10.00 |"), "{t}");
+    }
+
+    #[test]
+    fn coverages_are_labelled_exactly_and_each_list_of_them_gets_its_header() {
+        let label = |coverage, chosen| coverage_label(&CurvePoint { coverage, chosen, accept: 1.0, volume: 0.0 });
+        assert_eq!(
+            (label(0.9995, true), label(0.9985, false), label(0.99, false)),
+            ("[0.9995]".into(), "0.9985".into(), "0.99".into())
+        );
+        let (a, b) = (&[(0.9, false), (0.99, true)][..], &[(0.5, true), (0.9, false)][..]);
+        let joints = vec![
+            map_only("Spine", 1.0, a),
+            map_only("Neck", 1.0, a),
+            map_only("Head", 1.0, b),
+            map_only("Hips", 1.0, &[]),
+        ];
+        let t = table(&Evaluation { limits: "l".into(), joints }, Path::new("d"));
+        let curve = &t[t.find("Acceptance / volume").unwrap()..];
+        assert_eq!(
+            curve,
+            "Acceptance / volume of the calibrated map at each coverage (in brackets: the one used):\n\n\
+             | joint | 0.9 | [0.99] |\n|---|---:|---:|\n| Spine | 100.00 / 10.00 | 100.00 / 10.00 |\n\
+             | Neck | 100.00 / 10.00 | 100.00 / 10.00 |\n\n\
+             | joint | [0.5] | 0.9 |\n|---|---:|---:|\n| Head | 100.00 / 10.00 | 100.00 / 10.00 |\n\n"
+        );
+    }
+
+    #[test]
+    fn a_stored_figure_keeps_its_decimals() {
+        assert_eq!(decimal(96.34), 96.34);
+        assert_eq!(decimal(0.1), 0.1);
+    }
+
     #[test]
     fn asf_columns_only_with_an_asf() {
         let joint = |asf: Option<f64>| JointEval {
@@ -498,6 +610,7 @@ mod tests {
             net_volume: None,
             so3_accuracy: None,
             boundary_accuracy: None,
+            boundary_valid: None,
             cube_accuracy: None,
             curve: Vec::new(),
             asf_accept: asf,

@@ -778,21 +778,22 @@ pub fn run(args: &ExportArgs) -> Result<()> {
     match args.format {
         ExportFormat::Constraints => {}
     }
+    use std::fmt::Write as _;
     let e = export(args)?;
     if args.json {
-        println!("{}", serde_json::to_string(&e)?);
-        return Ok(());
+        return crate::print(format_args!("{}\n", serde_json::to_string(&e)?));
     }
-    println!("Engine constraints fitted to `{}` ({}); percentages.\n", e.limits, e.data);
-    println!(
-        "| joint | twist axis (joint frame) | half-angles ° | twist ° | coverage | volume | Jolt cov / vol | PhysX cov / vol | learned net cov / vol | learned map cov / vol | fit at the map's coverage: cov / vol |"
+    let mut t = format!("Engine constraints fitted to `{}` ({}); percentages.\n\n", e.limits, e.data);
+    t.push_str(
+        "| joint | twist axis (joint frame) | half-angles ° | twist ° | coverage | volume | Jolt cov / vol | PhysX cov / vol | learned net cov / vol | learned map cov / vol | fit at the map's coverage: cov / vol |\n",
     );
-    println!("|---|---|---|---|---:|---:|---:|---:|---:|---:|---:|");
+    t.push_str("|---|---|---|---|---:|---:|---:|---:|---:|---:|---:|\n");
     let pct = |v: f64| format!("{:.2}", 100.0 * v);
     let opt = |v: Option<f64>| v.map_or("–".to_owned(), pct);
     for j in &e.joints {
         let [x, y, z] = j.twist_axis;
-        println!(
+        writeln!(
+            t,
             "| {} | ({x:.3}, {y:.3}, {z:.3}) | {:.1}, {:.1} | [{:.1}, {:.1}] | {} | {} | {} / {} | {} / {} | {} / {} | {} / {} | {} / {} |",
             j.joint,
             j.swing_half_angles_deg[0],
@@ -811,10 +812,11 @@ pub fn run(args: &ExportArgs) -> Result<()> {
             pct(j.learned.map_so3_volume),
             opt(j.at_map_coverage.map(|m| m.data_coverage)),
             opt(j.at_map_coverage.map(|m| m.so3_volume)),
-        );
+        )
+        .expect("writing to a String");
     }
-    println!("\nObjective: {}.", e.objective);
-    Ok(())
+    writeln!(t, "\nObjective: {}.", e.objective).expect("writing to a String");
+    crate::print(t)
 }
 
 #[cfg(test)]

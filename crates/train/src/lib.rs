@@ -40,3 +40,32 @@ pub fn count_in(range: std::ops::RangeInclusive<u64>) -> clap::builder::RangedU6
 pub fn serialize_name<T: std::fmt::Display, S: serde::Serializer>(value: &T, s: S) -> Result<S::Ok, S::Error> {
     s.collect_str(value)
 }
+
+/// Writes `text` to stdout and flushes it: a write that fails (a full disk) is an error the
+/// command returns, where `print!` would panic, and a closed pipe (`train audit | head -3`) is
+/// [`StdoutClosed`].
+///
+/// # Errors
+/// [`StdoutClosed`] if the reader of stdout has gone, else the write's error.
+pub fn print(text: impl std::fmt::Display) -> anyhow::Result<()> {
+    use std::io::Write as _;
+    let mut out = std::io::stdout().lock();
+    match write!(out, "{text}").and_then(|()| out.flush()) {
+        Ok(()) => Ok(()),
+        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Err(StdoutClosed.into()),
+        Err(e) => Err(anyhow::Error::new(e).context("cannot write to stdout")),
+    }
+}
+
+/// The reader of stdout has gone (`| head` has read its lines): the command stops, and the
+/// binary exits with success and no message, as Unix tools do.
+#[derive(Debug)]
+pub struct StdoutClosed;
+
+impl std::fmt::Display for StdoutClosed {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("stdout was closed")
+    }
+}
+
+impl std::error::Error for StdoutClosed {}

@@ -80,6 +80,7 @@ fn main() -> std::process::ExitCode {
     };
     match result {
         Ok(()) => std::process::ExitCode::SUCCESS,
+        Err(e) if e.downcast_ref::<train::StdoutClosed>().is_some() => std::process::ExitCode::SUCCESS,
         Err(e) => {
             // Paths named in the contexts are the user's or a folder's: no control character of
             // theirs reaches the terminal. Line by line, as some messages list causes a line each.

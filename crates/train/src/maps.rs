@@ -86,7 +86,7 @@ pub struct MapsArgs {
     pub subjects: Vec<String>,
     /// With --limits calibrated (an error without it): the mean share of a held-out fold's
     /// frames to accept, above 0 and below 1 [default: 0.99].
-    #[arg(long, value_name = "FRACTION", value_parser = parse_coverage)]
+    #[arg(long, value_name = "FRACTION", value_parser = parse_coverage, allow_negative_numbers = true)]
     pub coverage: Option<f64>,
     /// With --limits calibrated (an error without it): what a fold holds out, `subjects` (the
     /// folders holding the files) or `takes` (files dealt into five folds, for data not filed
@@ -357,6 +357,7 @@ impl Pictures {
             let parts: Vec<String> = inside.iter().map(|p| p.to_string_lossy().into_owned()).collect();
             return Ok(Some(Self::InSet(parts.iter().map(|p| format!("{p}/")).collect())));
         }
+        plot::check_folder(dir)?;
         Ok(Some(Self::Apart(dir.clone())))
     }
 }
@@ -512,19 +513,18 @@ fn write_plots(models: &[JointModel], sink: &PictureSink<'_>, samples: usize, se
 /// As [`build`].
 pub fn run(args: &MapsArgs) -> Result<()> {
     let out = build(args).with_context(|| format!("train maps --data {}", shown_path(&args.data)))?;
-    if let Some(m) = out.models.first() {
+    let header = out.models.first().map_or_else(String::new, |m| {
         let p = m.provenance();
-        println!(
-            "Look-up maps of {} ({}), {} files, {} frames, {}° bins:",
+        format!(
+            "Look-up maps of {} ({}), {} files, {} frames, {}° bins:\n",
             p.dataset,
             p.subjects.join(", "),
             out.files,
             out.frames,
             m.map().grid().bin_deg()
-        );
-    }
-    print!("{}{}", calibrate::table(&out.models), table(&out.models));
-    Ok(())
+        )
+    });
+    crate::print(format_args!("{header}{}{}", calibrate::table(&out.models), table(&out.models)))
 }
 
 #[cfg(test)]

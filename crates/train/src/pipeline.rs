@@ -564,9 +564,9 @@ pub fn run_joint(args: &PipelineArgs) -> Result<()> {
     let mut result = results.into_iter().next().context("no joint learned")?;
     result.seconds = start.elapsed().as_secs_f64();
     if args.learn.json {
-        println!("{}", serde_json::to_string(&result)?);
+        crate::print(format_args!("{}\n", serde_json::to_string(&result)?))?;
     } else {
-        print!("{}", markdown(std::slice::from_ref(&result)));
+        crate::print(markdown(std::slice::from_ref(&result)))?;
     }
     eprintln!("saved {} ({:.1} s)", shown_path(&path), result.seconds);
     Ok(())
@@ -596,17 +596,17 @@ pub fn run_table(args: &TableArgs) -> Result<()> {
     let out = set.commit()?.dir;
     let seconds = start.elapsed().as_secs_f64();
     if args.learn.json {
-        println!("{}", serde_json::to_string(&TableJson { joints: &results, seconds })?);
+        crate::print(format_args!("{}\n", serde_json::to_string(&TableJson { joints: &results, seconds })?))?;
     } else {
-        print!("{}", markdown(&results));
-        println!(
-            "\n{} joints × {} sizes × {} networks, seed {}, {} threads: {seconds:.0} s.",
+        crate::print(format_args!(
+            "{}\n{} joints × {} sizes × {} networks, seed {}, {} threads: {seconds:.0} s.\n",
+            markdown(&results),
             results.len(),
             args.learn.hidden.len(),
             args.learn.ensemble,
             args.learn.seed,
             pool.current_num_threads()
-        );
+        ))?;
     }
     eprintln!("saved {} models in {} ({seconds:.1} s)", results.len(), shown_path(&out));
     Ok(())

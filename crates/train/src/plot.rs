@@ -11,11 +11,11 @@
 //! Each function returns the PNG's bytes, which callers write into the set of the models they
 //! show ([`joint_limits::SetWriter`]) or into a folder of pictures ([`write_pictures`]).
 
-use anyhow::{Context, Result};
+use anyhow::{Context, Result, bail};
 #[cfg(doc)]
 use joint_limits::SetWriter;
 use joint_limits::sampling::{SampledSets, Sampling, rng};
-use joint_limits::{JointModel, LookupMap, SwingTwist};
+use joint_limits::{JointModel, LookupMap, SwingTwist, shown, shown_path};
 use plotters::coord::Shift;
 use plotters::coord::types::RangedCoordf32;
 use plotters::prelude::*;
@@ -367,15 +367,68 @@ pub fn tradeoffs(evaluations: &[crate::eval::Evaluation], dir: &Path) -> Result<
     write_pictures(dir, &pictures)
 }
 
-/// Writes `pictures`, `(file name, PNG bytes)`, into the folder `dir` (created if missing),
-/// each file atomically, once all are drawn: a folder of pictures named on a command line may
-/// hold other files (documentation beside them), so it is added to, not replaced whole as a set
-/// of limits is ([`SetWriter`]).
+/// Checks that `dir` can take pictures before the work that draws them: it is a folder, or does
+/// not exist yet.
 ///
 /// # Errors
-/// If a file cannot be written; the message names it.
+/// If `dir` exists and is not a folder.
+pub fn check_folder(dir: &Path) -> Result<()> {
+    match std::fs::metadata(dir) {
+        Ok(m) if !m.is_dir() => {
+            bail!("{}: not a folder; expected a folder to write the pictures into", shown_path(dir))
+        }
+        _ => Ok(()),
+    }
+}
+
+/// Writes `pictures`, `(file name, PNG bytes)`, into the folder `dir` (created if missing), once
+/// all are drawn, all or none: each is written to a temporary file beside its target and synced,
+/// and only when all are written are they renamed over their targets. A folder of pictures named
+/// on a command line may hold other files (documentation beside them), so it is added to, not
+/// replaced whole as a set of limits is ([`SetWriter`]).
+///
+/// # Errors
+/// If `dir` is not a folder or a file cannot be written (the message names it); no picture in
+/// `dir` has then been replaced.
 pub fn write_pictures(dir: &Path, pictures: &[(String, Vec<u8>)]) -> Result<()> {
-    pictures.par_iter().try_for_each(|(name, bytes)| joint_limits::write_atomic(&dir.join(name), bytes))?;
+    use std::io::Write as _;
+    check_folder(dir)?;
+    std::fs::create_dir_all(dir).with_context(|| format!("{}: cannot create the folder", shown_path(dir)))?;
+    let tmp = |name: &str| dir.join(format!(".{name}.{}.tmp", std::process::id()));
+    let written = pictures.par_iter().try_for_each(|(name, bytes)| {
+        let mut f = std::fs::File::create(tmp(name))?;
+        f.write_all(bytes)?;
+        f.sync_all()
+    });
+    let clean = || {
+        for (name, _) in pictures {
+            let _ = std::fs::remove_file(tmp(name));
+        }
+    };
+    let fail = |e: &dyn std::fmt::Display, replaced: usize| {
+        let replaced = match replaced {
+            0 => "none was replaced".to_owned(),
+            k => format!("{k} of {} were replaced before it", pictures.len()),
+        };
+        anyhow::anyhow!("{}: cannot write the pictures: {e}; {replaced}", shown_path(dir))
+    };
+    // A rename within one folder fails only where the target cannot be replaced, as a folder of
+    // its name: checked for all first, so that a failure leaves every picture as it was.
+    let blocked = pictures.iter().find(|(name, _)| dir.join(name).is_dir());
+    if let Err(e) = written {
+        clean();
+        return Err(fail(&e, 0));
+    }
+    if let Some((name, _)) = blocked {
+        clean();
+        return Err(fail(&format!("{} is a folder; expected a picture file or none", shown(name)), 0));
+    }
+    for (k, (name, _)) in pictures.iter().enumerate() {
+        if let Err(e) = std::fs::rename(tmp(name), dir.join(name)) {
+            clean();
+            return Err(fail(&e, k));
+        }
+    }
     Ok(())
 }
 

@@ -84,7 +84,7 @@ impl JudgedData {
         let skeleton = first.skeleton().clone();
         let (limits, set, bound, retarget) = match self.retarget {
             None => {
-                let (arg, set) = self.load_limits(self.limits.as_ref(), &skeleton)?;
+                let (arg, set) = self.load_limits(self.limits.as_ref(), &skeleton, &files[0])?;
                 let bound = set.bind(&skeleton).with_context(|| {
                     format!("--limits {} cannot judge {}{}", arg.label(), shown_path(&files[0]), hint(&set, &skeleton))
                 })?;
@@ -105,12 +105,13 @@ impl JudgedData {
         if files.iter().all(|f| f.frames == 0) {
             bail!("{}: no frames to judge in {} file(s)", shown_path(&self.data), files.len());
         }
-        Ok(Scan { limits, set, bound, retarget, asf_joints, frame_rate: first.frame_rate(), files })
+        Ok(Scan { limits, set, bound, retarget, asf_joints, files })
     }
 
     /// `arg` loaded, or without one the shipped set that fits the data's `skeleton`: a method
     /// alone takes its set learned on the skeleton judged, `--retarget`'s if given, else the
-    /// data's.
+    /// data's. `data_file` (the data's first file, whose skeleton it is) is named when no
+    /// shipped set fits.
     ///
     /// # Errors
     /// If the limits cannot be read, or no shipped set fits.
@@ -118,9 +119,11 @@ impl JudgedData {
         &self,
         arg: Option<&LimitsArg>,
         skeleton: &joint_limits::Skeleton,
+        data_file: &Path,
     ) -> Result<(LimitsArg, LimitSet)> {
         let Some(arg) = arg else {
-            let (arg, set, _) = joint_limits::shipped::default_for(skeleton)?;
+            let (arg, set, _) = joint_limits::shipped::default_for(skeleton)
+                .with_context(|| format!("{}: --limits not given", shown_path(data_file)))?;
             return Ok((arg, set));
         };
         let target = self.retarget.map(KnownSkeleton::skeleton);
@@ -144,7 +147,7 @@ impl JudgedData {
         })?;
         let retarget =
             Retarget::between(from, to).with_context(|| format!("--retarget {to} on {}", shown_path(first)))?;
-        let (arg, full) = self.load_limits(self.limits.as_ref(), skeleton)?;
+        let (arg, full) = self.load_limits(self.limits.as_ref(), skeleton, first)?;
         let set = full.filtered(|m| retarget.is_shared(m.joint())).with_context(|| {
             format!("--limits {}: no model of the joints {from} and {to} share ({})", arg.label(), shared_names())
         })?;
@@ -195,7 +198,8 @@ pub struct WorstFrame {
     pub frame: usize,
     /// The bound joints (positions in [`BoundLimits::joints`]) outside.
     pub invalid: Vec<usize>,
-    /// The smallest discriminator probability over the joints (1 where no network ran).
+    /// The smallest discriminator probability of the joints outside (1 where none has a
+    /// network).
     pub min_probability: f32,
 }
 
@@ -253,6 +257,8 @@ pub struct Tally {
 pub struct FileScan {
     /// The file.
     pub path: PathBuf,
+    /// Its frames per second.
+    pub frame_rate: f32,
     /// Frames judged.
     pub frames: u64,
     /// By the look-up maps.
@@ -294,7 +300,7 @@ impl Counting {
     }
 
     /// Counts one frame whose joint `k` is outside where `outside(k)`.
-    fn add(&mut self, frame: usize, verdict: &PoseVerdict, min_probability: f32, outside: impl Fn(usize) -> bool) {
+    fn add(&mut self, frame: usize, verdict: &PoseVerdict, outside: impl Fn(usize) -> bool) {
         self.invalid.clear();
         for k in 0..verdict.joints().len() {
             if outside(k) {
@@ -309,6 +315,10 @@ impl Counting {
         if self.keep == 0 {
             return;
         }
+        // Over the joints outside only: judged by the maps, a joint the map accepts says
+        // nothing of how bad the frame is, however its network scores it.
+        let joints = verdict.joints();
+        let min_probability = self.invalid.iter().filter_map(|&k| joints[k].probability).fold(1.0, f32::min);
         let candidate = WorstFrame { frame, invalid: self.invalid.clone(), min_probability };
         if self.heap.len() < self.keep {
             self.heap.push(Ranked(candidate));
@@ -338,8 +348,6 @@ pub struct Scan {
     /// Per bound joint, the ASF joint whose hand-made limits judged it (`None`: none did);
     /// empty without an ASF.
     pub asf_joints: Vec<Option<usize>>,
-    /// Frames per second of the first file.
-    pub frame_rate: f32,
     /// One scan per file, in file order.
     pub files: Vec<FileScan>,
 }
@@ -436,9 +444,8 @@ pub fn scan(
                 };
                 bound.judge_into(locals, Judge::Discriminator, &mut verdict);
                 let joints = verdict.joints();
-                let min_probability = joints.iter().filter_map(|j| j.probability).fold(1.0, f32::min);
-                map.add(frames, &verdict, min_probability, |k| !joints[k].map_valid);
-                net.add(frames, &verdict, min_probability, |k| !joints[k].is_valid());
+                map.add(frames, &verdict, |k| !joints[k].map_valid);
+                net.add(frames, &verdict, |k| !joints[k].is_valid());
                 frames += 1;
                 for ((c, counts), v) in calibrations.iter().zip(&mut levels).zip(verdict.joints()) {
                     if let Some(c) = c {
@@ -456,6 +463,7 @@ pub fn scan(
             progress.inc(std::fs::metadata(path).map_or(0, |m| m.len()));
             Ok(FileScan {
                 path: path.clone(),
+                frame_rate: reader.frame_rate(),
                 frames: frames as u64,
                 map: map.finish(),
                 discriminator: net.finish(),

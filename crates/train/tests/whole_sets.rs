@@ -334,6 +334,86 @@ fn pictures_go_into_the_set_of_maps_or_are_added_to_a_folder_of_their_own() {
 }
 
 #[test]
+fn a_picture_folder_is_checked_before_the_work_and_its_pictures_are_replaced_all_or_none() {
+    let root = tempfile::tempdir().unwrap();
+    let d = data(root.path(), "d", 0.0);
+    let eval = |plot: &Path| {
+        train()
+            .args(["eval", "--samples", "1000", "--limits", "h36m/paper", "--data"])
+            .arg(&d)
+            .arg("--plot")
+            .arg(plot)
+            .output()
+            .unwrap()
+    };
+    // A file where the folder should be: refused before anything is read (the data named here
+    // do not exist, and the error is not about them).
+    let file = root.path().join("file");
+    std::fs::write(&file, "x").unwrap();
+    let out = train().args(["eval", "--data", "no-such-data", "--plot"]).arg(&file).output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        !out.status.success() && err.contains("not a folder; expected a folder to write the pictures into"),
+        "{err}"
+    );
+    // A second run whose one picture cannot replace its target (a folder of its name) replaces
+    // none of the first run's pictures, and leaves no temporary file.
+    let plots = root.path().join("plots");
+    run(train()
+        .args(["eval", "--samples", "1000", "--limits", "h36m/calibrated", "--data"])
+        .arg(&d)
+        .arg("--plot")
+        .arg(&plots));
+    let before = listing(&plots);
+    assert_eq!(before.len(), 14, "{before:?}");
+    std::fs::remove_file(plots.join("Spine_tradeoff.png")).unwrap();
+    std::fs::create_dir(plots.join("Spine_tradeoff.png")).unwrap();
+    let out = eval(&plots);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        !out.status.success() && err.contains("Spine_tradeoff.png is a folder") && err.contains("none was replaced"),
+        "{err}"
+    );
+    let after: Listing = listing(&plots);
+    let kept: Listing = before.into_iter().filter(|(n, _)| n != "Spine_tradeoff.png").collect();
+    assert_eq!(after, kept, "the calibrated run's pictures, byte for byte");
+    assert!(std::fs::read_dir(&plots).unwrap().flatten().all(|e| !e.file_name().to_string_lossy().ends_with(".tmp")));
+}
+
+#[test]
+fn a_closed_stdout_ends_the_command_quietly_and_a_full_one_is_an_error() {
+    let root = tempfile::tempdir().unwrap();
+    let maps = root.path().join("maps");
+    run(train().args(["maps", "--data"]).arg(data(root.path(), "old", 0.0)).arg("--out").arg(&maps));
+    let audit = || {
+        let mut c = train();
+        c.args(["audit", "--judge", "map", "--top", "100000", "--data"])
+            .arg(data(root.path(), "new", 2.0))
+            .arg("--limits")
+            .arg(&maps);
+        c
+    };
+    // `| head -1`: the reader goes after one line, well before the table's end (more than a
+    // pipe's buffer of rows).
+    let mut child = audit().stdout(Stdio::piped()).stderr(Stdio::piped()).spawn().unwrap();
+    let mut first = String::new();
+    std::io::BufRead::read_line(&mut std::io::BufReader::new(child.stdout.take().unwrap()), &mut first).unwrap();
+    let out = child.wait_with_output().unwrap();
+    assert!(first.contains("have a joint outside the limits"), "{first}");
+    assert!(out.status.success(), "{:?}: {}", out.status, String::from_utf8_lossy(&out.stderr));
+    assert!(!String::from_utf8_lossy(&out.stderr).contains("panicked"));
+    let whole = run(&mut audit()).stdout;
+    assert!(whole.len() > 1 << 17, "{} bytes: more than a pipe holds", whole.len());
+    // A full disk is an error that says so, not a panic.
+    if let Ok(full) = std::fs::OpenOptions::new().write(true).open("/dev/full") {
+        let out = audit().stdout(full).output().unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(1), "{err}");
+        assert!(err.starts_with("error: cannot write to stdout: ") && !err.contains("panicked"), "{err}");
+    }
+}
+
+#[test]
 fn no_control_character_of_a_path_reaches_the_terminal() {
     let root = tempfile::tempdir().unwrap();
     let missing = root.path().join("evil\x1b[2J\nS9");
