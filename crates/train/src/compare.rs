@@ -726,6 +726,9 @@ pub fn compare(args: &CompareArgs) -> Result<Comparison> {
     if args.subjects.contains(&args.heldout) {
         bail!("--subjects {} includes the held-out subject {}", args.subjects.join(","), args.heldout);
     }
+    if let Some(dir) = &args.plot {
+        crate::plot::check_folder(dir)?;
+    }
     let model_dir = args.model_dir();
     for file in [MODEL_FILE, STATIC_POSE_FILE, TESTING_SET_FILE] {
         if !model_dir.join(file).is_file() {
@@ -759,12 +762,12 @@ pub fn compare(args: &CompareArgs) -> Result<Comparison> {
         let bar = progress::bar(bytes, "bytes", &format!("judging {}", args.heldout));
         let (heldout, heldout_frames) = heldout_tables(&poser, &heldout_files, &pairs, &bar)?;
         bar.finish_and_clear();
-        let mut joints = Vec::new();
+        let (mut joints, mut pictures) = (Vec::new(), Vec::new());
         for ((model, bone), heldout) in pairs.iter().zip(heldout) {
             let (table2, table2_disagreement) = synthetic_table(&poser, &base, model, *bone, args.samples, args.seed)?;
             let regions = SwingRegions::sweep(&poser, &base, model, *bone)?;
-            if let Some(dir) = &args.plot {
-                regions.draw(&dir.join(format!("{}_swing_regions.png", model.joint())), &args.subjects)?;
+            if args.plot.is_some() {
+                pictures.push((format!("{}_swing_regions.png", model.joint()), regions.picture(&args.subjects)?));
             }
             joints.push(JointComparison {
                 joint: model.joint().to_owned(),
@@ -777,6 +780,9 @@ pub fn compare(args: &CompareArgs) -> Result<Comparison> {
                 swing: regions.fractions(),
                 hidden: model.discriminator().map_or(0, joint_limits::Discriminator::hidden),
             });
+        }
+        if let Some(dir) = &args.plot {
+            crate::plot::write_pictures(dir, &pictures)?;
         }
         let main = joints.iter().find(|j| j.joint == TABLE2_JOINT).context("the Table 2 joint is compared")?;
         let provenance = models[0].provenance();

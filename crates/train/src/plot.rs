@@ -200,17 +200,6 @@ where
     Ok(())
 }
 
-/// Renders `draw` into a `width × height` RGB picture and writes it to `path` as PNG,
-/// atomically.
-pub(crate) fn write_png(
-    path: &Path,
-    size: (u32, u32),
-    draw: impl FnOnce(&DrawingArea<BitMapBackend<'_>, Shift>) -> Result<()>,
-) -> Result<()> {
-    let bytes = render_png(size, draw)?;
-    joint_limits::write_atomic(path, &bytes).map_err(|e| anyhow::anyhow!("{e}"))
-}
-
 /// Renders `draw` into a `width × height` RGB picture, encoded as PNG.
 pub(crate) fn render_png(
     (width, height): (u32, u32),

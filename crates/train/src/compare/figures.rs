@@ -17,16 +17,15 @@
 //! a swing cell covers on the unit sphere).
 
 use super::{Poser, twist_moves_bone};
-use crate::plot::{FONT, draw_swing_limit, swing_chart, write_png};
+use crate::plot::{FONT, draw_swing_limit, render_png, swing_chart};
 use anyhow::{Context, Result};
 use joint_limits::glam::{Quat, Vec3};
-use joint_limits::{Discriminator, JointModel, SwingTwist, shown_path};
+use joint_limits::{Discriminator, JointModel, SwingTwist};
 use joint_limits_akhter::Bone;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use rayon::prelude::*;
 use std::f32::consts::PI;
-use std::path::Path;
 
 /// Cells per side of the `[−180°, 180°]²` swing square (1° cells).
 const SIDE: usize = 360;
@@ -234,11 +233,11 @@ impl SwingRegions {
     /// (left) and our discriminator against theirs (right), with some twist (top) and at the
     /// base pose's twist (bottom); green where both accept, blue only theirs, orange only
     /// ours, grey neither; a cross marks the base pose's own swing. `subjects` name the base
-    /// pose's frames in the caption.
+    /// pose's frames in the caption. Returns the PNG's bytes.
     ///
     /// # Errors
-    /// If drawing or writing `path` fails.
-    pub fn draw(&self, path: &Path, subjects: &[String]) -> Result<()> {
+    /// If drawing fails.
+    pub fn picture(&self, subjects: &[String]) -> Result<Vec<u8>> {
         let f = self.fractions();
         let title = format!(
             "{}: swing (s1, s2) accepted by ours and by Akhter & Black (their bone {}, {})",
@@ -290,7 +289,7 @@ impl SwingRegions {
                 caption("network", at.net_disk, at.net_sphere, at, &when_base),
             ),
         ];
-        write_png(path, (1400, 1500), |root| {
+        render_png((1400, 1500), |root| {
             let (head, body) = root.split_vertically(104);
             let (line1, rest) = head.split_vertically(38);
             let (line2, line3) = rest.split_vertically(32);
@@ -306,7 +305,7 @@ impl SwingRegions {
             }
             Ok(())
         })
-        .with_context(|| format!("{}: cannot draw the swing regions picture", shown_path(path)))
+        .with_context(|| format!("{}: cannot draw the swing regions picture", self.joint))
     }
 
     fn draw_panel(
