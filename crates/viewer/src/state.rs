@@ -288,9 +288,16 @@ impl AppState {
         self.limits.as_ref().map_or_else(|| "none".to_owned(), |(a, _)| a.label())
     }
 
+    /// Binds the limits in use to the skeleton shown. Limits without a discriminator turn the
+    /// disagreement switch off: it is disabled for them, so it could not be turned off.
+    fn bind(&mut self) {
+        self.binding = Binding::new(&self.skeleton, self.limit_set());
+        self.disagreement &= self.binding.has_discriminators();
+    }
+
     /// Binds the limits to the skeleton again and re-judges the motion.
     fn rebind(&mut self) {
-        self.binding = Binding::new(&self.skeleton, self.limit_set());
+        self.bind();
         if let Some(p) = &mut self.playback {
             p.verdicts = FrameVerdicts::compute(&p.motion, &self.binding);
         }
@@ -525,14 +532,13 @@ impl AppState {
         let n = self.skeleton.len();
         self.locals = vec![Quat::IDENTITY; n];
         self.sliders = vec![[0.0; 3]; n];
-        self.binding = Binding::new(&self.skeleton, self.limit_set());
-        if self.binding.bound.is_none() {
+        if self.limit_set().is_none_or(|s| s.bind(&self.skeleton).is_err()) {
             // The viewer's pick, or the user's method, follows the motion's skeleton.
             if let Some(limits) = self.following() {
                 self.limits = Some(limits);
-                self.binding = Binding::new(&self.skeleton, self.limit_set());
             }
         }
+        self.bind();
         let verdicts = FrameVerdicts::compute(&motion, &self.binding);
         self.playback = Some(Playback::new(path.to_owned(), motion, verdicts));
         if !same_skeleton {

@@ -391,3 +391,40 @@ fn project_to_valid_moves_the_joint_and_the_pose_onto_the_limits() {
     assert!(summary.text.contains(&format!("largest {largest:.1}°")), "{}", summary.text);
     assert!(h.query_by_label(&summary.text).is_some());
 }
+
+/// A 6-frame motion whose LeftArm is swung 120° (outside the fixture's 40°) in frames 2–3.
+fn two_bad_frames(fx: &Fixture) -> std::path::PathBuf {
+    let m = fx.path("take.txt");
+    write_expmap(&m, 6, &[(2, "LeftArm", [-2.1, 0.0, 0.0]), (3, "LeftArm", [-2.1, 0.0, 0.0])]);
+    m
+}
+
+#[test]
+fn disagreement_asked_for_limits_without_discriminators_is_off_and_invalid_frames_are_listed() {
+    let fx = Fixture::new(false);
+    let motion = two_bad_frames(&fx);
+    let h = harness(&viewer::StartOptions { motion: Some(motion), disagreement: true, ..fx.options() });
+    assert!(!h.state().state.disagreement, "the switch is disabled for these limits, so it is off");
+    assert!(h.query_by_label("2 of 6 frames flagged").is_some());
+    assert!(h.query_by_label("frames 2–3: LeftArm").is_some());
+}
+
+#[test]
+fn switching_to_limits_without_discriminators_turns_disagreement_off() {
+    let fx = Fixture::new(false);
+    let mut h = harness(&viewer::StartOptions { motion: Some(two_bad_frames(&fx)), ..fx.options() });
+    h.get_by_label("limits").click();
+    h.run();
+    h.get_by_label("h36m/calibrated").click();
+    h.run();
+    h.get_by_label("Where they disagree").click();
+    h.run();
+    assert!(h.state().state.disagreement);
+    h.get_by_label("limits").click();
+    h.run();
+    h.get_by_label("paper").click();
+    h.run();
+    assert!(!h.state().state.has_discriminators());
+    assert!(!h.state().state.disagreement, "a disabled switch does not stay on");
+    assert!(h.query_by_label("frames 2–3: LeftArm").is_some(), "invalid frames are listed again");
+}
