@@ -389,9 +389,7 @@ impl AppState {
     /// Draws a random rotation for joint `only`, or for every limited joint, with
     /// [`Self::sampler`]; a deterministic sequence (draw `k` uses seed `k`).
     pub fn randomize(&mut self, only: Option<usize>) {
-        if let Some(p) = &mut self.playback {
-            p.playing = false;
-        }
+        self.pause();
         self.random_draws += 1;
         let seed = self.random_draws;
         let mut rng = rng(seed);
@@ -497,8 +495,9 @@ impl AppState {
         self.projection = Some(ProjectionSummary { pose: true, moved, text });
     }
 
-    /// Stops playback: a projected pose is the user's, not the motion's.
-    fn pause(&mut self) {
+    /// Stops playback: a pose the user set (by a slider, the occupancy map, a projection or a
+    /// random draw) is the user's, not the motion's, and the next frame would overwrite it.
+    pub fn pause(&mut self) {
         if let Some(p) = &mut self.playback {
             p.playing = false;
         }

@@ -164,6 +164,7 @@ pub fn joint_sliders(ui: &mut Ui, state: &mut AppState) {
     // beyond the rounding is the user's (else a projected or played rotation would be snapped
     // to the 0.1° grid, which may lie outside the limits).
     if changed && deg.iter().zip(state.sliders[j]).any(|(a, b)| (a - b).abs() > 0.051) {
+        state.pause();
         state.set_slider(j, deg);
     }
     let v = state.verdicts()[j].filter(|v| v.st.is_some());
@@ -288,6 +289,7 @@ pub fn joint_space(ui: &mut Ui, state: &mut AppState, textures: &mut JointSpaceT
     if let Some(pos) = response.interact_pointer_pos().filter(|_| response.dragged() || response.clicked()) {
         let (s1, s2) = view.to_swing(pos, response.rect);
         let q = joint_limits::SwingTwist::new(s1, s2, st.tau).to_quat_in_frame(frame, comp);
+        state.pause();
         state.set_local(j, q);
     }
     twist_bar(ui, &twist, st.tau);
@@ -439,9 +441,7 @@ pub fn anomalies(ui: &mut Ui, state: &mut AppState) {
         },
     );
     if let Some(f) = jump {
-        if let Some(p) = &mut state.playback {
-            p.playing = false;
-        }
+        state.pause();
         state.go_to_flagged(f);
     }
 }

@@ -428,3 +428,38 @@ fn switching_to_limits_without_discriminators_turns_disagreement_off() {
     assert!(!h.state().state.disagreement, "a disabled switch does not stay on");
     assert!(h.query_by_label("frames 2–3: LeftArm").is_some(), "invalid frames are listed again");
 }
+
+#[test]
+fn moving_a_slider_or_clicking_the_occupancy_map_during_playback_pauses_it() {
+    let fx = Fixture::new(false);
+    let motion = fx.path("still.txt");
+    write_expmap(&motion, 50, &[]);
+    let mut h = harness(&viewer::StartOptions { motion: Some(motion), ..fx.options() });
+    let arm = h.state().state.skeleton.index_of("LeftArm").unwrap();
+    h.get_by_label("LeftArm").click();
+    h.run();
+    h.get_by_label("Play").click();
+    h.run_steps(2);
+    slider(&h, "s1").set_value_accesskit(120.0);
+    h.run_steps(5);
+    let p = h.state().state.playback.as_ref().unwrap();
+    assert!(!p.playing, "the slider paused playback");
+    assert_eq!(slider_s1(&h, arm), 120.0, "the next frames did not overwrite the slider");
+    assert_eq!(disc(&h, "LeftArm").1, INVALID);
+
+    // The occupancy map: play again, click right of its centre (positive s1, within 40°).
+    h.get_by_label("Play").click();
+    h.run_steps(2);
+    assert!(h.state().state.playback.as_ref().unwrap().playing);
+    let label = h.get_by_label_contains("Swing occupancy").rect();
+    let centre = egui::pos2(label.left() + 110.0, label.bottom() + 4.0 + 110.0);
+    let at = centre + egui::vec2(20.0, 0.0);
+    h.drag_at(at);
+    h.step();
+    h.drop_at(at);
+    h.run_steps(5);
+    let s = &h.state().state;
+    assert!(!s.playback.as_ref().unwrap().playing, "the click paused playback");
+    assert!(s.sliders[arm][0] > 1.0 && s.sliders[arm][0] < 40.0, "{:?}", s.sliders[arm]);
+    assert_eq!(disc(&h, "LeftArm").1, VALID);
+}
