@@ -56,10 +56,10 @@ pub struct Args {
 
     /// Prints the start-up time, sweeps the selected joint's sliders for SECONDS while timing
     /// every frame, prints the frame times to stderr and exits.
-    #[arg(long, value_name = "SECONDS")]
+    #[arg(long, value_name = "SECONDS", value_parser = parse_seconds)]
     pub measure: Option<f32>,
 
-    /// Window size in points.
+    /// Window size in points, at least 800x600 (the side panels take 486 points of width).
     #[arg(long, default_value = "1280x800", value_name = "WxH", value_parser = parse_size)]
     pub size: [f32; 2],
 }
@@ -97,15 +97,32 @@ pub fn parse_pose(s: &str) -> Result<(String, [f32; 3]), String> {
     }
 }
 
-/// Parses `WIDTHxHEIGHT` (points).
+/// Parses a finite, positive number of seconds.
+///
+/// # Errors
+/// A message saying what was expected.
+pub fn parse_seconds(s: &str) -> Result<f32, String> {
+    // `nan` would never end the sweep (no elapsed time is >= NaN), `inf` neither.
+    match s.trim().parse::<f32>() {
+        Ok(x) if x.is_finite() && x > 0.0 => Ok(x),
+        _ => Err(format!("'{s}': expected a positive number of seconds, e.g. 5")),
+    }
+}
+
+/// The smallest window, points: the side panels (250 + 236 points) and the playback bar
+/// leave the figure about 300 points square.
+pub const MIN_SIZE: [f32; 2] = [800.0, 600.0];
+
+/// Parses `WIDTHxHEIGHT` (points), each at least [`MIN_SIZE`].
 ///
 /// # Errors
 /// A message saying what was expected.
 pub fn parse_size(s: &str) -> Result<[f32; 2], String> {
-    let expected = || format!("'{s}': expected WIDTHxHEIGHT in points, e.g. 1280x800");
+    let [min_w, min_h] = MIN_SIZE;
+    let expected = || format!("'{s}': expected WIDTHxHEIGHT in points, at least {min_w}x{min_h}, e.g. 1280x800");
     let (w, h) = s.split_once('x').ok_or_else(expected)?;
     let (w, h) = (w.parse::<f32>().map_err(|_| expected())?, h.parse::<f32>().map_err(|_| expected())?);
-    if w >= 200.0 && h >= 200.0 && w.is_finite() && h.is_finite() { Ok([w, h]) } else { Err(expected()) }
+    if w >= min_w && h >= min_h && w.is_finite() && h.is_finite() { Ok([w, h]) } else { Err(expected()) }
 }
 
 #[cfg(test)]
@@ -119,7 +136,22 @@ mod tests {
             assert!(parse_pose(bad).unwrap_err().contains("JOINT=S1,S2,TAU"), "{bad}");
         }
         assert_eq!(parse_size("1280x800").unwrap(), [1280.0, 800.0]);
-        assert!(parse_size("12x800").is_err() && parse_size("1280").is_err());
+        assert_eq!(parse_size("800x600").unwrap(), MIN_SIZE);
+        for bad in ["12x800", "1280", "799x600", "800x599", "200x200", "infxinf"] {
+            assert_eq!(
+                parse_size(bad).unwrap_err(),
+                format!("'{bad}': expected WIDTHxHEIGHT in points, at least 800x600, e.g. 1280x800")
+            );
+        }
+    }
+
+    #[test]
+    fn measure_takes_a_positive_finite_number_of_seconds() {
+        assert_eq!(Args::try_parse_from(["viewer", "--measure", "2.5"]).unwrap().measure, Some(2.5));
+        for bad in ["nan", "inf", "-1", "0", "x"] {
+            let e = Args::try_parse_from(["viewer", &format!("--measure={bad}")]).unwrap_err().to_string();
+            assert!(e.contains(&format!("'{bad}': expected a positive number of seconds, e.g. 5")), "{e}");
+        }
     }
 
     #[test]

@@ -18,7 +18,10 @@ fn main() -> std::process::ExitCode {
         app = app.with_measure(start, seconds);
     }
     let options = eframe::NativeOptions {
-        viewport: egui::ViewportBuilder::default().with_inner_size(args.size).with_title("joint-limits viewer"),
+        viewport: egui::ViewportBuilder::default()
+            .with_inner_size(args.size)
+            .with_min_inner_size(viewer::cli::MIN_SIZE)
+            .with_title("joint-limits viewer"),
         ..Default::default()
     };
     match eframe::run_native("joint-limits viewer", options, Box::new(|_| Ok(Box::new(app)))) {

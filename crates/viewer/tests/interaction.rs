@@ -463,3 +463,20 @@ fn moving_a_slider_or_clicking_the_occupancy_map_during_playback_pauses_it() {
     assert!(s.sliders[arm][0] > 1.0 && s.sliders[arm][0] < 40.0, "{:?}", s.sliders[arm]);
     assert_eq!(disc(&h, "LeftArm").1, VALID);
 }
+
+#[test]
+fn the_figure_is_drawn_large_at_the_smallest_window() {
+    let fx = Fixture::new(false);
+    let motion = fx.path("still.txt");
+    write_expmap(&motion, 5, &[]);
+    let options = viewer::StartOptions { motion: Some(motion), ..fx.options() };
+    let app = viewer::ViewerApp::new(viewer::AppState::new(&options));
+    let mut h = egui_kittest::Harness::builder()
+        .with_size(viewer::cli::MIN_SIZE)
+        .build_ui_state(|ui, app: &mut viewer::ViewerApp| app.ui(ui), app);
+    h.run();
+    let ys = h.state().painted.iter().map(|d| d.pos.y);
+    let (top, bottom) = ys.fold((f32::INFINITY, f32::NEG_INFINITY), |(a, b), y| (a.min(y), b.max(y)));
+    // 435 points at the default 1280×800; 55 at 600×400, which the command line took before.
+    assert!(bottom - top > 200.0, "the discs span {} points", bottom - top);
+}
