@@ -132,11 +132,17 @@ impl Playback {
         }
     }
 
+    /// Whether playing can move: the motion has two frames or more and a finite, positive
+    /// frame rate.
+    #[must_use]
+    pub fn can_play(&self) -> bool {
+        self.len() >= 2 && self.motion.frame_rate.is_finite() && self.motion.frame_rate > 0.0
+    }
+
     /// Advances the clock by `dt` seconds at the file's frame rate, looping at the end;
     /// returns whether the frame changed.
     pub fn advance(&mut self, dt: f32) -> bool {
-        let rate_ok = self.motion.frame_rate.is_finite() && self.motion.frame_rate > 0.0;
-        if !self.playing || self.len() < 2 || !rate_ok {
+        if !self.playing || !self.can_play() {
             return false;
         }
         self.clock += dt.max(0.0);
@@ -188,6 +194,19 @@ mod tests {
         p.seek(100);
         assert_eq!(p.frame, 9);
         assert!((p.time() - 0.18).abs() < 1e-6);
+    }
+
+    #[test]
+    fn a_motion_plays_with_two_frames_or_more_at_a_positive_rate() {
+        assert!(Playback::new(PathBuf::from("m.txt"), motion(2), FrameVerdicts::default()).can_play());
+        let mut one = Playback::new(PathBuf::from("m.txt"), motion(1), FrameVerdicts::default());
+        assert!(!one.can_play());
+        one.playing = true;
+        assert!(!one.advance(1.0));
+        for rate in [0.0, -50.0, f32::NAN, f32::INFINITY] {
+            let m = Motion { frame_rate: rate, ..motion(10) };
+            assert!(!Playback::new(PathBuf::from("m.txt"), m, FrameVerdicts::default()).can_play(), "{rate}");
+        }
     }
 
     #[test]

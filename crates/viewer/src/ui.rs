@@ -393,7 +393,14 @@ pub fn playback_bar(ui: &mut Ui, state: &mut AppState) {
         if ui.button("Prev").on_hover_text("Previous frame").clicked() {
             step = -1;
         }
-        if ui.button(if p.playing { "Pause" } else { "Play" }).clicked() {
+        // Playing what cannot move would only repaint, every frame, for ever.
+        let why = if n < 2 {
+            "A motion of one frame does not play".to_owned()
+        } else {
+            format!("The file's frame rate, {rate} fps, is not a positive number: the motion does not play")
+        };
+        let play = egui::Button::new(if p.playing { "Pause" } else { "Play" });
+        if ui.add_enabled(p.can_play(), play).on_disabled_hover_text(why).clicked() {
             p.playing = !p.playing;
         }
         if ui.button("Next").on_hover_text("Next frame").clicked() {

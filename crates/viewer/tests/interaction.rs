@@ -5,7 +5,7 @@ mod common;
 
 use common::{Fixture, circle_fills_at, disc, harness, write_expmap};
 use egui::accesskit::Role;
-use egui_kittest::kittest::Queryable;
+use egui_kittest::kittest::{NodeT, Queryable};
 use joint_limits::shipped::LimitsArg;
 use viewer::judge::{DISAGREE, INVALID, JointState, VALID};
 
@@ -479,4 +479,20 @@ fn the_figure_is_drawn_large_at_the_smallest_window() {
     let (top, bottom) = ys.fold((f32::INFINITY, f32::NEG_INFINITY), |(a, b), y| (a.min(y), b.max(y)));
     // 435 points at the default 1280×800; 55 at 600×400, which the command line took before.
     assert!(bottom - top > 200.0, "the discs span {} points", bottom - top);
+}
+
+#[test]
+fn play_is_disabled_for_a_motion_of_one_frame() {
+    let fx = Fixture::new(false);
+    let motion = fx.path("one.txt");
+    write_expmap(&motion, 1, &[]);
+    let mut h = harness(&viewer::StartOptions { motion: Some(motion), ..fx.options() });
+    assert!(h.get_by_label("Play").accesskit_node().is_disabled());
+    h.get_by_label("Play").click();
+    // Playing would request a repaint every frame: try_run would give up on a busy loop.
+    assert!(h.try_run().is_ok());
+    assert!(!h.state().state.playback.as_ref().unwrap().playing);
+    h.get_by_label("Play").hover();
+    h.run();
+    assert!(h.query_by_label("A motion of one frame does not play").is_some(), "the reason is given on hover");
 }
