@@ -175,7 +175,9 @@ pub fn joint_sliders(ui: &mut Ui, state: &mut AppState) {
             ui.label(RichText::new(format!("{name}: {}", js.word())).color(js.color()).strong().size(16.0));
             ui.label(verdict_line(&v));
             let [s1, s2, tau] = v.st.map_or([0.0; 3], joint_limits::SwingTwist::to_degrees);
-            let d = [s1 - deg[0], s2 - deg[1], tau - deg[2]];
+            // ±180° are one angle: a twist of 180° read back as −180° is not a long swing.
+            let wrap = |x: f32| (x + 180.0).rem_euclid(360.0) - 180.0;
+            let d = [wrap(s1 - deg[0]), wrap(s2 - deg[1]), wrap(tau - deg[2])];
             if d.iter().any(|x| x.abs() > 0.05) {
                 ui.small(format!(
                     "The sliders' swing passes 180°: as a rotation this is (s1, s2, τ) = ({s1:.1}°, {s2:.1}°, {tau:.1}°)."

@@ -496,3 +496,24 @@ fn play_is_disabled_for_a_motion_of_one_frame() {
     h.run();
     assert!(h.query_by_label("A motion of one frame does not play").is_some(), "the reason is given on hover");
 }
+
+#[test]
+fn a_twist_of_180_degrees_is_not_reported_as_a_swing_past_180() {
+    let fx = Fixture::new(false);
+    let mut h = harness(&fx.options());
+    h.get_by_label("LeftArm").click();
+    h.run();
+    let set = |h: &mut egui_kittest::Harness<'_, viewer::ViewerApp>, values: [f64; 3]| {
+        for (label, value) in ["s1", "s2", "τ"].into_iter().zip(values) {
+            slider(h, label).set_value_accesskit(value);
+            h.run();
+        }
+    };
+    for tau in [180.0, -180.0] {
+        set(&mut h, [0.0, 0.0, tau]);
+        assert!(h.query_by_label_contains("swing passes 180°").is_none(), "τ = {tau}°: the swing is 0°");
+    }
+    // A swing of 255° is one of 105° the other way: that is reported.
+    set(&mut h, [180.0, 180.0, 0.0]);
+    assert!(h.query_by_label_contains("The sliders' swing passes 180°").is_some());
+}
