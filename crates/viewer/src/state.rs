@@ -182,18 +182,34 @@ impl AppState {
         }
         state.selected = state.selected.or_else(|| state.binding.joints.first().copied());
         if let Some(name) = &options.select {
-            match state.skeleton.index_of(name) {
+            // Only a limited joint has sliders to show: another would leave the panel empty.
+            match state.limited_joint(name) {
                 Some(j) => state.selected = Some(j),
-                None => state.errors.push(format!("--select: no joint '{name}' in the skeleton")),
+                None => state.errors.push(format!("--select: {}", state.not_limited(name))),
             }
         }
         for (name, deg) in &options.poses {
-            match state.skeleton.index_of(name) {
-                Some(j) if state.binding.joints.contains(&j) => state.set_slider(j, *deg),
-                _ => state.errors.push(format!("--pose: '{name}' is not a limited joint of the skeleton")),
+            match state.limited_joint(name) {
+                Some(j) => state.set_slider(j, *deg),
+                None => state.errors.push(format!("--pose: {}", state.not_limited(name))),
             }
         }
         state
+    }
+
+    /// The limited joint named `name` (a skeleton index), if any.
+    fn limited_joint(&self, name: &str) -> Option<usize> {
+        self.skeleton.index_of(name).filter(|j| self.binding.joints.contains(j))
+    }
+
+    /// Says that `name` is not a limited joint, and which are.
+    fn not_limited(&self, name: &str) -> String {
+        let names: Vec<&str> = self.binding.joints.iter().map(|&j| self.skeleton.joints()[j].name.as_str()).collect();
+        if names.is_empty() {
+            format!("'{name}': the skeleton has no limited joint")
+        } else {
+            format!("'{name}' is not a limited joint of the skeleton; expected one of: {}", names.join(", "))
+        }
     }
 
     /// Loads the limits `arg` as the user's choice (a method alone: its set that fits the
@@ -652,6 +668,25 @@ mod tests {
         assert_eq!(s.limits_label(), "shipped h36m/paper");
         assert!(s.binding.bound.as_ref().is_some_and(|b| b.len() == 14));
         assert!(s.choices.len() >= 2);
+    }
+
+    #[test]
+    fn select_and_pose_take_limited_joints_and_list_them_otherwise() {
+        let s = AppState::new(&StartOptions { select: Some("Head".into()), ..StartOptions::default() });
+        assert_eq!(s.selected, s.skeleton.index_of("Head"));
+        for name in ["Hips", "leftarm", "Nope"] {
+            let s = AppState::new(&StartOptions {
+                select: Some(name.into()),
+                poses: vec![(name.into(), [0.0; 3])],
+                ..StartOptions::default()
+            });
+            assert_eq!(s.selected, s.binding.joints.first().copied(), "{name}: the first limited joint");
+            let listed = format!("'{name}' is not a limited joint of the skeleton; expected one of: RightUpLeg, ");
+            assert_eq!(s.errors.len(), 2, "{:?}", s.errors);
+            assert!(s.errors[0].starts_with(&format!("--select: {listed}")), "{}", s.errors[0]);
+            assert!(s.errors[1].starts_with(&format!("--pose: {listed}")), "{}", s.errors[1]);
+            assert!(s.errors[0].contains(", LeftArm, ") && s.errors[0].ends_with(", RightHand"), "{}", s.errors[0]);
+        }
     }
 
     #[test]
