@@ -517,3 +517,27 @@ fn a_twist_of_180_degrees_is_not_reported_as_a_swing_past_180() {
     set(&mut h, [180.0, 180.0, 0.0]);
     assert!(h.query_by_label_contains("The sliders' swing passes 180°").is_some());
 }
+
+#[test]
+fn an_amc_without_its_asf_and_a_folder_are_explained_in_terms_a_user_can_act_on() {
+    let fx = Fixture::new(false);
+    let amc = fx.path("lonely.amc");
+    std::fs::write(&amc, ":FULLY-SPECIFIED\n:DEGREES\n1\nroot 0 0 0 0 0 0\n").unwrap();
+    let mut h = harness(&viewer::StartOptions { motion: Some(amc.clone()), ..fx.options() });
+    let shown = format!(
+        "Cannot open motion: {}: cannot find the ASF skeleton of this AMC: no lonely.asf in {}, and the folder holds 0 .asf files, not one; put the AMC's .asf beside it, named lonely.asf",
+        amc.display(),
+        fx.dir.path().display()
+    );
+    assert_eq!(h.state().state.errors.join("\n"), shown);
+    assert!(h.query_by_label(&shown).is_some());
+    let folder = fx.path("paper");
+    h.state_mut().state.motion_path = folder.display().to_string();
+    h.get_by_label("Open").click();
+    h.run();
+    let shown = format!(
+        "Cannot open motion: {}: a folder, not a file; expected a mocap file (BVH, AMC or exp-map text)",
+        folder.display()
+    );
+    assert!(h.query_by_label(&shown).is_some(), "{:?}", h.state().state.errors);
+}

@@ -414,8 +414,10 @@ fn quote(text: &str) -> String {
 /// `_` or `-` before them; else the only `.asf` in the folder.
 ///
 /// # Errors
-/// [`ReadError`] naming the AMC, the names tried and what to pass instead when none is found
-/// (or the folder holds several `.asf` files and neither name matches).
+/// [`ReadError`] naming the AMC and the names tried when none is found (or the folder holds
+/// several `.asf` files and neither name matches). Its message says what the user of a tool
+/// can do (put the ASF beside the AMC under one of those names); a program that knows the
+/// skeleton can pass it instead, with [`AmcReader::new`] and [`AsfSkeleton::from_file`].
 pub fn find_asf(amc: &Path) -> Result<PathBuf, ReadError> {
     let dir = amc.parent().map_or_else(|| PathBuf::from("."), Path::to_owned);
     let dir = if dir.as_os_str().is_empty() { PathBuf::from(".") } else { dir };
@@ -448,10 +450,10 @@ pub fn find_asf(amc: &Path) -> Result<PathBuf, ReadError> {
         amc,
         0,
         format!(
-            "cannot find the ASF skeleton of this AMC: no {} in {}, and the folder holds {} .asf files, not one; put its .asf beside it under one of these names, or pass the skeleton explicitly (AmcReader::new with AsfSkeleton::from_file)",
-            shown(&tried.join(" or ")),
+            "cannot find the ASF skeleton of this AMC: no {names} in {}, and the folder holds {} .asf files, not one; put the AMC's .asf beside it, named {names}",
             shown_path(&dir),
-            asfs.len()
+            asfs.len(),
+            names = shown(&tried.join(" or ")),
         ),
     ))
 }
@@ -1825,8 +1827,14 @@ a 0
         assert_eq!(find_asf(&d.join("walk2.amc")).unwrap(), d.join("walk2.asf"), "same stem first");
         assert_eq!(find_asf(&d.join("walk-3.amc")).unwrap(), d.join("walk.asf"));
         let e = find_asf(&d.join("jump_1.amc")).unwrap_err().to_string();
-        assert!(e.contains("no jump_1.asf or jump.asf") && e.contains("4 .asf files"), "{e}");
-        assert!(e.contains("pass the skeleton explicitly"), "{e}");
+        assert_eq!(
+            e,
+            format!(
+                "{}: cannot find the ASF skeleton of this AMC: no jump_1.asf or jump.asf in {}, and the folder holds 4 .asf files, not one; put the AMC's .asf beside it, named jump_1.asf or jump.asf",
+                d.join("jump_1.amc").display(),
+                d.display()
+            )
+        );
     }
 
     #[test]

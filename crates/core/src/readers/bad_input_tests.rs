@@ -139,6 +139,21 @@ fn fifo_as_the_data_path_is_a_clear_error() {
 }
 
 #[test]
+fn a_folder_opened_as_a_mocap_file_says_so() {
+    let dir = tempfile::tempdir().unwrap();
+    let folder = dir.path().join("S1.bvh");
+    std::fs::create_dir(&folder).unwrap();
+    for format in [None, Some(Format::Bvh)] {
+        let e = Motion::read(&folder, format).unwrap_err();
+        assert!(matches!(e.kind, ReadErrorKind::Folder), "{e}");
+        assert_eq!(
+            chain(&e),
+            format!("{}: a folder, not a file; expected a mocap file (BVH, AMC or exp-map text)", folder.display())
+        );
+    }
+}
+
+#[test]
 fn a_file_name_s_control_characters_are_escaped_in_messages() {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("evil\x1b[2J\nS9.bvh");

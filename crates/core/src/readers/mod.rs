@@ -88,6 +88,8 @@ pub enum ReadErrorKind {
     /// A named pipe, socket or device where a mocap file or a folder was expected: reading
     /// it could block forever, so it is not opened.
     NotRegular(FileKind),
+    /// A folder where a mocap file was expected ([`motion_files`] lists a folder's files).
+    Folder,
     /// The input passes a per-file cap ([`MAX_LINE_BYTES`], [`MAX_JOINTS`], [`MAX_CHANNELS`],
     /// [`MAX_FRAMES`], [`MAX_ROTATION_RAD`]); the text names the cap.
     TooLarge(String),
@@ -153,6 +155,9 @@ impl fmt::Display for ReadError {
             ),
             ReadErrorKind::NotRegular(kind) => {
                 write!(f, ": {kind}, not a regular file; expected a mocap file or a folder of mocap files")
+            }
+            ReadErrorKind::Folder => {
+                write!(f, ": a folder, not a file; expected a mocap file (BVH, AMC or exp-map text)")
             }
             ReadErrorKind::TooLarge(m) => write!(f, ": {m}"),
         }
@@ -221,12 +226,16 @@ impl MotionReader {
     /// [`ReadError`] if the file cannot be opened, the format cannot be told, or its header
     /// (the BVH hierarchy, the first exp-map line) is malformed; [`ReadErrorKind::Empty`] for
     /// an empty file when the format is detected; [`ReadErrorKind::NotRegular`] for a named
-    /// pipe, socket or device, which is not opened.
+    /// pipe, socket or device, which is not opened; [`ReadErrorKind::Folder`] for a folder.
     pub fn open(path: &Path, format: Option<Format>) -> Result<Self, ReadError> {
         // Opening a named pipe blocks until a writer comes: tell the kind of file first.
         let meta = std::fs::metadata(path).map_err(|e| ReadError::io(path, 0, e))?;
         if let Some(kind) = FileKind::of_special(&meta.file_type()) {
             return Err(ReadError { path: path.to_owned(), line: 0, kind: ReadErrorKind::NotRegular(kind) });
+        }
+        // A folder opens, and its first read fails with the system's "Is a directory".
+        if meta.is_dir() {
+            return Err(ReadError { path: path.to_owned(), line: 0, kind: ReadErrorKind::Folder });
         }
         // Zero bytes is no data whatever the name (an empty `.gz` is not even a gzip stream).
         if meta.len() == 0 && format.is_none() {
