@@ -176,8 +176,8 @@ impl AppState {
         if let Some(f) = options.frame {
             match state.playback.as_ref().map(Playback::len) {
                 Some(n) if f < n => state.go_to_flagged(f),
-                Some(n) => state.errors.push(format!("--frame {f}: the motion has {n} frames (0 to {})", n - 1)),
-                None => state.errors.push(format!("--frame {f}: no motion is open")),
+                Some(n) => state.report(format!("--frame {f}: the motion has {n} frames (0 to {})", n - 1)),
+                None => state.report(format!("--frame {f}: no motion is open")),
             }
         }
         state.selected = state.selected.or_else(|| state.binding.joints.first().copied());
@@ -185,16 +185,24 @@ impl AppState {
             // Only a limited joint has sliders to show: another would leave the panel empty.
             match state.limited_joint(name) {
                 Some(j) => state.selected = Some(j),
-                None => state.errors.push(format!("--select: {}", state.not_limited(name))),
+                None => state.report(format!("--select: {}", state.not_limited(name))),
             }
         }
         for (name, deg) in &options.poses {
             match state.limited_joint(name) {
                 Some(j) => state.set_slider(j, *deg),
-                None => state.errors.push(format!("--pose: {}", state.not_limited(name))),
+                None => state.report(format!("--pose: {}", state.not_limited(name))),
             }
         }
         state
+    }
+
+    /// Shows `message` until dismissed, unless it is shown already: a repeated failure (Open
+    /// clicked again on the same path) would stack identical banners.
+    pub fn report(&mut self, message: String) {
+        if !self.errors.contains(&message) {
+            self.errors.push(message);
+        }
     }
 
     /// The limited joint named `name` (a skeleton index), if any.
@@ -231,7 +239,7 @@ impl AppState {
         match loaded {
             Ok(set) => self.limits = Some((arg, set)),
             Err(e) => {
-                self.errors.push(format!("Cannot load limits: {e}"));
+                self.report(format!("Cannot load limits: {e}"));
                 self.limits = None;
             }
         }
@@ -285,7 +293,7 @@ impl AppState {
         match shipped::default_for(&self.skeleton) {
             Ok((arg, set, _)) => self.limits = Some((arg, set)),
             Err(e) => {
-                self.errors.push(e.to_string());
+                self.report(e.to_string());
                 self.limits = None;
             }
         }
@@ -522,20 +530,24 @@ impl AppState {
     /// Opens a mocap file (Human3.6M exp map, CMU exp map or BVH) for playback; on failure,
     /// records the error and keeps what was shown.
     pub fn open_motion(&mut self, path: &Path) {
+        if path.as_os_str().is_empty() {
+            self.report("No motion path: type the path of a motion file in the Motion field, then Open".to_owned());
+            return;
+        }
         let motion = match Motion::read(path, None) {
             Ok(m) if m.frames.is_empty() => {
-                self.errors.push(format!("{}: the file holds no frames; expected at least one", path.display()));
+                self.report(format!("{}: the file holds no frames; expected at least one", path.display()));
                 return;
             }
             Ok(m) => m,
             Err(e) => {
-                self.errors.push(format!("Cannot open motion: {e}"));
+                self.report(format!("Cannot open motion: {e}"));
                 return;
             }
         };
         let joints = motion.skeleton.len();
         if let Some(f) = motion.frames.iter().position(|f| f.rotations.len() != joints) {
-            self.errors.push(format!(
+            self.report(format!(
                 "{}: frame {f} has {} rotations for a skeleton of {joints} joints",
                 path.display(),
                 motion.frames[f].rotations.len()

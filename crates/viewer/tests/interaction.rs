@@ -541,3 +541,29 @@ fn an_amc_without_its_asf_and_a_folder_are_explained_in_terms_a_user_can_act_on(
     );
     assert!(h.query_by_label(&shown).is_some(), "{:?}", h.state().state.errors);
 }
+
+#[test]
+fn open_without_a_path_asks_for_one_and_a_repeated_error_is_shown_once() {
+    let fx = Fixture::new(false);
+    let mut h = harness(&fx.options());
+    h.get_by_label("Open").click();
+    h.run();
+    let asked = "No motion path: type the path of a motion file in the Motion field, then Open";
+    assert_eq!(h.state().state.errors, [asked]);
+    assert!(h.query_by_label(asked).is_some());
+    h.get_by_label("Dismiss").click();
+    h.run();
+    type_path(&mut h, "/no/such/take.bvh");
+    for _ in 0..5 {
+        h.get_by_label("Open").click();
+        h.run();
+    }
+    assert_eq!(h.get_all_by_label("Dismiss").count(), 1, "{:?}", h.state().state.errors);
+    assert!(h.query_by_label_contains("/no/such/take.bvh: No such file or directory").is_some());
+    // Once dismissed, the same failure is shown again.
+    h.get_by_label("Dismiss").click();
+    h.run();
+    h.get_by_label("Open").click();
+    h.run();
+    assert_eq!(h.state().state.errors.len(), 1);
+}
