@@ -1,8 +1,9 @@
 //! Motion playback: a loaded mocap file, the current frame and clock, and the per-frame
-//! verdicts computed once on load, so the list of anomalous frames costs nothing to show.
+//! verdicts computed once on load; the anomalous frames found in them are kept until the
+//! verdicts or the judge change, so the list costs nothing to show.
 
 use crate::judge::Binding;
-use joint_limits::{Judge, Motion, PoseVerdict, VerdictLog};
+use joint_limits::{Judge, Motion, PoseVerdict, Skeleton, VerdictLog};
 use std::path::PathBuf;
 
 /// The per-frame verdicts of a motion's judged joints, computed once when it is opened.
@@ -63,12 +64,6 @@ impl FrameVerdicts {
         }
         runs
     }
-
-    /// Frames with at least one flagged joint.
-    #[must_use]
-    pub fn flagged_frames(&self, judge: Judge, disagreement: bool) -> usize {
-        (0..self.log.len()).filter(|&f| !self.flagged(f, judge, disagreement).is_empty()).count()
-    }
 }
 
 /// Consecutive frames `start..=end` with flagged joints (the union of them in `joints`).
@@ -80,6 +75,47 @@ pub struct Run {
     pub end: usize,
     /// Skeleton indices of the joints flagged in the run, in the order first flagged.
     pub joints: Vec<usize>,
+}
+
+impl Run {
+    /// The run as the anomaly list shows it: `frames 2–3: LeftArm, Head`.
+    #[must_use]
+    pub fn label(&self, skeleton: &Skeleton) -> String {
+        let joints: Vec<&str> = self.joints.iter().map(|&j| skeleton.joints()[j].name.as_str()).collect();
+        let frames = if self.start == self.end {
+            format!("frame {}", self.start)
+        } else {
+            format!("frames {}–{}", self.start, self.end)
+        };
+        format!("{frames}: {}", joints.join(", "))
+    }
+}
+
+/// The flagged frames of a motion under one judge, as the playback bar and the anomaly list
+/// show them.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Anomalies {
+    /// The judge they were found by.
+    pub judge: Judge,
+    /// Whether they are the disagreements of the map and the discriminator.
+    pub disagreement: bool,
+    /// The runs of flagged frames ([`FrameVerdicts::runs`]).
+    pub runs: Vec<Run>,
+    /// Each run's [`Run::label`].
+    pub labels: Vec<String>,
+    /// How many frames the runs hold.
+    pub flagged_frames: usize,
+}
+
+impl Anomalies {
+    /// The anomalies of `verdicts` under `judge`, named after `skeleton`'s joints.
+    #[must_use]
+    pub fn find(verdicts: &FrameVerdicts, skeleton: &Skeleton, judge: Judge, disagreement: bool) -> Self {
+        let runs = verdicts.runs(judge, disagreement);
+        let labels = runs.iter().map(|r| r.label(skeleton)).collect();
+        let flagged_frames = runs.iter().map(|r| r.end - r.start + 1).sum();
+        Self { judge, disagreement, runs, labels, flagged_frames }
+    }
 }
 
 /// A motion being played.
@@ -95,15 +131,41 @@ pub struct Playback {
     pub playing: bool,
     /// Seconds since the shown frame started.
     clock: f32,
-    /// The per-frame verdicts.
-    pub verdicts: FrameVerdicts,
+    verdicts: FrameVerdicts,
+    /// The anomalies of `verdicts` last asked for: finding them scans every frame (27–45 ms
+    /// for 100,000 frames), too long to do in every UI frame.
+    anomalies: Option<Anomalies>,
+    /// How many times the anomalies were found (the test suite checks they are kept).
+    pub anomaly_builds: u64,
 }
 
 impl Playback {
     /// Playback of `motion` from its first frame, paused.
     #[must_use]
     pub fn new(path: PathBuf, motion: Motion, verdicts: FrameVerdicts) -> Self {
-        Self { path, motion, frame: 0, playing: false, clock: 0.0, verdicts }
+        Self { path, motion, frame: 0, playing: false, clock: 0.0, verdicts, anomalies: None, anomaly_builds: 0 }
+    }
+
+    /// The per-frame verdicts.
+    #[must_use]
+    pub fn verdicts(&self) -> &FrameVerdicts {
+        &self.verdicts
+    }
+
+    /// Replaces the per-frame verdicts (the limits changed), and with them the anomalies.
+    pub fn set_verdicts(&mut self, verdicts: FrameVerdicts) {
+        self.verdicts = verdicts;
+        self.anomalies = None;
+    }
+
+    /// The anomalies under `judge` (with `disagreement`, the disagreements), found again only
+    /// when the verdicts, the judge or the switch changed since the last call.
+    pub fn anomalies(&mut self, judge: Judge, disagreement: bool) -> &Anomalies {
+        let kept = self.anomalies.take().filter(|a| a.judge == judge && a.disagreement == disagreement);
+        self.anomalies.insert(kept.unwrap_or_else(|| {
+            self.anomaly_builds += 1;
+            Anomalies::find(&self.verdicts, &self.motion.skeleton, judge, disagreement)
+        }))
     }
 
     /// Number of frames.
@@ -166,7 +228,7 @@ impl Playback {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use joint_limits::{Frame, Skeleton};
+    use joint_limits::Frame;
 
     fn motion(n: usize) -> Motion {
         let s = Skeleton::h36m();
@@ -236,7 +298,48 @@ mod tests {
         assert_eq!(v.runs(Judge::Map, false), [run(1, 2, &[3]), run(4, 4, &[7])]);
         assert_eq!(v.runs(Judge::Discriminator, false).len(), 3);
         assert_eq!(v.runs(Judge::Discriminator, true), [run(2, 2, &[3, 7]), run(6, 6, &[3])]);
-        assert_eq!(v.flagged_frames(Judge::Discriminator, false), 4);
         assert_eq!(v.flagged(2, Judge::Discriminator, false), [7]);
+    }
+
+    #[test]
+    fn anomalies_are_kept_until_the_verdicts_or_the_judge_change() {
+        let s = Skeleton::h36m();
+        let (head, hand) = (s.index_of("Head").unwrap(), s.index_of("LeftHand").unwrap());
+        // Frames 1–2: Head invalid for the map only; frame 4: LeftHand invalid for both.
+        let verdicts = |frames: &[[(bool, bool); 2]]| {
+            let mut log = VerdictLog::new(2);
+            for f in frames {
+                let v = |joint: usize, (map_valid, net): (bool, bool)| joint_limits::JointVerdict {
+                    joint,
+                    st: None,
+                    map_valid,
+                    probability: Some(if net { 0.9 } else { 0.1 }),
+                };
+                log.push(&PoseVerdict::from_joints(vec![v(head, f[0]), v(hand, f[1])]));
+            }
+            FrameVerdicts { joints: vec![head, hand], log }
+        };
+        let (ok, map_only, both) = ((true, true), (false, true), (false, false));
+        let mut p = Playback::new(
+            PathBuf::from("m.txt"),
+            motion(5),
+            verdicts(&[[ok, ok], [map_only, ok], [map_only, ok], [ok, ok], [ok, both]]),
+        );
+        let a = p.anomalies(Judge::Map, false);
+        assert_eq!(a.labels, ["frames 1–2: Head", "frame 4: LeftHand"]);
+        assert_eq!(a.flagged_frames, 3);
+        p.step(1);
+        p.playing = true;
+        p.advance(1.0);
+        assert_eq!(p.anomalies(Judge::Map, false).flagged_frames, 3);
+        assert_eq!(p.anomaly_builds, 1, "moving through the motion keeps them");
+        assert_eq!(p.anomalies(Judge::Discriminator, false).labels, ["frame 4: LeftHand"]);
+        assert_eq!(p.anomalies(Judge::Discriminator, true).labels, ["frames 1–2: Head"]);
+        assert_eq!(p.anomaly_builds, 3, "a change of judge or of the switch finds them again");
+        p.set_verdicts(verdicts(&[[ok, ok], [ok, ok], [ok, ok], [both, ok], [ok, ok]]));
+        let a = p.anomalies(Judge::Discriminator, true);
+        assert!(a.runs.is_empty() && a.flagged_frames == 0, "{a:?}");
+        assert_eq!(p.anomalies(Judge::Map, false).labels, ["frame 3: Head"]);
+        assert_eq!(p.anomaly_builds, 5, "new verdicts, under the same judge too");
     }
 }

@@ -323,7 +323,7 @@ impl AppState {
     fn rebind(&mut self) {
         self.bind();
         if let Some(p) = &mut self.playback {
-            p.verdicts = FrameVerdicts::compute(&p.motion, &self.binding);
+            p.set_verdicts(FrameVerdicts::compute(&p.motion, &self.binding));
         }
         self.generation += 1;
         self.sync_sliders();
@@ -644,7 +644,7 @@ impl AppState {
     pub fn go_to_flagged(&mut self, f: usize) {
         self.seek(f);
         let Some(p) = &self.playback else { return };
-        if let Some(&j) = p.verdicts.flagged(p.frame, self.judge, self.disagreement).first() {
+        if let Some(&j) = p.verdicts().flagged(p.frame, self.judge, self.disagreement).first() {
             self.selected = Some(j);
         }
     }

@@ -5,7 +5,6 @@
 use crate::figure::verdict_line;
 use crate::joint_space::{SwingView, occupancy_image, slice_image};
 use crate::judge::{JointState, judge_label};
-use crate::playback::Run;
 use crate::state::{AppState, Sampler};
 use egui::{Color32, Rect, RichText, Sense, Stroke, TextureHandle, TextureOptions, Ui, Vec2};
 use joint_limits::Judge;
@@ -415,7 +414,7 @@ pub fn playback_bar(ui: &mut Ui, state: &mut AppState) {
             seek = Some(f);
         }
         ui.label(format!("{:.2} s of {:.2} s at {rate:.0} fps", p.time(), n as f32 / rate));
-        let flagged = p.verdicts.flagged_frames(judge, disagreement);
+        let flagged = p.anomalies(judge, disagreement).flagged_frames;
         ui.label(format!("{flagged} of {n} frames flagged"));
     });
     if step != 0 {
@@ -429,22 +428,23 @@ pub fn playback_bar(ui: &mut Ui, state: &mut AppState) {
 /// Runs of frames with flagged joints; clicking one jumps to its first frame and selects its
 /// first flagged joint.
 pub fn anomalies(ui: &mut Ui, state: &mut AppState) {
-    let Some(p) = &state.playback else { return };
-    let runs = p.verdicts.runs(state.judge, state.disagreement);
     let what = if state.disagreement { "where map and network disagree" } else { "with invalid joints" };
-    ui.label(format!("Frames {what}: {} runs", runs.len()));
-    let names: Vec<String> = runs.iter().map(|r| run_text(state, r)).collect();
+    let (judge, disagreement) = (state.judge, state.disagreement);
+    let Some(p) = &mut state.playback else { return };
+    let frame = p.frame;
+    let a = p.anomalies(judge, disagreement);
+    ui.label(format!("Frames {what}: {} runs", a.runs.len()));
     let mut jump = None;
     let row = ui.text_style_height(&egui::TextStyle::Button) + 4.0;
     egui::ScrollArea::vertical().id_salt("anomalies").auto_shrink([false, false]).show_rows(
         ui,
         row,
-        runs.len(),
+        a.runs.len(),
         |ui, range| {
             for k in range {
-                let current = (runs[k].start..=runs[k].end).contains(&p.frame);
-                if ui.selectable_label(current, &names[k]).clicked() {
-                    jump = Some(runs[k].start);
+                let run = &a.runs[k];
+                if ui.selectable_label((run.start..=run.end).contains(&frame), &a.labels[k]).clicked() {
+                    jump = Some(run.start);
                 }
             }
         },
@@ -453,11 +453,4 @@ pub fn anomalies(ui: &mut Ui, state: &mut AppState) {
         state.pause();
         state.go_to_flagged(f);
     }
-}
-
-fn run_text(state: &AppState, r: &Run) -> String {
-    let joints: Vec<&str> = r.joints.iter().map(|&j| state.skeleton.joints()[j].name.as_str()).collect();
-    let frames =
-        if r.start == r.end { format!("frame {}", r.start) } else { format!("frames {}–{}", r.start, r.end) };
-    format!("{frames}: {}", joints.join(", "))
 }

@@ -567,3 +567,40 @@ fn open_without_a_path_asks_for_one_and_a_repeated_error_is_shown_once() {
     h.run();
     assert_eq!(h.state().state.errors.len(), 1);
 }
+
+#[test]
+fn the_anomaly_list_is_kept_while_playing_and_found_again_when_the_judge_or_limits_change() {
+    type H = egui_kittest::Harness<'static, viewer::ViewerApp>;
+    let fx = Fixture::new(true);
+    let mut h = harness(&viewer::StartOptions { motion: Some(two_bad_frames(&fx)), ..fx.options() });
+    let builds = |h: &H| h.state().state.playback.as_ref().unwrap().anomaly_builds;
+    let flagged = |h: &H| (0..=6).find(|k| h.query_by_label(&format!("{k} of 6 frames flagged")).is_some());
+    let first = builds(&h);
+    h.get_by_label("Next").click();
+    h.run();
+    h.get_by_label("Play").click();
+    h.run_steps(10);
+    h.get_by_label("Pause").click();
+    h.run();
+    assert_eq!(builds(&h), first, "stepping and playing keep the list");
+    assert_eq!(flagged(&h), Some(2));
+    // Map and network both reject the 120° swing: no disagreement.
+    h.get_by_label("Where they disagree").click();
+    h.run();
+    assert_eq!((flagged(&h), builds(&h)), (Some(0), first + 1));
+    assert!(h.query_by_label("frames 2–3: LeftArm").is_none());
+    h.get_by_label("Where they disagree").click();
+    h.run();
+    assert_eq!((flagged(&h), builds(&h)), (Some(2), first + 2));
+    assert!(h.query_by_label("frames 2–3: LeftArm").is_some());
+    // Other limits judge the motion again: the count shown is theirs.
+    h.get_by_label("limits").click();
+    h.run();
+    h.get_by_label("h36m/calibrated").click();
+    h.run();
+    let s = &h.state().state;
+    let runs = s.playback.as_ref().unwrap().verdicts().runs(s.judge, false);
+    let fresh: usize = runs.iter().map(|r| r.end - r.start + 1).sum();
+    assert_ne!(fresh, 2, "a count that the cached list could not show");
+    assert_eq!((flagged(&h), builds(&h)), (Some(fresh), first + 3));
+}

@@ -110,8 +110,7 @@ fn a_motion_of_another_skeleton_is_not_judged_by_limits_of_shared_names() {
     }
     assert!(h.state().painted.iter().all(|d| d.color == viewer::judge::UNJUDGED), "every joint grey");
     assert!(h.query_by_label_contains("were learned on another skeleton").is_some(), "the window says why");
-    let p = state.playback.as_ref().unwrap();
-    assert_eq!(p.verdicts.flagged_frames(Judge::Discriminator, false), 0, "no frame is flagged by foreign limits");
+    assert!(h.query_by_label("0 of 3 frames flagged").is_some(), "no frame is flagged by foreign limits");
 }
 
 #[test]
