@@ -21,3 +21,9 @@ pub mod ui;
 
 pub use app::ViewerApp;
 pub use state::{AppState, StartOptions};
+
+/// `n` and `noun`, plural unless `n` is 1: "1 run", "2 runs".
+#[must_use]
+pub fn counted(n: usize, noun: &str) -> String {
+    if n == 1 { format!("1 {noun}") } else { format!("{n} {noun}s") }
+}

@@ -148,7 +148,11 @@ fn limits_notes(ui: &mut Ui, state: &AppState) {
 /// The selected joint's sliders, verdict and reset buttons.
 pub fn joint_sliders(ui: &mut Ui, state: &mut AppState) {
     let Some(j) = state.selected.filter(|j| state.binding.joints.contains(j)) else {
-        ui.label("Select a joint in the list or on the figure.");
+        ui.label(if state.binding.joints.is_empty() {
+            "No joint to judge: this skeleton has no three-axis joint with a bone to twist about, and the limits in use fit none."
+        } else {
+            "Select a joint in the list or on the figure."
+        });
         return;
     };
     ui.heading(format!("Selected: {}", state.skeleton.joints()[j].name));
@@ -374,8 +378,8 @@ pub fn playback_bar(ui: &mut Ui, state: &mut AppState) {
     ui.horizontal(|ui| {
         let label = ui.label("Motion:");
         let field = egui::TextEdit::singleline(&mut state.motion_path)
-            .hint_text("H36M exp map (.txt, .txt.gz) or BVH file")
-            .desired_width(420.0);
+            .hint_text("H36M or CMU exp map (.txt, .csv), BVH, AMC (ASF beside it), or gzipped")
+            .desired_width(540.0);
         let enter = ui.add(field).labelled_by(label.id).lost_focus() && ui.input(|i| i.key_pressed(egui::Key::Enter));
         if ui.button("Open").clicked() || enter {
             let path = PathBuf::from(state.motion_path.trim());
@@ -415,7 +419,7 @@ pub fn playback_bar(ui: &mut Ui, state: &mut AppState) {
         }
         ui.label(format!("{:.2} s of {:.2} s at {rate:.0} fps", p.time(), n as f32 / rate));
         let flagged = p.anomalies(judge, disagreement).flagged_frames;
-        ui.label(format!("{flagged} of {n} frames flagged"));
+        ui.label(format!("{flagged} of {} flagged", crate::counted(n, "frame")));
     });
     if step != 0 {
         state.step(step);
@@ -433,7 +437,7 @@ pub fn anomalies(ui: &mut Ui, state: &mut AppState) {
     let Some(p) = &mut state.playback else { return };
     let frame = p.frame;
     let a = p.anomalies(judge, disagreement);
-    ui.label(format!("Frames {what}: {} runs", a.runs.len()));
+    ui.label(format!("Frames {what}: {}", crate::counted(a.runs.len(), "run")));
     let mut jump = None;
     let row = ui.text_style_height(&egui::TextStyle::Button) + 4.0;
     egui::ScrollArea::vertical().id_salt("anomalies").auto_shrink([false, false]).show_rows(

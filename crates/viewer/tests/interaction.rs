@@ -604,3 +604,31 @@ fn the_anomaly_list_is_kept_while_playing_and_found_again_when_the_judge_or_limi
     assert_ne!(fresh, 2, "a count that the cached list could not show");
     assert_eq!((flagged(&h), builds(&h)), (Some(fresh), first + 3));
 }
+
+#[test]
+fn one_frame_and_one_run_are_counted_in_the_singular() {
+    let fx = Fixture::new(false);
+    let h = harness(&viewer::StartOptions { motion: Some(two_bad_frames(&fx)), ..fx.options() });
+    assert!(h.query_by_label("Frames with invalid joints: 1 run").is_some());
+    let one = fx.path("one.txt");
+    write_expmap(&one, 1, &[]);
+    let h = harness(&viewer::StartOptions { motion: Some(one), frame: Some(1), ..fx.options() });
+    assert!(h.query_by_label("0 of 1 frame flagged").is_some());
+    assert!(h.query_by_label("Frames with invalid joints: 0 runs").is_some());
+    assert_eq!(h.state().state.errors, ["--frame 1: the motion has 1 frame (0 to 0)"]);
+}
+
+#[test]
+fn a_skeleton_without_limited_joints_says_there_is_none_to_select() {
+    let fx = Fixture::new(false);
+    let bvh = fx.path("root.bvh");
+    std::fs::write(
+        &bvh,
+        "HIERARCHY\nROOT Hips\n{\n OFFSET 0 0 0\n CHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation\n End Site\n {\n  OFFSET 0 10 0\n }\n}\nMOTION\nFrames: 2\nFrame Time: 0.02\n0 0 0 0 0 0\n0 0 0 0 0 0\n",
+    )
+    .unwrap();
+    let h = harness(&viewer::StartOptions { motion: Some(bvh), ..fx.options() });
+    assert!(h.state().state.binding.joints.is_empty(), "{:?}", h.state().state.errors);
+    assert!(h.query_by_label_contains("No joint to judge: this skeleton has no three-axis joint").is_some());
+    assert!(h.query_by_label_contains("Select a joint").is_none());
+}
