@@ -601,21 +601,8 @@ mod tests {
 
     #[test]
     fn asf_columns_only_with_an_asf() {
-        let joint = |asf: Option<f64>| JointEval {
-            joint: "LeftUpLeg".into(),
-            frames: 10,
-            map_accept: 0.5,
-            net_accept: None,
-            map_volume: 0.1,
-            net_volume: None,
-            so3_accuracy: None,
-            boundary_accuracy: None,
-            boundary_valid: None,
-            cube_accuracy: None,
-            curve: Vec::new(),
-            asf_accept: asf,
-            asf_volume: asf,
-        };
+        let joint =
+            |asf: Option<f64>| JointEval { asf_accept: asf, asf_volume: asf, ..map_only("LeftUpLeg", 0.5, &[]) };
         let plain = table(&Evaluation { limits: "l".into(), joints: vec![joint(None)] }, Path::new("d"));
         assert!(!plain.contains("ASF") && plain.contains("| LeftUpLeg | 50.00 | – | 10.00 |"), "{plain}");
         let with = table(&Evaluation { limits: "l".into(), joints: vec![joint(Some(0.25))] }, Path::new("d"));

@@ -271,6 +271,21 @@ mod tests {
         }
     }
 
+    /// The verdicts of two joints over frames of (map valid, network valid) each.
+    fn two_joints(joints: [usize; 2], frames: &[[(bool, bool); 2]]) -> FrameVerdicts {
+        let mut log = VerdictLog::new(2);
+        for f in frames {
+            let v = |joint: usize, (map_valid, net): (bool, bool)| joint_limits::JointVerdict {
+                joint,
+                st: None,
+                map_valid,
+                probability: Some(if net { 0.9 } else { 0.1 }),
+            };
+            log.push(&PoseVerdict::from_joints(vec![v(joints[0], f[0]), v(joints[1], f[1])]));
+        }
+        FrameVerdicts { joints: joints.to_vec(), log }
+    }
+
     #[test]
     fn runs_merge_consecutive_flagged_frames() {
         // Joints 3 and 7; per frame (map valid, network valid) of each.
@@ -283,17 +298,7 @@ mod tests {
             [(true, true), (true, true)],
             [(true, false), (true, true)],
         ];
-        let mut log = VerdictLog::new(2);
-        for f in frames {
-            let v = |joint: usize, (map_valid, net): (bool, bool)| joint_limits::JointVerdict {
-                joint,
-                st: None,
-                map_valid,
-                probability: Some(if net { 0.9 } else { 0.1 }),
-            };
-            log.push(&PoseVerdict::from_joints(vec![v(3, f[0]), v(7, f[1])]));
-        }
-        let v = FrameVerdicts { joints: vec![3, 7], log };
+        let v = two_joints([3, 7], &frames);
         let run = |start, end, joints: &[usize]| Run { start, end, joints: joints.to_vec() };
         assert_eq!(v.runs(Judge::Map, false), [run(1, 2, &[3]), run(4, 4, &[7])]);
         assert_eq!(v.runs(Judge::Discriminator, false).len(), 3);
@@ -306,19 +311,7 @@ mod tests {
         let s = Skeleton::h36m();
         let (head, hand) = (s.index_of("Head").unwrap(), s.index_of("LeftHand").unwrap());
         // Frames 1–2: Head invalid for the map only; frame 4: LeftHand invalid for both.
-        let verdicts = |frames: &[[(bool, bool); 2]]| {
-            let mut log = VerdictLog::new(2);
-            for f in frames {
-                let v = |joint: usize, (map_valid, net): (bool, bool)| joint_limits::JointVerdict {
-                    joint,
-                    st: None,
-                    map_valid,
-                    probability: Some(if net { 0.9 } else { 0.1 }),
-                };
-                log.push(&PoseVerdict::from_joints(vec![v(head, f[0]), v(hand, f[1])]));
-            }
-            FrameVerdicts { joints: vec![head, hand], log }
-        };
+        let verdicts = |frames: &[[(bool, bool); 2]]| two_joints([head, hand], frames);
         let (ok, map_only, both) = ((true, true), (false, true), (false, false));
         let mut p = Playback::new(
             PathBuf::from("m.txt"),
