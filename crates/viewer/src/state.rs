@@ -173,6 +173,13 @@ impl AppState {
             state.motion_path = path.display().to_string();
             state.open_motion(path);
         }
+        if options.disagreement && !state.disagreement {
+            state.report(format!(
+                "--disagreement: the limits {} have no discriminators, so map and network cannot disagree; \
+                 showing the frames the maps flag",
+                state.limits_label()
+            ));
+        }
         if let Some(f) = options.frame {
             match state.playback.as_ref().map(Playback::len) {
                 Some(n) if f < n => state.go_to_flagged(f),

@@ -405,6 +405,11 @@ fn disagreement_asked_for_limits_without_discriminators_is_off_and_invalid_frame
     let motion = two_bad_frames(&fx);
     let h = harness(&viewer::StartOptions { motion: Some(motion), disagreement: true, ..fx.options() });
     assert!(!h.state().state.disagreement, "the switch is disabled for these limits, so it is off");
+    let said = &h.state().state.errors;
+    assert!(
+        said.len() == 1 && said[0].starts_with("--disagreement: the limits ") && said[0].contains("no discriminators"),
+        "{said:?}"
+    );
     assert!(h.query_by_label("2 of 6 frames flagged").is_some());
     assert!(h.query_by_label("frames 2–3: LeftArm").is_some());
 }
