@@ -27,6 +27,11 @@ pub struct Args {
     /// beside it).
     pub motion: Option<PathBuf>,
 
+    /// Force the format of MOTION, and of motions opened in the viewer (h36m, cmu-expmap, bvh,
+    /// asf-amc), instead of detecting it.
+    #[arg(long, value_name = "FORMAT")]
+    pub format: Option<joint_limits::Format>,
+
     /// The frame of MOTION to show first (0-based), e.g. one that `train audit` reports.
     #[arg(long, value_name = "N", requires = "motion")]
     pub frame: Option<usize>,
@@ -72,6 +77,7 @@ impl Args {
             limits: self.limits.clone(),
             disagreement: self.disagreement,
             motion: self.motion.clone(),
+            format: self.format,
             frame: self.frame,
             judge: self.judge,
             select: self.select.clone(),

@@ -56,6 +56,8 @@ pub struct StartOptions {
     pub limits: Option<LimitsArg>,
     /// A motion to open.
     pub motion: Option<std::path::PathBuf>,
+    /// The format of every motion opened; `None` to detect it.
+    pub format: Option<joint_limits::Format>,
     /// The frame of the motion to show (0-based).
     pub frame: Option<usize>,
     /// The judge.
@@ -112,6 +114,8 @@ pub struct AppState {
     pub playback: Option<Playback>,
     /// The motion path typed in the UI.
     pub motion_path: String,
+    /// The format of every motion opened (`--format`); `None` to detect it.
+    pub format: Option<joint_limits::Format>,
     /// Errors to show until dismissed.
     pub errors: Vec<String>,
     /// The camera of the figure.
@@ -158,6 +162,7 @@ impl AppState {
             disagreement: options.disagreement,
             playback: None,
             motion_path: String::new(),
+            format: options.format,
             errors: Vec::new(),
             sampler: Sampler::default(),
             random_summary: None,
@@ -543,7 +548,7 @@ impl AppState {
             self.report("No motion path: type the path of a motion file in the Motion field, then Open".to_owned());
             return;
         }
-        let motion = match Motion::read(path, None) {
+        let motion = match Motion::read(path, self.format) {
             Ok(m) if m.frames.is_empty() => {
                 self.report(format!("{}: the file holds no frames; expected at least one", path.display()));
                 return;

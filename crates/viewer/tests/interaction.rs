@@ -637,3 +637,25 @@ fn a_skeleton_without_limited_joints_says_there_is_none_to_select() {
     assert!(h.query_by_label_contains("No joint to judge: this skeleton has no three-axis joint").is_some());
     assert!(h.query_by_label_contains("Select a joint").is_none());
 }
+
+#[test]
+fn format_forces_how_every_motion_is_read() {
+    let fx = Fixture::new(false);
+    // Exp-map text under a BVH's name: read as a BVH it fails; with --format h36m it opens, and
+    // so does one opened later in the viewer.
+    let (first, second) = (fx.path("take.bvh"), fx.path("other.bvh"));
+    write_expmap(&first, 6, &[]);
+    write_expmap(&second, 4, &[]);
+    let detected = harness(&viewer::StartOptions { motion: Some(first.clone()), ..fx.options() });
+    assert!(
+        detected.state().state.playback.is_none()
+            && detected.state().state.errors[0].starts_with("Cannot open motion: ")
+    );
+    let format = Some(joint_limits::Format::H36mExpmap);
+    let mut h = harness(&viewer::StartOptions { motion: Some(first), format, ..fx.options() });
+    assert_eq!(h.state().state.playback.as_ref().map(viewer::playback::Playback::len), Some(6));
+    h.state_mut().state.open_motion(&second);
+    h.run();
+    assert_eq!(h.state().state.playback.as_ref().map(viewer::playback::Playback::len), Some(4));
+    assert!(h.state().state.errors.is_empty(), "{:?}", h.state().state.errors);
+}
