@@ -145,6 +145,10 @@ fn eval_and_audit_shipped_limits_on_s8() {
         let ratio = j.net_volume.unwrap() / j.map_volume;
         assert!((0.85..1.15).contains(&ratio), "{}: net volume {ratio} × the map's", j.joint);
         assert!(j.net_accept.unwrap() > 0.9, "{}: {:?}", j.joint, j.net_accept);
+        // The help's reading of the boundary column: calibrated maps accept about half of the
+        // near-boundary rotations (46-60 % at 10^6 samples).
+        let valid = j.boundary_valid.unwrap();
+        assert!((0.40..0.66).contains(&valid), "{}: {valid} of the near-boundary rotations valid", j.joint);
     }
     let a = audit(&AuditArgs { input: JudgedData::new(&s8, limits), judge: None, top: 10, json: false }).unwrap();
     assert_eq!(a.judge, Judge::Discriminator);
@@ -179,6 +183,20 @@ fn audit_times_each_file_at_its_own_frame_rate() {
     let a = audit(&AuditArgs { input: JudgedData::new(&data, folder(&maps)), judge: None, top: 10_000, json: false })
         .unwrap();
     let spike = a.worst.iter().find(|w| w.file.ends_with("b.bvh") && w.frame == 156).expect("the bent frame");
+    let worst = &a.worst[0];
+    assert_eq!(
+        a.open_worst.as_deref(),
+        Some(
+            format!(
+                "cargo run --release -p viewer -- {} --frame {} --limits {} --judge map",
+                worst.file.display(),
+                worst.frame,
+                maps.display()
+            )
+            .as_str()
+        ),
+        "the viewer opens the worst frame, judged by the maps as the audit was"
+    );
     assert_eq!(spike.invalid, ["Leg"]);
     assert!((spike.time_s - 1.56).abs() < 1e-4, "{} s: b.bvh plays at 100 Hz", spike.time_s);
     for w in a.worst.iter().filter(|w| w.file.ends_with("a.bvh")) {

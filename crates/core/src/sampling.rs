@@ -97,9 +97,9 @@ pub fn near_region<R: Rng + ?Sized>(map: &LookupMap, rng: &mut R) -> Option<Swin
 /// bin's intervals (wrapped to `[−π, π)`). An end at ±π where the bin's twist continues
 /// across ±π is no boundary, so the interval's other end is taken; a bin that allows every
 /// twist has none, and its twist is uniform (the swing jitter then crosses the boundary).
-/// The share of valid samples depends on the map: 30–40 % for the shipped sets' 1° paper maps,
-/// where a jittered swing often lands in one of their one-bin voids, and 46–60 % for their
-/// calibrated maps (`train eval --json`, `boundary_valid`). Returns `None` for an empty map.
+/// The share of valid samples depends on the map: 30–40 % for the shipped Human3.6M 1° paper
+/// maps, where a jittered swing often lands in one of their one-bin voids, and 46–60 % for the
+/// Human3.6M calibrated maps (`train eval --json`, `boundary_valid`). Returns `None` for an empty map.
 #[must_use]
 pub fn near_boundary<R: Rng + ?Sized>(map: &LookupMap, rng: &mut R) -> Option<SwingTwist> {
     let (b, [lo, hi]) = random_interval(map, rng)?;

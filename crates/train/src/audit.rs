@@ -7,7 +7,7 @@
 
 use crate::scan::{JudgedData, LimitsArg, Scan, WorstFrame};
 use anyhow::{Result, bail};
-use joint_limits::Judge;
+use joint_limits::{Format, Judge};
 use std::path::{Path, PathBuf};
 
 /// What `train audit` prints, for its `--help`.
@@ -25,7 +25,7 @@ lowest discriminator probability:
                   and only exactly equal values are listed in file and frame order
 Last, the command that opens the worst frame in the viewer with the same limits and judge (it
 selects the first joint outside); for another listed frame, change FILE and N:
-  cargo run --release -p viewer -- FILE --frame N --limits NAME [--judge map]
+  cargo run --release -p viewer -- FILE --frame N --limits NAME [--judge map] [--format F]
 The viewer does not retarget: after an audit with --retarget, open the frames with limits
 learned on the data's skeleton.
 
@@ -78,7 +78,8 @@ pub struct BadFrame {
     pub time_s: f64,
     /// The joints outside.
     pub invalid: Vec<String>,
-    /// The smallest discriminator probability over the joints (1 without discriminators).
+    /// The smallest discriminator probability of the joints outside (1 where none has a
+    /// network).
     pub min_probability: f32,
 }
 
@@ -174,7 +175,7 @@ pub fn audit(args: &AuditArgs) -> Result<Audit> {
         })
         .collect();
     let open_worst = match (&scan.retarget, worst.first()) {
-        (None, Some(w)) => Some(viewer_command(&w.file, w.frame, &scan.limits, judge)),
+        (None, Some(w)) => Some(viewer_command(&w.file, w.frame, &scan.limits, judge, args.input.format)),
         _ => None,
     };
     Ok(Audit { limits: scan.label(), judge, frames, outside_frames, joints, files, worst, open_worst })
@@ -240,20 +241,26 @@ pub fn text(a: &Audit) -> String {
     t
 }
 
-/// The command that opens `frame` of `file` in the viewer, judged as the audit judged it.
-fn viewer_command(file: &Path, frame: usize, limits: &LimitsArg, judge: Judge) -> String {
+/// The command that opens `frame` of `file` in the viewer, judged and read as the audit judged
+/// and read it.
+fn viewer_command(file: &Path, frame: usize, limits: &LimitsArg, judge: Judge, format: Option<Format>) -> String {
     let judge = if judge == Judge::Map { " --judge map" } else { "" };
+    let format = format.map_or_else(String::new, |f| format!(" --format {f}"));
     let file = shell_word(&file.to_string_lossy());
     let limits = shell_word(&limits.to_string());
-    joint_limits::shown(&format!("cargo run --release -p viewer -- {file} --frame {frame} --limits {limits}{judge}"))
-        .to_string()
+    joint_limits::shown(&format!(
+        "cargo run --release -p viewer -- {file} --frame {frame} --limits {limits}{judge}{format}"
+    ))
+    .to_string()
 }
 
 /// `s` as one word of a POSIX shell command: as it is if it holds only characters no shell
-/// reads specially, else in single quotes.
+/// (zsh included) reads specially, else in single quotes; a relative path starting with `-`
+/// gets `./` first, so that it is not read as an option.
 fn shell_word(s: &str) -> String {
-    let plain = !s.is_empty() && s.chars().all(|c| c.is_ascii_alphanumeric() || "_-./+,:=@%".contains(c));
-    if plain { s.to_owned() } else { format!("'{}'", s.replace('\'', "'\\''")) }
+    let s = if s.starts_with('-') { format!("./{s}") } else { s.to_owned() };
+    let plain = !s.is_empty() && s.chars().all(|c| c.is_ascii_alphanumeric() || "_-./+,:@%".contains(c));
+    if plain { s } else { format!("'{}'", s.replace('\'', "'\\''")) }
 }
 
 /// A probability as the worst-frames table shows it: three decimals, or three significant
@@ -272,12 +279,17 @@ mod tests {
     fn the_viewer_command_opens_the_worst_frame_as_the_audit_judged_it() {
         let shipped: LimitsArg = "h36m/calibrated".parse().unwrap();
         assert_eq!(
-            viewer_command(Path::new("../data/S8/walking 1.txt"), 1884, &shipped, Judge::Map),
+            viewer_command(Path::new("../data/S8/walking 1.txt"), 1884, &shipped, Judge::Map, None),
             "cargo run --release -p viewer -- '../data/S8/walking 1.txt' --frame 1884 --limits h36m/calibrated --judge map"
         );
+        assert_eq!(
+            viewer_command(Path::new("-take.txt"), 3, &shipped, Judge::Discriminator, Some(Format::H36mExpmap)),
+            "cargo run --release -p viewer -- ./-take.txt --frame 3 --limits h36m/calibrated --format h36m"
+        );
+        assert_eq!(shell_word("=x"), "'=x'", "zsh expands a word starting with =");
         let folder = LimitsArg::Folder("my limits/it's".into());
         assert_eq!(
-            viewer_command(Path::new("a.bvh"), 0, &folder, Judge::Discriminator),
+            viewer_command(Path::new("a.bvh"), 0, &folder, Judge::Discriminator, None),
             "cargo run --release -p viewer -- a.bvh --frame 0 --limits 'my limits/it'\\''s'"
         );
         let audit = |open_worst: Option<String>| Audit {

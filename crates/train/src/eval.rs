@@ -45,8 +45,8 @@ Columns (percentages):
                   network that follows the boundary exactly. Read it against the share of
                   those rotations the map accepts (`boundary_valid` in --json): a network that
                   rejects them all scores 100 minus that share. Calibrated maps accept about
-                  half (46-60 % on the shipped set), and their networks reach about 65-90. The
-                  paper's maps accept 30-40 %, so rejecting all would score 60-70, and their
+                  half (46-60 % on the shipped Human3.6M set), and their networks reach about
+                  65-90. The paper's Human3.6M maps accept 30-40 %, so rejecting all would score 60-70, and their
                   networks' 40-50 is below that. It is expected, not a fault of the training:
                   the paper's boundary is full of one-bin voids that the network fills (its
                   volume is several times the map's), so it accepts many near-boundary
@@ -67,8 +67,8 @@ share of an unseen person's frames), the map's acceptance / volume on this data.
 yours is high enough for your use: each step up costs volume.
 
 JSON (--json): {data, evaluations: [{limits, joints: [...]}]}, one object per joint
-with the figures as fractions 0-1 rather than percentages, null where the table shows '–':
-frames, map_accept, net_accept, map_volume, net_volume, so3_accuracy (net acc. SO(3)),
+with the figures as fractions 0-1 rather than percentages, null where the table shows '–' (and
+boundary_valid null where there is no network): joint, frames, map_accept, net_accept, map_volume, net_volume, so3_accuracy (net acc. SO(3)),
 boundary_accuracy (net acc. boundary), boundary_valid (the share of the near-boundary rotations
 the map accepts), cube_accuracy (net acc. cube), asf_accept, asf_volume, and curve[] (coverage,
 chosen, accept, volume).";

@@ -595,6 +595,7 @@ mod tests {
             ("--twist-sigmas", "-2", "blur -2° is not in [0, 30]"),
             ("--swing-sigmas", "x", "'x' is not a number of degrees"),
             ("--coverage", "1", "coverage 1 is not in (0, 1)"),
+            ("--coverage", "-0.5", "coverage -0.5 is not in (0, 1)"),
             ("--coverage", "NaN", "coverage NaN is not in (0, 1)"),
             ("--coverage", "x", "'x' is not a number, such as 0.99"),
         ] {

@@ -371,23 +371,31 @@ pub fn check_folder(dir: &Path) -> Result<()> {
 }
 
 /// Writes `pictures`, `(file name, PNG bytes)`, into the folder `dir` (created if missing), once
-/// all are drawn, all or none: each is written to a temporary file beside its target and synced,
-/// and only when all are written are they renamed over their targets. A folder of pictures named
-/// on a command line may hold other files (documentation beside them), so it is added to, not
-/// replaced whole as a set of limits is ([`SetWriter`]).
+/// all are drawn: each is written to a temporary file beside its target and synced, and only when
+/// all are written are they renamed over their targets, so that a failure to write one replaces
+/// none. A folder of pictures named on a command line may hold other files (documentation beside
+/// them), so it is added to, not replaced whole as a set of limits is ([`SetWriter`]).
 ///
 /// # Errors
-/// If `dir` is not a folder or a file cannot be written (the message names it); no picture in
-/// `dir` has then been replaced.
+/// If `dir` is not a folder, a picture's target is a folder, or a file cannot be written (the
+/// message names it): no picture in `dir` has then been replaced. If a rename fails part-way
+/// (a target the system will not let go of, as a file held open on Windows), the message says
+/// how many were replaced before it.
 pub fn write_pictures(dir: &Path, pictures: &[(String, Vec<u8>)]) -> Result<()> {
     use std::io::Write as _;
     check_folder(dir)?;
     std::fs::create_dir_all(dir).with_context(|| format!("{}: cannot create the folder", shown_path(dir)))?;
-    let tmp = |name: &str| dir.join(format!(".{name}.{}.tmp", std::process::id()));
+    // Unique per process and call, as write_atomic's, so that two writers never share one.
+    static CALLS: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
+    let call = CALLS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    let tmp = |name: &str| dir.join(format!(".{name}.{}.{call}.tmp", std::process::id()));
     let written = pictures.par_iter().try_for_each(|(name, bytes)| {
-        let mut f = std::fs::File::create(tmp(name))?;
-        f.write_all(bytes)?;
-        f.sync_all()
+        let write = || -> std::io::Result<()> {
+            let mut f = std::fs::File::create(tmp(name))?;
+            f.write_all(bytes)?;
+            f.sync_all()
+        };
+        write().map_err(|e| format!("{}: {e}", shown(name)))
     });
     let clean = || {
         for (name, _) in pictures {
@@ -401,8 +409,8 @@ pub fn write_pictures(dir: &Path, pictures: &[(String, Vec<u8>)]) -> Result<()> 
         };
         anyhow::anyhow!("{}: cannot write the pictures: {e}; {replaced}", shown_path(dir))
     };
-    // A rename within one folder fails only where the target cannot be replaced, as a folder of
-    // its name: checked for all first, so that a failure leaves every picture as it was.
+    // A rename within one folder fails where the target cannot be replaced, as a folder of its
+    // name: checked for all first, so that such a failure leaves every picture as it was.
     let blocked = pictures.iter().find(|(name, _)| dir.join(name).is_dir());
     if let Err(e) = written {
         clean();
