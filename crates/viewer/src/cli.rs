@@ -61,7 +61,7 @@ pub struct Args {
 
     /// Prints the start-up time, sweeps the selected joint's sliders for SECONDS while timing
     /// every frame, prints the frame times to stderr and exits.
-    #[arg(long, value_name = "SECONDS", value_parser = parse_seconds)]
+    #[arg(long, value_name = "SECONDS", value_parser = parse_seconds, allow_negative_numbers = true)]
     pub measure: Option<f32>,
 
     /// Window size in points, at least 800x600 (the side panels take 486 points of width).
@@ -158,6 +158,8 @@ mod tests {
             let e = Args::try_parse_from(["viewer", &format!("--measure={bad}")]).unwrap_err().to_string();
             assert!(e.contains(&format!("'{bad}': expected a positive number of seconds, e.g. 5")), "{e}");
         }
+        let e = Args::try_parse_from(["viewer", "--measure", "-1"]).unwrap_err().to_string();
+        assert!(e.contains("'-1': expected a positive number of seconds"), "{e}");
     }
 
     #[test]

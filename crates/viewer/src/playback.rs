@@ -135,8 +135,8 @@ pub struct Playback {
     /// The anomalies of `verdicts` last asked for: finding them scans every frame (27–45 ms
     /// for 100,000 frames), too long to do in every UI frame.
     anomalies: Option<Anomalies>,
-    /// How many times the anomalies were found (the test suite checks they are kept).
-    pub anomaly_builds: u64,
+    /// How many times the anomalies were found ([`Self::anomaly_builds`]).
+    anomaly_builds: u64,
 }
 
 impl Playback {
@@ -192,6 +192,13 @@ impl Playback {
         if n > 0 {
             self.seek((self.frame as isize + by).rem_euclid(n) as usize);
         }
+    }
+
+    /// How many times the anomaly runs were found from the verdicts: they are kept while
+    /// neither the verdicts, the judge nor the disagreement switch change.
+    #[must_use]
+    pub fn anomaly_builds(&self) -> u64 {
+        self.anomaly_builds
     }
 
     /// Whether playing can move: the motion has two frames or more and a finite, positive
@@ -325,14 +332,14 @@ mod tests {
         p.playing = true;
         p.advance(1.0);
         assert_eq!(p.anomalies(Judge::Map, false).flagged_frames, 3);
-        assert_eq!(p.anomaly_builds, 1, "moving through the motion keeps them");
+        assert_eq!(p.anomaly_builds(), 1, "moving through the motion keeps them");
         assert_eq!(p.anomalies(Judge::Discriminator, false).labels, ["frame 4: LeftHand"]);
         assert_eq!(p.anomalies(Judge::Discriminator, true).labels, ["frames 1–2: Head"]);
-        assert_eq!(p.anomaly_builds, 3, "a change of judge or of the switch finds them again");
+        assert_eq!(p.anomaly_builds(), 3, "a change of judge or of the switch finds them again");
         p.set_verdicts(verdicts(&[[ok, ok], [ok, ok], [ok, ok], [both, ok], [ok, ok]]));
         let a = p.anomalies(Judge::Discriminator, true);
         assert!(a.runs.is_empty() && a.flagged_frames == 0, "{a:?}");
         assert_eq!(p.anomalies(Judge::Map, false).labels, ["frame 3: Head"]);
-        assert_eq!(p.anomaly_builds, 5, "new verdicts, under the same judge too");
+        assert_eq!(p.anomaly_builds(), 5, "new verdicts, under the same judge too");
     }
 }

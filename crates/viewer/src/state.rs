@@ -179,11 +179,12 @@ impl AppState {
             state.open_motion(path);
         }
         if options.disagreement && !state.disagreement {
-            state.report(format!(
-                "--disagreement: the limits {} have no discriminators, so map and network cannot disagree; \
-                 showing the frames the maps flag",
-                state.limits_label()
-            ));
+            let why = if state.binding.bound.is_none() {
+                "judge none of this skeleton's joints, so there is nothing to compare"
+            } else {
+                "have no discriminators, so map and network cannot disagree; showing the frames the maps flag"
+            };
+            state.report(format!("--disagreement: the limits {} {why}", state.limits_label()));
         }
         if let Some(f) = options.frame {
             match state.playback.as_ref().map(Playback::len) {
@@ -541,8 +542,9 @@ impl AppState {
         }
     }
 
-    /// Opens a mocap file (Human3.6M exp map, CMU exp map or BVH) for playback; on failure,
-    /// records the error and keeps what was shown.
+    /// Opens a mocap file (Human3.6M or CMU exp map, BVH, or AMC with its ASF beside it; of
+    /// [`Self::format`] if set) for playback; on failure, records the error and keeps what was
+    /// shown.
     pub fn open_motion(&mut self, path: &Path) {
         if path.as_os_str().is_empty() {
             self.report("No motion path: type the path of a motion file in the Motion field, then Open".to_owned());

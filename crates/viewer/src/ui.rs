@@ -30,7 +30,11 @@ pub fn top_bar(ui: &mut Ui, state: &mut AppState) {
         ui.add_enabled_ui(nets, |ui| ui.checkbox(&mut state.disagreement, "Where they disagree"))
             .inner
             .on_hover_text("Amber where the look-up map and the discriminator disagree")
-            .on_disabled_hover_text("The limits in use hold no discriminator to compare with the map.");
+            .on_disabled_hover_text(if state.binding.bound.is_none() {
+                "The limits in use judge none of this skeleton's joints."
+            } else {
+                "The limits in use hold no discriminator to compare with the map."
+            });
         ui.separator();
         if ui.button("Reset view").clicked() {
             state.camera = state.home_camera();
@@ -402,7 +406,7 @@ pub fn playback_bar(ui: &mut Ui, state: &mut AppState) {
         let why = if n < 2 {
             "A motion of one frame does not play".to_owned()
         } else {
-            format!("The file's frame rate, {rate} fps, is not a positive number: the motion does not play")
+            format!("The file's frame rate, {rate} fps, is not a finite positive number: the motion does not play")
         };
         let play = egui::Button::new(if p.playing { "Pause" } else { "Play" });
         if ui.add_enabled(p.can_play(), play).on_disabled_hover_text(why).clicked() {

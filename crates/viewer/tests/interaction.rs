@@ -578,7 +578,7 @@ fn the_anomaly_list_is_kept_while_playing_and_found_again_when_the_judge_or_limi
     type H = egui_kittest::Harness<'static, viewer::ViewerApp>;
     let fx = Fixture::new(true);
     let mut h = harness(&viewer::StartOptions { motion: Some(two_bad_frames(&fx)), ..fx.options() });
-    let builds = |h: &H| h.state().state.playback.as_ref().unwrap().anomaly_builds;
+    let builds = |h: &H| h.state().state.playback.as_ref().unwrap().anomaly_builds();
     let flagged = |h: &H| (0..=6).find(|k| h.query_by_label(&format!("{k} of 6 frames flagged")).is_some());
     let first = builds(&h);
     h.get_by_label("Next").click();
@@ -632,10 +632,17 @@ fn a_skeleton_without_limited_joints_says_there_is_none_to_select() {
         "HIERARCHY\nROOT Hips\n{\n OFFSET 0 0 0\n CHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation\n End Site\n {\n  OFFSET 0 10 0\n }\n}\nMOTION\nFrames: 2\nFrame Time: 0.02\n0 0 0 0 0 0\n0 0 0 0 0 0\n",
     )
     .unwrap();
-    let h = harness(&viewer::StartOptions { motion: Some(bvh), ..fx.options() });
+    let h = harness(&viewer::StartOptions { motion: Some(bvh), disagreement: true, ..fx.options() });
     assert!(h.state().state.binding.joints.is_empty(), "{:?}", h.state().state.errors);
     assert!(h.query_by_label_contains("No joint to judge: this skeleton has no three-axis joint").is_some());
     assert!(h.query_by_label_contains("Select a joint").is_none());
+    // Limits that judge nothing here have nothing to compare, whatever they hold.
+    let said = &h.state().state.errors;
+    assert!(
+        said.iter().any(|e| e.starts_with("--disagreement: the limits ")
+            && e.ends_with("judge none of this skeleton's joints, so there is nothing to compare")),
+        "{said:?}"
+    );
 }
 
 #[test]
