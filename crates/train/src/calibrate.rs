@@ -203,13 +203,13 @@ pub fn table(models: &[JointModel]) -> String {
             .map_or((f64::NAN, f64::NAN, f64::NAN), |k| (k.mean_acceptance, k.min_acceptance, k.mean_so3_volume));
         writeln!(
             t,
-            "{:<14} {:>8} {:>8} {:>9.6} {:>9.2}% {:>9.2}% {:>9.2} {:>9.2}{}",
+            "{:<14} {:>8} {:>8} {:>9.6} {:>9}% {:>9}% {:>9.2} {:>9.2}{}",
             m.joint(),
             c.params.swing_sigma_deg,
             c.params.twist_sigma_deg,
             c.params.mass_fraction,
-            100.0 * mean,
-            100.0 * min,
+            crate::eval::accepted_percent(mean),
+            crate::eval::accepted_percent(min),
             100.0 * vol,
             100.0 * c.region.so3_volume(c.chosen),
             if c.coverage_reached { "" } else { "  (coverage not reached)" }
