@@ -18,7 +18,7 @@ use std::path::PathBuf;
     version,
     after_help = "Controls: drag the figure to orbit, scroll to zoom, click a joint disc to select it and hover \
 it for its probability. Drag the s1, s2, τ sliders (degrees, joint frame) of the selected joint; click or drag \
-on the occupancy map to set the swing. Green: valid, red: invalid, amber: map and discriminator disagree, grey: \
+on the occupancy map to set the swing. Space plays or pauses a motion, the Left and Right arrows step it. Green: valid, red: invalid, amber: map and discriminator disagree, grey: \
 not judged.\n\nExamples:\n  viewer\n  viewer ../shared/data/h36m/S8/walking_1.txt.gz --frame 1200\n  viewer --select \
 LeftArm --pose LeftArm=0,-120,0\n  viewer --limits h36m/calibrated --judge map\n  viewer --limits joint-limits/paper"
 )]

@@ -399,7 +399,7 @@ pub fn playback_bar(ui: &mut Ui, state: &mut AppState) {
     let mut seek = None;
     let mut step = 0;
     ui.horizontal(|ui| {
-        if ui.button("Prev").on_hover_text("Previous frame").clicked() {
+        if ui.button("Prev").on_hover_text("Previous frame (Left arrow)").clicked() {
             step = -1;
         }
         // Playing what cannot move would only repaint, every frame, for ever.
@@ -409,10 +409,12 @@ pub fn playback_bar(ui: &mut Ui, state: &mut AppState) {
             format!("The file's frame rate, {rate} fps, is not a finite positive number: the motion does not play")
         };
         let play = egui::Button::new(if p.playing { "Pause" } else { "Play" });
-        if ui.add_enabled(p.can_play(), play).on_disabled_hover_text(why).clicked() {
+        let play =
+            ui.add_enabled(p.can_play(), play).on_hover_text("Play or pause (Space)").on_disabled_hover_text(why);
+        if play.clicked() {
             p.playing = !p.playing;
         }
-        if ui.button("Next").on_hover_text("Next frame").clicked() {
+        if ui.button("Next").on_hover_text("Next frame (Right arrow)").clicked() {
             step = 1;
         }
         let mut f = p.frame;
@@ -425,6 +427,17 @@ pub fn playback_bar(ui: &mut Ui, state: &mut AppState) {
         let flagged = p.anomalies(judge, disagreement).flagged_frames;
         ui.label(format!("{flagged} of {} flagged", crate::counted(n, "frame")));
     });
+    // The keys, while no widget has the keyboard: a focused slider takes the arrows, a text
+    // field every key, and a focused button Space.
+    if ui.memory(|m| m.focused().is_none()) {
+        use egui::Key;
+        let (space, left, right) =
+            ui.input(|i| (i.key_pressed(Key::Space), i.key_pressed(Key::ArrowLeft), i.key_pressed(Key::ArrowRight)));
+        if space && p.can_play() {
+            p.playing = !p.playing;
+        }
+        step += isize::from(right) - isize::from(left);
+    }
     if step != 0 {
         state.step(step);
     }

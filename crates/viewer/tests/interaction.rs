@@ -666,3 +666,36 @@ fn format_forces_how_every_motion_is_read() {
     assert_eq!(h.state().state.playback.as_ref().map(viewer::playback::Playback::len), Some(4));
     assert!(h.state().state.errors.is_empty(), "{:?}", h.state().state.errors);
 }
+
+#[test]
+fn space_plays_and_pauses_and_the_arrows_step_while_no_widget_has_the_keyboard() {
+    let fx = Fixture::new(false);
+    let motion = fx.path("take.txt");
+    write_expmap(&motion, 10, &[]);
+    let mut h = harness(&viewer::StartOptions { motion: Some(motion), ..fx.options() });
+    type H = egui_kittest::Harness<'static, viewer::ViewerApp>;
+    let frame = |h: &H| h.state().state.playback.as_ref().unwrap().frame;
+    let playing = |h: &H| h.state().state.playback.as_ref().unwrap().playing;
+    h.key_press(egui::Key::ArrowRight);
+    h.run();
+    h.key_press(egui::Key::ArrowRight);
+    h.run();
+    h.key_press(egui::Key::ArrowLeft);
+    h.run();
+    assert_eq!(frame(&h), 1);
+    h.key_press(egui::Key::Space);
+    h.step(); // playing repaints every frame: it would not settle
+    assert!(playing(&h));
+    h.key_press(egui::Key::Space);
+    h.run();
+    assert!(!playing(&h));
+    h.state_mut().state.seek(1);
+    h.run();
+    // Typing a path takes every key: a space in it neither plays nor steps.
+    h.get_by_label("Motion:").click();
+    h.run();
+    h.key_press(egui::Key::Space);
+    h.key_press(egui::Key::ArrowRight);
+    h.run();
+    assert_eq!((frame(&h), playing(&h)), (1, false));
+}
