@@ -389,6 +389,19 @@ pub fn write_pictures(dir: &Path, pictures: &[(String, Vec<u8>)]) -> Result<()> 
     static CALLS: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
     let call = CALLS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
     let tmp = |name: &str| dir.join(format!(".{name}.{}.{call}.tmp", std::process::id()));
+    let fail = |e: &dyn std::fmt::Display, replaced: usize| {
+        let replaced = match replaced {
+            0 => "none was replaced".to_owned(),
+            k => format!("{k} of {} were replaced before it", pictures.len()),
+        };
+        anyhow::anyhow!("{}: cannot write the pictures: {e}; {replaced}", shown_path(dir))
+    };
+    // A rename within one folder fails where the target cannot be replaced, as a folder of its
+    // name: checked for all before anything is written, so that such a failure leaves every
+    // picture as it was.
+    if let Some((name, _)) = pictures.iter().find(|(name, _)| dir.join(name).is_dir()) {
+        return Err(fail(&format!("{} is a folder; expected a picture file or none", shown(name)), 0));
+    }
     let written = pictures.par_iter().try_for_each(|(name, bytes)| {
         let write = || -> std::io::Result<()> {
             let mut f = std::fs::File::create(tmp(name))?;
@@ -402,28 +415,14 @@ pub fn write_pictures(dir: &Path, pictures: &[(String, Vec<u8>)]) -> Result<()> 
             let _ = std::fs::remove_file(tmp(name));
         }
     };
-    let fail = |e: &dyn std::fmt::Display, replaced: usize| {
-        let replaced = match replaced {
-            0 => "none was replaced".to_owned(),
-            k => format!("{k} of {} were replaced before it", pictures.len()),
-        };
-        anyhow::anyhow!("{}: cannot write the pictures: {e}; {replaced}", shown_path(dir))
-    };
-    // A rename within one folder fails where the target cannot be replaced, as a folder of its
-    // name: checked for all first, so that such a failure leaves every picture as it was.
-    let blocked = pictures.iter().find(|(name, _)| dir.join(name).is_dir());
     if let Err(e) = written {
         clean();
         return Err(fail(&e, 0));
     }
-    if let Some((name, _)) = blocked {
-        clean();
-        return Err(fail(&format!("{} is a folder; expected a picture file or none", shown(name)), 0));
-    }
     for (k, (name, _)) in pictures.iter().enumerate() {
         if let Err(e) = std::fs::rename(tmp(name), dir.join(name)) {
             clean();
-            return Err(fail(&e, k));
+            return Err(fail(&format!("{}: {e}", shown(name)), k));
         }
     }
     Ok(())

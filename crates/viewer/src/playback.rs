@@ -103,8 +103,6 @@ pub struct Anomalies {
     pub runs: Vec<Run>,
     /// Each run's [`Run::label`].
     pub labels: Vec<String>,
-    /// How many frames the runs hold.
-    pub flagged_frames: usize,
 }
 
 impl Anomalies {
@@ -113,8 +111,13 @@ impl Anomalies {
     pub fn find(verdicts: &FrameVerdicts, skeleton: &Skeleton, judge: Judge, disagreement: bool) -> Self {
         let runs = verdicts.runs(judge, disagreement);
         let labels = runs.iter().map(|r| r.label(skeleton)).collect();
-        let flagged_frames = runs.iter().map(|r| r.end - r.start + 1).sum();
-        Self { judge, disagreement, runs, labels, flagged_frames }
+        Self { judge, disagreement, runs, labels }
+    }
+
+    /// How many frames the runs hold.
+    #[must_use]
+    pub fn flagged_frames(&self) -> usize {
+        self.runs.iter().map(|r| r.end - r.start + 1).sum()
     }
 }
 
@@ -327,18 +330,18 @@ mod tests {
         );
         let a = p.anomalies(Judge::Map, false);
         assert_eq!(a.labels, ["frames 1–2: Head", "frame 4: LeftHand"]);
-        assert_eq!(a.flagged_frames, 3);
+        assert_eq!(a.flagged_frames(), 3);
         p.step(1);
         p.playing = true;
         p.advance(1.0);
-        assert_eq!(p.anomalies(Judge::Map, false).flagged_frames, 3);
+        assert_eq!(p.anomalies(Judge::Map, false).flagged_frames(), 3);
         assert_eq!(p.anomaly_builds(), 1, "moving through the motion keeps them");
         assert_eq!(p.anomalies(Judge::Discriminator, false).labels, ["frame 4: LeftHand"]);
         assert_eq!(p.anomalies(Judge::Discriminator, true).labels, ["frames 1–2: Head"]);
         assert_eq!(p.anomaly_builds(), 3, "a change of judge or of the switch finds them again");
         p.set_verdicts(verdicts(&[[ok, ok], [ok, ok], [ok, ok], [both, ok], [ok, ok]]));
         let a = p.anomalies(Judge::Discriminator, true);
-        assert!(a.runs.is_empty() && a.flagged_frames == 0, "{a:?}");
+        assert!(a.runs.is_empty() && a.flagged_frames() == 0, "{a:?}");
         assert_eq!(p.anomalies(Judge::Map, false).labels, ["frame 3: Head"]);
         assert_eq!(p.anomaly_builds(), 5, "new verdicts, under the same judge too");
     }

@@ -575,13 +575,17 @@ impl AppState {
         let n = self.skeleton.len();
         self.locals = vec![Quat::IDENTITY; n];
         self.sliders = vec![[0.0; 3]; n];
-        if self.limit_set().is_none_or(|s| s.bind(&self.skeleton).is_err()) {
-            // The viewer's pick, or the user's method, follows the motion's skeleton.
-            if let Some(limits) = self.following() {
-                self.limits = Some(limits);
-            }
-        }
+        let disagreement = self.disagreement;
         self.bind();
+        if self.binding.bound.is_none()
+            && let Some(limits) = self.following()
+        {
+            // The viewer's pick, or the user's method, follows the motion's skeleton; the switch
+            // is for these limits to keep, not for those that judged nothing.
+            self.limits = Some(limits);
+            self.disagreement = disagreement;
+            self.bind();
+        }
         let verdicts = FrameVerdicts::compute(&motion, &self.binding);
         self.playback = Some(Playback::new(path.to_owned(), motion, verdicts));
         if !same_skeleton {

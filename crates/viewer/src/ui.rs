@@ -403,14 +403,16 @@ pub fn playback_bar(ui: &mut Ui, state: &mut AppState) {
             step = -1;
         }
         // Playing what cannot move would only repaint, every frame, for ever.
-        let why = if n < 2 {
-            "A motion of one frame does not play".to_owned()
-        } else {
-            format!("The file's frame rate, {rate} fps, is not a finite positive number: the motion does not play")
+        // The reason is written only when it is shown, not in every frame.
+        let why = |ui: &mut Ui| {
+            ui.label(if n < 2 {
+                "A motion of one frame does not play".to_owned()
+            } else {
+                format!("The file's frame rate, {rate} fps, is not a finite positive number: the motion does not play")
+            });
         };
         let play = egui::Button::new(if p.playing { "Pause" } else { "Play" });
-        let play =
-            ui.add_enabled(p.can_play(), play).on_hover_text("Play or pause (Space)").on_disabled_hover_text(why);
+        let play = ui.add_enabled(p.can_play(), play).on_hover_text("Play or pause (Space)").on_disabled_hover_ui(why);
         if play.clicked() {
             p.playing = !p.playing;
         }
@@ -424,7 +426,7 @@ pub fn playback_bar(ui: &mut Ui, state: &mut AppState) {
             seek = Some(f);
         }
         ui.label(format!("{:.2} s of {:.2} s at {rate:.0} fps", p.time(), n as f32 / rate));
-        let flagged = p.anomalies(judge, disagreement).flagged_frames;
+        let flagged = p.anomalies(judge, disagreement).flagged_frames();
         ui.label(format!("{flagged} of {} flagged", crate::counted(n, "frame")));
     });
     // The keys, while no widget has the keyboard: a focused slider takes the arrows, a text
