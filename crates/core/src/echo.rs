@@ -1,5 +1,6 @@
-//! Bounded quoting of input in error messages: a file's bytes never reach a message whole,
-//! and no control character of a file's bytes or name reaches one.
+//! Text for messages: bounded quoting of input, so that a file's bytes never reach a message
+//! whole and no control character of a file's bytes or name reaches one; and counts with their
+//! nouns.
 
 use std::fmt;
 use std::path::Path;
@@ -80,6 +81,13 @@ fn escape_into(out: &mut impl fmt::Write, bytes: &[u8], limit: usize) -> Result<
 /// isolates and marks, zero-width spaces and joiners, and the byte-order mark.
 fn is_invisible(c: char) -> bool {
     matches!(c, '\u{061c}' | '\u{200b}'..='\u{200f}' | '\u{202a}'..='\u{202e}' | '\u{2060}'..='\u{2069}' | '\u{feff}')
+}
+
+/// `n` and `noun`, plural unless `n` is 1: "1 run", "2 runs" (English nouns whose plural
+/// adds an s).
+#[must_use]
+pub fn counted(n: usize, noun: &str) -> String {
+    if n == 1 { format!("1 {noun}") } else { format!("{n} {noun}s") }
 }
 
 #[cfg(test)]

@@ -135,6 +135,9 @@ pub struct WrittenSet {
     pub dir: PathBuf,
     /// Its manifest, as written into it.
     pub manifest: SetManifest,
+    /// The previous set, moved aside beside the folder, when it could not be removed (files
+    /// the process may not delete); the next writer of the folder tries again.
+    pub leftover: Option<PathBuf>,
 }
 
 /// The sets being written by this process, and the distinct targets it has written, for
@@ -586,10 +589,12 @@ impl SetWriter {
         // The swap is done; syncing the parent makes it durable, and a failure there (or in
         // removing the previous set, which the next writer would remove) does not undo it.
         let _ = sync_dir(parent);
-        if !old.as_os_str().is_empty() {
-            let _ = fs::remove_dir_all(&old);
-        }
-        Ok(WrittenSet { dir: self.target.clone(), manifest })
+        #[cfg(test)]
+        let removed = !tests::NO_REMOVE.get() && fs::remove_dir_all(&old).is_ok();
+        #[cfg(not(test))]
+        let removed = fs::remove_dir_all(&old).is_ok();
+        let leftover = (!old.as_os_str().is_empty() && !removed).then_some(old);
+        Ok(WrittenSet { dir: self.target.clone(), manifest, leftover })
     }
 }
 
@@ -806,6 +811,29 @@ mod tests {
 
     /// Makes commits take the two-move fallback instead of the atomic exchange.
     pub(super) static NO_EXCHANGE: AtomicBool = AtomicBool::new(false);
+
+    thread_local! {
+        /// Makes this thread's commits fail to remove the previous set, as a folder whose files
+        /// the process may not delete does (which root, running the tests, always may).
+        pub(super) static NO_REMOVE: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
+    }
+
+    #[test]
+    fn a_previous_set_that_cannot_be_removed_is_named_and_removed_by_the_next_writer() {
+        let root = tempfile::tempdir().unwrap();
+        let target = root.path().join("paper");
+        let (head, neck) = (model("Head", 5.0), model("Neck", 5.0));
+        assert_eq!(write_set(&target, [("Head.jlim", &head[..])]).unwrap().leftover, None);
+        NO_REMOVE.set(true);
+        let written = write_set(&target, [("Neck.jlim", &neck[..])]);
+        NO_REMOVE.set(false);
+        let old = written.unwrap().leftover.expect("the previous set is left");
+        assert_eq!(beside(&target), [old.file_name().unwrap().to_str().unwrap()]);
+        assert_eq!(names(&old), ["Head.jlim", MANIFEST_FILE]);
+        assert_eq!(names(&target), ["Neck.jlim", MANIFEST_FILE]);
+        assert_eq!(write_set(&target, [("Head.jlim", &head[..])]).unwrap().leftover, None);
+        assert!(beside(&target).is_empty(), "{:?}", beside(&target));
+    }
 
     /// The bytes of a small model of `joint`; `seen` makes runs differ.
     fn model(joint: &str, seen: f32) -> Vec<u8> {
