@@ -130,11 +130,11 @@ impl Measure {
         match self.last_begin {
             None => {}
             Some(prev) if self.sweep_start.is_none() => {
-                eprintln!(
+                crate::log(format_args!(
                     "viewer: measure: first frame presented {:.0} ms after start (its ui pass began at {:.0} ms)",
                     ms(now - self.start),
                     ms(prev - self.start)
-                );
+                ));
                 self.sweep_start = Some(now);
             }
             Some(prev) => {
@@ -166,7 +166,7 @@ impl Measure {
         let elapsed = self.sweep_start.expect("over").elapsed().as_secs_f32();
         let mut interval: Vec<f64> = self.frames.iter().map(|f| ms(f.0)).collect();
         let mut work: Vec<f64> = self.frames.iter().map(|f| ms(f.1)).collect();
-        eprintln!(
+        crate::log(format_args!(
             "viewer: measure: {} frames in {elapsed:.1} s of slider sweep ({:.1} fps)\n\
              viewer: measure: frame interval {}\n\
              viewer: measure: viewer ui code {}\n\
@@ -176,7 +176,7 @@ impl Measure {
             stats(&mut interval),
             stats(&mut work),
             stats(&mut self.eframe)
-        );
+        ));
         true
     }
 }

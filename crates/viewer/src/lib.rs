@@ -22,8 +22,9 @@ pub mod ui;
 pub use app::ViewerApp;
 pub use state::{AppState, StartOptions};
 
-/// `n` and `noun`, plural unless `n` is 1: "1 run", "2 runs".
-#[must_use]
-pub fn counted(n: usize, noun: &str) -> String {
-    if n == 1 { format!("1 {noun}") } else { format!("{n} {noun}s") }
+/// Writes a line to stderr as `eprintln!` does, ignoring a failed write (a closed or full
+/// stderr) where `eprintln!` would panic: the viewer's log lines are not worth a crash.
+pub fn log(line: std::fmt::Arguments<'_>) {
+    use std::io::Write as _;
+    let _ = writeln!(std::io::stderr().lock(), "{line}");
 }

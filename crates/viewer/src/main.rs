@@ -10,11 +10,14 @@ fn main() -> std::process::ExitCode {
     let args = Args::parse();
     let state = AppState::new(&args.start_options());
     for e in &state.errors {
-        eprintln!("viewer: {e}");
+        viewer::log(format_args!("viewer: {e}"));
     }
     let mut app = ViewerApp::new(state);
     if let Some(seconds) = args.measure {
-        eprintln!("viewer: measure: state ready {:.0} ms after start", start.elapsed().as_secs_f64() * 1e3);
+        viewer::log(format_args!(
+            "viewer: measure: state ready {:.0} ms after start",
+            start.elapsed().as_secs_f64() * 1e3
+        ));
         app = app.with_measure(start, seconds);
     }
     let options = eframe::NativeOptions {
@@ -27,9 +30,9 @@ fn main() -> std::process::ExitCode {
     match eframe::run_native("joint-limits viewer", options, Box::new(|_| Ok(Box::new(app)))) {
         Ok(()) => std::process::ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!(
+            viewer::log(format_args!(
                 "viewer: cannot open a window: {e}; a display is needed (on a headless machine: xvfb-run -a viewer)"
-            );
+            ));
             std::process::ExitCode::FAILURE
         }
     }

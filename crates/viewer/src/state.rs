@@ -189,9 +189,11 @@ impl AppState {
         if let Some(f) = options.frame {
             match state.playback.as_ref().map(Playback::len) {
                 Some(n) if f < n => state.go_to_flagged(f),
-                Some(n) => {
-                    state.report(format!("--frame {f}: the motion has {} (0 to {})", crate::counted(n, "frame"), n - 1))
-                }
+                Some(n) => state.report(format!(
+                    "--frame {f}: the motion has {} (0 to {})",
+                    joint_limits::counted(n, "frame"),
+                    n - 1
+                )),
                 None => state.report(format!("--frame {f}: no motion is open")),
             }
         }

@@ -427,7 +427,7 @@ pub fn playback_bar(ui: &mut Ui, state: &mut AppState) {
         }
         ui.label(format!("{:.2} s of {:.2} s at {rate:.0} fps", p.time(), n as f32 / rate));
         let flagged = p.anomalies(judge, disagreement).flagged_frames();
-        ui.label(format!("{flagged} of {} flagged", crate::counted(n, "frame")));
+        ui.label(format!("{flagged} of {} flagged", joint_limits::counted(n, "frame")));
     });
     // The keys, while no widget has the keyboard: a focused slider takes the arrows, a text
     // field every key, and a focused button Space.
@@ -456,7 +456,7 @@ pub fn anomalies(ui: &mut Ui, state: &mut AppState) {
     let Some(p) = &mut state.playback else { return };
     let frame = p.frame;
     let a = p.anomalies(judge, disagreement);
-    ui.label(format!("Frames {what}: {}", crate::counted(a.runs.len(), "run")));
+    ui.label(format!("Frames {what}: {}", joint_limits::counted(a.runs.len(), "run")));
     let mut jump = None;
     let row = ui.text_style_height(&egui::TextStyle::Button) + 4.0;
     egui::ScrollArea::vertical().id_salt("anomalies").auto_shrink([false, false]).show_rows(
