@@ -144,10 +144,12 @@ pub fn build_calibrated(
     }
     let groups = folds(files, by);
     if groups.len() < 2 {
+        let instead = match by {
+            Folds::Subjects => "pass more subjects, or --folds takes to hold out takes instead",
+            Folds::Takes => "pass more takes",
+        };
         bail!(
-            "{}: calibrated limits are cross-validated over folds of {by}, and the data holds {} ({}); \
-             pass more data, or --folds takes to hold out takes instead",
-            shown_path(first),
+            "calibrated limits are cross-validated over folds of {by}, and the data holds {} ({}); {instead}",
             groups.len(),
             groups.iter().map(|g| shown(&g.0).to_string()).collect::<Vec<_>>().join(", ")
         );
@@ -220,5 +222,72 @@ pub fn table(models: &[JointModel]) -> String {
         "CV accept / CV min: mean and lowest share of a held-out fold's frames its fold's limits accept;\n\
          CV vol: those limits' share of SO(3); volume: the final limits' (from every fold)\n",
     );
+    for (m, c) in models.iter().filter_map(|m| Some((m, m.map().source().calibration()?))) {
+        for edge in blur_edges(c) {
+            writeln!(t, "{}: {edge}", m.joint()).expect("writing to a String");
+        }
+    }
     t
+}
+
+/// Where a chosen blur is the smallest or largest of its list (of several): the best may lie
+/// beyond it, so the list wants extending that way. One sentence per such blur.
+#[must_use]
+pub fn blur_edges(c: &Calibration) -> Vec<String> {
+    let swing = c.candidates.iter().map(|k| k.swing_sigma_deg).collect::<Vec<_>>();
+    let twist = c.candidates.iter().map(|k| k.twist_sigma_deg).collect::<Vec<_>>();
+    [
+        ("swing", "--swing-sigmas", c.params.swing_sigma_deg, swing),
+        ("twist", "--twist-sigmas", c.params.twist_sigma_deg, twist),
+    ]
+    .into_iter()
+    .filter_map(|(axis, option, chosen, tried)| {
+        let (low, high) = tried.into_iter().fold((f32::INFINITY, f32::NEG_INFINITY), |(l, h), x| (l.min(x), h.max(x)));
+        // A blur of 0 (none) cannot be extended downwards.
+        let (way, beyond) = if low == high {
+            return None;
+        } else if chosen == low && chosen > 0.0 {
+            ("smallest", "smaller")
+        } else if chosen == high {
+            ("largest", "larger")
+        } else {
+            return None;
+        };
+        Some(format!("the chosen {axis} blur, {chosen}°, is the {way} tried; add {beyond} ones to {option}"))
+    })
+    .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A shipped calibration with its candidates' blurs set to `swing` × `twist` and the chosen
+    /// blurs to `chosen`.
+    fn calibration(swing: &[f32], twist: &[f32], chosen: [f32; 2]) -> Calibration {
+        let set = "h36m/calibrated".parse::<joint_limits::shipped::LimitsArg>().unwrap().load().unwrap();
+        let mut c = set.get("Neck").unwrap().map().source().calibration().unwrap().clone();
+        let template = c.candidates[0];
+        c.candidates = swing
+            .iter()
+            .flat_map(|&s| twist.iter().map(move |&t| (s, t)))
+            .map(|(s, t)| joint_limits::CandidateFigures { swing_sigma_deg: s, twist_sigma_deg: t, ..template })
+            .collect();
+        [c.params.swing_sigma_deg, c.params.twist_sigma_deg] = chosen;
+        c
+    }
+
+    #[test]
+    fn a_blur_at_the_end_of_its_list_says_which_way_to_extend_it() {
+        assert!(blur_edges(&calibration(&[2.0, 4.0, 6.0], &[4.0, 8.0, 12.0], [4.0, 8.0])).is_empty());
+        assert_eq!(
+            blur_edges(&calibration(&[2.0, 4.0, 6.0], &[4.0, 8.0, 12.0], [2.0, 12.0])),
+            [
+                "the chosen swing blur, 2°, is the smallest tried; add smaller ones to --swing-sigmas",
+                "the chosen twist blur, 12°, is the largest tried; add larger ones to --twist-sigmas"
+            ]
+        );
+        // A list of one is the user's choice, and no blur is below 0.
+        assert!(blur_edges(&calibration(&[4.0], &[0.0, 4.0], [4.0, 0.0])).is_empty());
+    }
 }

@@ -114,10 +114,10 @@ pub struct CompareArgs {
     #[arg(long, value_name = "DIR")]
     pub data: Option<PathBuf>,
     /// The subjects the limits and the base pose are built from, comma-separated.
-    #[arg(long, value_name = "NAMES", value_delimiter = ',', default_values_t = TRAINING_SUBJECTS.map(String::from))]
+    #[arg(long, value_name = "NAMES", value_delimiter = ',', default_values_t = TRAINING_SUBJECTS.map(String::from), value_parser = data::subject_name)]
     pub subjects: Vec<String>,
     /// The subject whose frames give the held-out matrix.
-    #[arg(long, value_name = "NAME", default_value = HELDOUT_SUBJECT)]
+    #[arg(long, value_name = "NAME", default_value = HELDOUT_SUBJECT, value_parser = data::subject_name)]
     pub heldout: String,
     /// Also draw the swing regions of both methods, JOINT_swing_regions.png, into DIR.
     #[arg(long, value_name = "DIR")]
@@ -133,17 +133,17 @@ pub struct CompareArgs {
     /// Seed of the synthetic set and of the networks, as `train table --seed`.
     #[arg(long, value_name = "S", default_value_t = 1)]
     pub seed: u64,
-    /// Hidden sizes tried when training here, as `train table --hidden`.
-    #[arg(long, value_name = "H,…", value_delimiter = ',', default_value = "4,8,16,32")]
+    /// Hidden sizes tried when training here, as `train table --hidden` (each 1 to 1024).
+    #[arg(long, value_name = "H,…", value_delimiter = ',', default_value = "4,8,16,32", value_parser = crate::count_in(1..=pipeline::MAX_HIDDEN))]
     pub hidden: Vec<usize>,
-    /// Networks per hidden size when training here, as `train table --ensemble`.
-    #[arg(long, value_name = "N", default_value_t = 20)]
+    /// Networks per hidden size when training here, as `train table --ensemble` (1 to 1000).
+    #[arg(long, value_name = "N", default_value_t = 20, value_parser = crate::count_in(1..=pipeline::MAX_ENSEMBLE))]
     pub ensemble: usize,
-    /// Epochs at most per network when training here, as `train table --epochs`.
-    #[arg(long, value_name = "N", default_value_t = 60)]
+    /// Epochs at most per network when training here, as `train table --epochs` (1 to 10000).
+    #[arg(long, value_name = "N", default_value_t = 60, value_parser = crate::count_in(1..=pipeline::MAX_EPOCHS))]
     pub epochs: usize,
-    /// Worker threads. Default: one per core. The results do not depend on it.
-    #[arg(long, value_name = "N")]
+    /// Worker threads, at most 256. Default: one per core. The results do not depend on it.
+    #[arg(long, value_name = "N", value_parser = crate::count_in(1..=crate::MAX_THREADS))]
     pub threads: Option<usize>,
 }
 
@@ -242,7 +242,8 @@ impl serde::Serialize for Agreement {
 pub struct TestingSetFigure {
     /// Poses.
     pub poses: usize,
-    /// Judged bones (11 per pose).
+    /// Judged bones: the 11 per pose that the method judges, less those it cannot (a bone of
+    /// zero length).
     pub judged_bones: usize,
     /// Of those, marked valid.
     pub valid_bones: usize,
@@ -470,15 +471,18 @@ fn principal_quat(m: &[[f64; 4]; 4]) -> Quat {
 /// If the testing set cannot be read.
 pub fn testing_set_figure(model: &AkhterModel, dir: &Path) -> Result<TestingSetFigure> {
     let set = TestingSet::load(dir.join(TESTING_SET_FILE))?;
-    let valid_bones = set
+    // A bone of zero length has no frame to judge it in: it is counted neither valid nor judged.
+    let (judged_bones, valid_bones) = set
         .poses()
         .par_iter()
         .map(|p| {
             let v = model.is_valid_f64(p);
-            Bone::JUDGED.iter().filter(|&&b| v.verdict(b).is_valid()).count()
+            let verdicts = Bone::JUDGED.map(|b| v.verdict(b));
+            let judged = verdicts.iter().filter(|v| !matches!(v, BoneVerdict::NotJudged(_))).count();
+            (judged, verdicts.iter().filter(|v| v.is_valid()).count())
         })
-        .sum();
-    Ok(TestingSetFigure { poses: set.poses().len(), judged_bones: 11 * set.poses().len(), valid_bones })
+        .reduce(|| (0, 0), |a, b| (a.0 + b.0, a.1 + b.1));
+    Ok(TestingSetFigure { poses: set.poses().len(), judged_bones, valid_bones })
 }
 
 /// Why our discriminator rejects the synthetic samples theirs accepts (Table 2's lower left
@@ -596,22 +600,6 @@ pub fn heldout_tables(
     Ok((tables, frames))
 }
 
-/// The files of `subjects` (folders directly holding them) among the mocap files of `data`.
-fn subject_files(data: &Path, subjects: &[String]) -> Result<Vec<PathBuf>> {
-    let files: Vec<PathBuf> = data::find_files(data)?
-        .into_iter()
-        .filter(|f| data::subjects(std::slice::from_ref(f)).iter().all(|s| subjects.contains(s)))
-        .collect();
-    if files.is_empty() {
-        bail!(
-            "{}: no mocap files of the subject(s) {} (expected one folder per subject)",
-            shown_path(data),
-            subjects.join(", ")
-        );
-    }
-    Ok(files)
-}
-
 /// The arguments `train table` trains with, from ours.
 fn learn_args(args: &CompareArgs) -> LearnArgs {
     #[derive(clap::Parser)]
@@ -648,12 +636,6 @@ fn training_command(args: &CompareArgs, data: &Path) -> String {
 /// discriminators as `train table` does.
 fn build_limits(args: &CompareArgs, data: &Path, files: &[PathBuf]) -> Result<Vec<JointModel>> {
     let learn = learn_args(args);
-    if learn.hidden.is_empty() || learn.hidden.contains(&0) || learn.ensemble == 0 || learn.epochs == 0 {
-        bail!("--hidden, --ensemble and --epochs must be positive");
-    }
-    if learn.samples < 4000 {
-        bail!("--samples must be at least 4000 (the training set needs 128 of each class)");
-    }
     let bytes = files.iter().map(|f| std::fs::metadata(f).map_or(0, |m| m.len())).sum();
     let bar = progress::bar(bytes, "bytes", "reading the training subjects");
     let build = data::build_maps(files, None, Grid::PAPER, &bar)?;
@@ -716,6 +698,11 @@ fn given_limits(arg: &LimitsArg, heldout: &str) -> Result<Vec<JointModel>> {
         .collect()
 }
 
+/// The file name of `joint`'s swing-region picture.
+fn picture_name(joint: &str) -> String {
+    format!("{joint}_swing_regions.png")
+}
+
 /// Runs the comparison without printing.
 ///
 /// # Errors
@@ -726,35 +713,49 @@ pub fn compare(args: &CompareArgs) -> Result<Comparison> {
     if args.subjects.contains(&args.heldout) {
         bail!("--subjects {} includes the held-out subject {}", args.subjects.join(","), args.heldout);
     }
-    if let Some(dir) = &args.plot {
-        crate::plot::check_folder(dir)?;
-    }
     let model_dir = args.model_dir();
     for file in [MODEL_FILE, STATIC_POSE_FILE, TESTING_SET_FILE] {
-        if !model_dir.join(file).is_file() {
+        let path = model_dir.join(file);
+        if path.is_dir() {
+            bail!("{}: a folder; expected the file {file} of Akhter & Black's release", shown_path(&path));
+        }
+        if !path.is_file() {
             bail!(
                 "{}: no {file}; Akhter & Black's release (jointAngleModel_v2.json.gz, staticPose.json.gz, testingSet.json.gz) is needed: pass --model DIR, the folder holding it, or set JOINT_LIMITS_DATA to the data folder holding akhter/",
                 shown_path(&model_dir)
             );
         }
     }
+    // Both output folders are checked, and the set's taken, before the work: one that cannot be
+    // written fails now, not after minutes of training. The set is written last, once every
+    // figure and picture is made, so that a failure leaves it as it was.
+    if let Some(dir) = &args.plot {
+        crate::plot::check_folder(dir)?;
+        crate::plot::check_targets(dir, COMPARED.map(|(joint, _)| picture_name(joint)).iter().map(String::as_str))?;
+    }
+    let set = args.out.as_ref().map(joint_limits::SetWriter::create).transpose()?;
+    if let (Some(set), Some(dir)) = (&set, &args.plot) {
+        let resolved = std::fs::canonicalize(dir).or_else(|_| std::path::absolute(dir))?;
+        if resolved.starts_with(set.target()) {
+            bail!(
+                "--plot {} lies in the --out set, which holds only limits; pass another folder for the pictures",
+                shown_path(dir)
+            );
+        }
+    }
     let pool = pipeline::pool(args.threads)?;
     pool.install(|| {
         let data = args.data_dir();
-        let train_files = subject_files(&data, &args.subjects)?;
-        let heldout_files = subject_files(&data, std::slice::from_ref(&args.heldout))?;
-        eprintln!("reading Akhter & Black's model from {}", shown_path(&model_dir));
+        let files = data::find_files(&data)?;
+        let train_files = data::select_subjects(&data, files.clone(), &args.subjects)?;
+        let heldout_files = data::select_subjects(&data, files, std::slice::from_ref(&args.heldout))?;
+        crate::note!("reading Akhter & Black's model from {}", shown_path(&model_dir));
         let akhter = AkhterModel::load(&model_dir)?;
         let testing_set = testing_set_figure(&akhter, &model_dir)?;
         let (models, source) = match &args.limits {
             Some(arg) => (given_limits(arg, &args.heldout)?, arg.label()),
             None => (build_limits(args, &data, &train_files)?, "built here".to_owned()),
         };
-        if let Some(out) = &args.out {
-            let files: Vec<(String, Vec<u8>)> =
-                models.iter().map(|m| Ok((format!("{}.jlim", m.joint()), m.to_bytes()?))).collect::<Result<_>>()?;
-            joint_limits::write_set(out, files.iter().map(|(name, bytes)| (name.as_str(), bytes.as_slice())))?;
-        }
         let (skeleton, base, base_frames) = mean_pose(&train_files)?;
         let poser = Poser::new(&skeleton, &akhter)?;
         let pairs: Vec<(&JointModel, Bone)> = models.iter().zip(COMPARED).map(|(m, (_, b))| (m, b)).collect();
@@ -767,7 +768,7 @@ pub fn compare(args: &CompareArgs) -> Result<Comparison> {
             let (table2, table2_disagreement) = synthetic_table(&poser, &base, model, *bone, args.samples, args.seed)?;
             let regions = SwingRegions::sweep(&poser, &base, model, *bone)?;
             if args.plot.is_some() {
-                pictures.push((format!("{}_swing_regions.png", model.joint()), regions.picture(&args.subjects)?));
+                pictures.push((picture_name(model.joint()), regions.picture(&args.subjects)?));
             }
             joints.push(JointComparison {
                 joint: model.joint().to_owned(),
@@ -781,8 +782,16 @@ pub fn compare(args: &CompareArgs) -> Result<Comparison> {
                 hidden: model.discriminator().map_or(0, joint_limits::Discriminator::hidden),
             });
         }
+        if let Some(set) = &set {
+            for m in &models {
+                set.write(&format!("{}.jlim", m.joint()), &m.to_bytes()?)?;
+            }
+        }
         if let Some(dir) = &args.plot {
             crate::plot::write_pictures(dir, &pictures)?;
+        }
+        if let Some(set) = set {
+            crate::commit_set(set)?;
         }
         let main = joints.iter().find(|j| j.joint == TABLE2_JOINT).context("the Table 2 joint is compared")?;
         let provenance = models[0].provenance();
@@ -924,10 +933,10 @@ pub fn run(args: &CompareArgs) -> Result<()> {
         crate::print(format_args!("{}\n", serde_json::to_string(&c)?))?;
     } else {
         crate::print(markdown(&c))?;
-        eprintln!("{:.1} s", c.seconds);
+        crate::note!("{:.1} s", c.seconds);
     }
     if let Some(dir) = &args.plot {
-        eprintln!("wrote {} pictures to {}", c.joints.len(), shown_path(dir));
+        crate::note!("wrote {} pictures to {}", c.joints.len(), shown_path(dir));
     }
     Ok(())
 }

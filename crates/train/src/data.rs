@@ -11,7 +11,7 @@
 use anyhow::{Context, Result, bail};
 use indicatif::ProgressBar;
 use joint_limits::{Decomposition, Format, Grid, JointSpec, LookupMapBuilder, MotionReader, MotionSamples, Skeleton};
-use joint_limits::{SkipReason, Skipped, motion_files, shown_path};
+use joint_limits::{SkipReason, Skipped, motion_files, shown, shown_path};
 use rayon::prelude::*;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -34,7 +34,7 @@ pub fn find_files(data: &Path) -> Result<Vec<PathBuf>> {
     }
     let found = motion_files(data)?;
     for line in skipped_warnings(&found.skipped) {
-        eprintln!("{line}");
+        crate::note!("{line}");
     }
     let files = found.files;
     if files.is_empty() {
@@ -109,6 +109,44 @@ pub fn subjects(files: &[PathBuf]) -> Vec<String> {
     names.sort();
     names.dedup();
     names
+}
+
+/// Parses one name of a `--subjects` list: a folder's name, so not empty.
+///
+/// # Errors
+/// If `s` is empty (as in `S1,,S5`).
+pub fn subject_name(s: &str) -> Result<String, String> {
+    if s.is_empty() {
+        Err("a subject's name is empty; expected folder names such as S1,S5".to_owned())
+    } else {
+        Ok(s.to_owned())
+    }
+}
+
+/// The files of `subjects` among `files` (those directly in a folder of one of these names),
+/// found under `data`, which errors name.
+///
+/// # Errors
+/// If a subject is named twice or holds no file of `files`: the message lists the subjects
+/// `files` has.
+pub fn select_subjects(data: &Path, files: Vec<PathBuf>, subjects: &[String]) -> Result<Vec<PathBuf>> {
+    if let Some((_, twice)) = subjects.iter().enumerate().find(|&(i, s)| subjects[..i].contains(s)) {
+        bail!("the subject {} is named twice; name each once", shown(twice));
+    }
+    let present = self::subjects(&files);
+    let missing: Vec<String> = subjects.iter().filter(|s| !present.contains(s)).map(|s| shown(s).to_string()).collect();
+    if !missing.is_empty() {
+        bail!(
+            "{}: no files of the subject(s) {}; its subjects are {}",
+            shown_path(data),
+            missing.join(", "),
+            present.iter().map(|s| shown(s).to_string()).collect::<Vec<_>>().join(", ")
+        );
+    }
+    Ok(files
+        .into_iter()
+        .filter(|f| self::subjects(std::slice::from_ref(f)).iter().all(|s| subjects.contains(s)))
+        .collect())
 }
 
 /// Per-joint builders over a data set and what was read.

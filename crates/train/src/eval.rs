@@ -342,7 +342,7 @@ pub fn run(args: &EvalArgs) -> Result<()> {
     }
     if let Some(dir) = &args.plot {
         crate::plot::tradeoffs(&all, dir)?;
-        eprintln!("wrote {} pictures to {}", all[0].joints.len(), shown_path(dir));
+        crate::note!("wrote {} pictures to {}", all[0].joints.len(), shown_path(dir));
     }
     if let Some(dir) = &args.plot_shared {
         plot_shared(args, dir)?;
@@ -382,7 +382,7 @@ fn plot_shared(args: &EvalArgs, dir: &Path) -> Result<()> {
         .collect::<Result<Vec<_>>>()?;
     crate::plot::write_pictures(dir, &pictures)?;
     for s in &compared {
-        eprintln!(
+        crate::note!(
             "{}: {la} {:.2} %, {lb} {:.2} %, both {:.2} % of SO(3)",
             s.joint,
             100.0 * s.volume_a,
@@ -390,7 +390,7 @@ fn plot_shared(args: &EvalArgs, dir: &Path) -> Result<()> {
             100.0 * s.volume_both
         );
     }
-    eprintln!("wrote {} pictures to {}", pictures.len(), shown_path(dir));
+    crate::note!("wrote {} pictures to {}", pictures.len(), shown_path(dir));
     Ok(())
 }
 

@@ -57,6 +57,43 @@ pub fn print(text: impl std::fmt::Display) -> anyhow::Result<()> {
     }
 }
 
+/// Writes a line to stderr as `eprintln!` does, but a failed write (a full disk, a closed pipe)
+/// is ignored where `eprintln!` would panic: progress and log lines are not the command's
+/// result, so losing them is no reason to stop it.
+#[macro_export]
+macro_rules! note {
+    ($($arg:tt)*) => {
+        $crate::write_note(format_args!($($arg)*))
+    };
+}
+
+/// The function behind [`note!`].
+pub fn write_note(line: std::fmt::Arguments<'_>) {
+    use std::io::Write as _;
+    let _ = writeln!(std::io::stderr().lock(), "{line}");
+}
+
+/// Commits `set` ([`joint_limits::SetWriter::commit`]), and warns on stderr when the previous
+/// set could not be removed, naming where it was left.
+///
+/// # Errors
+/// As [`joint_limits::SetWriter::commit`].
+pub fn commit_set(set: joint_limits::SetWriter) -> anyhow::Result<joint_limits::WrittenSet> {
+    let written = set.commit()?;
+    if let Some(old) = &written.leftover {
+        note!(
+            "warning: {} holds the new set, but its previous set could not be removed: it is left at {}; remove it by hand",
+            joint_limits::shown_path(&written.dir),
+            joint_limits::shown_path(old)
+        );
+    }
+    Ok(written)
+}
+
+/// The most worker threads `--threads` takes: more than any machine this runs on has cores,
+/// and few enough that a typing slip cannot exhaust the system's threads.
+pub const MAX_THREADS: u64 = 256;
+
 /// The reader of stdout has gone (`| head` has read its lines): the command stops, and the
 /// binary exits with success and no message, as Unix tools do.
 #[derive(Debug)]

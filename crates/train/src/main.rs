@@ -46,25 +46,41 @@ enum Command {
     Export(export::ExportArgs),
 }
 
+/// Prints clap's help, version or usage error and gives its exit status. Help and version go
+/// to stdout, and a failure to write them (a full disk) is an error, as it is for any command's
+/// output; a closed pipe ends quietly.
+fn clap_exit(e: &clap::Error) -> std::process::ExitCode {
+    match e.print() {
+        Err(err) if !e.use_stderr() && err.kind() != std::io::ErrorKind::BrokenPipe => {
+            train::note!("error: cannot write to stdout: {err}");
+            std::process::ExitCode::FAILURE
+        }
+        _ => std::process::ExitCode::from(u8::try_from(e.exit_code()).unwrap_or(2)),
+    }
+}
+
 fn main() -> std::process::ExitCode {
-    let cli = Cli::parse();
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) => return clap_exit(&e),
+    };
     // Stopped by Ctrl-C (or SIGTERM, SIGHUP): every folder being written keeps its previous set.
     // The handler runs on a thread of its own, where removing files is safe.
     let handled = ctrlc::set_handler(|| {
         let sets = joint_limits::abandon_pending_sets();
         for dir in &sets.left {
-            eprintln!("\ninterrupted: {} left as it was; nothing of this run was written to it", shown_path(dir));
+            train::note!("\ninterrupted: {} left as it was; nothing of this run was written to it", shown_path(dir));
         }
         for dir in &sets.written {
-            eprintln!("\ninterrupted after {} was written: it holds this run's new set, whole", shown_path(dir));
+            train::note!("\ninterrupted after {} was written: it holds this run's new set, whole", shown_path(dir));
         }
         if sets.left.is_empty() && sets.written.is_empty() {
-            eprintln!("\ninterrupted");
+            train::note!("\ninterrupted");
         }
         std::process::exit(130);
     });
     if let Err(e) = handled {
-        eprintln!(
+        train::note!(
             "warning: cannot handle Ctrl-C ({e}); a run stopped by it leaves a temporary folder that the next run removes"
         );
     }
@@ -86,7 +102,7 @@ fn main() -> std::process::ExitCode {
             // theirs reaches the terminal. Line by line, as some messages list causes a line each.
             let text = format!("{e:#}");
             let lines: Vec<String> = text.split('\n').map(|l| shown(l).to_string()).collect();
-            eprintln!("error: {}", lines.join("\n"));
+            train::note!("error: {}", lines.join("\n"));
             std::process::ExitCode::FAILURE
         }
     }

@@ -12,8 +12,7 @@ use crate::data::{self, MapBuild};
 use crate::{plot, progress};
 use anyhow::{Context, Result, bail};
 use joint_limits::{
-    CalibrationOptions, Format, Grid, JointModel, LimitsMode, LookupMap, Provenance, SetWriter, Skeleton, shown,
-    shown_path,
+    CalibrationOptions, Format, Grid, JointModel, LimitsMode, LookupMap, Provenance, SetWriter, Skeleton, shown_path,
 };
 use rayon::prelude::*;
 use std::fmt::Write as _;
@@ -72,8 +71,8 @@ pub struct MapsArgs {
     /// Seed of the --plot samples.
     #[arg(long, value_name = "SEED", default_value_t = 1)]
     pub seed: u64,
-    /// Worker threads. Default: one per core. The maps do not depend on it.
-    #[arg(long, value_name = "N")]
+    /// Worker threads, at most 256. Default: one per core. The maps do not depend on it.
+    #[arg(long, value_name = "N", value_parser = crate::count_in(1..=crate::MAX_THREADS))]
     pub threads: Option<usize>,
     /// Which limits to build: `paper` (the paper's method, §4.1) or `calibrated` (a blurred
     /// density of the frames cut at the level that accepts --coverage of an unseen fold's
@@ -82,7 +81,7 @@ pub struct MapsArgs {
     pub limits: LimitsMode,
     /// Only the subjects (folders holding the files) named here, comma-separated, e.g.
     /// S1,S5,S6,S7 to keep S8 unseen.
-    #[arg(long, value_name = "NAMES", value_delimiter = ',')]
+    #[arg(long, value_name = "NAMES", value_delimiter = ',', value_parser = data::subject_name)]
     pub subjects: Vec<String>,
     /// With --limits calibrated (an error without it): the mean share of a held-out fold's
     /// frames to accept, above 0 and below 1 [default: 0.99].
@@ -335,8 +334,7 @@ pub fn table(models: &[JointModel]) -> String {
 /// # Errors
 /// If the data cannot be read, or a file cannot be written; the message names the file.
 pub fn build(args: &MapsArgs) -> Result<MapsOutput> {
-    let pool = rayon::ThreadPoolBuilder::new().num_threads(args.threads.unwrap_or(0)).build()?;
-    pool.install(|| build_in_pool(args))
+    crate::pipeline::pool(args.threads)?.install(|| build_in_pool(args))
 }
 
 /// Where the `--plot` pictures go: into the set of maps under a prefix (`plots/`), or into a
@@ -408,17 +406,7 @@ fn build_in_pool(args: &MapsArgs) -> Result<MapsOutput> {
     args.check_options()?;
     let mut files = data::find_files(&args.data)?;
     if !args.subjects.is_empty() {
-        let present = data::subjects(&files);
-        let missing: Vec<&str> = args.subjects.iter().filter(|s| !present.contains(s)).map(String::as_str).collect();
-        if !missing.is_empty() {
-            bail!(
-                "{}: no files of the subject(s) {}; its subjects are {}",
-                shown_path(&args.data),
-                missing.join(", "),
-                present.iter().map(|s| shown(s).to_string()).collect::<Vec<_>>().join(", ")
-            );
-        }
-        files.retain(|f| data::subjects(std::slice::from_ref(f)).iter().all(|s| args.subjects.contains(s)));
+        files = data::select_subjects(&args.data, files, &args.subjects)?;
     }
     let out = args.out_dir();
     // The folders are taken before the work, so that one that cannot be replaced (or that
@@ -473,11 +461,11 @@ fn build_in_pool(args: &MapsArgs) -> Result<MapsOutput> {
     }
     let dir = sink.as_ref().map(PictureSink::dir);
     let apart = sink.and_then(PictureSink::into_apart);
-    set.commit()?;
+    crate::commit_set(set)?;
     if let Some((plots, pictures)) = apart {
         plot::write_pictures(&plots, &pictures)?;
     }
-    eprintln!(
+    crate::note!(
         "read {} files, {frames} frames, {:.1} MB on disk in {read:.2} s; wrote {} maps to {}",
         files.len(),
         bytes as f64 / 1e6,
@@ -486,7 +474,7 @@ fn build_in_pool(args: &MapsArgs) -> Result<MapsOutput> {
     );
     if let Some(dir) = dir {
         let per_joint = if args.limits == LimitsMode::Calibrated { 3 } else { 2 };
-        eprintln!("wrote {} pictures to {}", per_joint * models.len(), shown_path(&dir));
+        crate::note!("wrote {} pictures to {}", per_joint * models.len(), shown_path(&dir));
     }
     Ok(MapsOutput { models, written, frames, files: files.len(), bytes })
 }

@@ -17,7 +17,9 @@ use crate::scan::LimitsArg;
 use crate::{data, maps, progress};
 use anyhow::{Context, Result, bail};
 use joint_limits::sampling::{SampleRng, SyntheticDataset, stream};
-use joint_limits::{Activation, Grid, JointModel, LimitSet, Metrics, Provenance, SetWriter, Skeleton, shown_path};
+use joint_limits::{
+    Activation, Grid, JointModel, LimitSet, LimitsMode, Metrics, Provenance, SetWriter, Skeleton, shown_path,
+};
 use rand::Rng as _;
 use rayon::prelude::*;
 use std::fmt::Write as _;
@@ -68,12 +70,13 @@ pub fn paper_row(joint: &str) -> Option<PaperRow> {
     PAPER_TABLE_1.iter().copied().find(|r| r.joint == joint)
 }
 
-/// The paper's row of `model`'s joint, if it has one and the model was learned, as the
-/// paper's, from Human3.6M (a CMU joint of the same name is another joint of other people).
+/// The paper's row of `model`'s joint, if it has one and the model was learned as the paper's
+/// was: by the paper's method, from Human3.6M (a CMU joint of the same name is another joint
+/// of other people, and a calibrated map another region).
 #[must_use]
 pub fn paper_row_of(model: &JointModel) -> Option<PaperRow> {
     let h36m = model.provenance().dataset == data::dataset_name(&Skeleton::h36m());
-    paper_row(model.joint()).filter(|_| h36m)
+    paper_row(model.joint()).filter(|_| h36m && model.mode() == LimitsMode::Paper)
 }
 
 /// A hidden size is on the plateau when its best validation accuracy is within this many
@@ -96,17 +99,18 @@ pub struct LearnArgs {
     /// Human3.6M's here) [default: h36m/paper, the paper's maps of Human3.6M].
     #[arg(long, value_name = "DIR|NAME")]
     pub maps: Option<LimitsArg>,
-    /// Hidden sizes to try, comma-separated (the paper: 4, 8, 16, 32).
-    #[arg(long, value_name = "H,…", value_delimiter = ',', default_value = "4,8,16,32", value_parser = positive)]
+    /// Hidden sizes to try, comma-separated, each from 1 to 1024 (the paper: 4, 8, 16, 32).
+    #[arg(long, value_name = "H,…", value_delimiter = ',', default_value = "4,8,16,32", value_parser = crate::count_in(1..=MAX_HIDDEN))]
     pub hidden: Vec<usize>,
-    /// Networks trained per hidden size (the paper: 20); the best on validation is kept.
-    #[arg(long, value_name = "N", default_value_t = 20, value_parser = positive)]
+    /// Networks trained per hidden size, from 1 to 1000 (the paper: 20); the best on validation
+    /// is kept.
+    #[arg(long, value_name = "N", default_value_t = 20, value_parser = crate::count_in(1..=MAX_ENSEMBLE))]
     pub ensemble: usize,
     /// Seed of the synthetic samples and the networks.
     #[arg(long, value_name = "S", default_value_t = 1)]
     pub seed: u64,
-    /// Worker threads. Default: one per core. The results do not depend on it.
-    #[arg(long, value_name = "N", value_parser = positive)]
+    /// Worker threads, at most 256. Default: one per core. The results do not depend on it.
+    #[arg(long, value_name = "N", value_parser = crate::count_in(1..=crate::MAX_THREADS))]
     pub threads: Option<usize>,
     /// Folder for the chosen discriminators, JOINT.jlim (map, network, metrics and
     /// provenance), replaced whole when the run ends, never part-way: `train table` writes a
@@ -121,9 +125,9 @@ pub struct LearnArgs {
     /// Hidden activation: tanh or relu.
     #[arg(long, value_name = "NAME", default_value = "tanh")]
     pub activation: Activation,
-    /// Epochs at most per network (training stops earlier after 10 epochs without a
-    /// better validation accuracy).
-    #[arg(long, value_name = "N", default_value_t = 60, value_parser = positive)]
+    /// Epochs at most per network, from 1 to 10000 (training stops earlier after 10 epochs
+    /// without a better validation accuracy).
+    #[arg(long, value_name = "N", default_value_t = 60, value_parser = crate::count_in(1..=MAX_EPOCHS))]
     pub epochs: usize,
     /// Cube samples drawn per joint before balancing (a quarter valid); 200000 gives the
     /// 70000 training, 15000 validation and 15000 test samples.
@@ -131,12 +135,13 @@ pub struct LearnArgs {
     pub samples: usize,
 }
 
-fn positive(s: &str) -> Result<usize, String> {
-    match s.parse::<usize>() {
-        Ok(n) if n > 0 => Ok(n),
-        _ => Err(format!("'{s}' is not a positive whole number")),
-    }
-}
+/// The largest `--hidden` size: 32 times the paper's largest; a network's batch workspace then
+/// stays near a megabyte a thread.
+pub const MAX_HIDDEN: u64 = 1024;
+/// The most `--ensemble` networks per size: 50 times the paper's.
+pub const MAX_ENSEMBLE: u64 = 1000;
+/// The most `--epochs`: training stops long before, after 10 epochs without progress.
+pub const MAX_EPOCHS: u64 = 10_000;
 
 /// The largest `--samples`: 100 times the paper's, about 1 GB of samples and subsets.
 const MAX_SAMPLES: usize = 20_000_000;
@@ -164,8 +169,13 @@ impl LearnArgs {
 #[derive(clap::Args, Debug, Clone)]
 #[command(after_help = "Example (Table 1's first row, from the shipped map):\n  \
     cargo run --release -p train -- --joint RightUpLeg\n\n\
-    Output: our row beside the paper's on stdout (--json: one object); the chosen network in \
-    --out; progress on stderr.")]
+    Output: our row beside the paper's on stdout, with the columns `train table --help` \
+    explains; the chosen network in --out; progress on stderr.\n\n\
+    --json: one object: joint; hidden, the chosen size; accuracy, false_positive, \
+    false_negative, its test figures in % of the test split; seconds, the wall time; paper, \
+    the paper's row with the same fields (null for a joint or data set or method the paper \
+    has no row for); best_validation_by_size, each size's hidden and best validation \
+    accuracy %.")]
 pub struct PipelineArgs {
     /// The joint to learn, e.g. RightUpLeg.
     #[arg(long, required = true)]
@@ -178,7 +188,8 @@ pub struct PipelineArgs {
 #[derive(clap::Args, Debug, Clone)]
 #[command(after_help = "Example (the README's Table 1):\n  \
     cargo run --release -p train -- table\n\n\
-    Output: the markdown table on stdout (--json: {\"joints\": [...], \"seconds\"}); the chosen \
+    Output: the markdown table on stdout (--json: {\"joints\": [...], \"seconds\"}, each joint \
+    the object `train --help` describes); the chosen \
     networks in --out; progress on stderr.\n\n\
     Columns, on the synthetic test split of the joint's map (the first four as ours / the \
     paper's, Table 1): accuracy %, the share classified as the map does (the paper: \
@@ -246,9 +257,19 @@ pub struct JointResult {
     pub seconds: f64,
     /// The paper's row, if the joint has one and was learned from Human3.6M.
     pub paper: Option<PaperRow>,
-    /// Every size's best network.
-    #[serde(skip)]
+    /// Every size's best network (in JSON, `best_validation_by_size`: each size's hidden units
+    /// and best validation accuracy, %).
+    #[serde(rename = "best_validation_by_size", serialize_with = "best_validation_json")]
     pub sizes: Vec<SizeResult>,
+}
+
+fn best_validation_json<S: serde::Serializer>(sizes: &[SizeResult], s: S) -> Result<S::Ok, S::Error> {
+    #[derive(serde::Serialize)]
+    struct Best {
+        hidden: usize,
+        accuracy: f32,
+    }
+    s.collect_seq(sizes.iter().map(|z| Best { hidden: z.hidden, accuracy: z.validation.accuracy }))
 }
 
 /// The smallest size whose validation accuracy is within [`PLATEAU_PP`] of the best size's
@@ -298,7 +319,8 @@ pub fn learn_joint(args: &LearnArgs, model: &JointModel, progress: &indicatif::P
     let valid = ds.train.iter().filter(|l| l.valid).count();
     if valid < 128 || ds.train.len() - valid < 128 {
         bail!(
-            "{joint}: the map's valid region is too small: {valid} valid samples among {} training samples (need 128 of each class); is the map empty?",
+            "{joint}: the map's valid region is too small for --samples {}: {valid} valid samples among {} training samples (need 128 of each class); pass a larger --samples, or check that the map is not empty",
+            args.samples,
             ds.train.len()
         );
     }
@@ -386,7 +408,11 @@ pub fn source_models(data: Option<&Path>, maps: Option<&LimitsArg>, joint: Optio
         let names: Vec<String> = models.iter().map(|m| m.joint().to_owned()).collect();
         models.retain(|m| m.joint() == j);
         if models.is_empty() {
-            bail!("{source}: no map of joint '{j}'; its joints are: {}", names.join(", "));
+            let hint = names
+                .iter()
+                .find(|n| n.eq_ignore_ascii_case(j))
+                .map_or_else(String::new, |n| format!("did you mean {n}? "));
+            bail!("{source}: no map of joint '{j}'; {hint}its joints are: {}", names.join(", "));
         }
     }
     let order = |m: &JointModel| PAPER_TABLE_1.iter().position(|r| r.joint == m.joint()).unwrap_or(usize::MAX);
@@ -469,7 +495,7 @@ fn learn_all(args: &LearnArgs, models: &[JointModel], command: &str, set: &SetWr
             })
             .collect();
         bar.suspend(|| {
-            eprintln!("{}: {}; chose h={} ({:.1} s)", model.joint(), sizes.join("; "), result.hidden, result.seconds)
+            crate::note!("{}: {}; chose h={} ({:.1} s)", model.joint(), sizes.join("; "), result.hidden, result.seconds)
         });
         set.write(&format!("{}.jlim", model.joint()), &learned_model(model, &result, command, args.seed).to_bytes()?)?;
         results.push(result);
@@ -551,16 +577,16 @@ pub fn run_joint(args: &PipelineArgs) -> Result<()> {
     let command = command_line(&args.learn, Some(joint));
     let file = format!("{joint}.jlim");
     // The previous set with this joint's file replaced, swapped in when the joint is learned:
-    // the other files are copied now, so a folder that cannot be kept is refused before the
-    // training.
+    // the other files are copied once the joint's map is found, so that a folder that cannot
+    // be kept, or holds another kind of limits, is refused before the training.
+    let pool = pool(args.learn.threads)?;
+    let models = pool.install(|| source_models(args.learn.data.as_deref(), args.learn.maps.as_ref(), Some(joint)))?;
     let set = SetWriter::create(args.learn.out_dir())?;
-    set.carry_existing(&[file.as_str()])?;
-    let results = pool(args.learn.threads)?.install(|| -> Result<_> {
-        let models = source_models(args.learn.data.as_deref(), args.learn.maps.as_ref(), Some(joint))?;
-        learn_all(&args.learn, &models, &command, &set)
-    })?;
+    let carried = set.carry_existing(&[file.as_str()])?;
+    check_joins(&set, &carried, &models[0])?;
+    let results = pool.install(|| learn_all(&args.learn, &models, &command, &set))?;
     let path = set.final_path(&file);
-    set.commit()?;
+    crate::commit_set(set)?;
     let mut result = results.into_iter().next().context("no joint learned")?;
     result.seconds = start.elapsed().as_secs_f64();
     if args.learn.json {
@@ -568,7 +594,27 @@ pub fn run_joint(args: &PipelineArgs) -> Result<()> {
     } else {
         crate::print(markdown(std::slice::from_ref(&result)))?;
     }
-    eprintln!("saved {} ({:.1} s)", shown_path(&path), result.seconds);
+    crate::note!("saved {} ({:.1} s)", shown_path(&path), result.seconds);
+    Ok(())
+}
+
+/// Refuses to add `model` to a set whose `carried` models (files of `set`'s target) were
+/// learned from another data set or by another method: the set would then fit no skeleton,
+/// or mix two kinds of limits.
+fn check_joins(set: &SetWriter, carried: &[String], model: &JointModel) -> Result<()> {
+    let kind = |m: &JointModel| format!("{} limits of {}", m.mode(), m.provenance().dataset);
+    for name in carried.iter().filter(|n| n.ends_with(".jlim") && !n.contains('/')) {
+        let other = JointModel::load(set.target().join(name))?;
+        if other.provenance().dataset != model.provenance().dataset || other.mode() != model.mode() {
+            bail!(
+                "{}: {name} holds {}, and {} is learned as {}; a set holds one kind, so pass another --out, or --maps of the set's kind",
+                shown_path(set.target()),
+                kind(&other),
+                model.joint(),
+                kind(model)
+            );
+        }
+    }
     Ok(())
 }
 
@@ -593,22 +639,23 @@ pub fn run_table(args: &TableArgs) -> Result<()> {
         let models = source_models(args.learn.data.as_deref(), args.learn.maps.as_ref(), None)?;
         learn_all(&args.learn, &models, &command, &set)
     })?;
-    let out = set.commit()?.dir;
+    let out = crate::commit_set(set)?.dir;
     let seconds = start.elapsed().as_secs_f64();
     if args.learn.json {
         crate::print(format_args!("{}\n", serde_json::to_string(&TableJson { joints: &results, seconds })?))?;
     } else {
+        let sizes = results.first().map_or(0, |r| r.sizes.len());
         crate::print(format_args!(
-            "{}\n{} joints × {} sizes × {} networks, seed {}, {} threads: {seconds:.0} s.\n",
+            "{}\n{} joints × {} × {}, seed {}, {}: {seconds:.0} s.\n",
             markdown(&results),
             results.len(),
-            args.learn.hidden.len(),
-            args.learn.ensemble,
+            joint_limits::counted(sizes, "size"),
+            joint_limits::counted(args.learn.ensemble, "network"),
             args.learn.seed,
-            pool.current_num_threads()
+            joint_limits::counted(pool.current_num_threads(), "thread")
         ))?;
     }
-    eprintln!("saved {} models in {} ({seconds:.1} s)", results.len(), shown_path(&out));
+    crate::note!("saved {} models in {} ({seconds:.1} s)", results.len(), shown_path(&out));
     Ok(())
 }
 
@@ -744,5 +791,98 @@ mod tests {
         let leg = cmu.models().find(|m| m.joint() == "RightUpLeg").expect("CMU's RightUpLeg");
         assert!(paper_row(leg.joint()).is_some());
         assert_eq!(paper_row_of(leg).map(|r| r.joint), None);
+        // A calibrated map is another region than the paper's.
+        let calibrated = load("h36m/calibrated");
+        let leg = calibrated.models().find(|m| m.joint() == "RightUpLeg").expect("RightUpLeg");
+        assert_eq!(paper_row_of(leg).map(|r| r.joint), None);
+    }
+
+    #[test]
+    fn counts_are_bounded_where_a_slip_would_exhaust_memory_or_threads() {
+        #[derive(clap::Parser)]
+        struct Cli {
+            #[command(flatten)]
+            learn: LearnArgs,
+        }
+        let parse = |args: &[&str]| <Cli as clap::Parser>::try_parse_from([&["x"], args].concat()).map(|c| c.learn);
+        let ok = parse(&["--hidden", "1,1024", "--ensemble", "1000", "--threads", "256", "--epochs", "10000"]).unwrap();
+        assert_eq!((ok.hidden, ok.ensemble, ok.threads, ok.epochs), (vec![1, 1024], 1000, Some(256), 10_000));
+        for bad in [
+            ["--hidden", "4,1025"],
+            ["--hidden", "0"],
+            ["--ensemble", "1001"],
+            ["--threads", "257"],
+            ["--threads", "0"],
+            ["--epochs", "10001"],
+        ] {
+            let e = parse(&bad).unwrap_err().to_string();
+            assert!(e.contains("is not in 1.."), "{bad:?}: {e}");
+        }
+    }
+
+    #[test]
+    fn a_map_too_small_for_the_samples_says_to_draw_more() {
+        #[derive(clap::Parser)]
+        struct Cli {
+            #[command(flatten)]
+            learn: LearnArgs,
+        }
+        let args = <Cli as clap::Parser>::try_parse_from(["x", "--samples", "4000"]).unwrap().learn;
+        let mut b = joint_limits::LookupMapBuilder::new(Grid::PAPER);
+        b.add(joint_limits::SwingTwist::from_degrees(10.0, 5.0, 0.0));
+        let s = Skeleton::h36m();
+        let spec = joint_limits::JointSpec::from_skeleton(&s, s.index_of("Head").unwrap()).unwrap();
+        let model = JointModel::from_map(spec, b.build(), Provenance::default());
+        let e = learn_joint(&args, &model, &indicatif::ProgressBar::hidden()).unwrap_err().to_string();
+        assert!(e.starts_with("Head: the map's valid region is too small for --samples 4000: "), "{e}");
+        assert!(e.ends_with("pass a larger --samples, or check that the map is not empty"), "{e}");
+    }
+
+    #[test]
+    fn a_joint_named_in_the_wrong_case_is_pointed_to() {
+        let e = source_models(None, None, Some("rightupleg")).unwrap_err().to_string();
+        assert!(e.contains("no map of joint 'rightupleg'; did you mean RightUpLeg? its joints are: "), "{e}");
+    }
+
+    #[test]
+    fn the_json_row_holds_every_size_s_best_validation_accuracy() {
+        let row = JointResult {
+            joint: "Head".into(),
+            hidden: 8,
+            accuracy: 97.5,
+            false_positive: 1.0,
+            false_negative: 1.5,
+            seconds: 2.0,
+            paper: None,
+            sizes: vec![size(4, 96.25), size(8, 97.5)],
+        };
+        let json = serde_json::to_value(&row).unwrap();
+        assert_eq!(
+            json["best_validation_by_size"],
+            serde_json::json!([{"hidden": 4, "accuracy": 96.25}, {"hidden": 8, "accuracy": 97.5}])
+        );
+    }
+
+    #[test]
+    fn one_joint_is_not_added_to_a_set_of_another_data_set_or_method() {
+        let root = tempfile::tempdir().unwrap();
+        let out = root.path().join("set");
+        let cmu = "cmu/paper".parse::<LimitsArg>().unwrap().load().unwrap();
+        let files: Vec<(String, Vec<u8>)> =
+            cmu.models().map(|m| (format!("{}.jlim", m.joint()), m.to_bytes().unwrap())).collect();
+        joint_limits::write_set(&out, files.iter().map(|(n, b)| (n.as_str(), b.as_slice()))).unwrap();
+        let h36m = source_models(None, None, Some("Head")).unwrap();
+        let set = SetWriter::create(&out).unwrap();
+        let carried = set.carry_existing(&["Head.jlim"]).unwrap();
+        let e = check_joins(&set, &carried, &h36m[0]).unwrap_err().to_string();
+        assert!(
+            e.contains("holds paper limits of CMU exp maps, and Head is learned as paper limits of Human3.6M exp maps"),
+            "{e}"
+        );
+        let cmu_head = cmu.get("Head").unwrap();
+        check_joins(&set, &carried, cmu_head).unwrap();
+        let calibrated = "cmu/calibrated".parse::<LimitsArg>().unwrap().load().unwrap();
+        let e = check_joins(&set, &carried, calibrated.get("Head").unwrap()).unwrap_err().to_string();
+        assert!(e.contains("and Head is learned as calibrated limits of CMU exp maps"), "{e}");
     }
 }

@@ -357,16 +357,35 @@ pub fn tradeoffs(evaluations: &[crate::eval::Evaluation], dir: &Path) -> Result<
 }
 
 /// Checks that `dir` can take pictures before the work that draws them: it is a folder, or does
-/// not exist yet.
+/// not exist yet and the nearest part of its path that exists is a folder.
 ///
 /// # Errors
-/// If `dir` exists and is not a folder.
+/// If `dir`, or the nearest of its parents that exists, is not a folder.
 pub fn check_folder(dir: &Path) -> Result<()> {
-    match std::fs::metadata(dir) {
-        Ok(m) if !m.is_dir() => {
-            bail!("{}: not a folder; expected a folder to write the pictures into", shown_path(dir))
+    // The nearest part of the path that exists must be a folder, or the folder cannot be made.
+    let existing =
+        dir.ancestors().filter(|p| !p.as_os_str().is_empty()).find_map(|p| Some((p, std::fs::metadata(p).ok()?)));
+    match existing {
+        Some((p, m)) if !m.is_dir() => {
+            bail!("{}: not a folder; expected a folder to write the pictures into", shown_path(p))
         }
         _ => Ok(()),
+    }
+}
+
+/// Checks that no picture of `names` has a folder in its place in `dir`: a rename over a folder
+/// fails, so such a target is refused before any picture is drawn or written.
+///
+/// # Errors
+/// If `dir/NAME` is a folder for a name of `names`.
+pub fn check_targets<'a>(dir: &Path, names: impl IntoIterator<Item = &'a str>) -> Result<()> {
+    match names.into_iter().find(|name| dir.join(name).is_dir()) {
+        Some(name) => bail!(
+            "{}: cannot write the pictures: {} is a folder; expected a picture file or none; none was replaced",
+            shown_path(dir),
+            shown(name)
+        ),
+        None => Ok(()),
     }
 }
 
@@ -396,12 +415,7 @@ pub fn write_pictures(dir: &Path, pictures: &[(String, Vec<u8>)]) -> Result<()> 
         };
         anyhow::anyhow!("{}: cannot write the pictures: {e}; {replaced}", shown_path(dir))
     };
-    // A rename within one folder fails where the target cannot be replaced, as a folder of its
-    // name: checked for all before anything is written, so that such a failure leaves every
-    // picture as it was.
-    if let Some((name, _)) = pictures.iter().find(|(name, _)| dir.join(name).is_dir()) {
-        return Err(fail(&format!("{} is a folder; expected a picture file or none", shown(name)), 0));
-    }
+    check_targets(dir, pictures.iter().map(|(name, _)| name.as_str()))?;
     let written = pictures.par_iter().try_for_each(|(name, bytes)| {
         let write = || -> std::io::Result<()> {
             let mut f = std::fs::File::create(tmp(name))?;
@@ -595,6 +609,17 @@ mod tests {
         let s = Skeleton::h36m();
         let spec = JointSpec::from_skeleton(&s, s.index_of("Spine").unwrap()).unwrap();
         JointModel::from_map(spec, b.build(), Provenance::default())
+    }
+
+    #[test]
+    fn a_picture_folder_under_a_file_is_refused_naming_the_file() {
+        let root = tempfile::tempdir().unwrap();
+        let file = root.path().join("afile");
+        std::fs::write(&file, "x").unwrap();
+        let e = check_folder(&file.join("sub/deeper")).unwrap_err().to_string();
+        assert_eq!(e, format!("{}: not a folder; expected a folder to write the pictures into", file.display()));
+        check_folder(&root.path().join("new/deeper")).unwrap();
+        check_folder(root.path()).unwrap();
     }
 
     /// The decoded PNG's size and the share of its pixels close to `colour`.

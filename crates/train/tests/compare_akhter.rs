@@ -291,3 +291,61 @@ fn the_command_prints_the_json_contract_and_explains_its_figures() {
     assert!(!missing.status.success());
     assert!(String::from_utf8_lossy(&missing.stderr).contains("pass --model DIR"));
 }
+
+/// Arguments checked before the work, and outputs written only when everything succeeded.
+#[test]
+fn bad_subjects_and_output_folders_are_refused_before_the_work_and_the_set_is_written_last() {
+    let dir = tempfile::tempdir().unwrap();
+    let (release, data) = (dir.path().join("akhter"), dir.path().join("h36m"));
+    write_release(&release);
+    write_h36m(&data);
+    let error = |args: &CompareArgs| format!("{:#}", compare(args).unwrap_err());
+    let mut unknown = small_args(&release, &data);
+    unknown.subjects = vec!["S1".into(), "S99".into()];
+    assert!(
+        error(&unknown).ends_with("no files of the subject(s) S99; its subjects are S1, S8"),
+        "{}",
+        error(&unknown)
+    );
+    unknown.subjects = vec!["S1".into(), "S1".into()];
+    assert_eq!(error(&unknown), "the subject S1 is named twice; name each once");
+
+    // A set saved earlier, then runs that must leave it as it was.
+    let saved = dir.path().join("limits");
+    let mut first = small_args(&release, &data);
+    first.out = Some(saved.clone());
+    compare(&first).unwrap();
+    let before: Vec<Vec<u8>> = ["LeftArm.jlim", "LeftShoulder.jlim", "RightUpLeg.jlim"]
+        .map(|f| std::fs::read(saved.join(f)).unwrap())
+        .to_vec();
+    let mut again = small_args(&release, &data);
+    again.out = Some(saved.clone());
+    again.seed = 7;
+    // Pictures into the set, and a picture's name taken by a folder: refused at once.
+    again.plot = Some(saved.join("plots"));
+    assert!(error(&again).contains("lies in the --out set, which holds only limits"), "{}", error(&again));
+    let plots = dir.path().join("plots");
+    std::fs::create_dir_all(plots.join("LeftArm_swing_regions.png")).unwrap();
+    again.plot = Some(plots.clone());
+    assert!(error(&again).contains("LeftArm_swing_regions.png is a folder"), "{}", error(&again));
+    // A held-out subject whose data cannot be read fails after the training: the set stays.
+    std::fs::write(data.join("S8").join("walking_2.txt"), "1 2 3\n").unwrap();
+    again.plot = None;
+    assert!(error(&again).contains("walking_2.txt"), "{}", error(&again));
+    let after: Vec<Vec<u8>> = ["LeftArm.jlim", "LeftShoulder.jlim", "RightUpLeg.jlim"]
+        .map(|f| std::fs::read(saved.join(f)).unwrap())
+        .to_vec();
+    assert!(before == after, "the saved set was replaced by a run that failed");
+}
+
+/// A pose whose bones have no length cannot be judged, so its bones are not counted as judged.
+#[test]
+fn bones_the_method_cannot_judge_are_not_counted_as_judged() {
+    let dir = tempfile::tempdir().unwrap();
+    let release = dir.path().join("akhter");
+    write_release(&release);
+    std::fs::write(release.join("testingSet.json.gz"), testing_set_json(&[STATIC, [[1.0, 2.0, 3.0]; 17]])).unwrap();
+    let model = joint_limits_akhter::AkhterModel::load(&release).unwrap();
+    let ts = train::compare::testing_set_figure(&model, &release).unwrap();
+    assert_eq!((ts.poses, ts.judged_bones, ts.valid_bones), (2, 11, 11), "{ts:?}");
+}

@@ -443,3 +443,17 @@ fn a_data_folder_named_with_control_characters_is_shown_escaped_in_train_s_own_m
     assert!(err.contains(&expected), "{err:?}");
     assert!(!err.trim_end().chars().any(char::is_control), "{err:?}");
 }
+
+#[test]
+fn help_to_a_full_disk_is_an_error_and_a_full_stderr_never_panics() {
+    let Ok(full) = std::fs::OpenOptions::new().write(true).open("/dev/full") else { return };
+    for args in [&["--help"][..], &["maps", "--help"], &["--version"]] {
+        let out = train().args(args).stdout(full.try_clone().unwrap()).output().unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(1), "{args:?}: {err}");
+        assert!(err.starts_with("error: cannot write to stdout: "), "{args:?}: {err}");
+    }
+    // The error message is lost, not the exit status: 1, not a panic's 101.
+    let out = train().args(["--joint", "Nope"]).stderr(full).output().unwrap();
+    assert_eq!(out.status.code(), Some(1));
+}
