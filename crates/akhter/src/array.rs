@@ -10,6 +10,13 @@ pub(crate) const COLUMN_MAJOR: &str = "column-major (MATLAB)";
 /// Most dimensions accepted in a shape (the release's largest array has four).
 const MAX_DIMS: usize = 8;
 
+/// Most values of an array stored while its `shape` is not yet known (a `data` before its
+/// `shape`); once the shape is read, no more than it allows are stored. The largest array the
+/// readers keep from the release is the testing set's `S`, 3000 × 18 = 54,000 values (the
+/// model's largest kept cells, of `sepPlane` and `bounds`, hold 121 × 61 × 4 = 29,524): 2^20
+/// values (8 MB) leave a margin of 19 and still hold a model of 0.5° bins (721 × 361 × 4).
+pub(crate) const MAX_UNSHAPED_VALUES: usize = 1 << 20;
+
 /// Characters of a string from the file quoted in an error message.
 const ECHO_CHARS: usize = 40;
 
@@ -60,13 +67,26 @@ pub(crate) fn read_array<R: Read>(r: &mut JsonReader<R>, field: &str, keep: bool
                 if count.is_some() {
                     return Err(duplicate());
                 }
+                // Store no more than the shape allows (the rest are only counted, for the
+                // length error), or than the cap while the shape is unknown.
+                let room = match &shape {
+                    _ if !keep => 0,
+                    Some(s) => s.iter().try_fold(1usize, |acc, &d| acc.checked_mul(d)).unwrap_or(0),
+                    None => MAX_UNSHAPED_VALUES,
+                };
                 r.begin_array()?;
                 let mut n = 0;
                 let mut first = true;
                 while let Next::Element = r.next(first)? {
                     first = false;
-                    if keep {
+                    if n < room {
                         data.push(r.number()?);
+                    } else if keep && shape.is_none() {
+                        return Err(AkhterError::TooLarge {
+                            file: r.file().to_owned(),
+                            field: field.to_owned(),
+                            limit: MAX_UNSHAPED_VALUES,
+                        });
                     } else {
                         r.skip_number()?;
                     }
@@ -250,5 +270,51 @@ mod tests {
         );
         let e = parse(r#"{"shape": [1], "order": "a\u001bb\u0085", "data": [1]}"#, true).unwrap_err();
         assert_eq!(e.to_string(), r#"t.json: x.order is "a\u{1b}b\u{85}", expected "column-major (MATLAB)""#);
+    }
+
+    /// Values past the count the shape allows were stored until the array closed: 2 M zeros
+    /// under shape [3, 17] held 16 MB before the length error.
+    #[test]
+    fn values_past_the_shape_are_counted_not_stored() {
+        let mut input = crate::test_support::Repeat::new(&[
+            (r#"{"shape": [3, 17], "order": "column-major (MATLAB)", "data": [0"#, 1),
+            (", 0", 1_999_999),
+            ("]}", 1),
+        ]);
+        let (e, peak) = crate::test_support::peak_during(|| {
+            read_array(&mut JsonReader::new(&mut input, "t.json"), "x", true).unwrap_err()
+        });
+        assert_eq!(e.to_string(), "t.json: x.data holds 2000000 values, its shape says 51");
+        assert!(peak < 200_000, "held {peak} bytes");
+    }
+
+    /// With `data` before `shape` nothing bounds the values but this cap.
+    #[test]
+    fn data_before_its_shape_is_capped() {
+        let mut input = crate::test_support::Repeat::new(&[
+            (r#"{"data": [0"#, 1),
+            (", 0", MAX_UNSHAPED_VALUES),
+            (r#"], "shape": [1], "order": "column-major (MATLAB)"}"#, 1),
+        ]);
+        let (e, peak) = crate::test_support::peak_during(|| {
+            read_array(&mut JsonReader::new(&mut input, "t.json"), "x", true).unwrap_err()
+        });
+        assert_eq!(
+            e.to_string(),
+            format!(
+                "t.json: x.data holds more than {MAX_UNSHAPED_VALUES} values before x.shape; expected the shape \
+                 first for an array this large (the largest the release's readers keep holds 54000 values)"
+            )
+        );
+        assert!(peak < 20 * MAX_UNSHAPED_VALUES, "held {peak} bytes");
+        // Under the cap, the order of the fields does not matter.
+        let n = MAX_UNSHAPED_VALUES;
+        let mut input = crate::test_support::Repeat::new(&[
+            (r#"{"data": [1"#, 1),
+            (", 0", n - 1),
+            (&format!(r#"], "shape": [{n}], "order": "column-major (MATLAB)"}}"#), 1),
+        ]);
+        let a = read_array(&mut JsonReader::new(&mut input, "t.json"), "x", true).unwrap();
+        assert_eq!((a.shape, a.data.len(), a.data[0]), (vec![n], n, 1.0));
     }
 }

@@ -67,6 +67,17 @@ pub enum AkhterError {
         /// The number of values found.
         found: usize,
     },
+    /// An array's `data` comes before its `shape` and holds more values than are stored
+    /// without knowing the shape ([`limit`](Self::TooLarge::limit), far above any array of the
+    /// release).
+    TooLarge {
+        /// The file.
+        file: String,
+        /// The field.
+        field: String,
+        /// The most values stored before the shape is known.
+        limit: usize,
+    },
     /// A value is not what the field needs (a NaN or infinity where a finite number is needed,
     /// a non-integer shape, a logical map entry that is not 0 or 1, an unknown array order).
     Value {
@@ -115,6 +126,7 @@ impl AkhterError {
             | Self::DuplicateField { file, .. }
             | Self::Shape { file, .. }
             | Self::DataLength { file, .. }
+            | Self::TooLarge { file, .. }
             | Self::Value { file, .. }
             | Self::Topology { file, .. }
             | Self::CellCount { file, .. } => file,
@@ -138,6 +150,11 @@ impl fmt::Display for AkhterError {
                 Some(n) => write!(f, "{file}: {field}.data holds {found} values, its shape says {n}"),
                 None => write!(f, "{file}: {field}.shape overflows (data holds {found} values)"),
             },
+            Self::TooLarge { file, field, limit } => write!(
+                f,
+                "{file}: {field}.data holds more than {limit} values before {field}.shape; expected the shape first \
+                 for an array this large (the largest the release's readers keep holds 54000 values)"
+            ),
             Self::Value { file, field, expected, found } => {
                 write!(f, "{file}: {field} is {found}, expected {expected}")
             }

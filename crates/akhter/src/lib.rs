@@ -58,6 +58,8 @@ pub mod h36m;
 mod json;
 mod model;
 mod skeleton;
+#[cfg(test)]
+mod test_support;
 mod testing_set;
 mod valid;
 
