@@ -20,13 +20,18 @@ pub(crate) const MAX_UNSHAPED_VALUES: usize = 1 << 20;
 /// Characters of a string from the file quoted in an error message.
 const ECHO_CHARS: usize = 40;
 
-/// `text` from the file for an error message: quoted with control characters escaped, and cut
-/// at [`ECHO_CHARS`] characters followed by its length when longer, so that a message stays
-/// short whatever the file holds.
-fn echo(text: &str) -> String {
-    match text.char_indices().nth(ECHO_CHARS) {
-        None => format!("{text:?}"),
-        Some((cut, _)) => format!("{:?}… ({} bytes)", &text[..cut], text.len()),
+/// Bytes of an `order` string kept: room for [`ECHO_CHARS`] characters of up to four bytes,
+/// and one more to tell that it was cut.
+const ORDER_BYTES: usize = 4 * (ECHO_CHARS + 1);
+
+/// A string from the file, of which `kept` was kept of `len` bytes, for an error message:
+/// quoted with control characters escaped, and cut at [`ECHO_CHARS`] characters followed by
+/// its length when longer, so that a message stays short whatever the file holds.
+fn echo(kept: &str, len: usize) -> String {
+    match kept.char_indices().nth(ECHO_CHARS) {
+        None if kept.len() == len => format!("{kept:?}"),
+        None => format!("{kept:?}… ({len} bytes)"),
+        Some((cut, _)) => format!("{:?}… ({len} bytes)", &kept[..cut]),
     }
 }
 
@@ -45,7 +50,8 @@ pub(crate) struct MatArray {
 /// stored (for cells the method never reads).
 pub(crate) fn read_array<R: Read>(r: &mut JsonReader<R>, field: &str, keep: bool) -> Result<MatArray, AkhterError> {
     let mut shape: Option<Vec<usize>> = None;
-    let mut order: Option<String> = None;
+    // The order's start and its length: only the one value is accepted.
+    let mut order: Option<(String, usize)> = None;
     let mut data: Vec<f64> = Vec::new();
     let mut count: Option<usize> = None;
     r.object(|r, key| {
@@ -61,7 +67,7 @@ pub(crate) fn read_array<R: Read>(r: &mut JsonReader<R>, field: &str, keep: bool
                 if order.is_some() {
                     return Err(duplicate());
                 }
-                order = Some(r.string()?);
+                order = Some(r.string_prefix(ORDER_BYTES)?);
             }
             "data" => {
                 if count.is_some() {
@@ -103,12 +109,12 @@ pub(crate) fn read_array<R: Read>(r: &mut JsonReader<R>, field: &str, keep: bool
     let shape = shape.ok_or_else(|| missing("shape"))?;
     let order = order.ok_or_else(|| missing("order"))?;
     let count = count.ok_or_else(|| missing("data"))?;
-    if order != COLUMN_MAJOR {
+    if order.0 != COLUMN_MAJOR || order.1 != COLUMN_MAJOR.len() {
         return Err(AkhterError::Value {
             file: file.to_owned(),
             field: format!("{field}.order"),
             expected: "\"column-major (MATLAB)\"",
-            found: echo(&order),
+            found: echo(&order.0, order.1),
         });
     }
     let expected = shape.iter().try_fold(1usize, |acc, &d| acc.checked_mul(d));
@@ -316,5 +322,60 @@ mod tests {
         ]);
         let a = read_array(&mut JsonReader::new(&mut input, "t.json"), "x", true).unwrap();
         assert_eq!((a.shape, a.data.len(), a.data[0]), (vec![n], n, 1.0));
+    }
+
+    /// The order string was read whole: 20 MB of it held 20 MB (the probe's 600 MB, 591 MB).
+    #[test]
+    fn a_long_order_is_kept_short() {
+        let mut input = crate::test_support::Repeat::new(&[
+            (r#"{"shape": [1], "data": [1], "order": ""#, 1),
+            ("row-major ", 2_000_000),
+            (r#""}"#, 1),
+        ]);
+        let (e, peak) = crate::test_support::peak_during(|| {
+            read_array(&mut JsonReader::new(&mut input, "t.json"), "x", true).unwrap_err()
+        });
+        assert_eq!(
+            e.to_string(),
+            format!(
+                r#"t.json: x.order is "{}"… (20000000 bytes), expected "column-major (MATLAB)""#,
+                &"row-major ".repeat(4)
+            )
+        );
+        assert!(peak < 200_000, "held {peak} bytes");
+        // Cut inside a four-byte character, the message still shows 40 characters.
+        let long = "😀".repeat(100);
+        let e = parse(&format!(r#"{{"shape": [1], "order": "{long}", "data": [1]}}"#), true).unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            format!(r#"t.json: x.order is "{}"… (400 bytes), expected "column-major (MATLAB)""#, "😀".repeat(40))
+        );
+        // What is kept must be UTF-8; past the kept bytes the string is only skipped.
+        let order = |text: &[u8]| {
+            let json = [&br#"{"shape": [1], "data": [1], "order": ""#[..], text, b"\"}"].concat();
+            read_array(&mut JsonReader::new(&json[..], "t.json"), "x", true).unwrap_err()
+        };
+        for bad in [b"a\xffb".to_vec(), [&b"a\xff"[..], &[b'a'; 300]].concat()] {
+            assert!(matches!(order(&bad), AkhterError::Syntax { expected: "a string in UTF-8", .. }));
+        }
+        assert!(matches!(order(&[&[b'a'; 300][..], b"\xff"].concat()), AkhterError::Value { .. }));
+        // The column-major text followed by more is not it.
+        let e = parse(&format!(r#"{{"shape": [1], "order": "{COLUMN_MAJOR}{long}", "data": [1]}}"#), true);
+        assert!(matches!(e, Err(AkhterError::Value { .. })));
+    }
+
+    /// Object keys were read whole: a 20 MB unknown key held 20 MB (the probe's 600 MB,
+    /// 592 MB). It is skipped like any unknown key.
+    #[test]
+    fn a_long_key_is_skipped_without_being_held() {
+        let mut input = crate::test_support::Repeat::new(&[
+            (r#"{"shape": [2], ""#, 1),
+            ("shape", 4_000_000),
+            (r#"": 1, "order": "column-major (MATLAB)", "data": [1, 2]}"#, 1),
+        ]);
+        let (a, peak) =
+            crate::test_support::peak_during(|| read_array(&mut JsonReader::new(&mut input, "t.json"), "x", true));
+        assert_eq!(a.unwrap().data, [1.0, 2.0]);
+        assert!(peak < 200_000, "held {peak} bytes");
     }
 }

@@ -12,6 +12,9 @@ use std::io::Read;
 const BUFFER: usize = 1 << 16;
 /// Longest number token accepted (the release writes at most 24 characters).
 const MAX_NUMBER: usize = 64;
+/// Longest object key kept whole: longer than any key the readers know (`avgBone_Lengths`,
+/// 15 bytes), so that a longer key, kept cut, matches none and is skipped.
+const MAX_KEY: usize = 64;
 /// Deepest nesting skipped; the release nests four levels.
 const MAX_DEPTH: usize = 64;
 
@@ -128,7 +131,7 @@ impl<R: Read> JsonReader<R> {
             return Ok(());
         }
         loop {
-            let key = self.string()?;
+            let key = self.key()?;
             self.expect(b':', "':' after an object key")?;
             member(self, key)?;
             match self.skip_whitespace()? {
@@ -164,20 +167,52 @@ impl<R: Read> JsonReader<R> {
         }
     }
 
-    /// Reads a string.
-    pub(crate) fn string(&mut self) -> Result<String, AkhterError> {
-        let mut out = Vec::new();
-        self.string_into(Some(&mut out))?;
-        String::from_utf8(out).map_err(|_| self.syntax("a string in UTF-8"))
+    /// Reads a string, keeping at most `limit` bytes of it: the kept text (cut at a character
+    /// boundary) and the whole string's length in bytes, so that a long string costs no
+    /// memory. The kept bytes must be UTF-8.
+    pub(crate) fn string_prefix(&mut self, limit: usize) -> Result<(String, usize), AkhterError> {
+        let mut kept = Vec::new();
+        let len = self.string_into(Some((&mut kept, limit)))?;
+        match String::from_utf8(kept) {
+            Ok(text) => Ok((text, len)),
+            // Cut inside a character: keep the ones before it.
+            Err(e) if len > limit && e.utf8_error().error_len().is_none() => {
+                let valid = e.utf8_error().valid_up_to();
+                let mut bytes = e.into_bytes();
+                bytes.truncate(valid);
+                Ok((String::from_utf8(bytes).map_err(|_| self.syntax("a string in UTF-8"))?, len))
+            }
+            Err(_) => Err(self.syntax("a string in UTF-8")),
+        }
     }
 
-    fn string_into(&mut self, mut out: Option<&mut Vec<u8>>) -> Result<(), AkhterError> {
+    /// Reads an object key: whole when it is at most [`MAX_KEY`] bytes, else its start and an
+    /// ellipsis, which match no key the readers know.
+    fn key(&mut self) -> Result<String, AkhterError> {
+        let (mut key, len) = self.string_prefix(MAX_KEY)?;
+        if len > key.len() {
+            key.push('…');
+        }
+        Ok(key)
+    }
+
+    /// Reads a string, unescaped, keeping its bytes in `out` up to the limit given with it;
+    /// returns the string's length in bytes.
+    fn string_into(&mut self, mut out: Option<(&mut Vec<u8>, usize)>) -> Result<usize, AkhterError> {
+        let mut len = 0usize;
+        let mut keep = |len: &mut usize, bytes: &[u8]| {
+            *len = len.saturating_add(bytes.len());
+            if let Some((o, limit)) = out.as_mut() {
+                let room = limit.saturating_sub(o.len());
+                o.extend_from_slice(&bytes[..bytes.len().min(room)]);
+            }
+        };
         self.expect(b'"', "'\"' opening a string")?;
         loop {
             let Some(b) = self.peek()? else { return Err(self.syntax("'\"' closing a string")) };
             self.bump(b);
             let byte = match b {
-                b'"' => return Ok(()),
+                b'"' => return Ok(len),
                 b'\\' => {
                     let Some(e) = self.peek()? else { return Err(self.syntax("an escape after '\\'")) };
                     self.bump(e);
@@ -189,7 +224,8 @@ impl<R: Read> JsonReader<R> {
                         b'r' => b'\r',
                         b't' => b'\t',
                         b'u' => {
-                            self.unicode_escape(out.as_deref_mut())?;
+                            let c = self.unicode_escape()?;
+                            keep(&mut len, c.encode_utf8(&mut [0; 4]).as_bytes());
                             continue;
                         }
                         _ => return Err(self.syntax("a valid escape after '\\'")),
@@ -198,14 +234,13 @@ impl<R: Read> JsonReader<R> {
                 0..=0x1f => return Err(self.syntax("no control character inside a string")),
                 _ => b,
             };
-            if let Some(o) = out.as_deref_mut() {
-                o.push(byte);
-            }
+            keep(&mut len, &[byte]);
         }
     }
 
-    /// The four hex digits after `\u` (and a second `\uXXXX` for a surrogate pair).
-    fn unicode_escape(&mut self, out: Option<&mut Vec<u8>>) -> Result<(), AkhterError> {
+    /// The character of the four hex digits after `\u` (and a second `\uXXXX` for a
+    /// surrogate pair).
+    fn unicode_escape(&mut self) -> Result<char, AkhterError> {
         let first = self.hex4()?;
         let code = if (0xD800..0xDC00).contains(&first) {
             self.expect(b'\\', "the low half of a surrogate pair")?;
@@ -218,12 +253,7 @@ impl<R: Read> JsonReader<R> {
         } else {
             first
         };
-        let c = char::from_u32(code).ok_or_else(|| self.syntax("a valid unicode escape"))?;
-        if let Some(o) = out {
-            let mut tmp = [0; 4];
-            o.extend_from_slice(c.encode_utf8(&mut tmp).as_bytes());
-        }
-        Ok(())
+        char::from_u32(code).ok_or_else(|| self.syntax("a valid unicode escape"))
     }
 
     fn hex4(&mut self) -> Result<u32, AkhterError> {
@@ -392,7 +422,9 @@ impl<R: Read> JsonReader<R> {
                     first = true;
                     continue;
                 }
-                Some(b'"') => self.string_into(None)?,
+                Some(b'"') => {
+                    self.string_into(None)?;
+                }
                 Some(b't') => self.word(b"true")?,
                 Some(b'f') => self.word(b"false")?,
                 Some(b'n') => self.word(b"null")?,
@@ -508,7 +540,7 @@ mod tests {
                 }
                 Ok(())
             } else {
-                assert_eq!(r.string()?, "v");
+                assert_eq!(r.string_prefix(8)?, ("v".to_owned(), 1));
                 Ok(())
             }
         })
