@@ -1,10 +1,12 @@
 //! Errors of the model, static-pose and testing-set readers.
 
+use joint_limits::{FileKind, shown};
 use std::fmt;
 
 /// Why a file of the Akhter & Black release cannot be read.
 ///
-/// Every variant names the file (`file`: the path, or the name given to a `from_json` reader)
+/// Every variant names the file (`file`: the path as [`joint_limits::shown_path`] shows it, or
+/// the name given to a `from_json` reader; messages escape its control characters either way)
 /// and, where the problem is inside a field, the field in MATLAB notation: `sepPlane{2}` is
 /// the second cell of `sepPlane`, `sepPlane{2}.data[17]` its 18th number (counting from 0).
 #[derive(Debug)]
@@ -16,8 +18,22 @@ pub enum AkhterError {
         file: String,
         /// Line of the JSON text reached when the error happened (1-based; 0 before any byte).
         line: usize,
-        /// The underlying error.
+        /// The underlying error. Its text is part of the message, so it is not repeated as the
+        /// error's [`source`](std::error::Error::source).
         source: std::io::Error,
+    },
+    /// A folder where a file of the release was expected.
+    Folder {
+        /// The path.
+        file: String,
+    },
+    /// A named pipe, socket or device where a file of the release was expected: reading it
+    /// could block or never end, so it is not opened.
+    NotRegular {
+        /// The path.
+        file: String,
+        /// What it is.
+        kind: FileKind,
     },
     /// The text is not the JSON this reader accepts (JSON plus the `NaN`, `Infinity` and
     /// `-Infinity` tokens Python writes).
@@ -121,6 +137,8 @@ impl AkhterError {
     pub fn file(&self) -> &str {
         match self {
             Self::Io { file, .. }
+            | Self::Folder { file, .. }
+            | Self::NotRegular { file, .. }
             | Self::Syntax { file, .. }
             | Self::MissingField { file, .. }
             | Self::DuplicateField { file, .. }
@@ -136,43 +154,43 @@ impl AkhterError {
 
 impl fmt::Display for AkhterError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}: ", shown(self.file()))?;
         match self {
-            Self::Io { file, line, source } => write!(f, "{file}: line {line}: cannot read: {source}"),
-            Self::Syntax { file, line, column, expected } => {
-                write!(f, "{file}: line {line}, column {column}: expected {expected}")
+            Self::Io { line, source, .. } => write!(f, "line {line}: cannot read: {source}"),
+            Self::Syntax { line, column, expected, .. } => {
+                write!(f, "line {line}, column {column}: expected {expected}")
             }
-            Self::MissingField { file, field } => write!(f, "{file}: field {field} is missing"),
-            Self::DuplicateField { file, field } => write!(f, "{file}: field {field} is given twice"),
-            Self::Shape { file, field, expected, found } => {
-                write!(f, "{file}: {field} has shape {found:?}, expected {expected}")
+            Self::MissingField { field, .. } => write!(f, "field {field} is missing"),
+            Self::DuplicateField { field, .. } => write!(f, "field {field} is given twice"),
+            Self::Shape { field, expected, found, .. } => {
+                write!(f, "{field} has shape {found:?}, expected {expected}")
             }
-            Self::DataLength { file, field, expected, found } => match expected {
-                Some(n) => write!(f, "{file}: {field}.data holds {found} values, its shape says {n}"),
-                None => write!(f, "{file}: {field}.shape overflows (data holds {found} values)"),
+            Self::DataLength { field, expected, found, .. } => match expected {
+                Some(n) => write!(f, "{field}.data holds {found} values, its shape says {n}"),
+                None => write!(f, "{field}.shape overflows (data holds {found} values)"),
             },
-            Self::TooLarge { file, field, limit } => write!(
+            Self::TooLarge { field, limit, .. } => write!(
                 f,
-                "{file}: {field}.data holds more than {limit} values before {field}.shape; expected the shape first \
+                "{field}.data holds more than {limit} values before {field}.shape; expected the shape first \
                  for an array this large (the largest the release's readers keep holds 54000 values)"
             ),
-            Self::Value { file, field, expected, found } => {
-                write!(f, "{file}: {field} is {found}, expected {expected}")
+            Self::Folder { .. } => f.write_str("a folder, not a file; expected a file of Akhter & Black's release"),
+            Self::NotRegular { kind, .. } => {
+                write!(f, "{kind}, not a regular file; expected a file of Akhter & Black's release")
             }
-            Self::Topology { file, field, expected, found } => {
-                write!(f, "{file}: {field} is {found}, expected the release's skeleton {expected}")
+            Self::Value { field, expected, found, .. } => {
+                write!(f, "{field} is {found}, expected {expected}")
             }
-            Self::CellCount { file, field, expected, found } => {
-                write!(f, "{file}: {field} has {found} cells, expected {expected}")
+            Self::Topology { field, expected, found, .. } => {
+                write!(f, "{field} is {found}, expected the release's skeleton {expected}")
+            }
+            Self::CellCount { field, expected, found, .. } => {
+                write!(f, "{field} has {found} cells, expected {expected}")
             }
         }
     }
 }
 
-impl std::error::Error for AkhterError {
-    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
-        match self {
-            Self::Io { source, .. } => Some(source),
-            _ => None,
-        }
-    }
-}
+/// The message already holds the text of an I/O error, so no error is given as the source:
+/// a caller printing the chain (`{:#}` in `anyhow`) shows each cause once.
+impl std::error::Error for AkhterError {}

@@ -5,6 +5,7 @@ use crate::error::AkhterError;
 use crate::json::JsonReader;
 use crate::skeleton::{Bone, BoneKind, CHILDREN, EDGES, PARENTS};
 use joint_limits::glam::DVec3;
+use joint_limits::{FileKind, shown_path};
 use std::fs::File;
 use std::io::{BufRead, BufReader, Read};
 use std::path::{Path, PathBuf};
@@ -17,10 +18,18 @@ pub const STATIC_POSE_FILE: &str = "staticPose.json.gz";
 const MAX_AZIMUTH_BINS: usize = 3601;
 
 /// Opens a release file for the JSON reader, decompressing it when it starts with the gzip
-/// magic bytes (whatever its name).
+/// magic bytes (whatever its name). A folder, pipe or device in the file's place is refused
+/// before opening, since a pipe's open or read could block forever and a device's never end.
 pub(crate) fn open_json(path: &Path) -> Result<JsonReader<Box<dyn Read>>, AkhterError> {
-    let file = path.display().to_string();
+    let file = shown_path(path).to_string();
     let io = |source| AkhterError::Io { file: file.clone(), line: 0, source };
+    let meta = std::fs::metadata(path).map_err(io)?;
+    if meta.is_dir() {
+        return Err(AkhterError::Folder { file });
+    }
+    if let Some(kind) = FileKind::of_special(&meta.file_type()) {
+        return Err(AkhterError::NotRegular { file, kind });
+    }
     let mut input = BufReader::with_capacity(1 << 16, File::open(path).map_err(io)?);
     let gzip = input.fill_buf().map_err(io)?.starts_with(&[0x1f, 0x8b]);
     let raw: Box<dyn Read> = if gzip { Box::new(flate2::read::MultiGzDecoder::new(input)) } else { Box::new(input) };
@@ -368,5 +377,67 @@ impl<const N: usize> Fields<N> {
             Some(i) => Err(AkhterError::MissingField { file: file.to_owned(), field: self.names[i].into() }),
             None => Ok(self.values.map(Option::unwrap_or_default)),
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::io::Write;
+
+    /// The path was printed with `display()`: an escape sequence and a newline in a folder's
+    /// name reached the terminal raw and forged a line of their own.
+    #[test]
+    fn a_path_is_shown_escaped() {
+        let tmp = tempfile::tempdir().unwrap();
+        let dir = tmp.path().join("evil\x1b[2J\nS9");
+        std::fs::create_dir(&dir).unwrap();
+        let e = StaticPose::load(dir.join(STATIC_POSE_FILE)).unwrap_err();
+        let shown = format!("{}/evil\\u{{1b}}[2J\\nS9/{STATIC_POSE_FILE}", tmp.path().display());
+        assert_eq!(e.file(), shown);
+        assert!(e.to_string().starts_with(&format!("{shown}: line 0: cannot read: ")), "{e}");
+        // A name given to a reader is escaped in the message too.
+        let e = StaticPose::from_json(&b""[..], "a\x1bb\n").unwrap_err();
+        assert_eq!(e.to_string(), "a\\u{1b}b\\n: line 1, column 1: expected '{' opening an object");
+    }
+
+    /// A folder in a file's place failed with the operating system's "Is a directory" on the
+    /// first read, and a named pipe or `/dev/zero` was opened and read.
+    #[test]
+    fn a_folder_or_device_in_a_files_place_is_named() {
+        let tmp = tempfile::tempdir().unwrap();
+        let folder = tmp.path().join(STATIC_POSE_FILE);
+        std::fs::create_dir(&folder).unwrap();
+        let e = StaticPose::load(&folder).unwrap_err();
+        assert!(matches!(e, AkhterError::Folder { .. }), "{e:?}");
+        assert_eq!(
+            e.to_string(),
+            format!("{}: a folder, not a file; expected a file of Akhter & Black's release", folder.display())
+        );
+        #[cfg(unix)]
+        {
+            let e = crate::TestingSet::load("/dev/null").unwrap_err();
+            assert!(matches!(e, AkhterError::NotRegular { kind: FileKind::CharDevice, .. }), "{e:?}");
+            assert_eq!(
+                e.to_string(),
+                "/dev/null: a character device, not a regular file; expected a file of Akhter & Black's release"
+            );
+        }
+    }
+
+    /// The I/O error's text was printed twice by a caller showing the chain, once in the
+    /// message and once as its source.
+    #[test]
+    fn an_io_error_shows_its_cause_once() {
+        let tmp = tempfile::tempdir().unwrap();
+        let path = tmp.path().join(STATIC_POSE_FILE);
+        let mut gz = flate2::write::GzEncoder::new(Vec::new(), flate2::Compression::default());
+        gz.write_all(b"{}").unwrap();
+        let bytes = gz.finish().unwrap();
+        std::fs::write(&path, &bytes[..bytes.len() - 12]).unwrap();
+        let e = StaticPose::load(&path).unwrap_err();
+        let AkhterError::Io { source, .. } = &e else { panic!("{e:?}") };
+        assert_eq!(e.to_string(), format!("{}: line 1: cannot read: {source}", path.display()));
+        assert!(std::error::Error::source(&e).is_none());
     }
 }
