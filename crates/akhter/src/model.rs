@@ -16,6 +16,10 @@ pub const MODEL_FILE: &str = "jointAngleModel_v2.json.gz";
 pub const STATIC_POSE_FILE: &str = "staticPose.json.gz";
 /// Largest number of azimuth bins accepted (a bin of 0.1°); the release has 121.
 const MAX_AZIMUTH_BINS: usize = 3601;
+/// Longest vector of the files accepted where the method takes a length or normalises:
+/// `sqrt(x² + y² + z²)` overflows to infinity past about 1.3e154 (then `a` and `di` would pass
+/// the checks yet break every frame, a plane would become all zeros). The release's are below 100.
+const MAX_LENGTH: f64 = 1e154;
 
 /// Opens a release file for the JSON reader, decompressing it when it starts with the gzip
 /// magic bytes (whatever its name). A folder, pipe or device in the file's place is refused
@@ -81,13 +85,17 @@ impl StaticPose {
         di.expect_shape(&file, &[3, 16])?;
         di.expect_finite(&file)?;
         let a = DVec3::from_slice(&a.data);
-        if a.length() < 1e-6 {
+        if !(1e-6..=MAX_LENGTH).contains(&a.length()) {
             return Err(AkhterError::Value {
                 file,
                 field: "a".into(),
-                expected: "a non-zero vector",
-                found: format!("{a}"),
+                expected: "a non-zero vector shorter than 1e154",
+                found: vector(a),
             });
+        }
+        for k in 0..16 {
+            let d = DVec3::from_slice(&di.data[3 * k..3 * k + 3]);
+            check_length(&file, || format!("di(:, {})", k + 1), d, "a vector shorter than 1e154")?;
         }
         Ok(Self {
             points: std::array::from_fn(|p| DVec3::from_slice(&si.data[3 * p..3 * p + 3])),
@@ -217,11 +225,10 @@ impl AkhterModel {
         jmp.expect_finite(&file)?;
         let bin_deg = jmp.data[0];
         let per_turn = 360.0 / bin_deg;
-        #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
-        let azimuth_bins = per_turn as usize + 1;
-        if !(bin_deg > 0.0 && per_turn.fract() == 0.0 && (per_turn / 2.0).fract() == 0.0)
-            || azimuth_bins > MAX_AZIMUTH_BINS
-        {
+        // The range is checked before the conversion: a tiny bin's count of bins saturates it.
+        #[allow(clippy::cast_precision_loss)]
+        let in_range = bin_deg > 0.0 && per_turn <= (MAX_AZIMUTH_BINS - 1) as f64;
+        if !(in_range && per_turn.fract() == 0.0 && (per_turn / 2.0).fract() == 0.0) {
             return Err(AkhterError::Value {
                 file,
                 field: "jmp".into(),
@@ -229,6 +236,8 @@ impl AkhterModel {
                 found: format!("{bin_deg}"),
             });
         }
+        #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
+        let azimuth_bins = per_turn as usize + 1;
         let elevation_bins = (azimuth_bins - 1) / 2 + 1;
         let grid = [azimuth_bins, elevation_bins];
         for (name, list) in [("angleSprd", &angle_sprd), ("sepPlane", &sep_plane), ("E2", &e2), ("bounds", &bounds)] {
@@ -302,6 +311,14 @@ fn read_rules(file: &str, [plane, e2, bounds]: [&MatArray; 3], grid: [usize; 2])
         a.expect_no_infinity(file)?;
     }
     let n = na * ne;
+    for bin in 0..n {
+        // MATLAB notation of the bin's vector: `sepPlane{2}(4, 1, 1:3)`.
+        let at = |a: &MatArray, depth: &str| format!("{}({}, {}, {depth})", a.field, bin % na + 1, bin / na + 1);
+        let normal = DVec3::new(plane.data[bin], plane.data[bin + n], plane.data[bin + 2 * n]);
+        check_length(file, || at(plane, "1:3"), normal, "a normal shorter than 1e154, or NaN (no rule)")?;
+        let basis = DVec3::new(e2.data[bin], e2.data[bin + n], e2.data[bin + 2 * n]);
+        check_length(file, || at(e2, ":"), basis, "a vector shorter than 1e154, or NaN")?;
+    }
     Ok((0..n)
         .map(|bin| {
             let raw = [plane.data[bin], plane.data[bin + n], plane.data[bin + 2 * n], plane.data[bin + 3 * n]];
@@ -318,6 +335,24 @@ fn read_rules(file: &str, [plane, e2, bounds]: [&MatArray; 3], grid: [usize; 2])
             }
         })
         .collect())
+}
+
+/// Refuses `v` (the value of `field`) when it is longer than [`MAX_LENGTH`]; NaN passes.
+fn check_length(
+    file: &str,
+    field: impl FnOnce() -> String,
+    v: DVec3,
+    expected: &'static str,
+) -> Result<(), AkhterError> {
+    if v.length() > MAX_LENGTH {
+        return Err(AkhterError::Value { file: file.to_owned(), field: field(), expected, found: vector(v) });
+    }
+    Ok(())
+}
+
+/// A vector for a message, its numbers short (`1e308`, not 309 digits).
+fn vector(v: DVec3) -> String {
+    format!("[{:?}, {:?}, {:?}]", v.x, v.y, v.z)
 }
 
 fn check_edges(file: &str, edges: &MatArray) -> Result<(), AkhterError> {

@@ -339,3 +339,51 @@ fn a_right_hip_swing_reads_as_the_documented_direction() {
         assert!((got - want).length() < 1e-5, "swing ({s1}, {s2}): {got} vs {want}");
     }
 }
+
+/// A `jmp` below about 2e-17 made `360 / jmp` saturate the bin count: the message asked for
+/// a shape of 9223372036854775808 bins (and a debug build overflowed).
+#[test]
+fn a_tiny_bin_size_is_refused_as_a_bin_size() {
+    for (tiny, shown) in [("2e-17", "0.00000000000000002"), ("1e-300", &format!("{}", 1e-300))] {
+        let err = model_from(&damaged("\"jmp\"", "[90.0]", &format!("[{tiny}]"))).expect_err(tiny);
+        assert_eq!(
+            err.to_string(),
+            format!("model.json: jmp is {shown}, expected a bin size in degrees dividing 180, at least 0.1")
+        );
+    }
+}
+
+/// A vector so long that its length overflows passed as valid: `a` = [1e308, 1e308, 0] was
+/// accepted and changed every verdict; a plane's normal became all zeros.
+#[test]
+fn vectors_whose_length_overflows_are_refused() {
+    let pose = |a: &str| {
+        let text = static_pose_json();
+        let text = text.replacen("0.997478132770155, 0.0023234903366547, 0.0709364225065005", a, 1);
+        StaticPose::from_json(text.as_bytes(), "sp.json").expect_err(a).to_string()
+    };
+    assert_eq!(
+        pose("1e308, 1e308, 0"),
+        "sp.json: a is [1e308, 1e308, 0.0], expected a non-zero vector shorter than 1e154"
+    );
+    assert_eq!(pose("2e154, 0, 0"), "sp.json: a is [2e154, 0.0, 0.0], expected a non-zero vector shorter than 1e154");
+    // The first value of di.
+    let text = static_pose_json();
+    let start = text.find("\"di\"").unwrap();
+    let first = start + text[start..].find("\"data\": [").unwrap() + "\"data\": [".len();
+    let end = first + text[first..].find(',').unwrap();
+    let text = format!("{}1e200{}", &text[..first], &text[end..]);
+    let err = StaticPose::from_json(text.as_bytes(), "sp.json").unwrap_err().to_string();
+    assert!(err.starts_with("sp.json: di(:, 1) is [1e200, "), "{err}");
+    assert!(err.ends_with("], expected a vector shorter than 1e154"), "{err}");
+    let err = model_from(&damaged("\"sepPlane\"", "\"data\": [0.0", "\"data\": [1e200")).unwrap_err();
+    assert_eq!(
+        err.to_string(),
+        "model.json: sepPlane{2}(1, 1, 1:3) is [1e200, 0.0, 1.0], expected a normal shorter than 1e154, or NaN (no rule)"
+    );
+    let err = model_from(&damaged("\"E2\"", "\"data\": [1.0", "\"data\": [1e200")).unwrap_err();
+    assert_eq!(
+        err.to_string(),
+        "model.json: E2{2}(1, 1, :) is [1e200, 0.0, 0.0], expected a vector shorter than 1e154, or NaN"
+    );
+}
