@@ -36,8 +36,57 @@ pub(crate) fn open_json(path: &Path) -> Result<JsonReader<Box<dyn Read>>, Akhter
     }
     let mut input = BufReader::with_capacity(1 << 16, File::open(path).map_err(io)?);
     let gzip = input.fill_buf().map_err(io)?.starts_with(&[0x1f, 0x8b]);
-    let raw: Box<dyn Read> = if gzip { Box::new(flate2::read::MultiGzDecoder::new(input)) } else { Box::new(input) };
+    let raw: Box<dyn Read> = if gzip { Box::new(GzMembers::new(input)) } else { Box::new(input) };
     Ok(JsonReader::new(raw, &file))
+}
+
+/// The gzip members of a stream one after another, as `zcat` reads them, then optional zero
+/// padding (which block-copying tools append and `zcat` ignores). Other bytes after a member
+/// are an error saying so, not a second, "invalid gzip header".
+struct GzMembers<R: BufRead> {
+    /// The member being read; `None` once the stream ended.
+    member: Option<flate2::bufread::GzDecoder<R>>,
+}
+
+impl<R: BufRead> GzMembers<R> {
+    fn new(inner: R) -> Self {
+        Self { member: Some(flate2::bufread::GzDecoder::new(inner)) }
+    }
+}
+
+impl<R: BufRead> Read for GzMembers<R> {
+    fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
+        while let Some(member) = self.member.as_mut() {
+            let n = member.read(buf)?;
+            if n > 0 || buf.is_empty() {
+                return Ok(n);
+            }
+            // The member ended: another follows, or zero padding to the end, or nothing.
+            let Some(member) = self.member.take() else { break };
+            let mut inner = member.into_inner();
+            loop {
+                let rest = inner.fill_buf()?;
+                match rest.first() {
+                    None => return Ok(0),
+                    Some(0x1f) => {
+                        self.member = Some(flate2::bufread::GzDecoder::new(inner));
+                        break;
+                    }
+                    Some(0) if rest.iter().all(|&b| b == 0) => {
+                        let n = rest.len();
+                        inner.consume(n);
+                    }
+                    Some(_) => {
+                        return Err(std::io::Error::new(
+                            std::io::ErrorKind::InvalidData,
+                            "the bytes after the gzip stream are neither another gzip stream nor zero padding",
+                        ));
+                    }
+                }
+            }
+        }
+        Ok(0)
+    }
 }
 
 /// The release's static pose (`staticPose`): a reference 17-point pose and the fixed vectors
@@ -474,5 +523,35 @@ mod tests {
         let AkhterError::Io { source, .. } = &e else { panic!("{e:?}") };
         assert_eq!(e.to_string(), format!("{}: line 1: cannot read: {source}", path.display()));
         assert!(std::error::Error::source(&e).is_none());
+    }
+
+    /// A gzip followed by zero padding was refused as an "invalid gzip header: invalid gzip
+    /// header"; other bytes after it are now named as such.
+    #[test]
+    fn gzip_members_then_zero_padding_are_read() {
+        let tmp = tempfile::tempdir().unwrap();
+        let path = tmp.path().join(crate::TESTING_SET_FILE);
+        let gzip = |text: &str| {
+            let mut gz = flate2::write::GzEncoder::new(Vec::new(), flate2::Compression::default());
+            gz.write_all(text.as_bytes()).unwrap();
+            gz.finish().unwrap()
+        };
+        let zeros = vec!["0"; 54].join(", ");
+        let text = format!(r#"{{"S": {{"shape": [3, 18], "order": "column-major (MATLAB)", "data": [{zeros}]}}}}"#);
+        let (head, tail) = text.split_at(20);
+        let two = [gzip(head), gzip(tail)].concat();
+        for (bytes, what) in [(two.clone(), "two members"), ([&two[..], &[0; 512]].concat(), "zero padding")] {
+            std::fs::write(&path, bytes).unwrap();
+            assert_eq!(crate::TestingSet::load(&path).expect(what).poses().len(), 1);
+        }
+        std::fs::write(&path, [&two[..], &[0; 5], b"junk"].concat()).unwrap();
+        assert_eq!(
+            crate::TestingSet::load(&path).unwrap_err().to_string(),
+            format!(
+                "{}: line 1: cannot read: the bytes after the gzip stream are neither another gzip stream nor zero \
+                 padding",
+                path.display()
+            )
+        );
     }
 }
