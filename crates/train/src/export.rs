@@ -37,7 +37,10 @@ use crate::scan::LimitsArg;
 use anyhow::{Context, Result, bail};
 use joint_limits::glam::{Quat, Vec3};
 use joint_limits::sampling::{rng, stream, uniform_so3};
-use joint_limits::{Composition, Format, Frame, JointModel, MotionReader, SwingTwist, shown_path, swing_haar_density};
+use joint_limits::{
+    Composition, Format, Frame, JointModel, MotionReader, ReadError, ReadErrorKind, Skeleton, SwingTwist, shown_path,
+    swing_haar_density,
+};
 use rand::RngExt;
 use rayon::prelude::*;
 use std::f64::consts::PI;
@@ -61,7 +64,20 @@ pub enum ExportFormat {
     half-angles as Jolt's and PhysX's cones read them, with their coverage and volume; the learned \
     discriminator's and look-up map's own coverage and volume; and the cone fitted to the map's \
     coverage instead. A cone well above the learned limits' volume at their coverage is a region \
-    that is not cone-shaped. --json: one object with the same figures, shares as fractions.\n\n\
+    that is not cone-shaped.\n\n\
+    --json: one object: limits, data, objective, and joints, one per joint: joint; twist_axis and \
+    plane_axis (the cone's axis and the axis of the first half-angle, in the limits' joint frame, \
+    +y along the bone); twist_axis_local, plane_axis_local, bone_axis_local, \
+    bone_plane_axis_local (the parent and child sides' twist and plane axes in the joint's local \
+    frame: what an engine takes); bone_twist_offset_deg (the child side's turn about the bone \
+    that centres the twist range, within ±180); centre_local_xyzw (the local rotation at the \
+    centre of the cone and twist range); swing_half_angles_deg [A, B] (about the plane axis, \
+    then about the third axis); twist_min_deg, twist_max_deg; data_coverage and so3_volume \
+    (fractions 0-1); target_coverage (the learned limits' coverage, which the fit must reach); \
+    engines.jolt and engines.physx (data_coverage, so3_volume of the same half-angles in each \
+    engine's cone); at_map_coverage (the cone fitted to the map's coverage, or null); learned \
+    (map_coverage, map_so3_volume, net_coverage, net_so3_volume; null without a \
+    discriminator); data_rotations and fit_rotations (the rotations measured and fitted on).\n\n\
     Time: a few minutes, most of it fitting (210 s on all of Human3.6M on 2 cores); progress \
     bars on stderr show the files read and the joints fitted."
 )]
@@ -82,14 +98,16 @@ pub struct ExportArgs {
     /// Force the format of every data file (h36m, cmu-expmap, bvh, asf-amc).
     #[arg(long = "data-format", value_name = "FORMAT")]
     pub data_format: Option<Format>,
-    /// Rotations per joint the fit searches on (a subsample of the data, every k-th frame). A
-    /// cone that covers less than its target of all the frames is refitted, at last on all.
+    /// Rotations per joint the fit searches on (a subsample of the data, every k-th frame),
+    /// 1000 to 1000000. A cone that covers less than its target of all the frames is refitted,
+    /// at last on all of them: so a smaller subsample is not always faster (on Human3.6M's S1,
+    /// 2000 sent three joints to a fit on all 62,094 frames).
     #[arg(long, default_value_t = 20_000, value_parser = crate::count_in(1000..=1_000_000))]
     pub fit_samples: usize,
-    /// Rotations sampled per joint without --data.
+    /// Rotations sampled per joint without --data, 1000 to 10000000.
     #[arg(long, default_value_t = 200_000, value_parser = crate::count_in(1000..=10_000_000))]
     pub region_samples: usize,
-    /// SO(3)-uniform rotations per joint for the discriminator's volume.
+    /// SO(3)-uniform rotations per joint for the discriminator's volume, 1000 to 10000000.
     #[arg(long, default_value_t = 1_000_000, value_parser = crate::count_in(1000..=10_000_000))]
     pub volume_samples: usize,
     /// Seed of the samples.
@@ -127,7 +145,9 @@ pub struct Learned {
 pub struct EngineShapes {
     /// Jolt: `(q_y/sin(A/2))² + (q_z/sin(B/2))² ≤ 1` on the swing quaternion.
     pub jolt: Measured,
-    /// PhysX (and Unity, which runs on it): `(4·atan(tan(θ/4)·a_z)/A)² + (4·atan(tan(θ/4)·a_y)/B)² ≤ 1`.
+    /// PhysX (and Unity, which runs on it), `PxJointLimitCone(yAngle = A, zAngle = B)` in a joint
+    /// frame whose x is the twist axis and y the plane axis:
+    /// `(4·atan(tan(θ/4)·a_y)/A)² + (4·atan(tan(θ/4)·a_z)/B)² ≤ 1`, `a` the swing's unit axis.
     pub physx: Measured,
 }
 
@@ -576,12 +596,26 @@ fn region_samples(model: &JointModel, n: usize, seed: u64) -> Vec<Quat> {
 /// Every frame of `files`, per bound joint of the data's skeleton: rotations in each joint's
 /// frame, not normalised (unit up to the readers' rounding), files read in parallel, in file
 /// order.
-fn data_rotations(files: &[PathBuf], format: Option<Format>, models: &[(usize, JointModel)]) -> Result<Vec<Vec<Quat>>> {
+fn data_rotations(
+    files: &[PathBuf],
+    format: Option<Format>,
+    skeleton: &Skeleton,
+    models: &[(usize, JointModel)],
+) -> Result<Vec<Vec<Quat>>> {
     let bar = progress::bar(files.len() as u64, "files", "reading mocap");
     let per_file: Vec<Vec<Vec<Quat>>> = files
         .par_iter()
         .map(|path| {
             let mut reader = MotionReader::open(path, format)?;
+            // The joints are indexed by the first file's skeleton: another file's rotations would
+            // be read as the wrong joints.
+            if reader.skeleton() != skeleton {
+                bail!(
+                    "{}: its skeleton differs from that of {}; read one data set at a time",
+                    shown_path(path),
+                    shown_path(&files[0])
+                );
+            }
             let mut frame = Frame::default();
             let mut out = vec![Vec::new(); models.len()];
             while reader.next_frame(&mut frame)? {
@@ -650,10 +684,25 @@ fn net_volume(model: &JointModel, n: usize, seed: u64) -> Option<f64> {
     Some(accepted as f64 / n.max(1) as f64)
 }
 
+/// The turn δ of the child side's frame about the bone that centres the twist range `[t0, t1]`
+/// on 0 (the twist of `C⁻¹·q·R_y(δ)` is `τ + δ`), so that every engine takes it within ±180°;
+/// δ itself within ±180°, as a whole turn more is the same frame.
+fn centring_turn(t0: f64, t1: f64) -> f64 {
+    (-0.5 * (t0 + t1) + PI).rem_euclid(2.0 * PI) - PI
+}
+
+/// The fewest rotations a joint's cone is fitted to: below, a fit follows a handful of frames
+/// (one frame gives a cone and twist range of zero size, a locked joint) and is no limit.
+pub const MIN_ROTATIONS: usize = 100;
+
 /// Fits one joint.
 fn joint_constraint(model: &JointModel, rotations: &[Quat], args: &ExportArgs, seed: u64) -> Result<JointConstraint> {
-    if rotations.is_empty() {
-        bail!("{}: no rotations to fit", model.joint());
+    if rotations.len() < MIN_ROTATIONS {
+        bail!(
+            "{}: {} to fit a cone to, and a fit needs at least {MIN_ROTATIONS}; pass more data",
+            model.joint(),
+            joint_limits::counted(rotations.len(), "rotation")
+        );
     }
     let (map_coverage, net_coverage) = learned_coverage(model, rotations);
     let target = net_coverage.unwrap_or(map_coverage);
@@ -673,9 +722,7 @@ fn joint_constraint(model: &JointModel, rotations: &[Quat], args: &ExportArgs, s
     };
     let a = model.frame().align();
     let (twist, plane) = (p.frame * Vec3::Y, p.frame * Vec3::X);
-    // Turn the child side's frame about the bone by δ so that the twist range is centred on 0
-    // (the twist of C⁻¹·q·R_y(δ) is τ + δ): every engine takes a range within ±180°.
-    let delta = -0.5 * (p.t0 + p.t1);
+    let delta = centring_turn(p.t0, p.t1);
     let centre = (a * p.frame * Quat::from_rotation_y(-delta as f32) * a.conjugate()).normalize();
     Ok(JointConstraint {
         joint: model.joint().to_owned(),
@@ -711,6 +758,22 @@ fn joint_constraint(model: &JointModel, rotations: &[Quat], args: &ExportArgs, s
 /// # Errors
 /// If the data or the limits cannot be read, or do not fit each other.
 pub fn export(args: &ExportArgs) -> Result<ConstraintsExport> {
+    export_unhinted(args).map_err(data_format_hint)
+}
+
+/// The readers' "pass --format" is `--data-format` here, where `--format` names the output.
+fn data_format_hint(e: anyhow::Error) -> anyhow::Error {
+    let unknown = e
+        .chain()
+        .any(|c| matches!(c.downcast_ref::<ReadError>(), Some(r) if matches!(r.kind, ReadErrorKind::UnknownFormat(_))));
+    if unknown {
+        e.context("export: force the data's format with --data-format (its --format names what to export)")
+    } else {
+        e
+    }
+}
+
+fn export_unhinted(args: &ExportArgs) -> Result<ConstraintsExport> {
     let (label, data, models, rotations) = match &args.data {
         Some(path) => {
             let files = data::find_files(path)?;
@@ -730,7 +793,7 @@ pub fn export(args: &ExportArgs) -> Result<ConstraintsExport> {
             };
             let models: Vec<(usize, JointModel)> =
                 bound.joints().iter().map(|j| (j.index(), j.model().clone())).collect();
-            let rotations = data_rotations(&files, args.data_format, &models)?;
+            let rotations = data_rotations(&files, args.data_format, &skeleton, &models)?;
             (arg.label(), format!("frames of {} ({} files)", path.display(), files.len()), models, rotations)
         }
         None => {
@@ -788,8 +851,9 @@ pub fn run(args: &ExportArgs) -> Result<()> {
         "| joint | twist axis (joint frame) | half-angles ° | twist ° | coverage | volume | Jolt cov / vol | PhysX cov / vol | learned net cov / vol | learned map cov / vol | fit at the map's coverage: cov / vol |\n",
     );
     t.push_str("|---|---|---|---|---:|---:|---:|---:|---:|---:|---:|\n");
-    let pct = |v: f64| format!("{:.2}", 100.0 * v);
-    let opt = |v: Option<f64>| v.map_or("–".to_owned(), pct);
+    // A coverage short of every rotation never reads 100.00, as in `train eval`.
+    let pct = crate::eval::accepted_percent;
+    let opt = |v: Option<f64>| v.map_or_else(|| "–".to_owned(), pct);
     for j in &e.joints {
         let [x, y, z] = j.twist_axis;
         writeln!(
@@ -839,7 +903,7 @@ mod tests {
         let files = data::find_files(&s1).unwrap();
         let bound = limits.load().unwrap().bind(&joint_limits::Skeleton::h36m()).unwrap();
         let models: Vec<(usize, JointModel)> = bound.joints().iter().map(|j| (j.index(), j.model().clone())).collect();
-        let rotations = data_rotations(&files, None, &models).unwrap();
+        let rotations = data_rotations(&files, None, &joint_limits::Skeleton::h36m(), &models).unwrap();
         assert_eq!(eval.joints.len(), models.len());
         for ((e, (_, m)), r) in eval.joints.iter().zip(&models).zip(&rotations) {
             let (map, net) = learned_coverage(m, r);
@@ -913,6 +977,59 @@ mod tests {
             );
             assert!((shape.boundary(0.7, 0.5, 1.2) - Shape::ExpMap.boundary(0.7, 0.5, 1.2)).abs() > 1e-4);
         }
+    }
+
+    #[test]
+    fn the_child_side_s_turn_is_within_half_a_turn() {
+        assert!((centring_turn(-0.5, 0.3) - 0.1).abs() < 1e-12);
+        // A range across ±180° (circular, t1 past π): centred by a turn within ±180°.
+        let d = centring_turn(2.8, 3.6);
+        assert!((d - (2.0 * PI - 3.2)).abs() < 1e-12, "{d}");
+        assert!((centring_turn(-6.0, -5.0) - (5.5 - 2.0 * PI)).abs() < 1e-12);
+    }
+
+    fn export_args() -> ExportArgs {
+        #[derive(clap::Parser)]
+        struct Cli {
+            #[command(flatten)]
+            export: ExportArgs,
+        }
+        <Cli as clap::Parser>::parse_from(["x", "--format", "constraints"]).export
+    }
+
+    #[test]
+    fn too_few_rotations_or_mixed_skeletons_are_refused() {
+        let set = "h36m/paper".parse::<LimitsArg>().unwrap().load().unwrap();
+        let head = set.get("Head").unwrap();
+        let e = joint_constraint(head, &[Quat::IDENTITY; 99], &export_args(), 1).unwrap_err().to_string();
+        assert_eq!(e, "Head: 99 rotations to fit a cone to, and a fit needs at least 100; pass more data");
+        // A CMU file beside a Human3.6M one: its rotations would be read as the wrong joints.
+        let root = tempfile::tempdir().unwrap();
+        let row = |columns: usize| vec!["0"; columns].join(",") + "\n";
+        let (h36m, cmu) = (root.path().join("a.txt"), root.path().join("b.txt"));
+        std::fs::write(&h36m, row(99).repeat(3)).unwrap();
+        std::fs::write(&cmu, row(117).repeat(3)).unwrap();
+        let bound = set.bind(&Skeleton::h36m()).unwrap();
+        let models: Vec<(usize, JointModel)> = bound.joints().iter().map(|j| (j.index(), j.model().clone())).collect();
+        let e = data_rotations(&[h36m.clone(), cmu.clone()], None, &Skeleton::h36m(), &models).unwrap_err().to_string();
+        assert_eq!(
+            e,
+            format!(
+                "{}: its skeleton differs from that of {}; read one data set at a time",
+                cmu.display(),
+                h36m.display()
+            )
+        );
+        // A file whose format cannot be told: the hint names export's own option.
+        let odd = root.path().join("odd.txt");
+        std::fs::write(&odd, "1,2,3\n").unwrap();
+        let mut args = export_args();
+        args.data = Some(odd);
+        let e = format!("{:#}", export(&args).unwrap_err());
+        assert!(
+            e.starts_with("export: force the data's format with --data-format (its --format names what to export): "),
+            "{e}"
+        );
     }
 
     #[test]
