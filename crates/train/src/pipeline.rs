@@ -174,8 +174,7 @@ impl LearnArgs {
     --json: one object: joint; hidden, the chosen size; accuracy, false_positive, \
     false_negative, its test figures in % of the test split; seconds, the wall time; paper, \
     the paper's row with the same fields (null for a joint or data set or method the paper \
-    has no row for); best_validation_by_size, each size's hidden and best validation \
-    accuracy %.")]
+    has no row for).")]
 pub struct PipelineArgs {
     /// The joint to learn, e.g. RightUpLeg.
     #[arg(long, required = true)]
@@ -255,21 +254,12 @@ pub struct JointResult {
     pub false_negative: f32,
     /// Wall time of this joint: samples, training, selection, saving.
     pub seconds: f64,
-    /// The paper's row, if the joint has one and was learned from Human3.6M.
+    /// The paper's row, if the joint has one and was learned as the paper's was
+    /// ([`paper_row_of`]).
     pub paper: Option<PaperRow>,
-    /// Every size's best network (in JSON, `best_validation_by_size`: each size's hidden units
-    /// and best validation accuracy, %).
-    #[serde(rename = "best_validation_by_size", serialize_with = "best_validation_json")]
+    /// Every size's best network.
+    #[serde(skip)]
     pub sizes: Vec<SizeResult>,
-}
-
-fn best_validation_json<S: serde::Serializer>(sizes: &[SizeResult], s: S) -> Result<S::Ok, S::Error> {
-    #[derive(serde::Serialize)]
-    struct Best {
-        hidden: usize,
-        accuracy: f32,
-    }
-    s.collect_seq(sizes.iter().map(|z| Best { hidden: z.hidden, accuracy: z.validation.accuracy }))
 }
 
 /// The smallest size whose validation accuracy is within [`PLATEAU_PP`] of the best size's
@@ -842,25 +832,6 @@ mod tests {
     fn a_joint_named_in_the_wrong_case_is_pointed_to() {
         let e = source_models(None, None, Some("rightupleg")).unwrap_err().to_string();
         assert!(e.contains("no map of joint 'rightupleg'; did you mean RightUpLeg? its joints are: "), "{e}");
-    }
-
-    #[test]
-    fn the_json_row_holds_every_size_s_best_validation_accuracy() {
-        let row = JointResult {
-            joint: "Head".into(),
-            hidden: 8,
-            accuracy: 97.5,
-            false_positive: 1.0,
-            false_negative: 1.5,
-            seconds: 2.0,
-            paper: None,
-            sizes: vec![size(4, 96.25), size(8, 97.5)],
-        };
-        let json = serde_json::to_value(&row).unwrap();
-        assert_eq!(
-            json["best_validation_by_size"],
-            serde_json::json!([{"hidden": 4, "accuracy": 96.25}, {"hidden": 8, "accuracy": 97.5}])
-        );
     }
 
     #[test]
