@@ -46,8 +46,9 @@ pub struct BenchArgs {
     /// $JOINT_LIMITS_DATA/h36m/S1, else ../shared/data/h36m/S1 from the current folder.
     #[arg(long, value_name = "DIR")]
     pub data: Option<PathBuf>,
-    /// Networks trained for the training figure (the fastest counts; all have the same data).
-    #[arg(long, value_name = "N", default_value_t = 5)]
+    /// Networks trained for the training figure, 1 to 1000 (the fastest counts; all have the
+    /// same data).
+    #[arg(long, value_name = "N", default_value_t = 5, value_parser = crate::count_in(1..=1000))]
     pub rounds: usize,
 }
 
@@ -209,7 +210,7 @@ pub fn measure(args: &BenchArgs) -> Result<BenchReport> {
         .into_iter()
         .next()
         .context("no RightUpLeg map")?;
-    let rounds = args.rounds.max(1);
+    let rounds = args.rounds;
 
     // Training: the fastest of `rounds` networks (different seeds, same data).
     let ds = SyntheticDataset::generate(model.map(), 200_000, 1);
@@ -485,4 +486,31 @@ pub fn run(args: &BenchArgs) -> Result<()> {
         ),
     ];
     crate::print(format_args!("{}\n", lines.join("\n")))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clap::Parser;
+
+    #[derive(Parser)]
+    struct Cli {
+        #[command(flatten)]
+        bench: BenchArgs,
+    }
+
+    fn parse(args: &[&str]) -> Result<BenchArgs, clap::Error> {
+        Cli::try_parse_from(std::iter::once("bench").chain(args.iter().copied())).map(|c| c.bench)
+    }
+
+    #[test]
+    fn rounds_out_of_range_are_refused_at_parse_time() {
+        assert!(parse(&["--rounds", "-1"]).is_err());
+        for bad in ["0", "1001"] {
+            let err = parse(&["--rounds", bad]).err().unwrap_or_else(|| panic!("--rounds {bad} was accepted"));
+            assert!(err.to_string().contains("--rounds"), "{err}");
+        }
+        assert_eq!(parse(&["--rounds", "1"]).map(|a| a.rounds).ok(), Some(1));
+        assert_eq!(parse(&[]).map(|a| a.rounds).ok(), Some(5));
+    }
 }
