@@ -19,7 +19,7 @@ use joint_limits::sampling::{SyntheticDataset, near_boundary, rng, stream, unifo
 use joint_limits::{Activation, Composition, Grid, JointModel, Judge, LimitSet, Metrics, SwingTwist, shown_path};
 use std::hint::black_box;
 use std::io::Read;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 /// Arguments of `train bench`.
@@ -42,8 +42,9 @@ pub struct BenchArgs {
     /// Human3.6M's here) [default: h36m/paper].
     #[arg(long, value_name = "DIR|NAME")]
     pub maps: Option<LimitsArg>,
-    /// Human3.6M exp-map files for the map-building figure (a directory or a file). Default:
-    /// $JOINT_LIMITS_DATA/h36m/S1, else ../shared/data/h36m/S1 from the current folder.
+    /// Exp-map files for the map-building and pose figures (a directory or a file; an error
+    /// if it holds none). Default: $JOINT_LIMITS_DATA/h36m/S1, else ../shared/data/h36m/S1 from
+    /// the current folder, and those figures are not measured if it holds none.
     #[arg(long, value_name = "DIR")]
     pub data: Option<PathBuf>,
     /// Networks trained for the training figure, 1 to 1000 (the fastest counts; all have the
@@ -155,10 +156,52 @@ fn best_of(rounds: usize, mut f: impl FnMut()) -> f64 {
         .fold(f64::INFINITY, f64::min)
 }
 
-/// The H36M files for the map-building figure, if there are any.
-fn map_files(args: &BenchArgs) -> Option<Vec<PathBuf>> {
-    let dir = args.data.clone().unwrap_or_else(|| data::shared_data_dir().join("h36m/S1"));
-    data::find_files(&std::fs::canonicalize(&dir).unwrap_or(dir)).ok()
+/// The exp-map files of the map-building and pose figures, and what they were found in.
+struct MapData {
+    /// The folder or file given (or the default folder).
+    source: PathBuf,
+    /// The files found in it.
+    files: Vec<PathBuf>,
+}
+
+/// The default folder of the map-building and pose figures.
+fn default_data() -> PathBuf {
+    data::shared_data_dir().join("h36m/S1")
+}
+
+/// The files of `--data` (an error if it is missing or holds none: the user asked for them),
+/// else those of [`default_data`], or `None` if it holds none.
+fn map_files(data: Option<&Path>) -> Result<Option<MapData>> {
+    match data {
+        Some(dir) => {
+            let files = data::find_files(dir).with_context(|| {
+                format!(
+                    "--data {}: expected the exp-map files of the map-building and pose figures (a folder or a file); pass a folder holding them, or leave --data out for {}",
+                    shown_path(dir),
+                    shown_path(&default_data())
+                )
+            })?;
+            Ok(Some(MapData { source: dir.to_owned(), files }))
+        }
+        None => {
+            let dir = default_data();
+            Ok(data::find_files(&std::fs::canonicalize(&dir).unwrap_or_else(|_| dir.clone()))
+                .ok()
+                .map(|files| MapData { source: dir, files }))
+        }
+    }
+}
+
+/// What the map-building figure read: the folder or file given, not a folder of its files.
+fn map_input_label(data: &MapData, bytes: u64) -> String {
+    let n = data.files.len();
+    let mb = bytes as f64 / 1e6;
+    if data.source.is_dir() {
+        let s = if n == 1 { "" } else { "s" };
+        format!("{n} file{s} of {}: {mb:.1} MB of text (uncompressed)", shown_path(&data.source))
+    } else {
+        format!("{}: {mb:.1} MB of text (uncompressed)", shown_path(&data.source))
+    }
 }
 
 /// Uncompressed size of `files`.
@@ -210,6 +253,14 @@ pub fn measure(args: &BenchArgs) -> Result<BenchReport> {
         .into_iter()
         .next()
         .context("no RightUpLeg map")?;
+    // The data first: a --data that holds none is an error before any training.
+    let map_data = map_files(args.data.as_deref())?;
+    let no_data = || {
+        format!(
+            "no exp-map files found in {} (pass --data, or set JOINT_LIMITS_DATA to the folder holding h36m/S1)",
+            shown_path(&default_data())
+        )
+    };
     let rounds = args.rounds;
 
     // Training: the fastest of `rounds` networks (different seeds, same data).
@@ -247,30 +298,27 @@ pub fn measure(args: &BenchArgs) -> Result<BenchReport> {
     let single_ns = single_s * 1e9 / quats.len() as f64;
 
     // Map building on one thread.
-    let (map_mb_s, map_input) = match map_files(args) {
-        Some(files) => {
-            let bytes = text_bytes(&files)?;
+    let (map_mb_s, map_input) = match &map_data {
+        Some(input) => {
+            let files = &input.files;
+            let bytes = text_bytes(files)?;
             let pool = rayon::ThreadPoolBuilder::new().num_threads(1).build()?;
             let hidden = indicatif::ProgressBar::hidden();
             let mut result = Ok(());
             let s = best_of(3, || {
-                if let Err(e) = pool.install(|| data::build_maps(&files, None, Grid::PAPER, &hidden)) {
+                if let Err(e) = pool.install(|| data::build_maps(files, None, Grid::PAPER, &hidden)) {
                     result = Err(e);
                 }
             });
             result?;
-            let dir = files[0].parent().map_or_else(String::new, |p| p.display().to_string());
-            (
-                Some(bytes as f64 / 1e6 / s),
-                format!("{} files of {dir}: {:.1} MB of text (uncompressed)", files.len(), bytes as f64 / 1e6),
-            )
+            (Some(bytes as f64 / 1e6 / s), map_input_label(input, bytes))
         }
-        None => (None, "no Human3.6M data found (--data, JOINT_LIMITS_DATA)".to_owned()),
+        None => (None, no_data()),
     };
 
     // Whole poses of real motion (every 10th frame of the first file), judged by the set the
     // map came from.
-    let (pose_ns, pose_map_ns, pose_input) = match map_files(args).as_deref().and_then(<[PathBuf]>::first) {
+    let (pose_ns, pose_map_ns, pose_input) = match map_data.as_ref().and_then(|d| d.files.first()) {
         Some(file) => {
             let motion = joint_limits::Motion::read(file, None)?;
             let arg = match &args.maps {
@@ -295,10 +343,10 @@ pub fn measure(args: &BenchArgs) -> Result<BenchReport> {
             (
                 Some(net),
                 Some(map),
-                format!("{} poses of {} ({} joints judged)", poses.len(), file.display(), bound.len()),
+                format!("{} poses of {} ({} joints judged)", poses.len(), shown_path(file), bound.len()),
             )
         }
-        None => (None, None, "no Human3.6M data found (--data, JOINT_LIMITS_DATA)".to_owned()),
+        None => (None, None, no_data()),
     };
     // Enforcing: projections, scores and the C call, on every joint of the limits.
     let limits = match &args.maps {
@@ -501,6 +549,32 @@ mod tests {
 
     fn parse(args: &[&str]) -> Result<BenchArgs, clap::Error> {
         Cli::try_parse_from(std::iter::once("bench").chain(args.iter().copied())).map(|c| c.bench)
+    }
+
+    #[test]
+    fn a_data_given_that_holds_no_files_is_an_error() {
+        let empty = tempfile::tempdir().unwrap();
+        for dir in [Path::new("/nonexistent/bench-data"), empty.path()] {
+            let err = map_files(Some(dir)).err().unwrap_or_else(|| panic!("{}: accepted", dir.display()));
+            let text = format!("{err:#}");
+            assert!(text.starts_with("--data ") && text.contains("expected the exp-map files"), "{text}");
+        }
+    }
+
+    #[test]
+    fn the_map_building_label_names_the_folder_given() {
+        let dir = tempfile::tempdir().unwrap();
+        std::fs::create_dir(dir.path().join("S1")).unwrap();
+        for name in ["a.txt", "b.txt"] {
+            std::fs::write(dir.path().join("S1").join(name), "0 0 0\n").unwrap();
+        }
+        let data = map_files(Some(dir.path())).unwrap().unwrap();
+        assert_eq!(data.files.len(), 2);
+        let label = map_input_label(&data, 2_500_000);
+        assert_eq!(label, format!("2 files of {}: 2.5 MB of text (uncompressed)", dir.path().display()));
+        let file = dir.path().join("S1/a.txt");
+        let one = map_files(Some(&file)).unwrap().unwrap();
+        assert_eq!(map_input_label(&one, 6), format!("{}: 0.0 MB of text (uncompressed)", file.display()));
     }
 
     #[test]
