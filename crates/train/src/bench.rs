@@ -244,6 +244,44 @@ fn calibrated_map_query() -> Result<f64> {
     Ok(s * 1e9 / n.max(1) as f64)
 }
 
+/// The samples of the synthetic set whose training split the networks train on.
+const SAMPLES: usize = 200_000;
+
+/// The training figure.
+struct Training {
+    /// The fastest network's seconds.
+    seconds: f64,
+    /// The first network.
+    discriminator: joint_limits::Discriminator,
+    /// Its accuracy on the synthetic test split, %.
+    accuracy_pct: f32,
+    /// Training samples.
+    samples: usize,
+}
+
+/// Trains `rounds` networks (different seeds, same data) on the training split of a synthetic
+/// set of `samples` from `model`'s map.
+///
+/// # Errors
+/// If the split cannot fill the batches (a map too small), as `train --joint` says it.
+fn training(model: &JointModel, samples: usize, cfg: &TrainConfig, rounds: usize) -> Result<Training> {
+    let ds = SyntheticDataset::generate(model.map(), samples, 1);
+    pipeline::check_training_samples(model.joint(), &ds.train, &format!("bench draws a fixed {samples} samples"))?;
+    let set = TrainingSet::new(&ds.train);
+    let mut runs: Vec<(f64, mlp::Trained)> = (0..rounds)
+        .map(|i| {
+            let t = Instant::now();
+            let trained = mlp::train(cfg, &set, &ds.validation, &mut stream(1, i as u64));
+            (t.elapsed().as_secs_f64(), trained)
+        })
+        .collect();
+    // The accuracy is the first network's, whichever ran fastest.
+    let seconds = runs.iter().map(|r| r.0).fold(f64::INFINITY, f64::min);
+    let discriminator = runs.swap_remove(0).1.discriminator;
+    let accuracy_pct = mlp::evaluate(&discriminator, &ds.test).accuracy;
+    Ok(Training { seconds, discriminator, accuracy_pct, samples: ds.train.len() })
+}
+
 /// Measures everything on one thread.
 ///
 /// # Errors
@@ -263,21 +301,15 @@ pub fn measure(args: &BenchArgs) -> Result<BenchReport> {
     };
     let rounds = args.rounds;
 
-    // Training: the fastest of `rounds` networks (different seeds, same data).
-    let ds = SyntheticDataset::generate(model.map(), 200_000, 1);
-    let set = TrainingSet::new(&ds.train);
+    let maps_label = args.maps.as_ref().map_or_else(|| format!("shipped {}", pipeline::SHIPPED_MAPS), LimitsArg::label);
     let cfg = config();
-    let mut runs: Vec<(f64, mlp::Trained)> = (0..rounds)
-        .map(|i| {
-            let t = Instant::now();
-            let trained = mlp::train(&cfg, &set, &ds.validation, &mut stream(1, i as u64));
-            (t.elapsed().as_secs_f64(), trained)
-        })
-        .collect();
-    // The accuracy is the first network's, whichever ran fastest.
-    let train_s = runs.iter().map(|r| r.0).fold(f64::INFINITY, f64::min);
-    let d = runs.swap_remove(0).1.discriminator;
-    let accuracy = mlp::evaluate(&d, &ds.test).accuracy;
+    let train = training(&model, SAMPLES, &cfg, rounds).with_context(|| {
+        format!(
+            "--maps {maps_label}: the training figure trains on its {JOINT} map; pass a set whose {JOINT} map was built from more frames (or leave --maps out for {})",
+            pipeline::SHIPPED_MAPS
+        )
+    })?;
+    let (train_s, accuracy, d) = (train.seconds, train.accuracy_pct, train.discriminator);
 
     // Batched inference over cube samples.
     let mut rng = rng(2);
@@ -377,7 +409,7 @@ pub fn measure(args: &BenchArgs) -> Result<BenchReport> {
             loss: "binary cross-entropy",
             optimizer: "Adam",
             learning_rate: cfg.learning_rate,
-            train_samples: ds.train.len(),
+            train_samples: train.samples,
             epochs: cfg.max_epochs,
             batch: cfg.batch,
             threads: 1,
@@ -575,6 +607,24 @@ mod tests {
         let file = dir.path().join("S1/a.txt");
         let one = map_files(Some(&file)).unwrap().unwrap();
         assert_eq!(map_input_label(&one, 6), format!("{}: 0.0 MB of text (uncompressed)", file.display()));
+    }
+
+    /// The shipped RightUpLeg model with a map of the one rotation `st`.
+    fn tiny_map_model(st: SwingTwist) -> JointModel {
+        let set = pipeline::SHIPPED_MAPS.parse::<LimitsArg>().unwrap().load().unwrap();
+        let model = set.get(JOINT).unwrap().clone();
+        let mut builder = joint_limits::LookupMapBuilder::new(Grid::PAPER);
+        builder.add(st);
+        let provenance = model.provenance().clone();
+        model.with_map(builder.build(), provenance)
+    }
+
+    #[test]
+    fn a_map_too_small_to_train_on_is_an_error_not_a_panic() {
+        let model = tiny_map_model(SwingTwist::new(0.1, 0.2, 0.3));
+        let err = training(&model, 4000, &config(), 1).err().expect("a one-bin map trained");
+        let text = format!("{err:#}");
+        assert!(text.contains("RightUpLeg: the map's valid region is too small"), "{text}");
     }
 
     #[test]

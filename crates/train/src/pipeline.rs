@@ -16,7 +16,7 @@ use crate::mlp::{self, Confusion, TrainConfig, TrainingSet};
 use crate::scan::LimitsArg;
 use crate::{data, maps, progress};
 use anyhow::{Context, Result, bail};
-use joint_limits::sampling::{SampleRng, SyntheticDataset, stream};
+use joint_limits::sampling::{Labelled, SampleRng, SyntheticDataset, stream};
 use joint_limits::{
     Activation, Grid, JointModel, LimitSet, LimitsMode, Metrics, Provenance, SetWriter, Skeleton, shown_path,
 };
@@ -297,6 +297,23 @@ pub fn dataset_seed(seed: u64, joint: &str) -> u64 {
     stream(seed, stream_id(&[b"dataset", joint.as_bytes()])).next_u64()
 }
 
+/// Checks that `joint`'s training samples fill batches of 256 (128 valid, 128 invalid), as
+/// every training of this crate takes them, before [`mlp::train`] would panic on them.
+///
+/// # Errors
+/// If either class holds fewer than 128 samples: the map's valid region is too small (or too
+/// large) for the samples. The message ends with `remedy`, what the caller's user can do.
+pub fn check_training_samples(joint: &str, train: &[Labelled], remedy: &str) -> Result<()> {
+    let valid = train.iter().filter(|l| l.valid).count();
+    if valid < 128 || train.len() - valid < 128 {
+        bail!(
+            "{joint}: the map's valid region is too small: {valid} valid samples among {} training samples (need 128 of each class); {remedy}",
+            train.len()
+        );
+    }
+    Ok(())
+}
+
 /// Learns one joint: samples, the ensembles, the choice. `progress` advances per network.
 ///
 /// # Errors
@@ -306,14 +323,11 @@ pub fn learn_joint(args: &LearnArgs, model: &JointModel, progress: &indicatif::P
     let joint = model.joint();
     let ds = SyntheticDataset::generate(model.map(), args.samples, dataset_seed(args.seed, joint));
     let set = TrainingSet::new(&ds.train);
-    let valid = ds.train.iter().filter(|l| l.valid).count();
-    if valid < 128 || ds.train.len() - valid < 128 {
-        bail!(
-            "{joint}: the map's valid region is too small for --samples {}: {valid} valid samples among {} training samples (need 128 of each class); pass a larger --samples, or check that the map is not empty",
-            args.samples,
-            ds.train.len()
-        );
-    }
+    check_training_samples(
+        joint,
+        &ds.train,
+        &format!("pass a larger --samples (now {}), or check that the map is not empty", args.samples),
+    )?;
     let mut hidden = args.hidden.clone();
     hidden.sort_unstable();
     hidden.dedup();
@@ -824,8 +838,8 @@ mod tests {
         let spec = joint_limits::JointSpec::from_skeleton(&s, s.index_of("Head").unwrap()).unwrap();
         let model = JointModel::from_map(spec, b.build(), Provenance::default());
         let e = learn_joint(&args, &model, &indicatif::ProgressBar::hidden()).unwrap_err().to_string();
-        assert!(e.starts_with("Head: the map's valid region is too small for --samples 4000: "), "{e}");
-        assert!(e.ends_with("pass a larger --samples, or check that the map is not empty"), "{e}");
+        assert!(e.starts_with("Head: the map's valid region is too small: "), "{e}");
+        assert!(e.ends_with("; pass a larger --samples (now 4000), or check that the map is not empty"), "{e}");
     }
 
     #[test]
