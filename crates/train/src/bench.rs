@@ -17,6 +17,8 @@ use anyhow::{Context, Result};
 use joint_limits::glam::Quat;
 use joint_limits::sampling::{SyntheticDataset, near_boundary, rng, stream, uniform_cube, uniform_so3};
 use joint_limits::{Activation, Composition, Grid, JointModel, Judge, LimitSet, Metrics, SwingTwist, shown_path};
+use std::collections::BTreeMap;
+use std::fmt::Write as _;
 use std::hint::black_box;
 use std::io::Read;
 use std::path::{Path, PathBuf};
@@ -78,10 +80,10 @@ pub struct BenchConfig {
     pub threads: usize,
     /// Queries per batched call.
     pub batch_queries: usize,
-    /// What the map-building figure read, and in which unit.
-    pub map_build_input: String,
-    /// What the pose figures judged.
-    pub pose_input: String,
+    /// What the map-building figure read, and in which unit; `None` if not measured.
+    pub map_build_input: Option<String>,
+    /// What the pose figures judged; `None` if not measured.
+    pub pose_input: Option<String>,
     /// How timings were taken.
     pub timing: String,
 }
@@ -109,17 +111,20 @@ pub struct BenchReport {
     /// shipped calibrated limits, on rotations near each joint's region (all 14 joints).
     pub calibrated_map_query_ns: f64,
     /// Nanoseconds to project one invalid rotation onto a joint's look-up map (all 14 joints
-    /// of the limits, rotations near each map's boundary).
-    pub project_map_ns: f64,
-    /// The same rotations, invalid by the discriminator, projected onto it.
-    pub project_net_ns: f64,
+    /// of the limits, rotations near each map's boundary); `None` if too few were found.
+    pub project_map_ns: Option<f64>,
+    /// The same rotations, invalid by the discriminator, projected onto it; `None` if too few
+    /// were found.
+    pub project_net_ns: Option<f64>,
     /// The same rotations far from the limits (uniform on SO(3)) projected onto the map.
-    pub project_map_far_ns: f64,
+    pub project_map_far_ns: Option<f64>,
     /// Nanoseconds for the discriminator's score with its gradients from a quaternion.
-    pub score_grad_ns: f64,
+    pub score_grad_ns: Option<f64>,
     /// Nanoseconds `jl_is_valid` costs over `JointModel::is_valid` (the C call through a
     /// function pointer, as C makes it).
     pub ffi_overhead_ns: f64,
+    /// Why each figure that is `None` was not measured, by its field's name.
+    pub not_measured: BTreeMap<&'static str, String>,
     /// The configuration.
     pub config: BenchConfig,
 }
@@ -300,6 +305,7 @@ pub fn measure(args: &BenchArgs) -> Result<BenchReport> {
         )
     };
     let rounds = args.rounds;
+    let mut not_measured = BTreeMap::new();
 
     let maps_label = args.maps.as_ref().map_or_else(|| format!("shipped {}", pipeline::SHIPPED_MAPS), LimitsArg::label);
     let cfg = config();
@@ -343,9 +349,12 @@ pub fn measure(args: &BenchArgs) -> Result<BenchReport> {
                 }
             });
             result?;
-            (Some(bytes as f64 / 1e6 / s), map_input_label(input, bytes))
+            (Some(bytes as f64 / 1e6 / s), Some(map_input_label(input, bytes)))
         }
-        None => (None, no_data()),
+        None => {
+            not_measured.insert("map_build_mb_per_s", no_data());
+            (None, None)
+        }
     };
 
     // Whole poses of real motion (every 10th frame of the first file), judged by the set the
@@ -375,10 +384,14 @@ pub fn measure(args: &BenchArgs) -> Result<BenchReport> {
             (
                 Some(net),
                 Some(map),
-                format!("{} poses of {} ({} joints judged)", poses.len(), shown_path(file), bound.len()),
+                Some(format!("{} poses of {} ({} joints judged)", poses.len(), shown_path(file), bound.len())),
             )
         }
-        None => (None, None, no_data()),
+        None => {
+            not_measured.insert("pose_judge_ns", no_data());
+            not_measured.insert("pose_judge_map_ns", no_data());
+            (None, None, None)
+        }
     };
     // Enforcing: projections, scores and the C call, on every joint of the limits.
     let limits = match &args.maps {
@@ -386,6 +399,7 @@ pub fn measure(args: &BenchArgs) -> Result<BenchReport> {
         None => pipeline::SHIPPED_MAPS.parse::<LimitsArg>().map_err(anyhow::Error::msg)?.load()?,
     };
     let enforce = enforcing(&limits)?;
+    not_measured.extend(enforce.not_measured);
     let calibrated_map_query_ns = calibrated_map_query()?;
 
     Ok(BenchReport {
@@ -402,6 +416,7 @@ pub fn measure(args: &BenchArgs) -> Result<BenchReport> {
         project_map_far_ns: enforce.project_map_far_ns,
         score_grad_ns: enforce.score_grad_ns,
         ffi_overhead_ns: enforce.ffi_overhead_ns,
+        not_measured,
         config: BenchConfig {
             joint: JOINT.to_owned(),
             hidden: cfg.hidden,
@@ -417,29 +432,75 @@ pub fn measure(args: &BenchArgs) -> Result<BenchReport> {
             map_build_input: map_input,
             pose_input,
             timing: format!(
-                "best of: {rounds} networks trained; 200 batched calls; 1000 loops of 4096 single queries (distinct quaternions); 200 passes over the poses; 3 map builds; 200 loops of 64 projections per joint of all the limits' joints (invalid rotations near each map's boundary, or uniform on SO(3)); 300 loops of those rotations' scores; 300 loops of 4096 C and Rust validity calls; 300 passes over 4096 rotations near each shipped calibrated map"
+                "best of: {rounds} networks trained; 200 batched calls; 1000 loops of 4096 single queries (distinct quaternions); 200 passes over the poses; 3 map builds; 200 loops of 64 projections per joint of all the limits' joints (invalid rotations near each map's boundary, or uniform on SO(3), from at most 64 × 200 draws per joint); 300 loops of those rotations' scores; 300 loops of 4096 C and Rust validity calls; 300 passes over 4096 rotations near each shipped calibrated map"
             ),
         },
     })
 }
 
-/// The enforcing figures of [`BenchReport`].
+/// The enforcing figures of [`BenchReport`]; `None` where not measured, with the reason in
+/// `not_measured`.
 struct Enforcing {
-    project_map_ns: f64,
-    project_net_ns: f64,
-    project_map_far_ns: f64,
-    score_grad_ns: f64,
+    project_map_ns: Option<f64>,
+    project_net_ns: Option<f64>,
+    project_map_far_ns: Option<f64>,
+    score_grad_ns: Option<f64>,
     ffi_overhead_ns: f64,
+    not_measured: Vec<(&'static str, String)>,
 }
 
-/// `per_joint` local rotations of every model of `set` that `judge` rejects: near each map's
-/// boundary (`near`) or uniform on SO(3).
-fn invalid_rotations(set: &LimitSet, per_joint: usize, near: bool, judge: Judge) -> Vec<(&JointModel, Quat)> {
+/// Rotations of each joint wanted for the enforcing figures.
+const PER_JOINT: usize = 64;
+
+/// Draws allowed per rotation wanted: a joint whose judge rejects fewer than one draw in this
+/// many leaves its figure not measured rather than drawing for ever.
+const TRIES_PER_ROTATION: usize = 200;
+
+/// Rotations of joints, each with its joint's model.
+type Queries<'a> = [(&'a JointModel, Quat)];
+
+/// The invalid rotations of [`invalid_rotations`].
+struct Invalid<'a> {
+    /// Up to `per_joint` rotations of each joint.
+    rotations: Vec<(&'a JointModel, Quat)>,
+    /// The joints with fewer, and how many they have.
+    short: Vec<(&'a str, usize)>,
+    /// Rotations wanted per joint.
+    per_joint: usize,
+    /// Draws allowed per joint.
+    tries: usize,
+}
+
+impl Invalid<'_> {
+    /// The rotations if every joint has its `per_joint`, else why the figure of `what` is not
+    /// measured: a figure of some of the joints is not one of all of them.
+    fn all(&self, what: &str) -> Result<&Queries<'_>, String> {
+        if self.short.is_empty() {
+            return Ok(&self.rotations);
+        }
+        let joints: Vec<String> = self.short.iter().map(|(j, n)| format!("{j} ({n})")).collect();
+        Err(format!(
+            "found fewer than {} {what} in {} draws for {}; the figure is of all the set's joints or not measured",
+            self.per_joint,
+            self.tries,
+            joints.join(", ")
+        ))
+    }
+}
+
+/// Up to `per_joint` local rotations of every model of `set` that `judge` rejects, near each
+/// map's boundary (`near`) or uniform on SO(3), from at most `per_joint × TRIES_PER_ROTATION`
+/// draws per joint (deterministic: the same set gives the same rotations).
+fn invalid_rotations(set: &LimitSet, per_joint: usize, near: bool, judge: Judge) -> Invalid<'_> {
     let mut rng = rng(7);
-    let mut out = Vec::new();
+    let tries = per_joint * TRIES_PER_ROTATION;
+    let mut out = Invalid { rotations: Vec::new(), short: Vec::new(), per_joint, tries };
     for m in set.models() {
         let mut n = 0;
-        while n < per_joint {
+        for _ in 0..tries {
+            if n == per_joint {
+                break;
+            }
             let q = if near {
                 near_boundary(m.map(), &mut rng).map(|st| st.to_quat_in_frame(m.frame(), m.composition()))
             } else {
@@ -451,12 +512,24 @@ fn invalid_rotations(set: &LimitSet, per_joint: usize, near: bool, judge: Judge)
                 Judge::Discriminator => m.is_valid(q),
             };
             if !valid {
-                out.push((m, q));
+                out.rotations.push((m, q));
                 n += 1;
             }
         }
+        if n < per_joint {
+            out.short.push((m.joint(), n));
+        }
     }
     out
+}
+
+/// The rotations of the figure `field`, or `None` with its reason pushed onto `not_measured`.
+fn measurable<'q>(
+    field: &'static str,
+    rotations: Result<&'q Queries<'q>, String>,
+    not_measured: &mut Vec<(&'static str, String)>,
+) -> Option<&'q Queries<'q>> {
+    rotations.map_err(|reason| not_measured.push((field, reason))).ok()
 }
 
 /// Times projections, scores and the C call on `set`.
@@ -465,7 +538,7 @@ fn enforcing(set: &LimitSet) -> Result<Enforcing> {
     for m in set.models() {
         let _ = m.project(Quat::from_xyzw(1.0, 0.0, 0.0, 0.0), Judge::Map);
     }
-    let per_call = |queries: &[(&JointModel, Quat)], judge: Judge| {
+    let per_call = |queries: &Queries, judge: Judge| {
         let s = best_of(200, || {
             let moved: f32 =
                 queries.iter().map(|(m, q)| m.project(black_box(*q), judge).map_or(0.0, |p| p.angle)).sum();
@@ -473,16 +546,28 @@ fn enforcing(set: &LimitSet) -> Result<Enforcing> {
         });
         s * 1e9 / queries.len().max(1) as f64
     };
-    let near_map = invalid_rotations(set, 64, true, Judge::Map);
-    let near_net = invalid_rotations(set, 64, true, Judge::Discriminator);
-    let far = invalid_rotations(set, 64, false, Judge::Map);
-    let (project_map_ns, project_net_ns, project_map_far_ns) =
-        (per_call(&near_map, Judge::Map), per_call(&near_net, Judge::Discriminator), per_call(&far, Judge::Map));
-    let score_s = best_of(300, || {
-        let sum: f32 = near_map.iter().map(|(m, q)| m.score(black_box(*q)).map_or(0.0, |s| s.logit)).sum();
-        black_box(sum);
+    let mut not_measured = Vec::new();
+    let mut rotations_of = |field, rotations| measurable(field, rotations, &mut not_measured);
+    let near_map = invalid_rotations(set, PER_JOINT, true, Judge::Map);
+    let near_net = invalid_rotations(set, PER_JOINT, true, Judge::Discriminator);
+    let far = invalid_rotations(set, PER_JOINT, false, Judge::Map);
+    const NEAR_MAP: &str = "rotations near the map's boundary that the map rejects";
+    let project_map_ns = rotations_of("project_map_ns", near_map.all(NEAR_MAP)).map(|r| per_call(r, Judge::Map));
+    let project_net_ns = rotations_of(
+        "project_net_ns",
+        near_net.all("rotations near the map's boundary that the discriminator rejects"),
+    )
+    .map(|r| per_call(r, Judge::Discriminator));
+    let project_map_far_ns =
+        rotations_of("project_map_far_ns", far.all("rotations uniform on SO(3) that the map rejects"))
+            .map(|r| per_call(r, Judge::Map));
+    let score_grad_ns = rotations_of("score_grad_ns", near_map.all(NEAR_MAP)).map(|r| {
+        let s = best_of(300, || {
+            let sum: f32 = r.iter().map(|(m, q)| m.score(black_box(*q)).map_or(0.0, |s| s.logit)).sum();
+            black_box(sum);
+        });
+        s * 1e9 / r.len().max(1) as f64
     });
-    let score_grad_ns = score_s * 1e9 / near_map.len().max(1) as f64;
 
     // The C call through a function pointer, against the Rust call, on RightUpLeg (or the
     // first joint).
@@ -506,7 +591,7 @@ fn enforcing(set: &LimitSet) -> Result<Enforcing> {
         );
     });
     let ffi_overhead_ns = (c_s - rust_s) * 1e9 / quats.len() as f64;
-    Ok(Enforcing { project_map_ns, project_net_ns, project_map_far_ns, score_grad_ns, ffi_overhead_ns })
+    Ok(Enforcing { project_map_ns, project_net_ns, project_map_far_ns, score_grad_ns, ffi_overhead_ns, not_measured })
 }
 
 /// Runs `train bench`.
@@ -519,16 +604,28 @@ pub fn run(args: &BenchArgs) -> Result<()> {
     if args.json {
         return crate::print(format_args!("{}\n", serde_json::to_string(&r)?));
     }
+    crate::print(format_args!("{}", text(&r)))
+}
+
+/// A figure in nanoseconds with `decimals`, or "not measured".
+fn ns(figure: Option<f64>, decimals: usize) -> String {
+    figure.map_or_else(|| "not measured".to_owned(), |v| format!("{v:.decimals$} ns"))
+}
+
+/// The text output: a line per measurement, then why each figure not measured was not.
+fn text(r: &BenchReport) -> String {
     let c = &r.config;
-    let pose = match r.pose_judge_ns.zip(r.pose_judge_map_ns) {
-        Some((net, map)) => {
-            format!("whole pose ({}): {net:.0} ns by the discriminators, {map:.0} ns by the maps", c.pose_input)
-        }
-        None => format!("whole pose: not measured, {}", c.pose_input),
+    let pose = match &c.pose_input {
+        Some(input) => format!(
+            "whole pose ({input}): {} by the discriminators, {} by the maps",
+            ns(r.pose_judge_ns, 0),
+            ns(r.pose_judge_map_ns, 0)
+        ),
+        None => "whole pose: not measured".to_owned(),
     };
-    let map_building = match r.map_build_mb_per_s {
-        Some(mb) => format!("map building ({}): {mb:.0} MB/s", c.map_build_input),
-        None => format!("map building: not measured, {}", c.map_build_input),
+    let map_building = match (r.map_build_mb_per_s, &c.map_build_input) {
+        (Some(mb), Some(input)) => format!("map building ({input}): {mb:.0} MB/s"),
+        _ => "map building: not measured".to_owned(),
     };
     let lines = [
         format!(
@@ -557,15 +654,23 @@ pub fn run(args: &BenchArgs) -> Result<()> {
         pose,
         map_building,
         format!(
-            "projection per joint: {:.0} ns onto the map, {:.0} ns onto the discriminator (near the boundary), {:.0} ns onto the map from SO(3)-uniform rotations",
-            r.project_map_ns, r.project_net_ns, r.project_map_far_ns
+            "projection per joint: {} onto the map, {} onto the discriminator (near the boundary), {} onto the map from SO(3)-uniform rotations",
+            ns(r.project_map_ns, 0),
+            ns(r.project_net_ns, 0),
+            ns(r.project_map_far_ns, 0)
         ),
         format!(
-            "score with its gradients: {:.1} ns; the C call over the Rust call: {:.1} ns",
-            r.score_grad_ns, r.ffi_overhead_ns
+            "score with its gradients: {}; the C call over the Rust call: {:.1} ns",
+            ns(r.score_grad_ns, 1),
+            r.ffi_overhead_ns
         ),
     ];
-    crate::print(format_args!("{}\n", lines.join("\n")))
+    let mut out = lines.join("\n");
+    for (field, reason) in &r.not_measured {
+        let _ = write!(out, "\nnot measured: {field}: {reason}");
+    }
+    out.push('\n');
+    out
 }
 
 #[cfg(test)]
@@ -625,6 +730,49 @@ mod tests {
         let err = training(&model, 4000, &config(), 1).err().expect("a one-bin map trained");
         let text = format!("{err:#}");
         assert!(text.contains("RightUpLeg: the map's valid region is too small"), "{text}");
+    }
+
+    /// The set of `models`, as a loaded set holds them.
+    fn set_of(models: &[JointModel]) -> LimitSet {
+        let files: Vec<(String, Vec<u8>)> =
+            models.iter().map(|m| (format!("{}.jlim", m.joint()), m.to_bytes().unwrap())).collect();
+        LimitSet::from_bytes("test", files.iter().map(|(n, b)| (n.as_str(), b.as_slice()))).unwrap()
+    }
+
+    /// The shipped RightUpLeg model with a discriminator that accepts every rotation.
+    fn accepting_everything() -> JointModel {
+        let set = pipeline::SHIPPED_MAPS.parse::<LimitsArg>().unwrap().load().unwrap();
+        let model = set.get(JOINT).unwrap().clone();
+        let weights = joint_limits::DiscriminatorWeights {
+            activation: Activation::Tanh,
+            w1: vec![0.0; 3],
+            b1: vec![0.0],
+            w2: vec![0.0],
+            b2: 10.0,
+        };
+        let d = joint_limits::Discriminator::new(weights).unwrap();
+        let provenance = model.provenance().clone();
+        model.with_discriminator(d, Metrics::default(), provenance)
+    }
+
+    #[test]
+    fn a_discriminator_rejecting_nothing_near_the_boundary_leaves_its_projection_not_measured() {
+        let set = set_of(&[accepting_everything()]);
+        // On a thread, so that a search that never ends fails the test rather than hanging it.
+        let (tx, rx) = std::sync::mpsc::channel();
+        std::thread::spawn(move || {
+            let _ = tx.send(enforcing(&set).map(|e| (e.project_net_ns, e.project_map_ns, e.not_measured)));
+        });
+        let (net, map, not_measured) = rx
+            .recv_timeout(std::time::Duration::from_secs(120))
+            .expect("the search for invalid rotations hung")
+            .unwrap();
+        assert_eq!(net, None);
+        assert!(map.is_some_and(f64::is_finite), "{map:?}");
+        let reasons: Vec<&str> = not_measured.iter().map(|(f, _)| *f).collect();
+        assert_eq!(reasons, ["project_net_ns"]);
+        let reason = &not_measured[0].1;
+        assert!(reason.contains("RightUpLeg (0)") && reason.contains("12800 draws"), "{reason}");
     }
 
     #[test]
