@@ -287,6 +287,39 @@ fn training(model: &JointModel, samples: usize, cfg: &TrainConfig, rounds: usize
     Ok(Training { seconds, discriminator, accuracy_pct, samples: ds.train.len() })
 }
 
+/// The pose figures on every 10th frame of `file`: ns per whole pose by the discriminators
+/// (`None`, its reason in `not_measured`, where `no_net` says why not) and by the maps alone,
+/// and what they judged.
+fn pose_figures(
+    limits: &LimitSet,
+    file: &Path,
+    no_net: Option<&str>,
+    not_measured: &mut BTreeMap<&'static str, String>,
+) -> Result<(Option<f64>, f64, String)> {
+    let motion = joint_limits::Motion::read(file, None)?;
+    let bound = limits.bind(&motion.skeleton).with_context(|| format!("{}: pose figures", shown_path(file)))?;
+    let poses: Vec<&[Quat]> = motion.frames.iter().step_by(10).map(|f| f.rotations.as_slice()).collect();
+    let mut verdict = joint_limits::PoseVerdict::default();
+    let mut per_pose = |judge: Judge| {
+        let s = best_of(200, || {
+            for p in &poses {
+                bound.judge_into(black_box(p), judge, &mut verdict);
+                black_box(&verdict);
+            }
+        });
+        s * 1e9 / poses.len().max(1) as f64
+    };
+    let net = match no_net {
+        Some(reason) => {
+            not_measured.insert("pose_judge_ns", reason.to_owned());
+            None
+        }
+        None => Some(per_pose(Judge::Discriminator)),
+    };
+    let map = per_pose(Judge::Map);
+    Ok((net, map, format!("{} poses of {} ({} joints judged)", poses.len(), shown_path(file), bound.len())))
+}
+
 /// Measures everything on one thread.
 ///
 /// # Errors
@@ -359,33 +392,15 @@ pub fn measure(args: &BenchArgs) -> Result<BenchReport> {
 
     // Whole poses of real motion (every 10th frame of the first file), judged by the set the
     // map came from.
+    let limits = match &args.maps {
+        Some(arg) => arg.load()?,
+        None => pipeline::SHIPPED_MAPS.parse::<LimitsArg>().map_err(anyhow::Error::msg)?.load()?,
+    };
+    let no_net = missing_discriminators(&limits);
     let (pose_ns, pose_map_ns, pose_input) = match map_data.as_ref().and_then(|d| d.files.first()) {
         Some(file) => {
-            let motion = joint_limits::Motion::read(file, None)?;
-            let arg = match &args.maps {
-                Some(arg) => arg.clone(),
-                None => pipeline::SHIPPED_MAPS.parse::<LimitsArg>().map_err(anyhow::Error::msg)?,
-            };
-            let bound =
-                arg.load()?.bind(&motion.skeleton).with_context(|| format!("{}: pose figures", shown_path(file)))?;
-            let poses: Vec<&[joint_limits::glam::Quat]> =
-                motion.frames.iter().step_by(10).map(|f| f.rotations.as_slice()).collect();
-            let mut verdict = joint_limits::PoseVerdict::default();
-            let mut per_pose = |judge: Judge| {
-                let s = best_of(200, || {
-                    for p in &poses {
-                        bound.judge_into(black_box(p), judge, &mut verdict);
-                        black_box(&verdict);
-                    }
-                });
-                s * 1e9 / poses.len().max(1) as f64
-            };
-            let (net, map) = (per_pose(Judge::Discriminator), per_pose(Judge::Map));
-            (
-                Some(net),
-                Some(map),
-                Some(format!("{} poses of {} ({} joints judged)", poses.len(), shown_path(file), bound.len())),
-            )
+            let (net, map, input) = pose_figures(&limits, file, no_net.as_deref(), &mut not_measured)?;
+            (net, Some(map), Some(input))
         }
         None => {
             not_measured.insert("pose_judge_ns", no_data());
@@ -394,11 +409,7 @@ pub fn measure(args: &BenchArgs) -> Result<BenchReport> {
         }
     };
     // Enforcing: projections, scores and the C call, on every joint of the limits.
-    let limits = match &args.maps {
-        Some(arg) => arg.load()?,
-        None => pipeline::SHIPPED_MAPS.parse::<LimitsArg>().map_err(anyhow::Error::msg)?.load()?,
-    };
-    let enforce = enforcing(&limits)?;
+    let enforce = enforcing(&limits, no_net.as_deref())?;
     not_measured.extend(enforce.not_measured);
     let calibrated_map_query_ns = calibrated_map_query()?;
 
@@ -532,8 +543,28 @@ fn measurable<'q>(
     rotations.map_err(|reason| not_measured.push((field, reason))).ok()
 }
 
-/// Times projections, scores and the C call on `set`.
-fn enforcing(set: &LimitSet) -> Result<Enforcing> {
+/// Why the discriminator figures of `set` are not measured: `None` if every joint has a
+/// discriminator. A figure of some joints' discriminators would not be one of the set's, and
+/// without one a joint's "discriminator" figure would time its map (or nothing).
+fn missing_discriminators(set: &LimitSet) -> Option<String> {
+    let without: Vec<&str> = set.models().filter(|m| m.discriminator().is_none()).map(JointModel::joint).collect();
+    if without.is_empty() {
+        None
+    } else if without.len() == set.len() {
+        Some("the set has no discriminators (maps only, as `train maps` writes them; `train table --maps DIR` trains them)".to_owned())
+    } else {
+        Some(format!(
+            "{} of the set's {} joints have no discriminator ({}); `train table --maps DIR` trains them",
+            without.len(),
+            set.len(),
+            without.join(", ")
+        ))
+    }
+}
+
+/// Times projections, scores and the C call on `set`; `no_net` is why its discriminator
+/// figures are not measured ([`missing_discriminators`]).
+fn enforcing(set: &LimitSet, no_net: Option<&str>) -> Result<Enforcing> {
     // Every map's search tables are built before timing (once per map, on first use).
     for m in set.models() {
         let _ = m.project(Quat::from_xyzw(1.0, 0.0, 0.0, 0.0), Judge::Map);
@@ -549,19 +580,30 @@ fn enforcing(set: &LimitSet) -> Result<Enforcing> {
     let mut not_measured = Vec::new();
     let mut rotations_of = |field, rotations| measurable(field, rotations, &mut not_measured);
     let near_map = invalid_rotations(set, PER_JOINT, true, Judge::Map);
-    let near_net = invalid_rotations(set, PER_JOINT, true, Judge::Discriminator);
+    // Not searched for without discriminators: `is_valid` would judge them by the maps.
+    let near_net = no_net.is_none().then(|| invalid_rotations(set, PER_JOINT, true, Judge::Discriminator));
+    let net_rotations = |near: &str| -> Result<&Queries, String> {
+        match (&near_net, no_net) {
+            (Some(r), _) => r.all(near),
+            (None, reason) => Err(reason.unwrap_or_default().to_owned()),
+        }
+    };
     let far = invalid_rotations(set, PER_JOINT, false, Judge::Map);
     const NEAR_MAP: &str = "rotations near the map's boundary that the map rejects";
     let project_map_ns = rotations_of("project_map_ns", near_map.all(NEAR_MAP)).map(|r| per_call(r, Judge::Map));
     let project_net_ns = rotations_of(
         "project_net_ns",
-        near_net.all("rotations near the map's boundary that the discriminator rejects"),
+        net_rotations("rotations near the map's boundary that the discriminator rejects"),
     )
     .map(|r| per_call(r, Judge::Discriminator));
     let project_map_far_ns =
         rotations_of("project_map_far_ns", far.all("rotations uniform on SO(3) that the map rejects"))
             .map(|r| per_call(r, Judge::Map));
-    let score_grad_ns = rotations_of("score_grad_ns", near_map.all(NEAR_MAP)).map(|r| {
+    let score_rotations = match no_net {
+        Some(reason) => Err(reason.to_owned()),
+        None => near_map.all(NEAR_MAP),
+    };
+    let score_grad_ns = rotations_of("score_grad_ns", score_rotations).map(|r| {
         let s = best_of(300, || {
             let sum: f32 = r.iter().map(|(m, q)| m.score(black_box(*q)).map_or(0.0, |s| s.logit)).sum();
             black_box(sum);
@@ -761,7 +803,10 @@ mod tests {
         // On a thread, so that a search that never ends fails the test rather than hanging it.
         let (tx, rx) = std::sync::mpsc::channel();
         std::thread::spawn(move || {
-            let _ = tx.send(enforcing(&set).map(|e| (e.project_net_ns, e.project_map_ns, e.not_measured)));
+            let _ = tx.send(
+                enforcing(&set, missing_discriminators(&set).as_deref())
+                    .map(|e| (e.project_net_ns, e.project_map_ns, e.not_measured)),
+            );
         });
         let (net, map, not_measured) = rx
             .recv_timeout(std::time::Duration::from_secs(120))
@@ -773,6 +818,55 @@ mod tests {
         assert_eq!(reasons, ["project_net_ns"]);
         let reason = &not_measured[0].1;
         assert!(reason.contains("RightUpLeg (0)") && reason.contains("12800 draws"), "{reason}");
+    }
+
+    /// The shipped paper set's `joints`, their discriminators dropped.
+    fn maps_only(joints: &[&str]) -> Vec<JointModel> {
+        let set = pipeline::SHIPPED_MAPS.parse::<LimitsArg>().unwrap().load().unwrap();
+        joints
+            .iter()
+            .map(|j| {
+                let m = set.get(j).unwrap().clone();
+                let (map, provenance) = (m.map().clone(), m.provenance().clone());
+                m.with_map(map, provenance)
+            })
+            .collect()
+    }
+
+    #[test]
+    fn a_set_without_discriminators_has_its_discriminator_figures_not_measured() {
+        let set = set_of(&maps_only(&[JOINT]));
+        let no_net = missing_discriminators(&set);
+        let reason = no_net.clone().unwrap();
+        assert!(reason.starts_with("the set has no discriminators"), "{reason}");
+        let e = enforcing(&set, no_net.as_deref()).unwrap();
+        assert_eq!((e.project_net_ns, e.score_grad_ns), (None, None));
+        assert!(e.project_map_ns.is_some() && e.project_map_far_ns.is_some());
+        let fields: Vec<&str> = e.not_measured.iter().map(|(f, _)| *f).collect();
+        assert_eq!(fields, ["project_net_ns", "score_grad_ns"]);
+        assert!(e.not_measured.iter().all(|(_, r)| *r == reason));
+
+        // The pose by the maps is measured, by the discriminators not.
+        let dir = tempfile::tempdir().unwrap();
+        let file = dir.path().join("walking_1.txt");
+        let frame = vec!["0.1000000"; 99].join(",");
+        std::fs::write(&file, format!("{frame}\n").repeat(20)).unwrap();
+        let limits = set_of(&maps_only(&["LeftUpLeg", JOINT]));
+        let mut not_measured = BTreeMap::new();
+        let no_net = missing_discriminators(&limits);
+        let (net, map, input) = pose_figures(&limits, &file, no_net.as_deref(), &mut not_measured).unwrap();
+        assert_eq!(net, None);
+        assert!(map.is_finite() && map > 0.0, "{map}");
+        assert!(input.starts_with("2 poses of "), "{input}");
+        assert_eq!(not_measured.keys().copied().collect::<Vec<_>>(), ["pose_judge_ns"]);
+
+        // Some joints without: none of the discriminator figures, naming them.
+        let mut mixed = maps_only(&["LeftUpLeg"]);
+        mixed.push(accepting_everything());
+        let reason = missing_discriminators(&set_of(&mixed)).unwrap();
+        assert!(reason.starts_with("1 of the set's 2 joints have no discriminator (LeftUpLeg)"), "{reason}");
+        let shipped = pipeline::SHIPPED_MAPS.parse::<LimitsArg>().unwrap().load().unwrap();
+        assert_eq!(missing_discriminators(&shipped), None);
     }
 
     #[test]
