@@ -60,6 +60,11 @@ pub struct BenchArgs {
 pub struct BenchConfig {
     /// Joint whose map the samples come from.
     pub joint: String,
+    /// The set that map is of (`shipped h36m/paper`, or the folder).
+    pub maps: String,
+    /// Whether the training figure's configuration is the PyTorch reference's (the shipped
+    /// h36m/paper map's 70 000 samples); the text compares with it only then.
+    pub pytorch_reference: bool,
     /// Hidden units.
     pub hidden: usize,
     /// Hidden activation.
@@ -149,6 +154,15 @@ const PYTORCH: (f64, f64, f64) = (1.94, 21e6, 15.8e3);
 
 const JOINT: &str = "RightUpLeg";
 const BATCH_QUERIES: usize = 1 << 16;
+
+/// The training samples of the PyTorch reference.
+const REFERENCE_SAMPLES: usize = 70_000;
+
+/// Whether training on `samples` from the maps labelled `maps` is the PyTorch reference's
+/// configuration (the rest of it is fixed).
+fn is_reference(maps: &str, samples: usize) -> bool {
+    maps == format!("shipped {}", pipeline::SHIPPED_MAPS) && samples == REFERENCE_SAMPLES
+}
 
 /// The best (smallest) of `rounds` timings of `f`, in seconds.
 fn best_of(rounds: usize, mut f: impl FnMut()) -> f64 {
@@ -430,6 +444,8 @@ pub fn measure(args: &BenchArgs) -> Result<BenchReport> {
         not_measured,
         config: BenchConfig {
             joint: JOINT.to_owned(),
+            pytorch_reference: is_reference(&maps_label, train.samples),
+            maps: maps_label,
             hidden: cfg.hidden,
             activation: cfg.activation.name(),
             loss: "binary cross-entropy",
@@ -669,10 +685,20 @@ fn text(r: &BenchReport) -> String {
         (Some(mb), Some(input)) => format!("map building ({input}): {mb:.0} MB/s"),
         _ => "map building: not measured".to_owned(),
     };
+    let reference = if c.pytorch_reference {
+        format!("{:.0}× faster than PyTorch's {} s", PYTORCH.0 / r.train_s_per_net, PYTORCH.0)
+    } else {
+        format!(
+            "not compared with PyTorch's {} s, which trained on the shipped {}'s {REFERENCE_SAMPLES} samples",
+            PYTORCH.0,
+            pipeline::SHIPPED_MAPS
+        )
+    };
     let lines = [
         format!(
-            "training ({} × h={} {}, {}, {} lr {}, {} samples, {} epochs, batch {}, 1 thread): {:.3} s per network ({:.0}× faster than PyTorch's {} s), test accuracy {:.2} %",
+            "training ({} of {} × h={} {}, {}, {} lr {}, {} samples, {} epochs, batch {}, 1 thread): {:.3} s per network ({reference}), test accuracy {:.2} %",
             c.joint,
+            c.maps,
             c.hidden,
             c.activation,
             c.loss,
@@ -682,8 +708,6 @@ fn text(r: &BenchReport) -> String {
             c.epochs,
             c.batch,
             r.train_s_per_net,
-            PYTORCH.0 / r.train_s_per_net,
-            PYTORCH.0,
             r.train_accuracy
         ),
         format!(
@@ -867,6 +891,66 @@ mod tests {
         assert!(reason.starts_with("1 of the set's 2 joints have no discriminator (LeftUpLeg)"), "{reason}");
         let shipped = pipeline::SHIPPED_MAPS.parse::<LimitsArg>().unwrap().load().unwrap();
         assert_eq!(missing_discriminators(&shipped), None);
+    }
+
+    /// A report of made-up figures, every nullable one null.
+    fn report(maps: &str, samples: usize) -> BenchReport {
+        BenchReport {
+            train_s_per_net: 0.05,
+            train_accuracy: 99.0,
+            batch_queries_per_s: 3e8,
+            single_query_ns: 50.0,
+            map_build_mb_per_s: None,
+            pose_judge_ns: None,
+            pose_judge_map_ns: None,
+            calibrated_map_query_ns: 18.0,
+            project_map_ns: None,
+            project_net_ns: None,
+            project_map_far_ns: None,
+            score_grad_ns: None,
+            ffi_overhead_ns: 5.0,
+            not_measured: BTreeMap::from([("project_net_ns", "a reason".to_owned())]),
+            config: BenchConfig {
+                joint: JOINT.to_owned(),
+                maps: maps.to_owned(),
+                pytorch_reference: is_reference(maps, samples),
+                hidden: 8,
+                activation: "tanh",
+                loss: "binary cross-entropy",
+                optimizer: "Adam",
+                learning_rate: 1e-2,
+                train_samples: samples,
+                epochs: 20,
+                batch: 256,
+                threads: 1,
+                batch_queries: BATCH_QUERIES,
+                map_build_input: None,
+                pose_input: None,
+                timing: String::new(),
+            },
+        }
+    }
+
+    #[test]
+    fn training_is_compared_with_pytorch_only_in_its_configuration() {
+        let shipped = |name: &str| name.parse::<LimitsArg>().unwrap().label();
+        assert!(is_reference(&shipped("h36m/paper"), 70_000));
+        assert!(is_reference(&shipped("paper"), 70_000));
+        let training = |r: &BenchReport| text(r).lines().next().unwrap().to_owned();
+        let line = training(&report(&shipped("h36m/paper"), 70_000));
+        assert!(
+            line.contains("of shipped h36m/paper ×") && line.contains("39× faster than PyTorch's 1.94 s"),
+            "{line}"
+        );
+        for (maps, samples) in
+            [(shipped("cmu/paper"), 8358), ("md/a".to_owned(), 70_000), (shipped("h36m/paper"), 69_000)]
+        {
+            let r = report(&maps, samples);
+            assert!(!r.config.pytorch_reference, "{maps} {samples}");
+            let line = training(&r);
+            assert!(!line.contains("faster") && line.contains("not compared with PyTorch's 1.94 s"), "{line}");
+        }
+        assert!(text(&report("md/a", 1)).ends_with("\nnot measured: project_net_ns: a reason\n"));
     }
 
     #[test]
