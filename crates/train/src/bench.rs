@@ -24,24 +24,80 @@ use std::io::Read;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
+/// `train bench --help`'s text after the options: the reference, the output, every JSON field.
+const FIELDS: &str = "Example:
+  cargo run --release -p train -- bench --json
+
+Reference (PyTorch 2.15, one CPU thread, h=8, trained on the shipped h36m/paper RightUpLeg map's
+70 000 samples): 1.94 s per network, 21 M queries/s batched, 15.8 µs per single query. The
+training line compares with it only in that configuration (no --maps, or --maps h36m/paper);
+the inference lines always (an h=8 network's cost does not depend on its map).
+
+Output: one line per measurement, naming what it timed. Each figure is the best (fastest) of
+repeated runs on one thread, the run least disturbed by other processes: times, lower is
+better; rates, higher is better. A figure that could not be measured reads 'not measured',
+and a last line per such figure says why: no data (without --data and no default data), a
+set without discriminators (maps only), or too few rotations that a joint's judge rejects.
+
+JSON (--json): one object; a figure not measured is null, and not_measured says why.
+  train_s_per_net          seconds to train one network on config.train_samples (lower is better)
+  test_accuracy_pct        accuracy of the first network trained, % of the synthetic test split
+                           of the same map (higher is better; a check, not a speed)
+  batch_queries_per_s      discriminator probabilities per second, in batched calls of
+                           config.batch_queries swing-twists (higher is better)
+  single_query_ns          ns for one probability from a quaternion, decomposition included
+                           (lower is better)
+  map_build_mb_per_s       MB (10^6 bytes) of uncompressed exp-map text per second through gzip
+                           decoding, parsing, decomposition and binning into maps (higher is
+                           better); null without data
+  pose_judge_ns            ns to judge one whole pose from its local quaternions by the set's
+                           discriminators (lower is better); null without data or discriminators
+  pose_judge_map_ns        the same by the look-up maps alone (lower is better); null without data
+  calibrated_map_query_ns  ns per look-up map query of the shipped h36m/calibrated limits, on
+                           rotations near each joint's region (lower is better)
+  project_map_ns           ns to project a rotation just outside a joint's map onto the map, over
+                           every joint of the set (lower is better); null when a joint's map
+                           rejects too few of the rotations drawn near its boundary
+  project_net_ns           ns to project a rotation near the map's boundary that the discriminator
+                           rejects onto the discriminator's region (lower is better); null without
+                           discriminators or when a joint's network rejects too few of them
+  project_map_far_ns       ns to project a rotation uniform on SO(3) that the map rejects onto the
+                           map (lower is better); null when a joint's map rejects too few
+  score_grad_ns            ns for a discriminator's logit with its gradients from a quaternion,
+                           on project_map_ns's rotations (lower is better); null without
+                           discriminators or those rotations
+  ffi_overhead_ns          ns the C call jl_is_valid costs over the Rust JointModel::is_valid
+                           (lower is better; a small negative value is timing noise)
+  not_measured             for every null figure, its field name and the reason
+  config                   what was measured, how:
+    joint                  the joint whose map the training samples come from
+    maps                   the set of limits measured (shipped h36m/paper, or a folder)
+    pytorch_reference      true when the training figure's configuration is the PyTorch
+                           reference's, so that the two compare
+    hidden                 hidden units of the networks
+    activation             their hidden activation
+    loss                   the training loss
+    optimizer              the optimiser
+    learning_rate          its constant step size
+    train_samples          training samples (balanced: half valid, half invalid)
+    epochs                 epochs per network (no early stopping)
+    batch                  samples per mini-batch (half valid, half invalid)
+    threads                threads every figure ran on
+    batch_queries          queries per batched call
+    map_build_input        what map_build_mb_per_s read, and its size; null when not measured
+    pose_input             what the pose figures judged; null when not measured
+    timing                 how many runs each figure is the best of";
+
 /// Arguments of `train bench`.
 #[derive(clap::Args, Debug, Clone)]
-#[command(after_help = "Example:\n  cargo run --release -p train -- bench --json\n\n\
-    Reference (PyTorch 2.15, same configuration, one CPU thread): 1.94 s per network, \
-    21 M queries/s batched (h=8), 15.8 µs per single query.\n\n\
-    Output: one line per measurement, naming what it timed: seconds to train one network (and \
-    its test accuracy), batched queries per second, nanoseconds per single query and per whole \
-    pose, megabytes of mocap per second into a map, nanoseconds per projection (onto the map and \
-    the discriminator near the boundary, onto the map from anywhere), per score with its \
-    gradient, and the C call's overhead over the Rust call. Each is the best of repeated runs on \
-    one thread (times: lower is better; rates: higher). --json: the same figures, with the \
-    configuration and how each was timed.")]
+#[command(after_help = FIELDS)]
 pub struct BenchArgs {
     /// Print one JSON object instead of text.
     #[arg(long)]
     pub json: bool,
-    /// The maps holding RightUpLeg's to train on: a folder or a shipped set (a method alone is
-    /// Human3.6M's here) [default: h36m/paper].
+    /// The set measured, a folder or a shipped set (a method alone is Human3.6M's here): its
+    /// RightUpLeg map gives the training samples, all its joints the pose and enforcing
+    /// figures [default: h36m/paper].
     #[arg(long, value_name = "DIR|NAME")]
     pub maps: Option<LimitsArg>,
     /// Exp-map files for the map-building and pose figures (a directory or a file; an error
@@ -99,7 +155,7 @@ pub struct BenchReport {
     /// Seconds to train one network.
     pub train_s_per_net: f64,
     /// Test accuracy of the first of these networks, %.
-    pub train_accuracy: f32,
+    pub test_accuracy_pct: f32,
     /// Batched probabilities per second, one thread.
     pub batch_queries_per_s: f64,
     /// Nanoseconds for one probability from a quaternion (decomposition included).
@@ -429,7 +485,7 @@ pub fn measure(args: &BenchArgs) -> Result<BenchReport> {
 
     Ok(BenchReport {
         train_s_per_net: train_s,
-        train_accuracy: accuracy,
+        test_accuracy_pct: accuracy,
         batch_queries_per_s: batch_qps,
         single_query_ns: single_ns,
         map_build_mb_per_s: map_mb_s,
@@ -708,7 +764,7 @@ fn text(r: &BenchReport) -> String {
             c.epochs,
             c.batch,
             r.train_s_per_net,
-            r.train_accuracy
+            r.test_accuracy_pct
         ),
         format!(
             "batched inference (h=8, {} queries a call): {:.0} M queries/s (PyTorch: {:.0} M)",
@@ -897,7 +953,7 @@ mod tests {
     fn report(maps: &str, samples: usize) -> BenchReport {
         BenchReport {
             train_s_per_net: 0.05,
-            train_accuracy: 99.0,
+            test_accuracy_pct: 99.0,
             batch_queries_per_s: 3e8,
             single_query_ns: 50.0,
             map_build_mb_per_s: None,
@@ -951,6 +1007,22 @@ mod tests {
             assert!(!line.contains("faster") && line.contains("not compared with PyTorch's 1.94 s"), "{line}");
         }
         assert!(text(&report("md/a", 1)).ends_with("\nnot measured: project_net_ns: a reason\n"));
+    }
+
+    #[test]
+    fn the_help_names_every_json_field() {
+        let json = serde_json::to_value(report("md/a", 1)).unwrap();
+        let config = json["config"].as_object().unwrap();
+        let fields = json.as_object().unwrap().keys().chain(config.keys());
+        let help_lines: Vec<&str> = FIELDS.lines().map(str::trim_start).collect();
+        for field in fields {
+            assert!(
+                help_lines.iter().any(|l| l.strip_prefix(field.as_str()).is_some_and(|rest| rest.starts_with("  "))),
+                "--help does not explain `{field}`"
+            );
+        }
+        assert_eq!(json.as_object().unwrap().len(), 15);
+        assert!(FIELDS.contains("null"));
     }
 
     #[test]
