@@ -515,7 +515,7 @@ pub fn measure(args: &BenchArgs) -> Result<BenchReport> {
             map_build_input: map_input,
             pose_input,
             timing: format!(
-                "best of: {rounds} networks trained; 200 batched calls; 1000 loops of 4096 single queries (distinct quaternions); 200 passes over the poses; 3 map builds; 200 loops of 64 projections per joint of all the limits' joints (invalid rotations near each map's boundary, or uniform on SO(3), from at most 64 × 200 draws per joint); 300 loops of those rotations' scores; 300 loops of 4096 C and Rust validity calls; 300 passes over 4096 rotations near each shipped calibrated map"
+                "best of: {rounds} networks trained; 200 batched calls; 1000 loops of 4096 single queries (distinct quaternions); 200 passes over the poses; 3 map builds; 200 loops of {PER_JOINT} projections per joint of all the limits' joints (invalid rotations near each map's boundary, or uniform on SO(3), from at most {PER_JOINT} × {TRIES_PER_ROTATION} draws per joint); 300 loops of those rotations' scores; 300 loops of 4096 C and Rust validity calls; 300 passes over 4096 rotations near each shipped calibrated map"
             ),
         },
     })
