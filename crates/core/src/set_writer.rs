@@ -590,10 +590,10 @@ impl SetWriter {
         // removing the previous set, which the next writer would remove) does not undo it.
         let _ = sync_dir(parent);
         #[cfg(test)]
-        let removed = !tests::NO_REMOVE.get() && fs::remove_dir_all(&old).is_ok();
+        let remove = |old: &Path| !tests::NO_REMOVE.get() && fs::remove_dir_all(old).is_ok();
         #[cfg(not(test))]
-        let removed = fs::remove_dir_all(&old).is_ok();
-        let leftover = (!old.as_os_str().is_empty() && !removed).then_some(old);
+        let remove = |old: &Path| fs::remove_dir_all(old).is_ok();
+        let leftover = (!old.as_os_str().is_empty() && !remove(&old)).then_some(old);
         Ok(WrittenSet { dir: self.target.clone(), manifest, leftover })
     }
 }

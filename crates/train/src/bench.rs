@@ -164,7 +164,8 @@ pub struct BenchReport {
     /// decomposition and binning, one thread; `None` without the data.
     pub map_build_mb_per_s: Option<f64>,
     /// Nanoseconds to judge one whole 14-joint pose from its local quaternions with the
-    /// discriminators ([`joint_limits::BoundLimits::judge_into`]); `None` without the data.
+    /// discriminators ([`joint_limits::BoundLimits::judge_into`]); `None` without the data or
+    /// without discriminators.
     pub pose_judge_ns: Option<f64>,
     /// The same with the look-up maps alone.
     pub pose_judge_map_ns: Option<f64>,
@@ -175,11 +176,13 @@ pub struct BenchReport {
     /// of the limits, rotations near each map's boundary); `None` if too few were found.
     pub project_map_ns: Option<f64>,
     /// The same rotations, invalid by the discriminator, projected onto it; `None` if too few
-    /// were found.
+    /// were found or without discriminators.
     pub project_net_ns: Option<f64>,
-    /// The same rotations far from the limits (uniform on SO(3)) projected onto the map.
+    /// The same rotations far from the limits (uniform on SO(3)) projected onto the map;
+    /// `None` if too few were found.
     pub project_map_far_ns: Option<f64>,
-    /// Nanoseconds for the discriminator's score with its gradients from a quaternion.
+    /// Nanoseconds for the discriminator's score with its gradients from a quaternion; `None`
+    /// without discriminators.
     pub score_grad_ns: Option<f64>,
     /// Nanoseconds `jl_is_valid` costs over `JointModel::is_valid` (the C call through a
     /// function pointer, as C makes it).
@@ -272,8 +275,11 @@ fn map_input_label(data: &MapData, bytes: u64) -> String {
     let n = data.files.len();
     let mb = bytes as f64 / 1e6;
     if data.source.is_dir() {
-        let s = if n == 1 { "" } else { "s" };
-        format!("{n} file{s} of {}: {mb:.1} MB of text (uncompressed)", shown_path(&data.source))
+        format!(
+            "{} of {}: {mb:.1} MB of text (uncompressed)",
+            joint_limits::counted(n, "file"),
+            shown_path(&data.source)
+        )
     } else {
         format!("{}: {mb:.1} MB of text (uncompressed)", shown_path(&data.source))
     }
@@ -626,7 +632,7 @@ fn missing_discriminators(set: &LimitSet) -> Option<String> {
         Some("the set has no discriminators (maps only, as `train maps` writes them; `train table --maps DIR` trains them)".to_owned())
     } else {
         Some(format!(
-            "{} of the set's {} joints have no discriminator ({}); `train table --maps DIR` trains them",
+            "no discriminator for {} of the set's {} joints ({}); `train table --maps DIR` trains them",
             without.len(),
             set.len(),
             without.join(", ")
@@ -944,7 +950,7 @@ mod tests {
         let mut mixed = maps_only(&["LeftUpLeg"]);
         mixed.push(accepting_everything());
         let reason = missing_discriminators(&set_of(&mixed)).unwrap();
-        assert!(reason.starts_with("1 of the set's 2 joints have no discriminator (LeftUpLeg)"), "{reason}");
+        assert!(reason.starts_with("no discriminator for 1 of the set's 2 joints (LeftUpLeg)"), "{reason}");
         let shipped = pipeline::SHIPPED_MAPS.parse::<LimitsArg>().unwrap().load().unwrap();
         assert_eq!(missing_discriminators(&shipped), None);
     }

@@ -242,8 +242,9 @@ impl serde::Serialize for Agreement {
 pub struct TestingSetFigure {
     /// Poses.
     pub poses: usize,
-    /// Judged bones: the 11 per pose that the method judges, less those it cannot (a bone of
-    /// zero length).
+    /// Judged bones: the 11 per pose that the method judges, less those it cannot
+    /// ([`BoneVerdict::NotJudged`]: a bone of zero length, a degenerate torso, a parent not
+    /// judged).
     pub judged_bones: usize,
     /// Of those, marked valid.
     pub valid_bones: usize,
@@ -471,7 +472,8 @@ fn principal_quat(m: &[[f64; 4]; 4]) -> Quat {
 /// If the testing set cannot be read.
 pub fn testing_set_figure(model: &AkhterModel, dir: &Path) -> Result<TestingSetFigure> {
     let set = TestingSet::load(dir.join(TESTING_SET_FILE))?;
-    // A bone of zero length has no frame to judge it in: it is counted neither valid nor judged.
+    // A bone the method cannot judge (of zero length, under a degenerate torso or a parent not
+    // judged) is counted neither valid nor judged.
     let (judged_bones, valid_bones) = set
         .poses()
         .par_iter()
@@ -715,11 +717,8 @@ pub fn compare(args: &CompareArgs) -> Result<Comparison> {
     }
     let model_dir = args.model_dir();
     for file in [MODEL_FILE, STATIC_POSE_FILE, TESTING_SET_FILE] {
-        let path = model_dir.join(file);
-        if path.is_dir() {
-            bail!("{}: a folder; expected the file {file} of Akhter & Black's release", shown_path(&path));
-        }
-        if !path.is_file() {
+        // Only whether it is there: a folder or device in its place is the reader's error.
+        if !model_dir.join(file).exists() {
             bail!(
                 "{}: no {file}; Akhter & Black's release (jointAngleModel_v2.json.gz, staticPose.json.gz, testingSet.json.gz) is needed: pass --model DIR, the folder holding it, or set JOINT_LIMITS_DATA to the data folder holding akhter/",
                 shown_path(&model_dir)
@@ -734,14 +733,13 @@ pub fn compare(args: &CompareArgs) -> Result<Comparison> {
         crate::plot::check_targets(dir, COMPARED.map(|(joint, _)| picture_name(joint)).iter().map(String::as_str))?;
     }
     let set = args.out.as_ref().map(joint_limits::SetWriter::create).transpose()?;
-    if let (Some(set), Some(dir)) = (&set, &args.plot) {
-        let resolved = std::fs::canonicalize(dir).or_else(|_| std::path::absolute(dir))?;
-        if resolved.starts_with(set.target()) {
-            bail!(
-                "--plot {} lies in the --out set, which holds only limits; pass another folder for the pictures",
-                shown_path(dir)
-            );
-        }
+    if let (Some(set), Some(dir)) = (&set, &args.plot)
+        && crate::plot::resolved(dir)?.starts_with(crate::plot::resolved(set.target())?)
+    {
+        bail!(
+            "--plot {} lies in the --out set, which holds only limits; pass another folder for the pictures",
+            shown_path(dir)
+        );
     }
     let pool = pipeline::pool(args.threads)?;
     pool.install(|| {

@@ -309,6 +309,19 @@ mod tests {
     use super::*;
     use std::fmt::Write as _;
 
+    #[test]
+    fn an_empty_subject_name_is_refused_at_parse_time() {
+        assert_eq!(subject_name("S1"), Ok("S1".to_owned()));
+        assert_eq!(subject_name(""), Err("a subject's name is empty; expected folder names such as S1,S5".to_owned()));
+        #[derive(clap::Parser)]
+        struct Cli {
+            #[arg(long, value_delimiter = ',', value_parser = subject_name)]
+            subjects: Vec<String>,
+        }
+        let e = <Cli as clap::Parser>::try_parse_from(["x", "--subjects", "S1,,S5"]).err().unwrap().to_string();
+        assert!(e.contains("invalid value '' for '--subjects <SUBJECTS>': a subject's name is empty"), "{e}");
+    }
+
     /// Exp-map text of `frames` frames whose joints swing and twist with the frame number.
     fn h36m_text(frames: usize, phase: f32) -> String {
         let mut s = String::new();

@@ -38,8 +38,8 @@ use anyhow::{Context, Result, bail};
 use joint_limits::glam::{Quat, Vec3};
 use joint_limits::sampling::{rng, stream, uniform_so3};
 use joint_limits::{
-    Composition, Format, Frame, JointModel, MotionReader, ReadError, ReadErrorKind, Skeleton, SwingTwist, shown_path,
-    swing_haar_density,
+    Composition, Format, Frame, JointModel, JointSpec, MotionReader, ReadError, ReadErrorKind, Skeleton, SwingTwist,
+    shown_path, swing_haar_density,
 };
 use rand::RngExt;
 use rayon::prelude::*;
@@ -602,14 +602,18 @@ fn data_rotations(
     skeleton: &Skeleton,
     models: &[(usize, JointModel)],
 ) -> Result<Vec<Vec<Quat>>> {
+    let specs: Vec<JointSpec> = models.iter().map(|(_, m)| m.spec().clone()).collect();
+    let skeleton_len = skeleton.len();
     let bar = progress::bar(files.len() as u64, "files", "reading mocap");
     let per_file: Vec<Vec<Vec<Quat>>> = files
         .par_iter()
         .map(|path| {
-            let mut reader = MotionReader::open(path, format)?;
-            // The joints are indexed by the first file's skeleton: another file's rotations would
-            // be read as the wrong joints.
-            if reader.skeleton() != skeleton {
+            // The joints are indexed by the first file's skeleton: a file whose limited joints
+            // lie elsewhere would have its rotations read as the wrong joints.
+            let (mut reader, decomposition) = data::open_matching(path, format, &files[0], &specs)?;
+            if reader.skeleton().len() != skeleton_len
+                || decomposition.joints().iter().map(|j| j.0).ne(models.iter().map(|(j, _)| *j))
+            {
                 bail!(
                     "{}: its skeleton differs from that of {}; read one data set at a time",
                     shown_path(path),
@@ -685,8 +689,9 @@ fn net_volume(model: &JointModel, n: usize, seed: u64) -> Option<f64> {
 }
 
 /// The turn δ of the child side's frame about the bone that centres the twist range `[t0, t1]`
-/// on 0 (the twist of `C⁻¹·q·R_y(δ)` is `τ + δ`), so that every engine takes it within ±180°;
-/// δ itself within ±180°, as a whole turn more is the same frame.
+/// on 0 (the twist of `C⁻¹·q·R_y(δ)` is `τ + δ`, taken circularly), so that every engine takes
+/// it as `[(t0 − t1)/2, (t1 − t0)/2]`, within ±180°; δ itself within ±180°, as a whole turn more
+/// is the same frame.
 fn centring_turn(t0: f64, t1: f64) -> f64 {
     (-0.5 * (t0 + t1) + PI).rem_euclid(2.0 * PI) - PI
 }
@@ -735,8 +740,8 @@ fn joint_constraint(model: &JointModel, rotations: &[Quat], args: &ExportArgs, s
         bone_twist_offset_deg: delta.to_degrees() as f32,
         centre_local_xyzw: centre.to_array(),
         swing_half_angles_deg: [p.a.to_degrees() as f32, p.b.to_degrees() as f32],
-        twist_min_deg: (p.t0 + delta).to_degrees() as f32,
-        twist_max_deg: (p.t1 + delta).to_degrees() as f32,
+        twist_min_deg: (0.5 * (p.t0 - p.t1)).to_degrees() as f32,
+        twist_max_deg: (0.5 * (p.t1 - p.t0)).to_degrees() as f32,
         data_coverage: exp_map.data_coverage,
         so3_volume: exp_map.so3_volume,
         target_coverage: target,
@@ -767,7 +772,7 @@ fn data_format_hint(e: anyhow::Error) -> anyhow::Error {
         .chain()
         .any(|c| matches!(c.downcast_ref::<ReadError>(), Some(r) if matches!(r.kind, ReadErrorKind::UnknownFormat(_))));
     if unknown {
-        e.context("export: force the data's format with --data-format (its --format names what to export)")
+        e.context("export: the data's format is forced with --data-format, which the reader's message below calls --format (export's --format names what to export)")
     } else {
         e
     }
@@ -986,6 +991,15 @@ mod tests {
         let d = centring_turn(2.8, 3.6);
         assert!((d - (2.0 * PI - 3.2)).abs() < 1e-12, "{d}");
         assert!((centring_turn(-6.0, -5.0) - (5.5 - 2.0 * PI)).abs() < 1e-12);
+        // The range the fit keeps past 2π: each end, turned by δ, is the centred end taken
+        // circularly, which the exported range [(t0 − t1)/2, (t1 − t0)/2] is.
+        let (t0, t1) = (266.19_f64.to_radians(), 346.19_f64.to_radians());
+        let d = centring_turn(t0, t1);
+        assert!((d.to_degrees() - 53.81).abs() < 1e-9, "{}", d.to_degrees());
+        for (end, centred) in [(t0, 0.5 * (t0 - t1)), (t1, 0.5 * (t1 - t0))] {
+            let turned = (end + d + PI).rem_euclid(2.0 * PI) - PI;
+            assert!((turned - centred).abs() < 1e-9, "{turned} vs {centred}");
+        }
     }
 
     fn export_args() -> ExportArgs {
@@ -1015,7 +1029,7 @@ mod tests {
         assert_eq!(
             e,
             format!(
-                "{}: its skeleton differs from that of {}; read one data set at a time",
+                "{}: its skeleton differs from that of {} (RightUpLeg: its parent is RHipJoint, the limits were learned with Hips); read one data set at a time",
                 cmu.display(),
                 h36m.display()
             )
@@ -1027,7 +1041,7 @@ mod tests {
         args.data = Some(odd);
         let e = format!("{:#}", export(&args).unwrap_err());
         assert!(
-            e.starts_with("export: force the data's format with --data-format (its --format names what to export): "),
+            e.starts_with("export: the data's format is forced with --data-format, which the reader's message below calls --format (export's --format names what to export): "),
             "{e}"
         );
     }

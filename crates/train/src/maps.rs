@@ -349,9 +349,7 @@ impl Pictures {
     fn of(args: &MapsArgs, out: &Path) -> Result<Option<Self>> {
         let Some(plot) = &args.plot else { return Ok(None) };
         let Some(dir) = plot else { return Ok(Some(Self::InSet("plots/".to_owned()))) };
-        // Links and `..` resolved where the folders exist, so one folder is seen as one.
-        let resolve = |p: &Path| std::fs::canonicalize(p).or_else(|_| std::path::absolute(p));
-        if let Ok(inside) = resolve(dir)?.strip_prefix(resolve(out)?) {
+        if let Ok(inside) = plot::resolved(dir)?.strip_prefix(plot::resolved(out)?) {
             let parts: Vec<String> = inside.iter().map(|p| p.to_string_lossy().into_owned()).collect();
             return Ok(Some(Self::InSet(parts.iter().map(|p| format!("{p}/")).collect())));
         }

@@ -305,9 +305,11 @@ pub fn dataset_seed(seed: u64, joint: &str) -> u64 {
 /// large) for the samples. The message ends with `remedy`, what the caller's user can do.
 pub fn check_training_samples(joint: &str, train: &[Labelled], remedy: &str) -> Result<()> {
     let valid = train.iter().filter(|l| l.valid).count();
-    if valid < 128 || train.len() - valid < 128 {
+    let invalid = train.len() - valid;
+    if valid < 128 || invalid < 128 {
+        let size = if valid < 128 { "small" } else { "large" };
         bail!(
-            "{joint}: the map's valid region is too small: {valid} valid samples among {} training samples (need 128 of each class); {remedy}",
+            "{joint}: the map's valid region is too {size}: {valid} valid and {invalid} invalid samples among {} training samples (need 128 of each class); {remedy}",
             train.len()
         );
     }

@@ -356,6 +356,23 @@ pub fn tradeoffs(evaluations: &[crate::eval::Evaluation], dir: &Path) -> Result<
     write_pictures(dir, &pictures)
 }
 
+/// `path` made absolute, with links and `..` resolved as far as it exists (its nearest existing
+/// ancestor canonicalised, the rest appended): one folder is seen as one whether it exists yet
+/// or not, and whatever links lead to it.
+///
+/// # Errors
+/// If the current folder cannot be read (for a relative path).
+pub fn resolved(path: &Path) -> std::io::Result<std::path::PathBuf> {
+    let absolute = std::path::absolute(path)?;
+    for base in absolute.ancestors() {
+        if let Ok(real) = std::fs::canonicalize(base) {
+            let rest = absolute.strip_prefix(base).unwrap_or(Path::new(""));
+            return Ok(real.join(rest));
+        }
+    }
+    Ok(absolute)
+}
+
 /// Checks that `dir` can take pictures before the work that draws them: it is a folder, or does
 /// not exist yet and the nearest part of its path that exists is a folder.
 ///
@@ -609,6 +626,20 @@ mod tests {
         let s = Skeleton::h36m();
         let spec = JointSpec::from_skeleton(&s, s.index_of("Spine").unwrap()).unwrap();
         JointModel::from_map(spec, b.build(), Provenance::default())
+    }
+
+    #[cfg(unix)]
+    #[test]
+    fn a_path_is_resolved_through_links_whether_or_not_it_exists() {
+        let root = tempfile::tempdir().unwrap();
+        let real = root.path().join("real");
+        std::fs::create_dir(&real).unwrap();
+        let link = root.path().join("link");
+        std::os::unix::fs::symlink(&real, &link).unwrap();
+        let real = std::fs::canonicalize(&real).unwrap();
+        assert_eq!(resolved(&link.join("set/plots")).unwrap(), real.join("set/plots"));
+        assert_eq!(resolved(&link).unwrap(), real);
+        assert_eq!(resolved(&root.path().join("real/../link/x")).unwrap(), real.join("x"));
     }
 
     #[test]
