@@ -200,10 +200,9 @@ pub fn text(a: &Audit) -> String {
     let pct = |x: u64| 100.0 * x as f64 / a.frames.max(1) as f64;
     let by = if a.judge == Judge::Discriminator { "discriminators" } else { "look-up maps" };
     let mut t = format!(
-        "{} of {} {} ({:.2} %) have a joint outside the limits `{}` (judged by the {by}).\n\n",
+        "{} of {} ({:.2} %) have a joint outside the limits `{}` (judged by the {by}).\n\n",
         a.outside_frames,
-        a.frames,
-        if a.frames == 1 { "frame" } else { "frames" },
+        joint_limits::counted(usize::try_from(a.frames).unwrap_or(usize::MAX), "frame"),
         pct(a.outside_frames),
         a.limits
     );

@@ -65,15 +65,15 @@ pub fn skipped_warnings(skipped: &[Skipped]) -> Vec<String> {
     kinds
         .into_iter()
         .map(|(reason, first, n)| {
-            let paths = if n == 1 { "path" } else { "paths" };
+            let paths = joint_limits::counted(n, "path");
             match reason {
                 SkipReason::Duplicate(taken) => format!(
-                    "warning: skipped {n} {paths} reaching a file or folder already read (a symbolic link or a link loop), each read once; the first: {} (the same as {})",
+                    "warning: skipped {paths} reaching a file or folder already read (a symbolic link or a link loop), each read once; the first: {} (the same as {})",
                     shown_path(&first.path),
                     shown_path(taken)
                 ),
                 SkipReason::NotRegular(kind) => format!(
-                    "warning: skipped {n} {paths} named like mocap but {kind}, not a regular file, so not opened; the first: {}",
+                    "warning: skipped {paths} named like mocap but {kind}, not a regular file, so not opened; the first: {}",
                     shown_path(&first.path)
                 ),
             }

@@ -527,9 +527,8 @@ impl AppState {
         self.sync_sliders();
         let (j, largest) = moved.iter().copied().fold((0, f32::NEG_INFINITY), |a, b| if b.1 > a.1 { b } else { a });
         let text = format!(
-            "Projected the pose to valid: {} joint{} moved, largest {largest:.1}° ({}){}",
-            moved.len(),
-            if moved.len() == 1 { "" } else { "s" },
+            "Projected the pose to valid: {} moved, largest {largest:.1}° ({}){}",
+            joint_limits::counted(moved.len(), "joint"),
             self.skeleton.joints()[j].name,
             if map_only { map_only_note() } else { "" }
         );
