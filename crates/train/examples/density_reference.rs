@@ -35,8 +35,20 @@
 //! with the partner's mirrored frames, and how much of the test subject the region of all training
 //! subjects accepts at that volume.
 //!
+//! With `--offsets` it asks whether people differ by where their frames lie, a shift of one
+//! distribution, which a model of the shift between subjects could then expect. Each
+//! subject's offset is its mean voxel (the circular mean in `tau`) minus the mean of the
+//! training subjects' means. It prints, per σ, the smallest volume at which the mean held-out
+//! acceptance over the four folds reaches 99 %: from the frames as they are; from the
+//! subjects moved onto their common mean with each held-out subject moved there too (an
+//! oracle, since it knows the held-out subject's mean, so a bound on what any shift model
+//! gains); and from the offset model, the moved subjects spread by 64 draws of a Gaussian of
+//! the offsets' sample covariance times `c` ∈ {0.5, 1, 2} (`c` of smallest volume, the
+//! held-out subject as it is), with how much of the test subject its region of all four
+//! accepts at that volume.
+//!
 //! ```sh
-//! cargo run --release -p train --example density_reference -- ../shared/data/h36m [--learning-curve] [--mirror]
+//! cargo run --release -p train --example density_reference -- ../shared/data/h36m [--learning-curve] [--mirror] [--offsets]
 //! ```
 
 use anyhow::{Context, Result, bail};
@@ -326,6 +338,7 @@ fn main() -> Result<()> {
     let mut args: Vec<_> = std::env::args_os().skip(1).collect();
     let curve = args.iter().position(|a| a == "--learning-curve").map(|i| args.remove(i)).is_some();
     let mirror = args.iter().position(|a| a == "--mirror").map(|i| args.remove(i)).is_some();
+    let offsets = args.iter().position(|a| a == "--offsets").map(|i| args.remove(i)).is_some();
     let root = match args.first() {
         Some(dir) => PathBuf::from(dir),
         None => std::env::var_os("JOINT_LIMITS_DATA")
@@ -400,6 +413,9 @@ fn main() -> Result<()> {
     if mirror {
         print_mirror(&specs, &subjects, &haar);
     }
+    if offsets {
+        print_offsets(&specs, &subjects, &haar);
+    }
     if !curve {
         return Ok(());
     }
@@ -464,4 +480,190 @@ fn print_mirror(specs: &[joint_limits::JointSpec], subjects: &[Vec<Vec<usize>>],
     println!("| joint | σ (voxels) | own: volume | own: {TEST} accepted | pooled: volume | pooled: {TEST} accepted |");
     println!("|---|---:|---:|---:|---:|---:|");
     rows.iter().for_each(|(_, r)| print!("{r}"));
+}
+
+/// A subject's mean voxel coordinates `(i1, i2, it)`, `it` a circular mean, unwrapped to lie
+/// within half a turn of `near`.
+fn mean_coordinates(voxels: &[usize], near: f64) -> [f64; 3] {
+    let n = voxels.len() as f64;
+    let (mut a, mut b, mut c, mut s) = (0.0, 0.0, 0.0, 0.0);
+    for &v in voxels {
+        a += (v / N % N) as f64;
+        b += (v / (N * N)) as f64;
+        let t = (v % N) as f64 / N as f64 * 2.0 * PI;
+        c += t.cos();
+        s += t.sin();
+    }
+    let mut t = s.atan2(c).rem_euclid(2.0 * PI) / (2.0 * PI) * N as f64;
+    t -= ((t - near) / N as f64).round() * N as f64;
+    [a / n, b / n, t]
+}
+
+/// `voxels` moved by `d` voxels (`s1`, `s2` clamped to the grid, `tau` periodic).
+fn shifted(voxels: &[usize], d: [f64; 3]) -> Vec<usize> {
+    let [d1, d2, dt] = d.map(|x| x.round() as i64);
+    let clamp = |i: usize, d: i64| (i as i64 + d).clamp(0, N as i64 - 1) as usize;
+    voxels
+        .iter()
+        .map(|&v| (clamp(v / (N * N), d2) * N + clamp(v / N % N, d1)) * N + v % N)
+        .map(|v| v - v % N + ((v % N) as i64 + dt).rem_euclid(N as i64) as usize)
+        .collect()
+}
+
+/// Draws of the offset model per fold.
+const OFFSET_DRAWS: usize = 64;
+
+/// [`OFFSET_DRAWS`] draws of the offset model for `offsets` (`d_i`: each subject's mean minus
+/// the mean of the means): `sqrt(c / (n − 1)) · Σ z_i · d_i`, `z_i` standard normal, whose
+/// covariance is `c` times the offsets' sample covariance.
+fn offset_draws(offsets: &[[f64; 3]], c: f64, seed: u64) -> Vec<[f64; 3]> {
+    use rand::RngExt;
+    let mut rng = joint_limits::sampling::rng(seed);
+    let scale = (c / (offsets.len() as f64 - 1.0)).sqrt();
+    (0..OFFSET_DRAWS)
+        .map(|_| {
+            let mut d = [0.0; 3];
+            for o in offsets {
+                let (u, v): (f64, f64) = (rng.random(), rng.random());
+                let z = (-2.0 * (1.0 - u).ln()).sqrt() * (2.0 * PI * v).cos();
+                (0..3).for_each(|k| d[k] += scale * z * o[k]);
+            }
+            d
+        })
+        .collect()
+}
+
+/// Spreads tried for the offset model, as multiples of the offsets' sample covariance.
+const SPREADS: [f64; 3] = [0.5, 1.0, 2.0];
+
+/// The subjects' offsets (mean minus the mean of the means) and that centre.
+fn subject_offsets(voxels: &[&[usize]]) -> (Vec<[f64; 3]>, [f64; 3]) {
+    let first = mean_coordinates(voxels[0], 0.0);
+    let means: Vec<[f64; 3]> = voxels.iter().map(|v| mean_coordinates(v, first[2])).collect();
+    let centre = [0, 1, 2].map(|k| means.iter().map(|m| m[k]).sum::<f64>() / means.len() as f64);
+    (means.iter().map(|m| [0, 1, 2].map(|k| m[k] - centre[k])).collect(), centre)
+}
+
+/// The histogram of `voxels` (one slice per subject) each moved to the common centre, then
+/// spread by `draws` (none: aligned only).
+fn aligned_histogram(voxels: &[&[usize]], draws: &[[f64; 3]]) -> Vec<f64> {
+    let (offsets, _) = subject_offsets(voxels);
+    let aligned: Vec<Vec<usize>> = voxels.iter().zip(&offsets).map(|(v, d)| shifted(v, d.map(|x| -x))).collect();
+    let pooled = histogram(aligned.iter().map(Vec::as_slice));
+    if draws.is_empty() {
+        return pooled;
+    }
+    let occupied: Vec<usize> = (0..pooled.len()).filter(|&v| pooled[v] > 0.0).collect();
+    let mut h = vec![0.0; pooled.len()];
+    for d in draws {
+        for (&v, &w) in occupied.iter().zip(shifted(&occupied, *d).iter()) {
+            h[w] += pooled[v] / draws.len() as f64;
+        }
+    }
+    h
+}
+
+/// The `--offsets` row of joint `j`: per σ, the volume at which the mean held-out acceptance of
+/// the four folds reaches 99 % from the frames as they are, from subjects moved onto a common
+/// mean with each held-out subject moved too (an oracle: it knows the held-out subject's mean),
+/// and from the offset model (moved subjects spread by draws of their offsets' covariance
+/// times each of [`SPREADS`], the held-out subject as it is), with the S8 acceptance of the
+/// region of all four at that volume; then the joint's summary row, the smallest volume of
+/// each over the blurs.
+fn offset_rows(name: &str, subjects: &[Vec<Vec<usize>>], j: usize, haar: &[f64]) -> (String, String) {
+    let n = TRAIN.len();
+    let voxels: Vec<&[usize]> = subjects[..n].iter().map(|s| s[j].as_slice()).collect();
+    let test = histogram([subjects[n][j].as_slice()]);
+    let held: Vec<Vec<f64>> = voxels.iter().map(|v| histogram([*v])).collect();
+    let others = |k: usize| -> Vec<&[usize]> { (0..n).filter(|&i| i != k).map(|i| voxels[i]).collect() };
+    let mut rows = String::new();
+    // The smallest (volume, σ) from the frames as they are, moved (the oracle) and modelled,
+    // with the modelled one's S8 acceptance.
+    let (mut own_best, mut oracle_best, mut model_best) = ((f64::INFINITY, 0.0), (f64::INFINITY, 0.0), None);
+    for sigma in SIGMAS {
+        let own: Vec<Ranking> = (0..n).map(|k| Ranking::new(&histogram(others(k)), sigma, haar)).collect();
+        let own_volume = volume_for(&own, &held, COVERAGE);
+        let oracle: Vec<Ranking> =
+            (0..n).map(|k| Ranking::new(&aligned_histogram(&others(k), &[]), sigma, haar)).collect();
+        let moved: Vec<Vec<f64>> = (0..n)
+            .map(|k| {
+                let (_, centre) = subject_offsets(&others(k));
+                let mean = mean_coordinates(voxels[k], centre[2]);
+                histogram([shifted(voxels[k], [0, 1, 2].map(|i| centre[i] - mean[i])).as_slice()])
+            })
+            .collect();
+        let oracle_volume = volume_for(&oracle, &moved, COVERAGE);
+        let mut best: Option<(f64, f64)> = None;
+        for c in SPREADS {
+            let folds: Vec<Ranking> = (0..n)
+                .map(|k| {
+                    let o = others(k);
+                    let draws = offset_draws(&subject_offsets(&o).0, c, k as u64);
+                    Ranking::new(&aligned_histogram(&o, &draws), sigma, haar)
+                })
+                .collect();
+            let volume = volume_for(&folds, &held, COVERAGE);
+            if best.is_none_or(|b| volume < b.1) {
+                best = Some((c, volume));
+            }
+        }
+        let (c, model_volume) = best.expect("a spread");
+        let draws = offset_draws(&subject_offsets(&voxels).0, c, n as u64);
+        let all = Ranking::new(&aligned_histogram(&voxels, &draws), sigma, haar);
+        let own_all = Ranking::new(&histogram(voxels.iter().copied()), sigma, haar);
+        let model_accepted = 1.0 - all.misses_at(&test, &[model_volume])[0];
+        rows += &format!(
+            "| {name} | {sigma} | {:.2} | {} | {:.2} | {c} | {:.2} | {} |\n",
+            own_volume * 100.0,
+            accepted_percent(1.0 - own_all.misses_at(&test, &[own_volume])[0]),
+            oracle_volume * 100.0,
+            model_volume * 100.0,
+            accepted_percent(model_accepted),
+        );
+        if own_volume < own_best.0 {
+            own_best = (own_volume, sigma);
+        }
+        if oracle_volume < oracle_best.0 {
+            oracle_best = (oracle_volume, sigma);
+        }
+        if model_best.is_none_or(|(v, _, _)| model_volume < v) {
+            model_best = Some((model_volume, sigma, model_accepted));
+        }
+    }
+    let (model_volume, model_sigma, model_accepted) = model_best.expect("a blur");
+    let summary = format!(
+        "| {name} | {:.2} ({}) | {:.2} ({}) | {:.2} ({}) | {} |\n",
+        own_best.0 * 100.0,
+        own_best.1,
+        oracle_best.0 * 100.0,
+        oracle_best.1,
+        model_volume * 100.0,
+        model_sigma,
+        accepted_percent(model_accepted)
+    );
+    (rows, summary)
+}
+
+/// The `--offsets` table (see the module's documentation).
+fn print_offsets(specs: &[joint_limits::JointSpec], subjects: &[Vec<Vec<usize>>], haar: &[f64]) {
+    let rows: Vec<(String, String)> =
+        (0..specs.len()).into_par_iter().map(|j| offset_rows(specs[j].name(), subjects, j, haar)).collect();
+    println!();
+    println!(
+        "Subject offsets: % of SO(3) at which the mean held-out acceptance over the folds of {} reaches {:.0} %",
+        TRAIN.join(", "),
+        COVERAGE * 100.0
+    );
+    println!();
+    println!(
+        "| joint | σ (voxels) | own: volume | own: {TEST} accepted | oracle-aligned: volume | spread c | offset model: volume | offset model: {TEST} accepted |"
+    );
+    println!("|---|---:|---:|---:|---:|---:|---:|---:|");
+    rows.iter().for_each(|(r, _)| print!("{r}"));
+    println!();
+    println!("The smallest volume of each over the blurs (its σ); 100.00: 99 % is not reached at any");
+    println!();
+    println!("| joint | own | oracle-aligned | offset model | offset model: {TEST} accepted |");
+    println!("|---|---:|---:|---:|---:|");
+    rows.iter().for_each(|(_, s)| print!("{s}"));
 }
