@@ -552,8 +552,9 @@ type Queries<'a> = [(&'a JointModel, Quat)];
 struct Invalid<'a> {
     /// Up to `per_joint` rotations of each joint.
     rotations: Vec<(&'a JointModel, Quat)>,
-    /// The joints with fewer, and how many they have.
-    short: Vec<(&'a str, usize)>,
+    /// The joints with fewer, how many they have, and whether the search stopped because the
+    /// joint's map is empty (nothing to draw near).
+    short: Vec<(&'a str, usize, bool)>,
     /// Rotations wanted per joint.
     per_joint: usize,
     /// Draws allowed per joint.
@@ -567,11 +568,17 @@ impl Invalid<'_> {
         if self.short.is_empty() {
             return Ok(&self.rotations);
         }
-        let joints: Vec<String> = self.short.iter().map(|(j, n)| format!("{j} ({n})")).collect();
+        let joints: Vec<String> = self
+            .short
+            .iter()
+            .map(|(j, n, empty)| match empty {
+                true => format!("{j} ({n}: its map is empty)"),
+                false => format!("{j} ({n} in {} draws)", self.tries),
+            })
+            .collect();
         Err(format!(
-            "found fewer than {} {what} in {} draws for {}; the figure is of all the set's joints or not measured",
+            "found fewer than {} {what} for {}; the figure is of all the set's joints or not measured",
             self.per_joint,
-            self.tries,
             joints.join(", ")
         ))
     }
@@ -585,7 +592,7 @@ fn invalid_rotations(set: &LimitSet, per_joint: usize, near: bool, judge: Judge)
     let tries = per_joint * TRIES_PER_ROTATION;
     let mut out = Invalid { rotations: Vec::new(), short: Vec::new(), per_joint, tries };
     for m in set.models() {
-        let mut n = 0;
+        let (mut n, mut empty) = (0, false);
         for _ in 0..tries {
             if n == per_joint {
                 break;
@@ -595,7 +602,10 @@ fn invalid_rotations(set: &LimitSet, per_joint: usize, near: bool, judge: Judge)
             } else {
                 Some(uniform_so3(&mut rng).to_quat(Composition::Intrinsic))
             };
-            let Some(q) = q else { break };
+            let Some(q) = q else {
+                empty = true;
+                break;
+            };
             let valid = match judge {
                 Judge::Map => m.swing_twist(q).is_some_and(|s| m.map().is_valid(s)),
                 Judge::Discriminator => m.is_valid(q),
@@ -606,7 +616,7 @@ fn invalid_rotations(set: &LimitSet, per_joint: usize, near: bool, judge: Judge)
             }
         }
         if n < per_joint {
-            out.short.push((m.joint(), n));
+            out.short.push((m.joint(), n, empty));
         }
     }
     out
@@ -903,7 +913,22 @@ mod tests {
         let reasons: Vec<&str> = not_measured.iter().map(|(f, _)| *f).collect();
         assert_eq!(reasons, ["project_net_ns"]);
         let reason = &not_measured[0].1;
-        assert!(reason.contains("RightUpLeg (0)") && reason.contains("12800 draws"), "{reason}");
+        assert!(reason.contains("RightUpLeg (0 in 12800 draws)"), "{reason}");
+    }
+
+    #[test]
+    fn an_empty_map_is_named_as_such_not_as_a_search_of_every_draw() {
+        let set = pipeline::SHIPPED_MAPS.parse::<LimitsArg>().unwrap().load().unwrap();
+        let model = set.get(JOINT).unwrap().clone();
+        let provenance = model.provenance().clone();
+        let empty = set_of(&[model.with_map(joint_limits::LookupMapBuilder::new(Grid::PAPER).build(), provenance)]);
+        let invalid = invalid_rotations(&empty, 4, true, Judge::Map);
+        let reason = invalid.all("invalid rotations").expect_err("an empty map gave rotations near its boundary");
+        assert_eq!(
+            reason,
+            "found fewer than 4 invalid rotations for RightUpLeg (0: its map is empty); \
+             the figure is of all the set's joints or not measured"
+        );
     }
 
     /// The shipped paper set's `joints`, their discriminators dropped.

@@ -390,6 +390,9 @@ pub fn check_folder(dir: &Path) -> Result<()> {
     }
 }
 
+/// How a failed picture write says that every picture in the folder is as it was.
+const NONE_REPLACED: &str = "none was replaced";
+
 /// Checks that no picture of `names` has a folder in its place in `dir`: a rename over a folder
 /// fails, so such a target is refused before any picture is drawn or written.
 ///
@@ -398,7 +401,7 @@ pub fn check_folder(dir: &Path) -> Result<()> {
 pub fn check_targets<'a>(dir: &Path, names: impl IntoIterator<Item = &'a str>) -> Result<()> {
     match names.into_iter().find(|name| dir.join(name).is_dir()) {
         Some(name) => bail!(
-            "{}: cannot write the pictures: {} is a folder; expected a picture file or none; none was replaced",
+            "{}: cannot write the pictures: {} is a folder; expected a picture file or none; {NONE_REPLACED}",
             shown_path(dir),
             shown(name)
         ),
@@ -427,7 +430,7 @@ pub fn write_pictures(dir: &Path, pictures: &[(String, Vec<u8>)]) -> Result<()> 
     let tmp = |name: &str| dir.join(format!(".{name}.{}.{call}.tmp", std::process::id()));
     let fail = |e: &dyn std::fmt::Display, replaced: usize| {
         let replaced = match replaced {
-            0 => "none was replaced".to_owned(),
+            0 => NONE_REPLACED.to_owned(),
             k => format!("{k} of {} were replaced before it", pictures.len()),
         };
         anyhow::anyhow!("{}: cannot write the pictures: {e}; {replaced}", shown_path(dir))
