@@ -41,8 +41,8 @@
 //! training subjects' means. It prints, per σ, the smallest volume at which the mean held-out
 //! acceptance over the four folds reaches 99 %: from the frames as they are; from the
 //! subjects moved onto their common mean with each held-out subject moved there too (an
-//! oracle, since it knows the held-out subject's mean, so a bound on what any shift model
-//! gains); and from the offset model, the moved subjects spread by 64 draws of a Gaussian of
+//! oracle: what lining people up by their means gains, were a new person's mean known); and
+//! from the offset model, the moved subjects spread by 64 draws of a Gaussian of
 //! the offsets' sample covariance times `c` ∈ {0.5, 1, 2} (`c` of smallest volume, the
 //! held-out subject as it is), with how much of the test subject its region of all four
 //! accepts at that volume.
@@ -577,9 +577,9 @@ fn offset_rows(name: &str, subjects: &[Vec<Vec<usize>>], j: usize, haar: &[f64])
     let held: Vec<Vec<f64>> = voxels.iter().map(|v| histogram([*v])).collect();
     let others = |k: usize| -> Vec<&[usize]> { (0..n).filter(|&i| i != k).map(|i| voxels[i]).collect() };
     let mut rows = String::new();
-    // The smallest (volume, σ) from the frames as they are, moved (the oracle) and modelled,
-    // with the modelled one's S8 acceptance.
-    let (mut own_best, mut oracle_best, mut model_best) = ((f64::INFINITY, 0.0), (f64::INFINITY, 0.0), None);
+    // The smallest (volume, setting) from the frames as they are, moved (the oracle) and
+    // modelled; no setting while 99 % is not reached.
+    let (mut own_best, mut oracle_best, mut model_best) = ((1.0, None), (1.0, None), (1.0, None));
     for sigma in SIGMAS {
         let own: Vec<Ranking> = (0..n).map(|k| Ranking::new(&histogram(others(k)), sigma, haar)).collect();
         let own_volume = volume_for(&own, &held, COVERAGE);
@@ -620,28 +620,22 @@ fn offset_rows(name: &str, subjects: &[Vec<Vec<usize>>], j: usize, haar: &[f64])
             model_volume * 100.0,
             accepted_percent(model_accepted),
         );
-        if own_volume < own_best.0 {
-            own_best = (own_volume, sigma);
-        }
-        if oracle_volume < oracle_best.0 {
-            oracle_best = (oracle_volume, sigma);
-        }
-        if model_best.is_none_or(|(v, _, _)| model_volume < v) {
-            model_best = Some((model_volume, sigma, model_accepted));
+        // A volume of 1 is 99 % not reached within the density's support.
+        for (best, volume, setting) in [
+            (&mut own_best, own_volume, format!("σ {sigma}")),
+            (&mut oracle_best, oracle_volume, format!("σ {sigma}")),
+            (&mut model_best, model_volume, format!("σ {sigma}, c {c}; {TEST} {}", accepted_percent(model_accepted))),
+        ] {
+            if volume < best.0 {
+                *best = (volume, Some(setting));
+            }
         }
     }
-    let (model_volume, model_sigma, model_accepted) = model_best.expect("a blur");
-    let summary = format!(
-        "| {name} | {:.2} ({}) | {:.2} ({}) | {:.2} ({}) | {} |\n",
-        own_best.0 * 100.0,
-        own_best.1,
-        oracle_best.0 * 100.0,
-        oracle_best.1,
-        model_volume * 100.0,
-        model_sigma,
-        accepted_percent(model_accepted)
-    );
-    (rows, summary)
+    let cell = |(volume, setting): (f64, Option<String>)| match setting {
+        Some(setting) => format!("{:.2} ({setting})", volume * 100.0),
+        None => "not reached".to_owned(),
+    };
+    (rows, format!("| {name} | {} | {} | {} |\n", cell(own_best), cell(oracle_best), cell(model_best)))
 }
 
 /// The `--offsets` table (see the module's documentation).
@@ -650,7 +644,8 @@ fn print_offsets(specs: &[joint_limits::JointSpec], subjects: &[Vec<Vec<usize>>]
         (0..specs.len()).into_par_iter().map(|j| offset_rows(specs[j].name(), subjects, j, haar)).collect();
     println!();
     println!(
-        "Subject offsets: % of SO(3) at which the mean held-out acceptance over the folds of {} reaches {:.0} %",
+        "Subject offsets: % of SO(3) at which the mean held-out acceptance over the folds of {} reaches {:.0} % \
+         (100.00: not within the density's support), and % of {TEST} the region of all four accepts at that volume",
         TRAIN.join(", "),
         COVERAGE * 100.0
     );
@@ -661,9 +656,9 @@ fn print_offsets(specs: &[joint_limits::JointSpec], subjects: &[Vec<Vec<usize>>]
     println!("|---|---:|---:|---:|---:|---:|---:|---:|");
     rows.iter().for_each(|(r, _)| print!("{r}"));
     println!();
-    println!("The smallest volume of each over the blurs (its σ); 100.00: 99 % is not reached at any");
+    println!("The smallest volume of each over the blurs, with its setting");
     println!();
-    println!("| joint | own | oracle-aligned | offset model | offset model: {TEST} accepted |");
-    println!("|---|---:|---:|---:|---:|");
+    println!("| joint | own | oracle-aligned | offset model |");
+    println!("|---|---:|---:|---:|");
     rows.iter().for_each(|(_, s)| print!("{s}"));
 }

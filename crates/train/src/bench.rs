@@ -571,9 +571,12 @@ impl Invalid<'_> {
         let joints: Vec<String> = self
             .short
             .iter()
-            .map(|(j, n, empty)| match empty {
-                true => format!("{j} ({n}: its map is empty)"),
-                false => format!("{j} ({n} in {} draws)", self.tries),
+            .map(|(j, n, empty)| {
+                if *empty {
+                    format!("{j} ({n}: its map is empty)")
+                } else {
+                    format!("{j} ({n} in {} draws)", self.tries)
+                }
             })
             .collect();
         Err(format!(

@@ -390,7 +390,7 @@ pub fn check_folder(dir: &Path) -> Result<()> {
     }
 }
 
-/// How a failed picture write says that every picture in the folder is as it was.
+/// How a refused or failed picture write says that every picture in the folder is as it was.
 const NONE_REPLACED: &str = "none was replaced";
 
 /// Checks that no picture of `names` has a folder in its place in `dir`: a rename over a folder
