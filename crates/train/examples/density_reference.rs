@@ -75,7 +75,17 @@ fn bin_of(x: f32) -> i64 {
 /// The voxel of a rotation: `(i2 · N + i1) · N + it`.
 fn voxel(st: SwingTwist) -> usize {
     let swing = |x: f32| bin_of(x).clamp(0, N as i64 - 1) as usize;
-    (swing(st.s2) * N + swing(st.s1)) * N + bin_of(st.tau).rem_euclid(N as i64) as usize
+    voxel_at([swing(st.s1), swing(st.s2), bin_of(st.tau).rem_euclid(N as i64) as usize])
+}
+
+/// The voxel of bins `[i1, i2, it]`.
+fn voxel_at([i1, i2, it]: [usize; 3]) -> usize {
+    (i2 * N + i1) * N + it
+}
+
+/// The bins `[i1, i2, it]` of voxel `v`.
+fn bins_of(v: usize) -> [usize; 3] {
+    [v / N % N, v / (N * N), v % N]
 }
 
 /// Haar measure of every voxel as a fraction of SO(3), indexed by swing cell `i2 · N + i1`
@@ -269,7 +279,13 @@ fn learning_curve(
 /// `voxels` mirrored by sign pattern `signs` (bit 0 negates `s1`, bit 1 `s2`, bit 2 `tau`).
 fn mirrored(voxels: &[usize], signs: u8) -> Vec<usize> {
     let flip = |i: usize, bit: u8| if signs & bit != 0 { N - 1 - i } else { i };
-    voxels.iter().map(|&v| (flip(v / (N * N), 2) * N + flip(v / N % N, 1)) * N + flip(v % N, 4)).collect()
+    voxels
+        .iter()
+        .map(|&v| {
+            let [i1, i2, it] = bins_of(v);
+            voxel_at([flip(i1, 1), flip(i2, 2), flip(it, 4)])
+        })
+        .collect()
 }
 
 /// The sagittal mirror's sign pattern: `(s1, −s2, −tau)`.
@@ -488,9 +504,10 @@ fn mean_coordinates(voxels: &[usize], near: f64) -> [f64; 3] {
     let n = voxels.len() as f64;
     let (mut a, mut b, mut c, mut s) = (0.0, 0.0, 0.0, 0.0);
     for &v in voxels {
-        a += (v / N % N) as f64;
-        b += (v / (N * N)) as f64;
-        let t = (v % N) as f64 / N as f64 * 2.0 * PI;
+        let [i1, i2, it] = bins_of(v);
+        a += i1 as f64;
+        b += i2 as f64;
+        let t = it as f64 / N as f64 * 2.0 * PI;
         c += t.cos();
         s += t.sin();
     }
@@ -505,8 +522,10 @@ fn shifted(voxels: &[usize], d: [f64; 3]) -> Vec<usize> {
     let clamp = |i: usize, d: i64| (i as i64 + d).clamp(0, N as i64 - 1) as usize;
     voxels
         .iter()
-        .map(|&v| (clamp(v / (N * N), d2) * N + clamp(v / N % N, d1)) * N + v % N)
-        .map(|v| v - v % N + ((v % N) as i64 + dt).rem_euclid(N as i64) as usize)
+        .map(|&v| {
+            let [i1, i2, it] = bins_of(v);
+            voxel_at([clamp(i1, d1), clamp(i2, d2), (it as i64 + dt).rem_euclid(N as i64) as usize])
+        })
         .collect()
 }
 
@@ -517,15 +536,13 @@ const OFFSET_DRAWS: usize = 64;
 /// the mean of the means): `sqrt(c / (n − 1)) · Σ z_i · d_i`, `z_i` standard normal, whose
 /// covariance is `c` times the offsets' sample covariance.
 fn offset_draws(offsets: &[[f64; 3]], c: f64, seed: u64) -> Vec<[f64; 3]> {
-    use rand::RngExt;
     let mut rng = joint_limits::sampling::rng(seed);
     let scale = (c / (offsets.len() as f64 - 1.0)).sqrt();
     (0..OFFSET_DRAWS)
         .map(|_| {
             let mut d = [0.0; 3];
             for o in offsets {
-                let (u, v): (f64, f64) = (rng.random(), rng.random());
-                let z = (-2.0 * (1.0 - u).ln()).sqrt() * (2.0 * PI * v).cos();
+                let z = f64::from(joint_limits::sampling::normal(&mut rng));
                 (0..3).for_each(|k| d[k] += scale * z * o[k]);
             }
             d
