@@ -354,9 +354,10 @@ fn a_tiny_bin_size_is_refused_as_a_bin_size() {
 }
 
 /// A vector so long that its length overflows passed as valid: `a` = [1e308, 1e308, 0] was
-/// accepted and changed every verdict; a plane's normal became all zeros.
+/// accepted and changed every verdict; a plane's normal became all zeros. One so short that its
+/// length underflows passed too, and its plane read as "no rule".
 #[test]
-fn vectors_whose_length_overflows_are_refused() {
+fn vectors_whose_length_overflows_or_underflows_are_refused() {
     let pose = |a: &str| {
         let text = static_pose_json();
         let text = text.replacen("0.997478132770155, 0.0023234903366547, 0.0709364225065005", a, 1);
@@ -375,15 +376,47 @@ fn vectors_whose_length_overflows_are_refused() {
     let text = format!("{}1e200{}", &text[..first], &text[end..]);
     let err = StaticPose::from_json(text.as_bytes(), "sp.json").unwrap_err().to_string();
     assert!(err.starts_with("sp.json: di(:, 1) is [1e200, "), "{err}");
-    assert!(err.ends_with("], expected a vector shorter than 1e154"), "{err}");
+    assert!(err.ends_with("], expected zero or a vector 1e-154 to 1e154 long"), "{err}");
     let err = model_from(&damaged("\"sepPlane\"", "\"data\": [0.0", "\"data\": [1e200")).unwrap_err();
     assert_eq!(
         err.to_string(),
-        "model.json: sepPlane{2}(1, 1, 1:3) is [1e200, 0.0, 1.0], expected a normal shorter than 1e154, or NaN (no rule)"
+        "model.json: sepPlane{2}(1, 1, 1:3) is [1e200, 0.0, 1.0], expected zero, a normal 1e-154 to 1e154 long, or NaN (no rule)"
     );
     let err = model_from(&damaged("\"E2\"", "\"data\": [1.0", "\"data\": [1e200")).unwrap_err();
     assert_eq!(
         err.to_string(),
-        "model.json: E2{2}(1, 1, :) is [1e200, 0.0, 0.0], expected a vector shorter than 1e154, or NaN"
+        "model.json: E2{2}(1, 1, :) is [1e200, 0.0, 0.0], expected zero, a vector 1e-154 to 1e154 long, or NaN"
     );
+
+    // Too short: di(:, 1), a plane's normal and an E2 vector of components 1e-160.
+    let text = static_pose_json();
+    let start = text.find("\"di\"").unwrap();
+    let first = start + text[start..].find("\"data\": [").unwrap() + "\"data\": [".len();
+    let mut values: Vec<&str> = text[first..].splitn(4, ", ").collect();
+    values[..3].fill("1e-160");
+    let text = format!("{}{}", &text[..first], values.join(", "));
+    let err = StaticPose::from_json(text.as_bytes(), "sp.json").unwrap_err().to_string();
+    assert_eq!(err, "sp.json: di(:, 1) is [1e-160, 1e-160, 1e-160], expected zero or a vector 1e-154 to 1e154 long");
+    // The plane of bin (1, 1) is [0, 0, 1, -2]: its z is the array's value 2·n + 1.
+    let text = synthetic_model_json();
+    let start = text.find("\"sepPlane\"").unwrap();
+    let start = start + text[start..].find(&format!("\"shape\": [{}, {}, 4]", common::AZ, common::EL)).unwrap();
+    let first = start + text[start..].find("\"data\": [").unwrap() + "\"data\": [".len();
+    let end = first + text[first..].find(']').unwrap();
+    let mut values: Vec<&str> = text[first..end].split(", ").collect();
+    assert_eq!(values[2 * common::AZ * common::EL], "1.0");
+    values[2 * common::AZ * common::EL] = "1e-160";
+    let text = format!("{}{}{}", &text[..first], values.join(", "), &text[end..]);
+    assert_eq!(
+        model_from(&text).unwrap_err().to_string(),
+        "model.json: sepPlane{2}(1, 1, 1:3) is [0.0, 0.0, 1e-160], expected zero, a normal 1e-154 to 1e154 long, or NaN (no rule)"
+    );
+    let err = model_from(&damaged("\"E2\"", "\"data\": [1.0", "\"data\": [1e-160")).unwrap_err();
+    assert_eq!(
+        err.to_string(),
+        "model.json: E2{2}(1, 1, :) is [1e-160, 0.0, 0.0], expected zero, a vector 1e-154 to 1e154 long, or NaN"
+    );
+    // A zero vector stays what the release makes of it: a plane of zeros is NaN there, no rule.
+    let zero = damaged("\"E2\"", "\"data\": [1.0", "\"data\": [0.0");
+    assert!(model_from(&zero).is_ok());
 }
