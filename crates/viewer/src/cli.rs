@@ -6,6 +6,20 @@ use joint_limits::Judge;
 use joint_limits::shipped::LimitsArg;
 use std::path::PathBuf;
 
+/// Prints clap's help, version or usage error and gives the exit status, as `train` does:
+/// help and version go to stdout, and a failure to write them (a full disk) is an error; a
+/// closed pipe ends quietly.
+#[must_use]
+pub fn clap_exit(e: &clap::Error) -> std::process::ExitCode {
+    match e.print() {
+        Err(err) if !e.use_stderr() && err.kind() != std::io::ErrorKind::BrokenPipe => {
+            crate::log(format_args!("error: cannot write to stdout: {err}"));
+            std::process::ExitCode::FAILURE
+        }
+        _ => std::process::ExitCode::from(u8::try_from(e.exit_code()).unwrap_or(2)),
+    }
+}
+
 /// Interactive joint-limit validator (paper §4.2, Fig. 8).
 ///
 /// A Human3.6M stick figure whose 14 limited joints turn green (valid) or red (invalid) as you

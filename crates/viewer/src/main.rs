@@ -1,13 +1,16 @@
 //! `viewer`: the interactive joint-limit validator (see `viewer --help`).
 
-use clap::Parser;
+use clap::Parser as _;
 use std::time::Instant;
 use viewer::cli::Args;
 use viewer::{AppState, ViewerApp};
 
 fn main() -> std::process::ExitCode {
     let start = Instant::now();
-    let args = Args::parse();
+    let args = match Args::try_parse() {
+        Ok(args) => args,
+        Err(e) => return viewer::cli::clap_exit(&e),
+    };
     let state = AppState::new(&args.start_options());
     for e in &state.errors {
         viewer::log(format_args!("viewer: {e}"));
