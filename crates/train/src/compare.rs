@@ -12,6 +12,8 @@
 //!    other joint at the per-joint mean rotation of the frames the limits were built from, see
 //!    [`mean_pose`]), the pose is mapped to their points ([`H36mMapping`]) and their verdict is
 //!    read for the bone that joint moves.
+//!    With `--limits`, whose training draws are not known here, the split is of a synthetic
+//!    set drawn from a stream no training uses ([`Table2Samples::Unseen`]).
 //! 3. **Held out**: the same matrix on the real frames of a subject the limits never saw (S8,
 //!    limits from S1, S5, S6, S7), every frame judged as it is.
 //!
@@ -43,7 +45,7 @@ use crate::pipeline::{self, LearnArgs};
 use crate::{data, progress};
 use anyhow::{Context, Result, bail};
 use joint_limits::glam::{Quat, Vec3};
-use joint_limits::sampling::SyntheticDataset;
+use joint_limits::sampling::{Labelled, SyntheticDataset};
 use joint_limits::shipped::LimitsArg;
 use joint_limits::{Grid, JointModel, MotionReader, Provenance, Skeleton, shown_path};
 use joint_limits_akhter::{
@@ -84,7 +86,9 @@ pub const HELDOUT_SUBJECT: &str = "S8";
     Table 2       the test split of the paper's synthetic set of the joint (cube-uniform (s1, s2, τ) samples \
     labelled by our map, balanced), judged by our discriminator and, with the sample as the joint's rotation in the \
     base pose (every other joint at its mean rotation over the training frames), by theirs on the bone the joint \
-    moves; beside the paper's [[99.92, 0.08], [36.65, 63.35]].\n  \
+    moves; beside the paper's [[99.92, 0.08], [36.65, 63.35]]. With --limits, whose training draws are not known \
+    here, the test split of a set drawn apart from any training (JSON table2_samples: unseen), so that no judged \
+    sample is one the network was trained on.\n  \
     held out      the same matrix on every real frame of the held-out subject (S8), which the limits never saw.\n  \
     swing regions the share of the joint's swing disk |(s1, s2)| <= 180° (and of bone directions on the sphere) \
     where each method accepts some twist, and at the base pose's twist of the joint: theirs, our map, our discriminator (--plot draws them).\n\n\
@@ -127,7 +131,7 @@ pub struct CompareArgs {
     #[arg(long, value_name = "DIR", conflicts_with = "limits")]
     pub out: Option<PathBuf>,
     /// Cube samples of the synthetic set before balancing, as `train table --samples`; Table 2
-    /// is its 15 % test split.
+    /// is its 15 % test split (with --limits, of a set drawn apart from their training).
     #[arg(long, value_name = "N", default_value_t = 200_000, value_parser = crate::pipeline::samples)]
     pub samples: usize,
     /// Seed of the synthetic set and of the networks, as `train table --seed`.
@@ -269,7 +273,7 @@ pub struct JointComparison {
     pub bone_name: &'static str,
     /// Whether the joint's twist moves the bone (then their verdict depends on the twist).
     pub twist_moves_bone: bool,
-    /// Table 2 on the joint's synthetic test split.
+    /// Table 2 on the synthetic samples [`Comparison::table2_samples`] names.
     pub table2: Agreement,
     /// Why ours rejects the synthetic samples theirs accepts.
     pub table2_disagreement: Disagreement,
@@ -307,6 +311,8 @@ pub struct Comparison {
     pub heldout_table: [[f64; 2]; 2],
     /// [`TABLE2_JOINT`].
     pub joint: String,
+    /// Which synthetic samples Table 2 judges.
+    pub table2_samples: Table2Samples,
     /// The testing-set counts.
     pub testing_set: TestingSetFigure,
     /// Every compared joint, in [`COMPARED`] order.
@@ -512,9 +518,43 @@ impl Disagreement {
     }
 }
 
-/// Table 2 of one joint: the test split of its synthetic set ([`SyntheticDataset`] with
-/// `train table`'s seed), each sample judged by our discriminator and, as the joint's local
-/// rotation in `base`, by theirs on `bone`; and why ours rejects what theirs accepts.
+/// Which synthetic samples Table 2 judges: always ones the discriminator was not trained on.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Table2Samples {
+    /// Limits trained here: the test split of the synthetic set their discriminators were
+    /// trained on ([`SyntheticDataset`] with `train table`'s seed), the paper's protocol.
+    TestSplit,
+    /// Limits passed with `--limits`, whose training draws are not known here (a set trained
+    /// with another `--samples` and the same seed shares its draws with that split): the 15 %
+    /// test split of a synthetic set of the same sampling from a stream no training draws
+    /// from ([`pipeline::unseen_dataset_seed`]).
+    Unseen,
+}
+
+impl Table2Samples {
+    /// The samples of `model`'s joint: the test split of `samples` draws from `seed`'s stream.
+    #[must_use]
+    pub fn draw(self, model: &JointModel, samples: usize, seed: u64) -> Vec<Labelled> {
+        let seed = match self {
+            Self::TestSplit => pipeline::dataset_seed(seed, model.joint()),
+            Self::Unseen => pipeline::unseen_dataset_seed(seed, model.joint()),
+        };
+        SyntheticDataset::generate(model.map(), samples, seed).test
+    }
+
+    /// How the samples read in a table's heading.
+    fn heading(self) -> &'static str {
+        match self {
+            Self::TestSplit => "the joint's synthetic test split",
+            Self::Unseen => "a synthetic test split drawn apart from the limits' training",
+        }
+    }
+}
+
+/// Table 2 of one joint: the synthetic samples `source` names, each judged by our
+/// discriminator and, as the joint's local rotation in `base`, by theirs on `bone`; and why
+/// ours rejects what theirs accepts.
 ///
 /// # Errors
 /// If the model has no discriminator or its joint is not in the poser's skeleton.
@@ -523,14 +563,11 @@ pub fn synthetic_table(
     base: &[Quat],
     model: &JointModel,
     bone: Bone,
-    samples: usize,
-    seed: u64,
+    samples: &[Labelled],
 ) -> Result<(Agreement, Disagreement)> {
     let d = model.discriminator().with_context(|| format!("{}: no discriminator to compare", model.joint()))?;
     let j = poser.joint_of(model)?;
-    let ds = SyntheticDataset::generate(model.map(), samples, pipeline::dataset_seed(seed, model.joint()));
-    let parts = ds
-        .test
+    let parts = samples
         .par_chunks(1024)
         .map(|chunk| {
             let mut locals = base.to_vec();
@@ -750,9 +787,9 @@ pub fn compare(args: &CompareArgs) -> Result<Comparison> {
         crate::note!("reading Akhter & Black's model from {}", shown_path(&model_dir));
         let akhter = AkhterModel::load(&model_dir)?;
         let testing_set = testing_set_figure(&akhter, &model_dir)?;
-        let (models, source) = match &args.limits {
-            Some(arg) => (given_limits(arg, &args.heldout)?, arg.label()),
-            None => (build_limits(args, &data, &train_files)?, "built here".to_owned()),
+        let (models, source, table2_samples) = match &args.limits {
+            Some(arg) => (given_limits(arg, &args.heldout)?, arg.label(), Table2Samples::Unseen),
+            None => (build_limits(args, &data, &train_files)?, "built here".to_owned(), Table2Samples::TestSplit),
         };
         let (skeleton, base, base_frames) = mean_pose(&train_files)?;
         let poser = Poser::new(&skeleton, &akhter)?;
@@ -763,7 +800,8 @@ pub fn compare(args: &CompareArgs) -> Result<Comparison> {
         bar.finish_and_clear();
         let (mut joints, mut pictures) = (Vec::new(), Vec::new());
         for ((model, bone), heldout) in pairs.iter().zip(heldout) {
-            let (table2, table2_disagreement) = synthetic_table(&poser, &base, model, *bone, args.samples, args.seed)?;
+            let samples = table2_samples.draw(model, args.samples, args.seed);
+            let (table2, table2_disagreement) = synthetic_table(&poser, &base, model, *bone, &samples)?;
             let regions = SwingRegions::sweep(&poser, &base, model, *bone)?;
             if args.plot.is_some() {
                 pictures.push((picture_name(model.joint()), regions.picture(&args.subjects)?));
@@ -799,6 +837,7 @@ pub fn compare(args: &CompareArgs) -> Result<Comparison> {
             paper_table2: PAPER_TABLE_2,
             heldout_table: main.heldout.percent(),
             joint: TABLE2_JOINT.to_owned(),
+            table2_samples,
             testing_set,
             base_pose: format!(
                 "every joint other than the compared one at its mean local rotation over the {base_frames} frames of {} (root at identity)",
@@ -881,7 +920,7 @@ pub fn markdown(c: &Comparison) -> String {
         let name = format!("{} (their bone {}, {})", j.joint, j.bone, j.bone_name);
         let paper = (j.joint == TABLE2_JOINT).then_some(&PAPER_TABLE_2);
         let label = if paper.is_some() { "Table 2 beside the paper's" } else { "As Table 2" };
-        writeln!(t, "### {name}\n\n{label}, on the joint's synthetic test split ({} samples):\n", j.table2.judged())
+        writeln!(t, "### {name}\n\n{label}, on {} ({} samples):\n", c.table2_samples.heading(), j.table2.judged())
             .expect("writing to a String");
         t.push_str(&matrix_markdown(&j.table2, paper));
         let w = &j.table2_disagreement;
@@ -949,6 +988,38 @@ pub fn twist_moves_bone(joint: &str, bone: Bone) -> bool {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A set trained with more samples and the same seed drew every sample of a smaller run's
+    /// test split first: Table 2 of `--limits` judged samples its network was trained on.
+    #[test]
+    fn table2_of_given_limits_never_judges_their_training_samples() {
+        use joint_limits::{JointSpec, LookupMapBuilder, SwingTwist};
+        use rand::RngExt as _;
+        use std::collections::HashSet;
+        let mut b = LookupMapBuilder::new(Grid::PAPER);
+        let mut rng = joint_limits::sampling::rng(3);
+        for _ in 0..20_000 {
+            let (s1, s2) = (rng.random_range(-1.2..1.5), rng.random_range(-1.0..1.1));
+            b.add(SwingTwist::new(s1, s2, rng.random_range(-1.5..1.0 + s1)));
+        }
+        let s = Skeleton::h36m();
+        let spec = JointSpec::from_skeleton(&s, s.index_of("LeftArm").unwrap()).unwrap();
+        let model = JointModel::from_map(spec, b.build(), Provenance::default());
+        let key = |l: &Labelled| [l.st.s1.to_bits(), l.st.s2.to_bits(), l.st.tau.to_bits()];
+        let trained: HashSet<_> = SyntheticDataset::generate(model.map(), 8000, pipeline::dataset_seed(1, "LeftArm"))
+            .train
+            .iter()
+            .map(key)
+            .collect();
+        let shared =
+            |samples: Vec<Labelled>| (samples.len(), samples.iter().filter(|l| trained.contains(&key(l))).count());
+        let (n, leaked) = shared(Table2Samples::TestSplit.draw(&model, 4000, 1));
+        // All its valid samples were drawn by the larger run, 70 % of them into its training
+        // split; a third of its invalid ones were kept, 70 % of those too.
+        assert!(n >= 280 && leaked > n / 3, "{leaked} of {n}");
+        let (n, leaked) = shared(Table2Samples::Unseen.draw(&model, 4000, 1));
+        assert_eq!((n >= 280, leaked), (true, 0));
+    }
 
     #[test]
     fn rows_are_normalised_and_empty_rows_are_nan() {

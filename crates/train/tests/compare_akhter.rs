@@ -6,7 +6,7 @@ use joint_limits_akhter::{Bone, BoneVerdict, NotJudgedReason};
 use std::fmt::Write as _;
 use std::path::Path;
 use std::process::Command;
-use train::compare::{CompareArgs, PAPER_TABLE_2, Poser, TABLE2_JOINT, compare};
+use train::compare::{CompareArgs, PAPER_TABLE_2, Poser, TABLE2_JOINT, Table2Samples, compare};
 
 /// A MATLAB array as the release's JSON writes it.
 fn array(shape: &[usize], data: &[f64]) -> String {
@@ -208,12 +208,15 @@ fn compare_on_generated_data() {
     assert_eq!(c.limits.subjects, ["S1"]);
     assert_eq!((c.heldout_subject.as_str(), c.heldout_frames, c.base_frames), ("S8", 800, 6000));
 
-    // The saved limits compare the same when passed back, and limits that saw S8 are refused.
+    // The saved limits judge S8 the same when passed back, Table 2 on as many samples drawn
+    // apart from their training; limits that saw S8 are refused.
     let mut again = small_args(&release, &data);
     again.limits = Some(saved.to_str().unwrap().parse().unwrap());
     let d = compare(&again).unwrap();
+    assert_eq!((c.table2_samples, d.table2_samples), (Table2Samples::TestSplit, Table2Samples::Unseen));
     for (a, b) in d.joints.iter().zip(&c.joints) {
-        assert_eq!((a.table2, a.heldout), (b.table2, b.heldout), "{}", a.joint);
+        assert_eq!(a.heldout, b.heldout, "{}", a.joint);
+        assert_eq!(a.table2.judged() + a.table2.not_judged, 300, "{}", a.joint);
     }
     assert_eq!(d.heldout_table.map(|r| r.map(f64::to_bits)), c.heldout_table.map(|r| r.map(f64::to_bits)));
     let mut seen = again.clone();
