@@ -16,15 +16,12 @@ pub const MODEL_FILE: &str = "jointAngleModel_v2.json.gz";
 pub const STATIC_POSE_FILE: &str = "staticPose.json.gz";
 /// Largest number of azimuth bins accepted (a bin of 0.1°); the release has 121.
 const MAX_AZIMUTH_BINS: usize = 3601;
-/// Longest vector of the files accepted where the method takes a length or normalises:
-/// `sqrt(x² + y² + z²)` overflows to infinity past about 1.3e154 (then `a` and `di` would pass
-/// the checks yet break every frame, a plane would become all zeros). The release's are below 100.
+/// Longest vector of the files accepted where the method takes a length or normalises: far
+/// beyond the release's (below 100), and far enough inside `f64` that the sums and products
+/// the method forms of such vectors (frames, cross products) stay finite. Lengths themselves
+/// are taken scaled ([`crate::valid::length`]), so a short vector is normalised whatever its
+/// size, as MATLAB's `norm` does.
 const MAX_LENGTH: f64 = 1e154;
-/// Shortest non-zero vector accepted there: below it `x² + y² + z²` is subnormal or zero, so the
-/// length loses its digits or is 0 and a normalised vector, plane or frame becomes NaN (a plane
-/// would read as "no rule"), where the release's MATLAB `norm` would still normalise it. A zero
-/// vector is kept: it gives NaN in MATLAB too.
-const MIN_LENGTH: f64 = 1e-154;
 
 /// Opens a release file for the JSON reader, decompressing it when it starts with the gzip
 /// magic bytes (whatever its name). A folder, pipe or device in the file's place is refused
@@ -139,17 +136,17 @@ impl StaticPose {
         di.expect_shape(&file, &[3, 16])?;
         di.expect_finite(&file)?;
         let a = DVec3::from_slice(&a.data);
-        if !(1e-6..=MAX_LENGTH).contains(&a.length()) {
+        if !(1e-6..=MAX_LENGTH).contains(&crate::valid::length(a)) {
             return Err(AkhterError::Value {
                 file,
                 field: "a".into(),
-                expected: "a non-zero vector shorter than 1e154",
+                expected: "a vector 1e-6 to 1e154 long",
                 found: vector(a),
             });
         }
         for k in 0..16 {
             let d = DVec3::from_slice(&di.data[3 * k..3 * k + 3]);
-            check_length(&file, || format!("di(:, {})", k + 1), d, "zero or a vector 1e-154 to 1e154 long")?;
+            check_length(&file, || format!("di(:, {})", k + 1), d, "a vector shorter than 1e154")?;
         }
         Ok(Self {
             points: std::array::from_fn(|p| DVec3::from_slice(&si.data[3 * p..3 * p + 3])),
@@ -369,15 +366,15 @@ fn read_rules(file: &str, [plane, e2, bounds]: [&MatArray; 3], grid: [usize; 2])
         // MATLAB notation of the bin's vector: `sepPlane{2}(4, 1, 1:3)`.
         let at = |a: &MatArray, depth: &str| format!("{}({}, {}, {depth})", a.field, bin % na + 1, bin / na + 1);
         let normal = DVec3::new(plane.data[bin], plane.data[bin + n], plane.data[bin + 2 * n]);
-        check_length(file, || at(plane, "1:3"), normal, "zero, a normal 1e-154 to 1e154 long, or NaN (no rule)")?;
+        check_length(file, || at(plane, "1:3"), normal, "a normal shorter than 1e154, or NaN (no rule)")?;
         let basis = DVec3::new(e2.data[bin], e2.data[bin + n], e2.data[bin + 2 * n]);
-        check_length(file, || at(e2, ":"), basis, "zero, a vector 1e-154 to 1e154 long, or NaN")?;
+        check_length(file, || at(e2, ":"), basis, "a vector shorter than 1e154, or NaN")?;
     }
     Ok((0..n)
         .map(|bin| {
             let raw = [plane.data[bin], plane.data[bin + n], plane.data[bin + 2 * n], plane.data[bin + 3 * n]];
             // As the release: v = v / norm(v(1:3)), then T = gramschmidt([v(1:3), E2, v(1:3) × E2]).
-            let norm = DVec3::new(raw[0], raw[1], raw[2]).length();
+            let norm = crate::valid::length(DVec3::new(raw[0], raw[1], raw[2]));
             let v = raw.map(|x| x / norm);
             let normal = DVec3::new(v[0], v[1], v[2]);
             let basis = DVec3::new(e2.data[bin], e2.data[bin + n], e2.data[bin + 2 * n]);
@@ -391,16 +388,14 @@ fn read_rules(file: &str, [plane, e2, bounds]: [&MatArray; 3], grid: [usize; 2])
         .collect())
 }
 
-/// Refuses `v` (the value of `field`) when it is longer than [`MAX_LENGTH`], or not zero and
-/// shorter than [`MIN_LENGTH`]; NaN passes.
+/// Refuses `v` (the value of `field`) when it is longer than [`MAX_LENGTH`]; NaN passes.
 fn check_length(
     file: &str,
     field: impl FnOnce() -> String,
     v: DVec3,
     expected: &'static str,
 ) -> Result<(), AkhterError> {
-    let length = v.length();
-    if length > MAX_LENGTH || (length < MIN_LENGTH && v != DVec3::ZERO) {
+    if crate::valid::length(v) > MAX_LENGTH {
         return Err(AkhterError::Value { file: file.to_owned(), field: field(), expected, found: vector(v) });
     }
     Ok(())

@@ -152,9 +152,24 @@ impl BoneVerdicts {
     }
 }
 
-/// `x / |x|` as the release computes it (division, so a zero vector gives NaN).
+/// `x / |x|` as the release computes it (division, so a zero vector gives NaN), with the
+/// length of [`length`].
 fn unit(x: DVec3) -> DVec3 {
-    x / x.length()
+    x / length(x)
+}
+
+/// `|x|` as MATLAB's `norm` gives it for any finite size: `sqrt(x² + y² + z²)`, bit for bit,
+/// where that sum neither underflows nor overflows, and otherwise the largest component times
+/// the length of `x` divided by it (so `1e-160·x` is `1e-160·|x|`, not 0). Zero for a zero
+/// vector, NaN for one holding NaN.
+pub(crate) fn length(x: DVec3) -> f64 {
+    let l = x.length();
+    // sqrt(f64::MIN_POSITIVE) ≈ 1.49e-154: from there on the sum of squares is a normal number.
+    if (1.5e-154..=1e154).contains(&l) {
+        return l;
+    }
+    let m = x.abs().max_element();
+    if m > 0.0 && m.is_finite() { m * (x / m).length() } else { l }
 }
 
 /// Classical Gram–Schmidt on three columns, as the release's `gramschmidt`: the first column

@@ -78,18 +78,25 @@ fn mirrored_testing_set_is_mostly_invalid() {
 fn verdicts_ignore_rotation_translation_and_scale() {
     let (Some(model), Some(ts)) = (common::model(), common::testing_set()) else { return };
     let q = DQuat::from_axis_angle(DVec3::new(1.0, 2.0, 3.0).normalize(), 1.1);
-    let (mut same, mut total) = (0, 0);
-    for p in ts.poses() {
-        let moved = p.map(|x| q * x * 37.5 + DVec3::new(1e3, -2e2, 5.0));
-        let (a, b) = (model.is_valid_f64(p), model.is_valid_f64(&moved));
-        for bone in Bone::JUDGED {
-            same += usize::from(a.verdict(bone) == b.verdict(bone));
-            total += 1;
+    // Moved, and scaled to sizes whose squared lengths underflow or overflow f64.
+    let moves: [(&str, &dyn Fn(DVec3) -> DVec3); 3] = [
+        ("rotated, scaled, shifted", &|x| q * x * 37.5 + DVec3::new(1e3, -2e2, 5.0)),
+        ("scaled by 1e-170", &|x| x * 1e-170),
+        ("scaled by 1e170", &|x| x * 1e170),
+    ];
+    for (what, moved) in moves {
+        let (mut same, mut total) = (0, 0);
+        for p in ts.poses() {
+            let (a, b) = (model.is_valid_f64(p), model.is_valid_f64(&p.map(moved)));
+            for bone in Bone::JUDGED {
+                same += usize::from(a.verdict(bone) == b.verdict(bone));
+                total += 1;
+            }
         }
+        println!("{what} testing set: {same} of {total} verdicts unchanged");
+        // Only a direction within rounding of a bin edge may change bin.
+        assert!(total - same <= total / 1000, "{what}: {} verdicts changed", total - same);
     }
-    println!("rotated, scaled, shifted testing set: {same} of {total} verdicts unchanged");
-    // Only a direction within rounding of a bin edge may change bin.
-    assert!(total - same <= total / 1000, "{} verdicts changed", total - same);
 }
 
 #[test]

@@ -354,20 +354,16 @@ fn a_tiny_bin_size_is_refused_as_a_bin_size() {
 }
 
 /// A vector so long that its length overflows passed as valid: `a` = [1e308, 1e308, 0] was
-/// accepted and changed every verdict; a plane's normal became all zeros. One so short that its
-/// length underflows passed too, and its plane read as "no rule".
+/// accepted and changed every verdict; a plane's normal became all zeros.
 #[test]
-fn vectors_whose_length_overflows_or_underflows_are_refused() {
+fn vectors_whose_length_overflows_are_refused() {
     let pose = |a: &str| {
         let text = static_pose_json();
         let text = text.replacen("0.997478132770155, 0.0023234903366547, 0.0709364225065005", a, 1);
         StaticPose::from_json(text.as_bytes(), "sp.json").expect_err(a).to_string()
     };
-    assert_eq!(
-        pose("1e308, 1e308, 0"),
-        "sp.json: a is [1e308, 1e308, 0.0], expected a non-zero vector shorter than 1e154"
-    );
-    assert_eq!(pose("2e154, 0, 0"), "sp.json: a is [2e154, 0.0, 0.0], expected a non-zero vector shorter than 1e154");
+    assert_eq!(pose("1e308, 1e308, 0"), "sp.json: a is [1e308, 1e308, 0.0], expected a vector 1e-6 to 1e154 long");
+    assert_eq!(pose("2e154, 0, 0"), "sp.json: a is [2e154, 0.0, 0.0], expected a vector 1e-6 to 1e154 long");
     // The first value of di.
     let text = static_pose_json();
     let start = text.find("\"di\"").unwrap();
@@ -376,47 +372,76 @@ fn vectors_whose_length_overflows_or_underflows_are_refused() {
     let text = format!("{}1e200{}", &text[..first], &text[end..]);
     let err = StaticPose::from_json(text.as_bytes(), "sp.json").unwrap_err().to_string();
     assert!(err.starts_with("sp.json: di(:, 1) is [1e200, "), "{err}");
-    assert!(err.ends_with("], expected zero or a vector 1e-154 to 1e154 long"), "{err}");
+    assert!(err.ends_with("], expected a vector shorter than 1e154"), "{err}");
     let err = model_from(&damaged("\"sepPlane\"", "\"data\": [0.0", "\"data\": [1e200")).unwrap_err();
     assert_eq!(
         err.to_string(),
-        "model.json: sepPlane{2}(1, 1, 1:3) is [1e200, 0.0, 1.0], expected zero, a normal 1e-154 to 1e154 long, or NaN (no rule)"
+        "model.json: sepPlane{2}(1, 1, 1:3) is [1e200, 0.0, 1.0], expected a normal shorter than 1e154, or NaN (no rule)"
     );
     let err = model_from(&damaged("\"E2\"", "\"data\": [1.0", "\"data\": [1e200")).unwrap_err();
     assert_eq!(
         err.to_string(),
-        "model.json: E2{2}(1, 1, :) is [1e200, 0.0, 0.0], expected zero, a vector 1e-154 to 1e154 long, or NaN"
+        "model.json: E2{2}(1, 1, :) is [1e200, 0.0, 0.0], expected a vector shorter than 1e154, or NaN"
     );
+}
 
-    // Too short: di(:, 1), a plane's normal and an E2 vector of components 1e-160.
+/// The sum of squares of a vector of components near 1e-170 underflows to 0: such a plane's
+/// normal, box axis or pose read as NaN ("no rule", a box accepting everything, a bone not
+/// judged), where the release's MATLAB `norm` normalises them. A zero vector stays NaN, as in
+/// MATLAB.
+#[test]
+fn vectors_of_any_finite_size_are_normalised_and_zero_ones_stay_nan() {
+    let d = DVec3::new;
+    // The model with value `index` of `field`'s first bin rule array (the left forearm's, the
+    // first bone judged by rules) set to `to`.
+    let with = |field: &str, index: usize, to: &str| {
+        let text = synthetic_model_json();
+        let start = text.find(&format!("\"{field}\"")).unwrap();
+        let start = start + text[start..].find(&format!("\"shape\": [{}, {}, ", common::AZ, common::EL)).unwrap();
+        let first = start + text[start..].find("\"data\": [").unwrap() + "\"data\": [".len();
+        let end = first + text[first..].find(']').unwrap();
+        let mut values: Vec<&str> = text[first..end].split(", ").collect();
+        values[index] = to;
+        model_from(&format!("{}{}{}", &text[..first], values.join(", "), &text[end..])).unwrap()
+    };
+    let n = common::AZ * common::EL;
+    // Bin (2, 1)'s plane is [0, 0, 1, 0], keeping z <= 0: its normal's z made 1e-170 or 0.
+    let plane_z = 2 * n + 2 + common::AZ;
+    let parent = Some(d(1.0, 1.0, 0.5));
+    let verdicts = |m: &AkhterModel| {
+        [d(0.3, 0.3, -0.5), d(0.3, 0.3, 0.5)].map(|c| m.direction_verdict(Bone::LeftForearm, parent, c))
+    };
+    let plane = [BoneVerdict::Valid, BoneVerdict::Invalid(InvalidReason::BeyondPlane)];
+    assert_eq!(verdicts(&model()), plane);
+    assert_eq!(verdicts(&with("sepPlane", plane_z, "1e-170")), plane);
+    assert_eq!(verdicts(&with("sepPlane", plane_z, "0.0")), [BoneVerdict::Invalid(InvalidReason::EmptyParentBin); 2]);
+    // Bin (0, 0)'s box keeps x >= 0 along E2 = [1, 0, 0]: E2 made [1e-170, 0, 0] or zero.
+    let boxed = Some(d(-1.0, -0.5, -0.5));
+    let verdicts = |m: &AkhterModel| {
+        [d(-0.5, 0.2, 0.1), d(0.5, 0.2, 0.1)].map(|c| m.direction_verdict(Bone::LeftForearm, boxed, c))
+    };
+    let in_box = [BoneVerdict::Invalid(InvalidReason::OutsideBox), BoneVerdict::Valid];
+    assert_eq!(verdicts(&model()), in_box);
+    assert_eq!(verdicts(&with("E2", 0, "1e-170")), in_box);
+    // A zero E2 gives a NaN box, whose comparisons are false: every direction passes it.
+    assert_eq!(verdicts(&with("E2", 0, "0.0")), [BoneVerdict::Valid; 2]);
+    // A pose of any finite scale is judged as the pose itself (powers of two keep it exact).
+    let m = model();
+    let judged = m.is_valid_f64(&pose());
+    for scale in [2f64.powi(-560), 2f64.powi(500)] {
+        let v = m.is_valid_f64(&pose().map(|p| p * scale));
+        for bone in Bone::JUDGED {
+            assert_eq!(v.verdict(bone), judged.verdict(bone), "{bone:?} at scale {scale:e}");
+        }
+    }
+    // di of the static pose made tiny is read, not refused.
     let text = static_pose_json();
     let start = text.find("\"di\"").unwrap();
     let first = start + text[start..].find("\"data\": [").unwrap() + "\"data\": [".len();
-    let mut values: Vec<&str> = text[first..].splitn(4, ", ").collect();
-    values[..3].fill("1e-160");
-    let text = format!("{}{}", &text[..first], values.join(", "));
-    let err = StaticPose::from_json(text.as_bytes(), "sp.json").unwrap_err().to_string();
-    assert_eq!(err, "sp.json: di(:, 1) is [1e-160, 1e-160, 1e-160], expected zero or a vector 1e-154 to 1e154 long");
-    // The plane of bin (1, 1) is [0, 0, 1, -2]: its z is the array's value 2·n + 1.
-    let text = synthetic_model_json();
-    let start = text.find("\"sepPlane\"").unwrap();
-    let start = start + text[start..].find(&format!("\"shape\": [{}, {}, 4]", common::AZ, common::EL)).unwrap();
-    let first = start + text[start..].find("\"data\": [").unwrap() + "\"data\": [".len();
-    let end = first + text[first..].find(']').unwrap();
-    let mut values: Vec<&str> = text[first..end].split(", ").collect();
-    assert_eq!(values[2 * common::AZ * common::EL], "1.0");
-    values[2 * common::AZ * common::EL] = "1e-160";
-    let text = format!("{}{}{}", &text[..first], values.join(", "), &text[end..]);
-    assert_eq!(
-        model_from(&text).unwrap_err().to_string(),
-        "model.json: sepPlane{2}(1, 1, 1:3) is [0.0, 0.0, 1e-160], expected zero, a normal 1e-154 to 1e154 long, or NaN (no rule)"
-    );
-    let err = model_from(&damaged("\"E2\"", "\"data\": [1.0", "\"data\": [1e-160")).unwrap_err();
-    assert_eq!(
-        err.to_string(),
-        "model.json: E2{2}(1, 1, :) is [1e-160, 0.0, 0.0], expected zero, a vector 1e-154 to 1e154 long, or NaN"
-    );
-    // A zero vector stays what the release makes of it: a plane of zeros is NaN there, no rule.
-    let zero = damaged("\"E2\"", "\"data\": [1.0", "\"data\": [0.0");
-    assert!(model_from(&zero).is_ok());
+    let mut values: Vec<String> = text[first..].splitn(4, ", ").map(str::to_owned).collect();
+    for v in &mut values[..3] {
+        *v = format!("{:e}", v.parse::<f64>().unwrap() * 1e-170);
+    }
+    let tiny = format!("{}{}", &text[..first], values.join(", "));
+    assert!(StaticPose::from_json(tiny.as_bytes(), "sp.json").is_ok());
 }
