@@ -12,8 +12,8 @@
 //!    other joint at the per-joint mean rotation of the frames the limits were built from, see
 //!    [`mean_pose`]), the pose is mapped to their points ([`H36mMapping`]) and their verdict is
 //!    read for the bone that joint moves.
-//!    With `--limits`, whose training draws are not known here, the split is of a synthetic
-//!    set drawn from a stream no training uses ([`Table2Samples::Unseen`]).
+//!    With `--limits`, whose training's samples and seed are not checked, the split is of a
+//!    synthetic set drawn from a stream no training uses ([`Table2Samples::Independent`]).
 //! 3. **Held out**: the same matrix on the real frames of a subject the limits never saw (S8,
 //!    limits from S1, S5, S6, S7), every frame judged as it is.
 //!
@@ -86,9 +86,9 @@ pub const HELDOUT_SUBJECT: &str = "S8";
     Table 2       the test split of the paper's synthetic set of the joint (cube-uniform (s1, s2, τ) samples \
     labelled by our map, balanced), judged by our discriminator and, with the sample as the joint's rotation in the \
     base pose (every other joint at its mean rotation over the training frames), by theirs on the bone the joint \
-    moves; beside the paper's [[99.92, 0.08], [36.65, 63.35]]. With --limits, whose training draws are not known \
-    here, the test split of a set drawn apart from any training (JSON table2_samples: unseen), so that no judged \
-    sample is one the network was trained on.\n  \
+    moves; beside the paper's [[99.92, 0.08], [36.65, 63.35]]. With --limits, whose training's samples and seed \
+    are not checked, the test split of a set drawn independently of any training (JSON table2_samples: \
+    independent; else own_test_split), so that no judged sample is one the network was trained on.\n  \
     held out      the same matrix on every real frame of the held-out subject (S8), which the limits never saw.\n  \
     swing regions the share of the joint's swing disk |(s1, s2)| <= 180° (and of bone directions on the sphere) \
     where each method accepts some twist, and at the base pose's twist of the joint: theirs, our map, our discriminator (--plot draws them).\n\n\
@@ -131,7 +131,7 @@ pub struct CompareArgs {
     #[arg(long, value_name = "DIR", conflicts_with = "limits")]
     pub out: Option<PathBuf>,
     /// Cube samples of the synthetic set before balancing, as `train table --samples`; Table 2
-    /// is its 15 % test split (with --limits, of a set drawn apart from their training).
+    /// is its 15 % test split (with --limits, of a set drawn independently of their training).
     #[arg(long, value_name = "N", default_value_t = 200_000, value_parser = crate::pipeline::samples)]
     pub samples: usize,
     /// Seed of the synthetic set and of the networks, as `train table --seed`.
@@ -524,12 +524,12 @@ impl Disagreement {
 pub enum Table2Samples {
     /// Limits trained here: the test split of the synthetic set their discriminators were
     /// trained on ([`SyntheticDataset`] with `train table`'s seed), the paper's protocol.
-    TestSplit,
-    /// Limits passed with `--limits`, whose training draws are not known here (a set trained
-    /// with another `--samples` and the same seed shares its draws with that split): the 15 %
-    /// test split of a synthetic set of the same sampling from a stream no training draws
-    /// from ([`pipeline::unseen_dataset_seed`]).
-    Unseen,
+    OwnTestSplit,
+    /// Limits passed with `--limits`, whose training's samples and seed are not checked here
+    /// (trained with another `--samples` and the same seed, they share their draws with that
+    /// split): the test split of a synthetic set of the same sampling drawn from a stream no
+    /// training draws from ([`pipeline::independent_dataset_seed`]).
+    Independent,
 }
 
 impl Table2Samples {
@@ -537,8 +537,8 @@ impl Table2Samples {
     #[must_use]
     pub fn draw(self, model: &JointModel, samples: usize, seed: u64) -> Vec<Labelled> {
         let seed = match self {
-            Self::TestSplit => pipeline::dataset_seed(seed, model.joint()),
-            Self::Unseen => pipeline::unseen_dataset_seed(seed, model.joint()),
+            Self::OwnTestSplit => pipeline::dataset_seed(seed, model.joint()),
+            Self::Independent => pipeline::independent_dataset_seed(seed, model.joint()),
         };
         SyntheticDataset::generate(model.map(), samples, seed).test
     }
@@ -546,8 +546,8 @@ impl Table2Samples {
     /// How the samples read in a table's heading.
     fn heading(self) -> &'static str {
         match self {
-            Self::TestSplit => "the joint's synthetic test split",
-            Self::Unseen => "a synthetic test split drawn apart from the limits' training",
+            Self::OwnTestSplit => "the joint's synthetic test split",
+            Self::Independent => "a synthetic test split independent of the limits' training",
         }
     }
 }
@@ -788,8 +788,8 @@ pub fn compare(args: &CompareArgs) -> Result<Comparison> {
         let akhter = AkhterModel::load(&model_dir)?;
         let testing_set = testing_set_figure(&akhter, &model_dir)?;
         let (models, source, table2_samples) = match &args.limits {
-            Some(arg) => (given_limits(arg, &args.heldout)?, arg.label(), Table2Samples::Unseen),
-            None => (build_limits(args, &data, &train_files)?, "built here".to_owned(), Table2Samples::TestSplit),
+            Some(arg) => (given_limits(arg, &args.heldout)?, arg.label(), Table2Samples::Independent),
+            None => (build_limits(args, &data, &train_files)?, "built here".to_owned(), Table2Samples::OwnTestSplit),
         };
         let (skeleton, base, base_frames) = mean_pose(&train_files)?;
         let poser = Poser::new(&skeleton, &akhter)?;
@@ -1013,11 +1013,11 @@ mod tests {
             .collect();
         let shared =
             |samples: Vec<Labelled>| (samples.len(), samples.iter().filter(|l| trained.contains(&key(l))).count());
-        let (n, leaked) = shared(Table2Samples::TestSplit.draw(&model, 4000, 1));
+        let (n, leaked) = shared(Table2Samples::OwnTestSplit.draw(&model, 4000, 1));
         // All its valid samples were drawn by the larger run, 70 % of them into its training
         // split; a third of its invalid ones were kept, 70 % of those too.
         assert!(n >= 280 && leaked > n / 3, "{leaked} of {n}");
-        let (n, leaked) = shared(Table2Samples::Unseen.draw(&model, 4000, 1));
+        let (n, leaked) = shared(Table2Samples::Independent.draw(&model, 4000, 1));
         assert_eq!((n >= 280, leaked), (true, 0));
     }
 

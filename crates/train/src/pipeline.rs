@@ -300,8 +300,8 @@ pub fn dataset_seed(seed: u64, joint: &str) -> u64 {
 /// The seed of a synthetic set of `joint` from a stream no training draws from: samples that
 /// no network of this crate was trained on, whatever its `--samples` and `--seed`.
 #[must_use]
-pub fn unseen_dataset_seed(seed: u64, joint: &str) -> u64 {
-    stream(seed, stream_id(&[b"unseen dataset", joint.as_bytes()])).next_u64()
+pub fn independent_dataset_seed(seed: u64, joint: &str) -> u64 {
+    stream(seed, stream_id(&[b"independent dataset", joint.as_bytes()])).next_u64()
 }
 
 /// Checks that `joint`'s training samples fill batches of 256 (128 valid, 128 invalid), as

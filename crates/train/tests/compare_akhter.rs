@@ -209,11 +209,13 @@ fn compare_on_generated_data() {
     assert_eq!((c.heldout_subject.as_str(), c.heldout_frames, c.base_frames), ("S8", 800, 6000));
 
     // The saved limits judge S8 the same when passed back, Table 2 on as many samples drawn
-    // apart from their training; limits that saw S8 are refused.
+    // independently of their training; limits that saw S8 are refused.
     let mut again = small_args(&release, &data);
     again.limits = Some(saved.to_str().unwrap().parse().unwrap());
     let d = compare(&again).unwrap();
-    assert_eq!((c.table2_samples, d.table2_samples), (Table2Samples::TestSplit, Table2Samples::Unseen));
+    assert_eq!((c.table2_samples, d.table2_samples), (Table2Samples::OwnTestSplit, Table2Samples::Independent));
+    assert_eq!(serde_json::to_value(&d).unwrap()["table2_samples"], "independent");
+    assert_eq!(json["table2_samples"], "own_test_split");
     for (a, b) in d.joints.iter().zip(&c.joints) {
         assert_eq!(a.heldout, b.heldout, "{}", a.joint);
         assert_eq!(a.table2.judged() + a.table2.not_judged, 300, "{}", a.joint);

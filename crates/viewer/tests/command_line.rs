@@ -8,6 +8,12 @@ fn viewer() -> Command {
 
 #[test]
 fn help_to_a_full_disk_is_an_error_and_a_bad_argument_exits_2() {
+    let out = viewer().arg("--help").output().unwrap();
+    assert_eq!(out.status.code(), Some(0));
+    assert!(String::from_utf8_lossy(&out.stdout).contains("Interactive joint-limit validator"));
+    let out = viewer().args(["--size", "nope"]).output().unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--size"));
     let Ok(full) = std::fs::OpenOptions::new().write(true).open("/dev/full") else { return };
     for args in ["--help", "--version"] {
         let out = viewer().arg(args).stdout(full.try_clone().unwrap()).output().unwrap();
@@ -15,10 +21,4 @@ fn help_to_a_full_disk_is_an_error_and_a_bad_argument_exits_2() {
         assert_eq!(out.status.code(), Some(1), "{args}: {err}");
         assert!(err.starts_with("error: cannot write to stdout: "), "{args}: {err}");
     }
-    let out = viewer().arg("--help").output().unwrap();
-    assert_eq!(out.status.code(), Some(0));
-    assert!(String::from_utf8_lossy(&out.stdout).contains("Interactive joint-limit validator"));
-    let out = viewer().args(["--size", "nope"]).output().unwrap();
-    assert_eq!(out.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&out.stderr).contains("--size"));
 }
