@@ -183,3 +183,14 @@ fn asf_limits_are_parsed_and_checked_against_the_data() {
         assert!(outside < values, "{name}");
     }
 }
+
+/// Maps built from AMC motions name their data set as ASF/AMC in provenance, not as BVH.
+#[test]
+fn maps_of_amc_motions_name_their_data_set() {
+    let Some(dir) = shared_data("cmu/asf_amc") else { return };
+    let files = [dir.join("charleston1.amc"), dir.join("charleston2.amc")];
+    let build = train::data::build_maps(&files, None, joint_limits::Grid::PAPER, &indicatif::ProgressBar::hidden())
+        .unwrap_or_else(|e| panic!("{e:#}"));
+    assert_eq!((build.format, build.frames), (joint_limits::Format::AsfAmc, 506 + 546));
+    assert_eq!(train::data::dataset_name(build.format), "ASF/AMC motion capture");
+}

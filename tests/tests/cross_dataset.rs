@@ -191,6 +191,11 @@ fn retargeting_refuses_what_it_cannot_do() {
     let e = format!("{e:#}");
     assert!(e.contains("cannot judge") && e.contains("--retarget cmu-expmap judges the joints both share"), "{e}");
     assert!(e.contains("shipped sets that fit it: h36m/calibrated, h36m/paper"), "{e}");
+    // A method alone on a skeleton no shipped set fits says so, and what to do.
+    let e = evaluate(&JudgedData::new(&bvh, shipped("calibrated")), 1_000, 1).err().unwrap();
+    let e = format!("{e:#}");
+    assert!(e.contains("--limits shipped h36m/calibrated cannot judge") && e.contains("131_01.bvh"), "{e}");
+    assert!(e.contains("no shipped set fits it: learn limits on this data (`train maps --data DATA"), "{e}");
 }
 
 /// The cross-data-set figures on all of the other data set's frames: Human3.6M's calibrated

@@ -33,6 +33,23 @@ fn all_h36m_files_load() {
     assert_eq!(frames, 312_069, "the shared Human3.6M set has 312,069 frames");
 }
 
+/// Each shared format is detected as itself and says so: provenance names the data set by it.
+#[test]
+fn every_shared_format_reads_as_its_format() {
+    let Some(dir) = shared_data("") else { return };
+    for (file, format) in [
+        ("h36m/S1/walking_1.txt.gz", Format::H36mExpmap),
+        ("cmu/expmap/train/walking/walking_1.txt.gz", Format::CmuExpmap),
+        ("cmu/bvh/131_01.bvh", Format::Bvh),
+        ("cmu/asf_amc/charleston1.amc", Format::AsfAmc),
+    ] {
+        let r = MotionReader::open(&dir.join(file), None).unwrap_or_else(|e| panic!("{e}"));
+        assert_eq!(r.format(), format, "{file}");
+        let forced = MotionReader::open(&dir.join(file), Some(format)).unwrap_or_else(|e| panic!("{e}"));
+        assert_eq!(forced.format(), format, "{file}, its format given");
+    }
+}
+
 #[test]
 fn forward_kinematics_of_a_walking_frame() {
     let Some(dir) = shared_data("h36m") else { return };

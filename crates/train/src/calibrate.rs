@@ -12,8 +12,8 @@ use crate::data::{limited_specs, open_matching};
 use anyhow::{Context, Result, bail};
 use indicatif::ProgressBar;
 use joint_limits::{
-    Calibration, CalibrationOptions, Format, JointModel, JointSpec, MotionReader, MotionSamples, Skeleton,
-    SubjectCounts, VoxelCounts, calibrate, shown, shown_path,
+    Calibration, CalibrationOptions, CandidateFigures, Format, JointModel, JointSpec, MotionReader, MotionSamples,
+    Skeleton, SubjectCounts, VoxelCounts, calibrate, shown, shown_path,
 };
 use rayon::prelude::*;
 use std::fmt::Write as _;
@@ -78,6 +78,8 @@ pub fn folds(files: &[PathBuf], by: Folds) -> Vec<(String, Vec<PathBuf>)> {
 pub struct CalibratedBuild {
     /// The skeleton of the first file.
     pub skeleton: Skeleton,
+    /// The format of the first file.
+    pub format: Format,
     /// The limited joints, one per calibration.
     pub specs: Vec<JointSpec>,
     /// One calibration per joint of [`Self::specs`].
@@ -87,6 +89,29 @@ pub struct CalibratedBuild {
     /// Per joint of [`Self::specs`], the frames whose rotation decomposes (all of them for
     /// finite data): the samples its calibration counted.
     pub samples: Vec<u64>,
+    /// Each fold's name and frames, in fold order.
+    pub fold_frames: Vec<(String, u64)>,
+}
+
+/// A warning for the folds of `fold_frames` with fewer frames than `1 / (1 − coverage)`: their
+/// held-out acceptance moves in steps too coarse to tell `coverage` from 1, yet the mean over
+/// folds counts each as much as any other. `None` when every fold is large enough.
+#[must_use]
+pub fn thin_folds(fold_frames: &[(String, u64)], coverage: f64) -> Option<String> {
+    let needed = (1.0 / (1.0 - coverage)).ceil();
+    let thin: Vec<String> = fold_frames
+        .iter()
+        .filter(|(_, n)| (*n as f64) < needed)
+        .map(|(name, n)| format!("{} ({n} frame{})", shown(name), if *n == 1 { "" } else { "s" }))
+        .collect();
+    let (largest, most) = fold_frames.iter().max_by_key(|(_, n)| *n)?;
+    (!thin.is_empty()).then(|| {
+        format!(
+            "warning: fold(s) {} hold fewer than the {needed} frames a held-out share of {coverage:?} needs, yet the mean over folds counts each as much as {} ({most} frames); give them more frames, or leave them out of the data",
+            thin.join(", "),
+            shown(largest)
+        )
+    })
 }
 
 /// The frames read from `files` (one fold) and, per joint of `specs`, their voxel counts, read
@@ -124,7 +149,8 @@ fn fold_counts(
 
 /// Reads `files`, groups them into folds `by`, and calibrates every limited joint for
 /// `options` by leave-one-fold-out, joints in parallel on the current pool. The result does
-/// not depend on the thread count.
+/// not depend on the thread count. `progress` counts the bytes read and is cleared once they
+/// are; a bar of joints follows it.
 ///
 /// # Errors
 /// If a file cannot be read (naming the file and the line), the skeletons differ, there are
@@ -137,7 +163,8 @@ pub fn build_calibrated(
     progress: &ProgressBar,
 ) -> Result<CalibratedBuild> {
     let Some(first) = files.first() else { bail!("no mocap files to read") };
-    let skeleton = MotionReader::open(first, format)?.skeleton().clone();
+    let reader = MotionReader::open(first, format)?;
+    let (skeleton, first_format) = (reader.skeleton().clone(), reader.format());
     let specs = limited_specs(&skeleton);
     if specs.is_empty() {
         bail!("{}: its skeleton has no three-DoF joint with a child to learn limits for", shown_path(first));
@@ -154,7 +181,7 @@ pub fn build_calibrated(
             groups.iter().map(|g| shown(&g.0).to_string()).collect::<Vec<_>>().join(", ")
         );
     }
-    let (mut frames, mut per_fold) = (0, Vec::with_capacity(groups.len()));
+    let (mut frames, mut per_fold, mut fold_frames) = (0, Vec::with_capacity(groups.len()), Vec::new());
     for (name, group) in &groups {
         let (read, counts) = fold_counts(group, format, first, &specs, progress)?;
         if read == 0 {
@@ -162,8 +189,13 @@ pub fn build_calibrated(
         }
         frames += read;
         per_fold.push(counts);
+        fold_frames.push((name.clone(), read));
     }
     let samples = (0..specs.len()).map(|j| per_fold.iter().map(|c| c[j].samples()).sum()).collect();
+    // The reading is done: the cross-validation, a few seconds a joint with long blur lists,
+    // gets a bar of its own.
+    progress.finish_and_clear();
+    let bar = crate::progress::bar(specs.len() as u64, "joints", "calibrating");
     let calibrations = (0..specs.len())
         .into_par_iter()
         .map(|j| {
@@ -172,10 +204,13 @@ pub fn build_calibrated(
                 .zip(&per_fold)
                 .map(|((name, _), c)| SubjectCounts { name: name.clone(), counts: c[j].clone() })
                 .collect();
-            calibrate(&subjects, options).with_context(|| format!("{}: calibration", specs[j].name()))
+            let c = calibrate(&subjects, options).with_context(|| format!("{}: calibration", specs[j].name()));
+            bar.inc(1);
+            c
         })
         .collect::<Result<Vec<_>>>()?;
-    Ok(CalibratedBuild { skeleton, specs, calibrations, frames, samples })
+    bar.finish_and_clear();
+    Ok(CalibratedBuild { skeleton, format: first_format, specs, calibrations, frames, samples, fold_frames })
 }
 
 /// The calibration of each calibrated model, one line each: the chosen blur and level, the
@@ -231,31 +266,47 @@ pub fn table(models: &[JointModel]) -> String {
 }
 
 /// Where a chosen blur is the smallest or largest of its list (of several): the best may lie
-/// beyond it, so the list wants extending that way. One sentence per such blur.
+/// beyond it, so the list wants extending that way. One sentence per such blur. None where the
+/// next blur inwards (the other axis's blur the same) gives the same figures: the choice is
+/// then the first of a tie (a joint that never moves ties every blur), not a trend.
 #[must_use]
 pub fn blur_edges(c: &Calibration) -> Vec<String> {
-    let swing = c.candidates.iter().map(|k| k.swing_sigma_deg).collect::<Vec<_>>();
-    let twist = c.candidates.iter().map(|k| k.twist_sigma_deg).collect::<Vec<_>>();
-    [
-        ("swing", "--swing-sigmas", c.params.swing_sigma_deg, swing),
-        ("twist", "--twist-sigmas", c.params.twist_sigma_deg, twist),
-    ]
-    .into_iter()
-    .filter_map(|(axis, option, chosen, tried)| {
-        let (low, high) = tried.into_iter().fold((f32::INFINITY, f32::NEG_INFINITY), |(l, h), x| (l.min(x), h.max(x)));
-        // A blur of 0 (none) cannot be extended downwards.
-        let (way, beyond) = if low == high {
-            return None;
-        } else if chosen == low && chosen > 0.0 {
-            ("smallest", "smaller")
-        } else if chosen == high {
-            ("largest", "larger")
-        } else {
-            return None;
-        };
-        Some(format!("the chosen {axis} blur, {chosen}°, is the {way} tried; add {beyond} ones to {option}"))
-    })
-    .collect()
+    let (s, t) = (c.params.swing_sigma_deg, c.params.twist_sigma_deg);
+    let same = |a: &CandidateFigures, b: &CandidateFigures| {
+        (a.mean_so3_volume, a.mean_acceptance) == (b.mean_so3_volume, b.mean_acceptance)
+    };
+    let Some(chosen) = c.candidates.iter().find(|k| (k.swing_sigma_deg, k.twist_sigma_deg) == (s, t)) else {
+        return Vec::new();
+    };
+    // (axis, option, chosen blur, the blur along the axis, the blur across it)
+    type Blur = fn(&CandidateFigures) -> f32;
+    let axes: [(&str, &str, f32, Blur, Blur); 2] = [
+        ("swing", "--swing-sigmas", s, |k| k.swing_sigma_deg, |k| k.twist_sigma_deg),
+        ("twist", "--twist-sigmas", t, |k| k.twist_sigma_deg, |k| k.swing_sigma_deg),
+    ];
+    axes.into_iter()
+        .filter_map(|(axis, option, value, along, across)| {
+            let line: Vec<&CandidateFigures> = c.candidates.iter().filter(|k| across(k) == across(chosen)).collect();
+            let (low, high) =
+                line.iter().fold((f32::INFINITY, f32::NEG_INFINITY), |(l, h), k| (l.min(along(k)), h.max(along(k))));
+            // A blur of 0 (none) cannot be extended downwards.
+            let (way, beyond, inward) = if low == high {
+                return None;
+            } else if value == low && value > 0.0 {
+                let next = line.iter().filter(|k| along(k) > value).min_by(|a, b| along(a).total_cmp(&along(b)));
+                ("smallest", "smaller", next)
+            } else if value == high {
+                let next = line.iter().filter(|k| along(k) < value).max_by(|a, b| along(a).total_cmp(&along(b)));
+                ("largest", "larger", next)
+            } else {
+                return None;
+            };
+            if inward.is_some_and(|k| same(k, chosen)) {
+                return None;
+            }
+            Some(format!("the chosen {axis} blur, {value}°, is the {way} tried; add {beyond} ones to {option}"))
+        })
+        .collect()
 }
 
 #[cfg(test)]
@@ -268,13 +319,30 @@ mod tests {
         let set = "h36m/calibrated".parse::<joint_limits::shipped::LimitsArg>().unwrap().load().unwrap();
         let mut c = set.get("Neck").unwrap().map().source().calibration().unwrap().clone();
         let template = c.candidates[0];
+        // Volumes that differ from blur to blur, as on a joint that moves.
         c.candidates = swing
             .iter()
             .flat_map(|&s| twist.iter().map(move |&t| (s, t)))
-            .map(|(s, t)| joint_limits::CandidateFigures { swing_sigma_deg: s, twist_sigma_deg: t, ..template })
+            .map(|(s, t)| CandidateFigures {
+                swing_sigma_deg: s,
+                twist_sigma_deg: t,
+                mean_so3_volume: 0.01 * f64::from(s) + 0.001 * f64::from(t),
+                ..template
+            })
             .collect();
         [c.params.swing_sigma_deg, c.params.twist_sigma_deg] = chosen;
         c
+    }
+
+    #[test]
+    fn folds_too_small_for_the_coverage_are_named() {
+        let folds = |n: &[u64]| n.iter().enumerate().map(|(k, &n)| (format!("S{k}"), n)).collect::<Vec<_>>();
+        assert_eq!(thin_folds(&folds(&[100, 3969, 100]), 0.99), None);
+        assert_eq!(
+            thin_folds(&folds(&[1, 3969, 99]), 0.99).unwrap(),
+            "warning: fold(s) S0 (1 frame), S2 (99 frames) hold fewer than the 100 frames a held-out share of 0.99 needs, yet the mean over folds counts each as much as S1 (3969 frames); give them more frames, or leave them out of the data"
+        );
+        assert!(thin_folds(&folds(&[999, 5000]), 0.999).unwrap().contains("S0 (999 frames)"));
     }
 
     #[test]
@@ -289,5 +357,18 @@ mod tests {
         );
         // A list of one is the user's choice, and no blur is below 0.
         assert!(blur_edges(&calibration(&[4.0], &[0.0, 4.0], [4.0, 0.0])).is_empty());
+        // A tie with the next blur inwards (a joint that never moves) is no trend.
+        let mut c = calibration(&[2.0, 4.0, 6.0], &[4.0, 8.0, 12.0], [2.0, 12.0]);
+        for k in &mut c.candidates {
+            k.mean_so3_volume = 0.0;
+        }
+        assert!(blur_edges(&c).is_empty());
+        for k in c.candidates.iter_mut().filter(|k| k.twist_sigma_deg == 8.0) {
+            k.mean_so3_volume = 0.5;
+        }
+        assert_eq!(
+            blur_edges(&c),
+            ["the chosen twist blur, 12°, is the largest tried; add larger ones to --twist-sigmas"]
+        );
     }
 }

@@ -680,7 +680,7 @@ fn build_limits(args: &CompareArgs, data: &Path, files: &[PathBuf]) -> Result<Ve
     let build = data::build_maps(files, None, Grid::PAPER, &bar)?;
     bar.finish_and_clear();
     let provenance = Provenance {
-        dataset: data::dataset_name(&build.skeleton).to_owned(),
+        dataset: data::dataset_name(build.format).to_owned(),
         subjects: data::subjects(files),
         map_command: format!("train maps --data {} --subjects {}", data.display(), args.subjects.join(",")),
         training_command: None,

@@ -88,15 +88,14 @@ pub fn shared_data_dir() -> PathBuf {
     std::env::var_os("JOINT_LIMITS_DATA").map_or_else(|| PathBuf::from("../shared/data"), PathBuf::from)
 }
 
-/// The name of the data set a skeleton comes from, for provenance.
+/// The name of the data set read in `format`, for provenance.
 #[must_use]
-pub fn dataset_name(skeleton: &Skeleton) -> &'static str {
-    if *skeleton == Skeleton::h36m() {
-        "Human3.6M exp maps"
-    } else if *skeleton == Skeleton::cmu_expmap() {
-        "CMU exp maps"
-    } else {
-        "BVH motion capture"
+pub fn dataset_name(format: Format) -> &'static str {
+    match format {
+        Format::H36mExpmap => "Human3.6M exp maps",
+        Format::CmuExpmap => "CMU exp maps",
+        Format::Bvh => "BVH motion capture",
+        Format::AsfAmc => "ASF/AMC motion capture",
     }
 }
 
@@ -154,6 +153,8 @@ pub fn select_subjects(data: &Path, files: Vec<PathBuf>, subjects: &[String]) ->
 pub struct MapBuild {
     /// The skeleton of the first file.
     pub skeleton: Skeleton,
+    /// The format of the first file.
+    pub format: Format,
     /// The limited joints, one per builder.
     pub specs: Vec<JointSpec>,
     /// One builder per joint of [`Self::specs`].
@@ -248,7 +249,8 @@ impl Partial {
 /// line), or its skeleton differs from the first file's.
 pub fn build_maps(files: &[PathBuf], format: Option<Format>, grid: Grid, progress: &ProgressBar) -> Result<MapBuild> {
     let Some(first) = files.first() else { bail!("no mocap files to read") };
-    let skeleton = MotionReader::open(first, format)?.skeleton().clone();
+    let reader = MotionReader::open(first, format)?;
+    let (skeleton, first_format) = (reader.skeleton().clone(), reader.format());
     let specs = limited_specs(&skeleton);
     if specs.is_empty() {
         bail!("{}: its skeleton has no three-DoF joint with a child to learn limits for", shown_path(first));
@@ -297,6 +299,7 @@ pub fn build_maps(files: &[PathBuf], format: Option<Format>, grid: Grid, progres
     }
     Ok(MapBuild {
         skeleton,
+        format: first_format,
         specs,
         builders: total.builders,
         frames: total.frames,
@@ -369,7 +372,7 @@ mod tests {
         assert_eq!(serial, one.builders);
         assert!(one.builders.iter().all(|b| b.samples() == 1500 && b.build().occupied_bins() > 10));
         assert_eq!(subjects(&files), ["S1", "S5"]);
-        assert_eq!(dataset_name(&one.skeleton), "Human3.6M exp maps");
+        assert_eq!(dataset_name(one.format), "Human3.6M exp maps");
     }
 
     #[test]

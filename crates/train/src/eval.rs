@@ -478,10 +478,10 @@ pub fn table(e: &Evaluation, data: &Path) -> String {
 }
 
 /// A coverage as a column label, in its shortest exact form: `0.99`, `0.9995`, `[0.99]` for the
-/// level in use.
+/// level in use; a tiny one with an exponent (`1e-300`, not 300 digits).
 #[must_use]
 pub fn coverage_label(p: &CurvePoint) -> String {
-    if p.chosen { format!("[{}]", p.coverage) } else { p.coverage.to_string() }
+    if p.chosen { format!("[{:?}]", p.coverage) } else { format!("{:?}", p.coverage) }
 }
 
 #[cfg(test)]
@@ -572,8 +572,8 @@ mod tests {
     fn coverages_are_labelled_exactly_and_each_list_of_them_gets_its_header() {
         let label = |coverage, chosen| coverage_label(&CurvePoint { coverage, chosen, accept: 1.0, volume: 0.0 });
         assert_eq!(
-            (label(0.9995, true), label(0.9985, false), label(0.99, false)),
-            ("[0.9995]".into(), "0.9985".into(), "0.99".into())
+            (label(0.9995, true), label(0.9985, false), label(0.99, false), label(1e-300, true)),
+            ("[0.9995]".into(), "0.9985".into(), "0.99".into(), "[1e-300]".into())
         );
         let (a, b) = (&[(0.9, false), (0.99, true)][..], &[(0.5, true), (0.9, false)][..]);
         let joints = vec![

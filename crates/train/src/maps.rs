@@ -12,7 +12,7 @@ use crate::data::{self, MapBuild};
 use crate::{plot, progress};
 use anyhow::{Context, Result, bail};
 use joint_limits::{
-    CalibrationOptions, Format, Grid, JointModel, LimitsMode, LookupMap, Provenance, SetWriter, Skeleton, shown_path,
+    CalibrationOptions, Format, Grid, JointModel, LimitsMode, LookupMap, Provenance, SetWriter, shown_path,
 };
 use rayon::prelude::*;
 use std::fmt::Write as _;
@@ -29,8 +29,9 @@ use std::time::Instant;
     share of the swing disk |s| <= 180° they cover; cube %, the valid share of the [-180°, \
     180°]³ cube (Eq. 6; not the share of SO(3), which `train eval` gives); twist range, the \
     lowest and highest twist allowed in any bin. With --limits calibrated the calibration's \
-    table comes first: the blurs chosen (swing σ°, twist σ°); mass p, the share of the \
-    blurred density the region holds; CV accept and CV min, the mean and lowest share of a \
+    table comes first: the blurs chosen (swing σ°, twist σ°); mass p, the level: the region \
+    is the densest voxels, whole classes of equal density, until they hold at least p of the \
+    blurred density (a joint that never moves holds it all in one class, at any p); CV accept and CV min, the mean and lowest share of a \
     held-out fold's frames its fold's region accepts (the mean reaches --coverage, or the \
     row says '(coverage not reached)'; a low minimum marks a fold unlike the others); CV vol \
     %, those regions' share of SO(3); volume %, the final region's, built from every fold.\n\n\
@@ -186,7 +187,8 @@ fn parse_coverage(s: &str) -> Result<f64, String> {
 
 fn parse_sigma(s: &str) -> Result<f32, String> {
     let v: f32 = s.parse().map_err(|_| format!("'{s}' is not a number of degrees"))?;
-    joint_limits::check_sigma(v).map(|()| v).map_err(|e| e.to_string())
+    // `-0` is no blur, shown as 0.
+    joint_limits::check_sigma(v).map(|()| v + 0.0).map_err(|e| e.to_string())
 }
 
 fn parse_grid(s: &str) -> Result<Grid, String> {
@@ -239,7 +241,7 @@ fn command_line(args: &MapsArgs) -> String {
     }
     if args.limits == LimitsMode::Calibrated {
         let options = args.calibration_options();
-        write!(c, " --limits calibrated --coverage {} --folds {}", options.coverage, args.folds())
+        write!(c, " --limits calibrated --coverage {:?} --folds {}", options.coverage, args.folds())
             .expect("writing to a String");
         let list = |v: &[f32]| v.iter().map(f32::to_string).collect::<Vec<_>>().join(",");
         let defaults = CalibrationOptions::default();
@@ -262,9 +264,9 @@ fn command_line(args: &MapsArgs) -> String {
 }
 
 /// Where the maps of `args` come from.
-fn provenance(args: &MapsArgs, skeleton: &Skeleton, files: &[PathBuf]) -> Provenance {
+fn provenance(args: &MapsArgs, format: Format, files: &[PathBuf]) -> Provenance {
     Provenance {
-        dataset: data::dataset_name(skeleton).to_owned(),
+        dataset: data::dataset_name(format).to_owned(),
         subjects: data::subjects(files),
         map_command: command_line(args),
         training_command: None,
@@ -423,7 +425,10 @@ fn build_in_pool(args: &MapsArgs) -> Result<MapsOutput> {
         let options = args.calibration_options();
         let built = calibrate::build_calibrated(&files, args.format, args.folds(), &options, &bar)?;
         bar.finish_and_clear();
-        let provenance = provenance(args, &built.skeleton, &files);
+        if let Some(warning) = calibrate::thin_folds(&built.fold_frames, options.coverage) {
+            crate::note!("{warning}");
+        }
+        let provenance = provenance(args, built.format, &files);
         let frames = built.frames;
         let models: Vec<JointModel> = built
             .specs
@@ -443,7 +448,7 @@ fn build_in_pool(args: &MapsArgs) -> Result<MapsOutput> {
     } else {
         let build = data::build_maps(&files, args.format, grid, &bar)?;
         bar.finish_and_clear();
-        (build.frames, models(&build, &provenance(args, &build.skeleton, &files)))
+        (build.frames, models(&build, &provenance(args, build.format, &files)))
     };
     let read = start.elapsed().as_secs_f64();
     let written: Vec<PathBuf> = models
@@ -563,18 +568,21 @@ mod tests {
             "--swing-sigmas",
             "4,12.5",
             "--twist-sigmas",
-            "24",
+            "24,-0",
+            "--coverage",
+            "1e-300",
         ])
         .unwrap()
         .maps;
         let o = a.calibration_options();
         assert_eq!(
             (o.swing_sigmas_deg.as_slice(), o.twist_sigmas_deg.as_slice()),
-            ([4.0, 12.5].as_slice(), [24.0].as_slice())
+            ([4.0, 12.5].as_slice(), [24.0, 0.0].as_slice())
         );
+        // Numbers as short as they were typed, -0 as 0.
         assert_eq!(
             command_line(&a),
-            "train maps --data d --limits calibrated --coverage 0.99 --folds subjects --swing-sigmas 4,12.5 --twist-sigmas 24"
+            "train maps --data d --limits calibrated --coverage 1e-300 --folds subjects --swing-sigmas 4,12.5 --twist-sigmas 24,0"
         );
         for (option, bad, says) in [
             ("--swing-sigmas", "31", "blur 31° is not in [0, 30] degrees"),

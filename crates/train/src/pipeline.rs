@@ -18,7 +18,7 @@ use crate::{data, maps, progress};
 use anyhow::{Context, Result, bail};
 use joint_limits::sampling::{Labelled, SampleRng, SyntheticDataset, stream};
 use joint_limits::{
-    Activation, Grid, JointModel, LimitSet, LimitsMode, Metrics, Provenance, SetWriter, Skeleton, shown_path,
+    Activation, Format, Grid, JointModel, LimitSet, LimitsMode, Metrics, Provenance, SetWriter, shown_path,
 };
 use rand::Rng as _;
 use rayon::prelude::*;
@@ -75,7 +75,7 @@ pub fn paper_row(joint: &str) -> Option<PaperRow> {
 /// of other people, and a calibrated map another region).
 #[must_use]
 pub fn paper_row_of(model: &JointModel) -> Option<PaperRow> {
-    let h36m = model.provenance().dataset == data::dataset_name(&Skeleton::h36m());
+    let h36m = model.provenance().dataset == data::dataset_name(Format::H36mExpmap);
     paper_row(model.joint()).filter(|_| h36m && model.mode() == LimitsMode::Paper)
 }
 
@@ -401,7 +401,7 @@ pub fn source_models(data: Option<&Path>, maps: Option<&LimitsArg>, joint: Optio
         let build = data::build_maps(&files, None, Grid::PAPER, &bar)?;
         bar.finish_and_clear();
         let provenance = Provenance {
-            dataset: data::dataset_name(&build.skeleton).to_owned(),
+            dataset: data::dataset_name(build.format).to_owned(),
             subjects: data::subjects(&files),
             map_command: format!("train maps --data {}", dir.display()),
             training_command: None,
@@ -675,6 +675,7 @@ pub fn run_table(args: &TableArgs) -> Result<()> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use joint_limits::Skeleton;
 
     fn size(hidden: usize, accuracy: f32) -> SizeResult {
         let d = joint_limits::Discriminator::new(joint_limits::DiscriminatorWeights {

@@ -374,20 +374,32 @@ pub fn resolved(path: &Path) -> std::io::Result<std::path::PathBuf> {
 }
 
 /// Checks that `dir` can take pictures before the work that draws them: it is a folder, or does
-/// not exist yet and the nearest part of its path that exists is a folder.
+/// not exist yet and the nearest part of its path that exists is a folder; and it lies in no set
+/// of limits, whose writer replaces the set whole and refuses files its manifest does not list
+/// (pictures added there would stop the next `train maps --out` of that set).
 ///
 /// # Errors
-/// If `dir`, or the nearest of its parents that exists, is not a folder.
+/// If `dir`, or the nearest of its parents that exists, is not a folder, or `dir` or a parent
+/// holds a set's manifest.
 pub fn check_folder(dir: &Path) -> Result<()> {
     // The nearest part of the path that exists must be a folder, or the folder cannot be made.
     let existing =
         dir.ancestors().filter(|p| !p.as_os_str().is_empty()).find_map(|p| Some((p, std::fs::metadata(p).ok()?)));
-    match existing {
-        Some((p, m)) if !m.is_dir() => {
-            bail!("{}: not a folder; expected a folder to write the pictures into", shown_path(p))
-        }
-        _ => Ok(()),
+    if let Some((p, m)) = existing
+        && !m.is_dir()
+    {
+        bail!("{}: not a folder; expected a folder to write the pictures into", shown_path(p));
     }
+    let absolute = std::path::absolute(dir)?;
+    if let Some(set) = absolute.ancestors().find(|p| p.join(joint_limits::MANIFEST_FILE).is_file()) {
+        bail!(
+            "--plot {}: {} is a set of limits (it holds {}), which takes no files but its own; pass a folder outside it (`train maps --plot` alone puts the pictures into the set it writes)",
+            shown_path(dir),
+            shown_path(set),
+            joint_limits::MANIFEST_FILE
+        );
+    }
+    Ok(())
 }
 
 /// How a refused or failed picture write says that every picture in the folder is as it was.
@@ -654,6 +666,28 @@ mod tests {
         assert_eq!(e, format!("{}: not a folder; expected a folder to write the pictures into", file.display()));
         check_folder(&root.path().join("new/deeper")).unwrap();
         check_folder(root.path()).unwrap();
+    }
+
+    /// `eval --plot SET` added pictures the set's manifest does not list, and the next
+    /// `train maps --out SET` refused the set as holding foreign files.
+    #[test]
+    fn a_picture_folder_in_a_set_of_limits_is_refused() {
+        let root = tempfile::tempdir().unwrap();
+        let set = root.path().join("set");
+        std::fs::create_dir(&set).unwrap();
+        std::fs::write(set.join(joint_limits::MANIFEST_FILE), "{}").unwrap();
+        for dir in [set.clone(), set.join("plots"), set.join("new/deeper")] {
+            let e = check_folder(&dir).unwrap_err().to_string();
+            assert_eq!(
+                e,
+                format!(
+                    "--plot {}: {} is a set of limits (it holds manifest.jlset), which takes no files but its own; pass a folder outside it (`train maps --plot` alone puts the pictures into the set it writes)",
+                    dir.display(),
+                    set.display()
+                )
+            );
+        }
+        check_folder(&root.path().join("beside")).unwrap();
     }
 
     /// The decoded PNG's size and the share of its pixels close to `colour`.

@@ -166,18 +166,20 @@ impl JudgedData {
     }
 }
 
-/// What to pass instead when `set` does not fit `skeleton`: the shipped sets that fit it, and
-/// `--retarget` if `set` was learned on the other built-in skeleton.
+/// What to pass instead when `set` does not fit `skeleton`: the shipped sets that fit it (or,
+/// when none does, how to learn limits on it), and `--retarget` if `set` was learned on the
+/// other built-in skeleton.
 fn hint(set: &LimitSet, skeleton: &joint_limits::Skeleton) -> String {
     let fitting: Vec<&str> = joint_limits::shipped::all()
         .iter()
         .filter(|s| s.load().is_ok_and(|l| l.bind(skeleton).is_ok()))
         .map(joint_limits::shipped::ShippedLimits::name)
         .collect();
-    let mut out = String::new();
-    if !fitting.is_empty() {
-        out = format!("; shipped sets that fit it: {}", fitting.join(", "));
-    }
+    let mut out = if fitting.is_empty() {
+        "; no shipped set fits it: learn limits on this data (`train maps --data DATA [--limits calibrated] --out DIR`) and pass --limits DIR".to_owned()
+    } else {
+        format!("; shipped sets that fit it: {}", fitting.join(", "))
+    };
     let other =
         KnownSkeleton::of(skeleton).and_then(|_| KnownSkeleton::ALL.iter().find(|k| set.bind(&k.skeleton()).is_ok()));
     if let Some(k) = other {

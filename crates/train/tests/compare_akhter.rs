@@ -326,9 +326,15 @@ fn bad_subjects_and_output_folders_are_refused_before_the_work_and_the_set_is_wr
     let mut again = small_args(&release, &data);
     again.out = Some(saved.clone());
     again.seed = 7;
-    // Pictures into the set, and a picture's name taken by a folder: refused at once.
+    // Pictures into a set, the one to write or another, and a picture's name taken by a
+    // folder: refused at once.
     again.plot = Some(saved.join("plots"));
-    assert!(error(&again).contains("lies in the --out set, which holds only limits"), "{}", error(&again));
+    assert!(error(&again).contains("limits is a set of limits (it holds manifest.jlset)"), "{}", error(&again));
+    let mut fresh = again.clone();
+    fresh.out = Some(dir.path().join("new"));
+    fresh.plot = Some(dir.path().join("new/plots"));
+    assert!(error(&fresh).contains("lies in the --out set, which holds only limits"), "{}", error(&fresh));
+    assert!(!dir.path().join("new").exists());
     let plots = dir.path().join("plots");
     std::fs::create_dir_all(plots.join("LeftArm_swing_regions.png")).unwrap();
     again.plot = Some(plots.clone());

@@ -303,8 +303,8 @@ fn detection_reads_past_blank_lines_a_bom_and_a_long_first_line() {
 }
 
 /// Every test that `docs/bad-input.md` names exists in this crate or in the sources or tests
-/// of `train`, `joint-limits-akhter`, the C ABI or the viewer, as its rows say, so the table
-/// cannot point at a test that was renamed or removed.
+/// of `train`, `joint-limits-akhter`, the C ABI, the viewer or the end-to-end tests, as its
+/// rows say, so the table cannot point at a test that was renamed or removed.
 #[test]
 fn the_bad_input_table_names_tests_that_exist() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
@@ -318,6 +318,7 @@ fn the_bad_input_table_names_tests_that_exist() {
         root.join("../akhter/tests"),
         root.join("../ffi/tests"),
         root.join("../viewer/tests"),
+        root.join("../../tests/tests"),
     ];
     while let Some(dir) = dirs.pop() {
         for entry in std::fs::read_dir(dir).unwrap() {

@@ -269,6 +269,17 @@ impl MotionReader {
         })
     }
 
+    /// The format being read (the one detected, or the one given to [`Self::open`]).
+    #[must_use]
+    pub fn format(&self) -> Format {
+        match self {
+            Self::Expmap(r) if *r.skeleton() == Skeleton::h36m() => Format::H36mExpmap,
+            Self::Expmap(_) => Format::CmuExpmap,
+            Self::Bvh(_) => Format::Bvh,
+            Self::Amc(_) => Format::AsfAmc,
+        }
+    }
+
     /// The skeleton the frames animate.
     #[must_use]
     pub fn skeleton(&self) -> &Skeleton {
