@@ -300,7 +300,8 @@ pub struct CalibratedParams {
     pub swing_sigma_deg: f32,
     /// Blur along `tau`, degrees.
     pub twist_sigma_deg: f32,
-    /// Fraction of the blurred mass the region holds, `(0, 1]`.
+    /// The level, `(0, 1]`: the region is the densest voxels, whole classes of equal density,
+    /// until they hold at least this fraction of the blurred mass.
     pub mass_fraction: f64,
 }
 
@@ -332,6 +333,21 @@ pub struct CandidateFigures {
     pub min_acceptance: f64,
     /// Mean fold region volume, fraction of SO(3).
     pub mean_so3_volume: f64,
+}
+
+impl CandidateFigures {
+    /// Whether these figures beat `other`'s for `coverage`, as the calibration chooses its blur:
+    /// reaching the coverage first, then the smaller mean volume; among candidates that do not
+    /// reach it, the higher mean acceptance. A tie beats nothing (the earlier candidate stays).
+    #[must_use]
+    pub fn beats(&self, other: &Self, coverage: f64) -> bool {
+        match (self.mean_acceptance >= coverage, other.mean_acceptance >= coverage) {
+            (true, false) => true,
+            (false, true) => false,
+            (true, true) => self.mean_so3_volume < other.mean_so3_volume,
+            (false, false) => self.mean_acceptance > other.mean_acceptance,
+        }
+    }
 }
 
 /// The leave-one-subject-out figures of one kept level (coverage) at the chosen blur.
@@ -853,7 +869,7 @@ pub fn calibrate(subjects: &[SubjectCounts], options: &CalibrationOptions) -> Re
     for row in grid {
         for cell in row {
             let (figures, folds) = cell.expect("every candidate was evaluated");
-            if best.as_ref().is_none_or(|(b, _)| better_candidate(&figures, &candidates[*b], options.coverage)) {
+            if best.as_ref().is_none_or(|(b, _)| figures.beats(&candidates[*b], options.coverage)) {
                 best = Some((candidates.len(), folds));
             }
             candidates.push(figures);
@@ -940,19 +956,6 @@ fn candidate(ss: f32, st: f32, curves: &[LevelCurve], subjects: &[SubjectCounts]
         })
         .collect();
     (figures, folds)
-}
-
-/// Whether candidate `a` beats `b`: reaching the coverage first, then the smaller mean volume;
-/// among candidates that do not reach it, the higher mean acceptance. Ties keep `b` (the
-/// earlier candidate).
-fn better_candidate(a: &CandidateFigures, b: &CandidateFigures, coverage: f64) -> bool {
-    let (ra, rb) = (a.mean_acceptance >= coverage, b.mean_acceptance >= coverage);
-    match (ra, rb) {
-        (true, false) => true,
-        (false, true) => false,
-        (true, true) => a.mean_so3_volume < b.mean_so3_volume,
-        (false, false) => a.mean_acceptance > b.mean_acceptance,
-    }
 }
 
 /// A calibrated region with its nested levels: per swing bin, sorted half-open runs `[lo, hi)`

@@ -89,8 +89,6 @@ pub struct CalibratedBuild {
     /// Per joint of [`Self::specs`], the frames whose rotation decomposes (all of them for
     /// finite data): the samples its calibration counted.
     pub samples: Vec<u64>,
-    /// Each fold's name and frames, in fold order.
-    pub fold_frames: Vec<(String, u64)>,
 }
 
 /// A warning for the folds of `fold_frames` with fewer frames than `1 / (1 − coverage)`: their
@@ -98,20 +96,32 @@ pub struct CalibratedBuild {
 /// folds counts each as much as any other. `None` when every fold is large enough.
 #[must_use]
 pub fn thin_folds(fold_frames: &[(String, u64)], coverage: f64) -> Option<String> {
-    let needed = (1.0 / (1.0 - coverage)).ceil();
-    let thin: Vec<String> = fold_frames
-        .iter()
-        .filter(|(_, n)| (*n as f64) < needed)
-        .map(|(name, n)| format!("{} ({n} frame{})", shown(name), if *n == 1 { "" } else { "s" }))
-        .collect();
-    let (largest, most) = fold_frames.iter().max_by_key(|(_, n)| *n)?;
-    (!thin.is_empty()).then(|| {
-        format!(
-            "warning: fold(s) {} hold fewer than the {needed} frames a held-out share of {coverage:?} needs, yet the mean over folds counts each as much as {} ({most} frames); give them more frames, or leave them out of the data",
-            thin.join(", "),
-            shown(largest)
-        )
-    })
+    // A fold of n frames can accept (n − 1)/n of them, the largest share short of all.
+    let enough = |n: u64| n > 0 && (n - 1) as f64 / n as f64 >= coverage;
+    let thin: Vec<&(String, u64)> = fold_frames.iter().filter(|(_, n)| !enough(*n)).collect();
+    if thin.is_empty() {
+        return None;
+    }
+    // The fewest frames that suffice: from the estimate 1/(1 − coverage), corrected for rounding.
+    let mut needed = ((1.0 / (1.0 - coverage)).floor() as u64).max(1);
+    while !enough(needed) {
+        needed += 1;
+    }
+    while needed > 1 && enough(needed - 1) {
+        needed -= 1;
+    }
+    let named: Vec<String> =
+        thin.iter().map(|(name, n)| format!("{} ({n} frame{})", shown(name), if *n == 1 { "" } else { "s" })).collect();
+    let mut warning = format!(
+        "warning: fold(s) {} hold fewer than the {needed} frames a held-out share of {coverage:?} needs",
+        named.join(", ")
+    );
+    if let Some((largest, most)) = fold_frames.iter().filter(|(_, n)| enough(*n)).max_by_key(|(_, n)| *n) {
+        write!(warning, ", yet the mean over folds counts each as much as {} ({most} frames)", shown(largest))
+            .expect("writing to a String");
+    }
+    warning.push_str("; give them more frames, or leave them out of the data");
+    Some(warning)
 }
 
 /// The frames read from `files` (one fold) and, per joint of `specs`, their voxel counts, read
@@ -150,7 +160,8 @@ fn fold_counts(
 /// Reads `files`, groups them into folds `by`, and calibrates every limited joint for
 /// `options` by leave-one-fold-out, joints in parallel on the current pool. The result does
 /// not depend on the thread count. `progress` counts the bytes read and is cleared once they
-/// are; a bar of joints follows it.
+/// are; a bar of joints follows it, and a warning on stderr names folds too small for the
+/// coverage ([`thin_folds`]).
 ///
 /// # Errors
 /// If a file cannot be read (naming the file and the line), the skeletons differ, there are
@@ -163,8 +174,10 @@ pub fn build_calibrated(
     progress: &ProgressBar,
 ) -> Result<CalibratedBuild> {
     let Some(first) = files.first() else { bail!("no mocap files to read") };
-    let reader = MotionReader::open(first, format)?;
-    let (skeleton, first_format) = (reader.skeleton().clone(), reader.format());
+    let (skeleton, first_format) = {
+        let reader = MotionReader::open(first, format)?;
+        (reader.skeleton().clone(), reader.format())
+    };
     let specs = limited_specs(&skeleton);
     if specs.is_empty() {
         bail!("{}: its skeleton has no three-DoF joint with a child to learn limits for", shown_path(first));
@@ -193,9 +206,16 @@ pub fn build_calibrated(
     }
     let samples = (0..specs.len()).map(|j| per_fold.iter().map(|c| c[j].samples()).sum()).collect();
     // The reading is done: the cross-validation, a few seconds a joint with long blur lists,
-    // gets a bar of its own.
+    // gets a bar of its own (hidden if the caller's is).
     progress.finish_and_clear();
-    let bar = crate::progress::bar(specs.len() as u64, "joints", "calibrating");
+    if let Some(warning) = thin_folds(&fold_frames, options.coverage) {
+        crate::note!("{warning}");
+    }
+    let bar = if progress.is_hidden() {
+        ProgressBar::hidden()
+    } else {
+        crate::progress::bar(specs.len() as u64, "joints", "calibrating")
+    };
     let calibrations = (0..specs.len())
         .into_par_iter()
         .map(|j| {
@@ -210,7 +230,7 @@ pub fn build_calibrated(
         })
         .collect::<Result<Vec<_>>>()?;
     bar.finish_and_clear();
-    Ok(CalibratedBuild { skeleton, format: first_format, specs, calibrations, frames, samples, fold_frames })
+    Ok(CalibratedBuild { skeleton, format: first_format, specs, calibrations, frames, samples })
 }
 
 /// The calibration of each calibrated model, one line each: the chosen blur and level, the
@@ -267,14 +287,12 @@ pub fn table(models: &[JointModel]) -> String {
 
 /// Where a chosen blur is the smallest or largest of its list (of several): the best may lie
 /// beyond it, so the list wants extending that way. One sentence per such blur. None where the
-/// next blur inwards (the other axis's blur the same) gives the same figures: the choice is
-/// then the first of a tie (a joint that never moves ties every blur), not a trend.
+/// chosen blur does not beat the next one inwards (the other axis's blur the same,
+/// [`CandidateFigures::beats`]): the choice is then the first of a tie (a joint that never
+/// moves ties every blur), not a trend.
 #[must_use]
 pub fn blur_edges(c: &Calibration) -> Vec<String> {
     let (s, t) = (c.params.swing_sigma_deg, c.params.twist_sigma_deg);
-    let same = |a: &CandidateFigures, b: &CandidateFigures| {
-        (a.mean_so3_volume, a.mean_acceptance) == (b.mean_so3_volume, b.mean_acceptance)
-    };
     let Some(chosen) = c.candidates.iter().find(|k| (k.swing_sigma_deg, k.twist_sigma_deg) == (s, t)) else {
         return Vec::new();
     };
@@ -301,7 +319,7 @@ pub fn blur_edges(c: &Calibration) -> Vec<String> {
             } else {
                 return None;
             };
-            if inward.is_some_and(|k| same(k, chosen)) {
+            if inward.is_some_and(|k| !chosen.beats(k, c.params.coverage)) {
                 return None;
             }
             Some(format!("the chosen {axis} blur, {value}°, is the {way} tried; add {beyond} ones to {option}"))
@@ -319,14 +337,16 @@ mod tests {
         let set = "h36m/calibrated".parse::<joint_limits::shipped::LimitsArg>().unwrap().load().unwrap();
         let mut c = set.get("Neck").unwrap().map().source().calibration().unwrap().clone();
         let template = c.candidates[0];
-        // Volumes that differ from blur to blur, as on a joint that moves.
+        // Volumes that differ from blur to blur, as on a joint that moves: smallest for the
+        // smallest swing blur and the largest twist blur.
         c.candidates = swing
             .iter()
             .flat_map(|&s| twist.iter().map(move |&t| (s, t)))
             .map(|(s, t)| CandidateFigures {
                 swing_sigma_deg: s,
                 twist_sigma_deg: t,
-                mean_so3_volume: 0.01 * f64::from(s) + 0.001 * f64::from(t),
+                mean_so3_volume: 0.01 * f64::from(s) - 0.001 * f64::from(t),
+                mean_acceptance: 1.0,
                 ..template
             })
             .collect();
@@ -343,6 +363,17 @@ mod tests {
             "warning: fold(s) S0 (1 frame), S2 (99 frames) hold fewer than the 100 frames a held-out share of 0.99 needs, yet the mean over folds counts each as much as S1 (3969 frames); give them more frames, or leave them out of the data"
         );
         assert!(thin_folds(&folds(&[999, 5000]), 0.999).unwrap().contains("S0 (999 frames)"));
+        // Coverages whose 1/(1 − coverage) rounds above the whole number it stands for.
+        for (coverage, needed) in [(0.8, 5), (0.9, 10), (0.95, 20), (0.9995, 2000)] {
+            assert_eq!(thin_folds(&folds(&[needed, 50_000]), coverage), None, "{coverage}");
+            let w = thin_folds(&folds(&[needed - 1, 50_000]), coverage).unwrap();
+            assert!(w.contains(&format!("fewer than the {needed} frames a held-out share of {coverage}")), "{w}");
+        }
+        // Every fold too small: no comparison with one of them.
+        assert_eq!(
+            thin_folds(&folds(&[7, 3]), 0.99).unwrap(),
+            "warning: fold(s) S0 (7 frames), S1 (3 frames) hold fewer than the 100 frames a held-out share of 0.99 needs; give them more frames, or leave them out of the data"
+        );
     }
 
     #[test]
@@ -370,5 +401,11 @@ mod tests {
             blur_edges(&c),
             ["the chosen twist blur, 12°, is the largest tried; add larger ones to --twist-sigmas"]
         );
+        // Where no blur reaches the coverage, equal acceptances tie whatever the volumes.
+        let mut c = calibration(&[2.0, 4.0, 6.0], &[4.0, 8.0, 12.0], [2.0, 12.0]);
+        for k in &mut c.candidates {
+            k.mean_acceptance = 0.5;
+        }
+        assert!(blur_edges(&c).is_empty());
     }
 }

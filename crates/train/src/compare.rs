@@ -766,7 +766,7 @@ pub fn compare(args: &CompareArgs) -> Result<Comparison> {
     // written fails now, not after minutes of training. The set is written last, once every
     // figure and picture is made, so that a failure leaves it as it was.
     if let Some(dir) = &args.plot {
-        crate::plot::check_folder(dir)?;
+        crate::plot::check_picture_folder("--plot", dir)?;
         crate::plot::check_targets(dir, COMPARED.map(|(joint, _)| picture_name(joint)).iter().map(String::as_str))?;
     }
     let set = args.out.as_ref().map(joint_limits::SetWriter::create).transpose()?;

@@ -249,8 +249,10 @@ impl Partial {
 /// line), or its skeleton differs from the first file's.
 pub fn build_maps(files: &[PathBuf], format: Option<Format>, grid: Grid, progress: &ProgressBar) -> Result<MapBuild> {
     let Some(first) = files.first() else { bail!("no mocap files to read") };
-    let reader = MotionReader::open(first, format)?;
-    let (skeleton, first_format) = (reader.skeleton().clone(), reader.format());
+    let (skeleton, first_format) = {
+        let reader = MotionReader::open(first, format)?;
+        (reader.skeleton().clone(), reader.format())
+    };
     let specs = limited_specs(&skeleton);
     if specs.is_empty() {
         bail!("{}: its skeleton has no three-DoF joint with a child to learn limits for", shown_path(first));

@@ -322,8 +322,10 @@ pub fn evaluate_with(input: &JudgedData, samples: usize, seed: u64, asf: Option<
 /// As [`evaluate`], or if a picture cannot be written.
 pub fn run(args: &EvalArgs) -> Result<()> {
     // Before the work, so that a picture folder that cannot be one fails at once.
-    for dir in [&args.plot, &args.plot_shared].into_iter().flatten() {
-        crate::plot::check_folder(dir)?;
+    for (option, dir) in [("--plot", &args.plot), ("--plot-shared", &args.plot_shared)] {
+        if let Some(dir) = dir {
+            crate::plot::check_picture_folder(option, dir)?;
+        }
     }
     let asf = args.asf.as_deref().map(AsfBaseline::load).transpose()?;
     let mut all = vec![evaluate_with(&args.input, args.samples, args.seed, asf.as_ref())?];

@@ -355,7 +355,7 @@ impl Pictures {
             let parts: Vec<String> = inside.iter().map(|p| p.to_string_lossy().into_owned()).collect();
             return Ok(Some(Self::InSet(parts.iter().map(|p| format!("{p}/")).collect())));
         }
-        plot::check_folder(dir)?;
+        plot::check_picture_folder("--plot", dir)?;
         Ok(Some(Self::Apart(dir.clone())))
     }
 }
@@ -425,9 +425,6 @@ fn build_in_pool(args: &MapsArgs) -> Result<MapsOutput> {
         let options = args.calibration_options();
         let built = calibrate::build_calibrated(&files, args.format, args.folds(), &options, &bar)?;
         bar.finish_and_clear();
-        if let Some(warning) = calibrate::thin_folds(&built.fold_frames, options.coverage) {
-            crate::note!("{warning}");
-        }
         let provenance = provenance(args, built.format, &files);
         let frames = built.frames;
         let models: Vec<JointModel> = built

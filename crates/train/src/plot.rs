@@ -367,33 +367,44 @@ pub fn resolved(path: &Path) -> std::io::Result<std::path::PathBuf> {
     for base in absolute.ancestors() {
         if let Ok(real) = std::fs::canonicalize(base) {
             let rest = absolute.strip_prefix(base).unwrap_or(Path::new(""));
-            return Ok(real.join(rest));
+            // Joining an empty rest would add a trailing separator to a shown path.
+            return Ok(if rest.as_os_str().is_empty() { real } else { real.join(rest) });
         }
     }
     Ok(absolute)
 }
 
-/// Checks that `dir` can take pictures before the work that draws them: it is a folder, or does
-/// not exist yet and the nearest part of its path that exists is a folder; and it lies in no set
-/// of limits, whose writer replaces the set whole and refuses files its manifest does not list
-/// (pictures added there would stop the next `train maps --out` of that set).
+/// Checks that `dir` can take pictures: it is a folder, or does not exist yet and the nearest
+/// part of its path that exists is a folder.
 ///
 /// # Errors
-/// If `dir`, or the nearest of its parents that exists, is not a folder, or `dir` or a parent
-/// holds a set's manifest.
+/// If `dir`, or the nearest of its parents that exists, is not a folder.
 pub fn check_folder(dir: &Path) -> Result<()> {
     // The nearest part of the path that exists must be a folder, or the folder cannot be made.
     let existing =
         dir.ancestors().filter(|p| !p.as_os_str().is_empty()).find_map(|p| Some((p, std::fs::metadata(p).ok()?)));
-    if let Some((p, m)) = existing
-        && !m.is_dir()
-    {
-        bail!("{}: not a folder; expected a folder to write the pictures into", shown_path(p));
+    match existing {
+        Some((p, m)) if !m.is_dir() => {
+            bail!("{}: not a folder; expected a folder to write the pictures into", shown_path(p))
+        }
+        _ => Ok(()),
     }
-    let absolute = std::path::absolute(dir)?;
-    if let Some(set) = absolute.ancestors().find(|p| p.join(joint_limits::MANIFEST_FILE).is_file()) {
+}
+
+/// Checks, before the work that draws them, that `dir` (given by `option`) can take pictures
+/// ([`check_folder`]) and lies in no set of limits, whose writer replaces the set whole and
+/// refuses files its manifest does not list (pictures added there would stop the next
+/// `train maps --out` of that set).
+///
+/// # Errors
+/// As [`check_folder`], or if `dir` or a parent holds a set's manifest.
+pub fn check_picture_folder(option: &str, dir: &Path) -> Result<()> {
+    check_folder(dir)?;
+    // Resolved, so that `set/../beside` is beside the set and a link into a set is in it.
+    let real = resolved(dir)?;
+    if let Some(set) = real.ancestors().find(|p| p.join(joint_limits::MANIFEST_FILE).is_file()) {
         bail!(
-            "--plot {}: {} is a set of limits (it holds {}), which takes no files but its own; pass a folder outside it (`train maps --plot` alone puts the pictures into the set it writes)",
+            "{option} {}: {} is a set of limits (it holds {}), which takes no files but its own; pass a folder outside it (`train maps --plot` alone puts the pictures into the set it writes)",
             shown_path(dir),
             shown_path(set),
             joint_limits::MANIFEST_FILE
@@ -662,10 +673,10 @@ mod tests {
         let root = tempfile::tempdir().unwrap();
         let file = root.path().join("afile");
         std::fs::write(&file, "x").unwrap();
-        let e = check_folder(&file.join("sub/deeper")).unwrap_err().to_string();
+        let e = check_picture_folder("--plot", &file.join("sub/deeper")).unwrap_err().to_string();
         assert_eq!(e, format!("{}: not a folder; expected a folder to write the pictures into", file.display()));
-        check_folder(&root.path().join("new/deeper")).unwrap();
-        check_folder(root.path()).unwrap();
+        check_picture_folder("--plot", &root.path().join("new/deeper")).unwrap();
+        check_picture_folder("--plot", root.path()).unwrap();
     }
 
     /// `eval --plot SET` added pictures the set's manifest does not list, and the next
@@ -673,21 +684,28 @@ mod tests {
     #[test]
     fn a_picture_folder_in_a_set_of_limits_is_refused() {
         let root = tempfile::tempdir().unwrap();
-        let set = root.path().join("set");
+        let root = std::fs::canonicalize(root.path()).unwrap();
+        let set = root.join("set");
         std::fs::create_dir(&set).unwrap();
         std::fs::write(set.join(joint_limits::MANIFEST_FILE), "{}").unwrap();
         for dir in [set.clone(), set.join("plots"), set.join("new/deeper")] {
-            let e = check_folder(&dir).unwrap_err().to_string();
+            let e = check_picture_folder("--plot-shared", &dir).unwrap_err().to_string();
             assert_eq!(
                 e,
                 format!(
-                    "--plot {}: {} is a set of limits (it holds manifest.jlset), which takes no files but its own; pass a folder outside it (`train maps --plot` alone puts the pictures into the set it writes)",
+                    "--plot-shared {}: {} is a set of limits (it holds manifest.jlset), which takes no files but its own; pass a folder outside it (`train maps --plot` alone puts the pictures into the set it writes)",
                     dir.display(),
                     set.display()
                 )
             );
         }
-        check_folder(&root.path().join("beside")).unwrap();
+        check_picture_folder("--plot", &root.join("beside")).unwrap();
+        check_picture_folder("--plot", &set.join("../beside")).unwrap();
+        #[cfg(unix)]
+        {
+            std::os::unix::fs::symlink(&set, root.join("link")).unwrap();
+            assert!(check_picture_folder("--plot", &root.join("link/plots")).is_err());
+        }
     }
 
     /// The decoded PNG's size and the share of its pixels close to `colour`.
