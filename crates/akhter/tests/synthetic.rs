@@ -428,7 +428,7 @@ fn vectors_of_any_finite_size_are_normalised_and_zero_ones_stay_nan() {
     // A pose of any finite scale is judged as the pose itself (powers of two keep it exact).
     let m = model();
     let judged = m.is_valid_f64(&pose());
-    for scale in [2f64.powi(-560), 2f64.powi(500)] {
+    for scale in [2f64.powi(-560), 2f64.powi(600)] {
         let v = m.is_valid_f64(&pose().map(|p| p * scale));
         for bone in Bone::JUDGED {
             assert_eq!(v.verdict(bone), judged.verdict(bone), "{bone:?} at scale {scale:e}");

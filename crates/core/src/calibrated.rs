@@ -300,8 +300,9 @@ pub struct CalibratedParams {
     pub swing_sigma_deg: f32,
     /// Blur along `tau`, degrees.
     pub twist_sigma_deg: f32,
-    /// The level, `(0, 1]`: the region is the densest voxels, whole classes of equal density,
-    /// until they hold at least this fraction of the blurred mass.
+    /// The level, `(0, 1]`: the region is the densest voxels, in whole classes of densities
+    /// within about 0.1 % of each other, until they hold at least this fraction of the blurred
+    /// mass.
     pub mass_fraction: f64,
 }
 

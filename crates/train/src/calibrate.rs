@@ -13,7 +13,7 @@ use anyhow::{Context, Result, bail};
 use indicatif::ProgressBar;
 use joint_limits::{
     Calibration, CalibrationOptions, CandidateFigures, Format, JointModel, JointSpec, MotionReader, MotionSamples,
-    Skeleton, SubjectCounts, VoxelCounts, calibrate, shown, shown_path,
+    SubjectCounts, VoxelCounts, calibrate, shown, shown_path,
 };
 use rayon::prelude::*;
 use std::fmt::Write as _;
@@ -76,8 +76,6 @@ pub fn folds(files: &[PathBuf], by: Folds) -> Vec<(String, Vec<PathBuf>)> {
 
 /// Calibrated limits of a data set: per joint the calibration, with what was read.
 pub struct CalibratedBuild {
-    /// The skeleton of the first file.
-    pub skeleton: Skeleton,
     /// The format of the first file.
     pub format: Format,
     /// The limited joints, one per calibration.
@@ -102,13 +100,12 @@ pub fn thin_folds(fold_frames: &[(String, u64)], coverage: f64) -> Option<String
     if thin.is_empty() {
         return None;
     }
-    // The fewest frames that suffice: from the estimate 1/(1 − coverage), corrected for rounding.
-    let mut needed = ((1.0 / (1.0 - coverage)).floor() as u64).max(1);
-    while !enough(needed) {
-        needed += 1;
-    }
-    while needed > 1 && enough(needed - 1) {
-        needed -= 1;
+    // The fewest frames that suffice, by bisection: `enough` only turns true as n grows, and
+    // 2⁵³ frames suffice for any coverage below 1 ((2⁵³ − 1)/2⁵³ is the largest f64 below 1).
+    let (mut lo, mut needed) = (0u64, 1u64 << 53);
+    while needed - lo > 1 {
+        let mid = lo + (needed - lo) / 2;
+        if enough(mid) { needed = mid } else { lo = mid }
     }
     let named: Vec<String> =
         thin.iter().map(|(name, n)| format!("{} ({n} frame{})", shown(name), if *n == 1 { "" } else { "s" })).collect();
@@ -230,7 +227,7 @@ pub fn build_calibrated(
         })
         .collect::<Result<Vec<_>>>()?;
     bar.finish_and_clear();
-    Ok(CalibratedBuild { skeleton, format: first_format, specs, calibrations, frames, samples })
+    Ok(CalibratedBuild { format: first_format, specs, calibrations, frames, samples })
 }
 
 /// The calibration of each calibrated model, one line each: the chosen blur and level, the
@@ -368,6 +365,14 @@ mod tests {
             assert_eq!(thin_folds(&folds(&[needed, 50_000]), coverage), None, "{coverage}");
             let w = thin_folds(&folds(&[needed - 1, 50_000]), coverage).unwrap();
             assert!(w.contains(&format!("fewer than the {needed} frames a held-out share of {coverage}")), "{w}");
+        }
+        // Coverages next to 1, where (n − 1)/n rounds alike for long runs of n: no stepping
+        // through them.
+        for coverage in [0.999_999_999_999_99, 1.0 - f64::EPSILON / 2.0] {
+            let w = thin_folds(&folds(&[3969, 5000]), coverage).unwrap();
+            let needed: u64 = w.split("fewer than the ").nth(1).unwrap().split(' ').next().unwrap().parse().unwrap();
+            assert!((needed - 2) as f64 / ((needed - 1) as f64) < coverage, "{w}");
+            assert!((needed - 1) as f64 / needed as f64 >= coverage, "{w}");
         }
         // Every fold too small: no comparison with one of them.
         assert_eq!(

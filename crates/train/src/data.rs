@@ -151,8 +151,6 @@ pub fn select_subjects(data: &Path, files: Vec<PathBuf>, subjects: &[String]) ->
 /// Per-joint builders over a data set and what was read.
 #[derive(Clone, Debug)]
 pub struct MapBuild {
-    /// The skeleton of the first file.
-    pub skeleton: Skeleton,
     /// The format of the first file.
     pub format: Format,
     /// The limited joints, one per builder.
@@ -300,7 +298,6 @@ pub fn build_maps(files: &[PathBuf], format: Option<Format>, grid: Grid, progres
         );
     }
     Ok(MapBuild {
-        skeleton,
         format: first_format,
         specs,
         builders: total.builders,

@@ -30,8 +30,8 @@ use std::time::Instant;
     180°]³ cube (Eq. 6; not the share of SO(3), which `train eval` gives); twist range, the \
     lowest and highest twist allowed in any bin. With --limits calibrated the calibration's \
     table comes first: the blurs chosen (swing σ°, twist σ°); mass p, the level: the region \
-    is the densest voxels, whole classes of equal density, until they hold at least p of the \
-    blurred density (a joint that never moves holds it all in one class, at any p); CV accept and CV min, the mean and lowest share of a \
+    is the densest voxels, in classes of densities within about 0.1 % of each other, until \
+    they hold at least p of the blurred density (a joint that never moves holds it all in one class, at any p); CV accept and CV min, the mean and lowest share of a \
     held-out fold's frames its fold's region accepts (the mean reaches --coverage, or the \
     row says '(coverage not reached)'; a low minimum marks a fold unlike the others); CV vol \
     %, those regions' share of SO(3); volume %, the final region's, built from every fold.\n\n\
@@ -424,7 +424,6 @@ fn build_in_pool(args: &MapsArgs) -> Result<MapsOutput> {
     let (frames, models): (u64, Vec<JointModel>) = if args.limits == LimitsMode::Calibrated {
         let options = args.calibration_options();
         let built = calibrate::build_calibrated(&files, args.format, args.folds(), &options, &bar)?;
-        bar.finish_and_clear();
         let provenance = provenance(args, built.format, &files);
         let frames = built.frames;
         let models: Vec<JointModel> = built

@@ -356,6 +356,21 @@ fn a_picture_folder_is_checked_before_the_work_and_its_pictures_are_replaced_all
         !out.status.success() && err.contains("not a folder; expected a folder to write the pictures into"),
         "{err}"
     );
+    // A folder in a set of limits, whose manifest would not list the pictures: refused as early.
+    let (set, _, _) = old_set(root.path());
+    let shared = ["--retarget", "h36m", "--compare", "cmu/paper"];
+    for (option, more) in [("--plot", &[][..]), ("--plot-shared", &shared[..])] {
+        let out = train()
+            .args(["eval", "--data", "no-such-data"])
+            .args(more)
+            .arg(option)
+            .arg(set.join("plots"))
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(!out.status.success() && err.contains(&format!("{option} ")), "{err}");
+        assert!(err.contains("is a set of limits (it holds manifest.jlset)"), "{err}");
+    }
     // A second run whose one picture cannot replace its target (a folder of its name) replaces
     // none of the first run's pictures, and leaves no temporary file.
     let plots = root.path().join("plots");
