@@ -263,7 +263,10 @@ impl MapSource {
 /// Stored sparsely (its [`MapSource`]) in model files. In memory, the bins of the bounding box
 /// of those that allow a twist are held densely: each bin's first interval for the query (one
 /// load), and every bin's list of intervals. Real joints use a small part of swing space, so
-/// the table stays small enough for the caches of a whole skeleton's maps.
+/// the table stays small enough for the caches of a whole skeleton's maps. A swing outside the
+/// box reads one more cell, which allows nothing: the query then has no branch on where the
+/// swing lies or on its verdict, only on whether a bin holds more than one interval, which
+/// near a region is far easier to predict than a verdict.
 #[derive(Clone, Debug, PartialEq)]
 pub struct LookupMap {
     grid: Grid,
@@ -273,14 +276,13 @@ pub struct LookupMap {
     y0: u32,
     w: u32,
     h: u32,
-    /// `w · h` first intervals; `[∞, −∞]` for a bin without one.
+    /// `w · h + 1` first intervals, the last for every swing outside the box; `[∞, −∞]` for a
+    /// cell without one.
     first: Vec<[f32; 2]>,
-    /// `w · h + 1` offsets: box bin `k`'s intervals are `intervals[offsets[k]..offsets[k + 1]]`.
+    /// `w · h + 2` offsets: cell `k`'s intervals are `intervals[offsets[k]..offsets[k + 1]]`.
     offsets: Vec<u32>,
     /// Twist intervals `[lo, hi]`, radians, sorted and disjoint within a bin.
     intervals: Vec<[f32; 2]>,
-    /// Whether some bin allows more than one interval.
-    multi: bool,
     /// The bins that allow a twist (flat grid indices), in index order.
     valid: Vec<u32>,
     /// The search tables of [`Self::project`], built on first use.
@@ -349,8 +351,8 @@ impl LookupMap {
         }
         let (x0, y0, w, h) = if lists.is_empty() { (0, 0, 0, 0) } else { (a1, a2, b1 - a1 + 1, b2 - a2 + 1) };
         let cells = (w * h) as usize;
-        let mut first = vec![EMPTY; cells];
-        let mut offsets = Vec::with_capacity(cells + 1);
+        let mut first = vec![EMPTY; cells + 1];
+        let mut offsets = Vec::with_capacity(cells + 2);
         let mut intervals = Vec::new();
         let mut next = lists.iter().peekable();
         offsets.push(0);
@@ -362,9 +364,9 @@ impl LookupMap {
             }
             offsets.push(intervals.len() as u32);
         }
-        let multi = lists.iter().any(|(_, iv)| iv.len() > 1);
+        offsets.push(intervals.len() as u32);
         let valid = lists.iter().map(|(b, _)| *b).collect();
-        Self { grid, source, x0, y0, w, h, first, offsets, intervals, multi, valid, projection: Default::default() }
+        Self { grid, source, x0, y0, w, h, first, offsets, intervals, valid, projection: Default::default() }
     }
 
     /// The search tables of [`Self::project`].
@@ -372,28 +374,37 @@ impl LookupMap {
         &self.projection
     }
 
-    /// The position in the box of flat bin `(i1, i2)`, if it lies in the box.
+    /// The cell of flat bin `(i1, i2)`: its position in the box, or `w · h` outside it.
     #[inline(always)]
-    fn cell(&self, i1: u32, i2: u32) -> Option<usize> {
+    fn cell(&self, i1: u32, i2: u32) -> usize {
         let (x, y) = (i1.wrapping_sub(self.x0), i2.wrapping_sub(self.y0));
-        (x < self.w && y < self.h).then(|| (y * self.w + x) as usize)
+        // `&`, not `&&`, and a select: no branch on where the swing lies.
+        if (x < self.w) & (y < self.h) { (y * self.w + x) as usize } else { (self.w * self.h) as usize }
     }
 
-    /// The box `(x0, y0, w, h)` of the bins with intervals, for the whole-pose kernel.
+    /// The box `(x0, y0, w, h)` of the bins with intervals, for the whole-pose kernel: a bin
+    /// outside it has cell `w · h`.
     pub(crate) fn bounds_box(&self) -> (u32, u32, u32, u32) {
         (self.x0, self.y0, self.w, self.h)
     }
 
-    /// Eq. (6) for box cell `k` (a position given by [`Self::cell`]).
+    /// The twist intervals of cell `k`.
+    #[inline(always)]
+    fn cell_intervals(&self, k: usize) -> &[[f32; 2]] {
+        &self.intervals[self.offsets[k] as usize..self.offsets[k + 1] as usize]
+    }
+
+    /// Eq. (6) for cell `k` (a position given by [`Self::cell`]).
     #[inline(always)]
     pub(crate) fn is_valid_in_cell(&self, k: usize, tau: f32) -> bool {
-        let inside = |[lo, hi]: [f32; 2]| tau >= lo && tau <= hi;
-        inside(self.first[k])
-            || self.multi
-                && self.intervals[self.offsets[k] as usize..self.offsets[k + 1] as usize]
-                    .iter()
-                    .skip(1)
-                    .any(|&i| inside(i))
+        let [lo, hi] = self.first[k];
+        // `&` and `|`, not `&&` and `||`: the only branch is on a cell of several intervals.
+        let hit = (tau >= lo) & (tau <= hi);
+        let (a, b) = (self.offsets[k] as usize, self.offsets[k + 1] as usize);
+        if hit | (b - a <= 1) {
+            return hit;
+        }
+        self.intervals[a + 1..b].iter().any(|&[lo, hi]| tau >= lo && tau <= hi)
     }
 
     /// The grid.
@@ -429,7 +440,7 @@ impl LookupMap {
     pub fn bin_intervals(&self, index: usize) -> &[[f32; 2]] {
         assert!(index < self.grid.len(), "bin {index} is outside the grid of {} bins", self.grid.len());
         let (i1, i2) = self.grid.axes_of(index);
-        self.cell(i1, i2).map_or(&[], |k| &self.intervals[self.offsets[k] as usize..self.offsets[k + 1] as usize])
+        self.cell_intervals(self.cell(i1, i2))
     }
 
     /// The twist intervals allowed at swing `(s1, s2)`, radians (Eq. 5 after smoothing for the
@@ -452,8 +463,7 @@ impl LookupMap {
     #[must_use]
     #[inline]
     pub fn is_valid(&self, st: SwingTwist) -> bool {
-        self.cell(self.grid.axis_bin(st.s1), self.grid.axis_bin(st.s2))
-            .is_some_and(|k| self.is_valid_in_cell(k, st.tau))
+        self.is_valid_in_cell(self.cell(self.grid.axis_bin(st.s1), self.grid.axis_bin(st.s2)), st.tau)
     }
 
     /// The bins that allow a twist, with their intervals, in index order.
@@ -787,6 +797,45 @@ mod tests {
                 proptest::prop_assert!(b.tau_min <= tau && tau <= b.tau_max);
             }
         }
+    }
+
+    /// The query (one load, no branch on the verdict) is Eq. (6) over each bin's whole list of
+    /// intervals, inside the box of bins and out, in bins of one interval and of several.
+    #[cfg(feature = "sampling")]
+    #[test]
+    fn query_is_membership_in_the_bins_intervals() {
+        let mut rng = crate::sampling::rng(8);
+        let normal = crate::sampling::normal;
+        // Twists about 0 and about π (split at ±π): up to three intervals a bin.
+        let subject = |name: &str, rng: &mut crate::sampling::SampleRng| crate::SubjectCounts {
+            name: name.to_owned(),
+            counts: crate::VoxelCounts::from_samples((0..20_000).map(|i| {
+                let tau = if i % 2 == 0 { 0.3 * normal(rng) } else { PI + 0.3 * normal(rng) };
+                SwingTwist::new(0.2 * normal(rng), 0.2 * normal(rng), (tau + PI).rem_euclid(std::f32::consts::TAU) - PI)
+            })),
+        };
+        let subjects = [subject("A", &mut rng), subject("B", &mut rng)];
+        let map = LookupMap::from_calibration(crate::calibrate(&subjects, &Default::default()).unwrap(), 40_000);
+        assert!(map.valid_bins().any(|(_, iv)| iv.len() >= 3), "some bin has three intervals");
+        let by_list =
+            |st: SwingTwist| map.twist_intervals(st.s1, st.s2).iter().any(|&[lo, hi]| lo <= st.tau && st.tau <= hi);
+        let (mut later, mut outside) = (0, 0);
+        for _ in 0..200_000 {
+            let u = |rng: &mut crate::sampling::SampleRng| rand::RngExt::random_range(rng, -1.0f32..1.0);
+            let st = SwingTwist::new(0.9 * u(&mut rng), 0.9 * u(&mut rng), PI * u(&mut rng));
+            assert_eq!(map.is_valid(st), by_list(st), "{st:?}");
+            let iv = map.twist_intervals(st.s1, st.s2);
+            later += usize::from(iv.iter().skip(1).any(|&[lo, hi]| lo <= st.tau && st.tau <= hi));
+            outside += usize::from(iv.is_empty());
+        }
+        assert!(later > 1_000 && outside > 1_000, "{later} in a later interval, {outside} outside");
+        for st in
+            [SwingTwist::new(f32::NAN, 0.0, 0.0), SwingTwist::new(0.0, 0.0, f32::NAN), SwingTwist::new(9.0, -9.0, 0.0)]
+        {
+            assert_eq!(map.is_valid(st), by_list(st), "{st:?}");
+        }
+        let empty = LookupMapBuilder::new(Grid::PAPER).build();
+        assert!(!empty.is_valid(SwingTwist::IDENTITY) && empty.twist_intervals(0.0, 0.0).is_empty());
     }
 
     #[test]

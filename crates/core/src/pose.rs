@@ -133,7 +133,7 @@ fn run<const L: usize>(
                 _ => None,
             };
             let map_valid = match (st, cell) {
-                (Some(st), Some(cell)) => cell != u32::MAX && model.map().is_valid_in_cell(cell as usize, st.tau),
+                (Some(st), Some(cell)) => model.map().is_valid_in_cell(cell as usize, st.tau),
                 (Some(st), None) => model.map().is_valid(st),
                 (None, _) => false,
             };
@@ -163,11 +163,11 @@ fn decompose<const L: usize>(q: [[f32; L]; 4], a: [[f32; L]; 4], sign: [f32; L])
     (st, ok)
 }
 
-/// Each lane's cell in its map's box of bins (`u32::MAX` outside the box): the binning of
+/// Each lane's cell in its map's box of bins (`w · h` outside the box): the binning of
 /// `Grid::axis_bin` and `LookupMap::cell`, lane by lane.
 #[inline(always)]
 fn cells<const L: usize>(st: &[[f32; L]; 3], per_deg: [f32; L], last: [u32; L], b: [[u32; L]; 4]) -> [u32; L] {
-    let mut out = [u32::MAX; L];
+    let mut out = [0; L];
     for l in 0..L {
         let bin = |s: f32| {
             let f = ((s.to_degrees() + 180.0) * per_deg[l]).max(0.0).min(last[l] as f32);
@@ -176,7 +176,7 @@ fn cells<const L: usize>(st: &[[f32; L]; 3], per_deg: [f32; L], last: [u32; L], 
             unsafe { f.to_int_unchecked::<i32>() as u32 }
         };
         let (x, y) = (bin(st[0][l]).wrapping_sub(b[0][l]), bin(st[1][l]).wrapping_sub(b[1][l]));
-        out[l] = if x < b[2][l] && y < b[3][l] { y * b[2][l] + x } else { u32::MAX };
+        out[l] = if x < b[2][l] && y < b[3][l] { y * b[2][l] + x } else { b[2][l] * b[3][l] };
     }
     out
 }
