@@ -261,12 +261,12 @@ impl MapSource {
 /// A look-up map: per swing bin, the twist intervals allowed there (Eqs. 3–6).
 ///
 /// Stored sparsely (its [`MapSource`]) in model files. In memory, the bins of the bounding box
-/// of those that allow a twist are held densely: each bin's first interval for the query (one
-/// load), and every bin's list of intervals. Real joints use a small part of swing space, so
-/// the table stays small enough for the caches of a whole skeleton's maps. A swing outside the
-/// box reads one more cell, which allows nothing: the query then has no branch on where the
-/// swing lies or on its verdict, only on whether a bin holds more than one interval, which
-/// near a region is far easier to predict than a verdict.
+/// of those that allow a twist are held densely: each bin's first interval and the offsets of
+/// its list of intervals. Real joints use a small part of swing space, so the table stays
+/// small enough for the caches of a whole skeleton's maps. A swing outside the box reads one
+/// more cell, which allows nothing. The query reads the cell's first interval and its two
+/// offsets and branches only where the cell holds more than one interval and the first does
+/// not hold the twist: near a region that is far easier to predict than a verdict.
 #[derive(Clone, Debug, PartialEq)]
 pub struct LookupMap {
     grid: Grid,
@@ -398,7 +398,8 @@ impl LookupMap {
     #[inline(always)]
     pub(crate) fn is_valid_in_cell(&self, k: usize, tau: f32) -> bool {
         let [lo, hi] = self.first[k];
-        // `&` and `|`, not `&&` and `||`: the only branch is on a cell of several intervals.
+        // `&` and `|`, not `&&` and `||`: the only branch is taken in a cell of several
+        // intervals whose first misses.
         let hit = (tau >= lo) & (tau <= hi);
         let (a, b) = (self.offsets[k] as usize, self.offsets[k + 1] as usize);
         if hit | (b - a <= 1) {
@@ -799,8 +800,9 @@ mod tests {
         }
     }
 
-    /// The query (one load, no branch on the verdict) is Eq. (6) over each bin's whole list of
-    /// intervals, inside the box of bins and out, in bins of one interval and of several.
+    /// The query is Eq. (6) over each bin's whole list of intervals (taken from
+    /// [`LookupMap::valid_bins`], not through the query's cells), inside the box of bins and
+    /// out, in bins of one interval and of several.
     #[cfg(feature = "sampling")]
     #[test]
     fn query_is_membership_in_the_bins_intervals() {
@@ -817,16 +819,17 @@ mod tests {
         let subjects = [subject("A", &mut rng), subject("B", &mut rng)];
         let map = LookupMap::from_calibration(crate::calibrate(&subjects, &Default::default()).unwrap(), 40_000);
         assert!(map.valid_bins().any(|(_, iv)| iv.len() >= 3), "some bin has three intervals");
-        let by_list =
-            |st: SwingTwist| map.twist_intervals(st.s1, st.s2).iter().any(|&[lo, hi]| lo <= st.tau && st.tau <= hi);
+        let lists: std::collections::HashMap<usize, &[[f32; 2]]> = map.valid_bins().collect();
+        let list = |st: SwingTwist| lists.get(&map.grid().bin(st.s1, st.s2)).copied().unwrap_or_default();
+        let by_list = |st: SwingTwist| list(st).iter().any(|&[lo, hi]| lo <= st.tau && st.tau <= hi);
         let (mut later, mut outside) = (0, 0);
         for _ in 0..200_000 {
             let u = |rng: &mut crate::sampling::SampleRng| rand::RngExt::random_range(rng, -1.0f32..1.0);
             let st = SwingTwist::new(0.9 * u(&mut rng), 0.9 * u(&mut rng), PI * u(&mut rng));
             assert_eq!(map.is_valid(st), by_list(st), "{st:?}");
-            let iv = map.twist_intervals(st.s1, st.s2);
-            later += usize::from(iv.iter().skip(1).any(|&[lo, hi]| lo <= st.tau && st.tau <= hi));
-            outside += usize::from(iv.is_empty());
+            later += usize::from(list(st).iter().skip(1).any(|&[lo, hi]| lo <= st.tau && st.tau <= hi));
+            let k = map.cell(map.grid().axis_bin(st.s1), map.grid().axis_bin(st.s2));
+            outside += usize::from(k == (map.w * map.h) as usize);
         }
         assert!(later > 1_000 && outside > 1_000, "{later} in a later interval, {outside} outside");
         for st in

@@ -53,8 +53,9 @@ JSON (--json): one object; a figure not measured is null, and not_measured says 
   pose_judge_ns            ns to judge one whole pose from its local quaternions by the set's
                            discriminators (lower is better); null without data or discriminators
   pose_judge_map_ns        the same by the look-up maps alone (lower is better); null without data
-  calibrated_map_query_ns  ns per look-up map query of the shipped h36m/calibrated limits, on
-                           rotations near each joint's region (lower is better)
+  map_query_ns             ns per look-up map query of the limits benched (--maps), on rotations
+                           near each joint's region (lower is better)
+  calibrated_map_query_ns  the same for the shipped h36m/calibrated limits, whatever --maps says
   project_map_ns           ns to project a rotation just outside a joint's map onto the map, over
                            every joint of the set (lower is better); null when a joint's map
                            rejects too few of the rotations drawn near its boundary
@@ -170,7 +171,9 @@ pub struct BenchReport {
     /// The same with the look-up maps alone.
     pub pose_judge_map_ns: Option<f64>,
     /// Nanoseconds for one look-up map query (`LookupMap::is_valid` on a swing-twist) of the
-    /// shipped calibrated limits, on rotations near each joint's region (all 14 joints).
+    /// limits benched, on rotations near each joint's region (every joint).
+    pub map_query_ns: f64,
+    /// The same for the shipped calibrated limits (all 14 joints).
     pub calibrated_map_query_ns: f64,
     /// Nanoseconds to project one invalid rotation onto a joint's look-up map (all 14 joints
     /// of the limits, rotations near each map's boundary); `None` if too few were found.
@@ -301,11 +304,10 @@ fn text_bytes(files: &[PathBuf]) -> Result<u64> {
     Ok(total)
 }
 
-/// The shipped calibrated limits' map query: 4,096 rotations per joint drawn near its region
+/// The map query of `set`: 4,096 rotations per joint drawn near its region
 /// (`sampling::near_region`, as its discriminator's training samples are), the fastest of 300
 /// passes.
-fn calibrated_map_query() -> Result<f64> {
-    let set = "h36m/calibrated".parse::<LimitsArg>().map_err(anyhow::Error::msg)?.load()?;
+fn map_query(set: &LimitSet) -> f64 {
     let mut rng = rng(4);
     let queries: Vec<(&joint_limits::LookupMap, Vec<SwingTwist>)> = set
         .models()
@@ -322,7 +324,7 @@ fn calibrated_map_query() -> Result<f64> {
             black_box(valid);
         }
     });
-    Ok(s * 1e9 / n.max(1) as f64)
+    s * 1e9 / n.max(1) as f64
 }
 
 /// The samples of the synthetic set whose training split the networks train on.
@@ -487,7 +489,9 @@ pub fn measure(args: &BenchArgs) -> Result<BenchReport> {
     // Enforcing: projections, scores and the C call, on every joint of the limits.
     let enforce = enforcing(&limits, no_net.as_deref())?;
     not_measured.extend(enforce.not_measured);
-    let calibrated_map_query_ns = calibrated_map_query()?;
+    let map_query_ns = map_query(&limits);
+    let calibrated_map_query_ns =
+        map_query(&"h36m/calibrated".parse::<LimitsArg>().map_err(anyhow::Error::msg)?.load()?);
 
     Ok(BenchReport {
         train_s_per_net: train_s,
@@ -497,6 +501,7 @@ pub fn measure(args: &BenchArgs) -> Result<BenchReport> {
         map_build_mb_per_s: map_mb_s,
         pose_judge_ns: pose_ns,
         pose_judge_map_ns: pose_map_ns,
+        map_query_ns,
         calibrated_map_query_ns,
         project_map_ns: enforce.project_map_ns,
         project_net_ns: enforce.project_net_ns,
@@ -521,7 +526,7 @@ pub fn measure(args: &BenchArgs) -> Result<BenchReport> {
             map_build_input: map_input,
             pose_input,
             timing: format!(
-                "best of: {rounds} networks trained; 200 batched calls; 1000 loops of 4096 single queries (distinct quaternions); 200 passes over the poses; 3 map builds; 200 loops of {PER_JOINT} projections per joint of all the limits' joints (invalid rotations near each map's boundary, or uniform on SO(3), from at most {PER_JOINT} × {TRIES_PER_ROTATION} draws per joint); 300 loops of those rotations' scores; 300 loops of 4096 C and Rust validity calls; 300 passes over 4096 rotations near each shipped calibrated map"
+                "best of: {rounds} networks trained; 200 batched calls; 1000 loops of 4096 single queries (distinct quaternions); 200 passes over the poses; 3 map builds; 200 loops of {PER_JOINT} projections per joint of all the limits' joints (invalid rotations near each map's boundary, or uniform on SO(3), from at most {PER_JOINT} × {TRIES_PER_ROTATION} draws per joint); 300 loops of those rotations' scores; 300 loops of 4096 C and Rust validity calls; 300 passes over 4096 rotations near each map of the limits, and of the shipped calibrated limits"
             ),
         },
     })
@@ -793,6 +798,10 @@ fn text(r: &BenchReport) -> String {
         ),
         format!("single query from a quaternion: {:.1} ns (PyTorch: {} µs)", r.single_query_ns, PYTORCH.2 / 1e3),
         pose,
+        format!(
+            "look-up map query near each joint's region: {:.1} ns ({}), {:.1} ns (shipped h36m/calibrated)",
+            r.map_query_ns, c.maps, r.calibrated_map_query_ns
+        ),
         map_building,
         format!(
             "projection per joint: {} onto the map, {} onto the discriminator (near the boundary), {} onto the map from SO(3)-uniform rotations",
@@ -993,7 +1002,8 @@ mod tests {
             map_build_mb_per_s: None,
             pose_judge_ns: None,
             pose_judge_map_ns: None,
-            calibrated_map_query_ns: 18.0,
+            map_query_ns: 11.0,
+            calibrated_map_query_ns: 13.0,
             project_map_ns: None,
             project_net_ns: None,
             project_map_far_ns: None,
@@ -1040,7 +1050,11 @@ mod tests {
             let line = training(&r);
             assert!(!line.contains("faster") && line.contains("not compared with PyTorch's 1.94 s"), "{line}");
         }
-        assert!(text(&report("md/a", 1)).ends_with("\nnot measured: project_net_ns: a reason\n"));
+        let t = text(&report("md/a", 1));
+        assert!(t.ends_with("\nnot measured: project_net_ns: a reason\n"));
+        assert!(t.contains(
+            "\nlook-up map query near each joint's region: 11.0 ns (md/a), 13.0 ns (shipped h36m/calibrated)\n"
+        ));
     }
 
     #[test]
@@ -1055,7 +1069,7 @@ mod tests {
                 "--help does not explain `{field}`"
             );
         }
-        assert_eq!(json.as_object().unwrap().len(), 15);
+        assert_eq!(json.as_object().unwrap().len(), 16);
         assert!(FIELDS.contains("null"));
     }
 
