@@ -265,8 +265,9 @@ impl MapSource {
 /// its list of intervals. Real joints use a small part of swing space, so the table stays
 /// small enough for the caches of a whole skeleton's maps. A swing outside the box reads one
 /// more cell, which allows nothing. The query reads the cell's first interval and its two
-/// offsets and branches only where the cell holds more than one interval and the first does
-/// not hold the twist: near a region that is far easier to predict than a verdict.
+/// offsets, and branches only where the cell holds more than one interval and the first does
+/// not hold the twist: on rotations near a joint's region, that branch is far more
+/// predictable than the verdict.
 #[derive(Clone, Debug, PartialEq)]
 pub struct LookupMap {
     grid: Grid,
@@ -800,9 +801,9 @@ mod tests {
         }
     }
 
-    /// The query is Eq. (6) over each bin's whole list of intervals (taken from
-    /// [`LookupMap::valid_bins`], not through the query's cells), inside the box of bins and
-    /// out, in bins of one interval and of several.
+    /// The query is Eq. (6) over each bin's whole list of intervals (the calibrated region's
+    /// own, not the map's table), inside the box of bins and out, in bins of one interval and
+    /// of several.
     #[cfg(feature = "sampling")]
     #[test]
     fn query_is_membership_in_the_bins_intervals() {
@@ -817,10 +818,13 @@ mod tests {
             })),
         };
         let subjects = [subject("A", &mut rng), subject("B", &mut rng)];
-        let map = LookupMap::from_calibration(crate::calibrate(&subjects, &Default::default()).unwrap(), 40_000);
-        assert!(map.valid_bins().any(|(_, iv)| iv.len() >= 3), "some bin has three intervals");
-        let lists: std::collections::HashMap<usize, &[[f32; 2]]> = map.valid_bins().collect();
-        let list = |st: SwingTwist| lists.get(&map.grid().bin(st.s1, st.s2)).copied().unwrap_or_default();
+        let calibration = crate::calibrate(&subjects, &Default::default()).unwrap();
+        // The region's own lists, by flat bin: not through the map's table.
+        let lists: std::collections::HashMap<usize, Vec<[f32; 2]>> =
+            calibration.region.intervals(calibration.chosen).into_iter().map(|(b, iv)| (b as usize, iv)).collect();
+        assert!(lists.values().any(|iv| iv.len() >= 3), "some bin has three intervals");
+        let map = LookupMap::from_calibration(calibration, 40_000);
+        let list = |st: SwingTwist| lists.get(&map.grid().bin(st.s1, st.s2)).map_or(&[][..], Vec::as_slice);
         let by_list = |st: SwingTwist| list(st).iter().any(|&[lo, hi]| lo <= st.tau && st.tau <= hi);
         let (mut later, mut outside) = (0, 0);
         for _ in 0..200_000 {
@@ -832,11 +836,14 @@ mod tests {
             outside += usize::from(k == (map.w * map.h) as usize);
         }
         assert!(later > 1_000 && outside > 1_000, "{later} in a later interval, {outside} outside");
+        // A NaN swing falls in the grid's first bin and a far one in its corner, both outside
+        // the box; a NaN twist lies in no interval.
         for st in
             [SwingTwist::new(f32::NAN, 0.0, 0.0), SwingTwist::new(0.0, 0.0, f32::NAN), SwingTwist::new(9.0, -9.0, 0.0)]
         {
-            assert_eq!(map.is_valid(st), by_list(st), "{st:?}");
+            assert!(!map.is_valid(st), "{st:?}");
         }
+        assert!(map.is_valid(SwingTwist::new(0.0, 0.0, 0.0)) && map.is_valid(SwingTwist::new(0.0, 0.0, 3.1)));
         let empty = LookupMapBuilder::new(Grid::PAPER).build();
         assert!(!empty.is_valid(SwingTwist::IDENTITY) && empty.twist_intervals(0.0, 0.0).is_empty());
     }

@@ -176,7 +176,7 @@ fn cells<const L: usize>(st: &[[f32; L]; 3], per_deg: [f32; L], last: [u32; L], 
             unsafe { f.to_int_unchecked::<i32>() as u32 }
         };
         let (x, y) = (bin(st[0][l]).wrapping_sub(b[0][l]), bin(st[1][l]).wrapping_sub(b[1][l]));
-        out[l] = if x < b[2][l] && y < b[3][l] { y * b[2][l] + x } else { b[2][l] * b[3][l] };
+        out[l] = if (x < b[2][l]) & (y < b[3][l]) { y * b[2][l] + x } else { b[2][l] * b[3][l] };
     }
     out
 }

@@ -8,7 +8,8 @@
 //! Every figure is the best of many short rounds: on a shared machine the fastest round is
 //! the one least disturbed by other processes (training: the fastest of `--rounds`
 //! networks; inference: of 200 batched calls of 65 536 queries, and of 1000 loops of 4096
-//! single queries; map building: of 3 passes).
+//! single queries; map building: of 3 passes; map queries: of 300 passes over 4096 rotations
+//! near each joint's region).
 
 use crate::mlp::{self, TrainConfig, TrainingSet};
 use crate::scan::LimitsArg;
