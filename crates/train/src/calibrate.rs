@@ -8,12 +8,12 @@
 //! that accept the coverage asked of an unseen fold at the smallest volume. Only the data read
 //! takes part, so a subject kept out of `--subjects` stays unseen.
 
-use crate::data::{limited_specs, open_matching};
+use crate::data::{first_file, open_matching};
 use anyhow::{Context, Result, bail};
 use indicatif::ProgressBar;
 use joint_limits::{
-    Calibration, CalibrationOptions, CandidateFigures, Format, JointModel, JointSpec, MotionReader, MotionSamples,
-    SubjectCounts, VoxelCounts, calibrate, shown, shown_path,
+    Calibration, CalibrationOptions, CandidateFigures, Format, JointModel, JointSpec, MotionSamples, SubjectCounts,
+    VoxelCounts, calibrate, shown,
 };
 use rayon::prelude::*;
 use std::fmt::Write as _;
@@ -170,15 +170,7 @@ pub fn build_calibrated(
     options: &CalibrationOptions,
     progress: &ProgressBar,
 ) -> Result<CalibratedBuild> {
-    let Some(first) = files.first() else { bail!("no mocap files to read") };
-    let (skeleton, first_format) = {
-        let reader = MotionReader::open(first, format)?;
-        (reader.skeleton().clone(), reader.format())
-    };
-    let specs = limited_specs(&skeleton);
-    if specs.is_empty() {
-        bail!("{}: its skeleton has no three-DoF joint with a child to learn limits for", shown_path(first));
-    }
+    let (first, first_format, specs) = first_file(files, format)?;
     let groups = folds(files, by);
     if groups.len() < 2 {
         let instead = match by {

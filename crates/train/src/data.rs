@@ -23,6 +23,22 @@ pub fn limited_specs(skeleton: &Skeleton) -> Vec<JointSpec> {
     skeleton.limited_joints().into_iter().filter_map(|j| JointSpec::from_skeleton(skeleton, j)).collect()
 }
 
+/// The first of `files`, the format it reads in, and the limited joints of its skeleton: what
+/// a build of a data set takes from its first file, which every other file must match
+/// ([`open_matching`]).
+///
+/// # Errors
+/// If `files` is empty, the first cannot be opened, or its skeleton has no joint to limit.
+pub fn first_file(files: &[PathBuf], format: Option<Format>) -> Result<(&Path, Format, Vec<JointSpec>)> {
+    let Some(first) = files.first() else { bail!("no mocap files to read") };
+    let reader = MotionReader::open(first, format)?;
+    let specs = limited_specs(reader.skeleton());
+    if specs.is_empty() {
+        bail!("{}: its skeleton has no three-DoF joint with a child to learn limits for", shown_path(first));
+    }
+    Ok((first, reader.format(), specs))
+}
+
 /// The mocap files of `data` (a file, or a directory searched recursively), sorted, each once;
 /// what the search passed over is printed on stderr ([`skipped_warnings`]).
 ///
@@ -246,15 +262,7 @@ impl Partial {
 /// If `files` is empty or holds no frame, a file cannot be read (naming the file and the
 /// line), or its skeleton differs from the first file's.
 pub fn build_maps(files: &[PathBuf], format: Option<Format>, grid: Grid, progress: &ProgressBar) -> Result<MapBuild> {
-    let Some(first) = files.first() else { bail!("no mocap files to read") };
-    let (skeleton, first_format) = {
-        let reader = MotionReader::open(first, format)?;
-        (reader.skeleton().clone(), reader.format())
-    };
-    let specs = limited_specs(&skeleton);
-    if specs.is_empty() {
-        bail!("{}: its skeleton has no three-DoF joint with a child to learn limits for", shown_path(first));
-    }
+    let (first, first_format, specs) = first_file(files, format)?;
     let sizes: Vec<u64> = files
         .iter()
         .map(|f| std::fs::metadata(f).map(|m| m.len()).with_context(|| format!("{}: cannot read", shown_path(f))))
