@@ -71,7 +71,7 @@ use crate::binding::{BoundLimits, Judge};
 use crate::fast_math;
 use crate::limits::JointModel;
 use crate::lookup_map::LookupMap;
-use crate::swing_twist::{Composition, DecomposeError, SwingTwist, normalized};
+use crate::swing_twist::{Composition, DecomposeError, SwingTwist, measured, normalized};
 use glam::{Quat, Vec3};
 
 use std::fmt;
@@ -186,6 +186,18 @@ fn unit(q: Quat) -> Result<Quat, ProjectError> {
     normalized(q).map_err(ProjectError::NotARotation)
 }
 
+/// `q` scaled by a power of two to a squared length in `[1, 4)`: exact, and without the square
+/// root and division of a normalisation on the score's critical path (the swing-twist maps and
+/// their derivatives along `½·q·(0, e_j)` do not depend on the length). `None` for a NaN,
+/// infinite or zero quaternion.
+#[inline(always)]
+fn near_unit(q: Quat) -> Option<Quat> {
+    let (q, len2) = measured(q).ok()?;
+    // len2 is a normal f32 in [1e-20, f32::MAX]: halve its binary exponent and negate it.
+    let exponent = ((len2.to_bits() >> 23) as i32 - 127) >> 1;
+    Some(q * f32::from_bits(((127 - exponent) as u32) << 23))
+}
+
 /// `p` flipped into the hemisphere of `q`.
 fn same_hemisphere(p: Quat, q: Quat) -> Quat {
     if p.dot(q) < 0.0 { -p } else { p }
@@ -287,10 +299,11 @@ impl Score {
     }
 }
 
-/// `(s1, s2, τ)` of the unit quaternion `q` (any sign) and their derivatives along the three
-/// tangent directions `dq_j = ½·q·(0, e_j)` (right perturbations about the frame's axes):
-/// `d[j] = ∂(s1, s2, τ)/∂ω_j`. `None` within 10⁻³ of a swing of π (`|(q_w, q_y)| < 10⁻³`),
-/// where the twist is undefined and the maps jump.
+/// `(s1, s2, τ)` of the quaternion `q` (any sign; any length, which neither the maps nor these
+/// derivatives depend on, near 1 so that no power of `1/|(q_w, q_y)|` overflows) and their
+/// derivatives along the three tangent directions `dq_j = ½·q·(0, e_j)` (right perturbations
+/// about the frame's axes): `d[j] = ∂(s1, s2, τ)/∂ω_j`. `None` within 10⁻³ of a swing of π
+/// (`|(q_w, q_y)| < 10⁻³·|q|`), where the twist is undefined and the maps jump.
 ///
 /// Inlined into [`JointModel::score`], its one caller: left as a call (as `codegen-units`
 /// partitioning may decide), it made a score a third slower.
@@ -301,7 +314,7 @@ pub(crate) fn swing_twist_jacobian(q: Quat, sign: f32) -> Option<([f32; 3], [[f3
     let c2 = w * w + y * y;
     let n2 = x * x + z * z;
     let c = c2.sqrt();
-    if c < 1e-3 {
+    if c2 < 1e-6 * (c2 + n2) {
         return None;
     }
     let n = n2.sqrt();
@@ -315,24 +328,26 @@ pub(crate) fn swing_twist_jacobian(q: Quat, sign: f32) -> Option<([f32; 3], [[f3
         (1.0 - r2 / 3.0 + r2 * r2 / 5.0, -2.0 / 3.0 + 0.8 * r2 - r2 * r2 * 6.0 / 7.0)
     } else {
         let ir2 = c2 / n2;
-        let h = fast_math::atan2(n, c) * c / n;
+        // c/n runs beside atan2 rather than after it.
+        let h = fast_math::atan2(n, c) * (c / n);
         (h, (c2 / (c2 + n2) - h) * ir2)
     };
     let k = 2.0 * h * ic2;
     let sx = w * x + sign * (y * z);
     let sz = w * z - sign * (y * x);
     let st = [k * sx, k * sz, 2.0 * fast_math::atan2(y, w)];
-    // Tangent directions ½·q·(0, e_j), components (x, y, z, w).
-    let dirs = [[w, z, -y, -x], [-z, w, x, -y], [y, -x, w, -z]].map(|d| d.map(|v| 0.5 * v));
-    let d = dirs.map(|[dx, dy, dz, dw]| {
+    // Along the tangent direction ½·q·(0, e_j), components (x, y, z, w). Called directly:
+    // through `array::map` the closure stayed a call per direction.
+    let along = |[dx, dy, dz, dw]: [f32; 4]| {
+        let [dx, dy, dz, dw] = [0.5 * dx, 0.5 * dy, 0.5 * dz, 0.5 * dw];
         let dc = (w * dw + y * dy) * ic;
         let xz = x * dx + z * dz;
         let dk = -4.0 * h * dc * ic3 + 2.0 * ic2 * (psi * xz * ic2 - psi * n2 * dc * ic3);
         let dsx = x * dw + w * dx + sign * (z * dy + y * dz);
         let dsz = z * dw + w * dz - sign * (x * dy + y * dx);
         [dk * sx + k * dsx, dk * sz + k * dsz, 2.0 * (w * dy - y * dw) * ic2]
-    });
-    Some((st, d))
+    };
+    Some((st, [along([w, z, -y, -x]), along([-z, w, x, -y]), along([y, -x, w, -z])]))
 }
 
 impl JointModel {
@@ -344,12 +359,12 @@ impl JointModel {
     #[must_use]
     pub fn score(&self, local: Quat) -> Option<Score> {
         let d = self.discriminator()?;
-        let q = unit(local).ok()?;
         let frame = self.frame();
-        let joint = frame.to_joint(q);
+        let joint = frame.to_joint(near_unit(local)?);
         let (st, jac) = swing_twist_jacobian(joint, self.composition().sign())?;
         let (logit, g) = d.logit_and_gradient(SwingTwist::new(st[0], st[1], st[2]));
-        let g_joint = Vec3::from_array(jac.map(|col| col[0] * g[0] + col[1] * g[1] + col[2] * g[2]));
+        let along = |[a, b, c]: [f32; 3]| a * g[0] + b * g[1] + c * g[2];
+        let g_joint = Vec3::new(along(jac[0]), along(jac[1]), along(jac[2]));
         // q·exp(ω) in the joint's local frame is q'·exp(a⁻¹ω) in the joint frame (q' = a⁻¹qa):
         // the gradient in local axes is a·(the gradient in joint-frame axes).
         Some(Score { logit, d_swing_twist: g, d_rotation: frame.align() * g_joint })

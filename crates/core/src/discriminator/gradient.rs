@@ -1,7 +1,7 @@
 //! The logit with its gradient with respect to the network's input, for projection and for
 //! use as a smooth prior.
 
-use super::{Activation, Discriminator, GROUP, relu};
+use super::{Activation, Discriminator, GROUP, Units, relu};
 use crate::fast_math::{madd, tanh_with};
 use crate::swing_twist::SwingTwist;
 use std::f32::consts::FRAC_1_PI;
@@ -26,11 +26,72 @@ impl Discriminator {
     }
 }
 
-/// [`dispatch`] compiled for AVX2 + FMA: the 8 units of a group become one register.
+/// [`run`] written with intrinsics, the 8 units of a group in one register (from the portable
+/// loop, LLVM's SLP vectoriser made narrower pieces), and unrolled for networks of up to four
+/// groups (32 units). As a loop, a score took 94 or 113 ns on one machine depending only on
+/// where the linker placed this function; unrolled, 97–99 ns in three placements.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
 fn avx2(d: &Discriminator, st: SwingTwist) -> (f32, [f32; 3]) {
-    dispatch::<true>(d, st)
+    use std::arch::x86_64::*;
+    let [x0, x1, x2] = Discriminator::input(st);
+    let x = [_mm256_set1_ps(x0), _mm256_set1_ps(x1), _mm256_set1_ps(x2)];
+    let relu = d.activation == Activation::Relu;
+    let groups = &*d.groups;
+    let [z, g0, g1, g2] = if let Ok(g) = <&[Units; 1]>::try_from(groups) {
+        avx2_sums(g, x, relu)
+    } else if let Ok(g) = <&[Units; 2]>::try_from(groups) {
+        avx2_sums(g, x, relu)
+    } else if let Ok(g) = <&[Units; 3]>::try_from(groups) {
+        avx2_sums(g, x, relu)
+    } else if let Ok(g) = <&[Units; 4]>::try_from(groups) {
+        avx2_sums(g, x, relu)
+    } else {
+        avx2_sums(groups, x, relu)
+    };
+    let sum = |v: __m256| {
+        let half = _mm_add_ps(_mm256_castps256_ps128(v), _mm256_extractf128_ps::<1>(v));
+        let quarter = _mm_add_ps(half, _mm_movehl_ps(half, half));
+        _mm_cvtss_f32(_mm_add_ss(quarter, _mm_movehdup_ps(quarter)))
+    };
+    finish(d, sum(z), [sum(g0), sum(g1), sum(g2)])
+}
+
+/// The sums over `groups` of `w2/2·act(a)` and of `w2/2·act'(a)·W1_i`, lane by lane.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+#[inline]
+fn avx2_sums<'a>(
+    groups: impl IntoIterator<Item = &'a Units>,
+    [x0, x1, x2]: [std::arch::x86_64::__m256; 3],
+    relu: bool,
+) -> [std::arch::x86_64::__m256; 4] {
+    use crate::fast_math::tanh_avx2;
+    use std::arch::x86_64::*;
+    // SAFETY: `Units` is `repr(C, align(32))` and its fields are `[f32; 8]`: every field is
+    // 32 bytes, 32-byte aligned.
+    let load = |f: &[f32; GROUP]| unsafe { _mm256_load_ps(f.as_ptr()) };
+    let (one, zero) = (_mm256_set1_ps(1.0), _mm256_setzero_ps());
+    let (mut z, mut g0, mut g1, mut g2) = (zero, zero, zero, zero);
+    for g in groups {
+        let (w0, w1, w2) = (load(&g.s1), load(&g.s2), load(&g.tau));
+        let a = _mm256_fmadd_ps(w2, x2, _mm256_fmadd_ps(w1, x1, _mm256_fmadd_ps(w0, x0, load(&g.bias))));
+        let (h, dh) = if relu {
+            // relu'(a) = [a > 0], 0 at the kink, as `run`.
+            (_mm256_max_ps(a, zero), _mm256_and_ps(_mm256_cmp_ps::<_CMP_GT_OQ>(a, zero), one))
+        } else {
+            let t = tanh_avx2(a);
+            (t, _mm256_fnmadd_ps(t, t, one))
+        };
+        // Padding units have zero output weights: they add nothing.
+        let v = load(&g.half_out);
+        z = _mm256_fmadd_ps(v, h, z);
+        let vd = _mm256_mul_ps(v, dh);
+        g0 = _mm256_fmadd_ps(vd, w0, g0);
+        g1 = _mm256_fmadd_ps(vd, w1, g1);
+        g2 = _mm256_fmadd_ps(vd, w2, g2);
+    }
+    [z, g0, g1, g2]
 }
 
 #[inline(always)]
@@ -64,9 +125,16 @@ fn run<const FMA: bool, const RELU: bool>(d: &Discriminator, st: SwingTwist) -> 
         }
     }
     let sum = |v: [f32; GROUP]| v.iter().sum::<f32>();
+    finish(d, sum(z), [sum(g0), sum(g1), sum(g2)])
+}
+
+/// The logit and its gradient from the sums over the hidden units of `w2_k/2·act(a_k)` and
+/// of `w2_k/2·act'(a_k)·W1_ki`.
+#[inline(always)]
+fn finish(d: &Discriminator, half_z: f32, [g0, g1, g2]: [f32; 3]) -> (f32, [f32; 3]) {
     // The groups hold half the output weights: double, and divide by π for the input scaling.
     let k = 2.0 * FRAC_1_PI;
-    (2.0 * (d.half_b2 + sum(z)), [k * sum(g0), k * sum(g1), k * sum(g2)])
+    (2.0 * (d.half_b2 + half_z), [k * g0, k * g1, k * g2])
 }
 
 #[cfg(test)]
@@ -80,7 +148,8 @@ mod tests {
     fn the_gradient_matches_central_differences_of_the_f64_network() {
         let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(8);
         for activation in [Activation::Tanh, Activation::Relu] {
-            for hidden in [1, 4, 8, 13, 32] {
+            // 1 to 5 groups of 8 units: each unrolled kernel and the loop.
+            for hidden in [1, 4, 8, 13, 20, 32, 40] {
                 let mut w = |n: usize, s: f32| (0..n).map(|_| rng.random_range(-s..s)).collect::<Vec<f32>>();
                 let weights = DiscriminatorWeights {
                     activation,
@@ -109,6 +178,12 @@ mod tests {
                         rng.random_range(-PI..PI),
                     );
                     let (z, g) = d.logit_and_gradient(st);
+                    // The portable kernel, which CPUs without AVX2 and FMA run, agrees.
+                    let (zp, gp) = dispatch::<false>(&d, st);
+                    assert!((z - zp).abs() < 1e-5 * (1.0 + z.abs()), "{activation:?} h={hidden}: {z} vs {zp}");
+                    for i in 0..3 {
+                        assert!((g[i] - gp[i]).abs() < 1e-5 * (1.0 + g[i].abs()), "∂{i}: {} vs {}", g[i], gp[i]);
+                    }
                     let x = st.to_array().map(f64::from);
                     assert!((f64::from(z) - exact(x)).abs() < 1e-4 * (1.0 + exact(x).abs()), "{z} vs {}", exact(x));
                     assert!((z - d.logit(st)).abs() < 1e-4 * (1.0 + z.abs()));

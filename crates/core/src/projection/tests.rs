@@ -435,6 +435,54 @@ fn the_score_gradient_matches_finite_differences_along_right_perturbations() {
 }
 
 #[test]
+fn a_score_does_not_depend_on_the_quaternions_length_or_sign() {
+    // Scores take the quaternion scaled by a power of two near unit length, not normalised.
+    let set = shipped();
+    let mut rng = rng(32);
+    let scales = [1.5e-10, 3e-5, 0.71, 1.0 + f32::EPSILON, 1.9, 5e3, 3e19, -3e30, 3e38];
+    let mut compared = 0;
+    for m in set.models() {
+        for _ in 0..20 {
+            let st = crate::sampling::near_boundary(m.map(), &mut rng).unwrap();
+            let q = st.to_quat_in_frame(m.frame(), m.composition()).normalize();
+            let s = m.score(q).unwrap();
+            for scale in scales {
+                let t = m.score(q * scale).unwrap();
+                // Rounding: 3·10⁻⁵ at worst here, 5·10⁻⁵ when scores normalised the quaternion.
+                let close = |a: f32, b: f32| (a - b).abs() <= 1e-4 * (1.0 + a.abs());
+                assert!(close(s.logit, t.logit), "{} ×{scale}: {} vs {}", m.joint(), s.logit, t.logit);
+                for i in 0..3 {
+                    assert!(close(s.d_swing_twist[i], t.d_swing_twist[i]), "{} ×{scale} ∂{i}", m.joint());
+                    assert!(
+                        close(s.d_rotation[i], t.d_rotation[i]),
+                        "{} ×{scale} ∂ω{i}: {} vs {}",
+                        m.joint(),
+                        s.d_rotation[i],
+                        t.d_rotation[i]
+                    );
+                }
+                compared += 1;
+            }
+        }
+        // Near a swing of π (|(q_w, q_y)| from 10⁻³ to 0.3 of the length), where the Jacobian
+        // holds powers of 1/|(q_w, q_y)| up to the fourth: left at its length, a short or long
+        // quaternion overflows them there (most of these were NaN or infinite).
+        for _ in 0..50 {
+            let axis = Vec3::new(rng.random_range(-1.0..1.0), 0.0, rng.random_range(-1.0..1.0)).normalize();
+            let c = 10f32.powf(rng.random_range(-2.9..-0.5));
+            let q = Quat::from_xyzw(axis.x, rng.random_range(-c..c), axis.z, c).normalize();
+            let s = m.score(q).unwrap();
+            for scale in scales {
+                let t = m.score(q * scale).unwrap();
+                assert!(t.logit.is_finite() && t.d_rotation.is_finite(), "{} {q} ×{scale}: {t:?}", m.joint());
+                assert!((t.d_rotation - s.d_rotation).length() < 0.05 * (1.0 + s.d_rotation.length()), "{t:?} {s:?}");
+            }
+        }
+    }
+    assert_eq!(compared, set.models().count() * 20 * scales.len());
+}
+
+#[test]
 fn whole_poses_project_every_bound_joint_without_allocating() {
     let set = shipped();
     let skeleton = Skeleton::h36m();
