@@ -186,10 +186,11 @@ fn unit(q: Quat) -> Result<Quat, ProjectError> {
     normalized(q).map_err(ProjectError::NotARotation)
 }
 
-/// `q` scaled by a power of two to a squared length in `[1, 4)`: exact, and without the square
-/// root and division of a normalisation on the score's critical path (the swing-twist maps and
-/// their derivatives along `½·q·(0, e_j)` do not depend on the length). `None` for a NaN,
-/// infinite or zero quaternion.
+/// `q` scaled by a power of two to a squared length in `[1, 4)`: no rounding (but for
+/// components so much smaller than the length that they turn subnormal), and no square root
+/// and division on the score's critical path, as a normalisation would put there (the
+/// swing-twist maps and their derivatives along `½·q·(0, e_j)` do not depend on the length).
+/// `None` for a NaN or infinite quaternion, or one shorter than 10⁻¹⁰.
 #[inline(always)]
 fn near_unit(q: Quat) -> Option<Quat> {
     let (q, len2) = measured(q).ok()?;
@@ -299,11 +300,12 @@ impl Score {
     }
 }
 
-/// `(s1, s2, τ)` of the quaternion `q` (any sign; any length, which neither the maps nor these
-/// derivatives depend on, near 1 so that no power of `1/|(q_w, q_y)|` overflows) and their
-/// derivatives along the three tangent directions `dq_j = ½·q·(0, e_j)` (right perturbations
-/// about the frame's axes): `d[j] = ∂(s1, s2, τ)/∂ω_j`. `None` within 10⁻³ of a swing of π
-/// (`|(q_w, q_y)| < 10⁻³·|q|`), where the twist is undefined and the maps jump.
+/// `(s1, s2, τ)` of the quaternion `q` (any sign) and their derivatives along the three
+/// tangent directions `dq_j = ½·q·(0, e_j)` (right perturbations about the frame's axes):
+/// `d[j] = ∂(s1, s2, τ)/∂ω_j`. Neither depends on `q`'s length, but far from unit length the
+/// powers of `1/|(q_w, q_y)|`, up to the fifth, leave `f32`'s range (a length of 4·10¹⁸ gives
+/// NaN): callers pass a squared length in `[1, 4)` ([`near_unit`]). `None` within 10⁻³ of a
+/// swing of π (`|(q_w, q_y)| < 10⁻³·|q|`), where the twist is undefined and the maps jump.
 ///
 /// Inlined into [`JointModel::score`], its one caller: left as a call (as `codegen-units`
 /// partitioning may decide), it made a score a third slower.

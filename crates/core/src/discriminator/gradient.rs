@@ -28,8 +28,8 @@ impl Discriminator {
 
 /// [`run`] written with intrinsics, the 8 units of a group in one register (from the portable
 /// loop, LLVM's SLP vectoriser made narrower pieces), and unrolled for networks of up to four
-/// groups (32 units). As a loop, a score took 94 or 113 ns on one machine depending only on
-/// where the linker placed this function; unrolled, 97–99 ns in three placements.
+/// groups (32 units). As a loop, a score took 94–95 or 111–114 ns on one machine depending
+/// only on where the linker placed this function; unrolled, 97–99 ns in three placements.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
 fn avx2(d: &Discriminator, st: SwingTwist) -> (f32, [f32; 3]) {

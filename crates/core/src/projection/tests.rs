@@ -437,6 +437,7 @@ fn the_score_gradient_matches_finite_differences_along_right_perturbations() {
 #[test]
 fn a_score_does_not_depend_on_the_quaternions_length_or_sign() {
     // Scores take the quaternion scaled by a power of two near unit length, not normalised.
+    // Left at its length, 3·10³⁸ (which `measured` scales to 4·10¹⁸) gives a NaN gradient.
     let set = shipped();
     let mut rng = rng(32);
     let scales = [1.5e-10, 3e-5, 0.71, 1.0 + f32::EPSILON, 1.9, 5e3, 3e19, -3e30, 3e38];
@@ -464,13 +465,13 @@ fn a_score_does_not_depend_on_the_quaternions_length_or_sign() {
                 compared += 1;
             }
         }
-        // Near a swing of π (|(q_w, q_y)| from 10⁻³ to 0.3 of the length), where the Jacobian
-        // holds powers of 1/|(q_w, q_y)| up to the fourth: left at its length, a short or long
-        // quaternion overflows them there (most of these were NaN or infinite).
+        // Near a swing of π (|(q_w, q_y)| in the joint frame from 10⁻³ to 0.3 of the length),
+        // where the Jacobian's powers of 1/|(q_w, q_y)| are largest and its rounding worst.
         for _ in 0..50 {
             let axis = Vec3::new(rng.random_range(-1.0..1.0), 0.0, rng.random_range(-1.0..1.0)).normalize();
             let c = 10f32.powf(rng.random_range(-2.9..-0.5));
-            let q = Quat::from_xyzw(axis.x, rng.random_range(-c..c), axis.z, c).normalize();
+            let in_joint = Quat::from_xyzw(axis.x, rng.random_range(-c..c), axis.z, c).normalize();
+            let q = m.frame().from_joint(in_joint);
             let s = m.score(q).unwrap();
             for scale in scales {
                 let t = m.score(q * scale).unwrap();
