@@ -71,7 +71,7 @@ use crate::binding::{BoundLimits, Judge};
 use crate::fast_math;
 use crate::limits::JointModel;
 use crate::lookup_map::LookupMap;
-use crate::swing_twist::{Composition, DecomposeError, SwingTwist, measured, normalized};
+use crate::swing_twist::{Composition, DecomposeError, SwingTwist, near_unit, normalized};
 use glam::{Quat, Vec3};
 
 use std::fmt;
@@ -184,19 +184,6 @@ pub fn angle_between_rotations(a: Quat, b: Quat) -> f32 {
 /// `q` normalised, or the reason it names no rotation.
 fn unit(q: Quat) -> Result<Quat, ProjectError> {
     normalized(q).map_err(ProjectError::NotARotation)
-}
-
-/// `q` scaled by a power of two to a squared length in `[1, 4)`: no rounding (but for
-/// components so much smaller than the length that they turn subnormal), and no square root
-/// and division on the score's critical path, as a normalisation would put there (the
-/// swing-twist maps and their derivatives along `½·q·(0, e_j)` do not depend on the length).
-/// `None` for a NaN or infinite quaternion, or one shorter than 10⁻¹⁰.
-#[inline(always)]
-fn near_unit(q: Quat) -> Option<Quat> {
-    let (q, len2) = measured(q).ok()?;
-    // len2 is a normal f32 in [1e-20, f32::MAX]: halve its binary exponent and negate it.
-    let exponent = ((len2.to_bits() >> 23) as i32 - 127) >> 1;
-    Some(q * f32::from_bits(((127 - exponent) as u32) << 23))
 }
 
 /// `p` flipped into the hemisphere of `q`.
@@ -362,11 +349,11 @@ impl JointModel {
     pub fn score(&self, local: Quat) -> Option<Score> {
         let d = self.discriminator()?;
         let frame = self.frame();
-        let joint = frame.to_joint(near_unit(local)?);
+        let joint = frame.to_joint(near_unit(local).ok()?);
         let (st, jac) = swing_twist_jacobian(joint, self.composition().sign())?;
         let (logit, g) = d.logit_and_gradient(SwingTwist::new(st[0], st[1], st[2]));
-        let along = |[a, b, c]: [f32; 3]| a * g[0] + b * g[1] + c * g[2];
-        let g_joint = Vec3::new(along(jac[0]), along(jac[1]), along(jac[2]));
+        let dot = |[a, b, c]: [f32; 3]| a * g[0] + b * g[1] + c * g[2];
+        let g_joint = Vec3::new(dot(jac[0]), dot(jac[1]), dot(jac[2]));
         // q·exp(ω) in the joint's local frame is q'·exp(a⁻¹ω) in the joint frame (q' = a⁻¹qa):
         // the gradient in local axes is a·(the gradient in joint-frame axes).
         Some(Score { logit, d_swing_twist: g, d_rotation: frame.align() * g_joint })

@@ -116,6 +116,21 @@ pub(crate) fn normalized(q: Quat) -> Result<Quat, DecomposeError> {
     Ok(q * len2.sqrt().recip())
 }
 
+/// `q` scaled by a power of two to a squared length in `[1, 4)` through [`measured`]: no
+/// rounding (but for components so much smaller than the length that they turn subnormal),
+/// and, unlike [`normalized`], no square root or division. For computations that do not
+/// depend on the length but must stay within `f32`'s range (the score's Jacobian).
+///
+/// # Errors
+/// As [`measured`].
+#[inline(always)]
+pub(crate) fn near_unit(q: Quat) -> Result<Quat, DecomposeError> {
+    let (q, len2) = measured(q)?;
+    // len2 is a normal f32 in [1e-20, f32::MAX]: halve its binary exponent and negate it.
+    let exponent = ((len2.to_bits() >> 23) as i32 - 127) >> 1;
+    Ok(q * f32::from_bits(((127 - exponent) as u32) << 23))
+}
+
 /// Eqs. (1)–(2) of the quaternion `(x, y, z, w)` of length `len`, `[s1, s2, tau]`; `sign` is
 /// [`Composition::sign`].
 ///
