@@ -38,8 +38,8 @@ use anyhow::{Context, Result, bail};
 use joint_limits::glam::{Quat, Vec3};
 use joint_limits::sampling::{rng, stream, uniform_so3};
 use joint_limits::{
-    Composition, Format, Frame, JointModel, JointSpec, MotionReader, ReadError, ReadErrorKind, Skeleton, SwingTwist,
-    shown_path, swing_haar_density,
+    Composition, Format, Frame, JointModel, JointSpec, KnownSkeleton, LimitSet, MotionReader, ReadError, ReadErrorKind,
+    Skeleton, SwingTwist, shown_path, swing_haar_density,
 };
 use rand::RngExt;
 use rayon::prelude::*;
@@ -57,7 +57,8 @@ pub enum ExportFormat {
 #[derive(clap::Args, Debug, Clone)]
 #[command(
     after_help = "Example:\n  cargo run --release -p train -- export --format constraints --data ../shared/data/h36m --json\n\n\
-    Output: a markdown table, one row per joint: the fitted cone's twist axis (joint frame), swing \
+    Output: a markdown table, one row per joint in skeleton order (the data's skeleton's; without \
+    --data, that of the built-in skeleton the limits bind to): the fitted cone's twist axis (joint frame), swing \
     half-angles and twist range in degrees; then, in percent, its coverage (share of the rotations \
     inside, the frames of --data or else samples of the learned region: at least the learned \
     limits', the fit's target) and volume (share of SO(3): smaller is tighter); the same \
@@ -779,6 +780,9 @@ fn data_format_hint(e: anyhow::Error) -> anyhow::Error {
 }
 
 fn export_unhinted(args: &ExportArgs) -> Result<ConstraintsExport> {
+    // The joints' order in the output: the data's skeleton's, or without data the first
+    // built-in skeleton's that the whole set binds to (else the set's own).
+    let mut skeleton_order: Option<Vec<String>> = None;
     let (label, data, models, rotations) = match &args.data {
         Some(path) => {
             let files = data::find_files(path)?;
@@ -807,6 +811,7 @@ fn export_unhinted(args: &ExportArgs) -> Result<ConstraintsExport> {
                 None => "h36m/paper".parse::<LimitsArg>().map_err(anyhow::Error::msg)?,
             };
             let set = arg.load()?;
+            skeleton_order = built_in_order(&set);
             let models: Vec<(usize, JointModel)> = set.models().cloned().enumerate().collect();
             let rotations = models
                 .par_iter()
@@ -824,7 +829,7 @@ fn export_unhinted(args: &ExportArgs) -> Result<ConstraintsExport> {
         }
     };
     let bar = progress::bar(models.len() as u64, "joints", "fitting cones");
-    let joints = models
+    let mut joints: Vec<JointConstraint> = models
         .par_iter()
         .zip(&rotations)
         .enumerate()
@@ -835,7 +840,20 @@ fn export_unhinted(args: &ExportArgs) -> Result<ConstraintsExport> {
         })
         .collect::<Result<_>>()?;
     bar.finish_and_clear();
+    // Sorted after the fit, so that each joint keeps the seed of its place in the set.
+    if let Some(order) = skeleton_order {
+        joints.sort_by_key(|j| order.iter().position(|n| *n == j.joint));
+    }
     Ok(ConstraintsExport { limits: label, data, objective: OBJECTIVE, joints })
+}
+
+/// The joint names of `set` in the order of the first built-in skeleton that binds every one
+/// of them, or `None` if none does.
+fn built_in_order(set: &LimitSet) -> Option<Vec<String>> {
+    KnownSkeleton::ALL.iter().find_map(|k| {
+        let bound = set.bind(&k.skeleton()).ok().filter(|b| b.len() == set.len())?;
+        Some(bound.joints().iter().map(|j| j.model().joint().to_owned()).collect())
+    })
 }
 
 /// Runs `train export`: a markdown table, or JSON with `--json`, on stdout.
@@ -1044,6 +1062,25 @@ mod tests {
             e.starts_with("export: the data's format is forced with --data-format, which the reader's message below calls --format (export's --format names what to export): "),
             "{e}"
         );
+    }
+
+    #[test]
+    fn without_data_the_joints_come_in_the_order_of_the_skeleton_the_limits_were_learned_on() {
+        for (name, skeleton) in [("cmu/paper", Skeleton::cmu_expmap()), ("h36m/paper", Skeleton::h36m())] {
+            let set = name.parse::<LimitsArg>().unwrap().load().unwrap();
+            let order = built_in_order(&set).expect("a shipped set binds to its skeleton");
+            let index: Vec<usize> = order.iter().map(|n| skeleton.index_of(n).expect("a joint of it")).collect();
+            assert!(index.is_sorted(), "{name}: {order:?}");
+            assert_eq!(order.len(), set.len(), "{name}");
+            // The set's own order is its files' (by name), which is not the skeleton's.
+            assert!(set.models().map(JointModel::joint).ne(order.iter().map(String::as_str)), "{name}");
+        }
+        let mut args = export_args();
+        (args.limits, args.region_samples, args.fit_samples, args.volume_samples) =
+            (Some("cmu/paper".parse().unwrap()), 1000, 1000, 1000);
+        let set = args.limits.as_ref().unwrap().load().unwrap();
+        let joints: Vec<String> = export(&args).unwrap().joints.into_iter().map(|j| j.joint).collect();
+        assert_eq!(Some(joints), built_in_order(&set));
     }
 
     #[test]
