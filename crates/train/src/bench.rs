@@ -57,6 +57,7 @@ JSON (--json): one object; a figure not measured is null, and not_measured says 
   map_query_ns             ns per look-up map query of the limits benched (--maps), on rotations
                            near each joint's region (lower is better)
   calibrated_map_query_ns  the same for the shipped h36m/calibrated limits, whatever --maps says
+                           (map_query_ns itself when --maps names them)
   project_map_ns           ns to project a rotation just outside a joint's map onto the map, over
                            every joint of the set (lower is better); null when a joint's map
                            rejects too few of the rotations drawn near its boundary
@@ -491,8 +492,13 @@ pub fn measure(args: &BenchArgs) -> Result<BenchReport> {
     let enforce = enforcing(&limits, no_net.as_deref())?;
     not_measured.extend(enforce.not_measured);
     let map_query_ns = map_query(&limits);
-    let calibrated_map_query_ns =
-        map_query(&"h36m/calibrated".parse::<LimitsArg>().map_err(anyhow::Error::msg)?.load()?);
+    let calibrated: LimitsArg = "h36m/calibrated".parse().map_err(anyhow::Error::msg)?;
+    // Timed once when --maps names that very set.
+    let calibrated_map_query_ns = if args.maps.as_ref().is_some_and(|m| m.label() == calibrated.label()) {
+        map_query_ns
+    } else {
+        map_query(&calibrated.load()?)
+    };
 
     Ok(BenchReport {
         train_s_per_net: train_s,
