@@ -9,7 +9,9 @@
 //! the one least disturbed by other processes (training: the fastest of `--rounds`
 //! networks; inference: of 200 batched calls of 65 536 queries, and of 1000 loops of 4096
 //! single queries; map building: of 3 passes; map queries: of 300 passes over 4096 rotations
-//! near each joint's region).
+//! near each joint's region). Every figure but training's also runs its rounds for at least
+//! [`WINDOW`]: a neighbour's burst on a shared host can last longer than a short figure's
+//! rounds, and slow every one of them.
 
 use crate::mlp::{self, TrainConfig, TrainingSet};
 use crate::scan::LimitsArg;
@@ -23,7 +25,7 @@ use std::fmt::Write as _;
 use std::hint::black_box;
 use std::io::Read;
 use std::path::{Path, PathBuf};
-use std::time::Instant;
+use std::time::{Duration, Instant};
 
 /// `train bench --help`'s text after the options: the reference, the output, every JSON field.
 const FIELDS: &str = "Example:
@@ -35,8 +37,9 @@ training line compares with it only in that configuration (no --maps, or --maps 
 the inference lines always (an h=8 network's cost does not depend on its map).
 
 Output: one line per measurement, naming what it timed. Each figure is the best (fastest) of
-repeated runs on one thread, the run least disturbed by other processes: times, lower is
-better; rates, higher is better. A figure that could not be measured reads 'not measured',
+repeated runs on one thread, the run least disturbed by other processes, its runs repeated for
+at least 1 s (but training's, which are --rounds networks): times, lower is better; rates,
+higher is better. A figure that could not be measured reads 'not measured',
 and a last line per such figure says why: no data (without --data and no default data), a
 set without discriminators (maps only), or too few rotations that a joint's judge rejects.
 
@@ -89,7 +92,7 @@ JSON (--json): one object; a figure not measured is null, and not_measured says 
     batch_queries          queries per batched call
     map_build_input        what map_build_mb_per_s read, and its size; null when not measured
     pose_input             what the pose figures judged; null when not measured
-    timing                 how many runs each figure is the best of";
+    timing                 how many runs each figure is the best of, at least";
 
 /// Arguments of `train bench`.
 #[derive(clap::Args, Debug, Clone)]
@@ -228,15 +231,24 @@ fn is_reference(maps: &str, samples: usize) -> bool {
     maps == format!("shipped {}", pipeline::SHIPPED_MAPS) && samples == REFERENCE_SAMPLES
 }
 
-/// The best (smallest) of `rounds` timings of `f`, in seconds.
+/// The least time over which [`best_of`] repeats its rounds. On this project's shared 2-core
+/// host, a whole pose judged 200 times in a row (11 ms) was slowed by half in 24 of 25 runs,
+/// over 1.5 s in 8 of 25.
+const WINDOW: Duration = Duration::from_secs(1);
+
+/// The best (smallest) timing of `f`, in seconds, over at least `rounds` rounds and at least
+/// [`WINDOW`].
 fn best_of(rounds: usize, mut f: impl FnMut()) -> f64 {
-    (0..rounds.max(1))
-        .map(|_| {
-            let t = Instant::now();
-            f();
-            t.elapsed().as_secs_f64()
-        })
-        .fold(f64::INFINITY, f64::min)
+    let start = Instant::now();
+    let mut best = f64::INFINITY;
+    let mut done = 0;
+    while done < rounds.max(1) || start.elapsed() < WINDOW {
+        let t = Instant::now();
+        f();
+        best = best.min(t.elapsed().as_secs_f64());
+        done += 1;
+    }
+    best
 }
 
 /// The exp-map files of the map-building and pose figures, and what they were found in.
@@ -533,7 +545,8 @@ pub fn measure(args: &BenchArgs) -> Result<BenchReport> {
             map_build_input: map_input,
             pose_input,
             timing: format!(
-                "best of: {rounds} networks trained; 200 batched calls; 1000 loops of 4096 single queries (distinct quaternions); 200 passes over the poses; 3 map builds; 200 loops of {PER_JOINT} projections per joint of all the limits' joints (invalid rotations near each map's boundary, or uniform on SO(3), from at most {PER_JOINT} × {TRIES_PER_ROTATION} draws per joint); 300 loops of those rotations' scores; 300 loops of 4096 C and Rust validity calls; 300 passes over 4096 rotations near each map of the limits, and of the shipped calibrated limits"
+                "best of: {rounds} networks trained; and, each repeated for at least {window} s, of at least 200 batched calls; 1000 loops of 4096 single queries (distinct quaternions); 200 passes over the poses; 3 map builds; 200 loops of {PER_JOINT} projections per joint of all the limits' joints (invalid rotations near each map's boundary, or uniform on SO(3), from at most {PER_JOINT} × {TRIES_PER_ROTATION} draws per joint); 300 loops of those rotations' scores; 300 loops of 4096 C and Rust validity calls; 300 passes over 4096 rotations near each map of the limits, and of the shipped calibrated limits",
+                window = WINDOW.as_secs_f64()
             ),
         },
     })
@@ -1078,6 +1091,24 @@ mod tests {
         }
         assert_eq!(json.as_object().unwrap().len(), 16);
         assert!(FIELDS.contains("null"));
+        assert!(FIELDS.contains(&format!("repeated for\nat least {} s", WINDOW.as_secs())));
+    }
+
+    #[test]
+    fn a_figure_runs_its_rounds_and_at_least_its_window() {
+        let (mut calls, start) = (0, Instant::now());
+        let best = best_of(3, || calls += 1);
+        assert!(start.elapsed() >= WINDOW && calls > 3, "{calls} calls in {:?}", start.elapsed());
+        assert!(best < 0.01, "{best}");
+        // Rounds that outlast the window: exactly the rounds asked for (the window alone
+        // would stop after two).
+        let mut calls = 0;
+        let best = best_of(3, || {
+            calls += 1;
+            std::thread::sleep(WINDOW.mul_f64(0.6));
+        });
+        assert_eq!(calls, 3);
+        assert!(best >= WINDOW.as_secs_f64() * 0.6, "{best}");
     }
 
     #[test]
