@@ -9,9 +9,9 @@
 //! the one least disturbed by other processes (training: the fastest of `--rounds`
 //! networks; inference: of 200 batched calls of 65 536 queries, and of 1000 loops of 4096
 //! single queries; map building: of 3 passes; map queries: of 300 passes over 4096 rotations
-//! near each joint's region). Every figure but training's also runs its rounds for at least
-//! [`WINDOW`]: a neighbour's burst on a shared host can last longer than a short figure's
-//! rounds, and slow every one of them.
+//! near each joint's region). Every figure but training's also repeats its rounds for at least
+//! 1 s: a neighbour's burst on a shared host can outlast a short figure's rounds and slow
+//! every one of them.
 
 use crate::mlp::{self, TrainConfig, TrainingSet};
 use crate::scan::LimitsArg;
@@ -37,9 +37,9 @@ training line compares with it only in that configuration (no --maps, or --maps 
 the inference lines always (an h=8 network's cost does not depend on its map).
 
 Output: one line per measurement, naming what it timed. Each figure is the best (fastest) of
-repeated runs on one thread, the run least disturbed by other processes, its runs repeated for
-at least 1 s (but training's, which are --rounds networks): times, lower is better; rates,
-higher is better. A figure that could not be measured reads 'not measured',
+repeated runs on one thread, the run least disturbed by other processes: training's of
+--rounds networks, every other of runs repeated for at least 1 s. Times, lower is better;
+rates, higher is better. A figure that could not be measured reads 'not measured',
 and a last line per such figure says why: no data (without --data and no default data), a
 set without discriminators (maps only), or too few rotations that a joint's judge rejects.
 
@@ -232,8 +232,9 @@ fn is_reference(maps: &str, samples: usize) -> bool {
 }
 
 /// The least time over which [`best_of`] repeats its rounds. On this project's shared 2-core
-/// host, a whole pose judged 200 times in a row (11 ms) was slowed by half in 24 of 25 runs,
-/// over 1.5 s in 8 of 25.
+/// host the fastest of 200 rounds of whole poses judged (11 ms) was half as slow again in 24
+/// of 25 runs; repeated for 0.5 s, in 19 of 25; for 1.5 s, in 8 of 25. A longer window keeps
+/// lowering that share without reaching zero; 1 s keeps a whole bench near 15 s.
 const WINDOW: Duration = Duration::from_secs(1);
 
 /// The best (smallest) timing of `f`, in seconds, over at least `rounds` rounds and at least
@@ -504,13 +505,10 @@ pub fn measure(args: &BenchArgs) -> Result<BenchReport> {
     let enforce = enforcing(&limits, no_net.as_deref())?;
     not_measured.extend(enforce.not_measured);
     let map_query_ns = map_query(&limits);
-    let calibrated: LimitsArg = "h36m/calibrated".parse().map_err(anyhow::Error::msg)?;
+    let calibrated = LimitsArg::Shipped(joint_limits::shipped::get("h36m/calibrated").context("a shipped set")?);
     // Timed once when --maps names that very set.
-    let calibrated_map_query_ns = if args.maps.as_ref().is_some_and(|m| m.label() == calibrated.label()) {
-        map_query_ns
-    } else {
-        map_query(&calibrated.load()?)
-    };
+    let calibrated_map_query_ns =
+        if maps_label == calibrated.label() { map_query_ns } else { map_query(&calibrated.load()?) };
 
     Ok(BenchReport {
         train_s_per_net: train_s,
@@ -545,7 +543,7 @@ pub fn measure(args: &BenchArgs) -> Result<BenchReport> {
             map_build_input: map_input,
             pose_input,
             timing: format!(
-                "best of: {rounds} networks trained; and, each repeated for at least {window} s, of at least 200 batched calls; 1000 loops of 4096 single queries (distinct quaternions); 200 passes over the poses; 3 map builds; 200 loops of {PER_JOINT} projections per joint of all the limits' joints (invalid rotations near each map's boundary, or uniform on SO(3), from at most {PER_JOINT} × {TRIES_PER_ROTATION} draws per joint); 300 loops of those rotations' scores; 300 loops of 4096 C and Rust validity calls; 300 passes over 4096 rotations near each map of the limits, and of the shipped calibrated limits",
+                "best of: {rounds} networks trained; and of these, each repeated for at least {window} s and at least as often as given: 200 batched calls; 1000 loops of 4096 single queries (distinct quaternions); 200 passes over the poses; 3 map builds; 200 loops of {PER_JOINT} projections per joint of all the limits' joints (invalid rotations near each map's boundary, or uniform on SO(3), from at most {PER_JOINT} × {TRIES_PER_ROTATION} draws per joint); 300 loops of those rotations' scores; 300 loops of 4096 C and Rust validity calls; 300 passes over 4096 rotations near each map of the limits, and of the shipped calibrated limits",
                 window = WINDOW.as_secs_f64()
             ),
         },
@@ -1091,7 +1089,8 @@ mod tests {
         }
         assert_eq!(json.as_object().unwrap().len(), 16);
         assert!(FIELDS.contains("null"));
-        assert!(FIELDS.contains(&format!("repeated for\nat least {} s", WINDOW.as_secs())));
+        let words = FIELDS.split_whitespace().collect::<Vec<_>>().join(" ");
+        assert!(words.contains(&format!("repeated for at least {} s", WINDOW.as_secs_f64())), "{words}");
     }
 
     #[test]

@@ -58,7 +58,7 @@ pub enum ExportFormat {
 #[command(
     after_help = "Example:\n  cargo run --release -p train -- export --format constraints --data ../shared/data/h36m --json\n\n\
     Output: a markdown table, one row per joint in skeleton order (the data's skeleton's; without \
-    --data, that of the built-in skeleton the limits bind to): the fitted cone's twist axis (joint frame), swing \
+    --data, that of the built-in skeleton the limits bind to, else the order of their files): the fitted cone's twist axis (joint frame), swing \
     half-angles and twist range in degrees; then, in percent, its coverage (share of the rotations \
     inside, the frames of --data or else samples of the learned region: at least the learned \
     limits', the fit's target) and volume (share of SO(3): smaller is tighter); the same \
@@ -847,11 +847,11 @@ fn export_unhinted(args: &ExportArgs) -> Result<ConstraintsExport> {
     Ok(ConstraintsExport { limits: label, data, objective: OBJECTIVE, joints })
 }
 
-/// The joint names of `set` in the order of the first built-in skeleton that binds every one
-/// of them, or `None` if none does.
+/// The joint names of `set` in the order of the first built-in skeleton it binds to (a set
+/// binds whole or not at all), or `None` if it binds to none.
 fn built_in_order(set: &LimitSet) -> Option<Vec<String>> {
     KnownSkeleton::ALL.iter().find_map(|k| {
-        let bound = set.bind(&k.skeleton()).ok().filter(|b| b.len() == set.len())?;
+        let bound = set.bind(&k.skeleton()).ok()?;
         Some(bound.joints().iter().map(|j| j.model().joint().to_owned()).collect())
     })
 }
