@@ -217,6 +217,14 @@ impl FromStr for LimitsArg {
 }
 
 impl LimitsArg {
+    /// The shipped set of full name `name` (`h36m/paper`), whatever folders exist: a command's
+    /// default, which must not change with the folder it runs in (parsing `h36m/paper` takes a
+    /// folder of that name first). `None` for any other name.
+    #[must_use]
+    pub fn shipped(name: &str) -> Option<Self> {
+        SETS.iter().find(|s| s.name == name).map(Self::Shipped)
+    }
+
     /// Loads the set; for a [`Self::Method`], the set it holds, whatever the skeleton: a caller
     /// that knows the skeleton it judges calls [`Self::load_for`].
     ///
@@ -339,6 +347,9 @@ mod tests {
         let (h36m, cmu) = (Skeleton::h36m(), Skeleton::cmu_expmap());
         let full: LimitsArg = "h36m/paper".parse().unwrap();
         assert_eq!(full, LimitsArg::Shipped(get("h36m/paper").unwrap()));
+        // A default by name is the shipped set only: not a method, not a folder.
+        assert_eq!(LimitsArg::shipped("h36m/paper"), Some(full.clone()));
+        assert_eq!((LimitsArg::shipped("paper"), LimitsArg::shipped(".")), (None, None));
         assert_eq!(full.load_for(&cmu).unwrap().0, full);
         for method in PREFERRED {
             let alone: LimitsArg = method.parse().unwrap();

@@ -487,7 +487,7 @@ pub fn measure(args: &BenchArgs) -> Result<BenchReport> {
     // map came from.
     let limits = match &args.maps {
         Some(arg) => arg.load()?,
-        None => pipeline::SHIPPED_MAPS.parse::<LimitsArg>().map_err(anyhow::Error::msg)?.load()?,
+        None => pipeline::shipped_maps().load()?,
     };
     let no_net = missing_discriminators(&limits);
     let (pose_ns, pose_map_ns, pose_input) = match map_data.as_ref().and_then(|d| d.files.first()) {
@@ -505,7 +505,7 @@ pub fn measure(args: &BenchArgs) -> Result<BenchReport> {
     let enforce = enforcing(&limits, no_net.as_deref())?;
     not_measured.extend(enforce.not_measured);
     let map_query_ns = map_query(&limits);
-    let calibrated = LimitsArg::Shipped(joint_limits::shipped::get("h36m/calibrated").context("a shipped set")?);
+    let calibrated = LimitsArg::shipped("h36m/calibrated").context("a shipped set")?;
     // Timed once when --maps names that very set.
     let calibrated_map_query_ns =
         if maps_label == calibrated.label() { map_query_ns } else { map_query(&calibrated.load()?) };

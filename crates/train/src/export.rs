@@ -808,7 +808,7 @@ fn export_unhinted(args: &ExportArgs) -> Result<ConstraintsExport> {
         None => {
             let arg = match &args.limits {
                 Some(arg) => arg.clone(),
-                None => "h36m/paper".parse::<LimitsArg>().map_err(anyhow::Error::msg)?,
+                None => crate::pipeline::shipped_maps(),
             };
             let set = arg.load()?;
             skeleton_order = built_in_order(&set);

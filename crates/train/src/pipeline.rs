@@ -87,6 +87,12 @@ pub const PLATEAU_PP: f32 = 0.2;
 /// The shipped set the pipeline learns from without `--data` or `--maps`.
 pub const SHIPPED_MAPS: &str = "h36m/paper";
 
+/// [`SHIPPED_MAPS`], the shipped set (never a folder of that name in the current folder).
+#[must_use]
+pub fn shipped_maps() -> LimitsArg {
+    LimitsArg::shipped(SHIPPED_MAPS).expect("SHIPPED_MAPS names a shipped set")
+}
+
 /// Arguments shared by the one-joint pipeline and `train table`.
 #[derive(clap::Args, Debug, Clone)]
 pub struct LearnArgs {
@@ -412,7 +418,7 @@ pub fn source_models(data: Option<&Path>, maps: Option<&LimitsArg>, joint: Optio
     } else {
         let arg = match maps {
             Some(arg) => arg.clone(),
-            None => SHIPPED_MAPS.parse::<LimitsArg>().map_err(anyhow::Error::msg)?,
+            None => shipped_maps(),
         };
         let set: LimitSet = arg.load()?;
         (set.models().cloned().collect(), arg.label())

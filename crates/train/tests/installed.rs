@@ -1,6 +1,7 @@
 //! The `train` binary as an installed copy runs it: copied out of the build tree and run from an
-//! unrelated folder, it finds its shipped limits inside itself, writes its default outputs
-//! under the folder it runs in, and names a missing limits folder as such.
+//! unrelated folder, it finds its shipped limits inside itself (even beside a folder of the
+//! same name), writes its default outputs under the folder it runs in, and names a missing
+//! limits folder as such.
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
@@ -51,6 +52,9 @@ fn a_copied_binary_runs_from_another_folder_on_its_embedded_limits() {
     std::fs::create_dir_all(&elsewhere).unwrap();
     let data = root.path().join("take.txt");
     std::fs::write(&data, h36m_text(200)).unwrap();
+    // A folder named as the default shipped set, with nothing in it: a default is the shipped
+    // set whatever the folder holds (`--limits h36m/paper` would name this folder).
+    std::fs::create_dir_all(elsewhere.join("h36m/paper")).unwrap();
 
     let out = run(&train, &elsewhere, &["eval", "--data", data.to_str().unwrap(), "--samples", "2000"]);
     assert!(out.status.success(), "{}", text(&out.stderr));
@@ -68,6 +72,10 @@ fn a_copied_binary_runs_from_another_folder_on_its_embedded_limits() {
     assert!(written.is_file(), "{}", text(&out.stderr));
     assert!(text(&out.stderr).contains(&written.display().to_string()), "{}", text(&out.stderr));
     assert!(!elsewhere.join("target").exists(), "nothing under ./target");
+    let small = ["--region-samples", "1000", "--fit-samples", "1000", "--volume-samples", "1000"];
+    let out = run(&train, &elsewhere, &[&["export", "--format", "constraints", "--json"][..], &small].concat());
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    assert!(text(&out.stdout).starts_with(r#"{"limits":"shipped h36m/paper""#), "{}", text(&out.stdout));
 
     // A missing limits folder is reported as a missing folder, with what to pass instead.
     let out = run(&train, &elsewhere, &["eval", "--data", data.to_str().unwrap(), "--limits", "/no/such/limits"]);
