@@ -228,7 +228,7 @@ const REFERENCE_SAMPLES: usize = 70_000;
 /// Whether training on `samples` from the maps labelled `maps` is the PyTorch reference's
 /// configuration (the rest of it is fixed).
 fn is_reference(maps: &str, samples: usize) -> bool {
-    maps == format!("shipped {}", pipeline::SHIPPED_MAPS) && samples == REFERENCE_SAMPLES
+    maps == pipeline::shipped_maps().label() && samples == REFERENCE_SAMPLES
 }
 
 /// The least time over which [`best_of`] repeats its rounds. On this project's shared 2-core
@@ -433,7 +433,8 @@ pub fn measure(args: &BenchArgs) -> Result<BenchReport> {
     let rounds = args.rounds;
     let mut not_measured = BTreeMap::new();
 
-    let maps_label = args.maps.as_ref().map_or_else(|| format!("shipped {}", pipeline::SHIPPED_MAPS), LimitsArg::label);
+    let maps = args.maps.clone().unwrap_or_else(pipeline::shipped_maps);
+    let maps_label = maps.label();
     let cfg = config();
     let train = training(&model, SAMPLES, &cfg, rounds).with_context(|| {
         format!(
@@ -485,10 +486,7 @@ pub fn measure(args: &BenchArgs) -> Result<BenchReport> {
 
     // Whole poses of real motion (every 10th frame of the first file), judged by the set the
     // map came from.
-    let limits = match &args.maps {
-        Some(arg) => arg.load()?,
-        None => pipeline::shipped_maps().load()?,
-    };
+    let limits = maps.load()?;
     let no_net = missing_discriminators(&limits);
     let (pose_ns, pose_map_ns, pose_input) = match map_data.as_ref().and_then(|d| d.files.first()) {
         Some(file) => {

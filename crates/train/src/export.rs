@@ -806,10 +806,7 @@ fn export_unhinted(args: &ExportArgs) -> Result<ConstraintsExport> {
             (arg.label(), format!("frames of {} ({} files)", path.display(), files.len()), models, rotations)
         }
         None => {
-            let arg = match &args.limits {
-                Some(arg) => arg.clone(),
-                None => crate::pipeline::shipped_maps(),
-            };
+            let arg = args.limits.clone().unwrap_or_else(crate::pipeline::shipped_maps);
             let set = arg.load()?;
             skeleton_order = built_in_order(&set);
             let models: Vec<(usize, JointModel)> = set.models().cloned().enumerate().collect();

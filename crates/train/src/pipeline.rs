@@ -416,10 +416,7 @@ pub fn source_models(data: Option<&Path>, maps: Option<&LimitsArg>, joint: Optio
         };
         (maps::models(&build, &provenance), shown_path(dir).to_string())
     } else {
-        let arg = match maps {
-            Some(arg) => arg.clone(),
-            None => shipped_maps(),
-        };
+        let arg = maps.cloned().unwrap_or_else(shipped_maps);
         let set: LimitSet = arg.load()?;
         (set.models().cloned().collect(), arg.label())
     };
