@@ -128,6 +128,10 @@ impl std::error::Error for DiscriminatorError {}
 /// trainer, so the figures measured in training are those of this code; the sigmoid is
 /// `½ + ½·tanh(z/2)`. Results may differ between CPUs, and between single and batched
 /// queries, in the last bits, where multiply-adds are fused.
+///
+/// Queries take finite maps, as [`SwingTwist::from_quat`] gives them: a NaN or infinite
+/// component gives a verdict that means nothing (and may differ between single and batched
+/// queries), never a panic.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Discriminator {
     activation: Activation,

@@ -42,7 +42,7 @@ use crate::binding::{BindError, BoundLimits, Judge, PoseVerdict};
 use crate::limit_set::LimitSet;
 use crate::projection::PoseProjection;
 use crate::skeleton::Skeleton;
-use crate::swing_twist::normalized;
+use crate::swing_twist::{measured, normalized, unit_direction};
 use glam::{Quat, Vec3};
 use std::fmt;
 
@@ -245,6 +245,19 @@ struct Converted {
     align: Quat,
 }
 
+impl Converted {
+    /// `left·e·right`; an `e` so long that the product overflows (components past about
+    /// 10³⁸) is scaled down first, as the limits' own judges do.
+    #[inline]
+    fn to_limits(self, e: Quat) -> Quat {
+        let q = self.left * e * self.right;
+        if q.is_finite() {
+            return q;
+        }
+        measured(e).map_or(q, |(scaled, _)| self.left * scaled * self.right)
+    }
+}
+
 /// Limits bound to an engine's skeleton through the reference skeleton they were learned on:
 /// converts the engine's local rotations into the limits' (see the module docs) and judges and
 /// projects poses given in the engine's terms.
@@ -391,7 +404,7 @@ impl EngineBinding {
     /// if the joint has no limits.
     #[must_use]
     pub fn to_limits(&self, engine: usize, e: Quat) -> Option<Quat> {
-        self.joints.iter().find(|c| c.engine == engine).map(|c| c.left * e * c.right)
+        self.joints.iter().find(|c| c.engine == engine).map(|c| c.to_limits(e))
     }
 
     /// The inverse of [`Self::to_limits`]: `X_p⁻¹·q·X_j`.
@@ -426,7 +439,7 @@ impl EngineBinding {
         out.clear();
         out.resize(self.bound.skeleton_len(), Quat::IDENTITY);
         for c in &self.joints {
-            out[c.reference] = c.left * engine_locals[c.engine] * c.right;
+            out[c.reference] = c.to_limits(engine_locals[c.engine]);
         }
     }
 
@@ -478,12 +491,7 @@ fn engine_bone(
             engine.joints.iter().position(|j| j.parent == Some(e) && &j.name == name)
         })
     });
-    from_child
-        .map(|c| engine.joints[c].offset)
-        .or(engine.joints[e].end)
-        // Scaled by its largest component first, so that no length overflows.
-        .and_then(|v| (v / v.abs().max_element()).try_normalize())
-        .ok_or_else(missing)
+    from_child.map(|c| engine.joints[c].offset).or(engine.joints[e].end).and_then(unit_direction).ok_or_else(missing)
 }
 
 #[cfg(test)]

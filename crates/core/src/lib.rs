@@ -36,6 +36,9 @@
 //! - Exponential maps (Eq. 2): `τ ∈ [−π, π]` about +y; `(s1, 0, s2)` is the swing's rotation
 //!   vector, `|(s1, s2)| ∈ [0, π]`. `q` and `−q` are one rotation. Zero swing gives
 //!   `s1 = s2 = 0`; a swing of π leaves the twist undefined and gives `τ = 0`.
+//! - A quaternion given to the library may have any finite length from 10⁻¹⁰ up: it names
+//!   the rotation of its unit quaternion. A shorter one names none
+//!   ([`DecomposeError::ZeroLength`]), as a NaN or infinite one does.
 //! - Human3.6M exp-map files hold row-vector rotations: the local rotation of a column `r` is
 //!   `exp(−r)` (the right hand then lies on RightUpLeg's side). BVH `Zrotation Yrotation
 //!   Xrotation` means `R = Rz·Ry·Rx`, in degrees.

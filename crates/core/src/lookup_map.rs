@@ -462,6 +462,10 @@ impl LookupMap {
     }
 
     /// Eq. (6): the swing bin allows a twist interval that holds `tau`.
+    ///
+    /// `st` is finite, as [`SwingTwist::from_quat`] gives it. A swing outside `[−π, π]` is
+    /// judged in the nearest edge bin, and a NaN one in the grid's first bin along that axis
+    /// (see [`Grid::axis_bin`]); a NaN twist is invalid.
     #[must_use]
     #[inline]
     pub fn is_valid(&self, st: SwingTwist) -> bool {

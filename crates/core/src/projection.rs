@@ -61,7 +61,9 @@
 //! [`JointModel::project`](crate::JointModel::project) with [`Judge::Discriminator`] starts
 //! from the map's answer: if the discriminator accepts it, the point nearest the query along
 //! the geodesic from the query to it where the discriminator accepts is returned (found by a
-//! scan of 8 steps and 16 bisections, the accepting end kept); if it does not, a few Newton
+//! scan of 8 steps and 16 bisections, the accepting end kept, then taken [`PROJECTION_EDGE`]
+//! further along while the discriminator still accepts, so that an `f32` round trip through an
+//! engine's frames does not leave it just outside); if it does not, a few Newton
 //! steps on the discriminator's logit along its gradient ([`Score`]) are tried from there. If
 //! neither finds a rotation the discriminator accepts, the map's answer is returned and the
 //! result says so ([`Outcome::MapOnly`]): the answer is then valid by the map, not by the
@@ -71,13 +73,14 @@ use crate::binding::{BoundLimits, Judge};
 use crate::fast_math;
 use crate::limits::JointModel;
 use crate::lookup_map::LookupMap;
-use crate::swing_twist::{Composition, DecomposeError, SwingTwist, near_unit, normalized};
+use crate::swing_twist::{Composition, DecomposeError, SwingTwist, flips, near_unit, normalized};
 use glam::{Quat, Vec3};
 
 use std::fmt;
 use std::sync::{Arc, OnceLock};
 
-/// How far inside a bin's rectangle and a twist interval a candidate is taken, radians.
+/// How far inside a bin's rectangle and a twist interval a candidate is taken, and past the
+/// discriminator's boundary along the geodesic, radians.
 pub const PROJECTION_EDGE: f32 = 5e-5;
 /// How far inside the swing disk `|(s1, s2)| ≤ π` a candidate is taken, radians.
 pub const PROJECTION_RIM: f32 = 1e-3;
@@ -103,8 +106,9 @@ pub enum Outcome {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Projection {
     /// The projected rotation, in the frame of the input (a joint's local rotation for
-    /// [`JointModel::project`], the map's joint frame for [`LookupMap::project`]), unit length,
-    /// in the input's hemisphere (`q · q' ≥ 0`).
+    /// [`JointModel::project`], the map's joint frame for [`LookupMap::project`]): when moved,
+    /// unit length and in the input's hemisphere (`q · q' ≥ 0`); when
+    /// [`Outcome::Unchanged`], the input itself, at its own length.
     pub rotation: Quat,
     /// The geodesic angle between the input and [`Self::rotation`], radians in `[0, π]`.
     pub angle: f32,
@@ -174,7 +178,11 @@ impl fmt::Debug for ProjectionCache {
 }
 
 /// The angle between two rotations, radians in `[0, π]`: `2·atan2(|v|, |w|)` of `a⁻¹·b`
-/// (accurate near 0, unlike `2·acos(|a·b|)`, which it equals).
+/// (accurate near 0, unlike `2·acos(|a·b|)`, which it equals for unit quaternions).
+///
+/// Neither length changes the angle while `a⁻¹·b` stays a normal `f32`: for lengths whose
+/// product lies between about 10⁻¹⁹ and 10¹⁹ (unit quaternions, as the projections give,
+/// always).
 #[must_use]
 pub fn angle_between_rotations(a: Quat, b: Quat) -> f32 {
     let d = a.conjugate() * b;
@@ -298,7 +306,7 @@ impl Score {
 /// partitioning may decide), it made a score a third slower.
 #[inline(always)]
 pub(crate) fn swing_twist_jacobian(q: Quat, sign: f32) -> Option<([f32; 3], [[f32; 3]; 3])> {
-    let q = if q.w < 0.0 { -q } else { q };
+    let q = if flips(q.x, q.y, q.z, q.w) { -q } else { q };
     let (x, y, z, w) = (q.x, q.y, q.z, q.w);
     let c2 = w * w + y * y;
     let n2 = x * x + z * z;
@@ -446,7 +454,12 @@ impl JointModel {
 }
 
 /// The point of the geodesic from `from` (rejected) to `to` (accepted) nearest `from` where
-/// `logit ≥ 0`, to the resolution of 8 steps and 16 bisections; always an accepted rotation.
+/// `logit ≥ 0`, to the resolution of 8 steps and 16 bisections, then [`PROJECTION_EDGE`]
+/// further along if that is accepted too; always an accepted rotation.
+///
+/// The step past the boundary is the margin the map's candidates get inside their cells: a
+/// point on the boundary itself (`logit` about 10⁻⁶) is rejected again after an `f32` round
+/// trip through another frame, as an engine's.
 fn first_accepted(from: Quat, to: Quat, logit: &impl Fn(Quat) -> f32) -> Quat {
     let at = |t: f32| from.slerp(to, t).normalize();
     let (mut lo, mut hi, mut hi_q) = (0.0f32, 1.0f32, to);
@@ -468,7 +481,9 @@ fn first_accepted(from: Quat, to: Quat, logit: &impl Fn(Quat) -> f32) -> Quat {
             lo = mid;
         }
     }
-    hi_q
+    let inside = (hi + PROJECTION_EDGE / angle_between_rotations(from, to)).min(1.0);
+    let r = at(inside);
+    if logit(r) >= 0.0 { r } else { hi_q }
 }
 
 /// One bound joint's projection in a [`PoseProjection`].

@@ -46,7 +46,8 @@ impl Composition {
 pub enum DecomposeError {
     /// A component is NaN or infinite.
     NotFinite(Quat),
-    /// The quaternion has (near) zero length and names no rotation.
+    /// The quaternion is shorter than 10⁻¹⁰ (squared length below 10⁻²⁰) and names no
+    /// rotation.
     ZeroLength(Quat),
 }
 
@@ -131,6 +132,16 @@ pub(crate) fn near_unit(q: Quat) -> Result<Quat, DecomposeError> {
     Ok(q * f32::from_bits(((127 - exponent) as u32) << 23))
 }
 
+/// Whether `(x, y, z, w)` is the non-canonical one of `±q`, the same rotation: the canonical one
+/// has `w > 0`, or `w = 0` and `y > 0`, or `w = y = 0` and `x > 0`, or `w = y = x = 0` and
+/// `z > 0`. The ties matter for a twist of π (`w = 0`), whose two signs give `τ = ±π`, and a
+/// swing of π (`w = y = 0`), whose two give opposite swings; a signed zero does not decide.
+/// Branch-free, for the hot path.
+#[inline(always)]
+pub(crate) fn flips(x: f32, y: f32, z: f32, w: f32) -> bool {
+    (w < 0.0) | ((w == 0.0) & ((y < 0.0) | ((y == 0.0) & ((x < 0.0) | ((x == 0.0) & (z < 0.0))))))
+}
+
 /// Eqs. (1)–(2) of the quaternion `(x, y, z, w)` of length `len`, `[s1, s2, tau]`; `sign` is
 /// [`Composition::sign`].
 ///
@@ -143,9 +154,9 @@ pub(crate) fn near_unit(q: Quat) -> Result<Quat, DecomposeError> {
 /// cannot overflow).
 #[inline(always)]
 pub(crate) fn decompose(x: f32, y: f32, z: f32, w: f32, len: f32, sign: f32) -> [f32; 3] {
-    // q and −q are one rotation: canonicalise to qs ≥ 0. Products of two components are
+    // q and −q are one rotation: canonicalise (see `flips`). Products of two components are
     // unchanged by the flip, so only the twist's atan2 and the swing-π case need it.
-    let flip = w < 0.0;
+    let flip = flips(x, y, z, w);
     let c = (w * w + y * y).sqrt();
     // |(sx, sz)| = c·|(qx, qz)|: the twist rotation preserves length, so take n from q.
     let n = (x * x + z * z).sqrt();
@@ -203,7 +214,8 @@ impl SwingTwist {
         [self.s1, self.s2, self.tau]
     }
 
-    /// The swing angle `θ = |(s1, s2)|`, radians in `[0, π]`.
+    /// The swing angle `θ = |(s1, s2)|`, radians in `[0, π]` (up to one rounding: a swing of π
+    /// may give `π` plus one `f32` step).
     #[must_use]
     pub fn swing_angle(self) -> f32 {
         self.s1.hypot(self.s2)
@@ -211,13 +223,14 @@ impl SwingTwist {
 
     /// Decomposes `q` (twist about local +y) with the given composition (Eqs. 1–2).
     ///
-    /// `q` may have any non-zero length (the maps do not depend on it) and is canonicalised to
-    /// `qs ≥ 0` (`q` and `−q` are one rotation).
+    /// `q` may have any length from 10⁻¹⁰ up (the maps do not depend on it) and is canonicalised to
+    /// `qs ≥ 0` (`q` and `−q` are one rotation and give the same maps; at `qs = 0` the first
+    /// non-zero of `qy`, `qx`, `qz` is made positive, so a twist of π is `tau = π`).
     /// Singular cases: zero swing gives `s1 = s2 = 0`; a swing of π (`qs² + qy² ≈ 0`) leaves the
     /// twist undefined and gives `tau = 0`, with the whole rotation in the swing.
     ///
     /// # Errors
-    /// [`DecomposeError`] if `q` has a NaN or infinite component or zero length.
+    /// [`DecomposeError`] if `q` has a NaN or infinite component or is shorter than 10⁻¹⁰.
     #[inline]
     pub fn from_quat(q: Quat, composition: Composition) -> Result<Self, DecomposeError> {
         let (q, len2) = measured(q)?;
@@ -346,16 +359,25 @@ impl Default for JointFrame {
     }
 }
 
+/// The direction of `v` as a unit vector, for any finite non-zero `v`: scaled by its largest
+/// component first, so that its squared length neither overflows (components past about
+/// 10¹⁹) nor underflows (below about 10⁻¹⁹). `None` for a zero or non-finite `v`.
+#[must_use]
+pub(crate) fn unit_direction(v: Vec3) -> Option<Vec3> {
+    (v / v.abs().max_element()).try_normalize()
+}
+
 impl JointFrame {
     /// The frame whose twist axis is local +y.
     pub const IDENTITY: Self = Self { axis: Vec3::Y, align: Quat::IDENTITY };
 
-    /// The frame whose +y is the direction `d` (need not be unit length).
+    /// The frame whose +y is the direction `d` (any finite, non-zero length).
     ///
     /// A zero or non-finite `d` gives [`Self::IDENTITY`].
     #[must_use]
     pub fn from_twist_axis(d: Vec3) -> Self {
-        d.try_normalize().map_or(Self::IDENTITY, Self::from_unit_axis)
+        // Normalised directly where that works, so that a skeleton's frames keep their bits.
+        d.try_normalize().or_else(|| unit_direction(d)).map_or(Self::IDENTITY, Self::from_unit_axis)
     }
 
     /// [`Self::from_twist_axis`] of a unit `d`, kept bit for bit (so a frame read back from a
@@ -497,6 +519,27 @@ mod tests {
     }
 
     #[test]
+    fn q_and_minus_q_give_the_same_maps_at_a_twist_or_swing_of_pi() {
+        // qs = 0 (a twist of π, or a swing of π when qy = 0 too) with either signed zero: no sign
+        // of qs to canonicalise by.
+        let twist_pi = Quat::from_xyzw(0.0, 1.0, 0.0, 0.0);
+        let tilted = Quat::from_xyzw(0.3, -0.8, 0.2, 0.0).normalize();
+        let swing_pi = Quat::from_xyzw(-0.6, 0.0, 0.8, 0.0);
+        let about_z = Quat::from_xyzw(0.0, 0.0, -1.0, 0.0);
+        for q in [twist_pi, tilted, swing_pi, about_z] {
+            for c in [Composition::Intrinsic, Composition::PaperLiteral] {
+                let [a, b] = [q, -q].map(|q| SwingTwist::from_quat(q, c).unwrap().to_array().map(f32::to_bits));
+                assert_eq!(a, b, "{q} ({c:?})");
+            }
+        }
+        let st = SwingTwist::from_quat(-twist_pi, Composition::Intrinsic).unwrap();
+        assert_close(st, SwingTwist::new(0.0, 0.0, PI), EPS);
+        assert!(st.tau > 0.0, "{st:?}");
+        let st = SwingTwist::from_quat(swing_pi, Composition::Intrinsic).unwrap();
+        assert_close(st, SwingTwist::new(0.6 * PI, -0.8 * PI, 0.0), EPS);
+    }
+
+    #[test]
     fn rejects_nan_inf_and_zero() {
         let c = Composition::Intrinsic;
         assert!(matches!(
@@ -543,6 +586,13 @@ mod tests {
         let back = SwingTwist::from_quat_in_frame(q, fwd, Composition::Intrinsic).unwrap();
         assert_close(back, SwingTwist::new(0.0, 0.0, 0.7), EPS);
         assert_eq!(JointFrame::from_twist_axis(Vec3::ZERO), JointFrame::IDENTITY);
+        // Any finite length names its direction, short or long past the squared length's range.
+        let d = Vec3::new(0.3, -0.5, 0.8);
+        let unit = JointFrame::from_twist_axis(d);
+        for scale in [1e-30, 1e20, 1e38] {
+            let f = JointFrame::from_twist_axis(d * scale);
+            assert!(f.twist_axis().abs_diff_eq(unit.twist_axis(), 1e-6), "×{scale}: {f:?}");
+        }
     }
 
     /// A rotation uniform on SO(3) from three uniforms (Shoemake).

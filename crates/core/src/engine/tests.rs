@@ -1,4 +1,5 @@
 use super::*;
+use crate::projection::Outcome;
 use crate::sampling::{near_boundary, rng, uniform_so3};
 use crate::swing_twist::{Composition, SwingTwist};
 use glam::Vec4;
@@ -131,6 +132,70 @@ fn a_re_axed_z_up_a_pose_skeleton_gets_the_verdicts_of_the_original() {
             }
         }
         assert!(moved > 100, "{moved}");
+    }
+}
+
+#[test]
+fn an_engine_pose_projected_by_either_judge_is_valid_when_judged_again() {
+    // The round trip through a re-axed engine's frames rounds every rotation in `f32`: a
+    // projection that stopped exactly on the network's boundary would come back rejected.
+    let set = shipped();
+    let s = Skeleton::h36m();
+    let world = Quat::from_rotation_x(FRAC_PI_2);
+    let (engine, _) = re_axed(world, true, 3);
+    let binding = EngineBinding::new(&set, &s, &engine, world).unwrap();
+    let mut rng = rng(29);
+    let (mut out, mut scratch, mut verdict) = (EngineProjection::default(), Vec::new(), PoseVerdict::default());
+    for judge in [Judge::Map, Judge::Discriminator] {
+        let (mut projected, mut rejected) = (0, Vec::new());
+        for _ in 0..150 {
+            let pose: Vec<Quat> =
+                (0..engine.len()).map(|_| uniform_so3(&mut rng).to_quat(Composition::Intrinsic)).collect();
+            binding.project_into(&pose, judge, &mut out);
+            binding.judge_into(out.rotations(), judge, &mut scratch, &mut verdict);
+            for jp in out.limits().joints() {
+                if jp.result.is_ok_and(|p| p.outcome == Outcome::Projected) {
+                    projected += 1;
+                    if !verdict.of(jp.joint).unwrap().is_valid() {
+                        rejected.push((jp.joint, verdict.of(jp.joint).unwrap().probability));
+                    }
+                }
+            }
+        }
+        assert!(projected > 1000, "{judge:?}: {projected}");
+        assert!(
+            rejected.is_empty(),
+            "{judge:?}: {} of {projected} rejected, e.g. {:?}",
+            rejected.len(),
+            &rejected[..1]
+        );
+    }
+}
+
+#[test]
+fn an_engine_pose_of_any_finite_length_is_judged_as_its_unit_pose() {
+    let set = shipped();
+    let s = Skeleton::h36m();
+    let world = Quat::from_rotation_z(0.7);
+    let (engine, _) = re_axed(world, true, 11);
+    let binding = EngineBinding::new(&set, &s, &engine, world).unwrap();
+    let mut rng = rng(13);
+    let pose: Vec<Quat> = (0..engine.len()).map(|_| uniform_so3(&mut rng).to_quat(Composition::Intrinsic)).collect();
+    let (mut scratch, mut unit, mut long) = (Vec::new(), PoseVerdict::default(), PoseVerdict::default());
+    binding.judge_into(&pose, Judge::Discriminator, &mut scratch, &mut unit);
+    // The largest: a component of f32::MAX, a length past it, which the conversion's products
+    // overflow unless the rotation is scaled down first.
+    let longest = |q: Quat| {
+        let v = Vec4::from(q);
+        Quat::from_vec4(v / v.abs().max_element() * f32::MAX)
+    };
+    for scale in [Some(1e-9), Some(3e19), None] {
+        let scaled: Vec<Quat> = pose.iter().map(|&q| scale.map_or_else(|| longest(q), |s| q * s)).collect();
+        binding.judge_into(&scaled, Judge::Discriminator, &mut scratch, &mut long);
+        for (a, b) in unit.joints().iter().zip(long.joints()) {
+            let (pa, pb) = (a.probability.unwrap(), b.probability.unwrap_or(f32::NAN));
+            assert!((pa - pb).abs() < 1e-4, "joint {} ×{scale:?}: p = {pa} vs {pb}", a.joint);
+        }
     }
 }
 

@@ -435,6 +435,20 @@ fn the_score_gradient_matches_finite_differences_along_right_perturbations() {
 }
 
 #[test]
+fn the_scores_jacobian_takes_q_and_minus_q_alike_at_a_twist_of_pi() {
+    // qs = 0 exactly: the sign of a zero must not choose between τ = π and τ = −π.
+    for q in [Quat::from_xyzw(0.0, 1.0, 0.0, 0.0), Quat::from_xyzw(0.3, -0.8, 0.2, 0.0).normalize()] {
+        for sign in [1.0, -1.0] {
+            let bits = |q: Quat| {
+                let (st, j) = swing_twist_jacobian(q, sign).unwrap();
+                (st.map(f32::to_bits), j.map(|row| row.map(f32::to_bits)))
+            };
+            assert_eq!(bits(q), bits(-q), "{q} (sign {sign})");
+        }
+    }
+}
+
+#[test]
 fn a_score_does_not_depend_on_the_quaternions_length_or_sign() {
     // Scores take the quaternion scaled by a power of two near unit length, not normalised.
     // Left at its length, 3·10³⁸ (which `measured` scales to 4·10¹⁸) gives a NaN gradient.

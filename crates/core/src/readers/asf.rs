@@ -49,6 +49,7 @@ use super::number::parse_f32;
 use super::{Frame, ReadError};
 use crate::echo::{shown, shown_path};
 use crate::skeleton::{Joint, Skeleton};
+use crate::swing_twist::unit_direction;
 use glam::{EulerRot, Quat, Vec3};
 use std::cell::Cell;
 use std::collections::HashMap;
@@ -899,10 +900,7 @@ impl<'a> AsfParser<'a> {
                 format!("bone {} has length {}; expected a length ≥ 0", quote(bone.name), bone.length),
             ));
         }
-        // Scaled to its largest component first, so that its squared length neither overflows
-        // (1e30) nor underflows (1e-30).
-        let largest = direction.abs().max_element();
-        bone.direction = match (direction / largest).try_normalize() {
+        bone.direction = match unit_direction(direction) {
             Some(d) => d,
             None if bone.length == 0.0 => Vec3::ZERO,
             None => return Err(self.err(bone.line, format!("bone {} has a zero direction", quote(bone.name)))),
