@@ -73,7 +73,7 @@ use crate::binding::{BoundLimits, Judge};
 use crate::fast_math;
 use crate::limits::JointModel;
 use crate::lookup_map::LookupMap;
-use crate::swing_twist::{Composition, DecomposeError, SwingTwist, flips, near_unit, normalized};
+use crate::swing_twist::{Composition, DecomposeError, SwingTwist, near_unit, normalized};
 use glam::{Quat, Vec3};
 
 use std::fmt;
@@ -306,7 +306,8 @@ impl Score {
 /// partitioning may decide), it made a score a third slower.
 #[inline(always)]
 pub(crate) fn swing_twist_jacobian(q: Quat, sign: f32) -> Option<([f32; 3], [[f32; 3]; 3])> {
-    let q = if flips(q.x, q.y, q.z, q.w) { -q } else { q };
+    // By the sign bit, as the decomposition canonicalises: q and −q alike at q_w = ±0 too.
+    let q = if q.w.is_sign_negative() { -q } else { q };
     let (x, y, z, w) = (q.x, q.y, q.z, q.w);
     let c2 = w * w + y * y;
     let n2 = x * x + z * z;

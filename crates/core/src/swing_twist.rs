@@ -132,16 +132,6 @@ pub(crate) fn near_unit(q: Quat) -> Result<Quat, DecomposeError> {
     Ok(q * f32::from_bits(((127 - exponent) as u32) << 23))
 }
 
-/// Whether `(x, y, z, w)` is the non-canonical one of `±q`, the same rotation: the canonical one
-/// has `w > 0`, or `w = 0` and `y > 0`, or `w = y = 0` and `x > 0`, or `w = y = x = 0` and
-/// `z > 0`. The ties matter for a twist of π (`w = 0`), whose two signs give `τ = ±π`, and a
-/// swing of π (`w = y = 0`), whose two give opposite swings; a signed zero does not decide.
-/// Branch-free, for the hot path.
-#[inline(always)]
-pub(crate) fn flips(x: f32, y: f32, z: f32, w: f32) -> bool {
-    (w < 0.0) | ((w == 0.0) & ((y < 0.0) | ((y == 0.0) & ((x < 0.0) | ((x == 0.0) & (z < 0.0))))))
-}
-
 /// Eqs. (1)–(2) of the quaternion `(x, y, z, w)` of length `len`, `[s1, s2, tau]`; `sign` is
 /// [`Composition::sign`].
 ///
@@ -154,9 +144,11 @@ pub(crate) fn flips(x: f32, y: f32, z: f32, w: f32) -> bool {
 /// cannot overflow).
 #[inline(always)]
 pub(crate) fn decompose(x: f32, y: f32, z: f32, w: f32, len: f32, sign: f32) -> [f32; 3] {
-    // q and −q are one rotation: canonicalise (see `flips`). Products of two components are
-    // unchanged by the flip, so only the twist's atan2 and the swing-π case need it.
-    let flip = flips(x, y, z, w);
+    // q and −q are one rotation: canonicalise to qs ≥ 0 by the sign *bit* of qs, which −q
+    // always flips, so that the two agree even at qs = ±0 (a twist of π: ±π; a swing of π:
+    // opposite swings), and it costs no compare. Products of two components are unchanged by
+    // the flip, so only the twist's atan2 and the swing-π case need it.
+    let flip = w.is_sign_negative();
     let c = (w * w + y * y).sqrt();
     // |(sx, sz)| = c·|(qx, qz)|: the twist rotation preserves length, so take n from q.
     let n = (x * x + z * z).sqrt();
@@ -224,8 +216,8 @@ impl SwingTwist {
     /// Decomposes `q` (twist about local +y) with the given composition (Eqs. 1–2).
     ///
     /// `q` may have any length from 10⁻¹⁰ up (the maps do not depend on it) and is canonicalised to
-    /// `qs ≥ 0` (`q` and `−q` are one rotation and give the same maps; at `qs = 0` the first
-    /// non-zero of `qy`, `qx`, `qz` is made positive, so a twist of π is `tau = π`).
+    /// `qs ≥ 0` by the sign bit of `qs` (`q` and `−q` are one rotation and give the same maps,
+    /// bit for bit, also at `qs = ±0`: those of the one whose `qs` is `+0`).
     /// Singular cases: zero swing gives `s1 = s2 = 0`; a swing of π (`qs² + qy² ≈ 0`) leaves the
     /// twist undefined and gives `tau = 0`, with the whole rotation in the swing.
     ///
@@ -520,8 +512,8 @@ mod tests {
 
     #[test]
     fn q_and_minus_q_give_the_same_maps_at_a_twist_or_swing_of_pi() {
-        // qs = 0 (a twist of π, or a swing of π when qy = 0 too) with either signed zero: no sign
-        // of qs to canonicalise by.
+        // qs = 0 (a twist of π, or a swing of π when qy = 0 too): −q flips the sign bit of a zero
+        // qs too, and that bit decides.
         let twist_pi = Quat::from_xyzw(0.0, 1.0, 0.0, 0.0);
         let tilted = Quat::from_xyzw(0.3, -0.8, 0.2, 0.0).normalize();
         let swing_pi = Quat::from_xyzw(-0.6, 0.0, 0.8, 0.0);
@@ -536,7 +528,7 @@ mod tests {
         assert_close(st, SwingTwist::new(0.0, 0.0, PI), EPS);
         assert!(st.tau > 0.0, "{st:?}");
         let st = SwingTwist::from_quat(swing_pi, Composition::Intrinsic).unwrap();
-        assert_close(st, SwingTwist::new(0.6 * PI, -0.8 * PI, 0.0), EPS);
+        assert_close(st, SwingTwist::new(-0.6 * PI, 0.8 * PI, 0.0), EPS);
     }
 
     #[test]
