@@ -61,9 +61,9 @@
 //! [`JointModel::project`](crate::JointModel::project) with [`Judge::Discriminator`] starts
 //! from the map's answer: if the discriminator accepts it, the point nearest the query along
 //! the geodesic from the query to it where the discriminator accepts is returned (found by a
-//! scan of 8 steps and 16 bisections, the accepting end kept, then taken [`PROJECTION_EDGE`]
-//! further along while the discriminator still accepts, so that an `f32` round trip through an
-//! engine's frames does not leave it just outside); if it does not, a few Newton
+//! scan of 8 steps and bisections to [`PROJECTION_EDGE`], the accepting end kept, then taken
+//! [`PROJECTION_EDGE`] further along while the discriminator still accepts, so that an `f32`
+//! round trip through an engine's frames does not leave it just outside); if it does not, a few Newton
 //! steps on the discriminator's logit along its gradient ([`Score`]) are tried from there. If
 //! neither finds a rotation the discriminator accepts, the map's answer is returned and the
 //! result says so ([`Outcome::MapOnly`]): the answer is then valid by the map, not by the
@@ -455,14 +455,18 @@ impl JointModel {
 }
 
 /// The point of the geodesic from `from` (rejected) to `to` (accepted) nearest `from` where
-/// `logit ≥ 0`, to the resolution of 8 steps and 16 bisections, then [`PROJECTION_EDGE`]
-/// further along if that is accepted too; always an accepted rotation.
+/// `logit ≥ 0`: a scan of 8 steps, then bisections (at most 16) until the bracket is shorter
+/// than [`PROJECTION_EDGE`], then the bracket's accepted end taken [`PROJECTION_EDGE`] further
+/// along if that is accepted too. Always an accepted rotation, and within 2·[`PROJECTION_EDGE`]
+/// of the first accepted point (to 16 bisections' resolution).
 ///
 /// The step past the boundary is the margin the map's candidates get inside their cells: a
 /// point on the boundary itself (`logit` about 10⁻⁶) is rejected again after an `f32` round
-/// trip through another frame, as an engine's.
+/// trip through another frame, as an engine's; bisecting finer than that margin would not
+/// move the answer.
 fn first_accepted(from: Quat, to: Quat, logit: &impl Fn(Quat) -> f32) -> Quat {
     let at = |t: f32| from.slerp(to, t).normalize();
+    let edge = PROJECTION_EDGE / angle_between_rotations(from, to);
     let (mut lo, mut hi, mut hi_q) = (0.0f32, 1.0f32, to);
     for i in 1..8 {
         let t = i as f32 / 8.0;
@@ -474,6 +478,9 @@ fn first_accepted(from: Quat, to: Quat, logit: &impl Fn(Quat) -> f32) -> Quat {
         lo = t;
     }
     for _ in 0..16 {
+        if hi - lo <= edge {
+            break;
+        }
         let mid = 0.5 * (lo + hi);
         let r = at(mid);
         if logit(r) >= 0.0 {
@@ -482,8 +489,7 @@ fn first_accepted(from: Quat, to: Quat, logit: &impl Fn(Quat) -> f32) -> Quat {
             lo = mid;
         }
     }
-    let inside = (hi + PROJECTION_EDGE / angle_between_rotations(from, to)).min(1.0);
-    let r = at(inside);
+    let r = at((hi + edge).min(1.0));
     if logit(r) >= 0.0 { r } else { hi_q }
 }
 
