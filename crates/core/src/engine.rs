@@ -400,8 +400,9 @@ impl EngineBinding {
         self.joints.iter().find(|c| c.reference == reference).map(|c| c.engine)
     }
 
-    /// Engine joint `engine`'s local rotation `e` in the limits' terms: `X_p·e·X_j⁻¹`; `None`
-    /// if the joint has no limits.
+    /// Engine joint `engine`'s local rotation `e` in the limits' terms: `X_p·e·X_j⁻¹` (scaled by
+    /// 2⁻⁶⁶ for an `e` so long that the product would overflow: the same rotation); `None` if
+    /// the joint has no limits.
     #[must_use]
     pub fn to_limits(&self, engine: usize, e: Quat) -> Option<Quat> {
         self.joints.iter().find(|c| c.engine == engine).map(|c| c.to_limits(e))

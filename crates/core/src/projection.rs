@@ -62,7 +62,7 @@
 //! from the map's answer: if the discriminator accepts it, the point nearest the query along
 //! the geodesic from the query to it where the discriminator accepts is returned (found by a
 //! scan of 8 steps and bisections to [`PROJECTION_EDGE`], the accepting end kept, then taken
-//! [`PROJECTION_EDGE`] further along while the discriminator still accepts, so that an `f32`
+//! [`PROJECTION_EDGE`] further along if the discriminator still accepts there, so that an `f32`
 //! round trip through an engine's frames does not leave it just outside); if it does not, a few Newton
 //! steps on the discriminator's logit along its gradient ([`Score`]) are tried from there. If
 //! neither finds a rotation the discriminator accepts, the map's answer is returned and the
@@ -457,8 +457,9 @@ impl JointModel {
 /// The point of the geodesic from `from` (rejected) to `to` (accepted) nearest `from` where
 /// `logit ≥ 0`: a scan of 8 steps, then bisections (at most 16) until the bracket is shorter
 /// than [`PROJECTION_EDGE`], then the bracket's accepted end taken [`PROJECTION_EDGE`] further
-/// along if that is accepted too. Always an accepted rotation, and within 2·[`PROJECTION_EDGE`]
-/// of the first accepted point (to 16 bisections' resolution).
+/// along if that is accepted too (`to` itself if that would reach it). Always an accepted
+/// rotation, and within 2·[`PROJECTION_EDGE`] of the first accepted point (16 bisections
+/// reach the margin on any geodesic up to π).
 ///
 /// The step past the boundary is the margin the map's candidates get inside their cells: a
 /// point on the boundary itself (`logit` about 10⁻⁶) is rejected again after an `f32` round
@@ -489,7 +490,10 @@ fn first_accepted(from: Quat, to: Quat, logit: &impl Fn(Quat) -> f32) -> Quat {
             lo = mid;
         }
     }
-    let r = at((hi + edge).min(1.0));
+    if hi + edge >= 1.0 {
+        return to;
+    }
+    let r = at(hi + edge);
     if logit(r) >= 0.0 { r } else { hi_q }
 }
 

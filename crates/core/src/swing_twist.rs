@@ -368,8 +368,12 @@ impl JointFrame {
     /// A zero or non-finite `d` gives [`Self::IDENTITY`].
     #[must_use]
     pub fn from_twist_axis(d: Vec3) -> Self {
-        // Normalised directly where that works, so that a skeleton's frames keep their bits.
-        d.try_normalize().or_else(|| unit_direction(d)).map_or(Self::IDENTITY, Self::from_unit_axis)
+        // Normalised directly where its squared length is a normal `f32` (a subnormal one
+        // normalises to a vector that is not unit), so that a skeleton's frames keep their bits.
+        d.try_normalize()
+            .filter(|_| d.length_squared() >= f32::MIN_POSITIVE)
+            .or_else(|| unit_direction(d))
+            .map_or(Self::IDENTITY, Self::from_unit_axis)
     }
 
     /// [`Self::from_twist_axis`] of a unit `d`, kept bit for bit (so a frame read back from a
@@ -581,7 +585,7 @@ mod tests {
         // Any finite length names its direction, short or long past the squared length's range.
         let d = Vec3::new(0.3, -0.5, 0.8);
         let unit = JointFrame::from_twist_axis(d);
-        for scale in [1e-30, 1e20, 1e38] {
+        for scale in [1e-30, 1e-22, 1e20, 1e38] {
             let f = JointFrame::from_twist_axis(d * scale);
             assert!(f.twist_axis().abs_diff_eq(unit.twist_axis(), 1e-6), "×{scale}: {f:?}");
         }
