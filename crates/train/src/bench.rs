@@ -418,10 +418,14 @@ fn pose_figures(
 /// # Errors
 /// If the map cannot be read.
 pub fn measure(args: &BenchArgs) -> Result<BenchReport> {
-    let model = pipeline::source_models(None, args.maps.as_ref(), Some(JOINT))?
-        .into_iter()
-        .next()
-        .context("no RightUpLeg map")?;
+    // The set is loaded once: its RightUpLeg map trains, all its joints give the other figures.
+    let maps = args.maps.clone().unwrap_or_else(pipeline::shipped_maps);
+    let maps_label = maps.label();
+    let limits = maps.load()?;
+    let model = limits
+        .get(JOINT)
+        .cloned()
+        .ok_or_else(|| pipeline::no_map_of(&maps_label, JOINT, limits.models().map(JointModel::joint)))?;
     // The data first: a --data that holds none is an error before any training.
     let map_data = map_files(args.data.as_deref())?;
     let no_data = || {
@@ -433,8 +437,6 @@ pub fn measure(args: &BenchArgs) -> Result<BenchReport> {
     let rounds = args.rounds;
     let mut not_measured = BTreeMap::new();
 
-    let maps = args.maps.clone().unwrap_or_else(pipeline::shipped_maps);
-    let maps_label = maps.label();
     let cfg = config();
     let train = training(&model, SAMPLES, &cfg, rounds).with_context(|| {
         format!(
@@ -486,7 +488,6 @@ pub fn measure(args: &BenchArgs) -> Result<BenchReport> {
 
     // Whole poses of real motion (every 10th frame of the first file), judged by the set the
     // map came from.
-    let limits = maps.load()?;
     let no_net = missing_discriminators(&limits);
     let (pose_ns, pose_map_ns, pose_input) = match map_data.as_ref().and_then(|d| d.files.first()) {
         Some(file) => {

@@ -421,19 +421,25 @@ pub fn source_models(data: Option<&Path>, maps: Option<&LimitsArg>, joint: Optio
         (set.models().cloned().collect(), arg.label())
     };
     if let Some(j) = joint {
-        let names: Vec<String> = models.iter().map(|m| m.joint().to_owned()).collect();
-        models.retain(|m| m.joint() == j);
-        if models.is_empty() {
-            let hint = names
-                .iter()
-                .find(|n| n.eq_ignore_ascii_case(j))
-                .map_or_else(String::new, |n| format!("did you mean {n}? "));
-            bail!("{source}: no map of joint '{j}'; {hint}its joints are: {}", names.join(", "));
+        if !models.iter().any(|m| m.joint() == j) {
+            return Err(no_map_of(&source, j, models.iter().map(JointModel::joint)));
         }
+        models.retain(|m| m.joint() == j);
     }
     let order = |m: &JointModel| PAPER_TABLE_1.iter().position(|r| r.joint == m.joint()).unwrap_or(usize::MAX);
     models.sort_by(|a, b| order(a).cmp(&order(b)).then_with(|| a.joint().cmp(b.joint())));
     Ok(models)
+}
+
+/// The error for a `joint` that `source`, whose joints are `joints`, has no map of, with the
+/// name it may have meant.
+pub fn no_map_of<'a>(source: &str, joint: &str, joints: impl Iterator<Item = &'a str>) -> anyhow::Error {
+    let names: Vec<&str> = joints.collect();
+    let hint = names
+        .iter()
+        .find(|n| n.eq_ignore_ascii_case(joint))
+        .map_or_else(String::new, |n| format!("did you mean {n}? "));
+    anyhow::anyhow!("{source}: no map of joint '{joint}'; {hint}its joints are: {}", names.join(", "))
 }
 
 /// The command line that remakes these results, for provenance.
