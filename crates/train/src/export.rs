@@ -780,10 +780,9 @@ fn data_format_hint(e: anyhow::Error) -> anyhow::Error {
 }
 
 fn export_unhinted(args: &ExportArgs) -> Result<ConstraintsExport> {
-    // The joints' order in the output: the data's skeleton's, or without data the first
-    // built-in skeleton's that the whole set binds to (else the set's own).
-    let mut skeleton_order: Option<Vec<String>> = None;
-    let (label, data, models, rotations) = match &args.data {
+    // `order`, the joints' order in the output: the data's skeleton's (the bound models'), or
+    // without data the first built-in skeleton's that the whole set binds to (else the set's own).
+    let (label, data, models, rotations, order) = match &args.data {
         Some(path) => {
             let files = data::find_files(path)?;
             let skeleton = MotionReader::open(&files[0], args.data_format)?.skeleton().clone();
@@ -803,12 +802,11 @@ fn export_unhinted(args: &ExportArgs) -> Result<ConstraintsExport> {
             let models: Vec<(usize, JointModel)> =
                 bound.joints().iter().map(|j| (j.index(), j.model().clone())).collect();
             let rotations = data_rotations(&files, args.data_format, &skeleton, &models)?;
-            (arg.label(), format!("frames of {} ({} files)", path.display(), files.len()), models, rotations)
+            (arg.label(), format!("frames of {} ({} files)", path.display(), files.len()), models, rotations, None)
         }
         None => {
             let arg = args.limits.clone().unwrap_or_else(crate::pipeline::shipped_maps);
             let set = arg.load()?;
-            skeleton_order = built_in_order(&set);
             let models: Vec<(usize, JointModel)> = set.models().cloned().enumerate().collect();
             let rotations = models
                 .par_iter()
@@ -822,6 +820,7 @@ fn export_unhinted(args: &ExportArgs) -> Result<ConstraintsExport> {
                 ),
                 models,
                 rotations,
+                built_in_order(&set),
             )
         }
     };
@@ -838,7 +837,7 @@ fn export_unhinted(args: &ExportArgs) -> Result<ConstraintsExport> {
         .collect::<Result<_>>()?;
     bar.finish_and_clear();
     // Sorted after the fit, so that each joint keeps the seed of its place in the set.
-    if let Some(order) = skeleton_order {
+    if let Some(order) = order {
         joints.sort_by_key(|j| order.iter().position(|n| *n == j.joint));
     }
     Ok(ConstraintsExport { limits: label, data, objective: OBJECTIVE, joints })
