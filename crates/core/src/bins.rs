@@ -35,6 +35,10 @@ impl std::error::Error for GridError {}
 impl Grid {
     /// The paper's grid: 1° bins, 360 × 360.
     pub const PAPER: Self = Self { bin_deg: 1.0, per_deg: 1.0, bins: 360 };
+    /// The calibrated limits' grid: 2° bins, 180 × 180, the swing cells of their voxels
+    /// (`Grid::new(2.0)`). Their voxels are counted and judged by this grid's bins, so a
+    /// region and its look-up map bin every swing alike.
+    pub const CALIBRATED: Self = Self { bin_deg: 2.0, per_deg: 0.5, bins: 180 };
     /// The finest bins allowed, degrees (a 720 × 720 grid).
     pub const MIN_BIN_DEG: f32 = 0.5;
     /// The coarsest bins allowed, degrees (a 4 × 4 grid).

@@ -6,7 +6,11 @@
 //! - **Voxels.** `(s1, s2, tau)` (intrinsic swing-twist maps in the joint's frame, radians) is
 //!   cut into [`BIN_DEG`]° cubes: `s1` and `s2` over `[−π, π)` (values outside are clamped to
 //!   the edge bins), `tau` over `[−π, π)`, periodic. Voxel `(i1, i2, it)` has index
-//!   `(i2 · 180 + i1) · 180 + it`, `i1 = ⌊(s1 + π) / bin⌋`.
+//!   `(i2 · 180 + i1) · 180 + it`. The bins are the look-up map's, in `f32` as it computes
+//!   them, so that the region and its map judge every rotation alike (but a twist exactly on
+//!   the upper end of a run, which the map's closed interval holds): `i1` and `i2` are
+//!   [`Grid::CALIBRATED`]'s swing bins, `it = ⌊(tau + π) · 180 / 2π⌋` in `f32`, and the map's
+//!   twist intervals end on the `f32` edges of those bins.
 //! - **Data.** Each subject enters only as its [`VoxelCounts`] (frames per voxel). Counts are
 //!   sums, so they merge exactly ([`VoxelCounts::merge`]) and nothing else about the frames is
 //!   kept.
@@ -33,6 +37,7 @@
 //! twist intervals (runs of accepted voxels along `tau`, split at ±π), found through a dense
 //! per-bin offset table: a query is two index computations and a scan of a few intervals.
 
+use crate::bins::Grid;
 use crate::swing_twist::{SwingTwist, swing_haar_area};
 use std::f64::consts::PI;
 use std::fmt;
@@ -59,12 +64,36 @@ const CLASS_SHIFT: u32 = 13;
 /// Bins per radian.
 const PER_RADIAN: f32 = BINS as f32 / std::f32::consts::TAU;
 
-/// The voxel bin of one swing coordinate in `[−π, π)`, clamped to `[0, BINS)`.
+/// The voxel bin of one swing coordinate, [`Grid::CALIBRATED`]'s: clamped to `[0, BINS)`.
 #[inline]
 fn swing_bin(s: f32) -> usize {
-    // For x ≥ 0 truncation is floor (`f32::floor` is a library call on baseline x86-64);
-    // negative values and NaN saturate to bin 0, large ones are clamped to the last bin.
-    (((s + std::f32::consts::PI) * PER_RADIAN) as usize).min(BINS - 1)
+    Grid::CALIBRATED.axis_bin(s) as usize
+}
+
+/// Twist bin `t`'s lower edge, for `t` in `[0, BINS)`: the least `f32` that [`twist_bin`] puts
+/// in bin `t` or above, `−π + t · 2°` to within a few ulps; [`BINS`] gives `π`. They are the
+/// ends of the look-up map's twist intervals ([`CalibratedRegion::intervals`]), so that the
+/// map's comparisons and the region's bins place every twist alike.
+fn twist_edge(t: usize) -> f32 {
+    static EDGES: std::sync::OnceLock<Vec<f32>> = std::sync::OnceLock::new();
+    let edges = EDGES.get_or_init(|| {
+        (0..BINS)
+            .map(|t| {
+                let reaches = |x: f32| (x + std::f32::consts::PI) * PER_RADIAN >= t as f32;
+                // Bisection from 10⁻⁵ either side of the edge, far beyond the product's rounding.
+                let e = (-PI + t as f64 * f64::from(BIN_DEG).to_radians()) as f32;
+                let (mut lo, mut hi) = (e - 1e-5, e + 1e-5);
+                loop {
+                    let mid = lo + (hi - lo) / 2.0;
+                    if mid == lo || mid == hi {
+                        break hi;
+                    }
+                    if reaches(mid) { hi = mid } else { lo = mid }
+                }
+            })
+            .collect()
+    });
+    edges.get(t).copied().unwrap_or(std::f32::consts::PI)
 }
 
 /// The twist bin of `tau`, periodic: `tau` and `tau ± 2π` share a bin.
@@ -1306,15 +1335,19 @@ impl CalibratedRegion {
     }
 
     /// Per swing bin of the region of `level` (a flat index of the 2° grid,
-    /// `i2 · 180 + i1`), its twist intervals in radians, `[−π + lo·2°, −π + hi·2°]`: the
-    /// intervals of a [`LookupMap`](crate::LookupMap) over `Grid::new(2.0)`.
+    /// `i2 · 180 + i1`), its twist intervals in radians, from the lower edge of twist bin `lo`
+    /// to that of bin `hi` (`−π + lo·2°` and `−π + hi·2°`, each the least `f32` the twist
+    /// binning puts in its bin): the intervals of a [`LookupMap`](crate::LookupMap) over
+    /// [`Grid::CALIBRATED`].
     #[must_use]
     pub fn intervals(&self, level: usize) -> Vec<(u32, Vec<[f32; 2]>)> {
         let w = usize::from(self.w);
-        let edge = |t: u8| (-PI + f64::from(t) * f64::from(BIN_DEG).to_radians()) as f32;
         (0..self.offsets.len() - 1)
             .filter_map(|b| {
-                let iv: Vec<[f32; 2]> = self.runs_at(b, level).map(|r| [edge(r[0]), edge(r[1])]).collect();
+                let iv: Vec<[f32; 2]> = self
+                    .runs_at(b, level)
+                    .map(|r| [twist_edge(usize::from(r[0])), twist_edge(usize::from(r[1]))])
+                    .collect();
                 let (x, y) = (usize::from(self.x0) + b % w, usize::from(self.y0) + b / w);
                 (!iv.is_empty()).then(|| ((y * BINS + x) as u32, iv))
             })
@@ -1346,6 +1379,7 @@ impl CalibratedRegion {
 mod tests {
     use super::*;
     use crate::sampling::{SampleRng as Rng, normal, rng, uniform_so3};
+    use rand::RngExt;
 
     /// `n` frames of a Gaussian blob around `centre` (degrees) with spread `sd` (degrees).
     fn blob(rng: &mut Rng, n: usize, centre: [f32; 3], sd: [f32; 3]) -> Vec<SwingTwist> {
@@ -1473,6 +1507,41 @@ mod tests {
         let back: CalibratedRegion = postcard::from_bytes(&bytes).unwrap();
         assert_eq!(back, c.region);
         assert!(bytes.len() < 5 * c.region.runs() + 2 * usize::from(c.region.w) * usize::from(c.region.h) + 64);
+    }
+
+    #[test]
+    fn the_region_and_its_look_up_map_judge_rotations_on_bin_edges_alike() {
+        assert_eq!(Grid::new(BIN_DEG), Ok(Grid::CALIBRATED));
+        let options = CalibrationOptions {
+            coverage: 0.95,
+            levels: vec![],
+            swing_sigmas_deg: vec![2.0],
+            twist_sigmas_deg: vec![4.0],
+        };
+        let c = calibrate(&subjects(21, 4, 20_000), &options).unwrap();
+        let map = crate::LookupMap::from_calibration(c.clone(), 80_000);
+        // `v` moved by `k` steps of one `f32` ulp.
+        let nudge = |v: f32, k: i32| (0..k.abs()).fold(v, |v, _| if k > 0 { v.next_up() } else { v.next_down() });
+        let mut r = rng(17);
+        let (mut judged, mut accepted) = (0, 0);
+        for st in blob(&mut r, 200_000, [10.0, -20.0, 5.0], [8.0, 5.0, 12.0]) {
+            // Each coordinate on or a few ulps beside its nearest bin edge: swing edges as the
+            // grid's degrees, twist edges as the intervals' ends.
+            let swing_edge = |s: f32| ((s.to_degrees() / BIN_DEG).round() * BIN_DEG).to_radians();
+            let t = ((st.tau + std::f32::consts::PI) * PER_RADIAN).round() as usize;
+            let k: [i32; 3] = std::array::from_fn(|_| r.random_range(-4..=4));
+            let tau = nudge(twist_edge(t.min(BINS)), k[2]);
+            let on_edge = SwingTwist::new(nudge(swing_edge(st.s1), k[0]), nudge(swing_edge(st.s2), k[1]), tau);
+            // The map's closed intervals also hold a twist exactly on a run's upper end.
+            if k[2] == 0 || !(-std::f32::consts::PI..std::f32::consts::PI).contains(&tau) {
+                continue;
+            }
+            let region = c.region.is_valid(on_edge, c.chosen);
+            assert_eq!(region, map.is_valid(on_edge), "{on_edge:?}");
+            judged += 1;
+            accepted += usize::from(region);
+        }
+        assert!(judged > 150_000 && accepted > judged / 4, "{judged} judged, {accepted} accepted");
     }
 
     #[test]

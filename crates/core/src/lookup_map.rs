@@ -315,8 +315,7 @@ impl LookupMap {
     /// The calibrated limits of `calibration` (made of `samples` frames), at its chosen level.
     #[must_use]
     pub fn from_calibration(calibration: Calibration, samples: u64) -> Self {
-        let grid = Grid::new(calibrated::BIN_DEG).expect("the calibration's bins are a valid grid");
-        Self::from_source(grid, MapSource::Calibrated { samples, calibration: Box::new(calibration) })
+        Self::from_source(Grid::CALIBRATED, MapSource::Calibrated { samples, calibration: Box::new(calibration) })
     }
 
     /// These calibrated limits at level `k` of their calibration (a coverage it kept), or
