@@ -10,7 +10,9 @@
 //!   them, so that the region and its map judge every rotation alike (but a twist exactly on
 //!   the upper end of a run, which the map's closed interval holds): `i1` and `i2` are
 //!   [`Grid::CALIBRATED`]'s swing bins, `it = ⌊(tau + π) · 180 / 2π⌋` in `f32`, and the map's
-//!   twist intervals end on the `f32` edges of those bins.
+//!   twist intervals end on the `f32` edges of those bins. The size is fixed: at the blurs the
+//!   calibration tries (σ of 2° and more) 1.5°, 3° and 4° voxels give cross-validated volumes
+//!   within a few per cent of 2°'s, none smaller on most joints.
 //! - **Data.** Each subject enters only as its [`VoxelCounts`] (frames per voxel). Counts are
 //!   sums, so they merge exactly ([`VoxelCounts::merge`]) and nothing else about the frames is
 //!   kept.
