@@ -34,11 +34,11 @@ impl std::error::Error for GridError {}
 
 impl Grid {
     /// The paper's grid: 1° bins, 360 × 360.
-    pub const PAPER: Self = Self { bin_deg: 1.0, per_deg: 1.0, bins: 360 };
+    pub const PAPER: Self = Self::of(1.0);
     /// The calibrated limits' grid: 2° bins, 180 × 180, the swing cells of their voxels
     /// (`Grid::new(2.0)`). Their voxels are counted and judged by this grid's bins, so a
     /// region and its look-up map bin every swing alike.
-    pub const CALIBRATED: Self = Self { bin_deg: 2.0, per_deg: 0.5, bins: 180 };
+    pub const CALIBRATED: Self = Self::of(2.0);
     /// The finest bins allowed, degrees (a 720 × 720 grid).
     pub const MIN_BIN_DEG: f32 = 0.5;
     /// The coarsest bins allowed, degrees (a 4 × 4 grid).
@@ -52,18 +52,23 @@ impl Grid {
         if !(Self::MIN_BIN_DEG..=Self::MAX_BIN_DEG).contains(&bin_deg) {
             return Err(GridError { bin_deg });
         }
-        Ok(Self { bin_deg, per_deg: 1.0 / bin_deg, bins: (360.0 / bin_deg).ceil() as u32 })
+        Ok(Self::of(bin_deg))
+    }
+
+    /// The grid with bins of `bin_deg` degrees, a size [`Self::new`] has checked.
+    const fn of(bin_deg: f32) -> Self {
+        Self { bin_deg, per_deg: 1.0 / bin_deg, bins: (360.0 / bin_deg).ceil() as u32 }
     }
 
     /// Bin edge length, degrees.
     #[must_use]
-    pub fn bin_deg(self) -> f32 {
+    pub const fn bin_deg(self) -> f32 {
         self.bin_deg
     }
 
     /// Bins along each axis (`ceil(360 / bin_deg)`).
     #[must_use]
-    pub fn bins(self) -> u32 {
+    pub const fn bins(self) -> u32 {
         self.bins
     }
 

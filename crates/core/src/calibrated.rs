@@ -12,7 +12,7 @@
 //!   [`Grid::CALIBRATED`]'s swing bins, `it = ⌊(tau + π) · 180 / 2π⌋` in `f32`, and the map's
 //!   twist intervals end on the `f32` edges of those bins. The size is fixed: at the blurs the
 //!   calibration tries (σ of 2° and more) 1.5°, 3° and 4° voxels give cross-validated volumes
-//!   within a few per cent of 2°'s, none smaller on most joints.
+//!   within a few per cent of 2°'s, and none of the four sizes is the smallest on most joints.
 //! - **Data.** Each subject enters only as its [`VoxelCounts`] (frames per voxel). Counts are
 //!   sums, so they merge exactly ([`VoxelCounts::merge`]) and nothing else about the frames is
 //!   kept.
@@ -44,10 +44,12 @@ use crate::swing_twist::{SwingTwist, swing_haar_area};
 use std::f64::consts::PI;
 use std::fmt;
 
-/// Edge of a voxel along each of `s1`, `s2` and `tau`, degrees.
-pub const BIN_DEG: f32 = 2.0;
+/// Edge of a voxel along each of `s1`, `s2` and `tau`, degrees: [`Grid::CALIBRATED`]'s bins.
+pub const BIN_DEG: f32 = Grid::CALIBRATED.bin_deg();
 /// Voxels along each axis (360° / [`BIN_DEG`]).
-pub const BINS: usize = 180;
+pub const BINS: usize = Grid::CALIBRATED.bins() as usize;
+// Twist runs are stored as bytes, their ends in `[0, BINS]`.
+const _: () = assert!(BINS <= u8::MAX as usize);
 /// Levels a [`CalibratedRegion`] holds at most (its level tags are bytes).
 pub const MAX_LEVELS: usize = u8::MAX as usize;
 
@@ -72,16 +74,23 @@ fn swing_bin(s: f32) -> usize {
     Grid::CALIBRATED.axis_bin(s) as usize
 }
 
-/// Twist bin `t`'s lower edge, for `t` in `[0, BINS)`: the least `f32` that [`twist_bin`] puts
-/// in bin `t` or above, `−π + t · 2°` to within a few ulps; [`BINS`] gives `π`. They are the
-/// ends of the look-up map's twist intervals ([`CalibratedRegion::intervals`]), so that the
-/// map's comparisons and the region's bins place every twist alike.
+/// Where `tau` lies along the twist bins: bin `⌊x⌋` for `x` in `[0, BINS)`.
+#[inline]
+fn twist_position(tau: f32) -> f32 {
+    (tau + std::f32::consts::PI) * PER_RADIAN
+}
+
+/// Twist bin `t`'s lower edge, for `t` in `[0, BINS)`: the least `f32` at or above `−π` that
+/// [`twist_bin`] puts in bin `t` or above, `−π + t · 2°` to within 2 ulps of `π`; [`BINS`]
+/// gives `π`. They are the ends of the look-up map's twist intervals
+/// ([`CalibratedRegion::intervals`]), so that the map's comparisons and the region's bins place
+/// every twist alike.
 fn twist_edge(t: usize) -> f32 {
     static EDGES: std::sync::OnceLock<Vec<f32>> = std::sync::OnceLock::new();
     let edges = EDGES.get_or_init(|| {
         (0..BINS)
             .map(|t| {
-                let reaches = |x: f32| (x + std::f32::consts::PI) * PER_RADIAN >= t as f32;
+                let reaches = |x: f32| twist_position(x) >= t as f32;
                 // Bisection from 10⁻⁵ either side of the edge, far beyond the product's rounding.
                 let e = (-PI + t as f64 * f64::from(BIN_DEG).to_radians()) as f32;
                 let (mut lo, mut hi) = (e - 1e-5, e + 1e-5);
@@ -101,7 +110,7 @@ fn twist_edge(t: usize) -> f32 {
 /// The twist bin of `tau`, periodic: `tau` and `tau ± 2π` share a bin.
 #[inline]
 fn twist_bin(tau: f32) -> usize {
-    let x = (tau + std::f32::consts::PI) * PER_RADIAN;
+    let x = twist_position(tau);
     if (0.0..BINS as f32).contains(&x) {
         x as usize
     } else {
@@ -1530,20 +1539,38 @@ mod tests {
             // Each coordinate on or a few ulps beside its nearest bin edge: swing edges as the
             // grid's degrees, twist edges as the intervals' ends.
             let swing_edge = |s: f32| ((s.to_degrees() / BIN_DEG).round() * BIN_DEG).to_radians();
-            let t = ((st.tau + std::f32::consts::PI) * PER_RADIAN).round() as usize;
+            let t = twist_position(st.tau).round() as usize;
             let k: [i32; 3] = std::array::from_fn(|_| r.random_range(-4..=4));
             let tau = nudge(twist_edge(t.min(BINS)), k[2]);
             let on_edge = SwingTwist::new(nudge(swing_edge(st.s1), k[0]), nudge(swing_edge(st.s2), k[1]), tau);
-            // The map's closed intervals also hold a twist exactly on a run's upper end.
-            if k[2] == 0 || !(-std::f32::consts::PI..std::f32::consts::PI).contains(&tau) {
+            if !(-std::f32::consts::PI..std::f32::consts::PI).contains(&tau) {
                 continue;
             }
             let region = c.region.is_valid(on_edge, c.chosen);
-            assert_eq!(region, map.is_valid(on_edge), "{on_edge:?}");
+            let below = c.region.is_valid(SwingTwist { tau: tau.next_down(), ..on_edge }, c.chosen);
+            // The one difference: the map's closed intervals also hold a twist exactly on the
+            // upper end of a run, which the region puts in the next bin.
+            let run_end = k[2] == 0 && below && !region;
+            assert_eq!(region || run_end, map.is_valid(on_edge), "{on_edge:?}");
             judged += 1;
             accepted += usize::from(region);
         }
         assert!(judged > 150_000 && accepted > judged / 4, "{judged} judged, {accepted} accepted");
+    }
+
+    #[test]
+    fn twist_edges_are_where_the_twist_bins_begin() {
+        assert_eq!(twist_edge(0), -std::f32::consts::PI);
+        assert_eq!(twist_edge(BINS), std::f32::consts::PI);
+        for t in 0..BINS {
+            let e = twist_edge(t);
+            assert_eq!(twist_bin(e), t, "bin {t}");
+            assert_eq!(twist_bin(e.next_down()), (t + BINS - 1) % BINS, "below bin {t}");
+            let nominal = (-PI + t as f64 * f64::from(BIN_DEG).to_radians()) as f32;
+            assert!((e - nominal).abs() <= 2.0 * (std::f32::consts::PI.next_up() - std::f32::consts::PI), "bin {t}");
+        }
+        // The largest twist below π is in the last bin, so the map's last interval ends at π.
+        assert_eq!(twist_bin(std::f32::consts::PI.next_down()), BINS - 1);
     }
 
     #[test]
