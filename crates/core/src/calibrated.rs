@@ -80,15 +80,15 @@ fn twist_position(tau: f32) -> f32 {
     (tau + std::f32::consts::PI) * PER_RADIAN
 }
 
-/// Twist bin `t`'s lower edge, for `t` in `[0, BINS)`: the least `f32` at or above `−π` that
-/// [`twist_bin`] puts in bin `t` or above, `−π + t · 2°` to within 2 ulps of `π`; [`BINS`]
-/// gives `π`. They are the ends of the look-up map's twist intervals
-/// ([`CalibratedRegion::intervals`]), so that the map's comparisons and the region's bins place
-/// every twist alike.
+/// Twist bin `t`'s lower edge, for `t` in `[0, BINS]`: the least `f32` at or above `−π` whose
+/// [`twist_position`] reaches `t`, `−π + t · 2°` to within 2 ulps of `π` (for `t = BINS`, `π`
+/// itself, which [`twist_bin`] wraps to bin 0). They are the ends of the look-up map's twist
+/// intervals ([`CalibratedRegion::intervals`]), so that the map's comparisons and the region's
+/// bins place every twist alike.
 fn twist_edge(t: usize) -> f32 {
     static EDGES: std::sync::OnceLock<Vec<f32>> = std::sync::OnceLock::new();
     let edges = EDGES.get_or_init(|| {
-        (0..BINS)
+        (0..=BINS)
             .map(|t| {
                 let reaches = |x: f32| twist_position(x) >= t as f32;
                 // Bisection from 10⁻⁵ either side of the edge, far beyond the product's rounding.
@@ -104,7 +104,7 @@ fn twist_edge(t: usize) -> f32 {
             })
             .collect()
     });
-    edges.get(t).copied().unwrap_or(std::f32::consts::PI)
+    edges[t]
 }
 
 /// The twist bin of `tau`, periodic: `tau` and `tau ± 2π` share a bin.
