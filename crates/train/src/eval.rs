@@ -52,8 +52,10 @@ Columns (percentages):
                   volume is several times the map's), so it accepts many near-boundary
                   rotations the map rejects.
   net acc. cube   accuracy on the synthetic test split the network was trained with, as in
-                  the paper's Table 1 (which reports 94.4-99.4; the shipped paper set 96.6-99.5,
-                  the calibrated set 87.7-98.2, its samples crowding a tighter boundary).
+                  the paper's Table 1: the paper's cube samples for paper sets; for calibrated
+                  sets, half uniform on SO(3) and half near the region. The paper reports
+                  94.4-99.4; the shipped paper set 96.6-99.5, the calibrated set 87.7-98.2,
+                  its samples crowding a tighter boundary.
   ASF accept      with --asf: share of the frames within the ASF's hand-made per-channel limits
                   of the joint's bone (every Euler angle of the bone's dof in its range).
   ASF volume      with --asf: share of all rotations within those limits. Read the two beside

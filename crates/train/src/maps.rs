@@ -41,8 +41,9 @@ use std::time::Instant;
     for data much denser or sparser than Human3.6M: a joint whose chosen blur is the first \
     or last of a list says to extend it.")]
 pub struct MapsArgs {
-    /// Mocap data: a directory (searched recursively for .txt, .txt.gz, .csv and .bvh files)
-    /// or a single file. Every file must share one skeleton.
+    /// Mocap data: a directory (searched recursively for .txt, .csv, .bvh and .amc files, each
+    /// optionally gzipped, an .amc with its .asf beside it) or a single file. Every file must
+    /// share one skeleton.
     #[arg(long, value_name = "DIR")]
     pub data: PathBuf,
     /// Folder for the model files JOINT.jlim, replaced whole: the previous set entirely or not

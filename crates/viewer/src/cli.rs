@@ -22,8 +22,8 @@ pub fn clap_exit(e: &clap::Error) -> std::process::ExitCode {
 
 /// Interactive joint-limit validator (paper §4.2, Fig. 8).
 ///
-/// A Human3.6M stick figure whose 14 limited joints turn green (valid) or red (invalid) as you
-/// drag their swing-twist sliders, judged by the learned discriminators or the look-up maps
+/// A stick figure (Human3.6M's, or the skeleton of the limits or of the motion) whose limited
+/// joints turn green (valid) or red (invalid) as you drag their swing-twist sliders, judged by the learned discriminators or the look-up maps
 /// (Eq. 6); pictures of each joint's rotation space; random poses; and a mocap player that
 /// lists the frames with invalid joints.
 #[derive(Parser, Debug, Clone, PartialEq)]
@@ -37,8 +37,8 @@ not judged.\n\nExamples:\n  viewer\n  viewer ../shared/data/h36m/S8/walking_1.tx
 LeftArm --pose LeftArm=0,-120,0\n  viewer --limits h36m/calibrated --judge map\n  viewer --limits joint-limits/paper"
 )]
 pub struct Args {
-    /// A motion to play: Human3.6M or CMU exp-map text (.txt, .txt.gz), BVH, or CMU AMC (its ASF
-    /// beside it).
+    /// A motion to play: Human3.6M or CMU exp-map text (.txt or .csv), BVH, or CMU AMC (its ASF
+    /// beside it); each may be gzipped (.gz).
     pub motion: Option<PathBuf>,
 
     /// Force the format of MOTION, and of motions opened in the viewer (h36m, cmu-expmap, bvh,
