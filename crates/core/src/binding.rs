@@ -217,7 +217,9 @@ pub struct JointVerdict {
 }
 
 impl JointVerdict {
-    /// The verdict: the discriminator's (probability ≥ 0.5) where it ran, else the map's.
+    /// The verdict: the discriminator's (probability ≥ 0.5) where it ran, else the map's. (For
+    /// logits in `(−6·10⁻⁸, 0)`, whose probability rounds to 0.5, this accepts what
+    /// [`Discriminator::is_valid`](crate::Discriminator::is_valid) rejects.)
     #[must_use]
     pub fn is_valid(&self) -> bool {
         self.probability.map_or(self.map_valid, |p| p >= 0.5)

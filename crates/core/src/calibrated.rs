@@ -853,8 +853,9 @@ pub fn check_sigma(s: f32) -> Result<(), CalibrationError> {
 /// counts, their order and `options`.
 ///
 /// # Errors
-/// [`CalibrationError`] for fewer than two subjects, an empty subject, a coverage outside
-/// `(0, 1)` or a missing or out-of-range blur.
+/// [`CalibrationError`] for fewer than two subjects, an empty subject, a coverage or a further
+/// level outside `(0, 1)`, a missing or out-of-range blur, or more than [`MAX_LEVELS`]
+/// distinct coverages.
 pub fn calibrate(subjects: &[SubjectCounts], options: &CalibrationOptions) -> Result<Calibration, CalibrationError> {
     if subjects.len() < 2 {
         return Err(CalibrationError::TooFewSubjects(subjects.len()));

@@ -243,7 +243,10 @@ impl Discriminator {
         single::run(self, st, true)
     }
 
-    /// Whether the rotation is valid (probability ≥ 0.5, i.e. logit ≥ 0).
+    /// Whether the rotation is valid: logit ≥ 0, which is probability ≥ 0.5 but for logits in
+    /// `(−6·10⁻⁸, 0)`, whose `f32` probability rounds to 0.5 (a verdict from
+    /// [`Self::probability`] ≥ 0.5, as [`JointVerdict::is_valid`](crate::JointVerdict::is_valid)
+    /// takes it, accepts them).
     #[must_use]
     #[inline]
     pub fn is_valid(&self, st: SwingTwist) -> bool {

@@ -191,4 +191,18 @@ mod tests {
         assert!(tanh(-3.0) < -0.99 && tanh(f32::NAN).is_nan());
         assert_eq!(sigmoid(0.0), 0.5);
     }
+
+    /// The band the discriminator's docs state: logits in `(−6·10⁻⁸, 0)` have probability 0.5.
+    #[test]
+    fn the_sigmoid_is_one_half_just_below_zero_only() {
+        for fma in [false, true] {
+            let s = |z: f32| if fma { sigmoid_with::<true>(z) } else { sigmoid_with::<false>(z) };
+            for i in 0..100_000 {
+                let t = i as f32 / 100_000.0;
+                assert_eq!(s(-5.9e-8 * t), 0.5, "{fma} {t}");
+                assert!(s(-6.0e-8 - 1e-6 * t) < 0.5, "{fma} {t}");
+                assert!(s(1e-6 * t) >= 0.5, "{fma} {t}");
+            }
+        }
+    }
 }

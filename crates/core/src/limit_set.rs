@@ -129,7 +129,8 @@ impl LimitSet {
     /// (or from another set's files, after deleting that set's manifest).
     ///
     /// # Errors
-    /// [`LimitSetError`] if the folder is missing, cannot be listed, holds no model file or a
+    /// [`LimitSetError`] if the folder is missing or not a folder ([`LimitSetError::NotAFolder`]),
+    /// cannot be listed, holds no model file or a
     /// `.jlim` entry that is not a regular file ([`LimitSetError::NotAModelFile`]),
     /// if its manifest cannot be read ([`LimitSetError::Manifest`]) or its model files do not
     /// match it ([`LimitSetError::Mismatch`]), if a model file fails to load (the error names

@@ -136,8 +136,8 @@ impl SetManifest {
     /// The manifest of a set written by run `run`, of `entries` (sorted here).
     ///
     /// # Panics
-    /// If `run` is empty or holds white space, or an entry's name is not a plain relative
-    /// path ([`Self::from_bytes`] would refuse the text).
+    /// If `run` is empty or holds white space, an entry's name is not a plain relative path,
+    /// or two entries share a name ([`Self::from_bytes`] would refuse the text).
     #[must_use]
     pub fn new(run: &str, mut entries: Vec<ManifestEntry>) -> Self {
         assert!(!run.is_empty() && !run.contains(char::is_whitespace), "run id {run:?}");
@@ -145,6 +145,9 @@ impl SetManifest {
             assert!(check_name(&e.name).is_ok(), "file name {:?}", e.name);
         }
         entries.sort_by(|a, b| a.name.cmp(&b.name));
+        if let Some(w) = entries.windows(2).find(|w| w[0].name == w[1].name) {
+            panic!("file name {:?} listed twice", w[0].name);
+        }
         Self { run: run.to_owned(), entries }
     }
 
@@ -404,6 +407,13 @@ mod tests {
                 ManifestEntry::of("Head.jlim", b"head"),
             ],
         )
+    }
+
+    #[test]
+    #[should_panic(expected = "file name \"Head.jlim\" listed twice")]
+    fn a_manifest_lists_each_file_once() {
+        let _ =
+            SetManifest::new("1-2", vec![ManifestEntry::of("Head.jlim", b"a"), ManifestEntry::of("Head.jlim", b"b")]);
     }
 
     #[test]

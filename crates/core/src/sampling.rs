@@ -1,10 +1,11 @@
 //! Synthetic labelled samples (paper §4.1–4.2) and samplers for evaluation.
 //!
-//! The paper samples `(s1, s2, tau)` uniformly in the cube `[−180°, 180°]³` and labels each
+//! The paper samples `(s1, s2, tau)` uniformly in the cube `[−180°, 180°)³` and labels each
 //! sample with `isValid` (Eq. 6); it keeps 25 % valid / 75 % invalid sets, takes a balanced
 //! 50/50 subset and splits it 70/15/15 into train, validation and test. The cube is not uniform
 //! on SO(3) (swings beyond π alias), so [`uniform_so3`] and [`near_boundary`] serve evaluation,
-//! and draw the training samples of calibrated limits ([`Sampling::Region`]).
+//! and [`uniform_so3`] and [`near_region`] draw the training samples of calibrated limits
+//! ([`Sampling::Region`]).
 //!
 //! Everything is seeded and deterministic: the same seed gives the same samples on every
 //! machine and thread count ([`rng`], [`stream`]).
@@ -37,7 +38,7 @@ pub fn stream(seed: u64, stream: u64) -> SampleRng {
     SampleRng::seed_from_u64(z ^ (z >> 31))
 }
 
-/// A sample uniform in the cube `[−π, π]³` (the paper's synthetic sampling).
+/// A sample uniform in the cube `[−π, π)³` (the paper's synthetic sampling).
 #[must_use]
 pub fn uniform_cube<R: Rng + ?Sized>(rng: &mut R) -> SwingTwist {
     SwingTwist::new(rng.random_range(-PI..PI), rng.random_range(-PI..PI), rng.random_range(-PI..PI))

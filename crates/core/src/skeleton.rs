@@ -288,9 +288,9 @@ impl Skeleton {
         Self { joints }
     }
 
-    /// The CMU 38-joint skeleton of the CMU exp-map files, with CMU's joint names; ten joints
-    /// move with three degrees of freedom (the hips, the spine and neck, the head, the upper
-    /// arms).
+    /// The CMU 38-joint skeleton of the CMU exp-map files, with CMU's joint names; besides the
+    /// root, ten joints move with three degrees of freedom (the hips, the spine and neck, the
+    /// head, the upper arms).
     #[must_use]
     pub fn cmu_expmap() -> Self {
         let joints = CMU_EXPMAP
@@ -430,7 +430,8 @@ impl Skeleton {
 
 /// Largest angle, in degrees, between the twist axis a limit was learned with and the twist
 /// axis of the joint it is bound to. A rotation of the twist axis by α turns every rotation
-/// the limits judge by up to α, so this matches the finest swing grid the limits use (1°).
+/// the limits judge by up to α, so this matches the paper's swing grid (1°; `train` builds grids
+/// down to 0.5°).
 pub const TWIST_AXIS_TOLERANCE_DEG: f32 = 1.0;
 
 /// What learned limits record of the joint they were learned on, so that they are applied

@@ -1,5 +1,5 @@
-//! Biovision hierarchy (BVH): `HIERARCHY` with `ROOT`/`JOINT`/`End Site`, `OFFSET` and
-//! `CHANNELS` in any order, then `MOTION`, `Frames:`, `Frame Time:` and one frame a line.
+//! Biovision hierarchy (BVH): `HIERARCHY` with `ROOT`/`JOINT`/`End Site`, `OFFSET` then
+//! `CHANNELS` in each joint, then `MOTION`, `Frames:`, `Frame Time:` and one frame a line.
 //!
 //! Rotation channels are degrees, each at most 57296° (1000 rad, [`MAX_ROTATION_RAD`]) in
 //! magnitude, and compose in the order listed: `Zrotation Yrotation Xrotation` means

@@ -36,7 +36,8 @@ pub const MAX_FRAMES: u64 = 100_000_000;
 /// The longest rotation vector an exp-map field may hold, and the largest angle of a BVH or
 /// AMC rotation channel, in radians: 1000 (159 turns). Real captures stay within a few π; a
 /// larger angle is not a measurement, one whose square overflows `f32` would give a rotation of
-/// NaNs, and `f32`'s sine of a huge angle has no precision left.
+/// NaNs, and `f32`'s sine of a huge angle has no precision left. Unlike the size caps above, it
+/// is refused as a bad value ([`ReadErrorKind::Syntax`](super::ReadErrorKind::Syntax)).
 pub const MAX_ROTATION_RAD: f32 = 1000.0;
 
 /// Why a line could not be read.

@@ -91,7 +91,8 @@ pub enum ReadErrorKind {
     /// A folder where a mocap file was expected ([`motion_files`] lists a folder's files).
     Folder,
     /// The input passes a per-file cap ([`MAX_LINE_BYTES`], [`MAX_JOINTS`], [`MAX_CHANNELS`],
-    /// [`MAX_FRAMES`], [`MAX_ROTATION_RAD`]); the text names the cap.
+    /// [`MAX_FRAMES`]); the text names the cap. (A rotation past [`MAX_ROTATION_RAD`] is a
+    /// bad value, [`Self::Syntax`].)
     TooLarge(String),
 }
 
