@@ -32,11 +32,11 @@ const char *jl_last_error(void);
 /* Frees limits returned by jl_limits_load; NULL is ignored. */
 void jl_limits_free(JlLimits *limits);
 
-/* The index of the joint called `name` (0 to jl_joint_count - 1), or -1 if there is none or
- * an argument is bad. */
+/* The index of the joint called `name` (0 to jl_joint_count - 1; joints are indexed in the
+ * byte order of their names), or -1 if there is none or an argument is bad. */
 int jl_joint_index(const JlLimits *limits, const char *name);
 
-/* The number of joints, or -1 for a NULL handle. */
+/* The number of joints (at most INT_MAX), or -1 for a NULL handle. */
 int jl_joint_count(const JlLimits *limits);
 
 /* The name of joint `joint` (NUL-terminated, owned by `limits`), or NULL for bad arguments. */

@@ -40,6 +40,9 @@ fn the_c_calls_answer_as_the_rust_ones() {
     // SAFETY: a live handle, NUL-terminated names, 4-float quaternions throughout.
     unsafe {
         assert_eq!(jl_joint_count(h.0), 14);
+        // The header's order: the names' byte order.
+        let names: Vec<&[u8]> = (0..14).map(|i| CStr::from_ptr(jl_joint_name(h.0, i)).to_bytes()).collect();
+        assert!(names.is_sorted(), "{names:?}");
         for (i, m) in set.models().enumerate() {
             let name = CString::new(m.joint()).unwrap();
             assert_eq!(jl_joint_index(h.0, name.as_ptr()), i as c_int);
