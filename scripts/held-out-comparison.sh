@@ -11,7 +11,8 @@
 # - its discriminators (`train table` on the calibrated maps): mean held-out acceptance
 #   (lowest), mean volume, and per fold the points of acceptance they differ from their map by.
 # A last line counts the (fold, joint) pairs whose discriminator accepts within 0.2 points of
-# its map and whose volume is within 15 % of its map's (from the printed two-decimal figures).
+# its map, and those whose volume is within 15 % of its map's, with the range of the volumes
+# against the map's (from the printed two-decimal figures).
 #
 # Usage: scripts/held-out-comparison.sh [H36M_DIR] [OUT_DIR]
 # Defaults: $JOINT_LIMITS_DATA/h36m, else ../shared/data/h36m beside the repository;
@@ -89,7 +90,8 @@ done >"$out/figures.txt"
 # "joint curve USED a1 v1 … a8 v8", "joint calibrated-{map,net}-{accept,volume} X" (the
 # calibrated set with its discriminators). Every joint must have every row in every fold.
 awk -v folds=${#subjects[@]} -v coverage=0.99 '
-  { for (i = 3; i <= NF; i++) if ($i !~ /^[0-9.]+$/) { print "not a number: " $0 > "/dev/stderr"; bad = 1; exit 1 } }
+  { if (NF < 3) { print "no figure: " $0 > "/dev/stderr"; bad = 1; exit 1 }
+    for (i = 3; i <= NF; i++) if ($i !~ /^[0-9.]+$/) { print "not a number: " $0 > "/dev/stderr"; bad = 1; exit 1 } }
   $2 == "paper" { if (!($1 in seen)) { order[++n] = $1; seen[$1] = 1 }
     pa[$1] += $3; pn[$1]++; if (!($1 in plow) || $3 < plow[$1]) plow[$1] = $3 }
   $2 == "paper-volume" { pv[$1] += $3; pvn[$1]++ }
@@ -106,15 +108,18 @@ awk -v folds=${#subjects[@]} -v coverage=0.99 '
       if (pn[j] != folds || pvn[j] != folds || cn[j] != folds) { print j ": not in every fold" > "/dev/stderr"; exit 1 }
       na = 0; nv = 0; nlow = ""; gaps = ""
       for (f = 1; f <= folds; f++) {
-        if (!((j, "calibrated-map-accept", f) in fig && (j, "calibrated-net-accept", f) in fig \
-          && (j, "calibrated-map-volume", f) in fig && (j, "calibrated-net-volume", f) in fig)) {
-          print j ": calibrated figures not in every fold" > "/dev/stderr"; exit 1 }
+        if (seen2[j, "calibrated-map-accept"] != folds || seen2[j, "calibrated-net-accept"] != folds \
+          || seen2[j, "calibrated-map-volume"] != folds || seen2[j, "calibrated-net-volume"] != folds \
+          || fig[j, "calibrated-map-volume", f] <= 0) {
+          print j ": calibrated figures not in every fold, or a map of no volume" > "/dev/stderr"; exit 1 }
         x = fig[j, "calibrated-net-accept", f] + 0; na += x; if (nlow == "" || x < nlow) nlow = x
         nv += fig[j, "calibrated-net-volume", f]
         g = x - fig[j, "calibrated-map-accept", f]; gaps = gaps (f > 1 ? ", " : "") sprintf("%+.2f", g)
         if (g >= -0.2 - 1e-9 && g <= 0.2 + 1e-9) near++
         ratio = fig[j, "calibrated-net-volume", f] / fig[j, "calibrated-map-volume", f]
         if (ratio >= 0.85 && ratio <= 1.15) tight++
+        if (pairs == 0 || ratio < rlow) rlow = ratio
+        if (pairs == 0 || ratio > rhigh) rhigh = ratio
         pairs++
       }
       a = pa[j] / folds
@@ -127,5 +132,5 @@ awk -v folds=${#subjects[@]} -v coverage=0.99 '
       k = used[j]
       printf "| %s | %.2f (%.2f) | %.2f | %s | %.2f (%.2f) | %.2f | %.2f (%.2f) | %.2f | %s |\n", j, a, plow[j], pv[j] / folds, eq, ma[k], clow[j], mv[k], na / folds, nlow, nv / folds, gaps
     }
-    printf "\nThe calibrated discriminators accept within 0.2 points of their map on %d of %d (fold, joint) pairs, at a volume within 15 %% of their map'"'"'s on %d.\n", near, pairs, tight
+    printf "\nThe calibrated discriminators accept within 0.2 points of their map on %d of %d (fold, joint) pairs, at a volume within 15 %% of their map'"'"'s on %d (%+.1f to %+.1f %%).\n", near, pairs, tight, 100 * (rlow - 1), 100 * (rhigh - 1)
   }' "$out/figures.txt"

@@ -218,7 +218,7 @@ pub struct JointVerdict {
 
 impl JointVerdict {
     /// The verdict: the discriminator's (probability ≥ 0.5) where it ran, else the map's. (For
-    /// logits in `(−6·10⁻⁸, 0)`, whose probability rounds to 0.5, this accepts what
+    /// logits from about −2⁻²⁴ up to 0, whose probability rounds to 0.5, this accepts what
     /// [`Discriminator::is_valid`](crate::Discriminator::is_valid) rejects.)
     #[must_use]
     pub fn is_valid(&self) -> bool {

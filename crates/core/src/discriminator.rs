@@ -243,10 +243,10 @@ impl Discriminator {
         single::run(self, st, true)
     }
 
-    /// Whether the rotation is valid: logit ≥ 0, which is probability ≥ 0.5 but for logits in
-    /// `(−6·10⁻⁸, 0)`, whose `f32` probability rounds to 0.5 (a verdict from
-    /// [`Self::probability`] ≥ 0.5, as [`JointVerdict::is_valid`](crate::JointVerdict::is_valid)
-    /// takes it, accepts them).
+    /// Whether the rotation is valid: logit ≥ 0. That is probability ≥ 0.5 but for the logits
+    /// from about −2⁻²⁴ (−5.96·10⁻⁸, to 10⁻⁶ of it) up to 0, whose `f32` probability rounds to
+    /// 0.5: a verdict from [`Self::probability`] ≥ 0.5, as
+    /// [`JointVerdict::is_valid`](crate::JointVerdict::is_valid) takes it, accepts them.
     #[must_use]
     #[inline]
     pub fn is_valid(&self, st: SwingTwist) -> bool {

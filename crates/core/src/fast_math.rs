@@ -192,16 +192,40 @@ mod tests {
         assert_eq!(sigmoid(0.0), 0.5);
     }
 
-    /// The band the discriminator's docs state: logits in `(−6·10⁻⁸, 0)` have probability 0.5.
+    /// The band the discriminator's docs state: the logits below 0 with probability 0.5 are
+    /// those from −2⁻²⁴ (to 10⁻⁶ of it) up.
     #[test]
     fn the_sigmoid_is_one_half_just_below_zero_only() {
         for fma in [false, true] {
             let s = |z: f32| if fma { sigmoid_with::<true>(z) } else { sigmoid_with::<false>(z) };
-            for i in 0..100_000 {
-                let t = i as f32 / 100_000.0;
-                assert_eq!(s(-5.9e-8 * t), 0.5, "{fma} {t}");
-                assert!(s(-6.0e-8 - 1e-6 * t) < 0.5, "{fma} {t}");
-                assert!(s(1e-6 * t) >= 0.5, "{fma} {t}");
+            // The lowest such logit, by bisection on the bits of negative f32s (which order
+            // them by magnitude); the scans below check that the band has no other edge.
+            let (mut inside, mut outside) = ((-1e-30f32).to_bits(), (-1.0f32).to_bits());
+            while outside - inside > 1 {
+                let mid = inside + (outside - inside) / 2;
+                if s(f32::from_bits(mid)) == 0.5 { inside = mid } else { outside = mid }
+            }
+            let edge = f32::from_bits(inside);
+            assert!((f64::from(edge) / -(2f64.powi(-24)) - 1.0).abs() < 1e-6, "{fma} {edge:e}");
+            // Every one of the million f32s on each side of the edge, then steps of 0.01 % on
+            // to −10⁻³⁰ above it and to −1 below it.
+            let mut z = edge;
+            for _ in 0..1_000_000 {
+                assert_eq!(s(z), 0.5, "{fma} {z:e}");
+                z = z.next_up();
+            }
+            while z < -1e-30 {
+                assert_eq!(s(z), 0.5, "{fma} {z:e}");
+                z *= 0.9999;
+            }
+            let mut z = edge.next_down();
+            for _ in 0..1_000_000 {
+                assert!(s(z) < 0.5, "{fma} {z:e}");
+                z = z.next_down();
+            }
+            while z > -1.0 {
+                assert!(s(z) < 0.5, "{fma} {z:e}");
+                z *= 1.0001;
             }
         }
     }

@@ -193,7 +193,7 @@ impl JointModel {
 
     /// Whether `local` is a valid rotation of this joint: [`Self::probability`] ≥ 0.5, computed
     /// without the sigmoid as the logit's sign (see [`Discriminator::is_valid`] for the
-    /// `6·10⁻⁸`-wide band of logits where the two differ).
+    /// band of logits, about 6·10⁻⁸ wide, where the two differ).
     #[must_use]
     #[inline]
     pub fn is_valid(&self, local: Quat) -> bool {

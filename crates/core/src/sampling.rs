@@ -127,7 +127,7 @@ pub fn near_boundary<R: Rng + ?Sized>(map: &LookupMap, rng: &mut R) -> Option<Sw
 /// Where the synthetic samples that train a discriminator are drawn.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum Sampling {
-    /// Uniform in the cube `[−π, π]³`, as the paper (§4.2): for the paper's maps.
+    /// Uniform in the cube `[−π, π)³`, as the paper (§4.2): for the paper's maps.
     Cube,
     /// Half uniform on SO(3), half [`near_region`]: for calibrated limits, whose regions the
     /// cube's samples teach a discriminator too coarsely (the cube oversamples large swings

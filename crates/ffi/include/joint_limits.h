@@ -21,8 +21,8 @@ extern "C" {
 typedef struct JlLimits JlLimits;
 
 /* Loads every .jlim file of the folder `dir` (a non-empty UTF-8 path). A folder written by
- * train holds a manifest.jlset; its files must then be the ones it lists, byte for byte, so a
- * set with one file swapped is refused. NULL on error (see jl_last_error). */
+ * train holds a manifest.jlset; its .jlim files must then be the ones it lists, each of the
+ * length and CRC-32 it records, so a set with one model file swapped is refused. NULL on error (see jl_last_error). */
 JlLimits *jl_limits_load(const char *dir);
 
 /* The message of the last error on this thread ("" if none): valid until the next call that
@@ -49,8 +49,8 @@ const char *jl_joint_name(const JlLimits *limits, int joint);
 float jl_probability(const JlLimits *limits, int joint, const float q_xyzw[4]);
 
 /* 1 if `q_xyzw` is a valid rotation of `joint` (probability >= 0.5, computed as the logit's
- * sign: for logits in (-6e-8, 0), whose float probability rounds to 0.5, it is 0), 0 if not,
- * -1 for bad arguments (as jl_probability). */
+ * sign: for logits from about -2^-24, -5.96e-8, up to 0, whose float probability rounds to
+ * 0.5, it is 0), 0 if not, -1 for bad arguments (as jl_probability). */
 int jl_is_valid(const JlLimits *limits, int joint, const float q_xyzw[4]);
 
 /* The nearest valid rotation to `q_in` under `joint`'s limits (judged as by jl_is_valid) into

@@ -23,9 +23,9 @@ pub fn clap_exit(e: &clap::Error) -> std::process::ExitCode {
 /// Interactive joint-limit validator (paper §4.2, Fig. 8).
 ///
 /// A stick figure (Human3.6M's, or the skeleton of the limits or of the motion) whose limited
-/// joints turn green (valid) or red (invalid) as you drag their swing-twist sliders, judged by the learned discriminators or the look-up maps
-/// (Eq. 6); pictures of each joint's rotation space; random poses; and a mocap player that
-/// lists the frames with invalid joints.
+/// joints turn green (valid) or red (invalid) as you drag their swing-twist sliders, judged by
+/// the learned discriminators or the look-up maps (Eq. 6); pictures of each joint's rotation
+/// space; random poses; and a mocap player that lists the frames with invalid joints.
 #[derive(Parser, Debug, Clone, PartialEq)]
 #[command(
     name = "viewer",

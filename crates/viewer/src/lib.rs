@@ -1,9 +1,10 @@
 //! # viewer
 //!
 //! The interactive validator of the paper (§4.2, §5, Fig. 8): a stick figure (Human3.6M's, or
-//! the skeleton of the limits or of the motion) whose limited joints turn green (valid) or red (invalid) as their swing-twist sliders move, judged
-//! by the learned discriminators or the look-up maps (Eq. 6); pictures of a joint's rotation
-//! space; random poses; and a mocap player that lists the frames with invalid joints.
+//! the skeleton of the limits or of the motion) whose limited joints turn green (valid) or red
+//! (invalid) as their swing-twist sliders move, judged by the learned discriminators or the
+//! look-up maps (Eq. 6); pictures of a joint's rotation space; random poses; and a mocap player
+//! that lists the frames with invalid joints.
 //!
 //! State ([`state`]) is kept apart from drawing ([`ui`], [`figure`]); the camera
 //! ([`camera`]), the judging ([`judge`]), playback ([`playback`]) and the joint-space images
