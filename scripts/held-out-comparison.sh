@@ -98,7 +98,7 @@ awk -v folds=${#subjects[@]} -v coverage=0.99 '
   $2 == "curve" { cn[$1]++; used[$1] = $3; levels = (NF - 3) / 2
     for (k = 1; k <= levels; k++) { ca[$1, k] += $(2 + 2 * k); cv[$1, k] += $(3 + 2 * k) }
     u = $(2 + 2 * $3); if (!($1 in clow) || u < clow[$1]) clow[$1] = u }
-  $2 ~ /^calibrated-/ { f = ++seen2[$1, $2]; fig[$1, $2, f] = $3 }
+  $2 ~ /^calibrated-/ { f = ++rows[$1, $2]; fig[$1, $2, f] = $3 }
   END {
     if (bad) exit 1
     print "| joint | paper discriminator: mean held-out accept % (lowest) | its mean volume % | calibrated map at that mean acceptance: volume % | calibrated map at coverage " coverage ": mean held-out accept % (lowest) | its mean volume % | its discriminator: mean held-out accept % (lowest) | its mean volume % | discriminator − map, accept points per fold |"
@@ -106,12 +106,12 @@ awk -v folds=${#subjects[@]} -v coverage=0.99 '
     for (r = 1; r <= n; r++) {
       j = order[r]
       if (pn[j] != folds || pvn[j] != folds || cn[j] != folds) { print j ": not in every fold" > "/dev/stderr"; exit 1 }
+      if (rows[j, "calibrated-map-accept"] != folds || rows[j, "calibrated-net-accept"] != folds \
+        || rows[j, "calibrated-map-volume"] != folds || rows[j, "calibrated-net-volume"] != folds) {
+        print j ": calibrated figures not in every fold" > "/dev/stderr"; exit 1 }
       na = 0; nv = 0; nlow = ""; gaps = ""
       for (f = 1; f <= folds; f++) {
-        if (seen2[j, "calibrated-map-accept"] != folds || seen2[j, "calibrated-net-accept"] != folds \
-          || seen2[j, "calibrated-map-volume"] != folds || seen2[j, "calibrated-net-volume"] != folds \
-          || fig[j, "calibrated-map-volume", f] <= 0) {
-          print j ": calibrated figures not in every fold, or a map of no volume" > "/dev/stderr"; exit 1 }
+        if (fig[j, "calibrated-map-volume", f] <= 0) { print j ": a map of no volume" > "/dev/stderr"; exit 1 }
         x = fig[j, "calibrated-net-accept", f] + 0; na += x; if (nlow == "" || x < nlow) nlow = x
         nv += fig[j, "calibrated-net-volume", f]
         g = x - fig[j, "calibrated-map-accept", f]; gaps = gaps (f > 1 ? ", " : "") sprintf("%+.2f", g)
