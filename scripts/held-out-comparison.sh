@@ -45,13 +45,15 @@ run() {
 }
 
 # The first markdown table whose header cell 1 is `joint` and has a cell `name`: "joint value"
-# per row. The eval output's second table (the calibrated curve) has no such cell.
+# per row. The eval output's second table (the calibrated curve) has no such cell. Fails,
+# naming the column, when no table has it (a renamed column of `train eval`).
 column() {
   awk -F'|' -v name="$1" '
-    /^\| joint/ { c = 0; for (i = 2; i < NF; i++) { h = $i; gsub(/^ +| +$/, "", h); if (h == name) c = i }; next }
+    /^\| joint/ { c = 0; for (i = 2; i < NF; i++) { h = $i; gsub(/^ +| +$/, "", h); if (h == name) c = i }; found = found || c; next }
     /^\|---/ { next }
     /^\| / && c { j = $2; v = $c; gsub(/ /, "", j); gsub(/ /, "", v); print j, v; next }
-    c && !/^\|/ { exit }'
+    c && !/^\|/ { exit }
+    END { if (!found) { print "train eval printed no column \"" name "\"" > "/dev/stderr"; exit 1 } }'
 }
 
 # The calibrated curve of an eval output: "joint curve USED a1 v1 a2 v2 …" per row, the
