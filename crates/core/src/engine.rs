@@ -477,7 +477,8 @@ impl EngineBinding {
 }
 
 /// The direction of reference joint `k`'s bone in engine joint `e`'s frame: the offset of the
-/// engine child named as the reference's twist child, else the engine joint's end.
+/// engine child named as the reference's twist child, else (no such child, or one of zero
+/// length) the engine joint's end.
 fn engine_bone(
     reference: &Skeleton,
     engine: &EngineSkeleton,
@@ -492,7 +493,11 @@ fn engine_bone(
             engine.joints.iter().position(|j| j.parent == Some(e) && &j.name == name)
         })
     });
-    from_child.map(|c| engine.joints[c].offset).or(engine.joints[e].end).and_then(unit_direction).ok_or_else(missing)
+    // A child of zero length gives no direction: the end is taken then too.
+    from_child
+        .and_then(|c| unit_direction(engine.joints[c].offset))
+        .or_else(|| engine.joints[e].end.and_then(unit_direction))
+        .ok_or_else(missing)
 }
 
 #[cfg(test)]

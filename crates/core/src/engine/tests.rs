@@ -321,7 +321,16 @@ fn engine_skeletons_are_checked_and_missing_joints_named() {
     let err = EngineBinding::new(&set, &s, &EngineSkeleton::new(no_site.clone()).unwrap(), Quat::IDENTITY).unwrap_err();
     assert!(matches!(&err, EngineBindError::MissingBone { joint } if joint == "Head"), "{err}");
     no_site[head].end = Some(Vec3::new(0.0, 115.0, 0.0));
-    assert!(EngineBinding::new(&set, &s, &EngineSkeleton::new(no_site).unwrap(), Quat::IDENTITY).is_ok());
+    let from_end = EngineBinding::new(&set, &s, &EngineSkeleton::new(no_site).unwrap(), Quat::IDENTITY).unwrap();
+    // An end site of zero length gives no direction either: `end` is taken then too.
+    let mut zero_site = full.clone();
+    zero_site[site].offset = Vec3::ZERO;
+    let err =
+        EngineBinding::new(&set, &s, &EngineSkeleton::new(zero_site.clone()).unwrap(), Quat::IDENTITY).unwrap_err();
+    assert!(matches!(&err, EngineBindError::MissingBone { joint } if joint == "Head"), "{err}");
+    zero_site[head].end = Some(Vec3::new(0.0, 115.0, 0.0));
+    let zero = EngineBinding::new(&set, &s, &EngineSkeleton::new(zero_site).unwrap(), Quat::IDENTITY).unwrap();
+    assert_eq!(zero.joint_axes(head), from_end.joint_axes(head));
     // Global rest orientations give the same skeleton as local ones.
     let world = Quat::from_rotation_x(FRAC_PI_2);
     let (engine, _) = re_axed(world, true, 3);
