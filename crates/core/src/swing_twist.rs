@@ -55,7 +55,7 @@ impl fmt::Display for DecomposeError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
             Self::NotFinite(q) => write!(f, "quaternion {q} has a NaN or infinite component"),
-            Self::ZeroLength(q) => write!(f, "quaternion {q} has zero length and names no rotation"),
+            Self::ZeroLength(q) => write!(f, "quaternion {q} is shorter than 1e-10 and names no rotation"),
         }
     }
 }
@@ -317,7 +317,8 @@ pub fn swing_haar_area(s1: f64, s2: f64, w1: f64, w2: f64, n: usize) -> f64 {
 /// The frame in which a joint is decomposed: its local +y is the joint's twist axis `d`
 /// (the direction of the child's rest offset).
 ///
-/// With `a` the shortest-arc rotation from +y to `d` (π about z when `d = −y`), a joint-local
+/// With `a` the shortest-arc rotation from +y to `d` (within 0.08° of −y, `d·ŷ < −1 + 10⁻⁶`:
+/// π about z, then the shortest arc from −y to `d`), a joint-local
 /// rotation `q` reads `q' = a⁻¹ * q * a` in the joint frame. A frame is made only from its
 /// twist axis ([`JointFrame::from_twist_axis`]) and stored as that axis, so `a` is always the
 /// same unit quaternion for the same axis.
@@ -359,6 +360,14 @@ pub(crate) fn unit_direction(v: Vec3) -> Option<Vec3> {
     (v / v.abs().max_element()).try_normalize()
 }
 
+/// The shortest-arc rotation from the unit `from` to the unit `to`, not antiparallel: glam's
+/// `Quat::from_rotation_arc` without its shortcut to the identity for directions within about
+/// 7·10⁻⁴ rad, which would leave such a frame's +y off its axis; the same bits elsewhere.
+fn shortest_arc(from: Vec3, to: Vec3) -> Quat {
+    let c = from.cross(to);
+    Quat::from_xyzw(c.x, c.y, c.z, 1.0 + from.dot(to)).normalize()
+}
+
 impl JointFrame {
     /// The frame whose twist axis is local +y.
     pub const IDENTITY: Self = Self { axis: Vec3::Y, align: Quat::IDENTITY };
@@ -379,10 +388,12 @@ impl JointFrame {
     /// [`Self::from_twist_axis`] of a unit `d`, kept bit for bit (so a frame read back from a
     /// model file equals the one written).
     fn from_unit_axis(d: Vec3) -> Self {
+        // Near −y the arc from +y is ill-conditioned and its roll jumps with the side d leans
+        // to: π about z, then the short arc from −y to d.
         let align = if d.dot(Vec3::Y) < -1.0 + 1e-6 {
-            Quat::from_rotation_z(std::f32::consts::PI)
+            shortest_arc(Vec3::NEG_Y, d) * Quat::from_rotation_z(std::f32::consts::PI)
         } else {
-            Quat::from_rotation_arc(Vec3::Y, d)
+            shortest_arc(Vec3::Y, d)
         };
         Self { axis: d, align }
     }
@@ -550,6 +561,10 @@ mod tests {
             SwingTwist::from_quat(Quat::from_xyzw(0.0, 0.0, 0.0, 0.0), c),
             Err(DecomposeError::ZeroLength(_))
         ));
+        // Not zero, but too short to name a rotation: the message says which.
+        let short = SwingTwist::from_quat(Quat::from_xyzw(0.0, 0.0, 0.0, 3e-11), c).unwrap_err();
+        assert!(matches!(short, DecomposeError::ZeroLength(_)));
+        assert!(short.to_string().ends_with(" is shorter than 1e-10 and names no rotation"), "{short}");
     }
 
     #[test]
@@ -572,8 +587,25 @@ mod tests {
     #[test]
     fn joint_frame_axes() {
         let down = JointFrame::from_twist_axis(Vec3::new(0.0, -442.9, 0.0));
-        assert!(down.align.abs_diff_eq(Quat::from_rotation_z(PI), 1e-6));
+        assert_eq!(down.align, Quat::from_rotation_z(PI));
         assert!(down.twist_axis().abs_diff_eq(-Vec3::Y, 1e-6));
+        assert_eq!(JointFrame::from_twist_axis(Vec3::new(0.0, 7.5, 0.0)).align, Quat::IDENTITY);
+        // Near ±y too, the frame's +y is the axis, and a twist about it stays a twist. Past the
+        // band about −y, `1 + d·ŷ` cancels: 1.4·10⁻⁴ rad at its edge, as glam's arc gives.
+        let near = [1e-6f32, 1e-5, 1e-4, 1e-3, 2e-3].map(|t| (1.0, t, 2e-7));
+        let below =
+            [(1e-6f32, 2e-7), (1e-5, 2e-7), (1e-4, 2e-7), (1e-3, 2e-7), (2e-3, 1.5e-4)].map(|(t, e)| (-1.0, t, e));
+        for (y, tilt, tolerance) in near.into_iter().chain(below) {
+            for k in 0..8 {
+                let phi = k as f32 * PI / 4.0;
+                let d = Vec3::new(tilt.sin() * phi.cos(), y * tilt.cos(), tilt.sin() * phi.sin());
+                let f = JointFrame::from_twist_axis(d);
+                let off = (f.align * Vec3::Y).cross(f.twist_axis()).length();
+                assert!(off < tolerance, "{y} {tilt} {phi}: {off} {f:?}");
+                let st = SwingTwist::from_quat_in_frame(Quat::from_axis_angle(d, 0.7), f, Composition::Intrinsic);
+                assert_close(st.unwrap(), SwingTwist::new(0.0, 0.0, 0.7), tolerance.max(EPS));
+            }
+        }
         let fwd = JointFrame::from_twist_axis(Vec3::new(0.0, 0.0, 162.8));
         assert!(fwd.twist_axis().abs_diff_eq(Vec3::Z, 1e-6));
         // A twist about the bone in the joint frame is a rotation about d in the parent frame.
