@@ -73,9 +73,10 @@
 //! }
 //! let map = builder.build();
 //! // Eq. (6): a rotation seen in the data is valid; a leg swung 150° forward is not.
-//! let seen = SwingTwist::from_quat_in_frame(Quat::from_rotation_x(-0.5), frame, Composition::Intrinsic).unwrap();
+//! let q = Quat::from_rotation_x(-0.5) * Quat::from_rotation_y(0.25);
+//! let seen = SwingTwist::from_quat_in_frame(q, frame, Composition::Intrinsic).unwrap();
 //! let wild = SwingTwist::from_quat_in_frame(Quat::from_rotation_x(-2.6), frame, Composition::Intrinsic).unwrap();
-//! assert!(map.is_occupied(seen.s1, seen.s2));
+//! assert!(map.is_valid(seen));
 //! assert!(!map.is_valid(wild));
 //! ```
 

@@ -297,8 +297,10 @@ impl SetManifest {
     }
 
     /// Compares the model files present at the top of a set folder (their entries, as
-    /// [`ManifestEntry::of`] makes them) with the models this manifest lists; other files are
-    /// not compared.
+    /// [`ManifestEntry::of`] makes them) with the models this manifest lists: every entry of
+    /// `present` must be listed, with its length and CRC-32, and every model listed must be
+    /// present; files the manifest lists that are not models need not be. The caller passes
+    /// only the model files (a folder's `.jlim` files).
     #[must_use]
     pub fn check_models(&self, present: &[ManifestEntry]) -> Vec<SetProblem> {
         let mut problems = Vec::new();

@@ -98,7 +98,8 @@ pub enum Outcome {
     /// judge asked for.
     Projected,
     /// The discriminator was asked for, but no rotation it accepts was found from the map's
-    /// answer; the map's answer is returned (valid by the map, not by the network).
+    /// answer; the map's answer is returned (valid by the map, not by the network): the input
+    /// normalised if the map accepts it.
     MapOnly,
 }
 
@@ -117,7 +118,9 @@ pub struct Projection {
 }
 
 impl Projection {
-    /// Whether the rotation was changed.
+    /// Whether the judge asked for did not accept the input: [`Outcome::Projected`] or
+    /// [`Outcome::MapOnly`]. A `MapOnly` answer counts even where the map accepted the input and
+    /// its rotation is the input normalised, at an angle of 0.
     #[must_use]
     pub fn moved(&self) -> bool {
         self.outcome != Outcome::Unchanged
@@ -127,7 +130,7 @@ impl Projection {
 /// Why a rotation could not be projected.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum ProjectError {
-    /// The quaternion is NaN, infinite or zero and names no rotation.
+    /// The quaternion is NaN, infinite or shorter than 10⁻¹⁰ and names no rotation.
     NotARotation(DecomposeError),
     /// The limits accept no rotation at all (a map without a valid bin).
     EmptyLimits,
@@ -514,7 +517,8 @@ impl JointProjection {
         self.result.map_or(0.0, |p| p.angle)
     }
 
-    /// Whether the joint's rotation was changed.
+    /// Whether the joint was projected and [`Projection::moved`] (a rotation the judge did not
+    /// accept).
     #[must_use]
     pub fn moved(&self) -> bool {
         self.result.is_ok_and(|p| p.moved())
@@ -543,7 +547,7 @@ impl PoseProjection {
         &self.joints
     }
 
-    /// The bound joints that moved.
+    /// The bound joints that moved ([`JointProjection::moved`]).
     pub fn moved(&self) -> impl Iterator<Item = &JointProjection> + '_ {
         self.joints.iter().filter(|j| j.moved())
     }

@@ -224,8 +224,10 @@ impl MotionReader {
     /// content, unless `format` is given.
     ///
     /// # Errors
-    /// [`ReadError`] if the file cannot be opened, the format cannot be told, or its header
-    /// (the BVH hierarchy, the first exp-map line) is malformed; [`ReadErrorKind::Empty`] for
+    /// [`ReadError`] if the file cannot be opened, the format cannot be told (an exp-map
+    /// file's first data line, whose columns are counted, not read), or its header (the BVH
+    /// hierarchy, the AMC's ASF) is malformed; exp-map values are read, and refused, frame by
+    /// frame ([`Self::next_frame`]). [`ReadErrorKind::Empty`] for
     /// an empty file when the format is detected; [`ReadErrorKind::NotRegular`] for a named
     /// pipe, socket or device, which is not opened; [`ReadErrorKind::Folder`] for a folder.
     pub fn open(path: &Path, format: Option<Format>) -> Result<Self, ReadError> {
