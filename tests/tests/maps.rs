@@ -51,7 +51,7 @@ fn maps_on_generated_data() {
     let out = dir.path().join("maps");
     let a = MapsArgs { plot: Some(None), threads: Some(2), ..args(&data, &out) };
     let built = build(&a).unwrap();
-    assert_eq!((built.files, built.frames), (3, 700 + 850 + 1000));
+    assert_eq!((built.files, built.frames, built.replaced_discriminators), (3, 700 + 850 + 1000, 0));
     let names: Vec<&str> = built.models.iter().map(joint_of).collect();
     let mut want = joint_limits::H36M_LIMITED_JOINTS.to_vec();
     let skeleton = Skeleton::h36m();
@@ -93,6 +93,15 @@ fn maps_on_generated_data() {
     let elsewhere = build(&args(&data, &dir.path().join("elsewhere"))).unwrap();
     let moved: Vec<Vec<u8>> = elsewhere.written.iter().map(|p| std::fs::read(p).unwrap()).collect();
     assert!(moved == after, "the output folder changed the model files");
+    // Maps written over a set with discriminators say how many they replaced.
+    let trained = dir.path().join("trained");
+    std::fs::create_dir(&trained).unwrap();
+    for entry in std::fs::read_dir(shipped()).unwrap() {
+        let path = entry.unwrap().path();
+        std::fs::copy(&path, trained.join(path.file_name().unwrap())).unwrap();
+    }
+    assert_eq!(build(&args(&data, &trained)).unwrap().replaced_discriminators, 14);
+    assert_eq!(build(&args(&data, &trained)).unwrap().replaced_discriminators, 0, "maps over maps");
     // A subject asked for that the data does not hold is an error naming it, not dropped.
     let subjects = |s: &[&str]| MapsArgs {
         subjects: s.iter().map(|&s| s.to_owned()).collect(),

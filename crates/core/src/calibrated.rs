@@ -320,7 +320,7 @@ impl fmt::Display for CalibrationError {
                 write!(f, "{n} subject(s): leave-one-subject-out calibration needs at least 2")
             }
             Self::EmptySubject(s) => write!(f, "subject {s} has no frames"),
-            Self::Coverage(c) => write!(f, "coverage {c} is not in (0, 1)"),
+            Self::Coverage(c) => write!(f, "coverage {c} is not in (0, 1): a fraction, such as 0.99 for 99 %"),
             Self::Level(c) => write!(f, "level coverage {c} is not in (0, 1)"),
             Self::TooManyLevels(n) => write!(f, "{n} coverages to keep; a region holds at most {MAX_LEVELS}"),
             Self::NoSigmas => write!(f, "no swing or no twist blur to try: give at least one of each"),

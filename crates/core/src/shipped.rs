@@ -184,15 +184,49 @@ pub struct UnknownLimits {
     pub is_file: bool,
 }
 
+impl UnknownLimits {
+    /// The shipped name (a set's or a method's) within two edits of the value given, ignoring
+    /// case: what a typing slip may have meant.
+    #[must_use]
+    pub fn suggestion(&self) -> Option<&'static str> {
+        let given = self.given.to_lowercase();
+        SETS.iter()
+            .map(ShippedLimits::name)
+            .chain(PREFERRED)
+            .map(|name| (edits(&given, name), name))
+            .filter(|&(d, _)| d <= 2)
+            .min_by_key(|&(d, _)| d)
+            .map(|(_, name)| name)
+    }
+}
+
+/// The edit (Levenshtein) distance between `a` and `b`, in chars.
+fn edits(a: &str, b: &str) -> usize {
+    let b: Vec<char> = b.chars().collect();
+    let mut row: Vec<usize> = (0..=b.len()).collect();
+    for (i, ca) in a.chars().enumerate() {
+        let mut diagonal = row[0];
+        row[0] = i + 1;
+        for (j, &cb) in b.iter().enumerate() {
+            let substitute = diagonal + usize::from(ca != cb);
+            diagonal = row[j + 1];
+            row[j + 1] = substitute.min(row[j] + 1).min(diagonal + 1);
+        }
+    }
+    row[b.len()]
+}
+
 impl fmt::Display for UnknownLimits {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         let names: Vec<&str> = SETS.iter().map(ShippedLimits::name).collect();
         let what = if self.is_file { "is a file, not a folder" } else { "is no such folder" };
+        let hint = self.suggestion().map_or_else(String::new, |s| format!("did you mean {s}? "));
         write!(
             f,
-            "'{}' {what}, nor a shipped set; pass a folder of .jlim files written by `train maps` or `train table`, or a shipped set: {}",
+            "'{}' {what}, nor a shipped set; {hint}pass a folder of .jlim files written by `train maps` or `train table`, a shipped set ({}) or a method alone ({}, for the set of the skeleton judged)",
             self.given,
-            names.join(", ")
+            names.join(", "),
+            PREFERRED.join(", ")
         )
     }
 }
@@ -324,6 +358,22 @@ pub fn default_for(skeleton: &Skeleton) -> Result<(LimitsArg, LimitSet, BoundLim
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn an_unknown_name_is_told_the_shipped_names_and_the_nearest() {
+        let unknown = |s: &str| s.parse::<LimitsArg>().unwrap_err();
+        for (given, meant) in
+            [("calibratd", "calibrated"), ("Paper", "paper"), ("h36m/papr", "h36m/paper"), ("cmu/calib", "")]
+        {
+            let e = unknown(given);
+            assert_eq!(e.suggestion().unwrap_or(""), meant, "{given}");
+            let text = e.to_string();
+            assert!(text.starts_with(&format!("'{given}' is no such folder, nor a shipped set; ")), "{text}");
+            assert_eq!(text.contains(&format!("did you mean {meant}? ")), !meant.is_empty(), "{text}");
+            assert!(text.ends_with("a shipped set (cmu/calibrated, cmu/paper, h36m/calibrated, h36m/paper) or a method alone (paper, calibrated, for the set of the skeleton judged)"), "{text}");
+        }
+        assert_eq!((edits("", "ab"), edits("kitten", "sitting"), edits("abc", "abc")), (2, 3, 0));
+    }
 
     /// The embedded sets are the folders of `assets/`, checked against their manifests where
     /// they have one.

@@ -24,7 +24,8 @@ lowest discriminator probability:
                   ranked by its exact value, so two shown alike may differ in later digits,
                   and only exactly equal values are listed in file and frame order
 Last, the command that opens the worst frame in the viewer with the same limits and judge (it
-selects the first joint outside); for another listed frame, change FILE and N:
+selects the first joint outside), to run in the repository; its paths are absolute. For
+another listed frame, change FILE and N:
   cargo run --release -p viewer -- FILE --frame N --limits NAME [--judge map] [--format F]
 The viewer does not retarget: after an audit with --retarget, open the frames with limits
 learned on the data's skeleton.
@@ -241,12 +242,17 @@ pub fn text(a: &Audit) -> String {
 }
 
 /// The command that opens `frame` of `file` in the viewer, judged and read as the audit judged
-/// and read it.
+/// and read it. Paths are made absolute: `cargo run -p viewer` runs in the repository, which
+/// need not be the folder the audit ran in.
 fn viewer_command(file: &Path, frame: usize, limits: &LimitsArg, judge: Judge, format: Option<Format>) -> String {
+    let absolute = |p: &Path| std::path::absolute(p).unwrap_or_else(|_| p.to_owned()).to_string_lossy().into_owned();
     let judge = if judge == Judge::Map { " --judge map" } else { "" };
     let format = format.map_or_else(String::new, |f| format!(" --format {f}"));
-    let file = shell_word(&file.to_string_lossy());
-    let limits = shell_word(&limits.to_string());
+    let file = shell_word(&absolute(file));
+    let limits = shell_word(&match limits {
+        LimitsArg::Folder(dir) => absolute(dir),
+        named => named.to_string(),
+    });
     joint_limits::shown(&format!(
         "cargo run --release -p viewer -- {file} --frame {frame} --limits {limits}{judge}{format}"
     ))
@@ -278,18 +284,28 @@ mod tests {
     fn the_viewer_command_opens_the_worst_frame_as_the_audit_judged_it() {
         let shipped: LimitsArg = "h36m/calibrated".parse().unwrap();
         assert_eq!(
-            viewer_command(Path::new("../data/S8/walking 1.txt"), 1884, &shipped, Judge::Map, None),
-            "cargo run --release -p viewer -- '../data/S8/walking 1.txt' --frame 1884 --limits h36m/calibrated --judge map"
+            viewer_command(Path::new("/data/S8/walking 1.txt"), 1884, &shipped, Judge::Map, None),
+            "cargo run --release -p viewer -- '/data/S8/walking 1.txt' --frame 1884 --limits h36m/calibrated --judge map"
         );
+        // Relative paths from the folder the audit ran in.
+        let here = std::env::current_dir().unwrap();
+        let take = shell_word(&here.join("-take.txt").display().to_string());
         assert_eq!(
             viewer_command(Path::new("-take.txt"), 3, &shipped, Judge::Discriminator, Some(Format::H36mExpmap)),
-            "cargo run --release -p viewer -- ./-take.txt --frame 3 --limits h36m/calibrated --format h36m"
+            format!("cargo run --release -p viewer -- {take} --frame 3 --limits h36m/calibrated --format h36m")
         );
+        assert_eq!(shell_word("-x"), "./-x", "a word starting with - is not an option");
         assert_eq!(shell_word("=x"), "'=x'", "zsh expands a word starting with =");
-        let folder = LimitsArg::Folder("my limits/it's".into());
+        let folder = LimitsArg::Folder("/my limits/it's".into());
         assert_eq!(
-            viewer_command(Path::new("a.bvh"), 0, &folder, Judge::Discriminator, None),
-            "cargo run --release -p viewer -- a.bvh --frame 0 --limits 'my limits/it'\\''s'"
+            viewer_command(Path::new("/a.bvh"), 0, &folder, Judge::Discriminator, None),
+            "cargo run --release -p viewer -- /a.bvh --frame 0 --limits '/my limits/it'\\''s'"
+        );
+        let relative = LimitsArg::Folder("maps".into());
+        assert!(
+            viewer_command(Path::new("/a.bvh"), 0, &relative, Judge::Discriminator, None)
+                .ends_with(&format!(" --limits {}", shell_word(&here.join("maps").display().to_string()))),
+            "a folder of limits from anywhere"
         );
         let audit = |open_worst: Option<String>| Audit {
             limits: "l".into(),

@@ -711,7 +711,9 @@ fn given_limits(arg: &LimitsArg, heldout: &str) -> Result<Vec<JointModel>> {
     COMPARED
         .iter()
         .map(|(joint, _)| {
-            let m = set.get(joint).with_context(|| format!("--limits {}: no model of {joint}", arg.label()))?;
+            let m = set.get(joint).with_context(|| {
+                format!("--limits {}: no model of {joint}; the comparison takes Human3.6M limits", arg.label())
+            })?;
             if m.discriminator().is_none() {
                 bail!(
                     "--limits {}: {joint} has no discriminator; train one with `train table --maps DIR --out DIR`",
@@ -726,10 +728,12 @@ fn given_limits(arg: &LimitsArg, heldout: &str) -> Result<Vec<JointModel>> {
                 );
             }
             if subjects.iter().any(|s| s == heldout) {
+                let others: Vec<&str> = subjects.iter().map(String::as_str).filter(|s| *s != heldout).collect();
                 bail!(
-                    "--limits {}: {joint} was built from {} including the held-out subject {heldout}; pass limits built without it (`train maps --subjects S1,S5,S6,S7`, then `train table`), or another --heldout",
+                    "--limits {}: {joint} was built from {} including the held-out subject {heldout}; pass limits built without it (`train maps --subjects {}`, then `train table`), or a --heldout subject they do not include",
                     arg.label(),
-                    subjects.join(", ")
+                    subjects.join(", "),
+                    if others.is_empty() { "OTHERS".to_owned() } else { others.join(",") }
                 );
             }
             Ok(m.clone())
@@ -753,6 +757,12 @@ pub fn compare(args: &CompareArgs) -> Result<Comparison> {
         bail!("--subjects {} includes the held-out subject {}", args.subjects.join(","), args.heldout);
     }
     let model_dir = args.model_dir();
+    if model_dir.is_file() {
+        bail!(
+            "--model {}: a file, not a folder; pass the folder holding {MODEL_FILE}, {STATIC_POSE_FILE} and {TESTING_SET_FILE}",
+            shown_path(&model_dir)
+        );
+    }
     for file in [MODEL_FILE, STATIC_POSE_FILE, TESTING_SET_FILE] {
         // Only whether it is there: a folder or device in its place is the reader's error.
         if !model_dir.join(file).exists() {
@@ -1069,6 +1079,34 @@ mod tests {
         assert!(!twist_moves_bone("LeftArm", Bone::LeftUpperArm));
         assert!(!twist_moves_bone("RightUpLeg", Bone::RightThigh));
         assert!(twist_moves_bone("LeftShoulder", Bone::LeftUpperArm));
+    }
+
+    #[test]
+    fn limits_that_saw_the_held_out_subject_are_refused_with_a_command_without_it() {
+        let shipped = LimitsArg::shipped("h36m/paper").unwrap();
+        let e = given_limits(&shipped, "S8").unwrap_err().to_string();
+        assert!(
+            e.contains(
+                "including the held-out subject S8; pass limits built without it (`train maps --subjects S1,S5,S6,S7`"
+            ),
+            "{e}"
+        );
+        let e = given_limits(&shipped, "S1").unwrap_err().to_string();
+        assert!(e.contains("(`train maps --subjects S5,S6,S7,S8`"), "{e}");
+        let cmu = LimitsArg::shipped("cmu/paper").unwrap();
+        let e = given_limits(&cmu, "S8").unwrap_err().to_string();
+        assert!(e.ends_with("; the comparison takes Human3.6M limits"), "{e}");
+    }
+
+    #[test]
+    fn a_file_given_for_the_release_folder_is_named_as_a_file() {
+        let file = Path::new(env!("CARGO_MANIFEST_DIR")).join("Cargo.toml");
+        let args = CompareArgs { model: Some(file.clone()), ..CompareArgs::new() };
+        let e = compare(&args).unwrap_err().to_string();
+        assert!(
+            e.starts_with(&format!("--model {}: a file, not a folder; pass the folder holding ", file.display())),
+            "{e}"
+        );
     }
 
     #[test]

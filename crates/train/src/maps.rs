@@ -12,7 +12,7 @@ use crate::data::{self, MapBuild};
 use crate::{plot, progress};
 use anyhow::{Context, Result, bail};
 use joint_limits::{
-    CalibrationOptions, Format, Grid, JointModel, LimitsMode, LookupMap, Provenance, SetWriter, shown_path,
+    CalibrationOptions, Format, Grid, JointModel, LimitSet, LimitsMode, LookupMap, Provenance, SetWriter, shown_path,
 };
 use rayon::prelude::*;
 use std::fmt::Write as _;
@@ -37,9 +37,11 @@ use std::time::Instant;
     %, those regions' share of SO(3); volume %, the final region's, built from every fold.\n\n\
     Choosing --coverage: 0.99 (the default) for a pose estimator that must not refuse real \
     people; 0.95 for synthesis that must not produce odd poses, at about half the volume on \
-    the wide joints (`train eval` prints the whole curve). The blur lists need changing only \
-    for data much denser or sparser than Human3.6M: a joint whose chosen blur is the first \
-    or last of a list says to extend it.")]
+    the wide joints (`train eval` prints the whole curve). A joint whose chosen blur is the \
+    first or last of a list says so, naming the option to extend. On all of Human3.6M, 9 of \
+    the 14 joints say so with the default lists, which trade a few percent of volume for \
+    build time (wider lists were tried there); extend a list for data much denser or \
+    sparser than Human3.6M, or where that volume is worth a longer build.")]
 pub struct MapsArgs {
     /// Mocap data: a directory (searched recursively for .txt, .csv, .bvh and .amc files, each
     /// optionally gzipped, an .amc with its .asf beside it) or a single file. Every file must
@@ -47,9 +49,9 @@ pub struct MapsArgs {
     #[arg(long, value_name = "DIR")]
     pub data: PathBuf,
     /// Folder for the model files JOINT.jlim, replaced whole: the previous set entirely or not
-    /// at all, even if the run is stopped; it may only hold a set written by train [default:
-    /// joint-limits/MODE in the current folder]. Use assets/h36m/paper only to update the
-    /// shipped maps.
+    /// at all, even if the run is stopped, its discriminators too (the run says how many); it
+    /// may only hold a set written by train [default: joint-limits/MODE in the current
+    /// folder]. Use assets/h36m/paper only to update the shipped maps.
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
     /// Swing bin edge of paper maps in degrees, from 0.5 to 90 [default: 1, the paper's]. The
@@ -228,6 +230,8 @@ pub struct MapsOutput {
     pub files: usize,
     /// Bytes read from disk.
     pub bytes: u64,
+    /// How many discriminators the set replaced held (it now holds maps only).
+    pub replaced_discriminators: usize,
 }
 
 /// The command line that rebuilds these maps, for provenance: what was read and how, not
@@ -413,7 +417,10 @@ fn build_in_pool(args: &MapsArgs) -> Result<MapsOutput> {
     // The folders are taken before the work, so that one that cannot be replaced (or that
     // another run is writing) is refused now rather than after the data is read.
     let pictures = Pictures::of(args, &out)?;
-    let set = SetWriter::create(&out)?;
+    let set = SetWriter::create(&out).context("--out")?;
+    // Counted before the set is replaced, to say what `train table` would have to retrain.
+    let replaced_discriminators =
+        LimitSet::load(&out).map_or(0, |s| s.models().filter(|m| m.discriminator().is_some()).count());
     let sink = pictures.as_ref().map(|p| match p {
         Pictures::InSet(prefix) => PictureSink::Set { set: &set, prefix },
         Pictures::Apart(dir) => PictureSink::Apart { dir, drawn: std::sync::Mutex::new(Vec::new()) },
@@ -476,7 +483,13 @@ fn build_in_pool(args: &MapsArgs) -> Result<MapsOutput> {
         let per_joint = if args.limits == LimitsMode::Calibrated { 3 } else { 2 };
         crate::note!("wrote {} pictures to {}", per_joint * models.len(), shown_path(&dir));
     }
-    Ok(MapsOutput { models, written, frames, files: files.len(), bytes })
+    if replaced_discriminators > 0 {
+        let out = shown_path(&out);
+        crate::note!(
+            "the set replaced held {replaced_discriminators} discriminators; this one holds maps only: train them with `train table --maps {out} --out {out}`"
+        );
+    }
+    Ok(MapsOutput { models, written, frames, files: files.len(), bytes, replaced_discriminators })
 }
 
 /// Draws both pictures of every model into `sink`.
@@ -588,6 +601,7 @@ mod tests {
             ("--coverage", "1", "coverage 1 is not in (0, 1)"),
             ("--coverage", "-0.5", "coverage -0.5 is not in (0, 1)"),
             ("--coverage", "NaN", "coverage NaN is not in (0, 1)"),
+            ("--coverage", "99", "coverage 99 is not in (0, 1): a fraction, such as 0.99 for 99 %"),
             ("--coverage", "x", "'x' is not a number, such as 0.99"),
         ] {
             let e = Cli::try_parse_from(["maps", "--data", "d", option, bad]).err().unwrap().to_string();

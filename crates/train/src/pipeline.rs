@@ -418,6 +418,9 @@ pub fn source_models(data: Option<&Path>, maps: Option<&LimitsArg>, joint: Optio
     } else {
         let arg = maps.cloned().unwrap_or_else(shipped_maps);
         let set: LimitSet = arg.load()?;
+        // A folder of the name is taken before a shipped set: say which.
+        let kind = if matches!(arg, LimitsArg::Folder(_)) { "the folder " } else { "" };
+        crate::note!("learning from the maps of {kind}{}", arg.label());
         (set.models().cloned().collect(), arg.label())
     };
     if let Some(j) = joint {
@@ -603,7 +606,7 @@ pub fn run_joint(args: &PipelineArgs) -> Result<()> {
     // be kept, or holds another kind of limits, is refused before the training.
     let pool = pool(args.learn.threads)?;
     let models = pool.install(|| source_models(args.learn.data.as_deref(), args.learn.maps.as_ref(), Some(joint)))?;
-    let set = SetWriter::create(args.learn.out_dir())?;
+    let set = SetWriter::create(args.learn.out_dir()).context("--out")?;
     let carried = set.carry_existing(&[file.as_str()])?;
     check_joins(&set, &carried, &models[0])?;
     let results = pool.install(|| learn_all(&args.learn, &models, &command, &set))?;
@@ -656,7 +659,7 @@ pub fn run_table(args: &TableArgs) -> Result<()> {
     let command = command_line(&args.learn, None);
     let threads = args.learn.threads;
     let pool = pool(threads)?;
-    let set = SetWriter::create(args.learn.out_dir())?;
+    let set = SetWriter::create(args.learn.out_dir()).context("--out")?;
     let results = pool.install(|| -> Result<_> {
         let models = source_models(args.learn.data.as_deref(), args.learn.maps.as_ref(), None)?;
         learn_all(&args.learn, &models, &command, &set)

@@ -39,10 +39,11 @@ pub struct JudgedData {
     #[arg(long)]
     pub format: Option<Format>,
     /// Judge the joints the data's skeleton shares with SKELETON (h36m, cmu-expmap: the hips
-    /// and shoulders), and let limits learned on SKELETON judge them: those limits see every
-    /// frame retargeted into SKELETON's joint frames (rest poses aligned by bone and knee or
-    /// elbow hinge; the crate's `Retarget` documents the assumptions). The data must be in the
-    /// other built-in skeleton.
+    /// and shoulders, LeftUpLeg, RightUpLeg, LeftArm and RightArm; not the clavicles,
+    /// LeftShoulder and RightShoulder), and let limits learned on SKELETON judge them: those
+    /// limits see every frame retargeted into SKELETON's joint frames (rest poses aligned by
+    /// bone and knee or elbow hinge; the crate's `Retarget` documents the assumptions). The
+    /// data must be in the other built-in skeleton.
     #[arg(long, value_name = "SKELETON")]
     pub retarget: Option<KnownSkeleton>,
 }
