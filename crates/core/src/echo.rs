@@ -90,9 +90,48 @@ pub fn counted(n: usize, noun: &str) -> String {
     if n == 1 { format!("1 {noun}") } else { format!("{n} {noun}s") }
 }
 
+/// The name of `names` within two edits (Levenshtein, in chars) of `given`, ignoring case,
+/// the nearest first: what a typing slip may have meant, for a "did you mean" hint.
+#[must_use]
+pub fn nearest<'a>(given: &str, names: impl IntoIterator<Item = &'a str>) -> Option<&'a str> {
+    let given = given.to_lowercase();
+    names
+        .into_iter()
+        .map(|name| (edits(&given, &name.to_lowercase()), name))
+        .filter(|&(d, _)| d <= 2)
+        .min_by_key(|&(d, _)| d)
+        .map(|(_, name)| name)
+}
+
+/// The edit (Levenshtein) distance between `a` and `b`, in chars.
+fn edits(a: &str, b: &str) -> usize {
+    let b: Vec<char> = b.chars().collect();
+    let mut row: Vec<usize> = (0..=b.len()).collect();
+    for (i, ca) in a.chars().enumerate() {
+        let mut diagonal = row[0];
+        row[0] = i + 1;
+        for (j, &cb) in b.iter().enumerate() {
+            let substitute = diagonal + usize::from(ca != cb);
+            diagonal = row[j + 1];
+            row[j + 1] = substitute.min(row[j] + 1).min(diagonal + 1);
+        }
+    }
+    row[b.len()]
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_nearest_name_is_within_two_edits_ignoring_case() {
+        assert_eq!((edits("", "ab"), edits("kitten", "sitting"), edits("abc", "abc")), (2, 3, 0));
+        let names = ["RightUpLeg", "RightArm", "Head"];
+        assert_eq!(nearest("rightupleg", names), Some("RightUpLeg"));
+        assert_eq!(nearest("RightArn", names), Some("RightArm"));
+        assert_eq!(nearest("Hed", names), Some("Head"));
+        assert_eq!(nearest("Neck", names), None);
+    }
 
     #[test]
     fn echo_cuts_long_input_and_escapes_control_and_invalid_bytes() {

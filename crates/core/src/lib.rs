@@ -124,7 +124,7 @@ pub use calibrated::{
 pub use discriminator::{
     Activation, Discriminator, DiscriminatorError, DiscriminatorWeights, MAX_DISCRIMINATOR_MAGNITUDE,
 };
-pub use echo::{ECHO_CHARS, Shown, counted, echo, shown, shown_path};
+pub use echo::{ECHO_CHARS, Shown, counted, echo, nearest, shown, shown_path};
 pub use engine::{EngineBindError, EngineBinding, EngineJoint, EngineProjection, EngineSkeleton};
 pub use limit_set::{LimitSet, LimitSetError, LimitSource, MODEL_EXTENSION};
 pub use limits::{JointModel, Metrics, Provenance};

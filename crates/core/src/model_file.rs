@@ -437,7 +437,8 @@ mod tests {
             skeleton.joint_frame(j).twist_axis().to_array().iter().flat_map(|v| v.to_le_bytes()).collect();
         let at = payload.windows(12).position(|w| w == axis).expect("the axis in the payload");
         let path = Path::new("m.jlim");
-        for bad in [[0.0, 0.0, -3.6e16], [0.0, 0.5, 0.0], [f32::NAN, 1.0, 0.0]] {
+        // 10⁻⁴ short of −y was once taken, and gave the frame of +y.
+        for bad in [[0.0, 0.0, -3.6e16], [0.0, 0.5, 0.0], [f32::NAN, 1.0, 0.0], [0.0, -0.9999, 0.0]] {
             let mut p = payload.clone();
             let bytes: Vec<u8> = bad.iter().flat_map(|v: &f32| v.to_le_bytes()).collect();
             p[at..at + 12].copy_from_slice(&bytes);

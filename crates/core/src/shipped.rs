@@ -185,35 +185,23 @@ pub struct UnknownLimits {
 }
 
 impl UnknownLimits {
-    /// The shipped name (a set's or a method's) within two edits of the value given, ignoring
-    /// case: what a typing slip may have meant.
+    /// The shipped name, a set's or a method's, that a typing slip may have meant
+    /// ([`crate::nearest`]).
     #[must_use]
     pub fn suggestion(&self) -> Option<&'static str> {
-        let given = self.given.to_lowercase();
-        SETS.iter()
-            .map(ShippedLimits::name)
-            .chain(PREFERRED)
-            .map(|name| (edits(&given, name), name))
-            .filter(|&(d, _)| d <= 2)
-            .min_by_key(|&(d, _)| d)
-            .map(|(_, name)| name)
+        crate::nearest(&self.given, SETS.iter().map(ShippedLimits::name).chain(methods()))
     }
 }
 
-/// The edit (Levenshtein) distance between `a` and `b`, in chars.
-fn edits(a: &str, b: &str) -> usize {
-    let b: Vec<char> = b.chars().collect();
-    let mut row: Vec<usize> = (0..=b.len()).collect();
-    for (i, ca) in a.chars().enumerate() {
-        let mut diagonal = row[0];
-        row[0] = i + 1;
-        for (j, &cb) in b.iter().enumerate() {
-            let substitute = diagonal + usize::from(ca != cb);
-            diagonal = row[j + 1];
-            row[j + 1] = substitute.min(row[j] + 1).min(diagonal + 1);
+/// The methods of the shipped sets, each once, in the sets' (name) order.
+fn methods() -> Vec<&'static str> {
+    let mut methods: Vec<&'static str> = Vec::new();
+    for set in SETS {
+        if !methods.contains(&set.method()) {
+            methods.push(set.method());
         }
     }
-    row[b.len()]
+    methods
 }
 
 impl fmt::Display for UnknownLimits {
@@ -223,10 +211,10 @@ impl fmt::Display for UnknownLimits {
         let hint = self.suggestion().map_or_else(String::new, |s| format!("did you mean {s}? "));
         write!(
             f,
-            "'{}' {what}, nor a shipped set; {hint}pass a folder of .jlim files written by `train maps` or `train table`, a shipped set ({}) or a method alone ({}, for the set of the skeleton judged)",
+            "'{}' {what}, nor a shipped set; {hint}pass a folder of .jlim files written by `train maps` or `train table`, a shipped set ({}) or a method alone ({}: that method's set of the skeleton judged)",
             self.given,
             names.join(", "),
-            PREFERRED.join(", ")
+            methods().join(", ")
         )
     }
 }
@@ -370,9 +358,8 @@ mod tests {
             let text = e.to_string();
             assert!(text.starts_with(&format!("'{given}' is no such folder, nor a shipped set; ")), "{text}");
             assert_eq!(text.contains(&format!("did you mean {meant}? ")), !meant.is_empty(), "{text}");
-            assert!(text.ends_with("a shipped set (cmu/calibrated, cmu/paper, h36m/calibrated, h36m/paper) or a method alone (paper, calibrated, for the set of the skeleton judged)"), "{text}");
+            assert!(text.ends_with("a shipped set (cmu/calibrated, cmu/paper, h36m/calibrated, h36m/paper) or a method alone (calibrated, paper: that method's set of the skeleton judged)"), "{text}");
         }
-        assert_eq!((edits("", "ab"), edits("kitten", "sitting"), edits("abc", "abc")), (2, 3, 0));
     }
 
     /// The embedded sets are the folders of `assets/`, checked against their manifests where

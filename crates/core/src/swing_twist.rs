@@ -339,8 +339,12 @@ impl serde::Serialize for JointFrame {
 impl<'de> serde::Deserialize<'de> for JointFrame {
     fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
         let axis = Vec3::from_array(<[f32; 3]>::deserialize(d)?);
-        if !axis.is_finite() || (axis.length() - 1.0).abs() > 1e-4 {
-            return Err(crate::model_file::invalid(format!("twist axis {axis} is not a finite unit vector")));
+        // As unit as `f32` normalises (within a few 10⁻⁷): the frame's rotation is made for a unit
+        // axis, and one 10⁻⁴ short of −y would turn +y the other way.
+        if !axis.is_finite() || (axis.length() - 1.0).abs() > 1e-6 {
+            return Err(crate::model_file::invalid(format!(
+                "twist axis {axis} is not a finite unit vector (length within 1e-6 of 1)"
+            )));
         }
         Ok(Self::from_unit_axis(axis))
     }

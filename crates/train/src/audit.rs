@@ -6,6 +6,7 @@
 //! a data set can be cleaned.
 
 use crate::scan::{JudgedData, LimitsArg, Scan, WorstFrame};
+use crate::{absolute, shell_word};
 use anyhow::{Result, bail};
 use joint_limits::{Format, Judge};
 use std::path::{Path, PathBuf};
@@ -245,27 +246,17 @@ pub fn text(a: &Audit) -> String {
 /// and read it. Paths are made absolute: `cargo run -p viewer` runs in the repository, which
 /// need not be the folder the audit ran in.
 fn viewer_command(file: &Path, frame: usize, limits: &LimitsArg, judge: Judge, format: Option<Format>) -> String {
-    let absolute = |p: &Path| std::path::absolute(p).unwrap_or_else(|_| p.to_owned()).to_string_lossy().into_owned();
     let judge = if judge == Judge::Map { " --judge map" } else { "" };
     let format = format.map_or_else(String::new, |f| format!(" --format {f}"));
-    let file = shell_word(&absolute(file));
+    let file = shell_word(&absolute(file).to_string_lossy());
     let limits = shell_word(&match limits {
-        LimitsArg::Folder(dir) => absolute(dir),
+        LimitsArg::Folder(dir) => absolute(dir).to_string_lossy().into_owned(),
         named => named.to_string(),
     });
     joint_limits::shown(&format!(
         "cargo run --release -p viewer -- {file} --frame {frame} --limits {limits}{judge}{format}"
     ))
     .to_string()
-}
-
-/// `s` as one word of a POSIX shell command: as it is if it holds only characters no shell
-/// (zsh included) reads specially, else in single quotes; a relative path starting with `-`
-/// gets `./` first, so that it is not read as an option.
-fn shell_word(s: &str) -> String {
-    let s = if s.starts_with('-') { format!("./{s}") } else { s.to_owned() };
-    let plain = !s.is_empty() && s.chars().all(|c| c.is_ascii_alphanumeric() || "_-./+,:@%".contains(c));
-    if plain { s } else { format!("'{}'", s.replace('\'', "'\\''")) }
 }
 
 /// A probability as the worst-frames table shows it: three decimals, or three significant

@@ -708,12 +708,16 @@ fn build_limits(args: &CompareArgs, data: &Path, files: &[PathBuf]) -> Result<Ve
 /// been built without the held-out subject.
 fn given_limits(arg: &LimitsArg, heldout: &str) -> Result<Vec<JointModel>> {
     let set = arg.load()?;
+    if let Err(e) = set.bind(&Skeleton::h36m()) {
+        bail!(
+            "--limits {}: the comparison takes Human3.6M limits, and these do not fit its skeleton: {e}",
+            arg.label()
+        );
+    }
     COMPARED
         .iter()
         .map(|(joint, _)| {
-            let m = set.get(joint).with_context(|| {
-                format!("--limits {}: no model of {joint}; the comparison takes Human3.6M limits", arg.label())
-            })?;
+            let m = set.get(joint).with_context(|| format!("--limits {}: no model of {joint}", arg.label()))?;
             if m.discriminator().is_none() {
                 bail!(
                     "--limits {}: {joint} has no discriminator; train one with `train table --maps DIR --out DIR`",
@@ -733,7 +737,11 @@ fn given_limits(arg: &LimitsArg, heldout: &str) -> Result<Vec<JointModel>> {
                     "--limits {}: {joint} was built from {} including the held-out subject {heldout}; pass limits built without it (`train maps --subjects {}`, then `train table`), or a --heldout subject they do not include",
                     arg.label(),
                     subjects.join(", "),
-                    if others.is_empty() { "OTHERS".to_owned() } else { others.join(",") }
+                    if others.is_empty() {
+                        TRAINING_SUBJECTS.iter().filter(|s| **s != heldout).copied().collect::<Vec<_>>().join(",")
+                    } else {
+                        others.join(",")
+                    }
                 );
             }
             Ok(m.clone())
@@ -758,8 +766,9 @@ pub fn compare(args: &CompareArgs) -> Result<Comparison> {
     }
     let model_dir = args.model_dir();
     if model_dir.is_file() {
+        let given = if args.model.is_some() { "--model " } else { "the release folder " };
         bail!(
-            "--model {}: a file, not a folder; pass the folder holding {MODEL_FILE}, {STATIC_POSE_FILE} and {TESTING_SET_FILE}",
+            "{given}{}: a file, not a folder; pass the folder holding {MODEL_FILE}, {STATIC_POSE_FILE} and {TESTING_SET_FILE}",
             shown_path(&model_dir)
         );
     }
@@ -779,7 +788,7 @@ pub fn compare(args: &CompareArgs) -> Result<Comparison> {
         crate::plot::check_picture_folder("--plot", dir)?;
         crate::plot::check_targets(dir, COMPARED.map(|(joint, _)| picture_name(joint)).iter().map(String::as_str))?;
     }
-    let set = args.out.as_ref().map(joint_limits::SetWriter::create).transpose()?;
+    let set = args.out.as_ref().map(joint_limits::SetWriter::create).transpose().context("--out")?;
     if let (Some(set), Some(dir)) = (&set, &args.plot)
         && crate::plot::resolved(dir)?.starts_with(crate::plot::resolved(set.target())?)
     {
@@ -1095,7 +1104,12 @@ mod tests {
         assert!(e.contains("(`train maps --subjects S5,S6,S7,S8`"), "{e}");
         let cmu = LimitsArg::shipped("cmu/paper").unwrap();
         let e = given_limits(&cmu, "S8").unwrap_err().to_string();
-        assert!(e.ends_with("; the comparison takes Human3.6M limits"), "{e}");
+        assert!(
+            e.starts_with(
+                "--limits shipped cmu/paper: the comparison takes Human3.6M limits, and these do not fit its skeleton: "
+            ),
+            "{e}"
+        );
     }
 
     #[test]

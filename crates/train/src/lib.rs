@@ -90,6 +90,23 @@ pub fn commit_set(set: joint_limits::SetWriter) -> anyhow::Result<joint_limits::
     Ok(written)
 }
 
+/// `path` made absolute from the current folder (`..` kept, nothing resolved), or as given
+/// if that fails (an empty path).
+#[must_use]
+pub fn absolute(path: &std::path::Path) -> std::path::PathBuf {
+    std::path::absolute(path).unwrap_or_else(|_| path.to_owned())
+}
+
+/// `s` as one word of a POSIX shell command: as it is if it holds only characters no shell
+/// (zsh included) reads specially, else in single quotes; a relative path starting with `-`
+/// gets `./` first, so that it is not read as an option.
+#[must_use]
+pub fn shell_word(s: &str) -> String {
+    let s = if s.starts_with('-') { format!("./{s}") } else { s.to_owned() };
+    let plain = !s.is_empty() && s.chars().all(|c| c.is_ascii_alphanumeric() || "_-./+,:@%".contains(c));
+    if plain { s } else { format!("'{}'", s.replace('\'', "'\\''")) }
+}
+
 /// The most worker threads `--threads` takes: more than any machine this runs on has cores,
 /// and few enough that a typing slip cannot exhaust the system's threads.
 pub const MAX_THREADS: u64 = 256;

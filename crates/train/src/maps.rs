@@ -392,7 +392,7 @@ impl PictureSink<'_> {
     fn dir(&self) -> PathBuf {
         match self {
             Self::Set { set, prefix } => set.final_path(prefix.trim_end_matches('/')),
-            Self::Apart { dir, .. } => std::path::absolute(dir).unwrap_or_else(|_| dir.to_path_buf()),
+            Self::Apart { dir, .. } => crate::absolute(dir),
         }
     }
 
@@ -477,16 +477,18 @@ fn build_in_pool(args: &MapsArgs) -> Result<MapsOutput> {
         files.len(),
         bytes as f64 / 1e6,
         written.len(),
-        shown_path(&std::path::absolute(&out).unwrap_or(out.clone()))
+        shown_path(&crate::absolute(&out))
     );
     if let Some(dir) = dir {
         let per_joint = if args.limits == LimitsMode::Calibrated { 3 } else { 2 };
         crate::note!("wrote {} pictures to {}", per_joint * models.len(), shown_path(&dir));
     }
     if replaced_discriminators > 0 {
-        let out = shown_path(&out);
+        let out = crate::shell_word(&out.to_string_lossy());
+        let out = joint_limits::shown(&out);
         crate::note!(
-            "the set replaced held {replaced_discriminators} discriminators; this one holds maps only: train them with `train table --maps {out} --out {out}`"
+            "the set replaced held {}; this one holds maps only: train them with `train table --maps {out} --out {out}`",
+            joint_limits::counted(replaced_discriminators, "discriminator")
         );
     }
     Ok(MapsOutput { models, written, frames, files: files.len(), bytes, replaced_discriminators })

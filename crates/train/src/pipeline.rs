@@ -438,10 +438,8 @@ pub fn source_models(data: Option<&Path>, maps: Option<&LimitsArg>, joint: Optio
 /// name it may have meant.
 pub fn no_map_of<'a>(source: &str, joint: &str, joints: impl Iterator<Item = &'a str>) -> anyhow::Error {
     let names: Vec<&str> = joints.collect();
-    let hint = names
-        .iter()
-        .find(|n| n.eq_ignore_ascii_case(joint))
-        .map_or_else(String::new, |n| format!("did you mean {n}? "));
+    let hint =
+        joint_limits::nearest(joint, names.iter().copied()).map_or_else(String::new, |n| format!("did you mean {n}? "));
     anyhow::anyhow!("{source}: no map of joint '{joint}'; {hint}its joints are: {}", names.join(", "))
 }
 
