@@ -22,7 +22,8 @@ typedef struct JlLimits JlLimits;
 
 /* Loads every .jlim file of the folder `dir` (a non-empty UTF-8 path). A folder written by
  * train holds a manifest.jlset; its .jlim files must then be the ones it lists, each of the
- * length and CRC-32 it records, so a set with one model file swapped is refused. NULL on error (see jl_last_error). */
+ * length and CRC-32 it records, so a set with one model file swapped is refused. NULL on
+ * error (see jl_last_error). */
 JlLimits *jl_limits_load(const char *dir);
 
 /* The message of the last error on this thread ("" if none): valid until the next call that
@@ -56,10 +57,10 @@ int jl_is_valid(const JlLimits *limits, int joint, const float q_xyzw[4]);
 /* The nearest valid rotation to `q_in` under `joint`'s limits (judged as by jl_is_valid) into
  * `q_out` (unit length, in q_in's hemisphere; when q_in was valid, q_in itself, of its own
  * length; q_out may equal q_in), and the geodesic angle moved in radians into `*moved_rad` (if
- * moved_rad is not NULL; 0 when q_in was valid). Returns 0 on success; 1 if no rotation the discriminator accepts was
- * found near the look-up map's answer, which is returned instead (valid by the map); -1 for
- * bad arguments (as jl_probability, or a NULL q_out); -2 if the joint's limits accept no
- * rotation. */
+ * moved_rad is not NULL; 0 when q_in was valid). Returns 0 on success; 1 if no rotation the
+ * discriminator accepts was found near the look-up map's answer, which is returned instead
+ * (valid by the map); -1 for bad arguments (as jl_probability, or a NULL q_out); -2 if the
+ * joint's limits accept no rotation. */
 int jl_project(const JlLimits *limits, int joint, const float q_in[4], float q_out[4], float *moved_rad);
 
 #ifdef __cplusplus

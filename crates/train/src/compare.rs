@@ -732,16 +732,16 @@ fn given_limits(arg: &LimitsArg, heldout: &str) -> Result<Vec<JointModel>> {
                 );
             }
             if subjects.iter().any(|s| s == heldout) {
-                let others: Vec<&str> = subjects.iter().map(String::as_str).filter(|s| *s != heldout).collect();
+                // The limits' other subjects, or the protocol's if they saw the held-out one alone.
+                let mut rest: Vec<&str> = subjects.iter().map(String::as_str).filter(|s| *s != heldout).collect();
+                if rest.is_empty() {
+                    rest = TRAINING_SUBJECTS.into_iter().filter(|s| *s != heldout).collect();
+                }
                 bail!(
                     "--limits {}: {joint} was built from {} including the held-out subject {heldout}; pass limits built without it (`train maps --subjects {}`, then `train table`), or a --heldout subject they do not include",
                     arg.label(),
                     subjects.join(", "),
-                    if others.is_empty() {
-                        TRAINING_SUBJECTS.iter().filter(|s| **s != heldout).copied().collect::<Vec<_>>().join(",")
-                    } else {
-                        others.join(",")
-                    }
+                    rest.join(",")
                 );
             }
             Ok(m.clone())
@@ -788,7 +788,7 @@ pub fn compare(args: &CompareArgs) -> Result<Comparison> {
         crate::plot::check_picture_folder("--plot", dir)?;
         crate::plot::check_targets(dir, COMPARED.map(|(joint, _)| picture_name(joint)).iter().map(String::as_str))?;
     }
-    let set = args.out.as_ref().map(joint_limits::SetWriter::create).transpose().context("--out")?;
+    let set = args.out.as_ref().map(crate::out_set).transpose()?;
     if let (Some(set), Some(dir)) = (&set, &args.plot)
         && crate::plot::resolved(dir)?.starts_with(crate::plot::resolved(set.target())?)
     {

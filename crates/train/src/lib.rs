@@ -73,6 +73,16 @@ pub fn write_note(line: std::fmt::Arguments<'_>) {
     let _ = writeln!(std::io::stderr().lock(), "{line}");
 }
 
+/// Takes `--out`'s folder for a new set ([`joint_limits::SetWriter::create`]), its errors
+/// labelled with the option.
+///
+/// # Errors
+/// As [`joint_limits::SetWriter::create`].
+pub fn out_set(dir: impl AsRef<std::path::Path>) -> anyhow::Result<joint_limits::SetWriter> {
+    use anyhow::Context as _;
+    joint_limits::SetWriter::create(dir).context("--out")
+}
+
 /// Commits `set` ([`joint_limits::SetWriter::commit`]), and warns on stderr when the previous
 /// set could not be removed, naming where it was left.
 ///

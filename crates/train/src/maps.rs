@@ -417,7 +417,7 @@ fn build_in_pool(args: &MapsArgs) -> Result<MapsOutput> {
     // The folders are taken before the work, so that one that cannot be replaced (or that
     // another run is writing) is refused now rather than after the data is read.
     let pictures = Pictures::of(args, &out)?;
-    let set = SetWriter::create(&out).context("--out")?;
+    let set = crate::out_set(&out)?;
     // Counted before the set is replaced, to say what `train table` would have to retrain.
     let replaced_discriminators =
         LimitSet::load(&out).map_or(0, |s| s.models().filter(|m| m.discriminator().is_some()).count());

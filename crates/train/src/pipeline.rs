@@ -604,7 +604,7 @@ pub fn run_joint(args: &PipelineArgs) -> Result<()> {
     // be kept, or holds another kind of limits, is refused before the training.
     let pool = pool(args.learn.threads)?;
     let models = pool.install(|| source_models(args.learn.data.as_deref(), args.learn.maps.as_ref(), Some(joint)))?;
-    let set = SetWriter::create(args.learn.out_dir()).context("--out")?;
+    let set = crate::out_set(args.learn.out_dir())?;
     let carried = set.carry_existing(&[file.as_str()])?;
     check_joins(&set, &carried, &models[0])?;
     let results = pool.install(|| learn_all(&args.learn, &models, &command, &set))?;
@@ -657,7 +657,7 @@ pub fn run_table(args: &TableArgs) -> Result<()> {
     let command = command_line(&args.learn, None);
     let threads = args.learn.threads;
     let pool = pool(threads)?;
-    let set = SetWriter::create(args.learn.out_dir()).context("--out")?;
+    let set = crate::out_set(args.learn.out_dir())?;
     let results = pool.install(|| -> Result<_> {
         let models = source_models(args.learn.data.as_deref(), args.learn.maps.as_ref(), None)?;
         learn_all(&args.learn, &models, &command, &set)
