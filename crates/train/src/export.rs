@@ -38,8 +38,8 @@ use anyhow::{Context, Result, bail};
 use joint_limits::glam::{Quat, Vec3};
 use joint_limits::sampling::{rng, stream, uniform_so3};
 use joint_limits::{
-    Composition, Format, Frame, JointModel, JointSpec, KnownSkeleton, LimitSet, MotionReader, ReadError, ReadErrorKind,
-    Skeleton, SwingTwist, shown_path, swing_haar_density,
+    Composition, Format, Frame, JointModel, JointSpec, KnownSkeleton, LimitSet, MotionReader, Skeleton, SwingTwist,
+    shown_path, swing_haar_density,
 };
 use rand::RngExt;
 use rayon::prelude::*;
@@ -764,22 +764,6 @@ fn joint_constraint(model: &JointModel, rotations: &[Quat], args: &ExportArgs, s
 /// # Errors
 /// If the data or the limits cannot be read, or do not fit each other.
 pub fn export(args: &ExportArgs) -> Result<ConstraintsExport> {
-    export_unhinted(args).map_err(data_format_hint)
-}
-
-/// The readers' "pass --format" is `--data-format` here, where `--format` names the output.
-fn data_format_hint(e: anyhow::Error) -> anyhow::Error {
-    let unknown = e
-        .chain()
-        .any(|c| matches!(c.downcast_ref::<ReadError>(), Some(r) if matches!(r.kind, ReadErrorKind::UnknownFormat(_))));
-    if unknown {
-        e.context("export: the data's format is forced with --data-format, which the reader's message below calls --format (export's --format names what to export)")
-    } else {
-        e
-    }
-}
-
-fn export_unhinted(args: &ExportArgs) -> Result<ConstraintsExport> {
     // `order`, the joints' order in the output: the data's skeleton's (the bound models'), or
     // without data the first built-in skeleton's that the whole set binds to (else the set's own).
     let (label, data, models, rotations, order) = match &args.data {
@@ -1048,15 +1032,18 @@ mod tests {
                 h36m.display()
             )
         );
-        // A file whose format cannot be told: the hint names export's own option.
+        // A file whose format cannot be told: train's message names export's own option.
         let odd = root.path().join("odd.txt");
         std::fs::write(&odd, "1,2,3\n").unwrap();
         let mut args = export_args();
-        args.data = Some(odd);
-        let e = format!("{:#}", export(&args).unwrap_err());
-        assert!(
-            e.starts_with("export: the data's format is forced with --data-format, which the reader's message below calls --format (export's --format names what to export): "),
-            "{e}"
+        args.data = Some(odd.clone());
+        let e = crate::error_text(&export(&args).unwrap_err(), Some("--data-format"));
+        assert_eq!(
+            e,
+            format!(
+                "{}:1: exp-map text with 3 columns on its first data line; expected 99 (Human3.6M) or 117 (CMU); pass --data-format (h36m, cmu-expmap, bvh, asf-amc) to read it as one of these",
+                odd.display()
+            )
         );
     }
 

@@ -73,6 +73,24 @@ pub fn write_note(line: std::fmt::Arguments<'_>) {
     let _ = writeln!(std::io::stderr().lock(), "{line}");
 }
 
+/// The text `train` prints for a command's error: the contexts and their causes, each line's
+/// control characters escaped (paths in them are the user's). When a mocap file's format
+/// cannot be told and the command has an option that forces it, `format_option`
+/// (`--format`; export's `--data-format`), the text ends by naming that option and its values.
+#[must_use]
+pub fn error_text(e: &anyhow::Error, format_option: Option<&str>) -> String {
+    use joint_limits::{Format, ReadError, ReadErrorKind};
+    let mut text = format!("{e:#}");
+    let unknown = e
+        .chain()
+        .any(|c| matches!(c.downcast_ref::<ReadError>(), Some(r) if matches!(r.kind, ReadErrorKind::UnknownFormat(_))));
+    if let Some(option) = format_option.filter(|_| unknown) {
+        text.push_str(&format!("; pass {option} ({}) to read it as one of these", Format::NAMES.join(", ")));
+    }
+    let lines: Vec<String> = text.split('\n').map(|l| joint_limits::shown(l).to_string()).collect();
+    lines.join("\n")
+}
+
 /// Takes `--out`'s folder for a new set ([`joint_limits::SetWriter::create`]), its errors
 /// labelled with the option.
 ///

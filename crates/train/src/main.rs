@@ -3,7 +3,7 @@
 //! A thin binary over the `train` library: parse arguments, run, print errors with context.
 
 use clap::{Parser, Subcommand};
-use joint_limits::{shown, shown_path};
+use joint_limits::shown_path;
 use train::{audit, bench, compare, eval, export, maps, pipeline};
 
 /// Learn 3D human joint limits from motion capture (Murthy, Butt et al. 2019).
@@ -84,6 +84,11 @@ fn main() -> std::process::ExitCode {
             "warning: cannot handle Ctrl-C ({e}); a run stopped by it leaves a temporary folder that the next run removes"
         );
     }
+    let format_option = match &cli.command {
+        Some(Command::Maps(_) | Command::Eval(_) | Command::Audit(_)) => Some("--format"),
+        Some(Command::Export(_)) => Some("--data-format"),
+        Some(Command::Table(_) | Command::Bench(_) | Command::CompareAkhter(_)) | None => None,
+    };
     let result = match cli.command {
         Some(Command::Maps(a)) => maps::run(&a),
         Some(Command::Table(a)) => pipeline::run_table(&a),
@@ -98,11 +103,7 @@ fn main() -> std::process::ExitCode {
         Ok(()) => std::process::ExitCode::SUCCESS,
         Err(e) if e.downcast_ref::<train::StdoutClosed>().is_some() => std::process::ExitCode::SUCCESS,
         Err(e) => {
-            // Paths named in the contexts are the user's or a folder's: no control character of
-            // theirs reaches the terminal. Line by line, as some messages list causes a line each.
-            let text = format!("{e:#}");
-            let lines: Vec<String> = text.split('\n').map(|l| shown(l).to_string()).collect();
-            train::note!("error: {}", lines.join("\n"));
+            train::note!("error: {}", train::error_text(&e, format_option));
             std::process::ExitCode::FAILURE
         }
     }

@@ -441,6 +441,31 @@ fn no_control_character_of_a_path_reaches_the_terminal() {
 }
 
 #[test]
+fn a_file_of_unknown_format_is_met_with_the_option_that_forces_one() {
+    let root = tempfile::tempdir().unwrap();
+    let odd = root.path().join("odd.dat");
+    std::fs::write(&odd, "hello\n").unwrap();
+    let reader = format!(
+        "{}:1: cannot tell the format: expected a .bvh file, an .amc file or exp-map text (.txt, .txt.gz) with 99 or 117 columns",
+        odd.display()
+    );
+    let values = "(h36m, cmu-expmap, bvh, asf-amc) to read it as one of these";
+    // The commands with a format option name it; table and --joint, which have none, do not.
+    for (command, hint) in [
+        (&["maps"][..], format!("; pass --format {values}")),
+        (&["eval"], format!("; pass --format {values}")),
+        (&["audit"], format!("; pass --format {values}")),
+        (&["export", "--format", "constraints"], format!("; pass --data-format {values}")),
+        (&["table"], String::new()),
+    ] {
+        let out = train().args(command).arg("--data").arg(&odd).output().unwrap();
+        assert_eq!(out.status.code(), Some(1), "{command:?}");
+        let err = String::from_utf8(out.stderr).unwrap();
+        assert!(err.ends_with(&format!("{reader}{hint}\n")), "{command:?}: {err:?}");
+    }
+}
+
+#[test]
 fn a_data_folder_named_with_control_characters_is_shown_escaped_in_train_s_own_messages() {
     // The subjects check is train's own message, not the data search's: it names the folder
     // and the subject folders found in it.

@@ -11,8 +11,8 @@ use joint_limits::glam::{Quat, Vec3};
 use joint_limits::sampling::{near_boundary, rng, uniform_so3};
 use joint_limits::shipped::{self, LimitsArg};
 use joint_limits::{
-    Composition, JointModel, JointVerdict, Judge, KnownSkeleton, LimitSet, Motion, Outcome, PoseProjection, Skeleton,
-    SwingTwist,
+    Composition, Format, JointModel, JointVerdict, Judge, KnownSkeleton, LimitSet, Motion, Outcome, PoseProjection,
+    ReadErrorKind, Skeleton, SwingTwist,
 };
 use std::path::Path;
 
@@ -558,7 +558,16 @@ impl AppState {
             }
             Ok(m) => m,
             Err(e) => {
-                self.report(format!("Cannot open motion: {e}"));
+                // The format is forced only on the command line, for every motion opened.
+                let hint = if matches!(e.kind, ReadErrorKind::UnknownFormat(_)) {
+                    format!(
+                        "; start the viewer with --format ({}) to read it as one of these",
+                        Format::NAMES.join(", ")
+                    )
+                } else {
+                    String::new()
+                };
+                self.report(format!("Cannot open motion: {e}{hint}"));
                 return;
             }
         };

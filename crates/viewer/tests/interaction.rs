@@ -524,7 +524,7 @@ fn a_twist_of_180_degrees_is_not_reported_as_a_swing_past_180() {
 }
 
 #[test]
-fn an_amc_without_its_asf_and_a_folder_are_explained_in_terms_a_user_can_act_on() {
+fn an_amc_without_its_asf_a_folder_and_an_unknown_format_are_explained_in_terms_a_user_can_act_on() {
     let fx = Fixture::new(false);
     let amc = fx.path("lonely.amc");
     std::fs::write(&amc, ":FULLY-SPECIFIED\n:DEGREES\n1\nroot 0 0 0 0 0 0\n").unwrap();
@@ -543,6 +543,17 @@ fn an_amc_without_its_asf_and_a_folder_are_explained_in_terms_a_user_can_act_on(
     let shown = format!(
         "Cannot open motion: {}: a folder, not a file; expected a mocap file (BVH, AMC or exp-map text)",
         folder.display()
+    );
+    assert!(h.query_by_label(&shown).is_some(), "{:?}", h.state().state.errors);
+    // A file whose format cannot be told: the way out is the command line's --format.
+    let odd = fx.path("notes.dat");
+    std::fs::write(&odd, "hello\n").unwrap();
+    h.state_mut().state.motion_path = odd.display().to_string();
+    h.get_by_label("Open").click();
+    h.run();
+    let shown = format!(
+        "Cannot open motion: {}:1: cannot tell the format: expected a .bvh file, an .amc file or exp-map text (.txt, .txt.gz) with 99 or 117 columns; start the viewer with --format (h36m, cmu-expmap, bvh, asf-amc) to read it as one of these",
+        odd.display()
     );
     assert!(h.query_by_label(&shown).is_some(), "{:?}", h.state().state.errors);
 }

@@ -261,7 +261,7 @@ fn undetectable_files_say_what_was_expected() {
     assert_eq!(
         Motion::read(&text, None).unwrap_err().to_string(),
         format!(
-            "{}:1: exp-map text with 98 columns on its first data line; expected 99 (Human3.6M) or 117 (CMU); pass --format to override",
+            "{}:1: exp-map text with 98 columns on its first data line; expected 99 (Human3.6M) or 117 (CMU)",
             text.display()
         )
     );
@@ -269,7 +269,7 @@ fn undetectable_files_say_what_was_expected() {
     std::fs::write(&other, "hello\n").unwrap();
     let e = Motion::read(&other, None).unwrap_err();
     assert!(matches!(e.kind, ReadErrorKind::UnknownFormat(_)), "{e}");
-    assert!(e.to_string().ends_with("cannot tell the format: expected a .bvh file, an .amc file or exp-map text (.txt, .txt.gz) with 99 or 117 columns; pass --format to override"), "{e}");
+    assert!(e.to_string().ends_with("cannot tell the format: expected a .bvh file, an .amc file or exp-map text (.txt, .txt.gz) with 99 or 117 columns"), "{e}");
 }
 
 #[test]

@@ -79,7 +79,9 @@ pub enum ReadErrorKind {
     Syntax(String),
     /// The file ended before the data it announced.
     Truncated(String),
-    /// Neither the name nor the content tells the format.
+    /// Neither the name nor the content tells the format. The text says what was found and
+    /// what was expected, and names no way out: a caller that takes the format from its user
+    /// says how to force it (the readers take it as `format`).
     UnknownFormat(String),
     /// The file holds no data: zero bytes, or only blank space and `#` comment lines (when
     /// the format is detected; past [`MAX_LINE_BYTES`] of them detection stops with
@@ -362,7 +364,7 @@ fn detect(path: &Path, mut input: Box<dyn BufRead + Send>) -> Result<(Format, Bo
                 path: path.to_owned(),
                 line: n,
                 kind: ReadErrorKind::UnknownFormat(format!(
-                    "the first {n} lines ({} bytes) are blank or comments; expected mocap data, or pass --format",
+                    "the first {n} lines ({} bytes) are blank or comments; expected mocap data",
                     head.len()
                 )),
             });
@@ -389,11 +391,9 @@ fn detect_from(path: &Path, name: &str, head: &[u8], n: usize) -> Result<Format,
         return Ok(f);
     }
     let what = if name.ends_with(".txt") || name.ends_with(".csv") {
-        format!(
-            "exp-map text with {columns} columns on its first data line; expected 99 (Human3.6M) or 117 (CMU); pass --format to override"
-        )
+        format!("exp-map text with {columns} columns on its first data line; expected 99 (Human3.6M) or 117 (CMU)")
     } else {
-        "cannot tell the format: expected a .bvh file, an .amc file or exp-map text (.txt, .txt.gz) with 99 or 117 columns; pass --format to override".to_owned()
+        "cannot tell the format: expected a .bvh file, an .amc file or exp-map text (.txt, .txt.gz) with 99 or 117 columns".to_owned()
     };
     Err(ReadError { path: path.to_owned(), line: n, kind: ReadErrorKind::UnknownFormat(what) })
 }
