@@ -78,7 +78,9 @@ fn pipeline_learns_a_map_whatever_the_thread_count() {
     let json = serde_json::to_value(&human).unwrap();
     let mut keys: Vec<&str> = json.as_object().unwrap().keys().map(String::as_str).collect();
     keys.sort_unstable();
-    assert_eq!(keys, ["accuracy", "false_negative", "false_positive", "hidden", "joint", "paper", "seconds"]);
+    assert_eq!(keys, ["accuracy", "false_negative", "false_positive", "hidden", "joint", "paper", "seconds", "sizes"]);
+    let hidden: Vec<u64> = json["sizes"].as_array().unwrap().iter().map(|s| s["hidden"].as_u64().unwrap()).collect();
+    assert_eq!(hidden, one.sizes.iter().map(|s| s.hidden as u64).collect::<Vec<_>>());
     let mut paper: Vec<&str> = json["paper"].as_object().unwrap().keys().map(String::as_str).collect();
     paper.sort_unstable();
     assert_eq!(paper, ["accuracy", "false_negative", "false_positive", "hidden"]);

@@ -180,7 +180,8 @@ impl LearnArgs {
     --json: one object: joint; hidden, the chosen size; accuracy, false_positive, \
     false_negative, its test figures in % of the test split; seconds, the wall time; paper, \
     the paper's row with the same fields (null for a joint or data set or method the paper \
-    has no row for).")]
+    has no row for); sizes, per hidden size tried its best network's validation accuracy \
+    ({hidden, validation_accuracy}, %).")]
 pub struct PipelineArgs {
     /// The joint to learn, e.g. RightUpLeg.
     #[arg(long, required = true)]
@@ -263,9 +264,20 @@ pub struct JointResult {
     /// The paper's row, if the joint has one and was learned as the paper's was
     /// ([`paper_row_of`]).
     pub paper: Option<PaperRow>,
-    /// Every size's best network.
-    #[serde(skip)]
+    /// Every size's best network; in JSON, `sizes`: each `{hidden, validation_accuracy}` (%),
+    /// the markdown's last columns.
+    #[serde(serialize_with = "sizes_json")]
     pub sizes: Vec<SizeResult>,
+}
+
+/// [`JointResult::sizes`] in JSON: each size's hidden units and best validation accuracy.
+fn sizes_json<S: serde::Serializer>(sizes: &[SizeResult], s: S) -> Result<S::Ok, S::Error> {
+    #[derive(serde::Serialize)]
+    struct Size {
+        hidden: usize,
+        validation_accuracy: f32,
+    }
+    s.collect_seq(sizes.iter().map(|z| Size { hidden: z.hidden, validation_accuracy: z.validation.accuracy }))
 }
 
 /// The smallest size whose validation accuracy is within [`PLATEAU_PP`] of the best size's
@@ -781,6 +793,25 @@ mod tests {
         let twice = learned_model(&once, &result, "train --joint Neck --seed 2", 2);
         assert_eq!(twice.provenance().training_command.as_deref(), Some("train --joint Neck --seed 2"));
         assert_eq!((twice.provenance().seed, twice.map()), (Some(2), map.map()));
+    }
+
+    #[test]
+    fn the_json_row_holds_every_size_s_best_validation_accuracy() {
+        let result = JointResult {
+            joint: "Neck".into(),
+            hidden: 8,
+            accuracy: 99.0,
+            false_positive: 0.5,
+            false_negative: 0.5,
+            seconds: 1.0,
+            paper: None,
+            sizes: vec![size(4, 97.5), size(8, 99.25)],
+        };
+        let json = serde_json::to_value(&result).unwrap();
+        assert_eq!(
+            json["sizes"],
+            serde_json::json!([{"hidden": 4, "validation_accuracy": 97.5}, {"hidden": 8, "validation_accuracy": 99.25}])
+        );
     }
 
     #[test]
