@@ -12,7 +12,7 @@ use crate::data::{self, MapBuild};
 use crate::{plot, progress};
 use anyhow::{Context, Result, bail};
 use joint_limits::{
-    CalibrationOptions, Format, Grid, JointModel, LimitSet, LimitsMode, LookupMap, Provenance, SetWriter, shown_path,
+    CalibrationOptions, Format, Grid, JointModel, LimitsMode, LookupMap, Provenance, SetWriter, shown_path,
 };
 use rayon::prelude::*;
 use std::fmt::Write as _;
@@ -232,6 +232,9 @@ pub struct MapsOutput {
     pub bytes: u64,
     /// How many discriminators the set replaced held (it now holds maps only).
     pub replaced_discriminators: usize,
+    /// How many model files of the set replaced could not be read, so that their
+    /// discriminators, if any, are not in [`Self::replaced_discriminators`].
+    pub replaced_unreadable: usize,
 }
 
 /// The command line that rebuilds these maps, for provenance: what was read and how, not
@@ -419,8 +422,7 @@ fn build_in_pool(args: &MapsArgs) -> Result<MapsOutput> {
     let pictures = Pictures::of(args, &out)?;
     let set = crate::out_set(&out)?;
     // Counted before the set is replaced, to say what `train table` would have to retrain.
-    let replaced_discriminators =
-        LimitSet::load(&out).map_or(0, |s| s.models().filter(|m| m.discriminator().is_some()).count());
+    let (replaced_discriminators, replaced_unreadable) = replaced_networks(&out);
     let sink = pictures.as_ref().map(|p| match p {
         Pictures::InSet(prefix) => PictureSink::Set { set: &set, prefix },
         Pictures::Apart(dir) => PictureSink::Apart { dir, drawn: std::sync::Mutex::new(Vec::new()) },
@@ -483,15 +485,33 @@ fn build_in_pool(args: &MapsArgs) -> Result<MapsOutput> {
         let per_joint = if args.limits == LimitsMode::Calibrated { 3 } else { 2 };
         crate::note!("wrote {} pictures to {}", per_joint * models.len(), shown_path(&dir));
     }
-    if replaced_discriminators > 0 {
+    if replaced_discriminators > 0 || replaced_unreadable > 0 {
+        let unreadable = if replaced_unreadable > 0 {
+            format!(" and {} that could not be read", joint_limits::counted(replaced_unreadable, "model file"))
+        } else {
+            String::new()
+        };
         let out = crate::shell_word(&out.to_string_lossy());
         let out = joint_limits::shown(&out);
         crate::note!(
-            "the set replaced held {}; this one holds maps only: train them with `train table --maps {out} --out {out}`",
+            "the set replaced held {}{unreadable}; this one holds maps only: train them with `train table --maps {out} --out {out}`",
             joint_limits::counted(replaced_discriminators, "discriminator")
         );
     }
-    Ok(MapsOutput { models, written, frames, files: files.len(), bytes, replaced_discriminators })
+    Ok(MapsOutput { models, written, frames, files: files.len(), bytes, replaced_discriminators, replaced_unreadable })
+}
+
+/// The discriminators of the model files in `out` and how many of its model files could not be
+/// read, file by file (one edited file does not hide the others' networks); (0, 0) for a
+/// folder that cannot be listed, such as one not made yet.
+fn replaced_networks(out: &Path) -> (usize, usize) {
+    let Ok(entries) = std::fs::read_dir(out) else { return (0, 0) };
+    let models =
+        entries.filter_map(Result::ok).map(|e| e.path()).filter(|p| p.extension().is_some_and(|x| x == "jlim"));
+    models.fold((0, 0), |(networks, unreadable), path| match JointModel::load(&path) {
+        Ok(m) => (networks + usize::from(m.discriminator().is_some()), unreadable),
+        Err(_) => (networks, unreadable + 1),
+    })
 }
 
 /// Draws both pictures of every model into `sink`.
