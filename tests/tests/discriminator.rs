@@ -30,6 +30,7 @@ fn generated_model() -> JointModel {
 fn small_args(out: &Path) -> LearnArgs {
     LearnArgs {
         data: None,
+        format: None,
         maps: None,
         hidden: vec![8, 4],
         ensemble: 2,

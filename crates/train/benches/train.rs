@@ -11,7 +11,7 @@ use joint_limits::sampling::{SyntheticDataset, rng};
 use train::mlp::{self, TrainConfig, TrainingSet};
 
 fn training(c: &mut Criterion) {
-    let model = train::pipeline::source_models(None, None, Some("RightUpLeg"))
+    let model = train::pipeline::source_models(None, None, None, Some("RightUpLeg"))
         .expect("the shipped RightUpLeg map (assets/h36m/paper)")
         .remove(0);
     let ds = SyntheticDataset::generate(model.map(), 200_000, 1);

@@ -85,9 +85,9 @@ fn main() -> std::process::ExitCode {
         );
     }
     let format_option = match &cli.command {
-        Some(Command::Maps(_) | Command::Eval(_) | Command::Audit(_)) => Some("--format"),
+        Some(Command::Maps(_) | Command::Table(_) | Command::Eval(_) | Command::Audit(_)) | None => Some("--format"),
         Some(Command::Export(_)) => Some("--data-format"),
-        Some(Command::Table(_) | Command::Bench(_) | Command::CompareAkhter(_)) | None => None,
+        Some(Command::Bench(_) | Command::CompareAkhter(_)) => None,
     };
     let result = match cli.command {
         Some(Command::Maps(a)) => maps::run(&a),

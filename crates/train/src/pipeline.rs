@@ -100,6 +100,10 @@ pub struct LearnArgs {
     /// searched recursively, or a file). Default: the shipped maps (see --maps).
     #[arg(long, value_name = "DIR", conflicts_with = "maps")]
     pub data: Option<PathBuf>,
+    /// Force the format of every file of --data (h36m, cmu-expmap, bvh, asf-amc) instead of
+    /// detecting it.
+    #[arg(long, value_name = "FORMAT", requires = "data")]
+    pub format: Option<Format>,
     /// The maps to learn from: a folder of JOINT.jlim files as written by `train maps`, or a
     /// set shipped in this binary (`h36m/paper`, `cmu/calibrated`, …; a method alone is
     /// Human3.6M's here) [default: h36m/paper, the paper's maps of Human3.6M].
@@ -412,16 +416,22 @@ pub fn learn_joint(args: &LearnArgs, model: &JointModel, progress: &indicatif::P
 ///
 /// # Errors
 /// If the data or the maps cannot be read, or `joint` has none.
-pub fn source_models(data: Option<&Path>, maps: Option<&LimitsArg>, joint: Option<&str>) -> Result<Vec<JointModel>> {
+pub fn source_models(
+    data: Option<&Path>,
+    format: Option<Format>,
+    maps: Option<&LimitsArg>,
+    joint: Option<&str>,
+) -> Result<Vec<JointModel>> {
     let (mut models, source) = if let Some(dir) = data {
         let files = data::find_files(dir)?;
         let bar = progress::bar(0, "bytes", "reading mocap");
-        let build = data::build_maps(&files, None, Grid::PAPER, &bar)?;
+        let build = data::build_maps(&files, format, Grid::PAPER, &bar)?;
         bar.finish_and_clear();
+        let forced = format.map_or_else(String::new, |f| format!(" --format {f}"));
         let provenance = Provenance {
             dataset: data::dataset_name(build.format).to_owned(),
             subjects: data::subjects(&files),
-            map_command: format!("train maps --data {}", dir.display()),
+            map_command: format!("train maps --data {}{forced}", dir.display()),
             training_command: None,
             version: env!("CARGO_PKG_VERSION").to_owned(),
             seed: None,
@@ -466,6 +476,9 @@ pub fn command_line(args: &LearnArgs, joint: Option<&str>) -> String {
     .expect("writing to a String");
     if let Some(d) = &args.data {
         write!(c, " --data {}", d.display()).expect("writing to a String");
+    }
+    if let Some(f) = args.format {
+        write!(c, " --format {f}").expect("writing to a String");
     }
     if let Some(m) = &args.maps {
         let name = match m {
@@ -615,7 +628,9 @@ pub fn run_joint(args: &PipelineArgs) -> Result<()> {
     // the other files are copied once the joint's map is found, so that a folder that cannot
     // be kept, or holds another kind of limits, is refused before the training.
     let pool = pool(args.learn.threads)?;
-    let models = pool.install(|| source_models(args.learn.data.as_deref(), args.learn.maps.as_ref(), Some(joint)))?;
+    let models = pool.install(|| {
+        source_models(args.learn.data.as_deref(), args.learn.format, args.learn.maps.as_ref(), Some(joint))
+    })?;
     let set = crate::out_set(args.learn.out_dir())?;
     let carried = set.carry_existing(&[file.as_str()])?;
     check_joins(&set, &carried, &models[0])?;
@@ -671,7 +686,7 @@ pub fn run_table(args: &TableArgs) -> Result<()> {
     let pool = pool(threads)?;
     let set = crate::out_set(args.learn.out_dir())?;
     let results = pool.install(|| -> Result<_> {
-        let models = source_models(args.learn.data.as_deref(), args.learn.maps.as_ref(), None)?;
+        let models = source_models(args.learn.data.as_deref(), args.learn.format, args.learn.maps.as_ref(), None)?;
         learn_all(&args.learn, &models, &command, &set)
     })?;
     let out = crate::commit_set(set)?.dir;
@@ -725,6 +740,10 @@ mod tests {
         // A method alone is recorded by the set it loads, so the command rebuilds the same.
         let learn = <Cli as clap::Parser>::try_parse_from(["x", "--maps", "paper"]).unwrap().learn;
         assert!(command_line(&learn, Some("Head")).starts_with("train --joint Head --maps h36m/paper --hidden"));
+        // A forced format is recorded, and is taken only with --data.
+        let learn = <Cli as clap::Parser>::try_parse_from(["x", "--data", "d", "--format", "bvh"]).unwrap().learn;
+        assert!(command_line(&learn, None).starts_with("train table --data d --format bvh --hidden"));
+        assert!(<Cli as clap::Parser>::try_parse_from(["x", "--format", "bvh"]).is_err());
     }
 
     #[test]
@@ -895,7 +914,7 @@ mod tests {
 
     #[test]
     fn a_joint_named_in_the_wrong_case_is_pointed_to() {
-        let e = source_models(None, None, Some("rightupleg")).unwrap_err().to_string();
+        let e = source_models(None, None, None, Some("rightupleg")).unwrap_err().to_string();
         assert!(e.contains("no map of joint 'rightupleg'; did you mean RightUpLeg? its joints are: "), "{e}");
     }
 
@@ -907,7 +926,7 @@ mod tests {
         let files: Vec<(String, Vec<u8>)> =
             cmu.models().map(|m| (format!("{}.jlim", m.joint()), m.to_bytes().unwrap())).collect();
         joint_limits::write_set(&out, files.iter().map(|(n, b)| (n.as_str(), b.as_slice()))).unwrap();
-        let h36m = source_models(None, None, Some("Head")).unwrap();
+        let h36m = source_models(None, None, None, Some("Head")).unwrap();
         let set = SetWriter::create(&out).unwrap();
         let carried = set.carry_existing(&["Head.jlim"]).unwrap();
         let e = check_joins(&set, &carried, &h36m[0]).unwrap_err().to_string();

@@ -450,13 +450,15 @@ fn a_file_of_unknown_format_is_met_with_the_option_that_forces_one() {
         odd.display()
     );
     let values = "(h36m, cmu-expmap, bvh, asf-amc) to read it as one of these";
-    // The commands with a format option name it; table and --joint, which have none, do not.
+    // The commands with a format option name it; bench, whose --data is only timed, has none.
     for (command, hint) in [
         (&["maps"][..], format!("; pass --format {values}")),
         (&["eval"], format!("; pass --format {values}")),
         (&["audit"], format!("; pass --format {values}")),
         (&["export", "--format", "constraints"], format!("; pass --data-format {values}")),
-        (&["table"], String::new()),
+        (&["table"], format!("; pass --format {values}")),
+        (&["--joint", "Head"], format!("; pass --format {values}")),
+        (&["bench"], String::new()),
     ] {
         let out = train().args(command).arg("--data").arg(&odd).output().unwrap();
         assert_eq!(out.status.code(), Some(1), "{command:?}");
