@@ -69,7 +69,8 @@ pub struct Args {
     #[arg(long, value_name = "JOINT")]
     pub select: Option<String>,
 
-    /// Sets a joint's rotation at start, as swing-twist degrees in its joint frame; repeatable.
+    /// Sets a joint's rotation at start, as swing-twist degrees (each within ±360) in its joint
+    /// frame; repeatable.
     #[arg(long, value_name = "JOINT=S1,S2,TAU", value_parser = parse_pose)]
     pub pose: Vec<(String, [f32; 3])>,
 
@@ -100,17 +101,22 @@ impl Args {
     }
 }
 
-/// Parses `JOINT=S1,S2,TAU` (degrees).
+/// The largest magnitude of a `--pose` value, degrees: a full turn, past the sliders' ±180°.
+/// Larger values turn no further and, past about 10²¹°, give no rotation at all in `f32`.
+pub const MAX_POSE_DEG: f32 = 360.0;
+
+/// Parses `JOINT=S1,S2,TAU` (degrees, each within ±[`MAX_POSE_DEG`]).
 ///
 /// # Errors
 /// A message saying what was expected.
 pub fn parse_pose(s: &str) -> Result<(String, [f32; 3]), String> {
-    let expected = || format!("'{s}': expected JOINT=S1,S2,TAU in degrees, e.g. LeftArm=150,0,0");
+    let expected =
+        || format!("'{s}': expected JOINT=S1,S2,TAU in degrees, each within ±{MAX_POSE_DEG}, e.g. LeftArm=150,0,0");
     let (joint, values) = s.split_once('=').ok_or_else(expected)?;
     let v: Vec<f32> =
         values.split(',').map(|x| x.trim().parse::<f32>()).collect::<Result<_, _>>().map_err(|_| expected())?;
     match v[..] {
-        [s1, s2, tau] if !joint.trim().is_empty() && v.iter().all(|x| x.is_finite()) => {
+        [s1, s2, tau] if !joint.trim().is_empty() && v.iter().all(|x| x.abs() <= MAX_POSE_DEG) => {
             Ok((joint.trim().to_owned(), [s1, s2, tau]))
         }
         _ => Err(expected()),
@@ -152,7 +158,17 @@ mod tests {
     #[test]
     fn parses_poses_and_sizes() {
         assert_eq!(parse_pose("LeftArm=150,0,-20.5").unwrap(), ("LeftArm".to_owned(), [150.0, 0.0, -20.5]));
-        for bad in ["LeftArm", "LeftArm=1,2", "=1,2,3", "LeftArm=1,x,3", "LeftArm=1,2,3,4", "LeftArm=nan,0,0"] {
+        assert_eq!(parse_pose("LeftArm=360,-360,0").unwrap().1, [360.0, -360.0, 0.0]);
+        for bad in [
+            "LeftArm",
+            "LeftArm=1,2",
+            "=1,2,3",
+            "LeftArm=1,x,3",
+            "LeftArm=1,2,3,4",
+            "LeftArm=nan,0,0",
+            "LeftArm=1e30,0,0",
+            "LeftArm=0,0,-360.1",
+        ] {
             assert!(parse_pose(bad).unwrap_err().contains("JOINT=S1,S2,TAU"), "{bad}");
         }
         assert_eq!(parse_size("1280x800").unwrap(), [1280.0, 800.0]);

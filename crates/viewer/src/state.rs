@@ -11,8 +11,8 @@ use joint_limits::glam::{Quat, Vec3};
 use joint_limits::sampling::{near_boundary, rng, uniform_so3};
 use joint_limits::shipped::{self, LimitsArg};
 use joint_limits::{
-    Composition, Format, JointModel, JointVerdict, Judge, KnownSkeleton, LimitSet, Motion, Outcome, PoseProjection,
-    ReadErrorKind, Skeleton, SwingTwist,
+    Composition, JointModel, JointVerdict, Judge, KnownSkeleton, LimitSet, Motion, Outcome, PoseProjection, Skeleton,
+    SwingTwist,
 };
 use std::path::Path;
 
@@ -179,12 +179,20 @@ impl AppState {
             state.open_motion(path);
         }
         if options.disagreement && !state.disagreement {
-            let why = if state.binding.bound.is_none() {
-                "judge none of this skeleton's joints, so there is nothing to compare"
+            let why = if state.limits.is_none() {
+                "no limits are loaded, so there is nothing to compare".to_owned()
+            } else if state.binding.bound.is_none() {
+                format!(
+                    "the limits {} judge none of this skeleton's joints, so there is nothing to compare",
+                    state.limits_label()
+                )
             } else {
-                "have no discriminators, so map and network cannot disagree; showing the frames the maps flag"
+                format!(
+                    "the limits {} have no discriminators, so map and network cannot disagree; showing the frames the maps flag",
+                    state.limits_label()
+                )
             };
-            state.report(format!("--disagreement: the limits {} {why}", state.limits_label()));
+            state.report(format!("--disagreement: {why}"));
         }
         if let Some(f) = options.frame {
             match state.playback.as_ref().map(Playback::len) {
@@ -194,7 +202,7 @@ impl AppState {
                     joint_limits::counted(n, "frame"),
                     n - 1
                 )),
-                None => state.report(format!("--frame {f}: no motion is open")),
+                None => state.report(format!("--frame {f}: ignored, as no motion is open")),
             }
         }
         state.selected = state.selected.or_else(|| state.binding.joints.first().copied());
@@ -517,9 +525,20 @@ impl AppState {
         bound.project_into(&self.locals, self.judge, &mut out);
         let moved: Vec<(usize, f32)> = out.moved().map(|j| (j.joint, j.angle().to_degrees())).collect();
         let map_only = out.joints().iter().any(|j| j.result.is_ok_and(|p| p.outcome == Outcome::MapOnly));
+        // Joints that could not be projected keep their rotation: say so, not that they are valid.
+        let failed: Vec<String> = out
+            .joints()
+            .iter()
+            .filter_map(|j| j.result.err().map(|e| format!("{}: {e}", self.skeleton.joints()[j.joint].name)))
+            .collect();
+        let failed = if failed.is_empty() { String::new() } else { format!("; not projected: {}", failed.join("; ")) };
         if moved.is_empty() {
-            self.projection =
-                Some(ProjectionSummary { pose: true, moved, text: "The pose is valid: no joint moved".to_owned() });
+            let text = if failed.is_empty() {
+                "The pose is valid: no joint moved".to_owned()
+            } else {
+                format!("No joint moved{failed}")
+            };
+            self.projection = Some(ProjectionSummary { pose: true, moved, text });
             return;
         }
         self.pause();
@@ -527,7 +546,7 @@ impl AppState {
         self.sync_sliders();
         let (j, largest) = moved.iter().copied().fold((0, f32::NEG_INFINITY), |a, b| if b.1 > a.1 { b } else { a });
         let text = format!(
-            "Projected the pose to valid: {} moved, largest {largest:.1}° ({}){}",
+            "Projected the pose to valid: {} moved, largest {largest:.1}° ({}){}{failed}",
             joint_limits::counted(moved.len(), "joint"),
             self.skeleton.joints()[j].name,
             if map_only { map_only_note() } else { "" }
@@ -553,20 +572,17 @@ impl AppState {
         }
         let motion = match Motion::read(path, self.format) {
             Ok(m) if m.frames.is_empty() => {
-                self.report(format!("{}: the file holds no frames; expected at least one", path.display()));
+                self.report(format!(
+                    "Cannot open motion: {}: the file holds no frames; expected at least one",
+                    path.display()
+                ));
                 return;
             }
             Ok(m) => m,
             Err(e) => {
                 // The format is forced only on the command line, for every motion opened.
-                let hint = if matches!(e.kind, ReadErrorKind::UnknownFormat(_)) {
-                    format!(
-                        "; start the viewer with --format ({}) to read it as one of these",
-                        Format::NAMES.join(", ")
-                    )
-                } else {
-                    String::new()
-                };
+                let hint =
+                    e.format_hint("start the viewer with --format").map_or_else(String::new, |h| format!("; {h}"));
                 self.report(format!("Cannot open motion: {e}{hint}"));
                 return;
             }
@@ -574,10 +590,14 @@ impl AppState {
         let joints = motion.skeleton.len();
         if let Some(f) = motion.frames.iter().position(|f| f.rotations.len() != joints) {
             self.report(format!(
-                "{}: frame {f} has {} rotations for a skeleton of {joints} joints",
+                "Cannot open motion: {}: frame {f} has {} rotations for a skeleton of {joints} joints",
                 path.display(),
                 motion.frames[f].rotations.len()
             ));
+            return;
+        }
+        if let Err(why) = drawable(&motion) {
+            self.report(format!("Cannot open motion: {}: {why}", path.display()));
             return;
         }
         let same_skeleton = motion.skeleton == self.skeleton;
@@ -688,6 +708,30 @@ impl AppState {
     }
 }
 
+/// The farthest a motion's figure may reach from the origin, in its length unit: the camera
+/// squares distances of a few times it, which stay finite in `f32` below this (a figure in
+/// millimetres reaches about 10³).
+const MAX_EXTENT: f32 = 1e15;
+
+/// Whether the viewer can draw every frame of `motion`: its skeleton's reach and each root
+/// position within [`MAX_EXTENT`], else what is too far.
+fn drawable(motion: &Motion) -> Result<(), String> {
+    let reach = OrbitCamera::framing(&motion.skeleton).size;
+    if reach > MAX_EXTENT {
+        return Err(format!(
+            "its skeleton reaches {reach:e} units from the root; expected at most {MAX_EXTENT:e} to draw it"
+        ));
+    }
+    let far = |f: &joint_limits::Frame| f.root_position.abs().max_element() + reach > MAX_EXTENT;
+    match motion.frames.iter().position(far) {
+        Some(f) => Err(format!(
+            "the root of frame {f} lies {:e} units from the origin along an axis, which with the skeleton's reach of {reach} is past {MAX_EXTENT:e}; expected positions the viewer can draw",
+            motion.frames[f].root_position.abs().max_element()
+        )),
+        None => Ok(()),
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -701,6 +745,45 @@ mod tests {
         assert!(s.errors[0].contains("nope") && s.errors[0].contains("no such folder"), "{:?}", s.errors);
         assert_eq!(s.joint_state(s.selected.unwrap()), JointState::Unjudged);
         assert_eq!(s.binding.joints.len(), 14);
+    }
+
+    #[test]
+    fn disagreement_and_frame_without_limits_or_motion_say_why_they_are_ignored() {
+        let dir = tempfile::tempdir().unwrap();
+        let missing = LimitsArg::Folder(dir.path().join("nope"));
+        let s = AppState::new(&StartOptions {
+            limits: Some(missing),
+            disagreement: true,
+            frame: Some(3),
+            ..StartOptions::default()
+        });
+        assert_eq!(
+            s.errors[1..],
+            [
+                "--disagreement: no limits are loaded, so there is nothing to compare",
+                "--frame 3: ignored, as no motion is open"
+            ]
+        );
+    }
+
+    #[test]
+    fn a_pose_projection_names_the_joints_it_could_not_project() {
+        let mut s = AppState::new(&StartOptions::default());
+        let arm = s.skeleton.index_of("LeftArm").unwrap();
+        s.locals[arm] = Quat::from_xyzw(f32::NAN, 0.0, 0.0, 1.0);
+        s.project_pose();
+        let text = &s.projection.as_ref().unwrap().text;
+        assert!(text.starts_with("No joint moved; not projected: LeftArm: "), "{text}");
+        // With a joint out of its limits as well, the one moved and the one not are both said.
+        let leg = s.skeleton.index_of("RightUpLeg").unwrap();
+        s.locals[leg] = Quat::from_rotation_z(3.0);
+        s.project_pose();
+        let text = &s.projection.as_ref().unwrap().text;
+        assert!(
+            text.starts_with("Projected the pose to valid: 1 joint moved, largest ")
+                && text.contains("; not projected: LeftArm: "),
+            "{text}"
+        );
     }
 
     #[test]

@@ -425,7 +425,7 @@ pub fn playback_bar(ui: &mut Ui, state: &mut AppState) {
         if ui.add(scrub).changed() {
             seek = Some(f);
         }
-        ui.label(format!("{:.2} s of {:.2} s at {rate:.0} fps", p.time(), n as f32 / rate));
+        ui.label(format!("{:.2} s of {:.2} s at {} fps", p.time(), n as f32 / rate, two_digits(rate)));
         let flagged = p.anomalies(judge, disagreement).flagged_frames();
         ui.label(format!("{flagged} of {} flagged", joint_limits::counted(n, "frame")));
     });
@@ -446,6 +446,13 @@ pub fn playback_bar(ui: &mut Ui, state: &mut AppState) {
     if let Some(f) = seek {
         state.seek(f);
     }
+}
+
+/// `x` (positive, finite) with the decimals that show two significant digits, none from 10 up,
+/// as a frame rate is read: 120, 30, 2.5, 0.28.
+fn two_digits(x: f32) -> String {
+    let decimals = (1 - x.log10().floor() as i32).clamp(0, 9) as usize;
+    format!("{x:.decimals$}")
 }
 
 /// Runs of frames with flagged joints; clicking one jumps to its first frame and selects its
@@ -475,5 +482,14 @@ pub fn anomalies(ui: &mut Ui, state: &mut AppState) {
     if let Some(f) = jump {
         state.pause();
         state.go_to_flagged(f);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn frame_rates_are_shown_to_two_significant_digits() {
+        let shown: Vec<String> = [120.0, 50.0, 29.97, 2.5, 1.0 / 3.3, 1.0 / 3600.0].map(super::two_digits).to_vec();
+        assert_eq!(shown, ["120", "50", "30", "2.5", "0.30", "0.00028"]);
     }
 }

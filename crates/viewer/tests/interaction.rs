@@ -229,6 +229,44 @@ fn bad_input_shows_an_error_in_the_window_and_the_viewer_keeps_running() {
         h.run();
     }
     assert!(h.state().state.errors.is_empty());
+    // A BVH of no frames is refused as a motion that cannot be opened.
+    let empty = fx.path("empty.bvh");
+    std::fs::write(&empty, "HIERARCHY\nROOT Hips\n{\n OFFSET 0 0 0\n CHANNELS 3 Zrotation Xrotation Yrotation\n End Site\n {\n  OFFSET 0 10 0\n }\n}\nMOTION\nFrames: 0\nFrame Time: 0.02\n").unwrap();
+    h.state_mut().state.motion_path = empty.display().to_string();
+    h.get_by_label("Open").click();
+    h.run();
+    let said = format!("Cannot open motion: {}: the file holds no frames; expected at least one", empty.display());
+    assert_eq!(h.state().state.errors, [said]);
+    h.get_by_label("Dismiss").click();
+    h.run();
+    // Bones or root positions of finite numbers too large to draw are refused, not drawn at
+    // infinity (the camera squares distances).
+    let bvh = |offset: &str, root: &str| {
+        format!(
+            "HIERARCHY\nROOT Hips\n{{\n OFFSET 0 0 0\n CHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation\n JOINT Chest\n {{\n  OFFSET {offset}\n  CHANNELS 3 Zrotation Xrotation Yrotation\n  End Site\n  {{\n   OFFSET 0 1 0\n  }}\n }}\n}}\nMOTION\nFrames: 2\nFrame Time: 0.02\n0 0 0 0 0 0 0 0 0\n{root} 0 0 0 0 0 0\n"
+        )
+    };
+    for (name, text, said) in [
+        (
+            "long.bvh",
+            bvh("3e38 3e38 0", "0 0 0"),
+            "its skeleton reaches inf units from the root; expected at most 1e15 to draw it",
+        ),
+        (
+            "far.bvh",
+            bvh("0 10 0", "0 3e38 0"),
+            "the root of frame 1 lies 3e38 units from the origin along an axis, which with the skeleton's reach of 10 is past 1e15; expected positions the viewer can draw",
+        ),
+    ] {
+        let path = fx.path(name);
+        std::fs::write(&path, text).unwrap();
+        h.state_mut().state.motion_path = path.display().to_string();
+        h.get_by_label("Open").click();
+        h.run();
+        assert_eq!(h.state().state.errors, [format!("Cannot open motion: {}: {said}", path.display())]);
+        h.get_by_label("Dismiss").click();
+        h.run();
+    }
     // The figure still works.
     h.get_by_label("LeftArm").click();
     h.run();

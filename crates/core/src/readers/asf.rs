@@ -1418,7 +1418,7 @@ pub(crate) fn open_amc<R: BufRead>(path: &Path, input: R) -> Result<AmcReader<R>
         return Err(ReadError::syntax(
             path,
             0,
-            "this is an ASF skeleton; expected an AMC motion (its .asf is found beside it)",
+            "this is an ASF skeleton, not a motion; open an AMC motion (.amc) instead, and its .asf is found beside it",
         ));
     }
     let asf = AsfSkeleton::from_file(&find_asf(path)?)?;
@@ -1851,8 +1851,13 @@ a 0
         assert!(matches!(MotionReader::open(&other, None), Ok(MotionReader::Amc(_))));
         assert!(is_motion_file(&amc) && !is_motion_file(&dir.path().join("t.asf")));
         assert_eq!("asf-amc".parse::<Format>(), Ok(Format::AsfAmc));
-        let e = Motion::read(&dir.path().join("t.asf"), Some(Format::AsfAmc)).unwrap_err();
-        assert!(e.to_string().contains("this is an ASF skeleton"), "{e}");
+        // An ASF, forced or detected by its name, is refused as a skeleton with what to open,
+        // and no format would read it.
+        for format in [Some(Format::AsfAmc), None] {
+            let e = Motion::read(&dir.path().join("t.asf"), format).unwrap_err();
+            assert!(e.to_string().ends_with("t.asf: this is an ASF skeleton, not a motion; open an AMC motion (.amc) instead, and its .asf is found beside it"), "{e}");
+            assert_eq!(e.format_hint("pass --format"), None);
+        }
         // An explicit skeleton through the generic reader.
         let explicit = AmcReader::new(
             &amc,

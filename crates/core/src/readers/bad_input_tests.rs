@@ -270,6 +270,13 @@ fn undetectable_files_say_what_was_expected() {
     let e = Motion::read(&other, None).unwrap_err();
     assert!(matches!(e.kind, ReadErrorKind::UnknownFormat(_)), "{e}");
     assert!(e.to_string().ends_with("cannot tell the format: expected a .bvh file, an .amc file or exp-map text (.txt, .txt.gz) with 99 or 117 columns"), "{e}");
+    // The way out is the caller's to name, with every format's name; other errors have none.
+    assert_eq!(
+        e.format_hint("pass --format").as_deref(),
+        Some("pass --format (h36m, cmu-expmap, bvh, asf-amc) to read it as one of these")
+    );
+    let missing = Motion::read(&dir.path().join("missing.txt"), None).unwrap_err();
+    assert_eq!(missing.format_hint("pass --format"), None, "{missing}");
 }
 
 #[test]
@@ -317,6 +324,7 @@ fn the_bad_input_table_names_tests_that_exist() {
         root.join("../akhter/src"),
         root.join("../akhter/tests"),
         root.join("../ffi/tests"),
+        root.join("../viewer/src"),
         root.join("../viewer/tests"),
         root.join("../../tests/tests"),
     ];

@@ -13,7 +13,7 @@
 //! frames and lines of [`MAX_LINE_BYTES`](super::input::MAX_LINE_BYTES). `Frames:` is checked
 //! against the data both ways: fewer frame lines is a truncated file, and a frame line after
 //! the announced count is an error naming that line. `Frames: 0` reads no frame. `Frame Time:`
-//! is at least [`MIN_FRAME_TIME`] seconds.
+//! is from [`MIN_FRAME_TIME`] to [`MAX_FRAME_TIME`] seconds.
 
 use super::input::{self, MAX_CHANNELS, MAX_CHANNELS_PER_JOINT, MAX_FRAMES, MAX_JOINTS, MAX_ROTATION_RAD, echo};
 use super::number::parse_f32;
@@ -26,6 +26,10 @@ use std::path::{Path, PathBuf};
 /// The shortest `Frame Time:` read, seconds: a million frames a second, so that the frame rate
 /// `1 / Frame Time` is finite.
 const MIN_FRAME_TIME: f32 = 1e-6;
+
+/// The longest `Frame Time:` read, seconds: a frame an hour, so that a motion played back
+/// moves within the hour (no capture is sampled more slowly).
+const MAX_FRAME_TIME: f32 = 3600.0;
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 enum Channel {
@@ -269,9 +273,9 @@ impl<R: BufRead> BvhReader<R> {
         t.expect("Frame")?;
         t.expect("Time:")?;
         let frame_time = t.number("the frame time in seconds")?;
-        if frame_time < MIN_FRAME_TIME {
+        if !(MIN_FRAME_TIME..=MAX_FRAME_TIME).contains(&frame_time) {
             return Err(t.error(format!(
-                "frame time {frame_time}; expected a positive number of seconds, at least {MIN_FRAME_TIME} (a million frames a second)"
+                "frame time {frame_time}; expected a positive number of seconds, from {MIN_FRAME_TIME} (a million frames a second) to {MAX_FRAME_TIME} (a frame an hour)"
             )));
         }
         // The rest of the "Frame Time:" line must be empty: frames start on the next line.
@@ -609,11 +613,17 @@ Frame Time: 0.02
             BvhReader::new(Path::new("t.bvh"), Cursor::new(SMALL.replace("Frame Time: 0.02", time).into_bytes()))
         };
         assert_eq!(header("Frame Time: 0.000001").unwrap().frame_rate(), 1e6);
-        // 1e-45 s is positive, but its frame rate is infinite.
-        for time in ["Frame Time: 1e-45", "Frame Time: 0", "Frame Time: -0.02"] {
+        assert_eq!(header("Frame Time: 3600").unwrap().frame_rate(), 1.0 / 3600.0);
+        // 1e-45 s is positive, but its frame rate is infinite; a frame in 1e30 s never comes.
+        for time in
+            ["Frame Time: 1e-45", "Frame Time: 0", "Frame Time: -0.02", "Frame Time: 3600.5", "Frame Time: 1e30"]
+        {
             let Err(e) = header(time) else { panic!("{time} accepted") };
             assert_eq!(e.line, 18, "{e}");
-            assert!(e.to_string().contains("expected a positive number of seconds, at least 0.000001"), "{time}: {e}");
+            assert!(
+                e.to_string().contains("expected a positive number of seconds, from 0.000001 (a million frames a second) to 3600 (a frame an hour)"),
+                "{time}: {e}"
+            );
         }
     }
 

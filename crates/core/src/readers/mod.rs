@@ -81,7 +81,7 @@ pub enum ReadErrorKind {
     Truncated(String),
     /// Neither the name nor the content tells the format. The text says what was found and
     /// what was expected, and names no way out: a caller that takes the format from its user
-    /// says how to force it (the readers take it as `format`).
+    /// says how to force it ([`ReadError::format_hint`]; the readers take it as `format`).
     UnknownFormat(String),
     /// The file holds no data: zero bytes, or only blank space and `#` comment lines (when
     /// the format is detected; past [`MAX_LINE_BYTES`] of them detection stops with
@@ -124,6 +124,15 @@ impl ReadError {
 
     pub(crate) fn too_large(path: &Path, line: usize, msg: impl Into<String>) -> Self {
         Self { path: path.to_owned(), line, kind: ReadErrorKind::TooLarge(msg.into()) }
+    }
+
+    /// For a file whose format cannot be told ([`ReadErrorKind::UnknownFormat`]), the way out
+    /// a caller that takes the format from its user offers: `way` (such as "pass --format")
+    /// followed by every format's name; `None` for any other error.
+    #[must_use]
+    pub fn format_hint(&self, way: &str) -> Option<String> {
+        matches!(self.kind, ReadErrorKind::UnknownFormat(_))
+            .then(|| format!("{way} ({}) to read it as one of these", Format::NAMES.join(", ")))
     }
 
     /// The error of [`input::read_line`] at `line`.
@@ -340,7 +349,7 @@ pub(crate) fn skip_bom<R: BufRead + ?Sized>(path: &Path, input: &mut R) -> Resul
 /// Blank and `#` comment bytes read at most before the first line that tells the format.
 const MAX_DETECT_BYTES: usize = MAX_LINE_BYTES;
 
-/// Tells the format from the name (`.bvh`; `.amc`; `.txt`/`.csv`) and the content (`HIERARCHY`;
+/// Tells the format from the name (`.bvh`; `.amc` or `.asf`; `.txt`/`.csv`) and the content (`HIERARCHY`;
 /// an AMC header; the column count of the first exp-map line). It reads through the first
 /// line that is neither blank nor a `#` comment and gives the input back whole, those lines
 /// first, so the reader numbers lines from the start.
@@ -381,7 +390,8 @@ fn detect_from(path: &Path, name: &str, head: &[u8], n: usize) -> Result<Format,
     if name.ends_with(".bvh") || trimmed.starts_with("HIERARCHY") {
         return Ok(Format::Bvh);
     }
-    if name.ends_with(".amc") || asf::looks_like_amc(trimmed) {
+    // An `.asf` is the skeleton of AMC motions: the AMC reader says to open a motion instead.
+    if name.ends_with(".amc") || name.ends_with(".asf") || asf::looks_like_amc(trimmed) {
         return Ok(Format::AsfAmc);
     }
     // The line that stopped the reading: the first that is neither blank nor a comment.
