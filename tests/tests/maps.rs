@@ -102,7 +102,7 @@ fn maps_on_generated_data() {
     }
     assert_eq!(build(&args(&data, &trained)).unwrap().replaced_discriminators, 14);
     let again = build(&args(&data, &trained)).unwrap();
-    assert_eq!((again.replaced_discriminators, again.replaced_unreadable), (0, 0), "maps over maps");
+    assert_eq!((again.replaced_discriminators, again.replaced_unreadable.len()), (0, 0), "maps over maps");
     // A set with one model file cut short: the others' networks are still counted.
     for entry in std::fs::read_dir(shipped()).unwrap() {
         let path = entry.unwrap().path();
@@ -112,7 +112,7 @@ fn maps_on_generated_data() {
     let bytes = std::fs::read(&head).unwrap();
     std::fs::write(&head, &bytes[..bytes.len() / 2]).unwrap();
     let edited = build(&args(&data, &trained)).unwrap();
-    assert_eq!((edited.replaced_discriminators, edited.replaced_unreadable), (13, 1));
+    assert_eq!((edited.replaced_discriminators, edited.replaced_unreadable), (13, vec!["Head.jlim".to_owned()]));
     // A subject asked for that the data does not hold is an error naming it, not dropped.
     let subjects = |s: &[&str]| MapsArgs {
         subjects: s.iter().map(|&s| s.to_owned()).collect(),

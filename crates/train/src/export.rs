@@ -97,7 +97,7 @@ pub struct ExportArgs {
     #[arg(long, value_name = "PATH")]
     pub data: Option<PathBuf>,
     /// Force the format of every data file (h36m, cmu-expmap, bvh, asf-amc).
-    #[arg(long = "data-format", value_name = "FORMAT")]
+    #[arg(long = "data-format", value_name = "FORMAT", requires = "data")]
     pub data_format: Option<Format>,
     /// Rotations per joint the fit searches on (a subsample of the data, every k-th frame),
     /// 1000 to 1000000. A cone that covers less than its target of all the frames is refitted,
@@ -1030,19 +1030,6 @@ mod tests {
                 "{}: its skeleton differs from that of {} (RightUpLeg: its parent is RHipJoint, the limits were learned with Hips); read one data set at a time",
                 cmu.display(),
                 h36m.display()
-            )
-        );
-        // A file whose format cannot be told: train's message names export's own option.
-        let odd = root.path().join("odd.txt");
-        std::fs::write(&odd, "1,2,3\n").unwrap();
-        let mut args = export_args();
-        args.data = Some(odd.clone());
-        let e = crate::error_text(&export(&args).unwrap_err(), Some("--data-format"));
-        assert_eq!(
-            e,
-            format!(
-                "{}:1: exp-map text with 3 columns on its first data line; expected 99 (Human3.6M) or 117 (CMU); pass --data-format (h36m, cmu-expmap, bvh, asf-amc) to read it as one of these",
-                odd.display()
             )
         );
     }

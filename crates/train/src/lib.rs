@@ -151,3 +151,27 @@ impl std::fmt::Display for StdoutClosed {
 }
 
 impl std::error::Error for StdoutClosed {}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn an_unknown_format_is_followed_by_the_option_that_forces_one() {
+        let dir = tempfile::tempdir().unwrap();
+        let odd = dir.path().join("odd\x1b.dat");
+        std::fs::write(&odd, "hello\n").unwrap();
+        let read = |p: &std::path::Path| anyhow::Error::from(joint_limits::Motion::read(p, None).unwrap_err());
+        let e = read(&odd).context("--data");
+        let reader = format!(
+            "--data: {}:1: cannot tell the format: expected a .bvh file, an .amc file or exp-map text (.txt, .txt.gz) with 99 or 117 columns",
+            dir.path().join("odd\\u{1b}.dat").display()
+        );
+        assert_eq!(super::error_text(&e, None), reader);
+        assert_eq!(
+            super::error_text(&e, Some("--data-format")),
+            format!("{reader}; pass --data-format (h36m, cmu-expmap, bvh, asf-amc) to read it as one of these")
+        );
+        // Any other error is printed as it is.
+        let missing = read(&dir.path().join("missing.txt"));
+        assert_eq!(super::error_text(&missing, Some("--format")), format!("{missing:#}"));
+    }
+}

@@ -12,7 +12,8 @@ use crate::data::{self, MapBuild};
 use crate::{plot, progress};
 use anyhow::{Context, Result, bail};
 use joint_limits::{
-    CalibrationOptions, Format, Grid, JointModel, LimitsMode, LookupMap, Provenance, SetWriter, shown_path,
+    CalibrationOptions, Format, Grid, JointModel, LimitsMode, LookupMap, MODEL_EXTENSION, Provenance, SetWriter,
+    shown_path,
 };
 use rayon::prelude::*;
 use std::fmt::Write as _;
@@ -232,20 +233,25 @@ pub struct MapsOutput {
     pub bytes: u64,
     /// How many discriminators the set replaced held (it now holds maps only).
     pub replaced_discriminators: usize,
-    /// How many model files of the set replaced could not be read, so that their
-    /// discriminators, if any, are not in [`Self::replaced_discriminators`].
-    pub replaced_unreadable: usize,
+    /// The names of the set replaced's model files that could not be read, so that their
+    /// discriminators, if any, are not in [`Self::replaced_discriminators`]; sorted.
+    pub replaced_unreadable: Vec<String>,
+}
+
+/// `train maps` reading `data`, its format forced if `format` is given: the start of every
+/// maps command recorded in provenance.
+#[must_use]
+pub fn data_command(data: &Path, format: Option<Format>) -> String {
+    let forced = format.map_or_else(String::new, |f| format!(" --format {f}"));
+    format!("train maps --data {}{forced}", data.display())
 }
 
 /// The command line that rebuilds these maps, for provenance: what was read and how, not
 /// where it was written.
 fn command_line(args: &MapsArgs) -> String {
-    let mut c = format!("train maps --data {}", args.data.display());
+    let mut c = data_command(&args.data, args.format);
     if let Some(grid) = args.grid.filter(|&g| g != Grid::PAPER) {
         write!(c, " --bin-deg {}", grid.bin_deg()).expect("writing to a String");
-    }
-    if let Some(f) = args.format {
-        write!(c, " --format {f}").expect("writing to a String");
     }
     if args.limits == LimitsMode::Calibrated {
         let options = args.calibration_options();
@@ -485,33 +491,45 @@ fn build_in_pool(args: &MapsArgs) -> Result<MapsOutput> {
         let per_joint = if args.limits == LimitsMode::Calibrated { 3 } else { 2 };
         crate::note!("wrote {} pictures to {}", per_joint * models.len(), shown_path(&dir));
     }
-    if replaced_discriminators > 0 || replaced_unreadable > 0 {
-        let unreadable = if replaced_unreadable > 0 {
-            format!(" and {} that could not be read", joint_limits::counted(replaced_unreadable, "model file"))
-        } else {
-            String::new()
-        };
+    if replaced_discriminators > 0 || !replaced_unreadable.is_empty() {
+        let mut held = Vec::new();
+        if replaced_discriminators > 0 {
+            held.push(joint_limits::counted(replaced_discriminators, "discriminator"));
+        }
+        if !replaced_unreadable.is_empty() {
+            held.push(format!(
+                "{} that could not be read ({})",
+                joint_limits::counted(replaced_unreadable.len(), "model file"),
+                joint_limits::shown(&replaced_unreadable.join(", "))
+            ));
+        }
         let out = crate::shell_word(&out.to_string_lossy());
         let out = joint_limits::shown(&out);
         crate::note!(
-            "the set replaced held {}{unreadable}; this one holds maps only: train them with `train table --maps {out} --out {out}`",
-            joint_limits::counted(replaced_discriminators, "discriminator")
+            "the set replaced held {}; this one holds maps only: train them with `train table --maps {out} --out {out}`",
+            held.join(", and ")
         );
     }
     Ok(MapsOutput { models, written, frames, files: files.len(), bytes, replaced_discriminators, replaced_unreadable })
 }
 
-/// The discriminators of the model files in `out` and how many of its model files could not be
-/// read, file by file (one edited file does not hide the others' networks); (0, 0) for a
-/// folder that cannot be listed, such as one not made yet.
-fn replaced_networks(out: &Path) -> (usize, usize) {
-    let Ok(entries) = std::fs::read_dir(out) else { return (0, 0) };
-    let models =
-        entries.filter_map(Result::ok).map(|e| e.path()).filter(|p| p.extension().is_some_and(|x| x == "jlim"));
-    models.fold((0, 0), |(networks, unreadable), path| match JointModel::load(&path) {
-        Ok(m) => (networks + usize::from(m.discriminator().is_some()), unreadable),
-        Err(_) => (networks, unreadable + 1),
-    })
+/// The discriminators of the model files in `out`, and the names of its model files that
+/// could not be read, file by file (one edited file does not hide the others' networks);
+/// nothing for a folder that cannot be listed, such as one not made yet.
+fn replaced_networks(out: &Path) -> (usize, Vec<String>) {
+    let (mut networks, mut unreadable) = (0, Vec::new());
+    let Ok(entries) = std::fs::read_dir(out) else { return (networks, unreadable) };
+    for path in entries.filter_map(Result::ok).map(|e| e.path()) {
+        if path.extension().is_none_or(|x| x != MODEL_EXTENSION) {
+            continue;
+        }
+        match JointModel::load(&path) {
+            Ok(m) => networks += usize::from(m.discriminator().is_some()),
+            Err(_) => unreadable.push(path.file_name().unwrap_or_default().to_string_lossy().into_owned()),
+        }
+    }
+    unreadable.sort_unstable();
+    (networks, unreadable)
 }
 
 /// Draws both pictures of every model into `sink`.
@@ -576,7 +594,7 @@ mod tests {
         assert_eq!((a.plot.clone(), a.grid().bin_deg(), a.format), (Some(None), 2.5, Some(Format::Bvh)));
         assert_eq!(
             command_line(&a),
-            "train maps --data d --bin-deg 2.5 --format bvh",
+            "train maps --data d --format bvh --bin-deg 2.5",
             "no output folder in provenance"
         );
         let a = Cli::try_parse_from(["maps", "--data", "d", "--plot", "pics"]).unwrap().maps;

@@ -410,9 +410,9 @@ pub fn learn_joint(args: &LearnArgs, model: &JointModel, progress: &indicatif::P
     })
 }
 
-/// The map models to learn from: built from the mocap files of `data`, read from `maps`, or
-/// the shipped ones; all of them, or only `joint`'s. Sorted in Table 1's order (other joints
-/// after, by name).
+/// The map models to learn from: built from the mocap files of `data` (of `format` if given,
+/// else detected), read from `maps`, or the shipped ones; all of them, or only `joint`'s.
+/// Sorted in Table 1's order (other joints after, by name).
 ///
 /// # Errors
 /// If the data or the maps cannot be read, or `joint` has none.
@@ -427,11 +427,10 @@ pub fn source_models(
         let bar = progress::bar(0, "bytes", "reading mocap");
         let build = data::build_maps(&files, format, Grid::PAPER, &bar)?;
         bar.finish_and_clear();
-        let forced = format.map_or_else(String::new, |f| format!(" --format {f}"));
         let provenance = Provenance {
             dataset: data::dataset_name(build.format).to_owned(),
             subjects: data::subjects(&files),
-            map_command: format!("train maps --data {}{forced}", dir.display()),
+            map_command: maps::data_command(dir, format),
             training_command: None,
             version: env!("CARGO_PKG_VERSION").to_owned(),
             seed: None,
@@ -744,6 +743,25 @@ mod tests {
         let learn = <Cli as clap::Parser>::try_parse_from(["x", "--data", "d", "--format", "bvh"]).unwrap().learn;
         assert!(command_line(&learn, None).starts_with("train table --data d --format bvh --hidden"));
         assert!(<Cli as clap::Parser>::try_parse_from(["x", "--format", "bvh"]).is_err());
+    }
+
+    #[test]
+    fn maps_built_from_data_of_a_forced_format_record_it() {
+        let dir = tempfile::tempdir().unwrap();
+        let file = dir.path().join("take.dat");
+        let row =
+            |f: usize| (0..99).map(|c| format!("{:.4}", 0.01 * ((f + c) % 7) as f32)).collect::<Vec<_>>().join(",");
+        std::fs::write(&file, (0..50).map(|f| row(f) + "\n").collect::<String>()).unwrap();
+        let models = source_models(Some(&file), Some(Format::H36mExpmap), None, Some("Head")).unwrap();
+        let expected = format!("train maps --data {} --format h36m", file.display());
+        assert_eq!(models[0].provenance().map_command, expected);
+        // Detected, the same file is read alike, and the command says nothing of the format.
+        let detected = source_models(Some(&file), None, None, Some("Head")).unwrap();
+        assert_eq!(detected[0].map(), models[0].map());
+        assert_eq!(detected[0].provenance().map_command, format!("train maps --data {}", file.display()));
+        // The format given is the one read: exp-map text read as a BVH is refused.
+        let e = source_models(Some(&file), Some(Format::Bvh), None, Some("Head")).unwrap_err();
+        assert!(format!("{e:#}").contains("expected 'HIERARCHY'"), "{e:#}");
     }
 
     #[test]
