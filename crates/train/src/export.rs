@@ -1000,13 +1000,23 @@ mod tests {
         }
     }
 
+    #[derive(clap::Parser)]
+    struct Cli {
+        #[command(flatten)]
+        export: ExportArgs,
+    }
+
     fn export_args() -> ExportArgs {
-        #[derive(clap::Parser)]
-        struct Cli {
-            #[command(flatten)]
-            export: ExportArgs,
-        }
         <Cli as clap::Parser>::parse_from(["x", "--format", "constraints"]).export
+    }
+
+    #[test]
+    fn the_data_s_format_is_forced_only_with_data() {
+        let parse =
+            |args: &[&str]| <Cli as clap::Parser>::try_parse_from([&["x", "--format", "constraints"], args].concat());
+        let e = parse(&["--data-format", "bvh"]).err().unwrap().to_string();
+        assert!(e.contains("required arguments were not provided") && e.contains("--data <PATH>"), "{e}");
+        assert_eq!(parse(&["--data", "d", "--data-format", "bvh"]).unwrap().export.data_format, Some(Format::Bvh));
     }
 
     #[test]

@@ -79,13 +79,13 @@ pub fn write_note(line: std::fmt::Arguments<'_>) {
 /// (`--format`; export's `--data-format`), the text ends by naming that option and its values.
 #[must_use]
 pub fn error_text(e: &anyhow::Error, format_option: Option<&str>) -> String {
-    use joint_limits::{Format, ReadError, ReadErrorKind};
     let mut text = format!("{e:#}");
-    let unknown = e
-        .chain()
-        .any(|c| matches!(c.downcast_ref::<ReadError>(), Some(r) if matches!(r.kind, ReadErrorKind::UnknownFormat(_))));
-    if let Some(option) = format_option.filter(|_| unknown) {
-        text.push_str(&format!("; pass {option} ({}) to read it as one of these", Format::NAMES.join(", ")));
+    let hint = format_option.and_then(|option| {
+        e.chain().find_map(|c| c.downcast_ref::<joint_limits::ReadError>()?.format_hint(&format!("pass {option}")))
+    });
+    if let Some(hint) = hint {
+        text.push_str("; ");
+        text.push_str(&hint);
     }
     let lines: Vec<String> = text.split('\n').map(|l| joint_limits::shown(l).to_string()).collect();
     lines.join("\n")

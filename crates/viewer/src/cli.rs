@@ -69,8 +69,8 @@ pub struct Args {
     #[arg(long, value_name = "JOINT")]
     pub select: Option<String>,
 
-    /// Sets a joint's rotation at start, as swing-twist degrees (each within ±360) in its joint
-    /// frame; repeatable.
+    /// Sets a joint's rotation at start, as swing-twist degrees (each within ±180, as on the
+    /// sliders) in its joint frame; repeatable.
     #[arg(long, value_name = "JOINT=S1,S2,TAU", value_parser = parse_pose)]
     pub pose: Vec<(String, [f32; 3])>,
 
@@ -101,9 +101,9 @@ impl Args {
     }
 }
 
-/// The largest magnitude of a `--pose` value, degrees: a full turn, past the sliders' ±180°.
-/// Larger values turn no further and, past about 10²¹°, give no rotation at all in `f32`.
-pub const MAX_POSE_DEG: f32 = 360.0;
+/// The largest magnitude of a `--pose` value, degrees: the sliders' range, which holds every
+/// rotation (a slider would pull a value past it back to its end, a different rotation).
+pub const MAX_POSE_DEG: f32 = 180.0;
 
 /// Parses `JOINT=S1,S2,TAU` (degrees, each within ±[`MAX_POSE_DEG`]).
 ///
@@ -158,7 +158,7 @@ mod tests {
     #[test]
     fn parses_poses_and_sizes() {
         assert_eq!(parse_pose("LeftArm=150,0,-20.5").unwrap(), ("LeftArm".to_owned(), [150.0, 0.0, -20.5]));
-        assert_eq!(parse_pose("LeftArm=360,-360,0").unwrap().1, [360.0, -360.0, 0.0]);
+        assert_eq!(parse_pose("LeftArm=180,-180,0").unwrap().1, [180.0, -180.0, 0.0]);
         for bad in [
             "LeftArm",
             "LeftArm=1,2",

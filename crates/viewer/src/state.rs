@@ -529,9 +529,9 @@ impl AppState {
         let failed: Vec<String> = out
             .joints()
             .iter()
-            .filter_map(|j| j.result.err().map(|e| format!("{}: {e}", self.skeleton.joints()[j.joint].name)))
+            .filter_map(|j| j.result.err().map(|e| format!("{} ({e})", self.skeleton.joints()[j.joint].name)))
             .collect();
-        let failed = if failed.is_empty() { String::new() } else { format!("; not projected: {}", failed.join("; ")) };
+        let failed = if failed.is_empty() { String::new() } else { format!("; not projected: {}", failed.join(", ")) };
         if moved.is_empty() {
             let text = if failed.is_empty() {
                 "The pose is valid: no joint moved".to_owned()
@@ -714,19 +714,21 @@ impl AppState {
 const MAX_EXTENT: f32 = 1e15;
 
 /// Whether the viewer can draw every frame of `motion`: its skeleton's reach and each root
-/// position within [`MAX_EXTENT`], else what is too far.
+/// (its position plus the root's offset) within [`MAX_EXTENT`], else what is too far.
 fn drawable(motion: &Motion) -> Result<(), String> {
     let reach = OrbitCamera::framing(&motion.skeleton).size;
     if reach > MAX_EXTENT {
+        let reach = if reach.is_finite() { format!("{reach:?} units") } else { "past f32's range".to_owned() };
         return Err(format!(
-            "its skeleton reaches {reach:e} units from the root; expected at most {MAX_EXTENT:e} to draw it"
+            "its bones reach {reach} from the root; expected at most {MAX_EXTENT:e} units to draw them"
         ));
     }
-    let far = |f: &joint_limits::Frame| f.root_position.abs().max_element() + reach > MAX_EXTENT;
-    match motion.frames.iter().position(far) {
+    let offset = motion.skeleton.joints().first().map_or(Vec3::ZERO, |j| j.offset);
+    let root = |f: &joint_limits::Frame| (f.root_position + offset).abs().max_element();
+    match motion.frames.iter().position(|f| root(f) + reach > MAX_EXTENT) {
         Some(f) => Err(format!(
-            "the root of frame {f} lies {:e} units from the origin along an axis, which with the skeleton's reach of {reach} is past {MAX_EXTENT:e}; expected positions the viewer can draw",
-            motion.frames[f].root_position.abs().max_element()
+            "the root of frame {f} lies {:?} units from the origin along an axis, which with the bones' reach of {reach:?} is past {MAX_EXTENT:e}; expected positions the viewer can draw",
+            root(&motion.frames[f])
         )),
         None => Ok(()),
     }
@@ -773,7 +775,7 @@ mod tests {
         s.locals[arm] = Quat::from_xyzw(f32::NAN, 0.0, 0.0, 1.0);
         s.project_pose();
         let text = &s.projection.as_ref().unwrap().text;
-        assert!(text.starts_with("No joint moved; not projected: LeftArm: "), "{text}");
+        assert!(text.starts_with("No joint moved; not projected: LeftArm (") && text.ends_with(')'), "{text}");
         // With a joint out of its limits as well, the one moved and the one not are both said.
         let leg = s.skeleton.index_of("RightUpLeg").unwrap();
         s.locals[leg] = Quat::from_rotation_z(3.0);
@@ -781,7 +783,7 @@ mod tests {
         let text = &s.projection.as_ref().unwrap().text;
         assert!(
             text.starts_with("Projected the pose to valid: 1 joint moved, largest ")
-                && text.contains("; not projected: LeftArm: "),
+                && text.contains("; not projected: LeftArm ("),
             "{text}"
         );
     }

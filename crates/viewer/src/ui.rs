@@ -448,11 +448,18 @@ pub fn playback_bar(ui: &mut Ui, state: &mut AppState) {
     }
 }
 
-/// `x` (positive, finite) with the decimals that show two significant digits, none from 10 up,
-/// as a frame rate is read: 120, 30, 2.5, 0.28.
+/// A frame rate `x` with the decimals that show two significant digits, none from 10 up: 120,
+/// 30, 2.5, 0.28; a rate that is not finite and positive as it is.
 fn two_digits(x: f32) -> String {
-    let decimals = (1 - x.log10().floor() as i32).clamp(0, 9) as usize;
-    format!("{x:.decimals$}")
+    if !(x.is_finite() && x > 0.0) {
+        return x.to_string();
+    }
+    let decimals = |v: f64| (1.0 - v.log10().floor()).clamp(0.0, 9.0) as usize;
+    let d = decimals(f64::from(x));
+    // Rounding may carry into the next digit (9.96 → 10.0): the decimals of the rounded value.
+    let rounded: f64 = format!("{x:.d$}").parse().unwrap_or(f64::from(x));
+    let d = d.min(decimals(rounded));
+    format!("{x:.d$}")
 }
 
 /// Runs of frames with flagged joints; clicking one jumps to its first frame and selects its
@@ -489,7 +496,11 @@ pub fn anomalies(ui: &mut Ui, state: &mut AppState) {
 mod tests {
     #[test]
     fn frame_rates_are_shown_to_two_significant_digits() {
-        let shown: Vec<String> = [120.0, 50.0, 29.97, 2.5, 1.0 / 3.3, 1.0 / 3600.0].map(super::two_digits).to_vec();
-        assert_eq!(shown, ["120", "50", "30", "2.5", "0.30", "0.00028"]);
+        let rates = [120.0, 50.0, 29.97, 9.96, 2.5, 1.0 / 3.3, 0.0999, 1.0 / 3600.0, 1e6];
+        let shown: Vec<String> = rates.map(super::two_digits).to_vec();
+        assert_eq!(shown, ["120", "50", "30", "10", "2.5", "0.30", "0.10", "0.00028", "1000000"]);
+        // A rate no file gives, but a motion built by hand may hold.
+        let odd: Vec<String> = [0.0, -50.0, f32::NAN, f32::INFINITY].map(super::two_digits).to_vec();
+        assert_eq!(odd, ["0", "-50", "NaN", "inf"]);
     }
 }

@@ -241,22 +241,24 @@ fn bad_input_shows_an_error_in_the_window_and_the_viewer_keeps_running() {
     h.run();
     // Bones or root positions of finite numbers too large to draw are refused, not drawn at
     // infinity (the camera squares distances).
-    let bvh = |offset: &str, root: &str| {
+    let far = |at: &str| {
         format!(
-            "HIERARCHY\nROOT Hips\n{{\n OFFSET 0 0 0\n CHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation\n JOINT Chest\n {{\n  OFFSET {offset}\n  CHANNELS 3 Zrotation Xrotation Yrotation\n  End Site\n  {{\n   OFFSET 0 1 0\n  }}\n }}\n}}\nMOTION\nFrames: 2\nFrame Time: 0.02\n0 0 0 0 0 0 0 0 0\n{root} 0 0 0 0 0 0\n"
+            "the root of frame 1 lies {at} units from the origin along an axis, which with the bones' reach of 10.0 is past 1e15; expected positions the viewer can draw"
+        )
+    };
+    let bvh = |hips: &str, offset: &str, root: &str| {
+        format!(
+            "HIERARCHY\nROOT Hips\n{{\n OFFSET {hips}\n CHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation\n JOINT Chest\n {{\n  OFFSET {offset}\n  CHANNELS 3 Zrotation Xrotation Yrotation\n  End Site\n  {{\n   OFFSET 0 1 0\n  }}\n }}\n}}\nMOTION\nFrames: 2\nFrame Time: 0.02\n0 0 0 0 0 0 0 0 0\n{root} 0 0 0 0 0 0\n"
         )
     };
     for (name, text, said) in [
         (
             "long.bvh",
-            bvh("3e38 3e38 0", "0 0 0"),
-            "its skeleton reaches inf units from the root; expected at most 1e15 to draw it",
+            bvh("0 0 0", "3e38 3e38 0", "0 0 0"),
+            "its bones reach past f32's range from the root; expected at most 1e15 units to draw them".to_owned(),
         ),
-        (
-            "far.bvh",
-            bvh("0 10 0", "0 3e38 0"),
-            "the root of frame 1 lies 3e38 units from the origin along an axis, which with the skeleton's reach of 10 is past 1e15; expected positions the viewer can draw",
-        ),
+        ("far.bvh", bvh("0 0 0", "0 10 0", "0 3e38 0"), far("3e38")),
+        ("offset.bvh", bvh("1e20 0 0", "0 10 0", "0 0 0"), far("1e20").replace("frame 1", "frame 0")),
     ] {
         let path = fx.path(name);
         std::fs::write(&path, text).unwrap();

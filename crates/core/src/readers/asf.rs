@@ -411,8 +411,8 @@ fn quote(text: &str) -> String {
     echo(text.as_bytes())
 }
 
-/// The ASF for the AMC at `amc`: the same stem; else the stem without trailing digits and a
-/// `_` or `-` before them; else the only `.asf` in the folder.
+/// The ASF for the AMC at `amc` (or `amc.gz`): the same stem; else the stem without trailing
+/// digits and a `_` or `-` before them; else the only `.asf` in the folder.
 ///
 /// # Errors
 /// [`ReadError`] naming the AMC and the names tried when none is found (or the folder holds
@@ -422,7 +422,11 @@ fn quote(text: &str) -> String {
 pub fn find_asf(amc: &Path) -> Result<PathBuf, ReadError> {
     let dir = amc.parent().map_or_else(|| PathBuf::from("."), Path::to_owned);
     let dir = if dir.as_os_str().is_empty() { PathBuf::from(".") } else { dir };
-    let stem = amc.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+    // A gzipped motion, `walk_1.amc.gz`, has the skeleton of `walk_1.amc`.
+    let name = amc.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+    let gz = name.len().checked_sub(3).filter(|&i| name.get(i..).is_some_and(|e| e.eq_ignore_ascii_case(".gz")));
+    let name = gz.map_or(name.as_str(), |i| &name[..i]);
+    let stem = Path::new(name).file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
     let base = stem.trim_end_matches(|c: char| c.is_ascii_digit()).trim_end_matches(['_', '-']);
     let mut tried = vec![format!("{stem}.asf")];
     if !base.is_empty() && base != stem {
@@ -1414,7 +1418,7 @@ pub(crate) fn looks_like_amc(head: &str) -> bool {
 /// [`ReadError`] if `path` names an ASF (a skeleton, not a motion), no ASF is found, or the ASF
 /// or the AMC header is malformed.
 pub(crate) fn open_amc<R: BufRead>(path: &Path, input: R) -> Result<AmcReader<R>, ReadError> {
-    if path.extension().is_some_and(|e| e.eq_ignore_ascii_case("asf")) {
+    if super::inner_name(path).ends_with(".asf") {
         return Err(ReadError::syntax(
             path,
             0,
@@ -1824,6 +1828,9 @@ a 0
         assert_eq!(find_asf(&d.join("charleston2.amc")).unwrap(), d.join("charleston.asf"));
         assert_eq!(find_asf(&d.join("walk2.amc")).unwrap(), d.join("walk2.asf"), "same stem first");
         assert_eq!(find_asf(&d.join("walk-3.amc")).unwrap(), d.join("walk.asf"));
+        // A gzipped motion is named for the AMC inside it (it had looked for walk2.amc.asf).
+        assert_eq!(find_asf(&d.join("walk2.amc.gz")).unwrap(), d.join("walk2.asf"));
+        assert_eq!(find_asf(&d.join("walk-3.AMC.GZ")).unwrap(), d.join("walk.asf"));
         let e = find_asf(&d.join("jump_1.amc")).unwrap_err().to_string();
         assert_eq!(
             e,
@@ -1853,6 +1860,12 @@ a 0
         assert_eq!("asf-amc".parse::<Format>(), Ok(Format::AsfAmc));
         // An ASF, forced or detected by its name, is refused as a skeleton with what to open,
         // and no format would read it.
+        let gz = dir.path().join("t.asf.gz");
+        let mut z = flate2::write::GzEncoder::new(Vec::new(), flate2::Compression::fast());
+        std::io::Write::write_all(&mut z, ASF.as_bytes()).unwrap();
+        std::fs::write(&gz, z.finish().unwrap()).unwrap();
+        let e = Motion::read(&gz, None).unwrap_err();
+        assert!(e.to_string().contains("t.asf.gz: this is an ASF skeleton, not a motion"), "{e}");
         for format in [Some(Format::AsfAmc), None] {
             let e = Motion::read(&dir.path().join("t.asf"), format).unwrap_err();
             assert!(e.to_string().ends_with("t.asf: this is an ASF skeleton, not a motion; open an AMC motion (.amc) instead, and its .asf is found beside it"), "{e}");

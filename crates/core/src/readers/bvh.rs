@@ -275,13 +275,23 @@ impl<R: BufRead> BvhReader<R> {
         let frame_time = t.number("the frame time in seconds")?;
         if !(MIN_FRAME_TIME..=MAX_FRAME_TIME).contains(&frame_time) {
             return Err(t.error(format!(
-                "frame time {frame_time}; expected a positive number of seconds, from {MIN_FRAME_TIME} (a million frames a second) to {MAX_FRAME_TIME} (a frame an hour)"
+                "frame time {frame_time:?}; expected a positive number of seconds, from {MIN_FRAME_TIME} (a million frames a second) to {MAX_FRAME_TIME} (a frame an hour)"
             )));
         }
         // The rest of the "Frame Time:" line must be empty: frames start on the next line.
         let line_no = t.line_no;
         if !t.line[t.pos..].trim_ascii().is_empty() {
             return Err(t.error("unexpected text after the frame time".into()));
+        }
+        // Frame lines of no values are blank, and blank lines are skipped: no frame could be read.
+        if frames > 0 && channels.iter().all(Vec::is_empty) {
+            return Err(ReadError::syntax(
+                path,
+                line_no,
+                format!(
+                    "'Frames: {frames}' announced, but the hierarchy declares no channels, so a frame holds no value; expected a joint with CHANNELS of at least one"
+                ),
+            ));
         }
         let skeleton = Skeleton::new(joints).map_err(|e| ReadError::syntax(path, line_no, e.to_string()))?;
         Ok(Self {
@@ -624,7 +634,20 @@ Frame Time: 0.02
                 e.to_string().contains("expected a positive number of seconds, from 0.000001 (a million frames a second) to 3600 (a frame an hour)"),
                 "{time}: {e}"
             );
+            // The time is shown as short as it was written.
+            let written = time.trim_start_matches("Frame Time: ");
+            assert!(e.to_string().contains(&format!("frame time {written};")) || written == "0", "{e}");
         }
+    }
+
+    #[test]
+    fn a_hierarchy_without_channels_reads_no_frames_and_announces_none() {
+        let still =
+            "HIERARCHY\nROOT Hips\n{\n OFFSET 0 0 0\n CHANNELS 0\n End Site\n {\n  OFFSET 0 1 0\n }\n}\nMOTION\n";
+        let e = open(&format!("{still}Frames: 2\nFrame Time: 0.02\n\n\n")).unwrap_err();
+        assert_eq!(e.line, 13, "{e}");
+        assert!(e.to_string().ends_with("'Frames: 2' announced, but the hierarchy declares no channels, so a frame holds no value; expected a joint with CHANNELS of at least one"), "{e}");
+        assert!(open(&format!("{still}Frames: 0\nFrame Time: 0.02\n")).is_ok());
     }
 
     #[test]
