@@ -632,7 +632,7 @@ pub fn run_joint(args: &PipelineArgs) -> Result<()> {
     })?;
     let set = crate::out_set(args.learn.out_dir())?;
     let carried = set.carry_existing(&[file.as_str()])?;
-    check_joins(&set, &carried, &models[0])?;
+    let other_subjects = check_joins(&set, &carried, &models[0])?;
     let results = pool.install(|| learn_all(&args.learn, &models, &command, &set))?;
     let path = set.final_path(&file);
     crate::commit_set(set)?;
@@ -644,16 +644,30 @@ pub fn run_joint(args: &PipelineArgs) -> Result<()> {
         crate::print(markdown(std::slice::from_ref(&result)))?;
     }
     crate::note!("saved {} ({:.1} s)", shown_path(&path), result.seconds);
+    if !other_subjects.is_empty() {
+        let subjects = &models[0].provenance().subjects;
+        crate::note!(
+            "note: {joint} was learned from {}, and {} of the set from other subjects ({}): the set mixes two builds",
+            if subjects.is_empty() { "subjects not recorded".to_owned() } else { subjects.join(", ") },
+            joint_limits::counted(other_subjects.len(), "file"),
+            joint_limits::shown(&other_subjects.join(", "))
+        );
+    }
     Ok(())
 }
 
 /// Refuses to add `model` to a set whose `carried` models (files of `set`'s target) were
 /// learned from another data set or by another method: the set would then fit no skeleton,
-/// or mix two kinds of limits.
-fn check_joins(set: &SetWriter, carried: &[String], model: &JointModel) -> Result<()> {
+/// or mix two kinds of limits. Gives the carried model files learned from other subjects than
+/// `model`: a set may hold them, but its user should know that it mixes two builds.
+fn check_joins(set: &SetWriter, carried: &[String], model: &JointModel) -> Result<Vec<String>> {
     let kind = |m: &JointModel| format!("{} limits of {}", m.mode(), m.provenance().dataset);
+    let mut other_subjects = Vec::new();
     for name in carried.iter().filter(|n| n.ends_with(".jlim") && !n.contains('/')) {
         let other = JointModel::load(set.target().join(name))?;
+        if other.provenance().subjects != model.provenance().subjects {
+            other_subjects.push(name.clone());
+        }
         if other.provenance().dataset != model.provenance().dataset || other.mode() != model.mode() {
             bail!(
                 "{}: {name} holds {}, and {} is learned as {}; a set holds one kind, so pass another --out, or --maps of the set's kind",
@@ -664,7 +678,7 @@ fn check_joins(set: &SetWriter, carried: &[String], model: &JointModel) -> Resul
             );
         }
     }
-    Ok(())
+    Ok(other_subjects)
 }
 
 /// The JSON of `train table --json`.
@@ -953,7 +967,13 @@ mod tests {
             "{e}"
         );
         let cmu_head = cmu.get("Head").unwrap();
-        check_joins(&set, &carried, cmu_head).unwrap();
+        assert_eq!(check_joins(&set, &carried, cmu_head).unwrap(), Vec::<String>::new());
+        // Learned from other subjects of the same data: joined, and every other file named.
+        let provenance = Provenance { subjects: vec!["86".into()], ..cmu_head.provenance().clone() };
+        let elsewhere = cmu_head.clone().with_map(cmu_head.map().clone(), provenance);
+        let named = check_joins(&set, &carried, &elsewhere).unwrap();
+        assert_eq!(named.len(), cmu.len() - 1, "{named:?}");
+        assert!(named.iter().all(|n| n.ends_with(".jlim") && n != "Head.jlim"), "{named:?}");
         let calibrated = "cmu/calibrated".parse::<LimitsArg>().unwrap().load().unwrap();
         let e = check_joins(&set, &carried, calibrated.get("Head").unwrap()).unwrap_err().to_string();
         assert!(e.contains("and Head is learned as calibrated limits of CMU exp maps"), "{e}");
