@@ -19,6 +19,13 @@ fn slider<'h>(h: &'h egui_kittest::Harness<'_, viewer::ViewerApp>, label: &'h st
     h.get_by_role_and_label(Role::Slider, label)
 }
 
+/// Opens the motion at `path` as a user does: its path in the Motion field, then Open.
+fn open_path(h: &mut egui_kittest::Harness<'_, viewer::ViewerApp>, path: &std::path::Path) {
+    h.state_mut().state.motion_path = path.display().to_string();
+    h.get_by_label("Open").click();
+    h.run();
+}
+
 /// Types into the motion path field.
 fn type_path(h: &mut egui_kittest::Harness<'_, viewer::ViewerApp>, text: &str) {
     h.get_by_label("Motion:").focus();
@@ -232,9 +239,7 @@ fn bad_input_shows_an_error_in_the_window_and_the_viewer_keeps_running() {
     // A BVH of no frames is refused as a motion that cannot be opened.
     let empty = fx.path("empty.bvh");
     std::fs::write(&empty, "HIERARCHY\nROOT Hips\n{\n OFFSET 0 0 0\n CHANNELS 3 Zrotation Xrotation Yrotation\n End Site\n {\n  OFFSET 0 10 0\n }\n}\nMOTION\nFrames: 0\nFrame Time: 0.02\n").unwrap();
-    h.state_mut().state.motion_path = empty.display().to_string();
-    h.get_by_label("Open").click();
-    h.run();
+    open_path(&mut h, &empty);
     let said = format!("Cannot open motion: {}: the file holds no frames; expected at least one", empty.display());
     assert_eq!(h.state().state.errors, [said]);
     h.get_by_label("Dismiss").click();
@@ -262,9 +267,7 @@ fn bad_input_shows_an_error_in_the_window_and_the_viewer_keeps_running() {
     ] {
         let path = fx.path(name);
         std::fs::write(&path, text).unwrap();
-        h.state_mut().state.motion_path = path.display().to_string();
-        h.get_by_label("Open").click();
-        h.run();
+        open_path(&mut h, &path);
         assert_eq!(h.state().state.errors, [format!("Cannot open motion: {}: {said}", path.display())]);
         h.get_by_label("Dismiss").click();
         h.run();
@@ -577,9 +580,7 @@ fn an_amc_without_its_asf_a_folder_and_an_unknown_format_are_explained_in_terms_
     assert_eq!(h.state().state.errors.join("\n"), shown);
     assert!(h.query_by_label(&shown).is_some());
     let folder = fx.path("paper");
-    h.state_mut().state.motion_path = folder.display().to_string();
-    h.get_by_label("Open").click();
-    h.run();
+    open_path(&mut h, &folder);
     let shown = format!(
         "Cannot open motion: {}: a folder, not a file; expected a mocap file (BVH, AMC or exp-map text)",
         folder.display()
@@ -588,9 +589,7 @@ fn an_amc_without_its_asf_a_folder_and_an_unknown_format_are_explained_in_terms_
     // A file whose format cannot be told: the way out is the command line's --format.
     let odd = fx.path("notes.dat");
     std::fs::write(&odd, "hello\n").unwrap();
-    h.state_mut().state.motion_path = odd.display().to_string();
-    h.get_by_label("Open").click();
-    h.run();
+    open_path(&mut h, &odd);
     let shown = format!(
         "Cannot open motion: {}:1: cannot tell the format: expected a .bvh file, an .amc file or exp-map text (.txt, .txt.gz) with 99 or 117 columns; start the viewer with --format (h36m, cmu-expmap, bvh, asf-amc) to read it as one of these",
         odd.display()
