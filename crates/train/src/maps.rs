@@ -39,8 +39,8 @@ use std::time::Instant;
     Choosing --coverage: 0.99 (the default) for a pose estimator that must not refuse real \
     people; 0.95 for synthesis that must not produce odd poses, at about half the volume on \
     the wide joints (`train eval` prints the whole curve). A joint whose chosen blur is the \
-    first or last of a list says so, naming the option to extend. On all of Human3.6M, 9 of \
-    the 14 joints say so with the default lists, which trade a few percent of volume for \
+    first or last of a list says so, naming the option to extend. On all of Human3.6M, 8 of \
+    the 14 joints say so (10 lines) with the default lists, which trade a few percent of volume for \
     build time (wider lists were tried there); extend a list for data much denser or \
     sparser than Human3.6M, or where that volume is worth a longer build.")]
 pub struct MapsArgs {
