@@ -96,7 +96,8 @@ pub struct ExportArgs {
     /// fitted to; without it, rotations sampled uniformly from the limits' own look-up maps.
     #[arg(long, value_name = "PATH")]
     pub data: Option<PathBuf>,
-    /// Force the format of every data file (h36m, cmu-expmap, bvh, asf-amc).
+    /// Force the format of every file of --data (h36m, cmu-expmap, bvh, asf-amc) instead of
+    /// detecting it from its name and first line.
     #[arg(long = "data-format", value_name = "FORMAT", requires = "data")]
     pub data_format: Option<Format>,
     /// Rotations per joint the fit searches on (a subsample of the data, every k-th frame),

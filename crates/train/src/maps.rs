@@ -59,8 +59,8 @@ pub struct MapsArgs {
     /// grid covers s1, s2 in [−180°, 180°]. Calibrated limits have their own 2° voxels.
     #[arg(long = "bin-deg", value_name = "DEG", value_parser = parse_grid, allow_negative_numbers = true)]
     pub grid: Option<Grid>,
-    /// Format of every file: h36m, cmu-expmap, bvh or asf-amc. Default: detected per file from its
-    /// name and first line.
+    /// Force the format of every file of --data (h36m, cmu-expmap, bvh, asf-amc) instead of
+    /// detecting it from its name and first line.
     #[arg(long, value_name = "FORMAT")]
     pub format: Option<Format>,
     /// Also write two PNG pictures per joint: JOINT_swing.png (occupied swing bins coloured
@@ -520,7 +520,7 @@ fn replaced_networks(out: &Path) -> (usize, Vec<String>) {
     let (mut networks, mut unreadable) = (0, Vec::new());
     let Ok(entries) = std::fs::read_dir(out) else { return (networks, unreadable) };
     for path in entries.filter_map(Result::ok).map(|e| e.path()) {
-        if path.extension().is_none_or(|x| x != MODEL_EXTENSION) {
+        if !path.is_file() || path.extension().is_none_or(|x| x != MODEL_EXTENSION) {
             continue;
         }
         match JointModel::load(&path) {

@@ -101,7 +101,7 @@ pub struct LearnArgs {
     #[arg(long, value_name = "DIR", conflicts_with = "maps")]
     pub data: Option<PathBuf>,
     /// Force the format of every file of --data (h36m, cmu-expmap, bvh, asf-amc) instead of
-    /// detecting it.
+    /// detecting it from its name and first line.
     #[arg(long, value_name = "FORMAT", requires = "data")]
     pub format: Option<Format>,
     /// The maps to learn from: a folder of JOINT.jlim files as written by `train maps`, or a
@@ -648,7 +648,7 @@ pub fn run_joint(args: &PipelineArgs) -> Result<()> {
         let subjects = &models[0].provenance().subjects;
         crate::note!(
             "note: {joint} was learned from {}, and {} of the set from other subjects ({}): the set mixes two builds",
-            if subjects.is_empty() { "subjects not recorded".to_owned() } else { subjects.join(", ") },
+            if subjects.is_empty() { "subjects it does not record".to_owned() } else { subjects.join(", ") },
             joint_limits::counted(other_subjects.len(), "file"),
             joint_limits::shown(&other_subjects.join(", "))
         );

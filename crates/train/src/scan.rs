@@ -35,7 +35,8 @@ pub struct JudgedData {
     /// that fits the data's skeleton, paper first].
     #[arg(long, value_name = "DIR|NAME")]
     pub limits: Option<LimitsArg>,
-    /// Force the format of every file (h36m, cmu-expmap, bvh, asf-amc) instead of detecting it.
+    /// Force the format of every file of --data (h36m, cmu-expmap, bvh, asf-amc) instead of
+    /// detecting it from its name and first line.
     #[arg(long)]
     pub format: Option<Format>,
     /// Judge the joints the data's skeleton shares with SKELETON (h36m, cmu-expmap: the hips

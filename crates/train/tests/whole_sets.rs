@@ -245,6 +245,19 @@ fn one_joint_updates_its_file_in_the_set_and_table_replaces_the_set() {
     let set = LimitSet::load(&out).unwrap();
     assert!(set.models().all(|m| m.discriminator().is_some()));
     assert!(beside(&out).is_empty());
+    // A joint learned from other subjects is added, and the mix is said.
+    let shipped = "h36m/paper".parse::<joint_limits::shipped::LimitsArg>().unwrap().load().unwrap();
+    let head = shipped.get("Head").unwrap();
+    let provenance = joint_limits::Provenance { subjects: vec!["S1".into()], ..head.provenance().clone() };
+    let s1 = head.clone().with_map(head.map().clone(), provenance).to_bytes().unwrap();
+    let maps = root.path().join("s1");
+    joint_limits::write_set(&maps, [("Head.jlim", s1.as_slice())]).unwrap();
+    let learned = run(train().args(["--joint", "Head", "--maps"]).arg(&maps).args(&quick[..8]).arg("--out").arg(&out));
+    let err = String::from_utf8_lossy(&learned.stderr);
+    assert!(
+        err.contains("note: Head was learned from S1, and 1 file of the set from other subjects (Neck.jlim): the set mixes two builds"),
+        "{err}"
+    );
 
     run(train().arg("table").args(quick).arg("--out").arg(&out));
     assert_eq!(LimitSet::load(&out).unwrap().len(), 14);

@@ -167,7 +167,8 @@ mod tests {
             "LeftArm=1,2,3,4",
             "LeftArm=nan,0,0",
             "LeftArm=1e30,0,0",
-            "LeftArm=0,0,-360.1",
+            "LeftArm=180.5,0,0",
+            "LeftArm=0,0,-180.1",
         ] {
             assert!(parse_pose(bad).unwrap_err().contains("JOINT=S1,S2,TAU"), "{bad}");
         }

@@ -12,7 +12,7 @@ use joint_limits::sampling::{near_boundary, rng, uniform_so3};
 use joint_limits::shipped::{self, LimitsArg};
 use joint_limits::{
     Composition, JointModel, JointVerdict, Judge, KnownSkeleton, LimitSet, Motion, Outcome, PoseProjection, Skeleton,
-    SwingTwist,
+    SwingTwist, shown_path,
 };
 use std::path::Path;
 
@@ -574,7 +574,7 @@ impl AppState {
             Ok(m) if m.frames.is_empty() => {
                 self.report(format!(
                     "Cannot open motion: {}: the file holds no frames; expected at least one",
-                    path.display()
+                    shown_path(path)
                 ));
                 return;
             }
@@ -591,13 +591,13 @@ impl AppState {
         if let Some(f) = motion.frames.iter().position(|f| f.rotations.len() != joints) {
             self.report(format!(
                 "Cannot open motion: {}: frame {f} has {} rotations for a skeleton of {joints} joints",
-                path.display(),
+                shown_path(path),
                 motion.frames[f].rotations.len()
             ));
             return;
         }
         if let Err(why) = drawable(&motion) {
-            self.report(format!("Cannot open motion: {}: {why}", path.display()));
+            self.report(format!("Cannot open motion: {}: {why}", shown_path(path)));
             return;
         }
         let same_skeleton = motion.skeleton == self.skeleton;
@@ -718,7 +718,7 @@ const MAX_EXTENT: f32 = 1e15;
 fn drawable(motion: &Motion) -> Result<(), String> {
     let reach = OrbitCamera::framing(&motion.skeleton).size;
     if reach > MAX_EXTENT {
-        let reach = if reach.is_finite() { format!("{reach:?} units") } else { "past f32's range".to_owned() };
+        let reach = if reach.is_finite() { format!("{reach:e} units") } else { "past f32's range".to_owned() };
         return Err(format!(
             "its bones reach {reach} from the root; expected at most {MAX_EXTENT:e} units to draw them"
         ));

@@ -164,7 +164,8 @@ pub fn joint_sliders(ui: &mut Ui, state: &mut AppState) {
     let mut deg = state.sliders[j];
     let mut changed = false;
     for (value, label) in deg.iter_mut().zip(SLIDER_LABELS) {
-        let slider = egui::Slider::new(value, -180.0..=180.0).text(label).suffix("°").fixed_decimals(1);
+        let range = -crate::cli::MAX_POSE_DEG..=crate::cli::MAX_POSE_DEG;
+        let slider = egui::Slider::new(value, range).text(label).suffix("°").fixed_decimals(1);
         changed |= ui.add(slider).changed();
     }
     // A slider rounds its value to the 0.1° it shows and reports that as a change: only a move
@@ -408,7 +409,10 @@ pub fn playback_bar(ui: &mut Ui, state: &mut AppState) {
             ui.label(if n < 2 {
                 "A motion of one frame does not play".to_owned()
             } else {
-                format!("The file's frame rate, {rate} fps, is not a finite positive number: the motion does not play")
+                format!(
+                    "The file's frame rate, {} fps, is not a finite positive number: the motion does not play",
+                    two_digits(rate)
+                )
             });
         };
         let play = egui::Button::new(if p.playing { "Pause" } else { "Play" });

@@ -262,6 +262,11 @@ fn bad_input_shows_an_error_in_the_window_and_the_viewer_keeps_running() {
             bvh("0 0 0", "3e38 3e38 0", "0 0 0"),
             "its bones reach past f32's range from the root; expected at most 1e15 units to draw them".to_owned(),
         ),
+        (
+            "longer.bvh",
+            bvh("0 0 0", "0 2e15 0", "0 0 0"),
+            "its bones reach 2e15 units from the root; expected at most 1e15 units to draw them".to_owned(),
+        ),
         ("far.bvh", bvh("0 0 0", "0 10 0", "0 3e38 0"), far("3e38")),
         ("offset.bvh", bvh("1e20 0 0", "0 10 0", "0 0 0"), far("1e20").replace("frame 1", "frame 0")),
     ] {

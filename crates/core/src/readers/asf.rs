@@ -424,9 +424,8 @@ pub fn find_asf(amc: &Path) -> Result<PathBuf, ReadError> {
     let dir = if dir.as_os_str().is_empty() { PathBuf::from(".") } else { dir };
     // A gzipped motion, `walk_1.amc.gz`, has the skeleton of `walk_1.amc`.
     let name = amc.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
-    let gz = name.len().checked_sub(3).filter(|&i| name.get(i..).is_some_and(|e| e.eq_ignore_ascii_case(".gz")));
-    let name = gz.map_or(name.as_str(), |i| &name[..i]);
-    let stem = Path::new(name).file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+    let stem =
+        Path::new(super::strip_gz(&name)).file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
     let base = stem.trim_end_matches(|c: char| c.is_ascii_digit()).trim_end_matches(['_', '-']);
     let mut tried = vec![format!("{stem}.asf")];
     if !base.is_empty() && base != stem {

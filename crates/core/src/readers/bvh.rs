@@ -270,6 +270,7 @@ impl<R: BufRead> BvhReader<R> {
         }
         t.expect("Frames:")?;
         let frames = t.count("the frame count", MAX_FRAMES)?;
+        let frames_line = t.line_no;
         t.expect("Frame")?;
         t.expect("Time:")?;
         let frame_time = t.number("the frame time in seconds")?;
@@ -287,7 +288,7 @@ impl<R: BufRead> BvhReader<R> {
         if frames > 0 && channels.iter().all(Vec::is_empty) {
             return Err(ReadError::syntax(
                 path,
-                line_no,
+                frames_line,
                 format!(
                     "'Frames: {frames}' announced, but the hierarchy declares no channels, so a frame holds no value; expected a joint with CHANNELS of at least one"
                 ),
@@ -645,7 +646,7 @@ Frame Time: 0.02
         let still =
             "HIERARCHY\nROOT Hips\n{\n OFFSET 0 0 0\n CHANNELS 0\n End Site\n {\n  OFFSET 0 1 0\n }\n}\nMOTION\n";
         let e = open(&format!("{still}Frames: 2\nFrame Time: 0.02\n\n\n")).unwrap_err();
-        assert_eq!(e.line, 13, "{e}");
+        assert_eq!(e.line, 12, "{e}");
         assert!(e.to_string().ends_with("'Frames: 2' announced, but the hierarchy declares no channels, so a frame holds no value; expected a joint with CHANNELS of at least one"), "{e}");
         assert!(open(&format!("{still}Frames: 0\nFrame Time: 0.02\n")).is_ok());
     }

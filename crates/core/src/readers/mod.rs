@@ -334,7 +334,13 @@ fn is_gzip(path: &Path) -> bool {
 /// The name of `path` without a trailing `.gz`, lower-cased.
 fn inner_name(path: &Path) -> String {
     let name = path.file_name().map(|n| n.to_string_lossy().to_lowercase()).unwrap_or_default();
-    name.strip_suffix(".gz").map(str::to_owned).unwrap_or(name)
+    strip_gz(&name).to_owned()
+}
+
+/// `name` without a `.gz` ending, in any case: the name of the file inside.
+pub(crate) fn strip_gz(name: &str) -> &str {
+    let gz = name.len().checked_sub(3).filter(|&i| name.get(i..).is_some_and(|e| e.eq_ignore_ascii_case(".gz")));
+    gz.map_or(name, |i| &name[..i])
 }
 
 /// Skips a UTF-8 byte-order mark at the start of `input`, as Windows editors write one.
