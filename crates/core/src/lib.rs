@@ -131,7 +131,7 @@ pub use limits::{JointModel, Metrics, Provenance};
 pub use lookup_map::{LimitsMode, LookupMap, LookupMapBuilder, MapSource};
 pub use manifest::{
     MANIFEST_FILE, MANIFEST_VERSION, MAX_MANIFEST_BYTES, ManifestEntry, ManifestError, ManifestErrorKind, SetManifest,
-    SetProblem,
+    SetProblem, is_model_name,
 };
 pub use model_file::{
     FORMAT_VERSION, MAX_LIST_ENTRIES, MAX_MODEL_BYTES, ModelFileError, ModelFileErrorKind, write_atomic,

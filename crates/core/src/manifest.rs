@@ -62,8 +62,10 @@ impl ManifestEntry {
     }
 }
 
-/// Whether `name` (a path inside a set folder) is a model file at its top.
-pub(crate) fn is_model_name(name: &str) -> bool {
+/// Whether `name` (a path inside a set folder, `/`-separated) is a model file at its top:
+/// `<Joint>.jlim`, not in a subfolder.
+#[must_use]
+pub fn is_model_name(name: &str) -> bool {
     !name.contains('/') && Path::new(name).extension().is_some_and(|e| e == crate::MODEL_EXTENSION)
 }
 

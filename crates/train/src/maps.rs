@@ -12,8 +12,7 @@ use crate::data::{self, MapBuild};
 use crate::{plot, progress};
 use anyhow::{Context, Result, bail};
 use joint_limits::{
-    CalibrationOptions, Format, Grid, JointModel, LimitsMode, LookupMap, MODEL_EXTENSION, Provenance, SetWriter,
-    shown_path,
+    CalibrationOptions, Format, Grid, JointModel, LimitsMode, LookupMap, Provenance, SetWriter, shown_path,
 };
 use rayon::prelude::*;
 use std::fmt::Write as _;
@@ -520,12 +519,13 @@ fn replaced_networks(out: &Path) -> (usize, Vec<String>) {
     let (mut networks, mut unreadable) = (0, Vec::new());
     let Ok(entries) = std::fs::read_dir(out) else { return (networks, unreadable) };
     for path in entries.filter_map(Result::ok).map(|e| e.path()) {
-        if !path.is_file() || path.extension().is_none_or(|x| x != MODEL_EXTENSION) {
+        let name = path.file_name().unwrap_or_default().to_string_lossy().into_owned();
+        if !path.is_file() || !joint_limits::is_model_name(&name) {
             continue;
         }
         match JointModel::load(&path) {
             Ok(m) => networks += usize::from(m.discriminator().is_some()),
-            Err(_) => unreadable.push(path.file_name().unwrap_or_default().to_string_lossy().into_owned()),
+            Err(_) => unreadable.push(name),
         }
     }
     unreadable.sort_unstable();

@@ -663,7 +663,7 @@ pub fn run_joint(args: &PipelineArgs) -> Result<()> {
 fn check_joins(set: &SetWriter, carried: &[String], model: &JointModel) -> Result<Vec<String>> {
     let kind = |m: &JointModel| format!("{} limits of {}", m.mode(), m.provenance().dataset);
     let mut other_subjects = Vec::new();
-    for name in carried.iter().filter(|n| n.ends_with(".jlim") && !n.contains('/')) {
+    for name in carried.iter().filter(|n| joint_limits::is_model_name(n)) {
         let other = JointModel::load(set.target().join(name))?;
         if other.provenance().subjects != model.provenance().subjects {
             other_subjects.push(name.clone());

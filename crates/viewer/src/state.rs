@@ -570,36 +570,13 @@ impl AppState {
             self.report("No motion path: type the path of a motion file in the Motion field, then Open".to_owned());
             return;
         }
-        let motion = match Motion::read(path, self.format) {
-            Ok(m) if m.frames.is_empty() => {
-                self.report(format!(
-                    "Cannot open motion: {}: the file holds no frames; expected at least one",
-                    shown_path(path)
-                ));
-                return;
-            }
+        let motion = match self.read_motion(path) {
             Ok(m) => m,
-            Err(e) => {
-                // The format is forced only on the command line, for every motion opened.
-                let hint =
-                    e.format_hint("start the viewer with --format").map_or_else(String::new, |h| format!("; {h}"));
-                self.report(format!("Cannot open motion: {e}{hint}"));
+            Err(why) => {
+                self.report(format!("Cannot open motion: {why}"));
                 return;
             }
         };
-        let joints = motion.skeleton.len();
-        if let Some(f) = motion.frames.iter().position(|f| f.rotations.len() != joints) {
-            self.report(format!(
-                "Cannot open motion: {}: frame {f} has {} rotations for a skeleton of {joints} joints",
-                shown_path(path),
-                motion.frames[f].rotations.len()
-            ));
-            return;
-        }
-        if let Err(why) = drawable(&motion) {
-            self.report(format!("Cannot open motion: {}: {why}", shown_path(path)));
-            return;
-        }
         let same_skeleton = motion.skeleton == self.skeleton;
         self.skeleton = motion.skeleton.clone();
         let n = self.skeleton.len();
@@ -624,6 +601,27 @@ impl AppState {
         }
         self.generation += 1;
         self.show_frame();
+    }
+
+    /// The motion at `path` if the viewer can show it, else why not: the reader's error, or the
+    /// file and what in it cannot be shown.
+    fn read_motion(&self, path: &Path) -> Result<Motion, String> {
+        let motion = Motion::read(path, self.format).map_err(|e| {
+            // The format is forced only on the command line, for every motion opened.
+            let hint = e.format_hint("start the viewer with --format").map_or_else(String::new, |h| format!("; {h}"));
+            format!("{e}{hint}")
+        })?;
+        let file = shown_path(path);
+        if motion.frames.is_empty() {
+            return Err(format!("{file}: the file holds no frames; expected at least one"));
+        }
+        let joints = motion.skeleton.len();
+        if let Some(f) = motion.frames.iter().position(|f| f.rotations.len() != joints) {
+            let found = motion.frames[f].rotations.len();
+            return Err(format!("{file}: frame {f} has {found} rotations for a skeleton of {joints} joints"));
+        }
+        drawable(&motion).map_err(|why| format!("{file}: {why}"))?;
+        Ok(motion)
     }
 
     /// Closes the motion and returns to a built-in skeleton: the one the user's own limits fit,
