@@ -27,7 +27,8 @@
 //! rest pose moved by swings only (a T-pose and an A-pose differ so): in the reference's
 //! terms each joint's rest local rotation is the shortest arc from its reference bone direction
 //! (the twist axis) to where the engine's bone points at rest, expressed in the parent's
-//! reference frame; the root is posed as the reference's (upright, facing the way `W` maps
+//! reference frame, however small (a bone a hair off the reference's is not taken for it; an
+//! antiparallel one turns half a turn about an axis across it first); the root is posed as the reference's (upright, facing the way `W` maps
 //! +z to). Forward kinematics of these gives the reference's rest globals `G^L_j` of the
 //! engine's rest pose, and `X_j = (W·G^L_j)⁻¹·B_j`. A rest pose that twists a bone relative to
 //! the reference's would read as that twist added to every frame.
@@ -42,7 +43,7 @@ use crate::binding::{BindError, BoundLimits, Judge, PoseVerdict};
 use crate::limit_set::LimitSet;
 use crate::projection::PoseProjection;
 use crate::skeleton::Skeleton;
-use crate::swing_twist::{measured, normalized, unit_direction};
+use crate::swing_twist::{measured, normalized, rotation_arc, unit_direction};
 use glam::{Quat, Vec3};
 use std::fmt;
 
@@ -355,7 +356,8 @@ impl EngineBinding {
                     let bone = engine_bone(reference, engine, &engine_of, k, e)?;
                     // Where the engine's bone points at rest, in the reference parent's frame.
                     let target = parent.conjugate() * (world.conjugate() * (rest_globals[e] * bone));
-                    Quat::from_rotation_arc(d_ref, target.normalize())
+                    let half_turn = Quat::from_axis_angle(d_ref.any_orthonormal_vector(), std::f32::consts::PI);
+                    rotation_arc(d_ref, target.normalize(), half_turn)
                 }
                 // The root as the reference's; a joint without a bone adds no swing.
                 _ => Quat::IDENTITY,

@@ -14,11 +14,7 @@ fn shipped() -> LimitSet {
 /// `a_pose` the arms, legs and spine rest swung (shoulders and upper arms down by 100° and 60°).
 /// Returns the engine skeleton and the `X_j`.
 pub(crate) fn re_axed(world: Quat, a_pose: bool, seed: u64) -> (EngineSkeleton, Vec<Quat>) {
-    let s = Skeleton::h36m();
-    let mut rng = rng(seed);
-    let x: Vec<Quat> = (0..s.len()).map(|_| uniform_so3(&mut rng).to_quat(Composition::Intrinsic)).collect();
-    // The rest pose in the reference's terms: swings in each joint's frame.
-    let swing_deg = |name: &str| -> (f32, f32) {
+    re_axed_resting(world, seed, |name| {
         if !a_pose {
             return (0.0, 0.0);
         }
@@ -32,7 +28,14 @@ pub(crate) fn re_axed(world: Quat, a_pose: bool, seed: u64) -> (EngineSkeleton, 
             "RightUpLeg" => (0.0, -6.0),
             _ => (0.0, 0.0),
         }
-    };
+    })
+}
+
+/// [`re_axed`] with the rest pose's swing of each joint, in degrees in its frame, by name.
+fn re_axed_resting(world: Quat, seed: u64, swing_deg: impl Fn(&str) -> (f32, f32)) -> (EngineSkeleton, Vec<Quat>) {
+    let s = Skeleton::h36m();
+    let mut rng = rng(seed);
+    let x: Vec<Quat> = (0..s.len()).map(|_| uniform_so3(&mut rng).to_quat(Composition::Intrinsic)).collect();
     let mut g_ref = vec![Quat::IDENTITY; s.len()];
     for (k, joint) in s.joints().iter().enumerate() {
         let (a, b) = swing_deg(&joint.name);
@@ -132,6 +135,38 @@ fn a_re_axed_z_up_a_pose_skeleton_gets_the_verdicts_of_the_original() {
             }
         }
         assert!(moved > 100, "{moved}");
+    }
+}
+
+#[test]
+fn an_engine_whose_bones_rest_a_hair_off_the_references_converts_exactly() {
+    // Rest swings of 0.01° to 0.08° (1.7·10⁻⁴ to 1.4·10⁻³ rad), either side of glam's arc
+    // shortcut at 7·10⁻⁴ rad, which takes such a bone for the reference's and leaves its
+    // rotations that far off.
+    let s = Skeleton::h36m();
+    let set = shipped();
+    let bound = set.bind(&s).unwrap();
+    let world = Quat::from_rotation_x(FRAC_PI_2);
+    let mut rng = rng(23);
+    for deg in [0.01, 0.03, 0.08] {
+        let (engine, x) = re_axed_resting(world, 9, |name| match name {
+            "Hips" => (0.0, 0.0),
+            name if name.starts_with("Left") => (deg, 0.0),
+            _ => (0.0, -deg),
+        });
+        let binding = EngineBinding::new(&set, &s, &engine, world).unwrap();
+        for _ in 0..50 {
+            let mut q = vec![Quat::IDENTITY; s.len()];
+            for j in bound.joints() {
+                q[j.index()] = uniform_so3(&mut rng).to_quat(Composition::Intrinsic);
+            }
+            let e = engine_pose(&s, world, &x, &q);
+            for j in bound.joints() {
+                let (back, want) = (binding.to_limits(j.index(), e[j.index()]).unwrap(), q[j.index()]);
+                let off = (Vec4::from(back) * back.dot(want).signum() - Vec4::from(want)).length();
+                assert!(off < 1e-5, "{} at {deg}°: {back} vs {want} ({off})", j.name());
+            }
+        }
     }
 }
 
