@@ -47,7 +47,7 @@ pub struct Args {
     pub format: Option<joint_limits::Format>,
 
     /// The frame of MOTION to show first (0-based), e.g. one that `train audit` reports.
-    #[arg(long, value_name = "N", requires = "motion")]
+    #[arg(long, value_name = "N", requires = "motion", value_parser = parse_frame, allow_negative_numbers = true)]
     pub frame: Option<usize>,
 
     /// The limits: a folder of .jlim files (one per joint, as `train` writes them), or a set
@@ -135,6 +135,14 @@ pub fn parse_seconds(s: &str) -> Result<f32, String> {
     }
 }
 
+/// Parses a frame index: a whole number from 0, as `train audit` lists frames. Negative
+/// numbers reach here (not clap's "unexpected argument"), so that they are told what is wanted.
+pub fn parse_frame(s: &str) -> Result<usize, String> {
+    s.trim()
+        .parse()
+        .map_err(|_| format!("'{s}': expected a frame index, a whole number from 0 (the first frame), e.g. 1200"))
+}
+
 /// The smallest window, points: the side panels (250 + 236 points) and the playback bar
 /// leave the figure about 300 points square.
 pub const MIN_SIZE: [f32; 2] = [800.0, 600.0];
@@ -191,6 +199,15 @@ mod tests {
         }
         let e = Args::try_parse_from(["viewer", "--measure", "-1"]).unwrap_err().to_string();
         assert!(e.contains("'-1': expected a positive number of seconds"), "{e}");
+    }
+
+    #[test]
+    fn frame_takes_a_whole_number_from_0() {
+        assert_eq!(Args::try_parse_from(["viewer", "m.bvh", "--frame", "0"]).unwrap().frame, Some(0));
+        for bad in ["-1", "1.5", "x", ""] {
+            let e = Args::try_parse_from(["viewer", "m.bvh", "--frame", bad]).unwrap_err().to_string();
+            assert!(e.contains(&format!("'{bad}': expected a frame index, a whole number from 0")), "{e}");
+        }
     }
 
     #[test]
