@@ -132,7 +132,7 @@ fn fifo_as_the_data_path_is_a_clear_error() {
     assert_eq!(
         chain(&e),
         format!(
-            "{}: a named pipe (FIFO), not a regular file; expected a mocap file or a folder of mocap files",
+            "{}: a named pipe (FIFO), not a regular file; expected a mocap file (BVH, AMC or exp-map text)",
             root.path().join("pipe").display()
         )
     );

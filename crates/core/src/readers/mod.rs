@@ -166,7 +166,7 @@ impl fmt::Display for ReadError {
                 ": the file is empty (no data: blank space or comments only); expected a BVH hierarchy, an AMC motion or exp-map text with 99 or 117 columns a line"
             ),
             ReadErrorKind::NotRegular(kind) => {
-                write!(f, ": {kind}, not a regular file; expected a mocap file or a folder of mocap files")
+                write!(f, ": {kind}, not a regular file; expected a mocap file (BVH, AMC or exp-map text)")
             }
             ReadErrorKind::Folder => {
                 write!(f, ": a folder, not a file; expected a mocap file (BVH, AMC or exp-map text)")
