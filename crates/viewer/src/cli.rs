@@ -1,6 +1,6 @@
 //! The command line of `viewer`.
 
-use crate::state::StartOptions;
+use crate::state::{MAX_SLIDER_DEG, StartOptions};
 use clap::Parser;
 use joint_limits::Judge;
 use joint_limits::shipped::LimitsArg;
@@ -101,22 +101,19 @@ impl Args {
     }
 }
 
-/// The largest magnitude of a `--pose` value, degrees: the sliders' range, which holds every
-/// rotation (a slider would pull a value past it back to its end, a different rotation).
-pub const MAX_POSE_DEG: f32 = 180.0;
-
-/// Parses `JOINT=S1,S2,TAU` (degrees, each within ±[`MAX_POSE_DEG`]).
+/// Parses `JOINT=S1,S2,TAU` (degrees, each within ±[`MAX_SLIDER_DEG`], the sliders' range: a
+/// slider would pull a value past it back to its end, a different rotation).
 ///
 /// # Errors
 /// A message saying what was expected.
 pub fn parse_pose(s: &str) -> Result<(String, [f32; 3]), String> {
     let expected =
-        || format!("'{s}': expected JOINT=S1,S2,TAU in degrees, each within ±{MAX_POSE_DEG}, e.g. LeftArm=150,0,0");
+        || format!("'{s}': expected JOINT=S1,S2,TAU in degrees, each within ±{MAX_SLIDER_DEG}, e.g. LeftArm=150,0,0");
     let (joint, values) = s.split_once('=').ok_or_else(expected)?;
     let v: Vec<f32> =
         values.split(',').map(|x| x.trim().parse::<f32>()).collect::<Result<_, _>>().map_err(|_| expected())?;
     match v[..] {
-        [s1, s2, tau] if !joint.trim().is_empty() && v.iter().all(|x| x.abs() <= MAX_POSE_DEG) => {
+        [s1, s2, tau] if !joint.trim().is_empty() && v.iter().all(|x| x.abs() <= MAX_SLIDER_DEG) => {
             Ok((joint.trim().to_owned(), [s1, s2, tau]))
         }
         _ => Err(expected()),

@@ -49,6 +49,10 @@ impl Sampler {
     }
 }
 
+/// The sliders' range, degrees either side of 0. It holds every rotation: each component of a
+/// rotation's swing-twist exponential maps lies within ±π.
+pub const MAX_SLIDER_DEG: f32 = 180.0;
+
 /// What the viewer is asked to show at start.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct StartOptions {
@@ -102,7 +106,8 @@ pub struct AppState {
     pub locals: Vec<Quat>,
     /// Root position of the pose (its horizontal part is not drawn: the figure stays centred).
     pub root_position: Vec3,
-    /// Slider values `[s1, s2, tau]`, degrees, per joint (meaningful for limited joints).
+    /// Slider values `[s1, s2, tau]`, degrees, per joint (meaningful for limited joints), each
+    /// within ±[`MAX_SLIDER_DEG`].
     pub sliders: Vec<[f32; 3]>,
     /// The selected joint (a skeleton index).
     pub selected: Option<usize>,

@@ -5,7 +5,7 @@
 use crate::figure::verdict_line;
 use crate::joint_space::{SwingView, occupancy_image, slice_image};
 use crate::judge::{JointState, judge_label};
-use crate::state::{AppState, Sampler};
+use crate::state::{AppState, MAX_SLIDER_DEG, Sampler};
 use egui::{Color32, Rect, RichText, Sense, Stroke, TextureHandle, TextureOptions, Ui, Vec2};
 use joint_limits::Judge;
 use joint_limits::shipped::LimitsArg;
@@ -164,7 +164,7 @@ pub fn joint_sliders(ui: &mut Ui, state: &mut AppState) {
     let mut deg = state.sliders[j];
     let mut changed = false;
     for (value, label) in deg.iter_mut().zip(SLIDER_LABELS) {
-        let range = -crate::cli::MAX_POSE_DEG..=crate::cli::MAX_POSE_DEG;
+        let range = -MAX_SLIDER_DEG..=MAX_SLIDER_DEG;
         let slider = egui::Slider::new(value, range).text(label).suffix("°").fixed_decimals(1);
         changed |= ui.add(slider).changed();
     }
