@@ -51,7 +51,7 @@ pub struct AuditArgs {
     #[arg(long, value_name = "JUDGE")]
     pub judge: Option<Judge>,
     /// How many of the worst frames to list.
-    #[arg(long, default_value_t = 20)]
+    #[arg(long, value_name = "N", default_value_t = 20, value_parser = crate::count_in(0..=usize::MAX), allow_negative_numbers = true)]
     pub top: usize,
     /// Print one JSON object instead of tables.
     #[arg(long)]

@@ -113,7 +113,7 @@ pub struct BenchArgs {
     pub data: Option<PathBuf>,
     /// Networks trained for the training figure, 1 to 1000 (the fastest counts; all have the
     /// same data).
-    #[arg(long, value_name = "N", default_value_t = 5, value_parser = crate::count_in(1..=1000))]
+    #[arg(long, value_name = "N", default_value_t = 5, value_parser = crate::count_in(1..=1000), allow_negative_numbers = true)]
     pub rounds: usize,
 }
 

@@ -132,22 +132,22 @@ pub struct CompareArgs {
     pub out: Option<PathBuf>,
     /// Cube samples of the synthetic set before balancing, as `train table --samples`; Table 2
     /// is its 15 % test split (with --limits, of a set drawn independently of their training).
-    #[arg(long, value_name = "N", default_value_t = 200_000, value_parser = crate::pipeline::samples)]
+    #[arg(long, value_name = "N", default_value_t = 200_000, value_parser = crate::pipeline::samples, allow_negative_numbers = true)]
     pub samples: usize,
     /// Seed of the synthetic set and of the networks, as `train table --seed`.
-    #[arg(long, value_name = "S", default_value_t = 1)]
+    #[arg(long, value_name = "S", default_value_t = 1, allow_negative_numbers = true, value_parser = crate::seed)]
     pub seed: u64,
     /// Hidden sizes tried when training here, as `train table --hidden` (each 1 to 1024).
-    #[arg(long, value_name = "H,…", value_delimiter = ',', default_value = "4,8,16,32", value_parser = crate::count_in(1..=pipeline::MAX_HIDDEN))]
+    #[arg(long, value_name = "H,…", value_delimiter = ',', default_value = "4,8,16,32", value_parser = crate::count_in(1..=pipeline::MAX_HIDDEN), allow_negative_numbers = true)]
     pub hidden: Vec<usize>,
     /// Networks per hidden size when training here, as `train table --ensemble` (1 to 1000).
-    #[arg(long, value_name = "N", default_value_t = 20, value_parser = crate::count_in(1..=pipeline::MAX_ENSEMBLE))]
+    #[arg(long, value_name = "N", default_value_t = 20, value_parser = crate::count_in(1..=pipeline::MAX_ENSEMBLE), allow_negative_numbers = true)]
     pub ensemble: usize,
     /// Epochs at most per network when training here, as `train table --epochs` (1 to 10000).
-    #[arg(long, value_name = "N", default_value_t = 60, value_parser = crate::count_in(1..=pipeline::MAX_EPOCHS))]
+    #[arg(long, value_name = "N", default_value_t = 60, value_parser = crate::count_in(1..=pipeline::MAX_EPOCHS), allow_negative_numbers = true)]
     pub epochs: usize,
     /// Worker threads, at most 256. Default: one per core. The results do not depend on it.
-    #[arg(long, value_name = "N", value_parser = crate::count_in(1..=crate::MAX_THREADS))]
+    #[arg(long, value_name = "N", value_parser = crate::count_in(1..=crate::MAX_THREADS), allow_negative_numbers = true)]
     pub threads: Option<usize>,
 }
 

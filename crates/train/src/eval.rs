@@ -102,10 +102,10 @@ pub struct EvalArgs {
     pub asf: Option<PathBuf>,
     /// Rotations sampled per joint for the volumes and the SO(3) and near-boundary accuracies
     /// (1000 to 10⁷; a volume's sampling error is about √(v(1−v)/N)).
-    #[arg(long, default_value_t = 200_000, value_parser = crate::count_in(1000..=10_000_000))]
+    #[arg(long, default_value_t = 200_000, value_parser = crate::count_in(1000..=10_000_000), allow_negative_numbers = true)]
     pub samples: usize,
     /// Seed of the samples.
-    #[arg(long, default_value_t = 1)]
+    #[arg(long, default_value_t = 1, allow_negative_numbers = true, value_parser = crate::seed)]
     pub seed: u64,
     /// Print one JSON object instead of a table.
     #[arg(long)]

@@ -104,16 +104,16 @@ pub struct ExportArgs {
     /// 1000 to 1000000. A cone that covers less than its target of all the frames is refitted,
     /// at last on all of them: so a smaller subsample is not always faster (on Human3.6M's S1,
     /// 2000 sent three joints to a fit on all 62,094 frames).
-    #[arg(long, default_value_t = 20_000, value_parser = crate::count_in(1000..=1_000_000))]
+    #[arg(long, default_value_t = 20_000, value_parser = crate::count_in(1000..=1_000_000), allow_negative_numbers = true)]
     pub fit_samples: usize,
     /// Rotations sampled per joint without --data, 1000 to 10000000.
-    #[arg(long, default_value_t = 200_000, value_parser = crate::count_in(1000..=10_000_000))]
+    #[arg(long, default_value_t = 200_000, value_parser = crate::count_in(1000..=10_000_000), allow_negative_numbers = true)]
     pub region_samples: usize,
     /// SO(3)-uniform rotations per joint for the discriminator's volume, 1000 to 10000000.
-    #[arg(long, default_value_t = 1_000_000, value_parser = crate::count_in(1000..=10_000_000))]
+    #[arg(long, default_value_t = 1_000_000, value_parser = crate::count_in(1000..=10_000_000), allow_negative_numbers = true)]
     pub volume_samples: usize,
     /// Seed of the samples.
-    #[arg(long, default_value_t = 1)]
+    #[arg(long, default_value_t = 1, allow_negative_numbers = true, value_parser = crate::seed)]
     pub seed: u64,
     /// Print one JSON object instead of a table.
     #[arg(long)]

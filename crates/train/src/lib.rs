@@ -7,6 +7,7 @@ pub mod asf_baseline;
 pub mod audit;
 pub mod bench;
 pub mod calibrate;
+pub mod cli;
 pub mod compare;
 pub mod data;
 pub mod eval;
@@ -27,10 +28,24 @@ pub fn default_out(name: &str) -> std::path::PathBuf {
 }
 
 /// The parser of a count option bounded to `range`, so that no flag allocates past its upper
-/// end; clap's error names the range.
-#[must_use]
-pub fn count_in(range: std::ops::RangeInclusive<u64>) -> clap::builder::RangedU64ValueParser<usize> {
-    clap::builder::RangedU64ValueParser::new().range(range)
+/// end. Its error names the range, for a negative or fractional value too (where Rust's
+/// integer parse would say only "invalid digit found in string").
+pub fn count_in(
+    range: std::ops::RangeInclusive<usize>,
+) -> impl Fn(&str) -> Result<usize, String> + Clone + Send + Sync {
+    move |s| match s.trim().parse::<usize>() {
+        Ok(n) if range.contains(&n) => Ok(n),
+        _ if *range.end() == usize::MAX => Err(format!("'{s}' is not a whole number from {}", range.start())),
+        _ => Err(format!("'{s}' is not a whole number from {} to {}", range.start(), range.end())),
+    }
+}
+
+/// Parses a `--seed`: any whole number from 0 to 2⁶⁴ − 1.
+///
+/// # Errors
+/// A message naming the range, for a negative or fractional value too.
+pub fn seed(s: &str) -> Result<u64, String> {
+    s.trim().parse().map_err(|_| format!("'{s}' is not a whole number from 0 to {}", u64::MAX))
 }
 
 /// Serialises one of the core crate's named enums by its name (`"paper"`, `"map"`, …).
@@ -137,7 +152,7 @@ pub fn shell_word(s: &str) -> String {
 
 /// The most worker threads `--threads` takes: more than any machine this runs on has cores,
 /// and few enough that a typing slip cannot exhaust the system's threads.
-pub const MAX_THREADS: u64 = 256;
+pub const MAX_THREADS: usize = 256;
 
 /// The reader of stdout has gone (`| head` has read its lines): the command stops, and the
 /// binary exits with success and no message, as Unix tools do.

@@ -70,13 +70,13 @@ pub struct MapsArgs {
     #[arg(long, value_name = "DIR", num_args = 0..=1)]
     pub plot: Option<Option<PathBuf>>,
     /// Synthetic samples drawn per joint for the --plot pictures (a quarter valid).
-    #[arg(long, value_name = "N", default_value_t = 4000, value_parser = crate::count_in(1..=1_000_000))]
+    #[arg(long, value_name = "N", default_value_t = 4000, value_parser = crate::count_in(1..=1_000_000), allow_negative_numbers = true)]
     pub plot_samples: usize,
     /// Seed of the --plot samples.
-    #[arg(long, value_name = "SEED", default_value_t = 1)]
+    #[arg(long, value_name = "SEED", default_value_t = 1, allow_negative_numbers = true, value_parser = crate::seed)]
     pub seed: u64,
     /// Worker threads, at most 256. Default: one per core. The maps do not depend on it.
-    #[arg(long, value_name = "N", value_parser = crate::count_in(1..=crate::MAX_THREADS))]
+    #[arg(long, value_name = "N", value_parser = crate::count_in(1..=crate::MAX_THREADS), allow_negative_numbers = true)]
     pub threads: Option<usize>,
     /// Which limits to build: `paper` (the paper's method, §4.1) or `calibrated` (a blurred
     /// density of the frames cut at the level that accepts --coverage of an unseen fold's

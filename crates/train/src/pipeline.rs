@@ -110,17 +110,17 @@ pub struct LearnArgs {
     #[arg(long, value_name = "DIR|NAME")]
     pub maps: Option<LimitsArg>,
     /// Hidden sizes to try, comma-separated, each from 1 to 1024 (the paper: 4, 8, 16, 32).
-    #[arg(long, value_name = "H,…", value_delimiter = ',', default_value = "4,8,16,32", value_parser = crate::count_in(1..=MAX_HIDDEN))]
+    #[arg(long, value_name = "H,…", value_delimiter = ',', default_value = "4,8,16,32", value_parser = crate::count_in(1..=MAX_HIDDEN), allow_negative_numbers = true)]
     pub hidden: Vec<usize>,
     /// Networks trained per hidden size, from 1 to 1000 (the paper: 20); the best on validation
     /// is kept.
-    #[arg(long, value_name = "N", default_value_t = 20, value_parser = crate::count_in(1..=MAX_ENSEMBLE))]
+    #[arg(long, value_name = "N", default_value_t = 20, value_parser = crate::count_in(1..=MAX_ENSEMBLE), allow_negative_numbers = true)]
     pub ensemble: usize,
     /// Seed of the synthetic samples and the networks.
-    #[arg(long, value_name = "S", default_value_t = 1)]
+    #[arg(long, value_name = "S", default_value_t = 1, allow_negative_numbers = true, value_parser = crate::seed)]
     pub seed: u64,
     /// Worker threads, at most 256. Default: one per core. The results do not depend on it.
-    #[arg(long, value_name = "N", value_parser = crate::count_in(1..=crate::MAX_THREADS))]
+    #[arg(long, value_name = "N", value_parser = crate::count_in(1..=crate::MAX_THREADS), allow_negative_numbers = true)]
     pub threads: Option<usize>,
     /// Folder for the chosen discriminators, JOINT.jlim (map, network, metrics and
     /// provenance), replaced whole when the run ends, never part-way: `train table` writes a
@@ -137,21 +137,21 @@ pub struct LearnArgs {
     pub activation: Activation,
     /// Epochs at most per network, from 1 to 10000 (training stops earlier after 10 epochs
     /// without a better validation accuracy).
-    #[arg(long, value_name = "N", default_value_t = 60, value_parser = crate::count_in(1..=MAX_EPOCHS))]
+    #[arg(long, value_name = "N", default_value_t = 60, value_parser = crate::count_in(1..=MAX_EPOCHS), allow_negative_numbers = true)]
     pub epochs: usize,
     /// Cube samples drawn per joint before balancing (a quarter valid); 200000 gives the
     /// 70000 training, 15000 validation and 15000 test samples.
-    #[arg(long, value_name = "N", default_value_t = 200_000, value_parser = samples)]
+    #[arg(long, value_name = "N", default_value_t = 200_000, value_parser = samples, allow_negative_numbers = true)]
     pub samples: usize,
 }
 
 /// The largest `--hidden` size: 32 times the paper's largest; a network's batch workspace then
 /// stays near a megabyte a thread.
-pub const MAX_HIDDEN: u64 = 1024;
+pub const MAX_HIDDEN: usize = 1024;
 /// The most `--ensemble` networks per size: 50 times the paper's.
-pub const MAX_ENSEMBLE: u64 = 1000;
+pub const MAX_ENSEMBLE: usize = 1000;
 /// The most `--epochs`: training stops long before, after 10 epochs without progress.
-pub const MAX_EPOCHS: u64 = 10_000;
+pub const MAX_EPOCHS: usize = 10_000;
 
 /// The largest `--samples`: 100 times the paper's, about 1 GB of samples and subsets.
 const MAX_SAMPLES: usize = 20_000_000;
@@ -922,7 +922,7 @@ mod tests {
             ["--epochs", "10001"],
         ] {
             let e = parse(&bad).unwrap_err().to_string();
-            assert!(e.contains("is not in 1.."), "{bad:?}: {e}");
+            assert!(e.contains("is not a whole number from 1 to "), "{bad:?}: {e}");
         }
     }
 
