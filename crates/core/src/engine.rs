@@ -27,9 +27,9 @@
 //! rest pose moved by swings only (a T-pose and an A-pose differ so): in the reference's
 //! terms each joint's rest local rotation is the shortest arc from its reference bone direction
 //! (the twist axis) to where the engine's bone points at rest, expressed in the parent's
-//! reference frame, however small (a bone a hair off the reference's is not taken for it; an
-//! antiparallel one turns half a turn about an axis across it first); the root is posed as the reference's (upright, facing the way `W` maps
-//! +z to). Forward kinematics of these gives the reference's rest globals `G^L_j` of the
+//! reference frame (to rounding at every angle: a bone a hair off the reference's is not
+//! taken for it; for one exactly opposite, a half turn about an axis across the bone); the
+//! root is posed as the reference's (upright, facing the way `W` maps +z to). Forward kinematics of these gives the reference's rest globals `G^L_j` of the
 //! engine's rest pose, and `X_j = (W·G^L_j)⁻¹·B_j`. A rest pose that twists a bone relative to
 //! the reference's would read as that twist added to every frame.
 //!
@@ -43,7 +43,7 @@ use crate::binding::{BindError, BoundLimits, Judge, PoseVerdict};
 use crate::limit_set::LimitSet;
 use crate::projection::PoseProjection;
 use crate::skeleton::Skeleton;
-use crate::swing_twist::{measured, normalized, rotation_arc, unit_direction};
+use crate::swing_twist::{measured, normalized, unit_direction};
 use glam::{Quat, Vec3};
 use std::fmt;
 
@@ -356,8 +356,7 @@ impl EngineBinding {
                     let bone = engine_bone(reference, engine, &engine_of, k, e)?;
                     // Where the engine's bone points at rest, in the reference parent's frame.
                     let target = parent.conjugate() * (world.conjugate() * (rest_globals[e] * bone));
-                    let half_turn = Quat::from_axis_angle(d_ref.any_orthonormal_vector(), std::f32::consts::PI);
-                    rotation_arc(d_ref, target.normalize(), half_turn)
+                    shortest_arc(d_ref, target.normalize())
                 }
                 // The root as the reference's; a joint without a bone adds no swing.
                 _ => Quat::IDENTITY,
@@ -476,6 +475,18 @@ impl EngineBinding {
             }
         }
     }
+}
+
+/// The shortest-arc rotation taking the unit `from` to the unit `to`, to rounding at every
+/// angle: its axis is `from × to` made square to `from`, its angle `atan2(|from × to|, from·to)`.
+/// glam's `Quat::from_rotation_arc` takes directions within about 7·10⁻⁴ rad of `from` for
+/// `from` itself, and gives the identity for about 1 % of exactly opposite pairs (those whose
+/// dot rounds to just above −1) and some nearly opposite ones. Exactly opposite directions,
+/// which have no one shortest arc, get a half turn about `from.any_orthonormal_vector()`.
+fn shortest_arc(from: Vec3, to: Vec3) -> Quat {
+    let c = from.cross(to);
+    let axis = (c - from * from.dot(c)).try_normalize().unwrap_or_else(|| from.any_orthonormal_vector());
+    Quat::from_axis_angle(axis, c.length().atan2(from.dot(to)))
 }
 
 /// The direction of reference joint `k`'s bone in engine joint `e`'s frame: the offset of the

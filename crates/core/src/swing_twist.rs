@@ -364,20 +364,12 @@ pub(crate) fn unit_direction(v: Vec3) -> Option<Vec3> {
     (v / v.abs().max_element()).try_normalize()
 }
 
-/// A rotation taking the unit `from` to the unit `to`: glam's `Quat::from_rotation_arc`
-/// without its shortcuts, which take directions within about 7·10⁻⁴ rad of `from` (or of
-/// `−from`) for `from` itself (or its opposite) and so leave the result that far off `to`.
-///
-/// The shortest arc, bit for bit glam's where glam takes no shortcut; within about 0.08° of
-/// antiparallel, where that arc's axis is ill-conditioned, the given `half_turn` (which must
-/// take `from` to `−from`) followed by the short arc from `−from` to `to`.
-#[must_use]
-pub(crate) fn rotation_arc(from: Vec3, to: Vec3, half_turn: Quat) -> Quat {
-    let shortest = |from: Vec3| {
-        let c = from.cross(to);
-        Quat::from_xyzw(c.x, c.y, c.z, 1.0 + from.dot(to)).normalize()
-    };
-    if from.dot(to) < -1.0 + 1e-6 { shortest(-from) * half_turn } else { shortest(from) }
+/// The shortest-arc rotation from the unit `from` to the unit `to`, not antiparallel: glam's
+/// `Quat::from_rotation_arc` without its shortcut to the identity for directions within about
+/// 7·10⁻⁴ rad, which would leave such a frame's +y off its axis; the same bits elsewhere.
+fn shortest_arc(from: Vec3, to: Vec3) -> Quat {
+    let c = from.cross(to);
+    Quat::from_xyzw(c.x, c.y, c.z, 1.0 + from.dot(to)).normalize()
 }
 
 impl JointFrame {
@@ -400,8 +392,14 @@ impl JointFrame {
     /// [`Self::from_twist_axis`] of a unit `d`, kept bit for bit (so a frame read back from a
     /// model file equals the one written).
     fn from_unit_axis(d: Vec3) -> Self {
-        // Near −y the roll of the arc from +y jumps with the side d leans to: π about z first.
-        Self { axis: d, align: rotation_arc(Vec3::Y, d, Quat::from_rotation_z(std::f32::consts::PI)) }
+        // Near −y the arc from +y is ill-conditioned and its roll jumps with the side d leans
+        // to: π about z, then the short arc from −y to d.
+        let align = if d.dot(Vec3::Y) < -1.0 + 1e-6 {
+            shortest_arc(Vec3::NEG_Y, d) * Quat::from_rotation_z(std::f32::consts::PI)
+        } else {
+            shortest_arc(Vec3::Y, d)
+        };
+        Self { axis: d, align }
     }
 
     /// The rotation `a` from the twist frame (+y along the bone) to the joint's local frame.

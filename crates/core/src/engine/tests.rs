@@ -142,7 +142,7 @@ fn a_re_axed_z_up_a_pose_skeleton_gets_the_verdicts_of_the_original() {
 fn an_engine_whose_bones_rest_a_hair_off_the_references_converts_exactly() {
     // Rest swings of 0.01° to 0.08° (1.7·10⁻⁴ to 1.4·10⁻³ rad), either side of glam's arc
     // shortcut at 7·10⁻⁴ rad, which takes such a bone for the reference's and leaves its
-    // rotations that far off.
+    // rotations that far off (8.7·10⁻⁵ in a component at 0.01°).
     let s = Skeleton::h36m();
     let set = shipped();
     let bound = set.bind(&s).unwrap();
@@ -167,6 +167,29 @@ fn an_engine_whose_bones_rest_a_hair_off_the_references_converts_exactly() {
                 assert!(off < 1e-5, "{} at {deg}°: {back} vs {want} ({off})", j.name());
             }
         }
+    }
+}
+
+#[test]
+fn the_rest_arc_is_the_shortest_arc_to_rounding_at_every_angle() {
+    let mut rng = rng(31);
+    let mut unit = || uniform_so3(&mut rng).to_quat(Composition::Intrinsic) * Vec3::Y;
+    for i in 0..100_000 {
+        let from = unit().normalize();
+        // Exactly opposite; tilted 10⁻² to 10⁻⁷ rad off `from` or off `−from`; anywhere.
+        let tilt = 10f32.powi(-2 - i / 4 % 6);
+        let across = (unit() - from * from.dot(unit())).normalize();
+        let to = match i % 4 {
+            0 => -from,
+            1 => Quat::from_axis_angle(across, tilt) * from,
+            2 => Quat::from_axis_angle(across, std::f32::consts::PI - tilt) * from,
+            _ => unit(),
+        };
+        let q = shortest_arc(from, to);
+        assert!((q * from - to).length() < 1e-6, "{from} to {to}: reaches {}", q * from);
+        // The shortest arc turns about an axis square to both.
+        let axis = Vec3::new(q.x, q.y, q.z);
+        assert!(axis.dot(from).abs() < 1e-6 && axis.dot(to).abs() < 1e-6, "{from} to {to}: about {axis}");
     }
 }
 
