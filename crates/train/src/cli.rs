@@ -69,43 +69,47 @@ mod tests {
     use std::any::TypeId;
 
     /// Every option of `command` (and of its subcommands, with the words that reach them)
-    /// that takes a number.
-    fn numeric_options(command: &clap::Command, words: Vec<String>, out: &mut Vec<(Vec<String>, String)>) {
-        let numeric = [TypeId::of::<usize>(), TypeId::of::<u64>(), TypeId::of::<f32>(), TypeId::of::<f64>()];
+    /// that takes a number, and whether it takes whole numbers only.
+    fn numeric_options(command: &clap::Command, words: &[String], out: &mut Vec<(Vec<String>, String, bool)>) {
+        let whole = [TypeId::of::<usize>(), TypeId::of::<u64>()];
+        let real = [TypeId::of::<f32>(), TypeId::of::<f64>()];
         for arg in command.get_arguments() {
+            let id = arg.get_value_parser().type_id();
             if let Some(long) = arg.get_long()
                 && arg.get_action().takes_values()
-                && numeric.iter().any(|t| arg.get_value_parser().type_id() == *t)
+                && whole.iter().chain(&real).any(|t| id == *t)
             {
-                out.push((words.clone(), format!("--{long}")));
+                out.push((words.to_vec(), format!("--{long}"), whole.iter().any(|t| id == *t)));
             }
         }
         for sub in command.get_subcommands() {
-            let mut words = words.clone();
-            words.push(sub.get_name().to_owned());
-            numeric_options(sub, words, out);
+            let words: Vec<String> = words.iter().cloned().chain([sub.get_name().to_owned()]).collect();
+            numeric_options(sub, &words, out);
         }
     }
 
     #[test]
-    fn a_negative_number_reaches_every_numeric_options_own_check() {
+    fn a_negative_or_fractional_number_is_told_what_every_numeric_option_wants() {
         // clap takes `-5` for an unknown flag unless the option allows negative numbers, and
         // answers "unexpected argument '-5' found" without saying what the option wants; Rust's
         // integer parse answers "invalid digit found in string".
         let mut options = Vec::new();
-        numeric_options(&Cli::command(), vec!["train".to_owned()], &mut options);
-        assert!(options.len() > 20, "{options:?}");
-        let told_unknown: Vec<String> = options
-            .iter()
-            .filter(|(words, long)| {
-                let args = words.iter().map(String::as_str).chain([long.as_str(), "-5"]);
-                let e = Cli::try_parse_from(args).err().expect("-5 is out of every option's range");
-                !matches!(e.kind(), ErrorKind::ValueValidation | ErrorKind::InvalidValue)
-                    || e.to_string().contains("invalid digit")
-            })
-            .map(|(words, long)| format!("{} {long}", words.join(" ")))
-            .collect();
-        assert!(told_unknown.is_empty(), "-5 is not told what is wanted by: {told_unknown:#?}");
+        numeric_options(&Cli::command(), &["train".to_owned()], &mut options);
+        assert!(options.iter().filter(|o| o.2).count() > 20, "{options:?}");
+        let mut not_told = Vec::new();
+        for (words, long, whole) in &options {
+            // 1.5 is a fine blur or coverage.
+            for bad in if *whole { &["-5", "1.5"][..] } else { &["-5"] } {
+                let args = words.iter().map(String::as_str).chain([long.as_str(), bad]);
+                let e = Cli::try_parse_from(args).err().expect("out of every option's range");
+                let told = matches!(e.kind(), ErrorKind::ValueValidation | ErrorKind::InvalidValue)
+                    && (!whole || e.to_string().contains(&format!("'{bad}' is not a whole number from ")));
+                if !told {
+                    not_told.push(format!("{} {long} {bad}: {e}", words.join(" ")));
+                }
+            }
+        }
+        assert!(not_told.is_empty(), "not told what is wanted: {not_told:#?}");
     }
 
     #[test]

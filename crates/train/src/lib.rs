@@ -33,9 +33,8 @@ pub fn default_out(name: &str) -> std::path::PathBuf {
 pub fn count_in(
     range: std::ops::RangeInclusive<usize>,
 ) -> impl Fn(&str) -> Result<usize, String> + Clone + Send + Sync {
-    move |s| match s.trim().parse::<usize>() {
+    move |s| match s.parse::<usize>() {
         Ok(n) if range.contains(&n) => Ok(n),
-        _ if *range.end() == usize::MAX => Err(format!("'{s}' is not a whole number from {}", range.start())),
         _ => Err(format!("'{s}' is not a whole number from {} to {}", range.start(), range.end())),
     }
 }
@@ -45,7 +44,7 @@ pub fn count_in(
 /// # Errors
 /// A message naming the range, for a negative or fractional value too.
 pub fn seed(s: &str) -> Result<u64, String> {
-    s.trim().parse().map_err(|_| format!("'{s}' is not a whole number from 0 to {}", u64::MAX))
+    s.parse().map_err(|_| format!("'{s}' is not a whole number from 0 to {}", u64::MAX))
 }
 
 /// Serialises one of the core crate's named enums by its name (`"paper"`, `"map"`, …).
