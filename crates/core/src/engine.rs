@@ -29,8 +29,9 @@
 //! (the twist axis) to where the engine's bone points at rest, expressed in the parent's
 //! reference frame (to rounding at every angle: a bone a hair off the reference's is not
 //! taken for it; for one exactly opposite, a half turn about an axis across the bone); the
-//! root is posed as the reference's (upright, facing the way `W` maps +z to). Forward kinematics of these gives the reference's rest globals `G^L_j` of the
-//! engine's rest pose, and `X_j = (W·G^L_j)⁻¹·B_j`. A rest pose that twists a bone relative to
+//! root is posed as the reference's (upright, facing the way `W` maps +z to). Forward
+//! kinematics of these gives the reference's rest globals `G^L_j` of the engine's rest pose,
+//! and `X_j = (W·G^L_j)⁻¹·B_j`. A rest pose that twists a bone relative to
 //! the reference's would read as that twist added to every frame.
 //!
 //! # Which way the swing axes point

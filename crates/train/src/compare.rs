@@ -682,7 +682,7 @@ fn build_limits(args: &CompareArgs, data: &Path, files: &[PathBuf]) -> Result<Ve
     let provenance = Provenance {
         dataset: data::dataset_name(build.format).to_owned(),
         subjects: data::subjects(files),
-        map_command: format!("train maps --data {} --subjects {}", data.display(), args.subjects.join(",")),
+        map_command: format!("{} --subjects {}", crate::maps::data_command(data, None), args.subjects.join(",")),
         training_command: None,
         version: env!("CARGO_PKG_VERSION").to_owned(),
         seed: None,

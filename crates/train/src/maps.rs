@@ -241,8 +241,15 @@ pub struct MapsOutput {
 /// maps command recorded in provenance.
 #[must_use]
 pub fn data_command(data: &Path, format: Option<Format>) -> String {
+    format!("train maps {}", data_options(data, format))
+}
+
+/// The options that read `data`, its format forced if `format` is given: `--data DATA
+/// [--format FORMAT]`, as `train maps`, `table` and `--joint` take them.
+#[must_use]
+pub fn data_options(data: &Path, format: Option<Format>) -> String {
     let forced = format.map_or_else(String::new, |f| format!(" --format {f}"));
-    format!("train maps --data {}{forced}", data.display())
+    format!("--data {}{forced}", data.display())
 }
 
 /// The command line that rebuilds these maps, for provenance: what was read and how, not

@@ -473,11 +473,9 @@ pub fn command_line(args: &LearnArgs, joint: Option<&str>) -> String {
         None => write!(c, " table"),
     }
     .expect("writing to a String");
+    // `--format` is taken only with `--data`.
     if let Some(d) = &args.data {
-        write!(c, " --data {}", d.display()).expect("writing to a String");
-    }
-    if let Some(f) = args.format {
-        write!(c, " --format {f}").expect("writing to a String");
+        write!(c, " {}", maps::data_options(d, args.format)).expect("writing to a String");
     }
     if let Some(m) = &args.maps {
         let name = match m {
