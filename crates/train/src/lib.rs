@@ -132,11 +132,11 @@ pub fn commit_set(set: joint_limits::SetWriter) -> anyhow::Result<joint_limits::
     Ok(written)
 }
 
-/// `path` made absolute from the current folder (`..` kept, nothing resolved), or as given
-/// if that fails (an empty path).
+/// `path` made absolute and resolved as far as it exists ([`plot::resolved`]), so that a printed
+/// path or command holds no `..`; or as given if that fails (an empty path).
 #[must_use]
 pub fn absolute(path: &std::path::Path) -> std::path::PathBuf {
-    std::path::absolute(path).unwrap_or_else(|_| path.to_owned())
+    plot::resolved(path).unwrap_or_else(|_| path.to_owned())
 }
 
 /// `s` as one word of a POSIX shell command: as it is if it holds only characters no shell
@@ -168,6 +168,16 @@ impl std::error::Error for StdoutClosed {}
 
 #[cfg(test)]
 mod tests {
+    #[test]
+    fn a_shown_path_is_absolute_and_holds_no_dot_dot() {
+        let dir = tempfile::tempdir().unwrap();
+        let real = std::fs::canonicalize(dir.path()).unwrap();
+        std::fs::create_dir(real.join("a")).unwrap();
+        assert_eq!(super::absolute(&real.join("a/../a/./")), real.join("a"));
+        assert_eq!(super::absolute(&real.join("a/../b/c")), real.join("b/c"), "a path not made yet");
+        assert_eq!(super::absolute(std::path::Path::new("")), std::path::PathBuf::new());
+    }
+
     #[test]
     fn an_unknown_format_is_followed_by_the_option_that_forces_one() {
         let dir = tempfile::tempdir().unwrap();
