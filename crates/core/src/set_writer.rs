@@ -427,13 +427,21 @@ impl SetWriter {
     ///
     /// # Errors
     /// [`SetWriteError::BadName`] for a name that is not a plain relative path, starts a part
-    /// with `.` or is the manifest's; [`SetWriteError::Io`] if the file cannot be written (a
+    /// with `.`, is the manifest's or is a model file (`.jlim`) in a subfolder, which a set
+    /// would not load; [`SetWriteError::Io`] if the file cannot be written (a
     /// full disk, a name written twice); [`SetWriteError::Interrupted`] once the process is
     /// stopping.
     pub fn write(&self, name: &str, bytes: &[u8]) -> Result<(), SetWriteError> {
         check_name(name).map_err(|why| SetWriteError::BadName { name: name.to_owned(), why })?;
         if name == MANIFEST_FILE {
             return Err(SetWriteError::BadName { name: name.to_owned(), why: "the manifest's name is reserved" });
+        }
+        // A set loads the model files at its top only: one in a subfolder would be lost.
+        if name.contains('/') && Path::new(name).extension().is_some_and(|e| e == MODEL_EXTENSION) {
+            return Err(SetWriteError::BadName {
+                name: name.to_owned(),
+                why: "a model file goes at the top of the set",
+            });
         }
         let registry = registry_read();
         if registry.abandoned {
@@ -930,9 +938,13 @@ mod tests {
         assert!(beside(&target).is_empty(), "{:?}", beside(&target));
 
         let writer = SetWriter::create(&target).unwrap();
-        for (bad, why) in
-            [("../Head.jlim", "names"), ("/etc/x", "names"), (".hidden", "names"), (MANIFEST_FILE, "reserved")]
-        {
+        for (bad, why) in [
+            ("../Head.jlim", "names"),
+            ("/etc/x", "names"),
+            (".hidden", "names"),
+            (MANIFEST_FILE, "reserved"),
+            ("Armature/Leg.jlim", "at the top"),
+        ] {
             let e = writer.write(bad, b"x").unwrap_err();
             assert!(matches!(e, SetWriteError::BadName { .. }) && e.to_string().contains(why), "{bad}: {e}");
         }

@@ -90,7 +90,8 @@ pub fn write_note(line: std::fmt::Arguments<'_>) {
 /// The text `train` prints for a command's error: the contexts and their causes, each line's
 /// control characters escaped (paths in them are the user's). When a mocap file's format
 /// cannot be told and the command has an option that forces it, `format_option`
-/// (`--format`; export's `--data-format`), the text ends by naming that option and its values.
+/// (`--format`; export's `--data-format`), the text ends by naming that option and its values,
+/// or moving the file out of `--data`.
 #[must_use]
 pub fn error_text(e: &anyhow::Error, format_option: Option<&str>) -> String {
     let mut text = format!("{e:#}");
@@ -98,8 +99,8 @@ pub fn error_text(e: &anyhow::Error, format_option: Option<&str>) -> String {
         e.chain().find_map(|c| c.downcast_ref::<joint_limits::ReadError>()?.format_hint(&format!("pass {option}")))
     });
     if let Some(hint) = hint {
-        text.push_str("; ");
-        text.push_str(&hint);
+        // Found in a folder, the file may be notes beside the captures, which no format reads.
+        text.push_str(&format!("; {hint}, or move it out of --data if it holds no motion capture"));
     }
     let lines: Vec<String> = text.split('\n').map(|l| joint_limits::shown(l).to_string()).collect();
     lines.join("\n")
@@ -192,7 +193,9 @@ mod tests {
         assert_eq!(super::error_text(&e, None), reader);
         assert_eq!(
             super::error_text(&e, Some("--data-format")),
-            format!("{reader}; pass --data-format (h36m, cmu-expmap, bvh, asf-amc) to read it as one of these")
+            format!(
+                "{reader}; pass --data-format (h36m, cmu-expmap, bvh, asf-amc) to read it as one of these, or move it out of --data if it holds no motion capture"
+            )
         );
         // Any other error is printed as it is.
         let missing = read(&dir.path().join("missing.txt"));

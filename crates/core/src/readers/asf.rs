@@ -776,6 +776,9 @@ impl<'a> AsfParser<'a> {
             if bone.name.eq_ignore_ascii_case("root") || bones.iter().any(|b| b.name == bone.name) {
                 return Err(self.err(bone.line, format!("bone name {} is already taken", quote(bone.name))));
             }
+            if let Some(why) = super::input::joint_name_problem(bone.name) {
+                return Err(self.err(bone.line, why));
+            }
             bones.push(bone);
         }
         Ok(bones)
@@ -1676,6 +1679,16 @@ a 0
             (ASF.replace("axis 0 0 90 XYZ", "axis 0 0 90 XYX"), 21, "axis order 'XYX'"),
             (ASF.replace("length 2\n", "length two\n"), 20, "'two' is not a number; expected the bone length"),
             (ASF.replace("     name c\n", "     name a\n"), 38, "bone name 'a' is already taken"),
+            (
+                ASF.replace("     name c\n", "     name l/c\n"),
+                38,
+                "joint name 'l/c'; expected a name that can name its limits' file",
+            ),
+            (
+                ASF.replace("     name c\n", "     name ..\n"),
+                38,
+                "joint name '..'; expected a name that can name its limits' file",
+            ),
             (ASF.replace("     direction 1 0 0\n", ""), 16, "has no 'direction'"),
         ];
         for (text, line, msg) in cases {

@@ -20,6 +20,7 @@ use super::number::parse_f32;
 use super::{Frame, ReadError};
 use crate::skeleton::{Joint, Skeleton};
 use glam::{Quat, Vec3};
+use std::collections::HashMap;
 use std::io::BufRead;
 use std::path::{Path, PathBuf};
 
@@ -144,8 +145,37 @@ impl<R: BufRead> Tokens<'_, R> {
     }
 
     /// A name: the token as text (bytes that are not UTF-8 replaced).
+    /// A joint's name, which must be able to name its limits' file.
     fn name(&mut self, what: &str) -> Result<String, ReadError> {
-        Ok(String::from_utf8_lossy(&self.expect_any(what)?).into_owned())
+        let name = String::from_utf8_lossy(&self.expect_any(what)?).into_owned();
+        match input::joint_name_problem(&name) {
+            Some(why) => Err(self.error(why)),
+            None => Ok(name),
+        }
+    }
+
+    /// A word of the motion header (`Frames:`, `Frame`, `Time:`), in any case; a colon may
+    /// stand apart (`Frames :`) or touch the value (`Frames:200`), as exporters write it.
+    fn label(&mut self, label: &str) -> Result<(), ReadError> {
+        let word = label.trim_end_matches(':').as_bytes();
+        let t = self.expect_any(&format!("'{label}'"))?;
+        let named = t.len() >= word.len() && t[..word.len()].eq_ignore_ascii_case(word);
+        if named && word.len() == label.len() {
+            if t.len() == word.len() {
+                return Ok(());
+            }
+        } else if named && t.len() == word.len() {
+            // The colon stands apart, alone or against the value.
+            let colon = self.expect_any(&format!("'{label}'"))?;
+            if colon.first() == Some(&b':') {
+                self.pos -= colon.len() - 1;
+                return Ok(());
+            }
+        } else if named && t[word.len()] == b':' {
+            self.pos -= t.len() - word.len() - 1;
+            return Ok(());
+        }
+        Err(self.error(format!("found {}; expected '{label}'", echo(&t))))
     }
 
     fn offset(&mut self) -> Result<Vec3, ReadError> {
@@ -174,8 +204,12 @@ impl<R: BufRead> BvhReader<R> {
         // Stack of open blocks: Some(joint) for a joint, None for an End Site.
         let mut stack: Vec<Option<usize>> = Vec::new();
         let mut pending: Option<(String, Option<usize>)> = Some((t.name("the root's name")?, None));
+        // Each name's first joint: its line and whether it rotates. Limits are kept by name, so
+        // a joint that rotates needs a name of its own (Human3.6M's end points are all `Site`).
+        let mut named: HashMap<String, (usize, bool)> = HashMap::new();
         loop {
             if let Some((name, parent)) = pending.take() {
+                let name_line = t.line_no;
                 if joints.len() == MAX_JOINTS {
                     return Err(ReadError::too_large(
                         path,
@@ -183,7 +217,14 @@ impl<R: BufRead> BvhReader<R> {
                         format!("more than {MAX_JOINTS} joints; expected at most {MAX_JOINTS} (ROOT and JOINT blocks)"),
                     ));
                 }
-                t.expect("{")?;
+                let brace = t.expect_any("'{'")?;
+                if brace != b"{" {
+                    return Err(t.error(format!(
+                        "found {} after the joint name {}; expected '{{' (a joint name holds no blanks)",
+                        echo(&brace),
+                        echo(name.as_bytes())
+                    )));
+                }
                 let offset = t.offset()?;
                 t.expect("CHANNELS")?;
                 // The count bounds the loop; the list grows only with names actually read.
@@ -221,6 +262,22 @@ impl<R: BufRead> BvhReader<R> {
                     ));
                 }
                 let dof = list.iter().filter(|c| matches!(c, Channel::Rotation(_))).count() as u8;
+                match named.get(&name) {
+                    Some(&(line, rotates)) if rotates || dof > 0 => {
+                        return Err(ReadError::syntax(
+                            path,
+                            name_line,
+                            format!(
+                                "joint name {} is taken by the joint on line {line}; expected a name of its own for each joint with rotation channels, since limits are kept by name",
+                                echo(name.as_bytes())
+                            ),
+                        ));
+                    }
+                    Some(_) => {}
+                    None => {
+                        named.insert(name.clone(), (name_line, dof > 0));
+                    }
+                }
                 joints.push(Joint { name, parent, offset, dof, end_site: None });
                 channels.push(list);
                 stack.push(Some(joints.len() - 1));
@@ -268,11 +325,11 @@ impl<R: BufRead> BvhReader<R> {
                 }
             }
         }
-        t.expect("Frames:")?;
+        t.label("Frames:")?;
         let frames = t.count("the frame count", MAX_FRAMES)?;
         let frames_line = t.line_no;
-        t.expect("Frame")?;
-        t.expect("Time:")?;
+        t.label("Frame")?;
+        t.label("Time:")?;
         let frame_time = t.number("the frame time in seconds")?;
         if !(MIN_FRAME_TIME..=MAX_FRAME_TIME).contains(&frame_time) {
             return Err(t.error(format!(
@@ -281,7 +338,13 @@ impl<R: BufRead> BvhReader<R> {
         }
         // The rest of the "Frame Time:" line must be empty: frames start on the next line.
         let line_no = t.line_no;
-        if !t.line[t.pos..].trim_ascii().is_empty() {
+        let rest = &t.line[t.pos..];
+        if rest.windows(2).any(|w| w[0] == b'\r' && w[1] != b'\n') {
+            return Err(t.error(
+                "the lines end in a lone carriage return (classic Mac OS); expected \\n or \\r\\n line ends".into(),
+            ));
+        }
+        if !rest.trim_ascii().is_empty() {
             return Err(t.error("unexpected text after the frame time".into()));
         }
         // Frame lines of no values are blank, and blank lines are skipped: no frame could be read.
@@ -527,6 +590,102 @@ Frame Time: 0.02
         // A position as large is a position; an angle just inside the cap is read.
         assert!(open(&SMALL.replace("1 2 3 90", "1e30 2 3 -5e4")).is_ok());
         assert!(matches!(open("").unwrap_err().kind, ReadErrorKind::Truncated(_)));
+    }
+
+    #[test]
+    fn a_joint_name_names_a_file_and_a_rotating_joint_has_its_own() {
+        for (name, line) in [("Armature/Leg", 6), ("..", 6), (".Leg", 6), ("a\\b", 6), ("Hips/x", 2)] {
+            let text = if line == 2 {
+                SMALL.replace("ROOT Hips", &format!("ROOT {name}"))
+            } else {
+                SMALL.replace("JOINT Leg", &format!("JOINT {name}"))
+            };
+            let e = open(&text).unwrap_err();
+            assert_eq!(e.line, line, "{e}");
+            assert!(e.to_string().contains("expected a name that can name its limits' file"), "{e}");
+        }
+        let long = "L".repeat(input::MAX_JOINT_NAME_BYTES);
+        assert!(open(&SMALL.replace("JOINT Leg", &format!("JOINT {long}"))).is_ok());
+        assert!(
+            open(&SMALL.replace("JOINT Leg", &format!("JOINT {long}L")))
+                .unwrap_err()
+                .to_string()
+                .contains("at most 200 bytes")
+        );
+        // A blank inside a name splits it.
+        let e = open(&SMALL.replace("JOINT Leg", "JOINT Left Leg")).unwrap_err();
+        assert_eq!(e.line, 6, "{e}");
+        assert!(
+            e.to_string()
+                .ends_with("found 'Leg' after the joint name 'Left'; expected '{' (a joint name holds no blanks)"),
+            "{e}"
+        );
+
+        // Two joints named Leg: refused at the second when either rotates.
+        let twice = |first: &str, second: &str| {
+            let leg = |channels: &str| format!("JOINT Leg\n{{\nOFFSET 0 -1 0\nCHANNELS {channels}\n");
+            let values = 6 + [first, second].iter().map(|c| usize::from(*c != "0")).sum::<usize>();
+            format!(
+                "HIERARCHY\nROOT Hips\n{{\nOFFSET 0 0 0\nCHANNELS 6 Xposition Yposition Zposition Zrotation Yrotation Xrotation\n{}{}End Site\n{{\nOFFSET 0 -1 0\n}}\n}}\n}}\n}}\nMOTION\nFrames: 1\nFrame Time: 0.02\n{}\n",
+                leg(first),
+                leg(second),
+                vec!["0"; values].join(" ")
+            )
+        };
+        for (first, second) in [("0", "1 Xrotation"), ("1 Xrotation", "0"), ("1 Xrotation", "1 Xrotation")] {
+            let e = open(&twice(first, second)).unwrap_err();
+            assert_eq!(e.line, 10, "{e}");
+            assert!(
+                e.to_string().ends_with(
+                    "joint name 'Leg' is taken by the joint on line 6; expected a name of its own for each joint \
+                     with rotation channels, since limits are kept by name"
+                ),
+                "{e}"
+            );
+        }
+        // End points of no channels may share a name, as Human3.6M's `Site`s do.
+        let m = open(&twice("0", "0")).unwrap();
+        assert_eq!(m.skeleton.joints().iter().filter(|j| j.name == "Leg").count(), 2);
+    }
+
+    #[test]
+    fn the_motion_header_is_read_as_exporters_write_it() {
+        let header = |from: &str, to: &str| {
+            BvhReader::new(Path::new("t.bvh"), Cursor::new(SMALL.replace(from, to).into_bytes()))
+                .map(|r| (r.frame_count(), r.frame_rate()))
+        };
+        for (frames, time) in [
+            ("Frames:2", "Frame Time:0.02"),
+            ("FRAMES: 2", "frame time: 0.02"),
+            ("Frames : 2", "Frame Time :0.02"),
+            ("Frames :2", "Frame  Time:  0.02"),
+        ] {
+            assert_eq!(
+                header("Frames: 2\nFrame Time: 0.02", &format!("{frames}\n{time}")).unwrap(),
+                (2, 50.0),
+                "{frames} {time}"
+            );
+        }
+        for (from, to, msg) in [
+            ("Frames: 2", "Frames; 2", "found 'Frames;'; expected 'Frames:'"),
+            ("Frames: 2", "Framesx: 2", "found 'Framesx:'; expected 'Frames:'"),
+            ("Frames: 2", "Frames 2", "found 'Frames'; expected 'Frames:'"),
+            ("Frame Time: 0.02", "FrameTime: 0.02", "found 'FrameTime:'; expected 'Frame'"),
+            ("Frame Time: 0.02", "Frame Time:: 0.02", "':' is not a number; expected the frame time in seconds"),
+        ] {
+            let e = header(from, to).unwrap_err();
+            assert!(e.to_string().ends_with(msg), "{to}: {e}");
+        }
+        // Lines that end in a lone carriage return are one line to a reader of \n.
+        let e = BvhReader::new(Path::new("t.bvh"), Cursor::new(SMALL.replace('\n', "\r").into_bytes())).err().unwrap();
+        assert!(
+            e.to_string().ends_with(
+                "the lines end in a lone carriage return (classic Mac OS); expected \\n or \\r\\n line ends"
+            ),
+            "{e}"
+        );
+        let crlf = BvhReader::new(Path::new("t.bvh"), Cursor::new(SMALL.replace('\n', "\r\n").into_bytes()));
+        assert_eq!(crlf.unwrap().frame_count(), 2);
     }
 
     /// A hierarchy of `n` joints, nested (`J1` inside `J0` …) or siblings under the root: a

@@ -40,6 +40,27 @@ pub const MAX_FRAMES: u64 = 100_000_000;
 /// is refused as a bad value ([`ReadErrorKind::Syntax`](super::ReadErrorKind::Syntax)).
 pub const MAX_ROTATION_RAD: f32 = 1000.0;
 
+/// The longest joint name a BVH or ASF skeleton may give, in bytes: 200. A joint's limits are
+/// stored in files named after it (`NAME.jlim`, and pictures up to
+/// `NAME_paper_vs_calibrated.png`), which must fit the 255 bytes file systems allow.
+pub const MAX_JOINT_NAME_BYTES: usize = 200;
+
+/// What is wrong with `name` as a joint's name, if anything. The name becomes a file name
+/// inside a set folder, so it must be one plain name: no `/`, `\` or control characters, not
+/// starting with `.`, and at most [`MAX_JOINT_NAME_BYTES`].
+pub(crate) fn joint_name_problem(name: &str) -> Option<String> {
+    let plain = !name.is_empty()
+        && !name.starts_with('.')
+        && name.len() <= MAX_JOINT_NAME_BYTES
+        && !name.contains(|c: char| c == '/' || c == '\\' || c.is_control());
+    (!plain).then(|| {
+        format!(
+            "joint name {}; expected a name that can name its limits' file: no '/', '\\' or control characters, not starting with '.', at most {MAX_JOINT_NAME_BYTES} bytes",
+            echo(name.as_bytes())
+        )
+    })
+}
+
 /// Why a line could not be read.
 #[derive(Debug)]
 pub(crate) enum LineError {

@@ -22,7 +22,10 @@ pub use asf::{
 pub use bvh::BvhReader;
 pub use expmap::ExpmapReader;
 pub use files::{FileKind, MotionFiles, SkipReason, Skipped, motion_files};
-pub use input::{MAX_CHANNELS, MAX_CHANNELS_PER_JOINT, MAX_FRAMES, MAX_JOINTS, MAX_LINE_BYTES, MAX_ROTATION_RAD};
+pub use input::{
+    MAX_CHANNELS, MAX_CHANNELS_PER_JOINT, MAX_FRAMES, MAX_JOINT_NAME_BYTES, MAX_JOINTS, MAX_LINE_BYTES,
+    MAX_ROTATION_RAD,
+};
 
 use crate::echo::shown_path;
 use crate::skeleton::Skeleton;
