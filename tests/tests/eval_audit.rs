@@ -210,3 +210,115 @@ fn audit_times_each_file_at_its_own_frame_rate() {
         "{e:#}"
     );
 }
+
+/// `motion` (Human3.6M frames) as the BVH of another person: the reference's rest pose swung
+/// joint by joint by a few degrees (rest globals `g`), every bone and end point moved with it,
+/// and each joint's rotation the same physical pose's in that skeleton,
+/// `e_j = g_parent · q_j · g_j⁻¹`; the Head's `Site` written as an `End Site`.
+fn another_persons_bvh(motion: &joint_limits::Motion) -> String {
+    use joint_limits::glam::{EulerRot, Quat};
+    use joint_limits::{Composition, SwingTwist};
+    let s = &motion.skeleton;
+    let swing = |name: &str| match name {
+        "Hips" => (0.0, 0.0),
+        "LeftUpLeg" | "LeftArm" => (4.0, -2.5),
+        "RightUpLeg" | "RightArm" => (-3.0, 1.5),
+        "Spine" | "Neck" => (1.5, 2.0),
+        _ => (-1.0, 3.0),
+    };
+    let mut g = vec![Quat::IDENTITY; s.len()];
+    for (k, joint) in s.joints().iter().enumerate() {
+        let (a, b) = swing(&joint.name);
+        let rest = SwingTwist::from_degrees(a, b, 0.0).to_quat_in_frame(s.joint_frame(k), Composition::Intrinsic);
+        g[k] = joint.parent.map_or(Quat::IDENTITY, |p| g[p]) * rest;
+    }
+    let children = |k: usize| (0..s.len()).filter(move |&c| s.joints()[c].parent == Some(k));
+    let head = s.joints().iter().position(|j| j.name == "Head").unwrap();
+    let site = |c: usize| s.joints()[c].name == "Site";
+    let mut text = String::from("HIERARCHY\n");
+    let mut order = Vec::new();
+    fn write(
+        s: &joint_limits::Skeleton,
+        k: usize,
+        g: &[Quat],
+        text: &mut String,
+        order: &mut Vec<usize>,
+        children: &dyn Fn(usize) -> Vec<usize>,
+        end_site: &dyn Fn(usize, usize) -> bool,
+    ) {
+        let j = &s.joints()[k];
+        let offset = j.parent.map_or(j.offset, |p| g[p] * j.offset);
+        let leaf = children(k).is_empty();
+        let kind = if j.parent.is_none() { "ROOT" } else { "JOINT" };
+        let channels = match (j.parent, leaf) {
+            (None, _) => "6 Xposition Yposition Zposition Zrotation Yrotation Xrotation",
+            (Some(_), true) => "0",
+            (Some(_), false) => "3 Zrotation Yrotation Xrotation",
+        };
+        writeln!(text, "{kind} {}\n{{\nOFFSET {} {} {}\nCHANNELS {channels}", j.name, offset.x, offset.y, offset.z)
+            .unwrap();
+        order.push(k);
+        for c in children(k) {
+            if end_site(k, c) {
+                let end = g[k] * s.joints()[c].offset;
+                writeln!(text, "End Site\n{{\nOFFSET {} {} {}\n}}", end.x, end.y, end.z).unwrap();
+            } else {
+                write(s, c, g, text, order, children, end_site);
+            }
+        }
+        text.push_str("}\n");
+    }
+    let kids = |k: usize| children(k).collect::<Vec<_>>();
+    write(s, 0, &g, &mut text, &mut order, &kids, &|k, c| k == head && site(c));
+    writeln!(text, "MOTION\nFrames: {}\nFrame Time: {}", motion.frames.len(), 1.0 / motion.frame_rate).unwrap();
+    let degrees = |q: Quat| {
+        let (z, y, x) = q.to_euler(EulerRot::ZYX);
+        format!("{:.6} {:.6} {:.6}", z.to_degrees(), y.to_degrees(), x.to_degrees())
+    };
+    for frame in &motion.frames {
+        let mut values = vec!["0 0 0".to_owned()];
+        for &k in &order {
+            let j = &s.joints()[k];
+            match j.parent {
+                None => values.push(degrees(frame.rotations[k])),
+                Some(_) if kids(k).is_empty() => {}
+                Some(p) => values.push(degrees(g[p] * frame.rotations[k] * g[k].conjugate())),
+            }
+        }
+        writeln!(text, "{}", values.join(" ")).unwrap();
+    }
+    text
+}
+
+#[test]
+fn another_persons_bvh_is_judged_by_the_shipped_limits_through_its_rest_pose() {
+    let Some(s8) = shared_data("h36m/S8") else { return };
+    let take = s8.join("walking_1.txt.gz");
+    let motion = joint_limits::Motion::read(&take, None).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let bvh = dir.path().join("walking_1.bvh");
+    std::fs::write(&bvh, another_persons_bvh(&motion)).unwrap();
+    let read = joint_limits::Motion::read(&bvh, None).unwrap();
+    let shipped = "h36m/paper".parse::<LimitsArg>().unwrap();
+    // As it is, the person's skeleton does not fit the limits: its bones point other ways.
+    assert!(shipped.load().unwrap().bind(&read.skeleton).is_err());
+    let original = evaluate(&JudgedData::new(&take, Some(shipped.clone())), 20_000, 1).unwrap();
+    let converted = evaluate(&JudgedData::new(&bvh, Some(shipped.clone())), 20_000, 1).unwrap();
+    assert_eq!(converted.limits, "shipped h36m/paper (data converted to the h36m rest pose)");
+    assert_eq!(original.joints.len(), 14);
+    // The same physical motion, so the same verdicts, but for frames a rounding of the BVH's
+    // six decimals moves across a boundary.
+    for (a, b) in original.joints.iter().zip(&converted.joints) {
+        assert_eq!((&a.joint, a.frames), (&b.joint, b.frames));
+        let frames = a.frames as f64;
+        for (x, y, what) in [(a.map_accept, b.map_accept, "map"), (a.net_accept.unwrap(), b.net_accept.unwrap(), "net")]
+        {
+            assert!(((x - y) * frames).abs() <= 2.0, "{} {what}: {x} vs {y}", a.joint);
+        }
+    }
+    // The audit judges it too, and names no viewer command: the viewer judges frames as they are.
+    let a =
+        audit(&AuditArgs { input: JudgedData::new(&bvh, Some(shipped)), judge: None, top: 5, json: false }).unwrap();
+    assert_eq!(a.frames as u64, original.joints[0].frames);
+    assert!(a.open_worst.is_none());
+}

@@ -43,6 +43,7 @@
 use crate::binding::{BindError, BoundLimits, Judge, PoseVerdict};
 use crate::limit_set::LimitSet;
 use crate::projection::PoseProjection;
+use crate::retarget::KnownSkeleton;
 use crate::skeleton::Skeleton;
 use crate::swing_twist::{measured, normalized, unit_direction};
 use glam::{Quat, Vec3};
@@ -199,6 +200,27 @@ impl EngineSkeleton {
                     None => (positions[j], orientations[j]),
                 };
                 EngineJoint { name: names[j].to_owned(), parent: parents[j], offset, rest, end: None }
+            })
+            .collect();
+        Self::new(joints)
+    }
+
+    /// The skeleton of a motion file (a BVH hierarchy, an ASF), as an engine skeleton: every
+    /// rest rotation the identity, the offsets as read, each end site as its joint's end.
+    ///
+    /// # Errors
+    /// As [`Self::new`]: a skeleton read from a file always converts; one built by hand with a
+    /// NaN offset does not.
+    pub fn from_skeleton(skeleton: &Skeleton) -> Result<Self, EngineBindError> {
+        let joints = skeleton
+            .joints()
+            .iter()
+            .map(|j| EngineJoint {
+                name: j.name.clone(),
+                parent: j.parent,
+                offset: j.offset,
+                rest: Quat::IDENTITY,
+                end: j.end_site,
             })
             .collect();
         Self::new(joints)
@@ -382,6 +404,24 @@ impl EngineBinding {
             })
             .collect();
         Ok(Self { bound, joints, engine_len: engine.len() })
+    }
+
+    /// Binds `set`, learned on a built-in skeleton, to a motion file's `skeleton` whose joints
+    /// have the built-in one's names but whose bones point other ways at rest (another
+    /// person's proportions, a T-pose for an A-pose): the motion's skeleton as an engine's
+    /// ([`EngineSkeleton::from_skeleton`]), y up and facing +z as the built-in ones are. Each
+    /// frame's local rotations are then converted as [`Self::to_limits_into`] does, and judged
+    /// on the built-in skeleton. `None` if `set` fits no built-in skeleton, or `skeleton` lacks
+    /// a joint or bone the conversion needs. A skeleton the limits fit as it is
+    /// ([`LimitSet::bind`]) needs no conversion.
+    #[must_use]
+    pub fn from_motion_skeleton(set: &LimitSet, skeleton: &Skeleton) -> Option<(KnownSkeleton, Self)> {
+        let engine = EngineSkeleton::from_skeleton(skeleton).ok()?;
+        KnownSkeleton::ALL.iter().find_map(|&k| {
+            let reference = k.skeleton();
+            set.bind(&reference).ok()?;
+            Some((k, Self::new(set, &reference, &engine, Quat::IDENTITY).ok()?))
+        })
     }
 
     /// The limits, bound to the reference skeleton.

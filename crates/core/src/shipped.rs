@@ -118,7 +118,7 @@ pub fn all() -> &'static [ShippedLimits] {
 pub const DATASETS: [&str; 2] = ["h36m", "cmu"];
 
 /// The shipped sets of `method`: those of [`DATASETS`] in its order, then any other.
-fn of_method(method: &str) -> impl Iterator<Item = &'static ShippedLimits> {
+pub fn of_method(method: &str) -> impl Iterator<Item = &'static ShippedLimits> {
     let rank = |s: &&ShippedLimits| DATASETS.iter().position(|&d| d == s.dataset).unwrap_or(DATASETS.len());
     let mut sets: Vec<&'static ShippedLimits> = SETS.iter().filter(|s| s.method() == method).collect();
     sets.sort_by_key(rank);

@@ -28,8 +28,9 @@ Last, the command that opens the worst frame in the viewer with the same limits 
 selects the first joint outside), to run in the repository; its paths are absolute. For
 another listed frame, change FILE and N:
   cargo run --release -p viewer -- FILE --frame N --limits NAME [--judge map] [--format F]
-The viewer does not retarget: after an audit with --retarget, open the frames with limits
-learned on the data's skeleton.
+The viewer neither retargets nor converts rest poses: after an audit with --retarget, or of data
+whose bones rest other ways than the limits' skeleton's (the audit's note says so), open the
+frames with limits learned on the data's skeleton.
 
 JSON (--json): the same figures, fractions 0-1 rather than percentages: frames,
 outside_frames, joints[] (joint, outside, fraction), files[] (file, frames, outside_frames),
@@ -115,7 +116,8 @@ pub struct Audit {
     /// The worst frames, worst first.
     pub worst: Vec<BadFrame>,
     /// The command that opens the worst frame in the viewer with the same limits and judge;
-    /// `None` without one, or with `--retarget` (the viewer does not retarget).
+    /// `None` without one, or when each frame was converted first (the viewer judges frames as
+    /// they are).
     pub open_worst: Option<String>,
 }
 /// Audits `args.input.data` against `args.input.limits`.
@@ -176,7 +178,7 @@ pub fn audit(args: &AuditArgs) -> Result<Audit> {
             outside_frames: s.tally(judge).outside_frames as usize,
         })
         .collect();
-    let open_worst = match (&scan.retarget, worst.first()) {
+    let open_worst = match (&scan.conversion, worst.first()) {
         (None, Some(w)) => Some(viewer_command(&w.file, w.frame, &scan.limits, judge, args.input.format)),
         _ => None,
     };
@@ -234,8 +236,8 @@ pub fn text(a: &Audit) -> String {
         }
         None => write!(
             t,
-            "\nThe viewer judges a motion with limits of its own skeleton and does not retarget: open these frames \
-             with limits learned on the data's skeleton.\n"
+            "\nThe viewer judges a motion with limits of its own skeleton, and neither retargets nor converts rest \
+             poses: open these frames with limits learned on the data's skeleton.\n"
         ),
     }
     .expect("writing to a String");
@@ -322,7 +324,7 @@ mod tests {
             ),
             "{t}"
         );
-        assert!(text(&audit(None)).contains("does not retarget"));
+        assert!(text(&audit(None)).contains("neither retargets nor converts rest poses"));
     }
 
     #[test]

@@ -8,6 +8,11 @@
 //! a set that does not fit the data's skeleton is bound to SKELETON, and every frame is first
 //! expressed in SKELETON's joint frames ([`Retarget`]); only the joints the two skeletons share
 //! are judged, for every set, so that all tables cover the same joints.
+//!
+//! Limits learned on a built-in skeleton judge data of that skeleton's joints whose bones
+//! point other ways at rest (another person's BVH, a T-pose rig for an A-pose one): every frame
+//! is first converted to the built-in skeleton's rest pose ([`EngineBinding`]), and a note says
+//! so.
 
 use crate::asf_baseline::AsfBaseline;
 use anyhow::{Context, Result, bail};
@@ -15,8 +20,8 @@ use indicatif::ProgressBar;
 use joint_limits::glam::Quat;
 pub use joint_limits::shipped::LimitsArg;
 use joint_limits::{
-    BoundLimits, Calibration, Format, Frame, Judge, KnownSkeleton, LimitSet, MotionReader, PoseVerdict, Retarget,
-    SwingTwist, shown_path,
+    BindError, BoundLimits, Calibration, EngineBinding, Format, Frame, Judge, KnownSkeleton, LimitSet, MotionReader,
+    PoseVerdict, Retarget, Skeleton, SwingTwist, shown, shown_path,
 };
 use rayon::prelude::*;
 use std::cmp::Ordering;
@@ -84,30 +89,87 @@ impl JudgedData {
         let files = crate::data::find_files(&self.data)?;
         let first = MotionReader::open(&files[0], self.format)?;
         let skeleton = first.skeleton().clone();
-        let (limits, set, bound, retarget) = match self.retarget {
-            None => {
-                let (arg, set) = self.load_limits(self.limits.as_ref(), &skeleton, &files[0])?;
-                let bound = set.bind(&skeleton).with_context(|| {
-                    format!("--limits {} cannot judge {}{}", arg.label(), shown_path(&files[0]), hint(&set, &skeleton))
-                })?;
-                (arg, set, bound, None)
+        let (limits, set, bound, conversion) = match self.retarget {
+            None => self.bind(&files[0], &skeleton)?,
+            Some(to) => {
+                let (arg, set, bound, retarget) = self.bind_retargeted(&files[0], &skeleton, to)?;
+                (arg, set, bound, retarget.map(Conversion::Retarget))
             }
-            Some(to) => self.bind_retargeted(&files[0], &skeleton, to)?,
         };
-        let judged = retarget.as_ref().map_or(skeleton, |r| r.to().skeleton());
+        if asf.is_some() && matches!(conversion, Some(Conversion::RestPose { .. })) {
+            bail!(
+                "--asf: {}'s rotations are converted to the rest pose of the skeleton the limits were learned on, where the ASF's limits do not apply; compare with limits learned on this data",
+                shown_path(&files[0])
+            );
+        }
+        let judged = match &conversion {
+            Some(Conversion::Retarget(r)) => r.to().skeleton(),
+            Some(Conversion::RestPose { to, .. }) => to.skeleton(),
+            None => skeleton.clone(),
+        };
         let asf_joints: Option<Vec<Option<usize>>> =
             asf.map(|a| bound.joints().iter().map(|j| a.joint_for(&judged, j.name())).collect());
         let asf_joints = asf_joints.unwrap_or_default();
         let asf = asf.map(|a| (a, asf_joints.as_slice()));
         let bytes = files.iter().map(|f| std::fs::metadata(f).map_or(0, |m| m.len())).sum();
         let bar = crate::progress::bar(bytes, "bytes", message);
-        let result = scan(&files, self.format, &bound, retarget.as_ref(), asf, worst, &bar);
+        let result = scan(&files, self.format, &bound, conversion.as_ref(), &skeleton, asf, worst, &bar);
         bar.finish_and_clear();
         let files = result?;
         if files.iter().all(|f| f.frames == 0) {
             bail!("{}: no frames to judge in {} file(s)", shown_path(&self.data), files.len());
         }
-        Ok(Scan { limits, set, bound, retarget, asf_joints, files })
+        Ok(Scan { limits, set, bound, conversion, asf_joints, files })
+    }
+
+    /// The limits (`--limits`, or the default) bound to the data's `skeleton`; if they do not
+    /// fit it as it is, through its rest pose ([`EngineBinding::from_motion_skeleton`]), with a
+    /// note on stderr. Without `--limits`, or with a method alone, the shipped sets (of that
+    /// method) are tried for the conversion in their order.
+    fn bind(
+        &self,
+        first: &Path,
+        skeleton: &Skeleton,
+    ) -> Result<(LimitsArg, LimitSet, BoundLimits, Option<Conversion>)> {
+        let loaded = self.load_limits(self.limits.as_ref(), skeleton, first);
+        if let Ok((arg, set)) = &loaded
+            && let Ok(bound) = set.bind(skeleton)
+        {
+            return Ok((arg.clone(), set.clone(), bound, None));
+        }
+        let shipped = |methods: &[&str]| -> Vec<(LimitsArg, LimitSet)> {
+            methods
+                .iter()
+                .flat_map(|m| joint_limits::shipped::of_method(m))
+                .filter_map(|s| Some((LimitsArg::Shipped(s), s.load().ok()?)))
+                .collect()
+        };
+        let candidates = match (&loaded, &self.limits) {
+            (Err(_), None) => shipped(&joint_limits::shipped::PREFERRED),
+            (Ok(_), Some(LimitsArg::Method(own))) => shipped(&[own.method()]),
+            (Ok((arg, set)), _) => vec![(arg.clone(), set.clone())],
+            (Err(_), Some(_)) => Vec::new(),
+        };
+        for (arg, set) in candidates {
+            if let Some((to, binding)) = EngineBinding::from_motion_skeleton(&set, skeleton) {
+                let apart = set.bind(skeleton).err().map_or_else(String::new, |e| rest_difference(&e));
+                crate::note!(
+                    "note: {}: --limits {} were learned on the {to} skeleton, whose joints this skeleton holds otherwise (bones taken from other children or end sites, or pointing other ways at rest){apart}; each frame is converted to the {to} rest pose first (bone by bone, by the shortest arc, as an engine binding does)",
+                    shown_path(first),
+                    arg.label()
+                );
+                let bound = binding.limits().clone();
+                return Ok((arg, set, bound, Some(Conversion::RestPose { to, binding: Box::new(binding) })));
+            }
+        }
+        let (arg, set) = loaded?;
+        let e = set.bind(skeleton).expect_err("limits that fit were returned above");
+        Err(anyhow::Error::new(e).context(format!(
+            "--limits {} cannot judge {}{}",
+            arg.label(),
+            shown_path(first),
+            hint(&set, skeleton)
+        )))
     }
 
     /// `arg` loaded, or without one the shipped set that fits the data's `skeleton`: a method
@@ -188,6 +250,39 @@ fn hint(set: &LimitSet, skeleton: &joint_limits::Skeleton) -> String {
         out.push_str(&format!("; these limits fit the {k} skeleton: --retarget {k} judges the joints both share"));
     }
     out
+}
+
+/// How the joints of a set that binds through a rest pose differ from its skeleton's, for the
+/// note: `": 6 of 10 joints; bones up to 4.5° apart, at Neck1"`.
+fn rest_difference(e: &BindError) -> String {
+    let widest = e
+        .mismatches
+        .iter()
+        .filter_map(|m| match m {
+            joint_limits::Mismatch::TwistAxis { joint, expected, found: Some(found) } => {
+                Some((found.angle_between(*expected).to_degrees(), joint))
+            }
+            _ => None,
+        })
+        .max_by(|a, b| a.0.total_cmp(&b.0));
+    let widest =
+        widest.map_or_else(String::new, |(deg, joint)| format!("; bones up to {deg:.1}° apart, at {}", shown(joint)));
+    format!(": {} of {} joints{widest}", e.mismatches.len(), e.models)
+}
+
+/// What each frame goes through before the limits judge it, when they were not learned on the
+/// data's skeleton as it is.
+pub enum Conversion {
+    /// `--retarget`: into the other built-in skeleton's joint frames.
+    Retarget(Retarget),
+    /// Into the rest pose of the built-in skeleton `to`, whose joints the data's skeleton has
+    /// with bones pointing other ways at rest.
+    RestPose {
+        /// The skeleton the limits were learned on.
+        to: KnownSkeleton,
+        /// The conversion, and the limits bound to `to` (boxed: it is ten times a retargeting's size).
+        binding: Box<EngineBinding>,
+    },
 }
 
 /// The shared joints' names, comma-separated.
@@ -344,11 +439,11 @@ pub struct Scan {
     pub limits: LimitsArg,
     /// The limits.
     pub set: LimitSet,
-    /// The limits bound to the data's skeleton, or to the retargeting's target skeleton.
+    /// The limits bound to the data's skeleton, or to the skeleton the conversion goes to.
     pub bound: BoundLimits,
-    /// The retargeting each frame goes through first, if the limits were learned on the other
-    /// skeleton.
-    pub retarget: Option<Retarget>,
+    /// What each frame goes through first, if the limits were not learned on the data's
+    /// skeleton as it is.
+    pub conversion: Option<Conversion>,
     /// Per bound joint, the ASF joint whose hand-made limits judged it (`None`: none did);
     /// empty without an ASF.
     pub asf_joints: Vec<Option<usize>>,
@@ -357,11 +452,16 @@ pub struct Scan {
 }
 
 impl Scan {
-    /// The limits' label, with the skeleton the data were retargeted into, if any.
+    /// The limits' label, with the skeleton the data were converted into, if any.
     #[must_use]
     pub fn label(&self) -> String {
-        match &self.retarget {
-            Some(r) => format!("{} (data retargeted from {} to {})", self.limits.label(), r.from(), r.to()),
+        match &self.conversion {
+            Some(Conversion::Retarget(r)) => {
+                format!("{} (data retargeted from {} to {})", self.limits.label(), r.from(), r.to())
+            }
+            Some(Conversion::RestPose { to, .. }) => {
+                format!("{} (data converted to the {to} rest pose)", self.limits.label())
+            }
             None => self.limits.label(),
         }
     }
@@ -383,17 +483,20 @@ pub fn level_slot(c: &Calibration, st: Option<SwingTwist>) -> usize {
 
 /// Judges every frame of `files` with `bound`, files in parallel, results in file order,
 /// keeping per file and judge the `worst` worst frames: each frame as read, or first through
-/// `retarget`; with `asf`, each bound joint's local rotation is also checked against the ASF's
-/// limits of the ASF joint given for it (none: not checked).
+/// `conversion` (from `skeleton`, the first file's); with `asf`, each bound joint's local
+/// rotation is also checked against the ASF's limits of the ASF joint given for it (none: not
+/// checked).
 ///
 /// # Errors
 /// If a file cannot be read (naming the file and the line) or its skeleton is not the one
-/// the limits are bound to (or the retargeting's source).
+/// the limits are bound to (or the conversion's source).
+#[allow(clippy::too_many_arguments)]
 pub fn scan(
     files: &[PathBuf],
     format: Option<Format>,
     bound: &BoundLimits,
-    retarget: Option<&Retarget>,
+    conversion: Option<&Conversion>,
+    skeleton: &Skeleton,
     asf: Option<(&AsfBaseline, &[Option<usize>])>,
     worst: usize,
     progress: &ProgressBar,
@@ -404,7 +507,7 @@ pub fn scan(
     files
         .par_iter()
         .map(|path| {
-            let mut reader = match retarget {
+            let mut reader = match conversion {
                 None => {
                     let (reader, decomposition) = crate::data::open_matching(path, format, &files[0], &specs)?;
                     if reader.skeleton().len() != bound.skeleton_len()
@@ -418,7 +521,18 @@ pub fn scan(
                     }
                     reader
                 }
-                Some(r) => {
+                Some(Conversion::RestPose { .. }) => {
+                    let reader = MotionReader::open(path, format)?;
+                    if reader.skeleton() != skeleton {
+                        bail!(
+                            "{}: its skeleton differs from that of {}; scan one data set at a time",
+                            shown_path(path),
+                            shown_path(&files[0])
+                        );
+                    }
+                    reader
+                }
+                Some(Conversion::Retarget(r)) => {
                     let reader = MotionReader::open(path, format)?;
                     if KnownSkeleton::of(reader.skeleton()) != Some(r.from()) {
                         bail!(
@@ -432,17 +546,21 @@ pub fn scan(
                 }
             };
             let (mut frame, mut verdict) = (Frame::default(), PoseVerdict::default());
-            let mut retargeted: Vec<Quat> = Vec::new();
+            let mut converted: Vec<Quat> = Vec::new();
             let (mut map, mut net) = (Counting::new(bound.len(), worst), Counting::new(bound.len(), worst));
             let mut frames = 0;
             let mut levels: Vec<Vec<u64>> =
                 calibrations.iter().map(|c| c.map_or(Vec::new(), |c| vec![0; c.levels.len() + 1])).collect();
             let mut asf_inside: Vec<Option<u64>> = asf_joints.iter().map(|j| j.map(|_| 0)).collect();
             while reader.next_frame(&mut frame)? {
-                let locals = match retarget {
-                    Some(r) => {
-                        r.retarget_into(&frame.rotations, &mut retargeted);
-                        &retargeted
+                let locals = match conversion {
+                    Some(Conversion::Retarget(r)) => {
+                        r.retarget_into(&frame.rotations, &mut converted);
+                        &converted
+                    }
+                    Some(Conversion::RestPose { binding, .. }) => {
+                        binding.to_limits_into(&frame.rotations, &mut converted);
+                        &converted
                     }
                     None => &frame.rotations,
                 };

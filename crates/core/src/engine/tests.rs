@@ -1,6 +1,7 @@
 use super::*;
 use crate::projection::Outcome;
 use crate::sampling::{near_boundary, rng, uniform_so3};
+use crate::skeleton::Joint;
 use crate::swing_twist::{Composition, SwingTwist};
 use glam::Vec4;
 use std::f32::consts::FRAC_PI_2;
@@ -405,4 +406,82 @@ fn engine_skeletons_are_checked_and_missing_joints_named() {
     for (a, b) in again.joints().iter().zip(engine.joints()).skip(1) {
         assert!(a.offset.abs_diff_eq(b.offset, 1e-3) && a.rest.dot(b.rest).abs() > 1.0 - 1e-5, "{}", a.name);
     }
+}
+
+/// Another person's Human3.6M skeleton as a BVH holds it (identity rest rotations, offsets in
+/// the parent's frame): the reference's rest pose swung joint by joint by a few degrees
+/// (`g_ref`, the rest globals), the Head's `Site` written as an end site instead of a joint.
+/// Returns the skeleton, each reference joint's index in it and `g_ref`.
+fn another_person() -> (Skeleton, Vec<Option<usize>>, Vec<Quat>) {
+    let s = Skeleton::h36m();
+    let swing = |name: &str| match name {
+        "Hips" => (0.0, 0.0),
+        "LeftUpLeg" | "LeftArm" => (4.0, -2.5),
+        "RightUpLeg" | "RightArm" => (-3.0, 1.5),
+        "LeftLeg" | "RightLeg" => (2.0, 0.0),
+        "Spine" | "Spine1" | "Neck" => (1.5, 2.0),
+        _ => (-1.0, 3.0),
+    };
+    let mut g_ref = vec![Quat::IDENTITY; s.len()];
+    for (k, joint) in s.joints().iter().enumerate() {
+        let (a, b) = swing(&joint.name);
+        let rest = SwingTwist::from_degrees(a, b, 0.0).to_quat_in_frame(s.joint_frame(k), Composition::Intrinsic);
+        g_ref[k] = joint.parent.map_or(Quat::IDENTITY, |p| g_ref[p]) * rest;
+    }
+    let head = s.joints().iter().position(|j| j.name == "Head").unwrap();
+    let site = s.twist_child(head).unwrap();
+    let mut index: Vec<Option<usize>> = vec![None; s.len()];
+    let mut joints: Vec<Joint> = Vec::new();
+    for (k, joint) in s.joints().iter().enumerate() {
+        let moved = |v: Vec3| joint.parent.map_or(v, |p| g_ref[p] * v);
+        if k == site {
+            let h = index[head].unwrap();
+            joints[h].end_site = Some(g_ref[head] * joint.offset);
+            continue;
+        }
+        index[k] = Some(joints.len());
+        joints.push(Joint {
+            parent: joint.parent.and_then(|p| index[p]),
+            offset: moved(joint.offset),
+            ..joint.clone()
+        });
+    }
+    (Skeleton::new(joints).unwrap(), index, g_ref)
+}
+
+#[test]
+fn limits_judge_another_persons_bvh_through_its_rest_pose() {
+    let set = shipped();
+    let s = Skeleton::h36m();
+    let bound = set.bind(&s).unwrap();
+    // The reference itself converts to itself.
+    let (k, same) = EngineBinding::from_motion_skeleton(&set, &s).unwrap();
+    assert_eq!(k, KnownSkeleton::H36m);
+    let mut rng = rng(41);
+    for j in bound.joints() {
+        let e = uniform_so3(&mut rng).to_quat(Composition::Intrinsic);
+        assert!(same.to_limits(j.index(), e).unwrap().dot(e).abs() > 1.0 - 1e-6, "{}", j.name());
+    }
+    let (person, index, g_ref) = another_person();
+    let e = set.bind(&person).unwrap_err();
+    assert!(e.mismatches.len() >= 10, "{e}");
+    let (k, binding) = EngineBinding::from_motion_skeleton(&set, &person).unwrap();
+    assert_eq!((k, binding.engine_len()), (KnownSkeleton::H36m, person.len()));
+    // The same physical pose: G_person_j = G_ref_j · g_ref_j⁻¹, so e_j = g_ref_p · q_j · g_ref_j⁻¹.
+    for _ in 0..200 {
+        for j in bound.joints() {
+            let (r, p) = (j.index(), s.joints()[j.index()].parent.unwrap());
+            let q = uniform_so3(&mut rng).to_quat(Composition::Intrinsic);
+            let e = g_ref[p] * q * g_ref[r].conjugate();
+            let engine = index[r].unwrap();
+            assert_eq!(binding.engine_index(r), Some(engine));
+            let back = binding.to_limits(engine, e).unwrap();
+            let off = (Vec4::from(back) * back.dot(q).signum() - Vec4::from(q)).length();
+            assert!(off < 1e-5, "{}: {back} vs {q} ({off})", j.name());
+        }
+    }
+    // A skeleton without a joint the conversion needs binds not.
+    let no_spine: Vec<Joint> =
+        person.joints().iter().map(|j| Joint { name: j.name.replace("Spine1", "Chest"), ..j.clone() }).collect();
+    assert!(EngineBinding::from_motion_skeleton(&set, &Skeleton::new(no_spine).unwrap()).is_none());
 }
