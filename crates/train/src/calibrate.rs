@@ -62,7 +62,7 @@ pub fn folds(files: &[PathBuf], by: Folds) -> Vec<(String, Vec<PathBuf>)> {
             .map(|s| {
                 let group = files
                     .iter()
-                    .filter(|f| f.parent().and_then(Path::file_name).is_some_and(|n| n.to_string_lossy() == s))
+                    .filter(|f| crate::data::subject_of(f).as_deref() == Some(s.as_str()))
                     .cloned()
                     .collect();
                 (s, group)
@@ -230,8 +230,9 @@ pub fn table(models: &[JointModel]) -> String {
         models.iter().filter_map(|m| Some((m, m.map().source().calibration()?))).collect();
     let Some((_, first)) = calibrated.first() else { return String::new() };
     let folds: Vec<&str> = first.folds.iter().map(|f| f.held_out.as_str()).collect();
+    let w = crate::maps::joint_column(models);
     let mut t = format!(
-        "calibrated limits (leave one of {} out: {}):\n{:<14} {:>8} {:>8} {:>9} {:>10} {:>10} {:>9} {:>9}\n",
+        "calibrated limits (leave one of {} out: {}):\n{:<w$} {:>8} {:>8} {:>9} {:>10} {:>10} {:>9} {:>9}\n",
         folds.len(),
         folds.join(", "),
         "joint",
@@ -249,7 +250,7 @@ pub fn table(models: &[JointModel]) -> String {
             .map_or((f64::NAN, f64::NAN, f64::NAN), |k| (k.mean_acceptance, k.min_acceptance, k.mean_so3_volume));
         writeln!(
             t,
-            "{:<14} {:>8} {:>8} {:>9.6} {:>9}% {:>9}% {:>9.2} {:>9.2}{}",
+            "{:<w$} {:>8} {:>8} {:>9.6} {:>9}% {:>9}% {:>9.2} {:>9.2}{}",
             m.joint(),
             c.params.swing_sigma_deg,
             c.params.twist_sigma_deg,

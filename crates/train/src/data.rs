@@ -116,14 +116,28 @@ pub fn dataset_name(format: Format) -> &'static str {
 }
 
 /// The subjects of a set of files: the sorted, distinct names of the folders that hold them
-/// (`S1`, `S5`, … for Human3.6M).
+/// (`S1`, `S5`, … for Human3.6M), as [`subject_of`] names them.
 #[must_use]
 pub fn subjects(files: &[PathBuf]) -> Vec<String> {
-    let mut names: Vec<String> =
-        files.iter().filter_map(|f| f.parent()?.file_name().map(|n| n.to_string_lossy().into_owned())).collect();
+    let mut names: Vec<String> = files.iter().filter_map(|f| subject_of(f)).collect();
     names.sort();
     names.dedup();
     names
+}
+
+/// The subject of `file`: the name of the folder that holds it, as written (a linked folder
+/// keeps its own name), or resolved where the path names none (`take.bvh` in the current
+/// folder, `./take.bvh`, `../take.bvh`). `None` for a file at the file system's root.
+#[must_use]
+pub fn subject_of(file: &Path) -> Option<String> {
+    let parent = file.parent()?;
+    let name = match parent.file_name() {
+        Some(name) => name.to_owned(),
+        None => {
+            crate::absolute(if parent.as_os_str().is_empty() { Path::new(".") } else { parent }).file_name()?.to_owned()
+        }
+    };
+    Some(name.to_string_lossy().into_owned())
 }
 
 /// Parses one name of a `--subjects` list: a folder's name, so not empty.
@@ -320,6 +334,24 @@ mod tests {
     use std::fmt::Write as _;
 
     #[test]
+    fn a_file_s_subject_is_the_folder_that_holds_it_however_the_path_is_written() {
+        let here = std::env::current_dir().unwrap();
+        let folder = here.file_name().unwrap().to_string_lossy().into_owned();
+        for path in ["take.bvh", "./take.bvh"] {
+            assert_eq!(subject_of(Path::new(path)).as_deref(), Some(folder.as_str()), "{path}");
+        }
+        assert_eq!(subject_of(Path::new("../S9/take.bvh")).as_deref(), Some("S9"));
+        let dir = tempfile::tempdir().unwrap();
+        std::fs::create_dir(dir.path().join("S1")).unwrap();
+        let name = std::fs::canonicalize(dir.path()).unwrap().file_name().unwrap().to_string_lossy().into_owned();
+        assert_eq!(subject_of(&dir.path().join("S1/../take.bvh")), Some(name));
+        assert_eq!(subject_of(Path::new("/take.bvh")), None);
+        let mut want = [folder, "S1".to_owned()];
+        want.sort();
+        assert_eq!(subjects(&[PathBuf::from("take.bvh"), PathBuf::from("S1/a.bvh")]), want);
+    }
+
+    #[test]
     fn an_empty_subject_name_is_refused_at_parse_time() {
         assert_eq!(subject_name("S1"), Ok("S1".to_owned()));
         assert_eq!(subject_name(""), Err("a subject's name is empty; expected folder names such as S1,S5".to_owned()));
@@ -379,6 +411,7 @@ mod tests {
         assert_eq!(serial, one.builders);
         assert!(one.builders.iter().all(|b| b.samples() == 1500 && b.build().occupied_bins() > 10));
         assert_eq!(subjects(&files), ["S1", "S5"]);
+
         assert_eq!(dataset_name(one.format), "Human3.6M exp maps");
     }
 

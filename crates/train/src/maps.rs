@@ -324,15 +324,16 @@ pub fn summary(model: &JointModel) -> JointSummary {
 /// The per-joint table as printed.
 #[must_use]
 pub fn table(models: &[JointModel]) -> String {
+    let w = joint_column(models);
     let mut t = format!(
-        "{:<14} {:>8} {:>9} {:>8} {:>8} {:>16}\n",
+        "{:<w$} {:>8} {:>9} {:>8} {:>8} {:>16}\n",
         "joint", "frames", "occupied", "swing %", "cube %", "twist range (°)"
     );
     for m in models {
         let s = summary(m);
         writeln!(
             t,
-            "{:<14} {:>8} {:>9} {:>8.2} {:>8.3} {:>7.1} … {:>5.1}",
+            "{:<w$} {:>8} {:>9} {:>8.2} {:>8.3} {:>7.1} … {:>5.1}",
             s.joint,
             s.frames,
             s.occupied_bins,
@@ -348,6 +349,12 @@ pub fn table(models: &[JointModel]) -> String {
          cube %: valid share of the [-180°, 180°]³ cube (Eq. 6); twist range: smoothed bounds over all bins\n",
     );
     t
+}
+
+/// The width of a table's joint column: the longest name (a rig's `mixamorig:RightUpLeg`),
+/// at least 14.
+pub(crate) fn joint_column(models: &[JointModel]) -> usize {
+    models.iter().map(|m| m.joint().chars().count()).max().unwrap_or(0).max(14)
 }
 
 /// Builds the maps of `args` and writes their model files (and pictures with `--plot`),
@@ -679,5 +686,29 @@ mod tests {
             (n.data.as_path(), n.out_dir(), n.grid(), n.plot, n.threads),
             (Path::new("in"), PathBuf::from("out"), Grid::PAPER, None, None)
         );
+    }
+
+    #[test]
+    fn the_table_s_columns_line_up_for_long_joint_names() {
+        let dir = tempfile::tempdir().unwrap();
+        let file = dir.path().join("rig.bvh");
+        let frames: String = (0..50).map(|f| format!("0 0 0 0 0 0 {} 0 0 0 0 0\n", f % 7)).collect();
+        let bvh = format!(
+            "HIERARCHY\nROOT mixamorig:Hips\n{{\nOFFSET 0 0 0\nCHANNELS 6 Xposition Yposition Zposition Zrotation Yrotation Xrotation\n\
+             JOINT mixamorig:RightUpLegAndThigh\n{{\nOFFSET 0 -1 0\nCHANNELS 3 Zrotation Yrotation Xrotation\n\
+             JOINT Knee\n{{\nOFFSET 0 -2 0\nCHANNELS 3 Zrotation Yrotation Xrotation\nEnd Site\n{{\nOFFSET 0 -2 0\n}}\n}}\n}}\n}}\n\
+             MOTION\nFrames: 50\nFrame Time: 0.01\n{frames}"
+        );
+        std::fs::write(&file, bvh).unwrap();
+        let build = crate::data::build_maps(&[file], None, Grid::PAPER, &indicatif::ProgressBar::hidden()).unwrap();
+        let t = table(&models(&build, &Provenance::default()));
+        let lines: Vec<&str> = t.lines().take(3).collect();
+        assert!(lines[1].starts_with("mixamorig:RightUpLegAndThigh "), "{t}");
+        // Every row's frames column ends where the header's does.
+        let end = lines[0].find("frames").unwrap() + "frames".len();
+        for row in &lines[1..] {
+            assert_eq!(row.chars().nth(end - 1), Some('0'), "{t}");
+            assert_eq!(row.chars().nth(end), Some(' '), "{t}");
+        }
     }
 }
