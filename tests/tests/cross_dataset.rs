@@ -183,7 +183,8 @@ fn retargeting_refuses_what_it_cannot_do() {
     };
     let e = evaluate(&retargeted(&bvh, "h36m/paper", KnownSkeleton::H36m), 1_000, 1).err().unwrap();
     let e = format!("{e:#}");
-    assert!(e.contains("131_01.bvh") && e.contains("built-in skeleton (h36m, cmu-expmap)"), "{e}");
+    assert!(e.contains("131_01.bvh") && e.contains("built-in skeleton exactly (h36m, cmu-expmap)"), "{e}");
+    assert!(e.contains("(h36m: 31 joints, where h36m has 32; cmu-expmap: 31 joints, where cmu-expmap has 38)"), "{e}");
     let e = evaluate(&retargeted(&h36m, "h36m/paper", KnownSkeleton::H36m), 1_000, 1).err().unwrap();
     assert!(format!("{e:#}").contains("already in the h36m skeleton"), "{e:#}");
     // Without --retarget, limits of the other skeleton do not bind.

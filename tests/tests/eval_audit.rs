@@ -212,10 +212,11 @@ fn audit_times_each_file_at_its_own_frame_rate() {
 }
 
 /// `motion` (Human3.6M frames) as the BVH of another person: the reference's rest pose swung
-/// joint by joint by a few degrees (rest globals `g`), every bone and end point moved with it,
-/// and each joint's rotation the same physical pose's in that skeleton,
-/// `e_j = g_parent · q_j · g_j⁻¹`; the Head's `Site` written as an `End Site`.
-fn another_persons_bvh(motion: &joint_limits::Motion) -> String {
+/// joint by joint by a few degrees times `scale` (rest globals `g`), every bone and end point
+/// moved with it, and each joint's rotation the same physical pose's in that skeleton,
+/// `e_j = g_parent · q_j · g_j⁻¹`; the Head's `Site` written as an `End Site`, and every joint's
+/// children in the reverse order.
+fn another_persons_bvh(motion: &joint_limits::Motion, scale: f32) -> String {
     use joint_limits::glam::{EulerRot, Quat};
     use joint_limits::{Composition, SwingTwist};
     let s = &motion.skeleton;
@@ -229,10 +230,11 @@ fn another_persons_bvh(motion: &joint_limits::Motion) -> String {
     let mut g = vec![Quat::IDENTITY; s.len()];
     for (k, joint) in s.joints().iter().enumerate() {
         let (a, b) = swing(&joint.name);
-        let rest = SwingTwist::from_degrees(a, b, 0.0).to_quat_in_frame(s.joint_frame(k), Composition::Intrinsic);
+        let rest = SwingTwist::from_degrees(scale * a, scale * b, 0.0)
+            .to_quat_in_frame(s.joint_frame(k), Composition::Intrinsic);
         g[k] = joint.parent.map_or(Quat::IDENTITY, |p| g[p]) * rest;
     }
-    let children = |k: usize| (0..s.len()).filter(move |&c| s.joints()[c].parent == Some(k));
+    let children = |k: usize| (0..s.len()).rev().filter(move |&c| s.joints()[c].parent == Some(k));
     let head = s.joints().iter().position(|j| j.name == "Head").unwrap();
     let site = |c: usize| s.joints()[c].name == "Site";
     let mut text = String::from("HIERARCHY\n");
@@ -296,29 +298,48 @@ fn another_persons_bvh_is_judged_by_the_shipped_limits_through_its_rest_pose() {
     let take = s8.join("walking_1.txt.gz");
     let motion = joint_limits::Motion::read(&take, None).unwrap();
     let dir = tempfile::tempdir().unwrap();
-    let bvh = dir.path().join("walking_1.bvh");
-    std::fs::write(&bvh, another_persons_bvh(&motion)).unwrap();
-    let read = joint_limits::Motion::read(&bvh, None).unwrap();
-    let shipped = "h36m/paper".parse::<LimitsArg>().unwrap();
+    let (one, two) = (dir.path().join("people/a.bvh"), dir.path().join("people/b.bvh"));
+    std::fs::create_dir(dir.path().join("people")).unwrap();
+    std::fs::write(&one, another_persons_bvh(&motion, 1.0)).unwrap();
+    std::fs::write(&two, another_persons_bvh(&motion, -0.6)).unwrap();
+    let read = joint_limits::Motion::read(&one, None).unwrap();
+    let paper = "h36m/paper".parse::<LimitsArg>().unwrap();
     // As it is, the person's skeleton does not fit the limits: its bones point other ways.
-    assert!(shipped.load().unwrap().bind(&read.skeleton).is_err());
-    let original = evaluate(&JudgedData::new(&take, Some(shipped.clone())), 20_000, 1).unwrap();
-    let converted = evaluate(&JudgedData::new(&bvh, Some(shipped.clone())), 20_000, 1).unwrap();
-    assert_eq!(converted.limits, "shipped h36m/paper (data converted to the h36m rest pose)");
+    assert!(paper.load().unwrap().bind(&read.skeleton).is_err());
+    let original = evaluate(&JudgedData::new(&take, Some(paper.clone())), 20_000, 1).unwrap();
     assert_eq!(original.joints.len(), 14);
-    // The same physical motion, so the same verdicts, but for frames a rounding of the BVH's
-    // six decimals moves across a boundary.
-    for (a, b) in original.joints.iter().zip(&converted.joints) {
-        assert_eq!((&a.joint, a.frames), (&b.joint, b.frames));
-        let frames = a.frames as f64;
-        for (x, y, what) in [(a.map_accept, b.map_accept, "map"), (a.net_accept.unwrap(), b.net_accept.unwrap(), "net")]
-        {
-            assert!(((x - y) * frames).abs() <= 2.0, "{} {what}: {x} vs {y}", a.joint);
+    // Named in full, by its method, or by default, the shipped paper set judges it.
+    for limits in [Some(paper.clone()), Some("paper".parse().unwrap()), None] {
+        let converted = evaluate(&JudgedData::new(&one, limits.clone()), 20_000, 1).unwrap();
+        assert_eq!(converted.limits, "shipped h36m/paper (data converted to the h36m rest pose)", "{limits:?}");
+        // The same physical motion, so the same verdicts, but for frames a rounding of the
+        // BVH's six decimals moves across a boundary.
+        for (a, b) in original.joints.iter().zip(&converted.joints) {
+            assert_eq!((&a.joint, a.frames), (&b.joint, b.frames));
+            let frames = a.frames as f64;
+            for (x, y) in [(a.map_accept, b.map_accept), (a.net_accept.unwrap(), b.net_accept.unwrap())] {
+                assert!(((x - y) * frames).abs() <= 2.0, "{}: {x} vs {y}", a.joint);
+            }
         }
     }
+    // Limits of another skeleton say why they cannot convert it, and which can.
+    let e = evaluate(&JudgedData::new(&one, Some("cmu/paper".parse().unwrap())), 1_000, 1).err().unwrap();
+    let e = format!("{e:#}");
+    assert!(e.contains("nor through its rest pose: the engine skeleton has no joint 'LHipJoint'"), "{e}");
+    assert!(
+        e.contains(
+            "shipped sets that fit it: h36m/calibrated (through its rest pose), h36m/paper (through its rest pose)"
+        ),
+        "{e}"
+    );
+    // A folder of two people, each file converted from its own rest pose.
+    let both = evaluate(&JudgedData::new(&dir.path().join("people"), None), 20_000, 1).unwrap();
+    for (a, b) in original.joints.iter().zip(&both.joints) {
+        assert_eq!(b.frames, 2 * a.frames);
+        assert!(((a.map_accept - b.map_accept) * b.frames as f64).abs() <= 4.0, "{}", a.joint);
+    }
     // The audit judges it too, and names no viewer command: the viewer judges frames as they are.
-    let a =
-        audit(&AuditArgs { input: JudgedData::new(&bvh, Some(shipped)), judge: None, top: 5, json: false }).unwrap();
+    let a = audit(&AuditArgs { input: JudgedData::new(&one, Some(paper)), judge: None, top: 5, json: false }).unwrap();
     assert_eq!(a.frames as u64, original.joints[0].frames);
     assert!(a.open_worst.is_none());
 }

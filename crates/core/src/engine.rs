@@ -110,6 +110,9 @@ pub enum EngineBindError {
     },
     /// The limits do not fit the reference skeleton.
     Limits(BindError),
+    /// The limits fit no built-in skeleton, so there is no rest pose to convert a motion's
+    /// skeleton to ([`EngineBinding::from_motion_skeleton`]).
+    NoReference,
 }
 
 impl fmt::Display for EngineBindError {
@@ -133,6 +136,9 @@ impl fmt::Display for EngineBindError {
                 "engine joint '{joint}': no child or end gives its bone direction (the limits twist about it)"
             ),
             Self::Limits(e) => write!(f, "{e}"),
+            Self::NoReference => {
+                f.write_str("the limits fit no built-in skeleton (h36m, cmu-expmap), so no rest pose to convert to")
+            }
         }
     }
 }
@@ -411,17 +417,22 @@ impl EngineBinding {
     /// person's proportions, a T-pose for an A-pose): the motion's skeleton as an engine's
     /// ([`EngineSkeleton::from_skeleton`]), y up and facing +z as the built-in ones are. Each
     /// frame's local rotations are then converted as [`Self::to_limits_into`] does, and judged
-    /// on the built-in skeleton. `None` if `set` fits no built-in skeleton, or `skeleton` lacks
-    /// a joint or bone the conversion needs. A skeleton the limits fit as it is
-    /// ([`LimitSet::bind`]) needs no conversion.
-    #[must_use]
-    pub fn from_motion_skeleton(set: &LimitSet, skeleton: &Skeleton) -> Option<(KnownSkeleton, Self)> {
-        let engine = EngineSkeleton::from_skeleton(skeleton).ok()?;
-        KnownSkeleton::ALL.iter().find_map(|&k| {
-            let reference = k.skeleton();
-            set.bind(&reference).ok()?;
-            Some((k, Self::new(set, &reference, &engine, Quat::IDENTITY).ok()?))
-        })
+    /// on the built-in skeleton. A skeleton the limits fit as it is ([`LimitSet::bind`]) needs
+    /// no conversion. The motion must be y up like the built-in skeletons: a bone's roll is
+    /// taken from the shortest arc to it, which for a z-up file would turn the bones about
+    /// themselves.
+    ///
+    /// # Errors
+    /// [`EngineBindError::NoReference`] if `set` fits no built-in skeleton; as [`Self::new`] if
+    /// `skeleton` lacks a joint or bone the conversion needs.
+    pub fn from_motion_skeleton(set: &LimitSet, skeleton: &Skeleton) -> Result<(KnownSkeleton, Self), EngineBindError> {
+        let engine = EngineSkeleton::from_skeleton(skeleton)?;
+        let (k, reference) = KnownSkeleton::ALL
+            .iter()
+            .map(|&k| (k, k.skeleton()))
+            .find(|(_, reference)| set.bind(reference).is_ok())
+            .ok_or(EngineBindError::NoReference)?;
+        Ok((k, Self::new(set, &reference, &engine, Quat::IDENTITY)?))
     }
 
     /// The limits, bound to the reference skeleton.

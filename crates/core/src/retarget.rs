@@ -51,6 +51,7 @@
 //! Haar measure: a set of rotations has the same share of SO(3) in either skeleton's frames,
 //! and limits' volumes compare as they are.
 
+use crate::echo::shown;
 use crate::named::named;
 use crate::skeleton::Skeleton;
 use glam::{Mat3, Quat, Vec3};
@@ -82,6 +83,49 @@ impl KnownSkeleton {
     #[must_use]
     pub fn of(skeleton: &Skeleton) -> Option<Self> {
         Self::ALL.iter().copied().find(|k| k.skeleton() == *skeleton)
+    }
+
+    /// Where `skeleton` first differs from this one, in words, for a message (`None`: it is
+    /// this skeleton, as [`Self::of`] takes it): the joint count, then joint by joint the name,
+    /// parent, rotation channels, offset and end site.
+    #[must_use]
+    pub fn difference(self, skeleton: &Skeleton) -> Option<String> {
+        let own = self.skeleton();
+        let (mine, theirs) = (own.joints(), skeleton.joints());
+        if mine.len() != theirs.len() {
+            return Some(format!("{} joints, where {self} has {}", theirs.len(), mine.len()));
+        }
+        let name = |j: &[crate::skeleton::Joint], p: Option<usize>| {
+            p.map_or("none".to_owned(), |p| shown(&j[p].name).to_string())
+        };
+        mine.iter().zip(theirs).enumerate().find_map(|(k, (a, b))| {
+            let joint = shown(&b.name);
+            if a.name != b.name {
+                Some(format!("joint {k} is '{joint}', where {self} has '{}'", shown(&a.name)))
+            } else if a.parent != b.parent {
+                Some(format!(
+                    "'{joint}' hangs from {}, where {self}'s hangs from {}",
+                    name(theirs, b.parent),
+                    name(mine, a.parent)
+                ))
+            } else if a.dof != b.dof {
+                Some(format!("'{joint}' has {} rotation channels, where {self}'s has {}", b.dof, a.dof))
+            } else if a.offset != b.offset {
+                Some(format!(
+                    "'{joint}' rests at offset {:?}, where {self}'s rests at {:?}",
+                    b.offset.to_array(),
+                    a.offset.to_array()
+                ))
+            } else if a.end_site != b.end_site {
+                Some(format!(
+                    "'{joint}' has end site {:?}, where {self}'s has {:?}",
+                    b.end_site.map(|v| v.to_array()),
+                    a.end_site.map(|v| v.to_array())
+                ))
+            } else {
+                None
+            }
+        })
     }
 
     /// The rest hinge axis of the knee or elbow `joint` (`LeftLeg`, `RightLeg`, `LeftForeArm`,
@@ -302,6 +346,28 @@ impl Retarget {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_skeleton_s_first_difference_from_a_built_in_one_is_named() {
+        let h36m = Skeleton::h36m();
+        assert_eq!(KnownSkeleton::H36m.difference(&h36m), None);
+        assert_eq!(KnownSkeleton::CmuExpmap.difference(&h36m).unwrap(), "32 joints, where cmu-expmap has 38");
+        let head = h36m.joints().iter().position(|j| j.name == "Head").unwrap();
+        let spine1 = h36m.joints().iter().position(|j| j.name == "Spine1").unwrap();
+        let edited = |edit: &dyn Fn(&mut crate::skeleton::Joint)| {
+            let mut joints = h36m.joints().to_vec();
+            edit(&mut joints[head]);
+            KnownSkeleton::H36m.difference(&Skeleton::new(joints).unwrap()).unwrap()
+        };
+        assert_eq!(edited(&|j| j.name = "Skull".into()), format!("joint {head} is 'Skull', where h36m has 'Head'"));
+        assert_eq!(edited(&|j| j.parent = Some(spine1)), "'Head' hangs from Spine1, where h36m's hangs from Neck");
+        assert_eq!(edited(&|j| j.dof = 1), "'Head' has 1 rotation channels, where h36m's has 3");
+        assert!(edited(&|j| j.offset.x += 1e-3).starts_with("'Head' rests at offset [0.001, "), "offset");
+        assert_eq!(
+            edited(&|j| j.end_site = Some(Vec3::Y)),
+            "'Head' has end site Some([0.0, 1.0, 0.0]), where h36m's has None"
+        );
+    }
 
     fn rotation(k: u32) -> Quat {
         let t = k as f32;

@@ -91,7 +91,7 @@ pub fn write_note(line: std::fmt::Arguments<'_>) {
 /// control characters escaped (paths in them are the user's). When a mocap file's format
 /// cannot be told and the command has an option that forces it, `format_option`
 /// (`--format`; export's `--data-format`), the text ends by naming that option and its values,
-/// or moving the file out of `--data`.
+/// or leaving the file out of `--data`.
 #[must_use]
 pub fn error_text(e: &anyhow::Error, format_option: Option<&str>) -> String {
     let mut text = format!("{e:#}");
@@ -100,7 +100,7 @@ pub fn error_text(e: &anyhow::Error, format_option: Option<&str>) -> String {
     });
     if let Some(hint) = hint {
         // Found in a folder, the file may be notes beside the captures, which no format reads.
-        text.push_str(&format!("; {hint}, or move it out of --data if it holds no motion capture"));
+        text.push_str(&format!("; {hint}, or leave it out of --data if it holds no motion capture"));
     }
     let lines: Vec<String> = text.split('\n').map(|l| joint_limits::shown(l).to_string()).collect();
     lines.join("\n")
@@ -133,8 +133,9 @@ pub fn commit_set(set: joint_limits::SetWriter) -> anyhow::Result<joint_limits::
     Ok(written)
 }
 
-/// `path` made absolute and resolved as far as it exists ([`plot::resolved`]), so that a printed
-/// path or command holds no `..`; or as given if that fails (an empty path).
+/// `path` made absolute and resolved as far as it exists ([`plot::resolved`]: links and `..`
+/// of the part that exists, so that a printed path or command is short and names the linked
+/// file itself); or as given if that fails (an empty path).
 #[must_use]
 pub fn absolute(path: &std::path::Path) -> std::path::PathBuf {
     plot::resolved(path).unwrap_or_else(|_| path.to_owned())
@@ -176,6 +177,8 @@ mod tests {
         std::fs::create_dir(real.join("a")).unwrap();
         assert_eq!(super::absolute(&real.join("a/../a/./")), real.join("a"));
         assert_eq!(super::absolute(&real.join("a/../b/c")), real.join("b/c"), "a path not made yet");
+        // Past the part that exists nothing is resolved: `missing/..` may not be the folder.
+        assert_eq!(super::absolute(&real.join("missing/../b")), real.join("missing/../b"));
         assert_eq!(super::absolute(std::path::Path::new("")), std::path::PathBuf::new());
     }
 
@@ -194,7 +197,7 @@ mod tests {
         assert_eq!(
             super::error_text(&e, Some("--data-format")),
             format!(
-                "{reader}; pass --data-format (h36m, cmu-expmap, bvh, asf-amc) to read it as one of these, or move it out of --data if it holds no motion capture"
+                "{reader}; pass --data-format (h36m, cmu-expmap, bvh, asf-amc) to read it as one of these, or leave it out of --data if it holds no motion capture"
             )
         );
         // Any other error is printed as it is.

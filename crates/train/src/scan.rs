@@ -20,8 +20,8 @@ use indicatif::ProgressBar;
 use joint_limits::glam::Quat;
 pub use joint_limits::shipped::LimitsArg;
 use joint_limits::{
-    BindError, BoundLimits, Calibration, EngineBinding, Format, Frame, Judge, KnownSkeleton, LimitSet, MotionReader,
-    PoseVerdict, Retarget, Skeleton, SwingTwist, shown, shown_path,
+    BindError, BoundLimits, Calibration, EngineBindError, EngineBinding, Format, Frame, Judge, KnownSkeleton, LimitSet,
+    MotionReader, PoseVerdict, Retarget, Skeleton, SwingTwist, shown, shown_path,
 };
 use rayon::prelude::*;
 use std::cmp::Ordering;
@@ -37,7 +37,10 @@ pub struct JudgedData {
     /// The limits: a folder of .jlim files, or a set shipped in this binary (`h36m/paper`,
     /// `cmu/calibrated`, …; a method alone, `paper` or `calibrated`, takes that method's set
     /// learned on the data's skeleton, or with --retarget on SKELETON) [default: the shipped set
-    /// that fits the data's skeleton, paper first].
+    /// that fits the data's skeleton, paper first]. Limits learned on a built-in skeleton also
+    /// judge data of its joints held otherwise (another person's bones, an End Site for a
+    /// joint), each frame converted to their rest pose first (the file taken to be y up); a
+    /// note says so.
     #[arg(long, value_name = "DIR|NAME")]
     pub limits: Option<LimitsArg>,
     /// Force the format of every file of --data (h36m, cmu-expmap, bvh, asf-amc) instead of
@@ -96,15 +99,9 @@ impl JudgedData {
                 (arg, set, bound, retarget.map(Conversion::Retarget))
             }
         };
-        if asf.is_some() && matches!(conversion, Some(Conversion::RestPose { .. })) {
-            bail!(
-                "--asf: {}'s rotations are converted to the rest pose of the skeleton the limits were learned on, where the ASF's limits do not apply; compare with limits learned on this data",
-                shown_path(&files[0])
-            );
-        }
         let judged = match &conversion {
             Some(Conversion::Retarget(r)) => r.to().skeleton(),
-            Some(Conversion::RestPose { to, .. }) => to.skeleton(),
+            Some(Conversion::RestPose { to }) => to.skeleton(),
             None => skeleton.clone(),
         };
         let asf_joints: Option<Vec<Option<usize>>> =
@@ -113,7 +110,7 @@ impl JudgedData {
         let asf = asf.map(|a| (a, asf_joints.as_slice()));
         let bytes = files.iter().map(|f| std::fs::metadata(f).map_or(0, |m| m.len())).sum();
         let bar = crate::progress::bar(bytes, "bytes", message);
-        let result = scan(&files, self.format, &bound, conversion.as_ref(), &skeleton, asf, worst, &bar);
+        let result = scan(&files, self.format, &set, &bound, conversion.as_ref(), asf, worst, &bar);
         bar.finish_and_clear();
         let files = result?;
         if files.iter().all(|f| f.frames == 0) {
@@ -151,21 +148,25 @@ impl JudgedData {
             (Err(_), Some(_)) => Vec::new(),
         };
         for (arg, set) in candidates {
-            if let Some((to, binding)) = EngineBinding::from_motion_skeleton(&set, skeleton) {
+            if let Ok((to, binding)) = EngineBinding::from_motion_skeleton(&set, skeleton) {
                 let apart = set.bind(skeleton).err().map_or_else(String::new, |e| rest_difference(&e));
                 crate::note!(
-                    "note: {}: --limits {} were learned on the {to} skeleton, whose joints this skeleton holds otherwise (bones taken from other children or end sites, or pointing other ways at rest){apart}; each frame is converted to the {to} rest pose first (bone by bone, by the shortest arc, as an engine binding does)",
+                    "note: {}: --limits {} were learned on the {to} skeleton, whose joints this skeleton holds otherwise (bones taken from other children or end sites, or pointing other ways at rest){apart}; each frame is converted to the {to} rest pose first (bone by bone, by the shortest arc, y up, as an engine binding does)",
                     shown_path(first),
                     arg.label()
                 );
                 let bound = binding.limits().clone();
-                return Ok((arg, set, bound, Some(Conversion::RestPose { to, binding: Box::new(binding) })));
+                return Ok((arg, set, bound, Some(Conversion::RestPose { to })));
             }
         }
         let (arg, set) = loaded?;
         let e = set.bind(skeleton).expect_err("limits that fit were returned above");
+        let rest = match EngineBinding::from_motion_skeleton(&set, skeleton) {
+            Err(EngineBindError::NoReference) | Ok(_) => String::new(),
+            Err(e) => format!("; nor through its rest pose: {e}"),
+        };
         Err(anyhow::Error::new(e).context(format!(
-            "--limits {} cannot judge {}{}",
+            "--limits {} cannot judge {}{rest}{}",
             arg.label(),
             shown_path(first),
             hint(&set, skeleton)
@@ -203,10 +204,15 @@ impl JudgedData {
         to: KnownSkeleton,
     ) -> Result<(LimitsArg, LimitSet, BoundLimits, Option<Retarget>)> {
         let from = KnownSkeleton::of(skeleton).with_context(|| {
+            let differences: Vec<String> = KnownSkeleton::ALL
+                .iter()
+                .map(|k| format!("{k}: {}", k.difference(skeleton).unwrap_or_default()))
+                .collect();
             format!(
-                "{}: --retarget needs data in a built-in skeleton ({}), and this file's skeleton is neither",
+                "{}: --retarget needs data in a built-in skeleton exactly ({}), and this file's skeleton is neither ({}); judge it without --retarget, with limits of its own joints",
                 shown_path(first),
-                KnownSkeleton::NAMES.join(", ")
+                KnownSkeleton::NAMES.join(", "),
+                differences.join("; ")
             )
         })?;
         let retarget =
@@ -230,14 +236,22 @@ impl JudgedData {
     }
 }
 
-/// What to pass instead when `set` does not fit `skeleton`: the shipped sets that fit it (or,
-/// when none does, how to learn limits on it), and `--retarget` if `set` was learned on the
-/// other built-in skeleton.
+/// What to pass instead when `set` does not fit `skeleton`: the shipped sets that fit it, as it
+/// is or through its rest pose (or, when none does, how to learn limits on it), and
+/// `--retarget` if `set` was learned on the other built-in skeleton.
 fn hint(set: &LimitSet, skeleton: &joint_limits::Skeleton) -> String {
-    let fitting: Vec<&str> = joint_limits::shipped::all()
+    let fitting: Vec<String> = joint_limits::shipped::all()
         .iter()
-        .filter(|s| s.load().is_ok_and(|l| l.bind(skeleton).is_ok()))
-        .map(joint_limits::shipped::ShippedLimits::name)
+        .filter_map(|s| {
+            let limits = s.load().ok()?;
+            if limits.bind(skeleton).is_ok() {
+                Some(s.name().to_owned())
+            } else {
+                EngineBinding::from_motion_skeleton(&limits, skeleton)
+                    .ok()
+                    .map(|_| format!("{} (through its rest pose)", s.name()))
+            }
+        })
         .collect();
     let mut out = if fitting.is_empty() {
         "; no shipped set fits it: learn limits on this data (`train maps --data DATA [--limits calibrated] --out DIR`) and pass --limits DIR".to_owned()
@@ -264,7 +278,11 @@ fn rest_difference(e: &BindError) -> String {
             }
             _ => None,
         })
-        .max_by(|a, b| a.0.total_cmp(&b.0));
+        // The first of equals: the joint nearest the root, in the set's order.
+        .fold(
+            None,
+            |widest: Option<(f32, &String)>, m| if widest.is_none_or(|w| m.0 > w.0) { Some(m) } else { widest },
+        );
     let widest =
         widest.map_or_else(String::new, |(deg, joint)| format!("; bones up to {deg:.1}° apart, at {}", shown(joint)));
     format!(": {} of {} joints{widest}", e.mismatches.len(), e.models)
@@ -275,13 +293,11 @@ fn rest_difference(e: &BindError) -> String {
 pub enum Conversion {
     /// `--retarget`: into the other built-in skeleton's joint frames.
     Retarget(Retarget),
-    /// Into the rest pose of the built-in skeleton `to`, whose joints the data's skeleton has
-    /// with bones pointing other ways at rest.
+    /// Into the rest pose of the built-in skeleton `to`, whose joints the data's skeleton holds
+    /// otherwise ([`EngineBinding::from_motion_skeleton`], file by file).
     RestPose {
         /// The skeleton the limits were learned on.
         to: KnownSkeleton,
-        /// The conversion, and the limits bound to `to` (boxed: it is ten times a retargeting's size).
-        binding: Box<EngineBinding>,
     },
 }
 
@@ -483,20 +499,20 @@ pub fn level_slot(c: &Calibration, st: Option<SwingTwist>) -> usize {
 
 /// Judges every frame of `files` with `bound`, files in parallel, results in file order,
 /// keeping per file and judge the `worst` worst frames: each frame as read, or first through
-/// `conversion` (from `skeleton`, the first file's); with `asf`, each bound joint's local
-/// rotation is also checked against the ASF's limits of the ASF joint given for it (none: not
-/// checked).
+/// `conversion` (for a rest pose, `set` bound file by file); with `asf`, each bound joint's
+/// local rotation is also checked against the ASF's limits of the ASF joint given for it (none:
+/// not checked).
 ///
 /// # Errors
 /// If a file cannot be read (naming the file and the line) or its skeleton is not the one
-/// the limits are bound to (or the conversion's source).
+/// the limits are bound to (or the retargeting's source, or one the rest-pose conversion takes).
 #[allow(clippy::too_many_arguments)]
 pub fn scan(
     files: &[PathBuf],
     format: Option<Format>,
+    set: &LimitSet,
     bound: &BoundLimits,
     conversion: Option<&Conversion>,
-    skeleton: &Skeleton,
     asf: Option<(&AsfBaseline, &[Option<usize>])>,
     worst: usize,
     progress: &ProgressBar,
@@ -507,6 +523,7 @@ pub fn scan(
     files
         .par_iter()
         .map(|path| {
+            let mut rest_pose = None;
             let mut reader = match conversion {
                 None => {
                     let (reader, decomposition) = crate::data::open_matching(path, format, &files[0], &specs)?;
@@ -521,15 +538,17 @@ pub fn scan(
                     }
                     reader
                 }
-                Some(Conversion::RestPose { .. }) => {
+                Some(Conversion::RestPose { to }) => {
+                    // Each file its own conversion: a folder may hold several people.
                     let reader = MotionReader::open(path, format)?;
-                    if reader.skeleton() != skeleton {
-                        bail!(
-                            "{}: its skeleton differs from that of {}; scan one data set at a time",
+                    let (_, binding) = EngineBinding::from_motion_skeleton(set, reader.skeleton()).map_err(|e| {
+                        anyhow::anyhow!(
+                            "{}: its skeleton cannot be converted to the {to} rest pose as that of {} was ({e}); scan one data set at a time",
                             shown_path(path),
                             shown_path(&files[0])
-                        );
-                    }
+                        )
+                    })?;
+                    rest_pose = Some(binding);
                     reader
                 }
                 Some(Conversion::Retarget(r)) => {
@@ -553,16 +572,16 @@ pub fn scan(
                 calibrations.iter().map(|c| c.map_or(Vec::new(), |c| vec![0; c.levels.len() + 1])).collect();
             let mut asf_inside: Vec<Option<u64>> = asf_joints.iter().map(|j| j.map(|_| 0)).collect();
             while reader.next_frame(&mut frame)? {
-                let locals = match conversion {
-                    Some(Conversion::Retarget(r)) => {
+                let locals = match (conversion, &rest_pose) {
+                    (Some(Conversion::Retarget(r)), _) => {
                         r.retarget_into(&frame.rotations, &mut converted);
                         &converted
                     }
-                    Some(Conversion::RestPose { binding, .. }) => {
+                    (_, Some(binding)) => {
                         binding.to_limits_into(&frame.rotations, &mut converted);
                         &converted
                     }
-                    None => &frame.rotations,
+                    _ => &frame.rotations,
                 };
                 bound.judge_into(locals, Judge::Discriminator, &mut verdict);
                 let joints = verdict.joints();
@@ -601,6 +620,27 @@ mod tests {
     use super::*;
     use joint_limits::sampling::{normal, rng};
     use joint_limits::{CalibrationOptions, SubjectCounts, VoxelCounts, calibrate};
+
+    #[test]
+    fn the_conversion_note_names_the_widest_bone_the_first_of_equals() {
+        use joint_limits::Mismatch;
+        use joint_limits::glam::Vec3;
+        let tilted = |joint: &str, deg: f32| Mismatch::TwistAxis {
+            joint: joint.into(),
+            expected: Vec3::Y,
+            found: Some(Vec3::new(deg.to_radians().sin(), deg.to_radians().cos(), 0.0)),
+        };
+        let mismatches = vec![
+            tilted("Spine", 2.0),
+            tilted("LeftArm", 40.0),
+            Mismatch::Child { joint: "Head".into(), expected: Some("Site".into()), found: None },
+            tilted("LeftHand", 40.0),
+        ];
+        let e = BindError { limits: "shipped h36m/paper".into(), mismatches, models: 14 };
+        assert_eq!(rest_difference(&e), ": 4 of 14 joints; bones up to 40.0° apart, at LeftArm");
+        let e = BindError { mismatches: vec![Mismatch::MissingJoint { joint: "Head".into() }], ..e };
+        assert_eq!(rest_difference(&e), ": 1 of 14 joints");
+    }
 
     #[test]
     fn an_undecomposable_rotation_is_in_no_level() {

@@ -462,7 +462,7 @@ fn a_file_of_unknown_format_is_met_with_the_option_that_forces_one() {
         "{}:1: cannot tell the format: expected a .bvh file, an .amc file or exp-map text (.txt, .txt.gz) with 99 or 117 columns",
         odd.display()
     );
-    let values = "(h36m, cmu-expmap, bvh, asf-amc) to read it as one of these, or move it out of --data if it holds no motion capture";
+    let values = "(h36m, cmu-expmap, bvh, asf-amc) to read it as one of these, or leave it out of --data if it holds no motion capture";
     // The commands with a format option name it; bench, whose --data is only timed, has none.
     for (command, hint) in [
         (&["maps"][..], format!("; pass --format {values}")),

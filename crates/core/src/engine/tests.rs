@@ -483,5 +483,22 @@ fn limits_judge_another_persons_bvh_through_its_rest_pose() {
     // A skeleton without a joint the conversion needs binds not.
     let no_spine: Vec<Joint> =
         person.joints().iter().map(|j| Joint { name: j.name.replace("Spine1", "Chest"), ..j.clone() }).collect();
-    assert!(EngineBinding::from_motion_skeleton(&set, &Skeleton::new(no_spine).unwrap()).is_none());
+    let e = EngineBinding::from_motion_skeleton(&set, &Skeleton::new(no_spine).unwrap()).err().unwrap();
+    assert!(matches!(&e, EngineBindError::MissingJoint { joint, .. } if joint == "Spine1"), "{e}");
+    // Limits of a skeleton of their own have no rest pose to convert to.
+    let mut joints = s.joints().to_vec();
+    joints[s.joints().iter().position(|j| j.name == "Neck").unwrap()].name = "Nape".into();
+    let other = Skeleton::new(joints).unwrap();
+    let head = other.joints().iter().position(|j| j.name == "Head").unwrap();
+    let mut map = crate::lookup_map::LookupMapBuilder::new(crate::bins::Grid::PAPER);
+    map.add(SwingTwist::new(0.1, 0.2, 0.0));
+    let model = crate::JointModel::from_map(
+        crate::skeleton::JointSpec::from_skeleton(&other, head).unwrap(),
+        map.build(),
+        crate::Provenance::default(),
+    );
+    let bytes = model.to_bytes().unwrap();
+    let own = LimitSet::from_bytes("own", [("Head.jlim", &bytes[..])]).unwrap();
+    assert!(own.bind(&other).is_ok());
+    assert_eq!(EngineBinding::from_motion_skeleton(&own, &other).err(), Some(EngineBindError::NoReference));
 }

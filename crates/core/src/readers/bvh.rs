@@ -144,10 +144,15 @@ impl<R: BufRead> Tokens<'_, R> {
         }
     }
 
-    /// A name: the token as text (bytes that are not UTF-8 replaced).
-    /// A joint's name, which must be able to name its limits' file.
+    /// A joint's name: the token as text (bytes that are not UTF-8 replaced), which must be
+    /// able to name its limits' file and be apart from the brace that follows it.
     fn name(&mut self, what: &str) -> Result<String, ReadError> {
         let name = String::from_utf8_lossy(&self.expect_any(what)?).into_owned();
+        if name.contains(['{', '}']) {
+            return Err(
+                self.error(format!("found {}; expected {what}, then '{{' apart from it", echo(name.as_bytes())))
+            );
+        }
         match input::joint_name_problem(&name) {
             Some(why) => Err(self.error(why)),
             None => Ok(name),
@@ -159,6 +164,7 @@ impl<R: BufRead> Tokens<'_, R> {
     fn label(&mut self, label: &str) -> Result<(), ReadError> {
         let word = label.trim_end_matches(':').as_bytes();
         let t = self.expect_any(&format!("'{label}'"))?;
+        let line = self.line_no;
         let named = t.len() >= word.len() && t[..word.len()].eq_ignore_ascii_case(word);
         if named && word.len() == label.len() {
             if t.len() == word.len() {
@@ -175,7 +181,7 @@ impl<R: BufRead> Tokens<'_, R> {
             self.pos -= t.len() - word.len() - 1;
             return Ok(());
         }
-        Err(self.error(format!("found {}; expected '{label}'", echo(&t))))
+        Err(ReadError::syntax(self.path, line, format!("found {}; expected '{label}'", echo(&t))))
     }
 
     fn offset(&mut self) -> Result<Vec3, ReadError> {
@@ -186,6 +192,38 @@ impl<R: BufRead> Tokens<'_, R> {
     fn error(&self, msg: String) -> ReadError {
         ReadError::syntax(self.path, self.line_no, msg)
     }
+}
+
+/// Limits are kept by joint name, so a joint they may be learned for (one that rotates about a
+/// bone: rotation channels, and a child or an end site) needs a name of its own. End points
+/// may share one, as Human3.6M's `Site`s do, with channels or without.
+fn unique_names(path: &Path, joints: &[Joint], lines: &[usize]) -> Result<(), ReadError> {
+    let mut has_child = vec![false; joints.len()];
+    for p in joints.iter().filter_map(|j| j.parent) {
+        has_child[p] = true;
+    }
+    let limitable = |j: usize| joints[j].dof > 0 && (has_child[j] || joints[j].end_site.is_some());
+    let mut first: HashMap<&str, usize> = HashMap::new();
+    for (j, joint) in joints.iter().enumerate() {
+        match first.get(joint.name.as_str()) {
+            Some(&k) if limitable(j) || limitable(k) => {
+                return Err(ReadError::syntax(
+                    path,
+                    lines[j],
+                    format!(
+                        "joint name {} is taken by the joint on line {}; expected a name of its own for each joint that rotates about a bone, since limits are kept by name",
+                        echo(joint.name.as_bytes()),
+                        lines[k]
+                    ),
+                ));
+            }
+            Some(_) => {}
+            None => {
+                first.insert(&joint.name, j);
+            }
+        }
+    }
+    Ok(())
 }
 
 impl<R: BufRead> BvhReader<R> {
@@ -204,9 +242,8 @@ impl<R: BufRead> BvhReader<R> {
         // Stack of open blocks: Some(joint) for a joint, None for an End Site.
         let mut stack: Vec<Option<usize>> = Vec::new();
         let mut pending: Option<(String, Option<usize>)> = Some((t.name("the root's name")?, None));
-        // Each name's first joint: its line and whether it rotates. Limits are kept by name, so
-        // a joint that rotates needs a name of its own (Human3.6M's end points are all `Site`).
-        let mut named: HashMap<String, (usize, bool)> = HashMap::new();
+        // The line of each joint's name.
+        let mut name_lines: Vec<usize> = Vec::new();
         loop {
             if let Some((name, parent)) = pending.take() {
                 let name_line = t.line_no;
@@ -219,11 +256,16 @@ impl<R: BufRead> BvhReader<R> {
                 }
                 let brace = t.expect_any("'{'")?;
                 if brace != b"{" {
-                    return Err(t.error(format!(
-                        "found {} after the joint name {}; expected '{{' (a joint name holds no blanks)",
-                        echo(&brace),
-                        echo(name.as_bytes())
-                    )));
+                    // A second word on the name's line is the rest of a name with a blank.
+                    return Err(t.error(if t.line_no == name_line {
+                        format!(
+                            "found {} after the joint name {}; expected '{{' (a joint name holds no blanks)",
+                            echo(&brace),
+                            echo(name.as_bytes())
+                        )
+                    } else {
+                        format!("found {}; expected '{{'", echo(&brace))
+                    }));
                 }
                 let offset = t.offset()?;
                 t.expect("CHANNELS")?;
@@ -262,22 +304,7 @@ impl<R: BufRead> BvhReader<R> {
                     ));
                 }
                 let dof = list.iter().filter(|c| matches!(c, Channel::Rotation(_))).count() as u8;
-                match named.get(&name) {
-                    Some(&(line, rotates)) if rotates || dof > 0 => {
-                        return Err(ReadError::syntax(
-                            path,
-                            name_line,
-                            format!(
-                                "joint name {} is taken by the joint on line {line}; expected a name of its own for each joint with rotation channels, since limits are kept by name",
-                                echo(name.as_bytes())
-                            ),
-                        ));
-                    }
-                    Some(_) => {}
-                    None => {
-                        named.insert(name.clone(), (name_line, dof > 0));
-                    }
-                }
+                name_lines.push(name_line);
                 joints.push(Joint { name, parent, offset, dof, end_site: None });
                 channels.push(list);
                 stack.push(Some(joints.len() - 1));
@@ -339,7 +366,7 @@ impl<R: BufRead> BvhReader<R> {
         // The rest of the "Frame Time:" line must be empty: frames start on the next line.
         let line_no = t.line_no;
         let rest = &t.line[t.pos..];
-        if rest.windows(2).any(|w| w[0] == b'\r' && w[1] != b'\n') {
+        if input::has_lone_cr(rest) {
             return Err(t.error(
                 "the lines end in a lone carriage return (classic Mac OS); expected \\n or \\r\\n line ends".into(),
             ));
@@ -357,6 +384,7 @@ impl<R: BufRead> BvhReader<R> {
                 ),
             ));
         }
+        unique_names(path, &joints, &name_lines)?;
         let skeleton = Skeleton::new(joints).map_err(|e| ReadError::syntax(path, line_no, e.to_string()))?;
         Ok(Self {
             path: path.to_owned(),
@@ -612,6 +640,15 @@ Frame Time: 0.02
                 .to_string()
                 .contains("at most 200 bytes")
         );
+        // A brace against a name, or missing after it.
+        for (from, to, line, msg) in [
+            ("JOINT Leg\n  {", "JOINT Leg{\n", 6, "found 'Leg{'; expected a joint name, then '{' apart from it"),
+            ("ROOT Hips\n{", "ROOT Hips\n", 4, "found 'OFFSET'; expected '{'"),
+        ] {
+            let e = open(&SMALL.replace(from, to)).unwrap_err();
+            assert_eq!(e.line, line, "{e}");
+            assert!(e.to_string().ends_with(msg), "{e}");
+        }
         // A blank inside a name splits it.
         let e = open(&SMALL.replace("JOINT Leg", "JOINT Left Leg")).unwrap_err();
         assert_eq!(e.line, 6, "{e}");
@@ -638,14 +675,21 @@ Frame Time: 0.02
             assert!(
                 e.to_string().ends_with(
                     "joint name 'Leg' is taken by the joint on line 6; expected a name of its own for each joint \
-                     with rotation channels, since limits are kept by name"
+                     that rotates about a bone, since limits are kept by name"
                 ),
                 "{e}"
             );
         }
-        // End points of no channels may share a name, as Human3.6M's `Site`s do.
+        // End points may share a name, as Human3.6M's `Site`s do, with channels or without.
         let m = open(&twice("0", "0")).unwrap();
         assert_eq!(m.skeleton.joints().iter().filter(|j| j.name == "Leg").count(), 2);
+        let sites = SMALL.replace(
+            "    End Site\n    {\n      OFFSET 0 -3 0\n    }\n",
+            "    JOINT Site\n    {\n      OFFSET 0 -3 0\n      CHANNELS 1 Xrotation\n    }\n    JOINT Site\n    {\n      OFFSET 0 -3 0\n      CHANNELS 0\n    }\n",
+        );
+        let m =
+            open(&sites.replace("10 20 30", "10 20 30 7").replace("0 0 0 0 0 0 0 0 0", "0 0 0 0 0 0 0 0 0 0")).unwrap();
+        assert_eq!(m.skeleton.joints().iter().filter(|j| j.name == "Site").count(), 2);
     }
 
     #[test]
@@ -666,6 +710,10 @@ Frame Time: 0.02
                 "{frames} {time}"
             );
         }
+        // A label is named at its own line, though its colon was looked for on the next.
+        let e = header("Frames: 2", "Frames\n2").unwrap_err();
+        assert_eq!(e.line, 17, "{e}");
+        assert!(e.to_string().ends_with("found 'Frames'; expected 'Frames:'"), "{e}");
         for (from, to, msg) in [
             ("Frames: 2", "Frames; 2", "found 'Frames;'; expected 'Frames:'"),
             ("Frames: 2", "Framesx: 2", "found 'Framesx:'; expected 'Frames:'"),
@@ -684,8 +732,17 @@ Frame Time: 0.02
             ),
             "{e}"
         );
-        let crlf = BvhReader::new(Path::new("t.bvh"), Cursor::new(SMALL.replace('\n', "\r\n").into_bytes()));
-        assert_eq!(crlf.unwrap().frame_count(), 2);
+        for ends in ["\r\n", "\r\r\n"] {
+            let read = BvhReader::new(Path::new("t.bvh"), Cursor::new(SMALL.replace('\n', ends).into_bytes()));
+            assert_eq!(read.unwrap().frame_count(), 2, "{ends:?}");
+        }
+        // A file of lone carriage returns longer than a line may be is told so too.
+        let long = SMALL.replace("Frames: 2", "Frames: 100000") + &"0 0 0 0 0 0 0 0 0\n".repeat(99_998);
+        let e = BvhReader::new(Path::new("t.bvh"), Cursor::new(long.replace('\n', "\r").into_bytes())).err().unwrap();
+        assert!(
+            e.to_string().contains("its lines end in a lone carriage return (classic Mac OS), so they read as one"),
+            "{e}"
+        );
     }
 
     /// A hierarchy of `n` joints, nested (`J1` inside `J0` …) or siblings under the root: a

@@ -61,13 +61,24 @@ pub(crate) fn joint_name_problem(name: &str) -> Option<String> {
     })
 }
 
+/// Whether `bytes` hold a line ending in a lone carriage return (classic Mac OS): a `\r`
+/// followed by a byte that is not blank space (`\r\n` and `\r\r\n` are line ends).
+pub(crate) fn has_lone_cr(bytes: &[u8]) -> bool {
+    bytes.windows(2).any(|w| w[0] == b'\r' && !w[1].is_ascii_whitespace())
+}
+
 /// Why a line could not be read.
 #[derive(Debug)]
 pub(crate) enum LineError {
     /// The input failed.
     Io(io::Error),
     /// The line is longer than [`MAX_LINE_BYTES`]; nothing past the cap was read.
-    TooLong,
+    /// `lone_cr`: what was read holds lines ending in a lone carriage return
+    /// ([`has_lone_cr`]), which read as one.
+    TooLong {
+        /// Whether the bytes read hold a lone carriage return.
+        lone_cr: bool,
+    },
 }
 
 /// Reads one line, through its `\n` or the end of the input, into `buf` (cleared first) and
@@ -89,7 +100,7 @@ pub(crate) fn read_line<R: BufRead + ?Sized>(input: &mut R, buf: &mut Vec<u8>) -
             None => (false, available.len()),
         };
         if buf.len() + used > MAX_LINE_BYTES {
-            return Err(LineError::TooLong);
+            return Err(LineError::TooLong { lone_cr: has_lone_cr(buf) || has_lone_cr(&available[..used]) });
         }
         buf.extend_from_slice(&available[..used]);
         input.consume(used);
@@ -120,7 +131,7 @@ mod tests {
         text.extend_from_slice(&vec![b'2'; MAX_LINE_BYTES + 1]);
         let mut input = BufReader::with_capacity(4096, Cursor::new(text));
         assert_eq!(read_line(&mut input, &mut buf).unwrap(), MAX_LINE_BYTES);
-        assert!(matches!(read_line(&mut input, &mut buf), Err(LineError::TooLong)));
+        assert!(matches!(read_line(&mut input, &mut buf), Err(LineError::TooLong { lone_cr: false })));
         assert!(buf.len() <= MAX_LINE_BYTES, "the buffer stops at the cap");
     }
 }

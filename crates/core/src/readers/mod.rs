@@ -142,11 +142,18 @@ impl ReadError {
     pub(crate) fn line(path: &Path, line: usize, e: input::LineError) -> Self {
         match e {
             input::LineError::Io(e) => Self::io(path, line, e),
-            input::LineError::TooLong => Self::too_large(
+            input::LineError::TooLong { lone_cr: false } => Self::too_large(
                 path,
                 line,
                 format!(
                     "the line is longer than {MAX_LINE_BYTES} bytes; expected mocap text, whose lines are a few kilobytes"
+                ),
+            ),
+            input::LineError::TooLong { lone_cr: true } => Self::too_large(
+                path,
+                line,
+                format!(
+                    "the line is longer than {MAX_LINE_BYTES} bytes: its lines end in a lone carriage return (classic Mac OS), so they read as one; expected \\n or \\r\\n line ends"
                 ),
             ),
         }
