@@ -171,7 +171,7 @@ impl std::error::Error for StdoutClosed {}
 #[cfg(test)]
 mod tests {
     #[test]
-    fn a_shown_path_is_absolute_and_holds_no_dot_dot() {
+    fn a_shown_path_is_absolute_and_resolved_as_far_as_it_exists() {
         let dir = tempfile::tempdir().unwrap();
         let real = std::fs::canonicalize(dir.path()).unwrap();
         std::fs::create_dir(real.join("a")).unwrap();

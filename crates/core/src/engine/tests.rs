@@ -263,20 +263,7 @@ fn the_joint_axes_are_the_limits_frame_in_the_engines_parent_frame() {
     let set = shipped();
     let s = Skeleton::h36m();
     // The reference itself: the axes are the joint frame's, `a·(x, y, z)`.
-    let (same, _) = {
-        let joints = s
-            .joints()
-            .iter()
-            .map(|j| EngineJoint {
-                name: j.name.clone(),
-                parent: j.parent,
-                offset: j.offset,
-                rest: Quat::IDENTITY,
-                end: None,
-            })
-            .collect();
-        (EngineSkeleton::new(joints).unwrap(), ())
-    };
+    let same = EngineSkeleton::from_skeleton(&s).unwrap();
     let binding = EngineBinding::new(&set, &s, &same, Quat::IDENTITY).unwrap();
     let leg = s.index_of("RightUpLeg").unwrap();
     let [x, y, z] = binding.joint_axes(leg).unwrap();
