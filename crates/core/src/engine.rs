@@ -427,12 +427,14 @@ impl EngineBinding {
     /// `skeleton` lacks a joint or bone the conversion needs.
     pub fn from_motion_skeleton(set: &LimitSet, skeleton: &Skeleton) -> Result<(KnownSkeleton, Self), EngineBindError> {
         let engine = EngineSkeleton::from_skeleton(skeleton)?;
-        let (k, reference) = KnownSkeleton::ALL
-            .iter()
-            .map(|&k| (k, k.skeleton()))
-            .find(|(_, reference)| set.bind(reference).is_ok())
-            .ok_or(EngineBindError::NoReference)?;
-        Ok((k, Self::new(set, &reference, &engine, Quat::IDENTITY)?))
+        for &k in KnownSkeleton::ALL {
+            match Self::new(set, &k.skeleton(), &engine, Quat::IDENTITY) {
+                // Limits of another built-in skeleton: try the next.
+                Err(EngineBindError::Limits(_)) => {}
+                binding => return binding.map(|b| (k, b)),
+            }
+        }
+        Err(EngineBindError::NoReference)
     }
 
     /// The limits, bound to the reference skeleton.

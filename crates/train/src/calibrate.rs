@@ -57,17 +57,17 @@ pub const TAKE_FOLDS: usize = 5;
 #[must_use]
 pub fn folds(files: &[PathBuf], by: Folds) -> Vec<(String, Vec<PathBuf>)> {
     match by {
-        Folds::Subjects => crate::data::subjects(files)
-            .into_iter()
-            .map(|s| {
-                let group = files
-                    .iter()
-                    .filter(|f| crate::data::subject_of(f).as_deref() == Some(s.as_str()))
-                    .cloned()
-                    .collect();
-                (s, group)
-            })
-            .collect(),
+        Folds::Subjects => {
+            let of: Vec<Option<String>> = files.iter().map(|f| crate::data::subject_of(f)).collect();
+            crate::data::subjects(files)
+                .into_iter()
+                .map(|s| {
+                    let group =
+                        files.iter().zip(&of).filter(|(_, o)| o.as_ref() == Some(&s)).map(|(f, _)| f.clone()).collect();
+                    (s, group)
+                })
+                .collect()
+        }
         Folds::Takes => (0..TAKE_FOLDS.min(files.len()))
             .map(|k| (format!("takes{}", k + 1), files.iter().skip(k).step_by(TAKE_FOLDS).cloned().collect()))
             .collect(),

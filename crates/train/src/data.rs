@@ -172,10 +172,7 @@ pub fn select_subjects(data: &Path, files: Vec<PathBuf>, subjects: &[String]) ->
             present.iter().map(|s| shown(s).to_string()).collect::<Vec<_>>().join(", ")
         );
     }
-    Ok(files
-        .into_iter()
-        .filter(|f| self::subjects(std::slice::from_ref(f)).iter().all(|s| subjects.contains(s)))
-        .collect())
+    Ok(files.into_iter().filter(|f| subject_of(f).is_none_or(|s| subjects.contains(&s))).collect())
 }
 
 /// Per-joint builders over a data set and what was read.

@@ -129,11 +129,13 @@ impl JudgedData {
         skeleton: &Skeleton,
     ) -> Result<(LimitsArg, LimitSet, BoundLimits, Option<Conversion>)> {
         let loaded = self.load_limits(self.limits.as_ref(), skeleton, first);
-        if let Ok((arg, set)) = &loaded
-            && let Ok(bound) = set.bind(skeleton)
-        {
-            return Ok((arg.clone(), set.clone(), bound, None));
-        }
+        let direct = match &loaded {
+            Ok((arg, set)) => match set.bind(skeleton) {
+                Ok(bound) => return Ok((arg.clone(), set.clone(), bound, None)),
+                Err(e) => Some(e),
+            },
+            Err(_) => None,
+        };
         let shipped = |methods: &[&str]| -> Vec<(LimitsArg, LimitSet)> {
             methods
                 .iter()
@@ -147,23 +149,28 @@ impl JudgedData {
             (Ok((arg, set)), _) => vec![(arg.clone(), set.clone())],
             (Err(_), Some(_)) => Vec::new(),
         };
+        // Why the limits loaded cannot convert the data either, for the error.
+        let mut unconverted = None;
         for (arg, set) in candidates {
-            if let Ok((to, binding)) = EngineBinding::from_motion_skeleton(&set, skeleton) {
-                let apart = set.bind(skeleton).err().map_or_else(String::new, |e| rest_difference(&e));
-                crate::note!(
-                    "note: {}: --limits {} were learned on the {to} skeleton, whose joints this skeleton holds otherwise (bones taken from other children or end sites, or pointing other ways at rest){apart}; each frame is converted to the {to} rest pose first (bone by bone, by the shortest arc, y up, as an engine binding does)",
-                    shown_path(first),
-                    arg.label()
-                );
-                let bound = binding.limits().clone();
-                return Ok((arg, set, bound, Some(Conversion::RestPose { to })));
+            match EngineBinding::from_motion_skeleton(&set, skeleton) {
+                Ok((to, binding)) => {
+                    let apart = set.bind(skeleton).err().map_or_else(String::new, |e| rest_difference(&e));
+                    crate::note!(
+                        "note: {}: --limits {} were learned on the {to} skeleton, whose joints this skeleton holds otherwise (bones taken from other children or end sites, or pointing other ways at rest){apart}; each frame is converted to the {to} rest pose first (bone by bone, by the shortest arc, y up, as an engine binding does)",
+                        shown_path(first),
+                        arg.label()
+                    );
+                    let bound = binding.limits().clone();
+                    return Ok((arg, set, bound, Some(Conversion::RestPose { to })));
+                }
+                Err(e) if loaded.as_ref().is_ok_and(|(loaded, _)| *loaded == arg) => unconverted = Some(e),
+                Err(_) => {}
             }
         }
-        let (arg, set) = loaded?;
-        let e = set.bind(skeleton).expect_err("limits that fit were returned above");
-        let rest = match EngineBinding::from_motion_skeleton(&set, skeleton) {
-            Err(EngineBindError::NoReference) | Ok(_) => String::new(),
-            Err(e) => format!("; nor through its rest pose: {e}"),
+        let ((arg, set), e) = (loaded?, direct.expect("the limits loaded did not bind, or were returned above"));
+        let rest = match unconverted {
+            None | Some(EngineBindError::NoReference) => String::new(),
+            Some(e) => format!("; nor through its rest pose: {e}"),
         };
         Err(anyhow::Error::new(e).context(format!(
             "--limits {} cannot judge {}{rest}{}",
