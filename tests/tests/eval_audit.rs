@@ -3,7 +3,7 @@
 use indicatif::ProgressBar;
 use joint_limits::shipped::LimitsArg;
 use joint_limits::{Grid, JointModel, Judge, LimitsMode, Provenance};
-use joint_limits_tests::shared_data;
+use joint_limits_tests::{another_persons_bvh, shared_data};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use train::audit::{AuditArgs, audit};
@@ -211,87 +211,6 @@ fn audit_times_each_file_at_its_own_frame_rate() {
     );
 }
 
-/// `motion` (Human3.6M frames) as the BVH of another person: the reference's rest pose swung
-/// joint by joint by a few degrees times `scale` (rest globals `g`), every bone and end point
-/// moved with it, and each joint's rotation the same physical pose's in that skeleton,
-/// `e_j = g_parent · q_j · g_j⁻¹`; the Head's `Site` written as an `End Site`, and every joint's
-/// children in the reverse order.
-fn another_persons_bvh(motion: &joint_limits::Motion, scale: f32) -> String {
-    use joint_limits::glam::{EulerRot, Quat};
-    use joint_limits::{Composition, SwingTwist};
-    let s = &motion.skeleton;
-    let swing = |name: &str| match name {
-        "Hips" => (0.0, 0.0),
-        "LeftUpLeg" | "LeftArm" => (4.0, -2.5),
-        "RightUpLeg" | "RightArm" => (-3.0, 1.5),
-        "Spine" | "Neck" => (1.5, 2.0),
-        _ => (-1.0, 3.0),
-    };
-    let mut g = vec![Quat::IDENTITY; s.len()];
-    for (k, joint) in s.joints().iter().enumerate() {
-        let (a, b) = swing(&joint.name);
-        let rest = SwingTwist::from_degrees(scale * a, scale * b, 0.0)
-            .to_quat_in_frame(s.joint_frame(k), Composition::Intrinsic);
-        g[k] = joint.parent.map_or(Quat::IDENTITY, |p| g[p]) * rest;
-    }
-    let children = |k: usize| (0..s.len()).rev().filter(move |&c| s.joints()[c].parent == Some(k));
-    let head = s.joints().iter().position(|j| j.name == "Head").unwrap();
-    let site = |c: usize| s.joints()[c].name == "Site";
-    let mut text = String::from("HIERARCHY\n");
-    let mut order = Vec::new();
-    fn write(
-        s: &joint_limits::Skeleton,
-        k: usize,
-        g: &[Quat],
-        text: &mut String,
-        order: &mut Vec<usize>,
-        children: &dyn Fn(usize) -> Vec<usize>,
-        end_site: &dyn Fn(usize, usize) -> bool,
-    ) {
-        let j = &s.joints()[k];
-        let offset = j.parent.map_or(j.offset, |p| g[p] * j.offset);
-        let leaf = children(k).is_empty();
-        let kind = if j.parent.is_none() { "ROOT" } else { "JOINT" };
-        let channels = match (j.parent, leaf) {
-            (None, _) => "6 Xposition Yposition Zposition Zrotation Yrotation Xrotation",
-            (Some(_), true) => "0",
-            (Some(_), false) => "3 Zrotation Yrotation Xrotation",
-        };
-        writeln!(text, "{kind} {}\n{{\nOFFSET {} {} {}\nCHANNELS {channels}", j.name, offset.x, offset.y, offset.z)
-            .unwrap();
-        order.push(k);
-        for c in children(k) {
-            if end_site(k, c) {
-                let end = g[k] * s.joints()[c].offset;
-                writeln!(text, "End Site\n{{\nOFFSET {} {} {}\n}}", end.x, end.y, end.z).unwrap();
-            } else {
-                write(s, c, g, text, order, children, end_site);
-            }
-        }
-        text.push_str("}\n");
-    }
-    let kids = |k: usize| children(k).collect::<Vec<_>>();
-    write(s, 0, &g, &mut text, &mut order, &kids, &|k, c| k == head && site(c));
-    writeln!(text, "MOTION\nFrames: {}\nFrame Time: {}", motion.frames.len(), 1.0 / motion.frame_rate).unwrap();
-    let degrees = |q: Quat| {
-        let (z, y, x) = q.to_euler(EulerRot::ZYX);
-        format!("{:.6} {:.6} {:.6}", z.to_degrees(), y.to_degrees(), x.to_degrees())
-    };
-    for frame in &motion.frames {
-        let mut values = vec!["0 0 0".to_owned()];
-        for &k in &order {
-            let j = &s.joints()[k];
-            match j.parent {
-                None => values.push(degrees(frame.rotations[k])),
-                Some(_) if kids(k).is_empty() => {}
-                Some(p) => values.push(degrees(g[p] * frame.rotations[k] * g[k].conjugate())),
-            }
-        }
-        writeln!(text, "{}", values.join(" ")).unwrap();
-    }
-    text
-}
-
 #[test]
 fn another_persons_bvh_is_judged_by_the_shipped_limits_through_its_rest_pose() {
     let Some(s8) = shared_data("h36m/S8") else { return };
@@ -338,8 +257,11 @@ fn another_persons_bvh_is_judged_by_the_shipped_limits_through_its_rest_pose() {
         assert_eq!(b.frames, 2 * a.frames);
         assert!(((a.map_accept - b.map_accept) * b.frames as f64).abs() <= 4.0, "{}", a.joint);
     }
-    // The audit judges it too, and names no viewer command: the viewer judges frames as they are.
+    // The audit judges it too, and names the viewer command that opens its worst frame, which
+    // the viewer converts as the audit did.
     let a = audit(&AuditArgs { input: JudgedData::new(&one, Some(paper)), judge: None, top: 5, json: false }).unwrap();
     assert_eq!(a.frames as u64, original.joints[0].frames);
-    assert!(a.open_worst.is_none());
+    let command = a.open_worst.unwrap();
+    let frame = a.worst[0].frame;
+    assert!(command.ends_with(&format!("a.bvh --frame {frame} --limits h36m/paper")), "{command}");
 }

@@ -62,6 +62,37 @@ impl fmt::Display for BindError {
 
 impl std::error::Error for BindError {}
 
+impl BindError {
+    /// The joint whose bone points farthest from the one the limits were learned with, and by
+    /// how many degrees ([`Mismatch::TwistAxis`]); the first of equals, in the set's order.
+    /// `None` if no bone differs in direction.
+    #[must_use]
+    pub fn widest_bone(&self) -> Option<(&str, f32)> {
+        self.mismatches
+            .iter()
+            .filter_map(|m| match m {
+                Mismatch::TwistAxis { joint, expected, found: Some(found) } => {
+                    Some((joint.as_str(), found.angle_between(*expected).to_degrees()))
+                }
+                _ => None,
+            })
+            .fold(
+                None,
+                |widest: Option<(&str, f32)>, m| if widest.is_none_or(|w| m.1 > w.1) { Some(m) } else { widest },
+            )
+    }
+
+    /// How many joints differ, and the widest bone: `"6 of 10 joints; bones up to 4.5° apart,
+    /// at Neck1"` (the name escaped, as [`shown`](crate::shown) does).
+    #[must_use]
+    pub fn summary(&self) -> String {
+        let widest = self.widest_bone().map_or_else(String::new, |(joint, deg)| {
+            format!("; bones up to {deg:.1}° apart, at {}", crate::shown(joint))
+        });
+        format!("{} of {} joints{widest}", self.mismatches.len(), self.models)
+    }
+}
+
 /// One joint of a [`BoundLimits`]: its index in the skeleton and its model.
 #[derive(Clone, Debug, PartialEq)]
 pub struct BoundJoint {
@@ -508,6 +539,27 @@ mod tests {
     use crate::lookup_map::LookupMapBuilder;
     use crate::skeleton::{H36M_LIMITED_JOINTS, Joint};
     use glam::Vec3;
+
+    #[test]
+    fn a_bind_error_names_its_widest_bone_the_first_of_equals() {
+        use glam::Vec3;
+        let tilted = |joint: &str, deg: f32| Mismatch::TwistAxis {
+            joint: joint.into(),
+            expected: Vec3::Y,
+            found: Some(Vec3::new(deg.to_radians().sin(), deg.to_radians().cos(), 0.0)),
+        };
+        let mismatches = vec![
+            tilted("Spine", 2.0),
+            tilted("LeftArm", 40.0),
+            Mismatch::Child { joint: "Head".into(), expected: Some("Site".into()), found: None },
+            tilted("LeftHand", 40.0),
+        ];
+        let e = BindError { limits: "shipped h36m/paper".into(), mismatches, models: 14 };
+        assert!(e.widest_bone().is_some_and(|(joint, deg)| joint == "LeftArm" && (deg - 40.0).abs() < 1e-3));
+        assert_eq!(e.summary(), "4 of 14 joints; bones up to 40.0° apart, at LeftArm");
+        let e = BindError { mismatches: vec![Mismatch::MissingJoint { joint: "Head".into() }], ..e };
+        assert_eq!((e.widest_bone(), e.summary().as_str()), (None, "1 of 14 joints"));
+    }
 
     /// A model of H36M joint `name` whose map holds swings within 20° of zero with twists in
     /// [−30°, 30°]; with `net`, a discriminator of "twist below 10°".

@@ -26,7 +26,9 @@
 
 use crate::binding::{BindError, BoundLimits};
 use crate::echo::shown_path;
+use crate::engine::{EngineBindError, EngineBinding};
 use crate::limit_set::{LimitSet, LimitSetError};
+use crate::retarget::KnownSkeleton;
 use crate::skeleton::Skeleton;
 use std::fmt;
 use std::path::{Path, PathBuf};
@@ -341,6 +343,43 @@ pub fn default_for(skeleton: &Skeleton) -> Result<(LimitsArg, LimitSet, BoundLim
         }
     }
     Err(NoShippedFit { failures })
+}
+
+/// A shipped set that judges a motion's skeleton through its rest pose ([`through_rest_pose`]).
+#[derive(Clone, Debug)]
+pub struct RestPoseFit {
+    /// The set.
+    pub set: &'static ShippedLimits,
+    /// Its limits, loaded.
+    pub limits: LimitSet,
+    /// The built-in skeleton they were learned on, whose rest pose each frame is converted to.
+    pub to: KnownSkeleton,
+    /// The limits bound to the motion's skeleton through that rest pose.
+    pub binding: EngineBinding,
+}
+
+/// The first shipped set of `methods` (in that order, each method's sets in [`DATASETS`]
+/// order) that judges motions in `skeleton` through its rest pose
+/// ([`EngineBinding::from_motion_skeleton`]): data holding a built-in skeleton's joints that
+/// rest otherwise (another person's bones, a T-pose for an A-pose). A set that fits
+/// `skeleton` as it is ([`default_for`], [`LimitsArg::load_for`]) needs no conversion, and is
+/// to be preferred.
+///
+/// # Errors
+/// Why each set of `methods` cannot convert `skeleton`, in the order tried.
+pub fn through_rest_pose(
+    methods: &[&str],
+    skeleton: &Skeleton,
+) -> Result<RestPoseFit, Vec<(&'static ShippedLimits, EngineBindError)>> {
+    let mut failures = Vec::new();
+    // The embedded sets decode (a test checks every one): a set that did not could not judge.
+    for (set, limits) in methods.iter().flat_map(|m| of_method(m)).filter_map(|s| Some((s, s.load().ok()?))) {
+        match EngineBinding::from_motion_skeleton(&limits, skeleton) {
+            Ok((to, binding)) => return Ok(RestPoseFit { set, limits, to, binding }),
+            Err(e) => failures.push((set, e)),
+        }
+    }
+    Err(failures)
 }
 
 #[cfg(test)]

@@ -5,7 +5,7 @@
 //! (most joints outside, then lowest discriminator probability) with their file and time, so
 //! a data set can be cleaned.
 
-use crate::scan::{JudgedData, LimitsArg, Scan, WorstFrame};
+use crate::scan::{Conversion, JudgedData, LimitsArg, Scan, WorstFrame};
 use crate::{absolute, shell_word};
 use anyhow::{Result, bail};
 use joint_limits::{Format, Judge};
@@ -28,9 +28,9 @@ Last, the command that opens the worst frame in the viewer with the same limits 
 selects the first joint outside), to run in the repository; its paths are absolute. For
 another listed frame, change FILE and N:
   cargo run --release -p viewer -- FILE --frame N --limits NAME [--judge map] [--format F]
-The viewer neither retargets nor converts rest poses: after an audit with --retarget, or of data
-whose bones rest other ways than the limits' skeleton's (the audit's note says so), open the
-frames with limits learned on the data's skeleton.
+The viewer converts rest poses as the audit does (data whose bones rest other ways than the
+limits' skeleton's; the audit's note says so), but does not retarget: after an audit with
+--retarget, open the frames with limits learned on the data's skeleton.
 
 JSON (--json): the same figures, fractions 0-1 rather than percentages: frames,
 outside_frames, joints[] (joint, outside, fraction), files[] (file, frames, outside_frames),
@@ -116,8 +116,7 @@ pub struct Audit {
     /// The worst frames, worst first.
     pub worst: Vec<BadFrame>,
     /// The command that opens the worst frame in the viewer with the same limits and judge;
-    /// `None` without one, or when each frame was converted first (the viewer judges frames as
-    /// they are).
+    /// `None` without one, or when the data were retargeted (the viewer does not retarget).
     pub open_worst: Option<String>,
 }
 /// Audits `args.input.data` against `args.input.limits`.
@@ -179,7 +178,9 @@ pub fn audit(args: &AuditArgs) -> Result<Audit> {
         })
         .collect();
     let open_worst = match (&scan.conversion, worst.first()) {
-        (None, Some(w)) => Some(viewer_command(&w.file, w.frame, &scan.limits, judge, args.input.format)),
+        (None | Some(Conversion::RestPose { .. }), Some(w)) => {
+            Some(viewer_command(&w.file, w.frame, &scan.limits, judge, args.input.format))
+        }
         _ => None,
     };
     Ok(Audit { limits: scan.label(), judge, frames, outside_frames, joints, files, worst, open_worst })
@@ -236,8 +237,8 @@ pub fn text(a: &Audit) -> String {
         }
         None => write!(
             t,
-            "\nThe viewer judges a motion with limits of its own skeleton, and neither retargets nor converts rest \
-             poses: open these frames with limits learned on the data's skeleton.\n"
+            "\nThe viewer judges a motion with limits of its own skeleton (as it is or through its rest pose), and \
+             does not retarget: open these frames with limits learned on the data's skeleton.\n"
         ),
     }
     .expect("writing to a String");
@@ -324,7 +325,7 @@ mod tests {
             ),
             "{t}"
         );
-        assert!(text(&audit(None)).contains("neither retargets nor converts rest poses"));
+        assert!(text(&audit(None)).contains("(as it is or through its rest pose), and does not retarget"));
     }
 
     #[test]

@@ -20,8 +20,8 @@ use indicatif::ProgressBar;
 use joint_limits::glam::Quat;
 pub use joint_limits::shipped::LimitsArg;
 use joint_limits::{
-    BindError, BoundLimits, Calibration, EngineBindError, EngineBinding, Format, Frame, Judge, KnownSkeleton, LimitSet,
-    MotionReader, PoseVerdict, Retarget, Skeleton, SwingTwist, shown, shown_path,
+    BoundLimits, Calibration, EngineBindError, EngineBinding, Format, Frame, Judge, KnownSkeleton, LimitSet,
+    MotionReader, PoseVerdict, Retarget, Skeleton, SwingTwist, shown_path,
 };
 use rayon::prelude::*;
 use std::cmp::Ordering;
@@ -136,37 +136,35 @@ impl JudgedData {
             },
             Err(_) => None,
         };
-        let shipped = |methods: &[&str]| -> Vec<(LimitsArg, LimitSet)> {
-            methods
-                .iter()
-                .flat_map(|m| joint_limits::shipped::of_method(m))
-                .filter_map(|s| Some((LimitsArg::Shipped(s), s.load().ok()?)))
-                .collect()
+        let shipped = |methods: &[&str]| {
+            joint_limits::shipped::through_rest_pose(methods, skeleton)
+                .map(|fit| (LimitsArg::Shipped(fit.set), fit.limits, fit.to, fit.binding))
         };
-        let candidates = match (&loaded, &self.limits) {
-            (Err(_), None) => shipped(&joint_limits::shipped::PREFERRED),
-            (Ok(_), Some(LimitsArg::Method(own))) => shipped(&[own.method()]),
-            (Ok((arg, set)), _) => vec![(arg.clone(), set.clone())],
-            (Err(_), Some(_)) => Vec::new(),
+        // Through the rest pose: the limits loaded, or without --limits, or with a method alone,
+        // the first shipped set (of that method) that converts it; else why the limits loaded
+        // do not, for the error.
+        let converted = match (&loaded, &self.limits) {
+            (Err(_), None) => shipped(&joint_limits::shipped::PREFERRED).map_err(|_| None),
+            (Ok((arg, _)), Some(LimitsArg::Method(own))) => shipped(&[own.method()])
+                .map_err(|failures| failures.into_iter().find(|(s, _)| LimitsArg::Shipped(s) == *arg).map(|f| f.1)),
+            (Ok((arg, set)), _) => EngineBinding::from_motion_skeleton(set, skeleton)
+                .map(|(to, binding)| (arg.clone(), set.clone(), to, binding))
+                .map_err(Some),
+            (Err(_), Some(_)) => Err(None),
         };
-        // Why the limits loaded cannot convert the data either, for the error.
-        let mut unconverted = None;
-        for (arg, set) in candidates {
-            match EngineBinding::from_motion_skeleton(&set, skeleton) {
-                Ok((to, binding)) => {
-                    let apart = set.bind(skeleton).err().map_or_else(String::new, |e| rest_difference(&e));
-                    crate::note!(
-                        "note: {}: --limits {} were learned on the {to} skeleton, whose joints this skeleton holds otherwise (bones taken from other children or end sites, or pointing other ways at rest){apart}; each frame is converted to the {to} rest pose first (bone by bone, by the shortest arc, y up, as an engine binding does)",
-                        shown_path(first),
-                        arg.label()
-                    );
-                    let bound = binding.limits().clone();
-                    return Ok((arg, set, bound, Some(Conversion::RestPose { to })));
-                }
-                Err(e) if loaded.as_ref().is_ok_and(|(loaded, _)| *loaded == arg) => unconverted = Some(e),
-                Err(_) => {}
+        let unconverted = match converted {
+            Ok((arg, set, to, binding)) => {
+                let apart = set.bind(skeleton).err().map_or_else(String::new, |e| format!(": {}", e.summary()));
+                crate::note!(
+                    "note: {}: --limits {} were learned on the {to} skeleton, whose joints this skeleton holds otherwise (bones taken from other children or end sites, or pointing other ways at rest){apart}; each frame is converted to the {to} rest pose first (bone by bone, by the shortest arc, y up, as an engine binding does)",
+                    shown_path(first),
+                    arg.label()
+                );
+                let bound = binding.limits().clone();
+                return Ok((arg, set, bound, Some(Conversion::RestPose { to })));
             }
-        }
+            Err(e) => e,
+        };
         let ((arg, set), e) = (loaded?, direct.expect("the limits loaded did not bind, or were returned above"));
         let rest = match unconverted {
             None | Some(EngineBindError::NoReference) => String::new(),
@@ -271,28 +269,6 @@ fn hint(set: &LimitSet, skeleton: &joint_limits::Skeleton) -> String {
         out.push_str(&format!("; these limits fit the {k} skeleton: --retarget {k} judges the joints both share"));
     }
     out
-}
-
-/// How the joints of a set that binds through a rest pose differ from its skeleton's, for the
-/// note: `": 6 of 10 joints; bones up to 4.5° apart, at Neck1"`.
-fn rest_difference(e: &BindError) -> String {
-    let widest = e
-        .mismatches
-        .iter()
-        .filter_map(|m| match m {
-            joint_limits::Mismatch::TwistAxis { joint, expected, found: Some(found) } => {
-                Some((found.angle_between(*expected).to_degrees(), joint))
-            }
-            _ => None,
-        })
-        // The first of equals: the joint nearest the root, in the set's order.
-        .fold(
-            None,
-            |widest: Option<(f32, &String)>, m| if widest.is_none_or(|w| m.0 > w.0) { Some(m) } else { widest },
-        );
-    let widest =
-        widest.map_or_else(String::new, |(deg, joint)| format!("; bones up to {deg:.1}° apart, at {}", shown(joint)));
-    format!(": {} of {} joints{widest}", e.mismatches.len(), e.models)
 }
 
 /// What each frame goes through before the limits judge it, when they were not learned on the
@@ -627,27 +603,6 @@ mod tests {
     use super::*;
     use joint_limits::sampling::{normal, rng};
     use joint_limits::{CalibrationOptions, SubjectCounts, VoxelCounts, calibrate};
-
-    #[test]
-    fn the_conversion_note_names_the_widest_bone_the_first_of_equals() {
-        use joint_limits::Mismatch;
-        use joint_limits::glam::Vec3;
-        let tilted = |joint: &str, deg: f32| Mismatch::TwistAxis {
-            joint: joint.into(),
-            expected: Vec3::Y,
-            found: Some(Vec3::new(deg.to_radians().sin(), deg.to_radians().cos(), 0.0)),
-        };
-        let mismatches = vec![
-            tilted("Spine", 2.0),
-            tilted("LeftArm", 40.0),
-            Mismatch::Child { joint: "Head".into(), expected: Some("Site".into()), found: None },
-            tilted("LeftHand", 40.0),
-        ];
-        let e = BindError { limits: "shipped h36m/paper".into(), mismatches, models: 14 };
-        assert_eq!(rest_difference(&e), ": 4 of 14 joints; bones up to 40.0° apart, at LeftArm");
-        let e = BindError { mismatches: vec![Mismatch::MissingJoint { joint: "Head".into() }], ..e };
-        assert_eq!(rest_difference(&e), ": 1 of 14 joints");
-    }
 
     #[test]
     fn an_undecomposable_rotation_is_in_no_level() {

@@ -38,7 +38,10 @@ LeftArm --pose LeftArm=0,-120,0\n  viewer --limits h36m/calibrated --judge map\n
 )]
 pub struct Args {
     /// A motion to play: Human3.6M or CMU exp-map text (.txt or .csv), BVH, or CMU AMC (its ASF
-    /// beside it); each may be gzipped (.gz).
+    /// beside it); each may be gzipped (.gz). A BVH of Human3.6M's or CMU's joints whose bones
+    /// rest otherwise than the limits' skeleton's (another person, a T-pose) is converted to
+    /// that skeleton's rest pose, y up, before it is judged, as `train eval` does; the sliders
+    /// are then in that skeleton's joint frames.
     pub motion: Option<PathBuf>,
 
     /// Force the format of MOTION, and of motions opened in the viewer (h36m, cmu-expmap, bvh,

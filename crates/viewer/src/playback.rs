@@ -19,14 +19,17 @@ impl FrameVerdicts {
     /// Judges every frame of `motion` (whose skeleton `binding` was made for).
     #[must_use]
     pub fn compute(motion: &Motion, binding: &Binding) -> Self {
-        let Some(bound) = &binding.bound else { return Self::default() };
-        let mut log = VerdictLog::new(bound.len());
-        let mut v = PoseVerdict::default();
+        let joints = binding.judged();
+        if joints.is_empty() {
+            return Self::default();
+        }
+        let mut log = VerdictLog::new(joints.len());
+        let (mut v, mut scratch) = (PoseVerdict::default(), Vec::new());
         for frame in &motion.frames {
-            bound.judge_into(&frame.rotations, Judge::Discriminator, &mut v);
+            binding.judge_into(&frame.rotations, &mut scratch, &mut v);
             log.push(&v);
         }
-        Self { joints: bound.joints().iter().map(|j| j.index()).collect(), log }
+        Self { joints, log }
     }
 
     /// The skeleton joints flagged in frame `f`: those `judge` calls invalid, or, with

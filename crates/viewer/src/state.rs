@@ -11,17 +11,9 @@ use joint_limits::glam::{Quat, Vec3};
 use joint_limits::sampling::{near_boundary, rng, uniform_so3};
 use joint_limits::shipped::{self, LimitsArg};
 use joint_limits::{
-    Composition, JointModel, JointVerdict, Judge, KnownSkeleton, LimitSet, Motion, Outcome, PoseProjection, Skeleton,
-    SwingTwist, shown_path,
+    Composition, JointVerdict, Judge, KnownSkeleton, LimitSet, Motion, Outcome, Skeleton, SwingTwist, shown_path,
 };
 use std::path::Path;
-
-/// A joint's most frequent rotation in the data its limits were learned from
-/// ([`joint_limits::LookupMap::typical`]), as a local rotation.
-#[must_use]
-pub fn typical_rotation(model: &JointModel) -> Quat {
-    model.map().typical().to_quat_in_frame(model.frame(), model.composition())
-}
 
 /// Said when the discriminator accepted no rotation near the map's answer.
 fn map_only_note() -> &'static str {
@@ -186,7 +178,7 @@ impl AppState {
         if options.disagreement && !state.disagreement {
             let why = if state.limits.is_none() {
                 "no limits are loaded, so there is nothing to compare".to_owned()
-            } else if state.binding.bound.is_none() {
+            } else if !state.binding.is_bound() {
                 format!(
                     "the limits {} judge none of this skeleton's joints, so there is nothing to compare",
                     state.limits_label()
@@ -306,15 +298,21 @@ impl AppState {
     }
 
     /// The limits the viewer's pick or the user's method takes for the skeleton shown, if a
-    /// shipped set fits it; `None` for the user's own limits, which stay.
+    /// shipped set fits it: as it is, else through its rest pose
+    /// ([`shipped::through_rest_pose`]); `None` for the user's own limits, which stay.
     fn following(&self) -> Option<(LimitsArg, LimitSet)> {
-        match self.limits_choice {
-            LimitsChoice::Viewer => shipped::default_for(&self.skeleton).ok().map(|(arg, set, _)| (arg, set)),
-            LimitsChoice::Method(set) => {
-                LimitsArg::Method(set).load_for(&self.skeleton).ok().filter(|(_, s)| s.bind(&self.skeleton).is_ok())
-            }
-            LimitsChoice::User => None,
-        }
+        let methods: &[&str] = match self.limits_choice {
+            LimitsChoice::Viewer => match shipped::default_for(&self.skeleton) {
+                Ok((arg, set, _)) => return Some((arg, set)),
+                Err(_) => &shipped::PREFERRED,
+            },
+            LimitsChoice::Method(set) => match LimitsArg::Method(set).load_for(&self.skeleton) {
+                Ok((arg, limits)) if limits.bind(&self.skeleton).is_ok() => return Some((arg, limits)),
+                _ => &[set.method()],
+            },
+            LimitsChoice::User => return None,
+        };
+        shipped::through_rest_pose(methods, &self.skeleton).ok().map(|fit| (LimitsArg::Shipped(fit.set), fit.limits))
     }
 
     /// Takes the shipped set that fits the skeleton shown (the paper's limits for Human3.6M);
@@ -368,9 +366,8 @@ impl AppState {
     /// Sets joint `j`'s rotation from slider values `[s1, s2, tau]` in degrees (joint frame,
     /// the model's composition).
     pub fn set_slider(&mut self, j: usize, deg: [f32; 3]) {
-        let (frame, comp) = self.binding.slider_frame(&self.skeleton, j);
         self.sliders[j] = deg;
-        self.locals[j] = SwingTwist::from_degrees(deg[0], deg[1], deg[2]).to_quat_in_frame(frame, comp);
+        self.locals[j] = self.binding.local_of(&self.skeleton, j, SwingTwist::from_degrees(deg[0], deg[1], deg[2]));
     }
 
     /// Sets joint `j`'s local rotation and its sliders to match.
@@ -380,9 +377,8 @@ impl AppState {
     }
 
     fn sync_slider(&mut self, j: usize) {
-        let (frame, comp) = self.binding.slider_frame(&self.skeleton, j);
         self.sliders[j] =
-            SwingTwist::from_quat_in_frame(self.locals[j], frame, comp).map_or([0.0; 3], SwingTwist::to_degrees);
+            self.binding.swing_twist_of(&self.skeleton, j, self.locals[j]).map_or([0.0; 3], SwingTwist::to_degrees);
     }
 
     fn sync_sliders(&mut self) {
@@ -392,12 +388,16 @@ impl AppState {
     }
 
     /// The rotation joint `j` returns to on reset: the current frame's during playback, else
-    /// its [`typical_rotation`] (identity without a model).
+    /// its most frequent rotation in the data its limits were learned from
+    /// ([`joint_limits::LookupMap::typical`]; the identity without a model).
     #[must_use]
     pub fn home_rotation(&self, j: usize) -> Quat {
         match &self.playback {
             Some(p) => p.motion.frames[p.frame].rotations[j],
-            None => self.binding.model(j).map_or(Quat::IDENTITY, typical_rotation),
+            None => self
+                .binding
+                .model(j)
+                .map_or(Quat::IDENTITY, |m| self.binding.local_of(&self.skeleton, j, m.map().typical())),
         }
     }
 
@@ -452,7 +452,7 @@ impl AppState {
             let model = self.binding.model(j);
             let q = match (self.sampler, model) {
                 (Sampler::NearLimit, Some(m)) => {
-                    near_boundary(m.map(), &mut rng).map(|st| st.to_quat_in_frame(m.frame(), m.composition()))
+                    near_boundary(m.map(), &mut rng).map(|st| self.binding.local_of(&self.skeleton, j, st))
                 }
                 _ => None,
             }
@@ -476,11 +476,11 @@ impl AppState {
     }
 
     /// Moves joint `j` to the nearest rotation its limits accept under the current judge
-    /// ([`JointModel::project`]) and records the correction in [`Self::projection`]; a valid
+    /// ([`Binding::project_joint`]) and records the correction in [`Self::projection`]; a valid
     /// joint is left as it is.
     pub fn project_joint(&mut self, j: usize) {
         let name = self.skeleton.joints()[j].name.clone();
-        let Some(model) = self.binding.model(j) else {
+        let Some(projection) = self.binding.project_joint(j, self.locals[j], self.judge) else {
             self.projection = Some(ProjectionSummary {
                 pose: false,
                 moved: Vec::new(),
@@ -488,7 +488,7 @@ impl AppState {
             });
             return;
         };
-        let text = match model.project(self.locals[j], self.judge) {
+        let text = match projection {
             Ok(p) if !p.moved() => {
                 self.projection = Some(ProjectionSummary {
                     pose: false,
@@ -515,10 +515,9 @@ impl AppState {
     }
 
     /// Moves every limited joint to the nearest rotation its limits accept under the current
-    /// judge ([`BoundLimits::project_into`](joint_limits::BoundLimits::project_into)) and
-    /// records the corrections in [`Self::projection`].
+    /// judge ([`Binding::project_pose`]) and records the corrections in [`Self::projection`].
     pub fn project_pose(&mut self) {
-        let Some(bound) = &self.binding.bound else {
+        let Some((rotations, joints)) = self.binding.project_pose(&self.locals, self.judge) else {
             self.projection = Some(ProjectionSummary {
                 pose: true,
                 moved: Vec::new(),
@@ -526,13 +525,11 @@ impl AppState {
             });
             return;
         };
-        let mut out = PoseProjection::default();
-        bound.project_into(&self.locals, self.judge, &mut out);
-        let moved: Vec<(usize, f32)> = out.moved().map(|j| (j.joint, j.angle().to_degrees())).collect();
-        let map_only = out.joints().iter().any(|j| j.result.is_ok_and(|p| p.outcome == Outcome::MapOnly));
+        let moved: Vec<(usize, f32)> =
+            joints.iter().filter(|j| j.moved()).map(|j| (j.joint, j.angle().to_degrees())).collect();
+        let map_only = joints.iter().any(|j| j.result.is_ok_and(|p| p.outcome == Outcome::MapOnly));
         // Joints that could not be projected keep their rotation: say so, not that they are valid.
-        let failed: Vec<String> = out
-            .joints()
+        let failed: Vec<String> = joints
             .iter()
             .filter_map(|j| j.result.err().map(|e| format!("{} ({e})", self.skeleton.joints()[j.joint].name)))
             .collect();
@@ -547,7 +544,7 @@ impl AppState {
             return;
         }
         self.pause();
-        self.locals.copy_from_slice(out.rotations());
+        self.locals.copy_from_slice(&rotations);
         self.sync_sliders();
         let (j, largest) = moved.iter().copied().fold((0, f32::NEG_INFINITY), |a, b| if b.1 > a.1 { b } else { a });
         let text = format!(
@@ -589,14 +586,18 @@ impl AppState {
         self.sliders = vec![[0.0; 3]; n];
         let disagreement = self.disagreement;
         self.bind();
-        if self.binding.bound.is_none()
+        if !self.binding.fits_as_is()
             && let Some(limits) = self.following()
         {
-            // The viewer's pick, or the user's method, follows the motion's skeleton; the switch
-            // is for these limits to keep, not for those that judged nothing.
-            self.limits = Some(limits);
-            self.disagreement = disagreement;
-            self.bind();
+            // The viewer's pick, or the user's method, follows the motion's skeleton: to a set
+            // learned on it as it is, or one that converts it where the set in use judges
+            // nothing. The switch is for these limits to keep, not for those that judged nothing.
+            let binding = Binding::new(&self.skeleton, Some(&limits.1));
+            if binding.fits_as_is() || (!self.binding.is_bound() && binding.is_bound()) {
+                self.limits = Some(limits);
+                self.disagreement = disagreement && binding.has_discriminators();
+                self.binding = binding;
+            }
         }
         let verdicts = FrameVerdicts::compute(&motion, &self.binding);
         self.playback = Some(Playback::new(path.to_owned(), motion, verdicts));
@@ -796,7 +797,7 @@ mod tests {
         let s = AppState::new(&StartOptions::default());
         assert!(s.errors.is_empty(), "{:?}", s.errors);
         assert_eq!(s.limits_label(), "shipped h36m/paper");
-        assert!(s.binding.bound.as_ref().is_some_and(|b| b.len() == 14));
+        assert!(s.binding.fits_as_is() && s.binding.judged().len() == 14);
         assert!(s.choices.len() >= 2);
     }
 

@@ -30,7 +30,7 @@ pub fn top_bar(ui: &mut Ui, state: &mut AppState) {
         ui.add_enabled_ui(nets, |ui| ui.checkbox(&mut state.disagreement, "Where they disagree"))
             .inner
             .on_hover_text("Amber where the look-up map and the discriminator disagree")
-            .on_disabled_hover_text(if state.binding.bound.is_none() {
+            .on_disabled_hover_text(if !state.binding.is_bound() {
                 "The limits in use judge none of this skeleton's joints."
             } else {
                 "The limits in use hold no discriminator to compare with the map."
@@ -127,10 +127,17 @@ pub fn joint_list(ui: &mut Ui, state: &mut AppState) {
 
 fn limits_notes(ui: &mut Ui, state: &AppState) {
     let b = &state.binding;
-    if b.bound.is_some() && !state.has_discriminators() {
+    if let Some((to, apart)) = b.rest_pose() {
+        ui.small(format!(
+            "The limits {} were learned on the {to} skeleton, whose joints this one rests otherwise ({}): each pose is converted to the {to} rest pose before it is judged, and the sliders turn each joint in the {to} skeleton's joint frame.",
+            state.limits_label(),
+            apart.summary()
+        ));
+    }
+    if b.is_bound() && !state.has_discriminators() {
         ui.small("These limits hold no discriminator yet: the look-up map (Eq. 6) judges.");
     }
-    if b.bound.is_some() && !b.missing.is_empty() {
+    if b.is_bound() && !b.missing.is_empty() {
         let judged = b.joints.len() - b.missing.len();
         ui.small(format!("{judged} of {} joints have a model; none for: {}", b.joints.len(), b.missing.join(", ")));
     }
@@ -145,6 +152,9 @@ fn limits_notes(ui: &mut Ui, state: &AppState) {
         );
         for line in &b.unbound {
             ui.small(line);
+        }
+        if let Some(e) = &b.unconverted {
+            ui.small(format!("Nor through its rest pose: {e}"));
         }
     }
 }
@@ -288,7 +298,6 @@ pub fn joint_space(ui: &mut Ui, state: &mut AppState, textures: &mut JointSpaceT
         textures.slice_builds += 1;
     }
     let slice = textures.slice.as_ref().map(|(_, t)| t.id()).expect("built above");
-    let (frame, comp) = (model.frame(), model.composition());
     let bins = model.map().occupied_bins();
     let has_net = model.discriminator().is_some();
     let twist = model.map().twist_intervals(st.s1, st.s2).to_vec();
@@ -298,7 +307,7 @@ pub fn joint_space(ui: &mut Ui, state: &mut AppState, textures: &mut JointSpaceT
     let response = swing_picture(ui, occupancy, view.uv(), view, st, colour);
     if let Some(pos) = response.interact_pointer_pos().filter(|_| response.dragged() || response.clicked()) {
         let (s1, s2) = view.to_swing(pos, response.rect);
-        let q = joint_limits::SwingTwist::new(s1, s2, st.tau).to_quat_in_frame(frame, comp);
+        let q = state.binding.local_of(&state.skeleton, j, joint_limits::SwingTwist::new(s1, s2, st.tau));
         state.pause();
         state.set_local(j, q);
     }

@@ -99,7 +99,7 @@ fn a_motion_of_another_skeleton_is_not_judged_by_limits_of_shared_names() {
     let state = &h.state().state;
     assert!(state.playback.as_ref().is_some_and(|p| p.len() == 3), "{:?}", state.errors);
     // The shipped limits name Neck, Head and LeftShoulder, but their joints differ here.
-    assert!(state.binding.bound.is_none());
+    assert!(!state.binding.is_bound());
     let reasons = state.binding.unbound.join("\n");
     for why in [
         "Neck: its parent is lowerneck",
@@ -164,7 +164,7 @@ fn a_method_named_alone_follows_the_motion_s_skeleton_and_a_full_name_stays() {
     let h = harness(&start("h36m/calibrated"));
     let state = &h.state().state;
     assert_eq!(state.limits_label(), "shipped h36m/calibrated");
-    assert!(state.binding.bound.is_none());
+    assert!(!state.binding.is_bound());
     assert!(h.state().painted.iter().all(|d| d.color == viewer::judge::UNJUDGED), "every joint grey");
 }
 
@@ -184,11 +184,11 @@ fn a_method_keeps_following_through_motions_and_back_to_the_figure_without_one()
     // A skeleton no set fits keeps the set in use, judging nothing.
     state.open_motion(&odd);
     assert_eq!(shown(&state), (None, "shipped cmu/paper".to_owned()));
-    assert!(state.binding.bound.is_none());
+    assert!(!state.binding.is_bound());
     // Without a motion, the method's Human3.6M set on the Human3.6M figure, as at start.
     state.close_motion();
     assert_eq!(shown(&state), (Some(KnownSkeleton::H36m), "shipped h36m/paper".to_owned()));
-    assert!(state.binding.bound.is_some());
+    assert!(state.binding.is_bound());
     state.open_motion(&cmu);
     state.close_motion();
     assert_eq!(shown(&state), (Some(KnownSkeleton::H36m), "shipped h36m/paper".to_owned()));
