@@ -257,6 +257,34 @@ fn another_persons_bvh_is_judged_by_the_shipped_limits_through_its_rest_pose() {
         assert_eq!(b.frames, 2 * a.frames);
         assert!(((a.map_accept - b.map_accept) * b.frames as f64).abs() <= 4.0, "{}", a.joint);
     }
+    // A folder of the original take and the person, in either order: each file as it is where
+    // the limits fit it, else through its own rest pose.
+    for (take_name, person_name) in [("a.txt.gz", "b.bvh"), ("b.txt.gz", "a.bvh")] {
+        let mixed = dir.path().join(format!("mixed-{person_name}"));
+        std::fs::create_dir(&mixed).unwrap();
+        std::fs::copy(&take, mixed.join(take_name)).unwrap();
+        std::fs::copy(&one, mixed.join(person_name)).unwrap();
+        let both = evaluate(&JudgedData::new(&mixed, None), 20_000, 1).unwrap();
+        assert_eq!(both.limits, "shipped h36m/paper (1 of 2 files converted to the h36m rest pose)");
+        for (a, b) in original.joints.iter().zip(&both.joints) {
+            assert_eq!(b.frames, 2 * a.frames);
+            assert!(((a.map_accept - b.map_accept) * b.frames as f64).abs() <= 4.0, "{}", a.joint);
+        }
+    }
+    // A file of another skeleton in the folder is named, with why it cannot be converted.
+    let other = dir.path().join("mixed-b.bvh");
+    std::fs::write(other.join("c.txt"), format!("{}\n", vec!["0"; 117].join(","))).unwrap();
+    let e = format!("{:#}", evaluate(&JudgedData::new(&other, None), 1_000, 1).err().unwrap());
+    let c = other.join("c.txt");
+    assert!(
+        e.starts_with(&format!(
+            "{}: its skeleton differs from that of {} (",
+            c.display(),
+            other.join("a.txt.gz").display()
+        )),
+        "{e}"
+    );
+    assert!(e.contains("), nor can it be converted through its rest pose (the engine skeleton has no joint "), "{e}");
     // The audit judges it too, and names the viewer command that opens its worst frame, which
     // the viewer converts as the audit did.
     let a = audit(&AuditArgs { input: JudgedData::new(&one, Some(paper)), judge: None, top: 5, json: false }).unwrap();

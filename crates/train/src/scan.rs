@@ -116,6 +116,18 @@ impl JudgedData {
         if files.iter().all(|f| f.frames == 0) {
             bail!("{}: no frames to judge in {} file(s)", shown_path(&self.data), files.len());
         }
+        // The first file's conversion has its note; later files that needed one where it did not:
+        let later: Vec<(&Path, KnownSkeleton)> =
+            files.iter().filter_map(|f| Some((f.path.as_path(), f.converted_to?))).collect();
+        if let (None, Some(&(path, to))) = (files[0].converted_to, later.first()) {
+            crate::note!(
+                "note: {} of {} files hold the {to} skeleton's joints otherwise than {} (the first: {}): each of their frames is converted to the {to} rest pose first",
+                later.len(),
+                files.len(),
+                shown_path(&files[0].path),
+                shown_path(path)
+            );
+        }
         Ok(Scan { limits, set, bound, conversion, asf_joints, files })
     }
 
@@ -370,6 +382,9 @@ pub struct FileScan {
     /// Per bound joint, the frames within the ASF's hand-made limits of its bone (`None`: the
     /// bone has no three-channel limits); empty without an ASF.
     pub asf_inside: Vec<Option<u64>>,
+    /// The built-in skeleton whose rest pose each frame was converted to, if the limits did
+    /// not fit the file as it is ([`Conversion::RestPose`]).
+    pub converted_to: Option<KnownSkeleton>,
 }
 
 impl FileScan {
@@ -451,17 +466,25 @@ pub struct Scan {
 }
 
 impl Scan {
-    /// The limits' label, with the skeleton the data were converted into, if any.
+    /// The limits' label, with the skeleton the data were converted into, if any: all of them,
+    /// or some of the files.
     #[must_use]
     pub fn label(&self) -> String {
-        match &self.conversion {
-            Some(Conversion::Retarget(r)) => {
-                format!("{} (data retargeted from {} to {})", self.limits.label(), r.from(), r.to())
-            }
-            Some(Conversion::RestPose { to, .. }) => {
+        if let Some(Conversion::Retarget(r)) = &self.conversion {
+            return format!("{} (data retargeted from {} to {})", self.limits.label(), r.from(), r.to());
+        }
+        let converted: Vec<KnownSkeleton> = self.files.iter().filter_map(|f| f.converted_to).collect();
+        match converted.first() {
+            None => self.limits.label(),
+            Some(to) if converted.len() == self.files.len() => {
                 format!("{} (data converted to the {to} rest pose)", self.limits.label())
             }
-            None => self.limits.label(),
+            Some(to) => format!(
+                "{} ({} of {} files converted to the {to} rest pose)",
+                self.limits.label(),
+                converted.len(),
+                self.files.len()
+            ),
         }
     }
 
@@ -481,14 +504,16 @@ pub fn level_slot(c: &Calibration, st: Option<SwingTwist>) -> usize {
 }
 
 /// Judges every frame of `files` with `bound`, files in parallel, results in file order,
-/// keeping per file and judge the `worst` worst frames: each frame as read, or first through
-/// `conversion` (for a rest pose, `set` bound file by file); with `asf`, each bound joint's
-/// local rotation is also checked against the ASF's limits of the ASF joint given for it (none:
-/// not checked).
+/// keeping per file and judge the `worst` worst frames: retargeted by a `conversion` that
+/// retargets, else each file's frames as read where the limits fit its skeleton as `bound`
+/// does, or first through its own rest pose (`set` bound to it by
+/// [`EngineBinding::from_motion_skeleton`], onto the skeleton `bound` is bound to); with `asf`,
+/// each bound joint's local rotation is also checked against the ASF's limits of the ASF joint
+/// given for it (none: not checked).
 ///
 /// # Errors
-/// If a file cannot be read (naming the file and the line) or its skeleton is not the one
-/// the limits are bound to (or the retargeting's source, or one the rest-pose conversion takes).
+/// If a file cannot be read (naming the file and the line) or its skeleton is neither the one
+/// the limits are bound to nor one they convert onto it (nor, retargeting, its source).
 #[allow(clippy::too_many_arguments)]
 pub fn scan(
     files: &[PathBuf],
@@ -503,35 +528,49 @@ pub fn scan(
     let specs: Vec<_> = bound.joints().iter().map(|j| j.model().spec().clone()).collect();
     let calibrations: Vec<_> = bound.joints().iter().map(|j| j.model().map().source().calibration()).collect();
     let asf_joints: &[Option<usize>] = asf.map_or(&[], |a| a.1);
+    let is_bound = |indices: &mut dyn Iterator<Item = usize>| indices.eq(bound.joints().iter().map(|j| j.index()));
+    // A file the limits do not fit as it is, bound through its rest pose onto the skeleton the
+    // limits are bound to; `why` it does not fit, for the error.
+    let convert = |path: &Path, skeleton: &Skeleton, why: &str| -> Result<(KnownSkeleton, EngineBinding)> {
+        let differs =
+            format!("{}: its skeleton differs from that of {} ({why})", shown_path(path), shown_path(&files[0]));
+        match EngineBinding::from_motion_skeleton(set, skeleton) {
+            Ok((to, binding))
+                if binding.limits().skeleton_len() == bound.skeleton_len()
+                    && is_bound(&mut binding.limits().joints().iter().map(|j| j.index())) =>
+            {
+                Ok((to, binding))
+            }
+            Ok((to, _)) => {
+                bail!("{differs}, and its {to} rest pose is not the skeleton judged; scan one data set at a time")
+            }
+            Err(e) => {
+                bail!("{differs}, nor can it be converted through its rest pose ({e}); scan one data set at a time")
+            }
+        }
+    };
     files
         .par_iter()
         .map(|path| {
             let mut rest_pose = None;
             let mut reader = match conversion {
-                None => {
-                    let (reader, decomposition) = crate::data::open_matching(path, format, &files[0], &specs)?;
-                    if reader.skeleton().len() != bound.skeleton_len()
-                        || decomposition.joints().iter().map(|j| j.0).ne(bound.joints().iter().map(|j| j.index()))
-                    {
-                        bail!(
-                            "{}: its skeleton differs from that of {}; scan one data set at a time",
-                            shown_path(path),
-                            shown_path(&files[0])
-                        );
-                    }
-                    reader
-                }
-                Some(Conversion::RestPose { to }) => {
-                    // Each file its own conversion: a folder may hold several people.
+                None | Some(Conversion::RestPose { .. }) => {
+                    // Each file as it is where the limits fit it, else through its own rest pose:
+                    // a folder may hold several people, and captures of the reference itself.
                     let reader = MotionReader::open(path, format)?;
-                    let (_, binding) = EngineBinding::from_motion_skeleton(set, reader.skeleton()).map_err(|e| {
-                        anyhow::anyhow!(
-                            "{}: its skeleton cannot be converted to the {to} rest pose as that of {} was ({e}); scan one data set at a time",
-                            shown_path(path),
-                            shown_path(&files[0])
-                        )
-                    })?;
-                    rest_pose = Some(binding);
+                    let why: Option<String> = match joint_limits::Decomposition::of_specs(reader.skeleton(), &specs) {
+                        Ok(d)
+                            if reader.skeleton().len() == bound.skeleton_len()
+                                && is_bound(&mut d.joints().iter().map(|j| j.0)) =>
+                        {
+                            None
+                        }
+                        Ok(_) => Some("its joints are numbered otherwise".to_owned()),
+                        Err(m) => Some(m.to_string()),
+                    };
+                    if let Some(why) = why {
+                        rest_pose = Some(convert(path, reader.skeleton(), &why)?);
+                    }
                     reader
                 }
                 Some(Conversion::Retarget(r)) => {
@@ -560,7 +599,7 @@ pub fn scan(
                         r.retarget_into(&frame.rotations, &mut converted);
                         &converted
                     }
-                    (_, Some(binding)) => {
+                    (_, Some((_, binding))) => {
                         binding.to_limits_into(&frame.rotations, &mut converted);
                         &converted
                     }
@@ -593,6 +632,7 @@ pub fn scan(
                 discriminator: net.finish(),
                 levels,
                 asf_inside,
+                converted_to: rest_pose.map(|(to, _)| to),
             })
         })
         .collect()
