@@ -29,7 +29,7 @@ fn the_viewer_judges_another_persons_bvh_through_its_rest_pose_as_the_original()
     let names = |s: &AppState, joints: &[usize]| -> Vec<String> {
         joints.iter().map(|&j| s.skeleton.joints()[j].name.clone()).collect()
     };
-    let (judged, person_judged) = (original.binding.judged(), person.binding.judged());
+    let (judged, person_judged) = (original.binding.judged().to_vec(), person.binding.judged().to_vec());
     assert_eq!(judged.len(), 14);
     assert_eq!(names(&original, &judged), names(&person, &person_judged));
     // The BVH's knees and elbows turn about three axes: shown with sliders, without a model.

@@ -38,10 +38,11 @@ LeftArm --pose LeftArm=0,-120,0\n  viewer --limits h36m/calibrated --judge map\n
 )]
 pub struct Args {
     /// A motion to play: Human3.6M or CMU exp-map text (.txt or .csv), BVH, or CMU AMC (its ASF
-    /// beside it); each may be gzipped (.gz). A BVH of Human3.6M's or CMU's joints whose bones
-    /// rest otherwise than the limits' skeleton's (another person, a T-pose) is converted to
-    /// that skeleton's rest pose, y up, before it is judged, as `train eval` does; the sliders
-    /// are then in that skeleton's joint frames.
+    /// beside it); each may be gzipped (.gz). A motion of Human3.6M's or CMU's joints whose
+    /// bones rest otherwise than those of the skeleton the limits were learned on (another
+    /// person, a T-pose) is converted to that skeleton's rest pose before it is judged, as
+    /// `train eval` does, taking the file to be y up as that skeleton is (a z-up file is not
+    /// turned upright); the sliders are then in that skeleton's joint frames.
     pub motion: Option<PathBuf>,
 
     /// Force the format of MOTION, and of motions opened in the viewer (h36m, cmu-expmap, bvh,
@@ -73,7 +74,8 @@ pub struct Args {
     pub select: Option<String>,
 
     /// Sets a joint's rotation at start, as swing-twist degrees (each within ±180, as on the
-    /// sliders) in its joint frame; repeatable.
+    /// sliders) in its joint frame (its limits' frame: for a motion converted through its rest
+    /// pose, the joint frame of the skeleton the limits were learned on); repeatable.
     #[arg(long, value_name = "JOINT=S1,S2,TAU", value_parser = parse_pose)]
     pub pose: Vec<(String, [f32; 3])>,
 

@@ -117,6 +117,8 @@ pub struct Binding {
     /// then skeleton order.
     pub joints: Vec<usize>,
     fit: Option<Fit>,
+    /// The skeleton joints judged, in the limits' order (that of a [`PoseVerdict`]).
+    judged: Vec<usize>,
     /// Why the limits do not fit the skeleton (one line per joint), if they fit it neither as
     /// it is nor through its rest pose.
     pub unbound: Vec<String>,
@@ -150,19 +152,21 @@ impl Binding {
             },
             None => (None, Vec::new(), None),
         };
-        let mut joints = skeleton.limited_joints();
         let judged: Vec<usize> = match &fit {
             Some(Fit::AsIs(b)) => b.joints().iter().map(|j| j.index()).collect(),
-            Some(Fit::RestPose { reference, .. }) => (0..reference.len()).filter(|&j| reference[j].is_some()).collect(),
+            Some(Fit::RestPose { engine, .. }) => {
+                engine.limits().joints().iter().filter_map(|j| engine.engine_index(j.index())).collect()
+            }
             None => Vec::new(),
         };
-        joints.extend(judged.into_iter().filter(|j| !joints.contains(j)).collect::<Vec<_>>());
+        let mut joints = skeleton.limited_joints();
+        joints.extend(judged.iter().filter(|j| !joints.contains(j)).collect::<Vec<_>>());
         let table_1 = |j: &usize| {
             let name = skeleton.joints()[*j].name.as_str();
             H36M_LIMITED_JOINTS.iter().position(|n| *n == name).unwrap_or(usize::MAX)
         };
         joints.sort_by_key(|j| (table_1(j), *j));
-        let mut binding = Self { joints, fit, unbound, unconverted, missing: Vec::new() };
+        let mut binding = Self { joints, fit, judged, unbound, unconverted, missing: Vec::new() };
         if binding.is_bound() {
             binding.missing = binding
                 .joints
@@ -261,25 +265,21 @@ impl Binding {
         .ok()
     }
 
-    /// The skeleton joints judged, in the order of a [`PoseVerdict`] of [`Self::judge_into`].
+    /// The skeleton joints judged, in the limits' order: that of their verdicts.
     #[must_use]
-    pub fn judged(&self) -> Vec<usize> {
-        match &self.fit {
-            Some(Fit::AsIs(b)) => b.joints().iter().map(|j| j.index()).collect(),
-            Some(Fit::RestPose { engine, .. }) => {
-                engine.limits().joints().iter().filter_map(|j| engine.engine_index(j.index())).collect()
-            }
-            None => Vec::new(),
-        }
+    pub fn judged(&self) -> &[usize] {
+        &self.judged
     }
 
-    /// Judges the pose `locals` into `out` (its joints in [`Self::judged`] order, by their
-    /// index in the skeleton the limits are bound to), `scratch` holding a converted pose:
-    /// no allocation once both have held one. Nothing is judged without limits that fit.
+    /// Judges the pose `locals` into `out`, `scratch` holding a converted pose: no allocation
+    /// once both have held one. Nothing is judged without limits that fit. The verdicts are in
+    /// [`Self::judged`] order, but each [`JointVerdict::joint`] is its index in the skeleton
+    /// the limits are bound to, which through the rest pose is not the one shown: read them
+    /// by position ([`Self::judge_pose`] names the joints shown).
     ///
     /// # Panics
     /// If `locals` does not have one rotation per skeleton joint.
-    pub fn judge_into(&self, locals: &[Quat], scratch: &mut Vec<Quat>, out: &mut PoseVerdict) {
+    pub(crate) fn judge_into(&self, locals: &[Quat], scratch: &mut Vec<Quat>, out: &mut PoseVerdict) {
         match &self.fit {
             Some(Fit::AsIs(b)) => b.judge_into(locals, Judge::Discriminator, out),
             Some(Fit::RestPose { engine, .. }) => engine.judge_into(locals, Judge::Discriminator, scratch, out),
@@ -297,7 +297,7 @@ impl Binding {
         let mut out = vec![None; locals.len()];
         let mut v = PoseVerdict::default();
         self.judge_into(locals, &mut Vec::new(), &mut v);
-        for (j, verdict) in self.judged().into_iter().zip(v.joints()) {
+        for (&j, verdict) in self.judged.iter().zip(v.joints()) {
             out[j] = Some(JointVerdict { joint: j, ..*verdict });
         }
         out
@@ -336,10 +336,10 @@ impl Binding {
                 let mut out = EngineProjection::default();
                 engine.project_into(locals, judge, &mut out);
                 let joints = self
-                    .judged()
-                    .into_iter()
+                    .judged
+                    .iter()
                     .zip(out.limits().joints())
-                    .map(|(j, p)| JointProjection { joint: j, ..*p })
+                    .map(|(&j, p)| JointProjection { joint: j, ..*p })
                     .collect();
                 Some((out.rotations().to_vec(), joints))
             }

@@ -19,7 +19,7 @@ impl FrameVerdicts {
     /// Judges every frame of `motion` (whose skeleton `binding` was made for).
     #[must_use]
     pub fn compute(motion: &Motion, binding: &Binding) -> Self {
-        let joints = binding.judged();
+        let joints = binding.judged().to_vec();
         if joints.is_empty() {
             return Self::default();
         }

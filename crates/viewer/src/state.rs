@@ -298,9 +298,9 @@ impl AppState {
     }
 
     /// The limits the viewer's pick or the user's method takes for the skeleton shown, if a
-    /// shipped set fits it: as it is, else through its rest pose
+    /// shipped set fits it: as it is, else, with `convert`, through its rest pose
     /// ([`shipped::through_rest_pose`]); `None` for the user's own limits, which stay.
-    fn following(&self) -> Option<(LimitsArg, LimitSet)> {
+    fn following(&self, convert: bool) -> Option<(LimitsArg, LimitSet)> {
         let methods: &[&str] = match self.limits_choice {
             LimitsChoice::Viewer => match shipped::default_for(&self.skeleton) {
                 Ok((arg, set, _)) => return Some((arg, set)),
@@ -312,7 +312,11 @@ impl AppState {
             },
             LimitsChoice::User => return None,
         };
-        shipped::through_rest_pose(methods, &self.skeleton).ok().map(|fit| (LimitsArg::Shipped(fit.set), fit.limits))
+        if !convert {
+            return None;
+        }
+        let fit = shipped::through_rest_pose(methods, &self.skeleton).ok()?;
+        Some((LimitsArg::Shipped(fit.set), fit.limits))
     }
 
     /// Takes the shipped set that fits the skeleton shown (the paper's limits for Human3.6M);
@@ -343,7 +347,13 @@ impl AppState {
     /// Binds the limits in use to the skeleton shown. Limits without a discriminator turn the
     /// disagreement switch off: it is disabled for them, so it could not be turned off.
     fn bind(&mut self) {
-        self.binding = Binding::new(&self.skeleton, self.limit_set());
+        self.set_binding(Binding::new(&self.skeleton, self.limit_set()));
+    }
+
+    /// Takes `binding` for the limits in use, the disagreement switch off if it has no
+    /// discriminator.
+    fn set_binding(&mut self, binding: Binding) {
+        self.binding = binding;
         self.disagreement &= self.binding.has_discriminators();
     }
 
@@ -587,17 +597,15 @@ impl AppState {
         let disagreement = self.disagreement;
         self.bind();
         if !self.binding.fits_as_is()
-            && let Some(limits) = self.following()
+            && let Some(limits) = self.following(!self.binding.is_bound())
         {
             // The viewer's pick, or the user's method, follows the motion's skeleton: to a set
             // learned on it as it is, or one that converts it where the set in use judges
             // nothing. The switch is for these limits to keep, not for those that judged nothing.
             let binding = Binding::new(&self.skeleton, Some(&limits.1));
-            if binding.fits_as_is() || (!self.binding.is_bound() && binding.is_bound()) {
-                self.limits = Some(limits);
-                self.disagreement = disagreement && binding.has_discriminators();
-                self.binding = binding;
-            }
+            self.limits = Some(limits);
+            self.disagreement = disagreement;
+            self.set_binding(binding);
         }
         let verdicts = FrameVerdicts::compute(&motion, &self.binding);
         self.playback = Some(Playback::new(path.to_owned(), motion, verdicts));
@@ -647,7 +655,7 @@ impl AppState {
         match self.limits_choice {
             LimitsChoice::Viewer => self.pick_shipped_limits(),
             LimitsChoice::Method(_) => {
-                if let Some(limits) = self.following() {
+                if let Some(limits) = self.following(true) {
                     self.limits = Some(limits);
                 }
             }
