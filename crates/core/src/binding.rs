@@ -527,6 +527,12 @@ mod motion {
         pub fn frames_read(&self) -> u64 {
             self.frames
         }
+
+        /// The reader's doubt about the file's rotation unit ([`MotionReader::units_doubt`]).
+        #[must_use]
+        pub fn units_doubt(&self) -> Option<crate::UnitsDoubt> {
+            self.reader.units_doubt()
+        }
     }
 }
 

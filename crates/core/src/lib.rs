@@ -146,7 +146,7 @@ pub use readers::{
     AMC_FRAME_RATE, AmcReader, AngleUnit, AsfChannel, AsfJoint, AsfLimit, AsfLimitViolation, AsfSkeleton, AsfUnits,
     BvhReader, ExpmapReader, FileKind, Format, Frame, MAX_ASF_BYTES, MAX_CHANNELS, MAX_CHANNELS_PER_JOINT, MAX_FRAMES,
     MAX_JOINT_NAME_BYTES, MAX_JOINTS, MAX_LINE_BYTES, MAX_ROTATION_RAD, Motion, MotionFiles, MotionReader, ReadError,
-    ReadErrorKind, SkipReason, Skipped, find_asf, is_motion_file, motion_files,
+    ReadErrorKind, SkipReason, Skipped, UnitsDoubt, find_asf, is_motion_file, motion_files,
 };
 pub use retarget::{H36M_MEAN_CLAVICLES, KnownSkeleton, Retarget, RetargetError, RetargetJoint, SHARED_JOINTS};
 pub use set_writer::{AbandonedSets, SetWriteError, SetWriter, WrittenSet, abandon_pending_sets, write_set};

@@ -8,7 +8,7 @@
 //! that accept the coverage asked of an unseen fold at the smallest volume. Only the data read
 //! takes part, so a subject kept out of `--subjects` stays unseen.
 
-use crate::data::{first_file, open_matching};
+use crate::data::{UnitsDoubts, first_file, open_matching};
 use anyhow::{Context, Result, bail};
 use indicatif::ProgressBar;
 use joint_limits::{
@@ -122,12 +122,13 @@ pub fn thin_folds(fold_frames: &[(String, u64)], coverage: f64) -> Option<String
 }
 
 /// The frames read from `files` (one fold) and, per joint of `specs`, their voxel counts, read
-/// in parallel.
+/// in parallel; each file's doubt about its rotation unit goes to `doubts`.
 fn fold_counts(
     files: &[PathBuf],
     format: Option<Format>,
     first: &Path,
     specs: &[JointSpec],
+    doubts: &UnitsDoubts,
     progress: &ProgressBar,
 ) -> Result<(u64, Vec<VoxelCounts>)> {
     let empty = || (0, vec![VoxelCounts::new(); specs.len()]);
@@ -145,6 +146,7 @@ fn fold_counts(
                     }
                 }
             }
+            doubts.add(path, samples.units_doubt());
             progress.inc(std::fs::metadata(path).map_or(0, |m| m.len()));
             Ok((frames, counts))
         })
@@ -184,8 +186,9 @@ pub fn build_calibrated(
         );
     }
     let (mut frames, mut per_fold, mut fold_frames) = (0, Vec::with_capacity(groups.len()), Vec::new());
+    let doubts = UnitsDoubts::default();
     for (name, group) in &groups {
-        let (read, counts) = fold_counts(group, format, first, &specs, progress)?;
+        let (read, counts) = fold_counts(group, format, first, &specs, &doubts, progress)?;
         if read == 0 {
             bail!("fold {name}: no frames in its {} file(s); every fold needs frames to be held out", group.len());
         }
@@ -193,6 +196,7 @@ pub fn build_calibrated(
         per_fold.push(counts);
         fold_frames.push((name.clone(), read));
     }
+    doubts.say(files, progress);
     let samples = (0..specs.len()).map(|j| per_fold.iter().map(|c| c[j].samples()).sum()).collect();
     // The reading is done: the cross-validation, a few seconds a joint with long blur lists,
     // gets a bar of its own (hidden if the caller's is).

@@ -11,9 +11,10 @@
 use anyhow::{Context, Result, bail};
 use indicatif::ProgressBar;
 use joint_limits::{Decomposition, Format, Grid, JointSpec, LookupMapBuilder, MotionReader, MotionSamples, Skeleton};
-use joint_limits::{SkipReason, Skipped, motion_files, shown, shown_path};
+use joint_limits::{SkipReason, Skipped, UnitsDoubt, motion_files, shown, shown_path};
 use rayon::prelude::*;
 use std::path::{Path, PathBuf};
+use std::sync::Mutex;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 /// The limited joints of `skeleton` (three-DoF, non-root, with a twist axis) in skeleton
@@ -192,6 +193,41 @@ pub struct MapBuild {
     pub bytes: u64,
 }
 
+/// The files whose rotations look as if written in another unit than their format's
+/// ([`UnitsDoubt`]), gathered from the threads that read them and said once, in file order.
+#[derive(Debug, Default)]
+pub struct UnitsDoubts(Mutex<Vec<(PathBuf, UnitsDoubt)>>);
+
+impl UnitsDoubts {
+    /// Records `path`'s doubt, if any.
+    pub fn add(&self, path: &Path, doubt: Option<UnitsDoubt>) {
+        if let Some(doubt) = doubt {
+            self.0.lock().unwrap_or_else(std::sync::PoisonError::into_inner).push((path.to_owned(), doubt));
+        }
+    }
+
+    /// The note for `files` (the files read, in their order): the first file in doubt and how
+    /// many are; `None` if none is.
+    #[must_use]
+    pub fn note(self, files: &[PathBuf]) -> Option<String> {
+        let mut doubts = self.0.into_inner().unwrap_or_else(std::sync::PoisonError::into_inner);
+        doubts.sort_by_key(|(path, _)| files.iter().position(|f| f == path));
+        let (path, doubt) = doubts.first()?;
+        let others = match doubts.len() {
+            1 => String::new(),
+            n => format!(" ({n} of {} files are so; the first is named)", files.len()),
+        };
+        Some(format!("note: {}: {doubt}{others}", shown_path(path)))
+    }
+
+    /// Writes [`Self::note`] on stderr, `progress` hidden meanwhile.
+    pub fn say(self, files: &[PathBuf], progress: &ProgressBar) {
+        if let Some(note) = self.note(files) {
+            progress.suspend(|| crate::note!("{note}"));
+        }
+    }
+}
+
 /// Adds every frame of `samples` to `builders` (one per joint of its decomposition, same
 /// order) and returns the number of frames.
 ///
@@ -281,6 +317,7 @@ pub fn build_maps(files: &[PathBuf], format: Option<Format>, grid: Grid, progres
     // Files after a known failure are skipped; files before it still run, so the error
     // reported is always that of the first failing file.
     let failed = AtomicUsize::new(usize::MAX);
+    let doubts = UnitsDoubts::default();
     let total = files
         .par_iter()
         .zip(&sizes)
@@ -290,7 +327,10 @@ pub fn build_maps(files: &[PathBuf], format: Option<Format>, grid: Grid, progres
             |mut acc, (i, (path, &size))| {
                 if i < failed.load(Ordering::Relaxed) {
                     let result = open_matching(path, format, first, &specs).and_then(|(reader, decomposition)| {
-                        add_frames(&mut MotionSamples::new(reader, &decomposition), &mut acc.builders)
+                        let mut samples = MotionSamples::new(reader, &decomposition);
+                        let frames = add_frames(&mut samples, &mut acc.builders)?;
+                        doubts.add(path, samples.units_doubt());
+                        Ok(frames)
                     });
                     match result {
                         Ok(frames) => acc.frames += frames,
@@ -309,6 +349,7 @@ pub fn build_maps(files: &[PathBuf], format: Option<Format>, grid: Grid, progres
     if let Some((_, e)) = total.error {
         return Err(e);
     }
+    doubts.say(files, progress);
     if total.frames == 0 {
         bail!(
             "{}: no frames in {} file(s); limits need at least one frame of motion",
@@ -329,6 +370,27 @@ pub fn build_maps(files: &[PathBuf], format: Option<Format>, grid: Grid, progres
 mod tests {
     use super::*;
     use std::fmt::Write as _;
+
+    #[test]
+    fn the_units_note_names_the_first_file_in_doubt_and_counts_them() {
+        let files: Vec<PathBuf> = ["a.bvh", "b.bvh", "c.bvh"].iter().map(PathBuf::from).collect();
+        let radians = |widest| UnitsDoubt::of_bvh(widest);
+        assert_eq!(UnitsDoubts::default().note(&files), None);
+        let doubts = UnitsDoubts::default();
+        // Recorded out of order, as threads finish.
+        doubts.add(&files[2], radians(1.5));
+        doubts.add(&files[0], None);
+        doubts.add(&files[1], radians(3.0));
+        let note = doubts.note(&files).unwrap();
+        assert!(
+            note.starts_with("note: b.bvh: every rotation in it lies within ±3.00, as if written in radians"),
+            "{note}"
+        );
+        assert!(note.ends_with(" (2 of 3 files are so; the first is named)"), "{note}");
+        let one = UnitsDoubts::default();
+        one.add(&files[2], radians(1.5));
+        assert!(one.note(&files).unwrap().ends_with("multiply them by 180/π"));
+    }
 
     #[test]
     fn a_file_s_subject_is_the_folder_that_holds_it_however_the_path_is_written() {

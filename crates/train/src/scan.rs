@@ -549,7 +549,8 @@ pub fn scan(
             }
         }
     };
-    files
+    let doubts = crate::data::UnitsDoubts::default();
+    let scans = files
         .par_iter()
         .map(|path| {
             let mut rest_pose = None;
@@ -623,6 +624,7 @@ pub fn scan(
                     }
                 }
             }
+            doubts.add(path, reader.units_doubt());
             progress.inc(std::fs::metadata(path).map_or(0, |m| m.len()));
             Ok(FileScan {
                 path: path.clone(),
@@ -635,7 +637,9 @@ pub fn scan(
                 converted_to: rest_pose.map(|(to, _)| to),
             })
         })
-        .collect()
+        .collect::<Result<Vec<_>>>()?;
+    doubts.say(files, progress);
+    Ok(scans)
 }
 
 #[cfg(test)]

@@ -249,7 +249,7 @@ mod tests {
             root_position: joint_limits::glam::Vec3::ZERO,
             rotations: vec![joint_limits::glam::Quat::IDENTITY; s.len()],
         };
-        Motion { skeleton: s, frame_rate: 50.0, frames: vec![frame; n] }
+        Motion { skeleton: s, frame_rate: 50.0, frames: vec![frame; n], units_doubt: None }
     }
 
     #[test]

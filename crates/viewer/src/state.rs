@@ -607,6 +607,9 @@ impl AppState {
             self.disagreement = disagreement;
             self.set_binding(binding);
         }
+        if let Some(doubt) = motion.units_doubt {
+            self.report(format!("{}: {doubt}", shown_path(path)));
+        }
         let verdicts = FrameVerdicts::compute(&motion, &self.binding);
         self.playback = Some(Playback::new(path.to_owned(), motion, verdicts));
         if !same_skeleton {

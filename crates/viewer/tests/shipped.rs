@@ -91,6 +91,23 @@ Frame Time: 0.0083333
 ";
 
 #[test]
+fn a_bvh_whose_rotations_look_like_radians_opens_with_a_note_that_says_so() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("radians.bvh");
+    // The same frames, their rotations written in radians (60° as 1.0472, 90° as 1.5708).
+    std::fs::write(&path, CMU_LIKE_BVH.replace(" 60 ", " 1.0472 ").replace(" 90 ", " 1.5708 ")).unwrap();
+    let state = viewer::AppState::new(&StartOptions { motion: Some(path.clone()), ..StartOptions::default() });
+    assert!(state.playback.as_ref().is_some_and(|p| p.len() == 3), "{:?}", state.errors);
+    assert_eq!(state.errors.len(), 1, "{:?}", state.errors);
+    let note = format!("{}: every rotation in it lies within ±1.57, as if written in radians", path.display());
+    assert!(state.errors[0].starts_with(&note), "{}", state.errors[0]);
+    // In degrees, no note.
+    std::fs::write(&path, CMU_LIKE_BVH).unwrap();
+    let state = viewer::AppState::new(&StartOptions { motion: Some(path), ..StartOptions::default() });
+    assert!(state.errors.is_empty(), "{:?}", state.errors);
+}
+
+#[test]
 fn a_motion_of_another_skeleton_is_not_judged_by_limits_of_shared_names() {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("cmu_like.bvh");

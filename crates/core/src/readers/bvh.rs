@@ -79,6 +79,8 @@ pub struct BvhReader<R> {
     line: Vec<u8>,
     values: Vec<f32>,
     line_no: usize,
+    /// The largest magnitude of a rotation value read, as written (degrees).
+    widest: f32,
 }
 
 /// Tokens of the hierarchy (bytes between ASCII blanks), with their line numbers.
@@ -398,6 +400,7 @@ impl<R: BufRead> BvhReader<R> {
             line: Vec::new(),
             values: Vec::new(),
             line_no,
+            widest: 0.0,
         })
     }
 
@@ -417,6 +420,13 @@ impl<R: BufRead> BvhReader<R> {
     #[must_use]
     pub fn frame_count(&self) -> u64 {
         self.frames
+    }
+
+    /// The largest magnitude of a rotation channel's value in the frames read so far, as
+    /// written: degrees, if the file keeps to the format (0 before the first frame).
+    #[must_use]
+    pub fn widest_rotation(&self) -> f32 {
+        self.widest
     }
 
     /// Reads the next frame line; `Ok(false)` after the announced number of frames, once the
@@ -492,7 +502,10 @@ impl<R: BufRead> BvhReader<R> {
             let mut p = Vec3::ZERO;
             for (c, &v) in list.iter().zip(values.by_ref()) {
                 match *c {
-                    Channel::Rotation(axis) => r *= Quat::from_axis_angle(Vec3::AXES[axis], v.to_radians()),
+                    Channel::Rotation(axis) => {
+                        self.widest = self.widest.max(v.abs());
+                        r *= Quat::from_axis_angle(Vec3::AXES[axis], v.to_radians());
+                    }
                     Channel::Position(axis) => p[axis] = v,
                 }
             }
@@ -531,7 +544,7 @@ impl<R: BufRead> BvhReader<R> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::readers::{Format, Motion, MotionReader, ReadErrorKind};
+    use crate::readers::{Format, Motion, MotionReader, ReadErrorKind, UnitsDoubt};
     use std::io::Cursor;
 
     const SMALL: &str = "HIERARCHY
@@ -567,7 +580,30 @@ Frame Time: 0.02
         while r.next_frame(&mut f)? {
             frames.push(f.clone());
         }
-        Ok(Motion { skeleton: r.skeleton().clone(), frame_rate: r.frame_rate(), frames })
+        Ok(Motion { skeleton: r.skeleton().clone(), frame_rate: r.frame_rate(), frames, units_doubt: r.units_doubt() })
+    }
+
+    #[test]
+    fn rotations_that_look_like_radians_raise_a_doubt_and_are_read_as_degrees() {
+        assert_eq!(open(SMALL).unwrap().units_doubt, None, "90°: degrees");
+        let frames = |rows: &str| SMALL.replace("1 2 3 90 0 0 10 20 30\n0 0 0 0 0 0 0 0 0\n", rows);
+        // The first frame's rotations in radians (1.25 is 71.6°), the root's position untouched.
+        let radians = open(&frames("1 2 3 1.25 0 0 0.1745 0.3491 0.5236\n0 0 0 0 0 0 0 0 0\n")).unwrap();
+        assert_eq!(radians.units_doubt, Some(UnitsDoubt::Radians { widest: 1.25 }));
+        let expected = Quat::from_rotation_z(1.25f32.to_radians());
+        assert!(radians.frames[0].rotations[0].dot(expected) > 1.0 - 1e-6, "still read as degrees");
+        let text = radians.units_doubt.unwrap().to_string();
+        assert!(text.starts_with("every rotation in it lies within ±1.25, as if written in radians"), "{text}");
+        // A still pose, or one that barely moves in radians (below 0.5), raises none; nor a
+        // motion past 2π.
+        for (row, doubt) in
+            [("0 0 0 0 0 0 0.2 0.4 0", false), ("0 0 0 0 0 0 -6.2 0 0", true), ("0 0 0 6.3 0 0 0 0 0", false)]
+        {
+            let m = open(&frames(&format!("{row}\n0 0 0 0 0 0 0 0 0\n"))).unwrap();
+            assert_eq!(m.units_doubt.is_some(), doubt, "{row}");
+        }
+        // Position values do not count.
+        assert_eq!(open(&frames("100 200 300 0 0 0 0 0 0\n0 0 0 0 0 0 0 0 0\n")).unwrap().units_doubt, None);
     }
 
     #[test]

@@ -209,6 +209,46 @@ pub struct Motion {
     pub frame_rate: f32,
     /// The frames, in time order.
     pub frames: Vec<Frame>,
+    /// A sign, read in the file, that its rotations are not in the unit its format states
+    /// ([`MotionReader::units_doubt`]).
+    pub units_doubt: Option<UnitsDoubt>,
+}
+
+/// A sign that a file's rotations are not in the unit its format states, which the values
+/// alone cannot prove: the file is read as the format says, and a caller may warn.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum UnitsDoubt {
+    /// BVH rotations are degrees, yet every one lies within ±2π (6.28), as radians do, and
+    /// some reach at least [`UnitsDoubt::RADIANS_FLOOR`], as a moving joint's do in radians:
+    /// a motion in degrees stays within 6.28° only if it barely moves.
+    Radians {
+        /// The largest magnitude of a rotation value in the file, as written.
+        widest: f32,
+    },
+}
+
+impl UnitsDoubt {
+    /// The widest rotation value (as written) below which a file in radians would hardly
+    /// move (0.5 rad, 29°), so no doubt is raised.
+    pub const RADIANS_FLOOR: f32 = 0.5;
+
+    /// The doubt a BVH file raises whose rotation values reach at most `widest` in magnitude
+    /// ([`BvhReader::widest_rotation`]), if any.
+    #[must_use]
+    pub fn of_bvh(widest: f32) -> Option<Self> {
+        (Self::RADIANS_FLOOR..=std::f32::consts::TAU).contains(&widest).then_some(Self::Radians { widest })
+    }
+}
+
+impl fmt::Display for UnitsDoubt {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Self::Radians { widest } => write!(
+                f,
+                "every rotation in it lies within ±{widest:.2}, as if written in radians (BVH rotations are degrees, and a motion in degrees stays so close to its rest pose only if it barely moves); if they are radians, multiply them by 180/π"
+            ),
+        }
+    }
 }
 
 impl Motion {
@@ -223,7 +263,12 @@ impl Motion {
         while reader.next_frame(&mut frame)? {
             frames.push(frame.clone());
         }
-        Ok(Self { skeleton: reader.skeleton().clone(), frame_rate: reader.frame_rate(), frames })
+        Ok(Self {
+            skeleton: reader.skeleton().clone(),
+            frame_rate: reader.frame_rate(),
+            frames,
+            units_doubt: reader.units_doubt(),
+        })
     }
 }
 
@@ -321,6 +366,16 @@ impl MotionReader {
             Self::Expmap(r) => r.frame_rate(),
             Self::Bvh(r) => r.frame_rate(),
             Self::Amc(r) => r.frame_rate(),
+        }
+    }
+
+    /// A sign, in the frames read so far, that the file's rotations are not in its format's
+    /// unit ([`UnitsDoubt`]): BVH rotations that look like radians. Ask after the last frame.
+    #[must_use]
+    pub fn units_doubt(&self) -> Option<UnitsDoubt> {
+        match self {
+            Self::Bvh(r) => UnitsDoubt::of_bvh(r.widest_rotation()),
+            Self::Expmap(_) | Self::Amc(_) => None,
         }
     }
 
