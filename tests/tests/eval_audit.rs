@@ -271,6 +271,16 @@ fn another_persons_bvh_is_judged_by_the_shipped_limits_through_its_rest_pose() {
             assert!(((a.map_accept - b.map_accept) * b.frames as f64).abs() <= 4.0, "{}", a.joint);
         }
     }
+    // With --retarget, every file must be in a built-in skeleton exactly: the person's is not
+    // converted, as it would not be alone.
+    let mixed = dir.path().join("mixed-b.bvh");
+    let retargeted = JudgedData {
+        retarget: Some(joint_limits::KnownSkeleton::CmuExpmap),
+        ..JudgedData::new(&mixed, Some(paper.clone()))
+    };
+    let e = format!("{:#}", evaluate(&retargeted, 1_000, 1).err().unwrap());
+    assert!(e.starts_with(&format!("{}: its skeleton differs from that of ", mixed.join("b.bvh").display())), "{e}");
+    assert!(e.ends_with("; scan one data set at a time"), "{e}");
     // A file of another skeleton in the folder is named, with why it cannot be converted.
     let other = dir.path().join("mixed-b.bvh");
     std::fs::write(other.join("c.txt"), format!("{}\n", vec!["0"; 117].join(","))).unwrap();

@@ -87,6 +87,9 @@ pub struct CalibratedBuild {
     /// Per joint of [`Self::specs`], the frames whose rotation decomposes (all of them for
     /// finite data): the samples its calibration counted.
     pub samples: Vec<u64>,
+    /// The files whose rotations look as if written in another unit
+    /// ([`UnitsDoubts::note`]), for the command to say.
+    pub units_note: Option<String>,
 }
 
 /// A warning for the folds of `fold_frames` with fewer frames than `1 / (1 − coverage)`: their
@@ -196,7 +199,6 @@ pub fn build_calibrated(
         per_fold.push(counts);
         fold_frames.push((name.clone(), read));
     }
-    doubts.say(files, progress);
     let samples = (0..specs.len()).map(|j| per_fold.iter().map(|c| c[j].samples()).sum()).collect();
     // The reading is done: the cross-validation, a few seconds a joint with long blur lists,
     // gets a bar of its own (hidden if the caller's is).
@@ -223,7 +225,7 @@ pub fn build_calibrated(
         })
         .collect::<Result<Vec<_>>>()?;
     bar.finish_and_clear();
-    Ok(CalibratedBuild { format: first_format, specs, calibrations, frames, samples })
+    Ok(CalibratedBuild { format: first_format, specs, calibrations, frames, samples, units_note: doubts.note(files) })
 }
 
 /// The calibration of each calibrated model, one line each: the chosen blur and level, the

@@ -191,6 +191,9 @@ pub struct MapBuild {
     pub files: usize,
     /// Bytes of the files on disk (compressed size for `.gz`).
     pub bytes: u64,
+    /// The files whose rotations look as if written in another unit ([`UnitsDoubts::note`]),
+    /// for the command to say.
+    pub units_note: Option<String>,
 }
 
 /// The files whose rotations look as if written in another unit than their format's
@@ -211,7 +214,7 @@ impl UnitsDoubts {
     #[must_use]
     pub fn note(self, files: &[PathBuf]) -> Option<String> {
         let mut doubts = self.0.into_inner().unwrap_or_else(std::sync::PoisonError::into_inner);
-        doubts.sort_by_key(|(path, _)| files.iter().position(|f| f == path));
+        doubts.sort_by_cached_key(|(path, _)| files.iter().position(|f| f == path));
         let (path, doubt) = doubts.first()?;
         let others = match doubts.len() {
             1 => String::new(),
@@ -349,7 +352,6 @@ pub fn build_maps(files: &[PathBuf], format: Option<Format>, grid: Grid, progres
     if let Some((_, e)) = total.error {
         return Err(e);
     }
-    doubts.say(files, progress);
     if total.frames == 0 {
         bail!(
             "{}: no frames in {} file(s); limits need at least one frame of motion",
@@ -364,6 +366,7 @@ pub fn build_maps(files: &[PathBuf], format: Option<Format>, grid: Grid, progres
         frames: total.frames,
         files: files.len(),
         bytes: sizes.iter().sum(),
+        units_note: doubts.note(files),
     })
 }
 #[cfg(test)]
@@ -383,7 +386,9 @@ mod tests {
         doubts.add(&files[1], radians(3.0));
         let note = doubts.note(&files).unwrap();
         assert!(
-            note.starts_with("note: b.bvh: every rotation in it lies within ±3.00, as if written in radians"),
+            note.starts_with(
+                "note: b.bvh: every rotation in it lies within ±3.00 (read as degrees: 3.00°), as if written in radians"
+            ),
             "{note}"
         );
         assert!(note.ends_with(" (2 of 3 files are so; the first is named)"), "{note}");

@@ -24,7 +24,9 @@ use std::time::Instant;
 #[command(after_help = "Example (the shipped maps):\n  \
     cargo run --release -p train -- maps --data ../shared/data/h36m --out assets/h36m/paper\n\n\
     Output: one <Joint>.jlim per joint in --out (default joint-limits/<mode> in the current \
-    folder); the tables on stdout; progress, timing and the folder written on stderr.\n\n\
+    folder); the tables on stdout; progress, timing and the folder written on stderr, and a \
+    note naming BVH files whose rotations look written in radians (BVH rotations are \
+    degrees; they are read so).\n\n\
     Per joint: frames read; occupied, the swing bins holding data (Eq. 4); swing %, the \
     share of the swing disk |s| <= 180° they cover; cube %, the valid share of the [-180°, \
     180°]³ cube (Eq. 6; not the share of SO(3), which `train eval` gives); twist range, the \
@@ -453,6 +455,9 @@ fn build_in_pool(args: &MapsArgs) -> Result<MapsOutput> {
     let (frames, models): (u64, Vec<JointModel>) = if args.limits == LimitsMode::Calibrated {
         let options = args.calibration_options();
         let built = calibrate::build_calibrated(&files, args.format, args.folds(), &options, &bar)?;
+        if let Some(note) = &built.units_note {
+            bar.suspend(|| crate::note!("{note}"));
+        }
         let provenance = provenance(args, built.format, &files);
         let frames = built.frames;
         let models: Vec<JointModel> = built
@@ -473,6 +478,9 @@ fn build_in_pool(args: &MapsArgs) -> Result<MapsOutput> {
     } else {
         let build = data::build_maps(&files, args.format, grid, &bar)?;
         bar.finish_and_clear();
+        if let Some(note) = &build.units_note {
+            crate::note!("{note}");
+        }
         (build.frames, models(&build, &provenance(args, build.format, &files)))
     };
     let read = start.elapsed().as_secs_f64();

@@ -427,6 +427,9 @@ pub fn source_models(
         let bar = progress::bar(0, "bytes", "reading mocap");
         let build = data::build_maps(&files, format, Grid::PAPER, &bar)?;
         bar.finish_and_clear();
+        if let Some(note) = &build.units_note {
+            crate::note!("{note}");
+        }
         let provenance = Provenance {
             dataset: data::dataset_name(build.format).to_owned(),
             subjects: data::subjects(&files),

@@ -12,16 +12,21 @@
 //! Limits learned on a built-in skeleton judge data of that skeleton's joints whose bones
 //! point other ways at rest (another person's BVH, a T-pose rig for an A-pose one): every frame
 //! is first converted to the built-in skeleton's rest pose ([`EngineBinding`]), and a note says
-//! so.
+//! so. Each file of a folder is judged as it is where the limits fit it, else converted from its
+//! own rest pose, so that a folder may hold several people.
+//!
+//! A note on stderr names the files whose rotations look written in another unit than their
+//! format's ([`joint_limits::UnitsDoubt`]: BVH rotations in radians).
 
 use crate::asf_baseline::AsfBaseline;
+use crate::data::UnitsDoubts;
 use anyhow::{Context, Result, bail};
 use indicatif::ProgressBar;
 use joint_limits::glam::Quat;
 pub use joint_limits::shipped::LimitsArg;
 use joint_limits::{
-    BoundLimits, Calibration, EngineBindError, EngineBinding, Format, Frame, Judge, KnownSkeleton, LimitSet,
-    MotionReader, PoseVerdict, Retarget, Skeleton, SwingTwist, shown_path,
+    BoundLimits, Calibration, Decomposition, EngineBindError, EngineBinding, Format, Frame, Judge, KnownSkeleton,
+    LimitSet, MotionReader, PoseVerdict, Retarget, Skeleton, SwingTwist, shown_path,
 };
 use rayon::prelude::*;
 use std::cmp::Ordering;
@@ -39,8 +44,9 @@ pub struct JudgedData {
     /// learned on the data's skeleton, or with --retarget on SKELETON) [default: the shipped set
     /// that fits the data's skeleton, paper first]. Limits learned on a built-in skeleton also
     /// judge data of its joints held otherwise (another person's bones, an End Site for a
-    /// joint), each frame converted to their rest pose first (the file taken to be y up); a
-    /// note says so.
+    /// joint), each frame converted to their rest pose first (the file taken to be y up; in a
+    /// folder, file by file); a note says so, as it does of BVH rotations that look written
+    /// in radians.
     #[arg(long, value_name = "DIR|NAME")]
     pub limits: Option<LimitsArg>,
     /// Force the format of every file of --data (h36m, cmu-expmap, bvh, asf-amc) instead of
@@ -110,7 +116,13 @@ impl JudgedData {
         let asf = asf.map(|a| (a, asf_joints.as_slice()));
         let bytes = files.iter().map(|f| std::fs::metadata(f).map_or(0, |m| m.len())).sum();
         let bar = crate::progress::bar(bytes, "bytes", message);
-        let result = scan(&files, self.format, &set, &bound, conversion.as_ref(), asf, worst, &bar);
+        let retarget = match &conversion {
+            Some(Conversion::Retarget(r)) => Some(r),
+            _ => None,
+        };
+        // With --retarget, the data must be in a built-in skeleton exactly, file by file.
+        let rest_pose = self.retarget.is_none().then_some(&set);
+        let result = scan(&files, self.format, &bound, retarget, rest_pose, asf, worst, &bar);
         bar.finish_and_clear();
         let files = result?;
         if files.iter().all(|f| f.frames == 0) {
@@ -503,24 +515,25 @@ pub fn level_slot(c: &Calibration, st: Option<SwingTwist>) -> usize {
     st.and_then(|st| c.region.level_of(st)).unwrap_or(c.levels.len())
 }
 
-/// Judges every frame of `files` with `bound`, files in parallel, results in file order,
-/// keeping per file and judge the `worst` worst frames: retargeted by a `conversion` that
-/// retargets, else each file's frames as read where the limits fit its skeleton as `bound`
-/// does, or first through its own rest pose (`set` bound to it by
-/// [`EngineBinding::from_motion_skeleton`], onto the skeleton `bound` is bound to); with `asf`,
+/// Judges every frame of `files` with `bound`, files in parallel, results (and the first error)
+/// in file order, keeping per file and judge the `worst` worst frames: each frame through
+/// `retarget` if given; else as read where the limits fit the file's skeleton as `bound` does,
+/// or, with `rest_pose`, first through the file's own rest pose (that set bound to it by
+/// [`EngineBinding::from_motion_skeleton`], onto the skeleton `bound` is bound to). With `asf`,
 /// each bound joint's local rotation is also checked against the ASF's limits of the ASF joint
-/// given for it (none: not checked).
+/// given for it (none: not checked). The files whose rotations look as if written in another
+/// unit are named on stderr ([`crate::data::UnitsDoubts`]).
 ///
 /// # Errors
 /// If a file cannot be read (naming the file and the line) or its skeleton is neither the one
-/// the limits are bound to nor one they convert onto it (nor, retargeting, its source).
+/// the limits are bound to nor one they convert onto it (retargeting: not its source).
 #[allow(clippy::too_many_arguments)]
 pub fn scan(
     files: &[PathBuf],
     format: Option<Format>,
-    set: &LimitSet,
     bound: &BoundLimits,
-    conversion: Option<&Conversion>,
+    retarget: Option<&Retarget>,
+    rest_pose: Option<&LimitSet>,
     asf: Option<(&AsfBaseline, &[Option<usize>])>,
     worst: usize,
     progress: &ProgressBar,
@@ -534,6 +547,7 @@ pub fn scan(
     let convert = |path: &Path, skeleton: &Skeleton, why: &str| -> Result<(KnownSkeleton, EngineBinding)> {
         let differs =
             format!("{}: its skeleton differs from that of {} ({why})", shown_path(path), shown_path(&files[0]));
+        let Some(set) = rest_pose else { bail!("{differs}; scan one data set at a time") };
         match EngineBinding::from_motion_skeleton(set, skeleton) {
             Ok((to, binding))
                 if binding.limits().skeleton_len() == bound.skeleton_len()
@@ -544,29 +558,30 @@ pub fn scan(
             Ok((to, _)) => {
                 bail!("{differs}, and its {to} rest pose is not the skeleton judged; scan one data set at a time")
             }
+            Err(EngineBindError::NoReference) => bail!("{differs}; scan one data set at a time"),
             Err(e) => {
                 bail!("{differs}, nor can it be converted through its rest pose ({e}); scan one data set at a time")
             }
         }
     };
-    let doubts = crate::data::UnitsDoubts::default();
-    let scans = files
+    let doubts = UnitsDoubts::default();
+    let scans: Vec<Result<FileScan>> = files
         .par_iter()
         .map(|path| {
             let mut rest_pose = None;
-            let mut reader = match conversion {
-                None | Some(Conversion::RestPose { .. }) => {
+            let mut reader = match retarget {
+                None => {
                     // Each file as it is where the limits fit it, else through its own rest pose:
                     // a folder may hold several people, and captures of the reference itself.
                     let reader = MotionReader::open(path, format)?;
-                    let why: Option<String> = match joint_limits::Decomposition::of_specs(reader.skeleton(), &specs) {
+                    let why: Option<String> = match Decomposition::of_specs(reader.skeleton(), &specs) {
                         Ok(d)
                             if reader.skeleton().len() == bound.skeleton_len()
                                 && is_bound(&mut d.joints().iter().map(|j| j.0)) =>
                         {
                             None
                         }
-                        Ok(_) => Some("its joints are numbered otherwise".to_owned()),
+                        Ok(_) => Some("its joints are others in number or order".to_owned()),
                         Err(m) => Some(m.to_string()),
                     };
                     if let Some(why) = why {
@@ -574,7 +589,7 @@ pub fn scan(
                     }
                     reader
                 }
-                Some(Conversion::Retarget(r)) => {
+                Some(r) => {
                     let reader = MotionReader::open(path, format)?;
                     if KnownSkeleton::of(reader.skeleton()) != Some(r.from()) {
                         bail!(
@@ -595,8 +610,8 @@ pub fn scan(
                 calibrations.iter().map(|c| c.map_or(Vec::new(), |c| vec![0; c.levels.len() + 1])).collect();
             let mut asf_inside: Vec<Option<u64>> = asf_joints.iter().map(|j| j.map(|_| 0)).collect();
             while reader.next_frame(&mut frame)? {
-                let locals = match (conversion, &rest_pose) {
-                    (Some(Conversion::Retarget(r)), _) => {
+                let locals = match (retarget, &rest_pose) {
+                    (Some(r), _) => {
                         r.retarget_into(&frame.rotations, &mut converted);
                         &converted
                     }
@@ -637,7 +652,9 @@ pub fn scan(
                 converted_to: rest_pose.map(|(to, _)| to),
             })
         })
-        .collect::<Result<Vec<_>>>()?;
+        .collect();
+    // The first error in file order, whatever the thread count.
+    let scans = scans.into_iter().collect::<Result<Vec<_>>>()?;
     doubts.say(files, progress);
     Ok(scans)
 }
@@ -647,6 +664,23 @@ mod tests {
     use super::*;
     use joint_limits::sampling::{normal, rng};
     use joint_limits::{CalibrationOptions, SubjectCounts, VoxelCounts, calibrate};
+
+    #[test]
+    fn the_error_named_is_the_first_file_s_whatever_the_thread_count() {
+        let dir = tempfile::tempdir().unwrap();
+        let line = vec!["0"; 99].join(",");
+        std::fs::write(dir.path().join("a.txt"), format!("{line}\n{line}\n")).unwrap();
+        // b fails on its last line, c on its first: c's error comes first in time.
+        std::fs::write(dir.path().join("b.txt"), format!("{}{line},x\n", format!("{line}\n").repeat(20_000))).unwrap();
+        std::fs::write(dir.path().join("c.txt"), format!("{line},x\n")).unwrap();
+        for threads in [1, 2] {
+            let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+            let data = JudgedData::new(dir.path(), Some("h36m/paper".parse().unwrap()));
+            let e = pool.install(|| data.scan("")).err().unwrap();
+            let e = format!("{e:#}");
+            assert!(e.starts_with(&dir.path().join("b.txt").display().to_string()), "{threads} threads: {e}");
+        }
+    }
 
     #[test]
     fn an_undecomposable_rotation_is_in_no_level() {

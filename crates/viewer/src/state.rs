@@ -608,7 +608,7 @@ impl AppState {
             self.set_binding(binding);
         }
         if let Some(doubt) = motion.units_doubt {
-            self.report(format!("{}: {doubt}", shown_path(path)));
+            self.report(format!("Note: {}: {doubt}", shown_path(path)));
         }
         let verdicts = FrameVerdicts::compute(&motion, &self.binding);
         self.playback = Some(Playback::new(path.to_owned(), motion, verdicts));

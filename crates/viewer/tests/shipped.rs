@@ -99,7 +99,10 @@ fn a_bvh_whose_rotations_look_like_radians_opens_with_a_note_that_says_so() {
     let state = viewer::AppState::new(&StartOptions { motion: Some(path.clone()), ..StartOptions::default() });
     assert!(state.playback.as_ref().is_some_and(|p| p.len() == 3), "{:?}", state.errors);
     assert_eq!(state.errors.len(), 1, "{:?}", state.errors);
-    let note = format!("{}: every rotation in it lies within ±1.57, as if written in radians", path.display());
+    let note = format!(
+        "Note: {}: every rotation in it lies within ±1.57 (read as degrees: 1.57°), as if written in radians",
+        path.display()
+    );
     assert!(state.errors[0].starts_with(&note), "{}", state.errors[0]);
     // In degrees, no note.
     std::fs::write(&path, CMU_LIKE_BVH).unwrap();

@@ -593,7 +593,12 @@ Frame Time: 0.02
         let expected = Quat::from_rotation_z(1.25f32.to_radians());
         assert!(radians.frames[0].rotations[0].dot(expected) > 1.0 - 1e-6, "still read as degrees");
         let text = radians.units_doubt.unwrap().to_string();
-        assert!(text.starts_with("every rotation in it lies within ±1.25, as if written in radians"), "{text}");
+        assert!(
+            text.starts_with(
+                "every rotation in it lies within ±1.25 (read as degrees: 1.25°), as if written in radians"
+            ),
+            "{text}"
+        );
         // A still pose, or one that barely moves in radians (below 0.5), raises none; nor a
         // motion past 2π.
         for (row, doubt) in

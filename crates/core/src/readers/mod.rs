@@ -200,7 +200,7 @@ pub struct Frame {
     pub rotations: Vec<Quat>,
 }
 
-/// A whole motion in memory: skeleton, frame rate and frames.
+/// A whole motion in memory: skeleton, frame rate, frames and any doubt about its units.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Motion {
     /// The skeleton the frames animate.
@@ -217,6 +217,7 @@ pub struct Motion {
 /// A sign that a file's rotations are not in the unit its format states, which the values
 /// alone cannot prove: the file is read as the format says, and a caller may warn.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[non_exhaustive]
 pub enum UnitsDoubt {
     /// BVH rotations are degrees, yet every one lies within ±2π (6.28), as radians do, and
     /// some reach at least [`UnitsDoubt::RADIANS_FLOOR`], as a moving joint's do in radians:
@@ -245,7 +246,7 @@ impl fmt::Display for UnitsDoubt {
         match self {
             Self::Radians { widest } => write!(
                 f,
-                "every rotation in it lies within ±{widest:.2}, as if written in radians (BVH rotations are degrees, and a motion in degrees stays so close to its rest pose only if it barely moves); if they are radians, multiply them by 180/π"
+                "every rotation in it lies within ±{widest:.2} (read as degrees: {widest:.2}°), as if written in radians (BVH rotations are degrees, and a motion in degrees stays so close to its rest pose only if it barely moves); if they are radians, multiply them by 180/π"
             ),
         }
     }
