@@ -49,7 +49,7 @@ impl ViewerApp {
         let panel = if cleared { panel.fill(egui::Color32::TRANSPARENT) } else { panel };
         egui::Panel::top("top").frame(panel).show(ui, |ui| {
             ui::top_bar(ui, &mut self.state);
-            ui::error_banner(ui, &mut self.state);
+            ui::banners(ui, &mut self.state);
         });
         egui::Panel::bottom("playback").frame(panel).resizable(false).show(ui, |ui| {
             ui::playback_bar(ui, &mut self.state);

@@ -115,6 +115,9 @@ pub struct AppState {
     pub format: Option<joint_limits::Format>,
     /// Errors to show until dismissed.
     pub errors: Vec<String>,
+    /// Notes to show until dismissed: what the viewer noticed in input it could read (a BVH
+    /// that looks written in radians), which may be right as it is.
+    pub notes: Vec<String>,
     /// The camera of the figure.
     pub camera: OrbitCamera,
     /// How random poses are drawn.
@@ -161,6 +164,7 @@ impl AppState {
             motion_path: String::new(),
             format: options.format,
             errors: Vec::new(),
+            notes: Vec::new(),
             sampler: Sampler::default(),
             random_summary: None,
             projection: None,
@@ -224,6 +228,13 @@ impl AppState {
     pub fn report(&mut self, message: String) {
         if !self.errors.contains(&message) {
             self.errors.push(message);
+        }
+    }
+
+    /// Shows the note `message` until dismissed, unless it is shown already.
+    pub fn notice(&mut self, message: String) {
+        if !self.notes.contains(&message) {
+            self.notes.push(message);
         }
     }
 
@@ -608,7 +619,7 @@ impl AppState {
             self.set_binding(binding);
         }
         if let Some(doubt) = motion.units_doubt {
-            self.report(format!("Note: {}: {doubt}", shown_path(path)));
+            self.notice(format!("{}: {doubt}", shown_path(path)));
         }
         let verdicts = FrameVerdicts::compute(&motion, &self.binding);
         self.playback = Some(Playback::new(path.to_owned(), motion, verdicts));

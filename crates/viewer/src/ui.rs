@@ -81,11 +81,17 @@ fn limits_picker(ui: &mut Ui, state: &mut AppState) {
     }
 }
 
-/// Errors, each until dismissed.
-pub fn error_banner(ui: &mut Ui, state: &mut AppState) {
+/// Errors (red) and notes (amber), each until dismissed.
+pub fn banners(ui: &mut Ui, state: &mut AppState) {
+    banner(ui, &mut state.errors, Color32::from_rgb(90, 20, 20));
+    banner(ui, &mut state.notes, Color32::from_rgb(95, 70, 10));
+}
+
+/// One banner of `fill` per message, with a button that dismisses it.
+fn banner(ui: &mut Ui, messages: &mut Vec<String>, fill: Color32) {
     let mut dismissed = None;
-    for (i, e) in state.errors.iter().enumerate() {
-        egui::Frame::new().fill(Color32::from_rgb(90, 20, 20)).inner_margin(6.0).corner_radius(4.0).show(ui, |ui| {
+    for (i, e) in messages.iter().enumerate() {
+        egui::Frame::new().fill(fill).inner_margin(6.0).corner_radius(4.0).show(ui, |ui| {
             ui.horizontal(|ui| {
                 if ui.small_button("Dismiss").clicked() {
                     dismissed = Some(i);
@@ -95,7 +101,7 @@ pub fn error_banner(ui: &mut Ui, state: &mut AppState) {
         });
     }
     if let Some(i) = dismissed {
-        state.errors.remove(i);
+        messages.remove(i);
     }
 }
 

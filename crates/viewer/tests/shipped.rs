@@ -96,18 +96,25 @@ fn a_bvh_whose_rotations_look_like_radians_opens_with_a_note_that_says_so() {
     let path = dir.path().join("radians.bvh");
     // The same frames, their rotations written in radians (60° as 1.0472, 90° as 1.5708).
     std::fs::write(&path, CMU_LIKE_BVH.replace(" 60 ", " 1.0472 ").replace(" 90 ", " 1.5708 ")).unwrap();
-    let state = viewer::AppState::new(&StartOptions { motion: Some(path.clone()), ..StartOptions::default() });
+    let mut h = harness(&StartOptions { motion: Some(path.clone()), ..StartOptions::default() });
+    let state = &h.state().state;
     assert!(state.playback.as_ref().is_some_and(|p| p.len() == 3), "{:?}", state.errors);
-    assert_eq!(state.errors.len(), 1, "{:?}", state.errors);
+    assert!(state.errors.is_empty(), "a note, not an error: {:?}", state.errors);
+    assert_eq!(state.notes.len(), 1, "{:?}", state.notes);
     let note = format!(
-        "Note: {}: every rotation in it lies within ±1.57 (read as degrees: 1.57°), as if written in radians",
+        "{}: every rotation in it lies within ±1.57 (read as degrees: 1.57°), as if written in radians",
         path.display()
     );
-    assert!(state.errors[0].starts_with(&note), "{}", state.errors[0]);
+    assert!(state.notes[0].starts_with(&note), "{}", state.notes[0]);
+    // The window shows it until dismissed.
+    assert!(h.query_by_label_contains("as if written in radians").is_some());
+    h.get_by_label("Dismiss").click();
+    h.run();
+    assert!(h.state().state.notes.is_empty() && h.query_by_label_contains("as if written in radians").is_none());
     // In degrees, no note.
     std::fs::write(&path, CMU_LIKE_BVH).unwrap();
     let state = viewer::AppState::new(&StartOptions { motion: Some(path), ..StartOptions::default() });
-    assert!(state.errors.is_empty(), "{:?}", state.errors);
+    assert!(state.errors.is_empty() && state.notes.is_empty(), "{:?} {:?}", state.errors, state.notes);
 }
 
 #[test]
