@@ -103,8 +103,6 @@ enum Fit {
         engine: EngineBinding,
         /// How the skeleton differs from `to`'s as the limits see it.
         apart: BindError,
-        /// Per joint shown, its index in `to`'s skeleton, if the limits judge it.
-        reference: Vec<Option<usize>>,
     },
 }
 
@@ -136,15 +134,7 @@ impl Binding {
         let (fit, unbound, unconverted) = match set.map(|s| (s, s.bind(skeleton))) {
             Some((_, Ok(b))) => (Some(Fit::AsIs(b)), Vec::new(), None),
             Some((set, Err(apart))) => match EngineBinding::from_motion_skeleton(set, skeleton) {
-                Ok((to, engine)) => {
-                    let mut reference = vec![None; skeleton.len()];
-                    for j in engine.limits().joints() {
-                        if let Some(e) = engine.engine_index(j.index()) {
-                            reference[e] = Some(j.index());
-                        }
-                    }
-                    (Some(Fit::RestPose { to, engine, apart, reference }), Vec::new(), None)
-                }
+                Ok((to, engine)) => (Some(Fit::RestPose { to, engine, apart }), Vec::new(), None),
                 Err(e) => {
                     let unconverted = (e != EngineBindError::NoReference).then_some(e);
                     (None, apart.mismatches.iter().map(ToString::to_string).collect(), unconverted)
@@ -212,11 +202,9 @@ impl Binding {
     /// The model of skeleton joint `j`, if the limits fit and hold one.
     #[must_use]
     pub fn model(&self, j: usize) -> Option<&JointModel> {
-        match &self.fit {
-            Some(Fit::AsIs(b)) => b.model_of(j),
-            Some(Fit::RestPose { engine, reference, .. }) => engine.limits().model_of(reference.get(j).copied()??),
-            None => None,
-        }
+        // The judged joints are in the bound limits' order, as they were or converted.
+        let k = self.judged.iter().position(|&judged| judged == j)?;
+        Some(self.limits()?.joints()[k].model())
     }
 
     /// Whether any joint has a discriminator.
